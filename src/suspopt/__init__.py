@@ -1,0 +1,63 @@
+"""suspopt: quarter-car ride comfort, road grip and travel over whole design grids,
+Pareto-optimal suspension settings, and certified trip-maximising speed plans
+under the ISO 2631-1 / EU 2002/44/EC whole-body-vibration limit.
+
+Importing the package is cheap: every public name is loaded from its module on
+first use (JAX is imported then, with float64 enabled).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it (one physical concept per module)
+_LAZY = {
+    # errors
+    "SuspoptError": "errors", "InfeasibleError": "errors",
+    # vehicle
+    "Vehicle": "vehicle", "Axle": "vehicle", "QuarterCar": "vehicle",
+    "reference_car": "vehicle", "GRAVITY": "vehicle",
+    # model
+    "state_space": "quarter_car", "frequency_response": "quarter_car",
+    "transfer_function": "quarter_car", "natural_frequencies": "quarter_car",
+    "modes": "quarter_car", "OUTPUTS": "quarter_car",
+    # road
+    "PowerLawRoad": "road", "iso8608_road": "road", "TabulatedRoad": "road",
+    # spectral
+    "FrequencyGrid": "spectral", "rms": "spectral", "mean_square": "spectral",
+    "response_psd": "spectral",
+    # ISO 2631-1
+    "daily_exposure": "iso2631", "weighting": "iso2631",
+    # engine
+    "sweep": "sweep",
+    # optimisers
+    "optimal_damping": "pareto", "pareto_front": "pareto", "pareto_filter": "pareto",
+    "ParetoFront": "pareto",
+    # trips
+    "Route": "trips", "Segment": "trips", "reference_route": "trips",
+    "evaluate_speeds": "trips", "SpeedPlan": "trips", "optimise_speeds": "trips",
+    "codesign": "trips",
+    # time domain
+    "road_profile": "timedomain", "simulate": "timedomain",
+}
+_SUBMODULES = {"errors", "vehicle", "quarter_car", "road", "spectral", "iso2631", "sweep",
+               "pareto", "trips", "timedomain", "plots", "report", "cli"}
+
+__all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'suspopt' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

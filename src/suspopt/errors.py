@@ -1,0 +1,78 @@
+"""The package's exception types.
+
+Every bad input raises :class:`SuspoptError` (a :class:`ValueError`) whose
+message names the field, the value given and what is allowed.  A limit that no
+plan or design can meet raises :class:`InfeasibleError`, a subclass, whose
+message states the best value that can be reached.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SuspoptError", "InfeasibleError", "check_finite", "check_positive",
+           "check_nonnegative"]
+
+
+class SuspoptError(ValueError):
+    """Bad input to suspopt: names the field, the value and what is allowed."""
+
+
+class InfeasibleError(SuspoptError):
+    """A limit that no admissible plan or design can meet.
+
+    Attributes
+    ----------
+    best : float or None
+        The lowest value of the limited quantity that any admissible plan reaches.
+    """
+
+    def __init__(self, message: str, best: float | None = None):
+        super().__init__(message)
+        self.best = best
+
+
+def _describe(value) -> str:
+    try:
+        import numpy as np
+
+        arr = np.asarray(value)
+        if arr.ndim == 0:
+            return repr(arr.item())
+        return f"array of shape {arr.shape} (min {np.nanmin(arr)!r}, max {np.nanmax(arr)!r})"
+    except Exception:  # pragma: no cover - describing must never fail
+        return repr(value)
+
+
+def check_finite(name: str, value, unit: str = "") -> None:
+    """Raise :class:`SuspoptError` unless every element of ``value`` is a finite real."""
+    import numpy as np
+
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SuspoptError(
+            f"{name} = {value!r} is not a number; a finite real{unit} is required") from None
+    if not np.all(np.isfinite(arr)):
+        raise SuspoptError(
+            f"{name} = {_describe(arr)} is not finite; a finite real{unit} is required")
+
+
+def check_positive(name: str, value, unit: str = "") -> None:
+    """Raise :class:`SuspoptError` unless ``value`` is finite and > 0 everywhere."""
+    import numpy as np
+
+    check_finite(name, value, unit)
+    arr = np.asarray(value, dtype=float)
+    if arr.size == 0 or np.any(arr <= 0):
+        got = "empty" if arr.size == 0 else _describe(arr)
+        raise SuspoptError(f"{name} = {got} is not allowed; it must be > 0{unit}")
+
+
+def check_nonnegative(name: str, value, unit: str = "") -> None:
+    """Raise :class:`SuspoptError` unless ``value`` is finite and >= 0 everywhere."""
+    import numpy as np
+
+    check_finite(name, value, unit)
+    arr = np.asarray(value, dtype=float)
+    if arr.size == 0 or np.any(arr < 0):
+        got = "empty" if arr.size == 0 else _describe(arr)
+        raise SuspoptError(f"{name} = {got} is not allowed; it must be >= 0{unit}")

@@ -1,0 +1,264 @@
+"""Frequency-domain quadrature: response PSDs, mean squares and rms values.
+
+The response PSD of an output y to the road (the report's Eq. 25, with an
+optional ISO 2631-1 weighting W) is::
+
+    G_y(omega) = |W(omega)|^2 |H(j omega)|^2 G_zr(omega; v)      [unit^2 / (rad/s)]
+
+and its mean square is the integral over the frequency band (Eq. 26)::
+
+    E[y^2] = integral G_y(omega) d omega  ~=  sum_i G_y(omega_i) w_i
+
+A :class:`FrequencyGrid` holds the nodes and weights w_i [rad/s] of one rule.
+:meth:`FrequencyGrid.uniform` is the report's Riemann sum exactly;
+:meth:`FrequencyGrid.default` is Gauss-Legendre on log-spaced panels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+
+from ._jax import jax, jnp
+from .errors import SuspoptError, check_positive
+from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
+from .quarter_car import check_output, transfer_function
+from .vehicle import QuarterCar
+
+__all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FrequencyGrid:
+    """Quadrature nodes and weights over a frequency band.
+
+    Attributes
+    ----------
+    freq_hz : ndarray
+        Nodes [Hz].
+    weights : ndarray
+        Weights [rad/s]: a mean square is ``sum(S(omega_i) * weights_i)``.
+    name : str
+        Short description of the rule.
+    """
+
+    freq_hz: np.ndarray
+    weights: np.ndarray
+    name: str = "custom"
+
+    def __post_init__(self):
+        f = np.asarray(self.freq_hz, dtype=np.float64)
+        w = np.asarray(self.weights, dtype=np.float64)
+        if f.ndim != 1 or f.shape != w.shape or f.size == 0:
+            raise SuspoptError(f"FrequencyGrid needs 1-D freq_hz and weights of one length, "
+                               f"got shapes {f.shape} and {w.shape}")
+        check_positive("FrequencyGrid.freq_hz", f, " [Hz]")
+        if not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise SuspoptError("FrequencyGrid.weights must be finite and >= 0 [rad/s]")
+        f.setflags(write=False)
+        w.setflags(write=False)
+        object.__setattr__(self, "freq_hz", f)
+        object.__setattr__(self, "weights", w)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Nodes as angular frequency [rad/s]."""
+        return 2.0 * np.pi * self.freq_hz
+
+    @property
+    def size(self) -> int:
+        """Number of nodes."""
+        return int(self.freq_hz.size)
+
+    def __len__(self) -> int:
+        return self.size
+
+    @classmethod
+    def uniform(cls, f_min: float = 0.1, f_max: float = 50.0, df: float = 0.01) -> FrequencyGrid:
+        """The report's rule: nodes f_min:df:f_max [Hz], every weight d_omega = 2 pi df.
+
+        This is the plain Riemann sum of the report's Eq. 26 and Listing 2
+        (both ends included; 4991 nodes for the defaults), reproduced exactly.
+        """
+        check_positive("f_min", f_min, " [Hz]")
+        check_positive("df", df, " [Hz]")
+        if not f_max > f_min:
+            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
+        n = int(np.floor((f_max - f_min) / df + 1e-9)) + 1
+        f = f_min + df * np.arange(n)
+        w = np.full(n, 2.0 * np.pi * df)
+        return cls(f, w, name=f"uniform {f_min:g}:{df:g}:{f_max:g} Hz (Riemann)")
+
+    @classmethod
+    def gauss_log(cls, f_min: float = 0.1, f_max: float = 50.0, panels: int = 40,
+                  nodes_per_panel: int = 12) -> FrequencyGrid:
+        """Gauss-Legendre rule on panels equally spaced in log frequency.
+
+        integral S(omega) d omega = integral S(e^u) e^u du, u = ln omega, with
+        ``nodes_per_panel`` Gauss-Legendre nodes on each of ``panels`` equal
+        panels of u over [ln omega_min, ln omega_max].
+        """
+        check_positive("f_min", f_min, " [Hz]")
+        if not f_max > f_min:
+            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
+        if int(panels) < 1 or int(nodes_per_panel) < 1:
+            raise SuspoptError("panels and nodes_per_panel must be >= 1")
+        x, wx = np.polynomial.legendre.leggauss(int(nodes_per_panel))
+        edges = np.linspace(np.log(2 * np.pi * f_min), np.log(2 * np.pi * f_max),
+                            int(panels) + 1)
+        half = 0.5 * np.diff(edges)[:, None]
+        mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
+        u = (mid + half * x[None, :]).ravel()
+        wu = (half * wx[None, :]).ravel()
+        omega = np.exp(u)
+        return cls(omega / (2 * np.pi), wu * omega,
+                   name=f"Gauss-Legendre {panels}x{nodes_per_panel} log panels "
+                        f"{f_min:g}-{f_max:g} Hz")
+
+    @classmethod
+    def default(cls, f_min: float = 0.1, f_max: float = 50.0) -> FrequencyGrid:
+        """The package's accurate default rule over [f_min, f_max] [Hz].
+
+        Gauss-Legendre on log-spaced panels (:meth:`gauss_log`).
+        """
+        return cls.gauss_log(f_min, f_max)
+
+
+_DEFAULT_GRID: FrequencyGrid | None = None
+
+
+def default_grid() -> FrequencyGrid:
+    """The cached :meth:`FrequencyGrid.default` over 0.1-50 Hz."""
+    global _DEFAULT_GRID
+    if _DEFAULT_GRID is None:
+        _DEFAULT_GRID = FrequencyGrid.default()
+    return _DEFAULT_GRID
+
+
+def normalise_outputs(output) -> tuple[tuple[str, ...], bool]:
+    """Return (tuple of checked output names, whether a single name was given)."""
+    if isinstance(output, str):
+        return (check_output(output),), True
+    try:
+        names = tuple(output)
+    except TypeError:
+        raise SuspoptError(f"output = {output!r} must be a name or a sequence of names") from None
+    if not names:
+        raise SuspoptError("output is empty; give at least one output name")
+    return tuple(check_output(n) for n in names), False
+
+
+def check_weighting(weighting) -> str | None:
+    """Validate a weighting name (None allowed)."""
+    if weighting is not None and weighting not in WEIGHTINGS:
+        raise SuspoptError(f"weighting = {weighting!r} is not known; allowed: None, "
+                           f"{', '.join(WEIGHTINGS)}")
+    return weighting
+
+
+def _trailing(x, n=1):
+    x = jnp.asarray(x, dtype=jnp.float64)
+    return x.reshape(x.shape + (1,) * n)
+
+
+def psd_kernel(qc, road, speed, omega, outputs, weighting):
+    """Response PSDs on ``omega`` (last axis), one array per output (pure jax).
+
+    Weighting (if any) applies to ``sprung_accel`` only.
+    """
+    qc_e = jax.tree_util.tree_map(_trailing, qc)
+    road_e = jax.tree_util.tree_map(_trailing, road)
+    g_road = road_e.psd(omega, _trailing(speed))
+    s = 1j * omega
+    out = []
+    for name in outputs:
+        h = transfer_function(qc_e, s, name)
+        g = (h.real**2 + h.imag**2) * g_road
+        if name == "sprung_accel" and weighting is not None:
+            g = g * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
+        out.append(g)
+    return out
+
+
+@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+def _mean_squares(qc, road, speed, omega, weights, outputs, weighting):
+    gs = psd_kernel(qc, road, speed, omega, outputs, weighting)
+    return tuple(jnp.sum(g * weights, axis=-1) for g in gs)
+
+
+def _check_speed(speed):
+    check_positive("speed", speed, " [m/s]")
+    return np.asarray(speed, dtype=np.float64)
+
+
+def _result(values, outputs, single, shape):
+    vals = [np.broadcast_to(np.asarray(v), shape) for v in values]
+    vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
+    return vals[0] if single else dict(zip(outputs, vals, strict=True))
+
+
+def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
+    """Mean square of ``output`` on ``road`` at ``speed`` (the report's Eq. 26, squared).
+
+    Same arguments and batching as :func:`rms`; returns [unit^2].
+    """
+    outputs, single = normalise_outputs(output)
+    check_weighting(weighting)
+    speed = _check_speed(speed)
+    grid = default_grid() if grid is None else grid
+    if not isinstance(grid, FrequencyGrid):
+        raise SuspoptError(f"grid must be a FrequencyGrid or None, got {type(grid).__name__}")
+    values = _mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
+                           outputs, weighting)
+    shape = np.broadcast_shapes(qc.shape, speed.shape, *(np.shape(leaf) for leaf in
+                                                        jax.tree_util.tree_leaves(road)))
+    return _result(values, outputs, single, shape)
+
+
+def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
+    """Root-mean-square response of a quarter car to a random road (Eqs. 25-26).
+
+    rms = sqrt( sum_i |W|^2 |H(j omega_i)|^2 G_zr(omega_i; v) w_i )
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        Parameters [SI]; any field may be an array (the result has the batch shape).
+    road : PowerLawRoad or other road
+        Road spectrum (fields may be arrays too).
+    speed : float or array_like
+        Vehicle speed [m/s], > 0; broadcasts with the batch.
+    output : str or tuple of str
+        "sprung_accel" [m/s^2], "travel" [m], "tyre_force" [N], "sprung_disp" [m],
+        "unsprung_disp" [m]; a tuple gives a dict sharing one evaluation.
+    grid : FrequencyGrid, optional
+        Quadrature rule; default :meth:`FrequencyGrid.default` (0.1-50 Hz).
+    weighting : str, optional
+        ISO 2631-1 weighting name (e.g. "Wk") applied to ``sprung_accel`` only.
+
+    Returns
+    -------
+    float, ndarray or dict
+        rms value(s) in the output's unit.
+    """
+    ms = mean_square(qc, road, speed, output, grid, weighting)
+    if isinstance(ms, dict):
+        return {k: np.sqrt(v) if isinstance(v, np.ndarray) else float(np.sqrt(v))
+                for k, v in ms.items()}
+    return np.sqrt(ms) if isinstance(ms, np.ndarray) else float(np.sqrt(ms))
+
+
+def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
+    """Response PSD G_y(omega) [unit^2/(rad/s)] at frequencies ``f_hz`` [Hz] (Eq. 25).
+
+    Shape: broadcast batch shape + ``np.shape(f_hz)``.  Weighting applies to
+    ``sprung_accel`` only.
+    """
+    outputs, _ = normalise_outputs(output)
+    check_weighting(weighting)
+    speed = _check_speed(speed)
+    omega = 2 * np.pi * np.asarray(f_hz, dtype=np.float64)
+    (g,) = psd_kernel(qc, road, speed, jnp.asarray(omega), outputs[:1], weighting)
+    return np.asarray(g)
