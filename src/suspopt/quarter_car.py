@@ -37,7 +37,7 @@ from .errors import SuspoptError
 from .vehicle import QuarterCar
 
 __all__ = ["OUTPUTS", "state_space", "frequency_response", "transfer_function",
-           "natural_frequencies", "modes", "check_output"]
+           "gain_squared", "natural_frequencies", "modes", "check_output"]
 
 #: Output names and their units.
 OUTPUTS = {
@@ -96,6 +96,74 @@ def transfer_function(qc: QuarterCar, s, output: str):
     else:
         check_output(output)
     return num / delta
+
+
+def gain_squared(qc: QuarterCar, omega, outputs):
+    """|H(j omega)|^2 of several outputs in real arithmetic (one shared denominator).
+
+    The same closed form as :func:`transfer_function`, evaluated on the
+    imaginary axis without complex numbers.  With x = omega^2, P = c_s + j d_s omega,
+    T = c_t + j d_t omega::
+
+        Re Delta = m_s m_u x^2 - ((m_s + m_u) c_s + m_s c_t + d_t d_s) x + c_t c_s
+        Im Delta = omega (c_t d_s + d_t c_s - ((m_s + m_u) d_s + m_s d_t) x)
+        |T|^2 = c_t^2 + d_t^2 x,   |P|^2 = c_s^2 + d_s^2 x
+
+        sprung_accel   x^2 |T|^2 |P|^2 / |Delta|^2
+        travel         m_s^2 x^2 |T|^2 / |Delta|^2
+        tyre_force     x^2 |T|^2 (((m_s + m_u) c_s - m_s m_u x)^2 + (m_s + m_u)^2 d_s^2 x)
+                       / |Delta|^2
+        sprung_disp    |T|^2 |P|^2 / |Delta|^2
+        unsprung_disp  |T|^2 ((c_s - m_s x)^2 + d_s^2 x) / |Delta|^2
+
+    Pure ``jax.numpy`` and differentiable; about three times cheaper than
+    ``abs(transfer_function(qc, 1j * omega, name))**2``, which it equals to
+    rounding.
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        Parameters [SI]; fields already shaped to broadcast with ``omega``
+        (put the frequency axis last yourself).
+    omega : array
+        Angular frequency [rad/s].
+    outputs : sequence of str
+        Names from :data:`OUTPUTS`.
+
+    Returns
+    -------
+    tuple of arrays
+        |H|^2 per output, in the order of ``outputs`` (units: the squares of
+        those of :func:`transfer_function`).
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s = qc.spring_stiffness, qc.damping
+    c_t, d_t = qc.tyre_stiffness, qc.tyre_damping
+    x = omega * omega
+    m_sum = m_s + m_u
+    m_prod = m_s * m_u
+    re = (m_prod * x - (m_sum * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
+    im = c_t * d_s + d_t * c_s - (m_sum * d_s + m_s * d_t) * x
+    inv = 1.0 / (re * re + x * (im * im))
+    t2 = c_t * c_t + d_t * d_t * x
+    out = []
+    for name in outputs:
+        if name == "sprung_accel":
+            g = (x * x) * t2 * (c_s * c_s + d_s * d_s * x)
+        elif name == "travel":
+            g = (m_s * m_s) * (x * x) * t2
+        elif name == "tyre_force":
+            k = m_sum * c_s - m_prod * x
+            g = (x * x) * t2 * (k * k + (m_sum * m_sum) * (d_s * d_s) * x)
+        elif name == "sprung_disp":
+            g = t2 * (c_s * c_s + d_s * d_s * x)
+        elif name == "unsprung_disp":
+            k = c_s - m_s * x
+            g = t2 * (k * k + d_s * d_s * x)
+        else:
+            check_output(name)
+        out.append(g * inv)
+    return tuple(out)
 
 
 def _expand(qc: QuarterCar, extra_dims: int) -> QuarterCar:

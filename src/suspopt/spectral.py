@@ -11,7 +11,9 @@ and its mean square is the integral over the frequency band (Eq. 26)::
 
 A :class:`FrequencyGrid` holds the nodes and weights w_i [rad/s] of one rule.
 :meth:`FrequencyGrid.uniform` is the report's Riemann sum exactly;
-:meth:`FrequencyGrid.default` is Gauss-Legendre on log-spaced panels.
+:meth:`FrequencyGrid.default` is Gauss-Legendre on graded log-spaced panels
+(256 nodes, mean squares within ~1e-12 of adaptive quadrature on the
+reference design family).
 """
 
 from __future__ import annotations
@@ -24,10 +26,11 @@ import numpy as np
 from ._jax import jax, jnp
 from .errors import SuspoptError, check_positive
 from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
-from .quarter_car import check_output, transfer_function
+from .quarter_car import check_output, gain_squared
 from .vehicle import QuarterCar
 
-__all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs"]
+__all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
+           "default_grid", "psd_kernel", "DEFAULT_ZONES"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -118,12 +121,92 @@ class FrequencyGrid:
                         f"{f_min:g}-{f_max:g} Hz")
 
     @classmethod
-    def default(cls, f_min: float = 0.1, f_max: float = 50.0) -> FrequencyGrid:
-        """The package's accurate default rule over [f_min, f_max] [Hz].
+    def graded(cls, edges_hz, panels, nodes_per_panel: int = 16, name: str | None = None
+               ) -> FrequencyGrid:
+        """Gauss-Legendre on log panels whose density changes from zone to zone.
 
-        Gauss-Legendre on log-spaced panels (:meth:`gauss_log`).
+        Zone k spans [edges_hz[k], edges_hz[k+1]] [Hz] and is cut into
+        ``panels[k]`` panels of equal width in ln f, each carrying
+        ``nodes_per_panel`` Gauss-Legendre nodes (the substitution of
+        :meth:`gauss_log`).
         """
-        return cls.gauss_log(f_min, f_max)
+        e = np.asarray(edges_hz, dtype=np.float64)
+        k = np.asarray(panels)
+        check_positive("edges_hz", e, " [Hz]")
+        if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0):
+            raise SuspoptError(f"edges_hz = {e.tolist()!r} must be increasing (>= 2 values) [Hz]")
+        if k.shape != (e.size - 1,) or np.any(k < 1) or not np.all(k == np.round(k)):
+            raise SuspoptError(f"panels = {k.tolist()!r} must be one whole count >= 1 per zone")
+        if int(nodes_per_panel) < 1:
+            raise SuspoptError("nodes_per_panel must be >= 1")
+        x, wx = np.polynomial.legendre.leggauss(int(nodes_per_panel))
+        lo = np.log(2 * np.pi * e)
+        cuts = np.concatenate([np.linspace(lo[i], lo[i + 1], int(k[i]) + 1)[:-1]
+                               for i in range(k.size)] + [lo[-1:]])
+        half = 0.5 * np.diff(cuts)[:, None]
+        mid = 0.5 * (cuts[1:] + cuts[:-1])[:, None]
+        omega = np.exp((mid + half * x[None, :]).ravel())
+        wu = (half * wx[None, :]).ravel()
+        if name is None:
+            name = (f"Gauss-Legendre {int(k.sum())}x{int(nodes_per_panel)} graded log panels "
+                    f"{e[0]:g}-{e[-1]:g} Hz")
+        return cls(omega / (2 * np.pi), wu * omega, name=name)
+
+    @classmethod
+    def default(cls, f_min: float = 0.1, f_max: float = 50.0) -> FrequencyGrid:
+        """The package's accurate default rule over [f_min, f_max] [Hz]: 256 nodes.
+
+        Gauss-Legendre, 16 nodes per panel, on panels equally spaced in ln f
+        within five zones whose panel density follows where lightly damped
+        resonances can sit (:data:`DEFAULT_ZONES`)::
+
+            zone [Hz]   0.1-0.5   0.5-2.5   2.5-10   10-16   16-50
+            panels         1        10        2        2       1     (16 x 16 = 256 nodes)
+
+        The body-bounce band 0.5-2.5 Hz holds the sharpest peaks (damping
+        ratio down to 0.06 at d_s = 1 kNs/m, c_s = 62 kN/m); wheel hop
+        (11-13 Hz, ratio >= 0.14) is the next.  A panel of width h in ln f
+        integrates a peak of damping ratio zeta (a pole at distance ~zeta from
+        the real ln-f axis) with an error falling like rho^(-32), rho the
+        Bernstein-ellipse parameter of zeta / (h/2).
+
+        Measured accuracy (tests/test_grid_accuracy.py and the issue note):
+        over the design family c_s 15-62 kN/m, d_s 1-9 kNs/m, m_s 502.5 and
+        335 kg, m_u 46.25 kg, c_t 230 kN/m, the three reference roads
+        (w = 3, 2.5, 2; the relative error does not depend on speed on a
+        power-law road) and every output plus Wk-weighted acceleration, the
+        worst relative error of the mean square against adaptive quadrature
+        (scipy.integrate.quad, breakpoints at the resonances, and a 16 000-node
+        reference rule) is 3.0e-13 (3000 random designs; 2.8e-12 on a 25 x 25
+        lattice including the corners); with m_s anywhere in 250-700 kg it is
+        1.5e-10.  The former rule (40 x 12 = 480 uniform log panels) reached
+        6.7e-9, 20 x 12 = 240 nodes 2.1e-5.
+
+        For another band the zones are clipped to [f_min, f_max], each keeping
+        its panel density per unit of ln f (at least one panel per zone);
+        beyond 0.1 or 50 Hz the end zones' densities continue.
+        """
+        check_positive("f_min", f_min, " [Hz]")
+        check_positive("f_max", f_max, " [Hz]")
+        if not f_max > f_min:
+            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
+        z_edges = np.array([e for e, _ in DEFAULT_ZONES] + [DEFAULT_ZONES_END])
+        density = np.array([k for _, k in DEFAULT_ZONES]) / np.diff(np.log(z_edges))
+        inner = z_edges[1:-1]
+        edges = np.concatenate([[f_min], inner[(inner > f_min) & (inner < f_max)], [f_max]])
+        zone = np.clip(np.searchsorted(z_edges, 0.5 * (edges[1:] + edges[:-1])) - 1, 0,
+                       len(DEFAULT_ZONES) - 1)
+        panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6))
+        return cls.graded(edges, panels.astype(int), DEFAULT_NODES_PER_PANEL,
+                          name=f"default: Gauss-Legendre {int(panels.sum())}x"
+                               f"{DEFAULT_NODES_PER_PANEL} graded log panels "
+                               f"{f_min:g}-{f_max:g} Hz")
+
+
+#: Zones of the default rule: (lower edge [Hz], panels over 0.1-50 Hz); see FrequencyGrid.default.
+DEFAULT_ZONES = ((0.1, 1), (0.5, 10), (2.5, 2), (10.0, 2), (16.0, 1))
+DEFAULT_ZONES_END = 50.0
+DEFAULT_NODES_PER_PANEL = 16
 
 
 _DEFAULT_GRID: FrequencyGrid | None = None
@@ -166,16 +249,17 @@ def _trailing(x, n=1):
 def psd_kernel(qc, road, speed, omega, outputs, weighting):
     """Response PSDs on ``omega`` (last axis), one array per output (pure jax).
 
-    Weighting (if any) applies to ``sprung_accel`` only.
+    G_y = |W|^2 |H(j omega)|^2 G_zr(omega; v) (Eq. 25), with |H|^2 from
+    :func:`~suspopt.quarter_car.gain_squared` (real arithmetic).  Weighting (if
+    any) applies to ``sprung_accel`` only.
     """
     qc_e = jax.tree_util.tree_map(_trailing, qc)
     road_e = jax.tree_util.tree_map(_trailing, road)
+    omega = jnp.asarray(omega, dtype=jnp.float64)
     g_road = road_e.psd(omega, _trailing(speed))
-    s = 1j * omega
     out = []
-    for name in outputs:
-        h = transfer_function(qc_e, s, name)
-        g = (h.real**2 + h.imag**2) * g_road
+    for name, h2 in zip(outputs, gain_squared(qc_e, omega, tuple(outputs)), strict=True):
+        g = h2 * g_road
         if name == "sprung_accel" and weighting is not None:
             g = g * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
         out.append(g)
