@@ -1,0 +1,59 @@
+"""``suspopt codesign``: spring, damper and speed plan that together maximise trips per day."""
+
+from __future__ import annotations
+
+from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_numbers
+from .trips import add_limit_arguments, limit_kwargs, plan_text
+
+HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
+        "trips per day under the A(8) limit [m/s^2] and optional road-holding/travel limits")
+
+
+def add_arguments(p):
+    add_limit_arguments(p)
+    p.add_argument("--bounds", action="append", metavar="FIELD=LO:HI", default=None,
+                   help="design range of a QuarterCar field in SI units, repeatable, e.g. "
+                        "--bounds spring_stiffness=15400:61600 [N/m] --bounds "
+                        "damping=1000:9000 [Ns/m] (default: 0.5x-2x nominal stiffness and "
+                        "1000-9000 Ns/m)")
+    p.add_argument("--scan-points", type=int, default=None, metavar="N",
+                   help="points per design axis of the coarse scan (default 21 for two "
+                        "fields)")
+    add_common_arguments(p, route=True)
+
+
+def parse_bounds(items) -> dict | None:
+    """``FIELD=LO:HI`` strings -> {field: (lo, hi)}."""
+    if not items:
+        return None
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise CliError(f"--bounds {item!r}: give FIELD=LO:HI, e.g. damping=1000:9000")
+        field, rng = item.split("=", 1)
+        field = field.strip()
+        parts = rng.split(":")
+        if len(parts) != 2:
+            raise CliError(f"--bounds {item!r}: the range is LO:HI (two numbers)")
+        lo, hi = (parse_numbers(x, f"--bounds {field}")[0] for x in parts)
+        if field in out:
+            raise CliError(f"--bounds names {field!r} twice")
+        out[field] = (lo, hi)
+    return out
+
+
+def run(args):
+    from ..trips import codesign
+
+    car = load_vehicle(args)
+    route = load_route(args)
+    res = codesign(car, route, bounds=parse_bounds(args.bounds), axle=args.axle,
+                   scan_points=args.scan_points, **limit_kwargs(args))
+    d = res.to_dict()
+    plan = res.plan.to_dict()
+    text = "\n".join([f"Codesign ({args.axle} corner): " + ", ".join(
+        f"{k} = {v:.6g}" for k, v in res.design.items()) + "  [N/m, Ns/m]",
+        f"trips per day {res.trips_per_day:.4f} (nominal design "
+        f"{res.nominal_trips_per_day:.4f})",
+        plan_text(plan, "its speed plan")])
+    return d, text

@@ -1,0 +1,97 @@
+"""``suspopt trips``: the trip-maximising speed plan (or the evaluation of a given plan)."""
+
+from __future__ import annotations
+
+from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
+
+HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
+        "exposure A(8) limit [m/s^2] and optional per-segment limits, with a certificate")
+
+
+def add_limit_arguments(p):
+    """The limit flags shared by ``trips`` and ``codesign``."""
+    p.add_argument("--exposure-limit", type=float, default=1.15, metavar="A8",
+                   help="daily exposure limit A(8) [m/s^2] (default 1.15, the EU 2002/44/EC "
+                        "exposure limit value; its action value is 0.5)")
+    p.add_argument("--segment-rms-limit", type=float, metavar="AW",
+                   help="Wk-weighted rms sprung acceleration limit on every segment [m/s^2] "
+                        "(the report's Table 4 uses 1.15)")
+    p.add_argument("--tyre-force-ratio-limit", type=float, metavar="R",
+                   help="rms dynamic tyre force / static wheel load (m_s + m_u) g limit on "
+                        "every segment [-] (road holding, e.g. 0.3)")
+    p.add_argument("--travel-rms-limit", type=float, metavar="X",
+                   help="rms suspension travel limit on every segment [m] (e.g. 0.02)")
+    p.add_argument("--axle", choices=("front", "rear"), default="front",
+                   help="corner of the vehicle to study (default front)")
+
+
+def limit_kwargs(args) -> dict:
+    return {"exposure_limit": args.exposure_limit,
+            "segment_rms_limit": args.segment_rms_limit,
+            "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
+            "travel_rms_limit": args.travel_rms_limit}
+
+
+def add_arguments(p):
+    add_limit_arguments(p)
+    p.add_argument("--whole-trips", action="store_true",
+                   help="maximise a whole number of trips (the rest of the driving day is "
+                        "idle, unexposed; A(8) still over 8 h) instead of fractional trips")
+    p.add_argument("--speeds-kmh", metavar="V1,V2,...",
+                   help="evaluate this plan instead of optimising: one speed [km/h] per "
+                        "segment in route order, e.g. 110,101,8.9")
+    add_common_arguments(p, route=True)
+
+
+def plan_text(d: dict, title: str) -> str:
+    """A small table of a plan's dict."""
+    lines = [title,
+             f"{'segment':<12}{'speed km/h':>11}{'a_w m/s^2':>11}{'F/F_static':>11}"
+             f"{'travel m':>10}{'h/day':>8}"]
+    for name, v in d["speeds_kmh"].items():
+        lines.append(f"{name:<12}{v:>11.2f}{d['segment_weighted_rms'][name]:>11.3f}"
+                     f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
+                     f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
+    lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2")
+    cert = d.get("certificate")
+    if cert:
+        gap = cert.get("relative_gap")
+        lines.append(f"certificate: global={cert['global']}  method: {cert['method']}"
+                     + (f"  relative gap {gap:.2e}" if gap is not None else ""))
+    return "\n".join(lines)
+
+
+def run(args):
+    from ..trips import evaluate_speeds, optimise_speeds
+
+    qc = load_vehicle(args).corner(args.axle)
+    route = load_route(args)
+    kw = limit_kwargs(args)
+    if args.speeds_kmh is not None:
+        speeds = parse_positive(args.speeds_kmh, "--speeds-kmh")
+        if len(speeds) != len(route.segments):
+            raise CliError(f"--speeds-kmh has {len(speeds)} values; the route has "
+                           f"{len(route.segments)} segments ({', '.join(route.names)})")
+        if args.whole_trips:
+            raise CliError("--whole-trips optimises; it cannot be combined with --speeds-kmh")
+        from ..trips import _LIMIT_FIELDS, _check_limit
+
+        _check_limit("exposure_limit", kw["exposure_limit"], "m/s^2")
+        for name, _k, unit in _LIMIT_FIELDS:
+            _check_limit(name, kw[name], unit)
+        plan = evaluate_speeds(qc, route, speeds)
+        d = plan.to_dict()
+        d["certificate"] = None
+        d["limits_met"] = {"exposure_limit": plan.exposure <= kw["exposure_limit"]}
+        for name, key in (("segment_rms_limit", "segment_weighted_rms"),
+                          ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
+                          ("travel_rms_limit", "segment_travel_rms")):
+            if kw[name] is not None:
+                d["limits_met"][name] = max(d[key].values()) <= kw[name]
+        text = plan_text(d, "Given speed plan (evaluated by the model)")
+        text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
+                                            for k, v in d["limits_met"].items())
+        return d, text
+    plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, **kw)
+    d = plan.to_dict()
+    return d, plan_text(d, "Trip-maximising speed plan")
