@@ -26,8 +26,11 @@ import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
+
+_HERE = Path(__file__).resolve().parent
 
 # ---------------------------------------------------------------- reference data
 #: The report's Task 2.2 stiffness factors and damping values (reference-data.md).
@@ -452,3 +455,85 @@ def frame_values(df, column, **axes):
 
     key = pd.MultiIndex.from_arrays([m.ravel() for m in mesh], names=names)
     return idx.reindex(key).to_numpy().reshape(mesh[0].shape)
+
+
+# ------------------------------------------------------------------ the large grid
+def grid_axes(quick=False):
+    """Axes of the large benchmark grid: (stiffness [N/m], damping [Ns/m], speeds [m/s]).
+
+    Full: 200 x 200 designs of the family c_s 15-62 kN/m, d_s 1-9 kNs/m, 20
+    speeds 5-30 m/s (x 3 reference roads = 2.4 M rows).  Quick: 10 x 10 x 4.
+    """
+    n, m = (10, 4) if quick else (200, 20)
+    return (np.linspace(15e3, 62e3, n), np.linspace(1e3, 9e3, n), np.linspace(5.0, 30.0, m))
+
+
+def grid_frame(values, stiffness, damping, speeds, road_names):
+    """Tidy DataFrame of a (stiffness, damping, road, speed, metric) array (brute-force side).
+
+    Columns: spring_stiffness, damping, road (categorical), speed and the
+    :data:`GRID_METRICS`, one row per combination (stiffness slowest).
+    """
+    import pandas as pd
+
+    ns, nd, nr, nv = len(stiffness), len(damping), len(road_names), len(speeds)
+    rows = ns * nd * nr * nv
+    cols = {
+        "spring_stiffness": np.repeat(stiffness, nd * nr * nv),
+        "damping": np.tile(np.repeat(damping, nr * nv), ns),
+        "road": pd.Categorical.from_codes(np.tile(np.repeat(np.arange(nr), nv), ns * nd),
+                                          categories=list(road_names)),
+        "speed": np.tile(speeds, ns * nd * nr),
+    }
+    flat = np.asarray(values).reshape(rows, len(GRID_METRICS))
+    for j, name in enumerate(GRID_METRICS):
+        cols[name] = flat[:, j]
+    return pd.DataFrame(cols)
+
+
+def suspopt_grid_code(quick: bool, method: str, repeats: int = 1, grid_expr: str = "None") -> str:
+    """Source of a child process that builds the large grid's DataFrame with suspopt.
+
+    ``method`` "sweep" calls ``so.sweep``; "rms" is the stand-in used before
+    sweep existed (``so.rms`` on a broadcast batch at 1 m/s, scaled by
+    v^(w-1) per road, then a DataFrame).  The child prints one JSON line:
+    cold (first call, compilation included) and warm (best later call) wall
+    times [s], rows, columns and the DataFrame's own size [bytes].
+    """
+    return f"""
+import json, time, gc, sys
+import numpy as np
+import suspopt as so
+sys.path.insert(0, {str(_HERE)!r})
+import baselines as B
+stiffness, damping, speeds = B.grid_axes({quick!r})
+roads = {{name: so.PowerLawRoad(severity=s, waviness=w) for name, (s, w) in
+         B.REFERENCE_ROADS.items()}}
+qc = so.reference_car().corner("front")
+grid = {grid_expr}
+
+def build():
+    if {method!r} == "sweep":
+        return so.sweep(qc, road=roads, speed=speeds,
+                        output=("sprung_accel", "tyre_force", "travel"), weighting="Wk",
+                        grid=grid, progress=False, spring_stiffness=stiffness, damping=damping)
+    batch = qc.replace(spring_stiffness=stiffness[:, None, None], damping=damping[None, :, None])
+    sev = np.array([s for s, _ in B.REFERENCE_ROADS.values()])
+    wav = np.array([w for _, w in B.REFERENCE_ROADS.values()])
+    road = so.PowerLawRoad(severity=sev[None, None, :], waviness=wav[None, None, :])
+    ms = so.mean_square(batch, road, 1.0, ("sprung_accel", "tyre_force", "travel"), grid=grid)
+    mw = so.mean_square(batch, road, 1.0, "sprung_accel", grid=grid, weighting="Wk")
+    scale = speeds[None, None, None, :] ** (wav[None, None, :, None] - 1.0)
+    vals = np.stack([ms["sprung_accel"][..., None] * scale, mw[..., None] * scale,
+                     ms["tyre_force"][..., None] * scale, ms["travel"][..., None] * scale], -1)
+    return B.grid_frame(np.sqrt(vals), stiffness, damping, speeds, list(B.REFERENCE_ROADS))
+
+t0 = time.perf_counter(); df = build(); cold = time.perf_counter() - t0
+rows, cols, nbytes = len(df), list(df.columns), int(df.memory_usage(deep=True).sum())
+warm = []
+for _ in range({repeats}):
+    del df; gc.collect()
+    t0 = time.perf_counter(); df = build(); warm.append(time.perf_counter() - t0)
+print(json.dumps(dict(cold=cold, warm=min(warm) if warm else None, rows=rows, columns=cols,
+                      nbytes=nbytes)))
+"""
