@@ -1,0 +1,139 @@
+"""``suspopt pareto``: the comfort/grip Pareto front over spring stiffness x damping."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..cli import CliError, add_common_arguments, load_vehicle
+from .damping import REPORT_STIFFNESS_FACTORS, add_road_arguments, parse_range, road_and_speed
+
+HELP = ("Pareto front of rms sprung acceleration [m/s^2] against rms dynamic tyre force [N] "
+        "over spring stiffness [N/m] x damping [Ns/m] (gradient-traced), its knee, and the "
+        "report's mean-optimal designs against it; --out FILE.csv|FILE.parquet")
+
+
+def add_arguments(p):
+    add_common_arguments(p)
+    p.add_argument("--out", metavar="FILE.csv|FILE.parquet",
+                   help="write the front's points (one row per point, SI units) atomically")
+    p.add_argument("--bounds", action="append", default=None, metavar="FIELD=LO:HI",
+                   help="design box, repeatable: spring_stiffness [N/m], damping [Ns/m] (or "
+                        "another QuarterCar field, SI); default spring_stiffness=0.5x:2x the "
+                        "axle's nominal and damping=1000:9000")
+    p.add_argument("--n-points", type=int, default=41, metavar="N",
+                   help="points on the front (default 41)")
+    p.add_argument("--objectives", default="sprung_accel,tyre_force", metavar="A,B",
+                   help="two outputs to minimise (rms): sprung_accel [m/s^2], tyre_force [N], "
+                        "travel [m], ... (default sprung_accel,tyre_force)")
+    p.add_argument("--constraint", action="append", default=None, metavar="OUTPUT_rms=LIMIT",
+                   help="upper limit on another output's rms, repeatable, e.g. "
+                        "travel_rms=0.02 [m]")
+    add_road_arguments(p)
+
+
+def _parse_bounds(items, qc):
+    nominal = float(qc.spring_stiffness)
+    bounds = {"spring_stiffness": (REPORT_STIFFNESS_FACTORS[0] * nominal,
+                                   REPORT_STIFFNESS_FACTORS[-1] * nominal),
+              "damping": (1000.0, 9000.0)}
+    if items:
+        bounds = {}
+        for item in items:
+            field, sep, rng = item.partition("=")
+            if not sep:
+                raise CliError(f"--bounds {item!r}: give FIELD=LO:HI")
+            if field.strip() in bounds:
+                raise CliError(f"--bounds: {field.strip()!r} given twice")
+            bounds[field.strip()] = parse_range(rng, f"--bounds {field.strip()}")
+    return bounds
+
+
+def _parse_constraints(items):
+    cons = {}
+    for item in items or ():
+        name, sep, val = item.partition("=")
+        try:
+            limit = float(val)
+        except ValueError:
+            raise CliError(f"--constraint {item!r}: give OUTPUT_rms=LIMIT (a number)") from None
+        if not sep:
+            raise CliError(f"--constraint {item!r}: give OUTPUT_rms=LIMIT")
+        cons[name.strip()] = limit
+    return cons
+
+
+def run(args):
+    from ..pareto import damping_table, pareto_front
+    from ..spectral import FrequencyGrid
+
+    out = Path(args.out) if args.out else None
+    if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
+        raise CliError(f"--out {args.out!r}: the file name must end in .csv or .parquet")
+    car = load_vehicle(args)
+    qc = car.corner(args.axle)
+    road, speed = road_and_speed(args)
+    bounds = _parse_bounds(args.bounds, qc)
+    objectives = tuple(s.strip() for s in args.objectives.split(","))
+    constraints = _parse_constraints(args.constraint)
+    front = pareto_front(qc, road, speed, bounds=bounds, objectives=objectives,
+                         constraints=constraints, n_points=args.n_points,
+                         weighting=args.weighting)
+    # the report's mean-optimal designs: its own method (100 Ns/m grid, Riemann rule)
+    nominal = float(qc.spring_stiffness)
+    stiff = [f * nominal for f in REPORT_STIFFNESS_FACTORS]
+    table = damping_table(qc, road, speed, stiff, step=100.0,
+                          grid=FrequencyGrid.uniform(0.1, 50.0, 0.01))
+    designs = table[["spring_stiffness", "mean_damping"]].rename(
+        columns={"mean_damping": "damping"})
+    cmp = front.compare(designs) if set(front.bounds) == {"spring_stiffness", "damping"} \
+        else None
+    if out is not None:
+        if out.suffix.lower() == ".csv":
+            front.to_csv(out)
+        else:
+            front.to_parquet(out)
+    knee = front.knee()
+    o1, o2 = front.objective_columns
+    data = {"objectives": list(front.objectives), "weighting": front.weighting,
+            "bounds": front.bounds,
+            "constraints": {f"{k}_rms": v for k, v in front.constraints.items()},
+            "axle": args.axle, "speed_kmh": args.speed_kmh,
+            "road": {"severity": args.severity, "waviness": args.waviness},
+            "success": front.success, "message": front.message,
+            "model_evaluations": front.nfev, "gradient_evaluations": front.njev,
+            "spacing_max_over_min": front.spacing,
+            "knee": knee.to_dict(), "knee_index": int(knee.name),
+            "knee_definition": "front point farthest from the line through the two ends, "
+                               "objectives normalised to the ends",
+            "points": front.points.to_dict(orient="records"),
+            "report_mean_optimal": None if cmp is None else cmp.to_dict(orient="records"),
+            "out": str(out) if out is not None else None,
+            "units": {"spring_stiffness": "N/m", "damping": "Ns/m",
+                      "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N",
+                      "travel_rms": "m"}}
+    lines = [f"Pareto front: {o1} vs {o2}; {front.message}",
+             f"{args.axle} corner, road Phi={args.severity:g} w={args.waviness:g}, "
+             f"{args.speed_kmh:g} km/h; bounds "
+             + ", ".join(f"{f} {lo:g}..{hi:g}" for f, (lo, hi) in front.bounds.items())
+             + ("; constraints " + ", ".join(f"{k}_rms <= {v:g}"
+                                            for k, v in front.constraints.items())
+                if front.constraints else ""),
+             f"{'#':>3}" + "".join(f"{f:>18}" for f in front.bounds) + f"{o1:>18}{o2:>16}"
+             f"{'travel_rms':>12}"]
+    for i, row in front.points.iterrows():
+        mark = "  <- knee" if i == knee.name else ""
+        lines.append(f"{i:>3}" + "".join(f"{row[f]:>18.1f}" for f in front.bounds)
+                     + f"{row[o1]:>18.5g}{row[o2]:>16.5g}{row['travel_rms']:>12.5g}{mark}")
+    if cmp is not None:
+        lines.append("The report's mean-optimal designs (Table 2, its 100 Ns/m grid) on this "
+                     "road, against the front:")
+        for _, r in cmp.iterrows():
+            state = (f"dominated: a front design lowers {o1} by "
+                     f"{r[f'{front.objectives[0]}_reduction_pct']:.1f}% and {o2} by "
+                     f"{r[f'{front.objectives[1]}_reduction_pct']:.1f}%"
+                     if r["dominated"] else "on the front")
+            lines.append(f"  c_s {r['spring_stiffness']:>7.0f} N/m, d_s {r['damping']:>6.0f} "
+                         f"Ns/m: {o1} {r[o1]:.4g}, {o2} {r[o2]:.4g} -> {state}")
+    if out is not None:
+        lines.append(f"wrote {out}")
+    return data, "\n".join(lines)
