@@ -257,7 +257,8 @@ def weighted_signal(a, fs, name: str = "Wk"):
     (``scipy.signal.bilinear_zpk``) at an internal rate
     f_i = m fs >= :data:`MIN_INTERNAL_RATE` (4 kHz), m a whole number; the
     signal is band-limited-interpolated to f_i (``scipy.signal.resample_poly``,
-    Kaiser-windowed polyphase FIR, linear phase), filtered (second-order
+    polyphase FIR with a Kaiser window, beta = 8: flat within 0.01 % to 0.16 fs
+    and 1 % to 0.4 fs, images below -90 dB, linear phase), filtered (second-order
     sections, ``sosfilt``) and every m-th sample is kept.  Running the bilinear
     map at >= 4 kHz keeps its frequency warping below 0.03 % at 80 Hz, so the
     magnitude matches the analogue |W| within 0.3 % (and the phase within
@@ -265,10 +266,13 @@ def weighted_signal(a, fs, name: str = "Wk"):
     holds up to about 0.4 fs (the interpolator's pass band).  Plain bilinear at
     fs = 1 kHz would be 3 % off at 80 Hz.
 
-    The filter starts in its steady state for the first sample (``sosfilt_zi``
-    times the first value, and the interpolator extends the edges), so a
-    constant offset in the record (W(0) = 0 for every weighting) gives no
-    start-up transient.
+    Start-up: every weighting has W(0) = 0, so the record's mean is removed
+    first (an accelerometer's 1 g offset changes nothing), and the filter
+    starts in its steady state for the first sample (``sosfilt_zi`` times the
+    first value; the interpolator extends the edges).  A signal that starts
+    moving (e.g. a sine from phase 0) still gives the filter's transient over
+    the first ~2 s (the 0.4 Hz band limit); leave it in or cut it, as the
+    measurement requires.
 
     Parameters
     ----------
@@ -291,7 +295,9 @@ def weighted_signal(a, fs, name: str = "Wk"):
     x = _check_signal(a)
     m = _internal_factor(fs)
     sos = np.array(_weighting_sos(name, fs * m))  # sosfilt needs a writable array
-    u = signal.resample_poly(x, m, 1, axis=-1, padtype="edge") if m > 1 else x
+    x = x - np.mean(x, axis=-1, keepdims=True)  # W(0) = 0: only the start-up changes
+    u = (signal.resample_poly(x, m, 1, axis=-1, window=("kaiser", 8.0), padtype="edge")
+         if m > 1 else x)
     zi = signal.sosfilt_zi(sos)  # (n_sections, 2), steady state for a unit step
     zi = zi.reshape(zi.shape[:1] + (1,) * (u.ndim - 1) + zi.shape[1:])
     zi = zi * u[..., :1][None, ..., :]  # (n_sections, ..., 2) scaled by each first value
