@@ -1,0 +1,306 @@
+"""Benchmark: quadrature accuracy against node count (default rule family vs uniform rule).
+
+Mean squares over 0.1-50 Hz of every output (sprung_accel, travel,
+tyre_force, sprung_disp, unsprung_disp) and of Wk-weighted sprung_accel, for
+designs spread over the family c_s 15-62 kN/m, d_s 1-9 kNs/m (front and rear
+sprung mass), the three reference roads and speeds 5-30 m/s, by
+
+* ``so.FrequencyGrid.gauss_log(panels, nodes_per_panel)`` for several panel
+  and node counts, and ``so.FrequencyGrid.default()``;
+* ``so.FrequencyGrid.uniform(df=...)`` (the report's Riemann rule) for several df;
+
+against adaptive quadrature (``scipy.integrate.quad`` in ln omega, epsrel
+1e-13, breakpoints at the resonances from the eigenvalues of A and at the
+Wk corner frequencies; integrand written here in plain Python, independent of
+suspopt), itself cross-checked against a 32 000-node Gauss-Legendre rule.
+
+Writes a table of the worst relative error vs node count and the plot
+``benchmarks/accuracy.png``.  Target (issue 3): the default rule has at most
+256 nodes and a worst error <= 1e-8.
+Run ``python benchmarks/accuracy.py`` (``--quick`` for a seconds-long check).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import baselines as B  # noqa: E402
+from _results import write_section  # noqa: E402
+
+NAME = "accuracy"
+PNG = Path(__file__).with_name("accuracy.png")
+F_MIN, F_MAX = 0.1, 50.0
+METRICS = ("sprung_accel", "sprung_accel_wk", "travel", "tyre_force", "sprung_disp",
+           "unsprung_disp")
+WK_CORNERS_HZ = (0.4, 2.37, 3.35, 12.5)
+
+
+def h2_python(p, w, metric):
+    """|H(j w)|^2 [SI] of one metric, plain Python complex arithmetic (module docstring of
+    baselines.py; Wk from ISO 2631-1 Annex A as in :func:`baselines.wk_magnitude_squared`)."""
+    m_s, m_u, c_s, d_s, c_t, d_t = p
+    s = 1j * w
+    s2 = s * s
+    P = c_s + d_s * s
+    T = c_t + d_t * s
+    delta = m_s * m_u * s2 * s2 + ((m_s + m_u) * P + m_s * T) * s2 + T * P
+    if metric in ("sprung_accel", "sprung_accel_wk"):
+        h = s2 * T * P / delta
+    elif metric == "travel":
+        h = m_s * s2 * T / delta
+    elif metric == "tyre_force":
+        h = s2 * T * (m_s * m_u * s2 + (m_s + m_u) * P) / delta
+    elif metric == "sprung_disp":
+        h = T * P / delta
+    else:
+        h = T * (m_s * s2 + P) / delta
+    g = abs(h) ** 2
+    if metric == "sprung_accel_wk":
+        g *= _wk2_python(w)
+    return g
+
+
+def _wk2_python(w):
+    w1, w2, w3, w4, w5, w6 = (2 * math.pi * f for f in (0.4, 100.0, 12.5, 12.5, 2.37, 3.35))
+    p = 1j * w
+    h = 1 / (1 + math.sqrt(2) * w1 / p + (w1 / p) ** 2)
+    h /= 1 + math.sqrt(2) * p / w2 + (p / w2) ** 2
+    h *= (1 + p / w3) / (1 + p / (0.63 * w4) + (p / w4) ** 2)
+    h *= (1 + p / (0.91 * w5) + (p / w5) ** 2) / (1 + p / (0.91 * w6) + (p / w6) ** 2) \
+        * (w5 / w6) ** 2
+    return abs(h) ** 2
+
+
+def resonances(p):
+    """Natural and damped angular frequencies [rad/s] from the eigenvalues of A (Eq. 12)."""
+    m_s, m_u, c_s, d_s, c_t, d_t = p
+    A = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
+                  [-(c_t + c_s) / m_u, c_s / m_u, -(d_s + d_t) / m_u, d_s / m_u],
+                  [c_s / m_s, -c_s / m_s, d_s / m_s, -d_s / m_s]])
+    lam = np.linalg.eigvals(A)
+    return sorted({float(abs(x)) for x in lam} | {float(abs(x.imag)) for x in lam
+                                                   if abs(x.imag) > 0})
+
+
+def reference_quad(p, road, speed, metric):
+    """(mean square, quad's error estimate) over [F_MIN, F_MAX] by adaptive quadrature in ln w."""
+    sev, wav = road
+    lo, hi = math.log(2 * math.pi * F_MIN), math.log(2 * math.pi * F_MAX)
+    pts = [math.log(w) for w in resonances(p)]
+    if metric == "sprung_accel_wk":
+        pts += [math.log(2 * math.pi * f) for f in WK_CORNERS_HZ]
+    pts = sorted(x for x in pts if lo < x < hi)
+    pre = speed ** (wav - 1.0) * sev
+
+    def f(u):
+        w = math.exp(u)
+        return h2_python(p, w, metric) * pre * w ** (1.0 - wav)  # G(w) dw = G w du
+
+    from scipy import integrate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        val, err = integrate.quad(f, lo, hi, points=pts, epsabs=0.0, epsrel=1e-13, limit=4000)
+    return val, err
+
+
+def reference_gl(params, road, speed, n_panels=2000, nodes=16):
+    """Mean squares of all metrics by a 32 000-node Gauss-Legendre rule in ln w (numpy)."""
+    x, wx = np.polynomial.legendre.leggauss(nodes)
+    edges = np.linspace(math.log(2 * math.pi * F_MIN), math.log(2 * math.pi * F_MAX),
+                        n_panels + 1)
+    half, mid = 0.5 * np.diff(edges)[:, None], 0.5 * (edges[1:] + edges[:-1])[:, None]
+    w = np.exp((mid + half * x).ravel())
+    wts = (half * wx).ravel() * w * B.road_psd(w, road[0], road[1], speed)
+    out = {}
+    for k, p in enumerate(params):
+        corner = dict(sprung_mass=p[0], unsprung_mass=p[1], tyre_stiffness=p[4],
+                      tyre_damping=p[5])
+        h2 = B.numpy_closed_form_h2(corner, p[2], p[3], w)
+        s = 1j * w
+        P, T = p[2] + p[3] * s, p[4] + p[5] * s
+        delta = p[0] * p[1] * s**4 + ((p[0] + p[1]) * P + p[0] * T) * s**2 + T * P
+        h2["sprung_accel_wk"] = h2["sprung_accel"] * B.wk_magnitude_squared(w / (2 * math.pi))
+        h2["sprung_disp"] = np.abs(T * P / delta) ** 2
+        h2["unsprung_disp"] = np.abs(T * (p[0] * s**2 + P) / delta) ** 2
+        for m in METRICS:
+            out[k, m] = float(h2[m] @ wts)
+    return out
+
+
+def rules(so, quick):
+    """(family, label, FrequencyGrid) for every rule studied."""
+    out = []
+    combos = ([(4, 8), (8, 8), (16, 8), (8, 16), (16, 16)] if quick else
+              [(p, n) for n in (4, 8, 12, 16) for p in (4, 8, 12, 16, 24, 32, 48, 64, 96)
+               if p * n <= 1024])
+    for panels, nodes in combos:
+        out.append((f"gauss_log, {nodes} nodes/panel", f"gauss_log({panels}x{nodes})",
+                    so.FrequencyGrid.gauss_log(F_MIN, F_MAX, panels, nodes)))
+    dfs = (0.05, 0.01) if quick else (0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002)
+    for df in dfs:
+        out.append(("uniform (report's Riemann rule)", f"uniform(df={df:g})",
+                    so.FrequencyGrid.uniform(F_MIN, F_MAX, df)))
+    out.append(("default", "default()", so.FrequencyGrid.default(F_MIN, F_MAX)))
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="tiny sizes, a few seconds (a check)")
+    ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md/PNG")
+    args = ap.parse_args(argv)
+
+    import suspopt as so
+
+    car = so.reference_car()
+    front, rear = car.corner("front"), car.corner("rear")
+    base = (float(front.unsprung_mass), float(front.tyre_stiffness), float(front.tyre_damping))
+    if args.quick:
+        designs = [(float(front.sprung_mass), 15e3, 1e3), (float(front.sprung_mass), 62e3, 9e3)]
+        speeds = [B.TASK2_SPEED]
+    else:
+        cs_ds = [(15e3, 1e3), (15e3, 9e3), (62e3, 1e3), (62e3, 9e3), (30.8e3, 4.5e3),
+                 (45e3, 2e3), (25e3, 6.5e3)]
+        designs = [(float(front.sprung_mass), c, d) for c, d in cs_ds] + \
+                  [(float(rear.sprung_mass), c, d) for c, d in cs_ds[:4]]
+        speeds = [5.0, 30.0]
+    params = [(m_s, base[0], c, d, base[1], base[2]) for m_s, c, d in designs]
+    roads = B.REFERENCE_ROADS
+    print(f"accuracy: {len(params)} designs x {len(roads)} roads x {len(speeds)} speeds x "
+          f"{len(METRICS)} metrics", flush=True)
+
+    # ---- references
+    t0 = time.perf_counter()
+    ref, quad_err, cross = {}, 0.0, 0.0
+    for rname, road in roads.items():
+        for v in speeds:
+            gl = reference_gl(params, road, v)
+            for k, p in enumerate(params):
+                for m in METRICS:
+                    val, err = reference_quad(p, road, v, m)
+                    ref[rname, v, k, m] = val
+                    quad_err = max(quad_err, err / val)
+                    cross = max(cross, abs(gl[k, m] - val) / val)
+    t_ref = time.perf_counter() - t0
+    print(f"  references in {t_ref:.1f} s: quad's own error estimate <= {quad_err:.1e}, "
+          f"quad vs 32 000-node Gauss-Legendre <= {cross:.1e}", flush=True)
+
+    # ---- rules (through suspopt's mean_square, all designs at once)
+    batch = front.replace(sprung_mass=np.array([p[0] for p in params]),
+                          spring_stiffness=np.array([p[2] for p in params]),
+                          damping=np.array([p[3] for p in params]))
+    table = []
+    for family, label, grid in rules(so, args.quick):
+        worst, where = 0.0, None
+        per_metric = dict.fromkeys(METRICS, 0.0)
+        for rname, (sev, wav) in roads.items():
+            road = so.PowerLawRoad(severity=sev, waviness=wav)
+            for v in speeds:
+                plain = so.mean_square(batch, road, v, ("sprung_accel", "travel", "tyre_force",
+                                                        "sprung_disp", "unsprung_disp"),
+                                       grid=grid)
+                plain["sprung_accel_wk"] = so.mean_square(batch, road, v, "sprung_accel",
+                                                          grid=grid, weighting="Wk")
+                for m in METRICS:
+                    for k in range(len(params)):
+                        e = abs(float(plain[m][k]) - ref[rname, v, k, m]) / ref[rname, v, k, m]
+                        per_metric[m] = max(per_metric[m], e)
+                        if e > worst:
+                            worst, where = e, (m, rname, v, params[k])
+        table.append(dict(family=family, label=label, nodes=grid.size, worst=worst, where=where,
+                          per_metric=per_metric))
+        print(f"  {label:<24s} {grid.size:6d} nodes  worst {worst:.2e}  ({where[0]}, "
+              f"{where[1]}, c_s {where[3][2]:g}, d_s {where[3][3]:g})", flush=True)
+
+    default = next(r for r in table if r["family"] == "default")
+    report = next((r for r in table if r["label"] == "uniform(df=0.01)"), None)
+    ok_nodes, ok_err = default["nodes"] <= 256, default["worst"] <= 1e-8
+
+    # ---- plot
+    if not args.no_write:
+        _plot(table, cross)
+
+    lines = []
+    if args.quick:
+        lines.append("**QUICK CHECK (`--quick`): reduced sizes, not a benchmark.**\n")
+    lines += [
+        f"Worst relative error of the mean square over {len(params)} designs "
+        f"(m_s, c_s [N/m], d_s [Ns/m]: {', '.join(f'({a:g}, {b:g}, {c:g})' for a, b, c in designs)}"
+        "; "
+        f"m_u {base[0]:g} kg, c_t {base[1]:g} N/m), the roads {', '.join(roads)}, speeds "
+        f"{', '.join(f'{v:g}' for v in speeds)} m/s and the metrics {', '.join(METRICS)}, "
+        f"band {F_MIN:g}-{F_MAX:g} Hz. Reference: scipy.integrate.quad in ln omega (epsrel "
+        f"1e-13, breakpoints at the resonances and Wk corners); its own error estimate "
+        f"<= {quad_err:.1e}, and it agrees with a 32 000-node Gauss-Legendre rule to "
+        f"{cross:.1e} — errors below that are not resolved. Rules evaluated through "
+        "`so.mean_square`.",
+        "",
+        "| rule | nodes | worst rel. error | where (metric, road) | "
+        + " | ".join(METRICS) + " |",
+        "| --- | ---: | ---: | --- | " + " | ".join("---:" for _ in METRICS) + " |",
+    ]
+    order = list(dict.fromkeys(r["family"] for r in table))
+    for r in sorted(table, key=lambda r: (order.index(r["family"]), r["nodes"])):
+        lines.append(f"| {r['label']} | {r['nodes']} | {r['worst']:.1e} | {r['where'][0]}, "
+                     f"{r['where'][1]} | "
+                     + " | ".join(f"{r['per_metric'][m]:.0e}" for m in METRICS) + " |")
+    lines += ["", "| target | measured | verdict |", "| --- | ---: | --- |",
+              f"| default rule has <= 256 nodes | {default['nodes']} | {B.verdict(ok_nodes)} |",
+              f"| default rule worst error <= 1e-8 | {default['worst']:.1e} | "
+              f"{B.verdict(ok_err)} |"]
+    if report is not None:
+        lines.append(f"| (info) the report's rule (4991 nodes) | {report['worst']:.1e} | — |")
+    lines += ["", "![accuracy against node count](accuracy.png)"]
+    body = "\n".join(lines)
+    print(body)
+    if not args.no_write:
+        write_section(NAME, "Quadrature accuracy against node count", body)
+    return 0
+
+
+def _plot(table, floor):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    families = [f for f in dict.fromkeys(r["family"] for r in table) if f != "default"]
+    markers = dict(zip(families, "osD^v<>", strict=False))
+    for fam in families:
+        rs = sorted((r for r in table if r["family"] == fam), key=lambda r: r["nodes"])
+        ax.loglog([r["nodes"] for r in rs], [max(r["worst"], 1e-17) for r in rs],
+                  marker=markers[fam], ms=4, lw=1.2, label=fam,
+                  ls="--" if fam.startswith("uniform") else "-")
+    d = next(r for r in table if r["family"] == "default")
+    ax.loglog([d["nodes"]], [max(d["worst"], 1e-17)], marker="*", ms=16, color="crimson",
+              ls="none", label=f"default() ({d['nodes']} nodes): {d['worst']:.1e}", zorder=5)
+    ax.axhline(1e-8, color="k", lw=0.8, ls=":")
+    ax.text(ax.get_xlim()[0] * 1.15, 1.4e-8, "target 1e-8", fontsize=8)
+    ax.axhspan(1e-17, max(floor, 1e-16), color="0.85", zorder=0,
+               label=f"below the references' agreement ({floor:.0e})")
+    ax.axvline(4991, color="0.5", lw=0.8, ls="-.")
+    ax.text(4991 * 1.05, ax.get_ylim()[1] / 30, "report's rule\n4991 nodes", fontsize=8,
+            color="0.3")
+    ax.set_xlabel("quadrature nodes over 0.1-50 Hz")
+    ax.set_ylabel("worst relative error of the mean square")
+    ax.set_title("Quadrature accuracy (all outputs, Wk, 3 roads, design family)", fontsize=10)
+    ax.grid(True, which="major", alpha=0.3)
+    ax.legend(fontsize=7.5, loc="lower right", framealpha=0.95)
+    fig.tight_layout()
+    fig.savefig(PNG)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
