@@ -648,6 +648,17 @@ def _solve_whole_convex(c, p, lo, hours, limit, trips, mode):
     if (trips * snapped.sum() <= hours * (1 + 1e-12)
             and (mode != "fastest" or trips * np.sum(c * snapped ** p) <= kcap * (1 + 1e-9))):
         t = snapped
+    if mode == "fastest" and trips * np.sum(c * t ** p) > kcap and np.any(p < 0):
+        # restore exact feasibility (solver tolerance): slow the p < 0 segments by the
+        # least factor that meets the exposure limit (their dose falls as tau grows)
+        lo_s, hi_s = 1.0, 1.0 + 1e-3
+        for _ in range(60):
+            mid = 0.5 * (lo_s + hi_s)
+            trial = np.where(p < 0, t * mid, t)
+            lo_s, hi_s = (lo_s, mid) if trips * np.sum(c * trial ** p) <= kcap else (mid, hi_s)
+        trial = np.where(p < 0, t * hi_s, t)
+        if trips * np.sum(c * trial ** p) <= kcap and trips * trial.sum() <= hours * (1 + 1e-9):
+            t = trial
     nu = float(max(time.dual_value, 0.0))
     if mode == "fastest":
         lam = float(max(expo.dual_value, 0.0))
