@@ -534,6 +534,33 @@ warm = []
 for _ in range({repeats}):
     del df; gc.collect()
     t0 = time.perf_counter(); df = build(); warm.append(time.perf_counter() - t0)
+idx = np.linspace(0, len(df) - 1, 25).round().astype(int)
+sample = df.iloc[idx].astype({{"road": str}}).to_dict("records")
 print(json.dumps(dict(cold=cold, warm=min(warm) if warm else None, rows=rows, columns=cols,
-                      nbytes=nbytes)))
+                      nbytes=nbytes, sample=sample)))
 """
+
+
+def check_rows(records, grid):
+    """Largest relative difference of sweep rows from a float64 numpy evaluation.
+
+    ``records``: rows (dicts with spring_stiffness, damping, road, speed and
+    the :data:`GRID_METRICS`) of the front corner on the reference roads;
+    ``grid``: the FrequencyGrid they were computed on (its nodes and weights
+    are used here with the numpy closed form and this module's Wk).
+    """
+    corner = front_corner()
+    omega, wts = np.asarray(grid.omega), np.asarray(grid.weights)
+    wk2 = wk_magnitude_squared(omega / (2 * np.pi))
+    worst = 0.0
+    for r in records:
+        sev, wav = REFERENCE_ROADS[r["road"]]
+        q = road_psd(omega, sev, wav, r["speed"]) * wts
+        h2 = numpy_closed_form_h2(corner, r["spring_stiffness"], r["damping"], omega)
+        ref = {"sprung_accel_rms": h2["sprung_accel"] @ q,
+               "sprung_accel_wk_rms": (h2["sprung_accel"] * wk2) @ q,
+               "tyre_force_rms": h2["tyre_force"] @ q, "travel_rms": h2["travel"] @ q}
+        for m, v in ref.items():
+            v = np.sqrt(float(np.squeeze(v)))
+            worst = max(worst, abs(r[m] - v) / v)
+    return worst
