@@ -29,7 +29,7 @@ import numpy as np
 from ._jax import is_tracer, jax, jnp, register_pytree
 from .errors import SuspoptError, check_positive
 
-__all__ = ["PowerLawRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0"]
+__all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0"]
 
 #: ISO 8608 reference spatial frequency n0 [cycle/m].
 ISO8608_N0 = 0.1
@@ -114,6 +114,138 @@ class PowerLawRoad:
 
 
 register_pytree(PowerLawRoad, ("severity", "waviness"))
+
+
+@dataclasses.dataclass(frozen=True)
+class TabulatedRoad:
+    """A measured road: spatial displacement PSD tabulated against spatial frequency.
+
+    Parameters
+    ----------
+    spatial_frequency : array_like
+        n_k [cycle/m], strictly increasing, > 0 (at least two values).
+    psd_values : array_like
+        G_d(n_k) [m^2/(cycle/m)] = [m^3], > 0: the one-sided displacement PSD
+        per cycle/m, as ISO 8608 and most profilometers state it.
+    name : str, optional
+        Label for tables and files.
+
+    Notes
+    -----
+    Between the tabulated points G_d is interpolated linearly in
+    (ln n, ln G_d), i.e. as a power law on each interval; outside
+    [n_0, n_last] it is extrapolated with the power law of the first or last
+    interval (the end slopes).  A table sampled from a power law therefore
+    reproduces it exactly everywhere.
+
+    Units (module docstring): with Omega = 2 pi n [rad/m] the PSD per rad/m is
+    Phi(Omega) = G_d(Omega / 2 pi) / (2 pi), and at speed v the temporal PSD
+    is G_zr(omega) = Phi(omega / v) / v [m^2/(rad/s)] (compendium Eq. 5.29).
+    The mean square of a response does not scale with a single power of v
+    (``is_power_law = False``): a sweep evaluates every speed in full.
+    """
+
+    spatial_frequency: Any
+    psd_values: Any
+    name: str = "tabulated"
+
+    def __post_init__(self):
+        n, g = self.spatial_frequency, self.psd_values
+        if is_tracer(n) or is_tracer(g) or isinstance(n, jax.Array) or isinstance(g, jax.Array):
+            return
+        n = np.asarray(n, dtype=np.float64)
+        g = np.asarray(g, dtype=np.float64)
+        if n.ndim != 1 or n.shape != g.shape or n.size < 2:
+            raise SuspoptError(f"TabulatedRoad needs 1-D spatial_frequency and psd_values of one "
+                               f"length >= 2, got shapes {n.shape} and {g.shape}")
+        check_positive("road spatial_frequency", n, " [cycle/m]")
+        check_positive("road psd_values", g, " [m^3]")
+        if np.any(np.diff(n) <= 0):
+            raise SuspoptError("road spatial_frequency must be strictly increasing [cycle/m]")
+        object.__setattr__(self, "spatial_frequency", n)
+        object.__setattr__(self, "psd_values", g)
+
+    #: The speed scaling of power-law roads does not hold: evaluate every speed.
+    is_power_law = False
+
+    #: One table is one road (its leaves are the table, not a batch).
+    batch_shape = ()
+
+    @classmethod
+    def sample(cls, road, spatial_frequency, name: str = "tabulated") -> TabulatedRoad:
+        """Tabulate another road's spatial PSD at ``spatial_frequency`` [cycle/m].
+
+        G_d(n) = 2 pi Phi(2 pi n), with Phi the road's ``spatial_psd`` [m^2/(rad/m)].
+        """
+        n = np.asarray(spatial_frequency, dtype=np.float64)
+        check_positive("spatial_frequency", n, " [cycle/m]")
+        g = 2 * np.pi * np.asarray(road.spatial_psd(2 * np.pi * n), dtype=np.float64)
+        return cls(n, g, name=name)
+
+    def _log_psd(self, n):
+        # ravel: batch code may append singleton axes to every road leaf; a table is 1-D
+        lx = jnp.log(jnp.ravel(jnp.asarray(self.spatial_frequency)))
+        ly = jnp.log(jnp.ravel(jnp.asarray(self.psd_values)))
+        x = jnp.log(n)
+        y = jnp.interp(x, lx, ly)
+        lo = ly[0] + (ly[1] - ly[0]) / (lx[1] - lx[0]) * (x - lx[0])
+        hi = ly[-1] + (ly[-1] - ly[-2]) / (lx[-1] - lx[-2]) * (x - lx[-1])
+        return jnp.where(x < lx[0], lo, jnp.where(x > lx[-1], hi, y))
+
+    def displacement_psd(self, n):
+        """G_d(n) [m^3] at spatial frequency n [cycle/m] (log-log interpolated)."""
+        return jnp.exp(self._log_psd(jnp.asarray(n, dtype=jnp.float64)))
+
+    def spatial_psd(self, wavenumber):
+        """Phi(Omega) = G_d(Omega / 2 pi) / (2 pi) [m^2/(rad/m)], Omega [rad/m]."""
+        omega_s = jnp.asarray(wavenumber, dtype=jnp.float64)
+        return self.displacement_psd(omega_s / (2 * jnp.pi)) / (2 * jnp.pi)
+
+    def psd(self, omega, speed):
+        """Temporal PSD G_zr(omega) = Phi(omega / v) / v [m^2/(rad/s)].
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequency [rad/s], > 0.
+        speed : float or array_like
+            Vehicle speed v [m/s], > 0 (broadcasts with ``omega``).
+        """
+        v = jnp.asarray(speed, dtype=jnp.float64)
+        return self.spatial_psd(jnp.asarray(omega, dtype=jnp.float64) / v) / v
+
+    def to_dict(self) -> dict:
+        """``{"spatial_frequency": [...], "psd_values": [...]}`` ([cycle/m], [m^3]) for files."""
+        return {"spatial_frequency": np.asarray(self.spatial_frequency).tolist(),
+                "psd_values": np.asarray(self.psd_values).tolist()}
+
+    @classmethod
+    def from_dict(cls, data, name: str = "tabulated") -> TabulatedRoad:
+        """Inverse of :meth:`to_dict` (keys ``spatial_frequency`` and ``psd``)."""
+        if not isinstance(data, dict) or set(data) != {"spatial_frequency", "psd_values"}:
+            raise SuspoptError(f"a tabulated road needs exactly the keys spatial_frequency "
+                               f"[cycle/m] and psd_values [m^3], got {data!r}")
+        return cls(data["spatial_frequency"], data["psd_values"], name=name)
+
+    def describe(self) -> str:
+        """Short human-readable description."""
+        n = np.asarray(self.spatial_frequency)
+        return f"tabulated road {self.name!r} ({n.size} points, {n[0]:.4g}-{n[-1]:.4g} cycle/m)"
+
+
+def _flatten_tabulated(road):
+    return (road.spatial_frequency, road.psd_values), road.name
+
+
+def _unflatten_tabulated(name, children):
+    obj = object.__new__(TabulatedRoad)  # no validation: leaves may be tracers
+    object.__setattr__(obj, "spatial_frequency", children[0])
+    object.__setattr__(obj, "psd_values", children[1])
+    object.__setattr__(obj, "name", name)
+    return obj
+
+
+jax.tree_util.register_pytree_node(TabulatedRoad, _flatten_tabulated, _unflatten_tabulated)
 
 
 def iso8608_road(road_class: str) -> PowerLawRoad:

@@ -277,6 +277,14 @@ def _check_speed(speed):
     return np.asarray(speed, dtype=np.float64)
 
 
+def _road_shape(road):
+    """Batch shape of a road: its ``batch_shape`` if it has one (tables), else its leaves'."""
+    shape = getattr(road, "batch_shape", None)
+    if shape is not None:
+        return tuple(shape)
+    return np.broadcast_shapes(*(np.shape(leaf) for leaf in jax.tree_util.tree_leaves(road)))
+
+
 def _result(values, outputs, single, shape):
     vals = [np.broadcast_to(np.asarray(v), shape) for v in values]
     vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
@@ -296,8 +304,7 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
         raise SuspoptError(f"grid must be a FrequencyGrid or None, got {type(grid).__name__}")
     values = _mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
                            outputs, weighting)
-    shape = np.broadcast_shapes(qc.shape, speed.shape, *(np.shape(leaf) for leaf in
-                                                        jax.tree_util.tree_leaves(road)))
+    shape = np.broadcast_shapes(qc.shape, speed.shape, _road_shape(road))
     return _result(values, outputs, single, shape)
 
 
