@@ -29,7 +29,8 @@ from .spectral import rms
 from .vehicle import GRAVITY, QuarterCar, _read_packaged_toml, _read_toml
 
 __all__ = ["Segment", "Route", "reference_route", "evaluate_speeds", "SpeedPlan",
-           "road_from_dict"]
+           "road_from_dict", "optimise_speeds", "OptimalSpeedPlan", "codesign",
+           "CodesignResult"]
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -680,50 +681,56 @@ def _solve_whole_convex(c, p, lo, hours, limit, trips, mode):
 
 # ----- the non-convex path: JAX gradients, SLSQP from several starts -------------------
 
-def _segment_ms_functions(qc, route, grid):
-    """Per segment a JAX function v [m/s] -> (a_w^2, F^2, x^2) mean squares."""
+def _dose_trip(x, qc, roads, lengths_h, omega, weights):
+    """[dose of one trip sum a_i^2 tau_i [m^2/s^4 h], trip time sum tau_i [h]] at
+    speeds v = exp(x) [m/s], the full model on every segment (pure JAX)."""
     from ._jax import jnp
-    from .spectral import _mean_squares, default_grid
+    from .spectral import _mean_squares
 
-    grid = default_grid() if grid is None else grid
-    omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
-    funcs = []
-    for seg in route.segments:
-        if _power_law(seg.road):
-            k = _coefficients(qc, Route((seg,), route.driving_hours), grid)
-            ks = tuple(float(k[o][0]) for o in _OUTPUTS3)
-            e = float(seg.road.waviness) - 1.0
-
-            def f(v, ks=ks, e=e):
-                return tuple(kk * v ** e for kk in ks)
-        else:
-            def f(v, road=seg.road):
-                return _mean_squares(qc, road, v, omega, weights, _OUTPUTS3, "Wk")
-        funcs.append(f)
-    return funcs
+    v = jnp.exp(x)
+    a2 = jnp.stack([_mean_squares(qc, r, v[i], omega, weights, ("sprung_accel",), "Wk")[0]
+                    for i, r in enumerate(roads)])
+    tau = lengths_h / v
+    return jnp.stack([jnp.sum(a2 * tau), jnp.sum(tau)])
 
 
-def _general_speed_bounds(qc, route, funcs, limits, load, n_grid=48):
+_DOSE_TRIP_JAC = None
+
+
+def _dose_trip_jac(x, qc, roads, lengths_h, omega, weights):
+    """(values, Jacobian d/dx) of :func:`_dose_trip`, jitted once per route structure."""
+    global _DOSE_TRIP_JAC
+    if _DOSE_TRIP_JAC is None:
+        from ._jax import jax
+
+        _DOSE_TRIP_JAC = jax.jit(lambda *a: (_dose_trip(*a), jax.jacfwd(_dose_trip)(*a)))
+    val, jac = _DOSE_TRIP_JAC(x, qc, roads, lengths_h, omega, weights)
+    return np.asarray(val), np.asarray(jac)
+
+
+def _general_speed_bounds(qc, route, limits, load, grid, n_grid=48):
     """Admissible speed interval [v_lo, v_hi] per segment for any road, from a log grid
-    of speeds refined by bisection (rms assumed to rise with speed near the top)."""
+    of speeds (one batched model evaluation) refined by bisection at the top end."""
+    from .spectral import mean_square
+
     caps = _limit_ms(limits, load)
     lo, hi = [], []
-    for seg, f in zip(route.segments, funcs, strict=True):
+    for seg in route.segments:
         vs = np.geomspace(seg.speed_limit * 1e-3, seg.speed_limit, n_grid)
-        ms = [np.array([float(f(float(v))[_OUTPUTS3.index(key)]) for v in vs])
-              for key in caps]
+        if not caps:
+            lo.append(vs[0])
+            hi.append(vs[-1])
+            continue
+        keys = tuple(caps)
 
-        def ok(i_or_v, ms=ms, f=f):
-            if isinstance(i_or_v, int | np.integer):
-                return all(m[i_or_v] <= cap * (1 + 1e-12)
-                           for m, (_n, cap) in zip(ms, caps.values(), strict=True))
-            vals = f(float(i_or_v))
-            return all(float(vals[_OUTPUTS3.index(key)]) <= cap
-                       for key, (_n, cap) in caps.items())
+        def ms_at(v, seg=seg, keys=keys):
+            r = mean_square(qc, seg.road, v, keys, grid=grid, weighting="Wk")
+            return [np.asarray(r[k]) for k in keys]
 
-        good = np.array([ok(i) for i in range(n_grid)])
+        ms = ms_at(vs)
+        good = np.all([m <= cap * (1 + 1e-12) for m, (_n, cap) in
+                       zip(ms, caps.values(), strict=True)], axis=0)
         if not good.any():
-            name, cap = next(iter(caps.values()))
             worst = {n: float(np.min(np.sqrt(m) / (load if key == "tyre_force" else 1.0)))
                      for (key, (n, _c)), m in zip(caps.items(), ms, strict=True)}
             nm = min(worst, key=lambda n: worst[n] / limits[n])
@@ -739,96 +746,89 @@ def _general_speed_bounds(qc, route, funcs, limits, load, n_grid=48):
             a, b = vs[top], vs[top + 1]
             for _ in range(40):
                 m = np.sqrt(a * b)
-                a, b = (m, b) if ok(m) else (a, m)
+                ok = all(float(x) <= cap for x, (_n, cap) in
+                         zip(ms_at(m), caps.values(), strict=True))
+                a, b = (m, b) if ok else (a, m)
             v_hi = a
-        lo.append(vs[bot] if bot > 0 else seg.speed_limit * 1e-3)
+        lo.append(vs[bot])
         hi.append(v_hi)
     return np.array(lo), np.array(hi)
 
 
-def _solve_general(qc, route, funcs, v_lo, v_hi, limit, mode, trips=None, n_random=4,
+def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_random=4,
                    seed=0):
     """Non-convex plan by SLSQP with JAX gradients from several starts.
 
     Variables x = ln v.  mode "fractional": min trip time s.t. H sum a^2 tau <= 8 L^2
     sum tau; "fastest": min trip time s.t. N sum a^2 tau <= 8 L^2, N sum tau <= H;
     "min_exposure": min of A(8)^2 (fractional when trips is None, else N trips).
-    Returns (x, value, info) with value = +inf when no start was feasible.
+    Returns (x, value, info) with x = None when no start was feasible.
     """
     import scipy.optimize as so_opt
 
-    from ._jax import jax, jnp
+    from ._jax import jnp
+    from .spectral import default_grid
 
-    lengths = jnp.asarray([s.length for s in route.segments]) / 3600.0  # [m -> m h/s]
+    grid = default_grid() if grid is None else grid
+    args = (qc, tuple(s.road for s in route.segments),
+            jnp.asarray([s.length / 3600.0 for s in route.segments]),
+            jnp.asarray(grid.omega), jnp.asarray(grid.weights))
     hours = route.driving_hours
-    kcap = REFERENCE_DURATION_HOURS * (limit ** 2 if limit is not None else 0.0)
+    ref = REFERENCE_DURATION_HOURS
+    kcap = ref * (limit ** 2 if limit is not None else 0.0)
+    memo = {}
 
-    def tau_of(x):
-        return lengths / jnp.exp(x)  # [h]
+    def ev(x):
+        key = np.asarray(x, float).tobytes()
+        if key not in memo:
+            memo.clear()
+            memo[key] = _dose_trip_jac(jnp.asarray(x, dtype=float), *args)
+        return memo[key]
 
-    def dose(x):  # sum a_i^2 tau_i per trip [m^2/s^4 h]
-        v = jnp.exp(x)
-        a2 = jnp.stack([f(v[i])[0] for i, f in enumerate(funcs)])
-        return jnp.sum(a2 * tau_of(x))
-
-    def trip(x):
-        return jnp.sum(tau_of(x))
-
-    if mode == "fractional":
-        obj = trip
-
-        def cons(x):
-            return jnp.stack([(kcap * trip(x) - hours * dose(x)) / kcap])
-    elif mode == "fastest":
-        obj = trip
-
-        def cons(x):
-            return jnp.stack([(kcap - trips * dose(x)) / kcap,
-                              (hours - trips * trip(x)) / hours])
-    else:
+    # objective f(x) and constraints g(x) >= 0 with gradients, from (dose, trip)
+    def parts(x):
+        (dose, trip), (gd, gt) = ev(x)
+        if mode == "fractional":
+            return trip, gt, [((kcap * trip - hours * dose) / kcap,
+                               (kcap * gt - hours * gd) / kcap)]
+        if mode == "fastest":
+            return trip, gt, [((kcap - trips * dose) / kcap, -trips * gd / kcap),
+                              ((hours - trips * trip) / hours, -trips * gt / hours)]
         if trips is None:
-            def obj(x):
-                return hours * dose(x) / trip(x) / REFERENCE_DURATION_HOURS
-            cons = None
-        else:
-            def obj(x):
-                return trips * dose(x) / REFERENCE_DURATION_HOURS
+            return (hours * dose / trip / ref, hours * (gd * trip - dose * gt) / trip**2 / ref,
+                    [])
+        return (trips * dose / ref, trips * gd / ref,
+                [((hours - trips * trip) / hours, -trips * gt / hours)])
 
-            def cons(x):
-                return jnp.stack([(hours - trips * trip(x)) / hours])
-
-    f_val = jax.jit(obj)
-    f_grad = jax.jit(jax.grad(obj))
-    constraints = []
-    if cons is not None:
-        c_val, c_jac = jax.jit(cons), jax.jit(jax.jacfwd(cons))
-        constraints = [{"type": "ineq", "fun": lambda x: np.asarray(c_val(x)),
-                        "jac": lambda x: np.asarray(c_jac(x))}]
+    n_cons = len(parts(np.log(v_hi))[2])
+    constraints = [{"type": "ineq", "fun": (lambda x, j=j: float(parts(x)[2][j][0])),
+                    "jac": (lambda x, j=j: np.asarray(parts(x)[2][j][1]))}
+                   for j in range(n_cons)]
     xl, xh = np.log(v_lo), np.log(v_hi)
     rng = np.random.default_rng(seed)
-    starts = [xh, xh - 0.7, xh - 2.3, 0.5 * (xl + xh)]
+    starts = [xh, np.maximum(xh - 0.7, xl), np.maximum(xh - 2.3, xl), 0.5 * (xl + xh)]
     starts += [xl + (xh - xl) * rng.uniform(0.3, 1.0, xh.size) for _ in range(n_random)]
     found = []
     for x0 in starts:
-        res = so_opt.minimize(lambda x: float(f_val(x)), x0, jac=lambda x: np.asarray(f_grad(x)),
+        res = so_opt.minimize(lambda x: float(parts(x)[0]), x0,
+                              jac=lambda x: np.asarray(parts(x)[1]),
                               bounds=list(zip(xl, xh, strict=True)), constraints=constraints,
                               method="SLSQP", options={"maxiter": 300, "ftol": 1e-13})
         x = np.clip(res.x, xl, xh)
-        feas = cons is None or bool(np.all(np.asarray(c_val(x)) >= -1e-9))
-        if feas:
-            found.append((float(f_val(x)), x))
+        if all(c >= -1e-9 for c, _ in parts(x)[2]):
+            found.append((float(parts(x)[0]), x))
     if not found:
         return None, np.inf, {"starts": len(starts), "feasible_starts": 0}
     found.sort(key=lambda t: t[0])
     best_val, best_x = found[0]
-    # KKT residual: gradient = sum of nonnegative multipliers times active constraint
-    # and bound normals (non-negative least squares)
-    g = np.asarray(f_grad(best_x))
-    cols = []
-    if cons is not None:
-        cv, cj = np.asarray(c_val(best_x)), np.asarray(c_jac(best_x))
-        cols += [cj[j] for j in range(cv.size) if cv[j] < 1e-7]
+    # KKT residual: the gradient must be a non-negative combination of the active
+    # constraint gradients and bound normals (non-negative least squares)
+    f, g, cs = parts(best_x)
+    g = np.asarray(g)
+    cols = [np.asarray(cj) for cv, cj in cs if cv < 1e-7]
     eye = np.eye(best_x.size)
+    # stationarity: grad f = sum_j lambda_j grad g_j + sum mu_i grad(bound_i), all >= 0;
+    # x_i >= xl_i has gradient +e_i, xh_i >= x_i has -e_i
     cols += [eye[i] for i in range(best_x.size) if best_x[i] <= xl[i] + 1e-9]
     cols += [-eye[i] for i in range(best_x.size) if best_x[i] >= xh[i] - 1e-9]
     if cols:
@@ -937,9 +937,8 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         else:
             tau, trips, cert = _whole_convex(c, p, lo, hours, limit)
     else:
-        funcs = _segment_ms_functions(qc, route, grid)
-        v_lo, v_hi = _general_speed_bounds(qc, route, funcs, limits, load)
-        tau, trips, cert = _general_plan(qc, route, funcs, v_lo, v_hi, limit, whole_trips)
+        v_lo, v_hi = _general_speed_bounds(qc, route, limits, load, grid)
+        tau, trips, cert = _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips)
 
     speeds = lengths / (tau * 3600.0)
     vlim = np.array([s.speed_limit for s in route.segments])
@@ -989,14 +988,14 @@ def _whole_convex(c, p, lo, hours, limit):
         f"{hours:g} h: the lowest A(8) of one trip is {best:.4g} m/s^2", best=best)
 
 
-def _general_plan(qc, route, funcs, v_lo, v_hi, limit, whole_trips):
+def _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips):
     lengths = np.array([s.length for s in route.segments])
     hours = route.driving_hours
     method = "SLSQP with JAX gradients from several starts (not convex: no global proof)"
     if not whole_trips:
-        x, val, info = _solve_general(qc, route, funcs, v_lo, v_hi, limit, "fractional")
+        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fractional")
         if x is None:
-            _, best, _ = _solve_general(qc, route, funcs, v_lo, v_hi, limit, "min_exposure")
+            _, best, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_exposure")
             best = float(np.sqrt(best))
             raise InfeasibleError(f"exposure_limit = {limit:g} m/s^2 cannot be met: the lowest "
                                   f"A(8) found over all plans is {best:.4g} m/s^2 (local "
@@ -1004,12 +1003,12 @@ def _general_plan(qc, route, funcs, v_lo, v_hi, limit, whole_trips):
         return lengths / np.exp(x) / 3600.0, None, {"global": False, "method": method, **info}
     n_top = int(np.floor(hours * 3600.0 / np.sum(lengths / v_hi) * (1 + 1e-12)))
     for n in range(n_top, 0, -1):
-        x, val, info = _solve_general(qc, route, funcs, v_lo, v_hi, limit, "fastest", trips=n)
+        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fastest", trips=n)
         if x is not None:
             return (lengths / np.exp(x) / 3600.0, float(n),
                     {"global": False, "method": method + ", largest feasible whole N",
                      **info})
-    _, best, _ = _solve_general(qc, route, funcs, v_lo, v_hi, limit, "min_exposure", trips=1)
+    _, best, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_exposure", trips=1)
     best = float(np.sqrt(best))
     raise InfeasibleError(f"exposure_limit = {limit:g} m/s^2 cannot be met with even one "
                           f"whole trip in {hours:g} h: the lowest A(8) found is {best:.4g} "
