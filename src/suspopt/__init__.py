@@ -38,7 +38,7 @@ _LAZY = {
     # trips
     "Route": "trips", "Segment": "trips", "reference_route": "trips",
     "evaluate_speeds": "trips", "SpeedPlan": "trips", "optimise_speeds": "trips",
-    "codesign": "trips",
+    "codesign": "trips", "OptimalSpeedPlan": "trips", "CodesignResult": "trips",
     # time domain
     "road_profile": "timedomain", "simulate": "timedomain",
 }
