@@ -140,7 +140,9 @@ def main(argv=None):
     # ---- suspopt in a subprocess (time and peak memory of this work alone)
     out, peak = B.run_python(B.suspopt_grid_code(args.quick, method, repeats=2))
     child = json.loads(out.strip().splitlines()[-1])
-    print(f"  suspopt: {child} peak RSS {peak / 2**20:.0f} MiB", flush=True)
+    err_rows = B.check_rows(child.pop("sample"), so.FrequencyGrid.default())
+    print(f"  suspopt: {child} peak RSS {peak / 2**20:.0f} MiB; its rows vs numpy on the same "
+          f"nodes {err_rows:.1e}", flush=True)
     t_so = child["warm"]
     ratio = t_so / t_brute
 
@@ -172,7 +174,8 @@ def main(argv=None):
         f"{err_exact:.1e} (required <= {TOL:g}); suspopt default grid vs the report's rule "
         f"per metric: " + ", ".join(f"{m} {e:.1e}" for m, e in zip(B.GRID_METRICS, err_default,
                                                                  strict=True))
-        + " (the report rule's quadrature error).",
+        + " (the report rule's quadrature error); 25 rows of the subprocess's frame vs a "
+          f"float64 numpy evaluation on the same nodes {err_rows:.1e}.",
         "",
         "| | time | notes |",
         "| --- | ---: | --- |",
@@ -193,12 +196,14 @@ def main(argv=None):
         f"| rows = {rows:,} | {child['rows']:,} | {B.verdict(child['rows'] == rows)} |",
         f"| brute force = suspopt on the report's rule (<= {TOL:g}) | {err_exact:.1e} | "
         f"{B.verdict(err_exact <= TOL)} |",
+        f"| frame rows = numpy on the same nodes (<= {TOL:g}) | {err_rows:.1e} | "
+        f"{B.verdict(err_rows <= TOL)} |",
     ]
     body = "\n".join(lines)
     print(body)
     if not args.no_write:
         write_section(NAME, "Large grid: 2.4 M rows, suspopt vs brute force", body)
-    return 0 if err_exact <= TOL and child["rows"] == rows else 1
+    return 0 if max(err_exact, err_rows) <= TOL and child["rows"] == rows else 1
 
 
 if __name__ == "__main__":
