@@ -345,12 +345,14 @@ def damping_table(qc: QuarterCar, road, speed, spring_stiffness, bounds=(1000.0,
         c_b = np.where(ic == 0, -1, np.where(ic == n - 1, 1, 0))
         g_b = np.where(ig == 0, -1, np.where(ig == n - 1, 1, 0))
     mean = 0.5 * (c_d + g_d)
-    at_c = _rms_dict(qc.replace(spring_stiffness=stiff, damping=c_d), road, speed,
-                     ("sprung_accel",), grid, weighting)
-    at_g = _rms_dict(qc.replace(spring_stiffness=stiff, damping=g_d), road, speed,
-                     ("tyre_force",), grid, None)
-    at_m = _rms_dict(qc.replace(spring_stiffness=stiff, damping=mean), road, speed,
-                     ("sprung_accel", "tyre_force", "travel"), grid, weighting)
+    # one evaluation at the three dampings (weighting applies to sprung_accel only)
+    three = _rms_dict(qc.replace(spring_stiffness=np.tile(stiff, 3),
+                                 damping=np.concatenate([c_d, g_d, mean])), road, speed,
+                      ("sprung_accel", "tyre_force", "travel"), grid, weighting)
+    n_s = len(stiff)
+    at_c = {k: v[:n_s] for k, v in three.items()}
+    at_g = {k: v[n_s:2 * n_s] for k, v in three.items()}
+    at_m = {k: v[2 * n_s:] for k, v in three.items()}
     return pd.DataFrame({
         "spring_stiffness": stiff, "comfort_damping": c_d, "grip_damping": g_d,
         "mean_damping": mean, "sprung_accel_rms_at_comfort": at_c["sprung_accel"],
