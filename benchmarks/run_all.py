@@ -20,7 +20,12 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ("task22", "grid", "stream", "accuracy", "gpu")
+_FIRST = ("task22", "grid", "stream", "accuracy", "gpu")
+_NOT_BENCHMARKS = {"baselines", "run_all"}
+#: Every benchmark script here (these first, then any other ``*.py`` not starting with "_",
+#: e.g. speedplan.py); each takes --quick and --no-write.
+SCRIPTS = _FIRST + tuple(sorted(p.stem for p in HERE.glob("*.py") if not p.stem.startswith("_")
+                                and p.stem not in _NOT_BENCHMARKS and p.stem not in _FIRST))
 
 
 def main(argv=None):
