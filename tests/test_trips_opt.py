@@ -170,3 +170,10 @@ def test_bad_input(front, route, car):
         so.optimise_speeds(front, route, tyre_force_ratio_limit=0)
     with pytest.raises(so.SuspoptError, match="scalar"):
         so.optimise_speeds(front.replace(damping=np.array([1000.0, 2000.0])), route)
+
+
+def test_whole_trips_need_one_trip_to_fit_the_day(front, route):
+    short = Route(route.segments, driving_hours=1.0)
+    with pytest.raises(so.InfeasibleError, match="more than the 1 h driving day"):
+        so.optimise_speeds(front, short, whole_trips=True)
+    assert so.optimise_speeds(front, short).trips_per_day == pytest.approx(1 / (160 / 110))

@@ -963,9 +963,17 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
                             limits=limits, whole_trips=bool(whole_trips))
 
 
+def _check_one_trip_fits(n_top, trip_hours, hours):
+    if n_top < 1:
+        raise InfeasibleError(f"whole_trips: one trip at the highest admissible speeds takes "
+                              f"{trip_hours:.4g} h, more than the {hours:g} h driving day",
+                              best=float(trip_hours))
+
+
 def _whole_convex(c, p, lo, hours, limit):
     """Largest whole number of trips on w >= 2 roads and its fastest plan."""
     n_top = int(np.floor(hours / lo.sum() * (1 + 1e-12)))
+    _check_one_trip_fits(n_top, lo.sum(), hours)
     kcap = REFERENCE_DURATION_HOURS * limit ** 2
     best_one = None
     for n in range(n_top, 0, -1):
@@ -1002,6 +1010,7 @@ def _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips):
                                   "search, not proven)", best=best)
         return lengths / np.exp(x) / 3600.0, None, {"global": False, "method": method, **info}
     n_top = int(np.floor(hours * 3600.0 / np.sum(lengths / v_hi) * (1 + 1e-12)))
+    _check_one_trip_fits(n_top, np.sum(lengths / v_hi) / 3600.0, hours)
     for n in range(n_top, 0, -1):
         x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fastest", trips=n)
         if x is not None:
