@@ -12,6 +12,11 @@ segment (the report's Task 3, Listing 3)::
 with a_wi the Wk-weighted rms sprung-mass acceleration on segment i
 (:func:`suspopt.spectral.rms` with ``weighting="Wk"``).  With an 8 h driving
 day A(8) equals the report's time average sqrt(sum a_wi^2 T_i / sum T_i) (Eq. 27).
+
+:func:`optimise_speeds` finds the plan with the most trips under A(8) and per-segment
+limits (a convex program on power-law roads with w >= 2, certified by its duality gap;
+multi-start SLSQP with JAX gradients otherwise), and :func:`codesign` the spring and
+damper that, with their own optimal plan, give the most trips.
 """
 
 from __future__ import annotations
