@@ -1,0 +1,118 @@
+"""``suspopt sweep``: the full Cartesian product of design axes x roads x speeds to a file."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..cli import (
+    CliError,
+    add_common_arguments,
+    load_route,
+    load_vehicle,
+    parse_numbers,
+    parse_positive,
+)
+
+HELP = ("rms sprung-mass acceleration [m/s^2], tyre force [N] and suspension travel [m] over "
+        "every combination of design values, roads and speeds, written to a Parquet or CSV "
+        "file")
+
+#: QuarterCar field -> (option, unit)
+_AXES = {
+    "sprung_mass": ("--sprung-mass", "kg"),
+    "unsprung_mass": ("--unsprung-mass", "kg"),
+    "spring_stiffness": ("--spring-stiffness", "N/m"),
+    "damping": ("--damping", "Ns/m"),
+    "tyre_stiffness": ("--tyre-stiffness", "N/m"),
+    "tyre_damping": ("--tyre-damping", "Ns/m"),
+}
+_TASK2 = (10e-6, 2.5)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_common_arguments(p, route=True)
+    p.add_argument("--axle", choices=("front", "rear"), default="front",
+                   help="corner of the vehicle whose other parameters are used (default front)")
+    for field, (opt, unit) in _AXES.items():
+        p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
+                       help=f"{field.replace('_', ' ')} values [{unit}]: a,b,c or the inclusive "
+                            f"range A:B:N (N values); default: the vehicle's own value")
+    p.add_argument("--speed-kmh", metavar="VALUES", default="80",
+                   help="vehicle speeds [km/h]: a,b,c or A:B:N (default 80)")
+    p.add_argument("--road", metavar="NAMES", default="rough",
+                   help="comma-separated roads: a segment name of the route (reference: smooth "
+                        "1e-6/w3, rough 10e-6/w2.5, very_rough 100e-6/w2), task2 (severity "
+                        "10e-6 m^2/(rad/m) at 1 rad/m, waviness 2.5) or an ISO 8608 class "
+                        "A..H (default rough)")
+    p.add_argument("--output", metavar="NAMES", default="sprung_accel,tyre_force,travel",
+                   help="comma-separated outputs: sprung_accel [m/s^2], tyre_force [N], travel "
+                        "[m], sprung_disp [m], unsprung_disp [m] (default the first three)")
+    p.add_argument("--weighting", metavar="NAME", default=None,
+                   help="ISO 2631-1 weighting (e.g. Wk) for an extra weighted sprung-mass "
+                        "acceleration column [m/s^2] (default none)")
+    p.add_argument("--grid", choices=("default", "report"), default="default",
+                   help="quadrature over 0.1-50 Hz: default (256-node Gauss-Legendre) or report "
+                        "(the report's 0.01 Hz Riemann sum, 4991 nodes)")
+    p.add_argument("--chunk-size", metavar="N", type=int, default=None,
+                   help="designs evaluated per chunk [-] (default automatic)")
+    p.add_argument("--out", metavar="FILE", required=True,
+                   help="output file, .parquet or .csv (written atomically; one row per "
+                        "combination, speeds in m/s)")
+
+
+def _roads(text: str, route) -> dict:
+    from ..road import ISO8608_CLASSES, PowerLawRoad, iso8608_road
+
+    segments = {s.name: s.road for s in route.segments}
+    names = [n.strip() for n in str(text).split(",")]
+    if not all(names):
+        raise CliError(f"--road = {text!r}: give comma-separated road names")
+    roads = {}
+    for n in names:
+        if n in segments:
+            roads[n] = segments[n]
+        elif n == "task2":
+            roads[n] = PowerLawRoad(*_TASK2)
+        elif n.upper() in ISO8608_CLASSES and len(n) == 1:
+            roads[n] = iso8608_road(n)
+        else:
+            raise CliError(f"--road = {n!r} is not known; allowed: {', '.join(segments)}, "
+                           f"task2, or an ISO 8608 class {'/'.join(ISO8608_CLASSES)}")
+    return roads
+
+
+def run(args):
+    import numpy as np
+
+    from ..spectral import FrequencyGrid
+    from ..sweep import sweep
+
+    car = load_vehicle(args)
+    route = load_route(args)
+    qc = car.corner(args.axle)
+    axes = {}
+    for field, (opt, _unit) in _AXES.items():
+        text = getattr(args, f"axis_{field}")
+        if text is not None:
+            axes[field] = np.array(parse_numbers(text, opt))
+    speeds_kmh = parse_positive(args.speed_kmh, "--speed-kmh")
+    roads = _roads(args.road, route)
+    outputs = tuple(o.strip() for o in args.output.split(","))
+    grid = FrequencyGrid.uniform() if args.grid == "report" else FrequencyGrid.default()
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise CliError(f"--chunk-size = {args.chunk_size} must be >= 1")
+    summary = sweep(qc, road=roads, speed=np.array(speeds_kmh) / 3.6, output=outputs,
+                    weighting=args.weighting, grid=grid, out=args.out,
+                    progress=not args.json, chunk_size=args.chunk_size, **axes)
+    data = summary.to_dict()
+    data.update(axle=args.axle, speeds_kmh=speeds_kmh, roads=list(roads),
+                axes={k: {"count": int(v.size), "min": float(v.min()), "max": float(v.max())}
+                      for k, v in axes.items()})
+    lines = [f"wrote {summary.rows} rows to {summary.path} ({summary.chunks} chunk"
+             f"{'s' if summary.chunks != 1 else ''}; grid: {summary.grid})",
+             f"columns: {', '.join(summary.columns)}  (speed in m/s)", "lowest per metric:"]
+    for col, best in summary.minimum.items():
+        where = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
+                          for k, v in best.items() if k != "value")
+        lines.append(f"  {col:<22} {best['value']:.6g}  at {where}")
+    return data, "\n".join(lines)
