@@ -89,6 +89,18 @@ _TF_OUTPUTS = ("sprung_accel", "travel", "tyre_force")
 _CORNERS = ("front", "rear")
 
 
+#: Set by a caller's signal handler (``suspopt report`` installs one for SIGINT/SIGTERM):
+#: the study stops at its next step even if the KeyboardInterrupt that the handler
+#: raised was swallowed (Python ignores exceptions raised inside garbage-collector
+#: callbacks, which JAX installs).
+STOP_REQUESTED = {"signal": None}
+
+
+def _checkpoint() -> None:
+    if STOP_REQUESTED["signal"] is not None:
+        raise KeyboardInterrupt(f"stopped by signal {STOP_REQUESTED['signal']}")
+
+
 def _available(module: str, name: str) -> bool:
     """True when ``suspopt.<module>`` exists and defines ``name`` (pieces land over time)."""
     if importlib.util.find_spec(f"suspopt.{module}") is None:
@@ -435,6 +447,7 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
     notes = []
 
     def step(name):
+        _checkpoint()
         bar.set_postfix_str(name)
 
     try:
@@ -984,6 +997,7 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150, _fol
     figure_files, table_files = {}, {}
     try:
         for name, fig in figs.items():
+            _checkpoint()
             fn = f"{name}.png"
             fig.savefig(folder / fn, dpi=max(int(dpi), 150))
             figure_files[name] = fn
@@ -993,6 +1007,7 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150, _fol
             df.to_csv(folder / fn, index=False)
             table_files[name] = fn
             bar.update()
+        _checkpoint()
         sections = _sections(study, figure_files, table_files)
         summary = study.summary()
         summary["files"] = {"figures": list(figure_files.values()),
@@ -1005,6 +1020,7 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150, _fol
         (folder / REPORT_MARKER).write_text(json.dumps(_plain(summary), indent=2,
                                                        allow_nan=False) + "\n",
                                             encoding="utf-8")
+        _checkpoint()
         bar.update()
     finally:
         if own_bar:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 from pathlib import Path
 
 from ..cli import add_common_arguments, load_route, load_vehicle
@@ -22,20 +23,39 @@ def add_arguments(p):
 
 
 @contextlib.contextmanager
-def _terminate_as_interrupt():
-    """Treat SIGTERM like Ctrl-C, so the temporary folder is removed on either."""
+def _interrupts_stop_the_report():
+    """SIGINT and SIGTERM stop the report cleanly (its temporary folder is removed).
+
+    The handler raises KeyboardInterrupt and also flags the stop, so that the
+    report stops at its next step even where Python swallowed the exception (it
+    ignores exceptions raised inside garbage-collector callbacks, which JAX
+    installs); such a swallowed interrupt is not printed as a traceback.
+    """
+    from .. import report
+
     def handler(signum, frame):
+        report.STOP_REQUESTED["signal"] = signum
         raise KeyboardInterrupt
 
+    def unraisable(info):  # a swallowed interrupt: flagged above, so stay quiet
+        if not isinstance(info.exc_value, KeyboardInterrupt):
+            old_hook(info)
+
+    old_hook = sys.unraisablehook
+    sys.unraisablehook = unraisable
+    old = {}
     try:
-        old = signal.signal(signal.SIGTERM, handler)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, handler)
     except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
+        pass
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        sys.unraisablehook = old_hook
+        report.STOP_REQUESTED["signal"] = None
 
 
 def run(args):
@@ -44,7 +64,7 @@ def run(args):
     vehicle = load_vehicle(args)
     route = load_route(args)
     out = Path(args.out)
-    with _terminate_as_interrupt():
+    with _interrupts_stop_the_report():
         study, files = make_report(out, vehicle=vehicle, route=route,
                                    progress=not (args.json or args.quiet))
     summary = study.summary()

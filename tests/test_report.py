@@ -1,0 +1,274 @@
+"""``suspopt report``: the folder, its figures and tables, summary.json, atomic writing.
+
+The report runs once (module fixture, a cold ``suspopt report --json`` subprocess);
+the tests read what it wrote.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import suspopt as so
+
+CLI = [sys.executable, "-m", "suspopt.cli"]
+
+
+def run(*args, cwd=None, timeout=300):
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "R"
+    # an earlier report folder with a stale file: the run must replace it whole
+    out.mkdir()
+    (out / "summary.json").write_text('{"earlier": true}\n')
+    (out / "stale.png").write_bytes(b"from an earlier run")
+    t0 = time.perf_counter()
+    r = run("report", "--out", str(out), "--json")
+    wall = time.perf_counter() - t0
+    assert r.returncode == 0, r.stderr
+    return {"out": out, "stdout": r.stdout, "stderr": r.stderr, "wall": wall,
+            "summary": json.loads((out / "summary.json").read_text())}
+
+
+def test_json_is_the_only_stdout_and_no_progress_bar(report):
+    doc = json.loads(report["stdout"])  # exactly one document: json.loads rejects extra text
+    assert doc["natural_frequencies"] == report["summary"]["natural_frequencies"]
+    assert report["stderr"] == ""  # progress bar off with --json
+    assert Path(doc["out"]) == report["out"]
+
+
+def test_every_figure_written_and_not_blank(report):
+    import matplotlib.image as mpimg
+    from PIL import Image
+
+    figs = report["summary"]["files"]["figures"]
+    expected = {"fig3_transfer_sprung_accel", "fig4_transfer_travel", "fig5_transfer_tyre_force",
+                "fig6_response_psd", "fig7_rms_accel_vs_damping",
+                "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping",
+                "weighted_rms_vs_speed", "speed_plans"}
+    if so.report._available("pareto", "pareto_front"):
+        expected.add("pareto_front")
+    if so.report._available("trips", "codesign"):
+        expected.add("codesign")
+    assert expected <= {Path(f).stem for f in figs}
+    for name in figs:
+        path = report["out"] / name
+        img = mpimg.imread(path)
+        assert img.ndim == 3 and img.shape[0] > 500 and img.shape[1] > 800, name
+        gray = img[..., :3].mean(axis=2)
+        assert gray.std() > 0.05, f"{name} looks blank"
+        assert (gray < 0.5).mean() > 0.005, f"{name} has almost no ink"
+        dpi = Image.open(path).info.get("dpi", (0, 0))
+        assert min(dpi) >= 149.5, (name, dpi)
+
+
+def test_every_table_written_and_readable(report):
+    tables = report["summary"]["files"]["tables"]
+    expected = {"natural_frequencies", "optimal_damping", "speed_plans", "rms_vs_damping",
+                "weighted_rms_vs_speed"}
+    if so.report._available("pareto", "pareto_front"):
+        expected.add("pareto_front")
+    assert expected <= {Path(t).stem for t in tables}
+    for name in tables:
+        df = pd.read_csv(report["out"] / name)
+        assert len(df) > 0 and df.shape[1] > 1, name
+    grid = pd.read_csv(report["out"] / "rms_vs_damping.csv")
+    assert len(grid) == 6 * 81
+    if "pareto_front.csv" in tables:
+        pf = pd.read_csv(report["out"] / "pareto_front.csv")
+        assert {"spring_stiffness", "damping", "sprung_accel_rms", "tyre_force_rms",
+                "travel_rms"} <= set(pf.columns)
+
+
+def test_pages_show_every_figure_and_table(report):
+    md = (report["out"] / "report.md").read_text()
+    html = (report["out"] / "index.html").read_text()
+    files = report["summary"]["files"]
+    for fig in files["figures"]:
+        assert f"]({fig})" in md, fig
+    for table in files["tables"]:
+        assert table in md, table
+    assert html.count("<img") == len(files["figures"])
+    assert "src='data:image/png;base64," in html and "src='fig" not in html  # self-contained
+    assert "nan" not in md.lower().replace("nanmin", "")
+
+
+def test_summary_natural_frequencies_match_the_model(report, car):
+    nf = report["summary"]["natural_frequencies"]
+    for corner in ("front", "rear"):
+        expect = so.natural_frequencies(car.corner(corner))
+        assert nf[corner]["bounce_hz"] == pytest.approx(expect["bounce_hz"], rel=1e-12)
+        assert nf[corner]["hop_hz"] == pytest.approx(expect["hop_hz"], rel=1e-12)
+    csv = pd.read_csv(report["out"] / "natural_frequencies.csv").set_index("corner")
+    assert csv.loc["rear", "hop_hz"] == pytest.approx(nf["rear"]["hop_hz"], rel=1e-12)
+
+
+def test_summary_optimal_damping_is_the_report_grid_argmin(report, front, report_grid,
+                                                           task2_road):
+    rows = pd.DataFrame(report["summary"]["optimal_damping"])
+    stiff = np.array([0.5, 0.75, 1.0, 1.25, 1.5, 2.0]) * 30800.0
+    np.testing.assert_allclose(rows["spring_stiffness"], stiff, rtol=1e-12)
+    damp = np.arange(1000.0, 9001.0, 100.0)
+    batch = front.replace(spring_stiffness=stiff[:, None], damping=damp[None, :])
+    r = so.rms(batch, task2_road, 80 / 3.6, ("sprung_accel", "tyre_force"), grid=report_grid)
+    np.testing.assert_array_equal(rows["comfort_damping_grid"],
+                                  damp[np.argmin(r["sprung_accel"], axis=1)])
+    np.testing.assert_array_equal(rows["grip_damping_grid"],
+                                  damp[np.argmin(r["tyre_force"], axis=1)])
+    # the report's Table 2 (asserted here, never used by the code)
+    np.testing.assert_array_equal(rows["mean_damping_grid"], [1800, 2150, 2400, 2750, 3100, 3800])
+    if "comfort_damping_continuous" in rows:
+        # the continuous optimum is within one grid step of the grid's argmin
+        assert np.all(np.abs(rows["comfort_damping_continuous"]
+                             - rows["comfort_damping_grid"]) <= 100)
+        assert np.all(np.abs(rows["grip_damping_continuous"] - rows["grip_damping_grid"]) <= 100)
+
+
+def test_summary_plans(report):
+    s = report["summary"]
+    ref = s["reference_plan"]
+    assert ref["speeds_kmh"] == {"smooth": 110.0, "rough": 110.0, "very_rough": 110.0}
+    assert round(ref["exposure_a8"], 4) == 1.5492  # the report's Eq. 27
+    assert round(ref["trips_per_day"], 2) == 5.5
+    hand = s["hand_plans"]
+    assert round(hand["report Table 5"]["exposure_a8"], 3) == 1.147
+    assert round(hand["report Table 5"]["trips_per_day"], 2) == 3.02
+    opt = s["optimised_plan"]
+    if not so.report._available("trips", "optimise_speeds"):
+        assert opt is None
+        return
+    assert {"speeds_kmh", "exposure_a8", "trips_per_day", "certificate"} <= set(opt)
+    assert opt["exposure_a8"] <= s["exposure_limit"] * (1 + 1e-9)
+    assert opt["trips_per_day"] > hand["report Table 5"]["trips_per_day"]
+    assert opt["certificate"]
+    md = (report["out"] / "report.md").read_text()
+    gain = opt["trips_per_day"] - hand["report Table 5"]["trips_per_day"]
+    assert f"drives {opt['trips_per_day']:.2f} trips per day" in md
+    assert f"{gain:.2f} more than the report's Table 5" in md
+
+
+def test_summary_codesign(report):
+    s = report["summary"]
+    if "codesign" not in s:
+        pytest.skip("suspopt.trips.codesign not available")
+    cd = s["codesign"]
+    assert {"spring_stiffness", "damping", "speeds_kmh", "trips_per_day",
+            "certificate"} <= set(cd)
+    lim = s["codesign_travel_limited"]
+    assert max(lim["segment_travel_rms"].values()) <= lim["travel_rms_limit"] * (1 + 1e-6)
+    # co-design can only add trips to the car's own suspension with optimised speeds
+    assert cd["trips_per_day"] >= s["optimised_plan"]["trips_per_day"] * (1 - 1e-9)
+    assert lim["trips_per_day"] <= cd["trips_per_day"] * (1 + 1e-9)
+
+
+def test_report_is_fast(report):
+    # 45 s from a cold process on 2 cores is the product requirement; the shared test
+    # machine is noisier, so only catch gross regressions here.
+    assert report["wall"] < 120
+
+
+def test_plots_draw_results_without_touching_pyplot(report, front):
+    """suspopt.plots draws results read back from the report's own tables."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    from suspopt import plots
+
+    backend, rc = matplotlib.get_backend(), dict(matplotlib.rcParams)
+    out, s = report["out"], report["summary"]
+    grid = pd.read_csv(out / "rms_vs_damping.csv")
+    stiff = np.unique(grid["spring_stiffness"])
+    damp = np.unique(grid["damping"])
+    acc = grid.pivot(index="spring_stiffness", columns="damping",
+                     values="sprung_accel_rms").to_numpy()
+    opt = pd.DataFrame(s["optimal_damping"])
+    curves = pd.read_csv(out / "weighted_rms_vs_speed.csv")
+    f = np.geomspace(0.1, 50, 200)
+    figs = [
+        plots.transfer_function_figure(f, {"front": so.frequency_response(front, f, "travel")},
+                                       "travel", {"front": so.natural_frequencies(front)}),
+        plots.rms_vs_damping_figure(damp, stiff, acc, "sprung_accel",
+                                    optimal_damping=opt["comfort_damping_grid"]),
+        plots.optimal_damping_figure(stiff, opt["comfort_damping_grid"],
+                                     opt["grip_damping_grid"], opt["mean_damping_grid"]),
+        plots.weighted_rms_vs_speed_figure(
+            curves["speed_kmh"], {c[:-len("_weighted_rms")]: curves[c]
+                                  for c in curves.columns if c.endswith("_weighted_rms")},
+            plans={"at the limit": s["reference_plan"]}),
+        plots.speed_plans_figure({"at the limit": s["reference_plan"], **s["hand_plans"]}),
+    ]
+    if (out / "pareto_front.csv").exists():
+        pf = pd.read_csv(out / "pareto_front.csv")
+        figs.append(plots.pareto_figure(pf, knee=pf.iloc[len(pf) // 2], cloud=grid))
+    assert all(isinstance(fig, Figure) for fig in figs)
+    assert all(fig.axes and fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel()
+               for fig in figs)
+    assert all("[" in fig.axes[0].get_ylabel() for fig in figs)  # a unit on every y axis
+    assert "matplotlib.pyplot" not in sys.modules or not sys.modules[
+        "matplotlib.pyplot"].get_fignums()
+    assert matplotlib.get_backend() == backend
+    assert dict(matplotlib.rcParams) == rc
+    with pytest.raises(ValueError, match="shape"):
+        plots.rms_vs_damping_figure(damp, stiff, acc.T, "sprung_accel")
+
+
+def test_rerun_replaced_the_earlier_folder_whole(report):
+    out = report["out"]
+    assert not (out / "stale.png").exists()
+    assert "earlier" not in report["summary"]
+    assert [p.name for p in out.parent.iterdir()] == ["R"]  # no temporary folder left
+
+
+def test_refuses_to_replace_a_folder_that_is_not_a_report(tmp_path):
+    keep = tmp_path / "mydata"
+    keep.mkdir()
+    (keep / "precious.txt").write_text("keep me")
+    r = run("report", "--out", str(keep), "--quiet")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("suspopt: error:"), r.stderr
+    assert (keep / "precious.txt").read_text() == "keep me"
+    r = run("report", "--out", str(keep / "precious.txt"), "--quiet")
+    assert r.returncode == 2 and "is a file" in r.stderr
+
+
+@pytest.mark.parametrize("sig,existing,delay", [(signal.SIGINT, True, 1.5),
+                                               (signal.SIGTERM, False, 0.2)])
+def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
+    out = tmp_path / "D"
+    if existing:  # an earlier report folder must survive a failed run untouched
+        out.mkdir()
+        (out / "summary.json").write_text('{"earlier": true}\n')
+        (out / "fig.png").write_bytes(b"earlier")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    p = subprocess.Popen([*CLI, "report", "--out", str(out), "--quiet"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not any(q.name.startswith(".D.") for q in tmp_path.iterdir()):
+            assert p.poll() is None, p.communicate()
+            assert time.monotonic() < deadline, "no temporary folder appeared"
+            time.sleep(0.02)
+        time.sleep(delay)  # mid-way: the study is being computed into the temporary folder
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("suspopt: error:"), err
+    assert sorted(q.name for q in tmp_path.iterdir()) == before
+    if existing:
+        assert (out / "summary.json").read_text() == '{"earlier": true}\n'
+        assert (out / "fig.png").read_bytes() == b"earlier"
