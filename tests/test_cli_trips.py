@@ -55,11 +55,12 @@ def test_bad_input_exit_2(args, capsys):
     assert len(err) == 1 and err[0].startswith("suspopt: error:")
 
 
-def test_codesign_json_keys():
-    r = run("codesign", "--json", "--tyre-force-ratio-limit", "0.3", "--scan-points", "9",
-            "--bounds", "spring_stiffness=15400:61600", "--bounds", "damping=1000:9000")
-    assert r.returncode == 0, r.stderr
-    d = json.loads(r.stdout)
+def test_codesign_json_keys(capsys):
+    # in-process (the subprocess path is covered above): reuses the compiled model
+    assert main(["codesign", "--json", "--tyre-force-ratio-limit", "0.3", "--scan-points", "9",
+                 "--bounds", "spring_stiffness=15400:61600", "--bounds",
+                 "damping=1000:9000"]) == 0
+    d = json.loads(capsys.readouterr().out)
     for key in ("spring_stiffness", "damping", "speeds_kmh", "trips_per_day", "exposure_a8",
                 "certificate"):
         assert key in d
