@@ -10,14 +10,20 @@ import suspopt as so
 from suspopt import timedomain as td
 
 
-def test_profile_exact_amplitudes_and_variance(task2_road):
+def _roads():
+    kinked = so.TabulatedRoad([0.01, 0.1, 1.0, 10.0], [1e-3, 1e-5, 1e-8, 1e-10], name="kinked")
+    return [so.PowerLawRoad(severity=10e-6, waviness=2.5), so.iso8608_road("D"), kinked]
+
+
+@pytest.mark.parametrize("road", _roads(), ids=["task2", "iso8608-D", "tabulated"])
+def test_profile_exact_amplitudes_and_variance(road):
     dx, length = 0.05, 500.0
-    x, z = so.road_profile(task2_road, length, dx, seed=7)
+    x, z = so.road_profile(road, length, dx, seed=7)
     n = x.size
     assert n == 10000 and x[1] - x[0] == pytest.approx(dx) and abs(z.mean()) < 1e-15
     d_omega = 2 * np.pi / (n * dx)
     k = np.arange(1, n // 2 + 1)
-    var_bin = np.asarray(task2_road.spatial_psd(k * d_omega)) * d_omega
+    var_bin = np.asarray(road.spatial_psd(k * d_omega)) * d_omega
     amp = np.abs(np.fft.rfft(z))[1:] * 2 / n
     amp[-1] /= 2  # the Nyquist bin (n even) is one real cosine: amplitude |X| / n
     expected = np.sqrt(2 * var_bin)
