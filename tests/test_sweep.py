@@ -201,6 +201,14 @@ def _cli(*args):
                           text=True, timeout=120)
 
 
+def _cli_inprocess(capsys, *args):
+    from suspopt.cli import main
+
+    code = main(list(args))
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, captured.out, captured.err)
+
+
 def test_cli_sweep_writes_file_and_json(tmp_path):
     out = tmp_path / "s.parquet"
     p = _cli("sweep", "--spring-stiffness", "15400:61600:4", "--damping", "1000:9000:5",
@@ -219,21 +227,24 @@ def test_cli_sweep_writes_file_and_json(tmp_path):
     assert "rows" in p.stdout and len(pd.read_csv(tmp_path / "s.csv")) == 2
 
 
-@pytest.mark.parametrize("args", [
-    ["--damping", "1000:9000"],                     # bad range syntax
-    ["--damping", "1000,-5"],                       # non-physical value
-    ["--speed-kmh", "0"],                           # non-positive speed
-    ["--road", "cobbles"],                          # unknown road
-    ["--output", "comfort"],                        # unknown output
-    ["--out", "x.txt"],                             # unknown file type
+@pytest.mark.parametrize("args, subprocess_", [
+    (["--damping", "1000:9000"], True),             # bad range syntax
+    (["--damping", "1000,-5"], False),              # non-physical value
+    (["--speed-kmh", "0"], True),                   # non-positive speed
+    (["--road", "cobbles"], False),                 # unknown road
+    (["--output", "comfort"], False),               # unknown output
+    (["--out", "x.txt"], False),                    # unknown file type
+    (["--weighting", "Wz"], False),                 # unknown weighting
 ])
-def test_cli_sweep_bad_input(tmp_path, args):
+def test_cli_sweep_bad_input(tmp_path, capsys, args, subprocess_):
+    """Exit 2 and one line; two through a real process, the rest through main() (the same
+    code path, without paying JAX's import per case)."""
     base = {"--damping": "1000,2000", "--speed-kmh": "80", "--out": str(tmp_path / "a.csv")}
     argv = ["sweep"]
     for k, v in base.items():
         if k not in args:
             argv += [k, v]
-    p = _cli(*argv, *args)
+    p = _cli(*argv, *args) if subprocess_ else _cli_inprocess(capsys, *argv, *args)
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("suspopt: error:")

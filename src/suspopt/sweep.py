@@ -220,6 +220,20 @@ def _chunk(start, n_designs, axis_values, base, omega, quad, gather, scale, size
     return jnp.transpose(ms, (1, 0, 2, 3))
 
 
+@jax.jit
+def _road_psd_jit(road, omega, speed):
+    return road.psd(omega, speed)
+
+
+def _road_psd(road, omega, speed) -> np.ndarray:
+    """road.psd(omega, speed) as numpy, jitted for pytree roads (one compile per table size)."""
+    try:
+        g = _road_psd_jit(road, jnp.asarray(omega), jnp.asarray(speed, dtype=jnp.float64))
+    except TypeError:  # a road class that is not a pytree: evaluate eagerly
+        g = road.psd(omega, speed)
+    return np.asarray(g, dtype=np.float64)
+
+
 def _plan(roads, speeds, metrics, omega, weights):
     """Quadrature columns, gather indices and speed scales for the kernel (host, once)."""
     outputs = tuple(dict.fromkeys(o for o, _ in metrics))
@@ -228,7 +242,7 @@ def _plan(roads, speeds, metrics, omega, weights):
     scale = np.ones((len(roads), speeds.size))
     for r, road in enumerate(roads):
         if getattr(road, "is_power_law", False):
-            g = np.asarray(road.psd(omega, 1.0), dtype=np.float64)
+            g = _road_psd(road, omega, 1.0)
             col_of_road.append([len(road_cols)] * speeds.size)
             road_cols.append(g)
             scale[r] = speeds ** float(np.asarray(road.speed_exponent))
@@ -236,7 +250,7 @@ def _plan(roads, speeds, metrics, omega, weights):
             cols = []
             for v in speeds:
                 cols.append(len(road_cols))
-                road_cols.append(np.asarray(road.psd(omega, float(v)), dtype=np.float64))
+                road_cols.append(_road_psd(road, omega, float(v)))
             col_of_road.append(cols)
     road_cols = np.stack(road_cols, axis=1) * weights[:, None]  # (N, C)
     n_c = road_cols.shape[1]
