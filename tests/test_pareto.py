@@ -279,6 +279,14 @@ def test_report_mean_optimal_points_against_front(front, front_corner, task2_roa
     assert np.all(np.diff(cmp["improvement"].to_numpy()) > 0)
     assert np.all(cmp["sprung_accel_reduction_pct"].iloc[1:] > 0)
     assert np.all(cmp["tyre_force_reduction_pct"].iloc[1:] > 0)
+    gain_a = cmp["sprung_accel_gain_at_equal_tyre_force_pct"].to_numpy()
+    gain_f = cmp["tyre_force_gain_at_equal_sprung_accel_pct"].to_numpy()
+    assert abs(gain_a[0]) < 1e-6 and abs(gain_f[0]) < 1e-6
+    assert np.all(gain_a[1:] > 5.0) and np.all(gain_f[1:] > 1.0)
+    # at equal tyre force the front's acceleration is the front curve's value there
+    f_at = np.interp(cmp["tyre_force_rms"].iloc[1], front["tyre_force_rms"].to_numpy()[::-1],
+                     front["sprung_accel_rms"].to_numpy()[::-1])
+    assert cmp["sprung_accel_rms_at_equal_tyre_force"].iloc[1] == pytest.approx(f_at, rel=1e-3)
     # the dominating designs really are better (model values)
     best = front_corner.replace(spring_stiffness=cmp["best_spring_stiffness"].to_numpy(),
                                 damping=cmp["best_damping"].to_numpy())

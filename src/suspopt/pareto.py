@@ -225,15 +225,14 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
                                         objective, weighting)
         return np.asarray(ms), np.asarray(g), np.asarray(h)
 
-    # 1. bracketing scan (one batched evaluation on a (size, n_scan) batch)
+    # 1. bracketing scan: one batched evaluation per node (memory ~ batch x nodes of the rule)
     nodes = np.linspace(lo, hi, n_scan)
-    scan_qc = dataclasses.replace(
-        qcf, **{n: getattr(qcf, n)[:, None] for n in _FIELDS if n != "damping"},
-        damping=jnp.asarray(nodes)[None, :])
-    scan_road = jax.tree_util.tree_map(lambda leaf: leaf[:, None], roadf)
-    (scan_ms,) = _mean_squares(scan_qc, scan_road, speedf[:, None], omega, weights,
-                               (objective,), weighting)
-    k = np.argmin(np.asarray(scan_ms), axis=1)
+    scan_ms = np.empty((size, n_scan))
+    for j, node in enumerate(nodes):
+        (ms_j,) = _mean_squares(dataclasses.replace(qcf, damping=jnp.full(size, node)), roadf,
+                                speedf, omega, weights, (objective,), weighting)
+        scan_ms[:, j] = np.asarray(ms_j)
+    k = np.argmin(scan_ms, axis=1)
     a = nodes[np.maximum(k - 1, 0)]
     b = nodes[np.minimum(k + 1, n_scan - 1)]
     nfev = n_scan
@@ -599,12 +598,13 @@ def _kkt_residual(z, jac, bounds, cons, active_tol=1e-7) -> float:
     return float(res / max(np.linalg.norm(g), 1.0))
 
 
-def _slsqp(fun, jac, z0, bounds, cons, maxiter=200, ftol=1e-10):
+def _slsqp(fun, jac, z0, bounds, cons, maxiter=200, ftol=1e-10, hard=None):
     """SLSQP; ``res.ok`` is True when it converged or its point passes a KKT check.
 
     SLSQP's exit 8 ("positive directional derivative in line search") means it
     cannot decrease further at working precision; the point is accepted when
-    the first-order conditions hold to 1e-6 (:func:`_kkt_residual`).
+    the first-order conditions hold to 1e-6 (:func:`_kkt_residual`).  ``hard``
+    (default all of ``cons``) must hold to 1e-8 for ``ok``.
     """
     from scipy.optimize import minimize
 
@@ -612,7 +612,8 @@ def _slsqp(fun, jac, z0, bounds, cons, maxiter=200, ftol=1e-10):
                    options={"maxiter": maxiter, "ftol": ftol})
     z = np.clip(res.x, [b[0] if b[0] is not None else -np.inf for b in bounds],
                 [b[1] if b[1] is not None else np.inf for b in bounds])
-    feasible = all(np.all(np.atleast_1d(c["fun"](z)) >= -1e-8) for c in cons)
+    feasible = all(np.all(np.atleast_1d(c["fun"](z)) >= -1e-8)
+                   for c in (cons if hard is None else hard))
     res.kkt = _kkt_residual(z, jac, bounds, cons)
     res.ok = bool(feasible and (res.success or (res.status == 8 and res.kkt < 1e-6)))
     return res
@@ -708,7 +709,9 @@ def _ps_solve(prob: _Problem, a, r, utopia, span, u0, extra_t=None):
                                                  np.zeros((len(prob.constraints), 1))])})
     e = np.zeros(n + 1)
     e[n] = 1.0
-    res = _slsqp(lambda z: z[n], lambda z: e, z0, [(0.0, 1.0)] * n + [(None, None)], cons)
+    # t is recomputed exactly below, so only the design constraints must hold strictly
+    res = _slsqp(lambda z: z[n], lambda z: e, z0, [(0.0, 1.0)] * n + [(None, None)], cons,
+                 hard=cons[1:])
     u = _snap(res.x[:n])
     t = float(np.max((fbar(u) - a) / r))
     return u, t, res.ok
@@ -1080,8 +1083,11 @@ def compare_to_front(front: ParetoFront, designs) -> pd.DataFrame:
         ``best_<objective>_rms`` of the dominating front design;
         ``<objective>_reduction_pct`` (its relative improvement [%]); and
         ``distance`` [normalised units], the distance from F(d) to the front's
-        polyline (0 on the front).  Designs violating a constraint have
-        ``feasible`` False.
+        polyline (0 on the front); and, for objectives (a, b),
+        ``a_rms_at_equal_b`` (the lowest rms of a any admissible design reaches
+        without worse rms of b: an epsilon-constraint solve) and
+        ``a_gain_at_equal_b_pct`` (its reduction [%]), likewise with a and b
+        swapped.  Designs violating a constraint have ``feasible`` False.
     """
     prob = front._problem
     df = _designs_frame(designs, prob)
@@ -1117,6 +1123,30 @@ def compare_to_front(front: ParetoFront, designs) -> pd.DataFrame:
         out[f"best_{o}_rms"] = best
         out[f"{o}_reduction_pct"] = 100.0 * (V[:, prob.obj_idx[c]] - best) / V[:, prob.obj_idx[c]]
     out["distance"] = [_polyline_distance(poly, F[k]) for k in range(len(df))]
+    # epsilon-constraint: the best of one objective without worsening the other
+    fv = front.points[front.objective_columns].to_numpy()
+    for i, o_i in enumerate(prob.objectives):
+        j = 1 - i
+        o_j = prob.objectives[j]
+        ii, jj = prob.obj_idx[i], prob.obj_idx[j]
+        best = np.full(len(df), np.nan)
+        for k in range(len(df)):
+            cap = float(V[k, jj])
+            if cap < front.utopia[j] * (1 - 1e-12):
+                continue  # better than any admissible design in o_j (outside the box)
+            if cap >= front.nadir[j]:
+                best[k] = front.utopia[i]
+                continue
+            ok = fv[:, j] <= cap
+            u0 = front_u[np.nonzero(ok)[0][np.argmax(fv[ok, j])]]
+            keep = {"type": "ineq",
+                    "fun": lambda u, cap=cap, jj=jj: np.array(
+                        [1.0 - prob.values_jac(u)[0][jj] / cap]),
+                    "jac": lambda u, cap=cap, jj=jj: -prob.values_jac(u)[1][jj:jj + 1] / cap}
+            u, _ = _minimise_output(prob, ii, u0, extra_cons=[keep])
+            best[k] = min(float(prob.values_jac(u)[0][ii]), float(V[k, ii]))
+        out[f"{o_i}_rms_at_equal_{o_j}"] = best
+        out[f"{o_i}_gain_at_equal_{o_j}_pct"] = 100.0 * (V[:, ii] - best) / V[:, ii]
     return out
 
 

@@ -128,10 +128,10 @@ def run(args):
         lines.append("The report's mean-optimal designs (Table 2, its 100 Ns/m grid) on this "
                      "road, against the front:")
         for _, r in cmp.iterrows():
-            state = (f"dominated: a front design lowers {o1} by "
-                     f"{r[f'{front.objectives[0]}_reduction_pct']:.1f}% and {o2} by "
-                     f"{r[f'{front.objectives[1]}_reduction_pct']:.1f}%"
-                     if r["dominated"] else "on the front")
+            a, b = front.objectives
+            state = (f"dominated: the front has {r[f'{a}_gain_at_equal_{b}_pct']:.1f}% lower "
+                     f"{o1} at no worse {o2}, {r[f'{b}_gain_at_equal_{a}_pct']:.1f}% lower {o2} "
+                     f"at no worse {o1}" if r["dominated"] else "on the front")
             lines.append(f"  c_s {r['spring_stiffness']:>7.0f} N/m, d_s {r['damping']:>6.0f} "
                          f"Ns/m: {o1} {r[o1]:.4g}, {o2} {r[o2]:.4g} -> {state}")
     if out is not None:
