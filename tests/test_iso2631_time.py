@@ -32,8 +32,9 @@ def test_digital_weighting_matches_analogue_at_1khz(name):
         f, seconds = np.geomspace(0.5, 80.0, 16), 12.0
     h = _steady_response(name, f, FS, seconds)
     ha = np.asarray(iso.weighting(name, f))
-    assert np.max(np.abs(np.abs(h) / np.abs(ha) - 1)) < 0.01
-    assert np.max(np.abs(np.angle(h / ha))) < 0.01
+    # the issue asks for 1 %; the docstring states 0.1 % and 0.002 rad
+    assert np.max(np.abs(np.abs(h) / np.abs(ha) - 1)) < 0.001
+    assert np.max(np.abs(np.angle(h / ha))) < 0.002
 
 
 def test_wk_within_one_percent_at_and_above_1khz():
@@ -119,6 +120,13 @@ def test_daily_values_and_verdicts():
     assert iso.exposure_verdict(0.5, 0.5, 1.15).startswith("action value")
     assert iso.exposure_verdict(1.2, 0.5, 1.15) == "limit value exceeded"
     assert iso.exposure_verdict(25.0, 9.1, 21.0) == "limit value exceeded"
+
+
+def test_all_zero_record_raises_no_flag():
+    r = iso.assess_record(np.zeros(3000), FS)
+    assert r.a_w == 0 and r.vdv == 0 and r.a8 == 0 and math.isnan(r.crest_factor)
+    assert not r.vdv_required and not r.additional_methods
+    assert r.a8_verdict == "below action value"
 
 
 def test_batch_axis():

@@ -183,7 +183,7 @@ VDV_RATIO_LIMIT = 1.75
 #: ISO 2631-1 6.3.1: integration time of the running rms for the MTVV [s].
 MTVV_INTEGRATION_TIME = 1.0
 #: The digital weighting filter runs at no less than this rate [Hz] (see weighted_signal).
-MIN_INTERNAL_RATE = 4000.0
+MIN_INTERNAL_RATE = 8000.0
 
 __all__ += ["weighted_signal", "weighted_rms", "running_rms", "mtvv", "vdv", "crest_factor",
             "daily_vdv", "assess_record", "RecordAssessment", "exposure_verdict",
@@ -255,16 +255,17 @@ def weighted_signal(a, fs, name: str = "Wk"):
     The analogue weighting W(p) of ISO 2631-1 Annex A (module docstring;
     :func:`weighting_polynomials`) is mapped by the bilinear transform
     (``scipy.signal.bilinear_zpk``) at an internal rate
-    f_i = m fs >= :data:`MIN_INTERNAL_RATE` (4 kHz), m a whole number; the
+    f_i = m fs >= :data:`MIN_INTERNAL_RATE` (8 kHz), m a whole number; the
     signal is band-limited-interpolated to f_i (``scipy.signal.resample_poly``,
     polyphase FIR with a Kaiser window, beta = 8: flat within 0.01 % to 0.16 fs
     and 1 % to 0.4 fs, images below -90 dB, linear phase), filtered (second-order
-    sections, ``sosfilt``) and every m-th sample is kept.  Running the bilinear
-    map at >= 4 kHz keeps its frequency warping below 0.03 % at 80 Hz, so the
-    magnitude matches the analogue |W| within 0.3 % (and the phase within
-    0.003 rad) from 0.5 to 80 Hz for fs >= 1 kHz; at lower rates the match
-    holds up to about 0.4 fs (the interpolator's pass band).  Plain bilinear at
-    fs = 1 kHz would be 3 % off at 80 Hz.
+    sections, ``sosfilt``) and every m-th sample is kept.  The bilinear map
+    warps frequency by tan(pi f / f_i) / (pi f / f_i) - 1 ~ (pi f / f_i)^2 / 3,
+    3e-4 at 80 Hz for f_i = 8 kHz: on the Wk slope there 0.05 % in magnitude.
+    So from 0.5 to 80 Hz, for fs >= 1 kHz, the magnitude matches the analogue
+    |W| within 0.1 % and the phase within 0.002 rad (tested by sine fits); at
+    lower rates the match holds up to about 0.4 fs (the interpolator's pass
+    band).  Plain bilinear at fs = 1 kHz would be 3 % off at 80 Hz.
 
     Start-up: every weighting has W(0) = 0, so the record's mean is removed
     first (an accelerometer's 1 g offset changes nothing), and the filter
@@ -507,9 +508,9 @@ class RecordAssessment:
     mtvv : float
         Maximum transient vibration value, 1 s linear running rms [m/s^2] (6.3.1).
     crest_factor : float
-        Peak / rms of the weighted signal [-] (6.2.1).
+        Peak / rms of the weighted signal [-] (6.2.1); nan for an all-zero record.
     mtvv_ratio, vdv_ratio : float
-        MTVV / a_w and VDV / (a_w T^(1/4)) (6.3.3, Eqs. 9-10).
+        MTVV / a_w and VDV / (a_w T^(1/4)) (6.3.3, Eqs. 9-10); nan when a_w = 0.
     vdv_required : bool
         True when the crest factor exceeds 9 (ISO 2631-1 6.2.1 / 6.3): the basic
         a_w may underestimate the shocks and the VDV is to be reported.
@@ -594,17 +595,19 @@ def assess_record(a, fs, weighting: str = "Wk", hours=REFERENCE_DURATION_HOURS):
     v = vdv(y, fs, None)
     m = mtvv(y, fs, None)
     cf = crest_factor(y, fs, None)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        mr = m / a_w if a_w > 0 else math.inf
-        vr = v / (a_w * duration**0.25) if a_w > 0 else math.inf
+    # an all-zero weighted record has no crest factor or ratios (nan) and raises no flag
+    moving = a_w > 0
+    mr = m / a_w if moving else math.nan
+    vr = v / (a_w * duration**0.25) if moving else math.nan
+    cf = cf if moving else math.nan
     hours = float(hours)
     a8 = a_w * math.sqrt(hours / REFERENCE_DURATION_HOURS)
     vday = float(daily_vdv(v, duration, hours))
     return RecordAssessment(
         weighting=weighting, samples=int(x.size), fs=fs, duration_s=duration, a_w=a_w, vdv=v,
         mtvv=m, crest_factor=cf, mtvv_ratio=mr, vdv_ratio=vr,
-        vdv_required=bool(cf > CREST_FACTOR_LIMIT),
-        additional_methods=bool(mr > MTVV_RATIO_LIMIT or vr > VDV_RATIO_LIMIT),
+        vdv_required=bool(moving and cf > CREST_FACTOR_LIMIT),
+        additional_methods=bool(moving and (mr > MTVV_RATIO_LIMIT or vr > VDV_RATIO_LIMIT)),
         hours=hours, a8=a8, vdv_day=vday,
         a8_verdict=exposure_verdict(a8, EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE),
         vdv_verdict=exposure_verdict(vday, VDV_ACTION_VALUE, VDV_LIMIT_VALUE))
