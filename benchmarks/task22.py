@@ -119,7 +119,7 @@ def main(argv=None):
     def so_rms_default():
         return so.rms(batch, road, speed, outs)
 
-    results = {}  # name -> (rms_a, rms_f) on evaluated designs
+    results = {}  # name -> (rms_a, rms_f) of the timed runs (checked again below)
     timings = {}  # name -> dict(per_design, full, measured_designs, note)
 
     def record(name, t_measured, n_measured, note=""):
@@ -128,10 +128,36 @@ def main(argv=None):
         print(f"  {name:<34s} {B.fmt_s(timings[name]['full']):>10s}  ({n_measured} designs"
               f"{', scaled' if n_measured != n else ''}) {note}", flush=True)
 
-    # (a) report loop, (b) python-control: slow Python loops, timed on a subset once
-    # (after one untimed design, so that imports and first-call set-up are not timed)
-    for fn in (B.report_loop, B.control_loop, B.scipy_loop):
-        fn(*prob, designs=[(0, 0)])
+    # ---- check before timing: every method against suspopt (the Python loops on two
+    # designs, the others on all); these calls also warm up imports and compilers
+    pre = {}
+    two = [(0, 0), (ks.size - 1, ds.size - 1)]
+    for name, fn in (("report", B.report_loop), ("control", B.control_loop),
+                     ("scipy", B.scipy_loop)):
+        a, f = fn(*prob, designs=two)
+        m = ~np.isnan(a)
+        pre[name] = max(B.max_rel(a[m], ref_a[m]), B.max_rel(f[m], ref_f[m]))
+    first_call = {}
+    for name, fn in (("numpy", lambda: B.numpy_task22(*prob)),
+                     ("numba", lambda: B.numba_task22(*prob)),
+                     ("numba parallel", lambda: B.numba_task22(*prob, parallel=True))):
+        t0 = time.perf_counter()
+        a, f = fn()
+        first_call[name] = time.perf_counter() - t0
+        pre[name] = max(B.max_rel(a, ref_a), B.max_rel(f, ref_f))
+    if sweep_ok:
+        r = so_sweep()
+        pre["sweep"] = max(
+            B.max_rel(B.frame_values(r, "sprung_accel_rms", spring_stiffness=ks, damping=ds),
+                      ref_a),
+            B.max_rel(B.frame_values(r, "tyre_force_rms", spring_stiffness=ks, damping=ds),
+                      ref_f))
+    print("  check before timing (max rel. diff. to so.rms): "
+          + ", ".join(f"{k} {v:.1e}" for k, v in pre.items()), flush=True)
+    if max(pre.values()) > TOL:
+        print(f"  methods disagree by more than {TOL:g}: nothing timed", flush=True)
+        return 1
+
     for name, fn in (("(a) report's loop (numpy inv)", B.report_loop),
                      ("(b) python-control per design", B.control_loop)):
         t0 = time.perf_counter()
@@ -149,9 +175,7 @@ def main(argv=None):
     for par in (False, True):
         label = f"parallel ({B.numba_threads()} threads)" if par else "serial"
         name = f"(e) numba loop, {label}"
-        t0 = time.perf_counter()
-        B.numba_task22(*prob, parallel=par)
-        t_compile = time.perf_counter() - t0
+        t_compile = first_call["numba parallel" if par else "numba"]
         results[name] = B.numba_task22(*prob, parallel=par)
         best, med, k = B.best_time(lambda p=par: B.numba_task22(*prob, parallel=p),
                                    min_total=min_total)
