@@ -23,7 +23,8 @@ for any finite set).  Distances of NSGA-II's points to the gradient front (in
 normalised objectives) show how far above the exact front they lie.
 
 pymoo is a benchmark peer only (never imported from ``src/``).
-Run ``python benchmarks/pareto.py`` (about a minute; ``--quick`` for a seconds-long check).
+Run ``python benchmarks/pareto.py`` (well under two minutes; ``--quick`` for a
+seconds-long check).
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes, a few seconds (a check)")
     ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md")
+    ap.add_argument("--pop", type=int, default=None, help="NSGA-II population (default 100)")
+    ap.add_argument("--gens", type=int, default=None, help="NSGA-II generations (default 500)")
+    ap.add_argument("--seeds", type=int, default=None, help="NSGA-II seeds (default 5)")
     args = ap.parse_args(argv)
 
     import suspopt as so
@@ -68,8 +72,9 @@ def main(argv=None):
     bounds = {"spring_stiffness": (15400.0, 61600.0), "damping": (1000.0, 9000.0)}
     grid = so.FrequencyGrid.default()
     n_points = 11 if args.quick else 41
-    pop, gens = (24, 15) if args.quick else (100, 300)
-    seeds = (1,) if args.quick else (1, 2, 3)
+    pop, gens = (24, 15) if args.quick else (100, 500)
+    pop, gens = args.pop or pop, args.gens or gens
+    seeds = tuple(range(1, 1 + (args.seeds or (1 if args.quick else 5))))
 
     # ---- gradient front (cold: includes compilation; warm: compiled)
     t0 = time.perf_counter()
@@ -91,11 +96,16 @@ def main(argv=None):
     print(f"gradient front: {len(front)} points, {front.nfev} evaluations ({front.njev} with "
           f"Jacobian), {t_warm:.2f} s warm ({t_cold:.2f} s cold), HV {hv_grad:.6f}", flush=True)
 
-    hv_dense = None
+    hv_dense = same = None
     if not args.quick:
         dense = so.pareto_front(qc, road, speed, bounds, n_points=201, grid=grid)
         hv_dense = float(hv(norm(dense.points[front.objective_columns].to_numpy())))
         print(f"dense 201-point gradient front: HV {hv_dense:.6f}", flush=True)
+        # as many points as NSGA-II's population (equal cardinality)
+        t0 = time.perf_counter()
+        same = so.pareto_front(qc, road, speed, bounds, n_points=pop, grid=grid)
+        t_same = time.perf_counter() - t0
+        hv_same = float(hv(norm(same.points[front.objective_columns].to_numpy())))
 
     # ---- NSGA-II on the same problem, population evaluated as one batch
     lo = np.array([b[0] for b in bounds.values()])
@@ -137,7 +147,13 @@ def main(argv=None):
         for frac in (0.99, 0.999, 1.0):
             hit = next((n for n, h, _ in rec.rows if h >= frac * hv_grad), None)
             reach[frac] = hit
+        # at the gradient front's budget of model evaluations
+        n_b, hv_b, f_b = next(((n, h, f) for n, h, f in rec.rows if n >= front.nfev),
+                              rec.rows[-1])
+        f_b = f_b[_nondominated_mask(f_b)]
+        d_b = np.array([_polyline_distance(g_norm, p) for p in f_b])
         runs.append(dict(seed=seed, n_eval=omega_count["n"], time=t_nsga, hv=rec.rows[-1][1],
+                         budget=(n_b, hv_b, float(np.median(d_b)), float(d_b.max())),
                          hv_own=hypervolume_2d(f_final, REF_POINT), points=len(f_final),
                          dist_med=float(np.median(dist)), dist_max=float(dist.max()),
                          reach=reach, history=[(n, h) for n, h, _ in rec.rows]))
@@ -164,6 +180,10 @@ def main(argv=None):
         f"({front.njev} with Jacobian) | {t_warm:.2f} warm, {t_cold:.2f} cold | "
         f"{hv_grad:.6f} | {_ratio(hv_grad, hv_dense)} | 0 (reference) |",
     ]
+    if same is not None:
+        lines.append(f"| `so.pareto_front`, {pop} points (NSGA-II's population size) | {pop} | "
+                     f"{same.nfev} ({same.njev} with Jacobian) | {t_same:.2f} warm | "
+                     f"{hv_same:.6f} | {_ratio(hv_same, hv_dense)} | 0 (reference) |")
     if hv_dense is not None:
         lines.append(f"| `so.pareto_front`, 201 points (≈ continuous front) | 201 | "
                      f"{dense.nfev} | — | {hv_dense:.6f} | 1 | — |")
@@ -183,6 +203,12 @@ def main(argv=None):
                      "hypervolume: " + ", ".join("not reached" if g is None else str(g)
                                                  for g in got)
                      + f" (seeds {', '.join(str(r['seed']) for r in runs)})")
+    lines.append(f"- NSGA-II at the gradient front's budget ({front.nfev} evaluations): "
+                 + "; ".join(f"seed {r['seed']}: HV {r['budget'][1]:.6f} after {r['budget'][0]}"
+                             f", distance median {r['budget'][2]:.1e} / max {r['budget'][3]:.1e}"
+                             for r in runs))
+    lines.append("- every gradient evaluation is one forward-mode Jacobian (2 tangents) with the "
+                 "values; NSGA-II's are values only, one population per batched call")
     lines.append(f"- own 2-D hypervolume vs pymoo `HV`: gradient {hv_grad_own:.6f} vs "
                  f"{hv_grad:.6f}; NSGA-II seed {runs[0]['seed']} {runs[0]['hv_own']:.6f} vs "
                  f"{runs[0]['hv']:.6f}")
