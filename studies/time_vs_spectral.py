@@ -16,7 +16,8 @@ lap (steady state, no start-up transient) is measured.
 
 Statistical error: with the default exact amplitudes the record's mean square
 is the band's Riemann sum for every seed (no sampling error: what is left is
-the hold's sinc^2 and the 1/T frequency grid).  A measured record is a
+the hold's sinc^2, stated beside each difference, images of the hold and the
+1/T frequency grid).  A measured record is a
 Gaussian process instead; its mean-square estimate over T has the relative
 standard deviation eps = sqrt( integral G_f^2 df / T ) / integral G_f df
 (G_f the one-sided PSD per Hz; Bendat & Piersol, the variance of a mean-square
@@ -68,6 +69,31 @@ def relative_sd_of_mean_square(qc, road, speed, seconds, name):
     return math.sqrt(np.trapezoid(g_f**2, f) / seconds) / np.trapezoid(g_f, f)
 
 
+def hold_prediction(qc, road, speed, fs, name):
+    """rms ratio - 1 expected from the first-order hold alone (the rest is images, 1/T grid).
+
+    A sampled sine of frequency f held linearly has its fundamental scaled by
+    sinc^2(f / fs) (no phase); every output but the tyre force sees only that.
+    The tyre force c_t (z_r - z_u) + d_t (z_r' - z_u') uses the road samples
+    themselves (z_r' as a central difference): its road part is not scaled.
+    """
+    grid = so.FrequencyGrid.default(F_MIN, F_MAX)
+    f, w = grid.freq_hz, grid.weights
+    out, weighting = ("sprung_accel", "Wk") if name == "sprung_accel_Wk" else (name, None)
+    hold = np.sinc(f / fs) ** 2
+    h = np.asarray(so.frequency_response(qc, f, out))
+    if out == "tyre_force":
+        road_part = qc.tyre_stiffness + 1j * qc.tyre_damping * np.sin(2 * np.pi * f / fs) * fs
+        h_held = road_part - (road_part - h) * hold
+    else:
+        h_held = h * hold
+    g_road = np.asarray(road.psd(2 * np.pi * f, speed))
+    wk = 1.0 if weighting is None else np.abs(np.asarray(iso2631.weighting(weighting, f))) ** 2
+    num = np.sum(np.abs(h_held) ** 2 * g_road * wk * w)
+    den = np.sum(np.abs(h) ** 2 * g_road * wk * w)
+    return math.sqrt(num / den) - 1
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=600.0, help="record length T [s]")
@@ -99,15 +125,17 @@ def main(argv=None):
           f"T = {args.seconds:g} s at {args.fs:g} Hz, band {F_MIN:g}-{F_MAX:g} Hz, "
           f"{args.seeds} seeds of each kind\n")
     print("| output | spectral rms | time rms, exact amplitudes (mean) | difference | "
-          "time rms, Gaussian (mean +- sd over seeds) | predicted sd of the rms |")
-    print("| --- | --- | --- | --- | --- | --- |")
+          "expected from the hold | time rms, Gaussian (mean +- sd over seeds) | "
+          "predicted sd of the rms |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for k in names:
         s = spectral[k]
         e = np.mean(exact[k])
         g = np.array(gauss[k])
         eps = relative_sd_of_mean_square(qc, road, speed, args.seconds, k) / 2
         print(f"| {k} [{UNITS[k]}] | {s:.6g} | {e:.6g} (seed spread {np.ptp(exact[k]) / s:.1e})"
-              f" | {e / s - 1:+.2e} | {g.mean():.5g} +- {g.std(ddof=1):.3g} "
+              f" | {e / s - 1:+.2e} | {hold_prediction(qc, road, speed, args.fs, k):+.2e}"
+              f" | {g.mean():.5g} +- {g.std(ddof=1):.3g} "
               f"({g.std(ddof=1) / s:.2%}) | {eps:.2%} |")
 
     # PSDs: Welch of one record vs the model
