@@ -816,11 +816,16 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
         cert = _get(study.optimised_plan, "certificate")
         if cert:
             gap = _get(cert, "relative_gap")
-            if _get(cert, "global") and gap is not None:
+            finite_gap = gap is not None and math.isfinite(float(gap))
+            if _get(cert, "global") and finite_gap:
                 txt += (f"; it is a certified global optimum (relative duality gap "
                         f"{float(gap):.1e}, details in summary.json)")
+            elif _get(cert, "global"):
+                txt += ("; the solver reports a global optimum of the convex program, but "
+                        "without a finite duality gap (see the certificate in summary.json)")
             else:
-                txt += f"; certificate: {_get(cert, 'method', 'see summary.json')}"
+                txt += (f"; not proven global ({_get(cert, 'method', 'see summary.json')}; "
+                        "certificate in summary.json)")
         txt += "."
     secs.append(dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                      figure=figure_files["speed_plans"], table="speed_plans"))
