@@ -170,6 +170,20 @@ def test_time_vs_spectral_rms_on_a_long_record(front, task2_road):
     aw = so.iso2631.weighted_rms(df["sprung_accel"].to_numpy(), fs, "Wk")
     assert aw == pytest.approx(so.rms(front, task2_road, speed, weighting="Wk"), rel=5e-3)
 
+    # a Gaussian realisation (Rayleigh amplitudes): within 4 standard deviations of the
+    # mean-square estimate, eps = sqrt(int G_f^2 df / T) / int G_f df (half of it for the rms)
+    _, z = so.road_profile(task2_road, speed * T, speed / fs, seed=12, band=band,
+                           amplitudes="rayleigh")
+    df = so.simulate(front, np.arange(2 * n) * speed / fs, np.concatenate([z, z]), speed,
+                     outputs=outs)
+    f = np.geomspace(0.1, 50.0, 4001)
+    for out in outs:
+        g = 2 * np.pi * so.response_psd(front, task2_road, speed, out, f)  # per Hz
+        sd = 0.5 * np.sqrt(np.trapezoid(g**2, f) / T) / np.trapezoid(g, f)
+        assert 0.003 < sd < 0.05
+        r = np.sqrt(np.mean(df[out].to_numpy()[n:] ** 2))
+        assert abs(r / spec[out] - 1) < 4 * sd, (out, r / spec[out] - 1, sd)
+
 
 @pytest.mark.parametrize("bad", ["x_nonuniform", "z_nan", "short", "speed", "shape", "output"])
 def test_simulate_bad_input(front, bad):
