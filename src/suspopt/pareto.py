@@ -501,7 +501,7 @@ class _Problem:
         self.objectives = tuple(objectives)
         self.constraints = dict(constraints)
         outs = list(self.objectives)
-        for o in [*self.constraints, "travel"]:
+        for o in [*self.constraints, "sprung_accel", "tyre_force", "travel"]:
             if o not in outs:
                 outs.append(o)
         self.outputs = tuple(outs)
@@ -725,7 +725,8 @@ class ParetoFront:
     Index it like a DataFrame (``front["damping"]``, ``front.iloc[3]``,
     ``len(front)``); :attr:`points` is the DataFrame itself.  Columns: every
     QuarterCar field [SI] (those held fixed too), ``<objective>_rms`` for each
-    objective, ``travel_rms`` [m] and ``<name>_rms`` for each constrained output,
+    objective, ``sprung_accel_rms`` [m/s^2], ``tyre_force_rms`` [N] and
+    ``travel_rms`` [m] always, ``<name>_rms`` for each constrained output,
     and ``arc_length`` (cumulative, in normalised objective units, 0 at the
     first objective's optimum).  Rows run from the first objective's optimum
     to the second's.

@@ -125,8 +125,8 @@ def run(args):
         lines.append(f"{i:>3}" + "".join(f"{row[f]:>18.1f}" for f in front.bounds)
                      + f"{row[o1]:>18.5g}{row[o2]:>16.5g}{row['travel_rms']:>12.5g}{mark}")
     if cmp is not None:
-        lines.append("The report's mean-optimal designs (Table 2, its 100 Ns/m grid) on this "
-                     "road, against the front:")
+        lines.append("The report's mean-optimal designs (its Table 2 method: mean of the two "
+                     "optima on a 100 Ns/m grid) on this road, against the front:")
         for _, r in cmp.iterrows():
             a, b = front.objectives
             state = (f"dominated: the front has {r[f'{a}_gain_at_equal_{b}_pct']:.1f}% lower "
