@@ -472,7 +472,7 @@ def daily_vdv(vdv_measured, measured_seconds, hours=REFERENCE_DURATION_HOURS):
     hours : float
         Daily exposure time T_day [h], >= 0.
     """
-    check_nonnegative("vdv", vdv_measured, " [m/s^1.75]")
+    check_nonnegative("vdv_measured", vdv_measured, " [m/s^1.75]")
     from .errors import check_positive
 
     check_positive("measured_seconds", measured_seconds, " [s]")
