@@ -65,6 +65,22 @@ def test_optimal_damping_matches_fine_grid(front_corner, task2_road, objective):
     assert np.all(np.abs(res.gradient) * res.damping / res.rms < 1e-8)
 
 
+@settings(max_examples=10)
+@given(st.floats(250.0, 700.0), st.floats(10e3, 80e3), st.floats(150e3, 300e3),
+       st.sampled_from(["sprung_accel", "tyre_force"]))
+def test_optimal_damping_random_designs_against_grid(m_s, c_s, c_t, objective):
+    qc = so.QuarterCar(m_s, 46.25, c_s, 1.0, c_t)
+    road = so.PowerLawRoad(10e-6, 2.5)
+    res = so.optimal_damping(qc, road, V80, objective, bounds=(500.0, 12000.0))
+    d = np.linspace(500.0, 12000.0, 461)  # 25 Ns/m steps
+    f = so.rms(qc.replace(damping=d), road, V80, objective)
+    assert res.success
+    assert res.rms <= f.min() * (1 + 1e-12)
+    assert abs(res.damping - d[np.argmin(f)]) <= 25.0
+    if res.at_bound == 0:
+        assert abs(res.gradient) * res.damping / res.rms < 1e-8
+
+
 def test_optimal_damping_refines_report_grid(front_corner, task2_road, report_grid):
     d = np.arange(1000.0, 9001.0, 100.0)
     batch = front_corner.replace(spring_stiffness=STIFF[:, None], damping=d[None, :])

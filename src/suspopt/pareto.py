@@ -759,6 +759,11 @@ class ParetoFront:
         self.constraints = dict(problem.constraints)
         self.utopia = np.asarray(utopia)
         self.nadir = np.asarray(nadir)
+        span = self.nadir - self.utopia
+        #: normalisation [units]: the front's range per objective (a relative 1e-6 of the
+        #: value where the front is one point)
+        self.scale = np.where(span > 1e-12 * np.abs(self.nadir), span,
+                              1e-6 * np.maximum(np.abs(self.utopia), 1e-300))
         self.success = bool(success)
         self.message = message
         self.nfev, self.njev = problem.nfev, problem.njev
@@ -795,7 +800,7 @@ class ParetoFront:
         """Objectives scaled so the front's ends are (0, 1) and (1, 0) [-]."""
         f = self.points[self.objective_columns].to_numpy() if values is None else \
             np.asarray(values, dtype=np.float64)
-        return (f - self.utopia) / (self.nadir - self.utopia)
+        return (f - self.utopia) / self.scale
 
     def knee(self) -> pd.Series:
         """The knee point: the front point farthest from the line through its ends.
@@ -1098,7 +1103,7 @@ def compare_to_front(front: ParetoFront, designs) -> pd.DataFrame:
                   for o in prob.outputs], axis=-1)
     prob.nfev += len(df)
     oi = prob.obj_idx
-    span = front.nadir - front.utopia
+    span = front.scale
     r = np.array([1.0, 1.0])
     F = (V[:, oi] - front.utopia) / span
     poly = front.normalised()
