@@ -84,8 +84,11 @@ def test_speed_scaling_equals_full_evaluation(front):
     np.testing.assert_allclose(b[metrics].to_numpy(), a[metrics].to_numpy(), rtol=1e-12)
     # and the scaled path is not trivially the same code: the full path evaluates
     # psd(omega, v) at each speed, which differs from v^(w-1) psd(omega, 1) only by rounding
-    _, _, gather, scale = sweep_module._plan(list(tab.values()), SPEEDS,
-                                             (("sprung_accel", None),), np.ones(3), np.ones(3))
+    base = {n: float(getattr(front, n)) for n in front.field_names()}
+    _, _, gather, scale, _ = sweep_module._plan(base, True, list(tab.values()), SPEEDS,
+                                                (("sprung_accel", None),),
+                                                so.FrequencyGrid.default())
+    gather, scale = np.asarray(gather), np.asarray(scale)
     assert np.all(scale == 1.0) and len(np.unique(gather)) == 9
 
 

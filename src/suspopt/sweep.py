@@ -184,15 +184,69 @@ def _check_outputs(output, weighting) -> tuple[tuple[str, ...], tuple[tuple[str,
 
 
 # --------------------------------------------------------------------------- kernel
-@functools.partial(jax.jit, static_argnames=("size", "block", "outputs", "axis_names"))
-def _chunk(start, n_designs, axis_values, base, omega, quad, gather, scale, size, block,
-           outputs, axis_names):
+#: Fields whose values enter the node factors that are folded into the quadrature weights.
+_NODE_FIELDS = ("sprung_mass", "tyre_stiffness", "tyre_damping")
+
+
+def _node_factors(base, x, outputs):
+    """Design-independent factors of |H|^2 (see :func:`_design_factors`), numpy, per node.
+
+    With x = omega^2 and |T|^2 = c_t^2 + d_t^2 x (quarter_car.gain_squared):
+    sprung_accel and tyre_force x^2 |T|^2, travel m_s^2 x^2 |T|^2, the
+    displacements |T|^2.
+    """
+    m_s, c_t, d_t = (float(base[n]) for n in _NODE_FIELDS)
+    t2 = c_t * c_t + d_t * d_t * x
+    f = {"sprung_accel": x * x * t2, "tyre_force": x * x * t2, "travel": m_s * m_s * x * x * t2,
+         "sprung_disp": t2, "unsprung_disp": t2}
+    return [f[o] for o in outputs]
+
+
+def _design_factors(qc, x, outputs):
+    """|H|^2 divided by the node factor of :func:`_node_factors` (the report's Eq. 19-22 in
+    the real form of quarter_car.gain_squared)::
+
+        sprung_accel   |P|^2 / |Delta|^2          travel         1 / |Delta|^2
+        tyre_force     |(m_s+m_u) P - m_s m_u x|^2 / |Delta|^2
+        sprung_disp    |P|^2 / |Delta|^2          unsprung_disp  |P - m_s x|^2 / |Delta|^2
+
+    Only valid while m_s, c_t and d_t are the same for every design of the chunk.
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s = qc.spring_stiffness, qc.damping
+    c_t, d_t = qc.tyre_stiffness, qc.tyre_damping
+    m_sum = m_s + m_u
+    m_prod = m_s * m_u
+    re = (m_prod * x - (m_sum * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
+    im = c_t * d_s + d_t * c_s - (m_sum * d_s + m_s * d_t) * x
+    inv = 1.0 / (re * re + x * (im * im))
+    d2x = (d_s * d_s) * x
+    out = []
+    for name in outputs:
+        if name in ("sprung_accel", "sprung_disp"):
+            g = (c_s * c_s + d2x) * inv
+        elif name == "travel":
+            g = inv
+        elif name == "tyre_force":
+            k = m_sum * c_s - m_prod * x
+            g = (k * k + (m_sum * m_sum) * d2x) * inv
+        else:  # unsprung_disp
+            k = c_s - m_s * x
+            g = (k * k + d2x) * inv
+        out.append(g)
+    return out
+
+
+@functools.partial(jax.jit, static_argnames=("size", "block", "outputs", "axis_names", "folded"))
+def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, block,
+           outputs, axis_names, folded):
     """rms of ``size`` designs from ``start``: shape (metrics, size, roads, speeds).
 
     ``axis_values`` holds the 1-D values of the fields ``axis_names`` (product
     order; a tuple, since JAX sorts dict keys), ``base`` maps field -> scalar;
-    ``quad`` holds one (N, columns) weight matrix per output (road PSD x
-    quadrature weight x |W|^2), ``gather`` (metrics, roads, speeds) indexes the
+    ``x`` is omega^2 at the nodes; ``quad`` holds one (N, columns) weight matrix
+    per output (road PSD x quadrature weight x |W|^2, and with ``folded`` the
+    node factor of |H|^2), ``gather`` (metrics, roads, speeds) indexes the
     concatenated columns and ``scale`` (roads, speeds) is v^(w-1) or 1.
 
     The chunk is computed ``block`` designs at a time (``lax.map``), so that the
@@ -209,8 +263,10 @@ def _chunk(start, n_designs, axis_values, base, omega, quad, gather, scale, size
         for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
             params[name] = vals[(idx // stride) % vals.shape[0]][:, None]
             stride *= vals.shape[0]
-        h2 = gain_squared(QuarterCar(**params), omega, outputs)
-        h2 = [jnp.broadcast_to(h, (block,) + omega.shape) for h in h2]  # also with no axis
+        qc = QuarterCar(**params)
+        h2 = _design_factors(qc, x, outputs) if folded else gain_squared(qc, jnp.sqrt(x),
+                                                                             outputs)
+        h2 = [jnp.broadcast_to(h, (block,) + x.shape) for h in h2]  # also with no axis
         cols = jnp.concatenate([h @ q for h, q in zip(h2, quad, strict=True)], axis=1)
         return jnp.sqrt(cols[:, gather] * scale)  # (block, metrics, roads, speeds)
 
@@ -234,17 +290,37 @@ def _road_psd(road, omega, speed) -> np.ndarray:
     return np.asarray(g, dtype=np.float64)
 
 
-def _plan(roads, speeds, metrics, omega, weights):
-    """Quadrature columns, gather indices and speed scales for the kernel (host, once)."""
+_PLANS: dict = {}
+_PLANS_MAX = 8
+
+
+def _plan_key(base, folded, roads, speeds, metrics, grid):
+    try:
+        road_key = tuple((type(r).__qualname__, tuple(np.asarray(leaf).tobytes() for leaf in
+                          jax.tree_util.tree_leaves(r))) for r in roads)
+    except Exception:  # pragma: no cover - an exotic road: no caching
+        return None
+    if any(not k[1] for k in road_key):  # not a pytree: its parameters are unknown
+        return None
+    node = tuple(float(base[n]) for n in _NODE_FIELDS) if folded else None
+    return (road_key, speeds.tobytes(), metrics, node, grid.freq_hz.tobytes(),
+            grid.weights.tobytes())
+
+
+def _plan(base, folded, roads, speeds, metrics, grid):
+    """Quadrature columns (on the device), gather indices and speed scales; cached."""
+    key = _plan_key(base, folded, roads, speeds, metrics, grid)
+    if key is not None and key in _PLANS:
+        return _PLANS[key]
+    omega, weights = grid.omega, grid.weights
     outputs = tuple(dict.fromkeys(o for o, _ in metrics))
-    col_of_road = []  # per road: list of (speed index or None) columns
+    col_of_road = []  # per road: its column for each speed
     road_cols = []
     scale = np.ones((len(roads), speeds.size))
     for r, road in enumerate(roads):
         if getattr(road, "is_power_law", False):
-            g = _road_psd(road, omega, 1.0)
             col_of_road.append([len(road_cols)] * speeds.size)
-            road_cols.append(g)
+            road_cols.append(_road_psd(road, omega, 1.0))
             scale[r] = speeds ** float(np.asarray(road.speed_exponent))
         else:
             cols = []
@@ -255,23 +331,30 @@ def _plan(roads, speeds, metrics, omega, weights):
     road_cols = np.stack(road_cols, axis=1) * weights[:, None]  # (N, C)
     n_c = road_cols.shape[1]
     col_index = np.array(col_of_road)  # (R, S)
+    node = _node_factors(base, omega * omega, outputs) if folded else [1.0] * len(outputs)
     quad = []
     offset = {}
     total = 0
-    for o in outputs:
+    for o, nf in zip(outputs, node, strict=True):
         mats = []
         for m, (mo, w) in enumerate(metrics):
             if mo != o:
                 continue
-            q = road_cols
+            q = road_cols * np.asarray(nf)[..., None]
             if w is not None:
                 q = q * np.asarray(weighting_magnitude_squared(w, omega / (2 * np.pi)))[:, None]
             offset[m] = total
             total += n_c
             mats.append(q)
-        quad.append(np.concatenate(mats, axis=1))
+        quad.append(jnp.asarray(np.concatenate(mats, axis=1)))
     gather = np.stack([offset[m] + col_index for m in range(len(metrics))])
-    return outputs, tuple(quad), gather, scale
+    plan = (outputs, tuple(quad), jnp.asarray(gather), jnp.asarray(scale),
+            jnp.asarray(omega * omega))
+    if key is not None:
+        if len(_PLANS) >= _PLANS_MAX:
+            _PLANS.pop(next(iter(_PLANS)))
+        _PLANS[key] = plan
+    return plan
 
 
 def _block_designs(n_nodes: int) -> int:
@@ -393,15 +476,13 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     size, block = _chunk_designs(n_designs, grid.size, per_design, chunk_size)
     n_chunks = -(-n_designs // size)
 
-    omega = grid.omega
-    kern_outputs, quad, gather, scale = _plan(roads, speeds, metrics, omega, grid.weights)
-    base = {n: jnp.asarray(getattr(qc, n), dtype=jnp.float64)
-            for n in QuarterCar.field_names() if n not in axes}
+    base = {n: float(getattr(qc, n)) for n in QuarterCar.field_names() if n not in axes}
+    folded = not set(_NODE_FIELDS) & set(axes)
+    kern_outputs, quad, gather, scale, x = _plan(base, folded, roads, speeds, metrics, grid)
     args = dict(n_designs=jnp.asarray(n_designs),
                 axis_values=tuple(jnp.asarray(v) for v in axes.values()),
-                axis_names=tuple(axes), base=base, omega=jnp.asarray(omega),
-                quad=tuple(jnp.asarray(q) for q in quad), gather=jnp.asarray(gather),
-                scale=jnp.asarray(scale))
+                axis_names=tuple(axes), base={k: jnp.asarray(v) for k, v in base.items()},
+                x=x, quad=quad, gather=gather, scale=scale, folded=folded)
 
     def launch(c):
         return _chunk(jnp.asarray(c * size), size=size, block=block, outputs=kern_outputs,
@@ -497,7 +578,10 @@ def _to_file(path, fmt, chunks, axes, lengths, road_names, speeds, metric_cols, 
         if fmt == ".parquet":
             import pyarrow.parquet as pq
 
-            writer = pq.ParquetWriter(tmp, schema)
+            # dictionary-encode only the few-valued columns (axes, road, speed): trying it
+            # on the metric columns, all distinct, made writing 2.5x slower (measured)
+            writer = pq.ParquetWriter(tmp, schema, use_dictionary=[
+                f.name for f in schema if f.name not in metric_cols])
         else:
             import pyarrow.csv as pacsv
 
