@@ -619,8 +619,9 @@ def _slsqp(fun, jac, z0, bounds, cons, maxiter=200, ftol=1e-10, hard=None):
     return res
 
 
-def _minimise_output(prob: _Problem, idx: int, u0, extra_cons=(), scale=None):
-    """min rms_idx(u) over the box and the constraints, from u0 (SLSQP, JAX gradients)."""
+def _minimise_output(prob: _Problem, idx: int, u0, extra_cons=(), scale=None,
+                     use_constraints=True):
+    """min rms_idx(u) over the box (and the constraints), from u0 (SLSQP, JAX gradients)."""
     n = len(prob.fields)
     scale = float(scale) if scale else max(float(prob.values_jac(u0)[0][idx]), 1e-300)
 
@@ -631,7 +632,7 @@ def _minimise_output(prob: _Problem, idx: int, u0, extra_cons=(), scale=None):
         return prob.values_jac(u)[1][idx] / scale
 
     cons = list(extra_cons)
-    if prob.constraints:
+    if prob.constraints and use_constraints:
         cons.append({"type": "ineq", "fun": prob.con_fun, "jac": prob.con_jac})
     res = _slsqp(fun, jac, np.clip(u0, 0, 1), [(0.0, 1.0)] * n, cons)
     return _snap(res.x), res
@@ -642,10 +643,7 @@ def _check_feasible(prob: _Problem, starts_vals):
     for c, limit in prob.constraints.items():
         i = prob.outputs.index(c)
         u0 = prob.starts()[int(np.argmin(starts_vals[:, i]))]
-        prob_free = _Problem.__new__(_Problem)
-        prob_free.__dict__.update(prob.__dict__)
-        prob_free.constraints = {}
-        u, _ = _minimise_output(prob_free, i, u0)
+        u, _ = _minimise_output(prob, i, u0, use_constraints=False)
         best = float(prob.values_jac(u)[0][i])
         if best > limit * (1 + 1e-9):
             unit = OUTPUTS[c]
@@ -685,7 +683,7 @@ def _anchor(prob: _Problem, i: int, j: int, starts, starts_vals):
     return best_u
 
 
-def _ps_solve(prob: _Problem, a, r, utopia, span, u0, extra_t=None):
+def _ps_solve(prob: _Problem, a, r, utopia, span, u0):
     """Pascoletti-Serafini: min t s.t. (F(u) - utopia)/span <= a + t r, constraints, box.
 
     Returns (u, t, success).  Every solution is (weakly) Pareto optimal.
@@ -699,7 +697,7 @@ def _ps_solve(prob: _Problem, a, r, utopia, span, u0, extra_t=None):
     def fbar_jac(u):
         return prob.values_jac(u)[1][oi] / span[:, None]
 
-    t0 = float(np.max((fbar(u0) - a) / r)) if extra_t is None else extra_t
+    t0 = float(np.max((fbar(u0) - a) / r))
     z0 = np.concatenate([np.clip(u0, 0, 1), [t0]])
     cons = [{"type": "ineq", "fun": lambda z: a + z[n] * r - fbar(z[:n]),
              "jac": lambda z: np.hstack([-fbar_jac(z[:n]), r[:, None]])}]
@@ -955,10 +953,18 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None,
         ISO 2631-1 weighting of ``sprung_accel`` (column name stays ``sprung_accel_rms``).
     grid : FrequencyGrid, optional
         Quadrature rule; default the package's accurate rule.
+    respace : int
+        Arc-length re-spacing passes at most (stops once the largest gap is
+        within 5 % of the smallest).
 
     Returns
     -------
     ParetoFront
+        ``success`` is False (and ``message`` says why) if a subproblem failed
+        both SLSQP's test and a first-order (KKT) check, or if the final check
+        (:func:`pareto_filter` on the points) finds a point dominated by another.
+        :meth:`ParetoFront.knee` is the point farthest from the chord between
+        the ends in normalised objectives.
 
     Raises
     ------
