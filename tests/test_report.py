@@ -240,6 +240,10 @@ def test_refuses_to_replace_a_folder_that_is_not_a_report(tmp_path):
     assert (keep / "precious.txt").read_text() == "keep me"
     r = run("report", "--out", str(keep / "precious.txt"), "--quiet")
     assert r.returncode == 2 and "is a file" in r.stderr
+    r = run("report", "--out", str(keep / "precious.txt" / "R"), "--quiet")  # unwritable
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "cannot write" in lines[0], r.stderr
+    assert sorted(p.name for p in keep.iterdir()) == ["precious.txt"]
 
 
 @pytest.mark.parametrize("sig,existing,delay", [(signal.SIGINT, True, 1.5),

@@ -988,8 +988,11 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150, _fol
     out = Path(out)
     if _folder is None:
         _check_out(out)
-        with atomic_directory(out) as tmp:
-            written = write_report(study, out, progress, dpi, _folder=tmp, _bar=_bar)
+        try:
+            with atomic_directory(out) as tmp:
+                written = write_report(study, out, progress, dpi, _folder=tmp, _bar=_bar)
+        except OSError as exc:
+            raise _write_error(out, exc) from None
         return written
     folder = Path(_folder)
     figs = study.figures()
@@ -1047,11 +1050,21 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     """
     out = Path(out)
     _check_out(out)
-    with atomic_directory(out) as tmp:
-        bar = _progress(len(_STEPS) + 1, progress)
-        try:
-            study = run_study(vehicle, route, _bar=bar)
-            files = write_report(study, out, dpi=dpi, _folder=tmp, _bar=bar)
-        finally:
-            bar.close()
+    try:
+        with atomic_directory(out) as tmp:
+            bar = _progress(len(_STEPS) + 1, progress)
+            try:
+                study = run_study(vehicle, route, _bar=bar)
+                files = write_report(study, out, dpi=dpi, _folder=tmp, _bar=bar)
+            finally:
+                bar.close()
+    except OSError as exc:
+        raise _write_error(out, exc) from None
     return study, files
+
+
+def _write_error(out: Path, exc: OSError) -> SuspoptError:
+    why = exc.strerror or str(exc)
+    where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+    return SuspoptError(f"--out {str(out)!r}: cannot write the report folder: {why}{where}; "
+                        "nothing was left behind")
