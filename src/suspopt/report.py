@@ -659,7 +659,13 @@ def _fmt(x, digits=4):
     return str(x)
 
 
-def _md_table(df, digits=4, max_rows=None) -> str:
+def _sci(x: float) -> str:
+    """1e-05 -> '1e-5', 2.5e-06 -> '2.5e-6'."""
+    m, e = f"{x:.3g}".split("e") if "e" in f"{x:.3g}" else (f"{x:.3g}", None)
+    return m if e is None else f"{m}e{int(e)}"
+
+
+def _md_table(df, digits=5, max_rows=None) -> str:
     rows = df if max_rows is None else df.head(max_rows)
     head = "| " + " | ".join(map(str, df.columns)) + " |"
     sep = "| " + " | ".join("---" for _ in df.columns) + " |"
@@ -670,7 +676,7 @@ def _md_table(df, digits=4, max_rows=None) -> str:
     return "\n".join([head, sep, *body, *more])
 
 
-def _html_table(df, digits=4, max_rows=None) -> str:
+def _html_table(df, digits=5, max_rows=None) -> str:
     rows = df if max_rows is None else df.head(max_rows)
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v, digits))}</td>" for v in row)
@@ -698,25 +704,32 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
               f"{md['front']['hop']['natural_hz']:.4f} Hz with damping ratio "
               f"{md['front']['hop']['damping_ratio']:.3f}."),
         table="natural_frequencies"))
-    peaks = {}
-    for output in _TF_OUTPUTS:
-        h = np.abs(study.transfer_functions[output]["front"])
-        peaks[output] = float(study.tf_f_hz[np.argmax(h)])
     names = {"sprung_accel": "body acceleration", "travel": "suspension travel",
              "tyre_force": "dynamic tyre force"}
     for k, output in enumerate(_TF_OUTPUTS):
+        parts = []
+        for corner in _CORNERS:
+            h = np.abs(study.transfer_functions[output][corner])
+            i = int(np.argmax(h))
+            fpk = float(study.tf_f_hz[i])
+            near = min(("bounce", "wheel hop"), key=lambda m, c=corner, f=fpk: abs(np.log(
+                f / nf[c]["bounce_hz" if m == "bounce" else "hop_hz"])))
+            parts.append(f"the {corner} corner's {'magnitude peaks ' if not parts else ''}at "
+                         f"{fpk:.2f} Hz ({20 * np.log10(h[i]):.1f} "
+                         f"dB, nearest its {near} frequency)")
         secs.append(dict(
             title=f"Transfer function to {names[output]} (report Fig. {3 + k})",
-            text=(f"Magnitude of the road-to-{names[output]} transfer function of the front "
-                  f"and rear corners in dB; dashed and dotted lines mark the bounce and "
-                  f"wheel-hop frequencies. The front corner's response peaks at "
-                  f"{peaks[output]:.2f} Hz."),
+            text=(f"Magnitude in dB of the transfer function from road displacement to "
+                  f"{names[output]}, front and rear corners; dashed and dotted lines mark the "
+                  f"bounce and wheel-hop frequencies of Table 1. {parts[0][0].upper()}"
+                  f"{parts[0][1:]}, {parts[1]}."),
             figure=figure_files[f"fig{3 + k}_transfer_{output}"]))
     ra, rt = study.task2_rms, study.task2_rms_report_grid
     secs.append(dict(
         title="Response PSDs on the Task 2 road (report Fig. 6)",
-        text=(f"At {TASK2_SPEED_KMH:g} km/h on the road Phi = {float(TASK2_ROAD.severity):g}, "
-              f"w = {float(TASK2_ROAD.waviness):g} the front corner's rms body acceleration is "
+        text=(f"At {TASK2_SPEED_KMH:g} km/h on the report's Task 2 road (Phi = "
+              f"{_sci(float(TASK2_ROAD.severity))}, w = {float(TASK2_ROAD.waviness):g}) "
+              f"the front corner's rms body acceleration is "
               f"{ra['sprung_accel']:.4f} m/s² and its rms dynamic tyre force "
               f"{ra['tyre_force']:.1f} N (Gauss-Legendre rule; the report's Riemann rule "
               f"gives {rt['sprung_accel']:.4f} m/s² and {rt['tyre_force']:.1f} N)."),
@@ -932,7 +945,15 @@ def _markdown(study, sections, files, tables) -> str:
             name = sec["table"]
             lines += [_md_table(_shown(tables[name]), max_rows=12), "",
                       f"Table: [`{files[name]}`]({files[name]})", ""]
-    lines += ["## Files", ""]
+    lines += ["## How this was made", "",
+              "Every number on this page is computed by suspopt from the car and route "
+              "above: rms values by the Gauss-Legendre rule on log-spaced panels (the "
+              "report's Riemann sum over 0.1:0.01:50 Hz where the page says so: Figs. 7-8 "
+              "and the grid optima), speed plans by suspopt's trip optimiser (its certificate "
+              "in summary.json says whether the optimum is proven global). To study "
+              "another car or route:", "",
+              "```", "suspopt report --vehicle car.toml --route route.toml --out DIR", "```",
+              "", "## Files", ""]
     for name, fn in files.items():
         lines.append(f"- [`{fn}`]({fn}): {_TABLE_NOTES.get(name, name.replace('_', ' '))}")
     return "\n".join(lines) + "\n"
