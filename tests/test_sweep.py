@@ -52,6 +52,27 @@ def test_values_equal_rms(front, frame):
         assert r["sprung_accel_wk_rms"] == pytest.approx(wk, rel=1e-12)
 
 
+@pytest.mark.parametrize("axes", [
+    dict(spring_stiffness=STIFF[::2], damping=DAMP[::3], sprung_mass=[300.0, 502.5]),
+    dict(damping=DAMP[::3], tyre_damping=[0.0, 150.0]),  # c_t, d_t axes: the unfolded path
+])
+def test_every_output_on_both_kernel_paths(front, axes):
+    outs = tuple(so.OUTPUTS)
+    df = so.sweep(front, road=ROADS, speed=SPEEDS, output=outs, weighting="Wk", progress=False,
+                  **axes)
+    names = list(axes)
+    grids = np.meshgrid(*[np.asarray(v, dtype=float) for v in axes.values()], indexing="ij")
+    qc = front.replace(**{n: g.ravel()[:, None, None] for n, g in zip(names, grids, strict=True)})
+    for r, road in enumerate(ROADS.values()):
+        ref = so.rms(qc, road, SPEEDS[None, :], outs)
+        ref["sprung_accel_wk"] = so.rms(qc, road, SPEEDS[None, :], "sprung_accel",
+                                        weighting="Wk")
+        sub = df[df["road"] == list(ROADS)[r]]
+        for k, v in ref.items():
+            got = sub[f"{k}_rms"].to_numpy().reshape(-1, SPEEDS.size)
+            np.testing.assert_allclose(got, v.reshape(got.shape), rtol=1e-12, err_msg=k)
+
+
 def test_single_road_and_scalar_speed_no_axes(front):
     df = so.sweep(front, road=ROADS["rough"], speed=22.22, output="tyre_force", progress=False)
     assert list(df.columns) == ["speed", "tyre_force_rms"]
@@ -85,9 +106,9 @@ def test_speed_scaling_equals_full_evaluation(front):
     # and the scaled path is not trivially the same code: the full path evaluates
     # psd(omega, v) at each speed, which differs from v^(w-1) psd(omega, 1) only by rounding
     base = {n: float(getattr(front, n)) for n in front.field_names()}
-    _, _, gather, scale, _ = sweep_module._plan(base, True, list(tab.values()), SPEEDS,
-                                                (("sprung_accel", None),),
-                                                so.FrequencyGrid.default())
+    _, gather, scale, _ = sweep_module._plan(base, True, list(tab.values()), SPEEDS,
+                                             (("sprung_accel", None),),
+                                             so.FrequencyGrid.default())
     gather, scale = np.asarray(gather), np.asarray(scale)
     assert np.all(scale == 1.0) and len(np.unique(gather)) == 9
 

@@ -59,8 +59,9 @@ _CHUNK_ELEMENTS = 1 << 22
 _CHUNK_ROWS = 1 << 20
 #: Chunks are padded to a multiple of this many designs (and of the cache block).
 _PAD = 64
-#: Target (design x frequency) elements per cache block inside a chunk.
-_BLOCK_ELEMENTS = 1 << 15
+#: Target (design x frequency) elements per cache block inside a chunk (512 KiB of
+#: float64: block sizes from 2^14 to 2^18 elements measured within 10 % on CPU).
+_BLOCK_ELEMENTS = 1 << 16
 
 #: Number of times the chunk kernel has been traced (compiled); read by the tests.
 TRACE_COUNT = 0
@@ -185,76 +186,90 @@ def _check_outputs(output, weighting) -> tuple[tuple[str, ...], tuple[tuple[str,
 
 # --------------------------------------------------------------------------- kernel
 #: Fields whose values enter the node factors that are folded into the quadrature weights.
-_NODE_FIELDS = ("sprung_mass", "tyre_stiffness", "tyre_damping")
+_NODE_FIELDS = ("tyre_stiffness", "tyre_damping")
+
+#: Number of moments (powers x^0, x^1, ...) each output's numerator needs.
+_POWERS = {"sprung_accel": 2, "sprung_disp": 2, "travel": 1, "tyre_force": 3,
+           "unsprung_disp": 3}
 
 
-def _node_factors(base, x, outputs):
-    """Design-independent factors of |H|^2 (see :func:`_design_factors`), numpy, per node.
+def _node_factor(base, x, output):
+    """The design-independent factor of |H|^2 (numpy, per node), with x = omega^2.
 
-    With x = omega^2 and |T|^2 = c_t^2 + d_t^2 x (quarter_car.gain_squared):
-    sprung_accel and tyre_force x^2 |T|^2, travel m_s^2 x^2 |T|^2, the
-    displacements |T|^2.
+    From quarter_car.gain_squared with |T|^2 = c_t^2 + d_t^2 x: x^2 |T|^2 for
+    sprung_accel, tyre_force and travel, |T|^2 for the displacements.  It
+    depends on c_t and d_t only, so it is folded into the quadrature weights
+    while those two are not sweep axes.
     """
-    m_s, c_t, d_t = (float(base[n]) for n in _NODE_FIELDS)
+    c_t, d_t = (float(base[n]) for n in _NODE_FIELDS)
     t2 = c_t * c_t + d_t * d_t * x
-    f = {"sprung_accel": x * x * t2, "tyre_force": x * x * t2, "travel": m_s * m_s * x * x * t2,
-         "sprung_disp": t2, "unsprung_disp": t2}
-    return [f[o] for o in outputs]
+    return t2 if output in ("sprung_disp", "unsprung_disp") else x * x * t2
 
 
-def _design_factors(qc, x, outputs):
-    """|H|^2 divided by the node factor of :func:`_node_factors` (the report's Eq. 19-22 in
-    the real form of quarter_car.gain_squared)::
+def _moment_coefficients(qc, output):
+    """Coefficients a_j (per design) of the numerator N(x) = sum_j a_j x^j of |H|^2 / node factor.
 
-        sprung_accel   |P|^2 / |Delta|^2          travel         1 / |Delta|^2
-        tyre_force     |(m_s+m_u) P - m_s m_u x|^2 / |Delta|^2
-        sprung_disp    |P|^2 / |Delta|^2          unsprung_disp  |P - m_s x|^2 / |Delta|^2
+    From quarter_car.gain_squared (the report's Eqs. 19-22 in real form), with
+    M = m_s + m_u, m = m_s m_u::
 
-    Only valid while m_s, c_t and d_t are the same for every design of the chunk.
+        sprung_accel, sprung_disp   c_s^2 + d_s^2 x                   (|P|^2)
+        travel                      m_s^2
+        tyre_force                  (M c_s - m x)^2 + M^2 d_s^2 x
+        unsprung_disp               (c_s - m_s x)^2 + d_s^2 x
+
+    so that E[y^2] = sum_j a_j S_j with the moments
+    S_j = sum_i x_i^j q_i / |Delta(j omega_i)|^2: one pass over the nodes and one
+    matrix product serve every output, weighting, road and speed.  (Expanded,
+    the squares could cancel; measured on the design family, the moments agree
+    with the direct sum to 7e-16.)
     """
     m_s, m_u = qc.sprung_mass, qc.unsprung_mass
     c_s, d_s = qc.spring_stiffness, qc.damping
+    if output in ("sprung_accel", "sprung_disp"):
+        return [c_s * c_s, d_s * d_s]
+    if output == "travel":
+        return [m_s * m_s]
+    if output == "tyre_force":
+        big, small = m_s + m_u, m_s * m_u
+        return [big * big * c_s * c_s, big * big * d_s * d_s - 2 * big * small * c_s,
+                small * small]
+    return [c_s * c_s, d_s * d_s - 2 * m_s * c_s, m_s * m_s]  # unsprung_disp
+
+
+def _inverse_delta2(qc, x):
+    """1 / |Delta(j omega)|^2 in real arithmetic (quarter_car.gain_squared), x = omega^2."""
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s = qc.spring_stiffness, qc.damping
     c_t, d_t = qc.tyre_stiffness, qc.tyre_damping
-    m_sum = m_s + m_u
-    m_prod = m_s * m_u
-    re = (m_prod * x - (m_sum * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
-    im = c_t * d_s + d_t * c_s - (m_sum * d_s + m_s * d_t) * x
-    inv = 1.0 / (re * re + x * (im * im))
-    d2x = (d_s * d_s) * x
-    out = []
-    for name in outputs:
-        if name in ("sprung_accel", "sprung_disp"):
-            g = (c_s * c_s + d2x) * inv
-        elif name == "travel":
-            g = inv
-        elif name == "tyre_force":
-            k = m_sum * c_s - m_prod * x
-            g = (k * k + (m_sum * m_sum) * d2x) * inv
-        else:  # unsprung_disp
-            k = c_s - m_s * x
-            g = (k * k + d2x) * inv
-        out.append(g)
-    return out
+    re = (m_s * m_u * x - ((m_s + m_u) * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
+    im = c_t * d_s + d_t * c_s - ((m_s + m_u) * d_s + m_s * d_t) * x
+    return 1.0 / (re * re + x * (im * im))
 
 
-@functools.partial(jax.jit, static_argnames=("size", "block", "outputs", "axis_names", "folded"))
+@functools.partial(jax.jit, static_argnames=("size", "block", "metrics", "axis_names",
+                                             "folded"))
 def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, block,
-           outputs, axis_names, folded):
+           metrics, axis_names, folded):
     """rms of ``size`` designs from ``start``: shape (metrics, size, roads, speeds).
 
     ``axis_values`` holds the 1-D values of the fields ``axis_names`` (product
     order; a tuple, since JAX sorts dict keys), ``base`` maps field -> scalar;
-    ``x`` is omega^2 at the nodes; ``quad`` holds one (N, columns) weight matrix
-    per output (road PSD x quadrature weight x |W|^2, and with ``folded`` the
-    node factor of |H|^2), ``gather`` (metrics, roads, speeds) indexes the
-    concatenated columns and ``scale`` (roads, speeds) is v^(w-1) or 1.
+    ``x`` is omega^2 at the nodes.  With ``folded`` (c_t, d_t not axes),
+    ``quad`` is one (N, K) matrix of moment weights x^j * node factor * road
+    PSD * quadrature weight (* |W|^2), metric after metric, j, then road column
+    (:func:`_moment_coefficients`); otherwise one (N, columns) matrix per
+    metric, applied to |H|^2 from quarter_car.gain_squared.  ``gather``
+    (metrics, roads, speeds) indexes the metric-major road columns and ``scale``
+    (roads, speeds) is v^(w-1) or 1.
 
     The chunk is computed ``block`` designs at a time (``lax.map``), so that the
-    (block x N) |H|^2 arrays stay in cache between their evaluation and the
-    matrix product: measured 3-4x faster on CPU than one (size x N) pass.
+    (block x N) arrays stay in cache between their evaluation and the matrix
+    product: measured 3-4x faster on CPU than one (size x N) pass.
     """
     global TRACE_COUNT
     TRACE_COUNT += 1
+    n_road_cols = int(quad[0].shape[1]) // (sum(_POWERS[o] for o, _ in metrics) if folded
+                                            else 1)
 
     def one_block(first):
         idx = jnp.minimum(first + jnp.arange(block), n_designs - 1)
@@ -264,10 +279,22 @@ def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, bl
             params[name] = vals[(idx // stride) % vals.shape[0]][:, None]
             stride *= vals.shape[0]
         qc = QuarterCar(**params)
-        h2 = _design_factors(qc, x, outputs) if folded else gain_squared(qc, jnp.sqrt(x),
-                                                                             outputs)
-        h2 = [jnp.broadcast_to(h, (block,) + x.shape) for h in h2]  # also with no axis
-        cols = jnp.concatenate([h @ q for h, q in zip(h2, quad, strict=True)], axis=1)
+        if folded:
+            inv = jnp.broadcast_to(_inverse_delta2(qc, x), (block,) + x.shape)
+            moments = inv @ quad[0]  # (block, K)
+            cols, k = [], 0
+            for output, _w in metrics:
+                acc = 0.0
+                for a in _moment_coefficients(qc, output):
+                    acc = acc + a * moments[:, k:k + n_road_cols]
+                    k += n_road_cols
+                cols.append(jnp.broadcast_to(acc, (block, n_road_cols)))
+            cols = jnp.concatenate(cols, axis=1)
+        else:
+            outs = tuple(dict.fromkeys(o for o, _ in metrics))
+            h2 = dict(zip(outs, gain_squared(qc, jnp.sqrt(x), outs), strict=True))
+            cols = jnp.concatenate([jnp.broadcast_to(h2[o], (block,) + x.shape) @ q
+                                    for (o, _w), q in zip(metrics, quad, strict=True)], axis=1)
         return jnp.sqrt(cols[:, gather] * scale)  # (block, metrics, roads, speeds)
 
     firsts = start + block * jnp.arange(size // block)
@@ -313,7 +340,6 @@ def _plan(base, folded, roads, speeds, metrics, grid):
     if key is not None and key in _PLANS:
         return _PLANS[key]
     omega, weights = grid.omega, grid.weights
-    outputs = tuple(dict.fromkeys(o for o, _ in metrics))
     col_of_road = []  # per road: its column for each speed
     road_cols = []
     scale = np.ones((len(roads), speeds.size))
@@ -331,25 +357,21 @@ def _plan(base, folded, roads, speeds, metrics, grid):
     road_cols = np.stack(road_cols, axis=1) * weights[:, None]  # (N, C)
     n_c = road_cols.shape[1]
     col_index = np.array(col_of_road)  # (R, S)
-    node = _node_factors(base, omega * omega, outputs) if folded else [1.0] * len(outputs)
-    quad = []
-    offset = {}
-    total = 0
-    for o, nf in zip(outputs, node, strict=True):
-        mats = []
-        for m, (mo, w) in enumerate(metrics):
-            if mo != o:
-                continue
-            q = road_cols * np.asarray(nf)[..., None]
-            if w is not None:
-                q = q * np.asarray(weighting_magnitude_squared(w, omega / (2 * np.pi)))[:, None]
-            offset[m] = total
-            total += n_c
+    x = omega * omega
+    weighted = {w: np.asarray(weighting_magnitude_squared(w, omega / (2 * np.pi)))[:, None]
+                for _, w in metrics if w is not None}
+    mats = []
+    for output, w in metrics:
+        q = road_cols * weighted[w] if w is not None else road_cols
+        if folded:
+            q = q * _node_factor(base, x, output)[:, None]
+            mats += [q * (x ** j)[:, None] for j in range(_POWERS[output])]
+        else:
             mats.append(q)
-        quad.append(jnp.asarray(np.concatenate(mats, axis=1)))
-    gather = np.stack([offset[m] + col_index for m in range(len(metrics))])
-    plan = (outputs, tuple(quad), jnp.asarray(gather), jnp.asarray(scale),
-            jnp.asarray(omega * omega))
+    quad = (jnp.asarray(np.concatenate(mats, axis=1)),) if folded else \
+        tuple(jnp.asarray(q) for q in mats)
+    gather = np.stack([m * n_c + col_index for m in range(len(metrics))])
+    plan = (tuple(quad), jnp.asarray(gather), jnp.asarray(scale), jnp.asarray(x))
     if key is not None:
         if len(_PLANS) >= _PLANS_MAX:
             _PLANS.pop(next(iter(_PLANS)))
@@ -358,7 +380,7 @@ def _plan(base, folded, roads, speeds, metrics, grid):
 
 
 def _block_designs(n_nodes: int) -> int:
-    """Designs per cache block: a power of two with block x N ~ 32 k elements (256 KiB)."""
+    """Designs per cache block: a power of two with block x N <= 64 k elements (512 KiB)."""
     b = max(1, _BLOCK_ELEMENTS // max(n_nodes, 1))
     return 1 << (b.bit_length() - 1)
 
@@ -379,8 +401,10 @@ def _chunk_designs(n_designs: int, n_nodes: int, rows_per_design: int, chunk_siz
     size = max(pad, _CHUNK_ELEMENTS // max(n_nodes, 1))
     size = min(size, max(pad, _CHUNK_ROWS // max(rows_per_design, 1)))
     size = max(pad, size // pad * pad)
-    size = int(min(size, -(-n_designs // pad) * pad))
-    return size, min(block, size)
+    if n_designs <= size:  # one chunk: pad only to the cache block
+        block = min(block, 1 << (n_designs.bit_length() - 1))
+        return -(-n_designs // block) * block, block
+    return size, block
 
 
 # --------------------------------------------------------------------------- public
@@ -478,14 +502,16 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
 
     base = {n: float(getattr(qc, n)) for n in QuarterCar.field_names() if n not in axes}
     folded = not set(_NODE_FIELDS) & set(axes)
-    kern_outputs, quad, gather, scale, x = _plan(base, folded, roads, speeds, metrics, grid)
-    args = dict(n_designs=jnp.asarray(n_designs),
-                axis_values=tuple(jnp.asarray(v) for v in axes.values()),
-                axis_names=tuple(axes), base={k: jnp.asarray(v) for k, v in base.items()},
+    quad, gather, scale, x = _plan(base, folded, roads, speeds, metrics, grid)
+    # numpy in, not jnp.asarray: jit transfers its arguments in one go (each eager
+    # jnp.asarray is a dispatch of its own, ~25 us)
+    args = dict(n_designs=np.int64(n_designs),
+                axis_values=tuple(axes.values()),
+                axis_names=tuple(axes), base={k: np.float64(v) for k, v in base.items()},
                 x=x, quad=quad, gather=gather, scale=scale, folded=folded)
 
     def launch(c):
-        return _chunk(jnp.asarray(c * size), size=size, block=block, outputs=kern_outputs,
+        return _chunk(np.int64(c * size), size=size, block=block, metrics=metrics,
                       **args)
 
     bar = None
