@@ -134,6 +134,18 @@ def test_summary_optimal_damping_is_the_report_grid_argmin(report, front, report
         assert np.all(np.abs(rows["grip_damping_continuous"] - rows["grip_damping_grid"]) <= 100)
 
 
+def test_weighted_rms_against_speed_is_the_model(report, front, route):
+    curves = pd.read_csv(report["out"] / "weighted_rms_vs_speed.csv")
+    rows = curves.iloc[[0, len(curves) // 2, -1]]
+    for seg in route.segments:
+        expect = so.rms(front, seg.road, rows["speed_kmh"].to_numpy() / 3.6, "sprung_accel",
+                        weighting="Wk")
+        np.testing.assert_allclose(rows[f"{seg.name}_weighted_rms"], expect, rtol=1e-12)
+    assert rows["speed_kmh"].iloc[-1] == pytest.approx(110.0)
+    at_limit = report["summary"]["reference_plan"]["segment_weighted_rms"]
+    assert rows["rough_weighted_rms"].iloc[-1] == pytest.approx(at_limit["rough"], rel=1e-12)
+
+
 def test_summary_plans(report):
     s = report["summary"]
     ref = s["reference_plan"]

@@ -528,9 +528,20 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         step(_STEPS[5])
         vmax = max(s.speed_limit for s in route.segments) / KMH
         speeds_kmh = np.linspace(1.0, vmax, 120)
-        curves = {s.name: np.asarray(rms(qc, s.road, speeds_kmh * KMH, "sprung_accel",
-                                         weighting="Wk"))
-                  for s in route.segments}
+        roads = [s.road for s in route.segments]
+        if all(isinstance(r, PowerLawRoad) and np.ndim(r.severity) == 0
+               and np.ndim(r.waviness) == 0 for r in roads):
+            # one batched call: roads (n_seg, 1) x speeds (1, n_speed)
+            batch_road = PowerLawRoad(
+                severity=np.array([float(r.severity) for r in roads])[:, None],
+                waviness=np.array([float(r.waviness) for r in roads])[:, None])
+            aw = np.asarray(rms(qc, batch_road, (speeds_kmh * KMH)[None, :], "sprung_accel",
+                                weighting="Wk"))
+            curves = {s.name: aw[i] for i, s in enumerate(route.segments)}
+        else:  # other road models: one call per segment
+            curves = {s.name: np.asarray(rms(qc, s.road, speeds_kmh * KMH, "sprung_accel",
+                                             weighting="Wk"))
+                      for s in route.segments}
         bar.update()
 
         # Task 3.1 / 3.2: the plan at the speed limits and the report's hand plans
