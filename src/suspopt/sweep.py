@@ -53,15 +53,15 @@ __all__ = ["sweep", "SweepSummary", "DEFAULT_OUTPUTS", "metric_name"]
 #: Outputs of a sweep when none are named.
 DEFAULT_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
 
-#: Target number of (design x frequency) elements per chunk (32 MiB per float64 array).
-_CHUNK_ELEMENTS = 1 << 22
+#: Target number of (design x frequency) elements per chunk (16 MiB per float64 array;
+#: measured on the 2.4 M-row grid: 2^20-2^21 elements 56-59 ms, 2^22-2^23 83 ms).
+_CHUNK_ELEMENTS = 1 << 21
+#: A sweep up to this many (design x frequency) elements runs as one chunk.
+_SINGLE_CHUNK_ELEMENTS = 1 << 23
 #: At most this many rows per chunk (bounds host memory when streaming).
 _CHUNK_ROWS = 1 << 20
-#: Chunks are padded to a multiple of this many designs (and of the cache block).
+#: Chunks are padded to a multiple of this many designs.
 _PAD = 64
-#: Target (design x frequency) elements per cache block inside a chunk (512 KiB of
-#: float64: block sizes from 2^14 to 2^18 elements measured within 10 % on CPU).
-_BLOCK_ELEMENTS = 1 << 16
 
 #: Number of times the chunk kernel has been traced (compiled); read by the tests.
 TRACE_COUNT = 0
@@ -246,10 +246,9 @@ def _inverse_delta2(qc, x):
     return 1.0 / (re * re + x * (im * im))
 
 
-@functools.partial(jax.jit, static_argnames=("size", "block", "metrics", "axis_names",
-                                             "folded"))
-def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, block,
-           metrics, axis_names, folded):
+@functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
+def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, metrics,
+           axis_names, folded):
     """rms of ``size`` designs from ``start``: shape (metrics, size, roads, speeds).
 
     ``axis_values`` holds the 1-D values of the fields ``axis_names`` (product
@@ -262,44 +261,40 @@ def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, bl
     (metrics, roads, speeds) indexes the metric-major road columns and ``scale``
     (roads, speeds) is v^(w-1) or 1.
 
-    The chunk is computed ``block`` designs at a time (``lax.map``), so that the
-    (block x N) arrays stay in cache between their evaluation and the matrix
-    product: measured 3-4x faster on CPU than one (size x N) pass.
+    One elementwise pass (1 / |Delta|^2, one division per design and node) and
+    one matrix product per chunk.  (Splitting the chunk into cache-sized blocks
+    with ``lax.map`` helped an earlier kernel with one pass per output; with
+    this one it was measured 1.3-1.6x slower, so there is none.)
     """
     global TRACE_COUNT
     TRACE_COUNT += 1
     n_road_cols = int(quad[0].shape[1]) // (sum(_POWERS[o] for o, _ in metrics) if folded
                                             else 1)
 
-    def one_block(first):
-        idx = jnp.minimum(first + jnp.arange(block), n_designs - 1)
-        params = dict(base)
-        stride = 1
-        for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
-            params[name] = vals[(idx // stride) % vals.shape[0]][:, None]
-            stride *= vals.shape[0]
-        qc = QuarterCar(**params)
-        if folded:
-            inv = jnp.broadcast_to(_inverse_delta2(qc, x), (block,) + x.shape)
-            moments = inv @ quad[0]  # (block, K)
-            cols, k = [], 0
-            for output, _w in metrics:
-                acc = 0.0
-                for a in _moment_coefficients(qc, output):
-                    acc = acc + a * moments[:, k:k + n_road_cols]
-                    k += n_road_cols
-                cols.append(jnp.broadcast_to(acc, (block, n_road_cols)))
-            cols = jnp.concatenate(cols, axis=1)
-        else:
-            outs = tuple(dict.fromkeys(o for o, _ in metrics))
-            h2 = dict(zip(outs, gain_squared(qc, jnp.sqrt(x), outs), strict=True))
-            cols = jnp.concatenate([jnp.broadcast_to(h2[o], (block,) + x.shape) @ q
-                                    for (o, _w), q in zip(metrics, quad, strict=True)], axis=1)
-        return jnp.sqrt(cols[:, gather] * scale)  # (block, metrics, roads, speeds)
-
-    firsts = start + block * jnp.arange(size // block)
-    ms = jax.lax.map(one_block, firsts)
-    ms = ms.reshape((size,) + ms.shape[2:])
+    idx = jnp.minimum(start + jnp.arange(size), n_designs - 1)
+    params = dict(base)
+    stride = 1
+    for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
+        params[name] = vals[(idx // stride) % vals.shape[0]][:, None]
+        stride *= vals.shape[0]
+    qc = QuarterCar(**params)
+    if folded:
+        inv = jnp.broadcast_to(_inverse_delta2(qc, x), (size,) + x.shape)
+        moments = inv @ quad[0]  # (size, K)
+        cols, k = [], 0
+        for output, _w in metrics:
+            acc = 0.0
+            for a in _moment_coefficients(qc, output):
+                acc = acc + a * moments[:, k:k + n_road_cols]
+                k += n_road_cols
+            cols.append(jnp.broadcast_to(acc, (size, n_road_cols)))
+        cols = jnp.concatenate(cols, axis=1)
+    else:
+        outs = tuple(dict.fromkeys(o for o, _ in metrics))
+        h2 = dict(zip(outs, gain_squared(qc, jnp.sqrt(x), outs), strict=True))
+        cols = jnp.concatenate([jnp.broadcast_to(h2[o], (size,) + x.shape) @ q
+                                for (o, _w), q in zip(metrics, quad, strict=True)], axis=1)
+    ms = jnp.sqrt(cols[:, gather] * scale)  # (size, metrics, roads, speeds)
     return jnp.transpose(ms, (1, 0, 2, 3))
 
 
@@ -379,32 +374,21 @@ def _plan(base, folded, roads, speeds, metrics, grid):
     return plan
 
 
-def _block_designs(n_nodes: int) -> int:
-    """Designs per cache block: a power of two with block x N <= 64 k elements (512 KiB)."""
-    b = max(1, _BLOCK_ELEMENTS // max(n_nodes, 1))
-    return 1 << (b.bit_length() - 1)
-
-
-def _chunk_designs(n_designs: int, n_nodes: int, rows_per_design: int, chunk_size
-                   ) -> tuple[int, int]:
-    """(designs per chunk, designs per cache block); the chunk is a multiple of the block."""
-    block = _block_designs(n_nodes)
+def _chunk_designs(n_designs: int, n_nodes: int, rows_per_design: int, chunk_size) -> int:
+    """Designs per chunk (every chunk of a sweep has this size; the last is padded)."""
     if chunk_size is not None:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) \
                 or chunk_size < 1:
             raise SuspoptError(f"chunk_size = {chunk_size!r} must be a whole number >= 1 "
                                "(designs per chunk) or None")
-        size = int(min(chunk_size, n_designs))
-        block = min(block, size)
-        return -(-size // block) * block, block
-    pad = max(_PAD, block)
-    size = max(pad, _CHUNK_ELEMENTS // max(n_nodes, 1))
-    size = min(size, max(pad, _CHUNK_ROWS // max(rows_per_design, 1)))
-    size = max(pad, size // pad * pad)
-    if n_designs <= size:  # one chunk: pad only to the cache block
-        block = min(block, 1 << (n_designs.bit_length() - 1))
-        return -(-n_designs // block) * block, block
-    return size, block
+        return int(min(chunk_size, n_designs))
+    size = max(_PAD, _CHUNK_ELEMENTS // max(n_nodes, 1))
+    size = min(size, max(_PAD, _CHUNK_ROWS // max(rows_per_design, 1)))
+    size = max(_PAD, size // _PAD * _PAD)
+    if n_designs <= size or (n_designs * n_nodes <= _SINGLE_CHUNK_ELEMENTS
+                             and n_designs * rows_per_design <= _CHUNK_ROWS):
+        return -(-n_designs // 8) * 8  # one chunk, padded only to a multiple of 8 designs
+    return size
 
 
 # --------------------------------------------------------------------------- public
@@ -440,10 +424,10 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     progress : bool
         Show a tqdm progress bar (on stderr) when the sweep has several chunks.
     chunk_size : int, optional
-        Designs per chunk (default: about 4 M design-frequency elements, at
-        most 1 M rows); rounded up to a multiple of the cache block (the
-        designs whose |H|^2 fit 256 KiB).  Every chunk has this size (the
-        last is padded), so the kernel compiles once per sweep shape.
+        Designs per chunk (default: about 2 M design-frequency elements, at
+        most 1 M rows; a sweep of up to 8 M elements runs as one chunk).
+        Every chunk has this size (the last is padded), so the kernel
+        compiles once per sweep shape.
     **axes : 1-D array_like
         QuarterCar field -> values, e.g. ``spring_stiffness=`` [N/m],
         ``damping=`` [Ns/m], ``sprung_mass=`` / ``unsprung_mass=`` [kg],
@@ -497,7 +481,7 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     lengths = [a.size for a in axes.values()]
     n_designs = math.prod(lengths)
     per_design = n_roads * n_speeds
-    size, block = _chunk_designs(n_designs, grid.size, per_design, chunk_size)
+    size = _chunk_designs(n_designs, grid.size, per_design, chunk_size)
     n_chunks = -(-n_designs // size)
 
     base = {n: float(getattr(qc, n)) for n in QuarterCar.field_names() if n not in axes}
@@ -511,7 +495,7 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
                 x=x, quad=quad, gather=gather, scale=scale, folded=folded)
 
     def launch(c):
-        return _chunk(np.int64(c * size), size=size, block=block, metrics=metrics,
+        return _chunk(np.int64(c * size), size=size, metrics=metrics,
                       **args)
 
     bar = None
