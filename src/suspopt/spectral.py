@@ -182,6 +182,12 @@ class FrequencyGrid:
         1.5e-10.  The former rule (40 x 12 = 480 uniform log panels) reached
         6.7e-9, 20 x 12 = 240 nodes 2.1e-5.
 
+        Outside the family the peaks sharpen and the error grows: d_s 9-20
+        kNs/m 6.8e-8, d_s 0.5-1 kNs/m 4.5e-7, d_s 0.2-0.5 kNs/m (damping ratio
+        down to ~0.01) 4e-3.  For such lightly damped designs use a finer rule,
+        e.g. ``FrequencyGrid.gauss_log(0.1, 50, 160, 16)`` (2560 nodes: 1.9e-10
+        there; 80 x 16 gives 3.8e-5).
+
         For another band the zones are clipped to [f_min, f_max], each keeping
         its panel density per unit of ln f (at least one panel per zone);
         beyond 0.1 or 50 Hz the end zones' densities continue.

@@ -11,9 +11,16 @@ How the work is organised (all of it follows from Eqs. 25-26 of the report)::
     E[y^2](design, road, v) = sum_i |H_y(j omega_i)|^2 |W(omega_i)|^2 G_zr(omega_i; v) w_i
 
 * |H_y|^2 depends on the design only, and the road, weighting and quadrature
-  weights on the frequency only: the mean squares of a chunk of B designs are
-  one matrix product ``|H|^2 (B x N) @ Q (N x columns)``, one column per
-  (road[, speed]) and metric.
+  weights on the frequency only.  Better still, every |H_y|^2 is
+  n(omega) * N_y(x) / |Delta(j omega)|^2 with x = omega^2, a node factor n
+  that involves only the tyre (c_t, d_t), and a numerator N_y of degree <= 2
+  in x with design-dependent coefficients a_j (:func:`_moment_coefficients`).
+  So a chunk of B designs costs one elementwise pass for 1 / |Delta|^2 (one
+  division per design and node) and one matrix product
+  ``(B x N) @ Q (N x K)`` giving the moments S_j for every output, weighting
+  and road column at once; E[y^2] = sum_j a_j S_j.  (When c_t or d_t is an
+  axis, |H_y|^2 from :func:`~suspopt.quarter_car.gain_squared` is used instead,
+  one product per metric.)
 * On a power-law road G_zr(omega; v) = v^(w-1) G_zr(omega; 1) (road.py), so
   the mean square at every speed is v^(w-1) times its value at 1 m/s: one
   column per road, whatever the number of speeds.  Other roads
