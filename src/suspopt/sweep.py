@@ -254,12 +254,14 @@ def _inverse_delta2(qc, x):
 
 
 @functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
-def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, metrics,
+def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
            axis_names, folded):
     """rms of ``size`` designs from ``start``: shape (metrics, size, roads, speeds).
 
     ``axis_values`` holds the 1-D values of the fields ``axis_names`` (product
-    order; a tuple, since JAX sorts dict keys), ``base`` maps field -> scalar;
+    order; a tuple, since JAX sorts dict keys), ``base`` holds all six
+    QuarterCar fields in field order (those of the axes are ignored);
+    ``counts`` is (first design of the chunk, number of designs);
     ``x`` is omega^2 at the nodes.  With ``folded`` (c_t, d_t not axes),
     ``quad`` is one (N, K) matrix of moment weights x^j * node factor * road
     PSD * quadrature weight (* |W|^2), metric after metric, j, then road column
@@ -278,8 +280,8 @@ def _chunk(start, n_designs, axis_values, base, x, quad, gather, scale, size, me
     n_road_cols = int(quad[0].shape[1]) // (sum(_POWERS[o] for o, _ in metrics) if folded
                                             else 1)
 
-    idx = jnp.minimum(start + jnp.arange(size), n_designs - 1)
-    params = dict(base)
+    idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)
+    params = {n: base[i] for i, n in enumerate(QuarterCar.field_names()) if n not in axis_names}
     stride = 1
     for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
         params[name] = vals[(idx // stride) % vals.shape[0]][:, None]
@@ -496,13 +498,12 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     quad, gather, scale, x = _plan(base, folded, roads, speeds, metrics, grid)
     # numpy in, not jnp.asarray: jit transfers its arguments in one go (each eager
     # jnp.asarray is a dispatch of its own, ~25 us)
-    args = dict(n_designs=np.int64(n_designs),
-                axis_values=tuple(axes.values()),
-                axis_names=tuple(axes), base={k: np.float64(v) for k, v in base.items()},
+    args = dict(axis_values=tuple(axes.values()), axis_names=tuple(axes),
+                base=np.array([float(getattr(qc, n)) for n in QuarterCar.field_names()]),
                 x=x, quad=quad, gather=gather, scale=scale, folded=folded)
 
     def launch(c):
-        return _chunk(np.int64(c * size), size=size, metrics=metrics,
+        return _chunk(np.array([c * size, n_designs], dtype=np.int64), size=size, metrics=metrics,
                       **args)
 
     bar = None
@@ -534,6 +535,14 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
             bar.close()
 
 
+@functools.lru_cache(maxsize=64)
+def _column_index(names: tuple):
+    """pandas Index of column names, built once (building it costs ~40 us per call)."""
+    import pandas as pd
+
+    return pd.Index(list(names))
+
+
 def _to_frame(chunks, axes, lengths, road_names, speeds, metric_cols, n_designs, per_design):
     import pandas as pd
 
@@ -549,7 +558,7 @@ def _to_frame(chunks, axes, lengths, road_names, speeds, metric_cols, n_designs,
     for first, count, rms in chunks:
         sl = slice(first * per_design, (first + count) * per_design)
         block[m0:, sl] = rms.reshape(len(metric_cols), -1)
-    df = pd.DataFrame(block.T, columns=float_cols, copy=False)
+    df = pd.DataFrame(block.T, columns=_column_index(tuple(float_cols)), copy=False)
     if road_names is not None:
         codes = np.broadcast_to(np.repeat(np.arange(len(road_names), dtype=np.int8 if
                                 len(road_names) < 127 else np.int32), speeds.size),
