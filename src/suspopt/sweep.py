@@ -256,12 +256,12 @@ def _inverse_delta2(qc, x):
 @functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
 def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
            axis_names, folded):
-    """rms of ``size`` designs from ``start``: shape (metrics, size, roads, speeds).
+    """rms of ``size`` designs from ``counts[0]``: shape (metrics, size, roads, speeds).
 
     ``axis_values`` holds the 1-D values of the fields ``axis_names`` (product
     order; a tuple, since JAX sorts dict keys), ``base`` holds all six
     QuarterCar fields in field order (those of the axes are ignored);
-    ``counts`` is (first design of the chunk, number of designs);
+    ``counts`` is (first design of the chunk, number of designs in the sweep);
     ``x`` is omega^2 at the nodes.  With ``folded`` (c_t, d_t not axes),
     ``quad`` is one (N, K) matrix of moment weights x^j * node factor * road
     PSD * quadrature weight (* |W|^2), metric after metric, j, then road column
