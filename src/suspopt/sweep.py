@@ -334,8 +334,9 @@ def _plan_key(base, folded, roads, speeds, metrics, grid):
     if any(not k[1] for k in road_key):  # not a pytree: its parameters are unknown
         return None
     node = tuple(float(base[n]) for n in _NODE_FIELDS) if folded else None
-    return (road_key, speeds.tobytes(), metrics, node, grid.freq_hz.tobytes(),
-            grid.weights.tobytes())
+    # the grid by identity (FrequencyGrid is immutable and hashed by id): hashing its
+    # nodes cost more than the rest of a small sweep's overhead
+    return (road_key, speeds.tobytes(), metrics, node, grid)
 
 
 def _plan(base, folded, roads, speeds, metrics, grid):
