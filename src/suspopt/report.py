@@ -495,7 +495,9 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         step(_STEPS[3])
         continuous = None
         if _available("pareto", "optimal_damping"):
-            continuous, at_grid = _continuous_optima(qc, v2, stiff, (damp.min(), damp.max()))
+            continuous, at_grid, msgs = _continuous_optima(qc, v2, stiff,
+                                                           (damp.min(), damp.max()))
+            notes.extend(msgs)
             opt["comfort_damping_continuous"] = at_grid["sprung_accel"]
             opt["grip_damping_continuous"] = at_grid["tyre_force"]
         else:
@@ -520,6 +522,8 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         front = knee = None
         if _available("pareto", "pareto_front"):
             front, knee = _pareto(qc, v2, (stiff.min(), stiff.max()), (damp.min(), damp.max()))
+            if not getattr(front, "success", True):
+                notes.append(f"the Pareto front solver reports: {getattr(front, 'message', '')}")
         else:
             notes.append("suspopt.pareto.pareto_front is not available: no Pareto figure")
         bar.update()
@@ -561,6 +565,9 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         if _available("trips", "optimise_speeds"):
             try:
                 optimised = _optimise(qc, route)
+                if not getattr(optimised, "success", True):
+                    notes.append("the speed optimiser reports: "
+                                 f"{getattr(optimised, 'message', '')}")
             except SuspoptError as exc:
                 notes.append(f"no optimised speed plan: {exc}")
         else:
@@ -584,6 +591,9 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
             except SuspoptError as exc:
                 codesign = None
                 notes.append(f"no co-design: {exc}")
+            for label, res in (codesign or {}).items():
+                if not getattr(res, "success", True):
+                    notes.append(f"{label}: the solver reports: {getattr(res, 'message', '')}")
         else:
             notes.append("suspopt.trips.codesign is not available: no co-design section")
         bar.update()
@@ -619,15 +629,17 @@ def _continuous_optima(qc, speed, stiffness, bounds):
     fine = np.linspace(stiffness.min(), stiffness.max(), 31)
     allc = np.concatenate([fine, stiffness])
     batch = qc.replace(spring_stiffness=allc)
-    res = {}
+    res, msgs = {}, []
     for objective in ("sprung_accel", "tyre_force"):
         r = optimal_damping(batch, TASK2_ROAD, speed, objective=objective, bounds=bounds)
         res[objective] = np.asarray(r.damping, dtype=float).reshape(allc.shape)
+        if not getattr(r, "success", True):
+            msgs.append(f"optimal damping for {objective}: {getattr(r, 'message', '')}")
     n = fine.size
     cont = pd.DataFrame({"spring_stiffness": fine, "sprung_accel": res["sprung_accel"][:n],
                          "tyre_force": res["tyre_force"][:n]})
     at_grid = {k: v[n:] for k, v in res.items()}
-    return cont, at_grid
+    return cont, at_grid, msgs
 
 
 def _pareto(qc, speed, stiff_bounds, damp_bounds):
