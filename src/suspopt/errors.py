@@ -37,7 +37,13 @@ def _describe(value) -> str:
         arr = np.asarray(value)
         if arr.ndim == 0:
             return repr(arr.item())
-        return f"array of shape {arr.shape} (min {np.nanmin(arr)!r}, max {np.nanmax(arr)!r})"
+        finite = arr[np.isfinite(arr)] if np.issubdtype(arr.dtype, np.number) else arr
+        if finite.size == 0:
+            return f"array of shape {arr.shape} with no finite element"
+        bad = arr.size - finite.size
+        extra = f", {bad} not finite" if bad else ""
+        lo, hi = finite.min().item(), finite.max().item()
+        return f"array of shape {arr.shape} (min {lo!r}, max {hi!r}{extra})"
     except Exception:  # pragma: no cover - describing must never fail
         return repr(value)
 

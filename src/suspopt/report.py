@@ -1045,7 +1045,7 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150, _fol
     bar = _progress(len(figs) + len(tables) + 1, progress) if own_bar else _bar
     if not own_bar:
         bar.total = bar.n + len(figs) + len(tables) + 1
-        bar.refresh()
+        bar.set_postfix_str("writing figures, tables and pages")
     figure_files, table_files = {}, {}
     try:
         for name, fig in figs.items():
