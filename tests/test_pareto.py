@@ -187,7 +187,9 @@ def test_front_ends_are_single_objective_optima(front, front_corner, task2_road,
         best = so.optimal_damping(front_corner.replace(spring_stiffness=k), task2_road, V80,
                                   obj).rms.min()
         end = front[col].iloc[row]
-        assert end <= best * (1 + 1e-10)
+        # the ends come from SLSQP at ftol 1e-10 on the objective scaled to ~1; the
+        # 1-D Newton optimum is exact to xtol 1e-9 (quadratic in the objective)
+        assert end <= best * (1 + 3e-10)
         assert end <= sweep[col].min() * (1 + 1e-12)
         assert end == pytest.approx(front[col].min(), rel=1e-12)
 

@@ -166,6 +166,68 @@ def gain_squared(qc: QuarterCar, omega, outputs):
     return tuple(out)
 
 
+#: Number of coefficients a_j of each output's numerator N_y(x) (:func:`gain_numerator`).
+NUMERATOR_TERMS = {"sprung_accel": 2, "sprung_disp": 2, "travel": 1, "tyre_force": 3,
+                   "unsprung_disp": 3}
+
+
+def inverse_delta_squared(qc: QuarterCar, x):
+    """1 / |Delta(j omega)|^2 in real arithmetic, with x = omega^2 [rad^2/s^2].
+
+    Re and Im of the characteristic polynomial as in :func:`gain_squared`
+    (the report's Eqs. 19-22 in real form).  Units [(N/m)^-4]; array-library
+    agnostic (numpy or jax), broadcasting ``qc``'s fields with ``x``.
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s = qc.spring_stiffness, qc.damping
+    c_t, d_t = qc.tyre_stiffness, qc.tyre_damping
+    re = (m_s * m_u * x - ((m_s + m_u) * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
+    im = c_t * d_s + d_t * c_s - ((m_s + m_u) * d_s + m_s * d_t) * x
+    return 1.0 / (re * re + x * (im * im))
+
+
+def gain_node_factor(tyre_stiffness, tyre_damping, x, output: str):
+    """The factor n_y(x) of |H_y|^2 that involves only the tyre (c_t, d_t).
+
+    From :func:`gain_squared`, with |T|^2 = c_t^2 + d_t^2 x: n = x^2 |T|^2 for
+    sprung_accel, tyre_force and travel, n = |T|^2 for the displacements.  So
+    |H_y|^2 = n_y(x) N_y(x) / |Delta|^2 (:func:`gain_numerator`).
+    """
+    t2 = tyre_stiffness * tyre_stiffness + tyre_damping * tyre_damping * x
+    return t2 if output in ("sprung_disp", "unsprung_disp") else x * x * t2
+
+
+def gain_numerator(qc: QuarterCar, output: str) -> list:
+    """Coefficients a_j of N_y(x) = sum_j a_j x^j, with |H_y|^2 = n_y(x) N_y(x) / |Delta|^2.
+
+    From :func:`gain_squared` (the report's Eqs. 19-22 in real form), with
+    M = m_s + m_u, m = m_s m_u::
+
+        sprung_accel, sprung_disp   c_s^2 + d_s^2 x                   (|P|^2)
+        travel                      m_s^2
+        tyre_force                  (M c_s - m x)^2 + M^2 d_s^2 x
+        unsprung_disp               (c_s - m_s x)^2 + d_s^2 x
+
+    so that a mean square is sum_j a_j S_j with the design's moments
+    S_j = sum_i x_i^j n_y(x_i) q_i / |Delta(j omega_i)|^2 (q_i: road PSD times
+    quadrature weight): one division per design and node, and one matrix
+    product serve every output.  Returns a list of ``NUMERATOR_TERMS[output]``
+    arrays shaped like ``qc``'s fields.
+    """
+    check_output(output)
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s = qc.spring_stiffness, qc.damping
+    if output in ("sprung_accel", "sprung_disp"):
+        return [c_s * c_s, d_s * d_s]
+    if output == "travel":
+        return [m_s * m_s]
+    if output == "tyre_force":
+        big, small = m_s + m_u, m_s * m_u
+        return [big * big * c_s * c_s, big * big * d_s * d_s - 2 * big * small * c_s,
+                small * small]
+    return [c_s * c_s, d_s * d_s - 2 * m_s * c_s, m_s * m_s]  # unsprung_disp
+
+
 def _expand(qc: QuarterCar, extra_dims: int) -> QuarterCar:
     """Append ``extra_dims`` singleton axes to every field (for a trailing frequency axis)."""
     def ex(x):

@@ -26,7 +26,14 @@ import numpy as np
 from ._jax import jax, jnp
 from .errors import SuspoptError, check_positive
 from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
-from .quarter_car import check_output, gain_squared
+from .quarter_car import (
+    NUMERATOR_TERMS,
+    check_output,
+    gain_node_factor,
+    gain_numerator,
+    gain_squared,
+    inverse_delta_squared,
+)
 from .vehicle import QuarterCar
 
 __all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
@@ -274,8 +281,41 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
 def _mean_squares(qc, road, speed, omega, weights, outputs, weighting):
-    gs = psd_kernel(qc, road, speed, omega, outputs, weighting)
-    return tuple(jnp.sum(g * weights, axis=-1) for g in gs)
+    """Mean squares sum_i |W|^2 |H_y|^2 G_zr w_i (Eq. 26) of ``outputs``: a tuple (pure jax).
+
+    Evaluated in moment form: |H_y|^2 = n_y(x) N_y(x) / |Delta|^2 with
+    x = omega^2 (:func:`~suspopt.quarter_car.gain_numerator`), so
+    E[y^2] = sum_j a_j S_j with S_j = sum_i (1/|Delta_i|^2) x_i^j n_y(x_i) |W_i|^2 G_i w_i.
+    The design batch costs one division per design and node; the sums are one
+    matrix product when road, speed and tyre are not batched (the usual case),
+    otherwise a broadcast reduction.  Agrees with summing :func:`psd_kernel`
+    to rounding (tested).
+    """
+    qc_e = jax.tree_util.tree_map(_trailing, qc)
+    road_e = jax.tree_util.tree_map(_trailing, road)
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    x = omega * omega
+    q0 = road_e.psd(omega, _trailing(speed)) * weights
+    inv = inverse_delta_squared(qc_e, x)
+    cols = []
+    for name in outputs:
+        q = q0 * gain_node_factor(qc_e.tyre_stiffness, qc_e.tyre_damping, x, name)
+        if name == "sprung_accel" and weighting is not None:
+            q = q * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
+        cols += [q * x ** j if j else q for j in range(NUMERATOR_TERMS[name])]
+    if all(c.ndim == 1 for c in cols):
+        moments = inv @ jnp.stack(cols, axis=-1)
+        moments = [moments[..., k] for k in range(len(cols))]
+    else:
+        moments = [jnp.sum(inv * c, axis=-1) for c in cols]
+    out, k = [], 0
+    for name in outputs:
+        acc = 0.0
+        for a in gain_numerator(qc, name):
+            acc = acc + jnp.asarray(a) * moments[k]
+            k += 1
+        out.append(acc)
+    return tuple(out)
 
 
 def _check_speed(speed):

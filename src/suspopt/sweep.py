@@ -51,7 +51,14 @@ import numpy as np
 from ._jax import jax, jnp
 from .errors import SuspoptError, check_finite, check_nonnegative, check_positive
 from .iso2631 import weighting_magnitude_squared
-from .quarter_car import OUTPUTS, gain_squared
+from .quarter_car import (
+    NUMERATOR_TERMS,
+    OUTPUTS,
+    gain_node_factor,
+    gain_numerator,
+    gain_squared,
+    inverse_delta_squared,
+)
 from .spectral import FrequencyGrid, _road_shape, check_weighting, default_grid, normalise_outputs
 from .vehicle import _QC_NONNEG, _QC_UNITS, QuarterCar
 
@@ -196,61 +203,21 @@ def _check_outputs(output, weighting) -> tuple[tuple[str, ...], tuple[tuple[str,
 _NODE_FIELDS = ("tyre_stiffness", "tyre_damping")
 
 #: Number of moments (powers x^0, x^1, ...) each output's numerator needs.
-_POWERS = {"sprung_accel": 2, "sprung_disp": 2, "travel": 1, "tyre_force": 3,
-           "unsprung_disp": 3}
+_POWERS = NUMERATOR_TERMS
 
 
 def _node_factor(base, x, output):
-    """The design-independent factor of |H|^2 (numpy, per node), with x = omega^2.
+    """The design-independent factor of |H|^2 (numpy, per node): quarter_car.gain_node_factor.
 
-    From quarter_car.gain_squared with |T|^2 = c_t^2 + d_t^2 x: x^2 |T|^2 for
-    sprung_accel, tyre_force and travel, |T|^2 for the displacements.  It
-    depends on c_t and d_t only, so it is folded into the quadrature weights
+    It depends on c_t and d_t only, so it is folded into the quadrature weights
     while those two are not sweep axes.
     """
     c_t, d_t = (float(base[n]) for n in _NODE_FIELDS)
-    t2 = c_t * c_t + d_t * d_t * x
-    return t2 if output in ("sprung_disp", "unsprung_disp") else x * x * t2
+    return gain_node_factor(c_t, d_t, x, output)
 
 
-def _moment_coefficients(qc, output):
-    """Coefficients a_j (per design) of the numerator N(x) = sum_j a_j x^j of |H|^2 / node factor.
-
-    From quarter_car.gain_squared (the report's Eqs. 19-22 in real form), with
-    M = m_s + m_u, m = m_s m_u::
-
-        sprung_accel, sprung_disp   c_s^2 + d_s^2 x                   (|P|^2)
-        travel                      m_s^2
-        tyre_force                  (M c_s - m x)^2 + M^2 d_s^2 x
-        unsprung_disp               (c_s - m_s x)^2 + d_s^2 x
-
-    so that E[y^2] = sum_j a_j S_j with the moments
-    S_j = sum_i x_i^j q_i / |Delta(j omega_i)|^2: one pass over the nodes and one
-    matrix product serve every output, weighting, road and speed.  (Expanded,
-    the squares could cancel; measured on the design family, the moments agree
-    with the direct sum to 7e-16.)
-    """
-    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
-    c_s, d_s = qc.spring_stiffness, qc.damping
-    if output in ("sprung_accel", "sprung_disp"):
-        return [c_s * c_s, d_s * d_s]
-    if output == "travel":
-        return [m_s * m_s]
-    if output == "tyre_force":
-        big, small = m_s + m_u, m_s * m_u
-        return [big * big * c_s * c_s, big * big * d_s * d_s - 2 * big * small * c_s,
-                small * small]
-    return [c_s * c_s, d_s * d_s - 2 * m_s * c_s, m_s * m_s]  # unsprung_disp
-
-
-def _inverse_delta2(qc, x):
-    """1 / |Delta(j omega)|^2 in real arithmetic (quarter_car.gain_squared), x = omega^2."""
-    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
-    c_s, d_s = qc.spring_stiffness, qc.damping
-    c_t, d_t = qc.tyre_stiffness, qc.tyre_damping
-    re = (m_s * m_u * x - ((m_s + m_u) * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
-    im = c_t * d_s + d_t * c_s - ((m_s + m_u) * d_s + m_s * d_t) * x
-    return 1.0 / (re * re + x * (im * im))
+_moment_coefficients = gain_numerator
+_inverse_delta2 = inverse_delta_squared
 
 
 @functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
