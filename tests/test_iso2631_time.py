@@ -155,3 +155,27 @@ def test_batch_axis():
 def test_bad_input_names_the_argument(call, arg):
     with pytest.raises(so.SuspoptError, match=arg):
         call()
+
+
+def test_estimated_vdv_against_a_gaussian_record_and_the_plan(front, route):
+    # one period: eVDV = 1.4 a_w T^(1/4); periods add in the fourth power
+    assert iso.estimated_vdv(1.0, 1.0) == pytest.approx(1.4 * 3600.0 ** 0.25, rel=1e-14)
+    two = iso.estimated_vdv([1.0, 2.0], [1.0, 0.5])
+    assert two == pytest.approx((1.4 ** 4 * 3600.0 * (1.0 + 16.0 * 0.5)) ** 0.25, rel=1e-14)
+    # Gaussian vibration: the measured VDV is 3^(1/4) a_w T^(1/4), ~6 % below the estimate
+    rng = np.random.default_rng(7)
+    a = rng.standard_normal(400_000)
+    fs = 1000.0
+    measured = iso.vdv(a, fs, weighting=None)
+    a_w = iso.weighted_rms(a, fs, weighting=None)
+    est = iso.estimated_vdv(a_w, len(a) / fs / 3600.0)
+    assert measured / est == pytest.approx(3 ** 0.25 / 1.4, rel=0.01)
+    # a plan's eVDV is that of its segments' a_w and daily hours
+    plan = so.evaluate_speeds(front, route, {"smooth": 110, "rough": 110, "very_rough": 14.5})
+    names = list(plan.segment_hours)
+    assert plan.vdv_estimate == pytest.approx(iso.estimated_vdv(
+        [plan.segment_weighted_rms[n] for n in names], [plan.segment_hours[n] for n in names]),
+        rel=1e-14)
+    assert plan.to_dict()["vdv_estimate"] == plan.vdv_estimate
+    with pytest.raises(so.SuspoptError, match="hours"):
+        iso.estimated_vdv(1.0, -1.0)

@@ -168,6 +168,48 @@ def daily_exposure(a_w, hours):
     return float(np.sqrt(np.sum(a**2 * t) / REFERENCE_DURATION_HOURS))
 
 
+#: Factor of the estimated VDV, eVDV = 1.4 a_w T^(1/4) (BS 6841:1987; ISO 2631-1:1997 6.3.2
+#: and Annex B): the VDV of Gaussian vibration of rms a_w, whose kurtosis is 3
+#: (3^(1/4) = 1.316; 1.4 allows for a modest crest factor).
+EVDV_FACTOR = 1.4
+
+__all__ += ["estimated_vdv", "EVDV_FACTOR"]
+
+
+def estimated_vdv(a_w, hours):
+    """Estimated vibration dose value eVDV [m/s^1.75] of exposure periods.
+
+    eVDV = ( sum_i (1.4 a_wi)^4 T_i )^(1/4), T_i in seconds: the VDV of each period
+    estimated from its weighted rms (BS 6841:1987; ISO 2631-1:1997 6.3.2 and
+    Annex B), the fourth-power doses of the periods adding.  For Gaussian random
+    vibration (the spectral model's assumption) the exact VDV is 3^(1/4) a_w T^(1/4),
+    6 % below the estimate.  Compare with the EU 2002/44/EC VDV action and limit
+    values :data:`VDV_ACTION_VALUE` and :data:`VDV_LIMIT_VALUE`.
+
+    Parameters
+    ----------
+    a_w : float or array_like
+        Frequency-weighted rms acceleration of each period [m/s^2].
+    hours : float or array_like
+        Duration T_i of each period [h] (same shape as ``a_w``).
+
+    Returns
+    -------
+    float
+        eVDV [m/s^1.75].
+    """
+    a = np.asarray(a_w, dtype=float)
+    t = np.asarray(hours, dtype=float)
+    check_nonnegative("a_w", a, " [m/s^2]")
+    check_nonnegative("hours", t, " [h]")
+    try:
+        a, t = np.broadcast_arrays(a, t)
+    except ValueError:
+        raise SuspoptError(f"a_w (shape {a.shape}) and hours (shape {t.shape}) must have the "
+                           "same shape") from None
+    return float(np.sum((EVDV_FACTOR * a) ** 4 * t * 3600.0) ** 0.25)
+
+
 # ---------------------------------------------------------------------------
 # Time-signal metrics (ISO 2631-1:1997 clause 6): weighting as a digital
 # filter, weighted rms, running rms / MTVV, VDV, crest factor, daily values.

@@ -49,7 +49,7 @@ import numpy as np
 from . import __version__
 from ._io import atomic_directory
 from .errors import SuspoptError
-from .iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE
+from .iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from .road import PowerLawRoad
 from .trips import KMH, Route, evaluate_speeds, reference_route
 from .vehicle import QuarterCar, Vehicle, reference_car
@@ -155,7 +155,7 @@ def _plan_summary(plan, certificate=None) -> dict:
     out = {"speeds_kmh": d["speeds_kmh"],
            "exposure_a8": d.get("exposure_a8", d.get("exposure")),
            "trips_per_day": d["trips_per_day"]}
-    for k in ("trip_hours", "segment_weighted_rms", "segment_hours",
+    for k in ("vdv_estimate", "trip_hours", "segment_weighted_rms", "segment_hours",
               "segment_tyre_force_ratio", "segment_travel_rms"):
         if k in d:
             out[k] = d[k]
@@ -324,7 +324,8 @@ class Study:
                              "tyre_force_ratio": p.get("segment_tyre_force_ratio", {}).get(seg),
                              "travel_rms": p.get("segment_travel_rms", {}).get(seg),
                              "plan_exposure_a8": p["exposure_a8"],
-                             "plan_trips_per_day": p["trips_per_day"]})
+                             "plan_trips_per_day": p["trips_per_day"],
+                             "plan_vdv_estimate": p.get("vdv_estimate")})
         tables["speed_plans"] = pd.DataFrame(prow)
         if self.codesign:
             crow = []
@@ -863,6 +864,15 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
                 txt += (f"; not proven global ({_get(cert, 'method', 'see summary.json')}; "
                         "certificate in summary.json)")
         txt += "."
+        if op.get("vdv_estimate") is not None:
+            over = op["vdv_estimate"] > VDV_LIMIT_VALUE
+            txt += (f" The A(8) limit is the criterion optimised; by the directive's other "
+                    f"measure the plan's estimated VDV (1.4 a_w T^(1/4), fourth-power dose) "
+                    f"is {op['vdv_estimate']:.1f} m/s^1.75, "
+                    + ("above" if over else "within")
+                    + f" the {VDV_LIMIT_VALUE:g} m/s^1.75 VDV limit value"
+                    + (": a short stretch driven fast at a high a_w is cheap in A(8) (a "
+                       "second power) but not in VDV (a fourth power)." if over else "."))
     secs.append(dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                      figure=figure_files["speed_plans"], table="speed_plans"))
     if study.codesign:

@@ -270,10 +270,24 @@ class SpeedPlan:
     trips_per_day: float
     exposure: float
 
+    @property
+    def vdv_estimate(self) -> float:
+        """The day's estimated vibration dose value eVDV [m/s^1.75] (iso2631.estimated_vdv).
+
+        From each segment's weighted rms and daily hours; the EU 2002/44/EC VDV
+        action and limit values are 9.1 and 21 m/s^1.75.
+        """
+        from .iso2631 import estimated_vdv
+
+        names = list(self.segment_hours)
+        return estimated_vdv([self.segment_weighted_rms[n] for n in names],
+                             [self.segment_hours[n] for n in names])
+
     def to_dict(self) -> dict:
-        """Plain JSON-ready dict (``exposure`` also as ``exposure_a8``)."""
+        """Plain JSON-ready dict (``exposure`` also as ``exposure_a8``, and ``vdv_estimate``)."""
         d = dataclasses.asdict(self)
         d["exposure_a8"] = d["exposure"]
+        d["vdv_estimate"] = self.vdv_estimate
         return d
 
 

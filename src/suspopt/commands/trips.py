@@ -52,7 +52,8 @@ def plan_text(d: dict, title: str) -> str:
         lines.append(f"{name:<12}{v:>11.2f}{d['segment_weighted_rms'][name]:>11.3f}"
                      f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
                      f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
-    lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2")
+    lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
+                 f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value 21)")
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")
