@@ -156,6 +156,12 @@ def daily_exposure(a_w, hours):
     float
         A(8) [m/s^2].
     """
+    a, t = _periods(a_w, hours)
+    return float(np.sqrt(np.sum(a**2 * t) / REFERENCE_DURATION_HOURS))
+
+
+def _periods(a_w, hours):
+    """Validated, broadcast (a_w [m/s^2], T [h]) arrays of exposure periods."""
     a = np.asarray(a_w, dtype=float)
     t = np.asarray(hours, dtype=float)
     check_nonnegative("a_w", a, " [m/s^2]")
@@ -165,7 +171,7 @@ def daily_exposure(a_w, hours):
     except ValueError:
         raise SuspoptError(f"a_w (shape {a.shape}) and hours (shape {t.shape}) must have the "
                            "same shape") from None
-    return float(np.sqrt(np.sum(a**2 * t) / REFERENCE_DURATION_HOURS))
+    return a, t
 
 
 #: Factor of the estimated VDV, eVDV = 1.4 a_w T^(1/4) (BS 6841:1987; ISO 2631-1:1997 6.3.2
@@ -198,15 +204,7 @@ def estimated_vdv(a_w, hours):
     float
         eVDV [m/s^1.75].
     """
-    a = np.asarray(a_w, dtype=float)
-    t = np.asarray(hours, dtype=float)
-    check_nonnegative("a_w", a, " [m/s^2]")
-    check_nonnegative("hours", t, " [h]")
-    try:
-        a, t = np.broadcast_arrays(a, t)
-    except ValueError:
-        raise SuspoptError(f"a_w (shape {a.shape}) and hours (shape {t.shape}) must have the "
-                           "same shape") from None
+    a, t = _periods(a_w, hours)
     return float(np.sum((EVDV_FACTOR * a) ** 4 * t * 3600.0) ** 0.25)
 
 
