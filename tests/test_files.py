@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import suspopt as so
@@ -142,3 +143,23 @@ def test_cli_reads_both_files(tmp_path):
         assert name in text
     assert repr(plan.exposure)[:12] in text
     assert repr(plan.trips_per_day)[:12] in text
+
+
+def test_route_with_a_measured_road_round_trips_and_plans(tmp_path, front):
+    measured = so.TabulatedRoad.sample(so.PowerLawRoad(1e-5, 2.5), np.geomspace(0.01, 10, 7))
+    route = so.Route((so.Segment("smooth", 50e3, so.PowerLawRoad(1e-6, 3.0), 110 / 3.6),
+                      so.Segment("measured", 20e3, measured, 80 / 3.6)), driving_hours=8.0)
+    p = tmp_path / "route.toml"
+    p.write_text(route.to_toml())
+    back = so.Route.from_toml(p)
+    road = back.segment("measured").road
+    assert isinstance(road, so.TabulatedRoad) and road.name == "measured"
+    np.testing.assert_array_equal(road.spatial_frequency, measured.spatial_frequency)
+    np.testing.assert_array_equal(road.psd_values, measured.psd_values)
+    speeds = {"smooth": 100.0, "measured": 60.0}
+    assert so.evaluate_speeds(front, back, speeds).exposure == pytest.approx(
+        so.evaluate_speeds(front, route, speeds).exposure, rel=1e-14)
+    bad = p.read_text().replace("psd_values = [", "psd_values = [-1.0, ", 1)
+    p.write_text(bad)
+    with pytest.raises(so.SuspoptError, match=r"segment\[1\]\.road"):
+        so.Route.from_toml(p)

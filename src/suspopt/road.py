@@ -221,7 +221,7 @@ class TabulatedRoad:
 
     @classmethod
     def from_dict(cls, data, name: str = "tabulated") -> TabulatedRoad:
-        """Inverse of :meth:`to_dict` (keys ``spatial_frequency`` and ``psd``)."""
+        """Inverse of :meth:`to_dict` (keys ``spatial_frequency`` and ``psd_values``)."""
         if not isinstance(data, dict) or set(data) != {"spatial_frequency", "psd_values"}:
             raise SuspoptError(f"a tabulated road needs exactly the keys spatial_frequency "
                                f"[cycle/m] and psd_values [m^3], got {data!r}")

@@ -22,6 +22,7 @@ damper that, with their own optimal plan, give the most trips.
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -29,7 +30,7 @@ import numpy as np
 
 from .errors import InfeasibleError, SuspoptError, check_positive
 from .iso2631 import REFERENCE_DURATION_HOURS
-from .road import PowerLawRoad, iso8608_road
+from .road import PowerLawRoad, TabulatedRoad, iso8608_road
 from .spectral import rms
 from .vehicle import GRAVITY, QuarterCar, _read_packaged_toml, _read_toml
 
@@ -70,11 +71,13 @@ class Segment:
         object.__setattr__(self, "speed_limit", float(self.speed_limit))
 
 
-def road_from_dict(spec, where: str = "road"):
+def road_from_dict(spec, where: str = "road", name: str = "tabulated"):
     """Road from a route file's ``road = {...}`` table.
 
-    Accepted forms: ``{severity = PHI, waviness = W}`` (a :class:`PowerLawRoad`)
-    or ``{iso8608 = "A".."H"}``.
+    Accepted forms: ``{severity = PHI, waviness = W}`` (a :class:`PowerLawRoad`),
+    ``{iso8608 = "A".."H"}``, or a measured spectrum
+    ``{spatial_frequency = [n_k ...], psd_values = [G_d(n_k) ...]}`` in [cycle/m] and
+    [m^3] (a :class:`~suspopt.road.TabulatedRoad`, as :meth:`Route.to_toml` writes it).
     """
     if not isinstance(spec, Mapping):
         raise SuspoptError(f"{where} must be a table like {{ severity = 1e-6, waviness = 3.0 }} "
@@ -92,12 +95,23 @@ def road_from_dict(spec, where: str = "road"):
                 raise SuspoptError(f"{where}.{k} = {v!r} is not a number; it must be > 0")
             check_positive(f"{where}.{k}", v)
         return PowerLawRoad(severity=float(spec["severity"]), waviness=float(spec["waviness"]))
-    unknown = sorted(keys - {"severity", "waviness", "iso8608"})
+    if keys == {"spatial_frequency", "psd_values"}:
+        for k in ("spatial_frequency", "psd_values"):
+            v = spec[k]
+            if not isinstance(v, list) or not all(
+                    isinstance(x, int | float) and not isinstance(x, bool) for x in v):
+                raise SuspoptError(f"{where}.{k} = {v!r} must be a list of numbers")
+        try:
+            return TabulatedRoad(spec["spatial_frequency"], spec["psd_values"], name=name)
+        except SuspoptError as exc:
+            raise SuspoptError(f"{where}: {exc}") from None
+    unknown = sorted(keys - {"severity", "waviness", "iso8608", "spatial_frequency",
+                             "psd_values"})
     if unknown:
         raise SuspoptError(f"{where}: unknown key {unknown[0]!r}; allowed: severity and "
-                           "waviness, or iso8608")
-    raise SuspoptError(f"{where} must give both severity and waviness, or only iso8608; "
-                       f"got keys {sorted(keys)}")
+                           "waviness, or iso8608, or spatial_frequency and psd_values")
+    raise SuspoptError(f"{where} must give both severity and waviness, or only iso8608, or "
+                       f"both spatial_frequency and psd_values; got keys {sorted(keys)}")
 
 
 def _road_to_dict(road) -> dict:
@@ -200,7 +214,8 @@ class Route:
                     raise SuspoptError(f"{where}.{k} = {v!r} is not a number; it must be > 0")
                 check_positive(f"{where}.{k}", v)
             segments.append(Segment(name=seg["name"], length=seg["length_km"] * 1000.0,
-                                    road=road_from_dict(seg["road"], f"{where}.road"),
+                                    road=road_from_dict(seg["road"], f"{where}.road",
+                                                        name=str(seg["name"])),
                                     speed_limit=seg["speed_limit_kmh"] * KMH))
         try:
             return cls(tuple(segments), driving_hours=hours)
@@ -217,11 +232,12 @@ class Route:
         lines = ["[route]", f"driving_hours = {self.driving_hours!r}"]
         for s in self.segments:
             road = _road_to_dict(s.road)
-            road_txt = ", ".join(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"'
-                                 for k, v in road.items())
-            lines += ["", "[[route.segment]]", f'name = "{s.name}"',
+            road_txt = ", ".join(f"{k} = {v!r}" if not isinstance(v, str) else
+                                 f"{k} = {json.dumps(v)}" for k, v in road.items())
+            # km/h to 15 digits: 110 km/h stays 110.0, not 109.99999999999999
+            lines += ["", "[[route.segment]]", f"name = {json.dumps(s.name)}",
                       f"length_km = {s.length / 1000.0!r}",
-                      f"speed_limit_kmh = {s.speed_limit / KMH!r}",
+                      f"speed_limit_kmh = {float(f'{s.speed_limit / KMH:.15g}')!r}",
                       f"road = {{ {road_txt} }}"]
         return "\n".join(lines) + "\n"
 
