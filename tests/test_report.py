@@ -179,6 +179,11 @@ def test_summary_codesign(report):
     # co-design can only add trips to the car's own suspension with optimised speeds
     assert cd["trips_per_day"] >= s["optimised_plan"]["trips_per_day"] * (1 - 1e-9)
     assert lim["trips_per_day"] <= cd["trips_per_day"] * (1 + 1e-9)
+    # the page states each co-design's road holding from the summary's own numbers
+    md = (report["out"] / "report.md").read_text(encoding="utf-8")
+    for design in (cd, lim):
+        worst = max(design["segment_tyre_force_ratio"].values())
+        assert f"rms dynamic tyre force up to {worst:.2f} of the static wheel load" in md
 
 
 def test_plots_draw_results_without_touching_pyplot(report, front):

@@ -890,7 +890,8 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
                     f"c_s = {free['spring_stiffness']:,.0f} N/m, d_s = {free['damping']:.0f} "
                     f"Ns/m{edge} and {free['trips_per_day']:.3f} trips per day at A(8) = "
                     f"{free['exposure_a8']:.3f} m/s²; its worst segment needs "
-                    f"{1000 * max(free['segment_travel_rms'].values()):.1f} mm rms travel.")
+                    f"{1000 * max(free['segment_travel_rms'].values()):.1f} mm rms travel"
+                    + _grip_text(free, own) + ".")
         lim = d.get(CODESIGN_TRAVEL)
         if lim is not None:
             edge = _edges(lim, study.stiffness, study.damping)
@@ -899,10 +900,22 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
                     f"c_s = {lim['spring_stiffness']:,.0f} N/m, d_s = {lim['damping']:.0f} "
                     f"Ns/m{edge} and {lim['trips_per_day']:.3f} trips per day "
                     f"({lim['trips_per_day'] - own['trips_per_day']:+.3f} against the own "
-                    "suspension).")
+                    "suspension)" + _grip_text(lim, own) + ".")
         secs.append(dict(title="Suspension + speed co-design", text=txt,
                          figure=figure_files["codesign"], table="codesign"))
     return secs
+
+
+def _grip_text(design, own) -> str:
+    """', with rms tyre force up to X of the static wheel load (own suspension: Y)'."""
+    try:
+        mine = max(design["segment_tyre_force_ratio"].values())
+        theirs = max(own["segment_tyre_force_ratio"].values())
+    except (KeyError, TypeError, ValueError):
+        return ""
+    return (f", with rms dynamic tyre force up to {mine:.2f} of the static wheel load "
+            f"(own suspension: {theirs:.2f}; road holding "
+            + ("worse" if mine > theirs * (1 + 1e-9) else "no worse") + ")")
 
 
 def _edges(design, stiffness, damping) -> str:
