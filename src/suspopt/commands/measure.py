@@ -191,7 +191,7 @@ def run(args):
     flag = ("crest factor > 9: the basic method may underestimate the shocks; judge by the VDV"
             if res.vdv_required else "crest factor <= 9: the weighted rms is the basic measure")
     def cmp(v, limit):
-        return f"{v:.3g} ({'>' if v > limit else '<='} {limit:g})"
+        return f"{v:.4f} ({'>' if v > limit else '<='} {limit:g})"
 
     ratio = (f"MTVV/a_w = {cmp(res.mtvv_ratio, MTVV_RATIO_LIMIT)}, VDV/(a_w T^1/4) = "
              f"{cmp(res.vdv_ratio, VDV_RATIO_LIMIT)}: "
