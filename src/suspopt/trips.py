@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InfeasibleError, SuspoptError, check_positive
-from .iso2631 import REFERENCE_DURATION_HOURS
+from .iso2631 import EVDV_FACTOR, REFERENCE_DURATION_HOURS
 from .road import PowerLawRoad, TabulatedRoad, iso8608_road
 from .spectral import rms
 from .vehicle import GRAVITY, QuarterCar, _read_packaged_toml, _read_toml
@@ -453,9 +453,11 @@ class OptimalSpeedPlan(SpeedPlan):
         ``method``, and the optimality evidence: ``duality_gap_hours`` /
         ``relative_gap`` and ``kkt_residual`` (convex path) or the multi-start spread
         and ``kkt_residual`` (non-convex path); ``verified`` compares the plan's A(8)
-        re-evaluated by the model with the limit.
+        (and eVDV [m/s^1.75] when a VDV limit is set) re-evaluated by the model with
+        the limits; with a VDV limit also ``multiplier_vdv``.
     limits : dict
-        The limits the plan was solved under (None where not set).
+        The limits the plan was solved under (None where not set; ``vdv_limit``
+        [m/s^1.75] only when one was given).
     whole_trips : bool
         Whether ``trips_per_day`` is a whole number of trips.
     """
@@ -714,6 +716,390 @@ def _solve_whole_convex(c, p, lo, hours, limit, trips, mode):
     return t, value, cert
 
 
+# ----- the VDV limit (EU 2002/44/EC, eVDV of ISO 2631-1 / BS 6841) ----------------------
+#
+# The day's estimated VDV is eVDV^4 = 1.4^4 sum_i a_i^4 T_i, T_i in seconds (BS 6841:1987;
+# ISO 2631-1:1997 6.3.2; iso2631.estimated_vdv).  On a power-law road a_i^4 = k_i^2
+# v^(2 w_i - 2), so one trip's fourth-power dose on segment i is
+#
+#     a_i^4 tau_i = d_i tau_i^(q_i),   d_i = c_i^2 = k_i^2 (D_i / 3600)^(2 w_i - 2),
+#                                      q_i = 3 - 2 w_i = 2 p_i - 1 <= -1  (w_i >= 2),
+#
+# convex in tau_i.  With fractional trips (N = H / sum tau) eVDV <= V is
+#
+#     sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i,   beta_i = 1.4^4 3600 H d_i,
+#
+# the same form as the exposure constraint (alpha_i = H c_i, K = 8 h L^2).  With both
+# constraints, divided by K and V^4 (A_i = alpha_i / K, B_i = beta_i / V^4), the
+# Lagrangian is sum_i [(1 - l1 - l2) tau_i + l1 A_i tau_i^p_i + l2 B_i tau_i^q_i]: it
+# separates per segment, each a 1-D convex minimisation (_seg_min3), and its minimiser
+# depends on r_j = l_j / (1 - l1 - l2) only.  The exact solution is one of: the A(8)-only
+# optimum (when it meets the VDV limit), the VDV-only optimum (when it meets the A(8)
+# limit; both 1-D duals, _dual_solve), or both constraints active, found by Newton's
+# method on the two constraint residuals in (ln r1, ln r2).  The dual function at the
+# multipliers found is a rigorous lower bound on the trip time (the duality gap).
+
+_VDV_K = EVDV_FACTOR ** 4 * 3600.0  # eVDV^4 = _VDV_K sum_i a_i^4 T_i with T_i in [h]
+
+
+def _seg_min3(a, b, p, d, q, lo, iters=100):
+    """min over tau >= lo of a tau + b tau^p + d tau^q -> (tau, value).
+
+    a > 0, b >= 0, d >= 0, p <= 0, q <= 0, lo > 0 (arrays, broadcast).  The function is
+    convex; its derivative f = a - tb tau^(p-1) - td tau^(q-1) (tb = -b p, td = -d q) is,
+    in u = ln tau, increasing and concave, so Newton's method started where f <= 0 rises
+    monotonically to the root without overshooting.  The start max(lo, tau_l), tau_l the
+    larger of the points where one term alone equals a, has f <= 0 unless it is lo with
+    f(lo) > 0, in which case the minimum is at the bound lo.
+    """
+    a, b, p, d, q, lo = np.broadcast_arrays(*(np.asarray(x, float) for x in (a, b, p, d, q,
+                                                                              lo)))
+    tb = np.where(p < 0, b * -p, 0.0)
+    td = np.where(q < 0, d * -q, 0.0)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        xb = np.where(tb > 0, (tb / a) ** (1.0 / (1.0 - p)), 0.0)
+        xd = np.where(td > 0, (td / a) ** (1.0 / (1.0 - q)), 0.0)
+    tau = np.maximum(lo, np.nan_to_num(np.maximum(xb, xd), nan=0.0, posinf=0.0))
+    for _ in range(iters):
+        eb, ed = tb * tau ** (p - 1), td * tau ** (q - 1)
+        f = a - eb - ed
+        fu = (1 - p) * eb + (1 - q) * ed
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where((f < 0) & (fu > 0), -f / fu, 0.0)
+        step = np.nan_to_num(step, nan=0.0, posinf=0.0)
+        tau = tau * np.exp(step)
+        if np.all(step <= 1e-15):
+            break
+    return tau, a * tau + b * tau ** p + d * tau ** q
+
+
+def _vdv_residuals(tau, A, p, B, q):
+    """(sum A tau^p / sum tau - 1, sum B tau^q / sum tau - 1): <= 0 is feasible."""
+    total = tau.sum(0)
+    return np.sum(A * tau ** p, 0) / total - 1.0, np.sum(B * tau ** q, 0) / total - 1.0
+
+
+def _two_dual(l1, l2, A, p, B, q, lo):
+    """Lagrange dual function of the normalised two-constraint fractional problem."""
+    l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+    a = 1.0 - l1 - l2
+    _, val = _seg_min3(np.maximum(a, 1e-300), l1 * A, p, l2 * B, q, lo)
+    return np.where((a > 0) & (l1 >= 0) & (l2 >= 0), np.sum(val, 0), -np.inf)
+
+
+def _two_newton(A, p, B, q, lo, s1, s2, tol=1e-14, iters=80):
+    """Newton on both residuals = 0 in (s1, s2) = ln(r1, r2) (batch; module notes).
+
+    Returns (tau, s1, s2, converged); a backtracking line search keeps
+    max |residual| falling.
+    """
+    def at(s1, s2):
+        tau, _ = _seg_min3(1.0, np.exp(s1) * A, p, np.exp(s2) * B, q, lo)
+        return (tau, *_vdv_residuals(tau, A, p, B, q))
+
+    tau, g1, g2 = at(s1, s2)
+    for _ in range(iters):
+        merit = np.maximum(np.abs(g1), np.abs(g2))
+        if np.all(merit < tol):
+            break
+        r1, r2 = np.exp(s1), np.exp(s2)
+        free = tau > lo * (1 + 1e-12)
+        ap, bq = A * p * tau ** (p - 1), B * q * tau ** (q - 1)
+        s_tau = r1 * A * p * (p - 1) * tau ** (p - 2) + r2 * B * q * (q - 1) * tau ** (q - 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt1 = np.where(free, -r1 * ap / s_tau, 0.0)
+            dt2 = np.where(free, -r2 * bq / s_tau, 0.0)
+            total = tau.sum(0)
+            dg1, dg2 = (ap - (g1 + 1)) / total, (bq - (g2 + 1)) / total
+            j11, j12 = np.sum(dg1 * dt1, 0), np.sum(dg1 * dt2, 0)
+            j21, j22 = np.sum(dg2 * dt1, 0), np.sum(dg2 * dt2, 0)
+            det = j11 * j22 - j12 * j21
+            d1 = (-g1 * j22 + g2 * j12) / det
+            d2 = (-j11 * g2 + j21 * g1) / det
+        ok_dir = np.isfinite(d1) & np.isfinite(d2)
+        d1 = np.clip(np.where(ok_dir, d1, 0.0), -20.0, 20.0)
+        d2 = np.clip(np.where(ok_dir, d2, 0.0), -20.0, 20.0)
+        step = np.ones_like(merit)
+        done = (merit < tol) | ~ok_dir
+        new = (tau, s1, s2, g1, g2)
+        for _k in range(60):
+            t_t, g1_t, g2_t = at(s1 + step * d1, s2 + step * d2)
+            good = ~done & (np.maximum(np.abs(g1_t), np.abs(g2_t)) < merit)
+            new = (np.where(good, t_t, new[0]), np.where(good, s1 + step * d1, new[1]),
+                   np.where(good, s2 + step * d2, new[2]), np.where(good, g1_t, new[3]),
+                   np.where(good, g2_t, new[4]))
+            done = done | good
+            if np.all(done):
+                break
+            step = np.where(done, step, 0.5 * step)
+        moved = np.any(new[1] != s1) or np.any(new[2] != s2)
+        tau, s1, s2, g1, g2 = new
+        if not moved:
+            break
+    merit = np.maximum(np.abs(g1), np.abs(g2))
+    return tau, s1, s2, merit < 1e-10
+
+
+def _dual_solve_vdv(alpha, p, beta, q, lo, kcap, v4, start=None):
+    """Exact solution of min sum tau s.t. sum alpha tau^p <= kcap sum tau,
+    sum beta tau^q <= v4 sum tau, tau >= lo (batch over trailing axes; module notes).
+
+    ``start``: optional normalised multipliers (l1, l2) to start Newton from.  Returns
+    (tau feasible, lam1, lam2 (multipliers of the constraints as written), gap [h],
+    converged, active) with active 0 = exposure only, 1 = VDV only, 2 = both.
+    """
+    alpha, beta, lo = (np.asarray(x, float) for x in (alpha, beta, lo))
+    shape = (-1,) + (1,) * (alpha.ndim - 1)
+    p, q = np.asarray(p, float).reshape(shape), np.asarray(q, float).reshape(shape)
+    A, B = alpha / kcap, beta / v4
+    tau1, lam1, gap1 = _dual_solve(alpha, p, lo, kcap)
+    tau2, lam2, gap2 = _dual_solve(beta, q, lo, v4)
+    case1 = _vdv_residuals(tau1, A, p, B, q)[1] <= 0
+    case2 = ~case1 & (_vdv_residuals(tau2, A, p, B, q)[0] <= 0)
+    case3 = ~case1 & ~case2
+    tau = np.where(case1, tau1, tau2)
+    l1 = np.where(case1, lam1 * kcap, 0.0)
+    l2 = np.where(case2, lam2 * v4, 0.0)
+    gap = np.where(case1, gap1, gap2)
+    conv = np.ones(np.shape(case1), bool)
+    if np.any(case3):
+        def logr(lam, k):
+            lk = np.clip(lam * k, 1e-300, 1 - 1e-16)
+            return np.log(lk / (1.0 - lk))
+
+        tries = [(logr(lam1, kcap), logr(lam2, v4))]
+        if start is not None:
+            a0 = max(1.0 - start[0] - start[1], 1e-300)
+            if start[0] > 0 and start[1] > 0:
+                tries.insert(0, (np.full(np.shape(case1), np.log(start[0] / a0)),
+                                 np.full(np.shape(case1), np.log(start[1] / a0))))
+        best = None
+        for s1, s2 in tries:
+            t3, s1, s2, ok3 = _two_newton(A, p, B, q, lo, s1, s2)
+            if best is None:
+                best = (t3, s1, s2, ok3)
+            else:
+                keep = best[3]
+                best = tuple(np.where(keep, b, n) for b, n in zip(best[:3], (t3, s1, s2),
+                                                                  strict=True)) + (keep | ok3,)
+            if np.all(best[3] | ~case3):
+                break
+        t3, s1, s2, ok3 = best
+        r1, r2 = np.exp(s1), np.exp(s2)
+        # exact feasibility: raise both r (every free tau grows, both residuals fall)
+        for k in range(80):
+            g1, g2 = _vdv_residuals(t3, A, p, B, q)
+            bad = (g1 > 0) | (g2 > 0)
+            if not np.any(bad & case3):
+                break
+            f = np.where(bad, 1.0 + 1e-15 * 2.0 ** k, 1.0)
+            r1, r2 = r1 * f, r2 * f
+            t3, _ = _seg_min3(1.0, r1 * A, p, r2 * B, q, lo)
+        a = 1.0 / (1.0 + np.exp(s1) + np.exp(s2))
+        l1_3, l2_3 = np.exp(s1) * a, np.exp(s2) * a
+        gap3 = t3.sum(0) - _two_dual(l1_3, l2_3, A, p, B, q, lo)
+        tau = np.where(case3, t3, tau)
+        l1, l2 = np.where(case3, l1_3, l1), np.where(case3, l2_3, l2)
+        gap = np.where(case3, gap3, gap)
+        conv = np.where(case3, ok3, conv)
+    active = np.where(case1, 0, np.where(case2, 1, 2))
+    return tau, l1 / kcap, l2 / v4, gap, conv, active
+
+
+def _restore_feasible(tau, ok, grow, iters=80):
+    """The least growth factor of tau (1 + 1e-15 2^k) that makes ok(tau) True."""
+    if ok(tau):
+        return tau
+    for k in range(iters):
+        trial = grow(tau, 1.0 + 1e-15 * 2.0 ** k)
+        if ok(trial):
+            return trial
+    return tau  # pragma: no cover - the verification below reports any excess
+
+
+def _solve_fractional_convex_vdv(c, p, lo, hours, limit, vdv):
+    """Fractional-trip plan on w >= 2 roads under A(8) <= limit and eVDV <= vdv.
+
+    The A(8)-only plan (:func:`_solve_fractional_convex`) is returned unchanged when it
+    meets the VDV limit; otherwise cvxpy solves the two-constraint program and the exact
+    dual (:func:`_dual_solve_vdv`) refines it, its dual function giving the lower bound.
+    """
+    import cvxpy as cp
+
+    q = 2.0 * p - 1.0
+    kcap = REFERENCE_DURATION_HOURS * limit ** 2
+    v4 = vdv ** 4
+    alpha, beta = hours * c, _VDV_K * hours * c ** 2
+    A, B = alpha / kcap, beta / v4
+    tau1, cert1 = _solve_fractional_convex(c, p, lo, hours, limit)
+    if _vdv_residuals(tau1, A, p, B, q)[1] <= 0:
+        return tau1, {**cert1, "multiplier_vdv": 0.0, "active_dose_limits":
+                      ["exposure_a8"] if cert1["multiplier_exposure"] > 0 else []}
+    n = len(c)
+    tau = cp.Variable(n)
+    expo = _cp_dose(cp, tau, A, p) <= cp.sum(tau)
+    vcon = _cp_dose(cp, tau, B, q) <= cp.sum(tau)
+    prob = cp.Problem(cp.Minimize(cp.sum(tau)), [expo, vcon, tau >= lo])
+    solver = _cvxpy_solver()
+    prob.solve(solver=solver)
+    if prob.status not in ("optimal", "optimal_inaccurate"):  # pragma: no cover
+        raise SuspoptError(f"cvxpy ({solver}) returned status {prob.status!r}")
+    tau_cvx = np.asarray(tau.value, float)
+    l_cvx = (float(max(expo.dual_value, 0.0)), float(max(vcon.dual_value, 0.0)))
+    tau_x, lam1, lam2, _, conv, active = _dual_solve_vdv(alpha, p, beta, q, lo, kcap, v4,
+                                                         start=l_cvx)
+    l1, l2 = float(lam1) * kcap, float(lam2) * v4
+    if not bool(conv):  # pragma: no cover - Newton failed: cvxpy's point, made feasible
+        tau_x = _restore_feasible(
+            np.maximum(tau_cvx, lo),
+            lambda t: max(_vdv_residuals(t, A, p, B, q)) <= 0, lambda t, f: t * f)
+        l1, l2 = l_cvx
+    primal = float(tau_x.sum())
+    lower = float(max(_two_dual(l1, l2, A, p, B, q, lo), _two_dual(*l_cvx, A, p, B, q, lo)))
+    # KKT residual: stationarity with mu_i = dL/dtau_i >= 0 on the bounds
+    stat = (1.0 + l1 * (A * p * tau_x ** (p - 1) - 1.0) + l2 * (B * q * tau_x ** (q - 1) - 1.0))
+    at_bound = tau_x <= lo * (1 + 1e-12)
+    mu = np.where(at_bound, np.maximum(stat, 0.0), 0.0)
+    g1, g2 = _vdv_residuals(tau_x, A, p, B, q)
+    kkt = float(max(np.max(np.abs(stat - mu)), max(g1, 0.0), max(g2, 0.0),
+                    abs(l1 * min(g1, 0.0)), abs(l2 * min(g2, 0.0)),
+                    float(np.max(mu * (tau_x - lo)))))
+    names = {0: ["exposure_a8"], 1: ["vdv"], 2: ["exposure_a8", "vdv"]}[int(active)]
+    cert = {
+        "global": True,
+        "method": f"convex program in per-trip segment times with the A(8) and eVDV "
+                  f"constraints (cvxpy/{solver}), refined by the exact dual (1-D duals, or "
+                  "Newton on both multipliers) whose per-segment minima give the bound",
+        "duality_gap_hours": max(primal - lower, 0.0),
+        "relative_gap": max(primal - lower, 0.0) / primal,
+        "kkt_residual": kkt,
+        "multiplier_exposure": l1 / kcap,
+        "multiplier_vdv": l2 / v4,
+        "active_dose_limits": names,
+        "solver_status": prob.status,
+        "cvxpy_trip_hours": float(tau_cvx.sum()),
+    }
+    return tau_x, cert
+
+
+def _solve_whole_vdv(C, E, p, q, lo, hours, trips, mode):
+    """Fixed whole number of trips on w >= 2 roads with the A(8) and eVDV limits (cvxpy).
+
+    Doses per trip normalised by their limits: C_i = c_i / (8 h L^2), E_i =
+    1.4^4 3600 d_i / V^4.  mode "fastest": min trip time s.t. N sum C tau^p <= 1,
+    N sum E tau^q <= 1, N sum tau <= H; "minmax": min t s.t. both normalised doses <= t
+    and N sum tau <= H (N is feasible iff t <= 1); "min_vdv": min N sum E tau^q s.t.
+    N sum C tau^p <= 1 and N sum tau <= H.  Returns (tau, value, certificate) or
+    (None, None, cert) when infeasible.
+    """
+    import cvxpy as cp
+
+    n = len(C)
+    tau = cp.Variable(n)
+    d1 = trips * _cp_dose(cp, tau, C, p)
+    d2 = trips * _cp_dose(cp, tau, E, q)
+    time = trips * cp.sum(tau) <= hours
+    solver = _cvxpy_solver()
+    if mode == "fastest":
+        c1, c2 = d1 <= 1.0, d2 <= 1.0
+        prob = cp.Problem(cp.Minimize(cp.sum(tau)), [c1, c2, time, tau >= lo])
+    elif mode == "minmax":
+        t = cp.Variable()
+        prob = cp.Problem(cp.Minimize(t), [d1 <= t, d2 <= t, time, tau >= lo])
+    else:
+        c1 = d1 <= 1.0
+        prob = cp.Problem(cp.Minimize(d2), [c1, time, tau >= lo])
+    prob.solve(solver=solver)
+    if prob.status in ("infeasible", "infeasible_inaccurate"):
+        return None, None, {"solver_status": prob.status}
+    if prob.status not in ("optimal", "optimal_inaccurate"):  # pragma: no cover
+        raise SuspoptError(f"cvxpy ({solver}) returned status {prob.status!r}")
+    if mode == "minmax":
+        return np.asarray(tau.value, float), float(prob.value), {"solver_status": prob.status}
+    tv = np.maximum(np.asarray(tau.value, float), lo)
+    snapped = np.where(tv <= lo * (1 + 1e-6), lo, tv)
+
+    def doses(x):
+        return trips * np.sum(C * x ** p), trips * np.sum(E * x ** q)
+
+    def ok(x):
+        a, b = doses(x)
+        return (a <= 1.0 and (mode != "fastest" or b <= 1.0)
+                and trips * x.sum() <= hours * (1 + 1e-12))
+
+    tv = snapped if ok(snapped) else tv
+    # exact feasibility (solver tolerance): slow every segment by the least factor
+    # (both doses fall as tau grows) within the 1e-9 time tolerance of the existing plans
+    tv = _restore_feasible(tv, lambda x: (doses(x)[0] <= 1.0 and (mode != "fastest"
+                                                                  or doses(x)[1] <= 1.0)
+                                          and trips * x.sum() <= hours * (1 + 1e-9)),
+                           lambda x, f: np.maximum(x * f, lo), iters=40)
+    nu = float(max(time.dual_value, 0.0))
+    l1 = float(max(c1.dual_value, 0.0))
+    if mode == "fastest":
+        l2 = float(max(c2.dual_value, 0.0))
+        _, vals = _seg_min3(1.0 + nu * trips, l1 * trips * C, p, l2 * trips * E, q, lo)
+        lower = -l1 - l2 - nu * hours + float(np.sum(vals))
+        value = float(tv.sum())
+    else:
+        l2 = 0.0
+        a = np.full(n, nu * trips)
+        if nu > 0:
+            _, vals = _seg_min3(a, l1 * trips * C, p, trips * E, q, lo)
+            lower = -l1 - nu * hours + float(np.sum(vals))
+        else:
+            lower = -np.inf
+        value = float(doses(tv)[1])
+    gap = max(value - lower, 0.0)
+    cert = {"duality_gap": gap, "relative_gap": gap / max(abs(value), 1e-300),
+            "multiplier_exposure": l1, "multiplier_vdv": l2, "multiplier_time": nu,
+            "solver_status": prob.status}
+    return tv, value, cert
+
+
+def _whole_convex_vdv(c, p, lo, hours, limit, vdv):
+    """Largest whole number of trips on w >= 2 roads under A(8) and eVDV, fastest plan.
+
+    The A(8)-only answer (:func:`_whole_convex`) is returned unchanged when it meets the
+    VDV limit; otherwise N is lowered from there until the min-max program of both
+    normalised doses reaches <= 1, and that N's fastest plan is solved.
+    """
+    q = 2.0 * p - 1.0
+    kcap = REFERENCE_DURATION_HOURS * limit ** 2
+    v4 = vdv ** 4
+    C, E = c / kcap, _VDV_K * c ** 2 / v4
+    tau, n_a8, cert = _whole_convex(c, p, lo, hours, limit)
+    if n_a8 * np.sum(E * tau ** q) <= 1.0:
+        return tau, n_a8, {**cert, "multiplier_vdv": 0.0}
+    n_a8 = int(n_a8)
+    for n in range(n_a8, 0, -1):
+        _, t_min, _ = _solve_whole_vdv(C, E, p, q, lo, hours, n, "minmax")
+        if t_min is None or t_min > 1.0 + 1e-9:
+            continue
+        tau, _, cert = _solve_whole_vdv(C, E, p, q, lo, hours, n, "fastest")
+        if tau is None:  # pragma: no cover - min-max said feasible
+            continue
+        cert = {"global": True,
+                "method": f"largest feasible whole N under A(8) and eVDV (min-max dose convex "
+                          f"programs for N = {n_a8}..{n}), then the fastest plan for N "
+                          f"(cvxpy/{_cvxpy_solver()})",
+                "candidates_checked": n_a8 - n + 1, **cert}
+        return tau, float(n), cert
+    # no whole trip: the lowest eVDV one trip reaches (alone, and under the A(8) limit)
+    _, e_min, _ = _solve_whole_convex(E, q, lo, hours, None, 1, "min_exposure")
+    best = float((e_min * v4) ** 0.25)
+    if best > vdv:
+        raise InfeasibleError(
+            f"vdv_limit = {vdv:g} m/s^1.75 cannot be met with even one whole trip in "
+            f"{hours:g} h: the lowest eVDV of one trip is {best:.4g} m/s^1.75", best=best)
+    _, e_a8, _ = _solve_whole_vdv(C, E, p, q, lo, hours, 1, "min_vdv")  # pragma: no cover
+    best = float((e_a8 * v4) ** 0.25) if e_a8 is not None else best  # pragma: no cover
+    raise InfeasibleError(  # pragma: no cover - needs segments trading A(8) against VDV
+        f"vdv_limit = {vdv:g} m/s^1.75 and exposure_limit = {limit:g} m/s^2 cannot be met "
+        f"together with even one whole trip in {hours:g} h: the lowest eVDV of one trip "
+        f"with A(8) <= {limit:g} is {best:.4g} m/s^1.75", best=best)
+
+
 # ----- the non-convex path: JAX gradients, SLSQP from several starts -------------------
 
 def _dose_trip(x, qc, roads, lengths_h, omega, weights):
@@ -740,6 +1126,33 @@ def _dose_trip_jac(x, qc, roads, lengths_h, omega, weights):
 
         _DOSE_TRIP_JAC = jax.jit(lambda *a: (_dose_trip(*a), jax.jacfwd(_dose_trip)(*a)))
     val, jac = _DOSE_TRIP_JAC(x, qc, roads, lengths_h, omega, weights)
+    return np.asarray(val), np.asarray(jac)
+
+
+def _dose_trip4(x, qc, roads, lengths_h, omega, weights):
+    """:func:`_dose_trip` and the fourth-power dose of one trip sum a_i^4 tau_i
+    [m^4/s^8 h] (the eVDV's, ISO 2631-1 / BS 6841), pure JAX."""
+    from ._jax import jnp
+    from .spectral import _mean_squares
+
+    v = jnp.exp(x)
+    a2 = jnp.stack([_mean_squares(qc, r, v[i], omega, weights, ("sprung_accel",), "Wk")[0]
+                    for i, r in enumerate(roads)])
+    tau = lengths_h / v
+    return jnp.stack([jnp.sum(a2 * tau), jnp.sum(tau), jnp.sum(a2 ** 2 * tau)])
+
+
+_DOSE_TRIP4_JAC = None
+
+
+def _dose_trip4_jac(x, qc, roads, lengths_h, omega, weights):
+    """(values, Jacobian d/dx) of :func:`_dose_trip4`, jitted once per route structure."""
+    global _DOSE_TRIP4_JAC
+    if _DOSE_TRIP4_JAC is None:
+        from ._jax import jax
+
+        _DOSE_TRIP4_JAC = jax.jit(lambda *a: (_dose_trip4(*a), jax.jacfwd(_dose_trip4)(*a)))
+    val, jac = _DOSE_TRIP4_JAC(x, qc, roads, lengths_h, omega, weights)
     return np.asarray(val), np.asarray(jac)
 
 
@@ -791,16 +1204,17 @@ def _general_speed_bounds(qc, route, limits, load, grid, n_grid=48):
 
 
 def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_random=4,
-                   seed=0):
+                   seed=0, vdv=None):
     """Non-convex plan by SLSQP with JAX gradients from several starts.
 
     Variables x = ln v.  mode "fractional": min trip time s.t. H sum a^2 tau <= 8 L^2
     sum tau; "fastest": min trip time s.t. N sum a^2 tau <= 8 L^2, N sum tau <= H;
     "min_exposure": min of A(8)^2 (fractional when trips is None, else N trips).
+    With ``vdv`` [m/s^1.75] "fractional" and "fastest" also impose eVDV <= vdv
+    (1.4^4 3600 N sum a^4 tau <= vdv^4, ISO 2631-1 / BS 6841), and mode "min_vdv"
+    minimises eVDV^4 / vdv^4 (under the time budget only).
     Returns (x, value, info) with x = None when no start was feasible.
     """
-    import scipy.optimize as so_opt
-
     from ._jax import jnp
     from .spectral import default_grid
 
@@ -812,6 +1226,9 @@ def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_rando
     ref = REFERENCE_DURATION_HOURS
     kcap = ref * (limit ** 2 if limit is not None else 0.0)
     memo = {}
+    if vdv is not None:
+        return _solve_general_vdv(args, v_lo, v_hi, hours, kcap, vdv, mode, trips, n_random,
+                                  seed)
 
     def ev(x):
         key = np.asarray(x, float).tobytes()
@@ -834,6 +1251,14 @@ def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_rando
                     [])
         return (trips * dose / ref, trips * gd / ref,
                 [((hours - trips * trip) / hours, -trips * gt / hours)])
+
+    return _multistart_slsqp(parts, v_lo, v_hi, n_random, seed)
+
+
+def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed):
+    """SLSQP from several starts on parts(x) -> (f, grad f, [(g_j, grad g_j)]) (g >= 0);
+    the best feasible local optimum, its KKT residual and the spread of the optima."""
+    import scipy.optimize as so_opt
 
     n_cons = len(parts(np.log(v_hi))[2])
     constraints = [{"type": "ineq", "fun": (lambda x, j=j: float(parts(x)[2][j][0])),
@@ -876,13 +1301,48 @@ def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_rando
     return best_x, best_val, info
 
 
+def _solve_general_vdv(args, v_lo, v_hi, hours, kcap, vdv, mode, trips, n_random, seed):
+    """:func:`_solve_general` with the eVDV limit (modes fractional, fastest, min_vdv)."""
+    from ._jax import jnp
+
+    v4 = vdv ** 4
+    memo = {}
+
+    def ev(x):
+        key = np.asarray(x, float).tobytes()
+        if key not in memo:
+            memo.clear()
+            memo[key] = _dose_trip4_jac(jnp.asarray(x, dtype=float), *args)
+        return memo[key]
+
+    # eVDV^4 = _VDV_K N sum a^4 tau (tau in h), N = H / trip for fractional trips
+    def parts(x):
+        (dose, trip, d4), (gd, gt, g4) = ev(x)
+        if mode == "fractional":
+            return trip, gt, [((kcap * trip - hours * dose) / kcap,
+                               (kcap * gt - hours * gd) / kcap),
+                              ((v4 * trip - _VDV_K * hours * d4) / v4,
+                               (v4 * gt - _VDV_K * hours * g4) / v4)]
+        if mode == "fastest":
+            return trip, gt, [((kcap - trips * dose) / kcap, -trips * gd / kcap),
+                              ((hours - trips * trip) / hours, -trips * gt / hours),
+                              ((v4 - trips * _VDV_K * d4) / v4, -trips * _VDV_K * g4 / v4)]
+        if trips is None:  # min_vdv, fractional
+            return (_VDV_K * hours * d4 / trip / v4,
+                    _VDV_K * hours * (g4 * trip - d4 * gt) / trip ** 2 / v4, [])
+        return (trips * _VDV_K * d4 / v4, trips * _VDV_K * g4 / v4,
+                [((hours - trips * trip) / hours, -trips * gt / hours)])
+
+    return _multistart_slsqp(parts, v_lo, v_hi, n_random, seed)
+
+
 # ----- public entry point ---------------------------------------------------------------
 
 def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
                     segment_rms_limit: float | None = None,
                     tyre_force_ratio_limit: float | None = None,
                     travel_rms_limit: float | None = None, whole_trips: bool = False,
-                    grid=None) -> OptimalSpeedPlan:
+                    grid=None, vdv_limit: float | None = None) -> OptimalSpeedPlan:
     """The speed plan that maximises trips per day under whole-body-vibration limits.
 
     Maximises N = driving_hours / trip time subject to
@@ -893,6 +1353,10 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
       ``segment_rms_limit``; rms dynamic tyre force / static wheel load
       (m_s + m_u) g <= ``tyre_force_ratio_limit``; rms suspension travel <=
       ``travel_rms_limit``;
+    * optionally, the day's estimated vibration dose value
+      eVDV = (sum_i (1.4 a_wi)^4 T_i)^(1/4) <= ``vdv_limit``, T_i in seconds
+      (BS 6841:1987; ISO 2631-1:1997 6.3.2; :func:`suspopt.iso2631.estimated_vdv`;
+      EU 2002/44/EC limit value 21 m/s^1.75, action value 9.1);
     * each segment's speed limit.
 
     Parameters
@@ -917,6 +1381,11 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         exposure; A(8) is still over 8 h).
     grid : FrequencyGrid, optional
         Quadrature rule (default accurate rule).
+    vdv_limit : float, optional
+        Limit on the day's eVDV [m/s^1.75], > 0 (EU 2002/44/EC VDV limit value 21,
+        action value 9.1).  None (default): no VDV limit; the plan, its certificate and
+        ``limits`` are exactly those without the argument.  When set, ``limits`` has
+        a ``vdv_limit`` key and the verification includes the plan's eVDV.
 
     Returns
     -------
@@ -932,7 +1401,9 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         can be made as small as wanted by driving slowly (fewer trips), so only a
         per-segment limit on a w <= 1 road can be infeasible; with ``whole_trips`` at
         least one trip must fit in the driving day, and the lowest A(8) of one trip
-        (a convex program of its own) is reported.
+        (a convex program of its own) is reported.  The same holds for ``vdv_limit``:
+        only whole trips can be infeasible, and ``.best`` is the lowest eVDV one trip
+        reaches [m/s^1.75].
 
     Notes
     -----
@@ -942,6 +1413,12 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     carries the duality gap and KKT residual.  Otherwise (w < 2, or roads that are not
     power laws, evaluated by the full model at every speed) SLSQP with JAX gradients is
     run from several starts and the certificate says ``global: False``.
+
+    With ``vdv_limit`` the convex program gains the constraint
+    sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i (q_i = 3 - 2 w_i, module notes), also
+    convex for w_i >= 2; the certificate's lower bound is the Lagrange dual function at
+    both multipliers (``multiplier_exposure``, ``multiplier_vdv``).  When the VDV limit
+    does not bind, the A(8)-only plan is returned unchanged.
     """
     if not isinstance(qc, QuarterCar) or qc.shape != ():
         raise SuspoptError("optimise_speeds needs one QuarterCar with scalar fields")
@@ -952,6 +1429,9 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         raise SuspoptError("exposure_limit = None is not allowed; it must be > 0 [m/s^2]")
     for name, _key, unit in _LIMIT_FIELDS:
         limits[name] = _check_limit(name, locals()[name], unit)
+    vdv = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
+    if vdv is not None:
+        limits["vdv_limit"] = vdv
     if not isinstance(whole_trips, bool | np.bool_):
         raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
     limit = limits["exposure_limit"]
@@ -966,14 +1446,21 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         p = np.array([2.0 - float(s.road.waviness) for s in route.segments])
         c = coef["sprung_accel"] * (lengths / 3600.0) ** (1.0 - p)
         lo = lengths / vmax / 3600.0
-        if not whole_trips:
+        if vdv is not None:
+            if not whole_trips:
+                tau, cert = _solve_fractional_convex_vdv(c, p, lo, hours, limit, vdv)
+                trips = None
+            else:
+                tau, trips, cert = _whole_convex_vdv(c, p, lo, hours, limit, vdv)
+        elif not whole_trips:
             tau, cert = _solve_fractional_convex(c, p, lo, hours, limit)
             trips = None
         else:
             tau, trips, cert = _whole_convex(c, p, lo, hours, limit)
     else:
         v_lo, v_hi = _general_speed_bounds(qc, route, limits, load, grid)
-        tau, trips, cert = _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips)
+        tau, trips, cert = _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips,
+                                         vdv=vdv)
 
     speeds = lengths / (tau * 3600.0)
     vlim = np.array([s.speed_limit for s in route.segments])
@@ -986,11 +1473,14 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
                     "tyre_force_ratio_limit": plan.segment_tyre_force_ratio,
                     "travel_rms_limit": plan.segment_travel_rms}[name]
             checks[name] = (max(vals.values()), limits[name])
+    if vdv is not None:
+        checks["vdv_estimate"] = (plan.vdv_estimate, vdv)
     worst = max(v / lim - 1.0 for v, lim in checks.values())
     cert["verified"] = bool(worst <= 1e-6)
     cert["max_relative_limit_excess"] = float(worst)
     cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
-    msg = (f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2 "
+    evdv = f", eVDV = {plan.vdv_estimate:.4g} m/s^1.75" if vdv is not None else ""
+    msg = (f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2{evdv} "
            f"({'certified global optimum' if cert['global'] else 'best of several local optima'})")
     return OptimalSpeedPlan(**{f.name: getattr(plan, f.name)
                                for f in dataclasses.fields(SpeedPlan)},
@@ -1031,12 +1521,38 @@ def _whole_convex(c, p, lo, hours, limit):
         f"{hours:g} h: the lowest A(8) of one trip is {best:.4g} m/s^2", best=best)
 
 
-def _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips):
+def _general_vdv_infeasible(qc, route, grid, v_lo, v_hi, limit, vdv, trips):
+    """Raise InfeasibleError for the non-convex path with a VDV limit: the A(8) message
+    when A(8) alone cannot be met, else the lowest eVDV found (local search)."""
+    hours = route.driving_hours
+    _, best, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_exposure",
+                                trips=trips)
+    best = float(np.sqrt(best))
+    within = f" with even one whole trip in {hours:g} h" if trips is not None else ""
+    if best > limit:
+        raise InfeasibleError(f"exposure_limit = {limit:g} m/s^2 cannot be met{within}: the "
+                              f"lowest A(8) found is {best:.4g} m/s^2 (local search, not "
+                              "proven)", best=best)
+    _, b4, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_vdv", trips=trips,
+                              vdv=vdv)
+    best = float((b4 * vdv ** 4) ** 0.25)
+    together = "" if best > vdv else f" together with exposure_limit = {limit:g} m/s^2"
+    raise InfeasibleError(f"vdv_limit = {vdv:g} m/s^1.75 cannot be met{together}{within}: "
+                          f"the lowest eVDV found is {best:.4g} m/s^1.75 (local search, not "
+                          "proven)", best=best)
+
+
+def _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips, vdv=None):
     lengths = np.array([s.length for s in route.segments])
     hours = route.driving_hours
     method = "SLSQP with JAX gradients from several starts (not convex: no global proof)"
+    if vdv is not None:
+        method = method.replace("starts", "starts, A(8) and eVDV constraints")
     if not whole_trips:
-        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fractional")
+        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fractional",
+                                      vdv=vdv)
+        if x is None and vdv is not None:
+            _general_vdv_infeasible(qc, route, grid, v_lo, v_hi, limit, vdv, None)
         if x is None:
             _, best, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_exposure")
             best = float(np.sqrt(best))
@@ -1047,11 +1563,14 @@ def _general_plan(qc, route, grid, v_lo, v_hi, limit, whole_trips):
     n_top = int(np.floor(hours * 3600.0 / np.sum(lengths / v_hi) * (1 + 1e-12)))
     _check_one_trip_fits(n_top, np.sum(lengths / v_hi) / 3600.0, hours)
     for n in range(n_top, 0, -1):
-        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fastest", trips=n)
+        x, val, info = _solve_general(qc, route, grid, v_lo, v_hi, limit, "fastest", trips=n,
+                                      vdv=vdv)
         if x is not None:
             return (lengths / np.exp(x) / 3600.0, float(n),
                     {"global": False, "method": method + ", largest feasible whole N",
                      **info})
+    if vdv is not None:
+        _general_vdv_infeasible(qc, route, grid, v_lo, v_hi, limit, vdv, 1)
     _, best, _ = _solve_general(qc, route, grid, v_lo, v_hi, limit, "min_exposure", trips=1)
     best = float(np.sqrt(best))
     raise InfeasibleError(f"exposure_limit = {limit:g} m/s^2 cannot be met with even one "
@@ -1150,7 +1669,11 @@ def _coef_function(fields, roads, grid):
 
 
 def _trip_time_batch(route, coef, limits, load, limit):
-    """Optimal fractional trip time [h] for a batch of coefficient sets (the exact dual)."""
+    """Optimal fractional trip time [h] for a batch of coefficient sets (the exact dual).
+
+    With ``limits["vdv_limit"]`` [m/s^1.75] set, the eVDV constraint too
+    (:func:`_dual_solve_vdv`); ``lam`` is then the pair (exposure, VDV multiplier).
+    """
     lengths = np.array([s.length for s in route.segments])
     shape = (-1,) + (1,) * (coef["sprung_accel"].ndim - 1)
     vmax = _power_speed_bounds(route, coef, limits, load)
@@ -1158,6 +1681,12 @@ def _trip_time_batch(route, coef, limits, load, limit):
     c = coef["sprung_accel"] * ((lengths / 3600.0) ** (1.0 - p)).reshape(shape)
     lo = lengths.reshape(shape) / vmax / 3600.0
     kcap = REFERENCE_DURATION_HOURS * limit ** 2
+    vdv = limits.get("vdv_limit")
+    if vdv is not None:
+        hours = route.driving_hours
+        tau, lam1, lam2, _, _, _ = _dual_solve_vdv(hours * c, p, _VDV_K * hours * c ** 2,
+                                                   2.0 * p - 1.0, lo, kcap, vdv ** 4)
+        return tau, (lam1, lam2), vmax, c, lo, p
     tau, lam, gap = _dual_solve(route.driving_hours * c, p, lo, kcap)
     return tau, lam, vmax, c, lo, p
 
@@ -1167,6 +1696,9 @@ def _trip_time_and_gradient(theta, qc, fields, route, limits, load, limit, grid)
 
     d tau*/d theta = lambda H sum_i (dc_i/dtheta) tau_i^p_i + sum_i mu_i dl_i/dtheta,
     with lambda the exposure multiplier and mu_i >= 0 those of the bounds tau_i >= l_i.
+    With a VDV limit (``limits["vdv_limit"]``) add lambda_V sum_i (dbeta_i/dtheta)
+    tau_i^q_i, beta_i = 1.4^4 3600 H c_i^2 (eVDV, ISO 2631-1 / BS 6841), lambda_V the
+    VDV multiplier.
     """
     fn = _coef_function(fields, tuple(s.road for s in route.segments), grid)
     val, jac = fn(np.asarray(theta, float), qc)
@@ -1189,8 +1721,21 @@ def _trip_time_and_gradient(theta, qc, fields, route, limits, load, limit, grid)
         if best_key is not None:
             j = _OUTPUTS3.index(best_key)
             dlo[i] = lo[i] / (e[i] * coef[best_key][i]) * jac[i, j, :]
-    lam = float(lam)
     at_bound = tau <= lo * (1 + 1e-12)
+    vdv = limits.get("vdv_limit")
+    if vdv is not None:
+        lam1, lam2 = (float(x) for x in lam)
+        q = 2.0 * p - 1.0
+        beta = _VDV_K * hours * c ** 2
+        stat = (1.0 + lam1 * (hours * c * p * tau ** (p - 1) - kcap)
+                + lam2 * (beta * q * tau ** (q - 1) - vdv ** 4))
+        mu = np.where(at_bound, np.maximum(stat, 0.0), 0.0)
+        dbeta = 2.0 * _VDV_K * hours * c[:, None] * dc
+        grad = (lam1 * hours * np.sum(dc * (tau ** p)[:, None], axis=0)
+                + lam2 * np.sum(dbeta * (tau ** q)[:, None], axis=0)
+                + np.sum(mu[:, None] * dlo, axis=0))
+        return float(tau.sum()), grad
+    lam = float(lam)
     mu = np.where(at_bound, np.maximum(1.0 + lam * (hours * c * p * tau ** (p - 1) - kcap),
                                        0.0), 0.0)
     grad = lam * hours * np.sum(dc * (tau ** p)[:, None], axis=0) + np.sum(mu[:, None] * dlo,
@@ -1201,8 +1746,8 @@ def _trip_time_and_gradient(theta, qc, fields, route, limits, load, limit, grid)
 def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
              exposure_limit: float = 1.15, tyre_force_ratio_limit: float | None = None,
              travel_rms_limit: float | None = None, segment_rms_limit: float | None = None,
-             axle: str = "front", grid=None, scan_points: int | None = None
-             ) -> CodesignResult:
+             axle: str = "front", grid=None, scan_points: int | None = None,
+             vdv_limit: float | None = None) -> CodesignResult:
     """Suspension parameters and speed plan that together maximise trips per day.
 
     Maximises over the design theta (QuarterCar fields within ``bounds``) the optimal
@@ -1225,6 +1770,11 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
         Quadrature rule (default accurate rule).
     scan_points : int, optional
         Points per design axis of the coarse scan (default 21 for two fields).
+    vdv_limit : float, optional
+        Limit on the day's eVDV [m/s^1.75] (ISO 2631-1 / BS 6841 estimate; EU
+        2002/44/EC VDV limit value 21, action value 9.1), as in :func:`optimise_speeds`;
+        the scan, the envelope gradient (with the VDV multiplier's term) and the
+        final plan all include it.  None (default): no VDV limit.
 
     Returns
     -------
@@ -1288,6 +1838,9 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
               "travel_rms_limit": _check_limit("travel_rms_limit", travel_rms_limit, "m")}
     if limits["exposure_limit"] is None:
         raise SuspoptError("exposure_limit = None is not allowed; it must be > 0 [m/s^2]")
+    vdv = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
+    if vdv is not None:
+        limits["vdv_limit"] = vdv
     limit = limits["exposure_limit"]
     grid = default_grid() if grid is None else grid
     load = float(qc.static_wheel_load)
