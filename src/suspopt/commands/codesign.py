@@ -6,7 +6,8 @@ from ..cli import CliError, add_common_arguments, load_route, load_vehicle, pars
 from .trips import add_limit_arguments, limit_kwargs, plan_text
 
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
-        "trips per day under the A(8) limit [m/s^2] and optional road-holding/travel limits")
+        "trips per day under the A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and "
+        "optional road-holding/travel limits")
 
 
 def add_arguments(p):

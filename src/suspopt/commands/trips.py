@@ -5,7 +5,8 @@ from __future__ import annotations
 from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
 
 HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
-        "exposure A(8) limit [m/s^2] and optional per-segment limits, with a certificate")
+        "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
+        "per-segment limits, with a certificate")
 
 
 def add_limit_arguments(p):
@@ -13,6 +14,10 @@ def add_limit_arguments(p):
     p.add_argument("--exposure-limit", type=float, default=1.15, metavar="A8",
                    help="daily exposure limit A(8) [m/s^2] (default 1.15, the EU 2002/44/EC "
                         "exposure limit value; its action value is 0.5)")
+    p.add_argument("--vdv-limit", type=float, metavar="VDV",
+                   help="limit on the day's estimated vibration dose value eVDV = (sum "
+                        "(1.4 a_w)^4 T)^(1/4) [m/s^1.75] (ISO 2631-1 / BS 6841; EU 2002/44/EC "
+                        "VDV limit value 21, action value 9.1; default: no VDV limit)")
     p.add_argument("--segment-rms-limit", type=float, metavar="AW",
                    help="Wk-weighted rms sprung acceleration limit on every segment [m/s^2] "
                         "(the report's Table 4 uses 1.15)")
@@ -26,10 +31,13 @@ def add_limit_arguments(p):
 
 
 def limit_kwargs(args) -> dict:
-    return {"exposure_limit": args.exposure_limit,
-            "segment_rms_limit": args.segment_rms_limit,
-            "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
-            "travel_rms_limit": args.travel_rms_limit}
+    kw = {"exposure_limit": args.exposure_limit,
+          "segment_rms_limit": args.segment_rms_limit,
+          "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
+          "travel_rms_limit": args.travel_rms_limit}
+    if args.vdv_limit is not None:  # without it the calls are exactly the A(8)-only ones
+        kw["vdv_limit"] = args.vdv_limit
+    return kw
 
 
 def add_arguments(p):
@@ -80,6 +88,7 @@ def run(args):
         _check_limit("exposure_limit", kw["exposure_limit"], "m/s^2")
         for name, _k, unit in _LIMIT_FIELDS:
             _check_limit(name, kw[name], unit)
+        _check_limit("vdv_limit", kw.get("vdv_limit"), "m/s^1.75")
         plan = evaluate_speeds(qc, route, speeds)
         d = plan.to_dict()
         d["certificate"] = None
@@ -89,6 +98,8 @@ def run(args):
                           ("travel_rms_limit", "segment_travel_rms")):
             if kw[name] is not None:
                 d["limits_met"][name] = max(d[key].values()) <= kw[name]
+        if kw.get("vdv_limit") is not None:
+            d["limits_met"]["vdv_limit"] = plan.vdv_estimate <= kw["vdv_limit"]
         text = plan_text(d, "Given speed plan (evaluated by the model)")
         text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
                                             for k, v in d["limits_met"].items())
