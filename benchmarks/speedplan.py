@@ -3,8 +3,8 @@
 Times, on the reference car (front corner) and route with the default quadrature:
 
 * ``optimise_speeds`` on the convex path (exposure only; with road-holding and travel
-  limits; whole trips), split into the model evaluation, the cvxpy solve and the exact
-  1-D dual refinement;
+  limits; with the eVDV limit 21 m/s^1.75 of EU 2002/44/EC; whole trips), split into
+  the model evaluation, the cvxpy solve and the exact 1-D dual refinement;
 * ``optimise_speeds`` on the non-convex path (the same roads as ``TabulatedRoad``
   tables, so every speed is a full model evaluation; SLSQP with JAX gradients);
 * ``codesign`` (road-holding limit), and its vectorised scan alone (designs per second);
@@ -66,6 +66,8 @@ def main(argv=None) -> int:
     cases = [("exposure only (A(8) <= 1.15)", {}),
              ("+ tyre-force ratio <= 0.3, travel <= 15 mm",
               dict(tyre_force_ratio_limit=0.3, travel_rms_limit=0.015)),
+             ("+ eVDV <= 21 m/s^1.75 (the VDV limit binds; two-constraint dual)",
+              dict(vdv_limit=21.0)),
              ("whole trips", dict(whole_trips=True))]
     for label, kw in cases:
         so.optimise_speeds(qc, route, **kw)

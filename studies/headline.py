@@ -8,7 +8,9 @@ quadrature.
 
 Limits used beyond the report's A(8) <= 1.15 m/s^2 (illustrative, stated here):
 road holding rms dynamic tyre force <= 0.3 x static wheel load (m_s + m_u) g, and rms
-suspension travel <= 15 mm.
+suspension travel <= 15 mm.  The directive's second daily criterion, the VDV limit value
+21 m/s^1.75 (EU 2002/44/EC), is applied to the estimated VDV eVDV = (sum (1.4 a_w)^4
+T)^(1/4) (ISO 2631-1 / BS 6841) in the rows that say so; every row lists its eVDV.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import suspopt as so
 
 TYRE = 0.3     # rms dynamic tyre force / static wheel load [-]
 TRAVEL = 0.015  # rms suspension travel [m]
+VDV = so.iso2631.VDV_LIMIT_VALUE  # eVDV limit [m/s^1.75], EU 2002/44/EC limit value 21
 
 
 def _row(case, plan, spring, damping, certificate=None, seconds=None):
@@ -31,6 +34,7 @@ def _row(case, plan, spring, damping, certificate=None, seconds=None):
         "speeds_kmh": plan.speeds_kmh,
         "trips_per_day": plan.trips_per_day,
         "exposure_a8": plan.exposure,
+        "vdv_estimate": plan.vdv_estimate,
         "max_weighted_rms": max(plan.segment_weighted_rms.values()),
         "max_tyre_force_ratio": max(plan.segment_tyre_force_ratio.values()),
         "max_travel_rms": max(plan.segment_travel_rms.values()),
@@ -64,6 +68,9 @@ def compute() -> list[dict]:
         (f"optimum: A(8) <= 1.15, F/F_static <= {TYRE}", dict(tyre_force_ratio_limit=TYRE)),
         (f"optimum: A(8) <= 1.15, F/F_static <= {TYRE}, travel <= {TRAVEL * 1000:g} mm",
          dict(tyre_force_ratio_limit=TYRE, travel_rms_limit=TRAVEL)),
+        (f"optimum: A(8) <= 1.15, eVDV <= {VDV:g}", dict(vdv_limit=VDV)),
+        (f"optimum: A(8) <= 1.15, eVDV <= {VDV:g}, whole trips",
+         dict(vdv_limit=VDV, whole_trips=True)),
     ]
     for case, kw in cases:
         plan, dt = timed(so.optimise_speeds, qc, route, exposure_limit=1.15, **kw)
@@ -73,6 +80,8 @@ def compute() -> list[dict]:
         (f"codesign: A(8) <= 1.15, F/F_static <= {TYRE}", dict(tyre_force_ratio_limit=TYRE)),
         (f"codesign: A(8) <= 1.15, F/F_static <= {TYRE}, travel <= {TRAVEL * 1000:g} mm",
          dict(tyre_force_ratio_limit=TYRE, travel_rms_limit=TRAVEL)),
+        (f"codesign: A(8) <= 1.15, F/F_static <= {TYRE}, eVDV <= {VDV:g}",
+         dict(tyre_force_ratio_limit=TYRE, vdv_limit=VDV)),
     ]
     for case, kw in co_cases:
         res, dt = timed(so.codesign, car, route, exposure_limit=1.15, **kw)
@@ -83,13 +92,14 @@ def compute() -> list[dict]:
 
 def markdown(rows) -> str:
     head = ("| case | spring [N/m] | damper [Ns/m] | speeds smooth / rough / very rough "
-            "[km/h] | trips/day | A(8) [m/s^2] | max a_w [m/s^2] | max F/F_static [-] | "
-            "max travel [mm] | optimality |")
-    lines = [head, "|" + "---|" * 10]
+            "[km/h] | trips/day | A(8) [m/s^2] | eVDV [m/s^1.75] | max a_w [m/s^2] | "
+            "max F/F_static [-] | max travel [mm] | optimality |")
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         v = " / ".join(f"{x:.1f}" for x in r["speeds_kmh"].values())
         lines.append(f"| {r['case']} | {r['spring_stiffness']:.0f} | {r['damping']:.0f} | {v} "
                      f"| {r['trips_per_day']:.3f} | {r['exposure_a8']:.3f} | "
+                     f"{r['vdv_estimate']:.1f} | "
                      f"{r['max_weighted_rms']:.3f} | {r['max_tyre_force_ratio']:.3f} | "
                      f"{r['max_travel_rms'] * 1000:.1f} | {r['certificate']} |")
     return "\n".join(lines)
