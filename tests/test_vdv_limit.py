@@ -116,7 +116,7 @@ def test_inactive_vdv_limit_is_the_a8_plan(front, route, a8_only):
     for key, value in a8_only.certificate.items():
         assert plan.certificate[key] == value, key
     assert plan.certificate["multiplier_vdv"] == 0.0
-    assert "vdv_limit" not in a8_only.limits and plan.limits["vdv_limit"] == 1000.0
+    assert a8_only.limits["vdv_limit"] is None and plan.limits["vdv_limit"] == 1000.0
     whole = so.optimise_speeds(front, route, whole_trips=True)
     plan = so.optimise_speeds(front, route, whole_trips=True, vdv_limit=1000.0)
     assert plan.speeds_kmh == whole.speeds_kmh and plan.trips_per_day == whole.trips_per_day

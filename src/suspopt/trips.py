@@ -456,8 +456,8 @@ class OptimalSpeedPlan(SpeedPlan):
         (and eVDV [m/s^1.75] when a VDV limit is set) re-evaluated by the model with
         the limits; with a VDV limit also ``multiplier_vdv``.
     limits : dict
-        The limits the plan was solved under (None where not set; ``vdv_limit``
-        [m/s^1.75] only when one was given).
+        The limits the plan was solved under (None where not set), ``vdv_limit``
+        [m/s^1.75] included.
     whole_trips : bool
         Whether ``trips_per_day`` is a whole number of trips.
     """
@@ -1383,9 +1383,9 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         Quadrature rule (default accurate rule).
     vdv_limit : float, optional
         Limit on the day's eVDV [m/s^1.75], > 0 (EU 2002/44/EC VDV limit value 21,
-        action value 9.1).  None (default): no VDV limit; the plan, its certificate and
-        ``limits`` are exactly those without the argument.  When set, ``limits`` has
-        a ``vdv_limit`` key and the verification includes the plan's eVDV.
+        action value 9.1).  None (default): no VDV limit; the plan and its certificate
+        are exactly those without the argument.  When set, the verification includes
+        the plan's eVDV.
 
     Returns
     -------
@@ -1429,9 +1429,7 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
         raise SuspoptError("exposure_limit = None is not allowed; it must be > 0 [m/s^2]")
     for name, _key, unit in _LIMIT_FIELDS:
         limits[name] = _check_limit(name, locals()[name], unit)
-    vdv = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
-    if vdv is not None:
-        limits["vdv_limit"] = vdv
+    vdv = limits["vdv_limit"] = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
     if not isinstance(whole_trips, bool | np.bool_):
         raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
     limit = limits["exposure_limit"]
@@ -1838,9 +1836,7 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
               "travel_rms_limit": _check_limit("travel_rms_limit", travel_rms_limit, "m")}
     if limits["exposure_limit"] is None:
         raise SuspoptError("exposure_limit = None is not allowed; it must be > 0 [m/s^2]")
-    vdv = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
-    if vdv is not None:
-        limits["vdv_limit"] = vdv
+    limits["vdv_limit"] = _check_limit("vdv_limit", vdv_limit, "m/s^1.75")
     limit = limits["exposure_limit"]
     grid = default_grid() if grid is None else grid
     load = float(qc.static_wheel_load)
