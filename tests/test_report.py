@@ -285,3 +285,19 @@ def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
     if existing:
         assert (out / "summary.json").read_text() == '{"earlier": true}\n'
         assert (out / "fig.png").read_bytes() == b"earlier"
+
+
+def test_summary_plan_under_both_daily_limits(report):
+    s = report["summary"]
+    vp, opt = s["optimised_plan_vdv"], s["optimised_plan"]
+    assert vp["vdv_limit"] == so.iso2631.VDV_LIMIT_VALUE
+    assert vp["vdv_estimate"] <= vp["vdv_limit"] * (1 + 1e-6)
+    assert vp["exposure_a8"] <= s["exposure_limit"] * (1 + 1e-9)
+    assert vp["certificate"]["global"]
+    # one more limit can only cost trips; here it binds (the A(8) plan's eVDV is above 21)
+    assert opt["vdv_estimate"] > vp["vdv_limit"]
+    assert vp["trips_per_day"] < opt["trips_per_day"]
+    md = (report["out"] / "report.md").read_text(encoding="utf-8")
+    assert f"{vp['trips_per_day']:.2f} trips per day at A(8) = {vp['exposure_a8']:.3f}" in md
+    plans = (report["out"] / "speed_plans.csv").read_text().splitlines()[1:]
+    assert any(line.startswith("optimised + VDV,") for line in plans)

@@ -463,8 +463,9 @@ def _bar_labels(ax, bars, fmt):
 
 
 def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
-                       title: str | None = None) -> Figure:
-    """Speed plans side by side: speeds per segment, daily exposure A(8), trips per day.
+                       title: str | None = None, vdv_limit: float | None = 21.0) -> Figure:
+    """Speed plans side by side: speeds per segment, daily exposure A(8), trips per day
+    and, where the plans carry it, the day's estimated VDV.
 
     Parameters
     ----------
@@ -475,6 +476,9 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     exposure_limit : float, optional
         A(8) limit to draw [m/s^2].
     title : str, optional
+    vdv_limit : float, optional
+        VDV limit to draw [m/s^1.75] (EU 2002/44/EC: 21) in a panel of the plans'
+        estimated VDV, drawn when every plan carries ``vdv_estimate``.
 
     Returns
     -------
@@ -483,8 +487,10 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     ps = {label: _plan_dict(p) for label, p in plans.items()}
     labels = list(ps)
     segments = list(next(iter(ps.values()))["speeds_kmh"]) if ps else []
-    fig = _figure(figsize=(12.0, 5.0))
-    gs = fig.add_gridspec(1, 3, width_ratios=[2.0, 1, 1])
+    with_vdv = bool(ps) and all(p.get("vdv_estimate") is not None for p in ps.values())
+    fig = _figure(figsize=(15.0, 5.2) if with_vdv else (12.0, 5.0))
+    gs = fig.add_gridspec(1, 4 if with_vdv else 3,
+                          width_ratios=[2.0, 1, 1, 1] if with_vdv else [2.0, 1, 1])
     ax1 = fig.add_subplot(gs[0])
     n = len(labels)
     width = 0.8 / max(n, 1)
@@ -524,7 +530,21 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     ax3.set_ylim(0, max(trips, default=1) * 1.2)
     ax3.set_title("(c) trips per day")
     ax3.grid(True, axis="y", alpha=0.3)
-    fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncols=min(n, 4),
+    if with_vdv:
+        ax4 = fig.add_subplot(gs[3])
+        vdv = [float(ps[label]["vdv_estimate"]) for label in labels]
+        bars = ax4.bar(np.arange(n), vdv, color=[f"C{j}" for j in range(n)])
+        _bar_labels(ax4, bars, "{:.1f}")
+        if vdv_limit is not None:
+            ax4.axhline(vdv_limit, color="k", ls="--", lw=1.3,
+                        label=f"limit {vdv_limit:g} m/s^1.75")
+            ax4.legend(fontsize="small", loc="upper right")
+        ax4.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
+        ax4.set_ylabel("estimated VDV of the day [m/s^1.75]")
+        ax4.set_ylim(0, max(vdv + [vdv_limit or 0]) * 1.25)
+        ax4.set_title("(d) estimated VDV")
+        ax4.grid(True, axis="y", alpha=0.3)
+    fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncols=min(n, 5),
                fontsize="small", title="plan")
     if title:
         fig.suptitle(title)

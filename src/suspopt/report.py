@@ -81,6 +81,7 @@ _HAND_PLAN_TEXT = {
 #: Label of the plan with every segment at its speed limit (the report's Table 3).
 AT_LIMIT = "all at the limit"
 OPTIMISED = "optimised"
+OPTIMISED_VDV = "optimised + VDV"
 CODESIGN_OWN = "own suspension"
 CODESIGN_FREE = "co-design"
 CODESIGN_TRAVEL = "travel-limited co-design"
@@ -197,6 +198,7 @@ class Study:
     speed_curves: dict                # segment -> a_w(speed) [m/s^2]
     plans: dict                       # label -> SpeedPlan
     optimised_plan: Any = None        # optimise_speeds result or None
+    vdv_plan: Any = None              # optimise_speeds with the VDV limit value too, or None
     codesign: Any = None              # {label: CodesignResult} or None
     codesign_travel_limit: float | None = None  # [m] of the travel-limited co-design
     notes: list = dataclasses.field(default_factory=list)
@@ -249,8 +251,8 @@ class Study:
             self.speed_kmh, self.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
             action=EXPOSURE_ACTION_VALUE, plans=marks)
         figs["speed_plans"] = plots.speed_plans_figure(
-            self._all_plans(), exposure_limit=EXPOSURE_LIMIT_VALUE,
-            title="Speed plans on the route: speeds, daily exposure A(8) and trips per day")
+            self._all_plans(), exposure_limit=EXPOSURE_LIMIT_VALUE, vdv_limit=VDV_LIMIT_VALUE,
+            title="Speed plans on the route: speeds, daily exposure A(8) and VDV, trips per day")
         if self.codesign:
             figs["codesign"] = plots.codesign_figure(
                 self._codesign_designs(), exposure_limit=EXPOSURE_LIMIT_VALUE,
@@ -271,6 +273,8 @@ class Study:
         plans = dict(self.plans)
         if self.optimised_plan is not None:
             plans[OPTIMISED] = self.optimised_plan
+        if self.vdv_plan is not None:
+            plans[OPTIMISED_VDV] = self.vdv_plan
         return plans
 
     def _codesign_designs(self) -> dict:
@@ -363,6 +367,10 @@ class Study:
         if self.optimised_plan is not None:
             out["optimised_plan"] = _plan_summary(self.optimised_plan,
                                                   _get(self.optimised_plan, "certificate"))
+        if self.vdv_plan is not None:
+            out["optimised_plan_vdv"] = {
+                "vdv_limit": VDV_LIMIT_VALUE,
+                **_plan_summary(self.vdv_plan, _get(self.vdv_plan, "certificate"))}
         if self.pareto is not None:
             out["pareto"] = {"n_points": int(len(_pareto_frame(self.pareto))),
                              "knee": _plain(self.pareto_knee),
@@ -562,7 +570,7 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         bar.update()
 
         step(_STEPS[7])
-        optimised = None
+        optimised = vdv_plan = None
         if _available("trips", "optimise_speeds"):
             try:
                 optimised = _optimise(qc, route)
@@ -571,6 +579,13 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
                                  f"{getattr(optimised, 'message', '')}")
             except SuspoptError as exc:
                 notes.append(f"no optimised speed plan: {exc}")
+            try:
+                vdv_plan = _optimise(qc, route, vdv_limit=VDV_LIMIT_VALUE)
+                if not getattr(vdv_plan, "success", True):
+                    notes.append("the speed optimiser (with the VDV limit) reports: "
+                                 f"{getattr(vdv_plan, 'message', '')}")
+            except SuspoptError as exc:
+                notes.append(f"no speed plan under the VDV limit: {exc}")
         else:
             notes.append("suspopt.trips.optimise_speeds is not available: no optimised plan")
         bar.update()
@@ -610,7 +625,8 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         continuous_optima=continuous, pareto=front, pareto_knee=knee,
         mean_optimal_points=mean_points, reference_point=reference_point,
         speed_kmh=speeds_kmh, speed_curves=curves, plans=plans,
-        optimised_plan=optimised, codesign=codesign, codesign_travel_limit=travel_limit,
+        optimised_plan=optimised, vdv_plan=vdv_plan, codesign=codesign,
+        codesign_travel_limit=travel_limit,
         notes=notes)
 
 
@@ -654,10 +670,10 @@ def _pareto(qc, speed, stiff_bounds, damp_bounds):
     return front, knee
 
 
-def _optimise(qc, route):
+def _optimise(qc, route, vdv_limit=None):
     from .trips import optimise_speeds
 
-    return optimise_speeds(qc, route, exposure_limit=EXPOSURE_LIMIT_VALUE)
+    return optimise_speeds(qc, route, exposure_limit=EXPOSURE_LIMIT_VALUE, vdv_limit=vdv_limit)
 
 
 def _codesign(vehicle, route, stiff_bounds, damp_bounds, travel_rms_limit=None):
@@ -873,6 +889,19 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
                     + f" the {VDV_LIMIT_VALUE:g} m/s^1.75 VDV limit value"
                     + (": a short stretch driven fast at a high a_w is cheap in A(8) (a "
                        "second power) but not in VDV (a fourth power)." if over else "."))
+    if study.vdv_plan is not None:
+        vp = _plan_summary(study.vdv_plan)
+        sp = ", ".join(f"{k} {v:.1f}" for k, v in vp["speeds_kmh"].items())
+        cert = _get(study.vdv_plan, "certificate") or {}
+        gap = _get(cert, "relative_gap")
+        proof = (f"certified global, relative duality gap {float(gap):.1e}"
+                 if _get(cert, "global") and gap is not None and math.isfinite(float(gap))
+                 else "not proven global")
+        txt += (f" Optimised under both of the directive's daily limits (A(8) <= "
+                f"{EXPOSURE_LIMIT_VALUE:g} m/s² and eVDV <= {VDV_LIMIT_VALUE:g} m/s^1.75), the "
+                f"plan is {sp} km/h: {vp['trips_per_day']:.2f} trips per day at A(8) = "
+                f"{vp['exposure_a8']:.3f} m/s² and eVDV = {vp['vdv_estimate']:.1f} m/s^1.75 "
+                f"({proof}).")
     secs.append(dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                      figure=figure_files["speed_plans"], table="speed_plans"))
     if study.codesign:
