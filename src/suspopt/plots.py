@@ -507,43 +507,28 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     ax1.set_title("(a) speed per segment")
     ax1.grid(True, axis="y", alpha=0.3)
 
-    ax2 = fig.add_subplot(gs[1])
-    a8 = [float(ps[label].get("exposure_a8", ps[label].get("exposure"))) for label in labels]
-    bars = ax2.bar(np.arange(n), a8, color=[f"C{j}" for j in range(n)])
-    _bar_labels(ax2, bars, "{:.3f}")
-    if exposure_limit is not None:
-        ax2.axhline(exposure_limit, color="k", ls="--", lw=1.3,
-                    label=f"limit {exposure_limit:g} m/s²")
-        ax2.legend(fontsize="small", loc="upper right")
-    ax2.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
-    ax2.set_ylabel("daily exposure A(8) [m/s²]")
-    ax2.set_ylim(0, max(a8 + [exposure_limit or 0]) * 1.25)
-    ax2.set_title("(b) daily exposure A(8)")
-    ax2.grid(True, axis="y", alpha=0.3)
+    def panel(k, values, fmt, ylabel, title, limit=None, limit_label=None, headroom=1.25):
+        ax = fig.add_subplot(gs[k])
+        bars = ax.bar(np.arange(n), values, color=[f"C{j}" for j in range(n)])
+        _bar_labels(ax, bars, fmt)
+        if limit is not None:
+            ax.axhline(limit, color="k", ls="--", lw=1.3, label=limit_label)
+            ax.legend(fontsize="small", loc="upper right")
+        ax.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
+        ax.set_ylabel(ylabel)
+        ax.set_ylim(0, max(list(values) + [limit or 0], default=1) * headroom)
+        ax.set_title(title)
+        ax.grid(True, axis="y", alpha=0.3)
 
-    ax3 = fig.add_subplot(gs[2])
-    trips = [float(ps[label]["trips_per_day"]) for label in labels]
-    bars = ax3.bar(np.arange(n), trips, color=[f"C{j}" for j in range(n)])
-    _bar_labels(ax3, bars, "{:.2f}")
-    ax3.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
-    ax3.set_ylabel("trips per day [-]")
-    ax3.set_ylim(0, max(trips, default=1) * 1.2)
-    ax3.set_title("(c) trips per day")
-    ax3.grid(True, axis="y", alpha=0.3)
+    a8 = [float(ps[label].get("exposure_a8", ps[label].get("exposure"))) for label in labels]
+    panel(1, a8, "{:.3f}", "daily exposure A(8) [m/s²]", "(b) daily exposure A(8)",
+          exposure_limit, None if exposure_limit is None else f"limit {exposure_limit:g} m/s²")
+    panel(2, [float(ps[label]["trips_per_day"]) for label in labels], "{:.2f}",
+          "trips per day [-]", "(c) trips per day", headroom=1.2)
     if with_vdv:
-        ax4 = fig.add_subplot(gs[3])
-        vdv = [float(ps[label]["vdv_estimate"]) for label in labels]
-        bars = ax4.bar(np.arange(n), vdv, color=[f"C{j}" for j in range(n)])
-        _bar_labels(ax4, bars, "{:.1f}")
-        if vdv_limit is not None:
-            ax4.axhline(vdv_limit, color="k", ls="--", lw=1.3,
-                        label=f"limit {vdv_limit:g} m/s^1.75")
-            ax4.legend(fontsize="small", loc="upper right")
-        ax4.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
-        ax4.set_ylabel("estimated VDV of the day [m/s^1.75]")
-        ax4.set_ylim(0, max(vdv + [vdv_limit or 0]) * 1.25)
-        ax4.set_title("(d) estimated VDV")
-        ax4.grid(True, axis="y", alpha=0.3)
+        panel(3, [float(ps[label]["vdv_estimate"]) for label in labels], "{:.1f}",
+              "estimated VDV of the day [m/s^1.75]", "(d) estimated VDV",
+              vdv_limit, None if vdv_limit is None else f"limit {vdv_limit:g} m/s^1.75")
     fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncols=min(n, 5),
                fontsize="small", title="plan")
     if title:

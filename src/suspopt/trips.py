@@ -1102,36 +1102,13 @@ def _whole_convex_vdv(c, p, lo, hours, limit, vdv):
 
 # ----- the non-convex path: JAX gradients, SLSQP from several starts -------------------
 
-def _dose_trip(x, qc, roads, lengths_h, omega, weights):
-    """[dose of one trip sum a_i^2 tau_i [m^2/s^4 h], trip time sum tau_i [h]] at
-    speeds v = exp(x) [m/s], the full model on every segment (pure JAX)."""
-    from ._jax import jnp
-    from .spectral import _mean_squares
-
-    v = jnp.exp(x)
-    a2 = jnp.stack([_mean_squares(qc, r, v[i], omega, weights, ("sprung_accel",), "Wk")[0]
-                    for i, r in enumerate(roads)])
-    tau = lengths_h / v
-    return jnp.stack([jnp.sum(a2 * tau), jnp.sum(tau)])
-
-
-_DOSE_TRIP_JAC = None
-
-
-def _dose_trip_jac(x, qc, roads, lengths_h, omega, weights):
-    """(values, Jacobian d/dx) of :func:`_dose_trip`, jitted once per route structure."""
-    global _DOSE_TRIP_JAC
-    if _DOSE_TRIP_JAC is None:
-        from ._jax import jax
-
-        _DOSE_TRIP_JAC = jax.jit(lambda *a: (_dose_trip(*a), jax.jacfwd(_dose_trip)(*a)))
-    val, jac = _DOSE_TRIP_JAC(x, qc, roads, lengths_h, omega, weights)
-    return np.asarray(val), np.asarray(jac)
-
-
 def _dose_trip4(x, qc, roads, lengths_h, omega, weights):
-    """:func:`_dose_trip` and the fourth-power dose of one trip sum a_i^4 tau_i
-    [m^4/s^8 h] (the eVDV's, ISO 2631-1 / BS 6841), pure JAX."""
+    """[sum a_i^2 tau_i [m^2/s^4 h], sum tau_i [h], sum a_i^4 tau_i [m^4/s^8 h]] of one trip.
+
+    At speeds v = exp(x) [m/s], the full model on every segment (pure JAX): the
+    A(8) dose, the trip time and the fourth-power dose of the eVDV (ISO 2631-1 /
+    BS 6841).
+    """
     from ._jax import jnp
     from .spectral import _mean_squares
 
@@ -1142,18 +1119,34 @@ def _dose_trip4(x, qc, roads, lengths_h, omega, weights):
     return jnp.stack([jnp.sum(a2 * tau), jnp.sum(tau), jnp.sum(a2 ** 2 * tau)])
 
 
-_DOSE_TRIP4_JAC = None
+def _dose_trip(x, qc, roads, lengths_h, omega, weights):
+    """[dose of one trip sum a_i^2 tau_i [m^2/s^4 h], trip time sum tau_i [h]]
+    (the first two entries of :func:`_dose_trip4`)."""
+    return _dose_trip4(x, qc, roads, lengths_h, omega, weights)[:2]
+
+
+_JACOBIANS = {}
+
+
+def _values_and_jacobian(fun, x, *args):
+    """(values, Jacobian d/dx) of ``fun(x, *args)`` as numpy, jitted once per function
+    (and, by jit, once per route structure)."""
+    if fun not in _JACOBIANS:
+        from ._jax import jax
+
+        _JACOBIANS[fun] = jax.jit(lambda *a: (fun(*a), jax.jacfwd(fun)(*a)))
+    val, jac = _JACOBIANS[fun](x, *args)
+    return np.asarray(val), np.asarray(jac)
+
+
+def _dose_trip_jac(x, qc, roads, lengths_h, omega, weights):
+    """(values, Jacobian d/dx) of :func:`_dose_trip`."""
+    return _values_and_jacobian(_dose_trip, x, qc, roads, lengths_h, omega, weights)
 
 
 def _dose_trip4_jac(x, qc, roads, lengths_h, omega, weights):
-    """(values, Jacobian d/dx) of :func:`_dose_trip4`, jitted once per route structure."""
-    global _DOSE_TRIP4_JAC
-    if _DOSE_TRIP4_JAC is None:
-        from ._jax import jax
-
-        _DOSE_TRIP4_JAC = jax.jit(lambda *a: (_dose_trip4(*a), jax.jacfwd(_dose_trip4)(*a)))
-    val, jac = _DOSE_TRIP4_JAC(x, qc, roads, lengths_h, omega, weights)
-    return np.asarray(val), np.asarray(jac)
+    """(values, Jacobian d/dx) of :func:`_dose_trip4`."""
+    return _values_and_jacobian(_dose_trip4, x, qc, roads, lengths_h, omega, weights)
 
 
 def _general_speed_bounds(qc, route, limits, load, grid, n_grid=48):
