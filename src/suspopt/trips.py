@@ -1139,6 +1139,22 @@ def _values_and_jacobian(fun, x, *args):
     return np.asarray(val), np.asarray(jac)
 
 
+def _last_point_cache(values_and_jacobian, args):
+    """x -> values_and_jacobian(x, *args), remembering the last point (SLSQP asks for the
+    objective, the constraints and their gradients at the same x in turn)."""
+    from ._jax import jnp
+
+    memo = {}
+
+    def ev(x):
+        key = np.asarray(x, float).tobytes()
+        if key not in memo:
+            memo.clear()
+            memo[key] = values_and_jacobian(jnp.asarray(x, dtype=float), *args)
+        return memo[key]
+    return ev
+
+
 def _dose_trip_jac(x, qc, roads, lengths_h, omega, weights):
     """(values, Jacobian d/dx) of :func:`_dose_trip`."""
     return _values_and_jacobian(_dose_trip, x, qc, roads, lengths_h, omega, weights)
@@ -1218,17 +1234,10 @@ def _solve_general(qc, route, grid, v_lo, v_hi, limit, mode, trips=None, n_rando
     hours = route.driving_hours
     ref = REFERENCE_DURATION_HOURS
     kcap = ref * (limit ** 2 if limit is not None else 0.0)
-    memo = {}
     if vdv is not None:
         return _solve_general_vdv(args, v_lo, v_hi, hours, kcap, vdv, mode, trips, n_random,
                                   seed)
-
-    def ev(x):
-        key = np.asarray(x, float).tobytes()
-        if key not in memo:
-            memo.clear()
-            memo[key] = _dose_trip_jac(jnp.asarray(x, dtype=float), *args)
-        return memo[key]
+    ev = _last_point_cache(_dose_trip_jac, args)
 
     # objective f(x) and constraints g(x) >= 0 with gradients, from (dose, trip)
     def parts(x):
@@ -1296,17 +1305,9 @@ def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed):
 
 def _solve_general_vdv(args, v_lo, v_hi, hours, kcap, vdv, mode, trips, n_random, seed):
     """:func:`_solve_general` with the eVDV limit (modes fractional, fastest, min_vdv)."""
-    from ._jax import jnp
 
     v4 = vdv ** 4
-    memo = {}
-
-    def ev(x):
-        key = np.asarray(x, float).tobytes()
-        if key not in memo:
-            memo.clear()
-            memo[key] = _dose_trip4_jac(jnp.asarray(x, dtype=float), *args)
-        return memo[key]
+    ev = _last_point_cache(_dose_trip4_jac, args)
 
     # eVDV^4 = _VDV_K N sum a^4 tau (tau in h), N = H / trip for fractional trips
     def parts(x):
