@@ -142,9 +142,7 @@ def gain_squared(qc: QuarterCar, omega, outputs):
     x = omega * omega
     m_sum = m_s + m_u
     m_prod = m_s * m_u
-    re = (m_prod * x - (m_sum * c_s + m_s * c_t + d_t * d_s)) * x + c_t * c_s
-    im = c_t * d_s + d_t * c_s - (m_sum * d_s + m_s * d_t) * x
-    inv = 1.0 / (re * re + x * (im * im))
+    inv = inverse_delta_squared(qc, x)
     t2 = c_t * c_t + d_t * d_t * x
     out = []
     for name in outputs:

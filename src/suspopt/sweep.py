@@ -14,7 +14,7 @@ How the work is organised (all of it follows from Eqs. 25-26 of the report)::
   weights on the frequency only.  Better still, every |H_y|^2 is
   n(omega) * N_y(x) / |Delta(j omega)|^2 with x = omega^2, a node factor n
   that involves only the tyre (c_t, d_t), and a numerator N_y of degree <= 2
-  in x with design-dependent coefficients a_j (:func:`_moment_coefficients`).
+  in x with design-dependent coefficients a_j (:func:`~suspopt.quarter_car.gain_numerator`).
   So a chunk of B designs costs one elementwise pass for 1 / |Delta|^2 (one
   division per design and node) and one matrix product
   ``(B x N) @ Q (N x K)`` giving the moments S_j for every output, weighting
@@ -202,9 +202,6 @@ def _check_outputs(output, weighting) -> tuple[tuple[str, ...], tuple[tuple[str,
 #: Fields whose values enter the node factors that are folded into the quadrature weights.
 _NODE_FIELDS = ("tyre_stiffness", "tyre_damping")
 
-#: Number of moments (powers x^0, x^1, ...) each output's numerator needs.
-_POWERS = NUMERATOR_TERMS
-
 
 def _node_factor(base, x, output):
     """The design-independent factor of |H|^2 (numpy, per node): quarter_car.gain_node_factor.
@@ -214,10 +211,6 @@ def _node_factor(base, x, output):
     """
     c_t, d_t = (float(base[n]) for n in _NODE_FIELDS)
     return gain_node_factor(c_t, d_t, x, output)
-
-
-_moment_coefficients = gain_numerator
-_inverse_delta2 = inverse_delta_squared
 
 
 @functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
@@ -232,7 +225,7 @@ def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
     ``x`` is omega^2 at the nodes.  With ``folded`` (c_t, d_t not axes),
     ``quad`` is one (N, K) matrix of moment weights x^j * node factor * road
     PSD * quadrature weight (* |W|^2), metric after metric, j, then road column
-    (:func:`_moment_coefficients`); otherwise one (N, columns) matrix per
+    (:func:`~suspopt.quarter_car.gain_numerator`); otherwise one (N, columns) matrix per
     metric, applied to |H|^2 from quarter_car.gain_squared.  ``gather``
     (metrics, roads, speeds) indexes the metric-major road columns and ``scale``
     (roads, speeds) is v^(w-1) or 1.
@@ -244,7 +237,7 @@ def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
     """
     global TRACE_COUNT
     TRACE_COUNT += 1
-    n_road_cols = int(quad[0].shape[1]) // (sum(_POWERS[o] for o, _ in metrics) if folded
+    n_road_cols = int(quad[0].shape[1]) // (sum(NUMERATOR_TERMS[o] for o, _ in metrics) if folded
                                             else 1)
 
     idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)
@@ -255,12 +248,12 @@ def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
         stride *= vals.shape[0]
     qc = QuarterCar(**params)
     if folded:
-        inv = jnp.broadcast_to(_inverse_delta2(qc, x), (size,) + x.shape)
+        inv = jnp.broadcast_to(inverse_delta_squared(qc, x), (size,) + x.shape)
         moments = inv @ quad[0]  # (size, K)
         cols, k = [], 0
         for output, _w in metrics:
             acc = 0.0
-            for a in _moment_coefficients(qc, output):
+            for a in gain_numerator(qc, output):
                 acc = acc + a * moments[:, k:k + n_road_cols]
                 k += n_road_cols
             cols.append(jnp.broadcast_to(acc, (size, n_road_cols)))
@@ -337,7 +330,7 @@ def _plan(base, folded, roads, speeds, metrics, grid):
         q = road_cols * weighted[w] if w is not None else road_cols
         if folded:
             q = q * _node_factor(base, x, output)[:, None]
-            mats += [q * (x ** j)[:, None] for j in range(_POWERS[output])]
+            mats += [q * (x ** j)[:, None] for j in range(NUMERATOR_TERMS[output])]
         else:
             mats.append(q)
     quad = (jnp.asarray(np.concatenate(mats, axis=1)),) if folded else \
