@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
+from ..iso2631 import VDV_LIMIT_VALUE
 
 HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
         "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
@@ -31,13 +32,11 @@ def add_limit_arguments(p):
 
 
 def limit_kwargs(args) -> dict:
-    kw = {"exposure_limit": args.exposure_limit,
-          "segment_rms_limit": args.segment_rms_limit,
-          "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
-          "travel_rms_limit": args.travel_rms_limit}
-    if args.vdv_limit is not None:  # without it the calls are exactly the A(8)-only ones
-        kw["vdv_limit"] = args.vdv_limit
-    return kw
+    return {"exposure_limit": args.exposure_limit,
+            "segment_rms_limit": args.segment_rms_limit,
+            "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
+            "travel_rms_limit": args.travel_rms_limit,
+            "vdv_limit": args.vdv_limit}
 
 
 def add_arguments(p):
@@ -61,7 +60,8 @@ def plan_text(d: dict, title: str) -> str:
                      f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
                      f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
     lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
-                 f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value 21)")
+                 f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value "
+                 f"{VDV_LIMIT_VALUE:g})")
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")
@@ -88,7 +88,7 @@ def run(args):
         _check_limit("exposure_limit", kw["exposure_limit"], "m/s^2")
         for name, _k, unit in _LIMIT_FIELDS:
             _check_limit(name, kw[name], unit)
-        _check_limit("vdv_limit", kw.get("vdv_limit"), "m/s^1.75")
+        _check_limit("vdv_limit", kw["vdv_limit"], "m/s^1.75")
         plan = evaluate_speeds(qc, route, speeds)
         d = plan.to_dict()
         d["certificate"] = None
@@ -98,7 +98,7 @@ def run(args):
                           ("travel_rms_limit", "segment_travel_rms")):
             if kw[name] is not None:
                 d["limits_met"][name] = max(d[key].values()) <= kw[name]
-        if kw.get("vdv_limit") is not None:
+        if kw["vdv_limit"] is not None:
             d["limits_met"]["vdv_limit"] = plan.vdv_estimate <= kw["vdv_limit"]
         text = plan_text(d, "Given speed plan (evaluated by the model)")
         text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
