@@ -868,17 +868,7 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
                     f"({100 * gain / best_hand[1]['trips_per_day']:+.1f} %)")
         cert = _get(study.optimised_plan, "certificate")
         if cert:
-            gap = _get(cert, "relative_gap")
-            finite_gap = gap is not None and math.isfinite(float(gap))
-            if _get(cert, "global") and finite_gap:
-                txt += (f"; it is a certified global optimum (relative duality gap "
-                        f"{float(gap):.1e}, details in summary.json)")
-            elif _get(cert, "global"):
-                txt += ("; the solver reports a global optimum of the convex program, but "
-                        "without a finite duality gap (see the certificate in summary.json)")
-            else:
-                txt += (f"; not proven global ({_get(cert, 'method', 'see summary.json')}; "
-                        "certificate in summary.json)")
+            txt += f"; it is {_proof_text(cert)}"
         txt += "."
         if op.get("vdv_estimate") is not None:
             over = op["vdv_estimate"] > VDV_LIMIT_VALUE
@@ -892,16 +882,12 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
     if study.vdv_plan is not None:
         vp = _plan_summary(study.vdv_plan)
         sp = ", ".join(f"{k} {v:.1f}" for k, v in vp["speeds_kmh"].items())
-        cert = _get(study.vdv_plan, "certificate") or {}
-        gap = _get(cert, "relative_gap")
-        proof = (f"certified global, relative duality gap {float(gap):.1e}"
-                 if _get(cert, "global") and gap is not None and math.isfinite(float(gap))
-                 else "not proven global")
+        proof = _proof_text(_get(study.vdv_plan, "certificate") or {})
         txt += (f" Optimised under both of the directive's daily limits (A(8) <= "
                 f"{EXPOSURE_LIMIT_VALUE:g} m/s² and eVDV <= {VDV_LIMIT_VALUE:g} m/s^1.75), the "
                 f"plan is {sp} km/h: {vp['trips_per_day']:.2f} trips per day at A(8) = "
-                f"{vp['exposure_a8']:.3f} m/s² and eVDV = {vp['vdv_estimate']:.1f} m/s^1.75 "
-                f"({proof}).")
+                f"{vp['exposure_a8']:.3f} m/s² and eVDV = {vp['vdv_estimate']:.1f} m/s^1.75"
+                f"; it is {proof}.")
     secs.append(dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                      figure=figure_files["speed_plans"], table="speed_plans"))
     if study.codesign:
@@ -933,6 +919,19 @@ def _sections(study: Study, figure_files: dict, table_files: dict) -> list[dict]
         secs.append(dict(title="Suspension + speed co-design", text=txt,
                          figure=figure_files["codesign"], table="codesign"))
     return secs
+
+
+def _proof_text(cert) -> str:
+    """What a plan's certificate proves, as words for the page."""
+    gap = _get(cert, "relative_gap")
+    if _get(cert, "global") and gap is not None and math.isfinite(float(gap)):
+        return (f"a certified global optimum (relative duality gap {float(gap):.1e}, details "
+                "in summary.json)")
+    if _get(cert, "global"):
+        return ("reported by the solver as the global optimum of the convex program, but "
+                "without a finite duality gap (see the certificate in summary.json)")
+    return (f"not proven global ({_get(cert, 'method', 'see summary.json')}; certificate in "
+            "summary.json)")
 
 
 def _grip_text(design, own) -> str:
