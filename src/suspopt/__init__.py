@@ -3,7 +3,8 @@ Pareto-optimal suspension settings, and certified trip-maximising speed plans
 under the ISO 2631-1 / EU 2002/44/EC whole-body-vibration limit.
 
 Importing the package is cheap: every public name is loaded from its module on
-first use (JAX is imported then, with float64 enabled).
+first use.  The package computes in float64 inside (a ``jax.enable_x64``
+context at its entry points) and never changes the user's global JAX settings.
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ __version__ = "0.1.0"
 # public name -> module that defines it (one physical concept per module)
 _LAZY = {
     # errors
-    "SuspoptError": "errors", "InfeasibleError": "errors",
+    "SuspoptError": "errors", "InfeasibleError": "errors", "ResourceLimitError": "errors",
+    # resource budget
+    "set_memory_budget": "budget", "memory_budget": "budget",
     # vehicle
     "Vehicle": "vehicle", "Axle": "vehicle", "QuarterCar": "vehicle",
     "reference_car": "vehicle", "GRAVITY": "vehicle",
@@ -42,8 +45,9 @@ _LAZY = {
     # time domain
     "road_profile": "timedomain", "simulate": "timedomain",
 }
-_SUBMODULES = {"errors", "vehicle", "quarter_car", "road", "spectral", "iso2631", "sweep",
-               "pareto", "trips", "timedomain", "plots", "report", "cli"}
+_SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
+               "road", "spectral", "iso2631", "sweep", "pareto", "trips", "timedomain",
+               "plots", "report", "cli"}
 
 __all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]
 

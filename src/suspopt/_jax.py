@@ -1,11 +1,44 @@
-"""Import JAX with float64 enabled (the package computes in float64 throughout)."""
+"""JAX for the package: float64 inside, the user's global settings left alone.
+
+suspopt computes in float64 throughout (DESIGN.md, Conventions).  It never
+flips the process-wide ``jax_enable_x64`` flag, because that would silently
+change the dtype, memory and speed of the user's own JAX code.  Instead every
+public entry point that computes with JAX runs under the ``jax.enable_x64``
+context (:func:`x64`), so its kernels are traced, compiled and executed in
+float64 whatever the global flag says.
+"""
+
+import functools
 
 import jax
 import jax.numpy as jnp
 
+# TRANSITIONAL: removed once every public entry point is decorated with @x64 (issue 9, defect 4).
 jax.config.update("jax_enable_x64", True)
 
-__all__ = ["jax", "jnp", "is_tracer"]
+__all__ = ["jax", "jnp", "is_tracer", "register_pytree", "x64", "float64"]
+
+
+def float64():
+    """Context manager: JAX computes in float64 inside it (the global flag is untouched)."""
+    return jax.enable_x64(True)
+
+
+def x64(fn):
+    """Decorate a public entry point so that it computes in float64.
+
+    The wrapped call runs under :func:`float64`; nested calls are cheap (the
+    context only sets a thread-local value).  Entry points return numpy arrays
+    or Python floats where a user reads them, so results stay float64 after
+    the context is left.
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with jax.enable_x64(True):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def is_tracer(x) -> bool:

@@ -8,8 +8,8 @@ message states the best value that can be reached.
 
 from __future__ import annotations
 
-__all__ = ["SuspoptError", "InfeasibleError", "check_finite", "check_positive",
-           "check_nonnegative"]
+__all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "check_finite",
+           "check_positive", "check_nonnegative"]
 
 
 class SuspoptError(ValueError):
@@ -28,6 +28,10 @@ class InfeasibleError(SuspoptError):
     def __init__(self, message: str, best: float | None = None):
         super().__init__(message)
         self.best = best
+
+
+class ResourceLimitError(SuspoptError):
+    """A request whose estimated memory or work exceeds the resource budget (see budget.py)."""
 
 
 def _describe(value) -> str:
