@@ -1,11 +1,11 @@
-"""The moment form of the mean square (spectral._mean_squares) against the direct sum of PSDs."""
+"""The moment form of the mean square (spectral.mean_squares) against the direct sum of PSDs."""
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt._jax import jnp
-from suspopt.spectral import _mean_squares, psd_kernel
+from suspopt.spectral import mean_squares, psd_kernel
 
 OUTS = ("sprung_accel", "travel", "tyre_force", "sprung_disp", "unsprung_disp")
 GRID = so.FrequencyGrid.default()
@@ -18,7 +18,7 @@ def _direct(qc, road, speed, weighting):
 
 
 def _assert_close(qc, road, speed, weighting=None, rtol=1e-11):
-    got = _mean_squares(qc, road, speed, OMEGA, WEIGHTS, OUTS, weighting)
+    got = mean_squares(qc, road, speed, OMEGA, WEIGHTS, OUTS, weighting)
     want = _direct(qc, road, speed, weighting)
     for name, g, w in zip(OUTS, got, want, strict=True):
         g = np.asarray(g)

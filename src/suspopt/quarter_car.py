@@ -37,7 +37,9 @@ from .errors import SuspoptError
 from .vehicle import QuarterCar
 
 __all__ = ["OUTPUTS", "state_space", "frequency_response", "transfer_function",
-           "gain_squared", "natural_frequencies", "modes", "check_output"]
+           "gain_squared", "natural_frequencies", "modes", "check_output", "NUMERATOR_TERMS",
+           "inverse_delta_squared", "gain_node_factor", "gain_numerator", "moment_columns",
+           "combine_moments"]
 
 #: Output names and their units.
 OUTPUTS = {
@@ -224,6 +226,30 @@ def gain_numerator(qc: QuarterCar, output: str) -> list:
         return [big * big * c_s * c_s, big * big * d_s * d_s - 2 * big * small * c_s,
                 small * small]
     return [c_s * c_s, d_s * d_s - 2 * m_s * c_s, m_s * m_s]  # unsprung_disp
+
+
+def moment_columns(q, x, output: str) -> list:
+    """The moment weights q x^j, j = 0 .. NUMERATOR_TERMS[output] - 1, of one output.
+
+    ``q`` is the per-node weight of the output (node factor n_y(x) times road
+    PSD, quadrature weight and any |W|^2), ``x`` = omega^2 [rad^2/s^2]
+    broadcastable against it.  The moments S_j = sum_i q_i x_i^j / |Delta_i|^2
+    combine with :func:`gain_numerator`'s coefficients as
+    E[y^2] = sum_j a_j S_j (:func:`combine_moments`).  Array-library agnostic.
+    """
+    return [q * x ** j if j else q for j in range(NUMERATOR_TERMS[output])]
+
+
+def combine_moments(coefficients, moments):
+    """E[y^2] = sum_j a_j S_j: :func:`gain_numerator`'s coefficients times the moments.
+
+    ``coefficients`` and ``moments`` are sequences of one length (numpy or jax
+    arrays broadcasting together); the sum runs in the order j = 0, 1, ...
+    """
+    acc = 0.0
+    for a, m in zip(coefficients, moments, strict=True):
+        acc = acc + a * m
+    return acc
 
 
 def _expand(qc: QuarterCar, extra_dims: int) -> QuarterCar:

@@ -29,15 +29,18 @@ from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import (
     NUMERATOR_TERMS,
     check_output,
+    combine_moments,
     gain_node_factor,
     gain_numerator,
     gain_squared,
     inverse_delta_squared,
+    moment_columns,
 )
 from .vehicle import QuarterCar
 
 __all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
-           "default_grid", "psd_kernel", "DEFAULT_ZONES"]
+           "default_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares", "batch_shape",
+           "road_batch_shape", "check_weighting"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -280,16 +283,42 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
-def _mean_squares(qc, road, speed, omega, weights, outputs, weighting):
-    """Mean squares sum_i |W|^2 |H_y|^2 G_zr w_i (Eq. 26) of ``outputs``: a tuple (pure jax).
+def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
+    """The package's one mean-square kernel: E[y^2] of each of ``outputs`` (pure jax, jitted).
 
-    Evaluated in moment form: |H_y|^2 = n_y(x) N_y(x) / |Delta|^2 with
-    x = omega^2 (:func:`~suspopt.quarter_car.gain_numerator`), so
-    E[y^2] = sum_j a_j S_j with S_j = sum_i (1/|Delta_i|^2) x_i^j n_y(x_i) |W_i|^2 G_i w_i.
+    E[y^2] = sum_i |W(omega_i)|^2 |H_y(j omega_i)|^2 G_zr(omega_i; v) w_i  (the report's
+    Eq. 26), in moment form: |H_y|^2 = n_y(x) N_y(x) / |Delta|^2 with x = omega^2
+    (:func:`~suspopt.quarter_car.gain_numerator`), so
+    E[y^2] = sum_j a_j S_j with S_j = sum_i (1/|Delta_i|^2) x_i^j n_y(x_i) |W_i|^2 G_i w_i
+    (:func:`~suspopt.quarter_car.moment_columns`, :func:`~suspopt.quarter_car.combine_moments`).
     The design batch costs one division per design and node; the sums are one
     matrix product when road, speed and tyre are not batched (the usual case),
     otherwise a broadcast reduction.  Agrees with summing :func:`psd_kernel`
-    to rounding (tested).
+    to rounding (tests/test_moment_form.py).
+
+    A kernel, not an entry point: call it from inside an ``@x64`` function (it
+    is traced in whatever precision the caller runs; jit, grad and vmap go
+    through it).  One compile per argument shape, ``outputs`` and ``weighting``.
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        Designs [SI]; fields broadcast together (the batch).
+    road : road pytree
+        Road spectrum with ``psd(omega, speed)`` (PowerLawRoad, TabulatedRoad).
+    speed : array
+        Speed [m/s], broadcasting with the batch.
+    omega, weights : array (N,)
+        Quadrature nodes [rad/s] and weights [rad/s] (:class:`FrequencyGrid`).
+    outputs : tuple of str
+        Checked output names (:func:`normalise_outputs`).
+    weighting : str or None
+        ISO 2631-1 weighting of ``sprung_accel`` (:func:`check_weighting`).
+
+    Returns
+    -------
+    tuple of arrays
+        Mean square per output [unit^2], shaped like the broadcast batch.
     """
     qc_e = jax.tree_util.tree_map(_trailing, qc)
     road_e = jax.tree_util.tree_map(_trailing, road)
@@ -302,7 +331,7 @@ def _mean_squares(qc, road, speed, omega, weights, outputs, weighting):
         q = q0 * gain_node_factor(qc_e.tyre_stiffness, qc_e.tyre_damping, x, name)
         if name == "sprung_accel" and weighting is not None:
             q = q * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
-        cols += [q * x ** j if j else q for j in range(NUMERATOR_TERMS[name])]
+        cols += moment_columns(q, x, name)
     if all(c.ndim == 1 for c in cols):
         moments = inv @ jnp.stack(cols, axis=-1)
         moments = [moments[..., k] for k in range(len(cols))]
@@ -310,12 +339,15 @@ def _mean_squares(qc, road, speed, omega, weights, outputs, weighting):
         moments = [jnp.sum(inv * c, axis=-1) for c in cols]
     out, k = [], 0
     for name in outputs:
-        acc = 0.0
-        for a in gain_numerator(qc, name):
-            acc = acc + jnp.asarray(a) * moments[k]
-            k += 1
-        out.append(acc)
+        n = NUMERATOR_TERMS[name]
+        out.append(combine_moments([jnp.asarray(a) for a in gain_numerator(qc, name)],
+                                   moments[k:k + n]))
+        k += n
     return tuple(out)
+
+
+#: TRANSITIONAL alias of :func:`mean_squares` until pareto and trips have switched.
+_mean_squares = mean_squares
 
 
 def _check_speed(speed):
@@ -323,12 +355,30 @@ def _check_speed(speed):
     return np.asarray(speed, dtype=np.float64)
 
 
-def _road_shape(road):
-    """Batch shape of a road: its ``batch_shape`` if it has one (tables), else its leaves'."""
+def road_batch_shape(road) -> tuple:
+    """Batch shape of a road: its ``batch_shape`` if it has one (tables), else its leaves'.
+
+    A :class:`~suspopt.road.TabulatedRoad` holds its table in its leaves, so the
+    leaves' shapes are not its batch; it says its own ``batch_shape``.
+    """
     shape = getattr(road, "batch_shape", None)
     if shape is not None:
         return tuple(shape)
-    return np.broadcast_shapes(*(np.shape(leaf) for leaf in jax.tree_util.tree_leaves(road)))
+    return tuple(np.broadcast_shapes(*(np.shape(leaf)
+                                       for leaf in jax.tree_util.tree_leaves(road))))
+
+
+def batch_shape(qc: QuarterCar, road, speed) -> tuple:
+    """The batch shape of a call: designs, road and speed broadcast together.
+
+    The one batch-shape rule of every function that takes (qc, road, speed):
+    ``np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road))``.
+    """
+    return tuple(np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road)))
+
+
+#: TRANSITIONAL alias of :func:`road_batch_shape` until sweep and pareto have switched.
+_road_shape = road_batch_shape
 
 
 def _result(values, outputs, single, shape):
@@ -348,9 +398,9 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     grid = default_grid() if grid is None else grid
     if not isinstance(grid, FrequencyGrid):
         raise SuspoptError(f"grid must be a FrequencyGrid or None, got {type(grid).__name__}")
-    values = _mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
+    values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
                            outputs, weighting)
-    shape = np.broadcast_shapes(qc.shape, speed.shape, _road_shape(road))
+    shape = batch_shape(qc, road, speed)
     return _result(values, outputs, single, shape)
 
 

@@ -54,13 +54,22 @@ from .iso2631 import weighting_magnitude_squared
 from .quarter_car import (
     NUMERATOR_TERMS,
     OUTPUTS,
+    combine_moments,
     gain_node_factor,
     gain_numerator,
     gain_squared,
     inverse_delta_squared,
+    moment_columns,
 )
-from .spectral import FrequencyGrid, _road_shape, check_weighting, default_grid, normalise_outputs
-from .vehicle import _QC_NONNEG, _QC_UNITS, QuarterCar
+from .spectral import (
+    FrequencyGrid,
+    check_weighting,
+    default_grid,
+    normalise_outputs,
+    road_batch_shape,
+)
+from .units import NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
+from .vehicle import QuarterCar
 
 __all__ = ["sweep", "SweepSummary", "DEFAULT_OUTPUTS", "metric_name"]
 
@@ -128,7 +137,7 @@ def _check_axes(axes: dict) -> dict[str, np.ndarray]:
         if name not in fields:
             raise SuspoptError(f"unknown sweep axis {name!r}; allowed: QuarterCar fields "
                                f"{', '.join(fields)}")
-        unit = f" [{_QC_UNITS[name]}]"
+        unit = f" [{QUARTER_CAR_UNITS[name]}]"
         try:
             arr = np.asarray(values, dtype=np.float64)
         except (TypeError, ValueError):
@@ -140,7 +149,7 @@ def _check_axes(axes: dict) -> dict[str, np.ndarray]:
         if arr.size == 0:
             raise SuspoptError(f"sweep axis {name} is empty; give at least one value{unit}")
         check_finite(f"sweep axis {name}", arr, unit)
-        if name in _QC_NONNEG:
+        if name in NONNEGATIVE_FIELDS:
             check_nonnegative(f"sweep axis {name}", arr, unit)
         else:
             check_positive(f"sweep axis {name}", arr, unit)
@@ -178,8 +187,9 @@ def _check_roads(road) -> tuple[list[str] | None, list]:
         if not callable(getattr(r, "psd", None)):
             raise SuspoptError(f"road {n!r} = {r!r} is not a road (it needs a psd(omega, speed) "
                                "method: PowerLawRoad, TabulatedRoad, iso8608_road(...))")
-        if _road_shape(r) != ():
-            raise SuspoptError(f"road {n!r} has batched parameters (shape {_road_shape(r)}); "
+        if road_batch_shape(r) != ():
+            raise SuspoptError(f"road {n!r} has batched parameters (shape "
+                               f"{road_batch_shape(r)}); "
                                "give several roads as a mapping name -> road")
     return names, roads
 
@@ -252,10 +262,11 @@ def _chunk(counts, axis_values, base, x, quad, gather, scale, size, metrics,
         moments = inv @ quad[0]  # (size, K)
         cols, k = [], 0
         for output, _w in metrics:
-            acc = 0.0
-            for a in gain_numerator(qc, output):
-                acc = acc + a * moments[:, k:k + n_road_cols]
-                k += n_road_cols
+            n = NUMERATOR_TERMS[output]
+            acc = combine_moments(gain_numerator(qc, output),
+                                  [moments[:, k + j * n_road_cols:k + (j + 1) * n_road_cols]
+                                   for j in range(n)])
+            k += n * n_road_cols
             cols.append(jnp.broadcast_to(acc, (size, n_road_cols)))
         cols = jnp.concatenate(cols, axis=1)
     else:
@@ -330,7 +341,7 @@ def _plan(base, folded, roads, speeds, metrics, grid):
         q = road_cols * weighted[w] if w is not None else road_cols
         if folded:
             q = q * _node_factor(base, x, output)[:, None]
-            mats += [q * (x ** j)[:, None] for j in range(NUMERATOR_TERMS[output])]
+            mats += moment_columns(q, x[:, None], output)
         else:
             mats.append(q)
     quad = (jnp.asarray(np.concatenate(mats, axis=1)),) if folded else \
