@@ -270,3 +270,79 @@ def iso8608_road(road_class: str) -> PowerLawRoad:
     w = 2.0
     severity = ISO8608_CLASSES[key] * (2 * math.pi * ISO8608_N0) ** w / (2 * math.pi)
     return PowerLawRoad(severity=severity, waviness=w)
+
+
+_ROAD_KEYS = ("severity", "waviness", "iso8608", "spatial_frequency", "psd_values")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def road_from_dict(spec, where: str = "road", name: str = "tabulated"):
+    """A road from a file's ``road = {...}`` table.
+
+    Accepted forms: ``{severity = PHI, waviness = W}`` (a :class:`PowerLawRoad`),
+    ``{iso8608 = "A".."H"}`` (:func:`iso8608_road`), or a measured spectrum
+    ``{spatial_frequency = [n_k ...], psd_values = [G_d(n_k) ...]}`` in [cycle/m] and
+    [m^3] (a :class:`TabulatedRoad`, as :func:`road_to_dict` writes it).
+
+    Parameters
+    ----------
+    spec : mapping
+        The parsed table.
+    where : str
+        Where the table sits in its file, for error messages.
+    name : str
+        Name of a tabulated road.
+
+    Raises
+    ------
+    SuspoptError
+        On a value that is not a number, an unknown or missing key.
+    """
+    from collections.abc import Mapping
+
+    if not isinstance(spec, Mapping):
+        raise SuspoptError(f"{where} must be a table like {{ severity = 1e-6, waviness = 3.0 }} "
+                           f"or {{ iso8608 = \"B\" }}, got {spec!r}")
+    keys = set(spec)
+    if keys == {"iso8608"}:
+        try:
+            return iso8608_road(spec["iso8608"])
+        except SuspoptError as exc:
+            raise SuspoptError(f"{where}.iso8608: {exc}") from None
+    if keys == {"severity", "waviness"}:
+        for k in ("severity", "waviness"):
+            if not _is_number(spec[k]):
+                raise SuspoptError(f"{where}.{k} = {spec[k]!r} is not a number; it must be > 0")
+            check_positive(f"{where}.{k}", spec[k])
+        return PowerLawRoad(severity=float(spec["severity"]), waviness=float(spec["waviness"]))
+    if keys == {"spatial_frequency", "psd_values"}:
+        for k in ("spatial_frequency", "psd_values"):
+            v = spec[k]
+            if not isinstance(v, list) or not all(_is_number(x) for x in v):
+                raise SuspoptError(f"{where}.{k} = {v!r} must be a list of numbers")
+        try:
+            return TabulatedRoad(spec["spatial_frequency"], spec["psd_values"], name=name)
+        except SuspoptError as exc:
+            raise SuspoptError(f"{where}: {exc}") from None
+    unknown = sorted(keys - set(_ROAD_KEYS))
+    if unknown:
+        raise SuspoptError(f"{where}: unknown key {unknown[0]!r}; allowed: severity and "
+                           "waviness, or iso8608, or spatial_frequency and psd_values")
+    raise SuspoptError(f"{where} must give both severity and waviness, or only iso8608, or "
+                       f"both spatial_frequency and psd_values; got keys {sorted(keys)}")
+
+
+def road_to_dict(road) -> dict:
+    """The file table of a road (inverse of :func:`road_from_dict`).
+
+    ``{"severity", "waviness"}`` for a :class:`PowerLawRoad`, the road's own
+    ``to_dict()`` otherwise (a :class:`TabulatedRoad`'s table [cycle/m], [m^3]).
+    """
+    if isinstance(road, PowerLawRoad):
+        return {"severity": float(road.severity), "waviness": float(road.waviness)}
+    if hasattr(road, "to_dict"):
+        return road.to_dict()
+    raise SuspoptError(f"road {road!r} cannot be written to a file")
