@@ -1,0 +1,108 @@
+"""dask.distributed engine: a real LocalCluster with 2 worker processes (no mocks)."""
+
+import os
+
+import pandas as pd
+import pytest
+from distributed import get_task_stream
+
+import suspopt as so
+from suspopt.batch import PLAN_COLUMNS, optimise_speeds_batch, read_cases
+from suspopt.distributed import connect, worker_environment
+
+
+@pytest.fixture(scope="module")
+def client():
+    with connect("local:2") as c:
+        c.wait_for_workers(2, timeout=60)
+        yield c
+
+
+def _cases(tmp_path):
+    bad_route = tmp_path / "bad_route.toml"
+    bad_route.write_text("[route]\ndriving_hours = 30.0\n")
+    return pd.DataFrame([
+        {"case": "reference"},
+        {"case": "vdv", "vdv_limit": 21.0},
+        {"case": "negative limit", "exposure_limit": -1.0},
+        {"case": "missing file", "route": str(tmp_path / "nowhere.toml")},
+        {"case": "bad route", "route": str(bad_route)},
+        {"case": "impossible", "exposure_limit": 1e-9, "whole_trips": True},
+        {"case": "soft damper", "damping": 2000.0, "whole_trips": "true"},
+    ])
+
+
+def test_batch_locally_matches_optimise_speeds(tmp_path):
+    df = optimise_speeds_batch(_cases(tmp_path), progress=False)
+    assert list(df.columns) == list(PLAN_COLUMNS)
+    assert list(df["case"]) == ["reference", "vdv", "negative limit", "missing file",
+                                "bad route", "impossible", "soft damper"]
+    qc, route = so.reference_car().corner("front"), so.reference_route()
+    ref = so.optimise_speeds(qc, route, exposure_limit=1.15)
+    row = df.iloc[0]
+    assert row["success"] and row["status"] == "optimal" and row["certified_global"]
+    assert row["trips_per_day"] == ref.trips_per_day
+    assert row["exposure_a8"] == ref.exposure
+    assert row["message"] == ref.message
+    vdv = so.optimise_speeds(qc, route, exposure_limit=1.15, vdv_limit=21.0)
+    assert df.iloc[1]["trips_per_day"] == vdv.trips_per_day
+    whole = so.optimise_speeds(qc.replace(damping=2000.0), route, whole_trips=True)
+    assert df.iloc[6]["trips_per_day"] == whole.trips_per_day
+    bad = df.iloc[2:6]
+    assert not bad["success"].any()
+    assert list(bad["status"]) == ["bad input", "bad input", "bad input", "infeasible"]
+    assert "exposure_limit" in bad.iloc[0]["message"]
+    assert "nowhere.toml" in bad.iloc[1]["message"]
+    assert bad["trips_per_day"].isna().all()
+    assert df.attrs["units"]["trips_per_day"] == "1/day"
+
+
+def test_batch_on_cluster_equals_local_and_uses_both_workers(client, tmp_path):
+    cases = _cases(tmp_path)
+    local = optimise_speeds_batch(cases, progress=False)
+    with get_task_stream(client) as stream:
+        remote = optimise_speeds_batch(cases, scheduler=client, progress=False)
+    pd.testing.assert_frame_equal(local, remote)
+    assert len({task["worker"] for task in stream.data}) == 2  # both workers took cases
+
+
+def test_batch_from_files_and_bad_tables(tmp_path):
+    path = tmp_path / "cases.csv"
+    pd.DataFrame({"exposure_limit": [1.15, 0.8], "whole_trips": [False, True]}).to_csv(
+        path, index=False)
+    df = optimise_speeds_batch(path, progress=False)
+    assert list(df["case"]) == ["0", "1"] and df["success"].all()
+    with pytest.raises(so.SuspoptError, match="unknown column.*'speed'"):
+        read_cases(pd.DataFrame({"speed": [1.0]}))
+    with pytest.raises(so.SuspoptError, match="no rows"):
+        read_cases(pd.DataFrame({"exposure_limit": []}))
+    with pytest.raises(so.SuspoptError, match="does not exist"):
+        read_cases(tmp_path / "none.csv")
+    with pytest.raises(so.SuspoptError, match="format"):
+        read_cases(tmp_path / "cases.xlsx")
+
+
+def test_scheduler_values_refused():
+    for bad in ("local:0", "local:x", "", 3, "local:2.5"):
+        with pytest.raises(so.SuspoptError, match="scheduler"):
+            with connect(bad):
+                pass
+
+
+def test_worker_environment_sizes_xla_threads():
+    env = worker_environment(1)
+    assert "intra_op_parallelism_threads=1" in env["XLA_FLAGS"]
+    assert "--xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
+    assert env["OMP_NUM_THREADS"] == "1"
+    assert "intra_op_parallelism_threads=2" in worker_environment(2)["XLA_FLAGS"]
+
+
+def test_workers_are_spawned_with_their_thread_budget(client):
+    info = client.run(lambda: (__import__("os").environ.get("XLA_FLAGS", ""),
+                               __import__("multiprocessing").get_start_method(allow_none=True)))
+    assert len(info) == 2
+    for flags, _method in info.values():
+        assert "intra_op_parallelism_threads=1" in flags
+    cores = len(os.sched_getaffinity(0))
+    threads = client.nthreads()
+    assert set(threads.values()) == {max(1, cores // 2)}  # 2 workers never oversubscribe
