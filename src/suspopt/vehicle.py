@@ -22,26 +22,87 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ._jax import is_tracer, jax, register_pytree
 from .errors import SuspoptError, check_nonnegative, check_positive
+from .tomlfile import read_packaged_toml, read_toml
+from .units import NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
-__all__ = ["QuarterCar", "Vehicle", "Axle", "reference_car", "GRAVITY"]
+__all__ = ["QuarterCar", "Vehicle", "Axle", "reference_car", "GRAVITY", "QUARTER_CAR_RANGES",
+           "VEHICLE_RANGES", "check_range"]
 
 #: Standard gravity used by the reference report [m/s^2].
 GRAVITY = 9.81
 
 _QC_FIELDS = ("sprung_mass", "unsprung_mass", "spring_stiffness", "damping",
               "tyre_stiffness", "tyre_damping")
-_QC_UNITS = {"sprung_mass": "kg", "unsprung_mass": "kg", "spring_stiffness": "N/m",
-             "damping": "Ns/m", "tyre_stiffness": "N/m", "tyre_damping": "Ns/m"}
-_QC_NONNEG = {"damping", "tyre_damping"}
+# TRANSITIONAL aliases for sweep.py (issue 9): use suspopt.units.QUARTER_CAR_UNITS and
+# NONNEGATIVE_FIELDS; removed once sweep imports those.
+_QC_UNITS = QUARTER_CAR_UNITS
+_QC_NONNEG = NONNEGATIVE_FIELDS
+
+#: Admissible range [lo, hi] of each QuarterCar field (units as QUARTER_CAR_UNITS).
+#: Physical bounds, wide enough for anything from a small robot's wheel to the corner
+#: of a heavy truck (a passenger car: m_s ~ 250-600 kg, m_u ~ 25-60 kg, c_s ~ 15-60 kN/m,
+#: d_s ~ 1-10 kNs/m, c_t ~ 150-300 kN/m, d_t ~ 0-1 kNs/m; a 40 t truck's corner carries
+#: ~ 10 t on springs of ~ 1 MN/m and tyres of ~ 1-4 MN/m).  Inside the box the model's
+#: numbers are meaningful: the modes are positive and finite and the rms finite (checked
+#: at every corner of the box, tests/test_vehicle_ranges.py); far outside it (1e+-30,
+#: >= 1e150) the eigenvalues and mean squares lose all their digits or overflow.
+QUARTER_CAR_RANGES = {
+    "sprung_mass": (1.0, 1e5),
+    "unsprung_mass": (0.1, 1e4),
+    "spring_stiffness": (1.0, 1e8),
+    "damping": (0.0, 1e7),
+    "tyre_stiffness": (100.0, 1e9),
+    "tyre_damping": (0.0, 1e6),
+}
+
+#: Admissible range [lo, hi] of each whole-vehicle quantity [kg, m, N/m, Ns/m] (the
+#: corner ranges of QUARTER_CAR_RANGES for four corners; wheelbase from a toy car's 0.1 m
+#: to an articulated truck's 30 m).
+VEHICLE_RANGES = {
+    "total_sprung_mass": (4.0, 4e5),
+    "total_unsprung_mass": (0.4, 4e4),
+    "wheelbase": (0.1, 30.0),
+    "cog_to_front_axle": (0.0, 30.0),
+    "tyre_stiffness": QUARTER_CAR_RANGES["tyre_stiffness"],
+    "tyre_damping": QUARTER_CAR_RANGES["tyre_damping"],
+    "spring_stiffness": QUARTER_CAR_RANGES["spring_stiffness"],
+    "damping": QUARTER_CAR_RANGES["damping"],
+}
+
+
+def _show(value) -> str:
+    """A value for a message: a plain number, or an array's shape and range (never a repr)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        return repr(float(arr))
+    return f"array of shape {arr.shape} (min {float(arr.min())!r}, max {float(arr.max())!r})"
+
+
+def check_range(name: str, value, lo: float, hi: float, unit: str = "") -> None:
+    """Raise :class:`SuspoptError` unless every element of ``value`` lies in [lo, hi].
+
+    Parameters
+    ----------
+    name : str
+        The field, for the message.
+    value : float or array_like
+        Finite numbers (check finiteness first).
+    lo, hi : float
+        The admissible range (inclusive).
+    unit : str
+        Unit for the message, e.g. ``"kg"``.
+    """
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.size and (np.any(arr < lo) or np.any(arr > hi)):
+        u = f" {unit}" if unit else ""
+        raise SuspoptError(f"{name} = {_show(arr)} is outside the physical range [{lo:g}, "
+                           f"{hi:g}]{u}; values beyond it make the model's numbers meaningless")
 
 
 def _as_param(value):
@@ -78,7 +139,9 @@ class QuarterCar:
     -----
     Every field may be an array; all fields broadcast against each other and
     :attr:`shape` is the broadcast batch shape.  Values are validated when the
-    object is built from concrete numbers (not inside ``jax.jit``/``jax.grad``).
+    object is built from concrete numbers (not inside ``jax.jit``/``jax.grad``):
+    finite, of the sign stated, and inside the physical range of
+    :data:`QUARTER_CAR_RANGES` (e.g. 1 kg <= m_s <= 1e5 kg).
     """
 
     sprung_mass: Any
@@ -89,16 +152,20 @@ class QuarterCar:
     tyre_damping: Any = 0.0
 
     def __post_init__(self):
+        concrete = []
         for name in _QC_FIELDS:
             value = _as_param(getattr(self, name))
             object.__setattr__(self, name, value)
             if is_tracer(value):
                 continue
-            unit = f" [{_QC_UNITS[name]}]"
-            if name in _QC_NONNEG:
+            concrete.append((name, value))
+            unit = f" [{QUARTER_CAR_UNITS[name]}]"
+            if name in NONNEGATIVE_FIELDS:
                 check_nonnegative(name, value, unit)
             else:
                 check_positive(name, value, unit)
+        for name, value in concrete:  # every sign first, then the physical ranges
+            check_range(name, value, *QUARTER_CAR_RANGES[name], QUARTER_CAR_UNITS[name])
         try:
             self.shape  # noqa: B018 - validates that the fields broadcast
         except ValueError:
@@ -177,24 +244,42 @@ _VEHICLE_KEYS = {
 _AXLE_KEYS = {"spring_stiffness": ("N/m", "positive"), "damping": ("Ns/m", "nonnegative")}
 
 
+def _short(value, limit: int = 60) -> str:
+    """repr of a value, cut to ``limit`` characters (a 200k-element list stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 5] + " ...]"
+
+
 def _check_scalar(field: str, value, unit: str, rule: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise SuspoptError(f"{field} = {value!r} is not a number; a finite real [{unit}] is "
-                           f"required")
-    v = float(value)
+        raise SuspoptError(f"{field} = {_short(value)} is not a number; a finite real [{unit}] "
+                           "is required")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond float range
+        v = math.inf
     if not math.isfinite(v):
-        raise SuspoptError(f"{field} = {value!r} is not finite; a finite real [{unit}] is "
+        raise SuspoptError(f"{field} = {_short(value)} is not finite; a finite real [{unit}] is "
                            "required")
     if rule == "positive" and v <= 0:
-        raise SuspoptError(f"{field} = {value!r} is not allowed; it must be > 0 [{unit}]")
+        raise SuspoptError(f"{field} = {v!r} is not allowed; it must be > 0 [{unit}]")
     if rule == "nonnegative" and v < 0:
-        raise SuspoptError(f"{field} = {value!r} is not allowed; it must be >= 0 [{unit}]")
+        raise SuspoptError(f"{field} = {v!r} is not allowed; it must be >= 0 [{unit}]")
+    return v
+
+
+def _check_value(field: str, value, unit: str, rule: str) -> float:
+    """A finite number of the right sign inside :data:`VEHICLE_RANGES`."""
+    v = _check_scalar(field, value, unit, rule)
+    check_range(field, v, *VEHICLE_RANGES[field.rsplit(".", 1)[-1]], unit)
     return v
 
 
 @dataclasses.dataclass(frozen=True)
 class Vehicle:
     """A two-axle car as the reference report describes it [SI].
+
+    Every value must lie in its physical range (:data:`VEHICLE_RANGES`).
 
     Parameters
     ----------
@@ -224,14 +309,19 @@ class Vehicle:
     rear: Axle
 
     def __post_init__(self):
-        for key, (unit, rule) in _VEHICLE_KEYS.items():
-            object.__setattr__(self, key, _check_scalar(key, getattr(self, key), unit, rule))
+        fields = [(key, getattr(self, key), unit, rule)
+                  for key, (unit, rule) in _VEHICLE_KEYS.items()]
         for side in ("front", "rear"):
             axle = getattr(self, side)
             if not isinstance(axle, Axle):
-                raise SuspoptError(f"{side} must be an Axle, got {axle!r}")
-            for key, (unit, rule) in _AXLE_KEYS.items():
-                _check_scalar(f"{side}.{key}", getattr(axle, key), unit, rule)
+                raise SuspoptError(f"{side} must be an Axle, got {_short(axle)}")
+            fields += [(f"{side}.{key}", getattr(axle, key), unit, rule)
+                       for key, (unit, rule) in _AXLE_KEYS.items()]
+        for check in (_check_scalar, _check_value):  # every sign first, then the ranges
+            for key, value, unit, rule in fields:
+                v = check(key, value, unit, rule)
+                if key in _VEHICLE_KEYS:
+                    object.__setattr__(self, key, v)
         if not self.cog_to_front_axle < self.wheelbase:
             raise SuspoptError(
                 f"cog_to_front_axle = {self.cog_to_front_axle!r} m is not inside the wheelbase; "
@@ -251,22 +341,26 @@ class Vehicle:
         Raises
         ------
         SuspoptError
-            If ``axle`` is not "front" or "rear".
+            If ``axle`` is not "front" or "rear", or the corner's values leave
+            :data:`QUARTER_CAR_RANGES` (a centre of gravity almost over one axle).
         """
         if axle == "front":
             share, susp = self.cog_to_rear_axle / self.wheelbase, self.front
         elif axle == "rear":
             share, susp = self.cog_to_front_axle / self.wheelbase, self.rear
         else:
-            raise SuspoptError(f"axle = {axle!r} is not allowed; use 'front' or 'rear'")
-        return QuarterCar(
-            sprung_mass=0.5 * share * self.total_sprung_mass,
-            unsprung_mass=0.25 * self.total_unsprung_mass,
-            spring_stiffness=susp.spring_stiffness,
-            damping=susp.damping,
-            tyre_stiffness=self.tyre_stiffness,
-            tyre_damping=self.tyre_damping,
-        )
+            raise SuspoptError(f"axle = {_short(axle)} is not allowed; use 'front' or 'rear'")
+        try:
+            return QuarterCar(
+                sprung_mass=0.5 * share * self.total_sprung_mass,
+                unsprung_mass=0.25 * self.total_unsprung_mass,
+                spring_stiffness=susp.spring_stiffness,
+                damping=susp.damping,
+                tyre_stiffness=self.tyre_stiffness,
+                tyre_damping=self.tyre_damping,
+            )
+        except SuspoptError as exc:
+            raise SuspoptError(f"the {axle} corner's {exc}") from None
 
     def replace(self, **changes) -> Vehicle:
         """Return a copy with some fields replaced (validated again)."""
@@ -281,46 +375,16 @@ class Vehicle:
         Raises
         ------
         SuspoptError
-            On a missing, unknown or misspelt key, or a non-physical value.
+            On a missing, unknown or misspelt key, or a non-physical value; every
+            message starts with ``source`` (the file).
         """
-        if not isinstance(data, dict):
-            raise SuspoptError(f"{source}: expected a table, got {type(data).__name__}")
-        if "vehicle" in data:
-            extra = sorted(set(data) - {"vehicle"})
-            if extra:
-                raise SuspoptError(f"{source}: unknown key {extra[0]!r}; the file must hold one "
-                                   "[vehicle] table")
-            data = data["vehicle"]
-            if not isinstance(data, dict):
-                raise SuspoptError(f"{source}: [vehicle] must be a table")
-        allowed = set(_VEHICLE_KEYS) | {"front", "rear"}
-        unknown = sorted(set(data) - allowed)
-        if unknown:
-            raise SuspoptError(f"{source}: unknown key vehicle.{unknown[0]!r}; allowed keys: "
-                               f"{', '.join(sorted(allowed))}")
-        missing = sorted(k for k in allowed - {"tyre_damping"} if k not in data)
-        if missing:
-            raise SuspoptError(f"{source}: missing key vehicle.{missing[0]}")
-        axles = {}
-        for side in ("front", "rear"):
-            table = data[side]
-            if not isinstance(table, dict):
-                raise SuspoptError(f"{source}: vehicle.{side} must be a table with keys "
-                                   "spring_stiffness, damping")
-            unknown = sorted(set(table) - set(_AXLE_KEYS))
-            if unknown:
-                raise SuspoptError(f"{source}: unknown key vehicle.{side}.{unknown[0]!r}; "
-                                   "allowed keys: damping, spring_stiffness")
-            missing = sorted(set(_AXLE_KEYS) - set(table))
-            if missing:
-                raise SuspoptError(f"{source}: missing key vehicle.{side}.{missing[0]}")
-            axles[side] = Axle(
-                spring_stiffness=_check_scalar(f"vehicle.{side}.spring_stiffness",
-                                               table["spring_stiffness"], "N/m", "positive"),
-                damping=_check_scalar(f"vehicle.{side}.damping", table["damping"], "Ns/m",
-                                      "nonnegative"))
-        values = {k: _check_scalar(f"vehicle.{k}", data[k], u, r)
-                  for k, (u, r) in _VEHICLE_KEYS.items() if k in data}
+        try:
+            body = _vehicle_body(data)
+            axles = {side: _axle(body, side) for side in ("front", "rear")}
+            values = {k: _check_value(f"vehicle.{k}", body[k], u, r)
+                      for k, (u, r) in _VEHICLE_KEYS.items() if k in body}
+        except SuspoptError as exc:
+            raise SuspoptError(f"{source}: {exc}") from None
         values.setdefault("tyre_damping", 0.0)
         try:
             return cls(**values, **axles)
@@ -335,9 +399,10 @@ class Vehicle:
         ------
         SuspoptError
             If the file is missing or unreadable, is malformed TOML (the message
-            gives the line), or holds an unknown key or a non-physical value.
+            gives the line), or holds an unknown key or a non-physical value
+            (every message names the file).
         """
-        return cls.from_dict(_read_toml(path), source=str(path))
+        return cls.from_dict(read_toml(path), source=str(path))
 
     def to_dict(self) -> dict:
         """The TOML mapping (``{"vehicle": {...}}``) that :meth:`from_dict` reads back."""
@@ -357,23 +422,55 @@ class Vehicle:
         return "\n".join(lines) + "\n"
 
 
-def _read_toml(path) -> dict:
-    """Read a TOML file, turning every failure into a one-line :class:`SuspoptError`."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SuspoptError(f"file {str(p)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SuspoptError(f"file {str(p)!r} cannot be read: {exc}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SuspoptError(f"{p}: malformed TOML: {exc}") from None
+def _vehicle_body(data) -> dict:
+    """The ``[vehicle]`` table's content, its keys checked (messages without the file)."""
+    if not isinstance(data, dict):
+        raise SuspoptError(f"expected a table, got {type(data).__name__}")
+    if "route" in data and "vehicle" not in data:
+        raise SuspoptError("this looks like a route file (it holds a [route] table), not a "
+                           "vehicle file; a vehicle file holds one [vehicle] table (keys as in "
+                           "reference_car.toml)")
+    if "vehicle" in data:
+        extra = sorted(set(data) - {"vehicle"})
+        if extra:
+            raise SuspoptError(f"unknown key {extra[0]!r}; the file must hold one [vehicle] "
+                               "table")
+        data = data["vehicle"]
+        if not isinstance(data, dict):
+            raise SuspoptError("[vehicle] must be a table")
+    allowed = set(_VEHICLE_KEYS) | {"front", "rear"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise SuspoptError(f"unknown key vehicle.{unknown[0]!r}; allowed keys: "
+                           f"{', '.join(sorted(allowed))}")
+    missing = sorted(k for k in allowed - {"tyre_damping"} if k not in data)
+    if missing:
+        raise SuspoptError(f"missing key vehicle.{missing[0]}")
+    return data
 
 
-def _read_packaged_toml(name: str) -> dict:
-    return tomllib.loads(resources.files("suspopt.data").joinpath(name).read_text("utf-8"))
+def _axle(body: dict, side: str) -> Axle:
+    """One ``[vehicle.<side>]`` table as an :class:`Axle` (messages without the file)."""
+    table = body[side]
+    if not isinstance(table, dict):
+        raise SuspoptError(f"vehicle.{side} must be a table with keys spring_stiffness, damping")
+    unknown = sorted(set(table) - set(_AXLE_KEYS))
+    if unknown:
+        raise SuspoptError(f"unknown key vehicle.{side}.{unknown[0]!r}; allowed keys: damping, "
+                           "spring_stiffness")
+    missing = sorted(set(_AXLE_KEYS) - set(table))
+    if missing:
+        raise SuspoptError(f"missing key vehicle.{side}.{missing[0]}")
+    return Axle(spring_stiffness=_check_value(f"vehicle.{side}.spring_stiffness",
+                                              table["spring_stiffness"], "N/m", "positive"),
+                damping=_check_value(f"vehicle.{side}.damping", table["damping"], "Ns/m",
+                                     "nonnegative"))
+
+
+# TRANSITIONAL aliases for trips (issue 9): use suspopt.tomlfile.read_toml and
+# read_packaged_toml; removed once trips imports those.
+_read_toml = read_toml
+_read_packaged_toml = read_packaged_toml
 
 
 def reference_car() -> Vehicle:
@@ -385,5 +482,5 @@ def reference_car() -> Vehicle:
         M_s = 1675 kg, M_u = 185 kg, L = 2.675 m, a = 0.4 L, c_t = 230 kN/m,
         front 30.8 kN/m / 4500 Ns/m, rear 29.9 kN/m / 3500 Ns/m per wheel.
     """
-    return Vehicle.from_dict(_read_packaged_toml("reference_car.toml"),
+    return Vehicle.from_dict(read_packaged_toml("reference_car.toml"),
                              source="reference_car.toml")
