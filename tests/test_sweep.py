@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 import suspopt as so
-from suspopt import sweep as sweep_module
+from suspopt import grid_sweep as sweep_module
 from suspopt.errors import SuspoptError
 
 ROADS = {"smooth": so.PowerLawRoad(1e-6, 3.0), "rough": so.PowerLawRoad(10e-6, 2.5),

@@ -34,7 +34,7 @@ _LAZY = {
     # ISO 2631-1
     "daily_exposure": "iso2631", "weighting": "iso2631",
     # engine
-    "sweep": "sweep",
+    "sweep": "grid_sweep",
     # optimisers
     "optimal_damping": "pareto", "pareto_front": "pareto", "pareto_filter": "pareto",
     "ParetoFront": "pareto",
@@ -46,7 +46,7 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "road", "spectral", "iso2631", "sweep", "pareto", "trips", "timedomain",
+               "road", "spectral", "iso2631", "grid_sweep", "pareto", "trips", "timedomain",
                "plots", "report", "cli"}
 
 __all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]

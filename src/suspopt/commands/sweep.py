@@ -85,7 +85,7 @@ def run(args):
     import numpy as np
 
     from ..spectral import FrequencyGrid
-    from ..sweep import sweep
+    from ..grid_sweep import sweep
 
     car = load_vehicle(args)
     route = load_route(args)
