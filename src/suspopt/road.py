@@ -26,10 +26,26 @@ from typing import Any
 
 import numpy as np
 
-from ._jax import is_tracer, jax, jnp, register_pytree
+from ._jax import is_tracer, jax, jnp, register_pytree, x64
 from .errors import SuspoptError, check_positive
+from .vehicle import check_range
 
-__all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0"]
+__all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0",
+           "SEVERITY_RANGE", "WAVINESS_RANGE"]
+
+#: Admissible severity Phi = Phi(Omega = 1 rad/m) [m^2/(rad/m)].  ISO 8608's roughest
+#: class H has 0.0165 (w = 2) and the reference study's roads 1e-6 ... 1e-4; 1e-12 is a
+#: surface smoother than polished steel (micrometre profile), 1 is 60 x class H.
+SEVERITY_RANGE = (1e-12, 1.0)
+#: Admissible waviness w [-] (0 excluded).  Measured roads have 1.5 <= w <= 3.5 (ISO 8608
+#: takes 2; Andren 2006); beyond 6 the factor v^(w-1) and omega^-w span more decades than
+#: a spectrum of a road can mean (at w >= 30 the solvers overflow).
+WAVINESS_RANGE = (0.0, 6.0)
+
+
+def _user(x):
+    """A result a user reads: a numpy array, unless traced (inside jit/grad/vmap)."""
+    return x if is_tracer(x) else np.asarray(x)
 
 #: ISO 8608 reference spatial frequency n0 [cycle/m].
 ISO8608_N0 = 0.1
@@ -45,9 +61,10 @@ class PowerLawRoad:
     Parameters
     ----------
     severity : float or array
-        Phi [m^2/(rad/m) at Omega = 1 rad/m, i.e. m^(2-w) rad^(w-1)]; > 0.
+        Phi [m^2/(rad/m) at Omega = 1 rad/m, i.e. m^(2-w) rad^(w-1)]; inside
+        :data:`SEVERITY_RANGE` (1e-12 ... 1).
     waviness : float or array
-        w [-]; > 0 (ISO 8608 uses 2).
+        w [-]; 0 < w <= 6 (:data:`WAVINESS_RANGE`; ISO 8608 uses 2).
 
     Notes
     -----
@@ -66,6 +83,9 @@ class PowerLawRoad:
             if is_tracer(v) or isinstance(v, jax.Array):
                 continue
             check_positive(f"road {name}", v)
+            lo, hi = SEVERITY_RANGE if name == "severity" else WAVINESS_RANGE
+            check_range(f"road {name}", v, lo, hi,
+                        "m^2/(rad/m) at 1 rad/m" if name == "severity" else "")
             arr = np.asarray(v, dtype=np.float64)
             object.__setattr__(self, name, arr if arr.ndim else np.float64(arr))
 
@@ -77,10 +97,12 @@ class PowerLawRoad:
         """Exponent e with mean square(v) = v^e * mean square(1 m/s): e = w - 1."""
         return self.waviness - 1.0
 
+    @x64
     def spatial_psd(self, wavenumber):
         """Spatial PSD Phi(Omega) = Phi Omega^(-w) [m^2/(rad/m)], Omega [rad/m]."""
-        return self.severity * jnp.asarray(wavenumber) ** (-self.waviness)
+        return _user(self.severity * jnp.asarray(wavenumber) ** (-self.waviness))
 
+    @x64
     def psd(self, omega, speed):
         """Temporal PSD G_zr(omega) = v^(w-1) Phi omega^(-w) [m^2/(rad/s)].
 
@@ -92,7 +114,7 @@ class PowerLawRoad:
             Vehicle speed v [m/s], > 0 (broadcasts with ``omega``).
         """
         w = self.waviness
-        return jnp.asarray(speed) ** (w - 1.0) * self.severity * jnp.asarray(omega) ** (-w)
+        return _user(jnp.asarray(speed) ** (w - 1.0) * self.severity * jnp.asarray(omega) ** (-w))
 
     def variance(self, n_min: float, n_max: float) -> float:
         """Profile variance in the spatial band [n_min, n_max] [cycle/m] → [m^2].
@@ -172,6 +194,7 @@ class TabulatedRoad:
     batch_shape = ()
 
     @classmethod
+    @x64
     def sample(cls, road, spatial_frequency, name: str = "tabulated") -> TabulatedRoad:
         """Tabulate another road's spatial PSD at ``spatial_frequency`` [cycle/m].
 
@@ -192,15 +215,18 @@ class TabulatedRoad:
         hi = ly[-1] + (ly[-1] - ly[-2]) / (lx[-1] - lx[-2]) * (x - lx[-1])
         return jnp.where(x < lx[0], lo, jnp.where(x > lx[-1], hi, y))
 
+    @x64
     def displacement_psd(self, n):
         """G_d(n) [m^3] at spatial frequency n [cycle/m] (log-log interpolated)."""
-        return jnp.exp(self._log_psd(jnp.asarray(n, dtype=jnp.float64)))
+        return _user(jnp.exp(self._log_psd(jnp.asarray(n, dtype=jnp.float64))))
 
+    @x64
     def spatial_psd(self, wavenumber):
         """Phi(Omega) = G_d(Omega / 2 pi) / (2 pi) [m^2/(rad/m)], Omega [rad/m]."""
         omega_s = jnp.asarray(wavenumber, dtype=jnp.float64)
-        return self.displacement_psd(omega_s / (2 * jnp.pi)) / (2 * jnp.pi)
+        return _user(self.displacement_psd(omega_s / (2 * jnp.pi)) / (2 * jnp.pi))
 
+    @x64
     def psd(self, omega, speed):
         """Temporal PSD G_zr(omega) = Phi(omega / v) / v [m^2/(rad/s)].
 
@@ -212,7 +238,7 @@ class TabulatedRoad:
             Vehicle speed v [m/s], > 0 (broadcasts with ``omega``).
         """
         v = jnp.asarray(speed, dtype=jnp.float64)
-        return self.spatial_psd(jnp.asarray(omega, dtype=jnp.float64) / v) / v
+        return _user(self.spatial_psd(jnp.asarray(omega, dtype=jnp.float64) / v) / v)
 
     def to_dict(self) -> dict:
         """``{"spatial_frequency": [...], "psd_values": [...]}`` ([cycle/m], [m^3]) for files."""
