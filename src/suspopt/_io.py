@@ -1,19 +1,62 @@
-"""Atomic file and folder output (used only by the I/O layer: sweep files, report, CLI).
+"""Atomic file and folder output, and JSON-ready data (used only by the I/O layer).
 
 Everything is written under a temporary name beside the target and renamed
 into place when complete, so a failed or interrupted run leaves no partial
-file and no half-filled folder behind.
+file, no half-filled folder and no parent folder it created behind.  The
+clean-up itself runs with interrupts deferred (:func:`suspopt._signals.deferred`),
+so a second Ctrl-C cannot cut it short.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import math
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_directory"]
+from ._signals import deferred
+
+__all__ = ["atomic_path", "atomic_write_text", "atomic_directory", "to_jsonable"]
+
+
+def to_jsonable(obj):
+    """A JSON-ready copy of ``obj``: plain dicts, lists, str, int, float, bool and None.
+
+    numpy scalars and arrays become Python numbers and lists, non-finite floats
+    None, DataFrames a list of row records, Series a dict, objects with a
+    ``to_dict`` method (result objects) and dataclasses their dict; mapping keys
+    become strings.  The one converter of the package (CLI ``--json`` and the
+    report's ``summary.json``).
+    """
+    import numpy as np
+
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return to_jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, str | int | float | bool) or obj is None:
+        return obj
+    import pandas as pd
+
+    if isinstance(obj, pd.DataFrame):
+        return to_jsonable(obj.to_dict(orient="records"))
+    if isinstance(obj, pd.Series):
+        return to_jsonable(obj.to_dict())
+    if hasattr(obj, "to_dict"):
+        return to_jsonable(obj.to_dict())
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return to_jsonable(dataclasses.asdict(obj))
+    return obj
 
 
 def _umask() -> int:
@@ -30,27 +73,57 @@ def _publish_mode(path: Path, directory: bool) -> None:
         os.chmod(path, base & ~_umask())
 
 
+def _parent_of(target: Path) -> Path:
+    return target.parent if str(target.parent) else Path(".")
+
+
+def _make_parents(parent: Path) -> list[Path]:
+    """Create ``parent`` and its missing ancestors; return those created, deepest first."""
+    missing = []
+    p = parent
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _remove_created(created: list[Path]) -> None:
+    for d in created:  # deepest first; only if still empty
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
 @contextlib.contextmanager
 def atomic_path(target):
     """Yield a temporary path beside ``target``; rename it to ``target`` on success.
 
-    On any exception (including KeyboardInterrupt) the temporary file is removed
-    and ``target`` is left as it was.
+    On any exception (including KeyboardInterrupt) the temporary file and the
+    parent folders this call created are removed and ``target`` is left as it was.
     """
     target = Path(target)
-    parent = target.parent if str(target.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=parent)
-    os.close(fd)
+    created = []
+    try:
+        with deferred():
+            created = _make_parents(_parent_of(target))
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part",
+                                       dir=_parent_of(target))
+            os.close(fd)
+    except BaseException:
+        _remove_created(created)
+        raise
     tmp = Path(tmp)
     try:
         yield tmp
-        if tmp.exists():
-            _publish_mode(tmp, directory=False)
-        os.replace(tmp, target)
+        with deferred():
+            if tmp.exists():
+                _publish_mode(tmp, directory=False)
+            os.replace(tmp, target)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        with deferred():
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+            _remove_created(created)
         raise
 
 
@@ -61,27 +134,47 @@ def atomic_write_text(target, text: str) -> Path:
     return Path(target)
 
 
+def _replace_folder(tmp: Path, target: Path) -> None:
+    """Put the finished folder ``tmp`` in place of ``target`` (an old one removed whole)."""
+    _publish_mode(tmp, directory=True)
+    if target.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old",
+                                    dir=_parent_of(target)))
+        try:
+            os.replace(target, old / "x")
+        except BaseException:
+            old.rmdir()
+            raise
+        os.replace(tmp, target)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, target)
+
+
 @contextlib.contextmanager
 def atomic_directory(target):
     """Yield a temporary folder beside ``target``; on success it replaces ``target``.
 
     An existing ``target`` folder is replaced whole (old content removed);
-    on failure the temporary folder is removed and ``target`` is untouched.
+    on failure the temporary folder and the parent folders this call created
+    are removed and ``target`` is untouched.
     """
     target = Path(target)
-    parent = target.parent if str(target.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=parent))
+    created = []
+    try:
+        with deferred():
+            created = _make_parents(_parent_of(target))
+            tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part",
+                                        dir=_parent_of(target)))
+    except BaseException:
+        _remove_created(created)
+        raise
     try:
         yield tmp
-        _publish_mode(tmp, directory=True)
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=parent))
-            os.replace(target, old / "x")
-            os.replace(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, target)
+        with deferred():
+            _replace_folder(tmp, target)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with deferred():
+            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_created(created)
         raise

@@ -5,28 +5,47 @@ Conventions for every subcommand:
 * ``--json`` prints one JSON document on stdout and nothing else there;
 * ``--vehicle FILE.toml`` / ``--route FILE.toml`` replace the embedded reference data;
 * number options take a list ``a,b,c`` or an inclusive range ``A:B:N`` (N evenly
-  spaced values); speeds a person types are km/h;
-* exit codes: 0 success, 2 bad input, 3 a limit no plan can meet; every failure is
-  one line on stderr starting with ``suspopt: error:`` (``--debug`` shows the traceback).
+  spaced values), negative numbers included (``--speeds-kmh -5,110,110`` is read as
+  the option's value and refused by its check); speeds a person types are km/h;
+* ``--out`` targets are checked before anything is computed, written atomically, and a
+  failed or interrupted run leaves no partial file and no folder it created;
+* exit codes: 0 success, 2 bad input (a file that cannot be written included), 3 a
+  limit no plan can meet, 130 / 143 interrupted by Ctrl-C / SIGTERM; every failure is
+  one line on stderr starting with ``suspopt: error:`` (``--debug``, before or after the
+  command, shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
-import importlib.util
 import json
 import math
+import os
+import re
 import sys
+import warnings
 
 from . import __version__
-from .errors import InfeasibleError, SuspoptError
+from ._signals import Interrupted, deferred, interrupts_raise
+from .errors import InfeasibleError, SuspoptError, shorten
 
-__all__ = ["main", "parse_numbers", "load_vehicle", "load_route", "add_common_arguments",
-           "CliError"]
+__all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
+           "add_common_arguments", "build_parser", "check_output_file", "CliError",
+           "COMMANDS", "MAX_MESSAGE"]
 
-#: subcommand name -> module under suspopt.commands (registered only if present)
+#: subcommand name -> module under suspopt.commands (every one must import)
 COMMANDS = ("report", "modes", "damping", "sweep", "pareto", "trips", "codesign", "measure")
+
+#: Longest error line printed [characters]; longer messages are cut with a marker.
+MAX_MESSAGE = 600
+
+#: What a negative number (list or range) given as an option's value looks like.
+_NEGATIVE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+_NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|bool_|str_)\w*\(([^()]*)\)")
+#: bytes a parsed value costs while being built (a Python float in a list and an array)
+_BYTES_PER_VALUE = 40
 
 
 class CliError(SuspoptError):
@@ -40,39 +59,59 @@ class _Parser(argparse.ArgumentParser):
         raise CliError(f"{self.prog}: {message}")
 
 
+def _range_values(s: str, name: str) -> list[float]:
+    parts = s.split(":")
+    if len(parts) != 3:
+        raise CliError(f"{name} = {shorten(s)!r}: a range is A:B:N (start, stop, count)")
+    try:
+        a, b = float(parts[0]), float(parts[1])
+        n = int(parts[2])
+    except ValueError:
+        raise CliError(f"{name} = {shorten(s)!r}: a range is A:B:N with numbers A, B and a "
+                       "whole count N") from None
+    if n < 1:
+        raise CliError(f"{name} = {shorten(s)!r}: the count N must be >= 1")
+    if n == 1 and a != b:
+        raise CliError(f"{name} = {shorten(s)!r}: N = 1 needs A = B")
+    from .budget import check_memory
+
+    check_memory(n * _BYTES_PER_VALUE, f"{name} = {shorten(s)!r} ({n:,} values)",
+                 "give fewer values")
+    if n == 1:
+        return [a]
+    import numpy as np
+
+    # a + (b - a) * i / (n - 1), evaluated as the same IEEE operations in the same order
+    return (a + (b - a) * np.arange(n, dtype=float) / (n - 1)).tolist()
+
+
 def parse_numbers(text: str, name: str = "value") -> list[float]:
     """Parse ``a,b,c`` or the inclusive range ``A:B:N`` (N evenly spaced values).
+
+    The count of a range is checked against the memory budget
+    (:func:`suspopt.budget.check_memory`) before any value is made.
 
     Raises
     ------
     CliError
-        On bad syntax or non-finite values, naming the option.
+        On bad syntax or non-finite values, naming the option (the value echoed
+        shortened).
+    ResourceLimitError
+        A range of more values than the memory budget allows.
     """
     s = str(text).strip()
     if not s:
         raise CliError(f"{name}: empty value; give a,b,c or A:B:N")
     if ":" in s:
-        parts = s.split(":")
-        if len(parts) != 3:
-            raise CliError(f"{name} = {s!r}: a range is A:B:N (start, stop, count)")
-        try:
-            a, b = float(parts[0]), float(parts[1])
-            n = int(parts[2])
-        except ValueError:
-            raise CliError(f"{name} = {s!r}: a range is A:B:N with numbers A, B and a whole "
-                           "count N") from None
-        if n < 1:
-            raise CliError(f"{name} = {s!r}: the count N must be >= 1")
-        if n == 1 and a != b:
-            raise CliError(f"{name} = {s!r}: N = 1 needs A = B")
-        vals = [a + (b - a) * i / (n - 1) for i in range(n)] if n > 1 else [a]
+        vals = _range_values(s, name)
     else:
         try:
             vals = [float(p) for p in s.split(",")]
         except ValueError:
-            raise CliError(f"{name} = {s!r}: not a number list; give a,b,c or A:B:N") from None
+            raise CliError(f"{name} = {shorten(s)!r}: not a number list; give a,b,c or "
+                           "A:B:N") from None
     if not all(math.isfinite(v) for v in vals):
-        raise CliError(f"{name} = {s!r}: values must be finite")
+        raise CliError(f"{name} = {shorten(s)!r}: values must be finite")
     return vals
 
 
@@ -99,88 +138,226 @@ def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> Non
     p.add_argument("--debug", action="store_true", help="show a traceback on error")
 
 
+def _file_option(args, option: str):
+    """The path given to ``--option``, None when not given; an empty name is refused."""
+    path = getattr(args, option, None)
+    if path is not None and not str(path).strip():
+        raise CliError(f"--{option}: empty file name; give a TOML file, or leave the option "
+                       "out for the embedded reference data")
+    return path
+
+
 def load_vehicle(args):
     """The vehicle named by ``--vehicle`` or the embedded reference car."""
     from .vehicle import Vehicle, reference_car
 
-    path = getattr(args, "vehicle", None)
-    return Vehicle.from_toml(path) if path else reference_car()
+    path = _file_option(args, "vehicle")
+    return reference_car() if path is None else Vehicle.from_toml(path)
 
 
 def load_route(args):
     """The route named by ``--route`` or the embedded reference route."""
     from .trips import Route, reference_route
 
-    path = getattr(args, "route", None)
-    return Route.from_toml(path) if path else reference_route()
+    path = _file_option(args, "route")
+    return reference_route() if path is None else Route.from_toml(path)
 
 
-def to_jsonable(obj):
-    """Convert numpy scalars/arrays and nested containers to JSON-ready Python."""
-    import numpy as np
+def check_output_file(path) -> None:
+    """Refuse an ``--out`` file target before anything is computed.
 
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    Refused: an empty name, a folder (``.``, ``..``, a name ending in ``/``, an
+    existing folder), a path under a regular file, a name too long for the file
+    system, and a place where no file can be created (probed with a temporary
+    file that is removed at once; nothing is created on the way).
+    """
+    import tempfile
+    from pathlib import Path
+
+    text = str(path)
+    if not text.strip():
+        raise CliError("--out: empty file name; give a file name")
+    p = Path(text)
+    if p.name in ("", ".", "..") or text.endswith(("/", os.sep)) or p.is_dir():
+        raise CliError(f"--out {shorten(text)!r} is a folder; give a file name")
+    ancestor = p.parent if str(p.parent) else Path(".")
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise CliError(f"--out {shorten(text)!r}: {str(ancestor)!r} is a file, not a folder")
+    try:
+        limit = os.pathconf(ancestor, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    # the temporary file beside the target is named .NAME.XXXXXXXX.part
+    if any(len(os.fsencode(part)) + 15 > limit for part in p.parts):
+        raise CliError(f"--out {shorten(text)!r}: a name in it is too long for the file "
+                       f"system (at most {limit - 15} bytes)")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".suspopt-probe.", dir=ancestor)
+    except OSError as exc:
+        raise CliError(f"--out {shorten(text)!r}: cannot create a file in "
+                       f"{str(ancestor)!r}: {exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
-def _available_commands():
+def _commands():
     for name in COMMANDS:
-        if importlib.util.find_spec(f"suspopt.commands.{name}") is not None:
-            yield name, importlib.import_module(f"suspopt.commands.{name}")
+        yield name, importlib.import_module(f"suspopt.commands.{name}")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser (subcommands found under suspopt.commands)."""
+    """The full argument parser: every command of :data:`COMMANDS` (each must import)."""
     parser = _Parser(prog="suspopt",
                      description="Quarter-car ride comfort, road grip and ISO 2631-1 trip "
                                  "planning on the reference car and route (or your own).")
     parser.add_argument("--version", action="version", version=f"suspopt {__version__}")
+    parser.add_argument("--debug", action="store_true", dest="debug_global",
+                        help="show a traceback on error (also after the command)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name, module in _available_commands():
+    for name, module in _commands():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+        p.set_defaults(_run=module.run, _out_kind=getattr(module, "OUT_KIND", "file"))
     return parser
+
+
+def _value_options(parser) -> set[str]:
+    """Every option string, of the parser and its subcommands, that takes a value."""
+    found = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found |= _value_options(sub)
+        elif action.option_strings and action.nargs != 0:
+            found.update(action.option_strings)
+    return found
+
+
+def _join_negative_values(argv: list[str], parser) -> list[str]:
+    """``--opt -5,110`` -> ``--opt=-5,110`` so that argparse reads it as the value."""
+    takes_value = _value_options(parser)
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if (tok in takes_value and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1])):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(tok)
+            i += 1
+    return out
+
+
+def one_line(message) -> str:
+    """An error message as one line: line breaks joined, numpy reprs plain, length capped."""
+    text = " ".join(str(message).splitlines())
+    text = _NUMPY_REPR.sub(r"\1", text)
+    if len(text) > MAX_MESSAGE:
+        text = text[: MAX_MESSAGE - 25].rstrip() + " ... (message shortened)"
+    return text
+
+
+def _error(message) -> None:
+    with contextlib.suppress(OSError, ValueError):
+        print(f"suspopt: error: {one_line(message)}", file=sys.stderr, flush=True)
+
+
+def _silence_stdout() -> None:
+    """After a failed write to stdout: point it at /dev/null so exit does not fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+@contextlib.contextmanager
+def _safe_text_streams():
+    """stdout/stderr that never fail on characters their encoding lacks (backslash escapes)."""
+    old = {}
+    for name in ("stdout", "stderr"):
+        stream = getattr(sys, name)
+        with contextlib.suppress(AttributeError, ValueError, OSError):
+            old[name] = (stream, stream.errors)
+            stream.reconfigure(errors="backslashreplace")
+    try:
+        yield
+    finally:
+        for stream, errors in old.values():
+            with contextlib.suppress(AttributeError, ValueError, OSError):
+                stream.reconfigure(errors=errors)
+
+
+def _write_stdout(data, text, as_json: bool) -> None:
+    from ._io import to_jsonable
+
+    try:
+        if as_json:
+            sys.stdout.write(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
+        elif text:
+            sys.stdout.write(text.rstrip("\n") + "\n")
+        sys.stdout.flush()
+    except OSError as exc:
+        _silence_stdout()
+        raise CliError(f"cannot write to standard output: {exc.strerror or exc}") from None
+
+
+def _run(argv: list[str]) -> int:
+    parser = build_parser()
+    args = parser.parse_args(_join_negative_values(argv, parser))
+    if args.command is None:
+        parser.print_help()
+        return 0
+    if getattr(args, "out", None) is not None and args._out_kind == "file":
+        check_output_file(args.out)
+    data, text = args._run(args)
+    _write_stdout(data, text, args.json)
+    return 0
+
+
+def _debug_requested(argv) -> bool:
+    return "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
 
 
 def main(argv=None) -> int:
     """Entry point of the ``suspopt`` command; returns the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    debug = "--debug" in argv
-    try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help()
-            return 0
-        data, text = args._run(args)
-        if args.json:
-            sys.stdout.write(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
-        elif text:
-            sys.stdout.write(text.rstrip("\n") + "\n")
-        return 0
-    except InfeasibleError as exc:
-        if debug:
-            raise
-        print(f"suspopt: error: {exc}", file=sys.stderr)
-        return 3
-    except SuspoptError as exc:
-        if debug:
-            raise
-        print(f"suspopt: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("suspopt: error: interrupted; no partial output was left", file=sys.stderr)
-        return 130
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    debug = _debug_requested(argv)
+    with interrupts_raise(), _safe_text_streams(), warnings.catch_warnings():
+        if not debug:  # floating-point noise of a successful run is not for the user
+            warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            return _run(argv)
+        except Interrupted as exc:
+            with deferred():
+                _error(f"interrupted ({exc.signal_name}); no partial output was left")
+            return exc.exit_code
+        except KeyboardInterrupt:
+            with deferred():
+                _error("interrupted; no partial output was left")
+            return 130
+        except CliError as exc:  # bad command line: never a traceback
+            if debug and not str(exc).startswith("suspopt"):
+                raise
+            _error(exc)
+            return 2
+        except InfeasibleError as exc:
+            if debug:
+                raise
+            _error(exc)
+            return 3
+        except SuspoptError as exc:
+            if debug:
+                raise
+            _error(exc)
+            return 2
+        except OSError as exc:
+            if debug:
+                raise
+            where = f" ({exc.filename})" if exc.filename else ""
+            _error(f"file error: {exc.strerror or exc}{where}; no partial output was left")
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,7 +9,10 @@ message states the best value that can be reached.
 from __future__ import annotations
 
 __all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "check_finite",
-           "check_positive", "check_nonnegative"]
+           "check_positive", "check_nonnegative", "describe", "shorten", "MAX_ECHO"]
+
+#: Longest echo of a user's value in a message [characters].
+MAX_ECHO = 80
 
 
 class SuspoptError(ValueError):
@@ -34,22 +37,38 @@ class ResourceLimitError(SuspoptError):
     """A request whose estimated memory or work exceeds the resource budget (see budget.py)."""
 
 
-def _describe(value) -> str:
+def shorten(text, limit: int = MAX_ECHO) -> str:
+    """``text`` (a value as typed or its repr) cut to ``limit`` characters for a message."""
+    text = " ".join(str(text).splitlines())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _number(x) -> str:
+    """A number as Python writes it (never a numpy repr such as ``np.float64(1.0)``)."""
+    return repr(x.item() if hasattr(x, "item") else x)
+
+
+def describe(value) -> str:
+    """A short description of ``value`` for a message: a scalar as Python writes it, an
+    array by its shape and range, anything else its repr shortened (never over
+    :data:`MAX_ECHO` characters, never a numpy repr)."""
     try:
         import numpy as np
 
         arr = np.asarray(value)
         if arr.ndim == 0:
-            return repr(arr.item())
-        finite = arr[np.isfinite(arr)] if np.issubdtype(arr.dtype, np.number) else arr
+            return shorten(_number(arr))
+        if not np.issubdtype(arr.dtype, np.number):
+            return shorten(repr(value))
+        finite = arr[np.isfinite(arr)]
         if finite.size == 0:
             return f"array of shape {arr.shape} with no finite element"
         bad = arr.size - finite.size
         extra = f", {bad} not finite" if bad else ""
-        lo, hi = finite.min().item(), finite.max().item()
-        return f"array of shape {arr.shape} (min {lo!r}, max {hi!r}{extra})"
+        return (f"array of shape {arr.shape} (min {_number(finite.min())}, max "
+                f"{_number(finite.max())}{extra})")
     except Exception:  # pragma: no cover - describing must never fail
-        return repr(value)
+        return shorten(repr(value))
 
 
 def check_finite(name: str, value, unit: str = "") -> None:
@@ -60,10 +79,11 @@ def check_finite(name: str, value, unit: str = "") -> None:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise SuspoptError(
-            f"{name} = {value!r} is not a number; a finite real{unit} is required") from None
+            f"{name} = {describe(value)} is not a number; a finite real{unit} is "
+            "required") from None
     if not np.all(np.isfinite(arr)):
         raise SuspoptError(
-            f"{name} = {_describe(arr)} is not finite; a finite real{unit} is required")
+            f"{name} = {describe(arr)} is not finite; a finite real{unit} is required")
 
 
 def check_positive(name: str, value, unit: str = "") -> None:
@@ -73,7 +93,7 @@ def check_positive(name: str, value, unit: str = "") -> None:
     check_finite(name, value, unit)
     arr = np.asarray(value, dtype=float)
     if arr.size == 0 or np.any(arr <= 0):
-        got = "empty" if arr.size == 0 else _describe(arr)
+        got = "empty" if arr.size == 0 else describe(arr)
         raise SuspoptError(f"{name} = {got} is not allowed; it must be > 0{unit}")
 
 
@@ -84,5 +104,5 @@ def check_nonnegative(name: str, value, unit: str = "") -> None:
     check_finite(name, value, unit)
     arr = np.asarray(value, dtype=float)
     if arr.size == 0 or np.any(arr < 0):
-        got = "empty" if arr.size == 0 else _describe(arr)
+        got = "empty" if arr.size == 0 else describe(arr)
         raise SuspoptError(f"{name} = {got} is not allowed; it must be >= 0{unit}")

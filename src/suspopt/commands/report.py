@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import sys
 from pathlib import Path
 
 from ..cli import add_common_arguments, load_route, load_vehicle
+
+#: ``--out`` names a folder (checked by suspopt.report.check_report_folder), not a file.
+OUT_KIND = "folder"
 
 HELP = ("the whole reference study (report Tasks 1-3) on the car and route: figures (PNG), "
         "tables (CSV), report.md, index.html and summary.json in one folder")
@@ -22,51 +22,15 @@ def add_arguments(p):
                    help="no progress bar on stderr (also off with --json)")
 
 
-@contextlib.contextmanager
-def _interrupts_stop_the_report():
-    """SIGINT and SIGTERM stop the report cleanly (its temporary folder is removed).
-
-    The handler raises KeyboardInterrupt and also flags the stop, so that the
-    report stops at its next step even where Python swallowed the exception (it
-    ignores exceptions raised inside garbage-collector callbacks, which JAX
-    installs); such a swallowed interrupt is not printed as a traceback.
-    """
-    from .. import report
-
-    def handler(signum, frame):
-        report.STOP_REQUESTED["signal"] = signum
-        raise KeyboardInterrupt
-
-    def unraisable(info):  # a swallowed interrupt: flagged above, so stay quiet
-        if not isinstance(info.exc_value, KeyboardInterrupt):
-            old_hook(info)
-
-    old_hook = sys.unraisablehook
-    sys.unraisablehook = unraisable
-    old = {}
-    try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            old[sig] = signal.signal(sig, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        pass
-    try:
-        yield
-    finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
-        sys.unraisablehook = old_hook
-        report.STOP_REQUESTED["signal"] = None
-
-
 def run(args):
-    from ..report import make_report
+    from ..report import check_report_folder, make_report
 
+    out = Path(args.out)
+    check_report_folder(args.out)  # before the car and route are read
     vehicle = load_vehicle(args)
     route = load_route(args)
-    out = Path(args.out)
-    with _interrupts_stop_the_report():
-        study, files = make_report(out, vehicle=vehicle, route=route,
-                                   progress=not (args.json or args.quiet))
+    study, files = make_report(out, vehicle=vehicle, route=route,
+                               progress=not (args.json or args.quiet))
     summary = study.summary()
     summary["out"] = str(out)
     summary["files"] = files

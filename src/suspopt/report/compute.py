@@ -1,0 +1,303 @@
+"""Computing the reference study: :func:`run_study`, one small function per step.
+
+Each step calls the numerical modules once per figure where it can (batched
+designs, roads and speeds).  A step that fails fails the study: an optimiser
+that raises, or returns ``success=False``, raises :class:`SuspoptError` here
+(nothing is turned into a note).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping
+
+import numpy as np
+
+from .._jax import x64
+from ..errors import SuspoptError
+from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..reference_study import default_design_box
+from ..road import PowerLawRoad
+from ..trips import Route, evaluate_speeds, reference_route
+from ..units import KMH
+from ..vehicle import QuarterCar, Vehicle, reference_car
+from .study import (
+    AT_LIMIT,
+    CODESIGN_FREE,
+    CODESIGN_TRAVEL,
+    CORNERS,
+    HAND_PLANS,
+    TASK2_DAMPING,
+    TASK2_ROAD,
+    TASK2_SPEED_KMH,
+    TASK2_STIFFNESS_FACTORS,
+    TF_OUTPUTS,
+    Study,
+)
+
+__all__ = ["STEPS", "run_study", "progress_bar"]
+
+#: The study's steps, in order (one progress-bar tick each).
+STEPS = ("modes and transfer functions", "response PSDs", "damping study",
+         "continuous optimal damping", "Pareto front", "weighted rms against speed",
+         "speed plans", "optimised speed plan", "co-design")
+
+_RMS_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
+
+
+def progress_bar(total: int, enabled: bool):
+    """A tqdm bar on stderr of ``total`` steps (disabled unless ``enabled``)."""
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="suspopt report", unit="step", file=sys.stderr,
+                disable=not enabled, leave=False, dynamic_ncols=True)
+
+
+def _require_success(result, what: str):
+    """``result`` if its optimiser succeeded, else a SuspoptError saying what failed."""
+    if not result.success:
+        raise SuspoptError(f"the report's {what} failed: {result.message}")
+    return result
+
+
+def _stack(qcs) -> QuarterCar:
+    """One batched QuarterCar of shape (len(qcs),) from scalar corners."""
+    return QuarterCar(**{n: np.array([float(getattr(q, n)) for q in qcs])
+                         for n in QuarterCar.field_names()})
+
+
+def _task1(vehicle) -> dict:
+    """Natural frequencies, modes and transfer functions of both corners (one batch of 2)."""
+    from ..quarter_car import frequency_response, modes, natural_frequencies
+
+    corners = {c: vehicle.corner(c) for c in CORNERS}
+    tf_f = np.geomspace(0.1, 50.0, 1500)
+    both = _stack([corners[c] for c in CORNERS])
+    tfs = {}
+    for output in TF_OUTPUTS:
+        h = np.asarray(frequency_response(both, tf_f, output))
+        tfs[output] = {c: h[i] for i, c in enumerate(CORNERS)}
+    return dict(natural_frequencies={c: natural_frequencies(q) for c, q in corners.items()},
+                modes={c: modes(q) for c, q in corners.items()},
+                tf_f_hz=tf_f, transfer_functions=tfs)
+
+
+def _task2_psds(qc, report_grid) -> dict:
+    """Response PSDs and rms at the Task 2 speed (report Fig. 6)."""
+    from ..spectral import response_psd, rms
+
+    v2 = TASK2_SPEED_KMH * KMH
+    psd_f = report_grid.freq_hz
+    return dict(psd_f_hz=psd_f,
+                psds={o: response_psd(qc, TASK2_ROAD, v2, o, psd_f)
+                      for o in ("sprung_accel", "tyre_force")},
+                task2_rms=rms(qc, TASK2_ROAD, v2, _RMS_OUTPUTS),
+                task2_rms_report_grid=rms(qc, TASK2_ROAD, v2, _RMS_OUTPUTS, grid=report_grid))
+
+
+def _damping_study(vehicle, qc, report_grid) -> dict:
+    """rms against damping per stiffness on the report's rule, and its grid optima (Table 2)."""
+    import pandas as pd
+
+    from ..spectral import rms
+
+    stiff = np.asarray(TASK2_STIFFNESS_FACTORS) * vehicle.front.spring_stiffness
+    damp = TASK2_DAMPING
+    batch = qc.replace(spring_stiffness=stiff[:, None], damping=damp[None, :])
+    grid_rms = rms(batch, TASK2_ROAD, TASK2_SPEED_KMH * KMH, _RMS_OUTPUTS, grid=report_grid)
+    comfort = damp[np.argmin(grid_rms["sprung_accel"], axis=1)]
+    grip = damp[np.argmin(grid_rms["tyre_force"], axis=1)]
+    opt = pd.DataFrame({"spring_stiffness": stiff, "comfort_damping_grid": comfort,
+                        "grip_damping_grid": grip, "mean_damping_grid": (comfort + grip) / 2})
+    return dict(stiffness=stiff, damping=damp, grid_rms=grid_rms, optimal_damping=opt)
+
+
+def _continuous_optima(qc, stiffness, bounds):
+    """Continuous optimal damping over a fine stiffness axis and at the grid stiffnesses."""
+    import pandas as pd
+
+    from ..pareto import optimal_damping
+
+    fine = np.linspace(stiffness.min(), stiffness.max(), 31)
+    allc = np.concatenate([fine, stiffness])
+    batch = qc.replace(spring_stiffness=allc)
+    res = {}
+    for objective in ("sprung_accel", "tyre_force"):
+        r = _require_success(optimal_damping(batch, TASK2_ROAD, TASK2_SPEED_KMH * KMH,
+                                             objective=objective, bounds=bounds),
+                             f"optimal damping for {objective}")
+        res[objective] = np.asarray(r.damping, dtype=float).reshape(allc.shape)
+    n = fine.size
+    cont = pd.DataFrame({"spring_stiffness": fine, "sprung_accel": res["sprung_accel"][:n],
+                         "tyre_force": res["tyre_force"][:n]})
+    return cont, {k: v[n:] for k, v in res.items()}
+
+
+def _pareto_step(qc, stiff, opt, task2_rms, box) -> dict:
+    """The comfort/grip front, its knee, the report's mean-optimal points and the car's own."""
+    import pandas as pd
+
+    from ..pareto import pareto_front
+    from ..spectral import rms
+
+    v2 = TASK2_SPEED_KMH * KMH
+    mean_damping = opt["mean_damping_grid"].to_numpy()
+    r_mean = rms(qc.replace(spring_stiffness=stiff, damping=mean_damping), TASK2_ROAD, v2,
+                 _RMS_OUTPUTS)
+    front = _require_success(pareto_front(qc, TASK2_ROAD, v2, bounds=box,
+                                          objectives=("sprung_accel", "tyre_force")),
+                             "Pareto front")
+    return dict(
+        pareto=front, pareto_knee=front.knee(),
+        mean_optimal_points=pd.DataFrame({"spring_stiffness": stiff, "damping": mean_damping,
+                                          "sprung_accel_rms": r_mean["sprung_accel"],
+                                          "tyre_force_rms": r_mean["tyre_force"],
+                                          "travel_rms": r_mean["travel"]}),
+        reference_point={"spring_stiffness": float(qc.spring_stiffness),
+                         "damping": float(qc.damping),
+                         "sprung_accel_rms": task2_rms["sprung_accel"],
+                         "tyre_force_rms": task2_rms["tyre_force"],
+                         "travel_rms": task2_rms["travel"]})
+
+
+def _speed_curves(qc, route) -> dict:
+    """Wk-weighted rms against speed per segment (one batched call for scalar power laws)."""
+    from ..spectral import rms
+
+    vmax = max(s.speed_limit for s in route.segments) / KMH
+    speeds_kmh = np.linspace(1.0, vmax, 120)
+    roads = [s.road for s in route.segments]
+    if all(isinstance(r, PowerLawRoad) and np.ndim(r.severity) == 0
+           and np.ndim(r.waviness) == 0 for r in roads):
+        # one batched call: roads (n_seg, 1) x speeds (1, n_speed)
+        batch_road = PowerLawRoad(
+            severity=np.array([float(r.severity) for r in roads])[:, None],
+            waviness=np.array([float(r.waviness) for r in roads])[:, None])
+        aw = np.asarray(rms(qc, batch_road, (speeds_kmh * KMH)[None, :], "sprung_accel",
+                            weighting="Wk"))
+        curves = {s.name: aw[i] for i, s in enumerate(route.segments)}
+    else:  # other road models: one call per segment
+        curves = {s.name: np.asarray(rms(qc, s.road, speeds_kmh * KMH, "sprung_accel",
+                                         weighting="Wk"))
+                  for s in route.segments}
+    return dict(speed_kmh=speeds_kmh, speed_curves=curves)
+
+
+def _fits(route: Route, speeds: Mapping) -> bool:
+    if set(speeds) != set(route.names):
+        return False
+    return all(speeds[s.name] <= s.speed_limit / KMH * (1 + 1e-12) for s in route.segments)
+
+
+def _evaluated_plans(qc, route, notes) -> dict:
+    """The plan at the speed limits (Eq. 27) and the report's hand plans where they fit."""
+    plans = {AT_LIMIT: evaluate_speeds(
+        qc, route, {s.name: s.speed_limit / KMH for s in route.segments})}
+    for label, speeds in HAND_PLANS.items():
+        if _fits(route, speeds):
+            plans[label] = evaluate_speeds(qc, route, speeds)
+    if len(plans) == 1:
+        notes.append("the report's hand plans (Tables 4-5) need the reference route's "
+                     "segments smooth/rough/very_rough within their limits: not shown")
+    return plans
+
+
+def _optimised_plans(qc, route) -> dict:
+    """The optimal plans under the A(8) limit value, and under it and the VDV limit value."""
+    from ..trips import optimise_speeds
+
+    optimised = optimise_speeds(qc, route, exposure_limit=EXPOSURE_LIMIT_VALUE)
+    vdv_plan = optimise_speeds(qc, route, exposure_limit=EXPOSURE_LIMIT_VALUE,
+                               vdv_limit=VDV_LIMIT_VALUE)
+    return dict(optimised_plan=_require_success(optimised, "optimised speed plan"),
+                vdv_plan=_require_success(vdv_plan, "speed plan under the VDV limit"))
+
+
+def _codesigns(vehicle, route, box, optimised) -> dict:
+    """The suspension + speed co-design, free and limited to the car's own worst travel."""
+    from ..trips import codesign
+
+    # the travel the car's own suspension needs on its worst segment, driven at its
+    # optimised speeds: the travel-limited co-design may not need more
+    travel_limit = max(optimised.segment_travel_rms.values())
+    designs = {}
+    for label, limit in ((CODESIGN_FREE, None), (CODESIGN_TRAVEL, travel_limit)):
+        designs[label] = _require_success(
+            codesign(vehicle, route, axle="front", bounds=box,
+                     exposure_limit=EXPOSURE_LIMIT_VALUE, travel_rms_limit=limit), label)
+    return dict(codesign=designs, codesign_travel_limit=travel_limit)
+
+
+def _check_inputs(vehicle, route):
+    vehicle = reference_car() if vehicle is None else vehicle
+    route = reference_route() if route is None else route
+    if not isinstance(vehicle, Vehicle):
+        raise SuspoptError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(route, Route):
+        raise SuspoptError(f"route must be a Route, got {type(route).__name__}")
+    return vehicle, route
+
+
+@x64
+def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
+              progress: bool = False, bar=None) -> Study:
+    """Compute the reference study on ``vehicle`` and ``route``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        Default :func:`suspopt.reference_car`.
+    route : Route, optional
+        Default :func:`suspopt.reference_route`.
+    progress : bool
+        Show a tqdm bar on stderr (ignored when ``bar`` is given).
+    bar : tqdm, optional
+        A progress bar to advance by one per step of :data:`STEPS` (the caller's).
+
+    Returns
+    -------
+    Study
+
+    Raises
+    ------
+    SuspoptError
+        Bad input, or a step whose optimiser fails (the study is not half done).
+    """
+    from ..spectral import FrequencyGrid
+
+    vehicle, route = _check_inputs(vehicle, route)
+    own_bar = bar is None
+    bar = progress_bar(len(STEPS), progress) if own_bar else bar
+    steps = iter(STEPS)
+
+    def step():
+        bar.set_postfix_str(next(steps))
+
+    notes, r = [], {}
+    try:
+        qc = vehicle.corner("front")
+        report_grid = FrequencyGrid.uniform(0.1, 50.0, 0.01)
+        box = default_design_box(vehicle.front.spring_stiffness)
+        for compute in (lambda: _task1(vehicle), lambda: _task2_psds(qc, report_grid),
+                        lambda: _damping_study(vehicle, qc, report_grid)):
+            step()
+            r.update(compute())
+            bar.update()
+        step()
+        r["continuous_optima"], at_grid = _continuous_optima(qc, r["stiffness"], box["damping"])
+        r["optimal_damping"]["comfort_damping_continuous"] = at_grid["sprung_accel"]
+        r["optimal_damping"]["grip_damping_continuous"] = at_grid["tyre_force"]
+        bar.update()
+        for compute in (lambda: _pareto_step(qc, r["stiffness"], r["optimal_damping"],
+                                             r["task2_rms"], box),
+                        lambda: _speed_curves(qc, route),
+                        lambda: {"plans": _evaluated_plans(qc, route, notes)},
+                        lambda: _optimised_plans(qc, route),
+                        lambda: _codesigns(vehicle, route, box, r["optimised_plan"])):
+            step()
+            r.update(compute())
+            bar.update()
+    finally:
+        if own_bar:
+            bar.close()
+    return Study(vehicle=vehicle, route=route, notes=notes, **r)

@@ -1,0 +1,70 @@
+"""The study's figures, drawn by :mod:`suspopt.plots` from a :class:`Study`."""
+
+from __future__ import annotations
+
+from ..iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
+
+__all__ = ["FIGURE_NAMES", "study_figures"]
+
+#: The figures of the report, in order (one PNG file each).
+FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
+                "fig5_transfer_tyre_force", "fig6_response_psd", "fig7_rms_accel_vs_damping",
+                "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping", "pareto_front",
+                "weighted_rms_vs_speed", "speed_plans", "codesign")
+
+
+def _task2_figures(study, plots) -> dict:
+    """Report Figs. 3-9 (Tasks 1 and 2)."""
+    figs = {}
+    for k, output in enumerate(TF_OUTPUTS):
+        figs[f"fig{3 + k}_transfer_{output}"] = plots.transfer_function_figure(
+            study.tf_f_hz, study.transfer_functions[output], output,
+            natural_frequencies=study.natural_frequencies,
+            title=f"Report Fig. {3 + k}: road displacement → "
+                  f"{plots.OUTPUT_LABELS[output][0]}")
+    figs["fig6_response_psd"] = plots.response_psd_figure(
+        study.psd_f_hz, study.psds, study.task2_rms,
+        title=f"Report Fig. 6: response PSDs, front corner, road Φ = "
+              f"{float(TASK2_ROAD.severity):g}, w = {float(TASK2_ROAD.waviness):g} at "
+              f"{TASK2_SPEED_KMH:g} km/h")
+    opt = study.optimal_damping
+    figs["fig7_rms_accel_vs_damping"] = plots.rms_vs_damping_figure(
+        study.damping, study.stiffness, study.grid_rms["sprung_accel"], "sprung_accel",
+        optimal_damping=opt["comfort_damping_grid"],
+        title="Report Fig. 7: rms sprung-mass acceleration against damping")
+    figs["fig8_rms_tyre_force_vs_damping"] = plots.rms_vs_damping_figure(
+        study.damping, study.stiffness, study.grid_rms["tyre_force"], "tyre_force",
+        optimal_damping=opt["grip_damping_grid"],
+        title="Report Fig. 8: rms dynamic tyre force against damping")
+    figs["fig9_optimal_damping"] = plots.optimal_damping_figure(
+        study.stiffness, opt["comfort_damping_grid"], opt["grip_damping_grid"],
+        mean_damping=opt["mean_damping_grid"], continuous=study.continuous_optima,
+        title="Report Fig. 9: optimal damping against spring stiffness")
+    return figs
+
+
+def study_figures(study) -> dict:
+    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
+    from .. import plots
+
+    figs = _task2_figures(study, plots)
+    figs["pareto_front"] = plots.pareto_figure(
+        study.pareto, knee=study.pareto_knee, points=study.mean_optimal_points,
+        cloud=study.grid_cloud(), reference=study.reference_point,
+        title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
+              f"{TASK2_SPEED_KMH:g} km/h)")
+    marks = {AT_LIMIT: study.reference_plan, OPTIMISED: study.optimised_plan}
+    figs["weighted_rms_vs_speed"] = plots.weighted_rms_vs_speed_figure(
+        study.speed_kmh, study.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
+        action=EXPOSURE_ACTION_VALUE, plans=marks)
+    figs["speed_plans"] = plots.speed_plans_figure(
+        study.all_plans(), exposure_limit=EXPOSURE_LIMIT_VALUE, vdv_limit=VDV_LIMIT_VALUE,
+        title="Speed plans on the route: speeds, daily exposure A(8) and VDV, trips per day")
+    figs["codesign"] = plots.codesign_figure(
+        study.codesign_designs(), exposure_limit=EXPOSURE_LIMIT_VALUE,
+        bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
+                "damping": (study.damping.min(), study.damping.max())},
+        title="Suspension + speed co-design (front corner, the route)")
+    assert tuple(figs) == FIGURE_NAMES
+    return figs

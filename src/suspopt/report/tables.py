@@ -1,0 +1,141 @@
+"""The study's CSV tables and its JSON summary (``summary.json``), built from a :class:`Study`."""
+
+from __future__ import annotations
+
+from .. import __version__
+from .._io import to_jsonable
+from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..trips import OptimalSpeedPlan
+from .study import (
+    AT_LIMIT,
+    CODESIGN_FREE,
+    CODESIGN_TRAVEL,
+    CORNERS,
+    TASK2_ROAD,
+    TASK2_SPEED_KMH,
+)
+
+__all__ = ["TABLE_NAMES", "plan_summary", "study_tables", "study_summary"]
+
+#: The tables of the report, in order (one CSV file each).
+TABLE_NAMES = ("natural_frequencies", "rms_vs_damping", "optimal_damping",
+               "optimal_damping_continuous", "pareto_front", "mean_optimal_points",
+               "weighted_rms_vs_speed", "speed_plans", "codesign")
+
+_PLAN_EXTRAS = ("vdv_estimate", "trip_hours", "segment_weighted_rms", "segment_hours",
+                "segment_tyre_force_ratio", "segment_travel_rms")
+
+
+def plan_summary(plan) -> dict:
+    """The summary.json form of a plan: speeds_kmh, exposure_a8, trips_per_day and the rest.
+
+    Parameters
+    ----------
+    plan : SpeedPlan or OptimalSpeedPlan
+        An optimised plan also carries its ``certificate``.
+    """
+    d = to_jsonable(plan)
+    out = {"speeds_kmh": d["speeds_kmh"], "exposure_a8": d["exposure_a8"],
+           "trips_per_day": d["trips_per_day"]}
+    out.update({k: d[k] for k in _PLAN_EXTRAS})
+    if isinstance(plan, OptimalSpeedPlan):
+        out["certificate"] = d["certificate"]
+    return out
+
+
+def _natural_frequencies_table(study):
+    import pandas as pd
+
+    rows = []
+    for corner in CORNERS:
+        nf, md = study.natural_frequencies[corner], study.modes[corner]
+        row = {"corner": corner, "bounce_hz": nf["bounce_hz"], "hop_hz": nf["hop_hz"]}
+        for mode in ("bounce", "hop"):
+            for key in ("natural_hz", "damped_hz", "damping_ratio"):
+                row[f"{mode}_mode_{key}"] = md[mode][key]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _speed_plans_table(study):
+    import pandas as pd
+
+    rows = []
+    for label, plan in study.all_plans().items():
+        p = plan_summary(plan)
+        for seg in study.route.names:
+            rows.append({"plan": label, "segment": seg,
+                         "speed_kmh": p["speeds_kmh"][seg],
+                         "weighted_rms": p["segment_weighted_rms"][seg],
+                         "hours_per_day": p["segment_hours"][seg],
+                         "tyre_force_ratio": p["segment_tyre_force_ratio"][seg],
+                         "travel_rms": p["segment_travel_rms"][seg],
+                         "plan_exposure_a8": p["exposure_a8"],
+                         "plan_trips_per_day": p["trips_per_day"],
+                         "plan_vdv_estimate": p["vdv_estimate"]})
+    return pd.DataFrame(rows)
+
+
+def _codesign_table(study):
+    import pandas as pd
+
+    rows = []
+    for label, d in study.codesign_designs().items():
+        row = {"design": label, "spring_stiffness": d["spring_stiffness"],
+               "damping": d["damping"], "trips_per_day": d["trips_per_day"],
+               "exposure_a8": d["exposure_a8"]}
+        row.update({f"speed_{k}_kmh": v for k, v in d["speeds_kmh"].items()})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def study_tables(study) -> dict:
+    """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order."""
+    import pandas as pd
+
+    grid = study.grid_cloud()
+    grid["travel_rms"] = study.grid_rms["travel"].ravel()
+    curves = {"speed_kmh": study.speed_kmh}
+    curves.update({f"{k}_weighted_rms": v for k, v in study.speed_curves.items()})
+    tables = {"natural_frequencies": _natural_frequencies_table(study),
+              "rms_vs_damping": grid,
+              "optimal_damping": study.optimal_damping,
+              "optimal_damping_continuous": study.continuous_optima,
+              "pareto_front": study.pareto.to_frame(),
+              "mean_optimal_points": study.mean_optimal_points,
+              "weighted_rms_vs_speed": pd.DataFrame(curves),
+              "speed_plans": _speed_plans_table(study),
+              "codesign": _codesign_table(study)}
+    assert tuple(tables) == TABLE_NAMES
+    return tables
+
+
+def study_summary(study) -> dict:
+    """The JSON summary of ``study`` (the content of ``summary.json`` less its file list)."""
+    out = {
+        "suspopt_version": __version__,
+        "study": "suspopt reference study (report Tasks 1-3)",
+        "natural_frequencies": to_jsonable(study.natural_frequencies),
+        "modes": to_jsonable(study.modes),
+        "task2": {"road": {"severity": float(TASK2_ROAD.severity),
+                           "waviness": float(TASK2_ROAD.waviness)},
+                  "speed_kmh": TASK2_SPEED_KMH, "corner": "front",
+                  "rms": to_jsonable(study.task2_rms),
+                  "rms_report_grid": to_jsonable(study.task2_rms_report_grid)},
+        "optimal_damping": to_jsonable(study.optimal_damping),
+        "reference_plan": plan_summary(study.reference_plan),
+        "hand_plans": {k: plan_summary(v) for k, v in study.plans.items() if k != AT_LIMIT},
+        "optimised_plan": plan_summary(study.optimised_plan),
+        "exposure_limit": EXPOSURE_LIMIT_VALUE,
+        "optimal_damping_continuous": to_jsonable(study.continuous_optima),
+        "optimised_plan_vdv": {"vdv_limit": VDV_LIMIT_VALUE, **plan_summary(study.vdv_plan)},
+        "pareto": {"n_points": int(len(study.pareto.to_frame())),
+                   "knee": to_jsonable(study.pareto_knee),
+                   "mean_optimal_points": to_jsonable(study.mean_optimal_points)},
+    }
+    designs = study.codesign_designs()
+    out["codesign"] = designs[CODESIGN_FREE]
+    out["codesign_travel_limited"] = designs[CODESIGN_TRAVEL]
+    out["codesign_travel_limited"]["travel_rms_limit"] = study.codesign_travel_limit
+    out["notes"] = list(study.notes)
+    return out

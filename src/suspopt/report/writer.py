@@ -1,0 +1,140 @@
+"""Writing the report folder: figures (PNG), tables (CSV), ``report.md``, ``index.html``
+and ``summary.json``, atomically (a temporary folder renamed into place when complete)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .._io import atomic_directory, to_jsonable
+from .._jax import x64
+from ..errors import SuspoptError
+from ..trips import Route
+from ..vehicle import Vehicle
+from .compute import STEPS, progress_bar, run_study
+from .figures import FIGURE_NAMES
+from .prose import sections
+from .render import html_page, markdown_page
+from .study import Study
+from .tables import TABLE_NAMES
+
+__all__ = ["REPORT_MARKER", "check_report_folder", "write_report", "make_report"]
+
+#: File whose presence marks a folder as a suspopt report (so a run never replaces
+#: a folder that is not one).
+REPORT_MARKER = "summary.json"
+
+#: Progress-bar steps of writing: one per figure and table, one for the pages.
+_WRITE_STEPS = len(FIGURE_NAMES) + len(TABLE_NAMES) + 1
+
+
+def check_report_folder(out) -> Path:
+    """Refuse a report folder ``out`` before anything is computed; return it as a Path.
+
+    Raises
+    ------
+    SuspoptError
+        ``out`` is empty, the current folder or one above it, a file, or a folder
+        with content that is not an earlier report (the report replaces its folder whole).
+    """
+    text = str(out)
+    out = Path(out)
+    if not text.strip():
+        raise SuspoptError("the report folder name is empty; give a folder name")
+    if out.name in ("", ".", "..") or Path.cwd().resolve().is_relative_to(out.resolve()):
+        raise SuspoptError(f"the report folder {text!r} is the current folder or one above it; "
+                           "the report replaces its folder whole, so give a new folder's name")
+    if out.exists() and not out.is_dir():
+        raise SuspoptError(f"the report folder {text!r} is a file; give a folder for the report")
+    if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+        raise SuspoptError(f"the report folder {text!r} has other content (no "
+                           f"{REPORT_MARKER}); the report replaces its folder whole, so give a "
+                           "new, empty or earlier report folder")
+    return out
+
+
+def _write_error(out: Path, exc: OSError) -> SuspoptError:
+    why = exc.strerror or str(exc)
+    where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+    return SuspoptError(f"cannot write the report folder {str(out)!r}: {why}{where}; "
+                        "nothing was left behind")
+
+
+def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
+    """Write every file of the report into ``folder``; one bar step per file (pages: one)."""
+    bar.set_postfix_str("writing figures, tables and pages")
+    figure_files, table_files = {}, {}
+    for name, fig in study.figures().items():
+        fn = f"{name}.png"
+        fig.savefig(folder / fn, dpi=max(int(dpi), 150))
+        figure_files[name] = fn
+        bar.update()
+    tables = study.tables()
+    for name, df in tables.items():
+        fn = f"{name}.csv"
+        df.to_csv(folder / fn, index=False)
+        table_files[name] = fn
+        bar.update()
+    secs = sections(study, figure_files, table_files)
+    summary = study.summary()
+    summary["files"] = {"figures": list(figure_files.values()),
+                        "tables": list(table_files.values()),
+                        "pages": ["report.md", "index.html"], "summary": REPORT_MARKER}
+    (folder / "report.md").write_text(markdown_page(study, secs, table_files, tables),
+                                      encoding="utf-8")
+    (folder / "index.html").write_text(html_page(study, secs, folder, table_files, tables),
+                                       encoding="utf-8")
+    (folder / REPORT_MARKER).write_text(json.dumps(to_jsonable(summary), indent=2,
+                                                   allow_nan=False) + "\n", encoding="utf-8")
+    bar.update()
+    return summary["files"]
+
+
+def write_report(study: Study, out, progress: bool = False, dpi: int = 150) -> dict:
+    """Write ``study`` into the folder ``out`` atomically; return {kind: [file names]}.
+
+    The folder is built under a temporary name beside ``out`` and renamed into
+    place when complete; an existing report folder is replaced whole, and a
+    failed or interrupted run leaves ``out`` as it was, no temporary folder and
+    no parent folder it created.
+
+    Written: one PNG per figure (``dpi`` >= 150), one CSV per table,
+    ``report.md``, a self-contained ``index.html`` and ``summary.json``.
+    """
+    out = check_report_folder(out)
+    bar = progress_bar(_WRITE_STEPS, progress)
+    try:
+        with atomic_directory(out) as tmp:
+            return _write_files(study, tmp, dpi, bar)
+    except OSError as exc:
+        raise _write_error(out, exc) from None
+    finally:
+        bar.close()
+
+
+@x64
+def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
+                route: Route | None = None, progress: bool = False, dpi: int = 150):
+    """Compute the study and write the report folder ``out`` (atomically).
+
+    ``out`` is checked before anything is computed, and the temporary folder
+    exists from the start, so an interruption at any point leaves neither
+    ``out`` changed nor a temporary folder behind.  The progress bar counts the
+    study's steps and the files written, one total from the start.
+
+    Returns
+    -------
+    (Study, dict)
+        The study and {"figures", "tables", "pages", "summary"}: file names in ``out``.
+    """
+    out = check_report_folder(out)
+    bar = progress_bar(len(STEPS) + _WRITE_STEPS, progress)
+    try:
+        with atomic_directory(out) as tmp:
+            study = run_study(vehicle, route, bar=bar)
+            files = _write_files(study, tmp, dpi, bar)
+    except OSError as exc:
+        raise _write_error(out, exc) from None
+    finally:
+        bar.close()
+    return study, files
