@@ -49,7 +49,9 @@ def test_plain_bilinear_at_1khz_would_fail():
     """The check above can fail: bilinear at the record rate is ~3 % off at 80 Hz."""
     from scipy import signal
 
-    sos = iso._weighting_sos("Wk", 1000.0)
+    from suspopt.iso2631_time import _weighting_sos
+
+    sos = _weighting_sos("Wk", 1000.0)
     _, h = signal.sosfreqz(sos, worN=[80.0], fs=1000.0)
     assert abs(abs(h[0]) / abs(complex(np.asarray(iso.weighting("Wk", 80.0)))) - 1) > 0.02
 
