@@ -57,12 +57,18 @@ import math
 
 import numpy as np
 
-from ._jax import jax, jnp
+from ._jax import jax, jnp, x64
+from .budget import check_memory
 from .errors import SuspoptError, check_positive
 from .quarter_car import OUTPUTS, check_output, state_space
 from .vehicle import QuarterCar
 
-__all__ = ["road_profile", "simulate", "discretise", "profile_band"]
+__all__ = ["road_profile", "simulate", "discretise", "profile_band", "PROFILE_BYTES_PER_SAMPLE"]
+
+#: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
+#: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
+#: is sized with it before anything is allocated.
+PROFILE_BYTES_PER_SAMPLE = 96
 
 
 def _rng(seed):
@@ -79,10 +85,15 @@ def profile_band(length: float, dx: float) -> tuple[float, float]:
     """Spatial band [2 pi / (N dx), pi / dx] [rad/m] of a profile from :func:`road_profile`."""
     check_positive("length", length, " [m]")
     check_positive("dx", dx, " [m]")
-    n = int(round(length / dx))
+    steps = float(length) / float(dx)
+    if not (math.isfinite(steps) and steps >= 0.5):
+        raise SuspoptError(f"length / dx = {steps:.4g} steps is not allowed; a profile needs a "
+                           "finite number >= 1 of steps")
+    n = int(round(steps))
     return 2 * math.pi / (n * dx), math.pi / dx
 
 
+@x64
 def road_profile(road, length: float, dx: float, seed=None, band=None,
                  amplitudes: str = "exact"):
     """A random road profile whose spatial PSD is the road's (module docstring).
@@ -117,6 +128,12 @@ def road_profile(road, length: float, dx: float, seed=None, band=None,
         Distance along the road [m], x_n = n dx.
     z : ndarray (N,)
         Road height [m], zero mean.
+
+    Raises
+    ------
+    ResourceLimitError
+        If the profile's memory (about :data:`PROFILE_BYTES_PER_SAMPLE` x N
+        bytes) exceeds the budget (:mod:`suspopt.budget`).
     """
     check_positive("length", length, " [m]")
     check_positive("dx", dx, " [m]")
@@ -126,10 +143,15 @@ def road_profile(road, length: float, dx: float, seed=None, band=None,
         raise SuspoptError(f"road = {road!r} has no spatial_psd(Omega) method; give a "
                            "PowerLawRoad, an ISO 8608 road or a tabulated road")
     length, dx = float(length), float(dx)
-    n = int(round(length / dx))
-    if n < 8:
-        raise SuspoptError(f"length / dx = {length / dx:.4g} steps is too few; at least 8 are "
+    steps = length / dx  # may be inf (1e300 / 1e-300): sized before any int or array
+    if steps < 7.5:
+        raise SuspoptError(f"length / dx = {steps:.4g} steps is too few; at least 8 are "
                            f"required (length = {length!r} m, dx = {dx!r} m)")
+    check_memory(PROFILE_BYTES_PER_SAMPLE * steps,
+                 f"a road profile of {steps:.4g} samples (length {length:g} m / dx {dx:g} m)",
+                 "shorten it or sample it more coarsely (a larger dx); a long road is a "
+                 "profile repeated (it is periodic) or several profiles of other seeds")
+    n = int(round(steps))
     rng = _rng(seed)
     d_omega = 2 * math.pi / (n * dx)
     k = np.arange(n // 2 + 1)
@@ -254,6 +276,7 @@ def _check_track(x, z):
     return x, z, dx
 
 
+@x64
 def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     """Simulate the quarter car driving over a sampled road profile (exact, FOH).
 
