@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 import suspopt as so
-from suspopt import trips as T
+from suspopt.trips.codesign import trip_time_and_gradient, trip_time_batch
+from suspopt.trips.limits import Limits
+from suspopt.trips.optimise import power_coefficients
 
 LIMITS = {"exposure_limit": 1.15, "segment_rms_limit": None, "tyre_force_ratio_limit": 0.3,
           "travel_rms_limit": None}
@@ -14,9 +16,8 @@ def dense_scan(qc, route, limits, cs, ds):
     """Optimal trip count on a dense (spring, damper) grid: one broadcast model call per
     segment, the inner plan by the exact dual (checked against cvxpy in test_trips_opt)."""
     batch = qc.replace(spring_stiffness=cs[:, None], damping=ds[None, :])
-    coef = T._coefficients(batch, route, None)
-    tau, *_ = T._trip_time_batch(route, coef, limits, float(qc.static_wheel_load),
-                                 limits["exposure_limit"])
+    coef = power_coefficients(batch, route, None)
+    tau, *_ = trip_time_batch(route, coef, Limits(**limits), float(qc.static_wheel_load))
     trips = route.driving_hours / tau.sum(axis=0)
     i = np.unravel_index(np.argmax(trips), trips.shape)
     return float(trips[i]), float(cs[i[0]]), float(ds[i[1]])
@@ -32,17 +33,16 @@ def test_envelope_gradient_matches_finite_differences(front, route, limits):
     fields = ("spring_stiffness", "damping")
     load = float(front.static_wheel_load)
     grid = so.spectral.default_grid()
-    t0, g = T._trip_time_and_gradient(theta, front, fields, route, limits, load,
-                                      limits["exposure_limit"], grid)
+    t0, g = trip_time_and_gradient(theta, front, fields, route, Limits(**limits), load, grid)
     assert np.all(np.isfinite(g)) and np.any(g != 0)
     for j in range(2):
         h = theta[j] * 1e-5
         e = np.zeros(2)
         e[j] = h
-        tp, _ = T._trip_time_and_gradient(theta + e, front, fields, route, limits, load,
-                                          limits["exposure_limit"], grid)
-        tm, _ = T._trip_time_and_gradient(theta - e, front, fields, route, limits, load,
-                                          limits["exposure_limit"], grid)
+        tp, _ = trip_time_and_gradient(theta + e, front, fields, route, Limits(**limits), load,
+                                       grid)
+        tm, _ = trip_time_and_gradient(theta - e, front, fields, route, Limits(**limits), load,
+                                       grid)
         assert g[j] == pytest.approx((tp - tm) / (2 * h), rel=1e-5, abs=1e-14)
 
 

@@ -12,9 +12,13 @@ import numpy as np
 import pytest
 
 import suspopt as so
-from suspopt import trips as T
 from suspopt.cli import main
 from suspopt.trips import Route
+from suspopt.trips.codesign import trip_time_and_gradient, trip_time_batch
+from suspopt.trips.convex import cp_dose, cvxpy_solver
+from suspopt.trips.duals import dual_solve_vdv
+from suspopt.trips.limits import Limits
+from suspopt.trips.optimise import power_coefficients
 
 
 def brute_force(qc, route, a8_limit, vdv_limit, speeds_kmh, whole=None):
@@ -177,15 +181,15 @@ def test_two_constraint_dual_against_cvxpy():
         lo = rng.uniform(0.05, 0.5, 4)
         alpha, beta = rng.uniform(0.1, 3.0, 4), rng.uniform(0.1, 3.0, 4)
         kcap, v4 = rng.uniform(1.0, 3.0), rng.uniform(1.0, 3.0)
-        tau, lam1, lam2, gap, conv, _ = T._dual_solve_vdv(alpha, p, beta, q, lo, kcap, v4)
+        tau, lam1, lam2, gap, conv, _ = dual_solve_vdv(alpha, p, beta, q, lo, kcap, v4)
         assert conv and gap >= -1e-12 and gap <= 1e-9 * tau.sum()
         assert np.sum(alpha * tau ** p) <= kcap * tau.sum() * (1 + 1e-12)
         assert np.sum(beta * tau ** q) <= v4 * tau.sum() * (1 + 1e-12)
         x = cp.Variable(4)
-        cons = [T._cp_dose(cp, x, alpha / kcap, p) <= cp.sum(x),
-                T._cp_dose(cp, x, beta / v4, q) <= cp.sum(x), x >= lo]
+        cons = [cp_dose(cp, x, alpha / kcap, p) <= cp.sum(x),
+                cp_dose(cp, x, beta / v4, q) <= cp.sum(x), x >= lo]
         prob = cp.Problem(cp.Minimize(cp.sum(x)), cons)
-        prob.solve(solver=T._cvxpy_solver())
+        prob.solve(solver=cvxpy_solver())
         assert tau.sum() == pytest.approx(prob.value, rel=1e-6)
 
 
@@ -204,7 +208,7 @@ def test_envelope_gradient_with_vdv(front, route, limits):
     grid = so.spectral.default_grid()
 
     def f(th):
-        return T._trip_time_and_gradient(th, front, fields, route, limits, load, 1.15, grid)
+        return trip_time_and_gradient(th, front, fields, route, Limits(**limits), load, grid)
 
     _, g = f(theta)
     assert np.all(np.isfinite(g)) and np.any(g != 0)
@@ -221,8 +225,8 @@ def test_codesign_with_vdv_limit_vs_dense_scan(car, front, route):
     cs = np.linspace(0.5 * c0, 2 * c0, 61)
     ds = np.linspace(1000.0, 9000.0, 161)
     batch = front.replace(spring_stiffness=cs[:, None], damping=ds[None, :])
-    coef = T._coefficients(batch, route, None)
-    tau, *_ = T._trip_time_batch(route, coef, LIMITS, float(front.static_wheel_load), 1.15)
+    coef = power_coefficients(batch, route, None)
+    tau, *_ = trip_time_batch(route, coef, Limits(**LIMITS), float(front.static_wheel_load))
     scan = float(np.max(route.driving_hours / tau.sum(axis=0)))
     assert res.trips_per_day >= scan * (1 - 1e-9)
     assert res.trips_per_day <= scan * (1 + 2e-3)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_numbers
+from ..units import QUARTER_CAR_UNITS
 from .trips import add_limit_arguments, limit_kwargs, plan_text
 
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
@@ -53,7 +54,7 @@ def run(args):
     d = res.to_dict()
     plan = res.plan.to_dict()
     text = "\n".join([f"Codesign ({args.axle} corner): " + ", ".join(
-        f"{k} = {v:.6g}" for k, v in res.design.items()) + "  [N/m, Ns/m]",
+        f"{k} = {v:.6g} {QUARTER_CAR_UNITS[k]}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
         f"{res.nominal_trips_per_day:.4f})",
         plan_text(plan, "its speed plan")])

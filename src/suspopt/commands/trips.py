@@ -32,11 +32,17 @@ def add_limit_arguments(p):
 
 
 def limit_kwargs(args) -> dict:
-    return {"exposure_limit": args.exposure_limit,
-            "segment_rms_limit": args.segment_rms_limit,
-            "tyre_force_ratio_limit": args.tyre_force_ratio_limit,
-            "travel_rms_limit": args.travel_rms_limit,
-            "vdv_limit": args.vdv_limit}
+    """The limit flags as keyword arguments, validated once by :class:`suspopt.trips.Limits`."""
+    from ..trips import Limits
+
+    return Limits(exposure_limit=args.exposure_limit, segment_rms_limit=args.segment_rms_limit,
+                  tyre_force_ratio_limit=args.tyre_force_ratio_limit,
+                  travel_rms_limit=args.travel_rms_limit, vdv_limit=args.vdv_limit).to_dict()
+
+
+def _speed(v: float) -> str:
+    """A speed [km/h] for the table: two decimals, significant digits below 0.01."""
+    return f"{v:>11.2f}" if v == 0 or abs(v) >= 0.01 else f"{v:>11.3g}"
 
 
 def add_arguments(p):
@@ -56,7 +62,7 @@ def plan_text(d: dict, title: str) -> str:
              f"{'segment':<12}{'speed km/h':>11}{'a_w m/s^2':>11}{'F/F_static':>11}"
              f"{'travel m':>10}{'h/day':>8}"]
     for name, v in d["speeds_kmh"].items():
-        lines.append(f"{name:<12}{v:>11.2f}{d['segment_weighted_rms'][name]:>11.3f}"
+        lines.append(f"{name:<12}{_speed(v)}{d['segment_weighted_rms'][name]:>11.3f}"
                      f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
                      f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
     lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
@@ -67,6 +73,8 @@ def plan_text(d: dict, title: str) -> str:
         gap = cert.get("relative_gap")
         lines.append(f"certificate: global={cert['global']}  method: {cert['method']}"
                      + (f"  relative gap {gap:.2e}" if gap is not None else ""))
+    if d.get("message") and d.get("success") is False:
+        lines.append(f"NOT VALID: {d['message']}")
     return "\n".join(lines)
 
 
@@ -83,12 +91,6 @@ def run(args):
                            f"{len(route.segments)} segments ({', '.join(route.names)})")
         if args.whole_trips:
             raise CliError("--whole-trips optimises; it cannot be combined with --speeds-kmh")
-        from ..trips import _LIMIT_FIELDS, _check_limit
-
-        _check_limit("exposure_limit", kw["exposure_limit"], "m/s^2")
-        for name, _k, unit in _LIMIT_FIELDS:
-            _check_limit(name, kw[name], unit)
-        _check_limit("vdv_limit", kw["vdv_limit"], "m/s^1.75")
         plan = evaluate_speeds(qc, route, speeds)
         d = plan.to_dict()
         d["certificate"] = None

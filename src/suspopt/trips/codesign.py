@@ -1,0 +1,452 @@
+"""Co-design: the suspension (spring, damper, ...) and speed plan that together give the most
+trips per day (:func:`codesign`).
+
+The outer problem maximises, over the design theta within a box, the optimal trip count
+N*(theta) of the inner convex speed plan (:mod:`.duals`): a vectorised scan of the box
+(the inner problem solved exactly for every design by its 1-D dual), then L-BFGS-B from
+the best scan points with the exact gradient of the optimal trip time by the envelope
+theorem (multipliers of the inner program times the JAX derivatives of its
+coefficients k_i(theta)); the final design's plan is re-solved and certified by
+:func:`~.optimise.optimise_speeds`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..budget import check_memory
+from ..errors import SuspoptError, check_positive
+from ..iso2631 import REFERENCE_DURATION_HOURS
+from ..reference_study import default_design_box
+from ..spectral import default_grid, mean_squares
+from ..vehicle import QuarterCar, Vehicle
+from .duals import VDV_K, dual_solve, dual_solve_vdv
+from .evaluation import OUTPUTS3
+from .limits import Limits
+from .optimise import (
+    OptimalSpeedPlan,
+    is_convex_route,
+    plan_under,
+    power_coefficients,
+    power_speed_bounds,
+)
+from .route import Route
+
+__all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient"]
+
+
+@dataclasses.dataclass(frozen=True)
+class CodesignResult:
+    """Suspension design and speed plan that together maximise trips per day.
+
+    Attributes
+    ----------
+    design : dict
+        The optimised QuarterCar fields (e.g. ``spring_stiffness`` [N/m], ``damping`` [Ns/m]).
+    plan : OptimalSpeedPlan
+        The certified optimal speed plan of that design.
+    nominal_trips_per_day : float
+        Trips per day of the starting design under the same limits.
+    success, message, certificate
+        As in scipy.optimize: ``success`` needs the outer search converged (an L-BFGS-B
+        run converged or the one-sided local check passed) and the inner plan verified;
+        ``certificate["global"]`` is False (the outer search is not convex; the scan over
+        the bounds is the evidence) and ``certificate["inner"]`` is the speed plan's own
+        certificate.
+    axle : str or None
+        The Vehicle's corner designed (None for a QuarterCar).
+    """
+
+    design: dict
+    plan: OptimalSpeedPlan
+    nominal_trips_per_day: float
+    success: bool
+    message: str
+    certificate: dict
+    axle: str | None = None
+
+    @property
+    def spring_stiffness(self):
+        """Spring stiffness of the design [N/m]."""
+        return self.design.get("spring_stiffness")
+
+    @property
+    def damping(self):
+        """Damping of the design [Ns/m]."""
+        return self.design.get("damping")
+
+    @property
+    def speeds_kmh(self) -> dict:
+        """Speed per segment [km/h]."""
+        return self.plan.speeds_kmh
+
+    @property
+    def trips_per_day(self) -> float:
+        """Trips per day of the design with its optimal plan."""
+        return self.plan.trips_per_day
+
+    @property
+    def exposure(self) -> float:
+        """Daily exposure A(8) [m/s^2]."""
+        return self.plan.exposure
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready dict (design fields at the top level)."""
+        plan = self.plan.to_dict()
+        return {**self.design, "axle": self.axle, "speeds_kmh": plan["speeds_kmh"],
+                "trips_per_day": plan["trips_per_day"], "exposure_a8": plan["exposure"],
+                "segment_weighted_rms": plan["segment_weighted_rms"],
+                "segment_tyre_force_ratio": plan["segment_tyre_force_ratio"],
+                "segment_travel_rms": plan["segment_travel_rms"],
+                "nominal_trips_per_day": self.nominal_trips_per_day,
+                "success": self.success, "message": self.message,
+                "certificate": self.certificate, "limits": plan["limits"]}
+
+
+_COEF_FUNCS: dict = {}
+
+
+def _coef_function(fields, roads, grid):
+    """Jitted theta -> (mean squares at 1 m/s (n_seg, 3), Jacobian (n_seg, 3, d))."""
+    key = (fields, roads, id(grid))
+    if key not in _COEF_FUNCS:
+        omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
+
+        def coef(theta, qc):
+            q = qc.replace(**{f: theta[j] for j, f in enumerate(fields)})
+            return jnp.stack([jnp.stack(mean_squares(q, r, 1.0, omega, weights, OUTPUTS3,
+                                                     "Wk")) for r in roads])
+
+        _COEF_FUNCS[key] = (grid, jax.jit(lambda th, qc: (coef(th, qc),
+                                                          jax.jacfwd(coef)(th, qc))))
+    return _COEF_FUNCS[key][1]
+
+
+def trip_time_batch(route, coef, limits: Limits, load):
+    """Optimal fractional trip time [h] for a batch of coefficient sets (the exact dual).
+
+    With a VDV limit the eVDV constraint too (:func:`~.duals.dual_solve_vdv`); ``lam``
+    is then the pair (exposure, VDV multiplier).  Returns (tau, lam, vmax, c, lo, p).
+    """
+    lengths = np.array([s.length for s in route.segments])
+    shape = (-1,) + (1,) * (coef["sprung_accel"].ndim - 1)
+    vmax = power_speed_bounds(route, coef, limits, load)
+    p = np.array([2.0 - float(s.road.waviness) for s in route.segments])
+    c = coef["sprung_accel"] * ((lengths / 3600.0) ** (1.0 - p)).reshape(shape)
+    lo = lengths.reshape(shape) / vmax / 3600.0
+    kcap = limits.exposure_cap
+    if limits.vdv_limit is not None:
+        hours = route.driving_hours
+        tau, lam1, lam2, _, _, _ = dual_solve_vdv(hours * c, p, VDV_K * hours * c ** 2,
+                                                  2.0 * p - 1.0, lo, kcap, limits.vdv_cap)
+        return tau, (lam1, lam2), vmax, c, lo, p
+    tau, lam, _gap = dual_solve(route.driving_hours * c, p, lo, kcap)
+    return tau, lam, vmax, c, lo, p
+
+
+def _bound_derivatives(route, coef, limits, load, lo, e, jac):
+    """d l_i / d theta of the binding per-segment speed bound l_i = D_i / v_max,i."""
+    caps = limits.mean_square_caps(load)
+    dlo = np.zeros((len(route.segments), jac.shape[-1]))
+    for i, seg in enumerate(route.segments):
+        best_v, best_key = seg.speed_limit, None
+        for key, (_n, cap) in caps.items():
+            v = (cap / coef[key][i]) ** (1.0 / e[i])
+            if v < best_v:
+                best_v, best_key = v, key
+        if best_key is not None:
+            j = OUTPUTS3.index(best_key)
+            dlo[i] = lo[i] / (e[i] * coef[best_key][i]) * jac[i, j, :]
+    return dlo
+
+
+def trip_time_and_gradient(theta, qc, fields, route, limits: Limits, load, grid):
+    """Optimal trip time [h] of design theta and its gradient (envelope theorem).
+
+    d tau*/d theta = lambda H sum_i (dc_i/dtheta) tau_i^p_i + sum_i mu_i dl_i/dtheta,
+    with lambda the exposure multiplier and mu_i >= 0 those of the bounds tau_i >= l_i.
+    With a VDV limit add lambda_V sum_i (dbeta_i/dtheta) tau_i^q_i,
+    beta_i = 1.4^4 3600 H c_i^2 (eVDV, ISO 2631-1 / BS 6841), lambda_V the VDV multiplier.
+    """
+    fn = _coef_function(fields, tuple(s.road for s in route.segments), grid)
+    val, jac = fn(np.asarray(theta, float), qc)
+    val, jac = np.asarray(val), np.asarray(jac)
+    coef = {k: val[:, j] for j, k in enumerate(OUTPUTS3)}
+    tau, lam, vmax, c, lo, p = trip_time_batch(route, coef, limits, load)
+    lengths = np.array([s.length for s in route.segments])
+    e = 1.0 - p
+    hours = route.driving_hours
+    kcap = limits.exposure_cap
+    dc = jac[:, 0, :] * ((lengths / 3600.0) ** e)[:, None]
+    dlo = _bound_derivatives(route, coef, limits, load, lo, e, jac)
+    at_bound = tau <= lo * (1 + 1e-12)
+    if limits.vdv_limit is not None:
+        lam1, lam2 = (float(x) for x in lam)
+        q = 2.0 * p - 1.0
+        beta = VDV_K * hours * c ** 2
+        stat = (1.0 + lam1 * (hours * c * p * tau ** (p - 1) - kcap)
+                + lam2 * (beta * q * tau ** (q - 1) - limits.vdv_cap))
+        mu = np.where(at_bound, np.maximum(stat, 0.0), 0.0)
+        dbeta = 2.0 * VDV_K * hours * c[:, None] * dc
+        grad = (lam1 * hours * np.sum(dc * (tau ** p)[:, None], axis=0)
+                + lam2 * np.sum(dbeta * (tau ** q)[:, None], axis=0)
+                + np.sum(mu[:, None] * dlo, axis=0))
+        return float(tau.sum()), grad
+    lam = float(lam)
+    mu = np.where(at_bound, np.maximum(1.0 + lam * (hours * c * p * tau ** (p - 1) - kcap),
+                                       0.0), 0.0)
+    grad = lam * hours * np.sum(dc * (tau ** p)[:, None], axis=0) + np.sum(mu[:, None] * dlo,
+                                                                           axis=0)
+    return float(tau.sum()), grad
+
+
+def _corner(vehicle_or_corner, axle, route):
+    if isinstance(vehicle_or_corner, Vehicle):
+        if axle not in ("front", "rear"):
+            raise SuspoptError(f"axle = {axle!r} is not allowed; use 'front' or 'rear'")
+        qc = vehicle_or_corner.corner(axle)
+    elif isinstance(vehicle_or_corner, QuarterCar):
+        qc, axle = vehicle_or_corner, None
+    else:
+        raise SuspoptError("vehicle_or_corner must be a Vehicle or a QuarterCar, got "
+                           f"{type(vehicle_or_corner).__name__}")
+    if qc.shape != ():
+        raise SuspoptError(f"codesign needs one design, got a batch of shape {qc.shape}")
+    if not isinstance(route, Route):
+        raise SuspoptError(f"route must be a Route, got {type(route).__name__}")
+    if not is_convex_route(route):
+        raise SuspoptError("codesign needs power-law roads with waviness >= 2 on every segment "
+                           "(its inner speed plan is the convex program)")
+    return qc, axle
+
+
+def check_bounds(bounds) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """A design box {QuarterCar field: (lo, hi)} [SI] -> (fields, lo, hi), checked."""
+    if not isinstance(bounds, Mapping) or not bounds:
+        raise SuspoptError(f"bounds = {bounds!r} must be a non-empty mapping field -> (lo, hi)")
+    fields = tuple(bounds)
+    lo_b, hi_b = [], []
+    for f in fields:
+        if f not in QuarterCar.field_names():
+            raise SuspoptError(f"bounds names {f!r}, not a QuarterCar field; allowed: "
+                               f"{', '.join(QuarterCar.field_names())}")
+        try:
+            a, b = (float(x) for x in bounds[f])
+        except (TypeError, ValueError):
+            raise SuspoptError(f"bounds[{f!r}] = {bounds[f]!r} must be a pair (lo, hi)") from None
+        check_positive(f"bounds[{f!r}] lower end", a)
+        check_positive(f"bounds[{f!r}] upper end", b)
+        if not b > a:
+            raise SuspoptError(f"bounds[{f!r}] = ({a!r}, {b!r}): hi must exceed lo")
+        lo_b.append(a)
+        hi_b.append(b)
+    return fields, np.array(lo_b), np.array(hi_b)
+
+
+def _scan_points(scan_points, d, grid):
+    if scan_points is None:
+        n = {1: 65, 2: 21}.get(d, 7)
+    elif isinstance(scan_points, bool | np.bool_) or not float(scan_points).is_integer():
+        raise SuspoptError(f"scan_points = {scan_points!r} must be a whole number >= 3")
+    else:
+        n = int(scan_points)
+    if n < 3:
+        raise SuspoptError(f"scan_points = {scan_points!r} must be >= 3")
+    # the scan holds about ten arrays of (designs x quadrature nodes) float64 at once
+    check_memory(float(n) ** d * grid.size * 8.0 * 10.0,
+                 f"a codesign scan of {n}^{d} designs",
+                 "use fewer scan points (the default 21 per axis is usually enough; the "
+                 "gradient refinement does the rest)")
+    return n
+
+
+def _scan(qc, route, fields, lo_b, hi_b, n, limits, grid):
+    """Trip time of every design of an n^d grid over the box, and the best local minima."""
+    d = len(fields)
+    axes = [np.linspace(a, b, n) for a, b in zip(lo_b, hi_b, strict=True)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    batch = qc.replace(**{f: m for f, m in zip(fields, mesh, strict=True)})
+    coef = power_coefficients(batch, route, grid)
+    tau_b, *_ = trip_time_batch(route, coef, limits, float(qc.static_wheel_load))
+    trip_b = tau_b.sum(axis=0)
+    # local minima of the scan (no neighbour lower), best first
+    padded = np.pad(trip_b, 1, mode="constant", constant_values=np.inf)
+    is_min = np.ones(trip_b.shape, bool)
+    for shift in np.ndindex(*(3,) * d):
+        if all(s == 1 for s in shift):
+            continue
+        sl = tuple(slice(s, s + n) for s in shift)
+        is_min &= trip_b <= padded[sl]
+    cand = sorted(np.argwhere(is_min), key=lambda ix: trip_b[tuple(ix)])[:3]
+    return axes, coef, tau_b, trip_b, cand
+
+
+def _tie_break(route, coef, tau_b, trip_b, scan_best, d):
+    """Where many scanned designs tie at the best trip count (the speed limits bind):
+    the index of the one with the lowest A(8), and a note; else None."""
+    n_tied = int(np.sum(trip_b <= scan_best * (1 + 1e-12)))
+    if n_tied <= 1:
+        return None, None
+    lengths = np.array([s.length for s in route.segments])
+    p_ = np.array([2.0 - float(s.road.waviness) for s in route.segments])
+    shape = (-1,) + (1,) * d
+    c_b = coef["sprung_accel"] * ((lengths / 3600.0) ** (1.0 - p_)).reshape(shape)
+    a8 = np.sqrt(route.driving_hours / trip_b * np.sum(c_b * tau_b ** p_.reshape(shape), 0)
+                 / REFERENCE_DURATION_HOURS)
+    a8 = np.where(trip_b <= scan_best * (1 + 1e-12), a8, np.inf)
+    ix = np.unravel_index(np.argmin(a8), a8.shape)
+    return ix, (f"{n_tied} of the {trip_b.size} scanned designs reach the maximum trip count "
+                "(the speed limits bind); the scanned one with the lowest A(8) is returned")
+
+
+def _refine(fun, axes, lo_b, span, cand):
+    """L-BFGS-B from each candidate: (best trip time, best u, runs, (converged, message) of
+    the best run)."""
+    import scipy.optimize as so_opt
+
+    d = len(axes)
+    best_t, best_u, best_ok, runs = np.inf, None, (False, "no refinement ran"), []
+    for ix in cand:
+        u0 = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
+        res = so_opt.minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * d,
+                              options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 200})
+        runs.append({"start": (lo_b + span * u0).tolist(), "trip_hours": float(res.fun),
+                     "iterations": int(res.nit)})
+        if res.fun < best_t:
+            best_t, best_u = float(res.fun), np.clip(res.x, 0.0, 1.0)
+            best_ok = (bool(res.success), str(res.message))
+    return best_t, best_u, runs, best_ok
+
+
+def _local_slopes(fun, best_u):
+    """Least one-sided slope of the trip time over feasible steps of 1e-6 per axis."""
+    slopes = []
+    for j in range(best_u.size):
+        for step in (-1e-6, 1e-6):
+            u = best_u.copy()
+            u[j] = u[j] + step
+            if 0.0 <= u[j] <= 1.0:
+                slopes.append((fun(u)[0] - fun(best_u)[0]) / abs(step))
+    return float(min(slopes)) if slopes else 0.0
+
+
+def _box(qc, bounds):
+    if bounds is None:
+        bounds = default_design_box(float(qc.spring_stiffness))
+    return check_bounds(bounds)
+
+
+@x64
+def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
+             exposure_limit: float = 1.15, tyre_force_ratio_limit: float | None = None,
+             travel_rms_limit: float | None = None, segment_rms_limit: float | None = None,
+             axle: str = "front", grid=None, scan_points: int | None = None,
+             vdv_limit: float | None = None) -> CodesignResult:
+    """Suspension parameters and speed plan that together maximise trips per day.
+
+    Maximises over the design theta (QuarterCar fields within ``bounds``) the optimal
+    trip count N*(theta) of :func:`optimise_speeds` under the same limits.
+
+    Parameters
+    ----------
+    vehicle_or_corner : Vehicle or QuarterCar
+        The starting design (a Vehicle is split with ``.corner(axle)``).
+    route : Route
+        The route; power-law roads with waviness >= 2 (the inner plan is convex).
+    bounds : mapping field -> (lo, hi), optional
+        Design box in SI units (the unit of each field, e.g. [N/m] for
+        ``spring_stiffness``, [Ns/m] for ``damping``); default the report's study range
+        (:func:`suspopt.reference_study.default_design_box`).
+    exposure_limit, tyre_force_ratio_limit, travel_rms_limit, segment_rms_limit
+        As in :func:`optimise_speeds` [m/s^2, -, m, m/s^2].
+    axle : {"front", "rear"}
+        Corner of a Vehicle to design.
+    grid : FrequencyGrid, optional
+        Quadrature rule (default accurate rule).
+    scan_points : int, optional
+        Points per design axis of the coarse scan (default 21 for two fields); the
+        scan's memory is estimated first and refused beyond the budget
+        (:mod:`suspopt.budget`).
+    vdv_limit : float, optional
+        Limit on the day's eVDV [m/s^1.75] (EU 2002/44/EC limit value 21, action value
+        9.1), as in :func:`optimise_speeds`; the scan, the envelope gradient and the
+        final plan all include it.  None (default): no VDV limit.
+
+    Returns
+    -------
+    CodesignResult
+
+    Notes
+    -----
+    Method in the module docstring.  ``success`` is False when neither the best
+    L-BFGS-B run converged nor the one-sided local check confirms the design, or when
+    the inner plan fails its verification; the message says which.
+    """
+    qc, axle = _corner(vehicle_or_corner, axle, route)
+    fields, lo_b, hi_b = _box(qc, bounds)
+    limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
+                    tyre_force_ratio_limit=tyre_force_ratio_limit,
+                    travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
+    grid = default_grid() if grid is None else grid
+    load = float(qc.static_wheel_load)
+    d = len(fields)
+    n = _scan_points(scan_points, d, grid)
+    axes, coef, tau_b, trip_b, cand = _scan(qc, route, fields, lo_b, hi_b, n, limits, grid)
+    span = hi_b - lo_b
+
+    def fun(u):
+        th = lo_b + span * u
+        t, g = trip_time_and_gradient(th, qc, fields, route, limits, load, grid)
+        return t, g * span
+
+    best_t, best_u, runs, (run_ok, run_msg) = _refine(fun, axes, lo_b, span, cand)
+    scan_best = float(trip_b.min())
+    if best_t > scan_best:  # pragma: no cover - refinement never worse than its start
+        ix = np.unravel_index(np.argmin(trip_b), trip_b.shape)
+        best_u = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
+    tie_note = None
+    if best_t >= scan_best * (1 - 1e-12):
+        ix, tie_note = _tie_break(route, coef, tau_b, trip_b, scan_best, d)
+        if ix is not None:
+            best_u = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
+            best_t = float(trip_b[ix])
+    theta = lo_b + span * best_u
+    _, g = fun(best_u)
+    proj = np.where((best_u <= 0) & (g > 0) | (best_u >= 1) & (g < 0), 0.0, g)
+    # at a kink (the binding limit changes) the gradient need not vanish: check that no
+    # feasible one-sided step lowers the trip time instead
+    min_slope = _local_slopes(fun, best_u)
+    design = {f: float(v) for f, v in zip(fields, theta, strict=True)}
+    plan = plan_under(qc.replace(**design), route, limits, grid=grid)
+    nominal = plan_under(qc, route, limits, grid=grid)
+    local_ok = bool(min_slope >= -1e-6 * best_t)
+    cert = {"global": False,
+            "method": f"vectorised scan ({'x'.join([str(n)] * d)}) of the bounds with the exact "
+                      "inner dual, then L-BFGS-B with envelope-theorem gradients through JAX "
+                      "derivatives of the model; inner plan by optimise_speeds",
+            "scan_best_trips_per_day": route.driving_hours / scan_best,
+            "refined_trips_per_day": route.driving_hours / best_t,
+            "projected_gradient_norm": float(np.linalg.norm(proj)),
+            "min_one_sided_slope": min_slope,
+            "local_optimum_check": local_ok,
+            "at_bounds": [f for f, u in zip(fields, best_u, strict=True) if u <= 0 or u >= 1],
+            "refinements": runs,
+            "tie": tie_note,
+            "inner": plan.certificate}
+    outer_ok = run_ok or local_ok or tie_note is not None
+    ok = bool(plan.success and outer_ok)
+    msg = (f"{', '.join(f'{k} = {v:.6g}' for k, v in design.items())}: "
+           f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g})")
+    if not outer_ok:
+        cert["outer_search"] = run_msg
+        msg += (f"; the design search did not converge ({run_msg}) and the local check "
+                "finds a lower trip time nearby: not a local optimum")
+    elif not plan.success:
+        msg += f"; {plan.message}"
+    return CodesignResult(design=design, plan=plan,
+                          nominal_trips_per_day=float(nominal.trips_per_day), success=ok,
+                          message=msg, certificate=cert, axle=axle)

@@ -1,0 +1,286 @@
+"""Trip-maximising speed plans under whole-body-vibration limits: :func:`optimise_speeds`.
+
+On power-law roads with every waviness w_i >= 2 the plan is the convex program of
+:mod:`.duals` (exact dual, cvxpy cross-check; :mod:`.convex`, :mod:`.whole`), certified
+by its duality gap; otherwise the non-convex path (:mod:`.general`).  Every plan is
+re-evaluated by the model (:func:`~.evaluation.evaluate_speeds`) and checked against
+the limits; ``success`` and the message come from that verification.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .._jax import x64
+from ..errors import InfeasibleError, SuspoptError
+from ..units import KMH
+from ..vehicle import QuarterCar
+from .convex import GAP_TOLERANCE, solve_fractional_convex, solve_fractional_convex_vdv
+from .evaluation import OUTPUTS3, SpeedPlan, evaluate_speeds, segment_mean_squares
+from .general import general_plan, general_speed_bounds
+from .limits import PER_SEGMENT_LIMITS, Limits
+from .route import Route
+from .whole import whole_convex, whole_convex_vdv
+
+__all__ = ["OptimalSpeedPlan", "optimise_speeds", "is_convex_route", "power_coefficients",
+           "power_speed_bounds", "VERIFY_TOLERANCE"]
+
+#: A plan is verified when no limit is exceeded by more than this (relative) [-].
+VERIFY_TOLERANCE = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class OptimalSpeedPlan(SpeedPlan):
+    """A speed plan found by :func:`optimise_speeds` (a :class:`SpeedPlan` plus solver facts).
+
+    Attributes
+    ----------
+    success : bool
+        True when the plan, re-evaluated by the model, meets every limit (scipy.optimize
+        style); no default.
+    message : str
+        What was found, or which limit the plan exceeds.
+    certificate : dict
+        ``global`` (bool: True only for the convex program's proven optimum, with a finite
+        relative duality gap <= 1e-6 and a verified plan), ``method``, and the optimality
+        evidence: ``duality_gap_hours`` / ``relative_gap`` and ``kkt_residual`` (convex
+        path) or the multi-start spread and ``kkt_residual`` (non-convex path);
+        ``verified`` compares the plan's A(8) (and eVDV [m/s^1.75] when a VDV limit is
+        set) re-evaluated by the model with the limits; with a VDV limit also
+        ``multiplier_vdv``.
+    limits : dict
+        The limits the plan was solved under (None where not set), ``vdv_limit``
+        [m/s^1.75] included.
+    whole_trips : bool
+        Whether ``trips_per_day`` is a whole number of trips.
+    """
+
+    success: bool
+    message: str = ""
+    certificate: dict = dataclasses.field(default_factory=dict)
+    limits: dict = dataclasses.field(default_factory=dict)
+    whole_trips: bool = False
+
+
+def is_convex_route(route: Route) -> bool:
+    """True when every segment is a scalar power-law road with waviness >= 2."""
+    return all(bool(getattr(s.road, "is_power_law", False)) and np.ndim(s.road.waviness) == 0
+               and float(s.road.waviness) >= 2.0 for s in route.segments)
+
+
+def power_coefficients(qc, route, grid) -> dict:
+    """Mean squares at 1 m/s per segment: {output: array (n_seg,) + qc batch shape}."""
+    return segment_mean_squares(qc, route, 1.0, OUTPUTS3, grid)
+
+
+def power_speed_bounds(route, coef, limits: Limits, load):
+    """Highest admissible speed per segment [m/s] on power-law roads (array, batch ok).
+
+    A per-segment rms ~ v^((w-1)/2) bounds the speed; raises InfeasibleError where a
+    limit is not met at any speed (w <= 1 roads).
+    """
+    caps = limits.mean_square_caps(load)
+    vmax = []
+    for i, seg in enumerate(route.segments):
+        e = float(seg.road.waviness) - 1.0
+        v = np.full(np.shape(coef["sprung_accel"][i]), seg.speed_limit)
+        for key, (name, cap) in caps.items():
+            k = coef[key][i]
+            if e > 0:
+                v = np.minimum(v, (cap / k) ** (1.0 / e))
+            else:
+                # rms does not grow with speed: the limit holds at all speeds or at the
+                # top speed only if at all (w < 1 would need a lower bound: not supported)
+                best = np.sqrt(k * seg.speed_limit ** e) / (load if key == "tyre_force" else 1)
+                if np.any(k * seg.speed_limit ** e > cap * (1 + 1e-12)):
+                    raise InfeasibleError(
+                        f"{name} = {getattr(limits, name):g} cannot be met on segment "
+                        f"{seg.name!r}: its rms does not fall with speed (waviness {e + 1:g} "
+                        f"<= 1); the lowest value any speed reaches is "
+                        f"{float(np.min(best)):.4g}", best=float(np.min(best)))
+                if e < 0:
+                    raise SuspoptError(f"segment {seg.name!r}: waviness {e + 1:g} < 1 (rms "
+                                       "falls with speed) is not supported with per-segment "
+                                       "limits")
+        vmax.append(v)
+    return np.stack(vmax)
+
+
+def _convex_plan(qc, route, limits: Limits, whole_trips, grid):
+    lengths = np.array([s.length for s in route.segments])
+    hours = route.driving_hours
+    coef = power_coefficients(qc, route, grid)
+    vmax = power_speed_bounds(route, coef, limits, float(qc.static_wheel_load))
+    p = np.array([2.0 - float(s.road.waviness) for s in route.segments])
+    with np.errstate(over="ignore"):
+        c = coef["sprung_accel"] * (lengths / 3600.0) ** (1.0 - p)
+    lo = lengths / vmax / 3600.0
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(lo)) and np.all(lo > 0)):
+        raise SuspoptError("the route's doses or trip times are not representable in floating "
+                           "point (a segment too long, too rough or a speed limit too low)")
+    if limits.vdv_limit is not None:
+        if not whole_trips:
+            tau, cert = solve_fractional_convex_vdv(c, p, lo, hours, limits)
+            return tau, None, cert
+        return whole_convex_vdv(c, p, lo, hours, limits)
+    if not whole_trips:
+        tau, cert = solve_fractional_convex(c, p, lo, hours, limits)
+        return tau, None, cert
+    return whole_convex(c, p, lo, hours, limits)
+
+
+def _verify(plan, limits: Limits):
+    """{check: (value, limit)} of the plan re-evaluated by the model."""
+    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
+    for name, _key, attr in PER_SEGMENT_LIMITS:
+        if getattr(limits, name) is not None:
+            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
+    if limits.vdv_limit is not None:
+        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
+    return checks
+
+
+def _message(plan, limits: Limits, cert, checks) -> str:
+    evdv = f", eVDV = {plan.vdv_estimate:.4g} m/s^1.75" if limits.vdv_limit is not None else ""
+    head = f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2{evdv}"
+    if not cert["verified"]:
+        name, (value, lim) = max(checks.items(), key=lambda kv: kv[1][0] / kv[1][1])
+        return (f"{head}: verification failed, the plan exceeds {name} = {lim:g} by "
+                f"{100 * (value / lim - 1):.3g} % (re-evaluated by the model); not a valid "
+                "plan")
+    if cert["global"]:
+        proof = "certified global optimum"
+    elif "not_global_because" in cert:
+        proof = f"not certified: {cert['not_global_because']}"
+    else:
+        proof = "best of several local optima"
+    return f"{head} ({proof})"
+
+
+@x64
+def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
+                    segment_rms_limit: float | None = None,
+                    tyre_force_ratio_limit: float | None = None,
+                    travel_rms_limit: float | None = None, whole_trips: bool = False,
+                    grid=None, vdv_limit: float | None = None) -> OptimalSpeedPlan:
+    """The speed plan that maximises trips per day under whole-body-vibration limits.
+
+    Maximises N = driving_hours / trip time subject to
+
+    * A(8) = sqrt(sum_i a_wi^2 T_i / 8 h) <= ``exposure_limit`` (ISO 2631-1 Annex B;
+      EU 2002/44/EC limit value 1.15 m/s^2), T_i the daily time on segment i;
+    * optionally, on every segment: Wk-weighted rms sprung acceleration <=
+      ``segment_rms_limit``; rms dynamic tyre force / static wheel load
+      (m_s + m_u) g <= ``tyre_force_ratio_limit``; rms suspension travel <=
+      ``travel_rms_limit``;
+    * optionally, the day's estimated vibration dose value
+      eVDV = (sum_i (1.4 a_wi)^4 T_i)^(1/4) <= ``vdv_limit``, T_i in seconds
+      (BS 6841:1987; ISO 2631-1:1997 6.3.2; :func:`suspopt.iso2631.estimated_vdv`;
+      EU 2002/44/EC limit value 21 m/s^1.75, action value 9.1);
+    * each segment's speed limit.
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        One corner (scalar fields).
+    route : Route
+        The route (segments, driving hours).
+    exposure_limit : float
+        Daily exposure limit A(8) [m/s^2], > 0.
+    segment_rms_limit : float, optional
+        Weighted rms acceleration limit on each segment [m/s^2] (the report's Table 4).
+    tyre_force_ratio_limit : float, optional
+        rms dynamic tyre force / static wheel load limit [-] (road holding).
+    travel_rms_limit : float, optional
+        rms suspension travel limit [m].
+    whole_trips : bool
+        False (default): fractional trips driven over the whole driving day (the
+        report's count).  True: the largest whole number N of trips that can be driven
+        within ``driving_hours`` under the limits; the plan returned is the one that
+        drives those N trips in the least time (the rest of the day is idle, with zero
+        exposure; A(8) is still over 8 h).
+    grid : FrequencyGrid, optional
+        Quadrature rule (default accurate rule).
+    vdv_limit : float, optional
+        Limit on the day's eVDV [m/s^1.75], > 0 (EU 2002/44/EC VDV limit value 21,
+        action value 9.1).  None (default): no VDV limit.
+
+    Returns
+    -------
+    OptimalSpeedPlan
+        Speeds [km/h], trips, A(8) and per-segment responses re-evaluated by the model
+        (:func:`evaluate_speeds`), with ``success``, ``message`` and ``certificate``.
+        A limit that the plan at the speed limits already meets gives that plan.
+
+    Raises
+    ------
+    InfeasibleError
+        When no plan meets the limits; ``.best`` is the lowest value reachable.  With
+        fractional trips on roads whose rms falls as speed falls (waviness w > 1), A(8)
+        and eVDV can be made as small as wanted by driving slowly (fewer trips), so only
+        a per-segment limit on a w <= 1 road can be infeasible; with ``whole_trips`` at
+        least one trip must fit in the driving day, and the lowest A(8) (or eVDV
+        [m/s^1.75]) of one trip is reported.
+    SuspoptError
+        On bad input (naming the argument).
+
+    Notes
+    -----
+    On power-law roads with every waviness w_i >= 2 the problem is convex (decisions:
+    per-trip segment times tau_i = D_i / v_i; :mod:`suspopt.trips.duals`), solved
+    exactly by its Lagrange dual and cross-checked by cvxpy; the certificate is global
+    when its relative duality gap is finite and <= 1e-6 and the plan is verified.
+    Otherwise (w < 2, or roads that are not power laws) SLSQP with JAX gradients is run
+    from several starts and the certificate says ``global: False``.  With
+    ``vdv_limit`` the convex program gains the constraint
+    sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i (q_i = 3 - 2 w_i); when it does not bind,
+    the A(8)-only plan is returned unchanged.
+    """
+    if not isinstance(qc, QuarterCar) or qc.shape != ():
+        raise SuspoptError("optimise_speeds needs one QuarterCar with scalar fields")
+    if not isinstance(route, Route):
+        raise SuspoptError(f"route must be a Route, got {type(route).__name__}")
+    limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
+                    tyre_force_ratio_limit=tyre_force_ratio_limit,
+                    travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
+    if not isinstance(whole_trips, bool | np.bool_):
+        raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
+    return plan_under(qc, route, limits, bool(whole_trips), grid)
+
+
+@x64
+def plan_under(qc: QuarterCar, route: Route, limits: Limits, whole_trips: bool = False,
+               grid=None) -> OptimalSpeedPlan:
+    """:func:`optimise_speeds` with the limits as one :class:`~.limits.Limits` value."""
+    if is_convex_route(route):
+        tau, trips, cert = _convex_plan(qc, route, limits, whole_trips, grid)
+    else:
+        v_lo, v_hi = general_speed_bounds(qc, route, limits, float(qc.static_wheel_load), grid)
+        tau, trips, cert = general_plan(qc, route, grid, v_lo, v_hi, limits, whole_trips)
+    lengths = np.array([s.length for s in route.segments])
+    speeds = lengths / (tau * 3600.0)
+    vlim = np.array([s.speed_limit for s in route.segments])
+    speeds_kmh = np.minimum(speeds, vlim) / KMH
+    if not np.all(np.isfinite(speeds_kmh) & (speeds_kmh > 0)):
+        raise SuspoptError("the optimal plan's speeds are not representable in floating point "
+                           "(limits or route too extreme)")
+    plan = evaluate_speeds(qc, route, speeds_kmh, grid=grid, trips_per_day=trips)
+    checks = _verify(plan, limits)
+    worst = max(v / lim - 1.0 for v, lim in checks.values())
+    cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
+    cert["max_relative_limit_excess"] = float(worst)
+    cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
+    gap = cert.get("relative_gap")
+    if cert["global"] and gap is not None and not (math.isfinite(gap) and gap <= GAP_TOLERANCE):
+        cert["global"] = False
+        cert["not_global_because"] = f"relative duality gap {gap:.3g} exceeds {GAP_TOLERANCE:g}"
+    if cert["global"] and not cert["verified"]:
+        cert["global"] = False
+    return OptimalSpeedPlan(**{f.name: getattr(plan, f.name)
+                               for f in dataclasses.fields(SpeedPlan)},
+                            success=cert["verified"], message=_message(plan, limits, cert, checks),
+                            certificate=cert, limits=limits.to_dict(),
+                            whole_trips=bool(whole_trips))

@@ -1,0 +1,212 @@
+"""Routes: segments (length, road, speed limit) driven back and forth for a working day.
+
+A :class:`Route` is a tuple of :class:`Segment` and the daily driving time; it is read
+from and written to TOML (the packaged ``reference_route.toml`` is the report's Task 3
+route).  Road tables are parsed by :func:`suspopt.road.road_from_dict`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..errors import SuspoptError, check_positive
+from ..road import road_from_dict, road_to_dict
+from ..units import KMH
+from ..vehicle import _read_packaged_toml, _read_toml
+
+__all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS"]
+
+#: Most segments a route may have (the optimisers' arrays are sized by it).
+MAX_SEGMENTS = 100_000
+
+_SEGMENT_KEYS = {"name", "length_km", "speed_limit_kmh", "road"}
+
+
+def _scalar(name: str, value, unit: str) -> float:
+    if isinstance(value, bool | np.bool_) or np.ndim(value) != 0:
+        raise SuspoptError(f"{name} = {value!r} must be one number > 0{unit}")
+    check_positive(name, value, unit)
+    return float(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class Segment:
+    """One road type of a route.
+
+    Parameters
+    ----------
+    name : str
+        Segment name (a key of speed plans).
+    length : float
+        Length driven per trip [m]; > 0.
+    road : road object
+        Road spectrum (:class:`~suspopt.road.PowerLawRoad`,
+        :class:`~suspopt.road.TabulatedRoad` or another object with ``psd(omega, speed)``).
+    speed_limit : float
+        Highest speed allowed [m/s]; > 0.
+    """
+
+    name: str
+    length: float
+    road: Any
+    speed_limit: float
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise SuspoptError(f"segment name = {self.name!r} must be a non-empty string")
+        length = _scalar(f"segment {self.name!r} length", self.length, " [m]")
+        speed = _scalar(f"segment {self.name!r} speed_limit", self.speed_limit, " [m/s]")
+        if not callable(getattr(self.road, "psd", None)):
+            raise SuspoptError(f"segment {self.name!r} road = {self.road!r} is not a road; give "
+                               "a PowerLawRoad, a TabulatedRoad or iso8608_road(...)")
+        object.__setattr__(self, "length", length)
+        object.__setattr__(self, "speed_limit", speed)
+
+
+@dataclasses.dataclass(frozen=True)
+class Route:
+    """A route: segments driven per trip and the daily driving time.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        Distinct names; at most :data:`MAX_SEGMENTS`.
+    driving_hours : float
+        Driving time per day [h]; > 0 and <= 24.
+    """
+
+    segments: tuple[Segment, ...]
+    driving_hours: float = 8.0
+
+    def __post_init__(self):
+        if isinstance(self.segments, Segment | str | bytes | Mapping) or not hasattr(
+                self.segments, "__iter__"):
+            raise SuspoptError(f"route segments = {self.segments!r} must be a sequence of "
+                               "Segment")
+        segs = tuple(self.segments)
+        if not segs:
+            raise SuspoptError("route has no segment; give at least one [[route.segment]]")
+        for i, s in enumerate(segs):
+            if not isinstance(s, Segment):
+                raise SuspoptError(f"route segment {i} = {s!r} is not a Segment")
+        if len(segs) > MAX_SEGMENTS:
+            raise SuspoptError(f"route has {len(segs)} segments; at most {MAX_SEGMENTS} are "
+                               "allowed (merge segments of the same road and speed limit)")
+        names = [s.name for s in segs]
+        seen, dup = set(), None
+        for n in names:
+            if n in seen:
+                dup = n
+                break
+            seen.add(n)
+        if dup is not None:
+            raise SuspoptError(f"route segment name {dup!r} appears twice; names must differ")
+        hours = _scalar("driving_hours", self.driving_hours, " [h]")
+        if hours > 24:
+            raise SuspoptError(f"driving_hours = {hours!r} h is more than a day; "
+                               "it must be in (0, 24]")
+        object.__setattr__(self, "segments", segs)
+        object.__setattr__(self, "driving_hours", hours)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Segment names in order."""
+        return tuple(s.name for s in self.segments)
+
+    @property
+    def length(self) -> float:
+        """Length of one trip [m]."""
+        return float(sum(s.length for s in self.segments))
+
+    def segment(self, name: str) -> Segment:
+        """The segment called ``name``."""
+        for s in self.segments:
+            if s.name == name:
+                return s
+        raise SuspoptError(f"segment {name!r} is not on the route; segments: "
+                           f"{', '.join(self.names)}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping, source: str = "route") -> Route:
+        """Build from a parsed route file (``{"route": {...}}``)."""
+        if not isinstance(data, Mapping):
+            raise SuspoptError(f"{source}: expected a table")
+        extra = sorted(set(data) - {"route"})
+        if extra:
+            raise SuspoptError(f"{source}: unknown key {extra[0]!r}; the file must hold one "
+                               "[route] table")
+        if "route" not in data or not isinstance(data["route"], Mapping):
+            raise SuspoptError(f"{source}: missing [route] table")
+        body = data["route"]
+        unknown = sorted(set(body) - {"driving_hours", "segment"})
+        if unknown:
+            raise SuspoptError(f"{source}: unknown key route.{unknown[0]!r}; allowed keys: "
+                               "driving_hours, segment")
+        hours = body.get("driving_hours", 8.0)
+        if isinstance(hours, bool) or not isinstance(hours, int | float):
+            raise SuspoptError(f"{source}: route.driving_hours = {hours!r} is not a number")
+        raw = body.get("segment", [])
+        if not isinstance(raw, list):
+            raise SuspoptError(f"{source}: route.segment must be an array of tables "
+                               "([[route.segment]])")
+        segments = [_segment_from_dict(seg, f"{source}: route.segment[{i}]")
+                    for i, seg in enumerate(raw)]
+        try:
+            return cls(tuple(segments), driving_hours=hours)
+        except SuspoptError as exc:
+            raise SuspoptError(f"{source}: {exc}") from None
+
+    @classmethod
+    def from_toml(cls, path) -> Route:
+        """Read a route file (keys as in the packaged ``reference_route.toml``)."""
+        return cls.from_dict(_read_toml(path), source=str(path))
+
+    def to_toml(self) -> str:
+        """The route as TOML text in the format :meth:`from_toml` reads."""
+        lines = ["[route]", f"driving_hours = {self.driving_hours!r}"]
+        for s in self.segments:
+            road = road_to_dict(s.road)
+            road_txt = ", ".join(f"{k} = {v!r}" if not isinstance(v, str) else
+                                 f"{k} = {json.dumps(v)}" for k, v in road.items())
+            # km/h to 15 digits: 110 km/h stays 110.0, not 109.99999999999999
+            lines += ["", "[[route.segment]]", f"name = {json.dumps(s.name)}",
+                      f"length_km = {s.length / 1000.0!r}",
+                      f"speed_limit_kmh = {float(f'{s.speed_limit / KMH:.15g}')!r}",
+                      f"road = {{ {road_txt} }}"]
+        return "\n".join(lines) + "\n"
+
+
+def _segment_from_dict(seg, where: str) -> Segment:
+    if not isinstance(seg, Mapping):
+        raise SuspoptError(f"{where} must be a table")
+    unknown = sorted(set(seg) - _SEGMENT_KEYS)
+    if unknown:
+        raise SuspoptError(f"{where}: unknown key {unknown[0]!r}; allowed keys: "
+                           f"{', '.join(sorted(_SEGMENT_KEYS))}")
+    missing = sorted(_SEGMENT_KEYS - set(seg))
+    if missing:
+        raise SuspoptError(f"{where}: missing key {missing[0]!r}")
+    for k in ("length_km", "speed_limit_kmh"):
+        v = seg[k]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise SuspoptError(f"{where}.{k} = {v!r} is not a number; it must be > 0")
+        check_positive(f"{where}.{k}", v)
+    return Segment(name=seg["name"], length=seg["length_km"] * 1000.0,
+                   road=road_from_dict(seg["road"], f"{where}.road", name=str(seg["name"])),
+                   speed_limit=seg["speed_limit_kmh"] * KMH)
+
+
+def reference_route() -> Route:
+    """The reference report's Task 3 route (data/reference_route.toml).
+
+    160 km per trip: smooth 112 km (Phi = 1e-6, w = 3), rough 28 km
+    (Phi = 10e-6, w = 2.5), very rough 20 km (Phi = 100e-6, w = 2); 110 km/h
+    limit everywhere; 8 h of driving a day.
+    """
+    return Route.from_dict(_read_packaged_toml("reference_route.toml"),
+                           source="reference_route.toml")
