@@ -7,8 +7,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
+from suspopt import damping_optimum as D
 from suspopt import pareto as P
-from suspopt._jax import jnp
+from suspopt._jax import float64, jnp
+from suspopt.exports import write_table
+from suspopt.front_problem import FrontProblem
 
 V80 = 80 / 3.6
 STIFF = np.array([0.5, 0.75, 1.0, 1.25, 1.5, 2.0]) * 30800.0
@@ -122,12 +125,20 @@ def test_damping_derivatives_against_finite_differences(front_corner, task2_road
     d = np.array([1500.0, 2500.0, 4000.0])
     qc = front_corner.replace(spring_stiffness=np.array([15400.0, 30800.0, 61600.0]))
     qc = qc.replace(damping=d).broadcast()
-    args = (qc, task2_road, jnp.full(3, V80), jnp.asarray(grid.omega), jnp.asarray(grid.weights))
+    with float64():
+        args = (qc, task2_road, jnp.full(3, V80), jnp.asarray(grid.omega),
+                jnp.asarray(grid.weights))
+
+    def derivatives(dd, out):
+        with float64():
+            return [np.asarray(a) for a in D._damping_derivatives(jnp.asarray(dd), *args, out,
+                                                                  None)]
+
     for out in ("sprung_accel", "tyre_force"):
-        ms, g, h = (np.asarray(a) for a in P._damping_derivatives(jnp.asarray(d), *args, out,
-                                                                  None))
+        ms, g, h = derivatives(d, out)
+
         def f(dd, out=out):
-            return np.asarray(P._damping_derivatives(jnp.asarray(dd), *args, out, None)[0])
+            return derivatives(dd, out)[0]
 
         step = 1e-5 * d
         fd_g = (f(d + step) - f(d - step)) / (2 * step)
@@ -138,7 +149,7 @@ def test_damping_derivatives_against_finite_differences(front_corner, task2_road
 
 
 def test_front_jacobian_against_finite_differences(front):
-    prob = front._problem
+    prob = FrontProblem(front.spec)
     u = np.array([0.3, 0.45])
     v, j = prob.values_jac(u)
     for c in range(2):
@@ -272,15 +283,15 @@ def test_bad_inputs_optimal_damping_and_batch(front_corner, task2_road):
 
 def test_export_atomic(front, tmp_path):
     csv = tmp_path / "f.csv"
-    front.to_csv(csv)
+    write_table(front.to_frame(), csv)
     back = pd.read_csv(csv)
     np.testing.assert_allclose(back["damping"], front["damping"], rtol=1e-15)
     pq = tmp_path / "f.parquet"
-    front.to_parquet(pq)
+    write_table(front.to_frame(), pq)
     pd.testing.assert_frame_equal(pd.read_parquet(pq), front.points.reset_index(drop=True))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.csv", "f.parquet"]
     with pytest.raises(OSError):
-        front.to_csv(tmp_path / "f.csv" / "not_a_dir.csv")
+        write_table(front.to_frame(), tmp_path / "f.csv" / "not_a_dir.csv")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.csv", "f.parquet"]
 
 

@@ -36,8 +36,8 @@ _LAZY = {
     # engine
     "sweep": "grid_sweep",
     # optimisers
-    "optimal_damping": "pareto", "pareto_front": "pareto", "pareto_filter": "pareto",
-    "ParetoFront": "pareto",
+    "optimal_damping": "damping_optimum", "pareto_front": "pareto",
+    "pareto_filter": "dominance", "ParetoFront": "pareto",
     # trips
     "Route": "trips", "Segment": "trips", "reference_route": "trips",
     "evaluate_speeds": "trips", "SpeedPlan": "trips", "optimise_speeds": "trips",
@@ -46,7 +46,8 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "road", "spectral", "iso2631", "grid_sweep", "pareto", "trips", "timedomain",
+               "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
+               "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli"}
 
 __all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]

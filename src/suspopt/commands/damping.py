@@ -3,14 +3,25 @@
 from __future__ import annotations
 
 from ..cli import CliError, add_common_arguments, load_vehicle, parse_positive
+from ..reference_study import (
+    TASK2_DAMPING_BOUNDS,
+    TASK2_SEVERITY,
+    TASK2_SPEED_KMH,
+    TASK2_STIFFNESS_FACTORS,
+    TASK2_WAVINESS,
+)
 
 HELP = ("optimal damping per spring stiffness, the report's Table 2: comfort (rms sprung "
         "acceleration [m/s^2]), grip (rms dynamic tyre force [N]) and mean optimum [Ns/m]; "
         "exact continuous optima by default, --grid report for the report's 100 Ns/m grid")
 
-#: the report's Task 2 stiffness factors (x nominal), road and speed
-REPORT_STIFFNESS_FACTORS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0)
-TASK2_SEVERITY, TASK2_WAVINESS, TASK2_SPEED_KMH = 10e-6, 2.5, 80.0
+
+def format_number(value: float, decimals: int, width: int = 0) -> str:
+    """A table cell: ``decimals`` fixed decimals where that keeps three significant digits
+    (and the value is below 1e9), else four significant digits (``1e-06``, not ``0``)."""
+    v = float(value)
+    fixed = v == 0 or (10.0 ** (2 - decimals) <= abs(v) < 1e9)
+    return f"{v:>{width}.{decimals}f}" if fixed else f"{v:>{width}.4g}"
 
 
 def add_road_arguments(p) -> None:
@@ -34,10 +45,11 @@ def road_and_speed(args):
     """(PowerLawRoad, speed [m/s]) from the road options; bad values -> SuspoptError."""
     from ..errors import check_positive
     from ..road import PowerLawRoad
+    from ..units import kmh_to_ms
 
     check_positive("--speed-kmh", args.speed_kmh, " [km/h]")
     road = PowerLawRoad(severity=args.severity, waviness=args.waviness)
-    return road, args.speed_kmh / 3.6
+    return road, kmh_to_ms(args.speed_kmh)
 
 
 def parse_range(text: str, name: str) -> tuple[float, float]:
@@ -62,8 +74,9 @@ def add_arguments(p):
                         "report: argmin on the report's damping grid LO:STEP:HI")
     p.add_argument("--step", type=float, default=100.0, metavar="NS_PER_M",
                    help="damping grid step for --grid report [Ns/m] (default 100)")
-    p.add_argument("--damping-range", default="1000:9000", metavar="LO:HI",
-                   help="damping bounds [Ns/m] (default 1000:9000, the report's)")
+    default_range = ":".join(f"{b:g}" for b in TASK2_DAMPING_BOUNDS)
+    p.add_argument("--damping-range", default=default_range, metavar="LO:HI",
+                   help=f"damping bounds [Ns/m] (default {default_range}, the report's)")
     p.add_argument("--quadrature", choices=("default", "report"), default=None,
                    help="frequency rule: the package's accurate Gauss-Legendre rule or the "
                         "report's 0.1:0.01:50 Hz Riemann sum (default: report with --grid "
@@ -72,7 +85,7 @@ def add_arguments(p):
 
 
 def run(args):
-    from ..pareto import damping_table
+    from ..damping_optimum import damping_table
     from ..spectral import FrequencyGrid, check_weighting
 
     car = load_vehicle(args)
@@ -84,11 +97,9 @@ def run(args):
     if args.spring_stiffness:
         stiff = parse_positive(args.spring_stiffness, "--spring-stiffness")
     else:
-        stiff = [f * nominal for f in REPORT_STIFFNESS_FACTORS]
+        stiff = [f * nominal for f in TASK2_STIFFNESS_FACTORS]
     quad = args.quadrature or ("report" if args.grid == "report" else "default")
     grid = FrequencyGrid.uniform(0.1, 50.0, 0.01) if quad == "report" else FrequencyGrid.default()
-    if args.grid == "report" and not args.step > 0:
-        raise CliError(f"--step = {args.step!r} is not allowed; it must be > 0 [Ns/m]")
     step = args.step if args.grid == "report" else None
     table = damping_table(qc, road, speed, stiff, bounds=(lo, hi), step=step, grid=grid,
                           weighting=args.weighting)
@@ -103,7 +114,8 @@ def run(args):
             "units": {"spring_stiffness": "N/m", "damping": "Ns/m",
                       "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N", "travel_rms": "m"},
             "rows": rows}
-    fmt = ".0f" if step else ".1f"
+    dec = 0 if step else 1
+    cell = format_number
     lines = [f"Optimal damping ({method})",
              f"{args.axle} corner, road Phi={args.severity:g} w={args.waviness:g}, "
              f"{args.speed_kmh:g} km/h, {grid.name}",
@@ -115,9 +127,11 @@ def run(args):
         flag = ""
         if r["comfort_at_bound"] or r["grip_at_bound"]:
             flag = "  (optimum on a damping bound)"
-        lines.append(f"{r['spring_stiffness']:>9.0f}{r['comfort_damping']:>10{fmt}}"
-                     f"{r['grip_damping']:>10{fmt}}{r['mean_damping']:>10{fmt}}  "
-                     f"{r['sprung_accel_rms_at_comfort']:>9.4f}{r['tyre_force_rms_at_grip']:>9.1f}"
-                     f"{r['sprung_accel_rms_at_mean']:>9.4f}{r['tyre_force_rms_at_mean']:>9.1f}"
-                     f"{r['travel_rms_at_mean']:>10.5f}{flag}")
+        lines.append(cell(r["spring_stiffness"], 0, 9) + cell(r["comfort_damping"], dec, 10)
+                     + cell(r["grip_damping"], dec, 10) + cell(r["mean_damping"], dec, 10)
+                     + "  " + cell(r["sprung_accel_rms_at_comfort"], 4, 9)
+                     + cell(r["tyre_force_rms_at_grip"], 1, 9)
+                     + cell(r["sprung_accel_rms_at_mean"], 4, 9)
+                     + cell(r["tyre_force_rms_at_mean"], 1, 9)
+                     + cell(r["travel_rms_at_mean"], 5, 10) + flag)
     return data, "\n".join(lines)

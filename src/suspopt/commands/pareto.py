@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..cli import CliError, add_common_arguments, load_vehicle
-from .damping import REPORT_STIFFNESS_FACTORS, add_road_arguments, parse_range, road_and_speed
+from ..reference_study import TASK2_STIFFNESS_FACTORS, default_design_box
+from .damping import add_road_arguments, format_number, parse_range, road_and_speed
 
 HELP = ("Pareto front of rms sprung acceleration [m/s^2] against rms dynamic tyre force [N] "
         "over spring stiffness [N/m] x damping [Ns/m] (gradient-traced), its knee, and the "
@@ -32,10 +33,7 @@ def add_arguments(p):
 
 
 def _parse_bounds(items, qc):
-    nominal = float(qc.spring_stiffness)
-    bounds = {"spring_stiffness": (REPORT_STIFFNESS_FACTORS[0] * nominal,
-                                   REPORT_STIFFNESS_FACTORS[-1] * nominal),
-              "damping": (1000.0, 9000.0)}
+    bounds = default_design_box(float(qc.spring_stiffness))
     if items:
         bounds = {}
         for item in items:
@@ -49,7 +47,7 @@ def _parse_bounds(items, qc):
 
 
 def _parse_constraints(items):
-    cons = {}
+    cons, given = {}, {}
     for item in items or ():
         name, sep, val = item.partition("=")
         try:
@@ -58,17 +56,26 @@ def _parse_constraints(items):
             raise CliError(f"--constraint {item!r}: give OUTPUT_rms=LIMIT (a number)") from None
         if not sep:
             raise CliError(f"--constraint {item!r}: give OUTPUT_rms=LIMIT")
-        cons[name.strip()] = limit
+        key = name.strip()
+        output = key.removesuffix("_rms")
+        if output in given:
+            raise CliError(f"--constraint: {output}_rms given twice ({given[output]!r} and "
+                           f"{item!r}); give one limit per output")
+        given[output] = item
+        cons[key] = limit
     return cons
 
 
 def run(args):
-    from ..pareto import damping_table, pareto_front
+    from ..damping_optimum import damping_table
+    from ..exports import TABLE_FORMATS, write_table
+    from ..pareto import pareto_front
     from ..spectral import FrequencyGrid
 
     out = Path(args.out) if args.out else None
-    if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
-        raise CliError(f"--out {args.out!r}: the file name must end in .csv or .parquet")
+    if out is not None and out.suffix.lower() not in TABLE_FORMATS:
+        raise CliError(f"--out {args.out!r}: the file name must end in "
+                       f"{' or '.join(TABLE_FORMATS)}")
     car = load_vehicle(args)
     qc = car.corner(args.axle)
     road, speed = road_and_speed(args)
@@ -80,7 +87,7 @@ def run(args):
                          weighting=args.weighting)
     # the report's mean-optimal designs: its own method (100 Ns/m grid, Riemann rule)
     nominal = float(qc.spring_stiffness)
-    stiff = [f * nominal for f in REPORT_STIFFNESS_FACTORS]
+    stiff = [f * nominal for f in TASK2_STIFFNESS_FACTORS]
     table = damping_table(qc, road, speed, stiff, step=100.0,
                           grid=FrequencyGrid.uniform(0.1, 50.0, 0.01))
     designs = table[["spring_stiffness", "mean_damping"]].rename(
@@ -88,10 +95,7 @@ def run(args):
     cmp = front.compare(designs) if set(front.bounds) == {"spring_stiffness", "damping"} \
         else None
     if out is not None:
-        if out.suffix.lower() == ".csv":
-            front.to_csv(out)
-        else:
-            front.to_parquet(out)
+        write_table(front.to_frame(), out)
     knee = front.knee()
     o1, o2 = front.objective_columns
     data = {"objectives": list(front.objectives), "weighting": front.weighting,
@@ -122,7 +126,7 @@ def run(args):
              f"{'travel_rms':>12}"]
     for i, row in front.points.iterrows():
         mark = "  <- knee" if i == knee.name else ""
-        lines.append(f"{i:>3}" + "".join(f"{row[f]:>18.1f}" for f in front.bounds)
+        lines.append(f"{i:>3}" + "".join(format_number(row[f], 1, 18) for f in front.bounds)
                      + f"{row[o1]:>18.5g}{row[o2]:>16.5g}{row['travel_rms']:>12.5g}{mark}")
     if cmp is not None:
         lines.append("The report's mean-optimal designs (its Table 2 method: mean of the two "
@@ -132,8 +136,9 @@ def run(args):
             state = (f"dominated: the front has {r[f'{a}_gain_at_equal_{b}_pct']:.1f}% lower "
                      f"{o1} at no worse {o2}, {r[f'{b}_gain_at_equal_{a}_pct']:.1f}% lower {o2} "
                      f"at no worse {o1}" if r["dominated"] else "on the front")
-            lines.append(f"  c_s {r['spring_stiffness']:>7.0f} N/m, d_s {r['damping']:>6.0f} "
-                         f"Ns/m: {o1} {r[o1]:.4g}, {o2} {r[o2]:.4g} -> {state}")
+            lines.append(f"  c_s {format_number(r['spring_stiffness'], 0, 7)} N/m, d_s "
+                         f"{format_number(r['damping'], 0, 6)} Ns/m: {o1} {r[o1]:.4g}, {o2} "
+                         f"{r[o2]:.4g} -> {state}")
     if out is not None:
         lines.append(f"wrote {out}")
     return data, "\n".join(lines)
