@@ -48,17 +48,17 @@ _QC_NONNEG = NONNEGATIVE_FIELDS
 #: Physical bounds, wide enough for anything from a small robot's wheel to the corner
 #: of a heavy truck (a passenger car: m_s ~ 250-600 kg, m_u ~ 25-60 kg, c_s ~ 15-60 kN/m,
 #: d_s ~ 1-10 kNs/m, c_t ~ 150-300 kN/m, d_t ~ 0-1 kNs/m; a 40 t truck's corner carries
-#: ~ 10 t on springs of ~ 1 MN/m and tyres of ~ 1-4 MN/m).  Inside the box the model's
-#: numbers are meaningful: the modes are positive and finite and the rms finite (checked
-#: at every corner of the box, tests/test_vehicle_ranges.py); far outside it (1e+-30,
-#: >= 1e150) the eigenvalues and mean squares lose all their digits or overflow.
+#: ~ 10 t on springs of ~ 1 MN/m, dampers of ~ 50 kNs/m, tyres of ~ 1-4 MN/m).  Inside
+#: the box the modes are positive and finite (checked at every corner of the box,
+#: tests/test_vehicle_ranges.py); far outside it (1e+-30, >= 1e150) the eigenvalues and
+#: mean squares lose all their digits or overflow.
 QUARTER_CAR_RANGES = {
     "sprung_mass": (1.0, 1e5),
     "unsprung_mass": (0.1, 1e4),
-    "spring_stiffness": (1.0, 1e8),
-    "damping": (0.0, 1e7),
+    "spring_stiffness": (10.0, 1e8),
+    "damping": (0.0, 1e6),
     "tyre_stiffness": (100.0, 1e9),
-    "tyre_damping": (0.0, 1e6),
+    "tyre_damping": (0.0, 1e5),
 }
 
 #: Admissible range [lo, hi] of each whole-vehicle quantity [kg, m, N/m, Ns/m] (the
