@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InfeasibleError, SuspoptError
 from ..iso2631 import REFERENCE_DURATION_HOURS
-from .convex import cp_dose, cvxpy_solver, run_cvxpy
+from .convex import GAP_TOLERANCE, cp_dose, cvxpy_solver, run_cvxpy
 from .duals import (
     VDV_K,
     fastest_under_dose,
@@ -31,6 +31,8 @@ __all__ = ["largest_feasible", "whole_convex", "whole_convex_vdv", "top_trip_cou
 
 _OK = ("optimal", "optimal_inaccurate")
 _MAX_TRIPS = 10 ** 12
+#: Longer routes take the exact dual's fastest plan directly (cvxpy gains nothing there).
+_CVXPY_MAX_SEGMENTS = 200
 
 
 def top_trip_count(trip_hours: float, hours: float) -> int:
@@ -75,11 +77,12 @@ def largest_feasible(n_top: int, feasible) -> tuple[int, int]:
 
 
 def _fastest(c, p, lo, hours, kcap, trips):
-    """Fastest plan of ``trips`` whole trips: cvxpy, else (constant doses, a solver that
-    gave up) the exact 1-D dual.  Returns (tau, certificate) or (None, cert)."""
-    if np.any(p < 0) and np.isfinite(kcap):
+    """Fastest plan of ``trips`` whole trips: cvxpy's when its duality gap is within
+    GAP_TOLERANCE, else (constant doses, a solver that gave up or stopped short on a long
+    route) the exact 1-D dual.  Returns (tau, certificate) or (None, cert)."""
+    if np.any(p < 0) and np.isfinite(kcap) and len(c) <= _CVXPY_MAX_SEGMENTS:
         out = _fastest_cvxpy(c, p, lo, hours, kcap, trips)
-        if out is not None:
+        if out is not None and out[1]["relative_gap"] <= GAP_TOLERANCE:
             return out
     tau, mu, gap = fastest_under_dose(c, p, lo, kcap / trips)
     if tau is None or trips * tau.sum() > hours * (1 + 1e-12):
