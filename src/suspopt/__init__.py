@@ -29,7 +29,7 @@ _LAZY = {
     # road
     "PowerLawRoad": "road", "iso8608_road": "road", "TabulatedRoad": "road",
     # spectral
-    "FrequencyGrid": "spectral", "rms": "spectral", "mean_square": "spectral",
+    "FrequencyGrid": "frequency_grid", "rms": "spectral", "mean_square": "spectral",
     "response_psd": "spectral",
     # ISO 2631-1
     "daily_exposure": "iso2631", "weighting": "iso2631",
@@ -46,7 +46,7 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
+               "road", "frequency_grid", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli"}
 

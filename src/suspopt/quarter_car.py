@@ -53,7 +53,7 @@ OUTPUTS = {
 
 def check_output(output: str) -> str:
     """Return ``output`` if it is a known output name, else raise :class:`SuspoptError`."""
-    if output not in OUTPUTS:
+    if not isinstance(output, str) or output not in OUTPUTS:
         raise SuspoptError(f"output = {output!r} is not known; allowed: {', '.join(OUTPUTS)}")
     return output
 

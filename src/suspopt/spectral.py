@@ -9,22 +9,35 @@ and its mean square is the integral over the frequency band (Eq. 26)::
 
     E[y^2] = integral G_y(omega) d omega  ~=  sum_i G_y(omega_i) w_i
 
-A :class:`FrequencyGrid` holds the nodes and weights w_i [rad/s] of one rule.
-:meth:`FrequencyGrid.uniform` is the report's Riemann sum exactly;
-:meth:`FrequencyGrid.default` is Gauss-Legendre on graded log-spaced panels
-(256 nodes, mean squares within ~1e-12 of adaptive quadrature on the
-reference design family).
+over the nodes and weights of a :class:`~suspopt.frequency_grid.FrequencyGrid`
+(default: 256 Gauss-Legendre nodes over the report's 0.1-50 Hz).
+
+:func:`mean_squares` is the package's one mean-square kernel (jitted, moment
+form); :func:`mean_square`, :func:`rms` and :func:`response_psd` are the entry
+points.  Before integrating, the entry points check that the rule can give a
+converged answer for every design (:func:`resolve_flagged`): an undamped
+corner (damping = tyre_damping = 0) with a resonance in the band has an
+infinite mean square (returned as inf, with a RuntimeWarning saying why); a
+resonance outside a finite band is missed (a spring so soft that bounce is
+below 0.1 Hz underestimates travel about 2x: a
+:class:`~suspopt.errors.SuspoptError`); a peak narrower than the rule's node
+spacing (damping of a few Ns/m) is re-integrated on a rule refined at the
+resonance (:func:`refined_grid`).  On the whole axis (``FrequencyGrid.default(0, math.inf)``) an
+output whose integral diverges at an open end is refused
+(:func:`check_whole_axis`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
+import math
+import warnings
 
 import numpy as np
 
-from ._jax import jax, jnp
+from ._jax import jax, jnp, x64
 from .errors import SuspoptError, check_positive
+from .frequency_grid import DEFAULT_ZONES, TAIL_LIMITS, FrequencyGrid, check_grid, default_grid
 from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import (
     NUMERATOR_TERMS,
@@ -34,208 +47,32 @@ from .quarter_car import (
     gain_numerator,
     gain_squared,
     inverse_delta_squared,
+    modes,
     moment_columns,
 )
 from .vehicle import QuarterCar
 
 __all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
-           "default_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares", "batch_shape",
-           "road_batch_shape", "check_weighting"]
+           "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
+           "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
+           "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
+           "unresolved_designs", "resolve_flagged", "refined_grid", "check_whole_axis",
+           "UNDAMPED_RATIO"]
+
+#: Highest vehicle speed accepted [m/s] (720 km/h, above any road vehicle: beyond it the
+#: model's numbers mean nothing and v^(w-1) overflows).
+MAX_SPEED = 200.0
+
+#: A resonance peak must span at least this many node gaps: its half-width in ln omega
+#: (about its damping ratio) over the rule's local node spacing; a narrower peak is
+#: re-integrated on a refined rule.  (A pole zeta off the axis: Gauss-Legendre errs like
+#: rho^(-2n), rho the Bernstein ellipse of zeta over the half-panel, a Riemann sum like
+#: exp(-2 pi zeta / h).)  Measured on the default rule: ratios 2.1 and 1.7 err 1.6e-5 and
+#: 4.4e-6, 2.8 errs 5.7e-7; the design family (d_s >= 1 kNs/m) has ratios >= 4.1.
+MIN_PEAK_GAPS = 3.0
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class FrequencyGrid:
-    """Quadrature nodes and weights over a frequency band.
-
-    Attributes
-    ----------
-    freq_hz : ndarray
-        Nodes [Hz].
-    weights : ndarray
-        Weights [rad/s]: a mean square is ``sum(S(omega_i) * weights_i)``.
-    name : str
-        Short description of the rule.
-    """
-
-    freq_hz: np.ndarray
-    weights: np.ndarray
-    name: str = "custom"
-
-    def __post_init__(self):
-        f = np.asarray(self.freq_hz, dtype=np.float64)
-        w = np.asarray(self.weights, dtype=np.float64)
-        if f.ndim != 1 or f.shape != w.shape or f.size == 0:
-            raise SuspoptError(f"FrequencyGrid needs 1-D freq_hz and weights of one length, "
-                               f"got shapes {f.shape} and {w.shape}")
-        check_positive("FrequencyGrid.freq_hz", f, " [Hz]")
-        if not np.all(np.isfinite(w)) or np.any(w < 0):
-            raise SuspoptError("FrequencyGrid.weights must be finite and >= 0 [rad/s]")
-        f.setflags(write=False)
-        w.setflags(write=False)
-        object.__setattr__(self, "freq_hz", f)
-        object.__setattr__(self, "weights", w)
-
-    @property
-    def omega(self) -> np.ndarray:
-        """Nodes as angular frequency [rad/s]."""
-        return 2.0 * np.pi * self.freq_hz
-
-    @property
-    def size(self) -> int:
-        """Number of nodes."""
-        return int(self.freq_hz.size)
-
-    def __len__(self) -> int:
-        return self.size
-
-    @classmethod
-    def uniform(cls, f_min: float = 0.1, f_max: float = 50.0, df: float = 0.01) -> FrequencyGrid:
-        """The report's rule: nodes f_min:df:f_max [Hz], every weight d_omega = 2 pi df.
-
-        This is the plain Riemann sum of the report's Eq. 26 and Listing 2
-        (both ends included; 4991 nodes for the defaults), reproduced exactly.
-        """
-        check_positive("f_min", f_min, " [Hz]")
-        check_positive("df", df, " [Hz]")
-        if not f_max > f_min:
-            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
-        n = int(np.floor((f_max - f_min) / df + 1e-9)) + 1
-        f = f_min + df * np.arange(n)
-        w = np.full(n, 2.0 * np.pi * df)
-        return cls(f, w, name=f"uniform {f_min:g}:{df:g}:{f_max:g} Hz (Riemann)")
-
-    @classmethod
-    def gauss_log(cls, f_min: float = 0.1, f_max: float = 50.0, panels: int = 40,
-                  nodes_per_panel: int = 12) -> FrequencyGrid:
-        """Gauss-Legendre rule on panels equally spaced in log frequency.
-
-        integral S(omega) d omega = integral S(e^u) e^u du, u = ln omega, with
-        ``nodes_per_panel`` Gauss-Legendre nodes on each of ``panels`` equal
-        panels of u over [ln omega_min, ln omega_max].
-        """
-        check_positive("f_min", f_min, " [Hz]")
-        if not f_max > f_min:
-            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
-        if int(panels) < 1 or int(nodes_per_panel) < 1:
-            raise SuspoptError("panels and nodes_per_panel must be >= 1")
-        x, wx = np.polynomial.legendre.leggauss(int(nodes_per_panel))
-        edges = np.linspace(np.log(2 * np.pi * f_min), np.log(2 * np.pi * f_max),
-                            int(panels) + 1)
-        half = 0.5 * np.diff(edges)[:, None]
-        mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
-        u = (mid + half * x[None, :]).ravel()
-        wu = (half * wx[None, :]).ravel()
-        omega = np.exp(u)
-        return cls(omega / (2 * np.pi), wu * omega,
-                   name=f"Gauss-Legendre {panels}x{nodes_per_panel} log panels "
-                        f"{f_min:g}-{f_max:g} Hz")
-
-    @classmethod
-    def graded(cls, edges_hz, panels, nodes_per_panel: int = 16, name: str | None = None
-               ) -> FrequencyGrid:
-        """Gauss-Legendre on log panels whose density changes from zone to zone.
-
-        Zone k spans [edges_hz[k], edges_hz[k+1]] [Hz] and is cut into
-        ``panels[k]`` panels of equal width in ln f, each carrying
-        ``nodes_per_panel`` Gauss-Legendre nodes (the substitution of
-        :meth:`gauss_log`).
-        """
-        e = np.asarray(edges_hz, dtype=np.float64)
-        k = np.asarray(panels)
-        check_positive("edges_hz", e, " [Hz]")
-        if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0):
-            raise SuspoptError(f"edges_hz = {e.tolist()!r} must be increasing (>= 2 values) [Hz]")
-        if k.shape != (e.size - 1,) or np.any(k < 1) or not np.all(k == np.round(k)):
-            raise SuspoptError(f"panels = {k.tolist()!r} must be one whole count >= 1 per zone")
-        if int(nodes_per_panel) < 1:
-            raise SuspoptError("nodes_per_panel must be >= 1")
-        x, wx = np.polynomial.legendre.leggauss(int(nodes_per_panel))
-        lo = np.log(2 * np.pi * e)
-        cuts = np.concatenate([np.linspace(lo[i], lo[i + 1], int(k[i]) + 1)[:-1]
-                               for i in range(k.size)] + [lo[-1:]])
-        half = 0.5 * np.diff(cuts)[:, None]
-        mid = 0.5 * (cuts[1:] + cuts[:-1])[:, None]
-        omega = np.exp((mid + half * x[None, :]).ravel())
-        wu = (half * wx[None, :]).ravel()
-        if name is None:
-            name = (f"Gauss-Legendre {int(k.sum())}x{int(nodes_per_panel)} graded log panels "
-                    f"{e[0]:g}-{e[-1]:g} Hz")
-        return cls(omega / (2 * np.pi), wu * omega, name=name)
-
-    @classmethod
-    def default(cls, f_min: float = 0.1, f_max: float = 50.0) -> FrequencyGrid:
-        """The package's accurate default rule over [f_min, f_max] [Hz]: 256 nodes.
-
-        Gauss-Legendre, 16 nodes per panel, on panels equally spaced in ln f
-        within five zones whose panel density follows where lightly damped
-        resonances can sit (:data:`DEFAULT_ZONES`)::
-
-            zone [Hz]   0.1-0.5   0.5-2.5   2.5-10   10-16   16-50
-            panels         1        10        2        2       1     (16 x 16 = 256 nodes)
-
-        The body-bounce band 0.5-2.5 Hz holds the sharpest peaks (damping
-        ratio down to 0.06 at d_s = 1 kNs/m, c_s = 62 kN/m); wheel hop
-        (11-13 Hz, ratio >= 0.14) is the next.  A panel of width h in ln f
-        integrates a peak of damping ratio zeta (a pole at distance ~zeta from
-        the real ln-f axis) with an error falling like rho^(-32), rho the
-        Bernstein-ellipse parameter of zeta / (h/2).
-
-        Measured accuracy (tests/test_grid_accuracy.py and the issue note):
-        over the design family c_s 15-62 kN/m, d_s 1-9 kNs/m, m_s 502.5 and
-        335 kg, m_u 46.25 kg, c_t 230 kN/m, the three reference roads
-        (w = 3, 2.5, 2; the relative error does not depend on speed on a
-        power-law road) and every output plus Wk-weighted acceleration, the
-        worst relative error of the mean square against adaptive quadrature
-        (scipy.integrate.quad, breakpoints at the resonances, and a 16 000-node
-        reference rule) is 3.0e-13 (3000 random designs; 2.8e-12 on a 25 x 25
-        lattice including the corners); with m_s anywhere in 250-700 kg it is
-        1.5e-10.  The former rule (40 x 12 = 480 uniform log panels) reached
-        6.7e-9, 20 x 12 = 240 nodes 2.1e-5.
-
-        Outside the family the peaks sharpen and the error grows: d_s 9-20
-        kNs/m 6.8e-8, d_s 0.5-1 kNs/m 4.5e-7, d_s 0.2-0.5 kNs/m (damping ratio
-        down to ~0.01) 4e-3.  For such lightly damped designs use a finer rule,
-        e.g. ``FrequencyGrid.gauss_log(0.1, 50, 160, 16)`` (2560 nodes: 1.9e-10
-        there; 80 x 16 gives 3.8e-5).
-
-        For another band the zones are clipped to [f_min, f_max], each keeping
-        its panel density per unit of ln f (at least one panel per zone);
-        beyond 0.1 or 50 Hz the end zones' densities continue.
-        """
-        check_positive("f_min", f_min, " [Hz]")
-        check_positive("f_max", f_max, " [Hz]")
-        if not f_max > f_min:
-            raise SuspoptError(f"f_max = {f_max!r} Hz must exceed f_min = {f_min!r} Hz")
-        z_edges = np.array([e for e, _ in DEFAULT_ZONES] + [DEFAULT_ZONES_END])
-        density = np.array([k for _, k in DEFAULT_ZONES]) / np.diff(np.log(z_edges))
-        inner = z_edges[1:-1]
-        edges = np.concatenate([[f_min], inner[(inner > f_min) & (inner < f_max)], [f_max]])
-        zone = np.clip(np.searchsorted(z_edges, 0.5 * (edges[1:] + edges[:-1])) - 1, 0,
-                       len(DEFAULT_ZONES) - 1)
-        panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6))
-        return cls.graded(edges, panels.astype(int), DEFAULT_NODES_PER_PANEL,
-                          name=f"default: Gauss-Legendre {int(panels.sum())}x"
-                               f"{DEFAULT_NODES_PER_PANEL} graded log panels "
-                               f"{f_min:g}-{f_max:g} Hz")
-
-
-#: Zones of the default rule: (lower edge [Hz], panels over 0.1-50 Hz); see FrequencyGrid.default.
-DEFAULT_ZONES = ((0.1, 1), (0.5, 10), (2.5, 2), (10.0, 2), (16.0, 1))
-DEFAULT_ZONES_END = 50.0
-DEFAULT_NODES_PER_PANEL = 16
-
-
-_DEFAULT_GRID: FrequencyGrid | None = None
-
-
-def default_grid() -> FrequencyGrid:
-    """The cached :meth:`FrequencyGrid.default` over 0.1-50 Hz."""
-    global _DEFAULT_GRID
-    if _DEFAULT_GRID is None:
-        _DEFAULT_GRID = FrequencyGrid.default()
-    return _DEFAULT_GRID
-
-
+# --------------------------------------------------------------------------- validators
 def normalise_outputs(output) -> tuple[tuple[str, ...], bool]:
     """Return (tuple of checked output names, whether a single name was given)."""
     if isinstance(output, str):
@@ -250,13 +87,54 @@ def normalise_outputs(output) -> tuple[tuple[str, ...], bool]:
 
 
 def check_weighting(weighting) -> str | None:
-    """Validate a weighting name (None allowed)."""
-    if weighting is not None and weighting not in WEIGHTINGS:
+    """Validate an ISO 2631-1 weighting name (None: no weighting)."""
+    if weighting is not None and (not isinstance(weighting, str) or weighting not in WEIGHTINGS):
         raise SuspoptError(f"weighting = {weighting!r} is not known; allowed: None, "
                            f"{', '.join(WEIGHTINGS)}")
     return weighting
 
 
+def check_speed(speed, name: str = "speed", one_d: bool = False) -> np.ndarray:
+    """Validate vehicle speed(s) v [m/s]: finite, > 0 and <= :data:`MAX_SPEED`.
+
+    Returns a float64 array (1-D and non-empty with ``one_d``).
+    """
+    try:
+        arr = np.asarray(speed, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"{name} = {speed!r} is not a number; give speeds > 0 "
+                           "[m/s]") from None
+    if one_d:
+        if arr.ndim > 1:
+            raise SuspoptError(f"{name} has shape {arr.shape}; give a number or a 1-D array "
+                               "[m/s]")
+        arr = arr.reshape(-1)
+        if arr.size == 0:
+            raise SuspoptError(f"{name} is empty; give at least one speed > 0 [m/s]")
+    check_positive(name, arr, " [m/s]")
+    if np.any(arr > MAX_SPEED):
+        raise SuspoptError(f"{name} = {float(arr.max()):g} m/s is not allowed; it must be <= "
+                           f"{MAX_SPEED:g} m/s ({MAX_SPEED * 3.6:g} km/h)")
+    return arr
+
+
+def check_road(road, name: str = "road"):
+    """``road`` if it is a road (it has a ``psd(omega, speed)`` method), else SuspoptError."""
+    if not callable(getattr(road, "psd", None)):
+        raise SuspoptError(f"{name} = {road!r} is not a road (it needs a psd(omega, speed) "
+                           "method: PowerLawRoad, TabulatedRoad, iso8608_road(...))")
+    return road
+
+
+def check_quarter_car(qc, name: str = "qc") -> QuarterCar:
+    """``qc`` if it is a :class:`~suspopt.vehicle.QuarterCar`, else SuspoptError."""
+    if not isinstance(qc, QuarterCar):
+        raise SuspoptError(f"{name} must be a QuarterCar (e.g. reference_car().corner("
+                           f"'front')), got {type(qc).__name__}")
+    return qc
+
+
+# --------------------------------------------------------------------------- kernels
 def _trailing(x, n=1):
     x = jnp.asarray(x, dtype=jnp.float64)
     return x.reshape(x.shape + (1,) * n)
@@ -350,11 +228,8 @@ def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
 _mean_squares = mean_squares
 
 
-def _check_speed(speed):
-    check_positive("speed", speed, " [m/s]")
-    return np.asarray(speed, dtype=np.float64)
 
-
+# --------------------------------------------------------------------------- batch shape
 def road_batch_shape(road) -> tuple:
     """Batch shape of a road: its ``batch_shape`` if it has one (tables), else its leaves'.
 
@@ -372,38 +247,269 @@ def batch_shape(qc: QuarterCar, road, speed) -> tuple:
     """The batch shape of a call: designs, road and speed broadcast together.
 
     The one batch-shape rule of every function that takes (qc, road, speed):
-    ``np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road))``.
+    ``np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road))``;
+    shapes that do not broadcast raise :class:`SuspoptError`.
     """
-    return tuple(np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road)))
+    shapes = (qc.shape, np.shape(speed), road_batch_shape(road))
+    try:
+        return tuple(np.broadcast_shapes(*shapes))
+    except ValueError:
+        raise SuspoptError(f"the shapes of qc {shapes[0]}, speed {shapes[1]} and road "
+                           f"{shapes[2]} do not broadcast together") from None
 
 
 #: TRANSITIONAL alias of :func:`road_batch_shape` until sweep and pareto have switched.
 _road_shape = road_batch_shape
 
 
+# --------------------------------------------------------------------------- convergence checks
+def mode_estimates(qc, xp=np):
+    """Uncoupled bounce and wheel-hop modes: ((omega_b, zeta_b), (omega_h, zeta_h)) [rad/s, -].
+
+    The report's Eqs. 23-24 for the frequencies, with the damping of each
+    uncoupled oscillator: bounce is m_s on the suspension (c_s, d_s) in series
+    with the tyre (c_t, d_t), whose effective damping for light damping is
+    d_b = d_s (c_t / (c_s + c_t))^2 + d_t (c_s / (c_s + c_t))^2; hop is m_u on
+    both in parallel::
+
+        omega_b = sqrt(k_b / m_s), k_b = c_s c_t / (c_s + c_t),  zeta_b = d_b / (2 sqrt(k_b m_s))
+        omega_h = sqrt((c_s + c_t) / m_u),  zeta_h = (d_s + d_t) / (2 sqrt((c_s + c_t) m_u))
+
+    Array-library agnostic (``xp`` is numpy or jax.numpy); broadcasts the fields.
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
+    c = c_s + c_t
+    k_b = c_s * c_t / c
+    d_b = d_s * (c_t / c) ** 2 + d_t * (c_s / c) ** 2
+    bounce = (xp.sqrt(k_b / m_s), d_b / (2 * xp.sqrt(k_b * m_s)))
+    hop = (xp.sqrt(c / m_u), (d_s + d_t) / (2 * xp.sqrt(c * m_u)))
+    return bounce, hop
+
+
+def unresolved_designs(qc, log_omega, band_omega, xp=np):
+    """True for each design whose resonances the rule cannot integrate (see resolve_flagged).
+
+    ``log_omega`` are the rule's sorted ln(omega) [ln(rad/s)], ``band_omega`` its
+    band (lo, hi) [rad/s].  A design is flagged when a mode estimate
+    (:func:`mode_estimates`) lies outside the band or its peak half-width
+    min(zeta, 1) spans fewer than :data:`MIN_PEAK_GAPS` local node gaps.
+    Array-library agnostic: the sweep evaluates it on the device, per block.
+    """
+    lo, hi = band_omega
+    n = log_omega.shape[0]
+    bad = False
+    for omega_n, zeta in mode_estimates(qc, xp):
+        i = xp.clip(xp.searchsorted(log_omega, xp.log(omega_n)), 1, max(n - 1, 1))
+        gap = log_omega[i] - log_omega[i - 1] if n > 1 else xp.inf
+        bad = bad | (omega_n < lo) | (omega_n > hi) | (xp.minimum(zeta, 1.0) < MIN_PEAK_GAPS * gap)
+    return bad
+
+
+#: Below this damping ratio [-] a resonance is undamped to float64 precision (its peak is
+#: narrower than the rounding of |Delta|^2 near it): the mean square is returned as inf.
+UNDAMPED_RATIO = 1e-9
+
+
+def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
+    """(kind, why) for one flagged design (field -> value): kind "outside", "undamped" or
+    "unresolved" (see :func:`resolve_flagged`)."""
+    qc = QuarterCar(**p)
+    lo, hi = grid.band
+    for mode, (omega_n, _zeta) in zip(("bounce", "hop"), mode_estimates(qc), strict=True):
+        f = omega_n / (2 * np.pi)
+        if not lo <= f <= hi:
+            return "outside", (
+                f"the {mode} resonance ({f:.3g} Hz; spring_stiffness = "
+                f"{p['spring_stiffness']:g} N/m, sprung_mass = {p['sprung_mass']:g} kg) lies "
+                f"outside the band {lo:g}-{hi:g} Hz, which misses its peak and underestimates "
+                "the rms (travel about 2x for a bounce below 0.1 Hz); widen the band, e.g. "
+                "grid=FrequencyGrid.default(0, math.inf), or give a stiffer spring")
+    exact = _exact_modes(qc, grid)
+    if any(z < UNDAMPED_RATIO for _, z in exact):
+        return "undamped", (
+            f"damping = {p['damping']:g} Ns/m and tyre_damping = {p['tyre_damping']:g} Ns/m: "
+            f"a resonance in the band {lo:g}-{hi:g} Hz is undamped (damping ratio below "
+            f"{UNDAMPED_RATIO:g}) and the mean square is infinite; give damping > 0 [Ns/m]")
+    zeta = min((z for _, z in exact), default=1.0)
+    return "unresolved", (
+        f"a resonance (damping ratio {zeta:.2g}; damping = {p['damping']:g} Ns/m) is too sharp "
+        f"for the rule '{grid.name}', which would be unconverged; give a finite band (it is "
+        "refined there) or more damping")
+
+
+def _exact_modes(qc: QuarterCar, grid: FrequencyGrid) -> list[tuple[float, float]]:
+    """(omega_n [rad/s], zeta [-]) of the exact modes of one design inside the band."""
+    m = modes(qc)
+    lo, hi = grid.band
+    return [(2 * np.pi * m[k]["natural_hz"], max(m[k]["damping_ratio"], 0.0))
+            for k in ("bounce", "hop") if lo <= m[k]["natural_hz"] <= hi]
+
+
+#: Panel growth away from a refined resonance: panels [d, 4 d] from the peak (GL-16: ~1e-15).
+_GRADING = 4.0
+
+
+def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
+    """A rule over ``grid``'s finite band that resolves one design's sharp resonances.
+
+    Gauss-Legendre (16 nodes a panel) on panels in u = ln omega: at most 0.5
+    wide, and around each exact mode (:func:`~suspopt.quarter_car.modes`) of
+    damping ratio zeta a central panel [u_n - zeta, u_n + zeta] and panels
+    growing by a factor 4 away from it (a panel at distance d from a pole
+    zeta off the axis integrates to ~1e-15, the Bernstein-ellipse bound).
+    O(log(1/zeta)) panels; padded with zero-weight nodes to a power of two
+    (few compiled shapes).
+    """
+    lo, hi = np.log(2 * np.pi * np.array(grid.band))
+    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
+    for omega_n, zeta in _exact_modes(qc, grid):
+        z = max(zeta, UNDAMPED_RATIO)
+        steps = z * _GRADING ** np.arange(math.ceil(math.log(max(hi - lo, z) / z,
+                                                              _GRADING)) + 1)
+        cuts.append(np.log(omega_n) + np.concatenate([-steps, steps]))
+    u = np.unique(np.clip(np.concatenate(cuts), lo, hi))
+    x, wx = np.polynomial.legendre.leggauss(16)
+    half = 0.5 * np.diff(u)[:, None]
+    mid = 0.5 * (u[1:] + u[:-1])[:, None]
+    omega = np.exp((mid + half * x[None, :]).ravel())
+    weights = (half * wx[None, :]).ravel() * omega
+    pad = (1 << max(8, (omega.size - 1).bit_length())) - omega.size
+    omega = np.concatenate([omega, np.full(pad, omega[0])])
+    weights = np.concatenate([weights, np.zeros(pad)])
+    return FrequencyGrid(omega / (2 * np.pi), weights, band=grid.band,
+                         name=f"{grid.name}, refined at the resonances ({omega.size} nodes)")
+
+
+def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float]:
+    """Mean squares of one flagged design: refined, inf (undamped) or SuspoptError."""
+    kind, why = _classify(p, grid)
+    if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
+        raise SuspoptError(why)
+    if kind == "undamped":
+        warnings.warn(f"infinite mean square: {why}", RuntimeWarning, stacklevel=4)
+        return [math.inf] * len(outputs)
+    qc = QuarterCar(**p)
+    g = refined_grid(qc, grid)
+    return [float(v) for v in mean_squares(qc, road, speed, jnp.asarray(g.omega),
+                                           jnp.asarray(g.weights), outputs, weighting)]
+
+
+def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape) -> list:
+    """Replace the mean squares of the designs the rule cannot integrate (the numpy arrays
+    ``values``, one per output, of the batch ``shape``); return them.
+
+    Flagged by :func:`unresolved_designs`, each design is then
+
+    * refused (:class:`SuspoptError`) when a resonance lies outside a finite
+      band: the band misses its peak (a bounce below 0.1 Hz halves the travel);
+    * inf (with a RuntimeWarning saying why) when a resonance in the band is
+      undamped (damping ratio below :data:`UNDAMPED_RATIO`, e.g. damping =
+      tyre_damping = 0): the mean square is infinite;
+    * otherwise re-integrated on :func:`refined_grid` (lightly damped peaks,
+      e.g. 1-10 Ns/m, that the rule's node spacing cannot resolve); on a
+      whole-axis rule this is refused instead.
+    """
+    band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
+    bad = np.broadcast_to(np.asarray(unresolved_designs(qc, np.log(np.sort(grid.omega)),
+                                                        band)), shape).ravel()
+    if not bad.any():
+        return values
+    values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
+    fields = {n: np.broadcast_to(np.asarray(getattr(qc, n), dtype=np.float64), shape).ravel()
+              for n in QuarterCar.field_names()}
+    speeds = np.broadcast_to(speed, shape).ravel()
+    leaves = jax.tree_util.tree_leaves(road) if road_batch_shape(road) != () else None
+    for k in np.flatnonzero(bad):
+        p = {n: float(v[k]) for n, v in fields.items()}
+        road_k = road if leaves is None else jax.tree_util.tree_map(
+            lambda leaf, k=k: np.broadcast_to(np.asarray(leaf), shape).ravel()[k], road)
+        try:
+            got = _flagged_values(p, grid, road_k, float(speeds[k]), outputs, weighting)
+        except SuspoptError as e:
+            where = "" if shape == () else (f"design {np.unravel_index(k, shape)} of the batch "
+                                            f"({int(bad.sum())} of {bad.size} flagged): ")
+            raise SuspoptError(where + str(e)) from None
+        for v, g in zip(values, got, strict=True):
+            v.reshape(-1)[k] = g
+    return values
+
+
+#: Probe frequencies [rad/s] for the asymptotic slopes of an integrand at f -> 0 and f -> inf.
+_PROBES = {"f -> 0": (1e-20, 1e-19), "f -> inf": (1e19, 1e20)}
+
+
+def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
+    """On a rule open at f = 0 or f = inf, refuse outputs whose integral diverges there.
+
+    The integrand G_y falls like omega^s at each open end (s from two probe
+    frequencies, :data:`_PROBES`); the integral converges at f -> 0 iff s > -1 and at
+    f -> inf iff s < -1 (displacements diverge at f -> 0 on every road with
+    w >= 1; tyre force with tyre damping at f -> inf when w <= 3).  A convergent
+    tail beyond the rule's last node (:data:`~suspopt.frequency_grid.TAIL_LIMITS`),
+    G(omega_c) omega_c / |s + 1|, must be below 1e-9 of the mean square ``values``
+    (one array per output), else the integral converges too slowly to be computed.
+    """
+    open_lo, open_hi = grid.whole_axis
+    ends = [e for e, is_open in zip(_PROBES, (open_lo, open_hi), strict=True) if is_open]
+    for end in ends:
+        probes = jnp.asarray(_PROBES[end])
+        cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
+        for name, g, ms in zip(outputs, psd_kernel(qc, road, speed, probes, outputs, weighting),
+                               values, strict=True):
+            g = np.asarray(g)
+            with np.errstate(all="ignore"):
+                s = np.log(g[..., 1] / g[..., 0]) / np.log(probes[1] / probes[0])
+                tail = g[..., 0] * (cap / probes[0]) ** s * cap / np.abs(s + 1)
+            zero = g[..., 0] == 0
+            diverges = ~zero & ((s <= -1) if end == "f -> 0" else (s >= -1))
+            slow = ~zero & ~(tail <= 1e-9 * np.abs(ms))
+            if np.any(diverges | slow):
+                k = int(np.argmax(np.ravel(diverges | slow)))
+                slope = float(np.ravel(np.broadcast_to(s, np.shape(diverges)))[k])
+                what = "diverges" if np.ravel(diverges)[k] else "converges too slowly"
+                need = "above -1" if end == "f -> 0" else "below -1"
+                fix = "f_min > 0" if end == "f -> 0" else "a finite f_max"
+                raise SuspoptError(
+                    f"output {name!r} {what} over the whole axis at {end} on this road: its "
+                    f"PSD goes like f^{slope:.3g} there and the integral needs a slope {need}; "
+                    f"give a band with {fix}, e.g. grid=FrequencyGrid.default(0.1, 50)")
+
+
+# --------------------------------------------------------------------------- entry points
 def _result(values, outputs, single, shape):
     vals = [np.broadcast_to(np.asarray(v), shape) for v in values]
     vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
     return vals[0] if single else dict(zip(outputs, vals, strict=True))
 
 
+def _prepare(qc, road, speed, output, weighting):
+    """Validated (outputs, single, speed, batch shape) of an entry point's arguments."""
+    check_quarter_car(qc)
+    check_road(road)
+    outputs, single = normalise_outputs(output)
+    check_weighting(weighting)
+    speed = check_speed(speed)
+    return outputs, single, speed, batch_shape(qc, road, speed)
+
+
+@x64
 def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
     """Mean square of ``output`` on ``road`` at ``speed`` (the report's Eq. 26, squared).
 
-    Same arguments and batching as :func:`rms`; returns [unit^2].
+    Same arguments, batching and checks as :func:`rms`; returns [unit^2].
     """
-    outputs, single = normalise_outputs(output)
-    check_weighting(weighting)
-    speed = _check_speed(speed)
-    grid = default_grid() if grid is None else grid
-    if not isinstance(grid, FrequencyGrid):
-        raise SuspoptError(f"grid must be a FrequencyGrid or None, got {type(grid).__name__}")
+    outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
+    grid = check_grid(grid)
     values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
-                           outputs, weighting)
-    shape = batch_shape(qc, road, speed)
+                          outputs, weighting)
+    values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
+                             [np.asarray(v) for v in values], shape)
+    check_whole_axis(qc, road, speed, outputs, weighting, grid, values)
     return _result(values, outputs, single, shape)
 
 
+@x64
 def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
     """Root-mean-square response of a quarter car to a random road (Eqs. 25-26).
 
@@ -416,12 +522,13 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
     road : PowerLawRoad or other road
         Road spectrum (fields may be arrays too).
     speed : float or array_like
-        Vehicle speed [m/s], > 0; broadcasts with the batch.
+        Vehicle speed [m/s], 0 < v <= :data:`MAX_SPEED`; broadcasts with the batch.
     output : str or tuple of str
         "sprung_accel" [m/s^2], "travel" [m], "tyre_force" [N], "sprung_disp" [m],
         "unsprung_disp" [m]; a tuple gives a dict sharing one evaluation.
     grid : FrequencyGrid, optional
         Quadrature rule; default :meth:`FrequencyGrid.default` (0.1-50 Hz).
+        ``FrequencyGrid.default(0, math.inf)`` integrates the whole axis.
     weighting : str, optional
         ISO 2631-1 weighting name (e.g. "Wk") applied to ``sprung_accel`` only.
 
@@ -429,6 +536,15 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
     -------
     float, ndarray or dict
         rms value(s) in the output's unit.
+
+    Raises
+    ------
+    SuspoptError
+        Bad arguments (each names the field); a design the rule cannot
+        integrate: a resonance outside the band (:func:`resolve_flagged`); an
+        output that diverges on the whole axis (:func:`check_whole_axis`).
+        An undamped design's mean square is inf (with a RuntimeWarning), a
+        lightly damped one's is re-integrated on a refined rule.
     """
     ms = mean_square(qc, road, speed, output, grid, weighting)
     if isinstance(ms, dict):
@@ -437,15 +553,19 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
     return np.sqrt(ms) if isinstance(ms, np.ndarray) else float(np.sqrt(ms))
 
 
+@x64
 def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     """Response PSD G_y(omega) [unit^2/(rad/s)] at frequencies ``f_hz`` [Hz] (Eq. 25).
 
     Shape: broadcast batch shape + ``np.shape(f_hz)``.  Weighting applies to
-    ``sprung_accel`` only.
+    ``sprung_accel`` only.  A tuple of outputs gives a dict output -> PSD
+    (like :func:`rms`).
     """
-    outputs, _ = normalise_outputs(output)
-    check_weighting(weighting)
-    speed = _check_speed(speed)
-    omega = 2 * np.pi * np.asarray(f_hz, dtype=np.float64)
-    (g,) = psd_kernel(qc, road, speed, jnp.asarray(omega), outputs[:1], weighting)
-    return np.asarray(g)
+    outputs, single, speed, _ = _prepare(qc, road, speed, output, weighting)
+    f = np.asarray(f_hz, dtype=np.float64) if not isinstance(f_hz, str) else None
+    if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        check_positive("f_hz", f_hz, " [Hz]")
+    omega = 2 * np.pi * f
+    psds = [np.asarray(g) for g in psd_kernel(qc, road, speed, jnp.asarray(omega), outputs,
+                                              weighting)]
+    return psds[0] if single else dict(zip(outputs, psds, strict=True))
