@@ -46,7 +46,8 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "road", "frequency_grid", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
+               "frequency_grid",
+               "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli"}
 
