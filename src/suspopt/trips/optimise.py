@@ -25,8 +25,8 @@ from .limits import PER_SEGMENT_LIMITS, Limits
 from .route import Route
 from .whole import whole_convex, whole_convex_vdv
 
-__all__ = ["OptimalSpeedPlan", "optimise_speeds", "is_convex_route", "power_coefficients",
-           "power_speed_bounds", "VERIFY_TOLERANCE"]
+__all__ = ["OptimalSpeedPlan", "optimise_speeds", "plan_under", "plan_message",
+           "is_convex_route", "power_coefficients", "power_speed_bounds", "VERIFY_TOLERANCE"]
 
 #: A plan is verified when no limit is exceeded by more than this (relative) [-].
 VERIFY_TOLERANCE = 1e-6
@@ -143,7 +143,12 @@ def _verify(plan, limits: Limits):
     return checks
 
 
-def _message(plan, limits: Limits, cert, checks) -> str:
+def plan_message(plan, limits: Limits, cert: dict, checks: dict) -> str:
+    """The message of a plan, from its verification: what it reaches and how proven, or,
+    when the re-evaluated plan exceeds a limit, which one and by how much.
+
+    ``checks`` is {check: (value, limit)}; ``cert`` carries ``verified`` and ``global``.
+    """
     evdv = f", eVDV = {plan.vdv_estimate:.4g} m/s^1.75" if limits.vdv_limit is not None else ""
     head = f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2{evdv}"
     if not cert["verified"]:
@@ -281,6 +286,7 @@ def plan_under(qc: QuarterCar, route: Route, limits: Limits, whole_trips: bool =
         cert["global"] = False
     return OptimalSpeedPlan(**{f.name: getattr(plan, f.name)
                                for f in dataclasses.fields(SpeedPlan)},
-                            success=cert["verified"], message=_message(plan, limits, cert, checks),
+                            success=cert["verified"],
+                            message=plan_message(plan, limits, cert, checks),
                             certificate=cert, limits=limits.to_dict(),
                             whole_trips=bool(whole_trips))
