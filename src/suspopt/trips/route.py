@@ -16,8 +16,8 @@ import numpy as np
 
 from ..errors import SuspoptError, check_positive
 from ..road import road_from_dict, road_to_dict
+from ..tomlfile import read_packaged_toml, read_toml
 from ..units import KMH
-from ..vehicle import _read_packaged_toml, _read_toml
 
 __all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS"]
 
@@ -164,7 +164,7 @@ class Route:
     @classmethod
     def from_toml(cls, path) -> Route:
         """Read a route file (keys as in the packaged ``reference_route.toml``)."""
-        return cls.from_dict(_read_toml(path), source=str(path))
+        return cls.from_dict(read_toml(path), source=str(path))
 
     def to_toml(self) -> str:
         """The route as TOML text in the format :meth:`from_toml` reads."""
@@ -208,5 +208,5 @@ def reference_route() -> Route:
     (Phi = 10e-6, w = 2.5), very rough 20 km (Phi = 100e-6, w = 2); 110 km/h
     limit everywhere; 8 h of driving a day.
     """
-    return Route.from_dict(_read_packaged_toml("reference_route.toml"),
+    return Route.from_dict(read_packaged_toml("reference_route.toml"),
                            source="reference_route.toml")
