@@ -14,7 +14,7 @@ import math
 import string
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
@@ -131,6 +131,7 @@ def test_fuzz_vehicle_files(tmp_path, doc, encoding):
 
 @FUZZ
 @given(doc=mutated_document(_route_text()), encoding=ENCODINGS)
+@example(doc=_route_text().replace('name = "smooth"', "name = 0.0"), encoding="utf-8")
 def test_fuzz_route_files(tmp_path, doc, encoding):
     p = tmp_path / "fuzz_route.toml"
     _write(p, doc, encoding)
