@@ -80,3 +80,35 @@ def test_weighted_rms_uses_wk(front, task2_road):
     assert both["sprung_accel"] == pytest.approx(wk, rel=1e-14)
     assert both["tyre_force"] == pytest.approx(so.rms(front, task2_road, 20.0, "tyre_force"),
                                                rel=1e-14)
+
+
+def test_float64_numpy_results_without_the_global_flag():
+    """Issue 9, defect 4: the PSDs and weightings compute in float64 under @x64 and return
+    numpy arrays, even where the user's JAX runs in float32 (the flag off)."""
+    import jax
+
+    omega = np.array([0.7, 3.0, 40.0])
+    road = so.PowerLawRoad(10e-6, 2.5)
+    table = so.TabulatedRoad.sample(road, np.geomspace(0.01, 10.0, 9))
+    with jax.enable_x64(False):
+        got = {"psd": road.psd(omega, 22.0), "spatial": road.spatial_psd(omega),
+               "table": table.psd(omega, 22.0), "disp": table.displacement_psd(omega),
+               "w": iso2631.weighting("Wk", omega), "w2":
+               iso2631.weighting_magnitude_squared("Wk", omega),
+               "ones": iso2631.weighting_magnitude_squared(None, omega)}
+    for name, v in got.items():
+        assert isinstance(v, np.ndarray), name
+        assert v.dtype in (np.float64, np.complex128), (name, v.dtype)
+    # float64 to the last digits (float32 would be ~1e-7 off)
+    np.testing.assert_allclose(got["psd"], 22.0**1.5 * 10e-6 * omega**-2.5, rtol=1e-14)
+    np.testing.assert_allclose(got["table"], got["psd"], rtol=1e-12)
+    np.testing.assert_allclose(got["w2"], np.abs(got["w"]) ** 2, rtol=1e-14)
+
+
+def test_psd_stays_traceable():
+    """Inside jit/grad the PSD methods still return tracers (no numpy conversion)."""
+    import jax
+
+    road = so.PowerLawRoad(10e-6, 2.5)
+    g = jax.grad(lambda s: so.PowerLawRoad(s, 2.5).psd(3.0, 20.0))(10e-6)
+    assert float(g) == pytest.approx(float(road.psd(3.0, 20.0)) / 10e-6, rel=1e-12)

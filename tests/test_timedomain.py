@@ -206,3 +206,19 @@ def test_simulate_bad_input(front, bad):
         kw = dict(outputs=["nope"])
     with pytest.raises(so.SuspoptError):
         so.simulate(front, x, z, speed, **kw)
+
+
+def test_float64_without_the_global_flag(front):
+    """Issue 9, defect 4: road_profile and simulate compute in float64 under @x64."""
+    import jax
+
+    road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
+    x, z = so.road_profile(road, 200.0, 0.1, seed=3)
+    ref = so.simulate(front, x, z, 20.0)
+    with jax.enable_x64(False):
+        x32, z32 = so.road_profile(road, 200.0, 0.1, seed=3)
+        got = so.simulate(front, x32, z32, 20.0)
+    np.testing.assert_array_equal(z32, z)
+    assert got["sprung_accel"].dtype == np.float64
+    np.testing.assert_allclose(got["sprung_accel"], ref["sprung_accel"], rtol=1e-12,
+                               atol=1e-15)
