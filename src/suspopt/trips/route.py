@@ -196,9 +196,16 @@ def _segment_from_dict(seg, where: str) -> Segment:
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise SuspoptError(f"{where}.{k} = {v!r} is not a number; it must be > 0")
         check_positive(f"{where}.{k}", v)
-    return Segment(name=seg["name"], length=seg["length_km"] * 1000.0,
-                   road=road_from_dict(seg["road"], f"{where}.road", name=str(seg["name"])),
-                   speed_limit=seg["speed_limit_kmh"] * KMH)
+    if not isinstance(seg["name"], str) or not seg["name"]:
+        raise SuspoptError(f"{where}.name = {seg['name']!r} must be a non-empty string")
+    try:
+        return Segment(name=seg["name"], length=seg["length_km"] * 1000.0,
+                       road=road_from_dict(seg["road"], f"{where}.road", name=seg["name"]),
+                       speed_limit=seg["speed_limit_kmh"] * KMH)
+    except SuspoptError as exc:
+        if str(exc).startswith(where):
+            raise
+        raise SuspoptError(f"{where}: {exc}") from None
 
 
 def reference_route() -> Route:
