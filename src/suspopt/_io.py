@@ -18,7 +18,7 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
-from ._signals import deferred
+from ._signals import deferred, raise_pending
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_directory", "to_jsonable"]
 
@@ -102,27 +102,25 @@ def atomic_path(target):
     parent folders this call created are removed and ``target`` is left as it was.
     """
     target = Path(target)
-    created = []
+    created, tmp = [], None
     try:
         with deferred():
             created = _make_parents(_parent_of(target))
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part",
-                                       dir=_parent_of(target))
+            fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part",
+                                        dir=_parent_of(target))
             os.close(fd)
-    except BaseException:
-        _remove_created(created)
-        raise
-    tmp = Path(tmp)
-    try:
+            tmp = Path(name)
         yield tmp
+        raise_pending()
         with deferred():
             if tmp.exists():
                 _publish_mode(tmp, directory=False)
             os.replace(tmp, target)
     except BaseException:
         with deferred():
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+            if tmp is not None:
+                with contextlib.suppress(FileNotFoundError):
+                    tmp.unlink()
             _remove_created(created)
         raise
 
@@ -160,21 +158,19 @@ def atomic_directory(target):
     are removed and ``target`` is untouched.
     """
     target = Path(target)
-    created = []
+    created, tmp = [], None
     try:
         with deferred():
             created = _make_parents(_parent_of(target))
             tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part",
                                         dir=_parent_of(target)))
-    except BaseException:
-        _remove_created(created)
-        raise
-    try:
         yield tmp
+        raise_pending()
         with deferred():
             _replace_folder(tmp, target)
     except BaseException:
         with deferred():
-            shutil.rmtree(tmp, ignore_errors=True)
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
             _remove_created(created)
         raise

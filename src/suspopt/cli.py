@@ -28,7 +28,7 @@ import sys
 import warnings
 
 from . import __version__
-from ._signals import Interrupted, deferred, interrupts_raise
+from ._signals import Interrupted, interrupts_raise, raise_pending, stop_raising
 from .errors import InfeasibleError, SuspoptError, shorten
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
@@ -312,6 +312,7 @@ def _run(argv: list[str]) -> int:
     if getattr(args, "out", None) is not None and args._out_kind == "file":
         check_output_file(args.out)
     data, text = args._run(args)
+    raise_pending()  # interrupted while the last modules were imported: print nothing
     _write_stdout(data, text, args.json)
     return 0
 
@@ -320,8 +321,26 @@ def _debug_requested(argv) -> bool:
     return "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
 
 
+def _exit_now(code: int) -> None:
+    """End the process at once (after an interrupt, once every clean-up has run).
+
+    Native libraries interrupted mid-work (XLA, the solvers) can crash while the
+    interpreter shuts down; the run's files are already cleaned up and its line
+    printed, so the process leaves without that shutdown.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
+
+
 def main(argv=None) -> int:
-    """Entry point of the ``suspopt`` command; returns the exit code."""
+    """Entry point of the ``suspopt`` command; returns the exit code.
+
+    ``argv`` defaults to the process's own command line; then an interrupted run
+    ends the process at once with its exit code (130 / 143) after cleaning up.
+    """
+    own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     debug = _debug_requested(argv)
     with interrupts_raise(), _safe_text_streams(), warnings.catch_warnings():
@@ -330,12 +349,16 @@ def main(argv=None) -> int:
         try:
             return _run(argv)
         except Interrupted as exc:
-            with deferred():
-                _error(f"interrupted ({exc.signal_name}); no partial output was left")
+            stop_raising()
+            _error(f"interrupted ({exc.signal_name}); no partial output was left")
+            if own_process:
+                _exit_now(exc.exit_code)
             return exc.exit_code
         except KeyboardInterrupt:
-            with deferred():
-                _error("interrupted; no partial output was left")
+            stop_raising()
+            _error("interrupted; no partial output was left")
+            if own_process:
+                _exit_now(130)
             return 130
         except CliError as exc:  # bad command line: never a traceback
             if debug and not str(exc).startswith("suspopt"):
