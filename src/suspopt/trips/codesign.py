@@ -164,6 +164,7 @@ def _bound_derivatives(route, coef, limits, load, lo, e, jac):
     return dlo
 
 
+@x64
 def trip_time_and_gradient(theta, qc, fields, route, limits: Limits, load, grid):
     """Optimal trip time [h] of design theta and its gradient (envelope theorem).
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import jax, jnp
+from .._jax import jax, jnp, x64
 from ..errors import InfeasibleError
 from ..iso2631 import REFERENCE_DURATION_HOURS
 from ..spectral import default_grid, mean_square, mean_squares
@@ -53,6 +53,7 @@ class _Groups:
         self.n = len(segs)
 
 
+@x64
 def segment_slopes(groups: _Groups, x, qc, grid):
     """Weighted mean square a_i^2 [m^2/s^4] of every segment at v = exp(x) [m/s] and its
     derivative d a_i^2 / d x_i (the Jacobian of the separable doses is diagonal)."""
@@ -104,6 +105,7 @@ def _admissible_top(ms_at, vs, good, caps):
     return vs[bot], v_hi
 
 
+@x64
 def general_speed_bounds(qc, route, limits: Limits, load, grid, n_grid=48):
     """Admissible speed interval [v_lo, v_hi] per segment for any road [m/s], from a log
     grid of speeds (one batched model evaluation) refined by bisection at the top end."""
