@@ -334,11 +334,11 @@ def running_rms(a, fs, weighting: str | None = "Wk", integration_time: float = 1
         Running rms [m/s^2], time on the last axis.
     """
     try:
-        tau = float(integration_time)
+        tau = shown = float(integration_time)
     except (TypeError, ValueError):
-        tau = math.nan
+        tau, shown = math.nan, integration_time
     if not math.isfinite(tau) or tau <= 0:
-        raise SuspoptError(f"integration_time = {integration_time!r} is not allowed; it must "
+        raise SuspoptError(f"integration_time = {shown!r} is not allowed; it must "
                            "be finite and > 0 [s]")
     fs = _check_rate(fs)
     w = int(round(tau * fs))

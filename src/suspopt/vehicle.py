@@ -259,7 +259,7 @@ def _check_scalar(field: str, value, unit: str, rule: str) -> float:
     except OverflowError:  # an integer beyond float range
         v = math.inf
     if not math.isfinite(v):
-        raise SuspoptError(f"{field} = {_short(value)} is not finite; a finite real [{unit}] is "
+        raise SuspoptError(f"{field} = {_short(v)} is not finite; a finite real [{unit}] is "
                            "required")
     if rule == "positive" and v <= 0:
         raise SuspoptError(f"{field} = {v!r} is not allowed; it must be > 0 [{unit}]")
