@@ -10,6 +10,7 @@ import pytest
 
 import suspopt as so
 from suspopt import grid_sweep as sweep_module
+from suspopt import sweep_blocks
 from suspopt.errors import SuspoptError
 
 ROADS = {"smooth": so.PowerLawRoad(1e-6, 3.0), "rough": so.PowerLawRoad(10e-6, 2.5),
@@ -105,12 +106,9 @@ def test_speed_scaling_equals_full_evaluation(front):
     np.testing.assert_allclose(b[metrics].to_numpy(), a[metrics].to_numpy(), rtol=1e-12)
     # and the scaled path is not trivially the same code: the full path evaluates
     # psd(omega, v) at each speed, which differs from v^(w-1) psd(omega, 1) only by rounding
-    base = {n: float(getattr(front, n)) for n in front.field_names()}
-    _, gather, scale, _ = sweep_module._plan(base, True, list(tab.values()), SPEEDS,
-                                             (("sprung_accel", None),),
-                                             so.FrequencyGrid.default())
-    gather, scale = np.asarray(gather), np.asarray(scale)
-    assert np.all(scale == 1.0) and len(np.unique(gather)) == 9
+    plan = so.sweep_plan(front, road=tab, speed=SPEEDS, output="sprung_accel",
+                         damping=DAMP[:4])
+    assert np.all(plan.scale == 1.0) and len(np.unique(plan.gather)) == 9
 
 
 def test_tabulated_road_interpolation_and_roundtrip():
@@ -161,7 +159,7 @@ def test_failed_stream_leaves_no_file(front, tmp_path, monkeypatch):
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sweep_module, "_chunk_columns", boom)
+    monkeypatch.setattr(sweep_blocks.SweepPlan, "block_columns", boom)
     with pytest.raises(KeyboardInterrupt):
         so.sweep(front, road=ROADS["rough"], speed=10.0, damping=DAMP, out=path, progress=False)
     assert list(tmp_path.iterdir()) == []
@@ -170,11 +168,11 @@ def test_failed_stream_leaves_no_file(front, tmp_path, monkeypatch):
 def test_compiles_once_per_shape(front):
     """Many chunks, one trace; a second sweep of the same shape with other values, none."""
     kw = dict(road=ROADS, speed=SPEEDS, progress=False, chunk_size=4)
-    before = sweep_module.TRACE_COUNT
+    before = sweep_blocks.TRACE_COUNT
     so.sweep(front, spring_stiffness=STIFF, damping=DAMP, **kw)  # 9 chunks
-    assert sweep_module.TRACE_COUNT - before == 1
+    assert sweep_blocks.TRACE_COUNT - before == 1
     so.sweep(front, spring_stiffness=STIFF * 1.1, damping=DAMP + 50.0, **kw)
-    assert sweep_module.TRACE_COUNT - before == 1
+    assert sweep_blocks.TRACE_COUNT - before == 1
 
 
 def test_chunking_does_not_change_values(front):

@@ -34,7 +34,7 @@ _LAZY = {
     # ISO 2631-1
     "daily_exposure": "iso2631", "weighting": "iso2631",
     # engine
-    "sweep": "grid_sweep",
+    "sweep": "grid_sweep", "sweep_plan": "sweep_blocks", "SweepPlan": "sweep_blocks",
     # optimisers
     "optimal_damping": "damping_optimum", "pareto_front": "pareto",
     "pareto_filter": "dominance", "ParetoFront": "pareto",
@@ -46,7 +46,7 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "frequency_grid",
+               "frequency_grid", "sweep_blocks", "exports",
                "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli"}

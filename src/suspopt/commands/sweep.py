@@ -54,10 +54,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="quadrature over 0.1-50 Hz: default (256-node Gauss-Legendre) or report "
                         "(the report's 0.01 Hz Riemann sum, 4991 nodes)")
     p.add_argument("--chunk-size", metavar="N", type=int, default=None,
-                   help="designs evaluated per chunk [-] (default automatic)")
+                   help="designs evaluated per chunk [-] (default automatic; a chunk over "
+                        "2 GiB of working memory is refused)")
     p.add_argument("--out", metavar="FILE", required=True,
                    help="output file, .parquet or .csv (written atomically; one row per "
-                        "combination, speeds in m/s)")
+                        "combination, speeds in m/s and, as typed, km/h)")
 
 
 def _roads(text: str, route) -> dict:
@@ -84,8 +85,10 @@ def _roads(text: str, route) -> dict:
 def run(args):
     import numpy as np
 
-    from ..spectral import FrequencyGrid
+    from ..frequency_grid import FrequencyGrid
     from ..grid_sweep import sweep
+    from ..spectral import MAX_SPEED
+    from ..units import KMH
 
     car = load_vehicle(args)
     route = load_route(args)
@@ -96,6 +99,9 @@ def run(args):
         if text is not None:
             axes[field] = np.array(parse_numbers(text, opt))
     speeds_kmh = parse_positive(args.speed_kmh, "--speed-kmh")
+    if max(speeds_kmh) > MAX_SPEED / KMH:
+        raise CliError(f"--speed-kmh = {max(speeds_kmh):g} is not allowed; it must be <= "
+                       f"{MAX_SPEED / KMH:g} km/h")
     roads = _roads(args.road, route)
     outputs = tuple(o.strip() for o in args.output.split(","))
     grid = FrequencyGrid.uniform() if args.grid == "report" else FrequencyGrid.default()
@@ -103,15 +109,20 @@ def run(args):
         raise CliError(f"--chunk-size = {args.chunk_size} must be >= 1")
     summary = sweep(qc, road=roads, speed=np.array(speeds_kmh) / 3.6, output=outputs,
                     weighting=args.weighting, grid=grid, out=args.out,
-                    progress=not args.json, chunk_size=args.chunk_size, **axes)
+                    progress=not args.json, chunk_size=args.chunk_size,
+                    speed_kmh=np.array(speeds_kmh), **axes)
     data = summary.to_dict()
     data.update(axle=args.axle, speeds_kmh=speeds_kmh, roads=list(roads),
                 axes={k: {"count": int(v.size), "min": float(v.min()), "max": float(v.max())}
                       for k, v in axes.items()})
     lines = [f"wrote {summary.rows} rows to {summary.path} ({summary.chunks} chunk"
              f"{'s' if summary.chunks != 1 else ''}; grid: {summary.grid})",
-             f"columns: {', '.join(summary.columns)}  (speed in m/s)", "lowest per metric:"]
+             f"columns: {', '.join(summary.columns)}  (speed in m/s, speed_kmh in km/h)",
+             "lowest per metric:"]
     for col, best in summary.minimum.items():
+        if best["value"] is None:
+            lines.append(f"  {col:<22} no finite value")
+            continue
         where = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
                           for k, v in best.items() if k != "value")
         lines.append(f"  {col:<22} {best['value']:.6g}  at {where}")
