@@ -39,10 +39,6 @@ GRAVITY = 9.81
 
 _QC_FIELDS = ("sprung_mass", "unsprung_mass", "spring_stiffness", "damping",
               "tyre_stiffness", "tyre_damping")
-# TRANSITIONAL aliases for sweep.py (issue 9): use suspopt.units.QUARTER_CAR_UNITS and
-# NONNEGATIVE_FIELDS; removed once sweep imports those.
-_QC_UNITS = QUARTER_CAR_UNITS
-_QC_NONNEG = NONNEGATIVE_FIELDS
 
 #: Admissible range [lo, hi] of each QuarterCar field (units as QUARTER_CAR_UNITS).
 #: Physical bounds, wide enough for anything from a small robot's wheel to the corner
@@ -465,12 +461,6 @@ def _axle(body: dict, side: str) -> Axle:
                                               table["spring_stiffness"], "N/m", "positive"),
                 damping=_check_value(f"vehicle.{side}.damping", table["damping"], "Ns/m",
                                      "nonnegative"))
-
-
-# TRANSITIONAL aliases for trips (issue 9): use suspopt.tomlfile.read_toml and
-# read_packaged_toml; removed once trips imports those.
-_read_toml = read_toml
-_read_packaged_toml = read_packaged_toml
 
 
 def reference_car() -> Vehicle:
