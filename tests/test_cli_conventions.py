@@ -1,4 +1,4 @@
-"""Conventions every ``suspopt`` subcommand keeps (parametrised over the commands present).
+"""Conventions every ``suspopt`` subcommand keeps (parametrised over every command).
 
 Through subprocess: ``--help``/``--version``, one JSON document on stdout with
 ``--json``, one ``suspopt: error:`` line and no traceback for bad input (exit 2),
@@ -8,7 +8,6 @@ exit 3 for an infeasible limit, ``--debug`` tracebacks.  In process (the same
 ``A:B:N`` alike, and the wider matrix of bad inputs.
 """
 
-import importlib.util
 import json
 import math
 import re
@@ -22,7 +21,8 @@ import suspopt as so
 from suspopt import cli
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
-PRESENT = [c for c in cli.COMMANDS if importlib.util.find_spec(f"suspopt.commands.{c}")]
+#: every command: a missing command module fails the suite (build_parser imports each one)
+COMMANDS = list(cli.COMMANDS)
 
 # options whose value is a name, a path, a syntax of its own or a count, not a quantity
 NON_QUANTITY = {"out", "vehicle", "route", "record", "column", "time_column", "objectives",
@@ -100,7 +100,7 @@ def minimal_args(command, tmp_path, record):
 def test_top_level_help_and_version():
     r = run("--help")
     assert r.returncode == 0 and r.stderr == ""
-    for c in PRESENT:
+    for c in COMMANDS:
         assert c in r.stdout, c
     r = run("--version")
     assert r.returncode == 0 and r.stdout.strip() == f"suspopt {so.__version__}"
@@ -108,7 +108,7 @@ def test_top_level_help_and_version():
     assert r.returncode == 0 and "usage" in r.stdout
 
 
-@pytest.mark.parametrize("command", PRESENT)
+@pytest.mark.parametrize("command", COMMANDS)
 def test_subcommand_help(command):
     r = run(command, "--help")
     assert r.returncode == 0, r.stderr
@@ -116,11 +116,9 @@ def test_subcommand_help(command):
     assert r.stderr == ""
 
 
-@pytest.mark.parametrize("command", PRESENT)
-def test_json_prints_one_document_and_nothing_else(command, tmp_path, record):
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c != "report"])  # report: slow,
+def test_json_prints_one_document_and_nothing_else(command, tmp_path, record):  # own tests
     args = minimal_args(command, tmp_path, record)
-    if args is None:
-        pytest.skip("covered by tests/test_report.py")
     r = run(command, *args, "--json")
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)  # raises on anything before or after the one document
@@ -144,8 +142,6 @@ def test_json_prints_one_document_and_nothing_else(command, tmp_path, record):
     (["trips", "--exposure-limit", "0"], "exposure_limit"),
 ])
 def test_bad_input_exit_2_one_line_no_traceback(args, needle):
-    if args[0] in cli.COMMANDS and args[0] not in PRESENT:
-        pytest.skip(f"suspopt {args[0]} not present")
     r = run(*args)
     one_error_line(r.returncode, r.stderr, 2, needle)
     assert r.stdout == ""
@@ -158,8 +154,6 @@ def test_debug_shows_the_traceback():
 
 
 def test_infeasible_limit_exit_3_with_the_best_value():
-    if "trips" not in PRESENT:
-        pytest.skip("suspopt trips not present")
     r = run("trips", "--exposure-limit", "0.01", "--whole-trips")
     one_error_line(r.returncode, r.stderr, 3)
     assert re.search(r"\d\.\d+", r.stderr), "the best achievable value is stated"
@@ -167,7 +161,7 @@ def test_infeasible_limit_exit_3_with_the_best_value():
 
 
 # --------------------------------------------------------------------------- in process
-@pytest.mark.parametrize("command", PRESENT)
+@pytest.mark.parametrize("command", COMMANDS)
 def test_every_option_states_its_unit(command):
     p = subparsers()[command]
     missing = []
@@ -182,7 +176,7 @@ def test_every_option_states_its_unit(command):
     assert not missing, f"options of suspopt {command} without a [unit]: {missing}"
 
 
-@pytest.mark.parametrize("command", PRESENT)
+@pytest.mark.parametrize("command", COMMANDS)
 def test_speeds_a_person_types_are_kmh(command):
     p = subparsers()[command]
     for a in p._actions:
@@ -192,7 +186,7 @@ def test_speeds_a_person_types_are_kmh(command):
                 assert "km/h" in (a.help or ""), opt
 
 
-@pytest.mark.parametrize("command", PRESENT)
+@pytest.mark.parametrize("command", COMMANDS)
 def test_common_options_present(command):
     opts = {o for a in subparsers()[command]._actions for o in a.option_strings}
     assert {"--json", "--debug", "--help"} <= opts
@@ -202,7 +196,7 @@ def test_common_options_present(command):
 
 def _vehicle_and_route_commands(option):
     out = []
-    for c in PRESENT:
+    for c in COMMANDS:
         if c == "report":
             continue  # covered by its own tests (slow)
         if option in {o for a in subparsers()[c]._actions for o in a.option_strings}:
@@ -252,8 +246,6 @@ def test_route_file_replaces_the_embedded_route(command, capsys, files, tmp_path
 
 
 def test_trips_on_a_route_file_is_that_route(capsys, files):
-    if "trips" not in PRESENT:
-        pytest.skip("suspopt trips not present")
     code, out, err = main(capsys, "trips", "--json", "--route", files["route"],
                           "--speeds-kmh", "90,80,20")
     assert code == 0, err
@@ -272,8 +264,6 @@ def test_trips_on_a_route_file_is_that_route(capsys, files):
 ])
 def test_number_options_take_lists_and_ranges_alike(command, option, as_list, as_range,
                                                     capsys, tmp_path):
-    if command not in PRESENT:
-        pytest.skip(f"suspopt {command} not present")
     extra = []
     if command == "sweep":
         extra = ["--out", tmp_path / "s.csv"]
@@ -331,8 +321,6 @@ def _bad_inputs(tmp):
 def test_bad_inputs_each_give_one_line_and_exit_2(capsys, tmp_path):
     failures = []
     for args, needles in _bad_inputs(tmp_path):
-        if args[0] not in PRESENT:
-            continue
         code, out, err = main(capsys, *args)
         lines = err.strip().splitlines()
         ok = (code == 2 and len(lines) == 1 and lines[0].startswith("suspopt: error:")

@@ -123,10 +123,6 @@ def test_malformed_toml_names_its_line(tmp_path):
 def test_cli_reads_both_files(tmp_path):
     """``--vehicle`` and ``--route`` through a real process: the plan is that car's on that
     route."""
-    import importlib.util
-
-    if importlib.util.find_spec("suspopt.commands.trips") is None:
-        pytest.skip("suspopt trips not present")
     car = so.reference_car().replace(front=so.Axle(spring_stiffness=25000.0, damping=2500.0))
     (tmp_path / "car.toml").write_text(car.to_toml())
     (tmp_path / "route.toml").write_text(ROUTE)

@@ -53,12 +53,8 @@ def test_every_figure_written_and_not_blank(report):
     expected = {"fig3_transfer_sprung_accel", "fig4_transfer_travel", "fig5_transfer_tyre_force",
                 "fig6_response_psd", "fig7_rms_accel_vs_damping",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping",
-                "weighted_rms_vs_speed", "speed_plans"}
-    if so.report._available("pareto", "pareto_front"):
-        expected.add("pareto_front")
-    if so.report._available("trips", "codesign"):
-        expected.add("codesign")
-    assert expected <= {Path(f).stem for f in figs}
+                "weighted_rms_vs_speed", "speed_plans", "pareto_front", "codesign"}
+    assert expected == {Path(f).stem for f in figs}
     for name in figs:
         path = report["out"] / name
         img = mpimg.imread(path)
@@ -73,19 +69,17 @@ def test_every_figure_written_and_not_blank(report):
 def test_every_table_written_and_readable(report):
     tables = report["summary"]["files"]["tables"]
     expected = {"natural_frequencies", "optimal_damping", "speed_plans", "rms_vs_damping",
-                "weighted_rms_vs_speed"}
-    if so.report._available("pareto", "pareto_front"):
-        expected.add("pareto_front")
-    assert expected <= {Path(t).stem for t in tables}
+                "weighted_rms_vs_speed", "pareto_front", "optimal_damping_continuous",
+                "mean_optimal_points", "codesign"}
+    assert expected == {Path(t).stem for t in tables}
     for name in tables:
         df = pd.read_csv(report["out"] / name)
         assert len(df) > 0 and df.shape[1] > 1, name
     grid = pd.read_csv(report["out"] / "rms_vs_damping.csv")
     assert len(grid) == 6 * 81
-    if "pareto_front.csv" in tables:
-        pf = pd.read_csv(report["out"] / "pareto_front.csv")
-        assert {"spring_stiffness", "damping", "sprung_accel_rms", "tyre_force_rms",
-                "travel_rms"} <= set(pf.columns)
+    pf = pd.read_csv(report["out"] / "pareto_front.csv")
+    assert {"spring_stiffness", "damping", "sprung_accel_rms", "tyre_force_rms",
+            "travel_rms"} <= set(pf.columns)
 
 
 def test_pages_show_every_figure_and_table(report):
@@ -125,11 +119,9 @@ def test_summary_optimal_damping_is_the_report_grid_argmin(report, front, report
                                   damp[np.argmin(r["tyre_force"], axis=1)])
     # the report's Table 2 (asserted here, never used by the code)
     np.testing.assert_array_equal(rows["mean_damping_grid"], [1800, 2150, 2400, 2750, 3100, 3800])
-    if "comfort_damping_continuous" in rows:
-        # the continuous optimum is within one grid step of the grid's argmin
-        assert np.all(np.abs(rows["comfort_damping_continuous"]
-                             - rows["comfort_damping_grid"]) <= 100)
-        assert np.all(np.abs(rows["grip_damping_continuous"] - rows["grip_damping_grid"]) <= 100)
+    # the continuous optimum is within one grid step of the grid's argmin
+    assert np.all(np.abs(rows["comfort_damping_continuous"] - rows["comfort_damping_grid"]) <= 100)
+    assert np.all(np.abs(rows["grip_damping_continuous"] - rows["grip_damping_grid"]) <= 100)
 
 
 def test_weighted_rms_against_speed_is_the_model(report, front, route):
@@ -154,9 +146,6 @@ def test_summary_plans(report):
     assert round(hand["report Table 5"]["exposure_a8"], 3) == 1.147
     assert round(hand["report Table 5"]["trips_per_day"], 2) == 3.02
     opt = s["optimised_plan"]
-    if not so.report._available("trips", "optimise_speeds"):
-        assert opt is None
-        return
     assert {"speeds_kmh", "exposure_a8", "trips_per_day", "certificate"} <= set(opt)
     assert opt["exposure_a8"] <= s["exposure_limit"] * (1 + 1e-9)
     assert opt["trips_per_day"] > hand["report Table 5"]["trips_per_day"]
@@ -169,8 +158,6 @@ def test_summary_plans(report):
 
 def test_summary_codesign(report):
     s = report["summary"]
-    if "codesign" not in s:
-        pytest.skip("suspopt.trips.codesign not available")
     cd = s["codesign"]
     assert {"spring_stiffness", "damping", "speeds_kmh", "trips_per_day",
             "certificate"} <= set(cd)
@@ -216,9 +203,8 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
             plans={"at the limit": s["reference_plan"]}),
         plots.speed_plans_figure({"at the limit": s["reference_plan"], **s["hand_plans"]}),
     ]
-    if (out / "pareto_front.csv").exists():
-        pf = pd.read_csv(out / "pareto_front.csv")
-        figs.append(plots.pareto_figure(pf, knee=pf.iloc[len(pf) // 2], cloud=grid))
+    pf = pd.read_csv(out / "pareto_front.csv")
+    figs.append(plots.pareto_figure(pf, knee=pf.iloc[len(pf) // 2], cloud=grid))
     assert all(isinstance(fig, Figure) for fig in figs)
     assert all(fig.axes and fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel()
                for fig in figs)
@@ -278,7 +264,7 @@ def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 130, err
+    assert p.returncode == 128 + sig, err  # 130 for SIGINT, 143 for SIGTERM
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("suspopt: error:"), err
     assert sorted(q.name for q in tmp_path.iterdir()) == before
@@ -301,3 +287,45 @@ def test_summary_plan_under_both_daily_limits(report):
     assert f"{vp['trips_per_day']:.2f} trips per day at A(8) = {vp['exposure_a8']:.3f}" in md
     plans = (report["out"] / "speed_plans.csv").read_text().splitlines()[1:]
     assert any(line.startswith("optimised + VDV,") for line in plans)
+
+
+# --------------------------------------------------------------------------- issue 9
+def test_report_code_has_no_feature_detection_or_swallowed_failures():
+    """Defect 6: no _available(), no guessed attributes, no optimiser error turned into a
+    note, no module global for stopping; library messages name no CLI option."""
+    import inspect
+    import re
+
+    import suspopt.report as rep
+    from suspopt.report import compute, figures, prose, render, study, tables, writer
+
+    text = "".join(inspect.getsource(m) for m in (rep, compute, figures, prose, render,
+                                                  study, tables, writer))
+    for banned in ("_available", "find_spec", "STOP_REQUESTED", "except SuspoptError",
+                   "_pareto_frame", 'Error(f"--', 'Error("--'):
+        assert banned not in text, banned
+    assert not re.search(r"getattr\([^()]*,[^()]*,", text), "getattr with a default"
+
+
+def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
+    """Defect 8 (one progress total from the start) and issue 12 item 21 (``|`` and a line
+    break in a segment name keep report.md's tables whole), through the public API."""
+    import re
+
+    route = so.reference_route()
+    names = ["a|b", "c\nd", "\u00e9t\u00e9"]
+    segs = tuple(so.Segment(n, s.length, s.road, s.speed_limit)
+                 for n, s in zip(names, route.segments, strict=True))
+    study, files = so.report.make_report(tmp_path / "R", route=so.Route(segs, 8.0),
+                                         progress=True)
+    err = capfd.readouterr().err
+    totals = set(re.findall(r"\d+/(\d+) \[", err))
+    assert totals == {"30"}, totals
+    md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
+    for block in re.findall(r"(?:^\|.*\|$\n?)+", md, flags=re.M):
+        rows = block.strip().splitlines()
+        cells = [len(re.split(r"(?<!\\)\|", r)) for r in rows]
+        assert len(set(cells)) == 1, rows
+    assert "a\\|b" in md and "c d" in md
+    assert study.notes  # the hand plans do not fit these segment names: said so
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]

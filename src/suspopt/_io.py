@@ -20,7 +20,11 @@ from pathlib import Path
 
 from ._signals import deferred, raise_pending
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_directory", "to_jsonable"]
+__all__ = ["atomic_path", "atomic_write_text", "atomic_directory", "to_jsonable",
+           "check_target"]
+
+#: Characters the temporary name adds to a target's name (``.NAME.XXXXXXXX.part``).
+_TEMP_EXTRA = 15
 
 
 def to_jsonable(obj):
@@ -57,6 +61,52 @@ def to_jsonable(obj):
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return to_jsonable(dataclasses.asdict(obj))
     return obj
+
+
+def check_target(path, folder: bool = False) -> None:
+    """Refuse an output target before anything is computed or created.
+
+    Refused: an empty name; for a file, a folder (``.``, ``..``, a name ending in
+    ``/``, an existing folder); a path under a regular file; a name too long for
+    the file system (with the temporary name's extra characters); a place where
+    nothing can be created (probed with a temporary file removed at once).
+
+    Raises
+    ------
+    SuspoptError
+        Naming the target and why (no CLI option: the caller adds it).
+    """
+    from .errors import SuspoptError, shorten
+
+    text = str(path)
+    if not text.strip():
+        raise SuspoptError("empty name; give a " + ("folder" if folder else "file") + " name")
+    p = Path(text)
+    if not folder and (p.name in ("", ".", "..") or text.endswith(("/", os.sep))):
+        raise SuspoptError(f"{shorten(text)!r} is a folder; give a file name")
+    try:
+        limit = os.pathconf(".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    last = len(p.parts) - 1
+    if any(len(os.fsencode(part)) + _TEMP_EXTRA * (k == last) > limit
+           for k, part in enumerate(p.parts)):
+        raise SuspoptError(f"{shorten(text)!r}: a name in it is too long for the file system "
+                           f"(at most {limit - _TEMP_EXTRA} bytes)")
+    if not folder and p.is_dir():
+        raise SuspoptError(f"{shorten(text)!r} is a folder; give a file name")
+    ancestor = _parent_of(p)
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise SuspoptError(f"{shorten(text)!r}: {str(ancestor)!r} is a file, not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".suspopt-probe.", dir=ancestor)
+    except OSError as exc:
+        raise SuspoptError(f"{shorten(text)!r}: cannot create a file in {str(ancestor)!r}: "
+                           f"{exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def _umask() -> int:

@@ -164,42 +164,14 @@ def load_route(args):
 
 
 def check_output_file(path) -> None:
-    """Refuse an ``--out`` file target before anything is computed.
+    """Refuse an ``--out`` file target before anything is computed (see
+    :func:`suspopt._io.check_target`); the message names ``--out``."""
+    from ._io import check_target
 
-    Refused: an empty name, a folder (``.``, ``..``, a name ending in ``/``, an
-    existing folder), a path under a regular file, a name too long for the file
-    system, and a place where no file can be created (probed with a temporary
-    file that is removed at once; nothing is created on the way).
-    """
-    import tempfile
-    from pathlib import Path
-
-    text = str(path)
-    if not text.strip():
-        raise CliError("--out: empty file name; give a file name")
-    p = Path(text)
-    if p.name in ("", ".", "..") or text.endswith(("/", os.sep)) or p.is_dir():
-        raise CliError(f"--out {shorten(text)!r} is a folder; give a file name")
-    ancestor = p.parent if str(p.parent) else Path(".")
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise CliError(f"--out {shorten(text)!r}: {str(ancestor)!r} is a file, not a folder")
     try:
-        limit = os.pathconf(ancestor, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        limit = 255
-    # the temporary file beside the target is named .NAME.XXXXXXXX.part
-    if any(len(os.fsencode(part)) + 15 > limit for part in p.parts):
-        raise CliError(f"--out {shorten(text)!r}: a name in it is too long for the file "
-                       f"system (at most {limit - 15} bytes)")
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".suspopt-probe.", dir=ancestor)
-    except OSError as exc:
-        raise CliError(f"--out {shorten(text)!r}: cannot create a file in "
-                       f"{str(ancestor)!r}: {exc.strerror or exc}") from None
-    os.close(fd)
-    os.unlink(probe)
+        check_target(path, folder=False)
+    except SuspoptError as exc:
+        raise CliError(f"--out {exc}") from None
 
 
 def _commands():

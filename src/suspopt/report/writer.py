@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .._io import atomic_directory, to_jsonable
+from .._io import atomic_directory, check_target, to_jsonable
 from .._jax import x64
 from ..errors import SuspoptError
 from ..trips import Route
@@ -34,8 +34,9 @@ def check_report_folder(out) -> Path:
     Raises
     ------
     SuspoptError
-        ``out`` is empty, the current folder or one above it, a file, or a folder
-        with content that is not an earlier report (the report replaces its folder whole).
+        ``out`` is empty, the current folder or one above it, a file, a folder
+        with content that is not an earlier report (the report replaces its folder
+        whole), or a place where no folder can be made (see ``_io.check_target``).
     """
     text = str(out)
     out = Path(out)
@@ -50,12 +51,16 @@ def check_report_folder(out) -> Path:
         raise SuspoptError(f"the report folder {text!r} has other content (no "
                            f"{REPORT_MARKER}); the report replaces its folder whole, so give a "
                            "new, empty or earlier report folder")
+    try:
+        check_target(out, folder=True)
+    except SuspoptError as exc:
+        raise SuspoptError(f"cannot write the report folder: {exc}") from None
     return out
 
 
 def _write_error(out: Path, exc: OSError) -> SuspoptError:
     why = exc.strerror or str(exc)
-    where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+    where = f" ({exc.filename})" if exc.filename else ""
     return SuspoptError(f"cannot write the report folder {str(out)!r}: {why}{where}; "
                         "nothing was left behind")
 
