@@ -22,6 +22,7 @@ axis gives about 3 % more rms tyre force.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -132,6 +133,11 @@ class FrequencyGrid:
     def omega(self) -> np.ndarray:
         """Nodes as angular frequency [rad/s]."""
         return 2.0 * np.pi * self.freq_hz
+
+    @functools.cached_property
+    def log_omega(self) -> np.ndarray:
+        """ln(omega) of the nodes, sorted [ln(rad/s)] (for the local node spacing)."""
+        return np.log(np.sort(self.omega))
 
     @property
     def size(self) -> int:

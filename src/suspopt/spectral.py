@@ -411,7 +411,7 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape) ->
       whole-axis rule this is refused instead.
     """
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
-    bad = np.broadcast_to(np.asarray(unresolved_designs(qc, np.log(np.sort(grid.omega)),
+    bad = np.broadcast_to(np.asarray(unresolved_designs(qc, grid.log_omega,
                                                         band)), shape).ravel()
     if not bad.any():
         return values

@@ -238,6 +238,9 @@ def _road_psd(road, omega, speed) -> np.ndarray:
 
 _QUADRATURE: dict = {}
 _QUADRATURE_MAX = 8
+#: id(cached quadrature) -> (that quadrature, its device arrays): a repeated small sweep
+#: transfers nothing (each eager transfer is a dispatch of ~25 us).
+_DEVICE: dict = {}
 
 
 def _quadrature_key(base, folded, roads, speeds, metrics, grid):
@@ -441,8 +444,14 @@ class SweepPlan:
 
     def _device_args(self) -> dict:
         dev = self.__dict__.get("_device")
+        cached = _DEVICE.get(id(self.quad))
+        if dev is None and cached is not None and cached[0] is self.quad \
+                and cached[1]["axis_names"] == self.axis_names:
+            dev = dict(cached[1], axis_values=tuple(self.axis_values), base=self.base,
+                       size=self.block_designs)
+            object.__setattr__(self, "_device", dev)
         if dev is None:  # numpy in: jit transfers its arguments in one go
-            log_omega = np.log(np.sort(self.grid.omega))
+            log_omega = self.grid.log_omega
             dev = dict(axis_values=tuple(self.axis_values), axis_names=tuple(self.axis_names),
                        base=self.base, x=jnp.asarray(self.x),
                        quad=tuple(jnp.asarray(q) for q in self.quad),
@@ -451,6 +460,9 @@ class SweepPlan:
                        band=jnp.asarray(2 * np.pi * np.array(self.grid.band)),
                        folded=self.folded, metrics=self.metrics, size=self.block_designs)
             object.__setattr__(self, "_device", dev)
+            if len(_DEVICE) >= _QUADRATURE_MAX:
+                _DEVICE.pop(next(iter(_DEVICE)))
+            _DEVICE[id(self.quad)] = (self.quad, dev)  # the quad keeps its id alive
         return dev
 
     def launch(self, i: int):
