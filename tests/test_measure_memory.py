@@ -64,9 +64,11 @@ def test_measure_command_on_one_million_samples_under_1_gb(tmp_path):
     with open(p, "w") as fh:
         fh.write("accel\n")
         fh.write("\n".join(np.char.mod("%.5f", a)))
-    code = ("import resource, sys\nfrom suspopt.cli import main\n"
+    # VmHWM: this process's own peak RSS (ru_maxrss would inherit pytest's across fork+exec)
+    code = ("import sys\nfrom suspopt.cli import main\n"
             f"rc = main(['measure', {str(p)!r}, '--fs', '200', '--json'])\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+            "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')]\n"
+            "print(hwm[0].split()[1], file=sys.stderr)\n"
             "sys.exit(rc)\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=300)
