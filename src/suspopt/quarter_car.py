@@ -32,7 +32,7 @@ import functools
 
 import numpy as np
 
-from ._jax import jax, jnp
+from ._jax import jax, jnp, x64
 from .errors import SuspoptError
 from .vehicle import QuarterCar
 
@@ -266,6 +266,7 @@ def _frequency_response(qc, omega, output):
     return transfer_function(qc, 1j * omega, output)
 
 
+@x64
 def frequency_response(qc: QuarterCar, f_hz, output: str):
     """Frequency response H(j omega) of ``output`` to road displacement, closed form.
 
@@ -283,12 +284,12 @@ def frequency_response(qc: QuarterCar, f_hz, output: str):
 
     Returns
     -------
-    complex ndarray (jax), shape ``qc.shape + np.shape(f_hz)``
-        H(j omega) [output unit per m of road displacement].
+    complex ndarray, shape ``qc.shape + np.shape(f_hz)``
+        H(j omega) [output unit per m of road displacement] (complex128).
     """
     check_output(output)
     omega = 2.0 * np.pi * jnp.asarray(f_hz, dtype=jnp.float64)
-    return _frequency_response(qc, omega, output)
+    return np.asarray(_frequency_response(qc, omega, output))
 
 
 def _scalar_params(qc: QuarterCar) -> dict[str, float]:

@@ -224,10 +224,6 @@ def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
     return tuple(out)
 
 
-#: TRANSITIONAL alias of :func:`mean_squares` until pareto and trips have switched.
-_mean_squares = mean_squares
-
-
 
 # --------------------------------------------------------------------------- batch shape
 def road_batch_shape(road) -> tuple:
@@ -256,10 +252,6 @@ def batch_shape(qc: QuarterCar, road, speed) -> tuple:
     except ValueError:
         raise SuspoptError(f"the shapes of qc {shapes[0]}, speed {shapes[1]} and road "
                            f"{shapes[2]} do not broadcast together") from None
-
-
-#: TRANSITIONAL alias of :func:`road_batch_shape` until sweep and pareto have switched.
-_road_shape = road_batch_shape
 
 
 # --------------------------------------------------------------------------- convergence checks
