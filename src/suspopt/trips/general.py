@@ -16,10 +16,17 @@ from .._jax import jax, jnp, x64
 from ..errors import InfeasibleError
 from ..iso2631 import REFERENCE_DURATION_HOURS
 from ..spectral import default_grid, mean_square, mean_squares
+from .convex import GAP_TOLERANCE
 from .duals import VDV_K
+from .lagrangian import Problem, solve_problem
 from .limits import Limits
+from .segment_response import QuarterCarResponse, road_key
 
-__all__ = ["general_speed_bounds", "general_plan", "solve_general", "segment_slopes"]
+__all__ = ["general_speed_bounds", "general_plan", "solve_general", "segment_slopes",
+           "lagrangian_problem"]
+
+#: Routes up to this many segments get an SLSQP polish where the dual gap stays open.
+_POLISH_MAX_SEGMENTS = 60
 
 
 @jax.jit
@@ -209,7 +216,7 @@ def _kkt_residual(parts, best_x, xl, xh):
     return float(resid / max(np.linalg.norm(g), 1e-300))
 
 
-def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed):
+def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed, starts=None):
     """SLSQP from several starts on parts(x) -> (f, grad f, [(g_j, grad g_j)]) (g >= 0);
     the best feasible local optimum, its KKT residual and the spread of the optima."""
     import scipy.optimize as so_opt
@@ -220,8 +227,10 @@ def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed):
                    for j in range(n_cons)]
     xl, xh = np.log(v_lo), np.log(v_hi)
     rng = np.random.default_rng(seed)
-    starts = [xh, np.maximum(xh - 0.7, xl), np.maximum(xh - 2.3, xl), 0.5 * (xl + xh)]
-    starts += [xl + (xh - xl) * rng.uniform(0.3, 1.0, xh.size) for _ in range(n_random)]
+    if starts is None:
+        starts = [xh, np.maximum(xh - 0.7, xl), np.maximum(xh - 2.3, xl), 0.5 * (xl + xh)]
+    starts = list(starts) + [xl + (xh - xl) * rng.uniform(0.3, 1.0, xh.size)
+                             for _ in range(n_random)]
     found = []
     for x0 in starts:
         res = so_opt.minimize(lambda x: float(parts(x)[0]), x0,
@@ -262,31 +271,123 @@ def _infeasible(qc, route, grid, v_lo, v_hi, limits: Limits, trips, groups):
                           "proven)", best=best)
 
 
+def _decomposition(qc, route, grid, v_lo, v_hi):
+    """(response, kind rows, ln bounds per kind, segment kinds, segment weights [h m/s]):
+    segments with equal road and speed bounds form one kind."""
+    keys = [(road_key(s.road), float(lo), float(hi))
+            for s, lo, hi in zip(route.segments, v_lo, v_hi, strict=True)]
+    index = {}
+    seg_kind = np.array([index.setdefault(k, len(index)) for k in keys])
+    first = np.unique(seg_kind, return_index=True)[1]
+    response = QuarterCarResponse(qc, [route.segments[i].road for i in first], grid)
+    seg_w = np.array([s.length / 3600.0 for s in route.segments])
+    return (response, np.arange(len(first)), np.log(v_lo[first]), np.log(v_hi[first]),
+            seg_kind, seg_w)
+
+
+def lagrangian_problem(limits: Limits, hours, trips=None) -> Problem:
+    """The A(8) (and eVDV) constraints as a :class:`~.lagrangian.Problem`.
+
+    Fractional trips (``trips`` None): H sum a^2 tau <= K sum tau and
+    VDV_K H sum a^4 tau <= V^4 sum tau (K = 8 h L^2).  ``trips`` = N whole trips: the
+    fastest plan under N sum a^2 tau <= K and VDV_K N sum a^4 tau <= V^4 (whether it
+    fits the day is the caller's check).
+    """
+    caps = [(1, limits.exposure_cap)]
+    if limits.vdv_limit is not None:
+        caps.append((2, limits.vdv_cap / VDV_K))
+    power = tuple(pw for pw, _ in caps)
+    if trips is None:
+        return Problem(power, tuple(hours / cap for _, cap in caps), (1.0,) * len(caps),
+                       (0.0,) * len(caps), True)
+    return Problem(power, tuple(trips / cap for _, cap in caps), (0.0,) * len(caps),
+                   (1.0,) * len(caps), False)
+
+
+def _polish(qc, route, grid, v_lo, v_hi, limits, trips, res, groups):
+    """A short SLSQP from the dual's plan where the gap is not closed (short routes):
+    the better feasible plan's log speeds."""
+    if res.relative_gap <= GAP_TOLERANCE or len(route.segments) > _POLISH_MAX_SEGMENTS:
+        return res.x, False
+    mode = "fractional" if trips is None else "fastest"
+    lengths_h = np.array([s.length / 3600.0 for s in route.segments])
+    ev = _evaluator(groups, qc, grid, lengths_h)
+    parts = _parts(ev, mode, route.driving_hours, limits.exposure_cap, trips, limits.vdv_cap)
+    x, val, _ = _multistart_slsqp(parts, v_lo, v_hi, 0, 0, starts=[res.x])
+    if x is not None and val < res.trip * (1 - 1e-12):
+        return x, True
+    return res.x, False
+
+
+def _certificate(res, hours, trips, polished, x):
+    trip = float(np.sum(np.exp(-x) * res.info["seg_w"]))
+    gap = max(trip - res.lower, 0.0)
+    cert = {"global": bool(np.isfinite(res.lower)),
+            "method": "Lagrangian dual decomposition: per-segment global 1-D minimisation "
+                      "over speed with a proven lower bound, bisection on the multipliers"
+                      + (", SLSQP polish" if polished else ""),
+            "duality_gap_hours": gap, "relative_gap": gap / trip if trip > 0 else np.inf,
+            "lower_bound_trip_hours": float(res.lower),
+            "multiplier_exposure": float(res.mu[0]) if res.mu.size else 0.0}
+    if res.mu.size > 1:
+        cert["multiplier_vdv"] = float(res.mu[1])
+    if trips is None and res.lower > 0:
+        cert["trips_per_day_upper_bound"] = hours / float(res.lower)
+    cert.update({k: v for k, v in res.info.items() if k != "seg_w"})
+    if not np.isfinite(res.lower):
+        cert["not_global_because"] = "a road without a proven slope range: no lower bound"
+    return cert
+
+
+def _solve(setup, limits, hours, trips):
+    response, rows, x_lo, x_hi, seg_kind, seg_w = setup
+    res = solve_problem(lagrangian_problem(limits, hours, trips), response, rows, x_lo, x_hi,
+                        seg_kind, seg_w)
+    if res is not None:
+        res.info["seg_w"] = seg_w
+    return res
+
+
+@x64
 def general_plan(qc, route, grid, v_lo, v_hi, limits: Limits, whole_trips):
-    """Plan on the non-convex path: (tau [h], whole trips or None, certificate)."""
+    """Plan on the non-convex path: (tau [h], whole trips or None, certificate).
+
+    Lagrangian dual decomposition (:mod:`.lagrangian`) with the quarter car's segment
+    responses (:mod:`.segment_response`); where its gap exceeds GAP_TOLERANCE on a short
+    route, an SLSQP polish from the dual's plan.
+    """
     from .whole import largest_feasible, top_trip_count
 
+    grid = default_grid() if grid is None else grid
     lengths = np.array([s.length for s in route.segments])
+    hours = route.driving_hours
+    setup = _decomposition(qc, route, grid, v_lo, v_hi)
     groups = _Groups(route)
     args = (qc, route, grid, v_lo, v_hi, limits)
-    method = "SLSQP with JAX gradients from several starts (not convex: no global proof)"
-    if limits.vdv_limit is not None:
-        method = method.replace("starts", "starts, A(8) and eVDV constraints")
     if not whole_trips:
-        x, _val, info = solve_general(*args, "fractional", groups=groups)
-        if x is None:
+        res = _solve(setup, limits, hours, None)
+        if res is None:
             _infeasible(*args, None, groups)
-        return lengths / np.exp(x) / 3600.0, None, {"global": False, "method": method, **info}
-    n_top = top_trip_count(float(np.sum(lengths / v_hi)) / 3600.0, route.driving_hours)
+        x, polished = _polish(*args, None, res, groups)
+        return lengths / np.exp(x) / 3600.0, None, _certificate(res, hours, None, polished, x)
+    n_top = top_trip_count(float(np.sum(lengths / v_hi)) / 3600.0, hours)
     found = {}
 
     def feasible(n):
-        found[n] = solve_general(*args, "fastest", trips=n, groups=groups)
-        return found[n][0] is not None
+        found[n] = _solve(setup, limits, hours, n)
+        return found[n] is not None and n * found[n].trip <= hours * (1 + 1e-12)
 
-    n, _checked = largest_feasible(n_top, feasible)
+    n, checked = largest_feasible(n_top, feasible)
     if n == 0:
         _infeasible(*args, 1, groups)
-    x, _val, info = found[n]
-    return (lengths / np.exp(x) / 3600.0, float(n),
-            {"global": False, "method": method + ", largest feasible whole N", **info})
+    res = found[n]
+    x, polished = _polish(*args, n, res, groups)
+    cert = _certificate(res, hours, n, polished, x)
+    cert["method"] = "largest feasible whole N, each by " + cert["method"]
+    cert["candidates_checked"] = checked
+    above = found.get(n + 1)
+    if n < n_top and not (above is not None and (n + 1) * above.lower > hours):
+        cert["global"] = False
+        cert["not_global_because"] = (f"{n + 1} whole trips are not proven infeasible (their "
+                                      "dual bound does not exceed the day)")
+    return lengths / np.exp(x) / 3600.0, float(n), cert

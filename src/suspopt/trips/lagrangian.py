@@ -1,0 +1,458 @@
+"""Lagrangian dual decomposition of speed plans for any per-segment response a_i^2(v).
+
+Decisions: the speed v_i = e^(x_i) on each segment, x_i in [ln v_lo_i, ln v_hi_i].
+One trip spends tau_i = w_i e^(-x_i) [h] on segment i (w_i = D_i / 3600 [h m/s]), and
+its doses are sum_i tau_i a_i^2 and sum_i tau_i a_i^4 (A(8): ISO 2631-1 Annex B; the
+eVDV's fourth-power dose: ISO 2631-1 6.3.2 / BS 6841).  A :class:`Problem` minimises
+the trip time T = sum_i tau_i under J <= 2 constraints
+
+    g_j = sum_i tau_i (p_j a_i^(2j) - q_j) - r_j <= 0,
+
+which covers the fractional-trip limits (p = H / cap, q = 1, r = 0: H dose <= cap T)
+and the dose caps of a whole number of trips (p = 1 / cap, q = 0, r = 1).  For
+multipliers mu >= 0 the Lagrangian separates (Boyd & Vandenberghe, Convex Optimization,
+2004, 5.1-5.2): q(mu) = sum_i w_i min_x h_i(x) - sum_j mu_j r_j with
+
+    h_i(x) = e^(-x) (c0 + c1 a_i^2(x) + c2 a_i^4(x)),  c0 = 1 - mu.q,  c_j = mu_j p_j,
+
+one 1-D global minimisation per segment.  Every segment's a^2 is evaluated on a dense
+log-speed grid in one batched model call (:class:`SegmentResponse`); the minimiser is
+the grid's best node refined by golden section on the cubic Hermite interpolant.
+
+**Proof of the 1-D minimum** (:func:`lower_bounds`).  The response promises that
+d ln a^2 / dx lies in [e_lo, e_hi] and that, between the points where d a^2 / dx may
+fall, a^2 is a positive sum of exponentials e^(beta x) (true of the quarter car: each
+quadrature node's term is w_k |W H|^2 Phi(omega_k / v) / v, a power of v on each piece of
+a log-log road table), with a bound J on the total fall of d a^2 / dx in a cell.  Then
+e^(-x) a^2 and e^(-x) a^4 = (e^(-x/2) a^2)^2 are convex between those points, so on a
+cell [x_a, x_b] h' falls by at most D = e^(-x_a) J (c1 + 2 c2 max a^2) and
+h >= max(h_a + (h'_a - D) t, h_b - (h'_b + D)(delta - t)): a second-order bound from the
+node values and derivatives.  Cells are first screened with the first-order bound
+from [e_lo, e_hi]; the survivors get the tangent bound and are bisected (new model
+calls) until the bound is within ``rtol`` of the best value found.  The dual bound
+q(mu) <= T* then holds for the model as evaluated; the plan from the dual (made
+exactly feasible, then improved by exchanging segments between the two minimisers
+of the crossing multiplier) bounds T* from above: the relative gap is reported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Protocol
+
+import numpy as np
+
+__all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
+           "solve_problem", "LagrangianResult"]
+
+_GOLD = 0.5 * (np.sqrt(5.0) - 1.0)
+
+
+class SegmentResponse(Protocol):
+    """What the decomposition needs of a model: one row per segment kind.
+
+    ``evaluate(rows, x)`` -> (a^2 [m^2/s^4], d a^2 / d ln v) at speeds e^x [m/s]
+    (``rows`` int (n,), ``x`` (n, m)), one batched model call; ``slope_range(rows)`` ->
+    (e_lo, e_hi) (n,) bounds of d ln a^2 / d ln v (None where unknown: no proof);
+    ``drops(rows, xa, xb)`` -> (n,) an upper bound on the total fall of d a^2 / d ln v
+    at the points of [xa, xb] where it is not smooth (module notes).
+    """
+
+    def evaluate(self, rows, x): ...
+
+    def slope_range(self, rows): ...
+
+    def drops(self, rows, xa, xb): ...
+
+
+@dataclasses.dataclass
+class KindGrid:
+    """The response of each segment kind on its log-speed grid (rows of ``x``)."""
+
+    rows: np.ndarray
+    x: np.ndarray
+    a2: np.ndarray
+    da2: np.ndarray
+
+    @classmethod
+    def build(cls, response, rows, x_lo, x_hi, m):
+        """Grid of ``m`` nodes from x_lo to x_hi per kind, evaluated in one call."""
+        t = np.linspace(0.0, 1.0, m)
+        x = x_lo[:, None] + (x_hi - x_lo)[:, None] * t[None, :]
+        x[:, -1] = x_hi
+        a2, da2 = response.evaluate(rows, x)
+        return cls(np.asarray(rows), x, np.asarray(a2, float), np.asarray(da2, float))
+
+
+def _h(c, x, a2):
+    return np.exp(-x) * (c[0] + c[1] * a2 + c[2] * a2 * a2)
+
+
+def _dh(c, x, a2, da2):
+    return np.exp(-x) * (-c[0] - c[1] * a2 - c[2] * a2 * a2 + c[1] * da2
+                         + 2.0 * c[2] * a2 * da2)
+
+
+def _hermite(xa, xb, fa, fb, ga, gb, x):
+    """Cubic Hermite interpolant of values f and slopes g at xa, xb, evaluated at x."""
+    d = np.where(xb > xa, xb - xa, 1.0)
+    t = np.clip((x - xa) / d, 0.0, 1.0)
+    t2, t3 = t * t, t * t * t
+    return ((2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * d * ga
+            + (-2 * t3 + 3 * t2) * fb + (t3 - t2) * d * gb)
+
+
+def _interp_a2(kg, j, x):
+    """a^2 at x (n,) in kind n's cells j - 1 and j (x in [x_{j-1}, x_{j+1}])."""
+    n = np.arange(len(kg.rows))
+    m = kg.x.shape[1]
+    right = x >= kg.x[n, j]
+    jl = np.clip(np.where(right, j, j - 1), 0, m - 2)
+    return _hermite(kg.x[n, jl], kg.x[n, jl + 1], kg.a2[n, jl], kg.a2[n, jl + 1],
+                    kg.da2[n, jl], kg.da2[n, jl + 1], x)
+
+
+def lagrangian_min(kg: KindGrid, c, iters=48):
+    """Minimiser of h (module notes) per kind: (x*, a^2(x*) interpolated, h(x*)).
+
+    ``c`` = (c0, c1, c2), one multiplier set for every kind.  The best grid node, then
+    golden section on the Hermite interpolant over its two neighbouring cells.
+    """
+    c = [float(v) for v in c]
+    h = _h(c, kg.x, kg.a2)
+    j = np.argmin(h, axis=1)
+    n = np.arange(len(kg.rows))
+    m = kg.x.shape[1]
+    a, b = kg.x[n, np.maximum(j - 1, 0)], kg.x[n, np.minimum(j + 1, m - 1)]
+
+    def f(x):
+        return _h(c, x, _interp_a2(kg, j, x))
+
+    x1, x2 = b - _GOLD * (b - a), a + _GOLD * (b - a)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(iters):
+        left = f1 < f2  # the minimum lies in [a, x2]
+        b, a = np.where(left, x2, b), np.where(left, a, x1)
+        new_x = np.where(left, b - _GOLD * (b - a), a + _GOLD * (b - a))
+        f_new = f(new_x)
+        x1, x2 = np.where(left, new_x, x2), np.where(left, x1, new_x)
+        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
+    xs = np.where(f1 < f2, x1, x2)
+    fs = np.minimum(f1, f2)
+    node = h[n, j]
+    better = node <= fs
+    xs = np.where(better, kg.x[n, j], xs)
+    a2s = np.where(better, kg.a2[n, j], _interp_a2(kg, j, xs))
+    return xs, a2s, np.minimum(node, fs)
+
+
+def _tangent_lb(xa, xb, ha, hb, ga, gb, drop):
+    """min over [xa, xb] of max(ha + (ga - D) t, hb - (gb + D)(delta - t))."""
+    d = xb - xa
+    s1, s2 = ga - drop, gb + drop
+    v0 = np.maximum(ha, hb - s2 * d)
+    v1 = np.maximum(ha + s1 * d, hb)
+    den = s1 - s2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (hb - s2 * d - ha) / den
+    ok = np.isfinite(t) & (t >= 0) & (t <= d)
+    vc = np.where(ok, ha + s1 * np.where(ok, t, 0.0), np.inf)
+    return np.minimum(np.minimum(v0, v1), vc)
+
+
+def _cell_drop(response, c, rows, xa, xb, a2a, a2b, emax):
+    """D: the most h' can fall on each cell (module notes)."""
+    jump = np.asarray(response.drops(rows, xa, xb), float)
+    a2max = np.maximum(a2a, a2b) * np.exp(emax * (xb - xa))
+    return np.exp(-xa) * jump * (c[1] + 2.0 * c[2] * a2max)
+
+
+def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
+    """Proven lower bound of min_x h per kind (module notes); -inf where the response
+    gives no slope range.  ``upper``: a value of h reached per kind (refined minimiser).
+
+    Returns (lower (n,), upper (n,) updated with every node evaluated, cells bisected).
+    """
+    c = [float(v) for v in c]
+    n = len(kg.rows)
+    rng = response.slope_range(kg.rows)
+    if rng is None:
+        return np.full(n, -np.inf), upper, 0
+    emax = np.maximum(np.abs(rng[0]), np.abs(rng[1]))
+    h = _h(c, kg.x, kg.a2)
+    upper = np.minimum(upper, h.min(axis=1))
+    xa, xb = kg.x[:, :-1], kg.x[:, 1:]
+    m = np.minimum(kg.a2[:, :-1], kg.a2[:, 1:]) * np.exp(-emax[:, None] * (xb - xa))
+    crude = np.exp(-xb) * (c[0] + c[1] * m + c[2] * m * m)
+    keep = crude < upper[:, None] * (1.0 - rtol)
+    lower = np.where(keep, np.inf, crude).min(axis=1)
+    k, j = np.nonzero(keep)
+    cells = [k, xa[k, j], xb[k, j], kg.a2[k, j], kg.a2[k, j + 1], kg.da2[k, j],
+             kg.da2[k, j + 1]]
+    split = 0
+    for _ in range(rounds):
+        if cells[0].size == 0:
+            break
+        k, ca, cb, fa, fb, da, db = cells
+        drop = _cell_drop(response, c, kg.rows[k], ca, cb, fa, fb, emax[k])
+        lb = _tangent_lb(ca, cb, _h(c, ca, fa), _h(c, cb, fb), _dh(c, ca, fa, da),
+                         _dh(c, cb, fb, db), drop)
+        open_ = lb < upper[k] * (1.0 - rtol)
+        np.minimum.at(lower, k[~open_], lb[~open_])
+        if not open_.any():
+            cells = [np.array([], int)] + [np.array([])] * 6
+            break
+        k, ca, cb, fa, fb, da, db = (v[open_] for v in cells)
+        mid = 0.5 * (ca + cb)
+        fm, dm = (np.asarray(v, float)[:, 0] for v in
+                  response.evaluate(kg.rows[k], mid[:, None]))
+        np.minimum.at(upper, k, _h(c, mid, fm))
+        split += k.size
+        cells = [np.concatenate(p) for p in ((k, k), (ca, mid), (mid, cb), (fa, fm),
+                                             (fm, fb), (da, dm), (dm, db))]
+    if cells[0].size:  # cells still open after every round: their bound stands
+        k, ca, cb, fa, fb, da, db = cells
+        drop = _cell_drop(response, c, kg.rows[k], ca, cb, fa, fb, emax[k])
+        lb = _tangent_lb(ca, cb, _h(c, ca, fa), _h(c, cb, fb), _dh(c, ca, fa, da),
+                         _dh(c, cb, fb, db), drop)
+        np.minimum.at(lower, k, lb)
+    # rounding of the model's sums (relative 1e-12 of the terms) is not in the bound
+    lower = lower - 1e-12 * np.abs(lower)
+    return np.minimum(lower, upper), upper, split
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    """min sum_i tau_i s.t. g_j <= 0 (module notes); one entry per constraint j.
+
+    ``power[j]`` is 1 (dose of a^2) or 2 (of a^4); ``fractional`` maps the search
+    variables rho to multipliers mu_j = rho_j / (1 + sum rho) (so c0 > 0), else mu = rho.
+    """
+
+    power: tuple
+    p: tuple
+    q: tuple
+    r: tuple
+    fractional: bool
+
+    def coefficients(self, rho):
+        """(c0, c1, c2) and the constant - mu.r of the Lagrangian at ``rho``."""
+        rho = np.asarray(rho, float)
+        mu = rho / (1.0 + rho.sum()) if self.fractional else rho
+        c = np.array([1.0 - float(np.dot(mu, self.q)), 0.0, 0.0])
+        for j, pw in enumerate(self.power):
+            c[pw] += mu[j] * self.p[j]
+        return c, -float(np.dot(mu, self.r)), mu
+
+    def residuals(self, w, x, a2):
+        """(T, [g_j]) of a plan: weights w [h m/s], log speeds x, mean squares a2."""
+        tau = w * np.exp(-x)
+        g = [float(np.sum(tau * (self.p[j] * a2 ** pw - self.q[j]))) - self.r[j]
+             for j, pw in enumerate(self.power)]
+        return float(tau.sum()), np.array(g)
+
+
+@dataclasses.dataclass
+class LagrangianResult:
+    """Plan and certificate of :func:`solve_problem` (x per segment, T, bounds)."""
+
+    x: np.ndarray
+    trip: float
+    lower: float
+    rho: np.ndarray
+    mu: np.ndarray
+    info: dict
+
+    @property
+    def relative_gap(self) -> float:
+        """(T - lower) / T: the plan is within this of the optimum [-]."""
+        return max(self.trip - self.lower, 0.0) / self.trip if self.trip > 0 else np.inf
+
+
+def _illinois(gfun, s_lo, s_hi, g_lo, g_hi, tol=1e-13, iters=200):
+    """Bracketed root of a non-increasing g (g(s_lo) > 0 >= g(s_hi)): the Illinois rule,
+    every fourth step a bisection (a jump of g still shrinks the bracket)."""
+    last = 0
+    for it in range(iters):
+        if s_hi - s_lo <= tol * max(1.0, abs(s_hi)):
+            break
+        s = (s_lo * g_hi - s_hi * g_lo) / (g_hi - g_lo) if g_lo != g_hi else np.nan
+        if it % 4 == 3 or not (s_lo < s < s_hi):
+            s = 0.5 * (s_lo + s_hi)
+        g = gfun(s)
+        if g <= 0:
+            s_hi, g_hi = s, g
+            g_lo = 0.5 * g_lo if last == 1 else g_lo
+            last = 1
+        else:
+            s_lo, g_lo = s, g
+            g_hi = 0.5 * g_hi if last == -1 else g_hi
+            last = -1
+    return s_lo, s_hi
+
+
+def _root(gfun, s0=0.0):
+    """(s_lo, s_hi) bracketing the least s with gfun(s) <= 0; None if none below 700."""
+    lo, hi = s0 - 1.0, s0 + 1.0
+    g_hi = gfun(hi)
+    while g_hi > 0:
+        lo, hi = hi, hi + 2.0 * (hi - s0 + 1.0)
+        if hi > 700.0:
+            return None
+        g_hi = gfun(hi)
+    g_lo = gfun(lo)
+    while g_lo <= 0:
+        hi, g_hi = lo, g_lo
+        lo = lo - 2.0 * (s0 - lo + 1.0)
+        if lo < -700.0:
+            return -np.inf, hi
+        g_lo = gfun(lo)
+    return _illinois(gfun, lo, hi, g_lo, g_hi)
+
+
+class _Search:
+    """The multiplier search of :func:`solve_problem` on the interpolated responses."""
+
+    def __init__(self, problem, kg, w_kind):
+        self.problem, self.kg, self.w = problem, kg, w_kind
+        self.calls = 0
+
+    def plan(self, rho):
+        """(x*, a^2 interpolated, T, g) of the Lagrangian's minimisers at ``rho``."""
+        self.calls += 1
+        c, _const, _mu = self.problem.coefficients(rho)
+        xs, a2s, _ = lagrangian_min(self.kg, c)
+        return (xs, a2s, *self.problem.residuals(self.w, xs, a2s))
+
+    def one(self, j, other):
+        """(rho_lo, rho_hi) bracketing constraint j's root, the others at ``other``."""
+        def rho_of(s):
+            r = np.array(other, float)
+            r[j] = np.exp(s) if np.isfinite(s) else 0.0
+            return r
+
+        br = _root(lambda s: self.plan(rho_of(s))[3][j])
+        return None if br is None else (rho_of(br[0]), rho_of(br[1]))
+
+    def both(self):
+        """Both constraints active: outer root in rho_2, inner in rho_1."""
+        inner = {}
+
+        def g2(s2):
+            br = self.one(0, [0.0, np.exp(s2)])
+            if br is None:
+                return 1.0
+            inner[s2] = br
+            return self.plan(br[1])[3][1]
+
+        br = _root(g2)
+        if br is None or br[1] not in inner:
+            return None
+        return inner[br[1]][0], inner[br[1]][1], (0, 1)
+
+    def run(self):
+        """(rho_lo, rho_hi, active constraints), or None when no multiplier is feasible."""
+        n = len(self.problem.power)
+        zero = np.zeros(n)
+        if np.all(self.plan(zero)[3] <= 0):
+            return zero, zero, ()
+        for j in range(n):
+            br = self.one(j, zero)
+            if br is not None and np.all(np.delete(self.plan(br[1])[3], j) <= 0):
+                return br[0], br[1], (j,)
+        return self.both() if n == 2 else None
+
+
+def _exchange(problem, seg_kind, seg_w, hi, lo):
+    """Segments moved from the feasible side's minimiser to the other side's while every
+    constraint still holds, best time saved per constraint used first; x per segment."""
+    x = hi[0][seg_kind].copy()
+
+    def parts(xk, a2k):
+        tau = seg_w * np.exp(-xk[seg_kind])
+        return tau, np.array([tau * (problem.p[j] * a2k[seg_kind] ** pw - problem.q[j])
+                              for j, pw in enumerate(problem.power)])
+
+    t_hi, g_hi = parts(*hi)
+    t_lo, g_lo = parts(*lo)
+    g = g_hi.sum(axis=1) - np.asarray(problem.r)
+    d_t, d_g = t_lo - t_hi, g_lo - g_hi
+    cand = np.nonzero((d_t < 0) & (np.abs(lo[0] - hi[0])[seg_kind] > 1e-12))[0]
+    if cand.size == 0:
+        return x, 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = -d_t[cand] / np.maximum(d_g[:, cand], 0.0).sum(axis=0)
+    order = cand[np.lexsort((-seg_w[cand], -ratio))]
+    moved = 0
+    for i in order:
+        if np.all(g + d_g[:, i] <= 0):
+            g = g + d_g[:, i]
+            x[i] = lo[0][seg_kind[i]]
+            moved += 1
+    return x, moved
+
+
+def _model_plan(response, kg, problem, w_kind, rho):
+    """Minimisers at rho with the model's own a^2 there: (xs, a2, T, g)."""
+    c, _const, _mu = problem.coefficients(rho)
+    xs, _a2, _ = lagrangian_min(kg, c)
+    a2 = np.asarray(response.evaluate(kg.rows, xs[:, None])[0], float)[:, 0]
+    return (xs, a2, *problem.residuals(w_kind, xs, a2))
+
+
+def _dual_bound(response, kg, problem, w_kind, rho, xs, a2):
+    """Proven lower bound q(mu) on the least trip time at ``rho`` (module notes)."""
+    c, const, _mu = problem.coefficients(rho)
+    lower, _upper, split = lower_bounds(response, kg, c, _h(c, xs, a2))
+    return float(np.sum(w_kind * lower)) + const, split
+
+
+def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w, m=256):
+    """Plan and certificate of ``problem`` by Lagrangian dual decomposition.
+
+    Parameters
+    ----------
+    problem : Problem
+    response : SegmentResponse
+        The model, one row per segment kind (``rows``: the kinds' rows in it).
+    x_lo, x_hi : array (n_kinds,)
+        ln of each kind's speed bounds [ln(m/s)].
+    seg_kind : int array (n_segments,)
+        Each segment's kind; ``seg_w`` its length / 3600 [h m/s].
+    m : int
+        Grid nodes per kind.
+
+    Returns
+    -------
+    LagrangianResult or None
+        None when no multiplier gives a feasible plan.
+    """
+    rows = np.asarray(rows)
+    kg = KindGrid.build(response, rows, np.asarray(x_lo, float), np.asarray(x_hi, float), m)
+    w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
+    search = _Search(problem, kg, w_kind)
+    found = search.run()
+    if found is None:
+        return None
+    rho_lo, rho_hi, active = found
+    for k in range(60):  # exact feasibility with the model's own a^2
+        hi = _model_plan(response, kg, problem, w_kind, rho_hi)
+        if np.all(hi[3] <= 0):
+            break
+        rho_hi = rho_hi * (1.0 + 1e-12 * 2.0 ** k)
+    else:
+        return None
+    lo = _model_plan(response, kg, problem, w_kind, rho_lo)
+    x, moved = _exchange(problem, seg_kind, seg_w, hi[:2], lo[:2]) if active else \
+        (hi[0][seg_kind], 0)
+    trip = float(np.sum(seg_w * np.exp(-x)))
+    lower, split = _dual_bound(response, kg, problem, w_kind, rho_hi, *hi[:2])
+    if active:
+        other, s2 = _dual_bound(response, kg, problem, w_kind, rho_lo, *lo[:2])
+        lower, split = max(lower, other), split + s2
+    _c, _const, mu = problem.coefficients(rho_hi)
+    return LagrangianResult(x=x, trip=trip, lower=lower, rho=rho_hi, mu=mu,
+                            info={"active_constraints": list(active),
+                                  "lagrangian_minimisations": search.calls,
+                                  "grid_nodes_per_kind": m, "kinds": len(rows),
+                                  "cells_bisected": split, "segments_exchanged": moved})
