@@ -301,9 +301,10 @@ def test_report_code_has_no_feature_detection_or_swallowed_failures():
 
     text = "".join(inspect.getsource(m) for m in (rep, compute, figures, prose, render,
                                                   study, tables, writer))
-    for banned in ("_available", "find_spec", "STOP_REQUESTED", "except SuspoptError",
-                   "_pareto_frame", 'Error(f"--', 'Error("--'):
+    for banned in ("_available", "find_spec", "STOP_REQUESTED", "_pareto_frame",
+                   'Error(f"--', 'Error("--'):
         assert banned not in text, banned
+    assert "except" not in inspect.getsource(compute), "a failing step is caught"
     assert not re.search(r"getattr\([^()]*,[^()]*,", text), "getattr with a default"
 
 
