@@ -162,3 +162,16 @@ def test_fuzz_sweep_finite_or_suspopt_error(front, axis, values, speed):
     assert not np.any(np.isnan(v)) and np.all(v >= 0)
     undamped = (df[axis].to_numpy() == 0) if axis in ("damping", "tyre_damping") else False
     assert np.all(np.isfinite(v) | undamped)
+
+
+def test_whole_axis_sweep_refuses_divergent_outputs(front):
+    whole = so.FrequencyGrid.default(0.0, float("inf"))
+    with pytest.raises(SuspoptError, match="sprung_disp.*diverges"):
+        so.sweep(front, road=ROAD, speed=20.0, output=("travel", "sprung_disp"), grid=whole,
+                 damping=[1e3, 2e3], progress=False)
+    with pytest.raises(SuspoptError, match="tyre_force.*diverges"):  # d_t > 0 at a corner
+        so.sweep(front, road=so.PowerLawRoad(1e-5, 2.0), speed=20.0, output="tyre_force",
+                 grid=whole, tyre_damping=[0.0, 100.0], progress=False)
+    df = so.sweep(front, road=ROAD, speed=20.0, grid=whole, damping=[1e3, 2e3], progress=False)
+    ref = so.rms(front.replace(damping=np.array([1e3, 2e3])), ROAD, 20.0, "travel", grid=whole)
+    np.testing.assert_allclose(df["travel_rms"], ref, rtol=1e-12)

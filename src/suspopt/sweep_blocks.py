@@ -571,6 +571,8 @@ def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=No
     size = _block_designs(n_designs, grid.size, per_design, len(metrics), chunk_size)
     base = {n: float(getattr(qc, n)) for n in QuarterCar.field_names() if n not in axes}
     folded = not set(_NODE_FIELDS) & set(axes)
+    if any(grid.whole_axis):
+        _check_open_band(qc, axes, roads, speeds, metrics, grid)
     quad, gather, scale, x = _quadrature(base, folded, roads, speeds, metrics, grid)
     return SweepPlan(axis_names=tuple(axes), axis_values=tuple(axes.values()),
                      base=np.array([float(getattr(qc, n)) for n in QuarterCar.field_names()]),
@@ -579,3 +581,23 @@ def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=No
                      folded=folded, quad=quad, gather=gather, scale=scale, x=x)
 
 
+
+
+def _check_open_band(qc, axes, roads, speeds, metrics, grid) -> None:
+    """On a whole-axis rule, refuse metrics that diverge there (spectral.check_whole_axis).
+
+    The asymptotic slopes of an integrand depend on the road and on which
+    dampers are zero, its tail on the magnitudes: the corners of the axis box
+    (every axis at its least and greatest value) at every road and speed are
+    checked through :func:`~suspopt.spectral.mean_square`, which raises.
+    """
+    corners = np.meshgrid(*[np.array([v.min(), v.max()]) for v in axes.values()],
+                          indexing="ij")
+    batch = qc.replace(**{n: c.reshape(-1, 1) for n, c in zip(axes, corners, strict=True)})
+    plain = tuple(o for o, w in metrics if w is None)
+    for road in roads:
+        if plain:
+            mean_square(batch, road, speeds[None, :], plain, grid)
+        for o, w in metrics:
+            if w is not None:
+                mean_square(batch, road, speeds[None, :], o, grid, w)
