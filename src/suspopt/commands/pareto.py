@@ -115,6 +115,12 @@ def run(args):
             "units": {"spring_stiffness": "N/m", "damping": "Ns/m",
                       "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N",
                       "travel_rms": "m"}}
+    return data, _text(args, front, knee, cmp, out)
+
+
+def _text(args, front, knee, cmp, out) -> str:
+    """The human-readable front: the points, the knee, the report's designs against it."""
+    o1, o2 = front.objective_columns
     lines = [f"Pareto front: {o1} vs {o2}; {front.message}",
              f"{args.axle} corner, road Phi={args.severity:g} w={args.waviness:g}, "
              f"{args.speed_kmh:g} km/h; bounds "
@@ -141,4 +147,4 @@ def run(args):
                          f"{r[o2]:.4g} -> {state}")
     if out is not None:
         lines.append(f"wrote {out}")
-    return data, "\n".join(lines)
+    return "\n".join(lines)
