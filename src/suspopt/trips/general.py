@@ -26,7 +26,7 @@ __all__ = ["general_speed_bounds", "general_plan", "solve_general", "segment_slo
            "lagrangian_problem"]
 
 #: Routes up to this many segments get an SLSQP polish where the dual gap stays open.
-_POLISH_MAX_SEGMENTS = 60
+_POLISH_MAX_SEGMENTS = 20
 
 
 @jax.jit

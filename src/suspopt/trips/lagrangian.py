@@ -112,15 +112,8 @@ def _interp_a2(kg, j, x):
                     kg.da2[n, jl], kg.da2[n, jl + 1], x)
 
 
-def lagrangian_min(kg: KindGrid, c, iters=48):
-    """Minimiser of h (module notes) per kind: (x*, a^2(x*) interpolated, h(x*)).
-
-    ``c`` = (c0, c1, c2), one multiplier set for every kind.  The best grid node, then
-    golden section on the Hermite interpolant over its two neighbouring cells.
-    """
-    c = [float(v) for v in c]
-    h = _h(c, kg.x, kg.a2)
-    j = np.argmin(h, axis=1)
+def _golden(kg, c, j, iters):
+    """Golden section on the interpolant over the cells either side of node j per kind."""
     n = np.arange(len(kg.rows))
     m = kg.x.shape[1]
     a, b = kg.x[n, np.maximum(j - 1, 0)], kg.x[n, np.minimum(j + 1, m - 1)]
@@ -138,12 +131,34 @@ def lagrangian_min(kg: KindGrid, c, iters=48):
         x1, x2 = np.where(left, new_x, x2), np.where(left, x1, new_x)
         f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
     xs = np.where(f1 < f2, x1, x2)
-    fs = np.minimum(f1, f2)
-    node = h[n, j]
-    better = node <= fs
-    xs = np.where(better, kg.x[n, j], xs)
-    a2s = np.where(better, kg.a2[n, j], _interp_a2(kg, j, xs))
-    return xs, a2s, np.minimum(node, fs)
+    return xs, np.minimum(f1, f2)
+
+
+def lagrangian_min(kg: KindGrid, c, iters=48, candidates=3):
+    """Minimiser of h (module notes) per kind: (x*, a^2(x*) interpolated, h(x*)).
+
+    ``c`` = (c0, c1, c2), one multiplier set for every kind.  The ``candidates`` best
+    local minima of the grid (near-ties between basins are ranked after refining),
+    each refined by golden section on the Hermite interpolant; the best is returned.
+    """
+    c = [float(v) for v in c]
+    h = _h(c, kg.x, kg.a2)
+    n = np.arange(len(kg.rows))
+    pad = np.pad(h, ((0, 0), (1, 1)), constant_values=np.inf)
+    local = (h <= pad[:, :-2]) & (h <= pad[:, 2:])
+    order = np.argsort(np.where(local, h, np.inf), axis=1)[:, :candidates]
+    best_x, best_f = kg.x[n, order[:, 0]], h[n, order[:, 0]]
+    best_j = order[:, 0]
+    for col in range(min(candidates, h.shape[1])):
+        j = order[:, col]
+        usable = local[n, j]
+        xs, fs = _golden(kg, c, j, iters)
+        node = h[n, j]
+        xs, fs = np.where(node <= fs, kg.x[n, j], xs), np.minimum(node, fs)
+        take = usable & (fs < best_f)
+        best_x, best_f = np.where(take, xs, best_x), np.where(take, fs, best_f)
+        best_j = np.where(take, j, best_j)
+    return best_x, _interp_a2(kg, best_j, best_x), best_f
 
 
 def _tangent_lb(xa, xb, ha, hb, ga, gb, drop):

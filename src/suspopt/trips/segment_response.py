@@ -22,23 +22,51 @@ from __future__ import annotations
 import numpy as np
 
 from .._jax import jax, jnp, x64
+from ..road import PowerLawRoad, TabulatedRoad
 from ..spectral import mean_squares, psd_kernel
 
 __all__ = ["QuarterCarResponse", "road_key"]
 
-_CHUNK = 8192
+_CHUNK = 32768
 
 
-@jax.jit
-def _ms_slope(qc, road, x, omega, weights):
+def _jvp_one(qc, road, x, omega, weights):
     def f(x):
         return mean_squares(qc, road, jnp.exp(x), omega, weights, ("sprung_accel",), "Wk")[0]
     return jax.jvp(f, (x,), (jnp.ones_like(x),))
 
 
+def _pick(roads, i):
+    return jax.tree_util.tree_map(lambda leaf: leaf[i], roads)
+
+
 @jax.jit
-def _node_terms(qc, road, v, omega, weights):
-    return psd_kernel(qc, road, v, omega, ("sprung_accel",), "Wk")[0] * weights
+def _ms_slope(qc, roads, idx, x, omega, weights):
+    """a^2 and d a^2 / d ln v, rows (road idx, x (P,)), roads stacked on axis 0."""
+    return jax.vmap(lambda i, xi: _jvp_one(qc, _pick(roads, i), xi, omega, weights))(idx, x)
+
+
+@jax.jit
+def _node_terms(qc, roads, idx, v, omega, weights):
+    """Each quadrature node's term of a^2 at points (road idx, v) -> (P, N)."""
+    return jax.vmap(lambda i, vi: psd_kernel(qc, _pick(roads, i), vi, omega,
+                                             ("sprung_accel",), "Wk")[0] * weights)(idx, v)
+
+
+def _pow2(n, least):
+    return max(least, 1 << int(np.ceil(np.log2(max(n, 1)))))
+
+
+def _stack(roads):
+    return jax.tree_util.tree_map(lambda *xs: jnp.asarray(np.stack([np.asarray(v) for v in xs])),
+                                  *roads)
+
+
+def _points(idx, vals, size):
+    """idx and vals padded to ``size`` with their last entry (few compiled shapes)."""
+    pad = size - idx.size
+    return (jnp.asarray(np.concatenate([idx, np.full(pad, idx[-1])])),
+            jnp.asarray(np.concatenate([vals, np.full(pad, vals[-1])])))
 
 
 def road_key(road):
@@ -50,6 +78,15 @@ def road_key(road):
         return ("table", np.asarray(road.spatial_frequency).tobytes(),
                 np.asarray(road.psd_values).tobytes())
     return ("object", id(road))
+
+
+def _unnamed(road, key):
+    """The road under a fixed name (a name is static in the pytree: one compile per name)."""
+    if key[0] == "power":
+        return PowerLawRoad(key[1], key[2])
+    if key[0] == "table":
+        return TabulatedRoad(road.spatial_frequency, road.psd_values)
+    return road
 
 
 def _road_facts(road):
@@ -87,32 +124,48 @@ class QuarterCarResponse:
         self.road_of_row = np.array([index.setdefault(k, len(index)) for k in keys])
         self.roads = [None] * len(index)
         for k, r in zip(keys, roads, strict=True):
-            self.roads[index[k]] = r
+            self.roads[index[k]] = _unnamed(r, k)
         self.facts = [_road_facts(r) for r in self.roads]
+        shape_key = [(type(r).__name__,) + tuple(np.shape(v) for v in
+                                                 jax.tree_util.tree_leaves(r))
+                     for r in self.roads]
+        kinds = {}
+        for r, k in enumerate(shape_key):
+            kinds.setdefault(k, []).append(r)
+        self.members = [np.array(m) for m in kinds.values()]
+        self.stacks = [_stack([self.roads[r] for r in m]) for m in self.members]
+        self.slot = np.zeros(len(self.roads), int)
+        for m in self.members:
+            self.slot[m] = np.arange(m.size)
         self.omega = jnp.asarray(grid.omega)
         self.weights = jnp.asarray(grid.weights)
         self.log_n = np.log(np.asarray(grid.omega) / (2.0 * np.pi))
         self.positive = bool(np.all(np.asarray(grid.weights) > 0))
 
+    def _by_stack(self, rows):
+        """For each stack of roads: (positions in rows, index of each in the stack)."""
+        roads = self.road_of_row[np.asarray(rows)]
+        for g, members in enumerate(self.members):
+            pos = np.nonzero(np.isin(roads, members))[0]
+            if pos.size:
+                yield g, pos, self.slot[roads[pos]]
+
     @x64
     def evaluate(self, rows, x):
         """(a^2 [m^2/s^4], d a^2 / d ln v) at speeds e^x [m/s]; x (n, m), rows (n,)."""
         x = np.asarray(x, float)
+        m = x.shape[1]
         a2, da2 = np.empty_like(x), np.empty_like(x)
-        roads = self.road_of_row[np.asarray(rows)]
-        for r in np.unique(roads):
-            sel = roads == r
-            flat = x[sel].ravel()
-            out_v, out_d = np.empty_like(flat), np.empty_like(flat)
-            for start in range(0, flat.size, _CHUNK):
-                part = flat[start:start + _CHUNK]
-                size = max(256, 1 << int(np.ceil(np.log2(part.size))))
-                pad = np.concatenate([part, np.full(size - part.size, part[-1])])
-                v, d = _ms_slope(self.qc, self.roads[r], jnp.asarray(pad), self.omega,
-                                 self.weights)
-                out_v[start:start + part.size] = np.asarray(v)[:part.size]
-                out_d[start:start + part.size] = np.asarray(d)[:part.size]
-            a2[sel], da2[sel] = out_v.reshape(-1, x.shape[1]), out_d.reshape(-1, x.shape[1])
+        per = max(1, _CHUNK // m)
+        for g, pos, slot in self._by_stack(rows):
+            for start in range(0, pos.size, per):
+                part, sl = pos[start:start + per], slot[start:start + per]
+                size = _pow2(part.size, 64)
+                idx = np.concatenate([sl, np.full(size - sl.size, sl[-1])])
+                xx = np.concatenate([x[part], np.repeat(x[part[-1:]], size - part.size, 0)])
+                v, d = _ms_slope(self.qc, self.stacks[g], jnp.asarray(idx), jnp.asarray(xx),
+                                 self.omega, self.weights)
+                a2[part], da2[part] = np.asarray(v)[:part.size], np.asarray(d)[:part.size]
         return a2, da2
 
     def slope_range(self, rows):
@@ -128,18 +181,23 @@ class QuarterCarResponse:
         rows, xa, xb = np.asarray(rows), np.asarray(xa, float), np.asarray(xb, float)
         out = np.zeros(xa.shape)
         roads = self.road_of_row[rows]
-        for r in np.unique(roads):
-            _lo, e_hi, lx, fall = self.facts[r]
-            if lx.size == 0:
-                continue
-            sel = np.nonzero(roads == r)[0]
-            terms = np.asarray(_node_terms(self.qc, self.roads[r], jnp.asarray(np.exp(xa[sel])),
-                                           self.omega, self.weights))
-            cum = np.concatenate([np.zeros((sel.size, 1)), np.cumsum(terms, axis=1)], axis=1)
-            lo = np.searchsorted(self.log_n, xa[sel, None] + lx[None, :], side="left")
-            hi = np.searchsorted(self.log_n, xb[sel, None] + lx[None, :], side="right")
-            i = np.arange(sel.size)[:, None]
-            crossed = cum[i, hi] - cum[i, lo]
-            growth = np.exp(max(e_hi, 0.0) * (xb[sel] - xa[sel]))
-            out[sel] = growth * np.sum(crossed * fall[None, :], axis=1)
+        for g, pos, slot in self._by_stack(rows):
+            keep = np.array([self.facts[r][2].size > 0 for r in roads[pos]], bool)
+            pos, slot = pos[keep], slot[keep]
+            for start in range(0, pos.size, 1024):
+                part, sl = pos[start:start + 1024], slot[start:start + 1024]
+                terms = np.asarray(_node_terms(self.qc, self.stacks[g],
+                                               *_points(sl, np.exp(xa[part]),
+                                                        _pow2(part.size, 64)),
+                                               self.omega, self.weights))[:part.size]
+                out[part] = [self._fall(self.facts[roads[q]], t, xa[q], xb[q])
+                             for q, t in zip(part, terms, strict=True)]
         return out
+
+    def _fall(self, facts, terms, xa, xb):
+        """The bound of :meth:`drops` on one cell from the node terms at its left end."""
+        _lo, e_hi, lx, fall = facts
+        cum = np.concatenate([[0.0], np.cumsum(terms)])
+        lo = np.searchsorted(self.log_n, xa + lx, side="left")
+        hi = np.searchsorted(self.log_n, xb + lx, side="right")
+        return float(np.exp(max(e_hi, 0.0) * (xb - xa)) * np.sum((cum[hi] - cum[lo]) * fall))
