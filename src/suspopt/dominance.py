@@ -47,6 +47,18 @@ def nondominated_mask(f: np.ndarray, block: int = 512) -> np.ndarray:
 
     Row j dominates row i when f_j <= f_i in every column and f_j < f_i in at
     least one; identical rows do not dominate each other.
+
+    Parameters
+    ----------
+    f : ndarray (n, k)
+        Finite objective values.
+    block : int
+        Rows per block of the k > 2 block-nested loop (memory ~ block^2 k).
+
+    Returns
+    -------
+    ndarray of bool (n,)
+        True where the row is non-dominated.
     """
     n, k = f.shape
     if n == 0:
@@ -117,7 +129,22 @@ def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force")) -
 
 
 def hypervolume_2d(points, reference) -> float:
-    """Exact area dominated by 2-D points (minimisation) and bounded by ``reference``."""
+    """Exact area dominated by 2-D points (minimisation) and bounded by ``reference``.
+
+    Parameters
+    ----------
+    points : array_like (n, 2)
+        Objective vectors (any units; normalised objectives in :class:`ParetoFront`).
+    reference : (float, float)
+        The reference (worst) point; points not strictly better in both are ignored.
+
+    Returns
+    -------
+    float
+        The area of the union of the boxes [p, reference] over the non-dominated
+        points, summed as rectangles in order of the first objective (the 2-D
+        hypervolume indicator, Zitzler & Thiele 1998).
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     ref = np.asarray(reference, dtype=np.float64)
     p = p[np.all(p < ref, axis=1)]
