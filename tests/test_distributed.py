@@ -2,6 +2,7 @@
 
 import os
 
+import numpy as np
 import pandas as pd
 import pytest
 from distributed import get_task_stream
@@ -106,3 +107,96 @@ def test_workers_are_spawned_with_their_thread_budget(client):
     cores = len(os.sched_getaffinity(0))
     threads = client.nthreads()
     assert set(threads.values()) == {max(1, cores // 2)}  # 2 workers never oversubscribe
+
+
+# --------------------------------------------------------------------------- sweeps
+def _sweep_kwargs():
+    roads = {s.name: s.road for s in so.reference_route().segments}
+    return dict(road=roads, speed=np.array([60.0, 80.0, 100.0]) / 3.6,
+                spring_stiffness=np.linspace(15400, 61600, 30),
+                damping=np.linspace(1000, 9000, 40), chunk_size=64)
+
+
+def _read_dataset(folder):
+    import pyarrow.dataset as ds
+
+    df = ds.dataset(folder, format="parquet").to_table().to_pandas()
+    df["road"] = df["road"].astype(str)
+    return df
+
+
+def _local_frame():
+    qc = so.reference_car().corner("front")
+    df = so.sweep(qc, progress=False, **_sweep_kwargs())
+    df["road"] = df["road"].astype(str)
+    return df
+
+
+def test_sweep_dataset_on_cluster_is_the_local_sweep(client, tmp_path):
+    qc = so.reference_car().corner("front")
+    out = tmp_path / "grid"
+    with get_task_stream(client) as stream:
+        summary = so.sweep(qc, scheduler=client, out=out, progress=False, **_sweep_kwargs())
+    assert summary.path == out and summary.rows == 30 * 40 * 9
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [f"part-{i:06d}.parquet" for i in range(summary.chunks)]
+    local = _local_frame()
+    remote = _read_dataset(out)
+    pd.testing.assert_frame_equal(remote[local.columns], local, check_exact=True)
+    assert len({t["worker"] for t in stream.data if "write_block" in t["key"]}) == 2
+    best = local["sprung_accel_rms"].idxmin()
+    assert summary.minimum["sprung_accel_rms"]["value"] == local["sprung_accel_rms"][best]
+
+
+def test_lazy_dataframe_on_cluster(client):
+    qc = so.reference_car().corner("front")
+    ddf = so.sweep(qc, scheduler=client, progress=False, **_sweep_kwargs())
+    import dask.dataframe as dd
+
+    assert isinstance(ddf, dd.DataFrame) and ddf.npartitions > 1
+    got = ddf.compute()
+    got["road"] = got["road"].astype(str)
+    local = _local_frame()
+    pd.testing.assert_frame_equal(got.reset_index(drop=True), local, check_exact=True)
+    with pytest.raises(so.SuspoptError, match="outlives"):
+        so.sweep(qc, scheduler="local:2", progress=False, **_sweep_kwargs())
+
+
+def test_sweep_survives_a_lost_worker(client, tmp_path):
+    """A worker killed mid-run: its blocks are recomputed, no row missing or duplicated."""
+    import threading
+    import time
+
+    qc = so.reference_car().corner("front")
+    out = tmp_path / "grid"
+    kwargs = dict(_sweep_kwargs(), chunk_size=64)
+    kwargs["damping"] = np.linspace(1000, 9000, 120)
+    killed = []
+
+    def kill_one():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            parts = list(tmp_path.glob(".grid.*.part/part-*.parquet"))
+            if len(parts) >= 3:
+                victim = sorted(client.scheduler_info()["workers"])[0]
+                try:
+                    client.run(os._exit, 1, workers=[victim], wait=False)
+                except Exception:  # noqa: BLE001 - the worker is gone, as intended
+                    pass
+                killed.append(victim)
+                return
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=kill_one)
+    thread.start()
+    summary = so.sweep(qc, scheduler=client, out=out, progress=False, **kwargs)
+    thread.join()
+    assert killed, "the run ended before a worker could be killed"
+    df = _read_dataset(out)
+    assert len(df) == summary.rows == 30 * 120 * 9
+    keys = ["spring_stiffness", "damping", "road", "speed"]
+    assert not df.duplicated(keys).any()
+    local = so.sweep(qc, progress=False, **kwargs)
+    local["road"] = local["road"].astype(str)
+    pd.testing.assert_frame_equal(df[local.columns], local, check_exact=True)
+    client.wait_for_workers(2, timeout=60)  # the nanny restarts the worker

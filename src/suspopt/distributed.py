@@ -234,3 +234,134 @@ def _follow(distributed, futures, progress, desc, unit):
         distributed.progress(futures)
     else:
         distributed.wait(futures)
+
+
+# --------------------------------------------------------------------------- sweeps
+def block_file_name(i: int) -> str:
+    """File of block ``i`` in a sweep dataset: ``part-<i, 6 digits>.parquet`` (sorts by index)."""
+    return f"part-{int(i):06d}.parquet"
+
+
+def write_block(i: int, plan, folder: str) -> dict:
+    """Worker task: compute block ``i`` of ``plan`` and write it to ``folder`` atomically.
+
+    Returns the block's row count and the finite minimum of each metric with
+    its row (small: blocks stay on the workers' disks).  A block computed twice
+    (a lost worker's block recomputed) writes the same file again.
+    """
+    from pathlib import Path
+
+    from .exports import write_table
+
+    frame = plan.block(i)
+    write_table(frame, Path(folder) / block_file_name(i), units=plan.units,
+                dictionary_columns=[c for c in plan.columns if c not in plan.metric_columns])
+    return {"block": int(i), "rows": len(frame), "minimum": _block_minimum(plan, frame)}
+
+
+def _block_minimum(plan, frame) -> dict:
+    import numpy as np
+
+    best = {}
+    for m in plan.metric_columns:
+        values = frame[m].to_numpy()
+        finite = np.isfinite(values)
+        if not finite.any():
+            best[m] = None
+            continue
+        k = int(np.argmin(np.where(finite, values, np.inf)))
+        row = frame.iloc[k]
+        where = {n: float(row[n]) for n in plan.axis_names}
+        if plan.road_names is not None:
+            where["road"] = str(row["road"])
+        where["speed"] = float(row["speed"])
+        best[m] = {"value": float(values[k]), **where}
+    return best
+
+
+def _merge_minimum(plan, results) -> dict:
+    merged = {}
+    for m in plan.metric_columns:
+        found = [r["minimum"][m] for r in results if r["minimum"][m] is not None]
+        merged[m] = min(found, key=lambda d: d["value"]) if found else {"value": None}
+    return merged
+
+
+def _block_frame(i: int, plan):
+    return plan.block(i)
+
+
+def run_sweep(plan, scheduler, out=None, progress=True):
+    """Run a :class:`~suspopt.sweep_blocks.SweepPlan` on a dask.distributed cluster.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The validated sweep (:func:`suspopt.sweep_blocks.sweep_plan`).
+    scheduler : Client or str
+        See the module docstring.
+    out : str or Path, optional
+        Folder of the partitioned Parquet dataset (one file per block).  Written
+        under a temporary name beside it and renamed when every block is in
+        place; an existing folder is replaced whole; nothing is left on failure.
+    progress : bool or "bar"
+        dask's progress bar (True), a tqdm bar (``"bar"``) or none.
+
+    Returns
+    -------
+    SweepSummary or dask.dataframe.DataFrame
+        With ``out``: the summary (``path`` the dataset folder, rows, blocks,
+        finite minimum of every metric).  Without: a lazy DataFrame, one
+        partition per block, computed on the workers of ``scheduler`` (which
+        must then be a Client, so that it outlives this call).
+    """
+    distributed = _import_distributed()
+    if out is None:
+        if not isinstance(scheduler, distributed.Client):
+            raise SuspoptError(
+                f"scheduler = {scheduler!r} without out=: a lazy DataFrame needs a cluster "
+                "that outlives the call; pass a dask.distributed.Client, or give out=DIR "
+                "for a Parquet dataset")
+        import dask.dataframe as dd
+
+        _register_setup(scheduler, None)
+        meta = plan.block(0).iloc[:0]
+        return dd.from_map(_block_frame, range(plan.n_blocks), plan=plan, meta=meta,
+                           divisions=_divisions(plan), enforce_metadata=False)
+    from pathlib import Path
+
+    from ._io import atomic_directory, check_target
+    from .grid_sweep import SweepSummary
+
+    check_target(out, folder=True)
+    with atomic_directory(Path(out)) as tmp, connect(scheduler) as client:
+        shared = client.scatter(plan, broadcast=True)
+        futures = client.map(write_block, range(plan.n_blocks), plan=shared, folder=str(tmp),
+                             pure=False)
+        _follow(distributed, futures, progress, "sweep", "block")
+        results = client.gather(futures)
+        _check_dataset(tmp, plan, results)
+    return SweepSummary(path=Path(out), rows=plan.n_rows, columns=tuple(plan.columns),
+                        chunks=plan.n_blocks, minimum=_merge_minimum(plan, results),
+                        grid=plan.grid.name)
+
+
+def _divisions(plan):
+    per = plan.block_designs * plan.rows_per_design
+    return tuple(min(i * per, plan.n_rows - 1) if i == plan.n_blocks else i * per
+                 for i in range(plan.n_blocks + 1))
+
+
+def _check_dataset(folder, plan, results) -> None:
+    """Every block file there exactly once, no stray temporary file, the rows all counted."""
+    from pathlib import Path
+
+    names = sorted(p.name for p in Path(folder).iterdir())
+    stray = [n for n in names if not n.startswith("part-")]
+    for n in stray:  # a lost worker's half-written temporary file
+        Path(folder, n).unlink(missing_ok=True)
+    expected = [block_file_name(i) for i in range(plan.n_blocks)]
+    got = [n for n in names if n.startswith("part-")]
+    if got != expected or sum(r["rows"] for r in results) != plan.n_rows:
+        raise SuspoptError(f"the sweep dataset is incomplete: {len(got)} of "
+                           f"{plan.n_blocks} block files")

@@ -83,12 +83,16 @@ __all__ = ["sweep", "sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS"
 
 @dataclasses.dataclass(frozen=True)
 class SweepSummary:
-    """What :func:`sweep` returns when it streams to a file.
+    """What :func:`sweep` returns when it streams to a file (or a dataset folder).
+
+    It is path-like (``os.fspath(summary) == str(summary.path)``), so it can be
+    handed to ``pandas.read_parquet``, ``pyarrow.dataset.dataset`` or ``open``.
 
     Attributes
     ----------
     path : Path
-        The file written (Parquet or CSV).
+        The file written (Parquet or CSV), or with ``scheduler=`` the folder of
+        the partitioned Parquet dataset (one ``part-<block>.parquet`` per block).
     rows : int
         Number of rows (combinations).
     columns : tuple of str
@@ -110,6 +114,9 @@ class SweepSummary:
     minimum: dict
     grid: str
 
+    def __fspath__(self) -> str:
+        return str(self.path)
+
     def to_dict(self) -> dict:
         """Plain-Python form (for JSON)."""
         return {"path": str(self.path), "rows": self.rows, "columns": list(self.columns),
@@ -119,7 +126,7 @@ class SweepSummary:
 # --------------------------------------------------------------------------- public
 @x64
 def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
-          out=None, progress=True, chunk_size=None, speed_kmh=None, **axes):
+          out=None, progress=True, chunk_size=None, speed_kmh=None, scheduler=None, **axes):
     """rms responses over the full Cartesian product of design axes, roads and speeds.
 
     Parameters
@@ -157,6 +164,14 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     speed_kmh : array_like, optional
         The same speeds in km/h as a person typed them: adds a ``speed_kmh``
         column [km/h] after ``speed``.
+    scheduler : dask.distributed.Client or str, optional
+        Run the blocks on a dask.distributed cluster (:mod:`suspopt.distributed`):
+        a Client, a scheduler address ``"tcp://host:8786"`` or ``"local:N"`` (N
+        local worker processes, closed afterwards).  With ``out=DIR`` the workers
+        write a partitioned Parquet dataset (one file per block) and a
+        :class:`SweepSummary` of the folder is returned; without ``out`` (a
+        Client only) a lazy ``dask.dataframe.DataFrame``, one partition per
+        block.  Rows and values equal the local sweep's, bit for bit.
     **axes : 1-D array_like
         QuarterCar field -> values, e.g. ``spring_stiffness=`` [N/m],
         ``damping=`` [Ns/m], ``sprung_mass=`` / ``unsprung_mass=`` [kg],
@@ -164,7 +179,7 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
 
     Returns
     -------
-    pandas.DataFrame or SweepSummary
+    pandas.DataFrame, SweepSummary or dask.dataframe.DataFrame
         One row per combination: the axis columns, ``road`` (if a mapping was
         given), ``speed`` [m/s], ``speed_kmh`` (if given), then
         ``<output>_rms`` per output (and ``sprung_accel_wk_rms``); units in
@@ -190,11 +205,15 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     >>> df.shape
     (486, 6)
     """
-    if out is not None:
+    if out is not None and scheduler is None:
         from .exports import table_format
 
         table_format(out)
     plan = sweep_plan(qc, road, speed, output, weighting, grid, chunk_size, speed_kmh, **axes)
+    if scheduler is not None:
+        from .distributed import run_sweep
+
+        return run_sweep(plan, scheduler, out, progress)
     if out is None:
         n_cols = len(plan.columns)
         check_memory(plan.n_rows * 8 * n_cols + plan.block_bytes,
