@@ -200,3 +200,45 @@ def test_sweep_survives_a_lost_worker(client, tmp_path):
     local["road"] = local["road"].astype(str)
     pd.testing.assert_frame_equal(df[local.columns], local, check_exact=True)
     client.wait_for_workers(2, timeout=60)  # the nanny restarts the worker
+
+
+# --------------------------------------------------------------------------- command line
+def _cli(args, capsys):
+    from suspopt.cli import main
+
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_sweep_on_local_workers_writes_the_dataset(tmp_path, capsys):
+    out = tmp_path / "grid"
+    code, text, err = _cli(["sweep", "--spring-stiffness", "15400:61600:6", "--damping",
+                            "1000:9000:9", "--speed-kmh", "60,80", "--chunk-size", "16",
+                            "--scheduler", "local:2", "--out", str(out), "--json"], capsys)
+    assert code == 0, err
+    import json
+
+    data = json.loads(text)
+    assert data["rows"] == 6 * 9 * 2 and data["path"] == str(out)
+    df = _read_dataset(out)
+    assert len(df) == 108 and list(df["speed_kmh"].unique()) == [60.0, 80.0]
+    code, _, err = _cli(["sweep", "--damping", "1000:9000:3", "--scheduler", "local:0",
+                         "--out", str(tmp_path / "g2")], capsys)
+    assert code == 2 and "local:0" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "g2").exists()
+
+
+def test_cli_trips_cases_on_local_workers(tmp_path, capsys):
+    cases = tmp_path / "cases.csv"
+    cases.write_text("case,exposure_limit,vdv_limit\nbase,1.15,\nvdv,1.15,21\nbad,-3,\n")
+    out = tmp_path / "plans.parquet"
+    code, text, err = _cli(["trips", "--cases", str(cases), "--out", str(out),
+                            "--scheduler", "local:2"], capsys)
+    assert code == 0, err
+    assert "3 cases: 2 solved, 1 not" in text
+    plans = pd.read_parquet(out)
+    local = optimise_speeds_batch(cases, progress=False)
+    pd.testing.assert_frame_equal(plans, local, check_exact=True)
+    code, _, err = _cli(["trips", "--out", str(tmp_path / "x.csv")], capsys)
+    assert code == 2 and "--cases" in err

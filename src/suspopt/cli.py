@@ -191,7 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
     for name, module in _commands():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
-        p.set_defaults(_run=module.run, _out_kind=getattr(module, "OUT_KIND", "file"))
+        p.set_defaults(_run=module.run, _out_kind=getattr(module, "out_kind",
+                                                         getattr(module, "OUT_KIND", "file")))
     return parser
 
 
@@ -281,7 +282,8 @@ def _run(argv: list[str]) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    if getattr(args, "out", None) is not None and args._out_kind == "file":
+    kind = args._out_kind(args) if callable(args._out_kind) else args._out_kind
+    if getattr(args, "out", None) is not None and kind == "file":
         check_output_file(args.out)
     data, text = args._run(args)
     raise_pending()  # interrupted while the last modules were imported: print nothing

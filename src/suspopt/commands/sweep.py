@@ -58,7 +58,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "2 GiB of working memory is refused)")
     p.add_argument("--out", metavar="FILE", required=True,
                    help="output file, .parquet or .csv (written atomically; one row per "
-                        "combination, speeds in m/s and, as typed, km/h)")
+                        "combination, speeds in m/s and, as typed, km/h); with --scheduler "
+                        "a folder: a partitioned Parquet dataset, one file per block")
+    p.add_argument("--scheduler", metavar="WHERE", default=None,
+                   help="run the blocks on dask.distributed: local:N (N local worker "
+                        "processes) or a scheduler address tcp://host:8786 (needs "
+                        'pip install "suspopt[dask]"; default: this process)')
+
+
+def out_kind(args) -> str:
+    """``--out`` is a file, or with ``--scheduler`` the folder of a Parquet dataset."""
+    return "folder" if args.scheduler is not None else "file"
 
 
 def _roads(text: str, route) -> dict:
@@ -80,6 +90,13 @@ def _roads(text: str, route) -> dict:
             raise CliError(f"--road = {n!r} is not known; allowed: {', '.join(segments)}, "
                            f"task2, or an ISO 8608 class {'/'.join(ISO8608_CLASSES)}")
     return roads
+
+
+def _progress(args):
+    """A tqdm bar on a terminal (the same bar over a cluster's blocks), none with --json."""
+    if args.json:
+        return False
+    return "bar" if args.scheduler is not None else True
 
 
 def run(args):
@@ -109,13 +126,14 @@ def run(args):
         raise CliError(f"--chunk-size = {args.chunk_size} must be >= 1")
     summary = sweep(qc, road=roads, speed=np.array(speeds_kmh) / 3.6, output=outputs,
                     weighting=args.weighting, grid=grid, out=args.out,
-                    progress=not args.json, chunk_size=args.chunk_size,
-                    speed_kmh=np.array(speeds_kmh), **axes)
+                    progress=_progress(args), chunk_size=args.chunk_size,
+                    speed_kmh=np.array(speeds_kmh), scheduler=args.scheduler, **axes)
     data = summary.to_dict()
     data.update(axle=args.axle, speeds_kmh=speeds_kmh, roads=list(roads),
                 axes={k: {"count": int(v.size), "min": float(v.min()), "max": float(v.max())}
                       for k, v in axes.items()})
-    lines = [f"wrote {summary.rows} rows to {summary.path} ({summary.chunks} chunk"
+    where = f"the dataset {summary.path}/" if args.scheduler is not None else summary.path
+    lines = [f"wrote {summary.rows} rows to {where} ({summary.chunks} chunk"
              f"{'s' if summary.chunks != 1 else ''}; grid: {summary.grid})",
              f"columns: {', '.join(summary.columns)}  (speed in m/s, speed_kmh in km/h)",
              "lowest per metric:"]

@@ -53,6 +53,17 @@ def add_arguments(p):
     p.add_argument("--speeds-kmh", metavar="V1,V2,...",
                    help="evaluate this plan instead of optimising: one speed [km/h] per "
                         "segment in route order, e.g. 110,101,8.9")
+    p.add_argument("--cases", metavar="FILE",
+                   help="optimise a batch: a .csv or .parquet table of cases, one per row "
+                        "(columns: case, vehicle, corner, route, exposure_limit, vdv_limit, "
+                        "segment_rms_limit, tyre_force_ratio_limit, travel_rms_limit, "
+                        "whole_trips, QuarterCar fields [SI]); a failing case is a row with "
+                        "its message")
+    p.add_argument("--out", metavar="FILE",
+                   help="with --cases: write the plans table (.parquet or .csv, atomically)")
+    p.add_argument("--scheduler", metavar="WHERE",
+                   help="with --cases: solve on dask.distributed, local:N or tcp://host:8786 "
+                        '(needs pip install "suspopt[dask]"; default: this process)')
     add_common_arguments(p, route=True)
 
 
@@ -78,9 +89,40 @@ def plan_text(d: dict, title: str) -> str:
     return "\n".join(lines)
 
 
+def run_cases(args):
+    """``--cases``: a batch of speed plans (suspopt.batch), written to ``--out``."""
+    from ..batch import optimise_speeds_batch
+
+    given = [f"--{n.replace('_', '-')}" for n in ("speeds_kmh", "vehicle", "route")
+             if getattr(args, n, None) is not None] + (["--whole-trips"] if args.whole_trips
+                                                       else [])
+    if given:
+        raise CliError(f"--cases takes the vehicle, route and limits from its rows; "
+                       f"{', '.join(given)} cannot be combined with it")
+    progress = False if args.json else ("bar" if args.scheduler else True)
+    plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress)
+    if args.out is not None:
+        from ..exports import write_table
+
+        write_table(plans, args.out)
+    solved = int(plans["success"].sum())
+    data = {"path": None if args.out is None else str(args.out), "cases": len(plans),
+            "solved": solved, "plans": plans.to_dict(orient="records")}
+    lines = [f"{len(plans)} cases: {solved} solved, {len(plans) - solved} not"
+             + (f"; plans written to {args.out}" if args.out is not None else "")]
+    for row in plans.itertuples():
+        lines.append(f"  {row.case}: {row.message}")
+    return data, "\n".join(lines)
+
+
 def run(args):
     from ..trips import evaluate_speeds, optimise_speeds
 
+    if args.cases is not None:
+        return run_cases(args)
+    for name in ("out", "scheduler"):
+        if getattr(args, name) is not None:
+            raise CliError(f"--{name} is for a batch of cases; give --cases FILE with it")
     qc = load_vehicle(args).corner(args.axle)
     route = load_route(args)
     kw = limit_kwargs(args)
