@@ -42,6 +42,13 @@ _LAZY = {
     "Route": "trips", "Segment": "trips", "reference_route": "trips",
     "evaluate_speeds": "trips", "SpeedPlan": "trips", "optimise_speeds": "trips",
     "codesign": "trips", "OptimalSpeedPlan": "trips", "CodesignResult": "trips",
+    "Limits": "trips",
+    # batches of speed plans (locally or on dask.distributed)
+    "optimise_speeds_batch": "batch",
+    # half car (issue 10: the model; the engine is being routed to it)
+    "HalfCar": "half_car", "half_car_response": "half_car",
+    "half_car_gain_squared": "half_car", "Seat": "seat",
+    "half_car_modes": "half_car_modes", "half_car_state_space": "half_car_modes",
     # time domain
     "road_profile": "timedomain", "simulate": "timedomain",
 }
@@ -49,7 +56,8 @@ _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quart
                "frequency_grid", "sweep_blocks", "exports",
                "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
-               "plots", "report", "cli"}
+               "plots", "report", "cli", "batch", "distributed", "tomlfile", "iso2631_time",
+               "half_car", "half_car_modes", "seat"}
 
 __all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]
 
