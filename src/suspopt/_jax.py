@@ -13,9 +13,6 @@ import functools
 import jax
 import jax.numpy as jnp
 
-# TRANSITIONAL: removed once every public entry point is decorated with @x64 (issue 9, defect 4).
-jax.config.update("jax_enable_x64", True)
-
 __all__ = ["jax", "jnp", "is_tracer", "register_pytree", "x64", "float64"]
 
 
