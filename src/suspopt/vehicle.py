@@ -28,11 +28,12 @@ import numpy as np
 
 from ._jax import is_tracer, jax, register_pytree
 from .errors import SuspoptError, check_nonnegative, check_positive
+from .seat import Seat
 from .tomlfile import read_packaged_toml, read_toml
 from .units import NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
 __all__ = ["QuarterCar", "Vehicle", "Axle", "reference_car", "GRAVITY", "QUARTER_CAR_RANGES",
-           "VEHICLE_RANGES", "check_range"]
+           "VEHICLE_RANGES", "HALF_CAR_DATA_RANGES", "check_range"]
 
 #: Standard gravity used by the reference report [m/s^2].
 GRAVITY = 9.81
@@ -69,6 +70,16 @@ VEHICLE_RANGES = {
     "tyre_damping": QUARTER_CAR_RANGES["tyre_damping"],
     "spring_stiffness": QUARTER_CAR_RANGES["spring_stiffness"],
     "damping": QUARTER_CAR_RANGES["damping"],
+}
+
+#: Admissible range [lo, hi] of the optional half-car data of a vehicle [kg m^2, kg, N/m,
+#: Ns/m]: the whole body's pitch inertia and the seat (the ranges
+#: :class:`suspopt.half_car.HalfCar` checks; tests/test_half_car_files.py).
+HALF_CAR_DATA_RANGES = {
+    "pitch_inertia": (1e-3, 1e8),
+    "seat.mass": (0.1, 1e4),
+    "seat.stiffness": (1.0, 1e9),
+    "seat.damping": (0.0, 1e7),
 }
 
 
@@ -238,6 +249,9 @@ _VEHICLE_KEYS = {
     "tyre_damping": ("Ns/m", "nonnegative"),
 }
 _AXLE_KEYS = {"spring_stiffness": ("N/m", "positive"), "damping": ("Ns/m", "nonnegative")}
+_SEAT_KEYS = {"mass": ("kg", "positive"), "stiffness": ("N/m", "positive"),
+              "damping": ("Ns/m", "nonnegative"), "position": ("m", "finite"),
+              "height": ("m", "finite")}
 
 
 def _short(value, limit: int = 60) -> str:
@@ -293,6 +307,21 @@ class Vehicle:
         Tyre vertical damping d_t [Ns/m]; >= 0.
     front, rear : Axle
         Per-wheel spring stiffness [N/m] and damping [Ns/m] of each axle.
+    pitch_inertia : float or None
+        The whole body's pitch moment of inertia I_yy [kg m^2], > 0, for the
+        half car (:meth:`half_car`); None: dynamic index 1 (I = M_s a b), in
+        which the half car splits exactly into the two :meth:`corner` quarter
+        cars.  Quarter-car results never use it.
+    seat : Seat or None
+        The driver's seat for the half car (:class:`suspopt.seat.Seat`; its
+        position between the axles, -b <= position <= a), or None.
+
+    Notes
+    -----
+    In a vehicle file the half-car data are an optional ``pitch_inertia`` key
+    of ``[vehicle]`` and an optional ``[vehicle.seat]`` table (keys ``mass``
+    [kg], ``stiffness`` [N/m] (left out: a rigid seat), ``damping`` [Ns/m],
+    ``position`` [m], ``height`` [m]; :data:`HALF_CAR_DATA_RANGES`).
     """
 
     total_sprung_mass: float
@@ -303,6 +332,8 @@ class Vehicle:
     tyre_damping: float
     front: Axle
     rear: Axle
+    pitch_inertia: float | None = None
+    seat: Seat | None = None
 
     def __post_init__(self):
         fields = [(key, getattr(self, key), unit, rule)
@@ -322,6 +353,30 @@ class Vehicle:
             raise SuspoptError(
                 f"cog_to_front_axle = {self.cog_to_front_axle!r} m is not inside the wheelbase; "
                 f"it must satisfy 0 < cog_to_front_axle < wheelbase = {self.wheelbase!r} m")
+        self._check_half_car_data()
+
+    def _check_half_car_data(self) -> None:
+        """pitch_inertia and the seat: of the right sign, in range, the seat between the axles."""
+        if self.pitch_inertia is not None:
+            v = _check_scalar("pitch_inertia", self.pitch_inertia, "kg m^2", "positive")
+            check_range("pitch_inertia", v, *HALF_CAR_DATA_RANGES["pitch_inertia"], "kg m^2")
+            object.__setattr__(self, "pitch_inertia", v)
+        seat = self.seat
+        if seat is None:
+            return
+        if not isinstance(seat, Seat):
+            raise SuspoptError(f"seat must be a Seat or None, got {_short(seat)}")
+        for key in ("mass", "stiffness", "damping"):
+            value = getattr(seat, key)
+            if value is not None:
+                check_range(f"seat.{key}", value, *HALF_CAR_DATA_RANGES[f"seat.{key}"],
+                            _SEAT_KEYS[key][0])
+        a, b = self.cog_to_front_axle, self.cog_to_rear_axle
+        if not -b <= seat.position <= a:
+            raise SuspoptError(
+                f"seat.position = {seat.position!r} m is not between the axles; it must satisfy "
+                f"{-b:.10g} <= seat.position <= {a:.10g} m (forward of the centre of gravity: "
+                "the rear axle at cog_to_front_axle - wheelbase, the front at cog_to_front_axle)")
 
     @property
     def cog_to_rear_axle(self) -> float:
@@ -362,6 +417,34 @@ class Vehicle:
         """Return a copy with some fields replaced (validated again)."""
         return dataclasses.replace(self, **changes)
 
+    def half_car(self, pitch_inertia=None, seat: Seat | None = None):
+        """The pitch-plane half car of this vehicle (:func:`suspopt.half_car.half_car`).
+
+        Parameters
+        ----------
+        pitch_inertia : float, array or None
+            I_yy [kg m^2]; None: the vehicle's own :attr:`pitch_inertia`, and if
+            that is None too, dynamic index 1 (I = M_s a b: the half car splits
+            exactly into :meth:`corner` "front" and "rear").
+        seat : Seat or None
+            The driver's seat; None: the vehicle's own :attr:`seat` (which may be
+            None: no seat).  For the car without its seat use
+            ``vehicle.replace(seat=None).half_car()``.
+
+        Returns
+        -------
+        suspopt.half_car.HalfCar
+        """
+        from .half_car import half_car  # the half car imports this module
+
+        return half_car(self, self.pitch_inertia if pitch_inertia is None else pitch_inertia,
+                        self.seat if seat is None else seat)
+
+    @property
+    def has_half_car_data(self) -> bool:
+        """True when the vehicle states a pitch inertia or a seat (data only a half car uses)."""
+        return self.pitch_inertia is not None or self.seat is not None
+
     # ---- TOML ----------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict, source: str = "vehicle") -> Vehicle:
@@ -379,6 +462,12 @@ class Vehicle:
             axles = {side: _axle(body, side) for side in ("front", "rear")}
             values = {k: _check_value(f"vehicle.{k}", body[k], u, r)
                       for k, (u, r) in _VEHICLE_KEYS.items() if k in body}
+            if "pitch_inertia" in body:
+                values["pitch_inertia"] = _check_scalar("vehicle.pitch_inertia",
+                                                        body["pitch_inertia"], "kg m^2",
+                                                        "positive")
+            if "seat" in body:
+                values["seat"] = _seat(body["seat"])
         except SuspoptError as exc:
             raise SuspoptError(f"{source}: {exc}") from None
         values.setdefault("tyre_damping", 0.0)
@@ -405,6 +494,11 @@ class Vehicle:
         body = {k: getattr(self, k) for k in _VEHICLE_KEYS}
         body["front"] = dataclasses.asdict(self.front)
         body["rear"] = dataclasses.asdict(self.rear)
+        if self.pitch_inertia is not None:
+            body["pitch_inertia"] = self.pitch_inertia
+        if self.seat is not None:
+            body["seat"] = {k: getattr(self.seat, k) for k in _SEAT_KEYS
+                            if getattr(self.seat, k) is not None}
         return {"vehicle": body}
 
     def to_toml(self) -> str:
@@ -412,9 +506,14 @@ class Vehicle:
         v = self.to_dict()["vehicle"]
         lines = ["[vehicle]"]
         lines += [f"{k} = {float(v[k])!r}" for k in _VEHICLE_KEYS]
+        if "pitch_inertia" in v:
+            lines.append(f"pitch_inertia = {float(v['pitch_inertia'])!r}")
         for side in ("front", "rear"):
             lines += ["", f"[vehicle.{side}]"]
             lines += [f"{k} = {float(v[side][k])!r}" for k in _AXLE_KEYS]
+        if "seat" in v:
+            lines += ["", "[vehicle.seat]"]
+            lines += [f"{k} = {float(x)!r}" for k, x in v["seat"].items()]
         return "\n".join(lines) + "\n"
 
 
@@ -434,12 +533,13 @@ def _vehicle_body(data) -> dict:
         data = data["vehicle"]
         if not isinstance(data, dict):
             raise SuspoptError("[vehicle] must be a table")
-    allowed = set(_VEHICLE_KEYS) | {"front", "rear"}
+    optional = {"tyre_damping", "pitch_inertia", "seat"}
+    allowed = set(_VEHICLE_KEYS) | {"front", "rear"} | optional
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise SuspoptError(f"unknown key vehicle.{unknown[0]!r}; allowed keys: "
                            f"{', '.join(sorted(allowed))}")
-    missing = sorted(k for k in allowed - {"tyre_damping"} if k not in data)
+    missing = sorted(k for k in allowed - optional if k not in data)
     if missing:
         raise SuspoptError(f"missing key vehicle.{missing[0]}")
     return data
@@ -461,6 +561,25 @@ def _axle(body: dict, side: str) -> Axle:
                                               table["spring_stiffness"], "N/m", "positive"),
                 damping=_check_value(f"vehicle.{side}.damping", table["damping"], "Ns/m",
                                      "nonnegative"))
+
+
+def _seat(table) -> Seat:
+    """The ``[vehicle.seat]`` table as a :class:`Seat` (messages without the file)."""
+    if not isinstance(table, dict):
+        raise SuspoptError("vehicle.seat must be a table with keys mass [kg] and, optionally, "
+                           "stiffness [N/m], damping [Ns/m], position [m], height [m]")
+    unknown = sorted(set(table) - set(_SEAT_KEYS))
+    if unknown:
+        raise SuspoptError(f"unknown key vehicle.seat.{unknown[0]!r}; allowed keys: "
+                           f"{', '.join(sorted(_SEAT_KEYS))}")
+    if "mass" not in table:
+        raise SuspoptError("missing key vehicle.seat.mass (seat plus driver [kg])")
+    values = {k: _check_scalar(f"vehicle.seat.{k}", table[k], unit, rule)
+              for k, (unit, rule) in _SEAT_KEYS.items() if k in table}
+    try:
+        return Seat(**values)
+    except SuspoptError as exc:
+        raise SuspoptError(f"vehicle.{exc}") from None
 
 
 def reference_car() -> Vehicle:
