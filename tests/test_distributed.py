@@ -95,7 +95,7 @@ def test_worker_environment_sizes_xla_threads():
     assert "intra_op_parallelism_threads=1" in env["XLA_FLAGS"]
     assert "--xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
     assert env["OMP_NUM_THREADS"] == "1"
-    assert "intra_op_parallelism_threads=2" in worker_environment(2)["XLA_FLAGS"]
+    assert "intra_op_parallelism_threads" not in worker_environment(2).get("XLA_FLAGS", "")
 
 
 def test_workers_are_spawned_with_their_thread_budget(client):

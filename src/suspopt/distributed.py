@@ -68,18 +68,19 @@ def worker_environment(threads: int) -> dict[str, str]:
     """Environment of a worker process whose XLA and BLAS pools use ``threads`` threads.
 
     Set before JAX starts in the worker (a LocalCluster's nanny spawns the
-    worker with it).  ``--xla_cpu_multi_thread_eigen=false`` with
-    ``intra_op_parallelism_threads`` is XLA's CPU thread control (jax-ml/jax#743).
+    worker with it).  One thread: ``--xla_cpu_multi_thread_eigen=false
+    intra_op_parallelism_threads=1``, XLA's CPU thread control (jax-ml/jax#743);
+    more: XLA sizes its pool to the cores the worker is pinned to
+    (:class:`SuspoptWorkerSetup`).
     """
     threads = max(1, int(threads))
     env = {"OMP_NUM_THREADS": str(threads), "OPENBLAS_NUM_THREADS": str(threads),
            "MKL_NUM_THREADS": str(threads)}
     flags = os.environ.get("XLA_FLAGS", "")
-    if threads == 1:
+    if threads == 1:  # XLA reads the flags only when they start with "--"
         flags = f"{flags} --xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
-    else:
-        flags = f"{flags} intra_op_parallelism_threads={threads}"
-    env["XLA_FLAGS"] = flags.strip()
+    if flags.strip():
+        env["XLA_FLAGS"] = flags.strip()
     for key in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "SUSPOPT_MEMORY_BUDGET"):
         if key in os.environ:
             env[key] = os.environ[key]
@@ -287,6 +288,10 @@ def _merge_minimum(plan, results) -> dict:
     return merged
 
 
+def _identity(x):
+    return x
+
+
 def _block_frame(i: int, plan):
     return plan.block(i)
 
@@ -335,7 +340,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
 
     check_target(out, folder=True)
     with atomic_directory(Path(out)) as tmp, connect(scheduler) as client:
-        shared = client.scatter(plan, broadcast=True)
+        shared = client.submit(_identity, plan, pure=False)  # recomputed if its holder dies
         futures = client.map(write_block, range(plan.n_blocks), plan=shared, folder=str(tmp),
                              pure=False)
         _follow(distributed, futures, progress, "sweep", "block")
