@@ -34,8 +34,9 @@ def brute(qc, route, limit, n=80, vdv=None, trips=None):
     """Best trips/day over every combination of n speeds per segment (model rms)."""
     lengths = np.array([s.length for s in route.segments])
     grids = [np.geomspace(s.speed_limit * 0.05, s.speed_limit, n) for s in route.segments]
-    a2 = [so.mean_square(qc, s.road, g, weighting="Wk") for s, g in zip(route.segments, grids)]
-    taus = [L / g / 3600 for L, g in zip(lengths, grids)]
+    a2 = [so.mean_square(qc, s.road, g, weighting="Wk") for s, g in
+          zip(route.segments, grids, strict=True)]
+    taus = [L / g / 3600 for L, g in zip(lengths, grids, strict=True)]
     mesh = np.meshgrid(*range(len(grids)), indexing="ij")
     t = sum(taus[i][mesh[i]] for i in range(len(grids)))
     d = sum((a2[i] * taus[i])[mesh[i]] for i in range(len(grids)))
@@ -53,7 +54,7 @@ def brute(qc, route, limit, n=80, vdv=None, trips=None):
 
 def _route(roads, limits_ms=(25.0, 30.0, 20.0), lengths=(4e3, 2e3, 3e3)):
     return Route(tuple(Segment(f"s{i}", L, r, v) for i, (r, v, L) in
-                       enumerate(zip(roads, limits_ms, lengths))), 8.0)
+                       enumerate(zip(roads, limits_ms, lengths, strict=False))), 8.0)
 
 
 def _upper(plan):

@@ -146,7 +146,9 @@ def test_nonconvex_w15_road(front, route):
     segs[1] = dataclasses.replace(segs[1], road=so.PowerLawRoad(10e-6, 1.5))
     r15 = Route(tuple(segs), 8.0)
     plan = so.optimise_speeds(front, r15)
-    assert plan.certificate["global"] is False and plan.success
+    # the Lagrangian decomposition proves it (w < 2 power law: convex in ln v per segment)
+    assert plan.certificate["global"] is True and plan.success
+    assert plan.certificate["relative_gap"] <= 1e-6
     assert plan.exposure <= 1.15 * (1 + 1e-9)
     coarse, at = brute_force(front, r15, 1.15, [np.arange(1, 111, 1.0)] * 3)
     fine, _ = refine_brute(front, r15, 1.15, at)
@@ -159,7 +161,8 @@ def test_tabulated_roads_take_the_general_path(front, route, best):
     rt = Route(tuple(dataclasses.replace(s, road=so.TabulatedRoad.sample(s.road, n))
                      for s in route.segments), 8.0)
     plan = so.optimise_speeds(front, rt)
-    assert plan.certificate["global"] is False
+    assert "Lagrangian" in plan.certificate["method"]  # the non-convex path, now certified
+    assert plan.certificate["global"] is True and plan.certificate["relative_gap"] <= 1e-6
     assert plan.trips_per_day == pytest.approx(best.trips_per_day, rel=1e-6)
 
 

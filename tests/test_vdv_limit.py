@@ -159,7 +159,8 @@ def test_nonconvex_tabulated_route(front, route, both):
     rt = Route(tuple(dataclasses.replace(s, road=so.TabulatedRoad.sample(s.road, n))
                      for s in route.segments), 8.0)
     plan = so.optimise_speeds(front, rt, vdv_limit=21.0)
-    assert plan.certificate["global"] is False and plan.success
+    assert "Lagrangian" in plan.certificate["method"]  # the non-convex path, now certified
+    assert plan.certificate["global"] is True and plan.success
     assert plan.exposure <= 1.15 * (1 + 1e-6) and plan.vdv_estimate <= 21.0 * (1 + 1e-6)
     assert plan.trips_per_day == pytest.approx(both.trips_per_day, rel=1e-6)
 

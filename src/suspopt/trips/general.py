@@ -51,7 +51,7 @@ class _Groups:
         self.roads = []
         if power:
             self.roads.append(jax.tree_util.tree_map(
-                lambda *xs: jnp.asarray(np.stack([np.asarray(x) for x in xs])),
+                lambda *xs: np.stack([np.asarray(x, float) for x in xs]),
                 *[segs[i].road for i in power]))
         for i in sorted(set(range(len(segs))) - set(power)):
             self.index.append(np.array(i))

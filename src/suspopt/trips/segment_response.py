@@ -58,15 +58,15 @@ def _pow2(n, least):
 
 
 def _stack(roads):
-    return jax.tree_util.tree_map(lambda *xs: jnp.asarray(np.stack([np.asarray(v) for v in xs])),
+    return jax.tree_util.tree_map(lambda *xs: np.stack([np.asarray(v, float) for v in xs]),
                                   *roads)
 
 
 def _points(idx, vals, size):
     """idx and vals padded to ``size`` with their last entry (few compiled shapes)."""
     pad = size - idx.size
-    return (jnp.asarray(np.concatenate([idx, np.full(pad, idx[-1])])),
-            jnp.asarray(np.concatenate([vals, np.full(pad, vals[-1])])))
+    return (np.concatenate([idx, np.full(pad, idx[-1])]),
+            np.concatenate([vals, np.full(pad, vals[-1])]))
 
 
 def road_key(road):
@@ -137,8 +137,8 @@ class QuarterCarResponse:
         self.slot = np.zeros(len(self.roads), int)
         for m in self.members:
             self.slot[m] = np.arange(m.size)
-        self.omega = jnp.asarray(grid.omega)
-        self.weights = jnp.asarray(grid.weights)
+        self.omega = np.asarray(grid.omega, float)  # numpy: converted under @x64
+        self.weights = np.asarray(grid.weights, float)
         self.log_n = np.log(np.asarray(grid.omega) / (2.0 * np.pi))
         self.positive = bool(np.all(np.asarray(grid.weights) > 0))
 
@@ -160,11 +160,10 @@ class QuarterCarResponse:
         for g, pos, slot in self._by_stack(rows):
             for start in range(0, pos.size, per):
                 part, sl = pos[start:start + per], slot[start:start + per]
-                size = _pow2(part.size, 64)
+                size = _pow2(part.size, min(64, max(1, 16384 // m)))
                 idx = np.concatenate([sl, np.full(size - sl.size, sl[-1])])
                 xx = np.concatenate([x[part], np.repeat(x[part[-1:]], size - part.size, 0)])
-                v, d = _ms_slope(self.qc, self.stacks[g], jnp.asarray(idx), jnp.asarray(xx),
-                                 self.omega, self.weights)
+                v, d = _ms_slope(self.qc, self.stacks[g], idx, xx, self.omega, self.weights)
                 a2[part], da2[part] = np.asarray(v)[:part.size], np.asarray(d)[:part.size]
         return a2, da2
 
