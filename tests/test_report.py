@@ -70,7 +70,8 @@ def test_every_table_written_and_readable(report):
     tables = report["summary"]["files"]["tables"]
     expected = {"natural_frequencies", "optimal_damping", "speed_plans", "rms_vs_damping",
                 "weighted_rms_vs_speed", "pareto_front", "optimal_damping_continuous",
-                "mean_optimal_points", "codesign"}
+                "mean_optimal_points", "codesign",
+                "band_tail"}  # issue 9 defect 5 added band_tail.csv (deliberately)
     assert expected == {Path(t).stem for t in tables}
     for name in tables:
         df = pd.read_csv(report["out"] / name)
@@ -321,7 +322,9 @@ def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
                                          progress=True)
     err = capfd.readouterr().err
     totals = set(re.findall(r"\d+/(\d+) \[", err))
-    assert totals == {"30"}, totals
+    # 10 study steps + 11 figures + 10 tables + 1 pages; issue 9 defect 5 added one step
+    # ("what the band leaves out") and one table (band_tail) to the former 30, deliberately
+    assert totals == {"32"}, totals
     md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
     for block in re.findall(r"(?:^\|.*\|$\n?)+", md, flags=re.M):
         rows = block.strip().splitlines()
@@ -330,3 +333,42 @@ def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
     assert "a\\|b" in md and "c d" in md
     assert study.notes  # the hand plans do not fit these segment names: said so
     assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]
+
+
+def test_report_states_the_band_and_what_its_tail_takes(report):
+    """Defect 5: the page states the band where it shows numbers, and a section and table
+    show each limit's margin in the band and over the whole axis (the tyre-force ratio
+    0.3 plan is at ~0.31 over the whole axis)."""
+    s = report["summary"]
+    bt = s["band_tail"]
+    assert bt["band_hz"] == [0.1, 50.0]
+    assert bt["tyre_force_ratio_limit"] == 0.3
+    assert all(r["tail_share_of_margin"] is None for r in bt["rows"] if r["margin"] == 0)
+    rows = pd.DataFrame(bt["rows"])
+    assert set(rows["plan"]) == {"optimised", "optimised + tyre ratio 0.3", "optimised + VDV",
+                                 "co-design", "travel-limited co-design"}
+    tyre = rows[(rows["plan"] == "optimised + tyre ratio 0.3")
+                & (rows["limit"] == "tyre_force_ratio_limit")].iloc[0]
+    assert tyre["band_value"] == pytest.approx(0.3, rel=1e-9)
+    assert tyre["whole_axis_value"] == pytest.approx(0.3099, abs=2e-4)
+    assert np.isnan(tyre["tail_share_of_margin"]) and not tyre["meets_limit_whole_axis"]
+    # every limit each plan was solved under has its row
+    assert set(rows[rows["plan"] == "optimised + VDV"]["limit"]) == {"exposure_limit",
+                                                                      "vdv_limit"}
+    assert set(rows[rows["plan"] == "travel-limited co-design"]["limit"]) == {
+        "exposure_limit", "travel_rms_limit"}
+    vdv_a8 = rows[(rows["plan"] == "optimised + VDV") & (rows["limit"] == "exposure_limit")]
+    assert 0 < vdv_a8["tail_share_of_margin"].iloc[0] < 0.01  # a margin, barely touched
+    csv = pd.read_csv(report["out"] / "band_tail.csv")
+    assert len(csv) == len(rows)
+    np.testing.assert_array_equal(csv["whole_axis_value"], rows["whole_axis_value"])
+    md = (report["out"] / "report.md").read_text(encoding="utf-8")
+    assert "## 13. What the band leaves out" in md
+    assert "the tyre-force ratio limit 0.3 really admits 0.310" in md
+    assert md.count("0.1-50 Hz") >= 10  # intro, sections, table notes
+    for note in ("speed_plans.csv`](speed_plans.csv): speed plans per segment",
+                 "pareto_front.csv`](pareto_front.csv): comfort/grip"):
+        line = next(x for x in md.splitlines() if note in x)
+        assert "over 0.1-50 Hz" in line, line
+    # the keys that were there before are unchanged in kind
+    assert {"optimised_plan", "optimised_plan_vdv", "codesign", "notes"} <= set(s)

@@ -8,6 +8,12 @@ figure) is changed, and a figure is freed as soon as it is no longer
 referenced.  In a notebook, display one by leaving it as the cell's value;
 save it with ``fig.savefig("name.png", dpi=150)``.
 
+Each function takes exactly what its docstring lists (arrays, DataFrames or
+mappings with named columns, :class:`~suspopt.trips.SpeedPlan` objects, a
+:class:`~suspopt.pareto.ParetoFront`) and nothing is guessed: an argument of
+another kind, or without a column or key it needs, raises
+:class:`~suspopt.errors.SuspoptError` naming the argument.
+
 :mod:`suspopt.report` builds the reference study from these functions, so a
 notebook user gets exactly the report's figures::
 
@@ -26,6 +32,8 @@ from collections.abc import Mapping
 
 import numpy as np
 from matplotlib.figure import Figure
+
+from .errors import SuspoptError
 
 __all__ = ["OUTPUT_LABELS", "transfer_function_figure", "response_psd_figure",
            "rms_vs_damping_figure", "optimal_damping_figure", "pareto_figure",
@@ -57,38 +65,80 @@ def _plain_log_ticks(axis) -> None:
 def _label(output: str):
     try:
         return OUTPUT_LABELS[output]
-    except KeyError:
-        raise ValueError(f"output = {output!r} has no label; known: "
-                         f"{', '.join(OUTPUT_LABELS)}") from None
+    except (KeyError, TypeError):
+        raise SuspoptError(f"output = {output!r} has no label; known: "
+                           f"{', '.join(OUTPUT_LABELS)}") from None
 
 
-def _col(data, name):
-    """Column ``name`` of a DataFrame / mapping / result object as a float array."""
-    if isinstance(data, Mapping):
-        return np.asarray(data[name], dtype=float)
+def _table(data, arg: str):
+    """``data`` if it is a DataFrame, a Series or a mapping of column name -> values."""
+    import pandas as pd
+
+    if isinstance(data, pd.DataFrame | pd.Series | Mapping):
+        return data
+    raise SuspoptError(f"{arg} must be a pandas DataFrame (or Series) or a mapping of column "
+                       f"name -> values, got {type(data).__name__}")
+
+
+def _has(data, name: str, arg: str) -> bool:
+    """Whether the table ``data`` (see :func:`_table`) has the column ``name``."""
+    import pandas as pd
+
+    data = _table(data, arg)
+    return name in (data.columns if isinstance(data, pd.DataFrame) else data)
+
+
+def _col(data, name: str, arg: str) -> np.ndarray:
+    """Column ``name`` of the table ``data`` (argument ``arg``) as a float array."""
+    if not _has(data, name, arg):
+        raise SuspoptError(f"{arg} has no column {name!r}")
     try:
         return np.asarray(data[name], dtype=float)
-    except (KeyError, TypeError, IndexError):
-        return np.asarray(getattr(data, name), dtype=float)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"{arg}[{name!r}] must hold numbers") from None
 
 
-def _value(obj, name, default=None):
-    if obj is None:
-        return default
-    if isinstance(obj, Mapping):
-        return obj.get(name, default)
-    try:
-        return obj[name]
-    except (KeyError, TypeError, IndexError):
-        return getattr(obj, name, default)
+def _number(data, name: str, arg: str) -> float:
+    """The one number ``data[name]`` of the record ``data`` (argument ``arg``)."""
+    v = _col(data, name, arg)
+    if v.ndim != 0:
+        raise SuspoptError(f"{arg}[{name!r}] must be one number, got shape {v.shape}")
+    return float(v)
 
 
-def _plan_dict(plan) -> dict:
-    if isinstance(plan, Mapping):
-        return dict(plan)
-    if hasattr(plan, "to_dict"):
+def _mapping(obj, arg: str, what: str) -> Mapping:
+    """``obj`` if it is a mapping (``what`` says of what), else a SuspoptError naming ``arg``."""
+    if not isinstance(obj, Mapping):
+        raise SuspoptError(f"{arg} must be a mapping {what}, got {type(obj).__name__}")
+    return obj
+
+
+def _record(obj, arg: str, required) -> Mapping:
+    """``obj`` if it is a mapping with the ``required`` keys, else a SuspoptError."""
+    _mapping(obj, arg, f"with {', '.join(required)}")
+    missing = [k for k in required if k not in obj]
+    if missing:
+        raise SuspoptError(f"{arg} has no {missing[0]!r}; it needs {', '.join(required)}")
+    return obj
+
+
+def _plan_fields(plan, arg: str, required) -> Mapping:
+    """A plan's fields: a SpeedPlan's ``to_dict()`` or a mapping with the ``required`` keys."""
+    from .trips import SpeedPlan
+
+    if isinstance(plan, SpeedPlan):
         return plan.to_dict()
-    return dict(vars(plan))
+    if not isinstance(plan, Mapping):
+        raise SuspoptError(f"{arg} must be a SpeedPlan or a mapping with "
+                           f"{', '.join(required)}, got {type(plan).__name__}")
+    return _record(plan, arg, required)
+
+
+def _front_table(front, arg: str):
+    """A front as a table: a ParetoFront's ``to_frame()``, or a DataFrame / mapping as is."""
+    from .pareto import ParetoFront
+
+    return front.to_frame() if isinstance(front, ParetoFront) else _table(front, arg)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -116,6 +166,7 @@ def transfer_function_figure(f_hz, responses: Mapping, output: str,
         Magnitude 20 log10 |H| [dB re 1 unit/m] against frequency [Hz].
     """
     what, _, tf_unit = _label(output)
+    _mapping(responses, "responses", "label -> H array")
     f = np.asarray(f_hz, dtype=float)
     fig = _figure()
     ax = fig.add_subplot()
@@ -160,6 +211,7 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
     -------
     matplotlib.figure.Figure
     """
+    _mapping(psds, "psds", "output name -> PSD array")
     f = np.asarray(f_hz, dtype=float)
     n = len(psds)
     fig = _figure(figsize=(6.0 * n, 4.4))
@@ -210,8 +262,8 @@ def rms_vs_damping_figure(damping, spring_stiffness, rms_values, output: str,
     cs = np.asarray(spring_stiffness, dtype=float)
     y = np.asarray(rms_values, dtype=float)
     if y.shape != (cs.size, d.size):
-        raise ValueError(f"rms_values has shape {y.shape}; expected (len(spring_stiffness), "
-                         f"len(damping)) = {(cs.size, d.size)}")
+        raise SuspoptError(f"rms_values has shape {y.shape}; expected (len(spring_stiffness), "
+                           f"len(damping)) = {(cs.size, d.size)}")
     fig = _figure()
     ax = fig.add_subplot()
     for k, (c, row) in enumerate(zip(cs, y, strict=True)):
@@ -246,7 +298,7 @@ def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
         grid [Ns/m], shape (n,).
     mean_damping : array_like, optional
         The report's compromise, the mean of the two [Ns/m] (scatter points).
-    continuous : mapping or DataFrame, optional
+    continuous : DataFrame or mapping column -> array, optional
         Continuous optima with columns ``spring_stiffness`` [N/m] and
         ``sprung_accel`` and/or ``tyre_force`` (optimal damping [Ns/m]); drawn as lines.
     title : str, optional
@@ -263,13 +315,12 @@ def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
     ax.plot(cs, grip_damping, "^-", color="C3", lw=1.2, ms=5,
             label="min rms tyre force (damping grid)")
     if continuous is not None:
-        cc = _col(continuous, "spring_stiffness")
+        cc = _col(continuous, "spring_stiffness", "continuous")
         for key, color, name in (("sprung_accel", "C0", "acceleration"),
                                  ("tyre_force", "C3", "tyre force")):
-            try:
-                vals = _col(continuous, key)
-            except (KeyError, AttributeError):
+            if not _has(continuous, key, "continuous"):
                 continue
+            vals = _col(continuous, key, "continuous")
             ax.plot(cc, vals, "--", color=color, lw=2.0, alpha=0.8,
                     label=f"min rms {name} (continuous optimum)")
     if mean_damping is not None:
@@ -284,11 +335,11 @@ def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
 
 
 def _fronts(front) -> dict:
-    """A single front or a mapping label -> front, as a dict."""
+    """A single front or a mapping label -> front, as a dict label -> table."""
     if isinstance(front, Mapping) and not any(k in front for k in ("sprung_accel_rms",
                                                                       "tyre_force_rms")):
-        return dict(front)
-    return {"Pareto front": front}
+        return {label: _front_table(fr, f"front[{label!r}]") for label, fr in front.items()}
+    return {"Pareto front": _front_table(front, "front")}
 
 
 def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
@@ -301,19 +352,27 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
 
     Parameters
     ----------
-    front : DataFrame / ParetoFront, or mapping label -> front
-        Non-dominated designs, columns ``sprung_accel_rms`` [m/s^2],
-        ``tyre_force_rms`` [N] and (optional) ``spring_stiffness`` [N/m] and
-        ``damping`` [Ns/m].
-    knee : mapping or Series (or mapping label -> knee), optional
-        The knee design (same keys); marked with a star.
-    points : DataFrame or mapping, optional
-        Further designs to mark (e.g. the report's mean-optimal settings), same
-        columns; labelled by ``spring_stiffness`` and ``damping`` when present.
-    cloud : DataFrame or mapping, optional
-        All evaluated designs (grey dots) for context.
-    reference : mapping, optional
-        The vehicle's own setting (same keys), marked with a cross.
+    front : ParetoFront, DataFrame or mapping column -> array, or mapping label -> front
+        Non-dominated designs (a ParetoFront through its ``to_frame()``), columns
+        ``sprung_accel_rms`` [m/s^2], ``tyre_force_rms`` [N] and (optional)
+        ``spring_stiffness`` [N/m] and ``damping`` [Ns/m].
+    knee : Series or mapping (or mapping label -> knee), optional
+        The knee design: ``sprung_accel_rms`` and ``tyre_force_rms`` (and, for its
+        label, ``spring_stiffness`` and ``damping``); marked with a star.
+    points : DataFrame or mapping column -> array, optional
+        Further designs to mark (e.g. the report's mean-optimal settings), columns
+        ``sprung_accel_rms`` and ``tyre_force_rms``; labelled by ``spring_stiffness``
+        and ``damping`` when it has both.
+    cloud : DataFrame or mapping column -> array, optional
+        All evaluated designs (grey dots) for context: ``sprung_accel_rms``, ``tyre_force_rms``.
+    reference : Series or mapping, optional
+        The vehicle's own setting: ``sprung_accel_rms`` and ``tyre_force_rms``, marked
+        with a cross.
+
+    Raises
+    ------
+    SuspoptError
+        An argument of another kind, or without the columns it needs (naming it).
     title : str, optional
 
     Returns
@@ -326,19 +385,19 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
     fig = _figure(figsize=(12.0, 5.0))
     ax, axz = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     if cloud is not None:
-        ax.scatter(_col(cloud, "sprung_accel_rms"), _col(cloud, "tyre_force_rms"), s=4,
+        ax.scatter(_col(cloud, "sprung_accel_rms", "cloud"),
+                   _col(cloud, "tyre_force_rms", "cloud"), s=4,
                    c="0.75", label="grid designs", zorder=1)
     for j, (label, fr) in enumerate(fronts.items()):
-        x, y = _col(fr, "sprung_accel_rms"), _col(fr, "tyre_force_rms")
+        x, y = _col(fr, "sprung_accel_rms", "front"), _col(fr, "tyre_force_rms", "front")
         order = np.argsort(x)
         ax.plot(x[order], y[order], "-", color=f"C{j}", lw=3, zorder=3, label=label)
         axz.plot(x[order], y[order], "-", color=f"C{j}", lw=1.2, zorder=2, label=label)
         field, vals = None, None
         for name in ("damping", "spring_stiffness"):
-            try:
-                v = _col(fr, name)
-            except (KeyError, AttributeError):
+            if not _has(fr, name, "front"):
                 continue
+            v = _col(fr, name, "front")
             spread = (v.max() - v.min()) / max(abs(v.mean()), 1e-300)
             if vals is None or spread > (vals.max() - vals.min()) / max(abs(vals.mean()),
                                                                         1e-300):
@@ -348,37 +407,37 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
             unit = "Ns/m" if field == "damping" else "N/m"
             sym = "d_s" if field == "damping" else "c_s"
             fig.colorbar(sc, ax=axz, label=f"{field.replace('_', ' ')} {sym} [{unit}]")
-    span_x = [float(_col(fr, "sprung_accel_rms").min()) for fr in fronts.values()]
-    span_x += [float(_col(fr, "sprung_accel_rms").max()) for fr in fronts.values()]
-    span_y = [float(_col(fr, "tyre_force_rms").min()) for fr in fronts.values()]
-    span_y += [float(_col(fr, "tyre_force_rms").max()) for fr in fronts.values()]
+    span_x = [float(_col(fr, "sprung_accel_rms", "front").min()) for fr in fronts.values()]
+    span_x += [float(_col(fr, "sprung_accel_rms", "front").max()) for fr in fronts.values()]
+    span_y = [float(_col(fr, "tyre_force_rms", "front").min()) for fr in fronts.values()]
+    span_y += [float(_col(fr, "tyre_force_rms", "front").max()) for fr in fronts.values()]
     if points is not None:
-        px, py = _col(points, "sprung_accel_rms"), _col(points, "tyre_force_rms")
+        px, py = _col(points, "sprung_accel_rms", "points"), _col(points, "tyre_force_rms",
+                                                                   "points")
         for a in (ax, axz):
             a.scatter(px, py, s=55, c="tab:green", edgecolors="k", zorder=4,
                       label="report's mean-optimal settings (Table 2)")
-        try:
-            pc, pd_ = _col(points, "spring_stiffness"), _col(points, "damping")
+        if _has(points, "spring_stiffness", "points") and _has(points, "damping", "points"):
+            pc, pd_ = _col(points, "spring_stiffness", "points"), _col(points, "damping",
+                                                                        "points")
             for xi, yi, ci, di in zip(px, py, pc, pd_, strict=True):
                 ax.annotate(f"{ci / 1000:.1f} kN/m, {di:.0f} Ns/m", (xi, yi),
                             textcoords="offset points", xytext=(7, -4), fontsize=7)
                 axz.annotate(f"{ci / 1000:.1f} kN/m, {di:.0f} Ns/m", (xi, yi),
                              textcoords="offset points", xytext=(7, -4), fontsize=7,
                              annotation_clip=True)
-        except (KeyError, AttributeError):
-            pass
     if reference is not None:
-        ax.plot([float(_value(reference, "sprung_accel_rms"))],
-                [float(_value(reference, "tyre_force_rms"))], "X", color="k", ms=9, zorder=5,
+        ax.plot([_number(reference, "sprung_accel_rms", "reference")],
+                [_number(reference, "tyre_force_rms", "reference")], "X", color="k", ms=9, zorder=5,
                 label="the vehicle's own setting")
     for label, kn in knees.items():
         if kn is None:
             continue
-        kx, ky = float(_value(kn, "sprung_accel_rms")), float(_value(kn, "tyre_force_rms"))
-        kc, kd = _value(kn, "spring_stiffness"), _value(kn, "damping")
+        kx, ky = _number(kn, "sprung_accel_rms", "knee"), _number(kn, "tyre_force_rms", "knee")
         text = "knee" + ("" if len(knees) == 1 else f" of {label}")
-        if kc is not None and kd is not None:
-            text += f" ({float(kc) / 1000:.1f} kN/m, {float(kd):.0f} Ns/m)"
+        if _has(kn, "spring_stiffness", "knee") and _has(kn, "damping", "knee"):
+            text += (f" ({_number(kn, 'spring_stiffness', 'knee') / 1000:.1f} kN/m, "
+                     f"{_number(kn, 'damping', 'knee'):.0f} Ns/m)")
         for a in (ax, axz):
             a.plot([kx], [ky], "*", color="tab:red", ms=15, mec="k", zorder=6, label=text)
     dx = (max(span_x) - min(span_x)) or 0.05 * max(span_x)
@@ -413,14 +472,17 @@ def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float
     action : float, optional
         Exposure action value to draw [m/s^2] (EU 2002/44/EC: 0.5 A(8)).
     plans : mapping plan label -> plan, optional
-        Plans (:class:`~suspopt.trips.SpeedPlan` or dicts with ``speeds_kmh`` and
-        ``segment_weighted_rms``) whose operating points are marked.
+        Plans (:class:`~suspopt.trips.SpeedPlan` objects or mappings with
+        ``speeds_kmh`` and ``segment_weighted_rms``, segment -> value) whose
+        operating points are marked.
     title : str, optional
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    _mapping(weighted_rms, "weighted_rms", "segment name -> a_w array")
+    _mapping({} if plans is None else plans, "plans", "label -> plan")
     v = np.asarray(speeds_kmh, dtype=float)
     fig = _figure()
     ax = fig.add_subplot()
@@ -436,7 +498,7 @@ def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float
                    label=f"exposure action value {action:g} m/s² (A(8))")
     markers = "osD^v<>"
     for j, (label, plan) in enumerate((plans or {}).items()):
-        p = _plan_dict(plan)
+        p = _plan_fields(plan, f"plans[{label!r}]", ("speeds_kmh", "segment_weighted_rms"))
         sp, aw = p["speeds_kmh"], p["segment_weighted_rms"]
         m, size = markers[j % len(markers)], max(11 - 3 * j, 5)
         for k, name in enumerate(names):
@@ -470,9 +532,9 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     Parameters
     ----------
     plans : mapping label -> plan
-        :class:`~suspopt.trips.SpeedPlan` objects, or dicts with ``speeds_kmh``
-        (segment -> km/h), ``exposure`` or ``exposure_a8`` [m/s^2] and ``trips_per_day``.
-        Labels should be short (they label the bars).
+        :class:`~suspopt.trips.SpeedPlan` objects, or mappings with ``speeds_kmh``
+        (segment -> km/h), ``exposure_a8`` [m/s^2], ``trips_per_day`` and optionally
+        ``vdv_estimate`` [m/s^1.75].  Labels should be short (they label the bars).
     exposure_limit : float, optional
         A(8) limit to draw [m/s^2].
     title : str, optional
@@ -484,7 +546,9 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     -------
     matplotlib.figure.Figure
     """
-    ps = {label: _plan_dict(p) for label, p in plans.items()}
+    ps = {label: _plan_fields(p, f"plans[{label!r}]",
+                              ("speeds_kmh", "exposure_a8", "trips_per_day"))
+          for label, p in plans.items()}
     labels = list(ps)
     segments = list(next(iter(ps.values()))["speeds_kmh"]) if ps else []
     with_vdv = bool(ps) and all(p.get("vdv_estimate") is not None for p in ps.values())
@@ -520,7 +584,7 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
         ax.set_title(title)
         ax.grid(True, axis="y", alpha=0.3)
 
-    a8 = [float(ps[label].get("exposure_a8", ps[label].get("exposure"))) for label in labels]
+    a8 = [float(ps[label]["exposure_a8"]) for label in labels]
     panel(1, a8, "{:.3f}", "daily exposure A(8) [m/s²]", "(b) daily exposure A(8)",
           exposure_limit, None if exposure_limit is None else f"limit {exposure_limit:g} m/s²")
     panel(2, [float(ps[label]["trips_per_day"]) for label in labels], "{:.2f}",
@@ -544,7 +608,8 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
     ----------
     designs : mapping label -> mapping
         Each with ``spring_stiffness`` [N/m], ``damping`` [Ns/m], ``trips_per_day``
-        [-], ``exposure_a8`` [m/s^2] and ``speeds_kmh`` (segment -> km/h).  Labels
+        [-] and ``speeds_kmh`` (segment -> km/h), optionally ``exposure_a8`` [m/s^2]
+        (in the legend), e.g. :meth:`suspopt.report.Study.codesign_designs`.  Labels
         should be short (they label the bars).
     exposure_limit : float, optional
         A(8) limit [m/s^2] the plans were solved under (shown in panel (c)'s title).
@@ -561,6 +626,10 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
     """
     from matplotlib.patches import Rectangle
 
+    _mapping(designs, "designs", "label -> design")
+    for label, d in designs.items():
+        _record(d, f"designs[{label!r}]",
+                ("spring_stiffness", "damping", "trips_per_day", "speeds_kmh"))
     labels = list(designs)
     n = len(labels)
     fig = _figure(figsize=(12.0, 5.0))

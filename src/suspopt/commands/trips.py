@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
+from ..frequency_grid import DEFAULT_BAND
 from ..iso2631 import VDV_LIMIT_VALUE
 
 HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
@@ -67,8 +68,16 @@ def add_arguments(p):
     add_common_arguments(p, route=True)
 
 
-def plan_text(d: dict, title: str) -> str:
-    """A small table of a plan's dict."""
+def band_line(band=DEFAULT_BAND) -> str:
+    """The line stating the band [Hz] of every rms of a plan table."""
+    lo, hi = (float(b) for b in band)
+    whose = "the report's; " if (lo, hi) == DEFAULT_BAND else ""
+    return (f"band: {lo:g}-{hi:g} Hz ({whose}FrequencyGrid.default(0, inf) for the whole "
+            "axis)")
+
+
+def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
+    """A small table of a plan's dict; ``band`` (f_min, f_max) [Hz] of the rule it used."""
     lines = [title,
              f"{'segment':<12}{'speed km/h':>11}{'a_w m/s^2':>11}{'F/F_static':>11}"
              f"{'travel m':>10}{'h/day':>8}"]
@@ -79,6 +88,7 @@ def plan_text(d: dict, title: str) -> str:
     lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
                  f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value "
                  f"{VDV_LIMIT_VALUE:g})")
+    lines.append(band_line(band))
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")

@@ -15,6 +15,7 @@ import numpy as np
 
 from .._jax import x64
 from ..errors import SuspoptError
+from ..frequency_grid import FrequencyGrid
 from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..reference_study import default_design_box
 from ..road import PowerLawRoad
@@ -27,11 +28,15 @@ from .study import (
     CODESIGN_TRAVEL,
     CORNERS,
     HAND_PLANS,
+    OPTIMISED,
+    OPTIMISED_TYRE,
+    OPTIMISED_VDV,
     TASK2_DAMPING,
     TASK2_ROAD,
     TASK2_SPEED_KMH,
     TASK2_STIFFNESS_FACTORS,
     TF_OUTPUTS,
+    TYRE_RATIO_LIMIT,
     Study,
 )
 
@@ -40,7 +45,8 @@ __all__ = ["STEPS", "run_study", "progress_bar"]
 #: The study's steps, in order (one progress-bar tick each).
 STEPS = ("modes and transfer functions", "response PSDs", "damping study",
          "continuous optimal damping", "Pareto front", "weighted rms against speed",
-         "speed plans", "optimised speed plan", "co-design")
+         "speed plans", "optimised speed plan", "co-design",
+         "what the band leaves out")
 
 _RMS_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
 
@@ -228,6 +234,41 @@ def _codesigns(vehicle, route, box, optimised) -> dict:
     return dict(codesign=designs, codesign_travel_limit=travel_limit)
 
 
+def _tyre_plan(qc, route, notes):
+    """The plan under the A(8) limit value and the tyre-force ratio :data:`TYRE_RATIO_LIMIT`.
+
+    Solved where every segment is a power-law road with waviness w > 1 (the rms falls
+    to zero with speed there, so some plan meets any ratio); elsewhere None, with a
+    note.  A failure of the optimiser fails the study.
+    """
+    from ..trips import optimise_speeds
+
+    if not all(isinstance(s.road, PowerLawRoad) and np.ndim(s.road.waviness) == 0
+               and float(s.road.waviness) > 1.0 for s in route.segments):
+        notes.append(f"the plan under the tyre-force ratio {TYRE_RATIO_LIMIT:g} is solved on "
+                     "power-law roads with waviness w > 1 only (elsewhere no plan may meet "
+                     "it): the band table leaves it out")
+        return None
+    plan = optimise_speeds(qc, route, exposure_limit=EXPOSURE_LIMIT_VALUE,
+                           tyre_force_ratio_limit=TYRE_RATIO_LIMIT)
+    return _require_success(plan, f"speed plan under the tyre-force ratio {TYRE_RATIO_LIMIT:g}")
+
+
+def _band_step(qc, route, r, notes) -> dict:
+    """Each optimised plan's limited quantities in the band and over the whole axis."""
+    from .band import band_tail
+
+    tyre = _tyre_plan(qc, route, notes)
+    cases = {OPTIMISED: (qc, route, r["optimised_plan"])}
+    if tyre is not None:
+        cases[OPTIMISED_TYRE] = (qc, route, tyre)
+    cases[OPTIMISED_VDV] = (qc, route, r["vdv_plan"])
+    for label, cd in r["codesign"].items():
+        cases[label] = (qc.replace(**cd.design), route, cd.plan)
+    return dict(band=FrequencyGrid.default().band, tyre_plan=tyre,
+                band_tail=band_tail(cases))
+
+
 def _check_inputs(vehicle, route):
     vehicle = reference_car() if vehicle is None else vehicle
     route = reference_route() if route is None else route
@@ -263,8 +304,6 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
     SuspoptError
         Bad input, or a step whose optimiser fails (the study is not half done).
     """
-    from ..spectral import FrequencyGrid
-
     vehicle, route = _check_inputs(vehicle, route)
     own_bar = bar is None
     bar = progress_bar(len(STEPS), progress) if own_bar else bar
@@ -293,7 +332,8 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
                         lambda: _speed_curves(qc, route),
                         lambda: {"plans": _evaluated_plans(qc, route, notes)},
                         lambda: _optimised_plans(qc, route),
-                        lambda: _codesigns(vehicle, route, box, r["optimised_plan"])):
+                        lambda: _codesigns(vehicle, route, box, r["optimised_plan"]),
+                        lambda: _band_step(qc, route, r, notes)):
             step()
             r.update(compute())
             bar.update()

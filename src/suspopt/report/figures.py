@@ -50,7 +50,7 @@ def study_figures(study) -> dict:
 
     figs = _task2_figures(study, plots)
     figs["pareto_front"] = plots.pareto_figure(
-        study.pareto, knee=study.pareto_knee, points=study.mean_optimal_points,
+        study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
         cloud=study.grid_cloud(), reference=study.reference_point,
         title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
               f"{TASK2_SPEED_KMH:g} km/h)")

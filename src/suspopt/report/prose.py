@@ -8,6 +8,7 @@ import numpy as np
 
 from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
+from .band import band_text
 from .render import inline, short_sci
 from .study import (
     AT_LIMIT,
@@ -16,13 +17,18 @@ from .study import (
     CODESIGN_TRAVEL,
     CORNERS,
     HAND_PLAN_TEXT,
+    OPTIMISED_TYRE,
     TASK2_ROAD,
     TASK2_SPEED_KMH,
     TF_OUTPUTS,
+    TYRE_RATIO_LIMIT,
 )
 from .tables import plan_summary
 
-__all__ = ["sections", "proof_text"]
+__all__ = ["sections", "proof_text", "BAND_SECTION"]
+
+#: Title of the section on what the band leaves out.
+BAND_SECTION = "What the band leaves out"
 
 _NAMES = {"sprung_accel": "body acceleration", "travel": "suspension travel",
           "tyre_force": "dynamic tyre force"}
@@ -128,7 +134,8 @@ def _psd_section(study, figure_files) -> dict:
               f"the front corner's rms body acceleration is "
               f"{ra['sprung_accel']:.4f} m/s² and its rms dynamic tyre force "
               f"{ra['tyre_force']:.1f} N (Gauss-Legendre rule; the report's Riemann rule "
-              f"gives {rt['sprung_accel']:.4f} m/s² and {rt['tyre_force']:.1f} N)."),
+              f"gives {rt['sprung_accel']:.4f} m/s² and {rt['tyre_force']:.1f} N); both "
+              f"integrate over the report's band {band_text(study.band)}."),
         figure=figure_files["fig6_response_psd"])
 
 
@@ -147,7 +154,8 @@ def _damping_sections(study, figure_files) -> list[dict]:
             text=(f"One curve per spring stiffness ({study.stiffness.min():,.0f} to "
                   f"{study.stiffness.max():,.0f} N/m) over damping "
                   f"{study.damping.min():.0f}:{study.damping[1] - study.damping[0]:.0f}:"
-                  f"{study.damping.max():.0f} Ns/m on the report's Riemann rule; rms {what} "
+                  f"{study.damping.max():.0f} Ns/m on the report's Riemann rule over "
+                  f"{band_text(study.band)}; rms {what} "
                   f"ranges from {lo:.4g} to {hi:.4g} {unit}. At the car's own stiffness "
                   f"({study.stiffness[i1]:,.0f} N/m) the minimum lies at "
                   f"{opt[key].iloc[i1]:.0f} Ns/m."),
@@ -182,7 +190,7 @@ def _pareto_section(study, figure_files) -> dict:
            f" The knee is at c_s = {float(knee['spring_stiffness']):,.0f} "
            f"N/m, d_s = {float(knee['damping']):.0f} Ns/m "
            f"({float(knee['sprung_accel_rms']):.4f} m/s², "
-           f"{float(knee['tyre_force_rms']):.1f} N).")
+           f"{float(knee['tyre_force_rms']):.1f} N; rms over {band_text(study.band)}).")
     cs_lo, cs_hi = pf["spring_stiffness"].min(), pf["spring_stiffness"].max()
     on_bound = cs_hi <= study.stiffness.min() * (1 + 1e-6)
     span = (f"stays at {cs_lo:,.0f} N/m" if cs_hi - cs_lo <= 1e-6 * cs_hi
@@ -210,7 +218,8 @@ def _speed_section(study, figure_files) -> dict:
         title="Weighted rms acceleration against speed (Task 3)",
         text=(f"Wk-weighted rms body acceleration per road type against speed. At its limit "
               f"of {worst.speed_limit / KMH:.0f} km/h the {inline(worst.name)} segment reaches "
-              f"{ref['segment_weighted_rms'][worst.name]:.3f} m/s², against the exposure "
+              f"{ref['segment_weighted_rms'][worst.name]:.3f} m/s² (rms over "
+              f"{band_text(study.band)}), against the exposure "
               f"limit value {EXPOSURE_LIMIT_VALUE:g} m/s² (an A(8) limit: the day's average "
               f"matters, not each segment)."),
         figure=figure_files["weighted_rms_vs_speed"])
@@ -259,6 +268,8 @@ def _plans_section(study, figure_files) -> dict:
             f"plan is {_speeds_text(vp['speeds_kmh'])} km/h: {vp['trips_per_day']:.2f} trips "
             f"per day at A(8) = {vp['exposure_a8']:.3f} m/s² and eVDV = "
             f"{vp['vdv_estimate']:.1f} m/s^1.75; it is {proof_text(study.vdv_plan.certificate)}.")
+    txt += (f" Every a_w, A(8) and eVDV here is over {band_text(study.band)}; "
+            f"'{BAND_SECTION}' shows them over the whole axis.")
     return dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                 figure=figure_files["speed_plans"], table="speed_plans")
 
@@ -266,7 +277,8 @@ def _plans_section(study, figure_files) -> dict:
 def _codesign_section(study, figure_files) -> dict:
     d = study.codesign_designs()
     own = d[CODESIGN_OWN]
-    txt = (f"With its own front suspension ({own['spring_stiffness']:,.0f} N/m, "
+    txt = (f"All rms values over {band_text(study.band)}. "
+           f"With its own front suspension ({own['spring_stiffness']:,.0f} N/m, "
            f"{own['damping']:.0f} Ns/m) and optimised speeds the car drives "
            f"{own['trips_per_day']:.3f} trips per day.")
     free = d[CODESIGN_FREE]
@@ -291,6 +303,40 @@ def _codesign_section(study, figure_files) -> dict:
                 figure=figure_files["codesign"], table="codesign")
 
 
+def _listing(rows, fmt) -> str:
+    """'A(8) of optimised 0.0061 %, ...' for the rows of the band table."""
+    return ", ".join(f"{r.quantity} of {inline(r.plan)} {fmt(r)}" for r in rows)
+
+
+def _band_section(study) -> dict:
+    df = study.band_tail
+    band = band_text(study.band)
+    txt = (f"Every rms of this report is a mean-square integral over the report's band {band} "
+           "(the default for reproduction); the response PSDs of a power-law road do not "
+           "vanish at its edges. The table evaluates each limited quantity of each optimised "
+           "plan by the model over the band and over the whole frequency axis "
+           "(FrequencyGrid.default(0, math.inf); the same speeds and trips per day).")
+    rows = list(df.itertuples(index=False))
+    binds = [r for r in rows if not math.isfinite(r.tail_share_of_margin)]
+    slack = [r for r in rows if math.isfinite(r.tail_share_of_margin)]
+    if binds:
+        txt += (" Where a limit binds in the band (no margin), the whole axis puts the plan "
+                "over it: " + _listing(binds, lambda r: f"by {r.whole_axis_excess_pct:.2g} %")
+                + ".")
+    tyre = [r for r in binds if r.plan == OPTIMISED_TYRE and r.limit == "tyre_force_ratio_limit"]
+    if tyre:
+        txt += (f" So the tyre-force ratio limit {TYRE_RATIO_LIMIT:g} really admits "
+                f"{tyre[0].whole_axis_value:.3f} of the static wheel load.")
+    if slack:
+        over = [r for r in slack if not r.meets_limit_whole_axis]
+        txt += (" Where the band leaves a margin, the tail takes "
+                + _listing(slack, lambda r: f"{100 * r.tail_share_of_margin:.2g} %")
+                + " of it; " + ("every one of these limits still holds over the whole axis."
+                                if not over else
+                                f"{len(over)} of them no longer hold over the whole axis."))
+    return dict(title=BAND_SECTION, text=txt, table="band_tail")
+
+
 def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
     """Report sections in order: dicts of title, text (computed numbers), figure file, table.
 
@@ -301,4 +347,5 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
             _psd_section(study, figure_files), *_damping_sections(study, figure_files),
             _optimal_damping_section(study, figure_files),
             _pareto_section(study, figure_files), _speed_section(study, figure_files),
-            _plans_section(study, figure_files), _codesign_section(study, figure_files)]
+            _plans_section(study, figure_files), _codesign_section(study, figure_files),
+            _band_section(study)]

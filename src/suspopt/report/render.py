@@ -14,21 +14,31 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .band import band_text
 
 __all__ = ["TABLE_NOTES", "format_number", "short_sci", "inline", "markdown_table",
            "html_table", "shown_columns", "markdown_page", "html_page"]
 
 #: table name -> what the Files list says of it.
+#: ``{band}`` is replaced by the band of the report's rms values (e.g. '0.1-50 Hz').
 TABLE_NOTES = {
     "natural_frequencies": "natural frequencies (Eqs. 23-24) and exact modes [Hz, -]",
-    "rms_vs_damping": "Task 2 design grid: rms acceleration [m/s^2], tyre force [N], travel [m]",
-    "optimal_damping": "optimal damping per stiffness, grid and continuous [Ns/m]",
-    "optimal_damping_continuous": "continuous optimal damping on a fine stiffness axis [Ns/m]",
-    "pareto_front": "comfort/grip Pareto front [N/m, Ns/m, m/s^2, N, m]",
-    "mean_optimal_points": "the report's mean-optimal settings evaluated [N/m, Ns/m, m/s^2, N, m]",
-    "weighted_rms_vs_speed": "Wk-weighted rms acceleration per segment against speed [km/h, m/s^2]",
-    "speed_plans": "speed plans per segment [km/h, m/s^2, h, -, m] with A(8) and trips",
-    "codesign": "co-designed suspension and speeds [N/m, Ns/m, -, m/s^2, km/h]",
+    "rms_vs_damping": "Task 2 design grid: rms acceleration [m/s^2], tyre force [N], travel [m] "
+                      "over {band}",
+    "optimal_damping": "optimal damping per stiffness, grid and continuous [Ns/m] (rms over "
+                       "{band})",
+    "optimal_damping_continuous": "continuous optimal damping on a fine stiffness axis [Ns/m] "
+                                  "(rms over {band})",
+    "pareto_front": "comfort/grip Pareto front [N/m, Ns/m, m/s^2, N, m] (rms over {band})",
+    "mean_optimal_points": "the report's mean-optimal settings evaluated [N/m, Ns/m, m/s^2, N, m] "
+                           "(rms over {band})",
+    "weighted_rms_vs_speed": "Wk-weighted rms acceleration per segment against speed [km/h, m/s^2] "
+                             "over {band}",
+    "speed_plans": "speed plans per segment [km/h, m/s^2, h, -, m] with A(8) and trips (rms over "
+                   "{band})",
+    "codesign": "co-designed suspension and speeds [N/m, Ns/m, -, m/s^2, km/h] (rms over {band})",
+    "band_tail": "each optimised plan's limited quantities over {band} and over the whole axis, "
+                 "the margin and the share of it the tail takes [limit's unit, -, %]",
 }
 
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:62rem;margin:2rem auto;padding:0 1rem;"
@@ -106,7 +116,9 @@ def _markdown_intro(study) -> list[str]:
             f"front {v.front.spring_stiffness:,.0f} N/m / {v.front.damping:,.0f} Ns/m and rear "
             f"{v.rear.spring_stiffness:,.0f} N/m / {v.rear.damping:,.0f} Ns/m per wheel, "
             f"on a {rt.length / 1000:.0f} km route ({', '.join(map(inline, rt.names))}) driven "
-            f"{rt.driving_hours:g} h a day. All numbers below are computed by the model. "
+            f"{rt.driving_hours:g} h a day. All numbers below are computed by the model; every "
+            f"rms is over the report's band {band_text(study.band)} (the last section shows "
+            "what the whole frequency axis adds). "
             "Key results are in `summary.json`; every table is a CSV file beside this page.",
             ""]
 
@@ -126,15 +138,18 @@ def markdown_page(study, sections, files, tables) -> str:
                       f"Table: [`{files[name]}`]({files[name]})", ""]
     lines += ["## How this was made", "",
               "Every number on this page is computed by suspopt from the car and route "
-              "above: rms values by the Gauss-Legendre rule on log-spaced panels (the "
+              f"above: rms values over {band_text(study.band)} by the Gauss-Legendre rule on "
+              "log-spaced panels, FrequencyGrid.default (the "
               "report's Riemann sum over 0.1:0.01:50 Hz where the page says so: Figs. 7-8 "
-              "and the grid optima), speed plans by suspopt's trip optimiser (its certificate "
-              "in summary.json says whether the optimum is proven global). To study "
-              "another car or route:", "",
+              "and the grid optima; the whole axis of the last section by "
+              "FrequencyGrid.default(0, math.inf)), speed plans by suspopt's trip optimiser "
+              "(its certificate in summary.json says whether the optimum is proven global). "
+              "To study another car or route:", "",
               "```", "suspopt report --vehicle car.toml --route route.toml --out DIR", "```",
               "", "## Files", ""]
     for name, fn in files.items():
-        lines.append(f"- [`{fn}`]({fn}): {TABLE_NOTES.get(name, name.replace('_', ' '))}")
+        note = TABLE_NOTES.get(name, name.replace("_", " "))
+        lines.append(f"- [`{fn}`]({fn}): {note.format(band=band_text(study.band))}")
     return "\n".join(lines) + "\n"
 
 
@@ -143,7 +158,9 @@ def html_page(study, sections, folder: Path, files, tables) -> str:
     out = ["<!doctype html><html><head><meta charset='utf-8'><title>suspopt report</title>",
            f"<style>{_CSS}</style></head><body><h1>suspopt report</h1>",
            f"<p>suspopt {__version__}: the reference study (report Tasks 1-3). All numbers "
-           "are computed by the model; key results are in <code>summary.json</code>.</p>"]
+           f"are computed by the model, every rms over the report's band "
+           f"{html.escape(band_text(study.band))}; key results are in "
+           "<code>summary.json</code>.</p>"]
     for s in study.notes:
         out.append(f"<p class='note'>Note: {html.escape(s)}.</p>")
     for k, sec in enumerate(sections, 1):

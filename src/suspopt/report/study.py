@@ -27,7 +27,8 @@ from ..vehicle import Vehicle
 
 __all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
-           "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS"]
+           "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
+           "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
 
 #: The report's Task 2 road (Phi = 10e-6, w = 2.5; report Task 2, Eq. 25).
 TASK2_ROAD = PowerLawRoad(severity=TASK2_SEVERITY, waviness=TASK2_WAVINESS)
@@ -49,6 +50,11 @@ OPTIMISED_VDV = "optimised + VDV"
 CODESIGN_OWN = "own suspension"
 CODESIGN_FREE = "co-design"
 CODESIGN_TRAVEL = "travel-limited co-design"
+#: The road-holding limit of the band table's extra plan: rms dynamic tyre force / static
+#: wheel load on every segment [-] (issue 9: in the band it admits more over the whole axis).
+TYRE_RATIO_LIMIT = 0.3
+#: Label of the plan optimised under the A(8) limit value and :data:`TYRE_RATIO_LIMIT`.
+OPTIMISED_TYRE = f"optimised + tyre ratio {TYRE_RATIO_LIMIT:g}"
 #: Outputs of the transfer-function figures (report Figs. 3-5) and the corners studied.
 TF_OUTPUTS = ("sprung_accel", "travel", "tyre_force")
 CORNERS = ("front", "rear")
@@ -89,6 +95,9 @@ class Study:
     vdv_plan: Any                     # OptimalSpeedPlan under A(8) and the VDV limit value
     codesign: dict                    # {label: CodesignResult}
     codesign_travel_limit: float      # [m] of the travel-limited co-design
+    band: tuple                       # (f_min, f_max) [Hz] of every rms (the default rule)
+    tyre_plan: Any                    # OptimalSpeedPlan under A(8) and TYRE_RATIO_LIMIT, or None
+    band_tail: Any                    # DataFrame: limited quantities in the band / whole axis
     notes: list = dataclasses.field(default_factory=list)
 
     # -- derived views ---------------------------------------------------------------------

@@ -13,14 +13,15 @@ from .study import (
     CORNERS,
     TASK2_ROAD,
     TASK2_SPEED_KMH,
+    TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["TABLE_NAMES", "plan_summary", "study_tables", "study_summary"]
+__all__ = ["TABLE_NAMES", "plan_summary", "study_tables", "study_summary", "band_summary"]
 
 #: The tables of the report, in order (one CSV file each).
 TABLE_NAMES = ("natural_frequencies", "rms_vs_damping", "optimal_damping",
                "optimal_damping_continuous", "pareto_front", "mean_optimal_points",
-               "weighted_rms_vs_speed", "speed_plans", "codesign")
+               "weighted_rms_vs_speed", "speed_plans", "codesign", "band_tail")
 
 _PLAN_EXTRAS = ("vdv_estimate", "trip_hours", "segment_weighted_rms", "segment_hours",
                 "segment_tyre_force_ratio", "segment_travel_rms")
@@ -105,7 +106,8 @@ def study_tables(study) -> dict:
               "mean_optimal_points": study.mean_optimal_points,
               "weighted_rms_vs_speed": pd.DataFrame(curves),
               "speed_plans": _speed_plans_table(study),
-              "codesign": _codesign_table(study)}
+              "codesign": _codesign_table(study),
+              "band_tail": study.band_tail}
     assert tuple(tables) == TABLE_NAMES
     return tables
 
@@ -138,4 +140,19 @@ def study_summary(study) -> dict:
     out["codesign_travel_limited"] = designs[CODESIGN_TRAVEL]
     out["codesign_travel_limited"]["travel_rms_limit"] = study.codesign_travel_limit
     out["notes"] = list(study.notes)
+    out["band_tail"] = band_summary(study)
     return out
+
+
+def band_summary(study) -> dict:
+    """summary.json's ``band_tail``: the band of every rms and what the whole axis adds.
+
+    ``band_hz`` is the band [Hz] of every rms of the report; ``rows`` the table
+    :func:`suspopt.report.band.band_tail` (NaN as null); ``tyre_plan`` the plan
+    optimised under the A(8) limit value and the tyre-force ratio
+    ``tyre_force_ratio_limit`` (null where none meets it).
+    """
+    return {"band_hz": list(study.band), "whole_axis": "FrequencyGrid.default(0, math.inf)",
+            "tyre_force_ratio_limit": TYRE_RATIO_LIMIT,
+            "tyre_plan": None if study.tyre_plan is None else plan_summary(study.tyre_plan),
+            "rows": to_jsonable(study.band_tail)}
