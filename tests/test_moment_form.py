@@ -4,12 +4,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt._jax import jnp
+from suspopt._jax import float64, jnp
 from suspopt.spectral import mean_squares, psd_kernel
 
 OUTS = ("sprung_accel", "travel", "tyre_force", "sprung_disp", "unsprung_disp")
 GRID = so.FrequencyGrid.default()
-OMEGA, WEIGHTS = jnp.asarray(GRID.omega), jnp.asarray(GRID.weights)
+OMEGA, WEIGHTS = GRID.omega, GRID.weights  # numpy float64: the kernels run under float64()
 
 
 def _direct(qc, road, speed, weighting):
@@ -18,8 +18,9 @@ def _direct(qc, road, speed, weighting):
 
 
 def _assert_close(qc, road, speed, weighting=None, rtol=1e-11):
-    got = mean_squares(qc, road, speed, OMEGA, WEIGHTS, OUTS, weighting)
-    want = _direct(qc, road, speed, weighting)
+    with float64():  # kernels, not entry points: the caller provides the float64 context
+        got = mean_squares(qc, road, speed, OMEGA, WEIGHTS, OUTS, weighting)
+        want = _direct(qc, road, speed, weighting)
     for name, g, w in zip(OUTS, got, want, strict=True):
         g = np.asarray(g)
         assert g.shape == w.shape, name
