@@ -63,7 +63,8 @@ from .errors import SuspoptError, check_positive
 from .quarter_car import OUTPUTS, check_output, state_space
 from .vehicle import QuarterCar
 
-__all__ = ["road_profile", "simulate", "discretise", "profile_band", "PROFILE_BYTES_PER_SAMPLE"]
+__all__ = ["road_profile", "simulate", "discretise", "profile_band", "check_track",
+           "PROFILE_BYTES_PER_SAMPLE"]
 
 #: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
 #: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
@@ -246,7 +247,26 @@ def _scan(F, g0, g1, x0, z, s, unroll=8):
     return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, 4)
 
 
-def _check_track(x, z):
+def check_track(x, z):
+    """Validated float64 copies of a sampled road and its step.
+
+    Parameters
+    ----------
+    x, z : array_like (N,)
+        Distance along the road [m] (uniformly spaced, increasing, N >= 3) and
+        road height [m], finite.
+
+    Returns
+    -------
+    x, z : ndarray (N,)
+    dx : float
+        The mean step (x[-1] - x[0]) / (N - 1) [m].
+
+    Raises
+    ------
+    SuspoptError
+        Naming the first bad sample or step.
+    """
     try:
         x = np.asarray(x, dtype=np.float64)
         z = np.asarray(z, dtype=np.float64)
@@ -261,18 +281,18 @@ def _check_track(x, z):
         bad = ~np.isfinite(arr)
         if bad.any():
             i = int(np.argmax(bad))
-            raise SuspoptError(f"{name}[{i}] = {arr[i]!r} is not finite; finite values [m] are "
-                               "required")
+            raise SuspoptError(f"{name}[{i}] = {float(arr[i])!r} is not finite; finite values "
+                               "[m] are required")
     step = np.diff(x)
-    dx = (x[-1] - x[0]) / (x.size - 1)
+    dx = float(x[-1] - x[0]) / (x.size - 1)
     if not dx > 0:
         raise SuspoptError("x must increase (distance along the road [m])")
     off = np.abs(step - dx) > 1e-6 * dx
     if off.any():
         i = int(np.argmax(off))
         raise SuspoptError(f"x is not uniformly spaced: step {i} (x[{i + 1}] - x[{i}] = "
-                           f"{step[i]!r} m) differs from the mean step {dx!r} m by more than "
-                           "1e-6 relative")
+                           f"{float(step[i])!r} m) differs from the mean step {dx!r} m by more "
+                           "than 1e-6 relative")
     return x, z, dx
 
 
@@ -281,11 +301,14 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     """Simulate the quarter car driving over a sampled road profile (exact, FOH).
 
     Exact discretisation of the linear model for a piecewise-linear road
-    between the samples (module docstring), tyre damping included.
+    between the samples (module docstring), tyre damping included.  A
+    :class:`~suspopt.half_car.HalfCar` is simulated by
+    :func:`suspopt.half_car_timedomain.simulate_half_car` (the rear wheel on
+    the same road L / v later; its own outputs, time grid and start).
 
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Parameters [SI]; any field may be an array: the whole batch is
         simulated at once (one ``jax.lax.scan`` over a stacked state).
     x : array_like (N,)
@@ -310,14 +333,20 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     """
     import pandas as pd
 
+    from .half_car import HalfCar
+
+    if isinstance(qc, HalfCar):
+        from .half_car_timedomain import simulate_half_car  # it imports this module
+
+        return simulate_half_car(qc, x, z, speed, outputs)
     if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"qc must be a QuarterCar, got {type(qc).__name__}")
+        raise SuspoptError(f"qc must be a QuarterCar or a HalfCar, got {type(qc).__name__}")
     check_positive("speed", speed, " [m/s]")
     if np.ndim(speed) != 0:
         raise SuspoptError("speed must be one number [m/s] (one record); simulate several "
                            "speeds one by one")
     names = tuple(OUTPUTS) if outputs is None else tuple(check_output(o) for o in outputs)
-    x, z, dx = _check_track(x, z)
+    x, z, dx = check_track(x, z)
     speed = float(speed)
     dt = dx / speed
     b = qc.broadcast()
