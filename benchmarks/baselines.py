@@ -432,7 +432,7 @@ def numba_threads() -> int:
 
 # ------------------------------------------------------------------ suspopt glue
 def have_sweep() -> bool:
-    """True once ``suspopt.sweep`` exists (it is being written alongside these scripts)."""
+    """True once ``so.sweep`` (:mod:`suspopt.grid_sweep`) is importable."""
     import suspopt as so
 
     try:

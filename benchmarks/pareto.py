@@ -17,7 +17,7 @@ ranges); minimise rms sprung acceleration [m/s^2] and rms dynamic tyre force [N]
 Hypervolume: both fronts normalised with the same ideal and nadir points (the
 exact single-objective optima found by the gradient method: its ends), the same
 reference point (1.1, 1.1), exact 2-D hypervolume (pymoo's ``HV`` indicator,
-cross-checked with ``suspopt.pareto.hypervolume_2d``).  A dense 201-point
+cross-checked with ``suspopt.dominance.hypervolume_2d``).  A dense 201-point
 gradient front gives the hypervolume of the continuous front (the upper limit
 for any finite set).  Distances of NSGA-II's points to the gradient front (in
 normalised objectives) show how far above the exact front they lie.
@@ -54,7 +54,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     import suspopt as so
-    from suspopt.pareto import _nondominated_mask, _polyline_distance, hypervolume_2d
+    from suspopt.dominance import hypervolume_2d, nondominated_mask, polyline_distance
 
     try:
         from pymoo.algorithms.moo.nsga2 import NSGA2
@@ -140,8 +140,8 @@ def main(argv=None):
                        callback=rec, verbose=False)
         t_nsga = time.perf_counter() - t0
         f_final = norm(res.F)
-        f_final = f_final[_nondominated_mask(f_final)]
-        dist = np.array([_polyline_distance(g_norm, p) for p in f_final])
+        f_final = f_final[nondominated_mask(f_final)]
+        dist = np.array([polyline_distance(g_norm, p) for p in f_final])
         # evaluations needed to reach a fraction of the gradient front's hypervolume
         reach = {}
         for frac in (0.99, 0.999, 1.0):
@@ -150,8 +150,8 @@ def main(argv=None):
         # at the gradient front's budget of model evaluations
         n_b, hv_b, f_b = next(((n, h, f) for n, h, f in rec.rows if n >= front.nfev),
                               rec.rows[-1])
-        f_b = f_b[_nondominated_mask(f_b)]
-        d_b = np.array([_polyline_distance(g_norm, p) for p in f_b])
+        f_b = f_b[nondominated_mask(f_b)]
+        d_b = np.array([polyline_distance(g_norm, p) for p in f_b])
         runs.append(dict(seed=seed, n_eval=omega_count["n"], time=t_nsga, hv=rec.rows[-1][1],
                          budget=(n_b, hv_b, float(np.median(d_b)), float(d_b.max())),
                          hv_own=hypervolume_2d(f_final, REF_POINT), points=len(f_final),

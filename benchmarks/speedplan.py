@@ -53,6 +53,10 @@ def main(argv=None) -> int:
 
     import suspopt as so
     from suspopt import trips as T
+    from suspopt.trips.codesign import trip_time_batch
+    from suspopt.trips.convex import cvxpy_solver, solve_fractional_convex
+    from suspopt.trips.duals import dual_solve
+    from suspopt.trips.optimise import power_coefficients, power_speed_bounds
 
     car = so.reference_car()
     qc = car.corner("front")
@@ -79,18 +83,17 @@ def main(argv=None) -> int:
 
     # parts of the convex path
     lengths = np.array([s.length for s in route.segments])
-    limits = {"exposure_limit": 1.15, "segment_rms_limit": None,
-              "tyre_force_ratio_limit": None, "travel_rms_limit": None}
-    coef = T._coefficients(qc, route, None)
-    t_model = _median_time(lambda: T._coefficients(qc, route, None), rep)
-    vmax = T._power_speed_bounds(route, coef, limits, float(qc.static_wheel_load))
+    limits = T.Limits(exposure_limit=1.15)
+    coef = power_coefficients(qc, route, None)
+    t_model = _median_time(lambda: power_coefficients(qc, route, None), rep)
+    vmax = power_speed_bounds(route, coef, limits, float(qc.static_wheel_load))
     p = np.array([2.0 - float(s.road.waviness) for s in route.segments])
     c = coef["sprung_accel"] * (lengths / 3600.0) ** (1.0 - p)
     lo = lengths / vmax / 3600.0
-    t_cvx = _median_time(lambda: T._solve_fractional_convex(c, p, lo, 8.0, 1.15), rep)
-    t_dual = _median_time(lambda: T._dual_solve(8.0 * c, p, lo, 8.0 * 1.15**2), rep)
+    t_cvx = _median_time(lambda: solve_fractional_convex(c, p, lo, 8.0, limits), rep)
+    t_dual = _median_time(lambda: dual_solve(8.0 * c, p, lo, 8.0 * 1.15**2), rep)
     rows.append(("  of which: model coefficients k_i (3 segments x 3 outputs)", t_model, ""))
-    rows.append((f"  of which: cvxpy ({T._cvxpy_solver()}) + dual refinement + certificate",
+    rows.append((f"  of which: cvxpy ({cvxpy_solver()}) + dual refinement + certificate",
                  t_cvx, f"cvxpy {cp.__version__}"))
     rows.append(("  of which: exact 1-D dual alone", t_dual, ""))
 
@@ -115,9 +118,9 @@ def main(argv=None) -> int:
 
     def scan():
         b = qc.replace(spring_stiffness=cs[:, None], damping=ds[None, :])
-        k = T._coefficients(b, route, None)
-        T._trip_time_batch(route, k, {**limits, "tyre_force_ratio_limit": 0.3},
-                           float(qc.static_wheel_load), 1.15)
+        k = power_coefficients(b, route, None)
+        trip_time_batch(route, k, T.Limits(exposure_limit=1.15, tyre_force_ratio_limit=0.3),
+                        float(qc.static_wheel_load))
 
     scan()
     dt = _median_time(scan, max(1, rep // 3))
