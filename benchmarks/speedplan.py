@@ -6,7 +6,7 @@ Times, on the reference car (front corner) and route with the default quadrature
   limits; with the eVDV limit 21 m/s^1.75 of EU 2002/44/EC; whole trips), split into
   the model evaluation, the cvxpy solve and the exact 1-D dual refinement;
 * ``optimise_speeds`` on the non-convex path (the same roads as ``TabulatedRoad``
-  tables, so every speed is a full model evaluation; SLSQP with JAX gradients);
+  tables, so every speed is a full model evaluation; Lagrangian dual decomposition);
 * ``codesign`` (road-holding limit), and its vectorised scan alone (designs per second);
 * for scale, the independent brute-force search over a 1 km/h speed grid used in tests.
 
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
     so.optimise_speeds(qc, rt)
     dt = _median_time(lambda: so.optimise_speeds(qc, rt), max(1, rep // 3))
     plan = so.optimise_speeds(qc, rt)
-    rows.append(("optimise_speeds, non-convex (tabulated roads, SLSQP x 8 starts)", dt,
+    rows.append(("optimise_speeds, non-convex (tabulated roads, Lagrangian decomposition)", dt,
                  f"{plan.trips_per_day:.4f} trips, global={plan.certificate['global']}"))
 
     so.codesign(car, route, tyre_force_ratio_limit=0.3)
