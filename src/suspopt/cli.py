@@ -33,10 +33,17 @@ from .errors import InfeasibleError, SuspoptError, shorten
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "CliError",
-           "COMMANDS", "MAX_MESSAGE"]
+           "COMMANDS", "MAX_MESSAGE", "MODELS", "HALF_CAR_COMMANDS", "vehicle_model"]
 
 #: subcommand name -> module under suspopt.commands (every one must import)
 COMMANDS = ("report", "modes", "damping", "sweep", "pareto", "trips", "codesign", "measure")
+
+#: Values of ``--model``: the quarter-car corners (the default) or the pitch-plane half car.
+MODELS = ("quarter-car", "half-car")
+
+#: Commands that compute the half car (``--model half-car`` or a vehicle file with
+#: ``pitch_inertia`` / ``[vehicle.seat]``); the others refuse it for now.
+HALF_CAR_COMMANDS = ("modes",)
 
 #: Longest error line printed [characters]; longer messages are cut with a marker.
 MAX_MESSAGE = 600
@@ -135,6 +142,10 @@ def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> Non
         p.add_argument("--route", metavar="FILE.toml",
                        help="route file replacing the embedded reference route (length_km "
                             "[km], speed_limit_kmh [km/h], driving_hours [h])")
+    p.add_argument("--model", choices=MODELS, default=None,
+                   help="quarter-car (the front and rear corners) or half-car (pitch plane, "
+                        "wheelbase delay, seat); default: half-car when the vehicle file "
+                        "gives pitch_inertia or a [vehicle.seat] table, else quarter-car")
     p.add_argument("--debug", action="store_true", help="show a traceback on error")
 
 
@@ -147,12 +158,38 @@ def _file_option(args, option: str):
     return path
 
 
+def _refuse_half_car(command: str, why: str) -> None:
+    raise CliError(f"{command} {why}: not yet available for the half car (only "
+                   f"{', '.join(HALF_CAR_COMMANDS)} is); give --model quarter-car for the "
+                   "quarter-car corners")
+
+
 def load_vehicle(args):
-    """The vehicle named by ``--vehicle`` or the embedded reference car."""
+    """The vehicle named by ``--vehicle`` or the embedded reference car.
+
+    A command outside :data:`HALF_CAR_COMMANDS` refuses a vehicle file with
+    half-car data (``pitch_inertia``, ``[vehicle.seat]``) unless ``--model
+    quarter-car`` is given (:class:`CliError`, exit 2).
+    """
     from .vehicle import Vehicle, reference_car
 
     path = _file_option(args, "vehicle")
-    return reference_car() if path is None else Vehicle.from_toml(path)
+    car = reference_car() if path is None else Vehicle.from_toml(path)
+    command = getattr(args, "command", None)
+    if (command is not None and command not in HALF_CAR_COMMANDS
+            and vehicle_model(args, car) == "half-car"):
+        _refuse_half_car(command, f"--vehicle {path} (pitch_inertia or [vehicle.seat]: a "
+                                  "half car)")
+    return car
+
+
+def vehicle_model(args, vehicle) -> str:
+    """"quarter-car" or "half-car": ``--model`` if given, else "half-car" when the
+    vehicle has half-car data (:attr:`suspopt.vehicle.Vehicle.has_half_car_data`)."""
+    model = getattr(args, "model", None)
+    if model is not None:
+        return model
+    return "half-car" if vehicle.has_half_car_data else "quarter-car"
 
 
 def load_route(args):
@@ -282,6 +319,8 @@ def _run(argv: list[str]) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    if getattr(args, "model", None) == "half-car" and args.command not in HALF_CAR_COMMANDS:
+        _refuse_half_car(args.command, "--model half-car")
     kind = args._out_kind(args) if callable(args._out_kind) else args._out_kind
     if getattr(args, "out", None) is not None and kind == "file":
         check_output_file(args.out)
