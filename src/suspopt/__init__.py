@@ -23,7 +23,7 @@ _LAZY = {
     "Vehicle": "vehicle", "Axle": "vehicle", "QuarterCar": "vehicle",
     "reference_car": "vehicle", "GRAVITY": "vehicle",
     # model
-    "state_space": "quarter_car", "frequency_response": "quarter_car",
+    "state_space": "quarter_car", "frequency_response": "half_car_spectral",
     "transfer_function": "quarter_car", "natural_frequencies": "quarter_car",
     "modes": "quarter_car", "OUTPUTS": "quarter_car",
     # road
@@ -31,6 +31,9 @@ _LAZY = {
     # spectral
     "FrequencyGrid": "frequency_grid", "rms": "spectral", "mean_square": "spectral",
     "response_psd": "spectral",
+    # half car (issue 10)
+    "seat_exposure": "half_car_spectral", "SeatExposure": "half_car_spectral",
+    "half_car_grid": "half_car_spectral",
     # ISO 2631-1
     "daily_exposure": "iso2631", "weighting": "iso2631",
     # engine
@@ -53,7 +56,7 @@ _LAZY = {
     "road_profile": "timedomain", "simulate": "timedomain",
 }
 _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "frequency_grid", "sweep_blocks", "exports",
+               "frequency_grid", "sweep_blocks", "exports", "half_car_spectral", "half_car_sweep",
                "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli", "batch", "distributed", "tomlfile", "iso2631_time",

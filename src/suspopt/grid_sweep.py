@@ -131,9 +131,12 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
 
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         The base design (one design: scalar fields) [SI]; the fields named in
-        ``axes`` are replaced by each of their values.
+        ``axes`` are replaced by each of their values.  A
+        :class:`~suspopt.half_car.HalfCar` sweeps its own fields and outputs
+        (:mod:`suspopt.half_car_sweep`; ``weighting`` one name or a mapping
+        output -> name), with the same row order, columns and units.
     road : road or mapping of str -> road
         One road (no ``road`` column) or several by name (a ``road`` column,
         categorical, in mapping order).  Power-law roads use the exact speed
@@ -209,7 +212,8 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
         from .exports import table_format
 
         table_format(out)
-    plan = sweep_plan(qc, road, speed, output, weighting, grid, chunk_size, speed_kmh, **axes)
+    plan = _plan_of(qc, weighting)(qc, road, speed, output, weighting, grid, chunk_size,
+                                   speed_kmh, **axes)
     if scheduler is not None:
         from .distributed import run_sweep
 
@@ -230,6 +234,23 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     finally:
         if bar is not None:
             bar.close()
+
+
+def _plan_of(qc, weighting):
+    """The plan builder of the model: :func:`~suspopt.half_car_sweep.half_car_sweep_plan` for a
+    HalfCar (issue 10), else :func:`sweep_plan` (a weighting mapping as its one weighting)."""
+    from .half_car import HalfCar
+
+    if isinstance(qc, HalfCar):
+        from .half_car_sweep import half_car_sweep_plan
+
+        return half_car_sweep_plan
+    if weighting is None or isinstance(weighting, str):
+        return sweep_plan
+    from .half_car_spectral import quarter_car_weighting
+
+    one = quarter_car_weighting(weighting)
+    return lambda *args, **kw: sweep_plan(*args[:4], one, *args[5:], **kw)
 
 
 def _run_blocks(plan: SweepPlan, bar):

@@ -475,6 +475,29 @@ def _result(values, outputs, single, shape):
     return vals[0] if single else dict(zip(outputs, vals, strict=True))
 
 
+def _half_car(qc, name: str):
+    """The half car's entry point ``name`` (:mod:`suspopt.half_car_spectral`) if ``qc`` is a
+    HalfCar (issue 10: one engine for every linear model), else None."""
+    if isinstance(qc, QuarterCar):
+        return None
+    from .half_car import HalfCar
+
+    if not isinstance(qc, HalfCar):
+        return None
+    from . import half_car_spectral
+
+    return getattr(half_car_spectral, name)
+
+
+def _one_weighting(weighting):
+    """A mapping output -> weighting name as the quarter car's one weighting of sprung_accel."""
+    if weighting is None or isinstance(weighting, str):
+        return weighting
+    from .half_car_spectral import quarter_car_weighting
+
+    return quarter_car_weighting(weighting)
+
+
 def _prepare(qc, road, speed, output, weighting):
     """Validated (outputs, single, speed, batch shape) of an entry point's arguments."""
     check_quarter_car(qc)
@@ -489,8 +512,12 @@ def _prepare(qc, road, speed, output, weighting):
 def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
     """Mean square of ``output`` on ``road`` at ``speed`` (the report's Eq. 26, squared).
 
-    Same arguments, batching and checks as :func:`rms`; returns [unit^2].
+    Same arguments, batching and checks as :func:`rms`; returns [unit^2].  A
+    :class:`~suspopt.half_car.HalfCar` goes to :func:`suspopt.half_car_spectral.mean_square`.
     """
+    if (half := _half_car(qc, "mean_square")) is not None:
+        return half(qc, road, speed, output, grid, weighting)
+    weighting = _one_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
     values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
@@ -521,13 +548,20 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
     grid : FrequencyGrid, optional
         Quadrature rule; default :meth:`FrequencyGrid.default` (0.1-50 Hz).
         ``FrequencyGrid.default(0, math.inf)`` integrates the whole axis.
-    weighting : str, optional
-        ISO 2631-1 weighting name (e.g. "Wk") applied to ``sprung_accel`` only.
+    weighting : str or mapping, optional
+        ISO 2631-1 weighting name (e.g. "Wk") applied to ``sprung_accel`` only, or
+        a mapping output -> name (``{"sprung_accel": "Wk"}``).
 
     Returns
     -------
     float, ndarray or dict
         rms value(s) in the output's unit.
+
+    Notes
+    -----
+    ``qc`` may be a :class:`~suspopt.half_car.HalfCar` (its output names,
+    weighting one name for every m/s^2 output or a mapping output -> name,
+    the wheelbase delay included): :func:`suspopt.half_car_spectral.rms`.
 
     Raises
     ------
@@ -551,8 +585,12 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
 
     Shape: broadcast batch shape + ``np.shape(f_hz)``.  Weighting applies to
     ``sprung_accel`` only.  A tuple of outputs gives a dict output -> PSD
-    (like :func:`rms`).
+    (like :func:`rms`).  A :class:`~suspopt.half_car.HalfCar` goes to
+    :func:`suspopt.half_car_spectral.response_psd` (its outputs, the delay included).
     """
+    if (half := _half_car(qc, "response_psd")) is not None:
+        return half(qc, road, speed, output, f_hz, weighting)
+    weighting = _one_weighting(weighting)
     outputs, single, speed, _ = _prepare(qc, road, speed, output, weighting)
     f = np.asarray(f_hz, dtype=np.float64) if not isinstance(f_hz, str) else None
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):

@@ -1,0 +1,391 @@
+"""Half-car sweeps: the Cartesian product of HalfCar axes x roads x speeds, in blocks.
+
+:func:`suspopt.sweep` dispatches here when its model is a
+:class:`~suspopt.half_car.HalfCar`; the conventions are the quarter car's
+(:mod:`suspopt.grid_sweep`): one row per (design, road, speed), designs in
+the product order of the axes (first slowest), then roads, then speeds; the
+axis columns, ``road`` (for a mapping), ``speed``, ``speed_kmh`` (if given)
+and ``<output>_rms`` / ``<output>_<weighting>_rms``; units in
+``df.attrs["units"]``; fixed-size blocks behind a picklable
+:class:`HalfCarSweepPlan` (the same interface as
+:class:`~suspopt.sweep_blocks.SweepPlan`: ``plan.block(i)``, ``launch``/``finish``),
+so streaming to ``out=`` (:func:`suspopt.exports.write_table`) and
+``scheduler=`` work unchanged.
+
+The block kernel is the half car's mean square
+(:func:`suspopt.half_car_spectral.half_car_mean_squares`) split by the delay::
+
+    E[y^2](d, r, v) = sum_i (A_di Q_i(r, v) + C_re,di Q_i cos(omega_i tau_v)
+                             - C_im,di Q_i sin(omega_i tau_v))
+
+with A, C of the design only (:func:`~suspopt.half_car_spectral.gain_parts`)
+and Q = G_zr(omega_i; v) |W_i|^2 w_i of road, speed and weighting only.  When
+the wheelbase is not an axis, tau_v = L / v is the same for every design and
+a block costs the polynomial evaluations (one Horner pass per polynomial and
+node) and three matrix products ``(B x N) @ (N x roads*speeds)`` per metric.
+Otherwise the phase is computed per design, node and speed.  The rule is
+:func:`~suspopt.half_car_spectral.half_car_grid` of the slowest speed and the
+longest wheelbase of the axis box (grid=None).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from ._jax import jax, jnp, x64
+from .errors import SuspoptError, check_finite
+from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar, check_half_car
+from .half_car_spectral import (
+    check_half_car_outputs,
+    gain_parts,
+    half_car_rule,
+    normalise_weighting,
+    weightable_outputs,
+)
+from .iso2631 import weighting_magnitude_squared
+from .spectral import check_speed
+from .sweep_blocks import DEFAULT_OUTPUTS, check_roads, metric_name
+from .units import KMH
+
+__all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
+           "check_half_car_axes", "TRACE_COUNT"]
+
+#: Outputs of a half-car sweep when none are named (the seat's are added for a car with one).
+DEFAULT_HALF_CAR_OUTPUTS = ("front_body_accel", "rear_body_accel", "front_tyre_force",
+                            "rear_tyre_force", "front_travel", "rear_travel")
+#: Target (design x node) elements per block; blocks are padded to a multiple of 8 designs.
+_BLOCK_ELEMENTS = 1 << 21
+_WHEELBASE_FIELDS = ("cog_to_front_axle", "cog_to_rear_axle")
+
+#: Number of times the block kernel has been traced (compiled); read by the tests.
+TRACE_COUNT = 0
+
+
+# --------------------------------------------------------------------------- validation
+def check_half_car_axes(hc: HalfCar, axes) -> tuple[dict, HalfCar]:
+    """(axes as 1-D float arrays, the batch of the axis box's corners) of a half-car sweep.
+
+    Every axis must be a HalfCar field with finite values; the corners (each
+    axis at its least and greatest value) are built as one HalfCar, which checks
+    signs, physical ranges and the seat between the axles (linear in the
+    values, so the corners bound every design).
+    """
+    fields = HalfCar.field_names()
+    out = {}
+    for name, values in axes.items():
+        if name not in fields:
+            raise SuspoptError(f"unknown sweep axis {name!r}; allowed: HalfCar fields "
+                               f"{', '.join(fields)}")
+        unit = f" [{HALF_CAR_UNITS[name]}]"
+        try:
+            arr = np.asarray(values, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise SuspoptError(f"sweep axis {name} = {values!r} is not a number list; give a "
+                               f"1-D array of finite reals{unit}") from None
+        if arr.ndim > 1:
+            raise SuspoptError(f"sweep axis {name} has shape {arr.shape}; give a 1-D array{unit}")
+        arr = arr.reshape(-1)
+        if arr.size == 0:
+            raise SuspoptError(f"sweep axis {name} is empty; give at least one value{unit}")
+        check_finite(f"sweep axis {name}", arr, unit)
+        out[name] = arr
+    corners = np.meshgrid(*[np.array([v.min(), v.max()]) for v in out.values()], indexing="ij")
+    try:
+        batch = hc.replace(**{n: c.reshape(-1) for n, c in zip(out, corners, strict=True)})
+    except SuspoptError as e:
+        raise SuspoptError(f"sweep axes: {e}") from None
+    return out, batch
+
+
+def _metrics(batch: HalfCar, output, weighting) -> tuple:
+    if output is DEFAULT_OUTPUTS:
+        output = DEFAULT_HALF_CAR_OUTPUTS + (("seat_accel_z", "seat_accel_x")
+                                            if batch.seat_kind != "none" else ())
+    outputs, _ = check_half_car_outputs(batch, output)
+    if len(set(outputs)) != len(outputs):
+        dup = next(o for o in outputs if outputs.count(o) > 1)
+        raise SuspoptError(f"output {dup!r} is given twice; allowed: {', '.join(HALF_CAR_OUTPUTS)}")
+    metrics = [(o, None) for o in outputs]
+    if isinstance(weighting, str) or weighting is None:
+        accel = weightable_outputs(batch)
+        for o, w in zip(outputs, normalise_weighting(weighting, outputs, batch), strict=True):
+            if w is not None and o in accel:
+                metrics.append((o, w))
+    else:
+        named, _ = check_half_car_outputs(batch, tuple(getattr(weighting, "keys", list)()))
+        metrics += [m for m in zip(named, normalise_weighting(weighting, named, batch),
+                                   strict=True) if m[1] is not None]
+    return tuple(metrics)
+
+
+def _speed_kmh(speed_kmh, speeds):
+    if speed_kmh is None:
+        return None
+    kmh = check_speed(np.asarray(speed_kmh, dtype=np.float64) * KMH, "speed_kmh / 3.6",
+                      one_d=True) / KMH
+    if kmh.shape != speeds.shape or not np.allclose(kmh * KMH, speeds, rtol=1e-12, atol=0):
+        raise SuspoptError("speed_kmh must be the speeds in km/h, one per speed (speed [m/s] "
+                           "= speed_kmh / 3.6)")
+    return np.asarray(speed_kmh, dtype=np.float64).reshape(-1)
+
+
+def _block_size(n_designs: int, n_nodes: int, chunk_size) -> int:
+    if chunk_size is not None:
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) \
+                or chunk_size < 1:
+            raise SuspoptError(f"chunk_size = {chunk_size!r} must be a whole number >= 1 "
+                               "(designs per chunk) or None")
+        return int(min(chunk_size, n_designs))
+    size = max(64, _BLOCK_ELEMENTS // max(n_nodes, 1) // 64 * 64)
+    return min(size, -(-n_designs // 8) * 8)
+
+
+# --------------------------------------------------------------------------- kernel
+@functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "base_names",
+                                             "fixed"))
+def _block_kernel(counts, axis_values, base_values, omega, q0, speeds, size, metrics,
+                  axis_names, base_names, fixed):
+    """rms (metrics, size, roads, speeds) of ``size`` designs from ``counts[0]``.
+
+    ``q0`` (metrics, N, roads, speeds) holds G_zr |W|^2 w per metric; with
+    ``fixed`` (the wheelbase not an axis) the delay's phase is the same for
+    every design (module docstring)."""
+    global TRACE_COUNT
+    TRACE_COUNT += 1
+    idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)
+    params = dict(zip(base_names, base_values, strict=True))
+    stride = 1
+    for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
+        params[name] = vals[(idx // stride) % vals.shape[0]]
+        stride *= vals.shape[0]
+    hc = HalfCar(**params)
+    wheelbase = jnp.broadcast_to(hc.wheelbase, (size,))
+    parts = {o: gain_parts(hc, omega, o) for o in dict.fromkeys(o for o, _ in metrics)}
+    out = []
+    for m, (o, _w) in enumerate(metrics):
+        a, cr, ci = (jnp.broadcast_to(p, (size,) + omega.shape) for p in parts[o])
+        q = q0[m]
+        if fixed:
+            phase = omega[:, None] * wheelbase[0] / speeds[None, :]  # (N, S)
+            qc, qs = q * jnp.cos(phase)[:, None, :], q * jnp.sin(phase)[:, None, :]
+            ms = (jnp.einsum("dn,nrs->drs", a, q) + jnp.einsum("dn,nrs->drs", cr, qc)
+                  - jnp.einsum("dn,nrs->drs", ci, qs))
+        else:
+            phase = omega[None, :, None] * wheelbase[:, None, None] / speeds[None, None, :]
+            osc = cr[..., None] * jnp.cos(phase) - ci[..., None] * jnp.sin(phase)
+            ms = jnp.einsum("dn,nrs->drs", a, q) + jnp.einsum("dns,nrs->drs", osc, q)
+        out.append(jnp.sqrt(ms))
+    return jnp.stack(out)
+
+
+def _road_columns(roads, speeds, omega, weights, metrics) -> np.ndarray:
+    """Q (metrics, N, roads, speeds) = G_zr(omega; v) |W(omega)|^2 w [numpy]."""
+    g = np.stack([np.stack([np.asarray(r.psd(jnp.asarray(omega), float(v)), dtype=np.float64)
+                            for v in speeds], axis=-1) for r in roads], axis=1)  # (N, R, S)
+    g = g * weights[:, None, None]
+    return np.stack([g * np.asarray(weighting_magnitude_squared(w, omega / (2 * np.pi))
+                                    )[:, None, None] for _, w in metrics])
+
+
+# --------------------------------------------------------------------------- plan and blocks
+@dataclasses.dataclass(frozen=True, eq=False)
+class HalfCarSweepPlan:
+    """A validated half-car sweep in fixed-size blocks (the interface of SweepPlan).
+
+    Holds numpy arrays, the roads, the rule and plain values (it pickles).
+    Build it with :func:`half_car_sweep_plan`.
+
+    Attributes
+    ----------
+    axis_names, axis_values : tuple
+        Swept HalfCar fields and their 1-D values [SI], in product order.
+    base : dict
+        The base design's present fields [SI] (those of the axes are replaced).
+    road_names, roads, speeds, speed_kmh, metrics, grid, block_designs, n_designs
+        As in :class:`~suspopt.sweep_blocks.SweepPlan`.
+    q0 : ndarray (metrics, N, roads, speeds)
+        G_zr |W|^2 w of each metric at the rule's nodes.
+    """
+
+    axis_names: tuple
+    axis_values: tuple
+    base: dict
+    road_names: tuple | None
+    roads: tuple
+    speeds: np.ndarray
+    speed_kmh: np.ndarray | None
+    metrics: tuple
+    grid: object
+    block_designs: int
+    n_designs: int
+    q0: np.ndarray
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_device"}
+
+    @property
+    def block_bytes(self) -> int:
+        """Working set of one block [bytes]: A, C_re, C_im per output (B x N) and the rms."""
+        n_out = len({o for o, _ in self.metrics})
+        return 8 * self.block_designs * (4 * n_out * self.grid.size
+                                         + 4 * self.rows_per_design * (len(self.metrics) + 3))
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of blocks."""
+        return -(-self.n_designs // self.block_designs)
+
+    @property
+    def rows_per_design(self) -> int:
+        """Rows per design: roads x speeds."""
+        return len(self.roads) * self.speeds.size
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of the whole sweep."""
+        return self.n_designs * self.rows_per_design
+
+    @property
+    def metric_columns(self) -> list[str]:
+        """Names of the rms columns."""
+        return [metric_name(o, w) for o, w in self.metrics]
+
+    @property
+    def columns(self) -> list[str]:
+        """Column names: axes, road (if named), speed, speed_kmh (if given), rms."""
+        return (list(self.axis_names) + (["road"] if self.road_names is not None else [])
+                + ["speed"] + (["speed_kmh"] if self.speed_kmh is not None else [])
+                + self.metric_columns)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every column (``df.attrs["units"]``)."""
+        units = {n: HALF_CAR_UNITS[n] for n in self.axis_names}
+        if self.road_names is not None:
+            units["road"] = "-"
+        units["speed"] = "m/s"
+        if self.speed_kmh is not None:
+            units["speed_kmh"] = "km/h"
+        units.update({metric_name(o, w): HALF_CAR_OUTPUTS[o] for o, w in self.metrics})
+        return units
+
+    def block_range(self, i: int) -> tuple[int, int]:
+        """(first design, number of designs) of block ``i``."""
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) \
+                or not 0 <= i < self.n_blocks:
+            raise SuspoptError(f"block index {i!r} must be a whole number in "
+                               f"[0, {self.n_blocks - 1}]")
+        first = int(i) * self.block_designs
+        return first, min(self.block_designs, self.n_designs - first)
+
+    def _device_args(self) -> dict:
+        dev = self.__dict__.get("_device")
+        if dev is None:
+            names = tuple(n for n in self.base if n not in self.axis_names)
+            dev = dict(axis_values=tuple(jnp.asarray(v) for v in self.axis_values),
+                       base_values=tuple(jnp.asarray(self.base[n]) for n in names),
+                       omega=jnp.asarray(self.grid.omega), q0=jnp.asarray(self.q0),
+                       speeds=jnp.asarray(self.speeds), size=self.block_designs,
+                       metrics=self.metrics, axis_names=tuple(self.axis_names),
+                       base_names=names,
+                       fixed=not set(_WHEELBASE_FIELDS) & set(self.axis_names))
+            object.__setattr__(self, "_device", dev)
+        return dev
+
+    def launch(self, i: int):
+        """Start block ``i`` (asynchronous; inside ``@x64``); :meth:`finish` collects it."""
+        first, _ = self.block_range(i)
+        return _block_kernel(np.array([first, self.n_designs], dtype=np.int64),
+                             **self._device_args())
+
+    def finish(self, i: int, pending) -> np.ndarray:
+        """rms of block ``i`` (metrics, designs, roads, speeds) from :meth:`launch`."""
+        _, count = self.block_range(i)
+        return np.asarray(pending)[:, :count]
+
+    def design(self, d: int) -> HalfCar:
+        """The HalfCar of design number ``d`` (product order)."""
+        params = dict(self.base)
+        stride = self.n_designs
+        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
+            stride //= vals.size
+            params[name] = float(vals[(d // stride) % vals.size])
+        return HalfCar(**params)
+
+    def block_columns(self, first: int, count: int, rms) -> dict:
+        """Column arrays of the rows of designs ``first ... first + count - 1`` (``road`` as
+        integer codes into ``road_names``)."""
+        idx = np.arange(first, first + count)
+        per_design = self.rows_per_design
+        cols = {}
+        stride = self.n_designs
+        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
+            stride //= vals.size
+            cols[name] = np.repeat(vals[(idx // stride) % vals.size], per_design)
+        if self.road_names is not None:
+            cols["road"] = np.tile(np.repeat(np.arange(len(self.road_names), dtype=np.int32),
+                                             self.speeds.size), count)
+        reps = count * len(self.roads)
+        cols["speed"] = np.tile(self.speeds, reps)
+        if self.speed_kmh is not None:
+            cols["speed_kmh"] = np.tile(self.speed_kmh, reps)
+        for m, name in enumerate(self.metric_columns):
+            cols[name] = rms[m].reshape(-1)
+        return cols
+
+    @x64
+    def block_values(self, i: int) -> np.ndarray:
+        """rms of block ``i``: (metrics, designs of the block, roads, speeds) [SI]."""
+        return self.finish(i, self.launch(i))
+
+    @x64
+    def block(self, i: int):
+        """Block ``i`` as a DataFrame (its rows in sweep order; units in ``attrs``)."""
+        import pandas as pd
+
+        first, count = self.block_range(i)
+        cols = self.block_columns(first, count, self.block_values(i))
+        if self.road_names is not None:
+            cols["road"] = pd.Categorical.from_codes(cols["road"], categories=self.road_names)
+        df = pd.DataFrame(cols, columns=self.columns)
+        df.index = pd.RangeIndex(first * self.rows_per_design,
+                                 (first + count) * self.rows_per_design)
+        df.attrs["units"] = self.units
+        return df
+
+
+@x64
+def half_car_sweep_plan(hc: HalfCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None,
+                        grid=None, chunk_size=None, speed_kmh=None, **axes) -> HalfCarSweepPlan:
+    """Validate a half-car sweep and precompute its blocks (the arguments of :func:`suspopt.sweep`).
+
+    ``output`` names half-car outputs (default :data:`DEFAULT_HALF_CAR_OUTPUTS`,
+    plus the seat's for a car with a seat); ``weighting`` one ISO 2631-1 name
+    (a weighted column for every m/s^2 output) or a mapping output -> name
+    (one weighted column each); ``grid`` None gives
+    :func:`~suspopt.half_car_spectral.half_car_grid` of the slowest speed and
+    the longest wheelbase of the axis box; ``**axes`` HalfCar field -> 1-D values.
+    """
+    check_half_car(hc)
+    if hc.shape != ():
+        raise SuspoptError(f"hc must be one design (scalar fields), got a batch of shape "
+                           f"{hc.shape}; give the varying fields as sweep axes")
+    axes, corners = check_half_car_axes(hc, axes)
+    speeds = check_speed(speed, one_d=True)
+    kmh = _speed_kmh(speed_kmh, speeds)
+    road_names, roads = check_roads(road)
+    metrics = _metrics(corners, output, weighting)
+    grid = half_car_rule(corners, speeds, grid)
+    n_designs = math.prod(a.size for a in axes.values())
+    base = {n: float(getattr(hc, n)) for n in hc.present_fields()}
+    base.update({n: float(v[0]) for n, v in axes.items()})
+    q0 = _road_columns(roads, speeds, grid.omega, grid.weights, metrics)
+    return HalfCarSweepPlan(axis_names=tuple(axes), axis_values=tuple(axes.values()),
+                            base=base, road_names=road_names, roads=roads, speeds=speeds,
+                            speed_kmh=kmh, metrics=metrics, grid=grid,
+                            block_designs=_block_size(n_designs, grid.size, chunk_size),
+                            n_designs=n_designs, q0=q0)
