@@ -25,7 +25,10 @@ Measured accuracy (tests/test_half_car_spectral.py; the reference is a
 Gauss-Legendre rule of ~25 000 nodes on panels of <= 0.5 rad phase and <= 0.01
 in ln f, checked against scipy.integrate.quad): over speeds 1-40 m/s, power-law
 roads 2 <= w <= 3, every output (seat included, weighted and unweighted) and
-dynamic indices 0.8-1.2, see :data:`MEASURED_ERROR`.
+dynamic indices 0.8-1.2, a 4 Hz seat and the corners of the front/rear spring
+(15-62 kN/m) and damper (1-9 kNs/m) box, the worst relative error of the mean
+square is 1.0e-9 (5.5 m/s, w = 2, Wk-weighted seat_accel_z; 512 nodes), with
+1856 nodes at 1 m/s and 320 at 17-40 m/s (L = 2.68 m): :data:`MEASURED_ERROR`.
 
 :func:`half_car_mean_squares` is the jitted, differentiable kernel (batched over
 designs x nodes); :func:`mean_square`, :func:`rms`, :func:`response_psd`
@@ -68,14 +71,14 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
-           "gain_parts"]
+           "gain_parts", "coefficients", "coefficient_kernel"]
 
 #: Most radians of omega tau one Gauss-Legendre panel of :func:`half_car_grid` spans.
 PHASE_PER_PANEL = 8.0
 
 #: Worst relative error of :func:`half_car_grid`'s mean squares against the converged
 #: reference, over the family stated in the module docstring (tests/test_half_car_spectral.py).
-MEASURED_ERROR = None
+MEASURED_ERROR = 1.0e-9
 
 #: Health multiplying factors k of ISO 2631-1 Annex B / EU 2002/44/EC Annex B (seated).
 HEALTH_FACTORS = {"z": 1.0, "x": 1.4, "y": 1.4}
@@ -171,11 +174,13 @@ def _horner(coeffs, omega):
     return horner(even), omega * horner(odd)
 
 
-def gain_parts(hc: HalfCar, omega, output: str):
+def gain_parts(coefficients, omega):
     """(A, C_re, C_im) at ``omega`` (pure jax): |H|^2 = A + C_re cos(omega tau) - C_im
     sin(omega tau), with A = (|N_f|^2 + |N_r|^2) / |Delta|^2 and C = 2 N_f conj(N_r) /
-    |Delta|^2 (the delay's cross term, module docstring).  Shapes ``hc.shape + (N,)``."""
-    delta, nf, nr = polynomial_coefficients(hc, output)
+    |Delta|^2 (the delay's cross term, module docstring).  ``coefficients`` is
+    (Delta, N_f, N_r) of :func:`~suspopt.half_car.polynomial_coefficients`, each
+    (..., K); the results are (..., N)."""
+    delta, nf, nr = coefficients
     dr, di = _horner(delta, omega)
     fr, fi = _horner(nf, omega)
     rr, ri = _horner(nr, omega)
@@ -187,6 +192,22 @@ def gain_parts(hc: HalfCar, omega, output: str):
 def _trailing(x):
     x = jnp.asarray(x, dtype=jnp.float64)
     return x.reshape(x.shape + (1,))
+
+
+def _sums(coefficients, wheelbase, road, speed, omega, weights, weightings):
+    """Mean squares from each output's coefficients (the body of the kernels below)."""
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    v = _trailing(speed)
+    road_e = jax.tree_util.tree_map(_trailing, road)
+    q0 = road_e.psd(omega, v) * weights
+    phase = omega * _trailing(wheelbase) / v
+    cos, sin = jnp.cos(phase), jnp.sin(phase)
+    out = []
+    for coeffs, w in zip(coefficients, weightings, strict=True):
+        a, cr, ci = gain_parts(coeffs, omega)
+        q = q0 if w is None else q0 * weighting_magnitude_squared(w, omega / (2 * jnp.pi))
+        out.append(jnp.sum((a + cr * cos - ci * sin) * q, axis=-1))
+    return tuple(out)
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weightings"))
@@ -211,18 +232,40 @@ def half_car_mean_squares(hc, road, speed, omega, weights, outputs, weightings):
     tuple of arrays
         Mean square per output [unit^2], shaped like the broadcast batch.
     """
-    omega = jnp.asarray(omega, dtype=jnp.float64)
-    v = _trailing(speed)
-    road_e = jax.tree_util.tree_map(_trailing, road)
-    q0 = road_e.psd(omega, v) * weights
-    phase = omega * _trailing(hc.wheelbase) / v
-    cos, sin = jnp.cos(phase), jnp.sin(phase)
-    out = []
-    for name, w in zip(outputs, weightings, strict=True):
-        a, cr, ci = gain_parts(hc, omega, name)
-        q = q0 if w is None else q0 * weighting_magnitude_squared(w, omega / (2 * jnp.pi))
-        out.append(jnp.sum((a + cr * cos - ci * sin) * q, axis=-1))
-    return tuple(out)
+    coeffs = tuple(polynomial_coefficients(hc, o) for o in outputs)
+    return _sums(coeffs, hc.wheelbase, road, speed, omega, weights, weightings)
+
+
+_sums_jit = jax.jit(_sums, static_argnames="weightings")
+
+
+@functools.partial(jax.jit, static_argnames="output")
+def coefficient_kernel(hc, output):
+    """:func:`~suspopt.half_car.polynomial_coefficients`, jitted (one compile per output
+    and batch shape); a kernel, called inside ``@x64``."""
+    return polynomial_coefficients(hc, output)
+
+
+def coefficients(hc: HalfCar, output: str):
+    """(Delta, N_f, N_r) of ``output`` (jax arrays, ``hc.shape + (K,)``) for concrete fields.
+
+    The batch is flattened and padded to a size of 1, 8, 64, ... designs, so
+    the (costly to compile) polynomial arithmetic of
+    :func:`~suspopt.half_car.polynomial_coefficients` compiles once per output
+    and size class and is shared by every call (entry points and sweeps).
+    """
+    shape = hc.shape
+    n = math.prod(shape)
+    size = 1
+    while size < n:
+        size *= 8
+
+    def flat(x):
+        x = np.broadcast_to(np.asarray(x, dtype=np.float64), shape).reshape(-1)
+        return np.pad(x, (0, size - n), mode="edge") if size > n else x
+
+    out = coefficient_kernel(jax.tree_util.tree_map(flat, hc), output)
+    return tuple(c[:n].reshape(shape + c.shape[-1:]) for c in out)
 
 
 # --------------------------------------------------------------------------- validation
@@ -332,8 +375,9 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     """
     outputs, single, weightings, speed, shape = _prepare(hc, road, speed, output, weighting)
     g = half_car_rule(hc, speed, grid)
-    values = half_car_mean_squares(hc, road, speed, jnp.asarray(g.omega),
-                                   jnp.asarray(g.weights), outputs, weightings)
+    coeffs = tuple(coefficients(hc, o) for o in outputs)
+    values = _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, jnp.asarray(g.omega),
+                       jnp.asarray(g.weights), weightings)
     return _result(values, outputs, single, shape)
 
 

@@ -41,6 +41,7 @@ from .errors import SuspoptError, check_finite
 from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar, check_half_car
 from .half_car_spectral import (
     check_half_car_outputs,
+    coefficient_kernel,
     gain_parts,
     half_car_rule,
     normalise_weighting,
@@ -145,29 +146,32 @@ def _block_size(n_designs: int, n_nodes: int, chunk_size) -> int:
 
 
 # --------------------------------------------------------------------------- kernel
-@functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "base_names",
-                                             "fixed"))
-def _block_kernel(counts, axis_values, base_values, omega, q0, speeds, size, metrics,
-                  axis_names, base_names, fixed):
-    """rms (metrics, size, roads, speeds) of ``size`` designs from ``counts[0]``.
+@functools.partial(jax.jit, static_argnames=("size", "axis_names", "base_names"))
+def _block_designs(counts, axis_values, base_values, size, axis_names, base_names):
+    """The HalfCar of ``size`` designs from ``counts[0]`` (fields of shape (size,))."""
+    idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)
+    params = {n: jnp.broadcast_to(v, (size,))
+              for n, v in zip(base_names, base_values, strict=True)}
+    stride = 1
+    for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
+        params[name] = vals[(idx // stride) % vals.shape[0]]
+        stride *= vals.shape[0]
+    return HalfCar(**params)
+
+
+@functools.partial(jax.jit, static_argnames=("outputs", "metrics", "fixed"))
+def _block_kernel(coeffs, wheelbase, omega, q0, speeds, outputs, metrics, fixed):
+    """rms (metrics, designs, roads, speeds) from each output's coefficients.
 
     ``q0`` (metrics, N, roads, speeds) holds G_zr |W|^2 w per metric; with
     ``fixed`` (the wheelbase not an axis) the delay's phase is the same for
     every design (module docstring)."""
     global TRACE_COUNT
     TRACE_COUNT += 1
-    idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)
-    params = dict(zip(base_names, base_values, strict=True))
-    stride = 1
-    for name, vals in zip(reversed(axis_names), reversed(axis_values), strict=True):
-        params[name] = vals[(idx // stride) % vals.shape[0]]
-        stride *= vals.shape[0]
-    hc = HalfCar(**params)
-    wheelbase = jnp.broadcast_to(hc.wheelbase, (size,))
-    parts = {o: gain_parts(hc, omega, o) for o in dict.fromkeys(o for o, _ in metrics)}
+    parts = {o: gain_parts(c, omega) for o, c in zip(outputs, coeffs, strict=True)}
     out = []
     for m, (o, _w) in enumerate(metrics):
-        a, cr, ci = (jnp.broadcast_to(p, (size,) + omega.shape) for p in parts[o])
+        a, cr, ci = parts[o]
         q = q0[m]
         if fixed:
             phase = omega[:, None] * wheelbase[0] / speeds[None, :]  # (N, S)
@@ -291,7 +295,7 @@ class HalfCarSweepPlan:
                        omega=jnp.asarray(self.grid.omega), q0=jnp.asarray(self.q0),
                        speeds=jnp.asarray(self.speeds), size=self.block_designs,
                        metrics=self.metrics, axis_names=tuple(self.axis_names),
-                       base_names=names,
+                       base_names=names, outputs=tuple(dict.fromkeys(o for o, _ in self.metrics)),
                        fixed=not set(_WHEELBASE_FIELDS) & set(self.axis_names))
             object.__setattr__(self, "_device", dev)
         return dev
@@ -299,8 +303,13 @@ class HalfCarSweepPlan:
     def launch(self, i: int):
         """Start block ``i`` (asynchronous; inside ``@x64``); :meth:`finish` collects it."""
         first, _ = self.block_range(i)
-        return _block_kernel(np.array([first, self.n_designs], dtype=np.int64),
-                             **self._device_args())
+        d = self._device_args()
+        hc = _block_designs(np.array([first, self.n_designs], dtype=np.int64),
+                            d["axis_values"], d["base_values"], d["size"], d["axis_names"],
+                            d["base_names"])
+        coeffs = tuple(coefficient_kernel(hc, o) for o in d["outputs"])
+        return _block_kernel(coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"],
+                             d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
 
     def finish(self, i: int, pending) -> np.ndarray:
         """rms of block ``i`` (metrics, designs, roads, speeds) from :meth:`launch`."""
