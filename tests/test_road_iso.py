@@ -110,5 +110,6 @@ def test_psd_stays_traceable():
     import jax
 
     road = so.PowerLawRoad(10e-6, 2.5)
-    g = jax.grad(lambda s: so.PowerLawRoad(s, 2.5).psd(3.0, 20.0))(10e-6)
+    with jax.enable_x64(True):  # the user's own trace, in float64 (the package sets no flag)
+        g = jax.grad(lambda s: so.PowerLawRoad(s, 2.5).psd(3.0, 20.0))(10e-6)
     assert float(g) == pytest.approx(float(road.psd(3.0, 20.0)) / 10e-6, rel=1e-12)

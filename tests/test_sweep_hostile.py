@@ -160,8 +160,16 @@ def test_fuzz_sweep_finite_or_suspopt_error(front, axis, values, speed):
         return
     v = df["travel_rms"].to_numpy()
     assert not np.any(np.isnan(v)) and np.all(v >= 0)
-    undamped = (df[axis].to_numpy() == 0) if axis in ("damping", "tyre_damping") else False
+    undamped = np.array([_undamped(front.replace(**{axis: x})) for x in df[axis].to_numpy()])
     assert np.all(np.isfinite(v) | undamped)
+
+
+def _undamped(qc) -> bool:
+    """The package's documented rule: a mode with damping ratio below UNDAMPED_RATIO is
+    undamped (its mean square is inf, with a warning)."""
+    from suspopt.spectral import UNDAMPED_RATIO
+
+    return min(m["damping_ratio"] for m in so.modes(qc).values()) < UNDAMPED_RATIO
 
 
 def test_whole_axis_sweep_refuses_divergent_outputs(front):
