@@ -65,7 +65,7 @@ from .half_car import (
 )
 from .iso2631 import REFERENCE_DURATION_HOURS, WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
-from .spectral import check_road, check_speed, road_batch_shape
+from .spectral import check_road, check_speed, rms_of, road_batch_shape
 
 __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "response_psd",
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
@@ -411,11 +411,7 @@ def rms(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     float, ndarray or dict
         rms value(s) in the outputs' units.
     """
-    ms = mean_square(hc, road, speed, output, grid, weighting)
-    if isinstance(ms, dict):
-        return {k: np.sqrt(v) if isinstance(v, np.ndarray) else float(np.sqrt(v))
-                for k, v in ms.items()}
-    return np.sqrt(ms) if isinstance(ms, np.ndarray) else float(np.sqrt(ms))
+    return rms_of(mean_square(hc, road, speed, output, grid, weighting))
 
 
 @x64

@@ -52,7 +52,7 @@ from .quarter_car import (
 )
 from .vehicle import QuarterCar
 
-__all__ = ["FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
+__all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
            "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
            "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
@@ -572,10 +572,15 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
         An undamped design's mean square is inf (with a RuntimeWarning), a
         lightly damped one's is re-integrated on a refined rule.
     """
-    ms = mean_square(qc, road, speed, output, grid, weighting)
-    if isinstance(ms, dict):
-        return {k: np.sqrt(v) if isinstance(v, np.ndarray) else float(np.sqrt(v))
-                for k, v in ms.items()}
+    return rms_of(mean_square(qc, road, speed, output, grid, weighting))
+
+
+def rms_of(mean_squares):
+    """The rms of mean square(s) as :func:`mean_square` returns them (float, array or dict
+    of either): their square roots, in the same form."""
+    if isinstance(mean_squares, dict):
+        return {k: rms_of(v) for k, v in mean_squares.items()}
+    ms = mean_squares
     return np.sqrt(ms) if isinstance(ms, np.ndarray) else float(np.sqrt(ms))
 
 
