@@ -112,11 +112,11 @@ def test_vehicle_ranges(car, field):
 
 
 def test_corner_out_of_range_names_the_axle(car):
-    # centre of gravity 1 mm behind the front axle: the rear corner carries 0.3 kg
-    light = car.replace(cog_to_front_axle=0.001)
-    with pytest.raises(so.SuspoptError, match="rear corner's sprung_mass"):
-        light.corner("rear")
-    assert light.corner("front").sprung_mass > 800
+    # centre of gravity 1 mm behind the front axle: the rear corner would carry 0.3 kg;
+    # such a vehicle is refused when it is built (a file: naming the file), not later
+    with pytest.raises(so.SuspoptError, match="cog_to_front_axle = 0.001 m .* rear corner's "
+                                              "sprung_mass"):
+        car.replace(cog_to_front_axle=0.001)
 
 
 # ---- item 21: the vehicle file's messages

@@ -353,6 +353,12 @@ class Vehicle:
             raise SuspoptError(
                 f"cog_to_front_axle = {self.cog_to_front_axle!r} m is not inside the wheelbase; "
                 f"it must satisfy 0 < cog_to_front_axle < wheelbase = {self.wheelbase!r} m")
+        for side in ("front", "rear"):  # each corner's share must itself be physical
+            try:
+                self.corner(side)
+            except SuspoptError as exc:
+                raise SuspoptError(f"cog_to_front_axle = {self.cog_to_front_axle!r} m (with the "
+                                   f"masses and the wheelbase) is not allowed: {exc}") from None
         self._check_half_car_data()
 
     def _check_half_car_data(self) -> None:
