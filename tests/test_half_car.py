@@ -128,11 +128,14 @@ def split_response(hc, output):
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(hc=designs(), speed=st.floats(1.0, 40.0))
-def test_oracle_agreement_every_output(hc, speed):
+@given(hc=designs(), speed=st.floats(1.0, 40.0), pick=st.integers(0, 2**16))
+def test_oracle_agreement_drawn_output(hc, speed, pick):
+    """Each example checks one output (drawn): every output is one compile per seat kind and
+    function, so the examples spread the outputs instead of compiling all of them each time."""
     tau = float(hc.wheelbase) / speed
     delay = np.exp(-2j * np.pi * F_HZ * tau)
-    for output in outputs_of(hc):
+    outputs = outputs_of(hc)
+    for output in (outputs[pick % len(outputs)],):
         ref = oracle_response(hc, F_HZ, output)
         got = split_response(hc, output)
         scale = np.abs(ref).max()
