@@ -137,9 +137,11 @@ def report(runs, tiny, quick) -> str:
               "process)",
               f"* per-core rate on the workers: {per_core:.3g} rows/s/core; storage "
               f"{bytes_per_row:.1f} bytes/row",
-              f"* scale-out estimate for 1e10 rows: {1e10 / per_core / 3600:.0f} core-hours "
-              f"(e.g. {1e10 / per_core / 3600 / 64:.1f} h on 64 cores), "
-              f"{1e10 * bytes_per_row / 1e12:.2f} TB of Parquet at this row width"]
+              f"* scale-out estimate for 1e10 rows: {1e10 / per_core / 3600:.3g} core-hours "
+              f"(e.g. {1e10 / per_core / 64 / 60:.3g} min on 64 cores, if the file system "
+              f"takes {64 * per_core * bytes_per_row / 1e9:.3g} GB/s of writes), "
+              f"{1e10 * bytes_per_row / 1e12:.2f} TB of Parquet at this row width; the "
+              "limits are the per-core kernel rate and the shared file system's write rate"]
     if quick:
         lines.insert(0, "QUICK CHECK: tiny sizes; the timings mean nothing.\n")
     return "\n".join(lines)
