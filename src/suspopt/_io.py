@@ -100,13 +100,14 @@ def check_target(path, folder: bool = False) -> None:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise SuspoptError(f"{shorten(text)!r}: {str(ancestor)!r} is a file, not a folder")
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".suspopt-probe.", dir=ancestor)
-    except OSError as exc:
-        raise SuspoptError(f"{shorten(text)!r}: cannot create a file in {str(ancestor)!r}: "
-                           f"{exc.strerror or exc}") from None
-    os.close(fd)
-    os.unlink(probe)
+    with deferred():  # an interrupt between creating and removing the probe leaves nothing
+        try:
+            fd, probe = tempfile.mkstemp(prefix=".suspopt-probe.", dir=ancestor)
+        except OSError as exc:
+            raise SuspoptError(f"{shorten(text)!r}: cannot create a file in "
+                               f"{str(ancestor)!r}: {exc.strerror or exc}") from None
+        os.close(fd)
+        os.unlink(probe)
 
 
 def _umask() -> int:
