@@ -49,7 +49,7 @@ from .half_car_spectral import (
 )
 from .iso2631 import weighting_magnitude_squared
 from .spectral import check_speed
-from .sweep_blocks import DEFAULT_OUTPUTS, check_roads, metric_name
+from .sweep_blocks import DEFAULT_OUTPUTS, BlockLayout, check_roads
 from .units import KMH
 
 __all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
@@ -197,7 +197,7 @@ def _road_columns(roads, speeds, omega, weights, metrics) -> np.ndarray:
 
 # --------------------------------------------------------------------------- plan and blocks
 @dataclasses.dataclass(frozen=True, eq=False)
-class HalfCarSweepPlan:
+class HalfCarSweepPlan(BlockLayout):
     """A validated half-car sweep in fixed-size blocks (the interface of SweepPlan).
 
     Holds numpy arrays, the roads, the rule and plain values (it pickles).
@@ -215,6 +215,9 @@ class HalfCarSweepPlan:
         G_zr |W|^2 w of each metric at the rule's nodes.
     """
 
+    FIELD_UNITS = HALF_CAR_UNITS
+    OUTPUT_UNITS = HALF_CAR_OUTPUTS
+
     axis_names: tuple
     axis_values: tuple
     base: dict
@@ -228,63 +231,12 @@ class HalfCarSweepPlan:
     n_designs: int
     q0: np.ndarray
 
-    def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k != "_device"}
-
     @property
     def block_bytes(self) -> int:
         """Working set of one block [bytes]: A, C_re, C_im per output (B x N) and the rms."""
         n_out = len({o for o, _ in self.metrics})
         return 8 * self.block_designs * (4 * n_out * self.grid.size
                                          + 4 * self.rows_per_design * (len(self.metrics) + 3))
-
-    @property
-    def n_blocks(self) -> int:
-        """Number of blocks."""
-        return -(-self.n_designs // self.block_designs)
-
-    @property
-    def rows_per_design(self) -> int:
-        """Rows per design: roads x speeds."""
-        return len(self.roads) * self.speeds.size
-
-    @property
-    def n_rows(self) -> int:
-        """Rows of the whole sweep."""
-        return self.n_designs * self.rows_per_design
-
-    @property
-    def metric_columns(self) -> list[str]:
-        """Names of the rms columns."""
-        return [metric_name(o, w) for o, w in self.metrics]
-
-    @property
-    def columns(self) -> list[str]:
-        """Column names: axes, road (if named), speed, speed_kmh (if given), rms."""
-        return (list(self.axis_names) + (["road"] if self.road_names is not None else [])
-                + ["speed"] + (["speed_kmh"] if self.speed_kmh is not None else [])
-                + self.metric_columns)
-
-    @property
-    def units(self) -> dict[str, str]:
-        """Unit of every column (``df.attrs["units"]``)."""
-        units = {n: HALF_CAR_UNITS[n] for n in self.axis_names}
-        if self.road_names is not None:
-            units["road"] = "-"
-        units["speed"] = "m/s"
-        if self.speed_kmh is not None:
-            units["speed_kmh"] = "km/h"
-        units.update({metric_name(o, w): HALF_CAR_OUTPUTS[o] for o, w in self.metrics})
-        return units
-
-    def block_range(self, i: int) -> tuple[int, int]:
-        """(first design, number of designs) of block ``i``."""
-        if isinstance(i, bool) or not isinstance(i, int | np.integer) \
-                or not 0 <= i < self.n_blocks:
-            raise SuspoptError(f"block index {i!r} must be a whole number in "
-                               f"[0, {self.n_blocks - 1}]")
-        first = int(i) * self.block_designs
-        return first, min(self.block_designs, self.n_designs - first)
 
     def _device_args(self) -> dict:
         dev = self.__dict__.get("_device")

@@ -55,7 +55,7 @@ from .spectral import (
 from .units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 from .vehicle import QUARTER_CAR_RANGES, QuarterCar, check_range
 
-__all__ = ["SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS", "metric_name", "check_axes",
+__all__ = ["BlockLayout", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS", "metric_name", "check_axes",
            "check_roads", "block_bytes", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
 
 #: Outputs of a sweep when none are named.
@@ -336,8 +336,73 @@ def _block_designs(n_designs: int, n_nodes: int, rows_per_design: int, n_metrics
 
 
 # --------------------------------------------------------------------------- plan and blocks
+class BlockLayout:
+    """The block bookkeeping of a sweep plan (quarter car: :class:`SweepPlan`; half car:
+    :class:`~suspopt.half_car_sweep.HalfCarSweepPlan`): rows, columns, units, block ranges.
+
+    A subclass is a frozen dataclass with ``axis_names``, ``road_names``, ``roads``,
+    ``speeds``, ``speed_kmh``, ``metrics``, ``block_designs`` and ``n_designs``, and the
+    unit tables ``FIELD_UNITS`` (axis field -> unit) and ``OUTPUT_UNITS`` (output -> unit).
+    Device arrays cached on a plan (``_device``) are not pickled.
+    """
+
+    FIELD_UNITS = QUARTER_CAR_UNITS
+    OUTPUT_UNITS = OUTPUTS
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_device"}
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of blocks."""
+        return -(-self.n_designs // self.block_designs)
+
+    @property
+    def rows_per_design(self) -> int:
+        """Rows per design: roads x speeds."""
+        return len(self.roads) * self.speeds.size
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of the whole sweep."""
+        return self.n_designs * self.rows_per_design
+
+    @property
+    def metric_columns(self) -> list[str]:
+        """Names of the rms columns."""
+        return [metric_name(o, w) for o, w in self.metrics]
+
+    @property
+    def columns(self) -> list[str]:
+        """Column names, in order: axes, road (if named), speed, speed_kmh (if given), rms."""
+        return (list(self.axis_names) + (["road"] if self.road_names is not None else [])
+                + ["speed"] + (["speed_kmh"] if self.speed_kmh is not None else [])
+                + self.metric_columns)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every column (``df.attrs["units"]``)."""
+        units = {n: self.FIELD_UNITS[n] for n in self.axis_names}
+        if self.road_names is not None:
+            units["road"] = "-"
+        units["speed"] = "m/s"
+        if self.speed_kmh is not None:
+            units["speed_kmh"] = "km/h"
+        units.update({metric_name(o, w): self.OUTPUT_UNITS[o] for o, w in self.metrics})
+        return units
+
+    def block_range(self, i: int) -> tuple[int, int]:
+        """(first design, number of designs) of block ``i``."""
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) \
+                or not 0 <= i < self.n_blocks:
+            raise SuspoptError(f"block index {i!r} must be a whole number in "
+                               f"[0, {self.n_blocks - 1}]")
+        first = int(i) * self.block_designs
+        return first, min(self.block_designs, self.n_designs - first)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
-class SweepPlan:
+class SweepPlan(BlockLayout):
     """A validated sweep, cut into fixed-size blocks of designs (see the module docstring).
 
     Holds only numpy arrays, the roads and the rule (dataclasses of numpy arrays)
@@ -385,62 +450,11 @@ class SweepPlan:
     scale: np.ndarray
     x: np.ndarray
 
-    def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k != "_device"}
-
     @property
     def block_bytes(self) -> int:
         """Working set of one block [bytes] (:func:`block_bytes`)."""
         return block_bytes(self.block_designs, self.grid.size, self.rows_per_design,
                            len(self.metrics))
-
-    @property
-    def n_blocks(self) -> int:
-        """Number of blocks."""
-        return -(-self.n_designs // self.block_designs)
-
-    @property
-    def rows_per_design(self) -> int:
-        """Rows per design: roads x speeds."""
-        return len(self.roads) * self.speeds.size
-
-    @property
-    def n_rows(self) -> int:
-        """Rows of the whole sweep."""
-        return self.n_designs * self.rows_per_design
-
-    @property
-    def metric_columns(self) -> list[str]:
-        """Names of the rms columns."""
-        return [metric_name(o, w) for o, w in self.metrics]
-
-    @property
-    def columns(self) -> list[str]:
-        """Column names, in order: axes, road (if named), speed, speed_kmh (if given), rms."""
-        return (list(self.axis_names) + (["road"] if self.road_names is not None else [])
-                + ["speed"] + (["speed_kmh"] if self.speed_kmh is not None else [])
-                + self.metric_columns)
-
-    @property
-    def units(self) -> dict[str, str]:
-        """Unit of every column (``df.attrs["units"]``)."""
-        units = {n: QUARTER_CAR_UNITS[n] for n in self.axis_names}
-        if self.road_names is not None:
-            units["road"] = "-"
-        units["speed"] = "m/s"
-        if self.speed_kmh is not None:
-            units["speed_kmh"] = "km/h"
-        units.update({metric_name(o, w): OUTPUTS[o] for o, w in self.metrics})
-        return units
-
-    def block_range(self, i: int) -> tuple[int, int]:
-        """(first design, number of designs) of block ``i``."""
-        if isinstance(i, bool) or not isinstance(i, int | np.integer) \
-                or not 0 <= i < self.n_blocks:
-            raise SuspoptError(f"block index {i!r} must be a whole number in "
-                               f"[0, {self.n_blocks - 1}]")
-        first = int(i) * self.block_designs
-        return first, min(self.block_designs, self.n_designs - first)
 
     def _device_args(self) -> dict:
         dev = self.__dict__.get("_device")
