@@ -334,13 +334,15 @@ def half_car(vehicle: Vehicle, pitch_inertia=None, seat: Seat | None = None) -> 
     vehicle : Vehicle
         Whole-car masses, wheelbase, centre of gravity, per-wheel axles and tyres.
     pitch_inertia : float, array or None
-        I_yy [kg m^2]; None: dynamic index 1, I = M_s a b, with which the half
+        I_yy [kg m^2]; None: the vehicle's own (``vehicle.pitch_inertia``, from its
+        file) or, when it states none, dynamic index 1, I = M_s a b, with which the half
         car splits exactly into ``vehicle.corner("front")`` and
         ``vehicle.corner("rear")`` (each corner carries m_s = M_s b / (2L) and
         M_s a / (2L)).  Typical passenger cars: dynamic index 0.8-1.2
         (Gillespie 1992, ch. 5; Wong, Theory of Ground Vehicles, ch. 7).
     seat : Seat or None
-        The driver's seat (see :mod:`suspopt.seat` for typical values), or none.
+        The driver's seat (see :mod:`suspopt.seat` for typical values); None: the
+        vehicle's own (``vehicle.seat``), or no seat when it states none.
 
     Returns
     -------
@@ -351,6 +353,8 @@ def half_car(vehicle: Vehicle, pitch_inertia=None, seat: Seat | None = None) -> 
         raise SuspoptError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
     a, b = vehicle.cog_to_front_axle, vehicle.cog_to_rear_axle
     m = vehicle.total_sprung_mass
+    pitch_inertia = vehicle.pitch_inertia if pitch_inertia is None else pitch_inertia
+    seat = vehicle.seat if seat is None else seat
     inertia = m * a * b if pitch_inertia is None else pitch_inertia
     seat_fields = {}
     if seat is not None:

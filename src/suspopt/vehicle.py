@@ -443,8 +443,7 @@ class Vehicle:
         """
         from .half_car import half_car  # the half car imports this module
 
-        return half_car(self, self.pitch_inertia if pitch_inertia is None else pitch_inertia,
-                        self.seat if seat is None else seat)
+        return half_car(self, pitch_inertia, seat)  # None: the vehicle's own data
 
     @property
     def has_half_car_data(self) -> bool:
