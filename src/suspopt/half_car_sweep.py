@@ -277,47 +277,6 @@ class HalfCarSweepPlan(BlockLayout):
             params[name] = float(vals[(d // stride) % vals.size])
         return HalfCar(**params)
 
-    def block_columns(self, first: int, count: int, rms) -> dict:
-        """Column arrays of the rows of designs ``first ... first + count - 1`` (``road`` as
-        integer codes into ``road_names``)."""
-        idx = np.arange(first, first + count)
-        per_design = self.rows_per_design
-        cols = {}
-        stride = self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            cols[name] = np.repeat(vals[(idx // stride) % vals.size], per_design)
-        if self.road_names is not None:
-            cols["road"] = np.tile(np.repeat(np.arange(len(self.road_names), dtype=np.int32),
-                                             self.speeds.size), count)
-        reps = count * len(self.roads)
-        cols["speed"] = np.tile(self.speeds, reps)
-        if self.speed_kmh is not None:
-            cols["speed_kmh"] = np.tile(self.speed_kmh, reps)
-        for m, name in enumerate(self.metric_columns):
-            cols[name] = rms[m].reshape(-1)
-        return cols
-
-    @x64
-    def block_values(self, i: int) -> np.ndarray:
-        """rms of block ``i``: (metrics, designs of the block, roads, speeds) [SI]."""
-        return self.finish(i, self.launch(i))
-
-    @x64
-    def block(self, i: int):
-        """Block ``i`` as a DataFrame (its rows in sweep order; units in ``attrs``)."""
-        import pandas as pd
-
-        first, count = self.block_range(i)
-        cols = self.block_columns(first, count, self.block_values(i))
-        if self.road_names is not None:
-            cols["road"] = pd.Categorical.from_codes(cols["road"], categories=self.road_names)
-        df = pd.DataFrame(cols, columns=self.columns)
-        df.index = pd.RangeIndex(first * self.rows_per_design,
-                                 (first + count) * self.rows_per_design)
-        df.attrs["units"] = self.units
-        return df
-
 
 @x64
 def half_car_sweep_plan(hc: HalfCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None,

@@ -342,8 +342,9 @@ class BlockLayout:
 
     A subclass is a frozen dataclass with ``axis_names``, ``road_names``, ``roads``,
     ``speeds``, ``speed_kmh``, ``metrics``, ``block_designs`` and ``n_designs``, and the
-    unit tables ``FIELD_UNITS`` (axis field -> unit) and ``OUTPUT_UNITS`` (output -> unit).
-    Device arrays cached on a plan (``_device``) are not pickled.
+    unit tables ``FIELD_UNITS`` (axis field -> unit) and ``OUTPUT_UNITS`` (output -> unit),
+    and the kernel calls ``launch(i)`` / ``finish(i, pending)``.  Device arrays cached on a
+    plan (``_device``) are not pickled.
     """
 
     FIELD_UNITS = QUARTER_CAR_UNITS
@@ -399,6 +400,47 @@ class BlockLayout:
                                f"[0, {self.n_blocks - 1}]")
         first = int(i) * self.block_designs
         return first, min(self.block_designs, self.n_designs - first)
+
+    def block_columns(self, first: int, count: int, rms) -> dict:
+        """Column arrays (numpy) of the rows of designs ``first ... first + count - 1`` from their
+        rms (metrics, designs, roads, speeds); ``road`` as integer codes into ``road_names``."""
+        idx = np.arange(first, first + count)
+        per_design = self.rows_per_design
+        cols = {}
+        stride = self.n_designs
+        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
+            stride //= vals.size
+            cols[name] = np.repeat(vals[(idx // stride) % vals.size], per_design)
+        if self.road_names is not None:
+            cols["road"] = np.tile(np.repeat(np.arange(len(self.road_names), dtype=np.int32),
+                                             self.speeds.size), count)
+        reps = count * len(self.roads)
+        cols["speed"] = np.tile(self.speeds, reps)
+        if self.speed_kmh is not None:
+            cols["speed_kmh"] = np.tile(self.speed_kmh, reps)
+        for m, name in enumerate(self.metric_columns):
+            cols[name] = rms[m].reshape(-1)
+        return cols
+
+    @x64
+    def block_values(self, i: int) -> np.ndarray:
+        """rms of block ``i``: (metrics, designs of the block, roads, speeds) [SI]."""
+        return self.finish(i, self.launch(i))
+
+    @x64
+    def block(self, i: int):
+        """Block ``i`` as a DataFrame (its rows in sweep order; units in ``attrs``)."""
+        import pandas as pd
+
+        first, count = self.block_range(i)
+        cols = self.block_columns(first, count, self.block_values(i))
+        if self.road_names is not None:
+            cols["road"] = pd.Categorical.from_codes(cols["road"], categories=self.road_names)
+        df = pd.DataFrame(cols, columns=self.columns)
+        df.index = pd.RangeIndex(first * self.rows_per_design,
+                                 (first + count) * self.rows_per_design)
+        df.attrs["units"] = self.units
+        return df
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -519,48 +561,6 @@ class SweepPlan(BlockLayout):
                 out[m, r] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
                                                                 self.grid, w)
         return np.sqrt(out)
-
-    def block_columns(self, first: int, count: int, rms) -> dict:
-        """Column arrays (numpy) of the rows of designs ``first ... first + count - 1`` from their
-        rms (metrics, designs, roads, speeds); ``road`` as integer codes into ``road_names``."""
-        idx = np.arange(first, first + count)
-        per_design = self.rows_per_design
-        cols = {}
-        stride = self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            cols[name] = np.repeat(vals[(idx // stride) % vals.size], per_design)
-        if self.road_names is not None:
-            cols["road"] = np.tile(np.repeat(np.arange(len(self.road_names), dtype=np.int32),
-                                             self.speeds.size), count)
-        reps = count * len(self.roads)
-        cols["speed"] = np.tile(self.speeds, reps)
-        if self.speed_kmh is not None:
-            cols["speed_kmh"] = np.tile(self.speed_kmh, reps)
-        for m, name in enumerate(self.metric_columns):
-            cols[name] = rms[m].reshape(-1)
-        return cols
-
-    @x64
-    def block_values(self, i: int) -> np.ndarray:
-        """rms of block ``i``: (metrics, designs of the block, roads, speeds) [SI]."""
-        return self.finish(i, self.launch(i))
-
-    @x64
-    def block(self, i: int):
-        """Block ``i`` as a DataFrame (its rows in sweep order; units in ``attrs``)."""
-        import pandas as pd
-
-        first, count = self.block_range(i)
-        cols = self.block_columns(first, count, self.block_values(i))
-        if self.road_names is not None:
-            cols["road"] = pd.Categorical.from_codes(cols["road"], categories=self.road_names)
-        df = pd.DataFrame(cols, columns=self.columns)
-        df.index = pd.RangeIndex(first * self.rows_per_design,
-                                 (first + count) * self.rows_per_design)
-        df.attrs["units"] = self.units
-        return df
-
 
 @x64
 def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
