@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from ._jax import jax, jnp, x64
-from .errors import SuspoptError, check_finite
+from .errors import SuspoptError
 from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar, check_half_car
 from .half_car_spectral import (
     check_half_car_outputs,
@@ -49,7 +49,7 @@ from .half_car_spectral import (
 )
 from .iso2631 import weighting_magnitude_squared
 from .spectral import check_speed
-from .sweep_blocks import DEFAULT_OUTPUTS, BlockLayout, check_roads
+from .sweep_blocks import DEFAULT_OUTPUTS, BlockLayout, axis_array, check_roads
 from .units import KMH
 
 __all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
@@ -75,25 +75,8 @@ def check_half_car_axes(hc: HalfCar, axes) -> tuple[dict, HalfCar]:
     signs, physical ranges and the seat between the axles (linear in the
     values, so the corners bound every design).
     """
-    fields = HalfCar.field_names()
-    out = {}
-    for name, values in axes.items():
-        if name not in fields:
-            raise SuspoptError(f"unknown sweep axis {name!r}; allowed: HalfCar fields "
-                               f"{', '.join(fields)}")
-        unit = f" [{HALF_CAR_UNITS[name]}]"
-        try:
-            arr = np.asarray(values, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise SuspoptError(f"sweep axis {name} = {values!r} is not a number list; give a "
-                               f"1-D array of finite reals{unit}") from None
-        if arr.ndim > 1:
-            raise SuspoptError(f"sweep axis {name} has shape {arr.shape}; give a 1-D array{unit}")
-        arr = arr.reshape(-1)
-        if arr.size == 0:
-            raise SuspoptError(f"sweep axis {name} is empty; give at least one value{unit}")
-        check_finite(f"sweep axis {name}", arr, unit)
-        out[name] = arr
+    units = {n: HALF_CAR_UNITS[n] for n in HalfCar.field_names()}
+    out = {name: axis_array(name, values, "HalfCar", units) for name, values in axes.items()}
     corners = np.meshgrid(*[np.array([v.min(), v.max()]) for v in out.values()], indexing="ij")
     try:
         batch = hc.replace(**{n: c.reshape(-1) for n, c in zip(out, corners, strict=True)})

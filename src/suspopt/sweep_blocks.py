@@ -55,7 +55,8 @@ from .spectral import (
 from .units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 from .vehicle import QUARTER_CAR_RANGES, QuarterCar, check_range
 
-__all__ = ["BlockLayout", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS", "metric_name", "check_axes",
+__all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS",
+           "metric_name", "check_axes",
            "check_roads", "block_bytes", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
 
 #: Outputs of a sweep when none are named.
@@ -83,26 +84,33 @@ def metric_name(output: str, weighting: str | None = None) -> str:
 
 
 # --------------------------------------------------------------------------- validation
+def axis_array(name: str, values, model: str, units: Mapping) -> np.ndarray:
+    """One sweep axis as a finite 1-D float64 array; ``units`` maps the model's fields
+    (``model`` names it in messages) to their units.  Signs and ranges are the caller's."""
+    if name not in units:
+        raise SuspoptError(f"unknown sweep axis {name!r}; allowed: {model} fields "
+                           f"{', '.join(units)}")
+    unit = f" [{units[name]}]"
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"sweep axis {name} = {values!r} is not a number list; give a "
+                           f"1-D array of finite reals{unit}") from None
+    if arr.ndim > 1:
+        raise SuspoptError(f"sweep axis {name} has shape {arr.shape}; give a 1-D array{unit}")
+    arr = arr.reshape(-1)
+    if arr.size == 0:
+        raise SuspoptError(f"sweep axis {name} is empty; give at least one value{unit}")
+    check_finite(f"sweep axis {name}", arr, unit)
+    return arr
+
+
 def check_axes(axes: Mapping) -> dict[str, np.ndarray]:
     """Validate sweep axes (QuarterCar field -> 1-D values in the field's physical range)."""
-    fields = QuarterCar.field_names()
     out = {}
     for name, values in axes.items():
-        if name not in fields:
-            raise SuspoptError(f"unknown sweep axis {name!r}; allowed: QuarterCar fields "
-                               f"{', '.join(fields)}")
+        arr = axis_array(name, values, "QuarterCar", QUARTER_CAR_UNITS)
         unit = f" [{QUARTER_CAR_UNITS[name]}]"
-        try:
-            arr = np.asarray(values, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise SuspoptError(f"sweep axis {name} = {values!r} is not a number list; give a "
-                               f"1-D array of finite reals{unit}") from None
-        if arr.ndim > 1:
-            raise SuspoptError(f"sweep axis {name} has shape {arr.shape}; give a 1-D array{unit}")
-        arr = arr.reshape(-1)
-        if arr.size == 0:
-            raise SuspoptError(f"sweep axis {name} is empty; give at least one value{unit}")
-        check_finite(f"sweep axis {name}", arr, unit)
         if name in NONNEGATIVE_FIELDS:
             check_nonnegative(f"sweep axis {name}", arr, unit)
         else:
