@@ -17,7 +17,21 @@ suspopt), itself cross-checked against a 32 000-node Gauss-Legendre rule.
 Writes a table of the worst relative error vs node count and the plot
 ``benchmarks/accuracy.png``.  Target (issue 3): the default rule has at most
 256 nodes and a worst error <= 1e-8.
-Run ``python benchmarks/accuracy.py`` (``--quick`` for a seconds-long check).
+
+Second section (``half_car_accuracy``, issue 10): the half car's default rule
+(:func:`suspopt.half_car_grid`, what ``so.mean_square`` of a HalfCar uses when
+no grid is given) for every output of ``HALF_CAR_OUTPUTS``, unweighted and
+weighted (Wk on the m/s^2 outputs, Wd on seat_accel_x), speeds 1-40 m/s,
+power-law roads of waviness 2-3, a family of designs (dynamic index 0.8-1.2,
+corners of the front/rear spring 15-62 kN/m and damper 1-9 kNs/m box, no seat
+and two compliant seats), against a converged reference evaluated WITHOUT
+suspopt: the numba loop of ``half_car.py`` (one linear solve of the equations
+of motion per node) on Gauss-Legendre panels of <= 0.01 in ln f and <= 0.5 rad
+of delay phase, itself checked against a rule twice as fine.  Target: <= 1e-6
+for every output.
+
+Run ``python benchmarks/accuracy.py`` (``--quick`` for a seconds-long check;
+``--part quarter`` or ``--part half`` for one section).
 """
 
 from __future__ import annotations
@@ -34,6 +48,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 import baselines as B  # noqa: E402
+import half_car as HB  # noqa: E402
 from _results import write_section  # noqa: E402
 
 NAME = "accuracy"
@@ -158,10 +173,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes, a few seconds (a check)")
     ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md/PNG")
+    ap.add_argument("--part", choices=("quarter", "half", "both"), default="both",
+                    help="the quarter-car rule study, the half car's, or both (default)")
     args = ap.parse_args(argv)
 
     import suspopt as so
 
+    rc = 0
+    if args.part in ("half", "both"):
+        rc = half_car_accuracy(so, args.quick, args.no_write)
+    if args.part in ("quarter", "both"):
+        rc = max(rc, quarter_car_accuracy(so, args))
+    return rc
+
+
+def quarter_car_accuracy(so, args):
+    """The quarter-car section (module docstring, first part)."""
     car = so.reference_car()
     front, rear = car.corner("front"), car.corner("rear")
     base = (float(front.unsprung_mass), float(front.tyre_stiffness), float(front.tyre_damping))
@@ -266,6 +293,160 @@ def main(argv=None):
     if not args.no_write:
         write_section(NAME, "Quadrature accuracy against node count", body)
     return 0
+
+
+# --------------------------------------------------------------------------- half car
+HALF_OUTPUTS_W = {"heave_accel": "Wk", "front_body_accel": "Wk", "rear_body_accel": "Wk",
+                  "seat_accel_z": "Wk", "seat_accel_x": "Wd"}
+#: (front spring [N/m], front damper [Ns/m], rear spring, rear damper): the reference and
+#: corners of the 15-62 kN/m x 1-9 kNs/m box, equal and crossed front/rear.
+HALF_COMBOS = ((30800.0, 4500.0, 29900.0, 3500.0), (15e3, 1e3, 15e3, 1e3), (62e3, 1e3, 62e3, 1e3),
+               (15e3, 9e3, 15e3, 9e3), (62e3, 9e3, 62e3, 9e3), (15e3, 1e3, 62e3, 9e3),
+               (62e3, 9e3, 15e3, 1e3), (62e3, 1e3, 15e3, 9e3))
+#: Two compliant seats: a car seat (80 kg, 4 Hz, damping ratio 0.25) and a lightly damped
+#: suspension seat near the front axle (100 kg, 1.5 Hz, ratio 0.15).
+HALF_SEATS = (dict(mass=80.0, f=4.0, zeta=0.25, position=0.3, height=0.6),
+              dict(mass=100.0, f=1.5, zeta=0.15, position=0.8, height=1.0))
+
+
+def half_car_family(so, quick):
+    """{family: (HalfCar batch (n,), labels)}: "no seat" and "seat" (both seats)."""
+    car = so.reference_car()
+    hc = car.half_car()
+    m, a, b = car.total_sprung_mass, car.cog_to_front_axle, car.cog_to_rear_axle
+    combos = HALF_COMBOS[:3] if quick else HALF_COMBOS
+    indices = (1.0,) if quick else (0.8, 1.0, 1.2)
+    seats = HALF_SEATS[:1] if quick else HALF_SEATS
+    rows = [(di, c) for di in indices for c in combos]
+    fields = dict(pitch_inertia=np.array([di * m * a * b for di, _ in rows]),
+                  **{f: np.array([c[j] for _, c in rows]) for j, f in enumerate(
+                      ("front_spring_stiffness", "front_damping", "rear_spring_stiffness",
+                       "rear_damping"))})
+    labels = [f"DI {di:g}, k_f/c_f/k_r/c_r {c[0]:g}/{c[1]:g}/{c[2]:g}/{c[3]:g}" for di, c in rows]
+    out = {"no seat": (hc.replace(**fields), labels)}
+    seat = {k: np.repeat([s_[k] for s_ in seats], len(rows)) for k in ("mass", "position",
+                                                                        "height")}
+    om_s = np.repeat([2 * math.pi * s_["f"] for s_ in seats], len(rows))
+    zeta = np.repeat([s_["zeta"] for s_ in seats], len(rows))
+    seated = hc.replace(**{f: np.tile(v, len(seats)) for f, v in fields.items()},
+                        seat_mass=seat["mass"], seat_stiffness=seat["mass"] * om_s ** 2,
+                        seat_damping=2 * zeta * seat["mass"] * om_s,
+                        seat_position=seat["position"], seat_height=seat["height"])
+    out["seat"] = (seated, [f"{s_['f']:g} Hz seat, {lab}" for s_ in seats for lab in labels])
+    return out
+
+
+def _half_metrics(hc):
+    outs = [o for o in HB.OUTPUTS if hc.seat_kind != "none" or not o.startswith("seat")]
+    return [(o, None) for o in outs] + [(o, w) for o, w in HALF_OUTPUTS_W.items() if o in outs]
+
+
+def half_reference(hc, metrics, speed, wavinesses, phase=0.5, du=0.01):
+    """Mean squares (waviness, design, metric) on the dense rule by the numba loop (severity 1)."""
+    tau = float(np.max(hc.wheelbase)) / speed
+    om, wt = HB.dense_rule(tau, phase=phase, du=du)
+    q = np.concatenate([HB.weight_rows(metrics, om, wt, speed, 1.0, w) for w in wavinesses])
+    idx = np.tile([HB.OUTPUTS.index(o) for o, _ in metrics], len(wavinesses)).astype(np.int64)
+    params = HB.batch_params(hc)
+    out = np.empty((params.shape[0], q.shape[0]))
+    HB._numba_kernels()["parallel"](params, HB.SEAT_KINDS[hc.seat_kind], om, q, idx, tau, out)
+    return out.reshape(params.shape[0], len(wavinesses), len(metrics)).transpose(1, 0, 2), om.size
+
+
+def half_suspopt(so, hc, metrics, speed, wavinesses, grid=None):
+    """Mean squares (waviness, design, metric) by so.mean_square (default rule for grid None)."""
+    road = so.PowerLawRoad(severity=1.0, waviness=np.asarray(wavinesses)[:, None])
+    plain = [o for o, w in metrics if w is None]
+    weighted = {o: w for o, w in metrics if w is not None}
+    ms = so.mean_square(hc, road, speed, tuple(plain), grid=grid)
+    msw = so.mean_square(hc, road, speed, tuple(weighted), grid=grid, weighting=weighted)
+    return np.stack([ms[o] if w is None else msw[o] for o, w in metrics], axis=-1)
+
+
+def half_car_accuracy(so, quick, no_write):
+    """The half car's default rule against the converged reference (module docstring)."""
+    speeds = ([1.0, 5.5, 40.0] if quick else
+              sorted(set(np.round(np.geomspace(1.0, 40.0, 41), 4)) | {5.5, 22.2222}))
+    wav = [2.0, 3.0] if quick else [2.0, 2.25, 2.5, 2.75, 3.0]
+    fams = half_car_family(so, quick)
+    worst = {}  # (output, weighting) -> (err, speed, waviness, label)
+    per_speed = []
+    t0 = time.perf_counter()
+    L = float(so.reference_car().half_car().wheelbase)
+    for v in speeds:
+        nodes = so.half_car_grid(v, L).size
+        w_speed = (0.0, None)
+        for fam, (hc, labels) in fams.items():
+            metrics = _half_metrics(hc)
+            ref, _ = half_reference(hc, metrics, v, wav)
+            got = half_suspopt(so, hc, metrics, v, wav)
+            err = np.abs(got - ref) / ref
+            for j, (o, w) in enumerate(metrics):
+                i_w, i_d = np.unravel_index(np.argmax(err[..., j]), err.shape[:2])
+                e = float(err[i_w, i_d, j])
+                if e > worst.get((o, w), (-1.0,))[0]:
+                    worst[o, w] = (e, v, wav[i_w], f"{fam}: {labels[i_d]}")
+                if e > w_speed[0]:
+                    w_speed = (e, o if w is None else f"{o} ({w})")
+        per_speed.append((v, nodes, *w_speed))
+        print(f"  half car {v:7.3f} m/s  {nodes:5d} nodes  worst {w_speed[0]:.1e} ({w_speed[1]})",
+              flush=True)
+    t_run = time.perf_counter() - t0
+
+    # the reference converged: against a rule twice as fine; suspopt's integrand = numba's
+    conv, same = 0.0, 0.0
+    for v in ([1.0] if quick else [1.0, 5.5, 40.0]):
+        for hc, _ in fams.values():
+            metrics = _half_metrics(hc)
+            ref, _ = half_reference(hc, metrics, v, wav)
+            fine, _ = half_reference(hc, metrics, v, wav, phase=0.25, du=0.005)
+            conv = max(conv, float(np.max(np.abs(ref - fine) / fine)))
+            if v == 1.0:
+                om, wt = HB.dense_rule(float(np.max(hc.wheelbase)) / v)
+                grid = so.FrequencyGrid(om / (2 * np.pi), wt, band=(HB.F_MIN, HB.F_MAX))
+                mine = half_suspopt(so, hc, metrics, v, wav, grid)
+                same = max(same, float(np.max(np.abs(mine - ref) / ref)))
+    print(f"  reference vs a rule twice as fine: {conv:.1e}; suspopt vs numba on the dense "
+          f"rule: {same:.1e} ({t_run:.0f} s)", flush=True)
+    overall = max(worst.values())
+    ok = overall[0] <= 1e-6
+    n_designs = {f: math.prod(hc.shape) for f, (hc, _) in fams.items()}
+    lines = ["**QUICK CHECK (`--quick`): reduced sizes, not a benchmark.**\n"] if quick else []
+    lines += [
+        "Relative error of the mean square by the half car's default rule "
+        "(`so.mean_square(hc, road, v, output)` with no grid: `half_car_grid(v, L)`, 0.1-50 Hz) "
+        f"against a converged reference, for every output, unweighted and weighted (Wk on "
+        f"heave/front/rear body and seat_accel_z, Wd on seat_accel_x), {len(speeds)} speeds "
+        f"{speeds[0]:g}-{speeds[-1]:g} m/s (log-spaced, plus 5.5 and 22.22), power-law "
+        f"roads of waviness {', '.join(f'{w:g}' for w in wav)}, designs: the reference half "
+        f"car and the corners of the spring 15-62 kN/m x damper 1-9 kNs/m box (front and rear, "
+        f"equal and crossed) at dynamic index {'1' if quick else '0.8, 1, 1.2'}, without a seat "
+        f"({n_designs['no seat']} designs) and with "
+        + ("a 4 Hz seat" if quick else "a 4 Hz car seat (80 kg, ratio 0.25, x = 0.3 m) and a "
+           "1.5 Hz suspension seat (100 kg, ratio 0.15, x = 0.8 m)")
+        + f" ({n_designs['seat']} designs). Reference: the numba loop of `half_car.py` (one "
+        "linear solve of the equations of motion per node, written without suspopt) on "
+        "Gauss-Legendre panels of <= 0.01 in ln f and <= 0.5 rad of delay phase; it agrees "
+        f"with a rule twice as fine to {conv:.1e}, and suspopt's integrand on the same dense "
+        f"rule agrees with it to {same:.1e}.", "",
+        "| output | weighting | worst rel. error | speed [m/s] | waviness | design |",
+        "| --- | --- | ---: | ---: | ---: | --- |"]
+    for (o, w), (e, v, wv, lab) in worst.items():
+        lines.append(f"| {o} | {w or '—'} | {e:.1e} | {v:g} | {wv:g} | {lab} |")
+    lines += ["", "Worst error at each speed (all outputs, roads, designs) and the rule's size:",
+              "", "| speed [m/s] | nodes | worst rel. error | output |",
+              "| ---: | ---: | ---: | --- |"]
+    lines += [f"| {v:g} | {n} | {e:.1e} | {o} |" for v, n, e, o in per_speed]
+    lines += ["", "| target | measured | verdict |", "| --- | ---: | --- |",
+              f"| half-car default rule <= 1e-6 for every output, 1-40 m/s, 2 <= w <= 3 | "
+              f"{overall[0]:.1e} ({overall[3]}, {overall[1]:g} m/s, w {overall[2]:g}) | "
+              f"{B.verdict(ok)} |"]
+    body = "\n".join(lines)
+    print(body)
+    if not no_write:
+        write_section("half_car_accuracy", "Half-car default rule: accuracy over speed, road "
+                      "and output", body)
+    return 0 if ok else 1
 
 
 def _plot(table, floor):

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-_FIRST = ("task22", "grid", "stream", "accuracy", "gpu")
+_FIRST = ("task22", "half_car", "grid", "stream", "accuracy", "gpu")
 _NOT_BENCHMARKS = {"baselines", "run_all"}
 #: Every benchmark script here (these first, then any other ``*.py`` not starting with "_",
 #: e.g. speedplan.py); each takes --quick and --no-write.
