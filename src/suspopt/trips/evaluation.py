@@ -202,9 +202,20 @@ def evaluate_speeds(qc: QuarterCar, route: Route, speeds_kmh, grid=None,
     Returns
     -------
     SpeedPlan
+        (a :class:`~suspopt.trips.half_car_plan.HalfCarSpeedPlan`, exposure at the seat,
+        for a :class:`~suspopt.half_car.HalfCar`)
     """
+    from ..half_car import HalfCar
+
+    if isinstance(qc, HalfCar):
+        from .half_car_plan import evaluate_half_car_speeds
+
+        if grid is not None:
+            raise SuspoptError("grid is not used for a HalfCar (its plans use the fixed rule "
+                               "half_car_grid(min(1 m/s, v), L) per segment); give grid=None")
+        return evaluate_half_car_speeds(qc, route, speeds_kmh, trips_per_day)
     if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"qc must be a QuarterCar, got {type(qc).__name__}")
+        raise SuspoptError(f"qc must be a QuarterCar or a HalfCar, got {type(qc).__name__}")
     if qc.shape != ():
         raise SuspoptError(f"evaluate_speeds needs one design, got a batch of shape {qc.shape}")
     if not isinstance(route, Route):

@@ -43,9 +43,12 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
-           "solve_problem", "LagrangianResult"]
+           "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
+           "hermite", "GOLDEN"]
 
 _GOLD = 0.5 * (np.sqrt(5.0) - 1.0)
+#: The golden-section ratio (sqrt(5) - 1) / 2.
+GOLDEN = _GOLD
 
 
 class SegmentResponse(Protocol):
@@ -242,6 +245,12 @@ class Problem:
 
     ``power[j]`` is 1 (dose of a^2) or 2 (of a^4); ``fractional`` maps the search
     variables rho to multipliers mu_j = rho_j / (1 + sum rho) (so c0 > 0), else mu = rho.
+    ``channel[j]`` (optional; default every constraint on channel 0) names which of
+    several mean squares a_c^2 constraint j doses: g_j = sum_i tau_i (p_j a_(c_j),i^(2
+    power_j) - q_j) - r_j, and the Lagrangian is h_i(x) = e^(-x) (c0 + sum_j c_j
+    a_(c_j),i^(2 power_j)(x)) (:meth:`terms`, :meth:`channel_residuals`; the half car's
+    two seat axes, :mod:`.half_car_lagrangian`).  The quarter car uses one channel
+    (:meth:`coefficients`, :meth:`residuals`).
     """
 
     power: tuple
@@ -249,6 +258,26 @@ class Problem:
     q: tuple
     r: tuple
     fractional: bool
+    channel: tuple = ()
+
+    def channels(self) -> tuple:
+        """The channel of every constraint (0 where ``channel`` is not given)."""
+        return tuple(self.channel) if self.channel else (0,) * len(self.power)
+
+    def terms(self, rho):
+        """(c0, c (J,) with c_j = mu_j p_j, the constant - mu.r, mu) at ``rho``."""
+        rho = np.asarray(rho, float)
+        mu = rho / (1.0 + rho.sum()) if self.fractional else rho
+        return (1.0 - float(np.dot(mu, self.q)), mu * np.asarray(self.p, float),
+                -float(np.dot(mu, self.r)), mu)
+
+    def channel_residuals(self, w, x, a2):
+        """(T, [g_j]) of a plan: weights w [h m/s], log speeds x (n,), mean squares a2
+        (channels, n)."""
+        tau = w * np.exp(-x)
+        g = [float(np.sum(tau * (self.p[j] * a2[ch] ** pw - self.q[j]))) - self.r[j]
+             for j, (ch, pw) in enumerate(zip(self.channels(), self.power, strict=True))]
+        return float(tau.sum()), np.array(g)
 
     def coefficients(self, rho):
         """(c0, c1, c2) and the constant - mu.r of the Lagrangian at ``rho``."""
@@ -304,6 +333,25 @@ def _illinois(gfun, s_lo, s_hi, g_lo, g_hi, tol=1e-13, iters=200):
             g_hi = 0.5 * g_hi if last == -1 else g_hi
             last = -1
     return s_lo, s_hi
+
+
+def bracket_root(gfun, s0=0.0):
+    """(s_lo, s_hi) bracketing the least s with a non-increasing gfun(s) <= 0 (None when
+    none below 700; s_lo = -inf when gfun <= 0 everywhere below): expansion from s0, then
+    the Illinois rule with every fourth step a bisection."""
+    return _root(gfun, s0)
+
+
+def tangent_lower_bound(xa, xb, ha, hb, ga, gb, drop=0.0):
+    """Least value on [xa, xb] of max(ha + (ga - drop) t, hb - (gb + drop)(delta - t)):
+    a lower bound of a function with values ha, hb at the ends whose slope lies in
+    [ga - drop, gb + drop] on the cell (arrays)."""
+    return _tangent_lb(xa, xb, ha, hb, ga, gb, drop)
+
+
+def hermite(xa, xb, fa, fb, ga, gb, x):
+    """Cubic Hermite interpolant of values f and slopes g at xa, xb, evaluated at x."""
+    return _hermite(xa, xb, fa, fb, ga, gb, x)
 
 
 def _root(gfun, s0=0.0):

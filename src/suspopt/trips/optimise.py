@@ -234,6 +234,12 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
 
     Notes
     -----
+    A :class:`~suspopt.half_car.HalfCar` (``qc``) is planned at the seat: A(8) =
+    max(A_z(8), 1.4 A_x(8)) with both axes daily limits, per-segment limits per axle, a
+    certificate by Lagrangian dual decomposition (:mod:`suspopt.trips.half_car_optimise`;
+    the result is an :class:`~suspopt.trips.half_car_plan.OptimalHalfCarSpeedPlan` with
+    ``binding_axis`` and ``exposure_axes``).
+
     On power-law roads with every waviness w_i >= 2 the problem is convex (decisions:
     per-trip segment times tau_i = D_i / v_i; :mod:`suspopt.trips.duals`), solved
     exactly by its Lagrange dual and cross-checked by cvxpy; the certificate is global
@@ -244,8 +250,23 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i (q_i = 3 - 2 w_i); when it does not bind,
     the A(8)-only plan is returned unchanged.
     """
+    from ..half_car import HalfCar
+
+    if isinstance(qc, HalfCar):
+        from .half_car_optimise import optimise_half_car_speeds
+
+        if grid is not None:
+            raise SuspoptError("grid is not used for a HalfCar: its plans use the fixed rule "
+                               "half_car_grid(1 m/s, L) per segment (give grid=None)")
+        if not isinstance(whole_trips, bool | np.bool_):
+            raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
+        limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
+                        tyre_force_ratio_limit=tyre_force_ratio_limit,
+                        travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
+        return optimise_half_car_speeds(qc, route, limits, bool(whole_trips))
     if not isinstance(qc, QuarterCar) or qc.shape != ():
-        raise SuspoptError("optimise_speeds needs one QuarterCar with scalar fields")
+        raise SuspoptError("optimise_speeds needs one QuarterCar (or HalfCar) with scalar "
+                           "fields")
     if not isinstance(route, Route):
         raise SuspoptError(f"route must be a Route, got {type(route).__name__}")
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,

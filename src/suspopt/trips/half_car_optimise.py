@@ -1,0 +1,234 @@
+"""The trip-maximising speed plan of a half car, exposure at the seat, with a certificate.
+
+:func:`optimise_half_car_speeds` is what :func:`suspopt.optimise_speeds` runs for a
+:class:`~suspopt.half_car.HalfCar` (:mod:`.half_car_plan` for the model and limits).  The
+v^(w-1) scaling behind the quarter car's convex program does not hold (the wheelbase
+filter), so the plan is the Lagrangian dual decomposition of :mod:`.half_car_lagrangian`:
+one multiplier per daily limit (A_z(8), 1.4 A_x(8), and with a VDV limit each axis's
+eVDV), a proven global minimisation over speed per segment kind, the dual bound and the
+relative gap in the certificate, ``global`` only when that gap is below 1e-6 and the
+plan, re-evaluated by the model, meets every limit.  Speeds are searched between
+:data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's speed limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InfeasibleError, SuspoptError
+from ..units import KMH
+from .convex import GAP_TOLERANCE
+from .duals import VDV_K
+from .half_car_lagrangian import build_kinds, solve_multi
+from .half_car_plan import (
+    OptimalHalfCarSpeedPlan,
+    check_half_car_plan_input,
+    default_rule_difference,
+    kinds_of,
+    plan_channels,
+    plan_from_mean_squares,
+)
+from .half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
+from .lagrangian import Problem
+from .limits import Limits
+
+__all__ = ["optimise_half_car_speeds", "half_car_problem", "HalfCarSetup"]
+
+#: The per-segment limits and the plan channels each bounds.
+_LIMIT_CHANNELS = {"segment_rms_limit": ("axis_z", "axis_x"),
+                   "tyre_force_ratio_limit": ("front_tyre_force_ratio", "rear_tyre_force_ratio"),
+                   "travel_rms_limit": ("front_travel", "rear_travel")}
+
+
+def half_car_problem(limits: Limits, hours: float, axes: int, trips=None) -> Problem:
+    """The daily limits as a :class:`~.lagrangian.Problem` on the dose channels (0: z,
+    1: x): A(8) per axis (power 1) and, with a VDV limit, eVDV per axis (power 2).
+
+    Fractional trips: H sum a_c^2 tau <= K sum tau, VDV_K H sum a_c^4 tau <= V^4 sum tau
+    (K = 8 h L^2); ``trips`` = N: N sum a_c^2 tau <= K, VDV_K N sum a_c^4 tau <= V^4.
+    """
+    caps = [(ax, 1, limits.exposure_cap) for ax in range(axes)]
+    if limits.vdv_limit is not None:
+        caps += [(ax, 2, limits.vdv_cap / VDV_K) for ax in range(axes)]
+    chan, power = tuple(c[0] for c in caps), tuple(c[1] for c in caps)
+    if trips is None:
+        return Problem(power, tuple(hours / c for *_, c in caps), (1.0,) * len(caps),
+                       (0.0,) * len(caps), True, chan)
+    return Problem(power, tuple(trips / c for *_, c in caps), (0.0,) * len(caps),
+                   (1.0,) * len(caps), False, chan)
+
+
+class HalfCarSetup:
+    """A half car on a route: its responses per segment kind and the admissible speeds."""
+
+    def __init__(self, hc, route, limits: Limits):
+        check_half_car_plan_input(hc, route)
+        self.hc, self.route, self.limits = hc, route, limits
+        self.channels, self.index = plan_channels(hc)
+        self.dose = [i for n, i in self.index.items() if n.startswith("axis_")]
+        n = len(route.segments)
+        v_hi = np.array([s.speed_limit for s in route.segments])
+        if np.any(v_hi <= HALF_CAR_MIN_SPEED):
+            bad = route.segments[int(np.argmin(v_hi))]
+            raise SuspoptError(f"segment {bad.name!r}: speed limit {bad.speed_limit / KMH:g} "
+                               f"km/h; the half car's plans need limits above "
+                               f"{HALF_CAR_MIN_SPEED / KMH:g} km/h")
+        self.seg_kind, first = kinds_of(route, np.full(n, HALF_CAR_MIN_SPEED))
+        self.first = first
+        self.response = HalfCarResponse(hc, [route.segments[i].road for i in first],
+                                        np.full(first.size, HALF_CAR_MIN_SPEED), self.channels)
+        caps = {}
+        for name, chans in _LIMIT_CHANNELS.items():
+            value = getattr(limits, name)
+            for c in chans:
+                if value is not None and c in self.index:
+                    caps[self.index[c]] = value ** 2
+        self.x_lo = np.full(first.size, math.log(HALF_CAR_MIN_SPEED))
+        self.x_hi = np.log(v_hi[first])
+        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, caps)
+        if self.kd is None:
+            seg = route.segments[int(first[bad])]
+            set_ = ", ".join(f"{n} = {getattr(limits, n):g}" for n in _LIMIT_CHANNELS
+                             if getattr(limits, n) is not None)
+            raise InfeasibleError(f"{set_} cannot be met on segment {seg.name!r} at any speed "
+                                  f"from {HALF_CAR_MIN_SPEED / KMH:g} km/h to its speed limit "
+                                  "(proven by interval bounds of the half car's responses)")
+        self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
+
+    def mean_squares(self, v):
+        """Every plan channel's mean square per segment at speeds v [m/s] (C, n_seg)."""
+        out = np.empty((len(self.channels), v.size))
+        for k in range(self.first.size):
+            sel = self.seg_kind == k
+            out[:, sel] = self.response.evaluate(k, v[sel])[0]
+        return out
+
+    def solve(self, trips=None):
+        """:func:`~.half_car_lagrangian.solve_multi` of the fractional (``trips`` None) or
+        N-trip problem."""
+        problem = half_car_problem(self.limits, self.route.driving_hours, len(self.dose),
+                                   trips)
+        return solve_multi(problem, self.response, self.dose, self.kd, self.seg_kind,
+                           self.seg_w)
+
+
+def _infeasible(setup: HalfCarSetup, trips):
+    """InfeasibleError with the A(8) of the slowest admissible plan (not proven lowest)."""
+    x = np.array([iv[0][0] for iv in setup.kd.intervals])[setup.seg_kind]
+    v = np.exp(x)
+    hours = setup.route.driving_hours
+    trip = float(np.sum(setup.seg_w / v))
+    n = hours / trip if trips is None else trips
+    plan = plan_from_mean_squares(setup.hc, setup.route, v / KMH, setup.mean_squares(v), n)
+    lim = setup.limits
+    raise InfeasibleError(f"exposure_limit = {lim.exposure_limit:g} m/s^2"
+                          + (f" with vdv_limit = {lim.vdv_limit:g} m/s^1.75"
+                             if lim.vdv_limit is not None else "")
+                          + " cannot be met by the half car's plans: at the slowest admissible "
+                          f"speeds A(8) = {plan.exposure:.4g} m/s^2 (not proven the lowest)",
+                          best=plan.exposure)
+
+
+def _whole(setup: HalfCarSetup):
+    from .whole import largest_feasible, top_trip_count
+
+    hours = setup.route.driving_hours
+    v_hi = np.exp(setup.x_hi)[setup.seg_kind]
+    n_top = top_trip_count(float(np.sum(setup.seg_w / v_hi)), hours)
+    found = {}
+
+    def feasible(n):
+        found[n] = setup.solve(n)
+        return found[n] is not None and n * found[n].trip <= hours * (1 + 1e-12)
+
+    n, checked = largest_feasible(n_top, feasible)
+    if n == 0:
+        _infeasible(setup, 1)
+    res = found[n]
+    above = found.get(n + 1)
+    proven = n == n_top or (above is not None and (n + 1) * above.lower > hours)
+    return res, float(n), {"candidates_checked": checked, "above_proven_infeasible": proven}
+
+
+def _certificate(res, hours, trips, extra):
+    gap = max(res.trip - res.lower, 0.0)
+    rel = gap / res.trip if res.trip > 0 else math.inf
+    axes = ("z", "x")
+    cert = {"global": bool(np.isfinite(res.lower) and rel <= GAP_TOLERANCE),
+            "method": "Lagrangian dual decomposition over the seat's axes: per-segment global "
+                      "1-D minimisation over speed proven by interval bounds of the half "
+                      "car's mean squares, nested brackets on the multipliers",
+            "duality_gap_hours": gap, "relative_gap": rel,
+            "lower_bound_trip_hours": float(res.lower)}
+    for j, mu in enumerate(res.mu):
+        kind = "exposure" if j < extra["axes"] else "vdv"
+        cert[f"multiplier_{kind}_{axes[j % extra['axes']]}"] = float(mu)
+    if trips is None and res.lower > 0:
+        cert["trips_per_day_upper_bound"] = hours / float(res.lower)
+    cert.update(res.info)
+    cert.update({k: v for k, v in extra.items() if k not in ("vdv", "axes")})
+    if not cert["global"]:
+        cert["not_global_because"] = f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}"
+    return cert
+
+
+def _checks(plan, limits: Limits):
+    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
+    for name, attr in (("segment_rms_limit", "segment_weighted_rms"),
+                       ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
+                       ("travel_rms_limit", "segment_travel_rms")):
+        if getattr(limits, name) is not None:
+            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
+    if limits.vdv_limit is not None:
+        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
+    return checks
+
+
+def optimise_half_car_speeds(hc, route, limits: Limits,
+                             whole_trips: bool = False) -> OptimalHalfCarSpeedPlan:
+    """The half car's trip-maximising plan under ``limits`` (module notes; the arguments
+    of :func:`suspopt.optimise_speeds`).  Raises InfeasibleError when no plan meets them."""
+    from .optimise import VERIFY_TOLERANCE, plan_message
+
+    setup = HalfCarSetup(hc, route, limits)
+    hours = route.driving_hours
+    extra = {"vdv": limits.vdv_limit is not None, "axes": len(setup.dose)}
+    if whole_trips:
+        res, trips, more = _whole(setup)
+        extra.update(more)
+    else:
+        res, trips = setup.solve(), None
+        if res is None:
+            _infeasible(setup, None)
+    cert = _certificate(res, hours, trips, extra)
+    if whole_trips and not extra["above_proven_infeasible"]:
+        cert["global"] = False
+        cert["not_global_because"] = (f"{int(trips) + 1} whole trips are not proven "
+                                      "infeasible (their dual bound does not exceed the day)")
+    v = np.exp(res.x)
+    n = hours / float(np.sum(setup.seg_w / v)) if trips is None else trips
+    plan = plan_from_mean_squares(hc, route, v / KMH, setup.mean_squares(v), n)
+    checks = _checks(plan, limits)
+    worst = max(val / lim - 1.0 for val, lim in checks.values())
+    cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
+    cert["max_relative_limit_excess"] = float(worst)
+    cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
+    cert["binding_axis"] = plan.binding_axis
+    cert["exposure_point"] = plan.exposure_point
+    cert["default_rule_relative_difference"] = _default_difference(hc, route, plan)
+    cert["global"] = bool(cert["global"] and cert["verified"])
+    msg = plan_message(plan, limits, cert, checks)
+    msg += f"; binding axis {plan.binding_axis} at the {plan.exposure_point}"
+    return OptimalHalfCarSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
+                                   success=cert["verified"], message=msg, certificate=cert,
+                                   limits=limits.to_dict(), whole_trips=bool(whole_trips))
+
+
+def _default_difference(hc, route, plan) -> float:
+    try:
+        return default_rule_difference(hc, route, plan)
+    except SuspoptError:  # pragma: no cover - a speed outside the default rule's range
+        return math.nan
+
