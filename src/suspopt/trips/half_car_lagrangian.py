@@ -17,6 +17,13 @@ cell bounds: inside (every upper bound within its cap), outside (a lower bound a
 cap) or mixed, which are bisected; the plan uses the union of the inside cells, the lower
 bound the union of the inside and the remaining (tiny) mixed cells, a superset.
 
+**Closing a gap by splitting** (:func:`solve_split`).  The problem is not convex: at
+the critical multiplier a kind's minimiser may jump between two basins, and a kind with
+one segment cannot be split between them (the dual's gap).  Then that kind's speeds are
+split between the basins and each half solved alone; the least of their lower bounds is
+again a lower bound of the whole (a spatial branch and bound; Horst & Tuy, Global
+Optimization, 1996, ch. 4), and the better plan is kept.
+
 **Proof of the 1-D minimum** (:func:`kind_lower_bound`).  On a cell [x_a, x_b] the
 bounds give intervals of every a_c^2 and of d a_c^2 / dx, hence (interval arithmetic) of
 h and of h'.  h >= e^(-x_b) (c0 + sum_j c_j lo_j) (first order) and h >= max(h_a + s_lo t,
@@ -45,7 +52,7 @@ from .lagrangian import (
 )
 
 __all__ = ["KindData", "admissible_sets", "build_kinds", "multi_min", "kind_lower_bound",
-           "solve_multi"]
+           "solve_multi", "solve_split", "restrict_kind"]
 
 #: Most cells a classification level or a bound round holds per kind.
 _MAX_CELLS = 1 << 15
@@ -424,8 +431,77 @@ def solve_multi(problem: Problem, response, dose, kd: KindData, seg_kind, seg_w)
     _c0, _cj, _c, mu = problem.terms(rho_hi)
     return LagrangianResult(x=x, trip=float(np.sum(seg_w * np.exp(-x))), lower=lower,
                             rho=rho_hi, mu=mu,
-                            info={"active_constraints": list(active),
+                            info={"kind_x": hi[0], "kind_x_lo": lo[0] if active else None,
+                                  "active_constraints": list(active),
                                   "lagrangian_minimisations": search.calls,
                                   "grid_nodes_per_kind": int(kd.x.shape[1]),
                                   "kinds": int(kd.x.shape[0]), "cells_bisected": split,
                                   "segments_exchanged": moved})
+
+
+def restrict_kind(kd: KindData, k: int, a: float, b: float) -> KindData:
+    """``kd`` with kind k's speeds restricted to [a, b] (ln v; a and b grid nodes or
+    infinite)."""
+    part = kd.part.copy()
+    part[k] = np.where((kd.x[k] >= a) & (kd.x[k] <= b), part[k], -1)
+    cl = kd.cells[k]
+    keep = (cl["xa"] >= a) & (cl["xb"] <= b)
+    cells = list(kd.cells)
+    cells[k] = {key: v[..., keep] for key, v in cl.items()}
+    return dataclasses.replace(kd, part=part, cells=cells)
+
+
+def _jump(kd, res, lo_x):
+    """(kind, split node) of the kind whose minimiser jumped the most, or None."""
+    if lo_x is None:
+        return None
+    d = np.abs(lo_x - res.info["kind_x"])
+    k = int(np.argmax(d))
+    if d[k] <= 1e-6:
+        return None
+    mid = 0.5 * (lo_x[k] + res.info["kind_x"][k])
+    ok = kd.part[k] >= 0
+    j = int(np.argmin(np.where(ok, np.abs(kd.x[k] - mid), np.inf)))
+    return k, float(kd.x[k, j])
+
+
+def solve_split(problem: Problem, response, dose, kd: KindData, seg_kind, seg_w, gap=1e-6,
+                solves=7):
+    """:func:`solve_multi`, then, while the relative gap exceeds ``gap``, the kind whose
+    minimiser jumped split at a node between its two minimisers (module notes), at most
+    ``solves`` solves in all; a part whose lower bound is not below the best plan's trip
+    time is not split further.  Returns the best plan with the least lower bound of the
+    parts (None when no part has a feasible plan)."""
+    pending, done, count = [(kd, -np.inf)], [], 0
+    while pending and count < solves:
+        solved = []
+        for sub, parent in pending[: solves - count]:
+            res = solve_multi(problem, response, dose, sub, seg_kind, seg_w)
+            count += 1
+            solved.append((sub, res, parent))
+        pending = pending[len(solved):]
+        plans = [r for _s, r, _p in solved if r is not None] + \
+            [r for r, _low in done if r is not None]
+        best = min((r.trip for r in plans), default=np.inf)
+        for sub, res, parent in solved:
+            if res is None:
+                done.append((None, -np.inf))
+                continue
+            cut = _jump(sub, res, res.info.get("kind_x_lo"))
+            if (res.lower < best * (1.0 - gap) and res.relative_gap > gap and cut is not None
+                    and count + len(pending) + 2 <= solves):
+                k, x_cut = cut
+                pending += [(restrict_kind(sub, k, -np.inf, x_cut), res.lower),
+                            (restrict_kind(sub, k, x_cut, np.inf), res.lower)]
+                done.append((res, np.inf))  # its plan stays a candidate; its parts bound
+            else:
+                done.append((res, max(res.lower, parent)))
+    lowers = [low for _r, low in done] + [parent for _s, parent in pending]
+    plans = [r for r, _ in done if r is not None]
+    if not plans:
+        return None
+    best = min(plans, key=lambda r: r.trip)
+    best.lower = float(min(lowers))
+    best.info["split_solves"] = count
+    best.info.pop("kind_x_lo", None)
+    return best

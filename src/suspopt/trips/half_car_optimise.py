@@ -21,7 +21,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .half_car_lagrangian import build_kinds, solve_multi
+from .half_car_lagrangian import build_kinds, solve_split
 from .half_car_plan import (
     OptimalHalfCarSpeedPlan,
     check_half_car_plan_input,
@@ -110,7 +110,7 @@ class HalfCarSetup:
         N-trip problem."""
         problem = half_car_problem(self.limits, self.route.driving_hours, len(self.dose),
                                    trips)
-        return solve_multi(problem, self.response, self.dose, self.kd, self.seg_kind,
+        return solve_split(problem, self.response, self.dose, self.kd, self.seg_kind,
                            self.seg_w)
 
 
@@ -167,7 +167,7 @@ def _certificate(res, hours, trips, extra):
         cert[f"multiplier_{kind}_{axes[j % extra['axes']]}"] = float(mu)
     if trips is None and res.lower > 0:
         cert["trips_per_day_upper_bound"] = hours / float(res.lower)
-    cert.update(res.info)
+    cert.update({k: v for k, v in res.info.items() if k not in ("kind_x", "kind_x_lo")})
     cert.update({k: v for k, v in extra.items() if k not in ("vdv", "axes")})
     if not cert["global"]:
         cert["not_global_because"] = f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}"
