@@ -1,23 +1,30 @@
 """Design bounds and optimiser settings: one validator each.
 
 The optimisers (:mod:`suspopt.damping_optimum`, :mod:`suspopt.pareto`, the
-co-design in :mod:`suspopt.trips`) search boxes of QuarterCar fields and take
-counts (scan nodes, front points, iterations) and tolerances.  Each of these
-inputs is validated here, once, with messages that name the field, the value
-given and what is allowed (no numpy reprs).
+co-design in :mod:`suspopt.trips`) search boxes of QuarterCar (or HalfCar)
+fields, minimise named outputs under limits on others and take counts (scan
+nodes, front points, iterations) and tolerances.  Each of these inputs is
+validated here, once, with messages that name the field, the value given and
+what is allowed (no numpy reprs).
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
-from .errors import SuspoptError
+import numpy as np
+
+from .errors import SuspoptError, check_positive
 from .units import QUARTER_CAR_UNITS
 from .vehicle import QUARTER_CAR_RANGES, check_range
 
-__all__ = ["check_bounds", "check_design_box", "check_count", "check_tolerance"]
+__all__ = ["check_bounds", "check_design_box", "check_count", "check_tolerance",
+           "check_objectives", "check_constraints", "check_half_car_box", "SIGNED_FIELDS"]
+
+#: HalfCar fields of either sign (their bounds need only lo < hi; the HalfCar checks the rest).
+SIGNED_FIELDS = ("seat_position", "seat_height")
 
 
 def _show(value) -> str:
@@ -150,3 +157,127 @@ def check_tolerance(name: str, value, maximum: float = 1.0) -> float:
                            f"0 < {name} < {maximum:g}")
     return v
 
+
+
+def _check_names(names, what: str, units: Mapping[str, str], check_output, shown=None) -> None:
+    """Refuse output names ``check_output`` refuses: unknown ones together (listing
+    ``units``' names), a known one the model lacks (e.g. a seat's) with its reason."""
+    bad = []
+    for n, label in zip(names, names if shown is None else shown, strict=True):
+        try:
+            check_output(n)
+        except (SuspoptError, TypeError) as exc:
+            if isinstance(n, str) and n in units:
+                raise SuspoptError(f"{what} {label!r}: {exc}") from None
+            bad.append(label)
+    if bad:
+        raise SuspoptError(f"unknown {what} {', '.join(map(repr, bad))}; allowed: "
+                           f"{', '.join(units)}")
+
+
+def check_objectives(objectives, check_output, units: Mapping[str, str]) -> tuple[str, str]:
+    """Validate the two objectives of a front: two different output names.
+
+    Parameters
+    ----------
+    objectives : pair of str
+    check_output : callable
+        name -> name, raising SuspoptError for a name the model does not have.
+    units : mapping
+        The model's outputs -> unit (the names listed as allowed).
+    """
+    if isinstance(objectives, str) or not isinstance(objectives, Sequence):
+        raise SuspoptError(f"objectives = {objectives!r} must be a pair of output names")
+    _check_names(objectives, "objective(s)", units, check_output)
+    if len(objectives) != 2 or objectives[0] == objectives[1]:
+        raise SuspoptError(f"objectives = {tuple(objectives)!r}: a front needs two different "
+                           "outputs")
+    return tuple(objectives)
+
+
+def check_constraints(constraints, objectives, check_output,
+                      units: Mapping[str, str]) -> dict[str, float]:
+    """Validate upper limits on rms outputs: a mapping ``output`` or ``output_rms`` -> limit.
+
+    Each name through ``check_output`` (as :func:`check_objectives`), not an
+    objective, one limit per output, each limit > 0 in the output's unit.
+
+    Returns
+    -------
+    dict
+        output -> limit (float).
+    """
+    if constraints is not None and not isinstance(constraints, Mapping):
+        raise SuspoptError(f"constraints = {constraints!r} must be a dict output_rms -> limit")
+    cons: dict[str, float] = {}
+    given: dict[str, str] = {}
+    for name, limit in dict(constraints or {}).items():
+        out = name[:-4] if isinstance(name, str) and name.endswith("_rms") else name
+        allowed = {f"{o}_rms": u for o, u in units.items()}
+        _check_names([out], "constrained output", allowed if out not in units else units,
+                     check_output, shown=[name])
+        if out in objectives:
+            raise SuspoptError(f"constraint on {name!r} is an objective; constrain other outputs")
+        if out in cons:
+            raise SuspoptError(f"constraint on {out}_rms given twice (as {given[out]!r} and "
+                               f"{name!r}); give one limit per output")
+        check_positive(f"constraint {name}", limit, f" [{units[out]}]")
+        cons[out], given[out] = float(limit), name
+    return cons
+
+
+def _signed_pair(name: str, bounds, unit: str) -> tuple[float, float]:
+    """A pair (lo, hi) of finite numbers with lo < hi (any sign)."""
+    try:
+        if isinstance(bounds, (str, bytes)):
+            raise TypeError
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"bounds for {name} = {_show(bounds)} must be a pair (lo, hi) "
+                           f"[{unit}]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise SuspoptError(f"bounds for {name} = ({lo!r}, {hi!r}): need finite lo < hi [{unit}]")
+    return lo, hi
+
+
+def check_half_car_box(hc, bounds) -> dict[str, tuple[float, float]]:
+    """Validate a design box of a HalfCar: a non-empty mapping field -> (lo, hi) [SI].
+
+    Names must be fields ``hc`` has (a seat's need a seat, ``seat_stiffness`` a
+    compliant one); each interval is checked by :func:`check_bounds` in the
+    field's unit (:data:`suspopt.half_car.HALF_CAR_UNITS`), or for
+    :data:`SIGNED_FIELDS` as finite lo < hi; then the box's corners are built
+    as a HalfCar, which checks signs, physical ranges and the seat between the
+    axles (each linear in a field, so the corners bound the box).
+
+    Returns
+    -------
+    dict
+        field -> (lo, hi), in the HalfCar's field order.
+    """
+    from .half_car import HALF_CAR_UNITS, HalfCar
+
+    present = hc.present_fields()
+    if not isinstance(bounds, Mapping) or not bounds:
+        raise SuspoptError(f"bounds = {_show(bounds)} must be a non-empty dict field -> "
+                           f"(lo, hi); fields: {', '.join(present)}")
+    unknown = [f for f in bounds if f not in HALF_CAR_UNITS]
+    if unknown:
+        raise SuspoptError(f"unknown field(s) in bounds: {', '.join(map(repr, unknown))}; "
+                           f"allowed: {', '.join(present)}")
+    absent = [f for f in bounds if f not in present]
+    if absent:
+        raise SuspoptError(f"bounds name {absent[0]!r}, which this HalfCar does not have "
+                           f"(seat: {hc.seat_kind}); allowed: {', '.join(present)}")
+    box = {}
+    for f in HalfCar.field_names():
+        if f in bounds:
+            check = _signed_pair if f in SIGNED_FIELDS else check_bounds
+            box[f] = check(f, bounds[f], HALF_CAR_UNITS[f])
+    corners = np.meshgrid(*[np.array(v) for v in box.values()], indexing="ij")
+    try:
+        hc.replace(**{f: c.reshape(-1) for f, c in zip(box, corners, strict=True)})
+    except SuspoptError as exc:
+        raise SuspoptError(f"bounds {', '.join(f'{f} {lo:g}..{hi:g}' for f, (lo, hi) in box.items())}"  # noqa: E501
+                           f": {exc}") from None
+    return box

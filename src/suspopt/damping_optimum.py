@@ -41,7 +41,8 @@ from .spectral import (
 from .units import QUARTER_CAR_UNITS
 from .vehicle import QUARTER_CAR_RANGES, QuarterCar
 
-__all__ = ["optimal_damping", "DampingResult", "damping_table", "DAMPING_TABLE_UNITS"]
+__all__ = ["optimal_damping", "DampingResult", "damping_table", "DAMPING_TABLE_UNITS",
+           "bracketed_minimum", "BracketedMinimum", "damping_result"]
 
 _FIELDS = QuarterCar.field_names()
 
@@ -216,6 +217,15 @@ def _newton(evaluate, x, a, b, active, xtol, maxiter):
     return x, converged, nit, nfev
 
 
+def _is_half_car(model) -> bool:
+    """Whether ``model`` is a :class:`~suspopt.half_car.HalfCar` (imported only when needed)."""
+    if isinstance(model, QuarterCar):
+        return False
+    from .half_car import HalfCar
+
+    return isinstance(model, HalfCar)
+
+
 def _check_damping_inputs(qc, road, objective, weighting, bounds, grid, speed, n_scan, xtol,
                           maxiter):
     check_output(objective)
@@ -232,9 +242,10 @@ def _check_damping_inputs(qc, road, objective, weighting, bounds, grid, speed, n
 
 
 @x64
-def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel",
+def optimal_damping(qc: QuarterCar, road, speed, objective: str | None = None,
                     bounds=(1000.0, 9000.0), weighting=None, grid=None, *, n_scan: int = 17,
-                    xtol: float = 1e-9, maxiter: int = 100) -> DampingResult:
+                    xtol: float = 1e-9, maxiter: int = 100, field: str | None = None
+                    ) -> DampingResult:
     """Damping that minimises one rms response, for every design of a batch.
 
     Minimises f(d_s) = E[y^2] (the report's Eq. 26 squared) over
@@ -253,22 +264,32 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
     that bound with ``at_bound`` = -1 or +1 and said in ``message``; it is a
     true (KKT) optimum of the bounded problem and counts as converged.
 
+    A :class:`~suspopt.half_car.HalfCar` optimises one of its dampers
+    (``field``: "front_damping", the default, "rear_damping" or "seat_damping")
+    for one of its outputs by the same method, the wheelbase delay included
+    (:func:`suspopt.half_car_damping.half_car_optimal_damping`).
+
     Parameters
     ----------
-    qc : QuarterCar
-        Designs [SI]; fields other than ``damping`` may be arrays (a batch).
+    qc : QuarterCar or HalfCar
+        Designs [SI]; fields other than the damping optimised may be arrays (a batch).
     road : PowerLawRoad or other road
         Road spectrum.
     speed : float or array_like
         Speed [m/s], > 0; broadcasts with the batch.
-    objective : str
-        "sprung_accel" [m/s^2], "tyre_force" [N], "travel" [m] (or any output name).
+    objective : str, optional
+        Output name: "sprung_accel" [m/s^2] (the default), "tyre_force" [N],
+        "travel" [m], ...; for a HalfCar one of
+        :data:`~suspopt.half_car.HALF_CAR_OUTPUTS` (default the body
+        acceleration over the damper's axle, ``seat_accel_z`` for the seat's).
     bounds : (float, float)
         Damping interval [Ns/m], 0 < lo < hi.  Default the report's 1000-9000 Ns/m.
-    weighting : str, optional
-        ISO 2631-1 weighting of ``sprung_accel`` (e.g. "Wk").
+    weighting : str or mapping, optional
+        ISO 2631-1 weighting of ``sprung_accel`` (e.g. "Wk"); for a HalfCar one
+        name (applied to an m/s^2 objective) or a mapping output -> name.
     grid : FrequencyGrid, optional
-        Quadrature rule; default the package's accurate rule.
+        Quadrature rule; default the package's accurate rule (a HalfCar's:
+        :func:`~suspopt.half_car_spectral.half_car_grid`).
         ``FrequencyGrid.uniform()`` is the report's 4991-point Riemann sum.
     n_scan : int
         Nodes of the bracketing scan (a whole number >= 3).
@@ -276,6 +297,9 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
         Relative step tolerance on d_s [-], 0 < xtol < 1.
     maxiter : int
         Iteration limit (>= 1).
+    field : str, optional
+        The damping optimised: None or "damping" for a QuarterCar; for a HalfCar
+        "front_damping" (default), "rear_damping" or "seat_damping" (a compliant seat).
 
     Returns
     -------
@@ -290,6 +314,16 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
         A batch x scan (or batch x quadrature) beyond the memory budget
         (:mod:`suspopt.budget`).
     """
+    if _is_half_car(qc):
+        from .half_car_damping import half_car_optimal_damping
+
+        return half_car_optimal_damping(qc, road, speed, objective, bounds, weighting, grid,
+                                        n_scan=n_scan, xtol=xtol, maxiter=maxiter,
+                                        field="front_damping" if field is None else field)
+    if field not in (None, "damping"):
+        raise SuspoptError(f"field = {field!r} is not allowed for a QuarterCar; it has one "
+                           "damping: give field=None or 'damping'")
+    objective = "sprung_accel" if objective is None else objective
     lo, hi, grid, n_scan, xtol, maxiter = _check_damping_inputs(
         qc, road, objective, weighting, bounds, grid, speed, n_scan, xtol, maxiter)
     shape = batch_shape(qc, road, speed)
@@ -306,9 +340,61 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
                                         omega, weights, objective, weighting)
         return np.asarray(ms), np.asarray(g), np.asarray(h)
 
-    # 1. bracketing scan: one batched evaluation per node (memory ~ batch x nodes of the rule)
+    found = bracketed_minimum(evaluate, lambda nodes: _scan(batch, nodes, grid, objective,
+                                                            weighting),
+                              lo, hi, size, n_scan, xtol, maxiter)
+    return damping_result(found, batch.shaped, objective, weighting, (lo, hi), xtol)
+
+
+@dataclasses.dataclass(frozen=True)
+class BracketedMinimum:
+    """What :func:`bracketed_minimum` found, per design of a flat batch (arrays of (size,)).
+
+    Attributes
+    ----------
+    x, f, g : ndarray
+        Minimiser, objective f(x) and its derivative f'(x) there.
+    at_bound : ndarray of int8
+        -1 / +1 where x is the lower / upper bound (a KKT optimum), 0 inside.
+    converged : ndarray of bool
+    nit, nfev : int
+        Newton iterations and batched evaluations in all (a scan node counts one).
+    """
+
+    x: np.ndarray
+    f: np.ndarray
+    g: np.ndarray
+    at_bound: np.ndarray
+    converged: np.ndarray
+    nit: int
+    nfev: int
+
+
+def bracketed_minimum(evaluate, scan, lo: float, hi: float, size: int, n_scan: int,
+                      xtol: float, maxiter: int) -> BracketedMinimum:
+    """Exact minimisers of a batch of independent 1-D problems on [lo, hi].
+
+    The method of :func:`optimal_damping` for any model: a scan of ``n_scan``
+    evenly spaced nodes brackets the best node of each design; an optimum on a
+    bound (f' >= 0 at lo with the best node there, f' <= 0 at hi likewise) is
+    kept as that bound; the others are found by a safeguarded Newton iteration
+    on f' = 0 inside the bracket (bisection whenever a Newton step leaves it or
+    meets f'' <= 0), all designs iterated together.
+
+    Parameters
+    ----------
+    evaluate : callable
+        x (size,) -> (f, f', f'') at x, numpy arrays (size,).
+    scan : callable
+        nodes (n_scan,) -> f at every node for every design, (size, n_scan).
+    lo, hi : float
+        The interval (lo < hi).
+    size, n_scan, xtol, maxiter
+        Batch size, scan nodes (>= 3), relative step tolerance, iteration limit.
+    """
+    # 1. bracketing scan: one batched evaluation per node
     nodes = np.linspace(lo, hi, n_scan)
-    k = np.argmin(_scan(batch, nodes, grid, objective, weighting), axis=1)
+    k = np.argmin(scan(nodes), axis=1)
     a = nodes[np.maximum(k - 1, 0)]
     b = nodes[np.minimum(k + 1, n_scan - 1)]
     # 2. bound checks at the scan's ends
@@ -320,24 +406,34 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str = "sprung_accel"
     x = np.where(at_bound == -1, lo, np.where(at_bound == 1, hi, nodes[k]))
     # 3. safeguarded Newton on f' = 0 inside [a, b]
     x, done, nit, n_newton = _newton(evaluate, x, a, b, at_bound == 0, xtol, maxiter)
-    converged = (at_bound != 0) | done
-    ms, g, _ = evaluate(x)
-    nfev = n_scan + 2 + n_newton + 1
-    rms_ = np.sqrt(ms)
-    grad_rms = g / (2.0 * rms_)
+    f, g, _ = evaluate(x)
+    return BracketedMinimum(x=x, f=f, g=g, at_bound=at_bound, converged=(at_bound != 0) | done,
+                            nit=int(nit), nfev=int(n_scan + 2 + n_newton + 1))
+
+
+def damping_result(found: BracketedMinimum, shaped, objective: str, weighting,
+                   bounds: tuple[float, float], xtol: float) -> DampingResult:
+    """The :class:`DampingResult` of a :func:`bracketed_minimum` of mean squares.
+
+    ``found.f`` are mean squares [unit^2] and ``found.g`` their derivatives;
+    ``shaped`` puts a flat array back in the batch shape.
+    """
+    lo, hi = bounds
+    converged, at_bound = found.converged, found.at_bound
+    rms_ = np.sqrt(found.f)
+    grad_rms = found.g / (2.0 * rms_)
     n_lo, n_hi = int(np.sum(at_bound == -1)), int(np.sum(at_bound == 1))
     success = bool(converged.all())
-    msg = (f"{'converged' if success else 'NOT converged'}: {int(converged.sum())}/{size} "
-           f"designs to a relative step of {xtol:g} in {nit} iterations")
+    msg = (f"{'converged' if success else 'NOT converged'}: {int(converged.sum())}/"
+           f"{converged.size} designs to a relative step of {xtol:g} in {found.nit} iterations")
     if n_lo or n_hi:
         msg += (f"; optimum on a bound for {n_lo + n_hi} design(s) ({n_lo} at the lower "
                 f"bound {lo:g} Ns/m, {n_hi} at the upper bound {hi:g} Ns/m): widen the bounds "
                 f"to look further")
-    return DampingResult(damping=batch.shaped(x), rms=batch.shaped(rms_),
-                         gradient=batch.shaped(grad_rms), at_bound=batch.shaped(at_bound),
-                         converged=batch.shaped(converged), success=success, message=msg,
-                         nit=int(nit), nfev=int(nfev), objective=objective,
-                         weighting=weighting, bounds=(lo, hi))
+    return DampingResult(damping=shaped(found.x), rms=shaped(rms_), gradient=shaped(grad_rms),
+                         at_bound=shaped(at_bound), converged=shaped(converged),
+                         success=success, message=msg, nit=found.nit, nfev=found.nfev,
+                         objective=objective, weighting=weighting, bounds=(lo, hi))
 
 
 def _rms_checked(qc, road, speed, outputs, grid, weighting) -> dict[str, np.ndarray]:

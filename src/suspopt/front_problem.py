@@ -30,7 +30,8 @@ from ._jax import jax, jnp, x64
 from .errors import InfeasibleError
 from .frequency_grid import FrequencyGrid
 from .quarter_car import OUTPUTS
-from .spectral import mean_squares
+from .spectral import mean_squares, rms
+from .units import QUARTER_CAR_UNITS
 from .vehicle import QuarterCar
 
 __all__ = ["FrontSpec", "FrontProblem", "slsqp", "kkt_residual", "minimise_output", "anchor",
@@ -59,25 +60,26 @@ class FrontSpec:
 
     Attributes
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Base design (scalar) [SI]; fields not in ``bounds`` stay as given.
     road : road
         Road spectrum.
     speed : float
         Speed [m/s].
     bounds : mapping field -> (lo, hi)
-        The design box [SI], in QuarterCar field order.
+        The design box [SI], in the model's field order.
     objectives : (str, str)
         The two outputs minimised (rms).
     constraints : mapping output -> float
         Upper limits on the rms of other outputs [output's unit].
-    weighting : str or None
-        ISO 2631-1 weighting of ``sprung_accel``.
+    weighting : str, mapping or None
+        ISO 2631-1 weighting of ``sprung_accel`` (a HalfCar: one name for every
+        m/s^2 output, or a read-only mapping output -> name).
     grid : FrequencyGrid
         Quadrature rule.
     """
 
-    qc: QuarterCar
+    qc: Any
     road: Any
     speed: float
     bounds: Mapping[str, tuple[float, float]]
@@ -93,6 +95,8 @@ class FrontSpec:
         object.__setattr__(self, "objectives", tuple(self.objectives))
         object.__setattr__(self, "constraints", MappingProxyType(
             {o: float(v) for o, v in self.constraints.items()}))
+        if isinstance(self.weighting, Mapping):
+            object.__setattr__(self, "weighting", MappingProxyType(dict(self.weighting)))
 
 
 class FrontProblem:
@@ -100,9 +104,12 @@ class FrontProblem:
 
     u in [0, 1]^n with x = lo + u (hi - lo) per bounded field.  It evaluates
     the rms of every output involved (objectives, constrained outputs and
-    sprung_accel, tyre_force, travel always) and its Jacobian by forward-mode
-    JAX, caching the last few designs; ``nfev``/``njev`` count designs
-    evaluated (values) and with gradients.  Build a fresh one per solve.
+    :attr:`ALWAYS`) and its Jacobian by forward-mode JAX, caching the last few
+    designs; ``nfev``/``njev`` count designs evaluated (values) and with
+    gradients.  Build a fresh one per solve.  This class is the QuarterCar's;
+    :class:`suspopt.half_car_front.HalfCarFrontProblem` is the HalfCar's (the
+    model-specific parts are :meth:`rms_values`, :meth:`rms_jacobian`,
+    :meth:`model_fields`, :meth:`design_values` and :meth:`extra_values`).
 
     Attributes
     ----------
@@ -119,6 +126,12 @@ class FrontProblem:
         The constraints' limits, in the order of ``con_idx``.
     """
 
+    #: Outputs evaluated with the objectives and constraints at every design.
+    ALWAYS: tuple[str, ...] = ("sprung_accel", "tyre_force", "travel")
+    #: Units of the model's fields and of its outputs (messages, table units).
+    FIELD_UNITS: Mapping[str, str] = QUARTER_CAR_UNITS
+    OUTPUT_UNITS: Mapping[str, str] = OUTPUTS
+
     def __init__(self, spec: FrontSpec):
         self.spec = spec
         self.qc, self.road, self.speed = spec.qc, spec.road, spec.speed
@@ -128,7 +141,7 @@ class FrontProblem:
         self.objectives = spec.objectives
         self.constraints = dict(spec.constraints)
         outs = list(self.objectives)
-        for o in [*self.constraints, "sprung_accel", "tyre_force", "travel"]:
+        for o in [*self.constraints, *self.ALWAYS]:
             if o not in outs:
                 outs.append(o)
         self.outputs = tuple(outs)
@@ -155,13 +168,40 @@ class FrontProblem:
         """Scaled variables of designs x [SI]."""
         return (np.asarray(x, dtype=np.float64) - self.lo) / (self.hi - self.lo)
 
+    def rms_values(self, X) -> np.ndarray:
+        """rms of every output at designs X (m, n) [SI] of the bounded fields -> (m, n_outputs)."""
+        return np.asarray(_rms_batch(jnp.asarray(X), *self._kernel_args(), self.fields,
+                                     self.outputs, self.weighting))
+
+    def rms_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(rms (n_outputs,), d rms / d x (n_outputs, n) [per SI unit]) at one design x [SI]."""
+        v, j = _rms_and_jacobian(jnp.asarray(x), *self._kernel_args(), self.fields,
+                                 self.outputs, self.weighting)
+        return np.asarray(v), np.asarray(j)
+
+    def model_fields(self) -> tuple[str, ...]:
+        """Every field of the model (the columns of a front's table)."""
+        return QuarterCar.field_names()
+
+    def extra_values(self, X) -> dict[str, np.ndarray]:
+        """rms of outputs shown with a front but not in :attr:`outputs`, at designs X [SI]
+        (none for the QuarterCar: :attr:`ALWAYS` are in the outputs)."""
+        return {}
+
+    def design_values(self, designs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """rms of every output at the designs given by full columns field -> values [SI]
+        (every :meth:`model_fields` entry) -> (n, n_outputs)."""
+        qc_b = self.qc.replace(**{f: np.asarray(designs[f]) for f in self.model_fields()})
+        return np.stack([np.atleast_1d(rms(qc_b, self.road, self.speed, o, self.grid,
+                                           self.weighting if o == "sprung_accel" else None))
+                         for o in self.outputs], axis=-1)
+
     @x64
     def values(self, U) -> np.ndarray:
         """rms of every output at scaled designs U (m, n) -> (m, n_outputs)."""
         U = np.atleast_2d(U)
         self.nfev += len(U)
-        return np.asarray(_rms_batch(jnp.asarray(self.x_of(U)), *self._kernel_args(),
-                                     self.fields, self.outputs, self.weighting))
+        return self.rms_values(self.x_of(U))
 
     @x64
     def values_jac(self, u):
@@ -170,9 +210,8 @@ class FrontProblem:
         key = u.tobytes()
         hit = self._cache.get(key)
         if hit is None:
-            v, j = _rms_and_jacobian(jnp.asarray(self.x_of(u)), *self._kernel_args(),
-                                     self.fields, self.outputs, self.weighting)
-            hit = (np.asarray(v), np.asarray(j) * (self.hi - self.lo)[None, :])
+            v, j = self.rms_jacobian(self.x_of(u))
+            hit = (v, j * (self.hi - self.lo)[None, :])
             self.nfev += 1
             self.njev += 1
             if len(self._cache) > 64:
@@ -285,7 +324,7 @@ def check_feasible(prob: FrontProblem, starts_vals):
         u, _ = minimise_output(prob, i, u0, use_constraints=False)
         best = float(prob.values_jac(u)[0][i])
         if best > limit * (1 + 1e-9):
-            unit = OUTPUTS[c]
+            unit = prob.OUTPUT_UNITS[c]
             raise InfeasibleError(
                 f"constraint {c}_rms <= {limit:g} {unit} cannot be met within the bounds "
                 f"({', '.join(f'{f} {lo:g}..{hi:g}' for f, lo, hi in zip(prob.fields, prob.lo, prob.hi, strict=True))}): "  # noqa: E501

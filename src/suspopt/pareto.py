@@ -21,17 +21,17 @@ Everything minimises; rms values are in the output's unit (m/s^2, N, m).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from ._jax import x64
-from .bounds import check_count, check_design_box
+from .bounds import check_constraints, check_count, check_design_box, check_objectives
 from .damping_optimum import DampingResult, damping_table, optimal_damping
 from .dominance import hypervolume_2d, nondominated_mask, pareto_filter, polyline_distance
-from .errors import SuspoptError, check_positive
+from .errors import SuspoptError
 from .front_problem import (
     FrontProblem,
     FrontSpec,
@@ -40,76 +40,55 @@ from .front_problem import (
     minimise_output,
     pascoletti_serafini,
 )
+from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar
+from .half_car_front import HalfCarFrontProblem, half_car_front_spec
 from .quarter_car import OUTPUTS, check_output
 from .reference_study import default_design_box
-from .spectral import check_grid, check_quarter_car, check_road, check_speed, check_weighting, rms
+from .spectral import check_grid, check_quarter_car, check_road, check_speed, check_weighting
 from .units import QUARTER_CAR_UNITS
 from .vehicle import QuarterCar
 
 __all__ = ["pareto_front", "ParetoFront", "compare_to_front", "FrontSpec", "front_units",
+           "problem_of",
            # re-exported from their modules
            "optimal_damping", "DampingResult", "damping_table", "pareto_filter",
            "hypervolume_2d"]
 
-_FIELDS = QuarterCar.field_names()
-
-
-def front_units(columns) -> dict[str, str]:
+def front_units(columns, model=None) -> dict[str, str]:
     """Unit of each column of a front or comparison table that has one.
 
-    QuarterCar fields (and ``best_<field>``) in their SI unit, ``<output>_rms``
+    The model's fields (and ``best_<field>``) in their SI unit, ``<output>_rms``
     (and ``best_``/``_at_equal_`` variants) in the output's unit, ``*_pct`` in
     ``%``, normalised quantities (``arc_length``, ``improvement``,
-    ``distance``) as ``-``.
+    ``distance``) as ``-``.  ``model``: a QuarterCar (the default, also None)
+    or a HalfCar (its fields and outputs).
     """
+    half = isinstance(model, HalfCar)
+    fields = HALF_CAR_UNITS if half else QUARTER_CAR_UNITS
+    outputs = HALF_CAR_OUTPUTS if half else OUTPUTS
     units = {}
     for c in map(str, columns):
         base = c.removeprefix("best_")
-        if base in QUARTER_CAR_UNITS:
-            units[c] = QUARTER_CAR_UNITS[base]
+        if base in fields:
+            units[c] = fields[base]
         elif c.endswith("_pct"):
             units[c] = "%"
         elif c in ("arc_length", "improvement", "distance"):
             units[c] = "-"
         else:
             out = base.split("_rms")[0] if "_rms" in base else None
-            if out in OUTPUTS:
-                units[c] = OUTPUTS[out]
+            if out in outputs:
+                units[c] = outputs[out]
     return units
 
 
+def problem_of(spec: FrontSpec) -> FrontProblem:
+    """The subproblems of ``spec``: a :class:`FrontProblem` (QuarterCar) or a
+    :class:`~suspopt.half_car_front.HalfCarFrontProblem` (HalfCar)."""
+    return HalfCarFrontProblem(spec) if isinstance(spec.qc, HalfCar) else FrontProblem(spec)
+
+
 # --------------------------------------------------------------------------- inputs
-
-def _check_names(names, what: str, allowed: str, shown=None) -> None:
-    """Output names through :func:`~suspopt.quarter_car.check_output`, refused as ``what``."""
-    bad = []
-    for n, label in zip(names, names if shown is None else shown, strict=True):
-        try:
-            check_output(n)
-        except (SuspoptError, TypeError):
-            bad.append(label)
-    if bad:
-        raise SuspoptError(f"unknown {what} {', '.join(map(repr, bad))}; allowed: {allowed}")
-
-
-def _check_constraints(constraints, objectives) -> dict[str, float]:
-    if constraints is not None and not isinstance(constraints, Mapping):
-        raise SuspoptError(f"constraints = {constraints!r} must be a dict output_rms -> limit")
-    cons: dict[str, float] = {}
-    given: dict[str, str] = {}
-    for name, limit in dict(constraints or {}).items():
-        out = name[:-4] if isinstance(name, str) and name.endswith("_rms") else name
-        _check_names([out], "constrained output", ", ".join(f"{o}_rms" for o in OUTPUTS),
-                     shown=[name])
-        if out in objectives:
-            raise SuspoptError(f"constraint on {name!r} is an objective; constrain other outputs")
-        if out in cons:
-            raise SuspoptError(f"constraint on {out}_rms given twice (as {given[out]!r} and "
-                               f"{name!r}); give one limit per output")
-        check_positive(f"constraint {name}", limit, f" [{OUTPUTS[out]}]")
-        cons[out], given[out] = float(limit), name
-    return cons
-
 
 def _check_front_inputs(qc, speed, bounds, objectives, constraints, n_points):
     check_quarter_car(qc)
@@ -120,15 +99,10 @@ def _check_front_inputs(qc, speed, bounds, objectives, constraints, n_points):
         raise SuspoptError(f"speed = {speed!r} must be one value [m/s] for a front")
     check_speed(speed)
     checked = check_design_box(bounds)
-    if isinstance(objectives, str) or not isinstance(objectives, Sequence):
-        raise SuspoptError(f"objectives = {objectives!r} must be a pair of output names")
-    _check_names(objectives, "objective(s)", ", ".join(OUTPUTS))
-    if len(objectives) != 2 or objectives[0] == objectives[1]:
-        raise SuspoptError(f"objectives = {tuple(objectives)!r}: a front needs two different "
-                           "outputs")
-    cons = _check_constraints(constraints, objectives)
+    objectives = check_objectives(objectives, check_output, OUTPUTS)
+    cons = check_constraints(constraints, objectives, check_output, OUTPUTS)
     n_points = check_count("n_points", n_points, minimum=2)
-    return checked, tuple(objectives), cons, n_points
+    return checked, objectives, cons, n_points
 
 
 def _check_values_finite(prob: FrontProblem, U, V) -> None:
@@ -138,7 +112,7 @@ def _check_values_finite(prob: FrontProblem, U, V) -> None:
         return
     i, k = (int(a[0]) for a in np.nonzero(bad))
     x = prob.x_of(U[i])
-    where = ", ".join(f"{f} = {v:g} {QUARTER_CAR_UNITS[f]}" for f, v in
+    where = ", ".join(f"{f} = {v:g} {prob.FIELD_UNITS[f]}" for f, v in
                       zip(prob.fields, x, strict=True))
     raise SuspoptError(
         f"the rms of {prob.outputs[k]} is not finite at {where} (speed = {prob.speed:g} m/s): "
@@ -200,19 +174,37 @@ def _one_point_verified(prob: FrontProblem, v_a, starts_vals) -> bool:
 def _frame(prob: FrontProblem, U: np.ndarray, V: np.ndarray) -> pd.DataFrame:
     X = prob.x_of(U)
     cols: dict[str, Any] = {}
-    for f in _FIELDS:
+    for f in prob.model_fields():
         if f in prob.fields:
             cols[f] = X[:, prob.fields.index(f)]
         else:
             cols[f] = np.full(len(U), float(getattr(prob.qc, f)))
     for k, o in enumerate(prob.outputs):
         cols[f"{o}_rms"] = V[:, k]
+    for o, v in prob.extra_values(X).items():
+        cols[f"{o}_rms"] = v
     return pd.DataFrame(cols)
 
 
+def _front_spec(qc, road, speed, bounds, objectives, constraints, n_points, weighting, grid):
+    """(the validated FrontSpec, n_points) of :func:`pareto_front`'s arguments."""
+    if isinstance(qc, HalfCar):
+        spec = half_car_front_spec(qc, road, speed, bounds, objectives, constraints,
+                                   weighting, grid)
+        return spec, check_count("n_points", n_points, minimum=2)
+    if bounds is None and isinstance(qc, QuarterCar) and qc.shape == ():
+        bounds = default_design_box(float(qc.spring_stiffness))
+    objectives = ("sprung_accel", "tyre_force") if objectives is None else objectives
+    checked, objectives, cons, n_points = _check_front_inputs(
+        qc, speed, bounds, objectives, constraints, n_points)
+    check_road(road)
+    check_weighting(weighting)
+    grid = check_grid(grid)
+    return FrontSpec(qc, road, speed, checked, objectives, cons, weighting, grid), n_points
+
+
 @x64
-def pareto_front(qc: QuarterCar, road, speed, bounds=None,
-                 objectives=("sprung_accel", "tyre_force"), constraints=None,
+def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, constraints=None,
                  n_points: int = 41, weighting=None, grid=None, *, respace: int = 3
                  ) -> ParetoFront:
     """The Pareto front of two rms objectives over a box of design fields.
@@ -233,30 +225,44 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None,
     3. The reference points are re-placed ``respace`` times so that the front's
        points are equally spaced in arc length (normalised objectives).
 
+    A :class:`~suspopt.half_car.HalfCar` is traced by the same method
+    (:mod:`suspopt.half_car_front`): its fields in ``bounds``
+    (``front_spring_stiffness``, ``rear_damping``, ``pitch_inertia``, seat
+    fields ...), its outputs as objectives and constraints
+    (:data:`~suspopt.half_car.HALF_CAR_OUTPUTS`, e.g. ``("seat_accel_z",
+    "front_tyre_force")``), the wheelbase delay at ``speed``.
+
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Base design (scalar) [SI]; fields not in ``bounds`` stay as given.
     road : PowerLawRoad or other road
     speed : float
-        Speed [m/s].
+        Speed [m/s] (a HalfCar needs it for the delay L / v).
     bounds : dict, optional
         field -> (lo, hi) in the field's SI unit (spring_stiffness [N/m], damping
         [Ns/m], ...), inside the field's physical range
         (:data:`suspopt.vehicle.QUARTER_CAR_RANGES`).  Default the study's box
         (:func:`suspopt.reference_study.default_design_box`): spring stiffness
         0.5-2 x qc's and damping 1000-9000 Ns/m (the report's Task 2 ranges).
-    objectives : (str, str)
-        Two output names to minimise (rms).
+        A HalfCar: its fields [SI] (:data:`~suspopt.half_car.HALF_CAR_UNITS`),
+        default the same box on the front axle
+        (:func:`~suspopt.half_car_front.default_half_car_box`).
+    objectives : (str, str), optional
+        Two output names to minimise (rms); default ``("sprung_accel",
+        "tyre_force")``, for a HalfCar ``("front_body_accel", "front_tyre_force")``.
     constraints : dict, optional
         Upper limits on the rms of other outputs, e.g. ``{"travel_rms": 0.02}`` [m]
         (one limit per output).
     n_points : int
         Points on the front (a whole number >= 2).
-    weighting : str, optional
-        ISO 2631-1 weighting of ``sprung_accel`` (column name stays ``sprung_accel_rms``).
+    weighting : str or mapping, optional
+        ISO 2631-1 weighting of ``sprung_accel`` (column name stays ``sprung_accel_rms``);
+        for a HalfCar one name for every m/s^2 output or a mapping output -> name.
     grid : FrequencyGrid, optional
-        Quadrature rule; default the package's accurate rule.
+        Quadrature rule; default the package's accurate rule (a HalfCar's:
+        :func:`~suspopt.half_car_spectral.half_car_grid` of the speed and the
+        box's longest wheelbase).
     respace : int
         Arc-length re-spacing passes at most (stops once the largest gap is
         within 5 % of the smallest).
@@ -281,15 +287,10 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None,
         A constraint no design in the box meets (``.best`` holds the lowest rms
         reachable).
     """
-    if bounds is None and isinstance(qc, QuarterCar) and qc.shape == ():
-        bounds = default_design_box(float(qc.spring_stiffness))
-    checked, objectives, cons, n_points = _check_front_inputs(
-        qc, speed, bounds, objectives, constraints, n_points)
+    spec, n_points = _front_spec(qc, road, speed, bounds, objectives, constraints, n_points,
+                                 weighting, grid)
     respace = check_count("respace", respace, minimum=0)
-    check_road(road)
-    check_weighting(weighting)
-    grid = check_grid(grid)
-    prob = FrontProblem(FrontSpec(qc, road, speed, checked, objectives, cons, weighting, grid))
+    prob = problem_of(spec)
 
     starts = prob.starts()
     starts_vals = prob.values(starts)
@@ -326,7 +327,7 @@ def _finish(prob, U, V, ok, arc, spacing, utopia, nadir, messages) -> ParetoFron
     """The front object: points, the dominance check, success and message."""
     pts = _frame(prob, U, V)
     pts["arc_length"] = arc
-    pts.attrs["units"] = front_units(pts.columns)
+    pts.attrs["units"] = front_units(pts.columns, prob.qc)
     keep = nondominated_mask(V[:, prob.obj_idx])
     n_dom = int((~keep).sum())
     success = bool(ok.all()) and n_dom == 0
@@ -431,7 +432,7 @@ class ParetoFront:
     def to_frame(self) -> pd.DataFrame:
         """A copy of the points as a DataFrame (units in ``df.attrs["units"]``)."""
         df = self.points.copy()
-        df.attrs["units"] = front_units(df.columns)
+        df.attrs["units"] = front_units(df.columns, self._spec.qc)
         return df
 
     @property
@@ -483,20 +484,12 @@ def _designs_frame(designs, prob: FrontProblem) -> pd.DataFrame:
     if missing:
         raise SuspoptError(f"designs lack the column(s) {', '.join(missing)} [SI]")
     out = {}
-    for f in _FIELDS:
+    for f in prob.model_fields():
         if f in df.columns:
             out[f] = df[f].to_numpy(dtype=np.float64)
         else:
             out[f] = np.full(len(df), float(getattr(prob.qc, f)))
     return pd.DataFrame(out, index=df.index)
-
-
-def _design_values(prob: FrontProblem, df: pd.DataFrame) -> np.ndarray:
-    """rms of every output of the problem at the designs of ``df`` -> (n, n_outputs)."""
-    qc_b = prob.qc.replace(**{f: df[f].to_numpy() for f in _FIELDS})
-    return np.stack([np.atleast_1d(rms(qc_b, prob.road, prob.speed, o, prob.grid,
-                                       prob.weighting if o == "sprung_accel" else None))
-                     for o in prob.outputs], axis=-1)
 
 
 def _best_at_equal_other(prob: FrontProblem, front: ParetoFront, V, front_u, i: int):
@@ -562,9 +555,9 @@ def compare_to_front(front: ParetoFront, designs) -> pd.DataFrame:
     """
     if not isinstance(front, ParetoFront):
         raise SuspoptError(f"front must be a ParetoFront, got {type(front).__name__}")
-    prob = FrontProblem(front.spec)
+    prob = problem_of(front.spec)
     df = _designs_frame(designs, prob)
-    V = _design_values(prob, df)
+    V = prob.design_values({f: df[f].to_numpy() for f in prob.model_fields()})
     oi = prob.obj_idx
     r = np.array([1.0, 1.0])
     F = (V[:, oi] - front.utopia) / front.scale
@@ -595,5 +588,5 @@ def compare_to_front(front: ParetoFront, designs) -> pd.DataFrame:
         best = _best_at_equal_other(prob, front, V, front_u, i)
         out[f"{o_i}_rms_at_equal_{o_j}"] = best
         out[f"{o_i}_gain_at_equal_{o_j}_pct"] = 100.0 * (V[:, oi[i]] - best) / V[:, oi[i]]
-    out.attrs["units"] = front_units(out.columns)
+    out.attrs["units"] = front_units(out.columns, prob.qc)
     return out
