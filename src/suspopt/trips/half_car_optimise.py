@@ -123,6 +123,13 @@ def _infeasible(setup: HalfCarSetup, trips):
     n = hours / trip if trips is None else trips
     plan = plan_from_mean_squares(setup.hc, setup.route, v / KMH, setup.mean_squares(v), n)
     lim = setup.limits
+    if plan.exposure <= lim.exposure_limit and (lim.vdv_limit is None
+                                                or plan.vdv_estimate <= lim.vdv_limit):
+        raise SuspoptError("the half car's multiplier search found no plan although the "
+                           f"slowest admissible plan meets the limits (A(8) = "
+                           f"{plan.exposure:.4g} m/s^2): a segment whose dose per trip does not "
+                           "depend on the speed (waviness 2 without a seat, dynamic index 1) "
+                           "leaves the Lagrangian flat; use the quarter car for that case")
     raise InfeasibleError(f"exposure_limit = {lim.exposure_limit:g} m/s^2"
                           + (f" with vdv_limit = {lim.vdv_limit:g} m/s^1.75"
                              if lim.vdv_limit is not None else "")
