@@ -395,87 +395,106 @@ def check_half_car(hc) -> HalfCar:
 
 
 # --------------------------------------------------------------------------- polynomials
-# A polynomial in s is a tuple of coefficients (ascending powers), each a scalar or an
-# array of the batch shape; exact products and sums of the factored forms above.
-def _pmul(*ps):
-    out = ps[0]
-    for q in ps[1:]:
-        acc = [0.0] * (len(out) + len(q) - 1)
-        for i, pi in enumerate(out):
-            for j, qj in enumerate(q):
-                acc[i + j] = acc[i + j] + pi * qj
-        out = tuple(acc)
-    return out
+# A polynomial in s is an array (..., K) of coefficients in ascending powers on a trailing
+# axis, over the batch shape; exact products and sums of the factored forms above.  The
+# array namespace ``xp`` is numpy for concrete fields (no compile at all) and jax.numpy
+# under a trace (jit/grad/vmap): a handful of array operations per product either way.
+@functools.cache
+def _product_tensor(m: int, n: int) -> np.ndarray:
+    """T[i n + j, k] = 1 where i + j = k: (p q)_k = sum_ij p_i q_j T_(ij)k (a convolution)."""
+    t = np.zeros((m, n, m + n - 1))
+    for i in range(m):
+        t[i, np.arange(n), i + np.arange(n)] = 1.0
+    return t.reshape(m * n, m + n - 1)
 
 
-def _padd(*ps):
-    acc = [0.0] * max(len(p) for p in ps)
-    for p in ps:
-        for i, c in enumerate(p):
-            acc[i] = acc[i] + c
-    return tuple(acc)
+class _Polys:
+    """Polynomial arithmetic on coefficient arrays in the namespace ``xp`` (numpy or jax)."""
+
+    def __init__(self, xp, shape):
+        self.xp, self.shape = xp, shape
+
+    def const(self, *cs):
+        """The polynomial with coefficients ``cs`` (scalars or batch arrays)."""
+        xp = self.xp
+        return xp.stack([xp.broadcast_to(xp.asarray(c, dtype=xp.float64), self.shape)
+                         for c in cs], axis=-1)
+
+    def mul(self, *ps):
+        out = ps[0]
+        for q in ps[1:]:
+            m, n = out.shape[-1], q.shape[-1]
+            outer = out[..., :, None] * q[..., None, :]
+            out = outer.reshape(outer.shape[:-2] + (m * n,)) @ _product_tensor(m, n)
+        return out
+
+    def _pad(self, p, before, after):
+        widths = [(0, 0)] * (p.ndim - 1) + [(before, after)]
+        return self.xp.pad(p, widths)
+
+    def add(self, *ps):
+        n = max(p.shape[-1] for p in ps)
+        return sum(self._pad(p, 0, n - p.shape[-1]) for p in ps[1:]) + self._pad(
+            ps[0], 0, n - ps[0].shape[-1])
+
+    def scale(self, c, p):
+        return self.xp.asarray(c, dtype=self.xp.float64)[..., None] * p
+
+    def s2(self, p):
+        """s^2 p(s)."""
+        return self._pad(p, 2, 0)
 
 
-def _pscale(c, p):
-    return tuple(c * x for x in p)
-
-
-def _s2(p):
-    """s^2 p(s)."""
-    return (0.0, 0.0) + tuple(p)
-
-
-def _axle(hc: HalfCar, side: str) -> dict:
+def _axle(hc: HalfCar, side: str, P: _Polys) -> dict:
     """Per-wheel polynomials of one axle: P, T, Q = m_u s^2 + T, w = Q + P, m_u."""
     g = functools.partial(getattr, hc)
     m_u, k, c = g(f"{side}_unsprung_mass"), g(f"{side}_spring_stiffness"), g(f"{side}_damping")
     kt, ct = g(f"{side}_tyre_stiffness"), g(f"{side}_tyre_damping")
-    return {"P": (k, c), "T": (kt, ct), "Q": (kt, ct, m_u), "w": (k + kt, c + ct, m_u),
-            "m": m_u}
+    return {"P": P.const(k, c), "T": P.const(kt, ct), "Q": P.const(kt, ct, m_u),
+            "w": P.const(k + kt, c + ct, m_u), "m": P.const(m_u)}
 
 
-def _seat_polys(hc: HalfCar) -> dict:
+def _seat_polys(hc: HalfCar, P: _Polys) -> dict:
     """e (seat impedance times D), D and S' of the module docstring, by seat kind."""
     kind = hc.seat_kind
     if kind == "none":
-        return {"e": (0.0,), "D": (1.0,), "S": (1.0,)}
+        return {"e": P.const(0.0), "D": P.const(1.0), "S": P.const(1.0)}
     m = hc.seat_mass
     if kind == "rigid":
-        return {"e": (0.0, 0.0, m), "D": (1.0,), "S": (1.0,)}
-    S = (hc.seat_stiffness, hc.seat_damping)
-    return {"e": _s2(_pscale(m, S)), "D": (hc.seat_stiffness, hc.seat_damping, m), "S": S}
+        return {"e": P.const(0.0, 0.0, m), "D": P.const(1.0), "S": P.const(1.0)}
+    S = P.const(hc.seat_stiffness, hc.seat_damping)
+    return {"e": P.s2(P.scale(m, S)), "D": P.const(hc.seat_stiffness, hc.seat_damping, m),
+            "S": S}
 
 
-def _frame(hc: HalfCar, own: str, other: str, a, b, p) -> dict:
+def _frame(hc: HalfCar, P: _Polys, own: str, other: str, a, b, p) -> dict:
     """Numerators of the responses to the ``own`` axle's road, in its frame (docstring)."""
-    o, r, st = _axle(hc, own), _axle(hc, other), _seat_polys(hc)
+    o, r, st = _axle(hc, own, P), _axle(hc, other, P), _seat_polys(hc, P)
     M, inertia, L = hc.sprung_mass, hc.pitch_inertia, a + b
+    mul, add, scale, s2 = P.mul, P.add, P.scale, P.s2
     e, D = st["e"], st["D"]
-    wr, wD = r["w"], _pmul(r["w"], D)
-    pq = _pscale(2.0, _pmul(r["P"], r["Q"]))
-    pqD, ew = _pmul(pq, D), _pmul(e, wr)
-    phi = _padd(_s2(_s2(_pscale(M * inertia, wD))),
-                _s2(_padd(_pscale(M * b * b + inertia, pqD), _pscale(M * p * p + inertia, ew))),
-                _pscale((b + p) ** 2, _pmul(pq, e)))
-    psi = _padd(_s2(_pscale(M * a * a + inertia, wD)), _pscale(L * L, pqD),
-                _pscale((a - p) ** 2, ew))
-    x = _padd(_s2(_pscale(inertia - M * a * b, D)), _pscale((p - a) * (p + b), e))
-    src = _pscale(2.0, _pmul(o["P"], o["T"]))
+    wr, wD = r["w"], mul(r["w"], D)
+    pq = scale(2.0, mul(r["P"], r["Q"]))
+    pqD, ew = mul(pq, D), mul(e, wr)
+    phi = add(s2(s2(scale(M * inertia, wD))),
+              s2(add(scale(M * b * b + inertia, pqD), scale(M * p * p + inertia, ew))),
+              scale((b + p) ** 2, mul(pq, e)))
+    psi = add(s2(scale(M * a * a + inertia, wD)), scale(L * L, pqD), scale((a - p) ** 2, ew))
+    x = add(s2(scale(inertia - M * a * b, D)), scale((p - a) * (p + b), e))
+    src = scale(2.0, mul(o["P"], o["T"]))
     return {
-        "delta": _padd(_pmul(o["w"], phi), _pscale(2.0, _pmul(o["P"], o["Q"], psi))),
-        "z": _pmul(src, _padd(_s2(_pscale(inertia, wD)), _pscale(b * L, pqD),
-                              _pscale(p * (p - a), ew))),
-        "theta": _pmul(src, _padd(_s2(_pscale(a * M, wD)), _pscale(L, pqD),
-                                  _pscale(a - p, ew))),
-        "y_own": _pmul(src, psi),
-        "y_other": _pmul(src, wr, x),
-        "travel_own": _pmul(o["T"], phi),
-        "travel_other": _pscale(-1.0, _pmul(r["Q"], src, x)),
-        "tyre_own": _pmul(o["T"], _padd(_pmul(_padd(_s2((o["m"],)), o["P"]), phi),
-                                        _s2(_pscale(2.0 * o["m"], _pmul(o["P"], psi))))),
-        "tyre_other": _pscale(-1.0, _pmul(r["T"], r["P"], src, x)),
-        "seat_z": _pmul(st["S"], src, _padd(_s2(_pscale(inertia + M * a * p, wr)),
-                                            _pscale(L * (b + p), pq))),
+        "delta": add(mul(o["w"], phi), scale(2.0, mul(o["P"], o["Q"], psi))),
+        "z": mul(src, add(s2(scale(inertia, wD)), scale(b * L, pqD), scale(p * (p - a), ew))),
+        "theta": mul(src, add(s2(scale(a * M, wD)), scale(L, pqD), scale(a - p, ew))),
+        "y_own": mul(src, psi),
+        "y_other": mul(src, wr, x),
+        "travel_own": mul(o["T"], phi),
+        "travel_other": scale(-1.0, mul(r["Q"], src, x)),
+        "tyre_own": mul(o["T"], add(mul(add(s2(o["m"]), o["P"]), phi),
+                                    s2(scale(2.0, mul(o["m"], o["P"], psi))))),
+        "tyre_other": scale(-1.0, mul(r["T"], r["P"], src, x)),
+        "seat_z": mul(st["S"], src, add(s2(scale(inertia + M * a * p, wr)),
+                                        scale(L * (b + p), pq))),
     }
 
 
@@ -493,32 +512,38 @@ _OUTPUT_KEYS = {
 }
 
 
-def _stack(poly, shape):
-    return jnp.stack([jnp.broadcast_to(jnp.asarray(c, dtype=jnp.float64), shape)
-                      for c in poly], axis=-1)
-
-
-def polynomial_coefficients(hc: HalfCar, output: str):
-    """Coefficients (Delta, N_front, N_rear) of ``output``, ascending powers of s (jax).
+def polynomial_coefficients(hc: HalfCar, output):
+    """Coefficients (Delta, N_front, N_rear) of ``output``, ascending powers of s.
 
     H(s) = (N_front(s) + N_rear(s) exp(-s L / v)) / Delta(s) exactly; every array
     has the batch shape plus one trailing coefficient axis; all three are scaled
     by 1 / Delta(0) (= 1 / (4 L^2 k_f k_tf k_r k_tr [k_seat])), so Delta(0) = 1.
-    Pure ``jax.numpy`` on the fields (jit/grad/vmap safe); no validation.
+    numpy arrays for concrete fields (no compile), jax arrays under a trace
+    (jit/grad/vmap safe); no validation.  ``output`` a tuple of names gives a
+    tuple of such triples, the two axle frames computed once for all of them.
     """
+    outputs = (output,) if isinstance(output, str) else tuple(output)
+    leaves = jax.tree_util.tree_leaves(hc)
+    xp = jnp if any(is_tracer(x) or isinstance(x, jax.Array) for x in leaves) else np
+    shape = np.broadcast_shapes(*(np.shape(x) for x in leaves))
+    P = _Polys(xp, shape)
     a, b, p = hc.cog_to_front_axle, hc.cog_to_rear_axle, hc.seat_position
-    front = _frame(hc, "front", "rear", a, b, p)
-    rear = _frame(hc, "rear", "front", b, a, -p)
-    kf, kr, sign, accel = _OUTPUT_KEYS[output]
-    nf, nr = front[kf], _pscale(sign, rear[kr])
-    if accel:
-        nf, nr = _s2(nf), _s2(nr)
-    if output == "seat_accel_x":
-        nf, nr = _pscale(hc.seat_height, nf), _pscale(hc.seat_height, nr)
-    shape = jnp.broadcast_shapes(*(jnp.shape(x) for x in jax.tree_util.tree_leaves(hc)))
-    delta = _stack(front["delta"], shape)
+    p = 0.0 if p is None else p
+    front = _frame(hc, P, "front", "rear", a, b, p)
+    rear = _frame(hc, P, "rear", "front", b, a, -p)
+    delta = front["delta"]
     scale = 1.0 / delta[..., :1]
-    return delta * scale, _stack(nf, shape) * scale, _stack(nr, shape) * scale
+    delta = delta * scale
+    out = []
+    for name in outputs:
+        kf, kr, sign, accel = _OUTPUT_KEYS[name]
+        nf, nr = front[kf], sign * rear[kr]
+        if accel:
+            nf, nr = P.s2(nf), P.s2(nr)
+        if name == "seat_accel_x":
+            nf, nr = P.scale(hc.seat_height, nf), P.scale(hc.seat_height, nr)
+        out.append((delta, nf * scale, nr * scale))
+    return out[0] if isinstance(output, str) else tuple(out)
 
 
 def _horner_jw(coeffs, omega):
@@ -545,10 +570,10 @@ def _expand(x, ndim):
     return x.reshape(x.shape + (1,) * ndim)
 
 
-def _parts(hc, omega_flat, speed, output):
+def _parts(coeffs, wheelbase, omega_flat, speed):
     """(Re, Im) of N_front, of N_rear exp(-j omega tau), and of Delta on a flat omega axis."""
-    delta, nf, nr = polynomial_coefficients(hc, output)
-    tau = _expand(hc.wheelbase / speed, 1)
+    delta, nf, nr = coeffs
+    tau = _expand(wheelbase / speed, 1)
     fr, fi = _horner_jw(nf, omega_flat)
     rr, ri = _horner_jw(nr, omega_flat)
     dr, di = _horner_jw(delta, omega_flat)
@@ -556,17 +581,21 @@ def _parts(hc, omega_flat, speed, output):
     return (fr, fi), (rr * c + ri * s, ri * c - rr * s), (dr, di)
 
 
-@functools.partial(jax.jit, static_argnames="output")
-def _response_kernel(hc, omega_flat, speed, output):
-    (fr, fi), (rr, ri), (dr, di) = _parts(hc, omega_flat, speed, output)
+@jax.jit
+def _response_kernel(coeffs, wheelbase, omega_flat, speed):
+    (fr, fi), (rr, ri), (dr, di) = _parts(coeffs, wheelbase, omega_flat, speed)
     return (fr + rr + 1j * (fi + ri)) / (dr + 1j * di)
 
 
-@functools.partial(jax.jit, static_argnames="output")
-def _gain_kernel(hc, omega_flat, speed, output):
-    (fr, fi), (rr, ri), (dr, di) = _parts(hc, omega_flat, speed, output)
+@jax.jit
+def _gain_kernel(coeffs, wheelbase, omega_flat, speed):
+    (fr, fi), (rr, ri), (dr, di) = _parts(coeffs, wheelbase, omega_flat, speed)
     re, im = fr + rr, fi + ri
     return (re * re + im * im) / (dr * dr + di * di)
+
+
+#: The traced (grad/vmap) path: one compiled graph rather than many eager operations.
+_coefficients_jit = jax.jit(polynomial_coefficients, static_argnames="output")
 
 
 def _numpy_unless_traced(value, *trees):
@@ -592,7 +621,9 @@ def _prepare(hc, f_hz, output, speed):
 
 def _call(kernel, hc, f_hz, output, speed):
     hc, omega, v = _prepare(hc, f_hz, output, speed)
-    out = kernel(hc, omega.reshape(-1), v, output)
+    concrete = not any(is_tracer(x) for x in jax.tree_util.tree_leaves(hc))
+    coeffs = (polynomial_coefficients if concrete else _coefficients_jit)(hc, output)
+    out = kernel(coeffs, jnp.asarray(hc.wheelbase, dtype=jnp.float64), omega.reshape(-1), v)
     out = out.reshape(out.shape[:-1] + omega.shape)
     return _numpy_unless_traced(out, hc, f_hz, speed)
 
@@ -651,5 +682,4 @@ def half_car_polynomials(hc: HalfCar, output: str):
     """
     check_half_car(hc)
     check_half_car_output(hc, output)
-    return tuple(np.asarray(c) for c in jax.jit(polynomial_coefficients,
-                                                static_argnames="output")(hc, output=output))
+    return tuple(np.asarray(c) for c in polynomial_coefficients(hc, output))

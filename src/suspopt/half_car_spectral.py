@@ -232,40 +232,25 @@ def half_car_mean_squares(hc, road, speed, omega, weights, outputs, weightings):
     tuple of arrays
         Mean square per output [unit^2], shaped like the broadcast batch.
     """
-    coeffs = tuple(polynomial_coefficients(hc, o) for o in outputs)
+    coeffs = polynomial_coefficients(hc, outputs)
     return _sums(coeffs, hc.wheelbase, road, speed, omega, weights, weightings)
 
 
 _sums_jit = jax.jit(_sums, static_argnames="weightings")
 
 
-@functools.partial(jax.jit, static_argnames="output")
-def coefficient_kernel(hc, output):
-    """:func:`~suspopt.half_car.polynomial_coefficients`, jitted (one compile per output
-    and batch shape); a kernel, called inside ``@x64``."""
-    return polynomial_coefficients(hc, output)
+@functools.partial(jax.jit, static_argnames="outputs")
+def coefficient_kernel(hc, outputs):
+    """:func:`~suspopt.half_car.polynomial_coefficients` of the tuple ``outputs``, jitted
+    (one compile per outputs tuple and batch shape, for designs made on the device); a
+    kernel, called inside ``@x64``."""
+    return polynomial_coefficients(hc, outputs)
 
 
-def coefficients(hc: HalfCar, output: str):
-    """(Delta, N_f, N_r) of ``output`` (jax arrays, ``hc.shape + (K,)``) for concrete fields.
-
-    The batch is flattened and padded to a size of 1, 8, 64, ... designs, so
-    the (costly to compile) polynomial arithmetic of
-    :func:`~suspopt.half_car.polynomial_coefficients` compiles once per output
-    and size class and is shared by every call (entry points and sweeps).
-    """
-    shape = hc.shape
-    n = math.prod(shape)
-    size = 1
-    while size < n:
-        size *= 8
-
-    def flat(x):
-        x = np.broadcast_to(np.asarray(x, dtype=np.float64), shape).reshape(-1)
-        return np.pad(x, (0, size - n), mode="edge") if size > n else x
-
-    out = coefficient_kernel(jax.tree_util.tree_map(flat, hc), output)
-    return tuple(c[:n].reshape(shape + c.shape[-1:]) for c in out)
+def coefficients(hc: HalfCar, outputs: tuple):
+    """(Delta, N_f, N_r) of each of ``outputs`` (numpy, ``hc.shape + (K,)``) for concrete
+    fields: exact polynomial arithmetic in numpy, nothing to compile."""
+    return polynomial_coefficients(hc, tuple(outputs))
 
 
 # --------------------------------------------------------------------------- validation
@@ -375,7 +360,7 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     """
     outputs, single, weightings, speed, shape = _prepare(hc, road, speed, output, weighting)
     g = half_car_rule(hc, speed, grid)
-    coeffs = tuple(coefficients(hc, o) for o in outputs)
+    coeffs = coefficients(hc, outputs)
     values = _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, jnp.asarray(g.omega),
                        jnp.asarray(g.weights), weightings)
     return _result(values, outputs, single, shape)

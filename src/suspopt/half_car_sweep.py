@@ -242,7 +242,7 @@ class HalfCarSweepPlan(BlockLayout):
         hc = _block_designs(np.array([first, self.n_designs], dtype=np.int64),
                             d["axis_values"], d["base_values"], d["size"], d["axis_names"],
                             d["base_names"])
-        coeffs = tuple(coefficient_kernel(hc, o) for o in d["outputs"])
+        coeffs = coefficient_kernel(hc, d["outputs"])
         return _block_kernel(coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"],
                              d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
 
