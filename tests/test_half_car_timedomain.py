@@ -281,3 +281,14 @@ def test_track_errors_show_plain_numbers(model):
         so.simulate(model, x2, np.zeros_like(x), 10.0)
     for exc in (info.value, info2.value):
         assert "np." not in str(exc)
+
+
+def test_a_road_higher_than_any_on_earth_is_refused():
+    """Regression (hypothesis, 2026-12-15): a spike of 7.8e302 m passed check_track and the
+    half-car simulation returned inf columns; now one error names the sample."""
+    x = np.arange(120) * 0.05
+    z = 0.01 * np.sin(2.1 * x)
+    z[60] = 7.816057108097027e+302
+    for model in (CAR.corner("front"), CAR.half_car()):
+        with pytest.raises(SuspoptError, match=r"z\[60\] = 7\.81606e\+302 m is not a road"):
+            so.simulate(model, x, z, 1.0)

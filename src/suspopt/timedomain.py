@@ -63,8 +63,12 @@ from .errors import SuspoptError, check_positive
 from .quarter_car import OUTPUTS, check_output, state_space
 from .vehicle import QuarterCar
 
-__all__ = ["road_profile", "simulate", "discretise", "profile_band", "check_track",
-           "PROFILE_BYTES_PER_SAMPLE"]
+__all__ = ["MAX_ROAD_HEIGHT", "road_profile", "simulate", "discretise", "profile_band",
+           "check_track", "PROFILE_BYTES_PER_SAMPLE"]
+
+#: Largest road height |z| [m] a sampled track may have (above it the squares of the
+#: responses overflow float64 long before any road is that high: Everest is 8849 m).
+MAX_ROAD_HEIGHT = 1.0e4
 
 #: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
 #: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
@@ -254,7 +258,7 @@ def check_track(x, z):
     ----------
     x, z : array_like (N,)
         Distance along the road [m] (uniformly spaced, increasing, N >= 3) and
-        road height [m], finite.
+        road height [m], finite, |z| <= MAX_ROAD_HEIGHT.
 
     Returns
     -------
@@ -283,6 +287,12 @@ def check_track(x, z):
             i = int(np.argmax(bad))
             raise SuspoptError(f"{name}[{i}] = {float(arr[i])!r} is not finite; finite values "
                                "[m] are required")
+    high = np.abs(z) > MAX_ROAD_HEIGHT
+    if high.any():
+        i = int(np.argmax(high))
+        raise SuspoptError(f"z[{i}] = {float(z[i]):.6g} m is not a road height; |z| <= "
+                           f"{MAX_ROAD_HEIGHT:g} m is allowed (a profile relative to any datum "
+                           "on Earth)")
     step = np.diff(x)
     dx = float(x[-1] - x[0]) / (x.size - 1)
     if not dx > 0:
