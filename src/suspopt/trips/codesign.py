@@ -386,7 +386,25 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     Method in the module docstring.  ``success`` is False when neither the best
     L-BFGS-B run converged nor the one-sided local check confirms the design, or when
     the inner plan fails its verification; the message says which.
+
+    A :class:`~suspopt.half_car.HalfCar` is designed over its front and rear springs and
+    dampers (and seat spring and damper when ``bounds`` names them) with its certified
+    plan at the seat (:func:`~suspopt.trips.half_car_codesign.codesign_half_car`, which
+    returns a :class:`~suspopt.trips.half_car_codesign.HalfCarCodesignResult`;
+    ``scan_points`` default 3 per axis, ``axle`` and ``grid`` not used).
     """
+    from ..half_car import HalfCar
+
+    if isinstance(vehicle_or_corner, HalfCar):
+        from .half_car_codesign import codesign_half_car
+
+        if grid is not None:
+            raise SuspoptError("grid is not used for a HalfCar (give grid=None)")
+        limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
+                        tyre_force_ratio_limit=tyre_force_ratio_limit,
+                        travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
+        return codesign_half_car(vehicle_or_corner, route, limits, bounds,
+                                 3 if scan_points is None else scan_points)
     qc, axle = _corner(vehicle_or_corner, axle, route)
     fields, lo_b, hi_b = _box(qc, bounds)
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,

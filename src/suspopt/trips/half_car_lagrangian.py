@@ -124,12 +124,13 @@ def _cell_dict(response, kind, dose, xa, xb, fa, fb, da, db, inside):
             "hi": hi, "dlo": dlo, "dhi": dhi, "inside": inside}
 
 
-def build_kinds(response, dose, x_lo, x_hi, caps, m=384):
+def build_kinds(response, dose, x_lo, x_hi, caps, m=384, prove=True):
     """:class:`KindData` of every kind: admissible sets, grids, cells with their bounds.
 
     ``dose``: the channel indices the constraints dose; ``caps`` {channel: cap} of the
-    per-segment limits.  Raises ValueError (caught by the caller) naming no kind: returns
-    None where a kind has no admissible speed.
+    per-segment limits; ``prove`` False skips the cells' bounds (no lower bound: a fast
+    plan for a design search).  Returns (KindData, None), or (None, kind) where a kind has
+    no admissible speed.
     """
     nodes, parts, vals, ders, cells, ivs = [], [], [], [], [], []
     for k in range(len(x_lo)):
@@ -149,7 +150,8 @@ def build_kinds(response, dose, x_lo, x_hi, caps, m=384):
             fa, fb = np.concatenate([fa, f_a], 1), np.concatenate([fb, f_b], 1)
             da, db = np.concatenate([da, d_a], 1), np.concatenate([db, d_b], 1)
             inside = np.concatenate([inside, np.zeros(ma.size, bool)])
-        cells.append(_cell_dict(response, k, dose, xa, xb, fa, fb, da, db, inside))
+        cells.append(_cell_dict(response, k, dose, xa, xb, fa, fb, da, db, inside) if prove
+                     else None)
         nodes.append(x)
         parts.append(part)
         vals.append(f)
@@ -424,8 +426,11 @@ def solve_multi(problem: Problem, response, dose, kd: KindData, seg_kind, seg_w)
     lo = _model_plan(response, kd, dose, problem, w_kind, rho_lo)
     x, moved = _exchange(problem, seg_kind, seg_w, hi[:2], lo[:2]) if active else \
         (hi[0][seg_kind], 0)
-    lower, split = _dual_bound(response, kd, dose, problem, w_kind, rho_hi, *hi[:2])
-    if active:
+    if kd.cells[0] is None:  # no proof asked for
+        lower, split = -np.inf, 0
+    else:
+        lower, split = _dual_bound(response, kd, dose, problem, w_kind, rho_hi, *hi[:2])
+    if active and kd.cells[0] is not None:
         other, s2 = _dual_bound(response, kd, dose, problem, w_kind, rho_lo, *lo[:2])
         lower, split = max(lower, other), split + s2
     _c0, _cj, _c, mu = problem.terms(rho_hi)

@@ -21,7 +21,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .half_car_lagrangian import build_kinds, solve_split
+from .half_car_lagrangian import build_kinds, solve_multi, solve_split
 from .half_car_plan import (
     OptimalHalfCarSpeedPlan,
     check_half_car_plan_input,
@@ -63,7 +63,7 @@ def half_car_problem(limits: Limits, hours: float, axes: int, trips=None) -> Pro
 class HalfCarSetup:
     """A half car on a route: its responses per segment kind and the admissible speeds."""
 
-    def __init__(self, hc, route, limits: Limits):
+    def __init__(self, hc, route, limits: Limits, prove: bool = True):
         check_half_car_plan_input(hc, route)
         self.hc, self.route, self.limits = hc, route, limits
         self.channels, self.index = plan_channels(hc)
@@ -87,7 +87,8 @@ class HalfCarSetup:
                     caps[self.index[c]] = value ** 2
         self.x_lo = np.full(first.size, math.log(HALF_CAR_MIN_SPEED))
         self.x_hi = np.log(v_hi[first])
-        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, caps)
+        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, caps,
+                                   m=384 if prove else 192, prove=prove)
         if self.kd is None:
             seg = route.segments[int(first[bad])]
             set_ = ", ".join(f"{n} = {getattr(limits, n):g}" for n in _LIMIT_CHANNELS
@@ -106,10 +107,13 @@ class HalfCarSetup:
         return out
 
     def solve(self, trips=None):
-        """:func:`~.half_car_lagrangian.solve_multi` of the fractional (``trips`` None) or
-        N-trip problem."""
+        """:func:`~.half_car_lagrangian.solve_split` of the fractional (``trips`` None) or
+        N-trip problem (:func:`~.half_car_lagrangian.solve_multi` without a proof)."""
         problem = half_car_problem(self.limits, self.route.driving_hours, len(self.dose),
                                    trips)
+        if self.kd.cells[0] is None:
+            return solve_multi(problem, self.response, self.dose, self.kd, self.seg_kind,
+                               self.seg_w)
         return solve_split(problem, self.response, self.dose, self.kd, self.seg_kind,
                            self.seg_w)
 

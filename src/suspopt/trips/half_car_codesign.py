@@ -1,0 +1,238 @@
+"""Co-design of a half car: front and rear springs and dampers (4-D), and the seat (6-D),
+with the certified speed plan at the seat (issue 10).
+
+The outer problem maximises, over the design theta in a box, the optimal trip count of
+the inner plan (:mod:`.half_car_optimise`, all its limits).  It is not convex and each
+inner plan costs a multiplier search, so the search is deliberately coarse:
+
+1. a scan of the box: a full grid of ``scan_points`` per axis up to four fields, a
+   scrambled Sobol sample (scipy.stats.qmc; Owen 1998) of ``samples`` designs beyond,
+   each design's inner plan solved without its proof (the grid minimisation only);
+2. a compass (pattern) search from the best scanned design (Kolda, Lewis & Torczon,
+   SIAM Review 45, 2003), the step halved from a quarter of the box down to
+   ``min_step`` of it, the same unproven inner plan;
+3. the final design's plan and the nominal design's plan solved and certified by
+   :func:`~.half_car_optimise.optimise_half_car_speeds`.
+
+``certificate["global"]`` is False (the outer search is local); ``success`` needs the
+compass search to end at its smallest step without improvement and the final plan
+verified.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..errors import InfeasibleError, SuspoptError, check_positive
+from ..half_car import HalfCar
+from .half_car_optimise import HalfCarSetup, optimise_half_car_speeds
+from .limits import Limits
+
+__all__ = ["HalfCarCodesignResult", "codesign_half_car", "default_half_car_box",
+           "SUSPENSION_FIELDS", "SEAT_DESIGN_FIELDS"]
+
+#: The 4-D design: front and rear spring [N/m] and damper [Ns/m] per wheel.
+SUSPENSION_FIELDS = ("front_spring_stiffness", "front_damping", "rear_spring_stiffness",
+                     "rear_damping")
+#: The seat's two design fields [N/m], [Ns/m] (6-D with the suspension).
+SEAT_DESIGN_FIELDS = ("seat_stiffness", "seat_damping")
+
+
+def default_half_car_box(hc: HalfCar, seat: bool = False) -> dict:
+    """0.5x-2x the nominal springs, 1000-9000 Ns/m dampers (the report's box per corner);
+    with ``seat`` also 0.25x-2x the seat spring and 100-3000 Ns/m seat damping."""
+    box = {"front_spring_stiffness": (0.5 * float(hc.front_spring_stiffness),
+                                      2.0 * float(hc.front_spring_stiffness)),
+           "front_damping": (1000.0, 9000.0),
+           "rear_spring_stiffness": (0.5 * float(hc.rear_spring_stiffness),
+                                     2.0 * float(hc.rear_spring_stiffness)),
+           "rear_damping": (1000.0, 9000.0)}
+    if seat:
+        box["seat_stiffness"] = (0.25 * float(hc.seat_stiffness), 2.0 * float(hc.seat_stiffness))
+        box["seat_damping"] = (100.0, 3000.0)
+    return box
+
+
+@dataclasses.dataclass(frozen=True)
+class HalfCarCodesignResult:
+    """Half-car design and its certified plan at the seat.
+
+    ``design`` {field: value [SI]}; ``plan`` the final design's
+    :class:`~.half_car_plan.OptimalHalfCarSpeedPlan`; ``nominal_trips_per_day``;
+    ``success`` (no default), ``message``, ``certificate`` (``global`` False, ``scan``,
+    ``evaluations``, ``inner`` the plan's certificate).
+    """
+
+    design: dict
+    plan: object
+    nominal_trips_per_day: float
+    success: bool
+    message: str
+    certificate: dict
+
+    @property
+    def trips_per_day(self) -> float:
+        """Trips per day of the design with its certified plan."""
+        return self.plan.trips_per_day
+
+    @property
+    def speeds_kmh(self) -> dict:
+        """Speed per segment [km/h]."""
+        return self.plan.speeds_kmh
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready dict (design fields at the top level, the plan under ``plan``)."""
+        plan = self.plan.to_dict()
+        return {**self.design, "model": "half-car", "speeds_kmh": plan["speeds_kmh"],
+                "trips_per_day": plan["trips_per_day"], "exposure_a8": plan["exposure"],
+                "binding_axis": plan["binding_axis"], "exposure_axes": plan["exposure_axes"],
+                "nominal_trips_per_day": self.nominal_trips_per_day,
+                "success": self.success, "message": self.message,
+                "certificate": self.certificate, "plan": plan}
+
+
+def _check_box(hc, bounds):
+    if not isinstance(bounds, Mapping) or not bounds:
+        raise SuspoptError(f"bounds = {bounds!r} must be a non-empty mapping field -> (lo, hi)")
+    allowed = SUSPENSION_FIELDS + (SEAT_DESIGN_FIELDS if hc.seat_kind == "compliant" else ())
+    lo, hi = [], []
+    for f, pair in bounds.items():
+        if f not in allowed:
+            raise SuspoptError(f"bounds names {f!r}; a half-car codesign designs "
+                               f"{', '.join(allowed)}")
+        try:
+            a, b = (float(x) for x in pair)
+        except (TypeError, ValueError):
+            raise SuspoptError(f"bounds[{f!r}] = {pair!r} must be a pair (lo, hi)") from None
+        check_positive(f"bounds[{f!r}] lower end", a)
+        if not b > a:
+            raise SuspoptError(f"bounds[{f!r}] = ({a!r}, {b!r}): hi must exceed lo")
+        lo.append(a)
+        hi.append(b)
+    return tuple(bounds), np.array(lo), np.array(hi)
+
+
+class _Trips:
+    """u in [0, 1]^d -> unproven optimal trips per day (0 where infeasible), memoised."""
+
+    def __init__(self, hc, route, limits, fields, lo, hi):
+        self.hc, self.route, self.limits = hc, route, limits
+        self.fields, self.lo, self.span = fields, lo, hi - lo
+        self.memo = {}
+
+    def design(self, u):
+        return {f: float(v) for f, v in zip(self.fields, self.lo + self.span * u, strict=True)}
+
+    def __call__(self, u):
+        key = tuple(np.round(u, 12))
+        if key not in self.memo:
+            try:
+                setup = HalfCarSetup(self.hc.replace(**self.design(u)), self.route, self.limits,
+                                     prove=False)
+                res = setup.solve()
+                trips = 0.0 if res is None else self.route.driving_hours / res.trip
+            except InfeasibleError:
+                trips = 0.0
+            self.memo[key] = trips
+        return self.memo[key]
+
+
+def _scan(fun, d, scan_points, samples, seed):
+    if d <= 4:
+        axes = [np.linspace(0.0, 1.0, scan_points)] * d
+        pts = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
+        how = "x".join([str(scan_points)] * d) + " grid"
+    else:
+        from scipy.stats import qmc
+
+        pts = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+        how = f"{samples} scrambled Sobol designs"
+    vals = np.array([fun(u) for u in pts])
+    return pts, vals, how
+
+
+def _compass(fun, u, best, step=0.25, min_step=1.0 / 64, budget=120):
+    """Compass search: (u, trips, converged at the smallest step within ``budget`` new
+    evaluations)."""
+    start = len(fun.memo)
+    while step >= min_step:
+        if len(fun.memo) - start > budget:
+            return u, best, False
+        improved = False
+        for j in range(u.size):
+            for sgn in (1.0, -1.0):
+                trial = u.copy()
+                trial[j] = np.clip(trial[j] + sgn * step, 0.0, 1.0)
+                if trial[j] == u[j]:
+                    continue
+                val = fun(trial)
+                if val > best * (1 + 1e-9):
+                    u, best, improved = trial, val, True
+        if not improved:
+            step *= 0.5
+    return u, best, True
+
+
+def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_points=3,
+                      samples=32, seed=0, min_step=1.0 / 64) -> HalfCarCodesignResult:
+    """Front/rear springs and dampers (and seat) that, with their certified plan at the seat,
+    give the most trips per day (module notes).
+
+    Parameters
+    ----------
+    hc : HalfCar
+        The nominal design (scalar fields).
+    route : Route
+    limits : Limits
+        As :func:`suspopt.optimise_speeds` for a half car.
+    bounds : mapping, optional
+        {field: (lo, hi)} [SI] of :data:`SUSPENSION_FIELDS` (and
+        :data:`SEAT_DESIGN_FIELDS` for a compliant seat); default
+        :func:`default_half_car_box` (4-D).
+    scan_points : int
+        Grid points per axis for up to four fields (default 3).
+    samples : int
+        Sobol designs for more than four fields (default 32).
+    seed : int
+        The Sobol sample's seed.
+    min_step : float
+        The compass search's smallest step, a fraction of each axis's range.
+
+    Returns
+    -------
+    HalfCarCodesignResult
+    """
+    if not isinstance(hc, HalfCar) or hc.shape != ():
+        raise SuspoptError("codesign of a half car needs one HalfCar with scalar fields")
+    if isinstance(scan_points, bool) or int(scan_points) != scan_points or scan_points < 2:
+        raise SuspoptError(f"scan_points = {scan_points!r} must be a whole number >= 2")
+    bounds = default_half_car_box(hc) if bounds is None else bounds
+    fields, lo, hi = _check_box(hc, bounds)
+    fun = _Trips(hc, route, limits, fields, lo, hi)
+    pts, vals, how = _scan(fun, len(fields), int(scan_points), int(samples), seed)
+    i = int(np.argmax(vals))
+    if vals[i] <= 0:
+        raise InfeasibleError("no scanned half-car design meets the limits", best=None)
+    u, best, converged = _compass(fun, pts[i].copy(), float(vals[i]), min_step=min_step)
+    design = fun.design(u)
+    plan = optimise_half_car_speeds(hc.replace(**design), route, limits)
+    nominal = optimise_half_car_speeds(hc, route, limits)
+    ok = bool(converged and plan.success)
+    cert = {"global": False,
+            "method": f"scan ({how}) of the box with unproven inner plans, then a compass "
+                      "search; the final and nominal plans certified by optimise_speeds",
+            "scan_best_trips_per_day": float(vals[i]), "refined_trips_per_day": float(best),
+            "evaluations": len(fun.memo),
+            "at_bounds": [f for f, x in zip(fields, u, strict=True) if x <= 0 or x >= 1],
+            "binding_axis": plan.binding_axis, "inner": plan.certificate}
+    msg = (f"{', '.join(f'{k} = {v:.6g}' for k, v in design.items())}: "
+           f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g}); "
+           f"binding axis {plan.binding_axis}")
+    if not plan.success:
+        msg += f"; {plan.message}"
+    return HalfCarCodesignResult(design=design, plan=plan,
+                                 nominal_trips_per_day=float(nominal.trips_per_day),
+                                 success=ok, message=msg, certificate=cert)
