@@ -56,8 +56,8 @@ __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "nor
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
            "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
            "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
-           "unresolved_designs", "resolve_flagged", "refined_grid", "check_whole_axis",
-           "UNDAMPED_RATIO"]
+           "unresolved_designs", "checked_mean_squares", "resolve_flagged", "refined_grid",
+           "check_whole_axis", "UNDAMPED_RATIO"]
 
 #: Highest vehicle speed accepted [m/s] (720 km/h, above any road vehicle: beyond it the
 #: model's numbers mean nothing and v^(w-1) overflows).
@@ -387,11 +387,25 @@ def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float]:
                                            jnp.asarray(g.weights), outputs, weighting)]
 
 
-def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape) -> list:
+@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+def checked_mean_squares(qc, road, speed, omega, weights, log_omega, band, outputs, weighting):
+    """(:func:`mean_squares`, :func:`unresolved_designs`) in one compiled call (a kernel).
+
+    The entry points' fast path: the mean squares and the flags of the designs the
+    rule cannot integrate come back from one dispatch (no host-side mode estimates).
+    ``log_omega`` and ``band`` [rad/s] as in :func:`unresolved_designs`.
+    """
+    values = mean_squares(qc, road, speed, omega, weights, outputs, weighting)
+    return values, unresolved_designs(qc, log_omega, band, xp=jnp)
+
+
+def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
+                    bad=None) -> list:
     """Replace the mean squares of the designs the rule cannot integrate (the numpy arrays
     ``values``, one per output, of the batch ``shape``); return them.
 
-    Flagged by :func:`unresolved_designs`, each design is then
+    Flagged by :func:`unresolved_designs` (``bad``, when the caller has it from
+    :func:`checked_mean_squares`), each design is then
 
     * refused (:class:`SuspoptError`) when a resonance lies outside a finite
       band: the band misses its peak (a bounce below 0.1 Hz halves the travel);
@@ -402,9 +416,10 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape) ->
       e.g. 1-10 Ns/m, that the rule's node spacing cannot resolve); on a
       whole-axis rule this is refused instead.
     """
-    band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
-    bad = np.broadcast_to(np.asarray(unresolved_designs(qc, grid.log_omega,
-                                                        band)), shape).ravel()
+    if bad is None:
+        band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
+        bad = unresolved_designs(qc, grid.log_omega, band)
+    bad = np.broadcast_to(np.asarray(bad), shape).ravel()
     if not bad.any():
         return values
     values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
@@ -520,10 +535,11 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     weighting = _one_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
-    values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
-                          outputs, weighting)
+    band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
+    values, bad = checked_mean_squares(qc, road, speed, grid.omega, grid.weights,
+                                       grid.log_omega, band, outputs, weighting)
     values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
-                             [np.asarray(v) for v in values], shape)
+                             [np.asarray(v) for v in values], shape, bad=np.asarray(bad))
     check_whole_axis(qc, road, speed, outputs, weighting, grid, values)
     return _result(values, outputs, single, shape)
 
