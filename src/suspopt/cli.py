@@ -43,7 +43,7 @@ MODELS = ("quarter-car", "half-car")
 
 #: Commands that compute the half car (``--model half-car`` or a vehicle file with
 #: ``pitch_inertia`` / ``[vehicle.seat]``); the others refuse it for now.
-HALF_CAR_COMMANDS = ("modes", "sweep", "pareto")
+HALF_CAR_COMMANDS = ("modes", "sweep", "pareto", "trips", "codesign")
 
 #: Longest error line printed [characters]; longer messages are cut with a marker.
 MAX_MESSAGE = 600

@@ -17,7 +17,10 @@ def add_arguments(p):
                    help="design range of a QuarterCar field in SI units, repeatable, e.g. "
                         "--bounds spring_stiffness=15400:61600 [N/m] --bounds "
                         "damping=1000:9000 [Ns/m] (default: 0.5x-2x nominal stiffness and "
-                        "1000-9000 Ns/m)")
+                        "1000-9000 Ns/m; with --model half-car the fields are "
+                        "front_spring_stiffness, front_damping, rear_spring_stiffness, "
+                        "rear_damping [, seat_stiffness, seat_damping], default 0.5x-2x "
+                        "the nominal springs and 1000-9000 Ns/m per axle)")
     p.add_argument("--scan-points", type=int, default=None, metavar="N",
                    help="points per design axis of the coarse scan (default 21 for two "
                         "fields)")
@@ -44,11 +47,32 @@ def parse_bounds(items) -> dict | None:
     return out
 
 
+def _run_half_car(car, route, args):
+    from ..trips import codesign
+    from ..trips.half_car_codesign import default_half_car_box
+
+    hc = car.half_car()
+    bounds = parse_bounds(args.bounds) or default_half_car_box(hc)
+    res = codesign(hc, route, bounds=bounds, scan_points=args.scan_points,
+                   **limit_kwargs(args))
+    d = res.to_dict()
+    text = "\n".join([
+        "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
+        f"trips per day {res.trips_per_day:.4f} (nominal design "
+        f"{res.nominal_trips_per_day:.4f}); binding axis {res.plan.binding_axis}"
+        + ("" if res.success else f"; NOT CONVERGED: {res.message}"),
+        plan_text(d["plan"], "its speed plan")])
+    return d, text
+
+
 def run(args):
+    from ..cli import vehicle_model
     from ..trips import codesign
 
     car = load_vehicle(args)
     route = load_route(args)
+    if vehicle_model(args, car) == "half-car":
+        return _run_half_car(car, route, args)
     res = codesign(car, route, bounds=parse_bounds(args.bounds), axle=args.axle,
                    scan_points=args.scan_points, **limit_kwargs(args))
     d = res.to_dict()

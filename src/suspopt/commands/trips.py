@@ -29,7 +29,8 @@ def add_limit_arguments(p):
     p.add_argument("--travel-rms-limit", type=float, metavar="X",
                    help="rms suspension travel limit on every segment [m] (e.g. 0.02)")
     p.add_argument("--axle", choices=("front", "rear"), default="front",
-                   help="corner of the vehicle to study (default front)")
+                   help="corner of the vehicle to study (default front; the half car "
+                        "(--model half-car) has both axles and its exposure at the seat)")
 
 
 def limit_kwargs(args) -> dict:
@@ -89,6 +90,11 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
                  f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value "
                  f"{VDV_LIMIT_VALUE:g})")
     lines.append(band_line(band))
+    if d.get("model") == "half-car":
+        ax = d["exposure_axes"]
+        lines.append(f"half car, exposure at the {d['exposure_point']}: A_z(8) {ax['z']:.4f}, "
+                     f"1.4 A_x(8) {ax['x']:.4f} m/s^2; binding axis {d['binding_axis']} "
+                     "(a_w, F/F_static, travel: the larger axis / axle)")
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")
@@ -126,14 +132,19 @@ def run_cases(args):
 
 
 def run(args):
+    from ..cli import vehicle_model
     from ..trips import evaluate_speeds, optimise_speeds
 
     if args.cases is not None:
+        if getattr(args, "model", None) == "half-car":
+            raise CliError("--cases plans quarter-car corners; --model half-car cannot be "
+                           "combined with it")
         return run_cases(args)
     for name in ("out", "scheduler"):
         if getattr(args, name) is not None:
             raise CliError(f"--{name} is for a batch of cases; give --cases FILE with it")
-    qc = load_vehicle(args).corner(args.axle)
+    car = load_vehicle(args)
+    qc = car.half_car() if vehicle_model(args, car) == "half-car" else car.corner(args.axle)
     route = load_route(args)
     kw = limit_kwargs(args)
     if args.speeds_kmh is not None:
