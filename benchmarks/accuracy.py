@@ -366,7 +366,7 @@ def half_suspopt(so, hc, metrics, speed, wavinesses, grid=None):
 def half_car_accuracy(so, quick, no_write):
     """The half car's default rule against the converged reference (module docstring)."""
     speeds = ([1.0, 5.5, 40.0] if quick else
-              sorted(set(np.round(np.geomspace(1.0, 40.0, 41), 4)) | {5.5, 22.2222}))
+              sorted(set(np.round(np.geomspace(1.0, 40.0, 29), 4)) | {5.26, 5.5, 22.2222}))
     wav = [2.0, 3.0] if quick else [2.0, 2.25, 2.5, 2.75, 3.0]
     fams = half_car_family(so, quick)
     worst = {}  # (output, weighting) -> (err, speed, waviness, label)
@@ -417,7 +417,7 @@ def half_car_accuracy(so, quick, no_write):
         "(`so.mean_square(hc, road, v, output)` with no grid: `half_car_grid(v, L)`, 0.1-50 Hz) "
         f"against a converged reference, for every output, unweighted and weighted (Wk on "
         f"heave/front/rear body and seat_accel_z, Wd on seat_accel_x), {len(speeds)} speeds "
-        f"{speeds[0]:g}-{speeds[-1]:g} m/s (log-spaced, plus 5.5 and 22.22), power-law "
+        f"{speeds[0]:g}-{speeds[-1]:g} m/s (log-spaced, plus 5.26, 5.5 and 22.22), power-law "
         f"roads of waviness {', '.join(f'{w:g}' for w in wav)}, designs: the reference half "
         f"car and the corners of the spring 15-62 kN/m x damper 1-9 kNs/m box (front and rear, "
         f"equal and crossed) at dynamic index {'1' if quick else '0.8, 1, 1.2'}, without a seat "
