@@ -89,7 +89,9 @@ def test_reference_rule_against_scipy_quad():
         s = 1j * omega
         h = (np.polyval(nf[::-1], s) + np.polyval(nr[::-1], s) * np.exp(-s * tau)) \
             / np.polyval(delta[::-1], s)
-        return abs(h) ** 2 * float(road.psd(np.array([omega]), speed)[0])
+        # G_zr = v^(w-1) Phi omega^(-w) (PowerLawRoad.psd's docstring), in plain numpy
+        return abs(h) ** 2 * speed ** (road.waviness - 1) * road.severity * omega ** (
+            -road.waviness)
 
     lo, hi = 2 * np.pi * 0.1, 2 * np.pi * 50.0
     edges = np.linspace(lo, hi, 401)

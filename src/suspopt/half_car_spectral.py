@@ -25,10 +25,14 @@ Measured accuracy (tests/test_half_car_spectral.py; the reference is a
 Gauss-Legendre rule of ~25 000 nodes on panels of <= 0.5 rad phase and <= 0.01
 in ln f, checked against scipy.integrate.quad): over speeds 1-40 m/s, power-law
 roads 2 <= w <= 3, every output (seat included, weighted and unweighted) and
-dynamic indices 0.8-1.2, a 4 Hz seat and the corners of the front/rear spring
-(15-62 kN/m) and damper (1-9 kNs/m) box, the worst relative error of the mean
-square is 1.0e-9 (5.5 m/s, w = 2, Wk-weighted seat_accel_z; 512 nodes), with
-1856 nodes at 1 m/s and 320 at 17-40 m/s (L = 2.68 m): :data:`MEASURED_ERROR`.
+dynamic indices 0.8-1.2, no seat, a 4 Hz seat and a lightly damped 1.5 Hz seat
+near the front axle, and the corners of the front/rear spring (15-62 kN/m) and
+damper (1-9 kNs/m) box, the worst relative error of the mean square is 1.7e-9
+(5.26 m/s, w = 2, Wk-weighted seat_accel_z, 4 Hz seat, dynamic index 0.8, front
+62 kN/m and 1 kNs/m, rear 15 kN/m and 9 kNs/m; 512 nodes), with 1856 nodes at
+1 m/s and 320 at 17-40 m/s (L = 2.68 m): :data:`MEASURED_ERROR`, measured by
+benchmarks/accuracy.py (32 speeds x 5 wavinesses x 72 designs, written to
+benchmarks/RESULTS.md).
 
 :func:`half_car_mean_squares` is the jitted, differentiable kernel (batched over
 designs x nodes); :func:`mean_square`, :func:`rms`, :func:`response_psd`
@@ -71,14 +75,14 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
-           "gain_parts", "coefficients", "coefficient_kernel"]
+           "gain_parts", "stacked_gain_parts", "coefficients", "coefficient_kernel"]
 
 #: Most radians of omega tau one Gauss-Legendre panel of :func:`half_car_grid` spans.
 PHASE_PER_PANEL = 8.0
 
 #: Worst relative error of :func:`half_car_grid`'s mean squares against the converged
-#: reference, over the family stated in the module docstring (tests/test_half_car_spectral.py).
-MEASURED_ERROR = 1.0e-9
+#: reference, over the family stated in the module docstring (benchmarks/accuracy.py).
+MEASURED_ERROR = 2.0e-9
 
 #: Health multiplying factors k of ISO 2631-1 Annex B / EU 2002/44/EC Annex B (seated).
 HEALTH_FACTORS = {"z": 1.0, "x": 1.4, "y": 1.4}
@@ -174,19 +178,34 @@ def _horner(coeffs, omega):
     return horner(even), omega * horner(odd)
 
 
-def gain_parts(coefficients, omega):
-    """(A, C_re, C_im) at ``omega`` (pure jax): |H|^2 = A + C_re cos(omega tau) - C_im
-    sin(omega tau), with A = (|N_f|^2 + |N_r|^2) / |Delta|^2 and C = 2 N_f conj(N_r) /
-    |Delta|^2 (the delay's cross term, module docstring).  ``coefficients`` is
-    (Delta, N_f, N_r) of :func:`~suspopt.half_car.polynomial_coefficients`, each
-    (..., K); the results are (..., N)."""
-    delta, nf, nr = coefficients
+def stacked_gain_parts(coefficients, omega):
+    """(A, C_re, C_im) at ``omega`` (pure jax) of several outputs of one batch of designs:
+    |H|^2 = A + C_re cos(omega tau) - C_im sin(omega tau), with A = (|N_f|^2 + |N_r|^2) /
+    |Delta|^2 and C = 2 N_f conj(N_r) / |Delta|^2 (the delay's cross term, module
+    docstring).  ``coefficients`` is a tuple of (Delta, N_f, N_r) of
+    :func:`~suspopt.half_car.polynomial_coefficients`, one per output, each (..., K),
+    all of the same designs (so of one Delta); the results are (..., outputs, N).  The
+    numerators are stacked (zero-padded in their highest powers, which is exact), so
+    Horner's rule runs once for all outputs and once for Delta."""
+    delta = coefficients[0][0]
+    k = max(max(c[1].shape[-1], c[2].shape[-1]) for c in coefficients)
+
+    def stack(i):
+        return jnp.stack([jnp.pad(c[i], [(0, 0)] * (c[i].ndim - 1) + [(0, k - c[i].shape[-1])])
+                          for c in coefficients], axis=-2)
+
     dr, di = _horner(delta, omega)
-    fr, fi = _horner(nf, omega)
-    rr, ri = _horner(nr, omega)
-    inv = 1.0 / (dr * dr + di * di)
+    fr, fi = _horner(stack(1), omega)
+    rr, ri = _horner(stack(2), omega)
+    inv = (1.0 / (dr * dr + di * di))[..., None, :]
     a = (fr * fr + fi * fi + rr * rr + ri * ri) * inv
     return a, 2.0 * (fr * rr + fi * ri) * inv, 2.0 * (fi * rr - fr * ri) * inv
+
+
+def gain_parts(coefficients, omega):
+    """(A, C_re, C_im) of one output, (..., N): :func:`stacked_gain_parts` of
+    ``coefficients`` = (Delta, N_f, N_r) alone (pure jax)."""
+    return tuple(x[..., 0, :] for x in stacked_gain_parts((coefficients,), omega))
 
 
 def _trailing(x):
@@ -200,14 +219,14 @@ def _sums(coefficients, wheelbase, road, speed, omega, weights, weightings):
     v = _trailing(speed)
     road_e = jax.tree_util.tree_map(_trailing, road)
     q0 = road_e.psd(omega, v) * weights
-    phase = omega * _trailing(wheelbase) / v
-    cos, sin = jnp.cos(phase), jnp.sin(phase)
-    out = []
-    for coeffs, w in zip(coefficients, weightings, strict=True):
-        a, cr, ci = gain_parts(coeffs, omega)
-        q = q0 if w is None else q0 * weighting_magnitude_squared(w, omega / (2 * jnp.pi))
-        out.append(jnp.sum((a + cr * cos - ci * sin) * q, axis=-1))
-    return tuple(out)
+    phase = (omega * _trailing(wheelbase) / v)[..., None, :]
+    a, cr, ci = stacked_gain_parts(coefficients, omega)
+    f_hz = omega / (2 * jnp.pi)
+    by_name = {w: q0 if w is None else q0 * weighting_magnitude_squared(w, f_hz)
+               for w in dict.fromkeys(weightings)}
+    q = jnp.stack([by_name[w] for w in weightings], axis=-2)
+    out = jnp.sum((a + cr * jnp.cos(phase) - ci * jnp.sin(phase)) * q, axis=-1)
+    return tuple(out[..., i] for i in range(len(weightings)))
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weightings"))
@@ -215,7 +234,7 @@ def half_car_mean_squares(hc, road, speed, omega, weights, outputs, weightings):
     """E[y^2] of each of ``outputs`` of a half car (pure jax, jitted, differentiable).
 
     E[y^2] = sum_i |W_i|^2 (A_i + C_re,i cos(omega_i tau) - C_im,i sin(omega_i tau))
-    G_zr(omega_i; v) w_i with tau = L / v (:func:`gain_parts`; the report's Eq. 26
+    G_zr(omega_i; v) w_i with tau = L / v (:func:`stacked_gain_parts`; the report's Eq. 26
     with the wheelbase delay).  A kernel: call it inside ``@x64``.
 
     Parameters
@@ -345,6 +364,20 @@ def half_car_rule(hc: HalfCar, speed, grid) -> FrequencyGrid:
     return grid
 
 
+def padded_rule(grid: FrequencyGrid) -> tuple[np.ndarray, np.ndarray]:
+    """(omega [rad/s], weights) of ``grid`` padded with zero-weight nodes to a size of
+    2^k (1 + j / 8) (at most 12.5 % more nodes), so that rules of every speed share a few
+    compiled shapes (the default rule's size grows like 1 / v); the sum is unchanged."""
+    n = grid.size
+    step = 1 << max(n.bit_length() - 4, 0)
+    size = -(-n // step) * step
+    omega, weights = grid.omega, grid.weights
+    if size == n:
+        return omega, weights
+    return (np.concatenate([omega, np.full(size - n, omega[0])]),
+            np.concatenate([weights, np.zeros(size - n)]))
+
+
 def _result(values, outputs, single, shape):
     vals = [np.broadcast_to(np.asarray(v), shape) for v in values]
     vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
@@ -361,8 +394,9 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     outputs, single, weightings, speed, shape = _prepare(hc, road, speed, output, weighting)
     g = half_car_rule(hc, speed, grid)
     coeffs = coefficients(hc, outputs)
-    values = _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, jnp.asarray(g.omega),
-                       jnp.asarray(g.weights), weightings)
+    omega, weights = padded_rule(g)
+    values = _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, omega, weights,
+                       weightings)
     return _result(values, outputs, single, shape)
 
 

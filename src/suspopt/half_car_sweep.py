@@ -18,7 +18,7 @@ The block kernel is the half car's mean square
     E[y^2](d, r, v) = sum_i (A_di Q_i(r, v) + C_re,di Q_i cos(omega_i tau_v)
                              - C_im,di Q_i sin(omega_i tau_v))
 
-with A, C of the design only (:func:`~suspopt.half_car_spectral.gain_parts`)
+with A, C of the design only (:func:`~suspopt.half_car_spectral.stacked_gain_parts`)
 and Q = G_zr(omega_i; v) |W_i|^2 w_i of road, speed and weighting only.  When
 the wheelbase is not an axis, tau_v = L / v is the same for every design and
 a block costs the polynomial evaluations (one Horner pass per polynomial and
@@ -42,9 +42,9 @@ from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar, check_half_car
 from .half_car_spectral import (
     check_half_car_outputs,
     coefficient_kernel,
-    gain_parts,
     half_car_rule,
     normalise_weighting,
+    stacked_gain_parts,
     weightable_outputs,
 )
 from .iso2631 import weighting_magnitude_squared
@@ -151,7 +151,8 @@ def _block_kernel(coeffs, wheelbase, omega, q0, speeds, outputs, metrics, fixed)
     every design (module docstring)."""
     global TRACE_COUNT
     TRACE_COUNT += 1
-    parts = {o: gain_parts(c, omega) for o, c in zip(outputs, coeffs, strict=True)}
+    stacked = stacked_gain_parts(coeffs, omega)  # each (designs, outputs, N)
+    parts = {o: tuple(x[:, i] for x in stacked) for i, o in enumerate(outputs)}
     out = []
     for m, (o, _w) in enumerate(metrics):
         a, cr, ci = parts[o]
