@@ -258,6 +258,8 @@ def check_half_car_box(hc, bounds) -> dict[str, tuple[float, float]]:
     from .half_car import HALF_CAR_UNITS, HalfCar
 
     present = hc.present_fields()
+    if hc.seat_kind == "none":  # the seat's placeholders (damping 0, position 0) are no fields
+        present = tuple(f for f in present if not f.startswith("seat_"))
     if not isinstance(bounds, Mapping) or not bounds:
         raise SuspoptError(f"bounds = {_show(bounds)} must be a non-empty dict field -> "
                            f"(lo, hi); fields: {', '.join(present)}")

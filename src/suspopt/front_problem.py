@@ -168,11 +168,13 @@ class FrontProblem:
         """Scaled variables of designs x [SI]."""
         return (np.asarray(x, dtype=np.float64) - self.lo) / (self.hi - self.lo)
 
+    @x64
     def rms_values(self, X) -> np.ndarray:
         """rms of every output at designs X (m, n) [SI] of the bounded fields -> (m, n_outputs)."""
         return np.asarray(_rms_batch(jnp.asarray(X), *self._kernel_args(), self.fields,
                                      self.outputs, self.weighting))
 
+    @x64
     def rms_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(rms (n_outputs,), d rms / d x (n_outputs, n) [per SI unit]) at one design x [SI]."""
         v, j = _rms_and_jacobian(jnp.asarray(x), *self._kernel_args(), self.fields,
@@ -183,11 +185,13 @@ class FrontProblem:
         """Every field of the model (the columns of a front's table)."""
         return QuarterCar.field_names()
 
+    @x64
     def extra_values(self, X) -> dict[str, np.ndarray]:
         """rms of outputs shown with a front but not in :attr:`outputs`, at designs X [SI]
         (none for the QuarterCar: :attr:`ALWAYS` are in the outputs)."""
         return {}
 
+    @x64
     def design_values(self, designs: Mapping[str, np.ndarray]) -> np.ndarray:
         """rms of every output at the designs given by full columns field -> values [SI]
         (every :meth:`model_fields` entry) -> (n, n_outputs)."""

@@ -33,7 +33,7 @@ import functools
 
 import numpy as np
 
-from ._jax import jnp
+from ._jax import jnp, x64
 from .bounds import check_constraints, check_half_car_box, check_objectives
 from .errors import SuspoptError
 from .front_problem import FrontProblem, FrontSpec
@@ -57,6 +57,9 @@ from .spectral import check_road, check_speed
 
 __all__ = ["HalfCarFrontProblem", "half_car_front_spec", "default_half_car_box",
            "DEFAULT_HALF_CAR_OBJECTIVES"]
+
+#: Most designs :meth:`HalfCarFrontProblem.rms_values` evaluates one by one.
+_LOOP_DESIGNS = 256
 
 #: Objectives of a half-car front when none are named: comfort and grip over the front axle.
 DEFAULT_HALF_CAR_OBJECTIVES = ("front_body_accel", "front_tyre_force")
@@ -134,12 +137,20 @@ class HalfCarFrontProblem(FrontProblem):
         return mean_square(flat_designs(self.qc, designs), self.road, self.speed,
                            tuple(outputs), self.grid, weighting)
 
+    @x64
     def rms_values(self, X) -> np.ndarray:
-        """rms of every output at designs X (m, n) [SI] -> (m, n_outputs)."""
+        """rms of every output at designs X (m, n) [SI] -> (m, n_outputs).
+
+        Design by design through the kernel of :meth:`rms_jacobian` (compiled once
+        per problem; a few hundred designs take milliseconds each), the mean-square
+        entry point for larger batches."""
         X = np.atleast_2d(X)
+        if len(X) <= _LOOP_DESIGNS:
+            return np.array([self.rms_jacobian(x)[0] for x in X]).reshape(len(X), -1)
         ms = self._mean_squares({f: X[:, i] for i, f in enumerate(self.fields)}, self.outputs)
         return np.sqrt(np.stack([np.asarray(ms[o]) for o in self.outputs], axis=-1))
 
+    @x64
     def rms_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(rms (n_outputs,), d rms / d x (n_outputs, n) [per SI unit]) at one design x [SI]:
         d rms = d E[y^2] / (2 rms), the derivatives exact (forward-mode JAX)."""
@@ -154,6 +165,7 @@ class HalfCarFrontProblem(FrontProblem):
         """The HalfCar's present fields (an absent seat's are left out)."""
         return self.qc.present_fields()
 
+    @x64
     def extra_values(self, X) -> dict[str, np.ndarray]:
         """rms of the shown outputs not among :attr:`outputs` at designs X [SI]."""
         extra = tuple(o for o in shown_outputs(self.qc) if o not in self.outputs)
@@ -162,6 +174,7 @@ class HalfCarFrontProblem(FrontProblem):
         ms = self._mean_squares({f: X[:, i] for i, f in enumerate(self.fields)}, extra)
         return {o: np.sqrt(np.atleast_1d(np.asarray(ms[o]))) for o in extra}
 
+    @x64
     def design_values(self, designs) -> np.ndarray:
         """rms of every output at designs given by full columns field -> values [SI]."""
         ms = self._mean_squares(dict(designs), self.outputs)
