@@ -231,3 +231,40 @@ def test_fuzz_rms_finite_or_one_error(kf, dr, di, v, w, weighting):
         assert "bogus" in str(e)
         return
     assert all(np.isfinite(x) and x > 0 for x in r.values())
+
+
+# --------------------------------------------------------------------------- sharp resonances
+def _light(damping):
+    """Dynamic index 1, no seat, no tyre damping, the given suspension damping [Ns/m]."""
+    return half_car(CAR).replace(front_damping=damping, rear_damping=damping,
+                                 front_tyre_damping=0.0, rear_tyre_damping=0.0)
+
+
+def test_undamped_half_car_is_infinite_with_a_warning_in_rms_and_sweep():
+    """Regression: with no damping at all the default rule returned a finite 8.09 m/s^2."""
+    road = so.PowerLawRoad(1e-6, 2.5)
+    with pytest.warns(RuntimeWarning, match="no damping"):
+        assert so.rms(_light(0.0), road, 20.0, "heave_accel") == math.inf
+    with pytest.warns(RuntimeWarning, match="no damping"):
+        df = so.sweep(_light(1000.0), road=road, speed=20.0, output=("front_body_accel",),
+                      progress=False, front_damping=[0.0, 1000.0])
+    col = df["front_body_accel_rms"].to_numpy()
+    assert col[0] == math.inf and math.isfinite(col[1])
+
+
+def test_lightly_damped_resonances_are_refined_to_the_quarter_car():
+    """1 Ns/m and no tyre damping: peaks far narrower than the rule's node gaps.  The
+    half car at dynamic index 1 must still equal the quarter-car corners (whose own
+    refinement is tested in test_model.py), in rms and in the sweep."""
+    road, hc = so.PowerLawRoad(1e-6, 2.5), _light(1.0)
+    front, rear = CAR.replace(tyre_damping=0.0).corner("front"), \
+        CAR.replace(tyre_damping=0.0).corner("rear")
+    got = so.rms(hc, road, 20.0, ("front_body_accel", "rear_travel"))
+    assert got["front_body_accel"] == pytest.approx(
+        so.rms(front.replace(damping=1.0), road, 20.0, "sprung_accel"), rel=1e-9)
+    assert got["rear_travel"] == pytest.approx(
+        so.rms(rear.replace(damping=1.0), road, 20.0, "travel"), rel=1e-9)
+    df = so.sweep(hc, road=road, speed=20.0, output=("front_body_accel",), progress=False,
+                  front_damping=[1.0, 1000.0])
+    assert df["front_body_accel_rms"].iloc[0] == pytest.approx(got["front_body_accel"],
+                                                               rel=1e-12)

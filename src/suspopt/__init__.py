@@ -48,7 +48,10 @@ _LAZY = {
     "Limits": "trips",
     # batches of speed plans (locally or on dask.distributed)
     "optimise_speeds_batch": "batch",
-    # half car (issue 10: the model; the engine is being routed to it)
+    # half car (issue 10: the model; every entry point above also takes a HalfCar)
+    "HalfCarSpeedPlan": "trips.half_car_plan",
+    "OptimalHalfCarSpeedPlan": "trips.half_car_plan",
+    "HalfCarCodesignResult": "trips.half_car_codesign",
     "HalfCar": "half_car", "half_car_response": "half_car",
     "half_car_gain_squared": "half_car", "Seat": "seat",
     "half_car_modes": "half_car_modes", "half_car_state_space": "half_car_modes",
@@ -60,7 +63,8 @@ _SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quart
                "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
                "dominance", "front_problem", "bounds", "trips", "timedomain",
                "plots", "report", "cli", "batch", "distributed", "tomlfile", "iso2631_time",
-               "half_car", "half_car_modes", "seat"}
+               "half_car", "half_car_modes", "seat", "half_car_design", "half_car_damping",
+               "half_car_front", "half_car_plots", "half_car_timedomain"}
 
 __all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]
 

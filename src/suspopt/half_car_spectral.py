@@ -67,6 +67,7 @@ from .half_car import (
     half_car_response,
     polynomial_coefficients,
 )
+from .half_car_resolution import resolve_flagged
 from .iso2631 import REFERENCE_DURATION_HOURS, WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
 from .spectral import check_road, check_speed, rms_of, road_batch_shape
@@ -394,10 +395,20 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     outputs, single, weightings, speed, shape = _prepare(hc, road, speed, output, weighting)
     g = half_car_rule(hc, speed, grid)
     coeffs = coefficients(hc, outputs)
-    omega, weights = padded_rule(g)
-    values = _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, omega, weights,
-                       weightings)
+    values = _evaluate(hc, road, speed, weightings, g, coeffs)
+
+    def refined(hc_j, road_j, v_j, grid_j):
+        return [float(x) for x in _evaluate(hc_j, road_j, v_j, weightings, grid_j,
+                                            coefficients(hc_j, outputs))]
+
+    values = resolve_flagged(hc, road, speed, outputs, g, coeffs[0][0],
+                             [np.asarray(v) for v in values], shape, refined)
     return _result(values, outputs, single, shape)
+
+
+def _evaluate(hc, road, speed, weightings, grid, coeffs):
+    omega, weights = padded_rule(grid)
+    return _sums_jit(coeffs, np.asarray(hc.wheelbase), road, speed, omega, weights, weightings)
 
 
 @x64

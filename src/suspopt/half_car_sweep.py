@@ -38,11 +38,19 @@ import numpy as np
 
 from ._jax import jax, jnp, x64
 from .errors import SuspoptError
-from .half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar, check_half_car
+from .half_car import (
+    HALF_CAR_OUTPUTS,
+    HALF_CAR_UNITS,
+    HalfCar,
+    check_half_car,
+    polynomial_coefficients,
+)
+from .half_car_resolution import flagged_designs
 from .half_car_spectral import (
     check_half_car_outputs,
     coefficient_kernel,
     half_car_rule,
+    mean_square,
     normalise_weighting,
     stacked_gain_parts,
     weightable_outputs,
@@ -248,9 +256,34 @@ class HalfCarSweepPlan(BlockLayout):
                              d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
 
     def finish(self, i: int, pending) -> np.ndarray:
-        """rms of block ``i`` (metrics, designs, roads, speeds) from :meth:`launch`."""
-        _, count = self.block_range(i)
-        return np.asarray(pending)[:, :count]
+        """rms of block ``i`` (metrics, designs, roads, speeds) from :meth:`launch`; designs
+        with a sharp or undamped resonance (:mod:`suspopt.half_car_resolution`) are
+        recomputed by :func:`~suspopt.half_car_spectral.mean_square` (refined or inf)."""
+        first, count = self.block_range(i)
+        out = np.array(np.asarray(pending)[:, :count])
+        hc = self.designs(first, count)
+        delta = polynomial_coefficients(hc, self.metrics[0][0])[0]
+        undamped, sharp = flagged_designs(delta, self.grid)
+        for d in np.flatnonzero(undamped | sharp):
+            one = self.design(first + int(d))
+            for m, (o, w) in enumerate(self.metrics):
+                for r, road in enumerate(self.roads):
+                    ms = mean_square(one, road, self.speeds, o, self.grid,
+                                     None if w is None else {o: w})
+                    out[m, d, r] = np.sqrt(ms)
+        return out
+
+    def designs(self, first: int, count: int) -> HalfCar:
+        """Designs ``first`` ... ``first + count - 1`` (product order) as one HalfCar of
+        numpy fields of shape (count,)."""
+        idx = first + np.arange(count)
+        params = {n: np.full(count, v) for n, v in self.base.items()}
+        stride = 1
+        for name, vals in zip(reversed(self.axis_names), reversed(self.axis_values),
+                              strict=True):
+            params[name] = vals[(idx // stride) % vals.size]
+            stride *= vals.size
+        return HalfCar(**params)
 
     def design(self, d: int) -> HalfCar:
         """The HalfCar of design number ``d`` (product order)."""
