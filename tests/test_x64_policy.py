@@ -44,19 +44,24 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-def _run(x64: bool) -> dict:
+def _start(x64: bool) -> subprocess.Popen:
     env = dict(os.environ, MPLBACKEND="Agg")
     env.pop("JAX_ENABLE_X64", None)
     if x64:
         env["JAX_ENABLE_X64"] = "1"
-    res = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True,
-                         text=True, timeout=300)
-    assert res.returncode == 0, res.stderr[-3000:]
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return subprocess.Popen([sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _result(proc: subprocess.Popen) -> dict:
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err[-3000:]
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def test_global_flag_untouched_and_results_float64_to_the_last_digit():
-    off, on = _run(False), _run(True)
+    procs = _start(False), _start(True)  # side by side: the suite runs on 2 cores
+    off, on = (_result(p) for p in procs)
     assert off["flag_before"] is False and off["flag_after"] is False
     assert off["user_dtype_after"] == "float32"  # the user's own JAX is still float32
     assert on["flag_before"] is True and on["flag_after"] is True
