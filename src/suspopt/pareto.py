@@ -356,7 +356,11 @@ class ParetoFront:
     ``travel_rms`` [m] always, ``<name>_rms`` for each constrained output,
     and ``arc_length`` (cumulative, in normalised objective units, 0 at the
     first objective's optimum).  Rows run from the first objective's optimum
-    to the second's.  ``points.attrs["units"]`` maps columns to units.
+    to the second's.  ``points.attrs["units"]`` maps columns to units.  A
+    HalfCar's front has its present fields, ``<output>_rms`` of the objectives,
+    the constrained outputs and the body, tyre and travel outputs of both
+    axles (the seat's too for a car with a seat; weighted where ``weighting``
+    names them).
 
     A front computes nothing and writes no file: to write one, use
     ``suspopt.exports.write_table(front.to_frame(), path)``.
