@@ -82,7 +82,7 @@ def test_front_of_the_split_half_car_is_the_front_corners(split_fronts):
     np.testing.assert_allclose(half["rear_travel_rms"], rear["travel"], rtol=1e-9)
     assert half.points.attrs["units"]["front_damping"] == "Ns/m"
     assert half.points.attrs["units"]["front_tyre_force_rms"] == "N"
-    assert "seat_mass" not in half.points.columns  # an absent seat has no columns
+    assert not [c for c in half.points.columns if c.startswith("seat_")]  # no seat, no columns
 
 
 def test_optimal_damping_of_the_split_half_car_is_the_corners():

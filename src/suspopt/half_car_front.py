@@ -162,8 +162,11 @@ class HalfCarFrontProblem(FrontProblem):
         return v, np.asarray(d) / (2.0 * v[:, None])
 
     def model_fields(self) -> tuple[str, ...]:
-        """The HalfCar's present fields (an absent seat's are left out)."""
-        return self.qc.present_fields()
+        """The HalfCar's present fields (a seatless car's seat placeholders left out)."""
+        fields = self.qc.present_fields()
+        if self.qc.seat_kind == "none":
+            fields = tuple(f for f in fields if not f.startswith("seat_"))
+        return fields
 
     @x64
     def extra_values(self, X) -> dict[str, np.ndarray]:
