@@ -54,7 +54,7 @@ _LAZY = {
     "HalfCarCodesignResult": "trips.half_car_codesign",
     "HalfCar": "half_car", "half_car_response": "half_car",
     "half_car_gain_squared": "half_car", "Seat": "seat",
-    "half_car_modes": "half_car_modes", "half_car_state_space": "half_car_modes",
+    "half_car_state_space": "half_car_modes",
     # time domain
     "road_profile": "timedomain", "simulate": "timedomain",
 }

@@ -416,9 +416,12 @@ def modes(qc: QuarterCar) -> dict:
     zeta = -(lambda_1 + lambda_2) / (2 omega_n) > 1 and omega_d = 0.  The mode
     of lower omega_n is "bounce", the other "hop".
 
+    A :class:`~suspopt.half_car.HalfCar` gets its heave, pitch, wheel-hop and seat
+    modes (:func:`suspopt.half_car_modes.half_car_modes`).
+
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Parameters [SI]; may be a batch.
 
     Returns
@@ -427,6 +430,13 @@ def modes(qc: QuarterCar) -> dict:
         ``{"bounce": {"natural_hz", "damped_hz", "damping_ratio"}, "hop": {...}}``;
         frequencies [Hz], ratio [-]; floats, or arrays of ``qc.shape``.
     """
+    if not isinstance(qc, QuarterCar):
+        from .half_car import HalfCar
+
+        if isinstance(qc, HalfCar):
+            from .half_car_modes import half_car_modes
+
+            return half_car_modes(qc)
     lam = np.linalg.eigvals(_system_matrix(qc))  # (..., 4)
     flat = lam.reshape(-1, 4)
     out = np.zeros((flat.shape[0], 2, 3))  # (design, mode, [wn, wd, zeta])
