@@ -53,7 +53,9 @@ def test_every_figure_written_and_not_blank(report):
     expected = {"fig3_transfer_sprung_accel", "fig4_transfer_travel", "fig5_transfer_tyre_force",
                 "fig6_response_psd", "fig7_rms_accel_vs_damping",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping",
-                "weighted_rms_vs_speed", "speed_plans", "pareto_front", "codesign"}
+                "weighted_rms_vs_speed", "speed_plans", "pareto_front", "codesign",
+                # issue 10 added the half-car section's three figures (deliberately)
+                "half_car_transfer", "half_car_speed_plans", "half_car_flat_ride"}
     assert expected == {Path(f).stem for f in figs}
     for name in figs:
         path = report["out"] / name
@@ -71,7 +73,10 @@ def test_every_table_written_and_readable(report):
     expected = {"natural_frequencies", "optimal_damping", "speed_plans", "rms_vs_damping",
                 "weighted_rms_vs_speed", "pareto_front", "optimal_damping_continuous",
                 "mean_optimal_points", "codesign",
-                "band_tail"}  # issue 9 defect 5 added band_tail.csv (deliberately)
+                "band_tail",  # issue 9 defect 5 added band_tail.csv (deliberately)
+                # issue 10 added the half-car section's four tables (deliberately)
+                "half_car_notches", "half_car_speed_plans", "half_car_flat_ride",
+                "half_car_flat_ride_grid"}
     assert expected == {Path(t).stem for t in tables}
     for name in tables:
         df = pd.read_csv(report["out"] / name)
@@ -298,10 +303,21 @@ def test_report_code_has_no_feature_detection_or_swallowed_failures():
     import re
 
     import suspopt.report as rep
-    from suspopt.report import compute, figures, prose, render, study, tables, writer
+    from suspopt.report import (
+        compute,
+        figures,
+        half_car,
+        half_car_prose,
+        prose,
+        render,
+        study,
+        tables,
+        writer,
+    )
 
     text = "".join(inspect.getsource(m) for m in (rep, compute, figures, prose, render,
-                                                  study, tables, writer))
+                                                  study, tables, writer, half_car,
+                                                  half_car_prose))
     for banned in ("_available", "find_spec", "STOP_REQUESTED", "_pareto_frame",
                    'Error(f"--', 'Error("--'):
         assert banned not in text, banned
@@ -323,8 +339,9 @@ def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
     err = capfd.readouterr().err
     totals = set(re.findall(r"\d+/(\d+) \[", err))
     # 10 study steps + 11 figures + 10 tables + 1 pages; issue 9 defect 5 added one step
-    # ("what the band leaves out") and one table (band_tail) to the former 30, deliberately
-    assert totals == {"32"}, totals
+    # ("what the band leaves out") and one table (band_tail) to the former 30, deliberately;
+    # issue 10 added the half car's 3 steps, 3 figures and 4 tables: 32 + 10 = 42
+    assert totals == {"42"}, totals
     md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
     for block in re.findall(r"(?:^\|.*\|$\n?)+", md, flags=re.M):
         rows = block.strip().splitlines()
@@ -372,3 +389,52 @@ def test_report_states_the_band_and_what_its_tail_takes(report):
         assert "over 0.1-50 Hz" in line, line
     # the keys that were there before are unchanged in kind
     assert {"optimised_plan", "optimised_plan_vdv", "codesign", "notes"} <= set(s)
+
+
+# --------------------------------------------------------------------------- issue 10
+def test_half_car_section_states_what_the_model_computed(report):
+    """The half-car section: the symmetric twin's notches are zeros at (2k+1) v/(2L) and
+    k v/L (computed minima, the formula from the summary's L and v), the seat plan
+    against the plan at the body (both evaluated at the seat), the binding axis, and the
+    flat-ride result; the pages show the three sections."""
+    s = report["summary"]
+    hc = s["half_car"]
+    v, L = hc["speed_kmh"] / 3.6, hc["wheelbase"]
+    nt = pd.read_csv(report["out"] / "half_car_notches.csv")
+    twin = nt[nt["car"] == "symmetric twin"]
+    for output, family, formula in (("heave_accel", "heave", lambda k: (2 * k + 1) * v / (2 * L)),
+                                    ("pitch_accel", "pitch", lambda k: (k + 1) * v / L)):
+        rows = twin[twin["output"] == output]
+        assert set(rows["family"]) == {family}  # no minimum in the other family's windows
+        expect = np.array([formula(k) for k in range(len(rows))])
+        assert expect[-1] <= 50.0 < formula(len(rows))  # every zero in the band is found
+        np.testing.assert_allclose(rows["notch_hz"], expect, rtol=1e-6)
+        assert (rows["depth_db"] < -100).all()  # a zero of |H|, not a dip
+    own = nt[nt["car"] == "own"]
+    assert (own["depth_db"] > -100).all() and len(own) >= 12  # the asymmetric car: no zeros
+    plan, at = hc["seat_plan"], hc["plans_at_seat"]
+    seat, body = at["optimised at the seat"], at["optimised at the body"]
+    assert plan["exposure_a8"] <= plan["exposure_limit"] * (1 + 1e-9)
+    assert seat["a8"] == pytest.approx(plan["exposure_a8"], rel=1e-6)  # re-evaluated
+    assert seat["z"] == pytest.approx(plan["exposure_axes"]["z"], rel=1e-6)
+    assert seat["x"] == pytest.approx(plan["exposure_axes"]["x"], rel=1e-6)
+    axes = plan["exposure_axes"]
+    assert plan["binding_axis"] == max(axes, key=axes.get)
+    assert plan["certificate"]["global"]
+    assert body["trips_per_day"] == pytest.approx(s["optimised_plan"]["trips_per_day"])
+    if body["a8"] <= plan["exposure_limit"]:  # the body plan is feasible at the seat
+        assert plan["trips_per_day"] >= body["trips_per_day"] * (1 - 1e-9)
+    fr = pd.DataFrame(hc["flat_ride"]["summary"])
+    grid = pd.read_csv(report["out"] / "half_car_flat_ride_grid.csv")
+    for _, row in fr[fr["design"] != "own"].iterrows():
+        pool = grid[grid["set"] == ("grid" if row["design"] == "grid best" else "line")]
+        assert row[row["objective"]] == pytest.approx(pool[row["objective"]].min(), rel=1e-12)
+    own_row = fr[fr["design"] == "own"].iloc[0]
+    assert own_row["front_spring_stiffness"] == 30800.0
+    md = (report["out"] / "report.md").read_text(encoding="utf-8")
+    for k, title in enumerate(("Half car: transfer functions and wheelbase filtering",
+                               "Half car: the speed plan at the seat",
+                               "Half car: flat ride (front / rear ride frequencies)"), 14):
+        assert f"## {k}. {title}" in md
+    assert f"{plan['trips_per_day']:.3f} trips per day at A(8) = {plan['exposure_a8']:.4f}" in md
+    assert f"ratio {own_row['ratio_rear_to_front']:.3f}" in md

@@ -16,13 +16,19 @@ the reference report's three tasks, done on any car and route:
   the plan with every segment at its speed limit (Eq. 27), the report's two
   hand-made plans (Tables 4 and 5, on the reference route), the optimised speed
   plan under the EU exposure limit value A(8) = 1.15 m/s^2, and the suspension +
-  speed co-design.
+  speed co-design;
+* the half car (:mod:`.half_car`, issue 10): heave, pitch and seat transfer functions
+  at the Task 2 speed with the wheelbase-filter notches, the speed plan at the seat
+  against the plan at the body with the binding axis, and the flat-ride front/rear
+  ride-frequency study against Olley's rule.
 
 The package, one concept a module: :mod:`.study` (the study's definition and
 its result :class:`Study`), :mod:`.compute` (:func:`run_study`, one function
 per step), :mod:`.tables` (CSV tables and ``summary.json``), :mod:`.figures`,
 :mod:`.prose` (the sections' text), :mod:`.render` (Markdown and HTML) and
-:mod:`.writer` (:func:`write_report`, :func:`make_report`).
+:mod:`.writer` (:func:`write_report`, :func:`make_report`); the half-car section is
+computed by :mod:`.half_car`, written by :mod:`.half_car_prose` and drawn by
+:mod:`suspopt.half_car_plots`.
 
 Example
 -------

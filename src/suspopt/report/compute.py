@@ -22,6 +22,7 @@ from ..road import PowerLawRoad
 from ..trips import Route, evaluate_speeds, reference_route
 from ..units import KMH
 from ..vehicle import QuarterCar, Vehicle, reference_car
+from .half_car import HALF_CAR_STEPS, run_half_car
 from .study import (
     AT_LIMIT,
     CODESIGN_FREE,
@@ -46,7 +47,7 @@ __all__ = ["STEPS", "run_study", "progress_bar"]
 STEPS = ("modes and transfer functions", "response PSDs", "damping study",
          "continuous optimal damping", "Pareto front", "weighted rms against speed",
          "speed plans", "optimised speed plan", "co-design",
-         "what the band leaves out")
+         "what the band leaves out") + HALF_CAR_STEPS
 
 _RMS_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
 
@@ -337,6 +338,8 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
             step()
             r.update(compute())
             bar.update()
+        r["half_car"] = run_half_car(vehicle, route, r["optimised_plan"], notes=notes,
+                                     step=lambda name: bar.update() if name is None else step())
     finally:
         if own_bar:
             bar.close()

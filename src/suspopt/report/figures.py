@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from ..iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..units import KMH
 from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
-__all__ = ["FIGURE_NAMES", "study_figures"]
+__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "fig5_transfer_tyre_force", "fig6_response_psd", "fig7_rms_accel_vs_damping",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping", "pareto_front",
-                "weighted_rms_vs_speed", "speed_plans", "codesign")
+                "weighted_rms_vs_speed", "speed_plans", "codesign", "half_car_transfer",
+                "half_car_speed_plans", "half_car_flat_ride")
 
 
 def _task2_figures(study, plots) -> dict:
@@ -66,5 +68,31 @@ def study_figures(study) -> dict:
         bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
                 "damping": (study.damping.min(), study.damping.max())},
         title="Suspension + speed co-design (front corner, the route)")
-    assert tuple(figs) == FIGURE_NAMES
+    figs.update(half_car_figures(study.half_car))
+    # every figure, less the half car's plans where the route has none (half_car_figures)
+    assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)
+    return figs
+
+
+def half_car_figures(hs) -> dict:
+    """The half-car section's figures (:mod:`suspopt.half_car_plots`) of a HalfCarStudy
+    (the plans' figure only where the section solved a plan at the seat)."""
+    from .. import half_car_plots as hp
+    from .half_car import OLLEY_RATIO
+
+    kmh = hs.speed / KMH
+    own = hs.notches[hs.notches["car"] == "own"]
+    fr = hs.flat_ride
+    figs = {"half_car_transfer": hp.transfer_figure(
+        hs.f_hz, hs.magnitudes, own, speed_kmh=kmh,
+        title=f"Half car at {kmh:g} km/h: road → heave, pitch and seat, with the "
+              "wheelbase-filter notches")}
+    if hs.plan_table is not None:
+        figs["half_car_speed_plans"] = hp.seat_plan_figure(
+            hs.plan_table, exposure_limit=EXPOSURE_LIMIT_VALUE,
+            title="Speed plans at the seat: optimised at the seat against the plan optimised "
+                  "at the body")
+    figs["half_car_flat_ride"] = hp.flat_ride_figure(
+        fr.front_hz, fr.rear_hz, fr.grid, fr.line, fr.own, olley=OLLEY_RATIO,
+        title=f"Flat ride: front and rear ride frequencies (Task 2 road at {kmh:g} km/h)")
     return figs

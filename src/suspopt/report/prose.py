@@ -342,10 +342,12 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
 
     ``figure_files`` maps figure name -> file name; ``table_files`` table name -> file name.
     """
+    from .half_car_prose import half_car_sections
+
     del table_files  # the pages link the tables themselves
     return [_modes_section(study), *_transfer_sections(study, figure_files),
             _psd_section(study, figure_files), *_damping_sections(study, figure_files),
             _optimal_damping_section(study, figure_files),
             _pareto_section(study, figure_files), _speed_section(study, figure_files),
             _plans_section(study, figure_files), _codesign_section(study, figure_files),
-            _band_section(study)]
+            _band_section(study), *half_car_sections(study, figure_files)]

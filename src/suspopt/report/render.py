@@ -39,6 +39,15 @@ TABLE_NOTES = {
     "codesign": "co-designed suspension and speeds [N/m, Ns/m, -, m/s^2, km/h] (rms over {band})",
     "band_tail": "each optimised plan's limited quantities over {band} and over the whole axis, "
                  "the margin and the share of it the tail takes [limit's unit, -, %]",
+    "half_car_notches": "half car: the wheelbase-filter notches of |H| found per output, with "
+                        "the symmetric-car zeros and the symmetric twin's [Hz, unit/m, dB]",
+    "half_car_speed_plans": "half car: the plans optimised at the seat and at the body, each "
+                            "evaluated at the seat [km/h, h, m/s^2] (rms over {band})",
+    "half_car_flat_ride": "half car: flat ride, the own design and the best front/rear springs "
+                          "per objective [N/m, Hz, -, rad/s^2, m/s^2] (rms over {band})",
+    "half_car_flat_ride_grid": "half car: every flat-ride design, the grid and the line of the "
+                               "own mean ride frequency [N/m, Hz, -, rad/s^2, m/s^2] (rms over "
+                               "{band})",
 }
 
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:62rem;margin:2rem auto;padding:0 1rem;"

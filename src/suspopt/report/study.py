@@ -98,6 +98,7 @@ class Study:
     band: tuple                       # (f_min, f_max) [Hz] of every rms (the default rule)
     tyre_plan: Any                    # OptimalSpeedPlan under A(8) and TYRE_RATIO_LIMIT, or None
     band_tail: Any                    # DataFrame: limited quantities in the band / whole axis
+    half_car: Any                     # HalfCarStudy (suspopt.report.half_car)
     notes: list = dataclasses.field(default_factory=list)
 
     # -- derived views ---------------------------------------------------------------------

@@ -6,6 +6,7 @@ from .. import __version__
 from .._io import to_jsonable
 from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..trips import OptimalSpeedPlan
+from .half_car import HALF_CAR_TABLES, half_car_summary, half_car_tables
 from .study import (
     AT_LIMIT,
     CODESIGN_FREE,
@@ -21,7 +22,7 @@ __all__ = ["TABLE_NAMES", "plan_summary", "study_tables", "study_summary", "band
 #: The tables of the report, in order (one CSV file each).
 TABLE_NAMES = ("natural_frequencies", "rms_vs_damping", "optimal_damping",
                "optimal_damping_continuous", "pareto_front", "mean_optimal_points",
-               "weighted_rms_vs_speed", "speed_plans", "codesign", "band_tail")
+               "weighted_rms_vs_speed", "speed_plans", "codesign", "band_tail") + HALF_CAR_TABLES
 
 _PLAN_EXTRAS = ("vdv_estimate", "trip_hours", "segment_weighted_rms", "segment_hours",
                 "segment_tyre_force_ratio", "segment_travel_rms")
@@ -91,7 +92,8 @@ def _codesign_table(study):
 
 
 def study_tables(study) -> dict:
-    """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order."""
+    """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order (less the
+    half car's plans where the route has none: :func:`~.half_car.half_car_tables`)."""
     import pandas as pd
 
     grid = study.grid_cloud()
@@ -107,8 +109,8 @@ def study_tables(study) -> dict:
               "weighted_rms_vs_speed": pd.DataFrame(curves),
               "speed_plans": _speed_plans_table(study),
               "codesign": _codesign_table(study),
-              "band_tail": study.band_tail}
-    assert tuple(tables) == TABLE_NAMES
+              "band_tail": study.band_tail, **half_car_tables(study.half_car)}
+    assert tuple(tables) == tuple(n for n in TABLE_NAMES if n in tables)
     return tables
 
 
@@ -141,6 +143,7 @@ def study_summary(study) -> dict:
     out["codesign_travel_limited"]["travel_rms_limit"] = study.codesign_travel_limit
     out["notes"] = list(study.notes)
     out["band_tail"] = band_summary(study)
+    out["half_car"] = half_car_summary(study.half_car)
     return out
 
 
