@@ -5,6 +5,8 @@ tests/test_report.py; here the pieces, in-process and cheap (the transfer functi
 notches need no compile; one frequency response and one seat exposure compile each).
 """
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -101,8 +103,13 @@ def test_ride_frequency_is_eq_23_and_its_inverse():
         H.spring_for_ride_frequency(20.0, masses[0], CAR.tyre_stiffness)
 
 
-def test_flat_ride_grid_is_the_engines_rms(own):
-    fr = H.flat_ride_step(own)
+@pytest.fixture(scope="module")
+def flat(own):
+    return H.flat_ride_step(own)
+
+
+def test_flat_ride_grid_is_the_engines_rms(own, flat):
+    fr = flat
     n = H.FLAT_RIDE_POINTS
     assert fr.grid["pitch_accel_rms"].shape == (n, n)
     c = n // 2
@@ -154,3 +161,35 @@ def test_half_car_plots_refuse_what_they_cannot_draw():
         hp.seat_plan_figure([1, 2])
     fig = hp.transfer_figure(f, {"heave_accel": np.ones(10)}, notches, speed_kmh=80)
     assert "80 km/h" in fig.get_suptitle()
+
+
+def test_a_route_the_half_car_cannot_plan_leaves_the_plan_out_and_says_so(own, flat):
+    """The half car's speed plans need scalar power-law roads: on a tabulated route the
+    section leaves the plan out with a note (as the tyre-ratio plan does), and its other
+    parts, tables and figures stay."""
+    from types import SimpleNamespace
+
+    from suspopt.report.figures import half_car_figures
+    from suspopt.report.half_car_prose import half_car_sections
+
+    n = np.geomspace(0.01, 10.0, 30)
+    road = so.TabulatedRoad(n, 1e-6 * (n / 0.1) ** -2.0)
+    route = so.Route((so.Segment("tab", 5000.0, road, 25.0),), 8.0)
+    assert not H.power_law_route(route) and H.power_law_route(so.reference_route())
+    notes = []
+    r = H.seat_plan_step(own, route, body_plan=None, notes=notes)
+    assert r == {"seat_plan": None, "plan_table": None, "plan_at_seat": None}
+    assert len(notes) == 1 and "power-law road" in notes[0]
+    tf = H.transfer_step(own, 80 / 3.6, twin=H.symmetric_twin(CAR))
+    hs = H.HalfCarStudy(half_car=own, seat_source="study", speed=80 / 3.6, flat_ride=flat,
+                        **tf, **r)
+    assert tuple(H.half_car_tables(hs)) == ("half_car_notches", "half_car_flat_ride",
+                                            "half_car_flat_ride_grid")
+    assert tuple(half_car_figures(hs)) == ("half_car_transfer", "half_car_flat_ride")
+    files = {"half_car_transfer": "t.png", "half_car_flat_ride": "f.png"}
+    secs = half_car_sections(SimpleNamespace(half_car=hs, band=(0.1, 50.0)), files)
+    assert secs[1]["text"].startswith("Not solved on this route") and "figure" not in secs[1]
+    assert secs[0]["figure"] == "t.png" and "symmetric twin" in secs[0]["text"]
+    summary = H.half_car_summary(hs)
+    assert summary["seat_plan"] is None and summary["plans_at_seat"] is None
+    json.dumps(summary, allow_nan=False)  # plain JSON
