@@ -42,8 +42,9 @@ COMMANDS = ("report", "modes", "damping", "sweep", "pareto", "trips", "codesign"
 MODELS = ("quarter-car", "half-car")
 
 #: Commands that compute the half car (``--model half-car`` or a vehicle file with
-#: ``pitch_inertia`` / ``[vehicle.seat]``); the others refuse it for now.
-HALF_CAR_COMMANDS = ("modes", "sweep", "pareto", "trips", "codesign")
+#: ``pitch_inertia`` / ``[vehicle.seat]``; the report: its half-car section with the file's
+#: seat and inertia, the quarter-car sections on its corners); the others refuse it.
+HALF_CAR_COMMANDS = ("modes", "sweep", "pareto", "trips", "codesign", "report")
 
 #: Longest error line printed [characters]; longer messages are cut with a marker.
 MAX_MESSAGE = 600

@@ -36,6 +36,17 @@ HALF_CAR_SECTIONS = ("Half car: transfer functions and wheelbase filtering",
                      "Half car: flat ride (front / rear ride frequencies)")
 
 
+
+def _verdict(pitch_in: bool, seat_in: bool) -> str:
+    """What the two optima say of Olley's rule on this car (built from them, not assumed)."""
+    if seat_in and not pitch_in:
+        return ": on a random road the rule is a seat-comfort rule more than a pitch rule"
+    if pitch_in and not seat_in:
+        return ": on this car the rule serves pitch, not the seat"
+    if pitch_in and seat_in:
+        return ": both optima agree with the rule"
+    return ": on this car neither optimum follows the rule"
+
 def _hz_list(values, n: int = 4) -> str:
     vals = [f"{float(v):.2f}" for v in values[:n]]
     return ", ".join(vals) + (", ..." if len(values) > n else "") + " Hz"
@@ -173,8 +184,8 @@ def _flat_section(study, figure_files) -> dict:
             f"the own design; {olley(pl['ratio_rear_to_front'])} Olley's band), while the "
             f"seat's vibration max(a_wz, 1.4 a_wx) is least at "
             f"{sl['ratio_rear_to_front']:.2f} ({sl['seat_value']:.4f} against "
-            f"{own['seat_value']:.4f} m/s²; {olley(sl['ratio_rear_to_front'])} the band): "
-            "on a random road the rule is a seat-comfort rule more than a pitch rule.")
+            f"{own['seat_value']:.4f} m/s²; {olley(sl['ratio_rear_to_front'])} the band)"
+            + _verdict(pl["within_olley"], sl["within_olley"]) + ".")
     best = []
     for obj, what, unit in (("pitch_accel_rms", "pitch", "rad/s²"),
                             ("seat_value", "seat vibration", "m/s²")):
