@@ -45,3 +45,46 @@ def route():
 
 def kmh(v):
     return np.asarray(v) / 3.6
+
+
+def run_cli(*args):
+    """``suspopt ARGS`` in this process, as a subprocess.CompletedProcess.
+
+    The same ``suspopt.cli.main`` a user's process runs, with file descriptors 1 and 2
+    captured (so C-level writes, warnings and progress bars count too), but without a
+    cold interpreter and fresh compiles per call.  The entry point itself, signals and a
+    cold process are tested through real subprocesses (test_cli_conventions,
+    test_cli_hostile, test_report's fixture).
+    """
+    import io
+    import subprocess
+    import sys
+    import tempfile
+
+    from suspopt import cli
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+        saved_fds, saved_streams = (os.dup(1), os.dup(2)), (sys.stdout, sys.stderr)
+        try:
+            os.dup2(fo.fileno(), 1)
+            os.dup2(fe.fileno(), 2)
+            sys.stdout, sys.stderr = (io.TextIOWrapper(io.FileIO(fd, "w", closefd=False),
+                                                       encoding="utf-8", line_buffering=True)
+                                      for fd in (1, 2))
+            try:
+                code = cli.main([str(a) for a in args])
+            except SystemExit as exc:  # argparse's --help / --version
+                code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            sys.stdout, sys.stderr = saved_streams
+            for fd, saved in zip((1, 2), saved_fds, strict=True):
+                os.dup2(saved, fd)
+                os.close(saved)
+        fo.seek(0)
+        fe.seek(0)
+        return subprocess.CompletedProcess(list(args), code, fo.read().decode("utf-8"),
+                                           fe.read().decode("utf-8"))

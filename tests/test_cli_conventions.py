@@ -1,11 +1,13 @@
 """Conventions every ``suspopt`` subcommand keeps (parametrised over every command).
 
-Through subprocess: ``--help``/``--version``, one JSON document on stdout with
-``--json``, one ``suspopt: error:`` line and no traceback for bad input (exit 2),
-exit 3 for an infeasible limit, ``--debug`` tracebacks.  In process (the same
-``main``, much faster): options carry units, speeds are km/h, ``--vehicle`` /
-``--route`` files replace the embedded data, number options take ``a,b,c`` and
-``A:B:N`` alike, and the wider matrix of bad inputs.
+Through subprocess (the real entry point): ``--help``/``--version``, exit 3 for an
+infeasible limit, ``--debug`` tracebacks.  In process with stdout and stderr captured
+at the file-descriptor level (conftest.run_cli): every subcommand's ``--help``, one
+JSON document on stdout with ``--json`` and nothing else, one ``suspopt: error:``
+line and no traceback for bad input (exit 2).  In process (the same ``main``): options
+carry units, speeds are km/h, ``--vehicle`` / ``--route`` files replace the embedded
+data, number options take ``a,b,c`` and ``A:B:N`` alike, and the wider matrix of bad
+inputs.
 """
 
 import json
@@ -16,6 +18,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import run_cli
 
 import suspopt as so
 from suspopt import cli
@@ -110,7 +113,7 @@ def test_top_level_help_and_version():
 
 @pytest.mark.parametrize("command", COMMANDS)
 def test_subcommand_help(command):
-    r = run(command, "--help")
+    r = run_cli(command, "--help")
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith(f"usage: suspopt {command}")
     assert r.stderr == ""
@@ -119,7 +122,7 @@ def test_subcommand_help(command):
 @pytest.mark.parametrize("command", [c for c in COMMANDS if c != "report"])  # report: slow,
 def test_json_prints_one_document_and_nothing_else(command, tmp_path, record):  # own tests
     args = minimal_args(command, tmp_path, record)
-    r = run(command, *args, "--json")
+    r = run_cli(command, *args, "--json")
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)  # raises on anything before or after the one document
     assert isinstance(doc, dict) and doc
@@ -142,7 +145,7 @@ def test_json_prints_one_document_and_nothing_else(command, tmp_path, record):  
     (["trips", "--exposure-limit", "0"], "exposure_limit"),
 ])
 def test_bad_input_exit_2_one_line_no_traceback(args, needle):
-    r = run(*args)
+    r = run_cli(*args)
     one_error_line(r.returncode, r.stderr, 2, needle)
     assert r.stdout == ""
 

@@ -1,15 +1,14 @@
-"""Command-line basics through subprocess."""
+"""Command-line basics (the CLI's main in process, stdout and stderr captured at the fd level:
+conftest.run_cli; the entry point itself is tested through subprocesses in test_cli_conventions)."""
 
 import json
-import subprocess
-import sys
 
 import pytest
+from conftest import run_cli
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "suspopt.cli", *args], capture_output=True,
-                          text=True, timeout=120)
+    return run_cli(*args)
 
 
 def test_modes_json_holds_table1():

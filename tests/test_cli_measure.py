@@ -1,12 +1,11 @@
-"""``suspopt measure`` on good and bad records, through subprocess."""
+"""``suspopt measure`` on good and bad records (in process, fd-level capture: conftest.run_cli)."""
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import run_cli
 
 FS = 500.0
 
@@ -17,9 +16,8 @@ class _Result:
 
 
 def run(*args):
-    """Through a subprocess, exactly as a user runs it."""
-    return subprocess.run([sys.executable, "-m", "suspopt.cli", "measure", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
+    """``suspopt measure ARGS`` (conftest.run_cli: the CLI's main, fd 1 and 2 captured)."""
+    return run_cli("measure", *args)
 
 
 def run_here(*args):

@@ -1,17 +1,15 @@
-"""``suspopt damping`` and ``suspopt pareto`` through subprocess."""
+"""``suspopt damping`` and ``suspopt pareto`` (in process, fd-level capture: conftest.run_cli)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "suspopt.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_cli(*args)
 
 
 TABLE2 = [[1200, 2400, 1800], [1700, 2600, 2150], [2100, 2700, 2400], [2500, 3000, 2750],

@@ -1,17 +1,15 @@
 """`suspopt trips` and `suspopt codesign` on the command line."""
 
 import json
-import subprocess
-import sys
 
 import pytest
+from conftest import run_cli
 
 from suspopt.cli import main
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "suspopt.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_cli(*args)
 
 
 def test_trips_json_keys():

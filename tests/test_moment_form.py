@@ -1,6 +1,6 @@
 """The moment form of the mean square (spectral.mean_squares) against the direct sum of PSDs."""
 import numpy as np
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import suspopt as so
@@ -31,6 +31,10 @@ def _assert_close(qc, road, speed, weighting=None, rtol=1e-11):
        c_s=st.floats(5e3, 2e5), d_s=st.floats(0.0, 2e4), c_t=st.floats(5e4, 8e5),
        d_t=st.floats(0.0, 2e3), w=st.floats(1.5, 3.5), v=st.floats(1.0, 40.0))
 def test_moment_form_equals_direct_sum(m_s, m_u, c_s, d_s, c_t, d_t, w, v):
+    # With no damping at all (d_s = d_t = 0) both sums run over a pole on the axis and
+    # round differently (seen: 1e-10 relative); the entry points return inf there
+    # (test_model.py), so the kernels' agreement is asked of damped designs only.
+    assume(d_s + d_t >= 1.0)
     qc = so.QuarterCar(sprung_mass=m_s, unsprung_mass=m_u, spring_stiffness=c_s, damping=d_s,
                        tyre_stiffness=c_t, tyre_damping=d_t)
     _assert_close(qc, so.PowerLawRoad(1e-5, w), v, "Wk")

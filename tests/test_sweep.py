@@ -2,11 +2,11 @@
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 
 import suspopt as so
 from suspopt import grid_sweep as sweep_module
@@ -219,8 +219,7 @@ def test_batched_qc_rejected(front):
 
 # ------------------------------------------------------------------------------ CLI
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "suspopt.cli", *args], capture_output=True,
-                          text=True, timeout=120)
+    return run_cli(*args)  # in process, fd-level capture (test_sweep_hostile runs a process)
 
 
 def _cli_inprocess(capsys, *args):
