@@ -229,12 +229,14 @@ def test_cli_sweep_on_local_workers_writes_the_dataset(tmp_path, capsys):
     assert not (tmp_path / "g2").exists()
 
 
-def test_cli_trips_cases_on_local_workers(tmp_path, capsys):
+def test_cli_trips_cases_on_a_running_cluster(client, tmp_path, capsys):
+    """--scheduler given a running scheduler's address (the sweep test above starts its own
+    local:2 workers)."""
     cases = tmp_path / "cases.csv"
     cases.write_text("case,exposure_limit,vdv_limit\nbase,1.15,\nvdv,1.15,21\nbad,-3,\n")
     out = tmp_path / "plans.parquet"
     code, text, err = _cli(["trips", "--cases", str(cases), "--out", str(out),
-                            "--scheduler", "local:2"], capsys)
+                            "--scheduler", client.scheduler.address], capsys)
     assert code == 0, err
     assert "3 cases: 2 solved, 1 not" in text
     plans = pd.read_parquet(out)
