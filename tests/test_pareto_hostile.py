@@ -354,3 +354,13 @@ def test_fuzz_bounds_validators(lo, hi):
         pass
     else:
         assert 0 < t < 1
+
+
+def test_optimal_damping_reports_the_entry_points_rms_for_sharp_peaks(corner, task2_road):
+    """Regression (hypothesis, 2026-12-15): 1-4 Ns/m with no tyre damping at 1 m/s, the
+    optimum's rms came from the unrefined kernel (1.6905) while so.rms gives 1.6888 there."""
+    res = so.optimal_damping(corner, task2_road, 1.0, "sprung_accel", bounds=(1.0, 4.0),
+                             n_scan=3, xtol=0.5)
+    assert res.damping == 4.0
+    assert res.rms == pytest.approx(so.rms(corner.replace(damping=4.0), task2_road, 1.0),
+                                    rel=1e-12)

@@ -34,6 +34,7 @@ from .spectral import (
     check_road,
     check_speed,
     check_weighting,
+    mean_square,
     mean_squares,
     rms,
     road_batch_shape,
@@ -343,6 +344,13 @@ def optimal_damping(qc: QuarterCar, road, speed, objective: str | None = None,
     found = bracketed_minimum(evaluate, lambda nodes: _scan(batch, nodes, grid, objective,
                                                             weighting),
                               lo, hi, size, n_scan, xtol, maxiter)
+    # the reported rms is the entry point's (sharp resonances re-integrated on a refined
+    # rule, spectral.resolve_flagged), so it is the value so.rms gives at the optimum
+    at = qc.replace(damping=batch.shaped(found.x)) if shape else qc.replace(
+        damping=float(found.x[0]))
+    exact = np.broadcast_to(np.asarray(mean_square(at, road, speed, objective, grid, weighting)),
+                            shape).reshape(-1)
+    found = dataclasses.replace(found, f=np.array(exact, dtype=np.float64))
     return damping_result(found, batch.shaped, objective, weighting, (lo, hi), xtol)
 
 
