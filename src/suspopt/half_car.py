@@ -71,7 +71,8 @@ from .vehicle import QUARTER_CAR_RANGES, VEHICLE_RANGES, Vehicle, check_range
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
-           "polynomial_coefficients", "check_half_car_output", "check_half_car"]
+           "polynomial_coefficients", "check_half_car_output", "check_half_car",
+           "PolynomialOps"]
 
 #: Output names and their units (per metre of road displacement in the responses).
 HALF_CAR_OUTPUTS = {
@@ -408,8 +409,14 @@ def _product_tensor(m: int, n: int) -> np.ndarray:
     return t.reshape(m * n, m + n - 1)
 
 
-class _Polys:
-    """Polynomial arithmetic on coefficient arrays in the namespace ``xp`` (numpy or jax)."""
+class PolynomialOps:
+    """Polynomial arithmetic on coefficient arrays in the namespace ``xp`` (numpy or jax).
+
+    A polynomial is an array (..., K) of coefficients in ascending powers; leading axes
+    broadcast.  ``mul`` is an exact convolution (one matrix product per factor), ``add``
+    pads to the longest, ``scale`` multiplies by a scalar or batch array, ``s2`` by s^2,
+    ``const`` stacks coefficients given as scalars or batch arrays of ``shape``.
+    """
 
     def __init__(self, xp, shape):
         self.xp, self.shape = xp, shape
@@ -445,7 +452,7 @@ class _Polys:
         return self._pad(p, 2, 0)
 
 
-def _axle(hc: HalfCar, side: str, P: _Polys) -> dict:
+def _axle(hc: HalfCar, side: str, P: PolynomialOps) -> dict:
     """Per-wheel polynomials of one axle: P, T, Q = m_u s^2 + T, w = Q + P, m_u."""
     g = functools.partial(getattr, hc)
     m_u, k, c = g(f"{side}_unsprung_mass"), g(f"{side}_spring_stiffness"), g(f"{side}_damping")
@@ -454,7 +461,7 @@ def _axle(hc: HalfCar, side: str, P: _Polys) -> dict:
             "w": P.const(k + kt, c + ct, m_u), "m": P.const(m_u)}
 
 
-def _seat_polys(hc: HalfCar, P: _Polys) -> dict:
+def _seat_polys(hc: HalfCar, P: PolynomialOps) -> dict:
     """e (seat impedance times D), D and S' of the module docstring, by seat kind."""
     kind = hc.seat_kind
     if kind == "none":
@@ -467,7 +474,7 @@ def _seat_polys(hc: HalfCar, P: _Polys) -> dict:
             "S": S}
 
 
-def _frame(hc: HalfCar, P: _Polys, own: str, other: str, a, b, p) -> dict:
+def _frame(hc: HalfCar, P: PolynomialOps, own: str, other: str, a, b, p) -> dict:
     """Numerators of the responses to the ``own`` axle's road, in its frame (docstring)."""
     o, r, st = _axle(hc, own, P), _axle(hc, other, P), _seat_polys(hc, P)
     M, inertia, L = hc.sprung_mass, hc.pitch_inertia, a + b
@@ -526,7 +533,7 @@ def polynomial_coefficients(hc: HalfCar, output):
     leaves = jax.tree_util.tree_leaves(hc)
     xp = jnp if any(is_tracer(x) or isinstance(x, jax.Array) for x in leaves) else np
     shape = np.broadcast_shapes(*(np.shape(x) for x in leaves))
-    P = _Polys(xp, shape)
+    P = PolynomialOps(xp, shape)
     a, b, p = hc.cog_to_front_axle, hc.cog_to_rear_axle, hc.seat_position
     p = 0.0 if p is None else p
     front = _frame(hc, P, "front", "rear", a, b, p)

@@ -42,17 +42,17 @@ from .half_car import (
     HALF_CAR_OUTPUTS,
     HALF_CAR_UNITS,
     HalfCar,
+    PolynomialOps,
     check_half_car,
-    polynomial_coefficients,
 )
 from .half_car_resolution import flagged_designs
 from .half_car_spectral import (
     check_half_car_outputs,
     coefficient_kernel,
+    delta_gain_squared,
     half_car_rule,
     mean_square,
     normalise_weighting,
-    stacked_gain_parts,
     weightable_outputs,
 )
 from .iso2631 import weighting_magnitude_squared
@@ -61,6 +61,7 @@ from .sweep_blocks import DEFAULT_OUTPUTS, BlockLayout, axis_array, check_roads
 from .units import KMH
 
 __all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
+           "moment_polynomials",
            "check_half_car_axes", "TRACE_COUNT"]
 
 #: Outputs of a half-car sweep when none are named (the seat's are added for a car with one).
@@ -150,30 +151,82 @@ def _block_designs(counts, axis_values, base_values, size, axis_names, base_name
     return HalfCar(**params)
 
 
+def moment_polynomials(coeffs):
+    """(A, C, D) of every output in x = omega^2 (pure jax): coefficient arrays (..., outputs, J).
+
+    With N(j omega) = N_e(x) + j omega N_o(x) (even and odd parts, signs of
+    (j omega)^k folded in) for the front and rear numerators,
+    |N_f + N_r e^(-j omega tau)|^2 = A(x) + C(x) cos(omega tau) - omega D(x) sin(omega tau)
+    with A = N_ef^2 + x N_of^2 + N_er^2 + x N_or^2, C = 2 (N_ef N_er + x N_of N_or) and
+    D = 2 (N_of N_er - N_ef N_or) (:func:`~suspopt.half_car_spectral.gain_parts` in
+    polynomial form).  ``coeffs`` is a tuple of (Delta, N_f, N_r) per output, (..., K).
+    """
+    k = max(max(c[1].shape[-1], c[2].shape[-1]) for c in coeffs)
+    k += k % 2
+
+    def stack(i):
+        return jnp.stack([jnp.pad(c[i], [(0, 0)] * (c[i].ndim - 1) + [(0, k - c[i].shape[-1])])
+                          for c in coeffs], axis=-2)
+
+    sign = jnp.asarray((-1.0) ** np.arange(k // 2))
+    nf, nr = stack(1), stack(2)
+    ef, of, er, orr = nf[..., 0::2] * sign, nf[..., 1::2] * sign, nr[..., 0::2] * sign, \
+        nr[..., 1::2] * sign
+    P = PolynomialOps(jnp, nf.shape[:-1])
+
+    def times_x(p):
+        return jnp.pad(p, [(0, 0)] * (p.ndim - 1) + [(1, 0)])
+
+    a = P.add(P.mul(ef, ef), times_x(P.mul(of, of)), P.mul(er, er), times_x(P.mul(orr, orr)))
+    c = 2.0 * P.add(P.mul(ef, er), times_x(P.mul(of, orr)))
+    d = 2.0 * (P.mul(of, er) - P.mul(ef, orr))
+    j = a.shape[-1]
+    return tuple(jnp.pad(p, [(0, 0)] * (p.ndim - 1) + [(0, j - p.shape[-1])]) for p in (a, c, d))
+
+
 @functools.partial(jax.jit, static_argnames=("outputs", "metrics", "fixed"))
 def _block_kernel(coeffs, wheelbase, omega, q0, speeds, outputs, metrics, fixed):
-    """rms (metrics, designs, roads, speeds) from each output's coefficients.
+    """rms (metrics, designs, roads, speeds) from each output's coefficients, in moment form.
 
-    ``q0`` (metrics, N, roads, speeds) holds G_zr |W|^2 w per metric; with
-    ``fixed`` (the wheelbase not an axis) the delay's phase is the same for
-    every design (module docstring)."""
+    E[y^2] = sum_j A_j M_j + C_j M^c_j - D_j M^s_j (:func:`moment_polynomials`) with the
+    moments M_j = sum_i x_i^j u_i, M^c_j = sum_i x_i^j cos(omega_i tau) u_i and
+    M^s_j = sum_i omega_i x_i^j sin(omega_i tau) u_i of u_i = Q_i / |Delta_i|^2
+    (the quarter car's moment form, :func:`suspopt.spectral.mean_squares`, with the
+    delay).  Delta is shared by every output, so a block costs one Horner pass of Delta
+    per design and node and three matrix products per weighting, road and speed; the
+    outputs cost J coefficients each.  ``q0`` (metrics, N, roads, speeds) holds
+    G_zr |W|^2 w per metric; with ``fixed`` (the wheelbase not an axis) the delay's
+    phase is the same for every design (module docstring)."""
     global TRACE_COUNT
     TRACE_COUNT += 1
-    stacked = stacked_gain_parts(coeffs, omega)  # each (designs, outputs, N)
-    parts = {o: tuple(x[:, i] for x in stacked) for i, o in enumerate(outputs)}
-    out = []
-    for m, (o, _w) in enumerate(metrics):
-        a, cr, ci = parts[o]
-        q = q0[m]
-        if fixed:
-            phase = omega[:, None] * wheelbase[0] / speeds[None, :]  # (N, S)
-            qc, qs = q * jnp.cos(phase)[:, None, :], q * jnp.sin(phase)[:, None, :]
-            ms = (jnp.einsum("dn,nrs->drs", a, q) + jnp.einsum("dn,nrs->drs", cr, qc)
-                  - jnp.einsum("dn,nrs->drs", ci, qs))
-        else:
-            phase = omega[None, :, None] * wheelbase[:, None, None] / speeds[None, None, :]
-            osc = cr[..., None] * jnp.cos(phase) - ci[..., None] * jnp.sin(phase)
-            ms = jnp.einsum("dn,nrs->drs", a, q) + jnp.einsum("dns,nrs->drs", osc, q)
+    a, c, d = moment_polynomials(coeffs)  # (designs, outputs, J)
+    inv = 1.0 / delta_gain_squared(coeffs[0][0], omega)  # (designs, N)
+    x = omega * omega
+    powers = jnp.cumprod(jnp.concatenate([jnp.ones((1,) + x.shape),
+                                          jnp.broadcast_to(x, (a.shape[-1] - 1,) + x.shape)]),
+                         axis=0).T  # (N, J)
+    if fixed:
+        phase = omega[:, None] * wheelbase[0] / speeds[None, :]  # (N, S)
+    else:
+        phase = omega[None, :, None] * wheelbase[:, None, None] / speeds[None, None, :]
+    cos, sin = jnp.cos(phase), omega[:, None] * jnp.sin(phase)
+    index = {o: i for i, o in enumerate(outputs)}
+    moments, out = {}, []
+    for m, (o, w) in enumerate(metrics):
+        if w not in moments:
+            u = inv[:, :, None, None] * q0[m][None]  # (designs, N, R, S)
+            if fixed:
+                moments[w] = (jnp.einsum("dnrs,nj->djrs", u, powers),
+                              jnp.einsum("dnrs,nj,ns->djrs", u, powers, cos),
+                              jnp.einsum("dnrs,nj,ns->djrs", u, powers, sin))
+            else:
+                moments[w] = (jnp.einsum("dnrs,nj->djrs", u, powers),
+                              jnp.einsum("dnrs,nj,dns->djrs", u, powers, cos),
+                              jnp.einsum("dnrs,nj,dns->djrs", u, powers, sin))
+        mm, mc, ms_ = moments[w]
+        i = index[o]
+        ms = (jnp.einsum("dj,djrs->drs", a[:, i], mm) + jnp.einsum("dj,djrs->drs", c[:, i], mc)
+              - jnp.einsum("dj,djrs->drs", d[:, i], ms_))
         out.append(jnp.sqrt(ms))
     return jnp.stack(out)
 
@@ -252,18 +305,20 @@ class HalfCarSweepPlan(BlockLayout):
                             d["axis_values"], d["base_values"], d["size"], d["axis_names"],
                             d["base_names"])
         coeffs = coefficient_kernel(hc, d["outputs"])
-        return _block_kernel(coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"],
-                             d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
+        rms = _block_kernel(coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"],
+                            d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
+        # while the device integrates: which designs have sharp or undamped resonances
+        _, count = self.block_range(i)
+        flags = flagged_designs(np.asarray(coeffs[0][0])[:count], self.grid)
+        return rms, flags
 
     def finish(self, i: int, pending) -> np.ndarray:
         """rms of block ``i`` (metrics, designs, roads, speeds) from :meth:`launch`; designs
         with a sharp or undamped resonance (:mod:`suspopt.half_car_resolution`) are
         recomputed by :func:`~suspopt.half_car_spectral.mean_square` (refined or inf)."""
         first, count = self.block_range(i)
-        out = np.array(np.asarray(pending)[:, :count])
-        hc = self.designs(first, count)
-        delta = polynomial_coefficients(hc, self.metrics[0][0])[0]
-        undamped, sharp = flagged_designs(delta, self.grid)
+        rms, (undamped, sharp) = pending
+        out = np.array(np.asarray(rms)[:, :count])
         for d in np.flatnonzero(undamped | sharp):
             one = self.design(first + int(d))
             for m, (o, w) in enumerate(self.metrics):
@@ -272,18 +327,6 @@ class HalfCarSweepPlan(BlockLayout):
                                      None if w is None else {o: w})
                     out[m, d, r] = np.sqrt(ms)
         return out
-
-    def designs(self, first: int, count: int) -> HalfCar:
-        """Designs ``first`` ... ``first + count - 1`` (product order) as one HalfCar of
-        numpy fields of shape (count,)."""
-        idx = first + np.arange(count)
-        params = {n: np.full(count, v) for n, v in self.base.items()}
-        stride = 1
-        for name, vals in zip(reversed(self.axis_names), reversed(self.axis_values),
-                              strict=True):
-            params[name] = vals[(idx // stride) % vals.size]
-            stride *= vals.size
-        return HalfCar(**params)
 
     def design(self, d: int) -> HalfCar:
         """The HalfCar of design number ``d`` (product order)."""
