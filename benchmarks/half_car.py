@@ -444,7 +444,9 @@ def _table(r):
     lines += ["", f"Sweep against the brute force on the converged rule, per metric: {per}.", ""]
     targets = [
         (f"{r['label']}: warm sweep <= compiled loop ({brute_name})",
-         f"{r['warm'] / brute:.2f} x ({brute / r['warm']:.2g}x faster)", r["warm"] <= brute),
+         f"{r['warm'] / brute:.2f} x ("
+         + (f"{brute / r['warm']:.2g}x faster)" if r["warm"] <= brute
+            else f"{r['warm'] / brute:.2g}x slower)"), r["warm"] <= brute),
         (f"{r['label']}: sweep values within {TOL_VALUES:g} of the converged brute force",
          f"{ck['sweep_vs_converged']:.1e}", ck["sweep_vs_converged"] <= TOL_VALUES),
         (f"{r['label']}: python-control = numba on the converged rule (<= {TOL_SAME:g})",
