@@ -30,7 +30,7 @@ import numpy as np
 from .errors import SuspoptError, check_positive
 
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
-           "TAIL_PANELS", "TAIL_LIMITS"]
+           "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING"]
 
 #: The report's band [Hz] (Eq. 26, Listing 2): the default of every rule.
 DEFAULT_BAND = (0.1, 50.0)
@@ -355,3 +355,38 @@ def check_grid(grid) -> FrequencyGrid:
     if not isinstance(grid, FrequencyGrid):
         raise SuspoptError(f"grid must be a FrequencyGrid or None, got {type(grid).__name__}")
     return grid
+
+
+#: Panel growth away from a refined resonance: panels [d, 4 d] from the peak (GL-16: ~1e-15).
+RESONANCE_GRADING = 4.0
+
+
+def graded_cuts(u_n: float, zeta: float, width: float, floor: float) -> np.ndarray:
+    """Panel edges in u = ln omega around a resonance at u_n of damping ratio ``zeta``.
+
+    A central panel [u_n - z, u_n + z] (z = max(zeta, ``floor``)) and panels growing
+    by :data:`RESONANCE_GRADING` away from it until they span ``width`` (the band's
+    width in u): a panel at distance d from a pole zeta off the axis integrates to
+    ~1e-15 with 16 Gauss-Legendre nodes (the Bernstein-ellipse bound).
+    """
+    z = max(float(zeta), floor)
+    steps = z * RESONANCE_GRADING ** np.arange(
+        math.ceil(math.log(max(width, z) / z, RESONANCE_GRADING)) + 1)
+    return u_n + np.concatenate([-steps, steps])
+
+
+def rule_on_cuts(cuts, band, name: str) -> FrequencyGrid:
+    """Gauss-Legendre (16 nodes a panel) on the panels between the sorted unique ``cuts``
+    in u = ln omega [ln(rad/s)] (clipped to ``band`` [Hz]), padded with zero-weight
+    nodes to a power of two (>= 256; few compiled shapes); ``name`` + the node count."""
+    lo, hi = np.log(2 * np.pi * np.asarray(band, dtype=float))
+    u = np.unique(np.clip(np.concatenate([np.ravel(c) for c in cuts]), lo, hi))
+    x, wx = np.polynomial.legendre.leggauss(16)
+    half, mid = 0.5 * np.diff(u)[:, None], 0.5 * (u[1:] + u[:-1])[:, None]
+    omega = np.exp((mid + half * x[None, :]).ravel())
+    weights = (half * wx[None, :]).ravel() * omega
+    pad = (1 << max(8, (omega.size - 1).bit_length())) - omega.size
+    omega = np.concatenate([omega, np.full(pad, omega[0])])
+    weights = np.concatenate([weights, np.zeros(pad)])
+    return FrequencyGrid(omega / (2 * np.pi), weights, band=tuple(band),
+                         name=f"{name} ({omega.size} nodes)")

@@ -30,14 +30,10 @@ import warnings
 import jax
 import numpy as np
 
-from .frequency_grid import FrequencyGrid
+from .frequency_grid import FrequencyGrid, graded_cuts, rule_on_cuts
 from .spectral import MIN_PEAK_GAPS, UNDAMPED_RATIO
 
-__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged",
-           "RESONANCE_GRADING"]
-
-#: Panel growth away from a refined resonance (as :func:`suspopt.spectral.refined_grid`).
-RESONANCE_GRADING = 4.0
+__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged"]
 
 #: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
 _REFINED_PHASE = 4.0
@@ -89,7 +85,8 @@ def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> Frequen
     wide and at most 4 rad of omega ``tau`` [s], plus around each pole of the band
     (:func:`pole_estimates` of ``delta_one``, one design's (K,) coefficients) a
     central panel [u_n - zeta, u_n + zeta] and panels growing by
-    :data:`RESONANCE_GRADING` away from it.  Padded to a power of two nodes.
+    :data:`~suspopt.frequency_grid.RESONANCE_GRADING` away from it
+    (:func:`~suspopt.frequency_grid.graded_cuts`).  Padded to a power of two nodes.
     """
     lo, hi = np.log(2 * np.pi * np.asarray(grid.band, dtype=float))
     cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.25) + 1))]
@@ -98,23 +95,9 @@ def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> Frequen
     if n_phase > 0:
         cuts.append(np.log(np.linspace(w_lo, w_hi, n_phase + 1)))
     omega_n, zeta = pole_estimates(delta_one)
-    for w, z in zip(omega_n, zeta, strict=True):
-        if not (math.exp(lo) <= w <= math.exp(hi)) or z >= 1.0:
-            continue
-        z = max(float(z), UNDAMPED_RATIO)
-        steps = z * RESONANCE_GRADING ** np.arange(
-            math.ceil(math.log(max(hi - lo, z) / z, RESONANCE_GRADING)) + 1)
-        cuts.append(math.log(w) + np.concatenate([-steps, steps]))
-    u = np.unique(np.clip(np.concatenate(cuts), lo, hi))
-    x, wx = np.polynomial.legendre.leggauss(16)
-    half, mid = 0.5 * np.diff(u)[:, None], 0.5 * (u[1:] + u[:-1])[:, None]
-    omega = np.exp((mid + half * x[None, :]).ravel())
-    weights = (half * wx[None, :]).ravel() * omega
-    pad = (1 << max(8, (omega.size - 1).bit_length())) - omega.size
-    omega = np.concatenate([omega, np.full(pad, omega[0])])
-    weights = np.concatenate([weights, np.zeros(pad)])
-    return FrequencyGrid(omega / (2 * np.pi), weights, band=grid.band,
-                         name=f"{grid.name}, refined at the resonances ({omega.size} nodes)")
+    cuts += [graded_cuts(math.log(w), z, hi - lo, UNDAMPED_RATIO)
+             for w, z in zip(omega_n, zeta, strict=True) if w_lo <= w <= w_hi and z < 1.0]
+    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
 
 
 def _pick(tree, shape, j):

@@ -76,7 +76,8 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
-           "gain_parts", "stacked_gain_parts", "delta_gain_squared", "coefficients", "coefficient_kernel"]
+           "gain_parts", "stacked_gain_parts", "delta_gain_squared", "coefficients",
+           "coefficient_kernel"]
 
 #: Most radians of omega tau one Gauss-Legendre panel of :func:`half_car_grid` spans.
 PHASE_PER_PANEL = 8.0

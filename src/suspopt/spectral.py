@@ -37,7 +37,15 @@ import numpy as np
 
 from ._jax import jax, jnp, x64
 from .errors import SuspoptError, check_positive
-from .frequency_grid import DEFAULT_ZONES, TAIL_LIMITS, FrequencyGrid, check_grid, default_grid
+from .frequency_grid import (
+    DEFAULT_ZONES,
+    TAIL_LIMITS,
+    FrequencyGrid,
+    check_grid,
+    default_grid,
+    graded_cuts,
+    rule_on_cuts,
+)
 from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import (
     NUMERATOR_TERMS,
@@ -338,10 +346,6 @@ def _exact_modes(qc: QuarterCar, grid: FrequencyGrid) -> list[tuple[float, float
             for k in ("bounce", "hop") if lo <= m[k]["natural_hz"] <= hi]
 
 
-#: Panel growth away from a refined resonance: panels [d, 4 d] from the peak (GL-16: ~1e-15).
-_GRADING = 4.0
-
-
 def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
     """A rule over ``grid``'s finite band that resolves one design's sharp resonances.
 
@@ -355,22 +359,9 @@ def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
     """
     lo, hi = np.log(2 * np.pi * np.array(grid.band))
     cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
-    for omega_n, zeta in _exact_modes(qc, grid):
-        z = max(zeta, UNDAMPED_RATIO)
-        steps = z * _GRADING ** np.arange(math.ceil(math.log(max(hi - lo, z) / z,
-                                                              _GRADING)) + 1)
-        cuts.append(np.log(omega_n) + np.concatenate([-steps, steps]))
-    u = np.unique(np.clip(np.concatenate(cuts), lo, hi))
-    x, wx = np.polynomial.legendre.leggauss(16)
-    half = 0.5 * np.diff(u)[:, None]
-    mid = 0.5 * (u[1:] + u[:-1])[:, None]
-    omega = np.exp((mid + half * x[None, :]).ravel())
-    weights = (half * wx[None, :]).ravel() * omega
-    pad = (1 << max(8, (omega.size - 1).bit_length())) - omega.size
-    omega = np.concatenate([omega, np.full(pad, omega[0])])
-    weights = np.concatenate([weights, np.zeros(pad)])
-    return FrequencyGrid(omega / (2 * np.pi), weights, band=grid.band,
-                         name=f"{grid.name}, refined at the resonances ({omega.size} nodes)")
+    cuts += [graded_cuts(np.log(omega_n), zeta, hi - lo, UNDAMPED_RATIO)
+             for omega_n, zeta in _exact_modes(qc, grid)]
+    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
 
 
 def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float]:
