@@ -45,8 +45,8 @@ from .half_car_response import interval_product
 from .lagrangian import (
     GOLDEN,
     LagrangianResult,
+    MultiplierSearch,
     Problem,
-    bracket_root,
     hermite,
     tangent_lower_bound,
 )
@@ -296,9 +296,9 @@ def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, rto
     return min(lower, upper), upper, split
 
 
-class _Search:
-    """Multiplier search on the interpolated responses: nested brackets, one per active
-    constraint, over the subsets of at most two active constraints."""
+class _Search(MultiplierSearch):
+    """Multiplier search on the interpolated responses (:class:`.lagrangian.MultiplierSearch`:
+    nested brackets over the subsets of at most two active constraints)."""
 
     def __init__(self, problem: Problem, kd, w_kind):
         self.problem, self.kd, self.w = problem, kd, w_kind
@@ -310,48 +310,6 @@ class _Search:
         c0, cj, _c, _mu = self.problem.terms(rho)
         xs, fs, _ = multi_min(self.kd, (c0, cj), self.chan, self.power)
         return (xs, fs, *self.problem.channel_residuals(self.w, xs, fs))
-
-    def one(self, j, other):
-        def rho_of(s):
-            r = np.array(other, float)
-            r[j] = np.exp(s) if np.isfinite(s) else 0.0
-            return r
-
-        br = bracket_root(lambda s: self.plan(rho_of(s))[3][j])
-        return None if br is None else (rho_of(br[0]), rho_of(br[1]))
-
-    def pair(self, i, j):
-        inner = {}
-
-        def g(s):
-            other = np.zeros(len(self.power))
-            other[j] = np.exp(s)
-            br = self.one(i, other)
-            if br is None:
-                return 1.0
-            inner[s] = br
-            return self.plan(br[1])[3][j]
-
-        br = bracket_root(g)
-        if br is None or br[1] not in inner:
-            return None
-        return inner[br[1]]
-
-    def run(self):
-        n = len(self.power)
-        zero = np.zeros(n)
-        if np.all(self.plan(zero)[3] <= 0):
-            return zero, zero, ()
-        for j in range(n):
-            br = self.one(j, zero)
-            if br is not None and np.all(np.delete(self.plan(br[1])[3], j) <= 0):
-                return br[0], br[1], (j,)
-        for i in range(n):
-            for j in range(i + 1, n):
-                br = self.pair(i, j)
-                if br is not None and np.all(np.delete(self.plan(br[1])[3], [i, j]) <= 0):
-                    return br[0], br[1], (i, j)
-        return None
 
 
 def _model_plan(response, kd, dose, problem, w_kind, rho):

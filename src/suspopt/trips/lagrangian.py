@@ -43,6 +43,7 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
+           "MultiplierSearch",
            "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
            "hermite", "GOLDEN"]
 
@@ -373,7 +374,65 @@ def _root(gfun, s0=0.0):
     return _illinois(gfun, lo, hi, g_lo, g_hi)
 
 
-class _Search:
+class MultiplierSearch:
+    """Multiplier search on a Lagrangian's minimisers: nested brackets, one per active
+    constraint, over no, one and then two active constraints (the illinois-rule roots of
+    :func:`bracket_root`).  A subclass gives ``plan(rho)`` -> (x*, values, T, g) and
+    ``problem`` (with ``power``, one entry per constraint); used by
+    :func:`solve_problem` and the half car's :mod:`.half_car_lagrangian`."""
+
+    problem = None
+
+    def plan(self, rho):  # pragma: no cover - the subclasses' model
+        raise NotImplementedError
+
+    def one(self, j, other):
+        """(rho_lo, rho_hi) bracketing constraint j's root, the others at ``other``."""
+        def rho_of(s):
+            r = np.array(other, float)
+            r[j] = np.exp(s) if np.isfinite(s) else 0.0
+            return r
+
+        br = _root(lambda s: self.plan(rho_of(s))[3][j])
+        return None if br is None else (rho_of(br[0]), rho_of(br[1]))
+
+    def pair(self, i, j):
+        """Constraints i and j active: outer root in rho_j, inner in rho_i."""
+        inner = {}
+
+        def g(s):
+            other = np.zeros(len(self.problem.power))
+            other[j] = np.exp(s)
+            br = self.one(i, other)
+            if br is None:
+                return 1.0
+            inner[s] = br
+            return self.plan(br[1])[3][j]
+
+        br = _root(g)
+        if br is None or br[1] not in inner:
+            return None
+        return inner[br[1]]
+
+    def run(self):
+        """(rho_lo, rho_hi, active constraints), or None when no multiplier is feasible."""
+        n = len(self.problem.power)
+        zero = np.zeros(n)
+        if np.all(self.plan(zero)[3] <= 0):
+            return zero, zero, ()
+        for j in range(n):
+            br = self.one(j, zero)
+            if br is not None and np.all(np.delete(self.plan(br[1])[3], j) <= 0):
+                return br[0], br[1], (j,)
+        for i in range(n):
+            for j in range(i + 1, n):
+                br = self.pair(i, j)
+                if br is not None and np.all(np.delete(self.plan(br[1])[3], [i, j]) <= 0):
+                    return br[0], br[1], (i, j)
+        return None
+
+
+class _Search(MultiplierSearch):
     """The multiplier search of :func:`solve_problem` on the interpolated responses."""
 
     def __init__(self, problem, kg, w_kind):
@@ -386,44 +445,6 @@ class _Search:
         c, _const, _mu = self.problem.coefficients(rho)
         xs, a2s, _ = lagrangian_min(self.kg, c)
         return (xs, a2s, *self.problem.residuals(self.w, xs, a2s))
-
-    def one(self, j, other):
-        """(rho_lo, rho_hi) bracketing constraint j's root, the others at ``other``."""
-        def rho_of(s):
-            r = np.array(other, float)
-            r[j] = np.exp(s) if np.isfinite(s) else 0.0
-            return r
-
-        br = _root(lambda s: self.plan(rho_of(s))[3][j])
-        return None if br is None else (rho_of(br[0]), rho_of(br[1]))
-
-    def both(self):
-        """Both constraints active: outer root in rho_2, inner in rho_1."""
-        inner = {}
-
-        def g2(s2):
-            br = self.one(0, [0.0, np.exp(s2)])
-            if br is None:
-                return 1.0
-            inner[s2] = br
-            return self.plan(br[1])[3][1]
-
-        br = _root(g2)
-        if br is None or br[1] not in inner:
-            return None
-        return inner[br[1]][0], inner[br[1]][1], (0, 1)
-
-    def run(self):
-        """(rho_lo, rho_hi, active constraints), or None when no multiplier is feasible."""
-        n = len(self.problem.power)
-        zero = np.zeros(n)
-        if np.all(self.plan(zero)[3] <= 0):
-            return zero, zero, ()
-        for j in range(n):
-            br = self.one(j, zero)
-            if br is not None and np.all(np.delete(self.plan(br[1])[3], j) <= 0):
-                return br[0], br[1], (j,)
-        return self.both() if n == 2 else None
 
 
 def _exchange(problem, seg_kind, seg_w, hi, lo):
