@@ -57,8 +57,13 @@ from .half_car_spectral import (
 )
 from .iso2631 import weighting_magnitude_squared
 from .spectral import check_speed
-from .sweep_blocks import DEFAULT_OUTPUTS, BlockLayout, axis_array, check_roads
-from .units import KMH
+from .sweep_blocks import (
+    DEFAULT_OUTPUTS,
+    BlockLayout,
+    axis_array,
+    check_roads,
+    check_speed_kmh,
+)
 
 __all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
            "moment_polynomials",
@@ -113,17 +118,6 @@ def _metrics(batch: HalfCar, output, weighting) -> tuple:
         metrics += [m for m in zip(named, normalise_weighting(weighting, named, batch),
                                    strict=True) if m[1] is not None]
     return tuple(metrics)
-
-
-def _speed_kmh(speed_kmh, speeds):
-    if speed_kmh is None:
-        return None
-    kmh = check_speed(np.asarray(speed_kmh, dtype=np.float64) * KMH, "speed_kmh / 3.6",
-                      one_d=True) / KMH
-    if kmh.shape != speeds.shape or not np.allclose(kmh * KMH, speeds, rtol=1e-12, atol=0):
-        raise SuspoptError("speed_kmh must be the speeds in km/h, one per speed (speed [m/s] "
-                           "= speed_kmh / 3.6)")
-    return np.asarray(speed_kmh, dtype=np.float64).reshape(-1)
 
 
 def _block_size(n_designs: int, n_nodes: int, chunk_size) -> int:
@@ -356,7 +350,7 @@ def half_car_sweep_plan(hc: HalfCar, road, speed, output=DEFAULT_OUTPUTS, weight
                            f"{hc.shape}; give the varying fields as sweep axes")
     axes, corners = check_half_car_axes(hc, axes)
     speeds = check_speed(speed, one_d=True)
-    kmh = _speed_kmh(speed_kmh, speeds)
+    kmh = check_speed_kmh(speed_kmh, speeds)
     road_names, roads = check_roads(road)
     metrics = _metrics(corners, output, weighting)
     grid = half_car_rule(corners, speeds, grid)

@@ -56,7 +56,7 @@ from .units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 from .vehicle import QUARTER_CAR_RANGES, QuarterCar, check_range
 
 __all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS",
-           "metric_name", "check_axes",
+           "metric_name", "check_axes", "check_speed_kmh",
            "check_roads", "block_bytes", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
 
 #: Outputs of a sweep when none are named.
@@ -156,7 +156,7 @@ def _check_metrics(output, weighting) -> tuple[tuple[str, str | None], ...]:
     return tuple(metrics)
 
 
-def _check_speed_kmh(speed_kmh, speeds) -> np.ndarray | None:
+def check_speed_kmh(speed_kmh, speeds) -> np.ndarray | None:
     """The typed km/h values of the speeds (for the ``speed_kmh`` column), checked."""
     if speed_kmh is None:
         return None
@@ -584,7 +584,7 @@ def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=No
                            f"{qc.shape}; give the varying fields as sweep axes")
     axes = check_axes(axes)
     speeds = check_speed(speed, one_d=True)
-    kmh = _check_speed_kmh(speed_kmh, speeds)
+    kmh = check_speed_kmh(speed_kmh, speeds)
     road_names, roads = check_roads(road)
     metrics = _check_metrics(output, weighting)
     grid = check_grid(grid)
