@@ -47,6 +47,7 @@ from .lagrangian import (
     LagrangianResult,
     MultiplierSearch,
     Problem,
+    exchange_segments,
     hermite,
     tangent_lower_bound,
 )
@@ -322,33 +323,10 @@ def _model_plan(response, kd, dose, problem, w_kind, rho):
 
 
 def _exchange(problem, seg_kind, seg_w, hi, lo):
-    """Segments moved from the feasible side's minimiser to the other's while every
-    constraint holds, best time saved per constraint used first: x per segment."""
-    x = hi[0][seg_kind].copy()
+    """:func:`.lagrangian.exchange_segments` with each constraint's channel's values."""
     chan = problem.channels()
-
-    def parts(xk, fk):
-        tau = seg_w * np.exp(-xk[seg_kind])
-        return tau, np.array([tau * (problem.p[j] * fk[ch][seg_kind] ** pw - problem.q[j])
-                              for j, (ch, pw) in enumerate(zip(chan, problem.power,
-                                                               strict=True))])
-
-    t_hi, g_hi = parts(*hi)
-    t_lo, g_lo = parts(*lo)
-    g = g_hi.sum(axis=1) - np.asarray(problem.r)
-    d_t, d_g = t_lo - t_hi, g_lo - g_hi
-    cand = np.nonzero((d_t < 0) & (np.abs(lo[0] - hi[0])[seg_kind] > 1e-12))[0]
-    if cand.size == 0:
-        return x, 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = -d_t[cand] / np.maximum(d_g[:, cand], 0.0).sum(axis=0)
-    moved = 0
-    for i in cand[np.lexsort((-seg_w[cand], -ratio))]:
-        if np.all(g + d_g[:, i] <= 0):
-            g = g + d_g[:, i]
-            x[i] = lo[0][seg_kind[i]]
-            moved += 1
-    return x, moved
+    return exchange_segments(problem, seg_kind, seg_w, hi, lo,
+                             lambda values, j: values[chan[j]])
 
 
 def _dual_bound(response, kd, dose, problem, w_kind, rho, xs, f):

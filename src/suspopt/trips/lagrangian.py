@@ -43,7 +43,7 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
-           "MultiplierSearch",
+           "MultiplierSearch", "exchange_segments",
            "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
            "hermite", "GOLDEN"]
 
@@ -447,14 +447,18 @@ class _Search(MultiplierSearch):
         return (xs, a2s, *self.problem.residuals(self.w, xs, a2s))
 
 
-def _exchange(problem, seg_kind, seg_w, hi, lo):
+def exchange_segments(problem, seg_kind, seg_w, hi, lo, value_of=None):
     """Segments moved from the feasible side's minimiser to the other side's while every
-    constraint still holds, best time saved per constraint used first; x per segment."""
+    constraint still holds, best time saved per constraint used first: (x per segment,
+    segments moved).  ``hi``/``lo`` are (x per kind, values per kind) of the two
+    minimisers; ``value_of(values, j)`` picks constraint j's mean squares per kind (default:
+    ``values`` itself, the one response of :class:`Problem`)."""
     x = hi[0][seg_kind].copy()
+    pick = value_of or (lambda values, _j: values)
 
-    def parts(xk, a2k):
+    def parts(xk, vk):
         tau = seg_w * np.exp(-xk[seg_kind])
-        return tau, np.array([tau * (problem.p[j] * a2k[seg_kind] ** pw - problem.q[j])
+        return tau, np.array([tau * (problem.p[j] * pick(vk, j)[seg_kind] ** pw - problem.q[j])
                               for j, pw in enumerate(problem.power)])
 
     t_hi, g_hi = parts(*hi)
@@ -527,7 +531,7 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
     else:
         return None
     lo = _model_plan(response, kg, problem, w_kind, rho_lo)
-    x, moved = _exchange(problem, seg_kind, seg_w, hi[:2], lo[:2]) if active else \
+    x, moved = exchange_segments(problem, seg_kind, seg_w, hi[:2], lo[:2]) if active else \
         (hi[0][seg_kind], 0)
     trip = float(np.sum(seg_w * np.exp(-x)))
     lower, split = _dual_bound(response, kg, problem, w_kind, rho_hi, *hi[:2])
