@@ -30,7 +30,8 @@ import numpy as np
 from .errors import SuspoptError, check_positive
 
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
-           "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING"]
+           "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING",
+           "default_panels"]
 
 #: The report's band [Hz] (Eq. 26, Listing 2): the default of every rule.
 DEFAULT_BAND = (0.1, 50.0)
@@ -300,17 +301,11 @@ class FrequencyGrid:
     @classmethod
     def _graded_default(cls, f_min: float, f_max: float) -> FrequencyGrid:
         """The default rule's graded panels over a finite band [f_min, f_max] [Hz]."""
-        z_edges = np.array([e for e, _ in DEFAULT_ZONES] + [DEFAULT_ZONES_END])
-        density = np.array([k for _, k in DEFAULT_ZONES]) / np.diff(np.log(z_edges))
-        inner = z_edges[1:-1]
-        edges = np.concatenate([[f_min], inner[(inner > f_min) & (inner < f_max)], [f_max]])
-        zone = np.clip(np.searchsorted(z_edges, 0.5 * (edges[1:] + edges[:-1])) - 1, 0,
-                       len(DEFAULT_ZONES) - 1)
-        panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6))
+        edges, panels = default_panels(f_min, f_max)
         if panels.sum() * DEFAULT_NODES_PER_PANEL > MAX_NODES:
             raise SuspoptError(f"the band {f_min:g}-{f_max:g} Hz needs {int(panels.sum())} "
                                f"panels, more than the rule allows; give a narrower band")
-        return cls.graded(edges, panels.astype(int), DEFAULT_NODES_PER_PANEL,
+        return cls.graded(edges, panels, DEFAULT_NODES_PER_PANEL,
                           name=f"default: Gauss-Legendre {int(panels.sum())}x"
                                f"{DEFAULT_NODES_PER_PANEL} graded log panels "
                                f"{f_min:g}-{f_max:g} Hz")
@@ -390,3 +385,18 @@ def rule_on_cuts(cuts, band, name: str) -> FrequencyGrid:
     weights = np.concatenate([weights, np.zeros(pad)])
     return FrequencyGrid(omega / (2 * np.pi), weights, band=tuple(band),
                          name=f"{name} ({omega.size} nodes)")
+
+
+def default_panels(f_min: float, f_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """(zone edges [Hz], panels per zone) of the default rule's graded panels over
+    [f_min, f_max] [Hz] (:data:`DEFAULT_ZONES`: each zone's panel density, at least one
+    panel per zone piece); the panels of :meth:`FrequencyGrid.default` and of the half
+    car's rule."""
+    z_edges = np.array([e for e, _ in DEFAULT_ZONES] + [DEFAULT_ZONES_END])
+    density = np.array([k for _, k in DEFAULT_ZONES]) / np.diff(np.log(z_edges))
+    inner = z_edges[1:-1]
+    edges = np.concatenate([[f_min], inner[(inner > f_min) & (inner < f_max)], [f_max]])
+    zone = np.clip(np.searchsorted(z_edges, 0.5 * (edges[1:] + edges[:-1])) - 1, 0,
+                   len(DEFAULT_ZONES) - 1)
+    panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6))
+    return edges, panels.astype(int)

@@ -53,10 +53,9 @@ from ._jax import is_tracer, jax, jnp, x64
 from .errors import SuspoptError, check_positive
 from .frequency_grid import (
     DEFAULT_NODES_PER_PANEL,
-    DEFAULT_ZONES,
-    DEFAULT_ZONES_END,
     FrequencyGrid,
     check_grid,
+    default_panels,
 )
 from .half_car import (
     HALF_CAR_OUTPUTS,
@@ -70,7 +69,7 @@ from .half_car import (
 from .half_car_resolution import resolve_flagged
 from .iso2631 import REFERENCE_DURATION_HOURS, WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
-from .spectral import check_road, check_speed, rms_of, road_batch_shape
+from .spectral import check_road, check_speed, normalise_outputs, rms_of, road_batch_shape
 
 __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "response_psd",
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
@@ -95,14 +94,8 @@ _NODE_BUCKET = 64
 # --------------------------------------------------------------------------- the rule
 def _default_panels(f_min: float, f_max: float) -> np.ndarray:
     """Edges in ln omega of the default rule's graded panels over [f_min, f_max] [Hz]
-    (the panels of :meth:`FrequencyGrid.default`, see :data:`DEFAULT_ZONES`)."""
-    z_edges = np.array([e for e, _ in DEFAULT_ZONES] + [DEFAULT_ZONES_END])
-    density = np.array([k for _, k in DEFAULT_ZONES]) / np.diff(np.log(z_edges))
-    inner = z_edges[1:-1]
-    edges = np.concatenate([[f_min], inner[(inner > f_min) & (inner < f_max)], [f_max]])
-    zone = np.clip(np.searchsorted(z_edges, 0.5 * (edges[1:] + edges[:-1])) - 1, 0,
-                   len(DEFAULT_ZONES) - 1)
-    panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6)).astype(int)
+    (:func:`~suspopt.frequency_grid.default_panels`, as :meth:`FrequencyGrid.default`)."""
+    edges, panels = default_panels(f_min, f_max)
     lo = np.log(2 * np.pi * edges)
     return np.concatenate([np.linspace(lo[i], lo[i + 1], panels[i] + 1)[:-1]
                            for i in range(panels.size)] + [lo[-1:]])
@@ -329,15 +322,7 @@ def quarter_car_weighting(weighting) -> str | None:
 
 def check_half_car_outputs(hc, output) -> tuple[tuple[str, ...], bool]:
     """(checked output names, whether a single name was given) for a HalfCar."""
-    if isinstance(output, str):
-        return (check_half_car_output(hc, output),), True
-    try:
-        names = tuple(output)
-    except TypeError:
-        raise SuspoptError(f"output = {output!r} must be a name or a sequence of names") from None
-    if not names:
-        raise SuspoptError("output is empty; give at least one output name")
-    return tuple(check_half_car_output(hc, n) for n in names), False
+    return normalise_outputs(output, lambda name: check_half_car_output(hc, name))
 
 
 def half_car_batch_shape(hc: HalfCar, road, speed) -> tuple:

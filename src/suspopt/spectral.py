@@ -81,17 +81,20 @@ MIN_PEAK_GAPS = 3.0
 
 
 # --------------------------------------------------------------------------- validators
-def normalise_outputs(output) -> tuple[tuple[str, ...], bool]:
-    """Return (tuple of checked output names, whether a single name was given)."""
+def normalise_outputs(output, check=check_output) -> tuple[tuple[str, ...], bool]:
+    """Return (tuple of checked output names, whether a single name was given).
+
+    ``check`` validates one name (default the quarter car's
+    :func:`~suspopt.quarter_car.check_output`; the half car passes its own)."""
     if isinstance(output, str):
-        return (check_output(output),), True
+        return (check(output),), True
     try:
         names = tuple(output)
     except TypeError:
         raise SuspoptError(f"output = {output!r} must be a name or a sequence of names") from None
     if not names:
         raise SuspoptError("output is empty; give at least one output name")
-    return tuple(check_output(n) for n in names), False
+    return tuple(check(n) for n in names), False
 
 
 def check_weighting(weighting) -> str | None:
