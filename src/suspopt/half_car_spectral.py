@@ -69,7 +69,13 @@ from .half_car import (
 from .half_car_resolution import resolve_flagged
 from .iso2631 import REFERENCE_DURATION_HOURS, WEIGHTINGS, weighting_magnitude_squared
 from .quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
-from .spectral import check_road, check_speed, normalise_outputs, rms_of, road_batch_shape
+from .spectral import (
+    batch_shape,
+    check_road,
+    check_speed,
+    normalise_outputs,
+    rms_of,
+)
 
 __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "response_psd",
            "frequency_response", "seat_exposure", "SeatExposure", "normalise_weighting",
@@ -326,13 +332,9 @@ def check_half_car_outputs(hc, output) -> tuple[tuple[str, ...], bool]:
 
 
 def half_car_batch_shape(hc: HalfCar, road, speed) -> tuple:
-    """Broadcast batch shape of (hc, road, speed); SuspoptError if they do not broadcast."""
-    shapes = (hc.shape, np.shape(speed), road_batch_shape(road))
-    try:
-        return tuple(np.broadcast_shapes(*shapes))
-    except ValueError:
-        raise SuspoptError(f"the shapes of hc {shapes[0]}, speed {shapes[1]} and road "
-                           f"{shapes[2]} do not broadcast together") from None
+    """Broadcast batch shape of (hc, road, speed) (:func:`suspopt.spectral.batch_shape`);
+    SuspoptError naming ``hc`` if they do not broadcast."""
+    return batch_shape(hc, road, speed, "hc")
 
 
 def _prepare(hc, road, speed, output, weighting):

@@ -250,18 +250,19 @@ def road_batch_shape(road) -> tuple:
                                        for leaf in jax.tree_util.tree_leaves(road))))
 
 
-def batch_shape(qc: QuarterCar, road, speed) -> tuple:
+def batch_shape(qc: QuarterCar, road, speed, name: str = "qc") -> tuple:
     """The batch shape of a call: designs, road and speed broadcast together.
 
     The one batch-shape rule of every function that takes (qc, road, speed):
     ``np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road))``;
-    shapes that do not broadcast raise :class:`SuspoptError`.
+    shapes that do not broadcast raise :class:`SuspoptError` (naming the model
+    argument ``name``).  A HalfCar has ``.shape`` too.
     """
     shapes = (qc.shape, np.shape(speed), road_batch_shape(road))
     try:
         return tuple(np.broadcast_shapes(*shapes))
     except ValueError:
-        raise SuspoptError(f"the shapes of qc {shapes[0]}, speed {shapes[1]} and road "
+        raise SuspoptError(f"the shapes of {name} {shapes[0]}, speed {shapes[1]} and road "
                            f"{shapes[2]} do not broadcast together") from None
 
 
