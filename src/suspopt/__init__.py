@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 _LAZY = {
     # errors
     "SuspoptError": "errors", "InfeasibleError": "errors", "ResourceLimitError": "errors",
+    "SuspoptWarning": "errors",
     # resource budget
     "set_memory_budget": "budget", "memory_budget": "budget",
     # vehicle

@@ -3,12 +3,15 @@
 Every bad input raises :class:`SuspoptError` (a :class:`ValueError`) whose
 message names the field, the value given and what is allowed.  A limit that no
 plan or design can meet raises :class:`InfeasibleError`, a subclass, whose
-message states the best value that can be reached.
+message states the best value that can be reached.  What the package warns of
+(an infinite mean square, a result it could not resolve) is a
+:class:`SuspoptWarning`, which the CLI prints as one line on stderr.
 """
 
 from __future__ import annotations
 
-__all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "check_finite",
+__all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "SuspoptWarning",
+           "check_finite",
            "check_positive", "check_nonnegative", "describe", "shorten", "MAX_ECHO"]
 
 #: Longest echo of a user's value in a message [characters].
@@ -35,6 +38,15 @@ class InfeasibleError(SuspoptError):
 
 class ResourceLimitError(SuspoptError):
     """A request whose estimated memory or work exceeds the resource budget (see budget.py)."""
+
+
+class SuspoptWarning(RuntimeWarning):
+    """A warning of the package's own (e.g. an infinite mean square of an undamped design).
+
+    A :class:`RuntimeWarning`, so ``warnings.simplefilter("error", RuntimeWarning)``
+    still catches it; the CLI shows each as one line on stderr while it silences
+    numpy's floating-point RuntimeWarnings.
+    """
 
 
 def shorten(text, limit: int = MAX_ECHO) -> str:

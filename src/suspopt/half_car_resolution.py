@@ -30,6 +30,7 @@ import warnings
 import jax
 import numpy as np
 
+from .errors import SuspoptWarning
 from .frequency_grid import FrequencyGrid, graded_cuts, rule_on_cuts
 from .spectral import MIN_PEAK_GAPS, UNDAMPED_RATIO
 
@@ -121,7 +122,7 @@ def resolve_flagged(hc, road, speed, outputs, grid, delta, values, shape, evalua
         warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
                       "half-car designs have a resonance in the band with no damping (damping "
                       f"ratio below {UNDAMPED_RATIO:g}); give front_damping / rear_damping "
-                      "(or tyre damping) > 0 [Ns/m]", RuntimeWarning, stacklevel=4)
+                      "(or tyre damping) > 0 [Ns/m]", SuspoptWarning, stacklevel=4)
     delta_flat = np.broadcast_to(delta, shape + delta.shape[-1:]).reshape(-1, delta.shape[-1])
     for j in np.flatnonzero(undamped | sharp):
         got = [math.inf] * len(outputs)

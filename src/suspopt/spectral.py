@@ -36,7 +36,7 @@ import warnings
 import numpy as np
 
 from ._jax import jax, jnp, x64
-from .errors import SuspoptError, check_positive
+from .errors import SuspoptError, SuspoptWarning, check_positive
 from .frequency_grid import (
     DEFAULT_ZONES,
     TAIL_LIMITS,
@@ -374,7 +374,7 @@ def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float]:
     if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
         raise SuspoptError(why)
     if kind == "undamped":
-        warnings.warn(f"infinite mean square: {why}", RuntimeWarning, stacklevel=4)
+        warnings.warn(f"infinite mean square: {why}", SuspoptWarning, stacklevel=4)
         return [math.inf] * len(outputs)
     qc = QuarterCar(**p)
     g = refined_grid(qc, grid)
