@@ -1,5 +1,6 @@
 """dask.distributed engine: a real LocalCluster with 2 worker processes (no mocks)."""
 
+import json
 import os
 
 import numpy as np
@@ -139,7 +140,10 @@ def test_sweep_dataset_on_cluster_is_the_local_sweep(client, tmp_path):
         summary = so.sweep(qc, scheduler=client, out=out, progress=False, **_sweep_kwargs())
     assert summary.path == out and summary.rows == 30 * 40 * 9
     names = sorted(p.name for p in out.iterdir())
-    assert names == [f"part-{i:06d}.parquet" for i in range(summary.chunks)]
+    # the block files and the package's marker (issue 16 §5.1), which lists them
+    assert names == [".suspopt"] + [f"part-{i:06d}.parquet" for i in range(summary.chunks)]
+    marker = json.loads((out / ".suspopt").read_text())
+    assert marker["kind"] == "sweep-dataset" and marker["files"] == names[1:]
     local = _local_frame()
     remote = _read_dataset(out)
     pd.testing.assert_frame_equal(remote[local.columns], local, check_exact=True)

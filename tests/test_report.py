@@ -25,13 +25,23 @@ def run(*args, cwd=None, timeout=300):
                           cwd=cwd)
 
 
+def _earlier_report(out):
+    """A report folder an earlier run of the package wrote (through its own folder writer)."""
+    from suspopt import _io
+
+    with _io.atomic_directory(out, kind="report") as tmp:
+        (tmp / "summary.json").write_text('{"earlier": true}\n')
+        (tmp / "stale.png").write_bytes(b"from an earlier run")
+        (tmp / "fig.png").write_bytes(b"earlier")
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report") / "R"
-    # an earlier report folder with a stale file: the run must replace it whole
-    out.mkdir()
-    (out / "summary.json").write_text('{"earlier": true}\n')
-    (out / "stale.png").write_bytes(b"from an earlier run")
+    # an earlier report folder with a stale file: the run must replace it whole (the
+    # package wrote it: its .suspopt marker lists what it holds; issue 16 §5.1: a folder
+    # with a summary.json of the user's is refused, tests/test_cli_holds.py)
+    _earlier_report(out)
     r = run("report", "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
     return {"out": out, "stdout": r.stdout, "stderr": r.stderr,
@@ -252,9 +262,7 @@ def test_refuses_to_replace_a_folder_that_is_not_a_report(tmp_path):
 def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
     out = tmp_path / "D"
     if existing:  # an earlier report folder must survive a failed run untouched
-        out.mkdir()
-        (out / "summary.json").write_text('{"earlier": true}\n')
-        (out / "fig.png").write_bytes(b"earlier")
+        _earlier_report(out)
     before = sorted(p.name for p in tmp_path.iterdir())
     p = subprocess.Popen([*CLI, "report", "--out", str(out), "--quiet"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

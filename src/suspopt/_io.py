@@ -5,6 +5,13 @@ into place when complete, so a failed or interrupted run leaves no partial
 file, no half-filled folder and no parent folder it created behind.  The
 clean-up itself runs with interrupts deferred (:func:`suspopt._signals.deferred`),
 so a second Ctrl-C cannot cut it short.
+
+A folder the package writes (:func:`atomic_directory`: the report folder, a sweep's
+Parquet dataset) holds a marker file :data:`MARKER` (``.suspopt``, JSON: who wrote it,
+which version, what kind of folder and every file it wrote).  An existing folder is
+replaced only when it is empty or carries that marker and holds nothing the marker
+does not list (:func:`folder_refusal`); any other folder, and a plain file, is refused
+before anything is computed, and checked again just before the replacement.
 """
 
 from __future__ import annotations
@@ -21,10 +28,17 @@ from pathlib import Path
 from ._signals import deferred, raise_pending
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_directory", "to_jsonable",
-           "check_target"]
+           "check_target", "folder_refusal", "MARKER", "WRITTEN_BY"]
 
 #: Characters the temporary name adds to a target's name (``.NAME.XXXXXXXX.part``).
 _TEMP_EXTRA = 15
+
+#: Marker file in every folder the package writes (hidden: Parquet readers skip it).
+MARKER = ".suspopt"
+#: The marker's ``written_by`` value.
+WRITTEN_BY = "suspopt"
+#: Largest marker read [bytes] (a marker lists the folder's file names).
+_MAX_MARKER_BYTES = 1 << 22
 
 
 def to_jsonable(obj):
@@ -63,13 +77,84 @@ def to_jsonable(obj):
     return obj
 
 
+def _entries(folder: Path):
+    """Every path under ``folder`` (files and folders, relative, POSIX form), links not
+    followed."""
+    for root, dirs, files in os.walk(folder):
+        rel = Path(root).relative_to(folder)
+        for name in sorted(dirs) + sorted(files):
+            yield (rel / name).as_posix()
+
+
+def _read_marker(folder: Path):
+    """The marker's content when it is one the package wrote, else None."""
+    import json
+
+    marker = folder / MARKER
+    try:
+        if marker.is_symlink() or not marker.is_file():
+            return None
+        if marker.stat().st_size > _MAX_MARKER_BYTES:
+            return None
+        data = json.loads(marker.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if (not isinstance(data, dict) or data.get("written_by") != WRITTEN_BY
+            or not isinstance(data.get("files"), list)):
+        return None
+    return data
+
+
+def folder_refusal(path) -> str | None:
+    """Why the existing ``path`` may not be replaced by a folder, or None when it may.
+
+    It may when it does not exist, is an empty folder, or is a folder this package
+    wrote: its :data:`MARKER` names suspopt and lists every file and folder in it
+    (a file added since, e.g. a thesis, makes it a folder the package did not write
+    whole).  Never a plain file or a symbolic link.
+    """
+    from .errors import shorten
+
+    p = Path(path)
+    name = shorten(str(path))
+    if p.is_symlink():
+        return (f"{name!r} is a symbolic link; give the name of a new folder (suspopt "
+                "replaces only a folder it wrote itself)")
+    if not p.exists():
+        return None
+    if not p.is_dir():
+        return f"{name!r} is a file; a folder is never written in place of a file"
+    marker = _read_marker(p)
+    known = set() if marker is None else {str(f) for f in marker["files"]} | {MARKER}
+    for entry in _entries(p):
+        if entry in known:
+            continue
+        why = ("it has no suspopt marker (.suspopt), so suspopt did not write it"
+               if marker is None else "suspopt did not write that file")
+        return (f"{name!r} holds {shorten(entry, 60)!r}: {why}; suspopt replaces only an "
+                "empty folder or one it wrote itself; give a new folder's name")
+    return None
+
+
+def _write_marker(folder: Path, kind: str) -> None:
+    """Write :data:`MARKER` into the finished ``folder``, listing everything in it."""
+    import json
+
+    from . import __version__
+
+    files = [e for e in _entries(folder) if e != MARKER]
+    doc = {"written_by": WRITTEN_BY, "version": __version__, "kind": kind, "files": files}
+    (folder / MARKER).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+
+
 def check_target(path, folder: bool = False) -> None:
     """Refuse an output target before anything is computed or created.
 
     Refused: an empty name; for a file, a folder (``.``, ``..``, a name ending in
-    ``/``, an existing folder); a path under a regular file; a name too long for
-    the file system (with the temporary name's extra characters); a place where
-    nothing can be created (probed with a temporary file removed at once).
+    ``/``, an existing folder); for a folder, an existing file, link or folder the
+    package may not replace (:func:`folder_refusal`); a path under a regular file; a
+    name too long for the file system (with the temporary name's extra characters);
+    a place where nothing can be created (probed with a temporary file removed at once).
 
     Raises
     ------
@@ -95,6 +180,13 @@ def check_target(path, folder: bool = False) -> None:
                            f"(at most {limit - _TEMP_EXTRA} bytes)")
     if not folder and p.is_dir():
         raise SuspoptError(f"{shorten(text)!r} is a folder; give a file name")
+    if folder and (p.name in ("", ".", "..")
+                   or Path.cwd().resolve().is_relative_to(p.resolve())):
+        raise SuspoptError(f"{shorten(text)!r} is the current folder or one above it; a "
+                           "folder output replaces its folder whole, so give a new folder's name")
+    refusal = folder_refusal(p) if folder else None
+    if refusal is not None:
+        raise SuspoptError(refusal)
     ancestor = _parent_of(p)
     while not ancestor.exists() and ancestor != ancestor.parent:
         ancestor = ancestor.parent
@@ -200,16 +292,28 @@ def _replace_folder(tmp: Path, target: Path) -> None:
         os.replace(tmp, target)
 
 
+def _refuse_foreign(target: Path) -> None:
+    from .errors import SuspoptError
+
+    refusal = folder_refusal(target)
+    if refusal is not None:
+        raise SuspoptError(refusal)
+
+
 @contextlib.contextmanager
-def atomic_directory(target):
+def atomic_directory(target, kind: str = "folder"):
     """Yield a temporary folder beside ``target``; on success it replaces ``target``.
 
-    An existing ``target`` folder is replaced whole (old content removed);
-    on failure the temporary folder and the parent folders this call created
-    are removed and ``target`` is untouched.
+    ``target`` must be new, an empty folder or a folder the package wrote
+    (:func:`folder_refusal`; SuspoptError otherwise, checked on entry and again just
+    before the replacement).  On success the folder gets its :data:`MARKER` (``kind``
+    says what it holds, e.g. "report", "sweep-dataset") and replaces ``target`` whole;
+    on failure the temporary folder and the parent folders this call created are
+    removed and ``target`` is untouched.
     """
     target = Path(target)
     created, tmp = [], None
+    _refuse_foreign(target)
     try:
         with deferred():
             created = _make_parents(_parent_of(target))
@@ -218,6 +322,8 @@ def atomic_directory(target):
         yield tmp
         raise_pending()
         with deferred():
+            _write_marker(tmp, kind)
+            _refuse_foreign(target)  # nothing of the user's appeared there meanwhile
             _replace_folder(tmp, target)
     except BaseException:
         with deferred():

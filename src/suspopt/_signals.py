@@ -1,9 +1,10 @@
-"""Interrupts (Ctrl-C = SIGINT, SIGTERM) as one exception that always arrives.
+"""Interrupts (Ctrl-C = SIGINT, SIGTERM, SIGHUP) as one exception that always arrives.
 
-The command line turns both signals into :class:`Interrupted` (a
+The command line turns these signals into :class:`Interrupted` (a
 KeyboardInterrupt) for as long as :func:`interrupts_raise` is active, so the
 ``finally`` blocks of the atomic writers remove every temporary file and the
-command exits 128 + signal number (130, 143) with one line.
+command exits 128 + signal number (130, 143, 129) with one line.  SIGHUP (the
+terminal closed, an ssh session dropped) is handled as SIGTERM is.
 
 Python ignores an exception raised inside a garbage-collector callback or a
 ``__del__`` method (it prints "Exception ignored in ..." and goes on); JAX
@@ -27,21 +28,23 @@ import threading
 
 __all__ = ["Interrupted", "interrupts_raise", "deferred", "raise_pending", "stop_raising"]
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                 if hasattr(signal, name))  # no SIGHUP on Windows
 #: Delay before a swallowed interrupt is delivered again [s].
 _REDELIVER_S = 0.005
 _state = {"active": False, "deferring": 0, "pending": None, "hook": None, "import_base": 0}
 
 
 class Interrupted(KeyboardInterrupt):
-    """The run was interrupted by signal ``signum`` (SIGINT or SIGTERM).
+    """The run was interrupted by signal ``signum`` (SIGINT, SIGTERM or SIGHUP).
 
     Attributes
     ----------
     signum : int
         The signal's number.
     exit_code : int
-        128 + signum, the shell's convention (130 for SIGINT, 143 for SIGTERM).
+        128 + signum, the shell's convention (130 for SIGINT, 143 for SIGTERM, 129 for
+        SIGHUP).
     """
 
     def __init__(self, signum: int):
@@ -51,7 +54,7 @@ class Interrupted(KeyboardInterrupt):
 
     @property
     def signal_name(self) -> str:
-        """``'SIGINT'`` or ``'SIGTERM'``."""
+        """``'SIGINT'``, ``'SIGTERM'`` or ``'SIGHUP'``."""
         return signal.Signals(self.signum).name
 
 
@@ -120,7 +123,8 @@ def stop_raising() -> None:
 
 @contextlib.contextmanager
 def interrupts_raise():
-    """SIGINT and SIGTERM raise :class:`Interrupted` inside the block (main thread only).
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` inside the block (main
+    thread only).
 
     A signal that the parent process set to be ignored (``nohup``, a background job
     of a non-interactive shell) stays ignored.

@@ -2,17 +2,29 @@
 
 Conventions for every subcommand:
 
-* ``--json`` prints one JSON document on stdout and nothing else there;
+* ``--json`` prints one JSON document on stdout and nothing else there, on failure too:
+  ``{"error": "<the message>", "exit_code": N}`` (and ``"best"``, the lowest value any
+  plan reaches, when a limit cannot be met and that value is known), while stderr
+  keeps its one ``suspopt: error:`` line; in a plan's ``limits`` only the limits that
+  are set appear (an unset limit is absent, never ``null``);
 * ``--vehicle FILE.toml`` / ``--route FILE.toml`` replace the embedded reference data;
 * number options take a list ``a,b,c`` or an inclusive range ``A:B:N`` (N evenly
   spaced values), negative numbers included (``--speeds-kmh -5,110,110`` is read as
   the option's value and refused by its check); speeds a person types are km/h;
 * ``--out`` targets are checked before anything is computed, written atomically, and a
   failed or interrupted run leaves no partial file and no folder it created;
+* an ``--out`` folder (the report, a ``--scheduler`` sweep's dataset) replaces an
+  existing folder only when it is empty or suspopt wrote it (its ``.suspopt`` marker
+  lists everything in it); any other folder, a link or a plain file is refused, exit 2;
 * exit codes: 0 success, 2 bad input (a file that cannot be written included), 3 a
-  limit no plan can meet, 130 / 143 interrupted by Ctrl-C / SIGTERM; every failure is
-  one line on stderr starting with ``suspopt: error:`` (``--debug``, before or after the
-  command, shows the traceback).
+  limit no plan can meet, 130 / 143 / 129 interrupted by Ctrl-C / SIGTERM / SIGHUP;
+  every failure is one line on stderr starting with ``suspopt: error:`` (``--debug``,
+  before or after the command, shows the traceback);
+* the package's own warnings (:class:`~suspopt.errors.SuspoptWarning`, e.g. an infinite
+  mean square of an undamped design) are shown once each, as one line
+  ``suspopt: warning: ...`` on stderr after a successful run (a failed run prints only
+  its error line); numpy's floating-point RuntimeWarnings are not shown (``--debug``
+  shows them).
 """
 
 from __future__ import annotations
@@ -29,10 +41,11 @@ import warnings
 
 from . import __version__
 from ._signals import Interrupted, interrupts_raise, raise_pending, stop_raising
-from .errors import InfeasibleError, SuspoptError, shorten
+from .errors import InfeasibleError, SuspoptError, SuspoptWarning, shorten
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
-           "add_common_arguments", "build_parser", "check_output_file", "CliError",
+           "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
+           "CliError",
            "COMMANDS", "MAX_MESSAGE", "MODELS", "HALF_CAR_COMMANDS", "vehicle_model"]
 
 #: subcommand name -> module under suspopt.commands (every one must import)
@@ -212,6 +225,18 @@ def check_output_file(path) -> None:
         raise CliError(f"--out {exc}") from None
 
 
+def check_output_folder(path) -> None:
+    """Refuse an ``--out`` folder target before anything is computed: a file, a link, or
+    a folder that is neither empty nor one the package wrote (see
+    :func:`suspopt._io.folder_refusal`); the message names ``--out``."""
+    from ._io import check_target
+
+    try:
+        check_target(path, folder=True)
+    except SuspoptError as exc:
+        raise CliError(f"--out {exc}") from None
+
+
 def _commands():
     for name in COMMANDS:
         yield name, importlib.import_module(f"suspopt.commands.{name}")
@@ -300,12 +325,25 @@ def _safe_text_streams():
                 stream.reconfigure(errors=errors)
 
 
+def _set_limits_only(doc):
+    """``doc`` with every ``limits`` mapping reduced to the limits that are set (no
+    ``null`` for a limit not given)."""
+    if isinstance(doc, dict):
+        return {k: ({n: v for n, v in val.items() if v is not None}
+                    if k == "limits" and isinstance(val, dict) else _set_limits_only(val))
+                for k, val in doc.items()}
+    if isinstance(doc, list):
+        return [_set_limits_only(v) for v in doc]
+    return doc
+
+
 def _write_stdout(data, text, as_json: bool) -> None:
     from ._io import to_jsonable
 
     try:
         if as_json:
-            sys.stdout.write(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
+            doc = _set_limits_only(to_jsonable(data))
+            sys.stdout.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
         elif text:
             sys.stdout.write(text.rstrip("\n") + "\n")
         sys.stdout.flush()
@@ -331,8 +369,60 @@ def _run(argv: list[str]) -> int:
     return 0
 
 
+def _flag_given(argv, flag: str) -> bool:
+    """``flag`` among the arguments (before a ``--``)."""
+    return flag in argv[: argv.index("--")] if "--" in argv else flag in argv
+
+
 def _debug_requested(argv) -> bool:
-    return "--debug" in argv[: argv.index("--")] if "--" in argv else "--debug" in argv
+    return _flag_given(argv, "--debug")
+
+
+class _Warnings:
+    """The run's SuspoptWarnings, each message once, shown as one line each (after a
+    successful run); numpy's floating-point RuntimeWarnings silenced unless ``debug``."""
+
+    def __init__(self, debug: bool):
+        self.debug, self.lines = debug, []
+        self._context = warnings.catch_warnings()
+
+    def __enter__(self):
+        self._context.__enter__()
+        if not self.debug:  # floating-point noise of a successful run is not for the user
+            warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.filterwarnings("always", category=SuspoptWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, SuspoptWarning):
+                return shown(message, category, filename, lineno, file, line)
+            text = one_line(message)
+            if text not in self.lines:
+                self.lines.append(text)
+
+        warnings.showwarning = show
+        return self
+
+    def __exit__(self, *exc):
+        return self._context.__exit__(*exc)
+
+    def print(self) -> None:
+        for text in self.lines:
+            with contextlib.suppress(OSError, ValueError):
+                print(f"suspopt: warning: {text}", file=sys.stderr, flush=True)
+
+
+def _fail(message, code: int, as_json: bool, best=None) -> int:
+    """Report a failure: one line on stderr and, with ``--json``, one document on stdout."""
+    _error(message)
+    if as_json:
+        doc = {"error": one_line(message), "exit_code": int(code)}
+        if best is not None and math.isfinite(best):
+            doc["best"] = float(best)
+        with contextlib.suppress(OSError, ValueError):
+            sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+            sys.stdout.flush()
+    return code
 
 
 def _exit_now(code: int) -> None:
@@ -356,45 +446,43 @@ def main(argv=None) -> int:
     """
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    debug = _debug_requested(argv)
-    with interrupts_raise(), _safe_text_streams(), warnings.catch_warnings():
-        if not debug:  # floating-point noise of a successful run is not for the user
-            warnings.simplefilter("ignore", RuntimeWarning)
+    debug, as_json = _debug_requested(argv), _flag_given(argv, "--json")
+    with interrupts_raise(), _safe_text_streams(), _Warnings(debug) as shown:
         try:
-            return _run(argv)
+            code = _run(argv)
+            shown.print()
+            return code
         except Interrupted as exc:
             stop_raising()
-            _error(f"interrupted ({exc.signal_name}); no partial output was left")
+            code = _fail(f"interrupted ({exc.signal_name}); no partial output was left",
+                         exc.exit_code, as_json)
             if own_process:
-                _exit_now(exc.exit_code)
-            return exc.exit_code
+                _exit_now(code)
+            return code
         except KeyboardInterrupt:
             stop_raising()
-            _error("interrupted; no partial output was left")
+            _fail("interrupted; no partial output was left", 130, as_json)
             if own_process:
                 _exit_now(130)
             return 130
         except CliError as exc:  # bad command line: never a traceback
             if debug and not str(exc).startswith("suspopt"):
                 raise
-            _error(exc)
-            return 2
+            return _fail(exc, 2, as_json)
         except InfeasibleError as exc:
             if debug:
                 raise
-            _error(exc)
-            return 3
+            return _fail(exc, 3, as_json, best=exc.best)
         except SuspoptError as exc:
             if debug:
                 raise
-            _error(exc)
-            return 2
+            return _fail(exc, 2, as_json)
         except OSError as exc:
             if debug:
                 raise
             where = f" ({exc.filename})" if exc.filename else ""
-            _error(f"file error: {exc.strerror or exc}{where}; no partial output was left")
-            return 2
+            return _fail(f"file error: {exc.strerror or exc}{where}; no partial output was "
+                         "left", 2, as_json)
 
 
 if __name__ == "__main__":  # pragma: no cover

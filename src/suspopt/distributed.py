@@ -308,7 +308,9 @@ def run_sweep(plan, scheduler, out=None, progress=True):
     out : str or Path, optional
         Folder of the partitioned Parquet dataset (one file per block).  Written
         under a temporary name beside it and renamed when every block is in
-        place; an existing folder is replaced whole; nothing is left on failure.
+        place; an existing folder is replaced whole only when it is empty or the
+        package wrote it (its ``.suspopt`` marker, :func:`suspopt._io.folder_refusal`),
+        anything else is refused before the cluster is used; nothing is left on failure.
     progress : bool or "bar"
         dask's progress bar (True), a tqdm bar (``"bar"``) or none.
 
@@ -339,7 +341,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
     from .grid_sweep import SweepSummary
 
     check_target(out, folder=True)
-    with atomic_directory(Path(out)) as tmp, connect(scheduler) as client:
+    with atomic_directory(Path(out), kind="sweep-dataset") as tmp, connect(scheduler) as client:
         shared = client.submit(_identity, plan, pure=False)  # recomputed if its holder dies
         futures = client.map(write_block, range(plan.n_blocks), plan=shared, folder=str(tmp),
                              pure=False)

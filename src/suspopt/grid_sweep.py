@@ -212,6 +212,14 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
         from .exports import table_format
 
         table_format(out)
+    elif out is not None:  # a dataset folder: refused before any work if not ours to replace
+        from ._io import check_target
+        from .errors import SuspoptError
+
+        try:
+            check_target(out, folder=True)
+        except SuspoptError as exc:
+            raise SuspoptError(f"out {exc}") from None
     plan = _plan_of(qc, weighting)(qc, road, speed, output, weighting, grid, chunk_size,
                                    speed_kmh, **axes)
     if scheduler is not None:

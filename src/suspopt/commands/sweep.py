@@ -7,6 +7,7 @@ import argparse
 from ..cli import (
     CliError,
     add_common_arguments,
+    check_output_folder,
     load_route,
     load_vehicle,
     parse_numbers,
@@ -90,7 +91,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="FILE", required=True,
                    help="output file, .parquet or .csv (written atomically; one row per "
                         "combination, speeds in m/s and, as typed, km/h); with --scheduler "
-                        "a folder: a partitioned Parquet dataset, one file per block")
+                        "a folder: a partitioned Parquet dataset, one file per block (a new "
+                        "or empty folder, or one suspopt wrote: an existing one is replaced "
+                        "only if its .suspopt marker lists all it holds)")
     p.add_argument("--scheduler", metavar="WHERE", default=None,
                    help="run the blocks on dask.distributed: local:N (N local worker "
                         "processes) or a scheduler address tcp://host:8786 (needs "
@@ -175,6 +178,8 @@ def run(args):
     from ..sweep_blocks import DEFAULT_OUTPUTS
     from ..units import KMH
 
+    if args.scheduler is not None:  # a dataset folder: refused before anything is read
+        check_output_folder(args.out)
     car = load_vehicle(args)
     route = load_route(args)
     half = vehicle_model(args, car) == "half-car"

@@ -1,12 +1,17 @@
 """Writing the report folder: figures (PNG), tables (CSV), ``report.md``, ``index.html``
-and ``summary.json``, atomically (a temporary folder renamed into place when complete)."""
+and ``summary.json``, atomically (a temporary folder renamed into place when complete).
+
+The folder carries the package's marker (``.suspopt``, :data:`suspopt._io.MARKER`); a
+later run replaces only a folder with that marker and nothing the marker does not
+list, or an empty one.  Any other folder (one with a ``summary.json`` of the user's
+included) is refused before anything is computed."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from .._io import atomic_directory, check_target, to_jsonable
+from .._io import MARKER, atomic_directory, check_target, folder_refusal, to_jsonable
 from .._jax import x64
 from ..errors import SuspoptError
 from ..trips import Route
@@ -18,11 +23,15 @@ from .render import html_page, markdown_page
 from .study import Study
 from .tables import TABLE_NAMES
 
-__all__ = ["REPORT_MARKER", "check_report_folder", "write_report", "make_report"]
+__all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
+           "make_report"]
 
-#: File whose presence marks a folder as a suspopt report (so a run never replaces
-#: a folder that is not one).
-REPORT_MARKER = "summary.json"
+#: The marker file of a folder the package wrote (:data:`suspopt._io.MARKER`): a run
+#: replaces only such a folder (or an empty one), never one that merely holds a
+#: ``summary.json``.
+REPORT_MARKER = MARKER
+#: The report's JSON summary.
+SUMMARY_FILE = "summary.json"
 
 #: Progress-bar steps of writing: one per figure and table, one for the pages.
 _WRITE_STEPS = len(FIGURE_NAMES) + len(TABLE_NAMES) + 1
@@ -34,9 +43,10 @@ def check_report_folder(out) -> Path:
     Raises
     ------
     SuspoptError
-        ``out`` is empty, the current folder or one above it, a file, a folder
-        with content that is not an earlier report (the report replaces its folder
-        whole), or a place where no folder can be made (see ``_io.check_target``).
+        ``out`` is empty, the current folder or one above it, a file or link, a
+        folder with content the package did not write (the report replaces its folder
+        whole; see ``_io.folder_refusal``), or a place where no folder can be made
+        (see ``_io.check_target``).
     """
     text = str(out)
     out = Path(out)
@@ -47,10 +57,9 @@ def check_report_folder(out) -> Path:
                            "the report replaces its folder whole, so give a new folder's name")
     if out.exists() and not out.is_dir():
         raise SuspoptError(f"the report folder {text!r} is a file; give a folder for the report")
-    if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
-        raise SuspoptError(f"the report folder {text!r} has other content (no "
-                           f"{REPORT_MARKER}); the report replaces its folder whole, so give a "
-                           "new, empty or earlier report folder")
+    refusal = folder_refusal(out)
+    if refusal is not None:
+        raise SuspoptError(f"the report folder {refusal}")
     try:
         check_target(out, folder=True)
     except SuspoptError as exc:
@@ -84,12 +93,12 @@ def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
     summary = study.summary()
     summary["files"] = {"figures": list(figure_files.values()),
                         "tables": list(table_files.values()),
-                        "pages": ["report.md", "index.html"], "summary": REPORT_MARKER}
+                        "pages": ["report.md", "index.html"], "summary": SUMMARY_FILE}
     (folder / "report.md").write_text(markdown_page(study, secs, table_files, tables),
                                       encoding="utf-8")
     (folder / "index.html").write_text(html_page(study, secs, folder, table_files, tables),
                                        encoding="utf-8")
-    (folder / REPORT_MARKER).write_text(json.dumps(to_jsonable(summary), indent=2,
+    (folder / SUMMARY_FILE).write_text(json.dumps(to_jsonable(summary), indent=2,
                                                    allow_nan=False) + "\n", encoding="utf-8")
     bar.update()
     return summary["files"]
@@ -99,9 +108,10 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150) -> d
     """Write ``study`` into the folder ``out`` atomically; return {kind: [file names]}.
 
     The folder is built under a temporary name beside ``out`` and renamed into
-    place when complete; an existing report folder is replaced whole, and a
-    failed or interrupted run leaves ``out`` as it was, no temporary folder and
-    no parent folder it created.
+    place when complete; an existing report folder (one the package wrote: its
+    ``.suspopt`` marker lists everything in it) is replaced whole, any other
+    non-empty folder refused, and a failed or interrupted run leaves ``out`` as it
+    was, no temporary folder and no parent folder it created.
 
     Written: one PNG per figure (``dpi`` >= 150), one CSV per table,
     ``report.md``, a self-contained ``index.html`` and ``summary.json``.
@@ -109,7 +119,7 @@ def write_report(study: Study, out, progress: bool = False, dpi: int = 150) -> d
     out = check_report_folder(out)
     bar = progress_bar(_WRITE_STEPS, progress)
     try:
-        with atomic_directory(out) as tmp:
+        with atomic_directory(out, kind="report") as tmp:
             return _write_files(study, tmp, dpi, bar)
     except OSError as exc:
         raise _write_error(out, exc) from None
@@ -135,7 +145,7 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     out = check_report_folder(out)
     bar = progress_bar(len(STEPS) + _WRITE_STEPS, progress)
     try:
-        with atomic_directory(out) as tmp:
+        with atomic_directory(out, kind="report") as tmp:
             study = run_study(vehicle, route, bar=bar)
             files = _write_files(study, tmp, dpi, bar)
     except OSError as exc:
