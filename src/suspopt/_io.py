@@ -80,7 +80,10 @@ def to_jsonable(obj):
 def _entries(folder: Path):
     """Every path under ``folder`` (files and folders, relative, POSIX form), links not
     followed."""
-    for root, dirs, files in os.walk(folder):
+    def unreadable(exc):
+        raise exc
+
+    for root, dirs, files in os.walk(folder, onerror=unreadable):
         rel = Path(root).relative_to(folder)
         for name in sorted(dirs) + sorted(files):
             yield (rel / name).as_posix()
@@ -126,13 +129,17 @@ def folder_refusal(path) -> str | None:
         return f"{name!r} is a file; a folder is never written in place of a file"
     marker = _read_marker(p)
     known = set() if marker is None else {str(f) for f in marker["files"]} | {MARKER}
-    for entry in _entries(p):
-        if entry in known:
-            continue
-        why = ("it has no suspopt marker (.suspopt), so suspopt did not write it"
-               if marker is None else "suspopt did not write that file")
-        return (f"{name!r} holds {shorten(entry, 60)!r}: {why}; suspopt replaces only an "
-                "empty folder or one it wrote itself; give a new folder's name")
+    try:
+        for entry in _entries(p):
+            if entry in known:
+                continue
+            why = ("it has no suspopt marker (.suspopt), so suspopt did not write it"
+                   if marker is None else "suspopt did not write that file")
+            return (f"{name!r} holds {shorten(entry, 60)!r}: {why}; suspopt replaces only an "
+                    "empty folder or one it wrote itself; give a new folder's name")
+    except OSError as exc:
+        return (f"{name!r} cannot be read through ({exc.strerror or exc}); suspopt replaces "
+                "only a folder it can see is empty or its own; give a new folder's name")
     return None
 
 
