@@ -16,6 +16,8 @@ import time
 
 import pytest
 from conftest import run_cli
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt import _io
@@ -109,7 +111,7 @@ def test_sweep_dataset_replaces_only_what_the_package_wrote(tmp_path):
     (ds / "thesis.tex").unlink()
     (ds / ".suspopt").write_text('{"written_by": "someone else", "files": []}')
     r = run_cli(*SWEEP, "--scheduler", "local:1", "--out", ds)
-    one_error_line(r, 2, "no suspopt marker")
+    one_error_line(r, 2, "not a marker suspopt wrote")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]  # no temporary folder
 
 
@@ -159,12 +161,54 @@ def test_folder_writer_replaces_only_its_own_folders(tmp_path):
     assert listing(tmp_path) == ["R", "R/.suspopt", "R/c.csv", "R/late.txt"]
     (out / ".suspopt").write_text("not json")
     (out / "late.txt").unlink()
-    assert "no suspopt marker" in _io.folder_refusal(out)
+    assert "not a marker suspopt wrote" in _io.folder_refusal(out)
     link = tmp_path / "link"
     link.symlink_to(out, target_is_directory=True)
     assert "symbolic link" in _io.folder_refusal(link)
     with pytest.raises(so.SuspoptError, match="current folder"):
         _io.check_target(".", folder=True)
+
+
+_NAMES = st.lists(st.sampled_from(["a.csv", "b.png", "summary.json", "sub/c.csv",
+                                    "sub/d/e.txt", ".hidden", "part-000000.parquet"]),
+                  max_size=4, unique=True)
+
+
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(ours=_NAMES, theirs=_NAMES, marker=st.sampled_from(["ours", "none", "forged"]))
+def test_fuzz_a_folder_is_replaced_only_when_all_of_it_is_ours(tmp_path_factory, ours,
+                                                                theirs, marker):
+    """The family: any mix of the package's files, a user's files and markers. Replaced
+    exactly when every entry is listed in the package's own marker (or there are none);
+    otherwise refused with every file kept as it was."""
+    out = tmp_path_factory.mktemp("fuzz") / "R"
+    with _io.atomic_directory(out) as tmp:
+        for name in ours:
+            (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / name).write_text("ours")
+    if marker == "none":
+        (out / ".suspopt").unlink()
+    elif marker == "forged":
+        (out / ".suspopt").write_text(json.dumps({"written_by": "me", "files": ours}))
+    added = [n for n in theirs if not (out / n).exists()]
+    for name in added:
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        (out / name).write_text("theirs")
+    before = {q: q.read_text() for q in out.rglob("*") if q.is_file()}
+    entries = listing(out)
+    own = marker == "ours" and not added
+    allowed = own or not entries  # a forged marker alone is not the package's
+    if allowed:
+        with _io.atomic_directory(out) as tmp:
+            (tmp / "new.csv").write_text("new")
+        assert listing(out) == [".suspopt", "new.csv"]
+    else:
+        with pytest.raises(so.SuspoptError, match="did not write|no suspopt marker|not a marker"):
+            with _io.atomic_directory(out) as tmp:
+                (tmp / "new.csv").write_text("new")
+        assert {q: q.read_text() for q in out.rglob("*") if q.is_file()} == before
+    assert sorted(q.name for q in out.parent.iterdir()) == ["R"]  # nothing temporary left
 
 
 # ------------------------------------------------------------------ §5.7 signals, JSON

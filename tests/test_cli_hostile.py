@@ -248,6 +248,10 @@ def test_fuzz_options_and_targets(data, tmp_path_factory, capsys):
         lines = err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("suspopt: error:"), (argv, err)
         assert listing(tmp) == before, argv
+        if "--json" in argv:  # issue 16 §5.7: a failure with --json is one document too
+            doc = json.loads(out)
+            assert doc["exit_code"] == code, (argv, out)
+            assert doc["error"] == lines[0].removeprefix("suspopt: error: "), (argv, out)
     else:
         new = set(listing(tmp)) - set(before)
         assert not any(".part" in p or ".old" in p for p in new), new

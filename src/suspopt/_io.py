@@ -128,6 +128,10 @@ def folder_refusal(path) -> str | None:
     if not p.is_dir():
         return f"{name!r} is a file; a folder is never written in place of a file"
     marker = _read_marker(p)
+    if marker is None and os.path.lexists(p / MARKER):
+        return (f"{name!r} holds a {MARKER} file that is not a marker suspopt wrote; suspopt "
+                "replaces only an empty folder or one it wrote itself; give a new folder's "
+                "name")
     known = set() if marker is None else {str(f) for f in marker["files"]} | {MARKER}
     try:
         for entry in _entries(p):
