@@ -45,8 +45,8 @@ from .errors import InfeasibleError, SuspoptError, SuspoptWarning, shorten
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
-           "CliError",
-           "COMMANDS", "MAX_MESSAGE", "MODELS", "HALF_CAR_COMMANDS", "vehicle_model"]
+           "CliError", "COMMANDS", "MAX_MESSAGE", "MODELS", "HALF_CAR_COMMANDS",
+           "vehicle_model"]
 
 #: subcommand name -> module under suspopt.commands (every one must import)
 COMMANDS = ("report", "modes", "damping", "sweep", "pareto", "trips", "codesign", "measure")
