@@ -87,30 +87,43 @@ def test_api_sweep_on_a_cluster_refuses_a_users_folder_first(tmp_path, front):
     assert listing(tmp_path) == before
 
 
-def test_sweep_dataset_replaces_only_what_the_package_wrote(tmp_path):
+@pytest.fixture(scope="module")
+def address():
+    """The address of a real LocalCluster (one worker), for ``--scheduler tcp://...``."""
+    from suspopt.distributed import connect
+
+    with connect("local:1") as client:
+        client.wait_for_workers(1, timeout=60)
+        yield client.scheduler.address
+
+
+def test_sweep_dataset_replaces_only_what_the_package_wrote(tmp_path, address):
     """A dataset the package wrote is replaced whole; once a user's file is in it, or its
     marker is not the package's, it is refused; an empty folder is used."""
     import pandas as pd
 
     ds = tmp_path / "ds"
     ds.mkdir()  # an empty folder may be used
-    r = run_cli(*SWEEP, "--scheduler", "local:1", "--out", ds, "--json")
+    r = run_cli(*SWEEP, "--scheduler", address, "--out", ds, "--json")
     assert r.returncode == 0, r.stderr
     marker = json.loads((ds / ".suspopt").read_text())
     assert marker["written_by"] == "suspopt" and marker["kind"] == "sweep-dataset"
     assert marker["files"] == ["part-000000.parquet"] == listing(ds)[1:]
     assert len(pd.read_parquet(ds)) == 8  # the marker is hidden from Parquet readers
-    r = run_cli("sweep", "--damping", "1000,2000", "--scheduler", "local:1", "--out", ds)
+    r = run_cli("sweep", "--damping", "1500:8500:4", "--speed-kmh", "60,80", "--scheduler",
+                address, "--out", ds)  # the same shapes: compiled once on the worker
     assert r.returncode == 0, r.stderr  # replaced whole: the new dataset only
-    assert len(pd.read_parquet(ds)) == 2 and listing(tmp_path).count("ds") == 1
+    again = pd.read_parquet(ds)
+    assert len(again) == 8 and again["damping"].min() == 1500.0
+    assert listing(tmp_path) == ["ds", "ds/.suspopt", "ds/part-000000.parquet"]
     (ds / "thesis.tex").write_text("x\n")
-    r = run_cli(*SWEEP, "--scheduler", "local:1", "--out", ds)
+    r = run_cli(*SWEEP, "--scheduler", address, "--out", ds)
     one_error_line(r, 2, "thesis.tex", "suspopt did not write that file")
     assert (ds / "thesis.tex").read_text() == "x\n"
-    assert len(pd.read_parquet(ds / "part-000000.parquet")) == 2
+    assert pd.read_parquet(ds / "part-000000.parquet")["damping"].min() == 1500.0
     (ds / "thesis.tex").unlink()
     (ds / ".suspopt").write_text('{"written_by": "someone else", "files": []}')
-    r = run_cli(*SWEEP, "--scheduler", "local:1", "--out", ds)
+    r = run_cli(*SWEEP, "--scheduler", address, "--out", ds)
     one_error_line(r, 2, "not a marker suspopt wrote")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]  # no temporary folder
 
