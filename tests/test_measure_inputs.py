@@ -62,13 +62,18 @@ def test_nanosecond_epoch_times(tmp_path):
     p = tmp_path / "ns.csv"
     p.write_text("t,a\n" + "\n".join(f"{ti},{ai:.6f}" for ti, ai in
                                      zip(t, sine(20000, 1e4), strict=True)) + "\n")
-    one_line_error(measure(p), "200 Hz", "--time-unit ns")
-    code, out, err = measure(p, "--time-unit", "ns", "--json")
-    assert code == 0, err
-    assert json.loads(out)["fs"] == pytest.approx(1e4, rel=1e-6)
+    # issue 16 5.8: integers >= 1e17 are epoch ns without --time-unit; read as s they
+    # are refused with the hint
+    one_line_error(measure(p, "--time-unit", "s"), "200 Hz", "--time-unit ns")
+    for given in ((), ("--time-unit", "ns")):
+        code, out, err = measure(p, *given, "--json")
+        assert code == 0, err
+        assert json.loads(out)["fs"] == pytest.approx(1e4, rel=1e-6)
+        assert json.loads(out)["time_unit"] == "ns"
 
 
-@pytest.mark.parametrize("fs, weighting", [(100.0, "Wk"), (199.0, "Wd"), (1.0, "Wf")])
+# 197 Hz: issue 16 5.8 accepts rates down to 1 % below the minimum (198 Hz for Wd)
+@pytest.mark.parametrize("fs, weighting", [(100.0, "Wk"), (197.0, "Wd"), (1.0, "Wf")])
 def test_low_fs_refused(tmp_path, fs, weighting):
     p = tmp_path / "a.csv"
     p.write_text("accel\n" + "\n".join(f"{v:.6f}" for v in sine(int(4 * fs), fs, 0.2)) + "\n")

@@ -47,6 +47,7 @@ __all__ = [
     "MTVV_INTEGRATION_TIME",
     "MIN_INTERNAL_RATE",
     "RATE_FACTOR",
+    "RATE_TOLERANCE",
     "MAX_ACCELERATION",
     "RECORD_BYTES_PER_SAMPLE",
     "minimum_rate",
@@ -67,6 +68,11 @@ MIN_INTERNAL_RATE = 8000.0
 #: A record's rate must be at least this many times the top of its weighting's band
 #: (WEIGHTING_BANDS): the interpolator of weighted_signal is flat (1 %) up to 0.4 fs.
 RATE_FACTOR = 2.5
+#: A rate up to this fraction below :func:`minimum_rate` is accepted: a data logger's
+#: nominal 200 Hz is 199.9 Hz by its clock or its time stamps' jitter.  At 0.99 x 200 Hz
+#: the Wk weighting still matches the analogue |W| within 0.7 % at 80 Hz (within the
+#: interpolator's 1 %; tests/test_measure_holds.py).
+RATE_TOLERANCE = 0.01
 #: Largest |acceleration| accepted in a record [m/s^2] (1e5 g, beyond any shock
 #: accelerometer; whole-body vibration is below 1e2 m/s^2).
 MAX_ACCELERATION = 1e6
@@ -84,6 +90,7 @@ def minimum_rate(name: str) -> float:
 
     The band is ISO 2631-1's (:data:`WEIGHTING_BANDS`: Wk reaches 80 Hz, so 200 Hz);
     :func:`weighted_signal` matches the analogue weighting within 1 % up to 0.4 fs.
+    :func:`check_record_rate` accepts rates down to (1 - :data:`RATE_TOLERANCE`) x this.
     """
     return RATE_FACTOR * WEIGHTING_BANDS[check_weighting(name)][1]
 
@@ -91,17 +98,21 @@ def minimum_rate(name: str) -> float:
 def check_record_rate(fs: float, name: str, source: str = "fs") -> float:
     """Return ``fs`` [Hz] if it is high enough for weighting ``name``, else raise.
 
+    High enough: at least :func:`minimum_rate` less :data:`RATE_TOLERANCE` (1 %), so a
+    logger's nominal rate passes however its clock rounds.
+
     Raises
     ------
     SuspoptError
         Naming the rate found, the rate needed (:func:`minimum_rate`) and why.
     """
     need = minimum_rate(name)
-    if fs < need * (1 - 1e-9):
+    if not fs >= need * (1 - RATE_TOLERANCE):
         lo, hi = WEIGHTING_BANDS[name]
         raise SuspoptError(f"{source} = {fs:.6g} Hz is too low for weighting {name}: its band "
                            f"({lo:g}-{hi:g} Hz, ISO 2631-1) needs a sampling rate of at least "
-                           f"{need:g} Hz ({RATE_FACTOR:g} x {hi:g} Hz)")
+                           f"{need:g} Hz ({RATE_FACTOR:g} x {hi:g} Hz, less "
+                           f"{RATE_TOLERANCE:.0%})")
     return fs
 
 
