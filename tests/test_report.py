@@ -438,3 +438,38 @@ def test_half_car_section_states_what_the_model_computed(report):
         assert f"## {k}. {title}" in md
     assert f"{plan['trips_per_day']:.3f} trips per day at A(8) = {plan['exposure_a8']:.4f}" in md
     assert f"ratio {own_row['ratio_rear_to_front']:.3f}" in md
+
+
+def test_a_route_on_a_measured_road_is_reported_without_the_codesign(tmp_path):
+    """Issue 16 5.8: ``report`` with a valid route whose rough segment is a measured
+    (tabulated) road failed as a whole after 20-30 s: the co-design step called
+    so.codesign, which needs power-law roads with w >= 2.  The report is written; the
+    co-design is left out with a note, its section says why and has neither figure nor
+    table, and summary.json's co-design entries are null (the plans are still solved)."""
+    from suspopt.reference_study import default_design_box
+    from suspopt.report.compute import codesign_step
+
+    n = np.geomspace(0.01, 10.0, 30)
+    ref = so.reference_route()
+    segs = tuple(so.Segment(s.name, s.length, so.TabulatedRoad.sample(s.road, n, name=s.name)
+                            if s.name == "rough" else s.road, s.speed_limit)
+                 for s in ref.segments)
+    route = so.Route(segs, ref.driving_hours)
+    car = so.reference_car()
+    with pytest.raises(so.SuspoptError, match="power-law roads"):
+        so.codesign(car, route)  # what the step called
+    notes = []
+    box = default_design_box(car.front.spring_stiffness)
+    assert codesign_step(car, route, box, None, notes) == {"codesign": {},
+                                                           "codesign_travel_limit": None}
+    assert len(notes) == 1 and "co-design is left out" in notes[0]
+    study, files = so.report.make_report(tmp_path / "R", route=route)
+    assert "codesign.png" not in files["figures"] and "codesign.csv" not in files["tables"]
+    summary = json.loads((tmp_path / "R" / "summary.json").read_text())
+    assert summary["codesign"] is None and summary["codesign_travel_limited"] is None
+    assert any("co-design is left out" in s for s in summary["notes"])
+    assert summary["optimised_plan"]["certificate"]["global"] is True
+    md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
+    section = md.split("Suspension + speed co-design", 1)[1].split("\n## ", 1)[0]
+    assert "Not solved on this route" in section and "![" not in section
+    assert "Table:" not in section

@@ -41,7 +41,7 @@ from .study import (
     Study,
 )
 
-__all__ = ["STEPS", "run_study", "progress_bar"]
+__all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
 
 #: The study's steps, in order (one progress-bar tick each).
 STEPS = ("modes and transfer functions", "response PSDs", "damping study",
@@ -220,10 +220,22 @@ def _optimised_plans(qc, route) -> dict:
                 vdv_plan=_require_success(vdv_plan, "speed plan under the VDV limit"))
 
 
-def _codesigns(vehicle, route, box, optimised) -> dict:
-    """The suspension + speed co-design, free and limited to the car's own worst travel."""
-    from ..trips import codesign
+def codesign_step(vehicle, route, box, optimised, notes) -> dict:
+    """The suspension + speed co-design, free and limited to the car's own worst travel.
 
+    Solved where every segment is a power-law road with waviness w >= 2 (the co-design's
+    inner speed plan is the convex program: :func:`suspopt.codesign`); on any other
+    route (a measured, tabulated road; w < 2) none, with a note, and the report leaves
+    the co-design's figure and table out.  A failure of the co-design fails the study.
+    """
+    from ..trips import codesign
+    from ..trips.optimise import is_convex_route
+
+    if not is_convex_route(route):
+        notes.append("the suspension + speed co-design needs power-law roads with waviness "
+                     "w >= 2 on every segment (its inner speed plan is the convex program); "
+                     "this route has another road: the co-design is left out")
+        return dict(codesign={}, codesign_travel_limit=None)
     # the travel the car's own suspension needs on its worst segment, driven at its
     # optimised speeds: the travel-limited co-design may not need more
     travel_limit = max(optimised.segment_travel_rms.values())
@@ -333,7 +345,7 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
                         lambda: _speed_curves(qc, route),
                         lambda: {"plans": _evaluated_plans(qc, route, notes)},
                         lambda: _optimised_plans(qc, route),
-                        lambda: _codesigns(vehicle, route, box, r["optimised_plan"]),
+                        lambda: codesign_step(vehicle, route, box, r["optimised_plan"], notes),
                         lambda: _band_step(qc, route, r, notes)):
             step()
             r.update(compute())

@@ -63,13 +63,15 @@ def study_figures(study) -> dict:
     figs["speed_plans"] = plots.speed_plans_figure(
         study.all_plans(), exposure_limit=EXPOSURE_LIMIT_VALUE, vdv_limit=VDV_LIMIT_VALUE,
         title="Speed plans on the route: speeds, daily exposure A(8) and VDV, trips per day")
-    figs["codesign"] = plots.codesign_figure(
-        study.codesign_designs(), exposure_limit=EXPOSURE_LIMIT_VALUE,
-        bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
-                "damping": (study.damping.min(), study.damping.max())},
-        title="Suspension + speed co-design (front corner, the route)")
+    if study.codesign:  # none on a route the co-design cannot plan (a note says so)
+        figs["codesign"] = plots.codesign_figure(
+            study.codesign_designs(), exposure_limit=EXPOSURE_LIMIT_VALUE,
+            bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
+                    "damping": (study.damping.min(), study.damping.max())},
+            title="Suspension + speed co-design (front corner, the route)")
     figs.update(half_car_figures(study.half_car))
-    # every figure, less the half car's plans where the route has none (half_car_figures)
+    # every figure, less the co-design's and the half car's plans where the route has
+    # none (half_car_figures)
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)
     return figs
 

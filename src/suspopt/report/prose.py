@@ -275,8 +275,16 @@ def _plans_section(study, figure_files) -> dict:
 
 
 def _codesign_section(study, figure_files) -> dict:
+    title = "Suspension + speed co-design"
     d = study.codesign_designs()
     own = d[CODESIGN_OWN]
+    if not study.codesign:  # the route has a road the co-design cannot plan
+        return dict(title=title, text=(
+            "Not solved on this route: the co-design's inner speed plan is the convex "
+            "program, which needs power-law roads with waviness w >= 2 on every segment "
+            "(a measured, tabulated road is not one). With its own front suspension "
+            f"({own['spring_stiffness']:,.0f} N/m, {own['damping']:.0f} Ns/m) and "
+            f"optimised speeds the car drives {own['trips_per_day']:.3f} trips per day."))
     txt = (f"All rms values over {band_text(study.band)}. "
            f"With its own front suspension ({own['spring_stiffness']:,.0f} N/m, "
            f"{own['damping']:.0f} Ns/m) and optimised speeds the car drives "
@@ -299,8 +307,7 @@ def _codesign_section(study, figure_files) -> dict:
             f"Ns/m{edge} and {lim['trips_per_day']:.3f} trips per day "
             f"({lim['trips_per_day'] - own['trips_per_day']:+.3f} against the own "
             "suspension)" + _grip_text(lim, own) + ".")
-    return dict(title="Suspension + speed co-design", text=txt,
-                figure=figure_files["codesign"], table="codesign")
+    return dict(title=title, text=txt, figure=figure_files["codesign"], table="codesign")
 
 
 def _listing(rows, fmt) -> str:

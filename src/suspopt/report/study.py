@@ -93,8 +93,9 @@ class Study:
     plans: dict                       # label -> SpeedPlan
     optimised_plan: Any               # OptimalSpeedPlan under the A(8) limit value
     vdv_plan: Any                     # OptimalSpeedPlan under A(8) and the VDV limit value
-    codesign: dict                    # {label: CodesignResult}
-    codesign_travel_limit: float      # [m] of the travel-limited co-design
+    codesign: dict                    # {label: CodesignResult}; {} where the route has a
+    #                                   road the co-design cannot plan (a note says so)
+    codesign_travel_limit: Any        # [m] of the travel-limited co-design, or None
     band: tuple                       # (f_min, f_max) [Hz] of every rms (the default rule)
     tyre_plan: Any                    # OptimalSpeedPlan under A(8) and TYRE_RATIO_LIMIT, or None
     band_tail: Any                    # DataFrame: limited quantities in the band / whole axis

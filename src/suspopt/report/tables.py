@@ -93,7 +93,8 @@ def _codesign_table(study):
 
 def study_tables(study) -> dict:
     """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order (less the
-    half car's plans where the route has none: :func:`~.half_car.half_car_tables`)."""
+    co-design and the half car's plans where the route has none:
+    :func:`~.half_car.half_car_tables`)."""
     import pandas as pd
 
     grid = study.grid_cloud()
@@ -110,6 +111,8 @@ def study_tables(study) -> dict:
               "speed_plans": _speed_plans_table(study),
               "codesign": _codesign_table(study),
               "band_tail": study.band_tail, **half_car_tables(study.half_car)}
+    if not study.codesign:  # none on a route the co-design cannot plan (a note says so)
+        del tables["codesign"]
     assert tuple(tables) == tuple(n for n in TABLE_NAMES if n in tables)
     return tables
 
@@ -137,10 +140,11 @@ def study_summary(study) -> dict:
                    "knee": to_jsonable(study.pareto_knee),
                    "mean_optimal_points": to_jsonable(study.mean_optimal_points)},
     }
-    designs = study.codesign_designs()
-    out["codesign"] = designs[CODESIGN_FREE]
-    out["codesign_travel_limited"] = designs[CODESIGN_TRAVEL]
-    out["codesign_travel_limited"]["travel_rms_limit"] = study.codesign_travel_limit
+    designs = study.codesign_designs()  # null where the route has none (a note says why)
+    out["codesign"] = designs.get(CODESIGN_FREE)
+    out["codesign_travel_limited"] = designs.get(CODESIGN_TRAVEL)
+    if out["codesign_travel_limited"] is not None:
+        out["codesign_travel_limited"]["travel_rms_limit"] = study.codesign_travel_limit
     out["notes"] = list(study.notes)
     out["band_tail"] = band_summary(study)
     out["half_car"] = half_car_summary(study.half_car)
