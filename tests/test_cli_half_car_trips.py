@@ -58,7 +58,9 @@ def test_codesign_half_car_text_names_the_binding_axis(files, capsys):
     assert "binding axis" in out
 
 
-def test_half_car_cases_refused(capsys):
+def test_half_car_cases_model_is_a_default(capsys):
+    """Issue 16 5.3: --model is the default of the rows' model column (no longer refused
+    with --cases); a missing cases file is still one line."""
     assert main(["trips", "--model", "half-car", "--cases", "x.csv"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("suspopt: error:") and "--model half-car" in err
+    assert err.startswith("suspopt: error:") and "'x.csv' does not exist" in err

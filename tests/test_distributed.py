@@ -41,7 +41,7 @@ def test_batch_locally_matches_optimise_speeds(tmp_path):
     qc, route = so.reference_car().corner("front"), so.reference_route()
     ref = so.optimise_speeds(qc, route, exposure_limit=1.15)
     row = df.iloc[0]
-    assert row["success"] and row["status"] == "optimal" and row["certified_global"]
+    assert row["success"] and row["status"] == "global" and row["certified_global"]
     assert row["trips_per_day"] == ref.trips_per_day
     assert row["exposure_a8"] == ref.exposure
     assert row["message"] == ref.message

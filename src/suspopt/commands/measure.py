@@ -46,7 +46,8 @@ def add_arguments(p):
                           "within 1%% of the median step (time-stamp jitter; beyond it the "
                           "record is refused, naming the worst step)")
     src.add_argument("--fs", metavar="HZ", type=str,
-                     help="sampling rate [Hz] when the file has no time column")
+                     help="sampling rate [Hz] when the file has no time column (at least "
+                          "the weighting's minimum, 200 Hz for Wk, less 1%%)")
     p.add_argument("--time-unit", default=None, choices=list(TIME_UNITS),
                    help="unit of the time column: s, ms, us or ns (e.g. epoch milliseconds); "
                         "default s, except integer time stamps >= 1e17, which are epoch "
@@ -233,7 +234,7 @@ def _times(df, col, path, unit):
     return (t - t[0]).astype(np.float64), unit, 0.0
 
 
-def _rate_from_time(t, col, path, unit, resolution=0.0):
+def rate_from_time(t, col, path, unit, resolution=0.0):
     """(sampling rate [Hz], largest |step - median step| / median step) of a time column
     in ``unit`` (relative to its first stamp): the rate is 1 / the mean step, each step
     within :data:`TIME_STEP_TOLERANCE` of the median step (else refused, naming the
@@ -304,7 +305,7 @@ def _rate(df, args, path, time_col, weighting):
         where = f"--fs = {args.fs}"
     else:
         t, unit, resolution = _times(df, time_col, path, args.time_unit)
-        fs, jitter = _rate_from_time(t, time_col, path, unit, resolution)
+        fs, jitter = rate_from_time(t, time_col, path, unit, resolution)
         where = (f"record {path!r}: time column {time_col!r} (in {unit}) gives a "
                  f"rate of {fs:.6g} Hz")
     need = minimum_rate(weighting)

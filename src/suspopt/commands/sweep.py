@@ -111,6 +111,9 @@ def _roads(text: str, route) -> dict:
         raise CliError(f"--road = {text!r}: give comma-separated road names")
     roads = {}
     for n in names:
+        iso = n not in segments and len(n) == 1 and n.upper() in ISO8608_CLASSES
+        if n in roads or (iso and n.upper() in {r.upper() for r in roads if r not in segments}):
+            raise CliError(f"--road = {text!r} names {n!r} twice; give each road once")
         if n in segments:
             roads[n] = segments[n]
         elif n == "task2":

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from ..cli import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
 from ..frequency_grid import DEFAULT_BAND
 from ..iso2631 import VDV_LIMIT_VALUE
@@ -11,24 +13,33 @@ HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 263
         "per-segment limits, with a certificate")
 
 
+class _Typed(argparse.Action):
+    """Store the value and note the option as typed (``--cases`` takes typed flags as the
+    defaults of its rows, never a flag's own default)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        namespace.typed_options = {*getattr(namespace, "typed_options", ()), self.dest}
+
+
 def add_limit_arguments(p):
     """The limit flags shared by ``trips`` and ``codesign``."""
-    p.add_argument("--exposure-limit", type=float, default=1.15, metavar="A8",
+    p.add_argument("--exposure-limit", type=float, default=1.15, metavar="A8", action=_Typed,
                    help="daily exposure limit A(8) [m/s^2] (default 1.15, the EU 2002/44/EC "
                         "exposure limit value; its action value is 0.5)")
-    p.add_argument("--vdv-limit", type=float, metavar="VDV",
+    p.add_argument("--vdv-limit", type=float, metavar="VDV", action=_Typed,
                    help="limit on the day's estimated vibration dose value eVDV = (sum "
                         "(1.4 a_w)^4 T)^(1/4) [m/s^1.75] (ISO 2631-1 / BS 6841; EU 2002/44/EC "
                         "VDV limit value 21, action value 9.1; default: no VDV limit)")
-    p.add_argument("--segment-rms-limit", type=float, metavar="AW",
+    p.add_argument("--segment-rms-limit", type=float, metavar="AW", action=_Typed,
                    help="Wk-weighted rms sprung acceleration limit on every segment [m/s^2] "
                         "(the report's Table 4 uses 1.15)")
-    p.add_argument("--tyre-force-ratio-limit", type=float, metavar="R",
+    p.add_argument("--tyre-force-ratio-limit", type=float, metavar="R", action=_Typed,
                    help="rms dynamic tyre force / static wheel load (m_s + m_u) g limit on "
                         "every segment [-] (road holding, e.g. 0.3)")
-    p.add_argument("--travel-rms-limit", type=float, metavar="X",
+    p.add_argument("--travel-rms-limit", type=float, metavar="X", action=_Typed,
                    help="rms suspension travel limit on every segment [m] (e.g. 0.02)")
-    p.add_argument("--axle", choices=("front", "rear"), default="front",
+    p.add_argument("--axle", choices=("front", "rear"), default="front", action=_Typed,
                    help="corner of the vehicle to study (default front; the half car "
                         "(--model half-car) has both axles and its exposure at the seat)")
 
@@ -57,10 +68,16 @@ def add_arguments(p):
                         "segment in route order, e.g. 110,101,8.9")
     p.add_argument("--cases", metavar="FILE",
                    help="optimise a batch: a .csv or .parquet table of cases, one per row "
-                        "(columns: case, vehicle, corner, route, exposure_limit, vdv_limit, "
-                        "segment_rms_limit, tyre_force_ratio_limit, travel_rms_limit, "
-                        "whole_trips, QuarterCar fields [SI]); a failing case is a row with "
-                        "its message")
+                        "(columns: case (an id, text), vehicle, model (quarter-car or "
+                        "half-car; default: as the vehicle file), corner, route, "
+                        "exposure_limit, vdv_limit, segment_rms_limit, "
+                        "tyre_force_ratio_limit, travel_rms_limit, whole_trips, QuarterCar "
+                        "fields [SI]; an empty field takes the default, a CSV row must have "
+                        "one field per column); --vehicle, --route, --model, --axle, "
+                        "--whole-trips and the limit flags, where given, are the defaults of "
+                        "the rows that leave that field empty (a row's own value wins; "
+                        "--axle for quarter-car rows only); a failing case is a row with its "
+                        "status and message")
     p.add_argument("--out", metavar="FILE",
                    help="with --cases: write the plans table (.parquet or .csv, atomically)")
     p.add_argument("--scheduler", metavar="WHERE",
@@ -105,29 +122,56 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
     return "\n".join(lines)
 
 
+#: trips flags (their argparse dest) -> the cases column whose default they are.
+CASE_FLAGS = {"exposure_limit": "exposure_limit", "vdv_limit": "vdv_limit",
+              "segment_rms_limit": "segment_rms_limit",
+              "tyre_force_ratio_limit": "tyre_force_ratio_limit",
+              "travel_rms_limit": "travel_rms_limit", "axle": "corner"}
+
+
+def case_defaults(args) -> dict:
+    """The flags typed beside ``--cases``, as the defaults of its rows ({column: value})."""
+    typed = getattr(args, "typed_options", set())
+    defaults = {col: getattr(args, dest) for dest, col in CASE_FLAGS.items() if dest in typed}
+    if args.whole_trips:
+        defaults["whole_trips"] = True
+    for name in ("vehicle", "route", "model"):
+        if getattr(args, name, None) is not None:
+            defaults[name] = getattr(args, name)
+    return defaults
+
+
 def run_cases(args):
-    """``--cases``: a batch of speed plans (suspopt.batch), written to ``--out``."""
+    """``--cases``: a batch of speed plans (suspopt.batch), written to ``--out``; the flags
+    given are the defaults of the rows that leave their field empty."""
     from ..batch import optimise_speeds_batch
 
-    given = [f"--{n.replace('_', '-')}" for n in ("speeds_kmh", "vehicle", "route")
-             if getattr(args, n, None) is not None] + (["--whole-trips"] if args.whole_trips
-                                                       else [])
-    if given:
-        raise CliError(f"--cases takes the vehicle, route and limits from its rows; "
-                       f"{', '.join(given)} cannot be combined with it")
+    if args.speeds_kmh is not None:
+        raise CliError("--speeds-kmh evaluates one plan; it cannot be combined with --cases "
+                       "(a batch optimises each row)")
+    limit_kwargs(args)  # a bad flag is refused once, not in every row
+    defaults = case_defaults(args)
+    if "vehicle" in defaults:
+        load_vehicle(args)
+    if "route" in defaults:
+        load_route(args)
     progress = False if args.json else ("bar" if args.scheduler else True)
-    plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress)
+    plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress,
+                                  defaults=defaults)
     if args.out is not None:
         from ..exports import write_table
 
         write_table(plans, args.out)
     solved = int(plans["success"].sum())
     data = {"path": None if args.out is None else str(args.out), "cases": len(plans),
-            "solved": solved, "plans": plans.to_dict(orient="records")}
+            "solved": solved, "defaults": defaults, "plans": plans.to_dict(orient="records")}
     lines = [f"{len(plans)} cases: {solved} solved, {len(plans) - solved} not"
              + (f"; plans written to {args.out}" if args.out is not None else "")]
+    if defaults:
+        lines.append("defaults of empty fields (flags): "
+                     + ", ".join(f"{k} = {v}" for k, v in defaults.items()))
     for row in plans.itertuples():
-        lines.append(f"  {row.case}: {row.message}")
+        lines.append(f"  {row.case} ({row.status}): {row.message}")
     return data, "\n".join(lines)
 
 
@@ -136,9 +180,6 @@ def run(args):
     from ..trips import evaluate_speeds, optimise_speeds
 
     if args.cases is not None:
-        if getattr(args, "model", None) == "half-car":
-            raise CliError("--cases plans quarter-car corners; --model half-car cannot be "
-                           "combined with it")
         return run_cases(args)
     for name in ("out", "scheduler"):
         if getattr(args, name) is not None:
