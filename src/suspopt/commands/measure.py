@@ -6,6 +6,7 @@ import math
 import os
 
 from ..cli import CliError
+from ..errors import SuspoptError
 
 HELP = ("judge a measured vertical acceleration record (CSV, [m/s^2]) by ISO 2631-1: weighted "
         "rms [m/s^2], VDV [m/s^1.75], MTVV [m/s^2], crest factor [-], A(8) and the day's VDV "
@@ -145,6 +146,10 @@ def _source(path):
         raise CliError(f"record {path!r} is a directory, not a CSV file") from None
     except OSError as exc:
         raise CliError(f"record {path!r} cannot be read: {exc.strerror or exc}") from None
+    except SuspoptError:  # the memory budget's refusal (a ValueError too)
+        raise
+    except ValueError as exc:  # e.g. a NUL byte in the name
+        raise CliError(f"record {path!r} cannot be read: {exc}") from None
     return io.BytesIO(data), _first_line(data)
 
 
