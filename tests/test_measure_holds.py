@@ -256,10 +256,10 @@ def test_jitter_rule_family(n, fs, jitter, bad, where, seed):
     rng = np.random.default_rng(seed)
     dt = 1.0 / fs
     t = np.arange(n) * dt + rng.uniform(-jitter, jitter, n) * dt
-    rate, j = M._rate_from_time(t - t[0], "t", "r.csv", "s")
+    rate, j = M.rate_from_time(t - t[0], "t", "r.csv", "s")
     assert j <= 4 * jitter / (1 - 2 * jitter) + 1e-9
     assert rate == pytest.approx(fs, rel=2 * jitter / (n - 1) + 1e-12)
     k = int(where * (n - 2))
     t[k + 1:] += bad * dt  # step k (data row k + 2) off by `bad` of a step
     with pytest.raises(CliError, match=f"data row {k + 2}: time step"):
-        M._rate_from_time(t - t[0], "t", "r.csv", "s")
+        M.rate_from_time(t - t[0], "t", "r.csv", "s")
