@@ -28,7 +28,7 @@ def _cases(tmp_path):
         {"case": "negative limit", "exposure_limit": -1.0},
         {"case": "missing file", "route": str(tmp_path / "nowhere.toml")},
         {"case": "bad route", "route": str(bad_route)},
-        {"case": "impossible", "exposure_limit": 1e-9, "whole_trips": True},
+        {"case": "impossible", "exposure_limit": 0.01, "whole_trips": True},
         {"case": "soft damper", "damping": 2000.0, "whole_trips": "true"},
     ])
 

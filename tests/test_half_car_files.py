@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.half_car import HalfCar, Seat, half_car
-from suspopt.vehicle import HALF_CAR_DATA_RANGES
+from suspopt.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
 
 SEAT = Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
 
@@ -129,13 +129,13 @@ def test_direct_construction_is_checked():
 
 
 def test_ranges_agree_with_the_half_car():
-    """Every vehicle the file accepts at the edges of HALF_CAR_DATA_RANGES builds a HalfCar."""
+    """Every vehicle the file accepts at the edges of HALF_CAR_DATA_RANGES and of the dynamic
+    index (issue 16, section 5.4) builds a HalfCar."""
     car = so.reference_car()
     a, b = car.cog_to_front_axle, car.cog_to_rear_axle
-    lo_i, hi_i = HALF_CAR_DATA_RANGES["pitch_inertia"]
-    for inertia in (lo_i, hi_i):
-        car.replace(pitch_inertia=inertia).half_car()
-    for key in ("mass", "stiffness", "damping"):
+    for index in DYNAMIC_INDEX_RANGE:
+        car.replace(pitch_inertia=index * car.total_sprung_mass * a * b).half_car()
+    for key in ("mass", "stiffness", "damping", "height"):
         for edge in HALF_CAR_DATA_RANGES[f"seat.{key}"]:
             fields = {"mass": 80.0, "stiffness": 5e4, "damping": 500.0, "position": a,
                       "height": 0.5} | {key: edge}

@@ -73,7 +73,7 @@ def test_item1_cli_all_w2_whole_trips(tmp_path, capsys):
 
 # ----- item 4: limits nothing reaches, limits no plan meets, extreme routes -------------
 
-@pytest.mark.parametrize("limit", [3e6, 1e300])
+@pytest.mark.parametrize("limit", [10.0])  # the plausible range's top (issue 16, 5.5)
 def test_item4_unreachable_exposure_limit_is_the_speed_limit_plan(front, route, limit):
     plan = so.optimise_speeds(front, route, exposure_limit=limit)
     assert plan.success and plan.certificate["global"]
@@ -81,8 +81,8 @@ def test_item4_unreachable_exposure_limit_is_the_speed_limit_plan(front, route, 
     assert not any(name in plan.message for name in SOLVER_NAMES)
 
 
-@pytest.mark.parametrize("kw", [{"exposure_limit": 1e-9}, {"tyre_force_ratio_limit": 1e-9},
-                                {"travel_rms_limit": 1e-12}, {"vdv_limit": 0.01}])
+@pytest.mark.parametrize("kw", [{"exposure_limit": 0.01}, {"tyre_force_ratio_limit": 1e-3},
+                                {"travel_rms_limit": 1e-4}, {"vdv_limit": 0.1}])  # ranges' foot
 def test_item4_tiny_limits_give_a_slow_verified_plan(front, route, kw):
     plan = so.optimise_speeds(front, route, **kw)
     assert plan.success and plan.certificate["verified"]
@@ -101,12 +101,12 @@ def test_item4_extreme_routes(front):
 
 
 def test_item4_cli_exit_codes(capsys):
-    assert main(["trips", "--exposure-limit", "3e6", "--json"]) == 0
+    assert main(["trips", "--exposure-limit", "10", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["success"] and set(d["speeds_kmh"].values()) == {110.0}
-    assert main(["trips", "--exposure-limit", "1e-9", "--json"]) == 0
+    assert main(["trips", "--exposure-limit", "0.01", "--json"]) == 0
     capsys.readouterr()
-    assert main(["trips", "--whole-trips", "--exposure-limit", "1e-9"]) == 3
+    assert main(["trips", "--whole-trips", "--exposure-limit", "0.01"]) == 3
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "lowest A(8)" in err[0]
     assert not any(name in err[0] for name in SOLVER_NAMES)
@@ -168,7 +168,7 @@ def test_defect3_success_has_no_default_and_message_follows_verification(front, 
 # ----- item 16: tiny speeds are printed, not rounded to 0.00 ----------------------------
 
 def test_item16_tiny_speeds_are_printed(front, route):
-    plan = so.optimise_speeds(front, route, tyre_force_ratio_limit=1e-9)
+    plan = so.optimise_speeds(front, route, tyre_force_ratio_limit=1e-3)
     v = min(plan.speeds_kmh.values())
     assert v < 0.005
     text = plan_text(plan.to_dict(), "plan")

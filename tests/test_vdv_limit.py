@@ -104,7 +104,7 @@ def test_both_dose_limits_active(front, route):
 
 
 def test_vdv_only(front, route, both):
-    plan = so.optimise_speeds(front, route, exposure_limit=100.0, vdv_limit=21.0)
+    plan = so.optimise_speeds(front, route, exposure_limit=10.0, vdv_limit=21.0)
     assert plan.certificate["global"] and plan.certificate["relative_gap"] < 1e-9
     assert plan.certificate["multiplier_exposure"] == 0.0
     assert plan.vdv_estimate == pytest.approx(21.0, rel=1e-9)
@@ -114,15 +114,15 @@ def test_vdv_only(front, route, both):
 
 
 def test_inactive_vdv_limit_is_the_a8_plan(front, route, a8_only):
-    plan = so.optimise_speeds(front, route, vdv_limit=1000.0)
+    plan = so.optimise_speeds(front, route, vdv_limit=250.0)
     assert plan.speeds_kmh == a8_only.speeds_kmh
     assert plan.trips_per_day == a8_only.trips_per_day
     for key, value in a8_only.certificate.items():
         assert plan.certificate[key] == value, key
     assert plan.certificate["multiplier_vdv"] == 0.0
-    assert a8_only.limits["vdv_limit"] is None and plan.limits["vdv_limit"] == 1000.0
+    assert a8_only.limits["vdv_limit"] is None and plan.limits["vdv_limit"] == 250.0
     whole = so.optimise_speeds(front, route, whole_trips=True)
-    plan = so.optimise_speeds(front, route, whole_trips=True, vdv_limit=1000.0)
+    plan = so.optimise_speeds(front, route, whole_trips=True, vdv_limit=250.0)
     assert plan.speeds_kmh == whole.speeds_kmh and plan.trips_per_day == whole.trips_per_day
 
 

@@ -67,7 +67,17 @@ import numpy as np
 from ._jax import is_tracer, jax, jnp, x64
 from .errors import SuspoptError, check_finite, check_nonnegative, check_positive
 from .seat import Seat
-from .vehicle import QUARTER_CAR_RANGES, VEHICLE_RANGES, Vehicle, check_range
+from .vehicle import (
+    HALF_CAR_DATA_RANGES,
+    QUARTER_CAR_RANGES,
+    SEAT_HEIGHT_NOTE,
+    SEAT_POSITION_SLACK,
+    VEHICLE_RANGES,
+    Vehicle,
+    check_dynamic_index,
+    check_range,
+    frozen_param,
+)
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
@@ -103,20 +113,18 @@ _SEAT_FIELDS = ("seat_mass", "seat_stiffness", "seat_damping", "seat_position", 
 _SEAT_OUTPUTS = ("seat_accel_z", "seat_accel_x")
 #: Physical range of the whole-body fields (per-wheel fields use QUARTER_CAR_RANGES).
 _BODY_RANGES = {"sprung_mass": VEHICLE_RANGES["total_sprung_mass"],
-                "pitch_inertia": (1e-3, 1e8), "cog_to_front_axle": (1e-3, 30.0),
-                "cog_to_rear_axle": (1e-3, 30.0), "seat_mass": (0.1, 1e4),
-                "seat_stiffness": (1.0, 1e9), "seat_damping": (0.0, 1e7)}
+                "pitch_inertia": HALF_CAR_DATA_RANGES["pitch_inertia"],
+                "cog_to_front_axle": (1e-3, 30.0), "cog_to_rear_axle": (1e-3, 30.0),
+                "seat_mass": HALF_CAR_DATA_RANGES["seat.mass"],
+                "seat_stiffness": HALF_CAR_DATA_RANGES["seat.stiffness"],
+                "seat_damping": HALF_CAR_DATA_RANGES["seat.damping"],
+                "seat_height": HALF_CAR_DATA_RANGES["seat.height"]}
 
 
 def _as_param(value):
-    """JAX arrays and tracers as they are; anything else float64 numpy (None stays)."""
-    if value is None or isinstance(value, jax.Array) or is_tracer(value):
-        return value
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return value  # validation reports it
-    return arr if arr.ndim else np.float64(arr)
+    """JAX arrays, tracers and None as they are; anything else float64 numpy, read-only
+    and no longer the caller's array (:func:`suspopt.vehicle.frozen_param`)."""
+    return frozen_param(value, keep=(None,))
 
 
 def _wheel_range(name: str):
@@ -128,10 +136,12 @@ def _check_field(name: str, value) -> None:
     unit = HALF_CAR_UNITS[name]
     if name in _SIGNED:
         check_finite(name, value, f" [{unit}]")
+    else:
+        (check_nonnegative if name in _NONNEG else check_positive)(name, value, f" [{unit}]")
+    if name == "seat_position":  # between the axles: HalfCar._check_seat
         return
-    (check_nonnegative if name in _NONNEG else check_positive)(name, value, f" [{unit}]")
     lo_hi = _BODY_RANGES.get(name) or _wheel_range(name)
-    check_range(name, value, *lo_hi, unit)
+    check_range(name, value, *lo_hi, unit, SEAT_HEIGHT_NOTE if name == "seat_height" else "")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -216,6 +226,9 @@ class HalfCar:
             shapes = {n: np.shape(getattr(self, n)) for n in self.present_fields()}
             raise SuspoptError(f"HalfCar fields do not broadcast together: shapes {shapes}"
                                ) from None
+        need = ("pitch_inertia", "sprung_mass", "cog_to_front_axle", "cog_to_rear_axle")
+        if all(n in concrete for n in need):
+            check_dynamic_index(*(getattr(self, n) for n in need))
 
     def _check_seat(self, concrete) -> None:
         """The seat's fields agree with its kind and it sits between the axles."""
@@ -235,7 +248,8 @@ class HalfCar:
         if all(n in concrete for n in need):
             x = np.asarray(self.seat_position)
             a, b = np.asarray(self.cog_to_front_axle), np.asarray(self.cog_to_rear_axle)
-            if np.any(x > a) or np.any(x < -b):
+            slack = SEAT_POSITION_SLACK * (a + b)  # a seat typed at an axle: rounding of b
+            if np.any(x > a + slack) or np.any(x < -b - slack):
                 raise SuspoptError(
                     f"seat_position = {_describe(x)} m is not between the axles; it must "
                     f"satisfy -cog_to_rear_axle <= seat_position <= cog_to_front_axle "
@@ -302,6 +316,79 @@ class HalfCar:
     def field_names() -> tuple[str, ...]:
         """Names of all HalfCar fields, in order."""
         return _FIELDS
+
+    # ---- the half car's implementations of the package's model functions -------------
+    # so.natural_frequencies, so.transfer_function, so.state_space and so.modes dispatch
+    # a HalfCar to these methods (suspopt.quarter_car.model_method): one place, no type
+    # switches in the callers.
+    def natural_frequencies(self) -> dict:
+        """Undamped natural frequencies of the half car's modes, by name [Hz].
+
+        The quarter car's :func:`suspopt.quarter_car.natural_frequencies` are the
+        undamped frequencies of its two modes estimated from uncoupled springs (the
+        report's Eqs. 23-24).  A half car's modes couple through the pitch inertia
+        and the seat, so here they are exact: sqrt of the eigenvalues of M^-1 K of
+        the undamped car (every damper set to 0), each mode named by the coordinate
+        holding most of its kinetic energy, as :meth:`modes`
+        (:func:`suspopt.half_car_modes.half_car_modes`).
+
+        Returns
+        -------
+        dict
+            ``{"heave_hz", "pitch_hz", "front_hop_hz", "rear_hop_hz"[, "seat_hz"]}``
+            [Hz]: floats, or arrays of :attr:`shape`.
+        """
+        undamped = self.replace(front_damping=0.0, rear_damping=0.0, front_tyre_damping=0.0,
+                                rear_tyre_damping=0.0, seat_damping=0.0)
+        return {f"{name}_hz": mode["natural_hz"] for name, mode in undamped.modes().items()}
+
+    def modes(self) -> dict:
+        """Modes of the damped half car (:func:`suspopt.half_car_modes.half_car_modes`)."""
+        from .half_car_modes import half_car_modes  # it imports this module
+
+        return half_car_modes(self)
+
+    def state_space(self, output: str):
+        """(A, B, C, D) of one design and one output, state x = [q, q'].
+
+        :func:`suspopt.half_car_modes.half_car_state_space` with ``output``'s rows:
+        A (2n, 2n), B (2n, 2) or (2n, 4) (inputs u = [u_front, u_rear], plus their
+        velocities with tyre damping), C (1, 2n), D (1, 2) or (1, 4); then
+        H(s) = H_front(s) + H_rear(s) exp(-s L / v) from the axles' columns.
+        """
+        from .half_car_modes import half_car_state_space  # it imports this module
+
+        check_half_car_output(self, output)
+        A, B, C, D = half_car_state_space(self)
+        return A, B, C[output], D[output]
+
+    def transfer_function(self, s, output: str, speed):
+        """H(s) = (N_front(s) + N_rear(s) exp(-s L / v)) / Delta(s) for complex ``s``.
+
+        The exact polynomial form of :func:`polynomial_coefficients` (module
+        docstring), evaluated by Horner's rule at ``s`` [rad/s], which broadcasts
+        with the fields as in :func:`suspopt.quarter_car.transfer_function` (put
+        the frequency axis last yourself); ``speed`` v [m/s] > 0 sets the wheelbase
+        delay L / v.  Output units per metre of road under the front wheel
+        (:data:`HALF_CAR_OUTPUTS`).  numpy (complex128) for concrete inputs, jax
+        under a trace or for jax arrays.
+        """
+        check_half_car_output(self, output)
+        if not is_tracer(speed):
+            check_positive("speed", speed, " [m/s]")
+        traced = any(is_tracer(x) or isinstance(x, jax.Array)
+                     for x in jax.tree_util.tree_leaves((self, s, speed)))
+        xp = jnp if traced else np
+        delta, nf, nr = polynomial_coefficients(self, output)
+        s = xp.asarray(s) + 0j  # complex128 (under a trace: the trace's complex type)
+
+        def poly(c):
+            acc = xp.zeros_like(s)
+            for k in range(c.shape[-1] - 1, -1, -1):
+                acc = acc * s + c[..., k]
+            return acc
+
+        return (poly(nf) + poly(nr) * xp.exp(-s * self.wheelbase / speed)) / poly(delta)
 
 
 def _describe(x) -> str:

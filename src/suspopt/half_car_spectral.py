@@ -67,7 +67,12 @@ from .half_car import (
     polynomial_coefficients,
 )
 from .half_car_resolution import resolve_flagged
-from .iso2631 import REFERENCE_DURATION_HOURS, WEIGHTINGS, weighting_magnitude_squared
+from .iso2631 import (
+    REFERENCE_DURATION_HOURS,
+    WEIGHTINGS,
+    check_exposure_hours,
+    weighting_magnitude_squared,
+)
 from .quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
 from .spectral import (
     batch_shape,
@@ -159,8 +164,11 @@ def half_car_grid(speed, wheelbase, f_min: float = 0.1, f_max: float = 50.0) -> 
                            "satisfy 0 < f_min < f_max < inf (the delay's oscillation has no "
                            "whole-axis rule)")
     tau = float(np.max(L)) / v
-    # round tau up to 3 significant digits: nearby speeds share one cached rule
-    tau = float(f"{tau * (1 + 1e-3):.3g}")
+    # round tau up to 3 significant digits: nearby speeds share one cached rule, and a rule
+    # cut for the longer delay is as fine or finer (1.0035 s -> 1.01 s, never down to 1 s)
+    scale = 10.0 ** (2 - math.floor(math.log10(tau)))
+    up = math.ceil(tau * scale)
+    tau = up / scale if up / scale >= tau else (up + 1) / scale
     return _grid_cached(tau, float(f_min), float(f_max))
 
 
@@ -518,13 +526,14 @@ def seat_exposure(hc: HalfCar, road, speed, grid=None, hours=None) -> SeatExposu
     (the half car has no lateral axis).  Arguments as :func:`rms`; the car
     needs a seat; ``hours`` (optional) gives A(8) [m/s^2] for T hours.
     """
+    if hours is not None:  # a day's exposure, 0 < hours <= 24, checked before the work
+        hours = float(check_exposure_hours(hours, allow_zero=False))
     ms = mean_square(hc, road, speed, ("seat_accel_z", "seat_accel_x"), grid,
                      {"seat_accel_z": "Wk", "seat_accel_x": "Wd"})
     az, ax = np.sqrt(ms["seat_accel_z"]), np.sqrt(ms["seat_accel_x"])
     factor = 1.0
     if hours is not None:
-        check_positive("hours", hours, " [h]")
-        factor = math.sqrt(float(hours) / REFERENCE_DURATION_HOURS)
+        factor = math.sqrt(hours / REFERENCE_DURATION_HOURS)
     z, x = HEALTH_FACTORS["z"] * az * factor, HEALTH_FACTORS["x"] * ax * factor
     value = np.maximum(z, x)
     binding = np.where(x > z, "x", "z")

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from ._jax import is_tracer, jnp, x64
-from .errors import SuspoptError, check_nonnegative, check_positive
+from .errors import SuspoptError, check_nonnegative, check_positive, describe
 
 __all__ = ["WEIGHTINGS", "weighting", "weighting_magnitude_squared", "daily_exposure",
            "EXPOSURE_ACTION_VALUE", "EXPOSURE_LIMIT_VALUE", "VDV_ACTION_VALUE",
@@ -222,12 +222,19 @@ def daily_exposure(a_w, hours):
     a_w : float or array_like
         Frequency-weighted rms acceleration of each exposure period [m/s^2].
     hours : float or array_like
-        Duration T_i of each period [h] (same shape as ``a_w``).
+        Duration T_i of each period [h] (same shape as ``a_w``), each >= 0; the
+        periods of one day total at most 24 h.
 
     Returns
     -------
     float
         A(8) [m/s^2].
+
+    Raises
+    ------
+    SuspoptError
+        For a negative or non-finite value, shapes that do not broadcast, or
+        periods that add up to more than a day.
     """
     a, t = _periods(a_w, hours)
     return float(np.sqrt(np.sum(a**2 * t) / REFERENCE_DURATION_HOURS))
@@ -244,6 +251,11 @@ def _periods(a_w, hours):
     except ValueError:
         raise SuspoptError(f"a_w (shape {a.shape}) and hours (shape {t.shape}) must have the "
                            "same shape") from None
+    total = float(np.sum(t))
+    if total > HOURS_PER_DAY * (1.0 + 1e-12):  # the rounding of a sum of a day's periods
+        raise SuspoptError(f"hours = {describe(t)} add up to {total!r} h, more than a day; "
+                           f"the periods of one daily exposure (ISO 2631-1 Annex B, EU "
+                           f"2002/44/EC Annex B) must total at most {HOURS_PER_DAY:g} h")
     return a, t
 
 
@@ -270,7 +282,8 @@ def estimated_vdv(a_w, hours):
     a_w : float or array_like
         Frequency-weighted rms acceleration of each period [m/s^2].
     hours : float or array_like
-        Duration T_i of each period [h] (same shape as ``a_w``).
+        Duration T_i of each period [h] (same shape as ``a_w``), each >= 0,
+        totalling at most 24 h (one day).
 
     Returns
     -------

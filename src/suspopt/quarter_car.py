@@ -39,7 +39,7 @@ from .vehicle import QuarterCar
 __all__ = ["OUTPUTS", "state_space", "frequency_response", "transfer_function",
            "gain_squared", "natural_frequencies", "modes", "check_output", "NUMERATOR_TERMS",
            "inverse_delta_squared", "gain_node_factor", "gain_numerator", "moment_columns",
-           "combine_moments"]
+           "combine_moments", "model_method"]
 
 #: Output names and their units.
 OUTPUTS = {
@@ -51,6 +51,22 @@ OUTPUTS = {
 }
 
 
+def model_method(model, function: str):
+    """The one dispatch point of the model functions: None for a :class:`QuarterCar`
+    (this module implements them), the model's own bound method ``function`` for a
+    :class:`~suspopt.half_car.HalfCar` (which implements ``natural_frequencies``,
+    ``transfer_function``, ``state_space`` and ``modes``), else :class:`SuspoptError`.
+    """
+    if isinstance(model, QuarterCar):
+        return None
+    from .half_car import HalfCar  # the half car imports this module's neighbours
+
+    if isinstance(model, HalfCar):
+        return getattr(model, function)
+    raise SuspoptError(f"{function} takes a QuarterCar (e.g. reference_car().corner('front')) "
+                       f"or a HalfCar (reference_car().half_car()), got {type(model).__name__}")
+
+
 def check_output(output: str) -> str:
     """Return ``output`` if it is a known output name, else raise :class:`SuspoptError`."""
     if not isinstance(output, str) or output not in OUTPUTS:
@@ -58,7 +74,7 @@ def check_output(output: str) -> str:
     return output
 
 
-def transfer_function(qc: QuarterCar, s, output: str):
+def transfer_function(qc: QuarterCar, s, output: str, speed=None):
     """Closed-form H(s) of ``output`` per unit road displacement, for complex ``s``.
 
     Pure ``jax.numpy``; broadcasts ``qc``'s fields against ``s`` (put the
@@ -67,12 +83,17 @@ def transfer_function(qc: QuarterCar, s, output: str):
 
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Parameters [SI]; fields may be arrays already shaped to broadcast with ``s``.
+        A HalfCar's H(s) is :meth:`suspopt.half_car.HalfCar.transfer_function`.
     s : complex array
         Laplace variable [rad/s]; ``1j * omega`` for the frequency response.
     output : str
-        One of :data:`OUTPUTS`.
+        One of :data:`OUTPUTS` (a HalfCar: :data:`suspopt.half_car.HALF_CAR_OUTPUTS`).
+    speed : float, optional
+        Vehicle speed v [m/s], > 0: required for a HalfCar (its rear wheels meet
+        the road L / v later, a factor exp(-s L / v)); a quarter car has no delay
+        and ignores it.
 
     Returns
     -------
@@ -80,6 +101,13 @@ def transfer_function(qc: QuarterCar, s, output: str):
         H(s): [1/s^2] for sprung_accel (m/s^2 per m), [-] for displacements and
         travel, [N/m] for tyre_force.
     """
+    own = model_method(qc, "transfer_function")
+    if own is not None:
+        if speed is None:
+            raise SuspoptError("transfer_function of a HalfCar needs speed [m/s]: its rear "
+                               "wheels meet the road wheelbase / speed later (a factor "
+                               "exp(-s L / v) in H(s)); give speed=...")
+        return own(s, output, speed)
     m_s, m_u = qc.sprung_mass, qc.unsprung_mass
     P = qc.spring_stiffness + qc.damping * s
     T = qc.tyre_stiffness + qc.tyre_damping * s
@@ -312,12 +340,16 @@ def state_space(qc: QuarterCar, output: str):
     B[2] = [c_t/m_u, d_t/m_u], A[2,2] = -(d_s + d_t)/m_u and D = [.., d_t] for
     the tyre force.  Then H(s) = (C (sI - A)^-1 B + D) @ [1, s]^T.
 
+    A :class:`~suspopt.half_car.HalfCar` gets its own
+    (:meth:`suspopt.half_car.HalfCar.state_space`: state [q, q'], inputs the road
+    under each axle, ``output`` one of its outputs).
+
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         One design (scalar fields) [SI].
     output : str
-        One of :data:`OUTPUTS`.
+        One of :data:`OUTPUTS` (a HalfCar: :data:`suspopt.half_car.HALF_CAR_OUTPUTS`).
 
     Returns
     -------
@@ -326,6 +358,9 @@ def state_space(qc: QuarterCar, output: str):
     C : ndarray (1, 4)
     D : ndarray (1, 1) or (1, 2)
     """
+    own = model_method(qc, "state_space")
+    if own is not None:
+        return own(output)
     check_output(output)
     p = _scalar_params(qc)
     m_s, m_u, c_s, d_s = p["sprung_mass"], p["unsprung_mass"], p["spring_stiffness"], p["damping"]
@@ -364,9 +399,15 @@ def natural_frequencies(qc: QuarterCar) -> dict:
     omega_bounce = sqrt( (1 / (1/c_s + 1/c_t)) / m_s )   (springs in series)
     omega_hop    = sqrt( (c_s + c_t) / m_u )             (springs in parallel)
 
+    A :class:`~suspopt.half_car.HalfCar`'s modes couple, so it gets the exact
+    undamped natural frequencies of its modes by name
+    (:meth:`suspopt.half_car.HalfCar.natural_frequencies`: ``heave_hz``,
+    ``pitch_hz``, ``front_hop_hz``, ``rear_hop_hz`` and, with a compliant seat,
+    ``seat_hz``).
+
     Parameters
     ----------
-    qc : QuarterCar
+    qc : QuarterCar or HalfCar
         Parameters [SI]; may be a batch.
 
     Returns
@@ -374,6 +415,9 @@ def natural_frequencies(qc: QuarterCar) -> dict:
     dict
         ``{"bounce_hz": f_b, "hop_hz": f_h}`` [Hz], floats or arrays of ``qc.shape``.
     """
+    own = model_method(qc, "natural_frequencies")
+    if own is not None:
+        return own()
     c_s = np.asarray(qc.spring_stiffness, dtype=float)
     c_t = np.asarray(qc.tyre_stiffness, dtype=float)
     m_s = np.asarray(qc.sprung_mass, dtype=float)
@@ -430,13 +474,9 @@ def modes(qc: QuarterCar) -> dict:
         ``{"bounce": {"natural_hz", "damped_hz", "damping_ratio"}, "hop": {...}}``;
         frequencies [Hz], ratio [-]; floats, or arrays of ``qc.shape``.
     """
-    if not isinstance(qc, QuarterCar):
-        from .half_car import HalfCar
-
-        if isinstance(qc, HalfCar):
-            from .half_car_modes import half_car_modes
-
-            return half_car_modes(qc)
+    own = model_method(qc, "modes")
+    if own is not None:
+        return own()
     lam = np.linalg.eigvals(_system_matrix(qc))  # (..., 4)
     flat = lam.reshape(-1, 4)
     out = np.zeros((flat.shape[0], 2, 3))  # (design, mode, [wn, wd, zeta])

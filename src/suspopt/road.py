@@ -27,11 +27,12 @@ from typing import Any
 import numpy as np
 
 from ._jax import is_tracer, jax, jnp, register_pytree, x64
-from .errors import SuspoptError, check_positive
-from .vehicle import check_range
+from .errors import SuspoptError, check_positive, describe, shorten
+from .vehicle import check_range, frozen_param
 
 __all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0",
-           "SEVERITY_RANGE", "WAVINESS_RANGE"]
+           "SEVERITY_RANGE", "WAVINESS_RANGE", "TABLE_FREQUENCY_RANGE", "TABLE_PSD_RANGE",
+           "TABLE_END_SLOPE", "TABLE_MIN_SPACING", "check_road"]
 
 #: Admissible severity Phi = Phi(Omega = 1 rad/m) [m^2/(rad/m)].  ISO 8608's roughest
 #: class H has 0.0165 (w = 2) and the reference study's roads 1e-6 ... 1e-4; 1e-12 is a
@@ -41,6 +42,65 @@ SEVERITY_RANGE = (1e-12, 1.0)
 #: takes 2; Andren 2006); beyond 6 the factor v^(w-1) and omega^-w span more decades than
 #: a spectrum of a road can mean (at w >= 30 the solvers overflow).
 WAVINESS_RANGE = (0.0, 6.0)
+
+
+#: Admissible tabulated spatial frequency n [cycle/m]: wavelengths from 100 km to 1 mm.
+#: ISO 8608:2016 (clause 5) classifies 0.011-2.83 cycle/m (wavelengths 90 m to 0.35 m) and
+#: profilometers record about 0.01-10 cycle/m; a tyre's contact patch (about 0.1-0.2 m)
+#: filters out everything shorter than a few millimetres.
+TABLE_FREQUENCY_RANGE = (1e-5, 1e3)
+#: Admissible tabulated displacement PSD G_d(n) [m^3].  ISO 8608's class means A-H at
+#: n0 = 0.1 cycle/m span 16e-6 ... 0.26 m^3 (Table 1); extended as (n / n0)^-w over
+#: TABLE_FREQUENCY_RANGE with 1.5 <= w <= 3.5 (measured roads) they stay inside
+#: 1e-30 ... 1e6 m^3 (a polished surface at millimetre wavelengths to the roughest class
+#: at 100 km).  Beyond it the squares and integrals of the spectrum leave float64's range
+#: (1e300 overflows, 5e-324 underflows: issue 16, section 5.5).
+TABLE_PSD_RANGE = (1e-30, 1e6)
+#: Steepest end slope |d ln G_d / d ln n| [-] of a table: the power law it is extrapolated
+#: with beyond its first and last points must be one a PowerLawRoad accepts
+#: (WAVINESS_RANGE: |w| <= 6).
+TABLE_END_SLOPE = WAVINESS_RANGE[1]
+#: Least relative spacing (n_k+1 - n_k) / n_k [-] of a table's frequencies: a 100 km record
+#: resolves 1e-5 cycle/m, i.e. 1e-6 relative at 10 cycle/m; closer points are a typing
+#: or rounding slip and make the end slopes meaningless.
+TABLE_MIN_SPACING = 1e-7
+
+
+def _check_table(n: np.ndarray, g: np.ndarray) -> None:
+    """Refuse a table outside the plausible ranges, naming the first offending sample."""
+    lo, hi = TABLE_FREQUENCY_RANGE
+    bad = np.flatnonzero((n < lo) | (n > hi))
+    if bad.size:
+        k = int(bad[0])
+        raise SuspoptError(f"road spatial_frequency[{k}] = {float(n[k])!r} cycle/m is outside "
+                           f"the plausible range [{lo:g}, {hi:g}] cycle/m (wavelengths 100 km "
+                           "to 1 mm)")
+    lo, hi = TABLE_PSD_RANGE
+    bad = np.flatnonzero((g < lo) | (g > hi))
+    if bad.size:
+        k = int(bad[0])
+        raise SuspoptError(f"road psd_values[{k}] = {float(g[k])!r} m^3 (at spatial_frequency "
+                           f"{float(n[k])!r} cycle/m) is outside the plausible range "
+                           f"[{lo:g}, {hi:g}] m^3 of a road's displacement PSD (ISO 8608 "
+                           "class means A-H: 1.6e-5 ... 0.26 m^3 at 0.1 cycle/m)")
+    gap = np.diff(n) / n[:-1]
+    bad = np.flatnonzero(gap < TABLE_MIN_SPACING)
+    if bad.size:
+        k = int(bad[0])
+        raise SuspoptError(f"road spatial_frequency[{k}] = {float(n[k])!r} and [{k + 1}] = "
+                           f"{float(n[k + 1])!r} cycle/m are closer than "
+                           f"{TABLE_MIN_SPACING:g} relative; merge them or space them wider")
+    ln, lg = np.log(n), np.log(g)
+    for name, (i, j) in (("first", (0, 1)), ("last", (-2, -1))):
+        slope = (lg[j] - lg[i]) / (ln[j] - ln[i])
+        if abs(slope) > TABLE_END_SLOPE:
+            k = n.size + i if i < 0 else i
+            raise SuspoptError(
+                f"road psd_values[{k}], [{k + 1}] = {float(g[i])!r}, {float(g[j])!r} m^3 at "
+                f"spatial_frequency {float(n[i])!r}, {float(n[j])!r} cycle/m: the {name} "
+                f"interval's slope d ln G / d ln n = {slope:.4g} is steeper than "
+                f"{TABLE_END_SLOPE:g}; the table is extrapolated with it beyond its {name} "
+                "point, so it must be a road's waviness (|w| <= 6)")
 
 
 def _user(x):
@@ -86,8 +146,7 @@ class PowerLawRoad:
             lo, hi = SEVERITY_RANGE if name == "severity" else WAVINESS_RANGE
             check_range(f"road {name}", v, lo, hi,
                         "m^2/(rad/m) at 1 rad/m" if name == "severity" else "")
-            arr = np.asarray(v, dtype=np.float64)
-            object.__setattr__(self, name, arr if arr.ndim else np.float64(arr))
+            object.__setattr__(self, name, frozen_param(v))  # no longer the caller's array
 
     #: Power-law roads admit the exact speed scaling of the mean square.
     is_power_law = True
@@ -184,8 +243,9 @@ class TabulatedRoad:
         check_positive("road psd_values", g, " [m^3]")
         if np.any(np.diff(n) <= 0):
             raise SuspoptError("road spatial_frequency must be strictly increasing [cycle/m]")
-        object.__setattr__(self, "spatial_frequency", n)
-        object.__setattr__(self, "psd_values", g)
+        _check_table(n, g)
+        object.__setattr__(self, "spatial_frequency", frozen_param(n))
+        object.__setattr__(self, "psd_values", frozen_param(g))
 
     #: The speed scaling of power-law roads does not hold: evaluate every speed.
     is_power_law = False
@@ -296,6 +356,91 @@ def iso8608_road(road_class: str) -> PowerLawRoad:
     w = 2.0
     severity = ISO8608_CLASSES[key] * (2 * math.pi * ISO8608_N0) ** w / (2 * math.pi)
     return PowerLawRoad(severity=severity, waviness=w)
+
+
+#: Frequencies [Hz] and speed [m/s] at which :func:`check_road` probes a road it did not
+#: build: the report's band 0.1-50 Hz at 10 m/s.
+PROBE_FREQUENCIES_HZ = (0.1, 1.0, 10.0, 50.0)
+PROBE_SPEED = 10.0
+
+
+def _probe_failure(name: str, road, what: str) -> SuspoptError:
+    return SuspoptError(f"{name} = {describe(road)} is not a usable road: {what}; a road's "
+                        "psd(omega [rad/s], speed [m/s]) must return one finite real value "
+                        ">= 0 [m^2/(rad/s)] per frequency")
+
+
+def _not_traceable(road) -> str:
+    """Why jax.jit cannot take ``road`` as an argument ("" when it can)."""
+    leaves = jax.tree_util.tree_leaves(road)
+    if len(leaves) == 1 and leaves[0] is road:
+        return (f"a {type(road).__name__} is not a JAX pytree, and this function evaluates "
+                "psd inside jax.jit; register the class as a pytree whose leaves are its "
+                "numbers (jax.tree_util.register_pytree_node_class), or tabulate it "
+                "(TabulatedRoad.sample); sweep evaluates such a road as it is")
+    for leaf in leaves:
+        if not (isinstance(leaf, jax.Array) or is_tracer(leaf)):
+            try:
+                kind = np.asarray(leaf).dtype.kind
+            except Exception:  # noqa: BLE001 - any leaf numpy cannot read
+                kind = "O"
+            if kind not in "biuf":
+                return (f"its pytree leaf {shorten(repr(leaf), 40)} is not a number, and this "
+                        "function evaluates psd inside jax.jit")
+    return ""
+
+
+@x64
+def check_road(road, name: str = "road", eager: bool = False):
+    """``road`` if it is a road whose spectrum is usable, else :class:`SuspoptError`.
+
+    A road is an object with a ``psd(omega, speed)`` method (temporal PSD
+    [m^2/(rad/s)] at angular frequency omega [rad/s] and speed v [m/s]).  The
+    package's own roads (:class:`PowerLawRoad`, :class:`TabulatedRoad`) are
+    validated when built; any other object's ``psd`` is called once on a small
+    grid (:data:`PROBE_FREQUENCIES_HZ` at :data:`PROBE_SPEED`) and must return a
+    real, finite, non-negative array with one value per frequency (its last
+    axis), or the call is refused here naming the object and what is wrong,
+    before any kernel sees it.  Unless ``eager`` (a caller that evaluates psd
+    outside jax.jit, as the sweep does), the road must also be a JAX pytree of
+    numbers, which the jitted kernels take as an argument.  Inside a trace (a
+    road whose leaves are tracers) nothing is called.
+
+    Raises
+    ------
+    SuspoptError
+        Naming ``name``, the object and what its ``psd`` did.
+    """
+    if not callable(getattr(road, "psd", None)):
+        raise SuspoptError(f"{name} = {road!r} is not a road (it needs a psd(omega, speed) "
+                           "method: PowerLawRoad, TabulatedRoad, iso8608_road(...))")
+    if isinstance(road, PowerLawRoad | TabulatedRoad):
+        return road
+    if any(is_tracer(x) for x in jax.tree_util.tree_leaves(road)):
+        return road
+    why = "" if eager else _not_traceable(road)
+    if why:
+        raise _probe_failure(name, road, why)
+    omega = 2.0 * np.pi * np.asarray(PROBE_FREQUENCIES_HZ)
+    try:
+        out = road.psd(jnp.asarray(omega), PROBE_SPEED)
+        arr = np.asarray(out)
+    except Exception as exc:  # noqa: BLE001 - any failure of the user's code is reported
+        raise _probe_failure(name, road, f"its psd raised {type(exc).__name__}: "
+                                         f"{shorten(exc)}") from None
+    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)) \
+            or arr.dtype == np.bool_:
+        raise _probe_failure(name, road, f"its psd returned values of dtype {arr.dtype}, not "
+                                         "real numbers")
+    if arr.shape[-1:] != omega.shape:
+        raise _probe_failure(name, road, f"its psd returned shape {arr.shape} for "
+                                         f"{omega.size} frequencies")
+    if not np.all(np.isfinite(arr)):
+        raise _probe_failure(name, road, "its psd returned values that are not finite")
+    if np.any(arr < 0):
+        raise _probe_failure(name, road, f"its psd returned negative values (min "
+                                         f"{float(arr.min())!r})")
+    return road
 
 
 _ROAD_KEYS = ("severity", "waviness", "iso8608", "spatial_frequency", "psd_values")

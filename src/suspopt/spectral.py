@@ -58,6 +58,7 @@ from .quarter_car import (
     modes,
     moment_columns,
 )
+from .road import check_road  # noqa: F401 - one road validator (road.py), re-exported
 from .vehicle import QuarterCar
 
 __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
@@ -127,14 +128,6 @@ def check_speed(speed, name: str = "speed", one_d: bool = False) -> np.ndarray:
         raise SuspoptError(f"{name} = {float(arr.max()):g} m/s is not allowed; it must be <= "
                            f"{MAX_SPEED:g} m/s ({MAX_SPEED * 3.6:g} km/h)")
     return arr
-
-
-def check_road(road, name: str = "road"):
-    """``road`` if it is a road (it has a ``psd(omega, speed)`` method), else SuspoptError."""
-    if not callable(getattr(road, "psd", None)):
-        raise SuspoptError(f"{name} = {road!r} is not a road (it needs a psd(omega, speed) "
-                           "method: PowerLawRoad, TabulatedRoad, iso8608_road(...))")
-    return road
 
 
 def check_quarter_car(qc, name: str = "qc") -> QuarterCar:

@@ -134,7 +134,7 @@ def check_roads(road) -> tuple[tuple[str, ...] | None, tuple]:
     else:
         names, roads = None, (road,)
     for n, r in zip(names or ["road"], roads, strict=True):
-        check_road(r, "road" if names is None else f"road {n!r}")
+        check_road(r, "road" if names is None else f"road {n!r}", eager=True)  # _road_psd
         if road_batch_shape(r) != ():
             raise SuspoptError(f"road {n!r} has batched parameters (shape "
                                f"{road_batch_shape(r)}); give several roads as a mapping "

@@ -33,7 +33,8 @@ from .tomlfile import read_packaged_toml, read_toml
 from .units import NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
 __all__ = ["QuarterCar", "Vehicle", "Axle", "reference_car", "GRAVITY", "QUARTER_CAR_RANGES",
-           "VEHICLE_RANGES", "HALF_CAR_DATA_RANGES", "check_range"]
+           "VEHICLE_RANGES", "HALF_CAR_DATA_RANGES", "check_range", "frozen_param",
+           "DYNAMIC_INDEX_RANGE", "SEAT_POSITION_SLACK", "check_dynamic_index"]
 
 #: Standard gravity used by the reference report [m/s^2].
 GRAVITY = 9.81
@@ -80,7 +81,29 @@ HALF_CAR_DATA_RANGES = {
     "seat.mass": (0.1, 1e4),
     "seat.stiffness": (1.0, 1e9),
     "seat.damping": (0.0, 1e7),
+    "seat.height": (-3.0, 3.0),
 }
+#: Why seat.height is in [-3, 3] m (the seat surface above the body's pitch axis, through
+#: the centre of gravity): a passenger car's centre of gravity is 0.45-0.6 m above the
+#: ground and its seat cushion 0.3-0.7 m (Gillespie 1992, ch. 1 and 5), so |h| < 0.3 m; a
+#: truck's or bus's driver sits up to about 1.5 m above it and even a mining truck's cab
+#: is within 3 m.  A value beyond is a unit slip (600 mm typed as 600 m gives
+#: seat_accel_x 1000 times too large; issue 16, section 5.4).
+SEAT_HEIGHT_NOTE = "in metres above the pitch axis: 600 mm is 0.6"
+
+#: Admissible dynamic index I / (M a b) [-] of the body's pitch inertia.  Passenger cars
+#: have 0.8-1.2 (Gillespie 1992, ch. 5; Wong, Theory of Ground Vehicles, ch. 7).  With the
+#: radius of gyration r (I = M r^2) it is r^2 / (a b): a uniform body exactly as long as
+#: the wheelbase and centred on it has 1/3, one concentrated in the middle 87 % of the
+#: wheelbase 1/4; a body 1.5 wheelbases long whose centre of gravity lies 6 % of the
+#: wheelbase behind the front axle 3.3.  Outside [0.25, 4] the value is a slip of units
+#: (a pitch inertia of 1e-3 kg m^2 puts the pitch mode at MHz; issue 16, section 5.4).
+DYNAMIC_INDEX_RANGE = (0.25, 4.0)
+
+#: Relative slack [-] (of the wheelbase) with which a seat counts as between the axles:
+#: a seat typed at the rear axle, position = -(L - a), may differ from b = L - a by the
+#: rounding of the subtraction.
+SEAT_POSITION_SLACK = 1e-9
 
 
 def _show(value) -> str:
@@ -91,7 +114,33 @@ def _show(value) -> str:
     return f"array of shape {arr.shape} (min {float(arr.min())!r}, max {float(arr.max())!r})"
 
 
-def check_range(name: str, value, lo: float, hi: float, unit: str = "") -> None:
+def check_dynamic_index(pitch_inertia, sprung_mass, a, b, name: str = "pitch_inertia") -> None:
+    """Raise :class:`SuspoptError` unless I / (M a b) lies in :data:`DYNAMIC_INDEX_RANGE`.
+
+    Parameters
+    ----------
+    pitch_inertia, sprung_mass, a, b : float or array_like
+        I [kg m^2], M [kg], a and b [m] (concrete, positive; arrays broadcast).
+    name : str
+        The pitch inertia's field, for the message.
+    """
+    mab = np.asarray(sprung_mass, dtype=np.float64) * np.asarray(a) * np.asarray(b)
+    index = np.asarray(pitch_inertia, dtype=np.float64) / mab
+    lo, hi = DYNAMIC_INDEX_RANGE
+    bad = (index < lo) | (index > hi)
+    if np.any(bad):
+        k = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
+        one = float(np.broadcast_to(np.asarray(pitch_inertia, dtype=np.float64),
+                                    bad.shape)[k])
+        raise SuspoptError(
+            f"{name} = {one!r} kg m^2 is a dynamic index I / (M a b) = {float(index[k]):.4g} "
+            f"(M a b = {float(np.broadcast_to(mab, bad.shape)[k]):.6g} kg m^2), outside the "
+            f"plausible range [{lo:g}, {hi:g}] (passenger cars 0.8-1.2; dynamic index 1 is "
+            f"I = M a b); give I_yy [kg m^2] of the whole body")
+
+
+def check_range(name: str, value, lo: float, hi: float, unit: str = "",
+                note: str = "") -> None:
     """Raise :class:`SuspoptError` unless every element of ``value`` lies in [lo, hi].
 
     Parameters
@@ -104,23 +153,52 @@ def check_range(name: str, value, lo: float, hi: float, unit: str = "") -> None:
         The admissible range (inclusive).
     unit : str
         Unit for the message, e.g. ``"kg"``.
+    note : str
+        A hint appended to the message (e.g. the unit a value must be typed in).
     """
     arr = np.asarray(value, dtype=np.float64)
     if arr.size and (np.any(arr < lo) or np.any(arr > hi)):
         u = f" {unit}" if unit else ""
+        hint = f" ({note})" if note else ""
         raise SuspoptError(f"{name} = {_show(arr)} is outside the physical range [{lo:g}, "
-                           f"{hi:g}]{u}; values beyond it make the model's numbers meaningless")
+                           f"{hi:g}]{u}{hint}; values beyond it make the model's numbers "
+                           "meaningless")
 
 
-def _as_param(value):
-    """Keep JAX arrays/tracers as they are; turn everything else into float64 numpy."""
-    if isinstance(value, jax.Array) or is_tracer(value):
+def _frozen(arr: np.ndarray) -> bool:
+    """True when no writeable array can reach ``arr``'s memory (it and its bases read-only)."""
+    x = arr
+    while isinstance(x, np.ndarray):
+        if x.flags.writeable:
+            return False
+        x = x.base
+    return x is None
+
+
+def frozen_param(value, keep=()):
+    """A model's field as it is stored: the caller's array can no longer change it.
+
+    JAX arrays (immutable) and tracers (inside jit/grad/vmap) pass through
+    untouched, as do the values in ``keep`` (e.g. None); anything else becomes
+    float64 numpy: a 0-d value a ``np.float64`` scalar, an array a read-only
+    float64 array, copied unless it is already read-only all the way down (an
+    earlier frozen field or a broadcast view of one), so a later write into the
+    caller's array cannot change the model (issue 16, section 3.7).  A value that
+    is not numeric is returned as it is (validation reports it).
+    """
+    if any(value is k for k in keep) or isinstance(value, jax.Array) or is_tracer(value):
         return value
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return value  # validation reports it
-    return arr if arr.ndim else np.float64(arr)
+    if arr.ndim == 0:
+        return np.float64(arr)
+    if not _frozen(arr):
+        arr = arr.copy()
+        arr.flags.writeable = False
+    return arr
+
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,7 +239,7 @@ class QuarterCar:
     def __post_init__(self):
         concrete = []
         for name in _QC_FIELDS:
-            value = _as_param(getattr(self, name))
+            value = frozen_param(getattr(self, name))
             object.__setattr__(self, name, value)
             if is_tracer(value):
                 continue
@@ -363,26 +441,28 @@ class Vehicle:
 
     def _check_half_car_data(self) -> None:
         """pitch_inertia and the seat: of the right sign, in range, the seat between the axles."""
+        a, b = self.cog_to_front_axle, self.cog_to_rear_axle
         if self.pitch_inertia is not None:
             v = _check_scalar("pitch_inertia", self.pitch_inertia, "kg m^2", "positive")
             check_range("pitch_inertia", v, *HALF_CAR_DATA_RANGES["pitch_inertia"], "kg m^2")
+            check_dynamic_index(v, self.total_sprung_mass, a, b)
             object.__setattr__(self, "pitch_inertia", v)
         seat = self.seat
         if seat is None:
             return
         if not isinstance(seat, Seat):
             raise SuspoptError(f"seat must be a Seat or None, got {_short(seat)}")
-        for key in ("mass", "stiffness", "damping"):
+        for key in ("mass", "stiffness", "damping", "height"):
             value = getattr(seat, key)
             if value is not None:
                 check_range(f"seat.{key}", value, *HALF_CAR_DATA_RANGES[f"seat.{key}"],
-                            _SEAT_KEYS[key][0])
-        a, b = self.cog_to_front_axle, self.cog_to_rear_axle
-        if not -b <= seat.position <= a:
+                            _SEAT_KEYS[key][0], SEAT_HEIGHT_NOTE if key == "height" else "")
+        slack = SEAT_POSITION_SLACK * self.wheelbase
+        if not -b - slack <= seat.position <= a + slack:
             raise SuspoptError(
                 f"seat.position = {seat.position!r} m is not between the axles; it must satisfy "
-                f"{-b:.10g} <= seat.position <= {a:.10g} m (forward of the centre of gravity: "
-                "the rear axle at cog_to_front_axle - wheelbase, the front at cog_to_front_axle)")
+                f"{-b:.12g} <= seat.position <= {a:.12g} m (forward of the centre of gravity: the "
+                "rear axle at cog_to_front_axle - wheelbase, the front at cog_to_front_axle)")
 
     @property
     def cog_to_rear_axle(self) -> float:

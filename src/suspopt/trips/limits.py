@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import SuspoptError, check_positive
 from ..iso2631 import REFERENCE_DURATION_HOURS
 
-__all__ = ["Limits", "LIMIT_UNITS", "PER_SEGMENT_LIMITS", "safe_power"]
+__all__ = ["Limits", "LIMIT_UNITS", "LIMIT_RANGES", "PER_SEGMENT_LIMITS", "safe_power"]
 
 #: Unit of each limit.
 LIMIT_UNITS = {"exposure_limit": "m/s^2", "segment_rms_limit": "m/s^2",
@@ -31,6 +31,32 @@ PER_SEGMENT_LIMITS = (
     ("tyre_force_ratio_limit", "tyre_force", "segment_tyre_force_ratio"),
     ("travel_rms_limit", "travel", "segment_travel_rms"),
 )
+
+
+#: Plausible range [lo, hi] of each limit (units as LIMIT_UNITS), with why:
+#:
+#: * A(8) and a segment's Wk-weighted rms [m/s^2]: from 0.01, below the perception
+#:   threshold of Wk-weighted vertical vibration (about 0.015 m/s^2, ISO 2631-1:1997
+#:   Annex C.3), to 10, far above the health guidance caution zone of ISO 2631-1 Annex B
+#:   (Figure B.1: about 3-6 m/s^2 for 10 minutes) and the EU limit value 1.15;
+#: * the day's eVDV [m/s^1.75]: from 0.1 (1.4 x 0.01 m/s^2 for one hour) to 250 (1.4 x
+#:   10 m/s^2 for 24 hours; the EU limit value is 21, ISO 2631-1 Annex B's zone 8.5-17);
+#: * rms dynamic tyre force / static wheel load [-]: from 0.001 to 1 (at a ratio of 1 a
+#:   Gaussian tyre force leaves the road 16 % of the time: no linear model holds);
+#: * rms suspension travel [m]: from 0.1 mm to 1 m (cars have 0.15-0.3 m of travel in
+#:   all; Gillespie 1992, ch. 5).
+#:
+#: Beyond them the caps (L^2, V^4) under- or overflow (a limit of 1e-200 ended in
+#: ZeroDivisionError; issue 16, section 5.5) and no plan means anything.
+LIMIT_RANGES = {"exposure_limit": (0.01, 10.0), "segment_rms_limit": (0.01, 10.0),
+                "vdv_limit": (0.1, 250.0), "tyre_force_ratio_limit": (1e-3, 1.0),
+                "travel_rms_limit": (1e-4, 1.0)}
+_WHY = {"exposure_limit": "below 0.01 no one perceives the vibration (ISO 2631-1 Annex C); "
+                          "the EU limit value is 1.15",
+        "segment_rms_limit": "below 0.01 no one perceives the vibration (ISO 2631-1 Annex C)",
+        "vdv_limit": "the EU limit value is 21; 250 is 10 m/s^2 for 24 h",
+        "tyre_force_ratio_limit": "at a ratio of 1 the tyre leaves the road 16 % of the time",
+        "travel_rms_limit": "a car has 0.15-0.3 m of suspension travel in all"}
 
 
 def safe_power(x: float, n: int) -> float:
@@ -53,7 +79,12 @@ def _check(name: str, value, required: bool):
         raise SuspoptError(f"{name} must be one number > 0 [{unit}], got an array of shape "
                            f"{np.shape(value)}")
     check_positive(name, value, f" [{unit}]")
-    return float(value)
+    v = float(value)
+    lo, hi = LIMIT_RANGES[name]
+    if not lo <= v <= hi:
+        raise SuspoptError(f"{name} = {v!r} {unit} is outside the plausible range [{lo:g}, "
+                           f"{hi:g}] {unit} ({_WHY[name]})")
+    return v
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +107,8 @@ class Limits:
     Raises
     ------
     SuspoptError
-        Naming the limit, for a value that is not one finite number > 0.
+        Naming the limit, for a value that is not one finite number inside its
+        plausible range (:data:`LIMIT_RANGES`).
     """
 
     exposure_limit: float = 1.15

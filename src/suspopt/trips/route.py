@@ -15,14 +15,21 @@ from typing import Any
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from ..road import road_from_dict, road_to_dict
+from ..road import check_road, road_from_dict, road_to_dict
 from ..tomlfile import read_packaged_toml, read_toml
 from ..units import KMH
 
-__all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS"]
+__all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS", "MAX_SPEED_LIMIT_KMH"]
 
 #: Most segments a route may have (the optimisers' arrays are sized by it).
 MAX_SEGMENTS = 100_000
+
+#: Highest speed limit a segment may have [km/h].  The highest posted limits are 140 km/h
+#: (several European motorways) and 160 km/h (Abu Dhabi - Al Ain, UAE); trucks are limited
+#: to 90 km/h (EU Directive 92/6/EEC) and few road cars reach 300 km/h.  A segment without
+#: a limit is given the vehicle's top speed; above 300 km/h a limit is a slip of units
+#: (1e6 km/h was accepted and "certified" at 321 km/h; issue 16, section 5.4).
+MAX_SPEED_LIMIT_KMH = 300.0
 
 _SEGMENT_KEYS = {"name", "length_km", "speed_limit_kmh", "road"}
 
@@ -48,7 +55,7 @@ class Segment:
         Road spectrum (:class:`~suspopt.road.PowerLawRoad`,
         :class:`~suspopt.road.TabulatedRoad` or another object with ``psd(omega, speed)``).
     speed_limit : float
-        Highest speed allowed [m/s]; > 0.
+        Highest speed allowed [m/s]; > 0 and at most :data:`MAX_SPEED_LIMIT_KMH` (300 km/h).
     """
 
     name: str
@@ -61,9 +68,12 @@ class Segment:
             raise SuspoptError(f"segment name = {self.name!r} must be a non-empty string")
         length = _scalar(f"segment {self.name!r} length", self.length, " [m]")
         speed = _scalar(f"segment {self.name!r} speed_limit", self.speed_limit, " [m/s]")
-        if not callable(getattr(self.road, "psd", None)):
-            raise SuspoptError(f"segment {self.name!r} road = {self.road!r} is not a road; give "
-                               "a PowerLawRoad, a TabulatedRoad or iso8608_road(...)")
+        if speed > MAX_SPEED_LIMIT_KMH * KMH * (1 + 1e-12):
+            raise SuspoptError(f"segment {self.name!r} speed_limit = {speed!r} m/s "
+                               f"({speed / KMH:.6g} km/h) is above {MAX_SPEED_LIMIT_KMH:g} km/h, "
+                               "faster than any road's limit; give the limit in km/h in a "
+                               "route file (speed_limit_kmh), in m/s to Segment")
+        check_road(self.road, f"segment {self.name!r} road")
         object.__setattr__(self, "length", length)
         object.__setattr__(self, "speed_limit", speed)
 
