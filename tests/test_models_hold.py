@@ -391,10 +391,13 @@ def test_tabulated_psd_outside_the_range_names_the_sample(g, word):
 def test_tabulated_points_too_close_or_too_steep_are_refused():
     with pytest.raises(so.SuspoptError, match=r"spatial_frequency\[1\] = 0.1 and \[2\]"):
         so.TabulatedRoad([0.01, 0.1, 0.1 + 1e-9, 1.0], [1e-3, 1e-5, 1e-5, 1e-8])
-    with pytest.raises(so.SuspoptError, match="first interval's slope"):
-        so.TabulatedRoad([0.01, 0.01 + 1e-7, 1.0], [1e-5, 1e-7, 1e-9])
-    with pytest.raises(so.SuspoptError, match="last interval's slope"):
-        so.TabulatedRoad([0.01, 1.0, 1.0 + 1e-6], [1e-5, 1e-9, 1e-11])
+    with pytest.raises(so.SuspoptError, match=r"psd_values\[1\], \[2\] .* slope .* steeper "
+                                              "than 1000"):  # made trips' gap nan
+        so.TabulatedRoad([0.01, 0.1, 0.1 * (1 + 1e-6), 1.0], [1e-2, 1e-4, 1e-6, 1e-8])
+    with pytest.raises(so.SuspoptError, match="first interval's slope .* = -19.93 is steeper"):
+        so.TabulatedRoad([0.01, 0.02, 1.0], [1e-3, 1e-9, 1e-11])
+    with pytest.raises(so.SuspoptError, match="last interval's slope .* = -19.93 is steeper"):
+        so.TabulatedRoad([0.01, 0.5, 1.0], [1e-5, 1e-7, 1e-13])
 
 
 def test_cli_trips_on_an_extreme_table_is_one_line(tmp_path):

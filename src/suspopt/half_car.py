@@ -154,7 +154,8 @@ class HalfCar:
         Whole body's sprung mass M [kg]; > 0.
     pitch_inertia : float or array
         Whole body's pitch moment of inertia about the centre of gravity I_yy
-        [kg m^2]; > 0.  I = M a b is dynamic index 1.
+        [kg m^2]; > 0, with a dynamic index I / (M a b) inside
+        :data:`suspopt.vehicle.DYNAMIC_INDEX_RANGE` (0.25-4; I = M a b is 1).
     cog_to_front_axle, cog_to_rear_axle : float or array
         a and b [m], > 0; wheelbase L = a + b.
     front_unsprung_mass, rear_unsprung_mass : float or array
@@ -175,8 +176,8 @@ class HalfCar:
     seat_position : float or array
         x of the seat [m] forward of the centre of gravity; -b <= x <= a.
     seat_height : float or array
-        Height of the seat surface above the pitch axis [m] (seat_accel_x =
-        height * theta'').
+        Height of the seat surface above the pitch axis [m], -3 ... 3 m
+        (seat_accel_x = height * theta'').
 
     Notes
     -----
@@ -317,79 +318,27 @@ class HalfCar:
         """Names of all HalfCar fields, in order."""
         return _FIELDS
 
-    # ---- the half car's implementations of the package's model functions -------------
-    # so.natural_frequencies, so.transfer_function, so.state_space and so.modes dispatch
-    # a HalfCar to these methods (suspopt.quarter_car.model_method): one place, no type
-    # switches in the callers.
+    # ---- so.natural_frequencies / modes / state_space / transfer_function dispatch a
+    # HalfCar here (suspopt.quarter_car.model_method); the work is in half_car_modes.
     def natural_frequencies(self) -> dict:
-        """Undamped natural frequencies of the half car's modes, by name [Hz].
-
-        The quarter car's :func:`suspopt.quarter_car.natural_frequencies` are the
-        undamped frequencies of its two modes estimated from uncoupled springs (the
-        report's Eqs. 23-24).  A half car's modes couple through the pitch inertia
-        and the seat, so here they are exact: sqrt of the eigenvalues of M^-1 K of
-        the undamped car (every damper set to 0), each mode named by the coordinate
-        holding most of its kinetic energy, as :meth:`modes`
-        (:func:`suspopt.half_car_modes.half_car_modes`).
-
-        Returns
-        -------
-        dict
-            ``{"heave_hz", "pitch_hz", "front_hop_hz", "rear_hop_hz"[, "seat_hz"]}``
-            [Hz]: floats, or arrays of :attr:`shape`.
-        """
-        undamped = self.replace(front_damping=0.0, rear_damping=0.0, front_tyre_damping=0.0,
-                                rear_tyre_damping=0.0, seat_damping=0.0)
-        return {f"{name}_hz": mode["natural_hz"] for name, mode in undamped.modes().items()}
+        """Undamped natural frequencies of the modes by name [Hz] (half_car_modes)."""
+        from .half_car_modes import half_car_natural_frequencies as impl
+        return impl(self)
 
     def modes(self) -> dict:
-        """Modes of the damped half car (:func:`suspopt.half_car_modes.half_car_modes`)."""
-        from .half_car_modes import half_car_modes  # it imports this module
-
-        return half_car_modes(self)
+        """Modes of the damped half car (:func:`~suspopt.half_car_modes.half_car_modes`)."""
+        from .half_car_modes import half_car_modes as impl
+        return impl(self)
 
     def state_space(self, output: str):
-        """(A, B, C, D) of one design and one output, state x = [q, q'].
-
-        :func:`suspopt.half_car_modes.half_car_state_space` with ``output``'s rows:
-        A (2n, 2n), B (2n, 2) or (2n, 4) (inputs u = [u_front, u_rear], plus their
-        velocities with tyre damping), C (1, 2n), D (1, 2) or (1, 4); then
-        H(s) = H_front(s) + H_rear(s) exp(-s L / v) from the axles' columns.
-        """
-        from .half_car_modes import half_car_state_space  # it imports this module
-
-        check_half_car_output(self, output)
-        A, B, C, D = half_car_state_space(self)
-        return A, B, C[output], D[output]
+        """(A, B, C, D) of one design and one output (half_car_output_state_space)."""
+        from .half_car_modes import half_car_output_state_space as impl
+        return impl(self, output)
 
     def transfer_function(self, s, output: str, speed):
-        """H(s) = (N_front(s) + N_rear(s) exp(-s L / v)) / Delta(s) for complex ``s``.
-
-        The exact polynomial form of :func:`polynomial_coefficients` (module
-        docstring), evaluated by Horner's rule at ``s`` [rad/s], which broadcasts
-        with the fields as in :func:`suspopt.quarter_car.transfer_function` (put
-        the frequency axis last yourself); ``speed`` v [m/s] > 0 sets the wheelbase
-        delay L / v.  Output units per metre of road under the front wheel
-        (:data:`HALF_CAR_OUTPUTS`).  numpy (complex128) for concrete inputs, jax
-        under a trace or for jax arrays.
-        """
-        check_half_car_output(self, output)
-        if not is_tracer(speed):
-            check_positive("speed", speed, " [m/s]")
-        traced = any(is_tracer(x) or isinstance(x, jax.Array)
-                     for x in jax.tree_util.tree_leaves((self, s, speed)))
-        xp = jnp if traced else np
-        delta, nf, nr = polynomial_coefficients(self, output)
-        s = xp.asarray(s) + 0j  # complex128 (under a trace: the trace's complex type)
-
-        def poly(c):
-            acc = xp.zeros_like(s)
-            for k in range(c.shape[-1] - 1, -1, -1):
-                acc = acc * s + c[..., k]
-            return acc
-
-        return (poly(nf) + poly(nr) * xp.exp(-s * self.wheelbase / speed)) / poly(delta)
-
+        """H(s) with the wheelbase delay, s [rad/s], speed [m/s] (half_car_transfer_function)."""
+        from .half_car_modes import half_car_transfer_function as impl
+        return impl(self, s, output, speed)
 
 def _describe(x) -> str:
     arr = np.asarray(x, dtype=float)

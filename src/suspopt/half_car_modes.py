@@ -1,4 +1,4 @@
-"""The half car's matrices, state space and modes (numpy; one design at a time).
+"""The half car's matrices, state space, modes and H(s) (numpy; one design at a time).
 
 Coordinates q = [z, theta, z_uf, z_ur] plus z_seat for a compliant seat
 (:mod:`suspopt.half_car` for the conventions).  The equations of motion
@@ -24,10 +24,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .errors import SuspoptError
-from .half_car import HalfCar, check_half_car
+from ._jax import is_tracer, jax, jnp
+from .errors import SuspoptError, check_positive
+from .half_car import HalfCar, check_half_car, check_half_car_output, polynomial_coefficients
 
-__all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES"]
+__all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES",
+           "half_car_natural_frequencies", "half_car_output_state_space",
+           "half_car_transfer_function"]
 
 #: Mode name of each coordinate (a mode is named by the coordinate of most kinetic energy).
 MODE_NAMES = ("heave", "pitch", "front_hop", "rear_hop", "seat")
@@ -219,3 +222,69 @@ def half_car_modes(hc: HalfCar) -> dict:
         return {m: {k: float(table[i, j]) for j, k in enumerate(keys)}
                 for i, m in enumerate(names)}
     return {m: {k: table[..., i, j] for j, k in enumerate(keys)} for i, m in enumerate(names)}
+
+
+def half_car_natural_frequencies(hc: HalfCar) -> dict:
+    """Undamped natural frequencies of the half car's modes, by name [Hz].
+
+    The quarter car's :func:`suspopt.quarter_car.natural_frequencies` are the
+    undamped frequencies of its two modes estimated from uncoupled springs (the
+    report's Eqs. 23-24).  A half car's modes couple through the pitch inertia and
+    the seat, so here they are exact: sqrt of the eigenvalues of M^-1 K of the
+    undamped car (every damper set to 0), each mode named by the coordinate holding
+    most of its kinetic energy, as in :func:`half_car_modes`.
+
+    Returns
+    -------
+    dict
+        ``{"heave_hz", "pitch_hz", "front_hop_hz", "rear_hop_hz"[, "seat_hz"]}``
+        [Hz]: floats, or arrays of ``hc.shape``.
+    """
+    check_half_car(hc)
+    undamped = hc.replace(front_damping=0.0, rear_damping=0.0, front_tyre_damping=0.0,
+                          rear_tyre_damping=0.0, seat_damping=0.0)
+    return {f"{name}_hz": mode["natural_hz"] for name, mode in half_car_modes(undamped).items()}
+
+
+def half_car_output_state_space(hc: HalfCar, output: str):
+    """(A, B, C, D) of one design and one output, state x = [q, q'].
+
+    :func:`half_car_state_space` with ``output``'s rows: A (2n, 2n), B (2n, 2) or
+    (2n, 4) (inputs u = [u_front, u_rear], plus their velocities with tyre damping),
+    C (1, 2n), D (1, 2) or (1, 4); H(s) = H_front(s) + H_rear(s) exp(-s L / v) from
+    the two axles' columns.
+    """
+    check_half_car(hc)
+    check_half_car_output(hc, output)
+    A, B, C, D = half_car_state_space(hc)
+    return A, B, C[output], D[output]
+
+
+def half_car_transfer_function(hc: HalfCar, s, output: str, speed):
+    """H(s) = (N_front(s) + N_rear(s) exp(-s L / v)) / Delta(s) for complex ``s``.
+
+    The exact polynomial form of :func:`suspopt.half_car.polynomial_coefficients`
+    (the module docstring of :mod:`suspopt.half_car`), evaluated by Horner's rule
+    at ``s`` [rad/s], which broadcasts with the fields as in
+    :func:`suspopt.quarter_car.transfer_function` (put the frequency axis last
+    yourself); ``speed`` v [m/s] > 0 sets the wheelbase delay L / v.  Output
+    units per metre of road under the front wheel (:data:`HALF_CAR_OUTPUTS`).
+    numpy (complex128) for concrete inputs, jax under a trace or for jax arrays.
+    """
+    check_half_car(hc)
+    check_half_car_output(hc, output)
+    if not is_tracer(speed):
+        check_positive("speed", speed, " [m/s]")
+    traced = any(is_tracer(x) or isinstance(x, jax.Array)
+                 for x in jax.tree_util.tree_leaves((hc, s, speed)))
+    xp = jnp if traced else np
+    delta, nf, nr = polynomial_coefficients(hc, output)
+    s = xp.asarray(s) + 0j  # complex128 (under a trace: the trace's complex type)
+
+    def poly(c):
+        acc = xp.zeros_like(s)
+        for k in range(c.shape[-1] - 1, -1, -1):
+            acc = acc * s + c[..., k]
+        return acc
+
+    return (poly(nf) + poly(nr) * xp.exp(-s * hc.wheelbase / speed)) / poly(delta)

@@ -32,7 +32,7 @@ from .vehicle import check_range, frozen_param
 
 __all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0",
            "SEVERITY_RANGE", "WAVINESS_RANGE", "TABLE_FREQUENCY_RANGE", "TABLE_PSD_RANGE",
-           "TABLE_END_SLOPE", "TABLE_MIN_SPACING", "check_road"]
+           "TABLE_END_SLOPE", "TABLE_MAX_SLOPE", "TABLE_MIN_SPACING", "check_road"]
 
 #: Admissible severity Phi = Phi(Omega = 1 rad/m) [m^2/(rad/m)].  ISO 8608's roughest
 #: class H has 0.0165 (w = 2) and the reference study's roads 1e-6 ... 1e-4; 1e-12 is a
@@ -57,9 +57,18 @@ TABLE_FREQUENCY_RANGE = (1e-5, 1e3)
 #: (1e300 overflows, 5e-324 underflows: issue 16, section 5.5).
 TABLE_PSD_RANGE = (1e-30, 1e6)
 #: Steepest end slope |d ln G_d / d ln n| [-] of a table: the power law it is extrapolated
-#: with beyond its first and last points must be one a PowerLawRoad accepts
-#: (WAVINESS_RANGE: |w| <= 6).
-TABLE_END_SLOPE = WAVINESS_RANGE[1]
+#: with beyond its first and last points.  Twice the steepest waviness a PowerLawRoad
+#: accepts (WAVINESS_RANGE: 6), room for a ripple at the ends of a measured table
+#: (tests/test_trips_lagrangian.py's ripples reach 9); across the 8 decades of
+#: TABLE_FREQUENCY_RANGE it changes G_d by at most 1e96, far inside float64, where an end
+#: slope of 1e5 (two end points 1e-7 apart) overflowed the spectrum to inf.
+TABLE_END_SLOPE = 2.0 * WAVINESS_RANGE[1]
+#: Steepest slope |d ln G_d / d ln n| [-] between any two neighbouring points: G_d may
+#: change e-fold within 0.1 % of frequency (a resolved peak of a periodic feature, such as
+#: the joints of concrete slabs, has slopes of tens to hundreds).  Steeper is two points
+#: typed almost on top of each other; the speed plans' bounds use the slopes as speed
+#: exponents and lose their certificate beyond about 1e4 (measured: 3e4 gave a gap of nan).
+TABLE_MAX_SLOPE = 1e3
 #: Least relative spacing (n_k+1 - n_k) / n_k [-] of a table's frequencies: a 100 km record
 #: resolves 1e-5 cycle/m, i.e. 1e-6 relative at 10 cycle/m; closer points are a typing
 #: or rounding slip and make the end slopes meaningless.
@@ -91,6 +100,16 @@ def _check_table(n: np.ndarray, g: np.ndarray) -> None:
                            f"{float(n[k + 1])!r} cycle/m are closer than "
                            f"{TABLE_MIN_SPACING:g} relative; merge them or space them wider")
     ln, lg = np.log(n), np.log(g)
+    slopes = np.diff(lg) / np.diff(ln)
+    bad = np.flatnonzero(np.abs(slopes) > TABLE_MAX_SLOPE)
+    if bad.size:
+        k = int(bad[0])
+        raise SuspoptError(
+            f"road psd_values[{k}], [{k + 1}] = {float(g[k])!r}, {float(g[k + 1])!r} m^3 at "
+            f"spatial_frequency {float(n[k])!r}, {float(n[k + 1])!r} cycle/m change with a "
+            f"slope d ln G / d ln n = {float(slopes[k]):.4g}, steeper than "
+            f"{TABLE_MAX_SLOPE:g}; check the table (two points typed almost on top of each "
+            "other?)")
     for name, (i, j) in (("first", (0, 1)), ("last", (-2, -1))):
         slope = (lg[j] - lg[i]) / (ln[j] - ln[i])
         if abs(slope) > TABLE_END_SLOPE:
@@ -100,7 +119,7 @@ def _check_table(n: np.ndarray, g: np.ndarray) -> None:
                 f"spatial_frequency {float(n[i])!r}, {float(n[j])!r} cycle/m: the {name} "
                 f"interval's slope d ln G / d ln n = {slope:.4g} is steeper than "
                 f"{TABLE_END_SLOPE:g}; the table is extrapolated with it beyond its {name} "
-                "point, so it must be a road's waviness (|w| <= 6)")
+                "point")
 
 
 def _user(x):

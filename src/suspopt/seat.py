@@ -76,8 +76,10 @@ class Seat:
         Where the seat is fixed, x [m] forward of the centre of gravity (the
         half car checks -b <= x <= a).
     height : float
-        Height of the seat surface above the pitch axis [m] (any sign); the
-        fore-aft seat acceleration is ``height * theta''``.
+        Height of the seat surface above the pitch axis [m] (any sign; the
+        vehicle and the half car check -3 <= height <= 3 m,
+        :data:`suspopt.vehicle.HALF_CAR_DATA_RANGES`); the fore-aft seat
+        acceleration is ``height * theta''``.
 
     Notes
     -----

@@ -387,7 +387,8 @@ class Vehicle:
         Per-wheel spring stiffness [N/m] and damping [Ns/m] of each axle.
     pitch_inertia : float or None
         The whole body's pitch moment of inertia I_yy [kg m^2], > 0, for the
-        half car (:meth:`half_car`); None: dynamic index 1 (I = M_s a b), in
+        half car (:meth:`half_car`), with a dynamic index I / (M_s a b) inside
+        :data:`DYNAMIC_INDEX_RANGE` (0.25-4); None: dynamic index 1 (I = M_s a b), in
         which the half car splits exactly into the two :meth:`corner` quarter
         cars.  Quarter-car results never use it.
     seat : Seat or None
