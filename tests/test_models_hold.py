@@ -288,8 +288,9 @@ def test_seat_exposure_refuses_more_than_a_day_before_the_work():
 
 
 @FEW
-@given(st.floats(0.3, 200.0), st.floats(1.0, 6.0))
-def test_hypothesis_the_delay_rule_rounds_tau_up(speed, wheelbase):
+@given(st.floats(1.0, 9.999), st.integers(-1, 1), st.floats(1.0, 6.0))
+def test_hypothesis_the_delay_rule_rounds_tau_up(mantissa, exponent, wheelbase):
+    speed = wheelbase / (mantissa * 10.0 ** exponent)
     tau = wheelbase / speed
     name = half_car_grid(speed, wheelbase).name
     used = float(re.search(r"tau = ([0-9.e+-]+) s", name).group(1))
