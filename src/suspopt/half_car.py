@@ -67,7 +67,17 @@ import numpy as np
 from ._jax import is_tracer, jax, jnp, x64
 from .errors import SuspoptError, check_finite, check_nonnegative, check_positive
 from .seat import Seat
-from .vehicle import QUARTER_CAR_RANGES, VEHICLE_RANGES, Vehicle, check_range
+from .vehicle import (
+    HALF_CAR_DATA_RANGES,
+    QUARTER_CAR_RANGES,
+    SEAT_HEIGHT_NOTE,
+    SEAT_POSITION_SLACK,
+    VEHICLE_RANGES,
+    Vehicle,
+    check_dynamic_index,
+    check_range,
+    frozen_param,
+)
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
@@ -103,20 +113,18 @@ _SEAT_FIELDS = ("seat_mass", "seat_stiffness", "seat_damping", "seat_position", 
 _SEAT_OUTPUTS = ("seat_accel_z", "seat_accel_x")
 #: Physical range of the whole-body fields (per-wheel fields use QUARTER_CAR_RANGES).
 _BODY_RANGES = {"sprung_mass": VEHICLE_RANGES["total_sprung_mass"],
-                "pitch_inertia": (1e-3, 1e8), "cog_to_front_axle": (1e-3, 30.0),
-                "cog_to_rear_axle": (1e-3, 30.0), "seat_mass": (0.1, 1e4),
-                "seat_stiffness": (1.0, 1e9), "seat_damping": (0.0, 1e7)}
+                "pitch_inertia": HALF_CAR_DATA_RANGES["pitch_inertia"],
+                "cog_to_front_axle": (1e-3, 30.0), "cog_to_rear_axle": (1e-3, 30.0),
+                "seat_mass": HALF_CAR_DATA_RANGES["seat.mass"],
+                "seat_stiffness": HALF_CAR_DATA_RANGES["seat.stiffness"],
+                "seat_damping": HALF_CAR_DATA_RANGES["seat.damping"],
+                "seat_height": HALF_CAR_DATA_RANGES["seat.height"]}
 
 
 def _as_param(value):
-    """JAX arrays and tracers as they are; anything else float64 numpy (None stays)."""
-    if value is None or isinstance(value, jax.Array) or is_tracer(value):
-        return value
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return value  # validation reports it
-    return arr if arr.ndim else np.float64(arr)
+    """JAX arrays, tracers and None as they are; anything else float64 numpy, read-only
+    and no longer the caller's array (:func:`suspopt.vehicle.frozen_param`)."""
+    return frozen_param(value, keep=(None,))
 
 
 def _wheel_range(name: str):
@@ -128,10 +136,12 @@ def _check_field(name: str, value) -> None:
     unit = HALF_CAR_UNITS[name]
     if name in _SIGNED:
         check_finite(name, value, f" [{unit}]")
+    else:
+        (check_nonnegative if name in _NONNEG else check_positive)(name, value, f" [{unit}]")
+    if name == "seat_position":  # between the axles: HalfCar._check_seat
         return
-    (check_nonnegative if name in _NONNEG else check_positive)(name, value, f" [{unit}]")
     lo_hi = _BODY_RANGES.get(name) or _wheel_range(name)
-    check_range(name, value, *lo_hi, unit)
+    check_range(name, value, *lo_hi, unit, SEAT_HEIGHT_NOTE if name == "seat_height" else "")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,7 +154,8 @@ class HalfCar:
         Whole body's sprung mass M [kg]; > 0.
     pitch_inertia : float or array
         Whole body's pitch moment of inertia about the centre of gravity I_yy
-        [kg m^2]; > 0.  I = M a b is dynamic index 1.
+        [kg m^2]; > 0, with a dynamic index I / (M a b) inside
+        :data:`suspopt.vehicle.DYNAMIC_INDEX_RANGE` (0.25-4; I = M a b is 1).
     cog_to_front_axle, cog_to_rear_axle : float or array
         a and b [m], > 0; wheelbase L = a + b.
     front_unsprung_mass, rear_unsprung_mass : float or array
@@ -165,8 +176,8 @@ class HalfCar:
     seat_position : float or array
         x of the seat [m] forward of the centre of gravity; -b <= x <= a.
     seat_height : float or array
-        Height of the seat surface above the pitch axis [m] (seat_accel_x =
-        height * theta'').
+        Height of the seat surface above the pitch axis [m], -3 ... 3 m
+        (seat_accel_x = height * theta'').
 
     Notes
     -----
@@ -216,6 +227,9 @@ class HalfCar:
             shapes = {n: np.shape(getattr(self, n)) for n in self.present_fields()}
             raise SuspoptError(f"HalfCar fields do not broadcast together: shapes {shapes}"
                                ) from None
+        need = ("pitch_inertia", "sprung_mass", "cog_to_front_axle", "cog_to_rear_axle")
+        if all(n in concrete for n in need):
+            check_dynamic_index(*(getattr(self, n) for n in need))
 
     def _check_seat(self, concrete) -> None:
         """The seat's fields agree with its kind and it sits between the axles."""
@@ -235,7 +249,8 @@ class HalfCar:
         if all(n in concrete for n in need):
             x = np.asarray(self.seat_position)
             a, b = np.asarray(self.cog_to_front_axle), np.asarray(self.cog_to_rear_axle)
-            if np.any(x > a) or np.any(x < -b):
+            slack = SEAT_POSITION_SLACK * (a + b)  # a seat typed at an axle: rounding of b
+            if np.any(x > a + slack) or np.any(x < -b - slack):
                 raise SuspoptError(
                     f"seat_position = {_describe(x)} m is not between the axles; it must "
                     f"satisfy -cog_to_rear_axle <= seat_position <= cog_to_front_axle "
@@ -303,6 +318,27 @@ class HalfCar:
         """Names of all HalfCar fields, in order."""
         return _FIELDS
 
+    # ---- so.natural_frequencies / modes / state_space / transfer_function dispatch a
+    # HalfCar here (suspopt.quarter_car.model_method); the work is in half_car_modes.
+    def natural_frequencies(self) -> dict:
+        """Undamped natural frequencies of the modes by name [Hz] (half_car_modes)."""
+        from .half_car_modes import half_car_natural_frequencies as impl
+        return impl(self)
+
+    def modes(self) -> dict:
+        """Modes of the damped half car (:func:`~suspopt.half_car_modes.half_car_modes`)."""
+        from .half_car_modes import half_car_modes as impl
+        return impl(self)
+
+    def state_space(self, output: str):
+        """(A, B, C, D) of one design and one output (half_car_output_state_space)."""
+        from .half_car_modes import half_car_output_state_space as impl
+        return impl(self, output)
+
+    def transfer_function(self, s, output: str, speed):
+        """H(s) with the wheelbase delay, s [rad/s], speed [m/s] (half_car_transfer_function)."""
+        from .half_car_modes import half_car_transfer_function as impl
+        return impl(self, s, output, speed)
 
 def _describe(x) -> str:
     arr = np.asarray(x, dtype=float)
