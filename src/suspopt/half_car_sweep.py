@@ -42,7 +42,6 @@ from .half_car import (
     HALF_CAR_OUTPUTS,
     HALF_CAR_UNITS,
     HalfCar,
-    PolynomialOps,
     check_half_car,
 )
 from .half_car_resolution import flagged_designs
@@ -56,6 +55,7 @@ from .half_car_spectral import (
     weightable_outputs,
 )
 from .iso2631 import weighting_magnitude_squared
+from .polynomial_ops import PolynomialOps
 from .spectral import check_speed
 from .sweep_blocks import (
     DEFAULT_OUTPUTS,
