@@ -2,12 +2,25 @@
 trips per day (:func:`codesign`).
 
 The outer problem maximises, over the design theta within a box, the optimal trip count
-N*(theta) of the inner convex speed plan (:mod:`.duals`): a vectorised scan of the box
-(the inner problem solved exactly for every design by its 1-D dual), then L-BFGS-B from
-the best scan points with the exact gradient of the optimal trip time by the envelope
-theorem (multipliers of the inner program times the JAX derivatives of its
-coefficients k_i(theta)); the final design's plan is re-solved and certified by
-:func:`~.optimise.optimise_speeds`.
+N*(theta) of the inner convex speed plan (:mod:`.duals`):
+
+1. a vectorised scan of the box (an n^d grid), the inner problem solved exactly for every
+   design by its 1-D dual;
+2. from each of the :data:`N_STARTS` best scanned designs (not only the scan's local
+   minima: a narrow ridge can fall between grid points) a local search: L-BFGS-B, then
+   gradient sampling (Burke, Lewis & Overton, SIAM J. Optim. 15 (2005) 751-779), with
+   the exact gradient of the optimal trip time by the envelope theorem (multipliers of
+   the inner program times the JAX derivatives of its coefficients k_i(theta)).  The
+   trip time has kinks where a segment's binding limit or the active dose limit changes;
+   along an oblique ridge of such a kink L-BFGS-B stops although the trip count still
+   rises along the ridge (issue 16: 4.41005 trips/day where the ridge reaches 4.41678 at
+   the box's edge), which gradient sampling follows;
+3. the best design found (never worse than the best scanned one) has its plan re-solved
+   and certified by :func:`~.optimise.optimise_speeds`.
+
+What is proven: the speed plan of the returned design (``certificate["inner"]``).  The
+design is a local optimum found from the scan's best points (``certificate["global"]``
+False): a basin the scan does not sample among its best points can be missed.
 """
 
 from __future__ import annotations
@@ -36,7 +49,11 @@ from .optimise import (
 )
 from .route import Route
 
-__all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient"]
+__all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient",
+           "N_STARTS"]
+
+#: Starts of the outer local search: the best scanned designs [-].
+N_STARTS = 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,11 +69,13 @@ class CodesignResult:
     nominal_trips_per_day : float
         Trips per day of the starting design under the same limits.
     success, message, certificate
-        As in scipy.optimize: ``success`` needs the outer search converged (an L-BFGS-B
-        run converged or the one-sided local check passed) and the inner plan verified;
-        ``certificate["global"]`` is False (the outer search is not convex; the scan over
-        the bounds is the evidence) and ``certificate["inner"]`` is the speed plan's own
-        certificate.
+        As in scipy.optimize: ``success`` needs the best local search to end stationary
+        (``certificate["local_optimum_check"]``: no descent direction from gradients
+        sampled within 1e-9 of the box's width, kinks and bounds included) or a tie of
+        scanned designs at the speed limits, and the inner plan verified;
+        ``certificate["global"]`` is False (the design is the best of a scan and local
+        searches from its best points, not proven global; ``certificate["covers"]`` says
+        so) and ``certificate["inner"]`` is the speed plan's own certificate.
     axle : str or None
         The Vehicle's corner designed (None for a QuarterCar).
     """
@@ -266,23 +285,18 @@ def _scan_points(scan_points, d, grid):
 
 
 def _scan(qc, route, fields, lo_b, hi_b, n, limits, grid):
-    """Trip time of every design of an n^d grid over the box, and the best local minima."""
-    d = len(fields)
+    """Trip time of every design of an n^d grid over the box, and the multi-start points:
+    the :data:`N_STARTS` best scanned designs, best first."""
     axes = [np.linspace(a, b, n) for a, b in zip(lo_b, hi_b, strict=True)]
     mesh = np.meshgrid(*axes, indexing="ij")
     batch = qc.replace(**{f: m for f, m in zip(fields, mesh, strict=True)})
     coef = power_coefficients(batch, route, grid)
     tau_b, *_ = trip_time_batch(route, coef, limits, float(qc.static_wheel_load))
     trip_b = tau_b.sum(axis=0)
-    # local minima of the scan (no neighbour lower), best first
-    padded = np.pad(trip_b, 1, mode="constant", constant_values=np.inf)
-    is_min = np.ones(trip_b.shape, bool)
-    for shift in np.ndindex(*(3,) * d):
-        if all(s == 1 for s in shift):
-            continue
-        sl = tuple(slice(s, s + n) for s in shift)
-        is_min &= trip_b <= padded[sl]
-    cand = sorted(np.argwhere(is_min), key=lambda ix: trip_b[tuple(ix)])[:3]
+    # the best few, not only the scan's local minima: a narrow ridge (two limits
+    # trading places) can hide the best basin between two grid points (issue 16)
+    order = np.argsort(trip_b, axis=None, kind="stable")[:N_STARTS]
+    cand = [np.array(np.unravel_index(k, trip_b.shape)) for k in order]
     return axes, coef, tau_b, trip_b, cand
 
 
@@ -304,35 +318,132 @@ def _tie_break(route, coef, tau_b, trip_b, scan_best, d):
                 "(the speed limits bind); the scanned one with the lowest A(8) is returned")
 
 
+#: A design coordinate this close to its bound [fraction of the box] is on it.
+_AT_BOUND = 1e-12
+
+
+def _snap(u):
+    """u clipped to [0, 1]^d, coordinates within :data:`_AT_BOUND` of a bound put on it."""
+    u = np.clip(u, 0.0, 1.0)
+    return np.where(u <= _AT_BOUND, 0.0, np.where(u >= 1.0 - _AT_BOUND, 1.0, u))
+
+
+def _min_norm(grads, u):
+    """Least-norm element of conv(grads) + N(u), N(u) the normal cone of [0, 1]^d at u.
+
+    Its negative is a descent direction of a function whose gradients near u are
+    ``grads``, kinks included, that keeps u in the box (the search direction of gradient
+    sampling, Burke, Lewis & Overton, SIAM J. Optim. 15 (2005) 751-779).  A small convex
+    QP in the weights of the gradients and of the active bounds' outward normals.
+    """
+    import scipy.optimize as so_opt
+
+    m, d = grads.shape
+    eye = np.eye(d)
+    rows = [grads] + [-eye[j][None] for j in range(d) if u[j] <= _AT_BOUND] + \
+        [eye[j][None] for j in range(d) if u[j] >= 1.0 - _AT_BOUND]
+    a = np.vstack(rows)
+    k = a.shape[0]
+    ones = np.r_[np.ones(m), np.zeros(k - m)]
+
+    def obj(x):
+        v = x @ a
+        return float(v @ v), 2.0 * (a @ v)
+
+    res = so_opt.minimize(obj, ones / m, jac=True, method="SLSQP", bounds=[(0.0, None)] * k,
+                          constraints=[{"type": "eq", "fun": lambda x: x @ ones - 1.0,
+                                        "jac": lambda x: ones}],
+                          options={"ftol": 1e-24, "maxiter": 200})
+    x = np.maximum(res.x, 0.0)
+    if not np.isfinite(x).all() or x[:m].sum() <= 0.0:  # pragma: no cover - QP failed
+        x = ones / m
+    x[:m] /= x[:m].sum()
+    return x @ a
+
+
+def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_evals=1000):
+    """Gradient sampling from u (Burke, Lewis & Overton 2005) within [0, 1]^d.
+
+    The optimal trip time is smooth except where a segment's binding limit or the active
+    dose limit changes: there its gradient jumps, and along an oblique ridge of such a
+    kink a gradient method (L-BFGS-B) stops although the trip time still falls along the
+    ridge, while every step along an axis rises (issue 16).  Each step here follows the
+    least-norm element of the convex hull of the gradients sampled in the box of
+    half-width ``eps`` around u (:func:`_min_norm`, with the box's bounds) with an
+    Armijo line search; ``eps`` shrinks tenfold when that norm is below the tolerance
+    (u is eps-stationary) or no step descends.  Returns (u, t, stationary, measure, eps,
+    evaluations, joined): ``stationary`` when u is eps-stationary for ``eps`` down to
+    ``eps_min``; ``joined`` the index of an earlier run's end (``ends``: (u, t) pairs)
+    this one came within 1e-3 of without doing better (then it stops there), else None.
+    """
+    d = u.size
+    tol = 1e-6 * max(t, 1e-300)
+    evals, measure, step0, stationary = 0, np.inf, 0.1, False
+    while eps >= eps_min:
+        for k, (u_k, t_k) in enumerate(ends):
+            if np.max(np.abs(u - u_k)) <= 1e-3 and t >= t_k:
+                return u, t, False, measure, eps, evals, k
+        if evals >= max_evals:
+            return u, t, False, measure, eps, evals, None
+        pts = np.clip(u + eps * rng.uniform(-1.0, 1.0, (d + 1, d)), 0.0, 1.0)
+        grads = np.array([fun(u)[1]] + [fun(p)[1] for p in pts])
+        evals += d + 2
+        g = _min_norm(grads, u)
+        measure = float(np.linalg.norm(g))
+        stationary = measure <= tol
+        if stationary:
+            eps *= 0.1
+            continue
+        s, direction = step0, -g / measure
+        while s >= eps_min * 1e-3:
+            trial = _snap(u + s * direction)
+            ft = fun(trial)[0]
+            evals += 1
+            # a decrease beyond the inner dual's rounding (relative 1e-13)
+            if ft < t - 1e-4 * s * measure - 1e-13 * t:
+                break
+            s *= 0.5
+        else:
+            eps *= 0.1
+            continue
+        u, t, step0 = trial, float(ft), min(1.0, 4.0 * s)
+    return u, t, stationary, measure, eps * 10.0, evals, None
+
+
 def _refine(fun, axes, lo_b, span, cand):
-    """L-BFGS-B from each candidate: (best trip time, best u, runs, (converged, message) of
-    the best run)."""
+    """L-BFGS-B, then gradient sampling, from each start, best first: (best trip time, best
+    u, runs, (stationary, note) of the best run)."""
     import scipy.optimize as so_opt
 
     d = len(axes)
-    best_t, best_u, best_ok, runs = np.inf, None, (False, "no refinement ran"), []
+    best_t, best_u, best_ok, runs, ends = np.inf, None, (False, "no refinement ran"), [], []
     for ix in cand:
         u0 = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
+        t0 = float(fun(u0)[0])
+        # L-BFGS-B is quick on the smooth parts; at a kink it stalls (a few line searches)
         res = so_opt.minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * d,
-                              options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 200})
-        runs.append({"start": (lo_b + span * u0).tolist(), "trip_hours": float(res.fun),
-                     "iterations": int(res.nit)})
-        if res.fun < best_t:
-            best_t, best_u = float(res.fun), np.clip(res.x, 0.0, 1.0)
-            best_ok = (bool(res.success), str(res.message))
+                              options={"ftol": 1e-12, "gtol": 1e-10, "maxiter": 50,
+                                       "maxls": 8})
+        u = _snap(res.x)
+        t = float(fun(u)[0])
+        if not t <= t0:
+            u, t = u0, t0
+        # deterministic samples: the same answer on every run of this machine
+        u, t, stat, measure, eps, evals, joined = _gradient_sampling(
+            fun, u, t, np.random.default_rng(0), ends)
+        ends.append((u, t))
+        runs.append({"start": (lo_b + span * u0).tolist(), "end": (lo_b + span * u).tolist(),
+                     "trip_hours": t, "lbfgsb_evaluations": int(res.nfev),
+                     "sampling_evaluations": int(evals),
+                     "stationarity": measure if np.isfinite(measure) else None,
+                     "radius": eps, "stationary": bool(stat), "joined_run": joined})
+        if t < best_t:
+            note = (f"eps-stationary (least-norm sampled gradient {measure:.2g} h within "
+                    f"{eps:.0e} of the box's width)" if stat else
+                    f"not stationary: least-norm sampled gradient {measure:.2g} h within "
+                    f"{eps:.0e} of the box's width after {evals} evaluations")
+            best_t, best_u, best_ok = t, u, (bool(stat), note)
     return best_t, best_u, runs, best_ok
-
-
-def _local_slopes(fun, best_u):
-    """Least one-sided slope of the trip time over feasible steps of 1e-6 per axis."""
-    slopes = []
-    for j in range(best_u.size):
-        for step in (-1e-6, 1e-6):
-            u = best_u.copy()
-            u[j] = u[j] + step
-            if 0.0 <= u[j] <= 1.0:
-                slopes.append((fun(u)[0] - fun(best_u)[0]) / abs(step))
-    return float(min(slopes)) if slopes else 0.0
 
 
 def _box(qc, bounds):
@@ -383,9 +494,10 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
 
     Notes
     -----
-    Method in the module docstring.  ``success`` is False when neither the best
-    L-BFGS-B run converged nor the one-sided local check confirms the design, or when
-    the inner plan fails its verification; the message says which.
+    Method in the module docstring.  The returned design is never worse than any design
+    the scan evaluated.  ``success`` is False when the best local search does not end
+    stationary, or when the inner plan fails its verification; the message says which,
+    and always that the design is not proven global.
 
     A :class:`~suspopt.half_car.HalfCar` is designed over its front and rear springs and
     dampers (and seat spring and damper when ``bounds`` names them) with its certified
@@ -422,50 +534,50 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
         t, g = trip_time_and_gradient(th, qc, fields, route, limits, load, grid)
         return t, g * span
 
-    best_t, best_u, runs, (run_ok, run_msg) = _refine(fun, axes, lo_b, span, cand)
+    best_t, best_u, runs, (local_ok, local_note) = _refine(fun, axes, lo_b, span, cand)
     scan_best = float(trip_b.min())
-    if best_t > scan_best:  # pragma: no cover - refinement never worse than its start
+    if not best_t <= scan_best:  # never return less than the scan's best design
         ix = np.unravel_index(np.argmin(trip_b), trip_b.shape)
         best_u = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
+        best_t = scan_best
     tie_note = None
     if best_t >= scan_best * (1 - 1e-12):
         ix, tie_note = _tie_break(route, coef, tau_b, trip_b, scan_best, d)
         if ix is not None:
             best_u = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
             best_t = float(trip_b[ix])
-    theta = lo_b + span * best_u
-    _, g = fun(best_u)
-    proj = np.where((best_u <= 0) & (g > 0) | (best_u >= 1) & (g < 0), 0.0, g)
-    # at a kink (the binding limit changes) the gradient need not vanish: check that no
-    # feasible one-sided step lowers the trip time instead
-    min_slope = _local_slopes(fun, best_u)
-    design = {f: float(v) for f, v in zip(fields, theta, strict=True)}
+    design = {f: float(v) for f, v in zip(fields, lo_b + span * best_u, strict=True)}
     plan = plan_under(qc.replace(**design), route, limits, grid=grid)
     nominal = plan_under(qc, route, limits, grid=grid)
-    local_ok = bool(min_slope >= -1e-6 * best_t)
+    how = f"{'x'.join([str(n)] * d)} scan"
     cert = {"global": False,
-            "method": f"vectorised scan ({'x'.join([str(n)] * d)}) of the bounds with the exact "
-                      "inner dual, then L-BFGS-B with envelope-theorem gradients through JAX "
-                      "derivatives of the model; inner plan by optimise_speeds",
+            "covers": (f"the speed plan of the returned design (see inner); the design itself "
+                       f"is the best of a {how} of the box and local searches from its "
+                       f"{len(cand)} best points, a local optimum, not proven global"),
+            "method": f"vectorised {how} of the bounds with the exact inner dual, then from "
+                      f"each of its {len(cand)} best designs L-BFGS-B and gradient sampling "
+                      "(kinks where the binding limit changes) with envelope-theorem "
+                      "gradients through JAX derivatives of the model; inner plan by "
+                      "optimise_speeds",
             "scan_best_trips_per_day": route.driving_hours / scan_best,
             "refined_trips_per_day": route.driving_hours / best_t,
-            "projected_gradient_norm": float(np.linalg.norm(proj)),
-            "min_one_sided_slope": min_slope,
-            "local_optimum_check": local_ok,
+            "local_optimum_check": bool(local_ok),
+            "local_check": local_note,
             "at_bounds": [f for f, u in zip(fields, best_u, strict=True) if u <= 0 or u >= 1],
             "refinements": runs,
             "tie": tie_note,
             "inner": plan.certificate}
-    outer_ok = run_ok or local_ok or tie_note is not None
+    outer_ok = bool(local_ok) or tie_note is not None
     ok = bool(plan.success and outer_ok)
     msg = (f"{', '.join(f'{k} = {v:.6g}' for k, v in design.items())}: "
-           f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g})")
+           f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g}); "
+           f"design: best of a {how} and {len(cand)} local searches, not proven global")
     if not outer_ok:
-        cert["outer_search"] = run_msg
-        msg += (f"; the design search did not converge ({run_msg}) and the local check "
-                "finds a lower trip time nearby: not a local optimum")
+        msg += f"; the design search ended {local_note}: not a local optimum"
     elif not plan.success:
         msg += f"; {plan.message}"
+    else:
+        msg += "; its speed plan certified"
     return CodesignResult(design=design, plan=plan,
                           nominal_trips_per_day=float(nominal.trips_per_day), success=ok,
                           message=msg, certificate=cert, axle=axle)
