@@ -50,9 +50,10 @@ from .optimise import (
 from .route import Route
 
 __all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient",
-           "N_STARTS"]
+           "load_scaled", "N_STARTS"]
 
-#: Starts of the outer local search: the best scanned designs [-].
+#: Starts of the outer local search: the best scanned designs, and as many of the best
+#: local minima of the scan [-].
 N_STARTS = 6
 
 
@@ -135,14 +136,28 @@ def _coef_function(fields, roads, grid):
     if key not in _COEF_FUNCS:
         omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
 
+        scale = jnp.array([(k == "tyre_force") * 1.0 for k in OUTPUTS3])
+
         def coef(theta, qc):
             q = qc.replace(**{f: theta[j] for j, f in enumerate(fields)})
-            return jnp.stack([jnp.stack(mean_squares(q, r, 1.0, omega, weights, OUTPUTS3,
-                                                     "Wk")) for r in roads])
+            ms = jnp.stack([jnp.stack(mean_squares(q, r, 1.0, omega, weights, OUTPUTS3,
+                                                   "Wk")) for r in roads])
+            # the tyre force in units of qc's static load: the design's own load
+            # (m_s + m_u) g where theta changes a mass (see load_scaled)
+            ratio = (qc.static_wheel_load / q.static_wheel_load) ** 2
+            return ms * (1.0 + scale * (ratio - 1.0))
 
         _COEF_FUNCS[key] = (grid, jax.jit(lambda th, qc: (coef(th, qc),
                                                           jax.jacfwd(coef)(th, qc))))
     return _COEF_FUNCS[key][1]
+
+
+def load_scaled(coef, batch, load):
+    """``coef`` with its tyre-force mean squares scaled by (load / F_b)^2, F_b = (m_s + m_u) g
+    the static wheel load [N] of each design of ``batch``: a tyre-force ratio limit
+    r F_b then reads r ``load`` for every design, also where the design changes a mass."""
+    ratio = (load / np.asarray(batch.static_wheel_load, float)) ** 2
+    return {**coef, "tyre_force": np.asarray(coef["tyre_force"]) * ratio}
 
 
 def trip_time_batch(route, coef, limits: Limits, load):
@@ -186,6 +201,9 @@ def _bound_derivatives(route, coef, limits, load, lo, e, jac):
 @x64
 def trip_time_and_gradient(theta, qc, fields, route, limits: Limits, load, grid):
     """Optimal trip time [h] of design theta and its gradient (envelope theorem).
+
+    ``load`` is the static wheel load [N] of ``qc``; a design that changes a mass has its
+    own, (m_s + m_u) g, in its tyre-force ratio limit (:func:`load_scaled`).
 
     d tau*/d theta = lambda H sum_i (dc_i/dtheta) tau_i^p_i + sum_i mu_i dl_i/dtheta,
     with lambda the exposure multiplier and mu_i >= 0 those of the bounds tau_i >= l_i.
@@ -285,19 +303,34 @@ def _scan_points(scan_points, d, grid):
 
 
 def _scan(qc, route, fields, lo_b, hi_b, n, limits, grid):
-    """Trip time of every design of an n^d grid over the box, and the multi-start points:
-    the :data:`N_STARTS` best scanned designs, best first."""
+    """Trip time of every design of an n^d grid over the box, and the multi-start points
+    (:func:`_starts`)."""
     axes = [np.linspace(a, b, n) for a, b in zip(lo_b, hi_b, strict=True)]
     mesh = np.meshgrid(*axes, indexing="ij")
     batch = qc.replace(**{f: m for f, m in zip(fields, mesh, strict=True)})
-    coef = power_coefficients(batch, route, grid)
-    tau_b, *_ = trip_time_batch(route, coef, limits, float(qc.static_wheel_load))
+    load = float(qc.static_wheel_load)
+    coef = load_scaled(power_coefficients(batch, route, grid), batch, load)
+    tau_b, *_ = trip_time_batch(route, coef, limits, load)
     trip_b = tau_b.sum(axis=0)
-    # the best few, not only the scan's local minima: a narrow ridge (two limits
-    # trading places) can hide the best basin between two grid points (issue 16)
-    order = np.argsort(trip_b, axis=None, kind="stable")[:N_STARTS]
-    cand = [np.array(np.unravel_index(k, trip_b.shape)) for k in order]
-    return axes, coef, tau_b, trip_b, cand
+    return axes, coef, tau_b, trip_b, _starts(trip_b)
+
+
+def _starts(trip_b):
+    """Grid indices of the :data:`N_STARTS` best scanned designs and of the
+    :data:`N_STARTS` best local minima of the scan (no neighbour lower: one per basin
+    the scan resolves), best first, each once.  The best few and not only the minima: a
+    narrow ridge (two limits trading places) can fall between grid points (issue 16)."""
+    n, d = trip_b.shape[0], trip_b.ndim
+    padded = np.pad(trip_b, 1, mode="constant", constant_values=np.inf)
+    is_min = np.ones(trip_b.shape, bool)
+    for shift in np.ndindex(*(3,) * d):
+        if any(s != 1 for s in shift):
+            is_min &= trip_b <= padded[tuple(slice(s, s + n) for s in shift)]
+    order = np.argsort(trip_b, axis=None, kind="stable")
+    minima = order[is_min.ravel()[order]][:N_STARTS]
+    chosen = sorted(set(order[:N_STARTS].tolist()) | set(minima.tolist()),
+                    key=lambda k: (trip_b.flat[k], k))
+    return [np.array(np.unravel_index(k, trip_b.shape)) for k in chosen]
 
 
 def _tie_break(route, coef, tau_b, trip_b, scan_best, d):

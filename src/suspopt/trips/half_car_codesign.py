@@ -8,15 +8,23 @@ inner plan costs a multiplier search, so the search is deliberately coarse:
 1. a scan of the box: a full grid of ``scan_points`` per axis up to four fields, a
    scrambled Sobol sample (scipy.stats.qmc; Owen 1998) of ``samples`` designs beyond,
    each design's inner plan solved without its proof (the grid minimisation only);
-2. a compass (pattern) search from the best scanned design (Kolda, Lewis & Torczon,
-   SIAM Review 45, 2003), the step halved from a quarter of the box down to
-   ``min_step`` of it, the same unproven inner plan;
+2. a compass (pattern) search (Kolda, Lewis & Torczon, SIAM Review 45, 2003) from each
+   of the ``starts`` best scanned designs that are local maxima of the scan (no
+   neighbour on the grid better; the best designs of a Sobol sample), the step halved
+   from a quarter of the box down to ``min_step`` of it, the same unproven inner plan;
+   the best design found, never worse than any scanned one;
 3. the final design's plan and the nominal design's plan solved and certified by
    :func:`~.half_car_optimise.optimise_half_car_speeds`.
 
-``certificate["global"]`` is False (the outer search is local); ``success`` needs the
-compass search to end at its smallest step without improvement and the final plan
-verified.
+The scan is sized before it starts: its designs count against the memory budget
+(:mod:`suspopt.budget`) and at most :data:`MAX_SCAN_DESIGNS` designs are scanned (each
+is one multiplier search of about a second), refused beyond with
+:class:`~suspopt.errors.ResourceLimitError`.
+
+What is proven: the final design's speed plan (``certificate["inner"]``).  The design
+is a local optimum of a scan and compass searches (``certificate["global"]`` False);
+``success`` needs the best compass search to end at its smallest step without
+improvement and the final plan verified.
 """
 
 from __future__ import annotations
@@ -26,13 +34,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import InfeasibleError, SuspoptError, check_positive
+from ..budget import check_memory
+from ..errors import InfeasibleError, ResourceLimitError, SuspoptError, check_positive
 from ..half_car import HalfCar
 from .half_car_optimise import HalfCarSetup, optimise_half_car_speeds
 from .limits import Limits
 
 __all__ = ["HalfCarCodesignResult", "codesign_half_car", "default_half_car_box",
-           "SUSPENSION_FIELDS", "SEAT_DESIGN_FIELDS"]
+           "SUSPENSION_FIELDS", "SEAT_DESIGN_FIELDS", "MAX_SCAN_DESIGNS"]
+
+#: Most designs one half-car codesign scan may hold [-]: each is one multiplier search
+#: of its speed plan (about 0.5-4 s on a 2-core machine), so 10,000 take hours.
+MAX_SCAN_DESIGNS = 10_000
 
 #: The 4-D design: front and rear spring [N/m] and damper [Ns/m] per wheel.
 SUSPENSION_FIELDS = ("front_spring_stiffness", "front_damping", "rear_spring_stiffness",
@@ -140,11 +153,32 @@ class _Trips:
         return self.memo[key]
 
 
+def _check_scan_size(d, scan_points, samples):
+    """Refuse a scan beyond :data:`MAX_SCAN_DESIGNS` designs or the memory budget, before
+    anything is allocated (issue 16: ``--scan-points 300`` asked for 60 GiB)."""
+    if d <= 4:
+        count, what, arg = float(scan_points) ** d, f"{scan_points}^{d} grid", "scan_points"
+        advice = (f"use scan_points <= {int(np.floor(MAX_SCAN_DESIGNS ** (1.0 / d) + 1e-9))} "
+                  f"for {d} field(s) (the default 3 is usually enough; the compass search "
+                  "refines)")
+    else:
+        count, what, arg = float(samples), f"{samples} Sobol designs", "samples"
+        advice = f"use samples <= {MAX_SCAN_DESIGNS}"
+    if count > MAX_SCAN_DESIGNS:
+        raise ResourceLimitError(
+            f"{arg} = {scan_points if d <= 4 else samples}: a half-car codesign scan of "
+            f"{what} ({count:.3g} designs) is over the limit of {MAX_SCAN_DESIGNS} designs "
+            f"(each is one multiplier search of its speed plan, about a second); {advice}")
+    # per design: its point and grid coordinates, its value, its memo entry (key tuple,
+    # boxed floats, dict slot)
+    check_memory(count * (208.0 + 56.0 * d), f"a half-car codesign scan of {what}", advice)
+
+
 def _scan(fun, d, scan_points, samples, seed):
     if d <= 4:
         axes = [np.linspace(0.0, 1.0, scan_points)] * d
         pts = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
-        how = "x".join([str(scan_points)] * d) + " grid"
+        how = (f"{scan_points}-point" if d == 1 else "x".join([str(scan_points)] * d)) + " grid"
     else:
         from scipy.stats import qmc
 
@@ -152,6 +186,21 @@ def _scan(fun, d, scan_points, samples, seed):
         how = f"{samples} scrambled Sobol designs"
     vals = np.array([fun(u) for u in pts])
     return pts, vals, how
+
+
+def _starts(pts, vals, d, scan_points, starts):
+    """Indices of the ``starts`` best scanned designs that are local maxima of the grid
+    (no neighbour better; every design of a Sobol sample counts), best first."""
+    order = np.argsort(-vals, kind="stable")
+    if d > 4:
+        return [int(i) for i in order[:starts] if vals[i] > 0]
+    grid = vals.reshape((scan_points,) * d)
+    padded = np.pad(grid, 1, mode="constant", constant_values=-np.inf)
+    is_max = np.ones(grid.shape, bool)
+    for shift in np.ndindex(*(3,) * d):
+        if any(k != 1 for k in shift):
+            is_max &= grid >= padded[tuple(slice(k, k + scan_points) for k in shift)]
+    return [int(i) for i in order if is_max.flat[i] and vals[i] > 0][:starts]
 
 
 def _compass(fun, u, best, step=0.25, min_step=1.0 / 64, budget=120):
@@ -176,8 +225,17 @@ def _compass(fun, u, best, step=0.25, min_step=1.0 / 64, budget=120):
     return u, best, True
 
 
+def _whole(name, value, least):
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer
+                                                            | np.floating) \
+            or not np.isfinite(value) or int(value) != value or value < least:
+        raise SuspoptError(f"{name} = {value!r} must be a whole number >= {least}")
+    return int(value)
+
+
 def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_points=3,
-                      samples=32, seed=0, min_step=1.0 / 64) -> HalfCarCodesignResult:
+                      samples=32, seed=0, min_step=1.0 / 64,
+                      starts=2) -> HalfCarCodesignResult:
     """Front/rear springs and dampers (and seat) that, with their certified plan at the seat,
     give the most trips per day (module notes).
 
@@ -193,46 +251,73 @@ def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_poin
         :data:`SEAT_DESIGN_FIELDS` for a compliant seat); default
         :func:`default_half_car_box` (4-D).
     scan_points : int
-        Grid points per axis for up to four fields (default 3).
+        Grid points per axis for up to four fields (default 3); at most
+        :data:`MAX_SCAN_DESIGNS` designs in all.
     samples : int
         Sobol designs for more than four fields (default 32).
     seed : int
         The Sobol sample's seed.
     min_step : float
         The compass search's smallest step, a fraction of each axis's range.
+    starts : int
+        Compass searches, from the best scanned designs that are local maxima of the
+        scan (default 2).
 
     Returns
     -------
     HalfCarCodesignResult
+
+    Raises
+    ------
+    ResourceLimitError
+        The scan is over :data:`MAX_SCAN_DESIGNS` designs or the memory budget.
     """
     if not isinstance(hc, HalfCar) or hc.shape != ():
         raise SuspoptError("codesign of a half car needs one HalfCar with scalar fields")
-    if isinstance(scan_points, bool) or int(scan_points) != scan_points or scan_points < 2:
-        raise SuspoptError(f"scan_points = {scan_points!r} must be a whole number >= 2")
+    scan_points = _whole("scan_points", scan_points, 2)
+    samples, starts = _whole("samples", samples, 1), _whole("starts", starts, 1)
     bounds = default_half_car_box(hc) if bounds is None else bounds
     fields, lo, hi = _check_box(hc, bounds)
+    d = len(fields)
+    _check_scan_size(d, scan_points, samples)
     fun = _Trips(hc, route, limits, fields, lo, hi)
-    pts, vals, how = _scan(fun, len(fields), int(scan_points), int(samples), seed)
-    i = int(np.argmax(vals))
-    if vals[i] <= 0:
+    pts, vals, how = _scan(fun, d, scan_points, samples, seed)
+    begin = _starts(pts, vals, d, scan_points, starts)
+    if not begin:
         raise InfeasibleError("no scanned half-car design meets the limits", best=None)
-    u, best, converged = _compass(fun, pts[i].copy(), float(vals[i]), min_step=min_step)
+    u, best, converged, runs = None, -np.inf, False, []
+    for i in begin:  # a search from each start (never below it); keep the best end
+        u_i, best_i, conv_i = _compass(fun, pts[i].copy(), float(vals[i]), min_step=min_step)
+        runs.append({"start": fun.design(pts[i]), "end": fun.design(u_i),
+                     "trips_per_day": float(best_i), "converged": bool(conv_i)})
+        if best_i > best:
+            u, best, converged = u_i, float(best_i), bool(conv_i)
     design = fun.design(u)
     plan = optimise_half_car_speeds(hc.replace(**design), route, limits)
     nominal = optimise_half_car_speeds(hc, route, limits)
     ok = bool(converged and plan.success)
     cert = {"global": False,
+            "covers": (f"the speed plan of the returned design (see inner); the design itself "
+                       f"is the best of a scan ({how}) with unproven inner plans and "
+                       f"{len(begin)} compass search(es), a local optimum, not proven global"),
             "method": f"scan ({how}) of the box with unproven inner plans, then a compass "
-                      "search; the final and nominal plans certified by optimise_speeds",
-            "scan_best_trips_per_day": float(vals[i]), "refined_trips_per_day": float(best),
+                      f"search from each of its {len(begin)} best local maxima; the final "
+                      "and nominal plans certified by optimise_speeds",
+            "scan_best_trips_per_day": float(vals[begin[0]]),
+            "refined_trips_per_day": float(best), "compass_searches": runs,
             "evaluations": len(fun.memo),
             "at_bounds": [f for f, x in zip(fields, u, strict=True) if x <= 0 or x >= 1],
             "binding_axis": plan.binding_axis, "inner": plan.certificate}
     msg = (f"{', '.join(f'{k} = {v:.6g}' for k, v in design.items())}: "
            f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g}); "
-           f"binding axis {plan.binding_axis}")
+           f"binding axis {plan.binding_axis}; design: best of a {how} scan and "
+           f"{len(begin)} compass search(es), not proven global")
+    if not converged:
+        msg += "; the compass search ran out of evaluations before its smallest step"
     if not plan.success:
         msg += f"; {plan.message}"
+    elif converged:
+        msg += "; its speed plan certified"
     return HalfCarCodesignResult(design=design, plan=plan,
                                  nominal_trips_per_day=float(nominal.trips_per_day),
                                  success=ok, message=msg, certificate=cert)
