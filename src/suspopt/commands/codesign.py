@@ -23,7 +23,7 @@ def add_arguments(p):
                         "the nominal springs and 1000-9000 Ns/m per axle)")
     p.add_argument("--scan-points", type=int, default=None, metavar="N",
                    help="points per design axis of the coarse scan (default 21 for two "
-                        "fields)")
+                        "fields; with --model half-car default 3, at most 10,000 designs)")
     add_common_arguments(p, route=True)
 
 
@@ -47,6 +47,12 @@ def parse_bounds(items) -> dict | None:
     return out
 
 
+def design_line(res) -> str:
+    """What the result proves, in one line: the design is searched, its plan certified."""
+    line = f"what is proven: {res.certificate['covers']}"
+    return line if res.success else f"{line}; NOT CONVERGED: {res.message}"
+
+
 def _run_half_car(car, route, args):
     from ..trips import codesign
     from ..trips.half_car_codesign import default_half_car_box
@@ -59,9 +65,8 @@ def _run_half_car(car, route, args):
     text = "\n".join([
         "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
-        f"{res.nominal_trips_per_day:.4f}); binding axis {res.plan.binding_axis}"
-        + ("" if res.success else f"; NOT CONVERGED: {res.message}"),
-        plan_text(d["plan"], "its speed plan")])
+        f"{res.nominal_trips_per_day:.4f}); binding axis {res.plan.binding_axis}",
+        design_line(res), plan_text(d["plan"], "its speed plan")])
     return d, text
 
 
@@ -80,6 +85,6 @@ def run(args):
     text = "\n".join([f"Codesign ({args.axle} corner): " + ", ".join(
         f"{k} = {v:.6g} {QUARTER_CAR_UNITS[k]}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
-        f"{res.nominal_trips_per_day:.4f})",
+        f"{res.nominal_trips_per_day:.4f})", design_line(res),
         plan_text(plan, "its speed plan")])
     return d, text

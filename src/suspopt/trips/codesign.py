@@ -50,7 +50,7 @@ from .optimise import (
 from .route import Route
 
 __all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient",
-           "load_scaled", "N_STARTS"]
+           "load_scaled", "covers", "N_STARTS"]
 
 #: Starts of the outer local search: the best scanned designs, and as many of the best
 #: local minima of the scan [-].
@@ -479,6 +479,17 @@ def _refine(fun, axes, lo_b, span, cand):
     return best_t, best_u, runs, best_ok
 
 
+def covers(plan, search: str, local: bool) -> str:
+    """What a codesign result proves, in words: its plan's certificate, how the design was
+    found (``search``) and whether its local check passed (``local``); never global."""
+    inner = ("is certified optimal for it (certificate inner)"
+             if plan.success and plan.certificate.get("global") is True else
+             "is NOT certified (see certificate inner)")
+    found = "a local optimum" if local else "NOT shown to be a local optimum"
+    return (f"the speed plan of the returned design {inner}; the design is {search}: "
+            f"{found}, not proven global")
+
+
 def _box(qc, bounds):
     if bounds is None:
         bounds = default_design_box(float(qc.spring_stiffness))
@@ -556,6 +567,12 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
                     tyre_force_ratio_limit=tyre_force_ratio_limit,
                     travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
     grid = default_grid() if grid is None else grid
+    found = _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points)
+    return _result(qc, axle, route, limits, grid, fields, found)
+
+
+def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points) -> dict:
+    """Scan, multi-start local searches, the tie rule: the design found (module notes)."""
     load = float(qc.static_wheel_load)
     d = len(fields)
     n = _scan_points(scan_points, d, grid)
@@ -579,34 +596,42 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
         if ix is not None:
             best_u = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
             best_t = float(trip_b[ix])
-    design = {f: float(v) for f, v in zip(fields, lo_b + span * best_u, strict=True)}
+    return {"u": best_u, "theta": lo_b + span * best_u, "trip": best_t,
+            "scan_best": scan_best, "runs": runs, "local_ok": bool(local_ok),
+            "local_note": local_note, "tie": tie_note, "how": f"{'x'.join([str(n)] * d)} scan",
+            "starts": len(cand)}
+
+
+def _result(qc, axle, route, limits, grid, fields, found) -> CodesignResult:
+    """The found design's certified plan, the nominal plan, the certificate and message."""
+    design = {f: float(v) for f, v in zip(fields, found["theta"], strict=True)}
     plan = plan_under(qc.replace(**design), route, limits, grid=grid)
     nominal = plan_under(qc, route, limits, grid=grid)
-    how = f"{'x'.join([str(n)] * d)} scan"
+    how, starts = found["how"], found["starts"]
+    outer_ok = found["local_ok"] or found["tie"] is not None
     cert = {"global": False,
-            "covers": (f"the speed plan of the returned design (see inner); the design itself "
-                       f"is the best of a {how} of the box and local searches from its "
-                       f"{len(cand)} best points, a local optimum, not proven global"),
+            "covers": covers(plan, f"the best of a {how} of the box and local searches "
+                                   f"from {starts} of its best designs", outer_ok),
             "method": f"vectorised {how} of the bounds with the exact inner dual, then from "
-                      f"each of its {len(cand)} best designs L-BFGS-B and gradient sampling "
+                      f"each of {starts} of its best designs L-BFGS-B and gradient sampling "
                       "(kinks where the binding limit changes) with envelope-theorem "
                       "gradients through JAX derivatives of the model; inner plan by "
                       "optimise_speeds",
-            "scan_best_trips_per_day": route.driving_hours / scan_best,
-            "refined_trips_per_day": route.driving_hours / best_t,
-            "local_optimum_check": bool(local_ok),
-            "local_check": local_note,
-            "at_bounds": [f for f, u in zip(fields, best_u, strict=True) if u <= 0 or u >= 1],
-            "refinements": runs,
-            "tie": tie_note,
+            "scan_best_trips_per_day": route.driving_hours / found["scan_best"],
+            "refined_trips_per_day": route.driving_hours / found["trip"],
+            "local_optimum_check": found["local_ok"],
+            "local_check": found["local_note"],
+            "at_bounds": [f for f, u in zip(fields, found["u"], strict=True)
+                          if u <= 0 or u >= 1],
+            "refinements": found["runs"],
+            "tie": found["tie"],
             "inner": plan.certificate}
-    outer_ok = bool(local_ok) or tie_note is not None
     ok = bool(plan.success and outer_ok)
     msg = (f"{', '.join(f'{k} = {v:.6g}' for k, v in design.items())}: "
            f"{plan.trips_per_day:.4g} trips/day (nominal design {nominal.trips_per_day:.4g}); "
-           f"design: best of a {how} and {len(cand)} local searches, not proven global")
+           f"design: best of a {how} and {starts} local searches, not proven global")
     if not outer_ok:
-        msg += f"; the design search ended {local_note}: not a local optimum"
+        msg += f"; the design search ended {found['local_note']}: not a local optimum"
     elif not plan.success:
         msg += f"; {plan.message}"
     else:

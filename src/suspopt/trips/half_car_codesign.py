@@ -37,6 +37,7 @@ import numpy as np
 from ..budget import check_memory
 from ..errors import InfeasibleError, ResourceLimitError, SuspoptError, check_positive
 from ..half_car import HalfCar
+from .codesign import covers
 from .half_car_optimise import HalfCarSetup, optimise_half_car_speeds
 from .limits import Limits
 
@@ -297,9 +298,9 @@ def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_poin
     nominal = optimise_half_car_speeds(hc, route, limits)
     ok = bool(converged and plan.success)
     cert = {"global": False,
-            "covers": (f"the speed plan of the returned design (see inner); the design itself "
-                       f"is the best of a scan ({how}) with unproven inner plans and "
-                       f"{len(begin)} compass search(es), a local optimum, not proven global"),
+            "covers": covers(plan, f"the best of a {how} scan of the box (unproven "
+                                   f"inner plans) and {len(begin)} compass search(es)",
+                             converged),
             "method": f"scan ({how}) of the box with unproven inner plans, then a compass "
                       f"search from each of its {len(begin)} best local maxima; the final "
                       "and nominal plans certified by optimise_speeds",
