@@ -410,7 +410,7 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
     this one came within 1e-3 of without doing better (then it stops there), else None.
     """
     d = u.size
-    tol = 1e-6 * max(t, 1e-300)
+    tol = 1e-5 * max(t, 1e-300)
     evals, measure, step0, stationary = 0, np.inf, 0.1, False
     while eps >= eps_min:
         for k, (u_k, t_k) in enumerate(ends):
@@ -418,9 +418,9 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
                 return u, t, False, measure, eps, evals, k
         if evals >= max_evals:
             return u, t, False, measure, eps, evals, None
-        pts = np.clip(u + eps * rng.uniform(-1.0, 1.0, (d + 1, d)), 0.0, 1.0)
+        pts = np.clip(u + eps * rng.uniform(-1.0, 1.0, (2 * d, d)), 0.0, 1.0)
         grads = np.array([fun(u)[1]] + [fun(p)[1] for p in pts])
-        evals += d + 2
+        evals += 2 * d + 1
         g = _min_norm(grads, u)
         measure = float(np.linalg.norm(g))
         stationary = measure <= tol
@@ -453,10 +453,16 @@ def _refine(fun, axes, lo_b, span, cand):
     for ix in cand:
         u0 = (np.array([axes[j][ix[j]] for j in range(d)]) - lo_b) / span
         t0 = float(fun(u0)[0])
+
+        def joined(intermediate_result):  # stop where an earlier run ended better
+            x, f = intermediate_result.x, intermediate_result.fun
+            if any(np.max(np.abs(x - u_k)) <= 1e-3 and f >= t_k for u_k, t_k in ends):
+                raise StopIteration
+
         # L-BFGS-B is quick on the smooth parts; at a kink it stalls (a few line searches)
         res = so_opt.minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * d,
-                              options={"ftol": 1e-12, "gtol": 1e-10, "maxiter": 50,
-                                       "maxls": 8})
+                              callback=joined, options={"ftol": 1e-12, "gtol": 1e-10,
+                                                        "maxiter": 20, "maxls": 5})
         u = _snap(res.x)
         t = float(fun(u)[0])
         if not t <= t0:
@@ -579,10 +585,16 @@ def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points) -> dict:
     axes, coef, tau_b, trip_b, cand = _scan(qc, route, fields, lo_b, hi_b, n, limits, grid)
     span = hi_b - lo_b
 
+    count, memo = [0], {}
+
     def fun(u):
-        th = lo_b + span * u
-        t, g = trip_time_and_gradient(th, qc, fields, route, limits, load, grid)
-        return t, g * span
+        key = np.asarray(u, float).tobytes()
+        if key not in memo:  # the searches revisit points (starts, ends, line searches)
+            count[0] += 1
+            th = lo_b + span * np.asarray(u, float)
+            t, g = trip_time_and_gradient(th, qc, fields, route, limits, load, grid)
+            memo[key] = (t, g * span)
+        return memo[key]
 
     best_t, best_u, runs, (local_ok, local_note) = _refine(fun, axes, lo_b, span, cand)
     scan_best = float(trip_b.min())
@@ -599,7 +611,7 @@ def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points) -> dict:
     return {"u": best_u, "theta": lo_b + span * best_u, "trip": best_t,
             "scan_best": scan_best, "runs": runs, "local_ok": bool(local_ok),
             "local_note": local_note, "tie": tie_note, "how": f"{'x'.join([str(n)] * d)} scan",
-            "starts": len(cand)}
+            "starts": len(cand), "evaluations": count[0]}
 
 
 def _result(qc, axle, route, limits, grid, fields, found) -> CodesignResult:
@@ -623,7 +635,7 @@ def _result(qc, axle, route, limits, grid, fields, found) -> CodesignResult:
             "local_check": found["local_note"],
             "at_bounds": [f for f, u in zip(fields, found["u"], strict=True)
                           if u <= 0 or u >= 1],
-            "refinements": found["runs"],
+            "refinements": found["runs"], "evaluations": found["evaluations"],
             "tie": found["tie"],
             "inner": plan.certificate}
     ok = bool(plan.success and outer_ok)
