@@ -3,11 +3,12 @@
 Each case runs the codesign and, independently, a dense scan of the same box: every
 design's optimal trip count by the exact inner dual (checked against cvxpy in
 test_trips_opt), the tyre-force ratio limit on each design's own static load.  The
-codesign must reach the scan's best within a relative 1e-9: its local search ends
-within 1e-9 of the box's width of a stationary point (``_gradient_sampling``), where the
-trip count moves by at most |grad| x 1e-9 (|grad| a few trips per box width), plus the
-dual's rounding (1e-12); a scan point can lie closer to the optimum than that, never
-farther above it.
+codesign must reach the scan's best within a relative 1e-9: its local search stops
+where gradients sampled within 1e-9 of the box's width show no descent steeper than 1e-5
+of the trip time per box width, so it ends within about 1e-9 of the box of a local
+optimum, where the trip count differs by at most |grad| x 1e-9 (|grad| a few trips per
+box width at a kink), plus the dual's rounding (1e-12).  A scan point can lie closer to
+the optimum than that, never farther above it.
 
 Before issue 16 the outer search was L-BFGS-B from the scan's local minima: it stopped on
 the oblique ridge where two limits trade places (4.41005 against the scan's 4.41656 on

@@ -71,8 +71,9 @@ class CodesignResult:
         Trips per day of the starting design under the same limits.
     success, message, certificate
         As in scipy.optimize: ``success`` needs the best local search to end stationary
-        (``certificate["local_optimum_check"]``: no descent direction from gradients
-        sampled within 1e-9 of the box's width, kinks and bounds included) or a tie of
+        (``certificate["local_optimum_check"]``: no descent direction steeper than 1e-5
+        of the trip time per box width from gradients sampled within 1e-9 of the box's
+        width, kinks and bounds included) or a tie of
         scanned designs at the speed limits, and the inner plan verified;
         ``certificate["global"]`` is False (the design is the best of a scan and local
         searches from its best points, not proven global; ``certificate["covers"]`` says
@@ -403,9 +404,9 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
     ridge, while every step along an axis rises (issue 16).  Each step here follows the
     least-norm element of the convex hull of the gradients sampled in the box of
     half-width ``eps`` around u (:func:`_min_norm`, with the box's bounds) with an
-    Armijo line search; ``eps`` shrinks tenfold when that norm is below the tolerance
-    (u is eps-stationary) or no step descends.  Returns (u, t, stationary, measure, eps,
-    evaluations, joined): ``stationary`` when u is eps-stationary for ``eps`` down to
+    Armijo line search; ``eps`` shrinks tenfold when that norm is below 1e-5 t (trip time
+    per box width: u is eps-stationary) or no step descends.  Returns (u, t, stationary,
+    measure, eps, evaluations, joined): ``stationary`` when u is eps-stationary for ``eps`` down to
     ``eps_min``; ``joined`` the index of an earlier run's end (``ends``: (u, t) pairs)
     this one came within 1e-3 of without doing better (then it stops there), else None.
     """
