@@ -362,8 +362,9 @@ def _snap(u):
     return np.where(u <= _AT_BOUND, 0.0, np.where(u >= 1.0 - _AT_BOUND, 1.0, u))
 
 
-def _min_norm(grads, u):
-    """Least-norm element of conv(grads) + N(u), N(u) the normal cone of [0, 1]^d at u.
+def _min_norm(grads, u, eps):
+    """Least-norm element of conv(grads) + N, N the normal cone of [0, 1]^d at the bounds
+    within ``eps`` of u (the eps-active bounds, as the sampled gradients are within eps).
 
     Its negative is a descent direction of a function whose gradients near u are
     ``grads``, kinks included, that keeps u in the box (the search direction of gradient
@@ -374,8 +375,8 @@ def _min_norm(grads, u):
 
     m, d = grads.shape
     eye = np.eye(d)
-    rows = [grads] + [-eye[j][None] for j in range(d) if u[j] <= _AT_BOUND] + \
-        [eye[j][None] for j in range(d) if u[j] >= 1.0 - _AT_BOUND]
+    rows = [grads] + [-eye[j][None] for j in range(d) if u[j] <= eps] + \
+        [eye[j][None] for j in range(d) if u[j] >= 1.0 - eps]
     a = np.vstack(rows)
     k = a.shape[0]
     ones = np.r_[np.ones(m), np.zeros(k - m)]
@@ -395,7 +396,7 @@ def _min_norm(grads, u):
     return x @ a
 
 
-def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_evals=1000):
+def _gradient_sampling(fun, u, t, rng, ends=(), eps=0.1, eps_min=1e-9, max_evals=1000):
     """Gradient sampling from u (Burke, Lewis & Overton 2005) within [0, 1]^d.
 
     The optimal trip time is smooth except where a segment's binding limit or the active
@@ -404,15 +405,16 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
     ridge, while every step along an axis rises (issue 16).  Each step here follows the
     least-norm element of the convex hull of the gradients sampled in the box of
     half-width ``eps`` around u (:func:`_min_norm`, with the box's bounds) with an
-    Armijo line search; ``eps`` shrinks tenfold when that norm is below 1e-5 t (trip time
-    per box width: u is eps-stationary) or no step descends.  Returns (u, t, stationary,
-    measure, eps, evaluations, joined): ``stationary`` when u is eps-stationary for ``eps`` down to
-    ``eps_min``; ``joined`` the index of an earlier run's end (``ends``: (u, t) pairs)
-    this one came within 1e-3 of without doing better (then it stops there), else None.
+    Armijo line search; ``eps`` shrinks a hundredfold when that norm is below 1e-5 t
+    (trip time per box width: u is eps-stationary), tenfold when no step descends.
+    Returns (u, t, stationary, measure, eps, evaluations, joined): ``stationary`` when u
+    is eps-stationary for ``eps`` down to ``eps_min``; ``joined`` the index of an earlier
+    run's end (``ends``: (u, t) pairs) this one came within 1e-3 of without doing better
+    (then it stops there), else None.
     """
     d = u.size
     tol = 1e-5 * max(t, 1e-300)
-    evals, measure, step0, stationary = 0, np.inf, 0.1, False
+    evals, measure, step0, stationary, checked = 0, np.inf, 0.1, False, eps
     while eps >= eps_min:
         for k, (u_k, t_k) in enumerate(ends):
             if np.max(np.abs(u - u_k)) <= 1e-3 and t >= t_k:
@@ -422,14 +424,15 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
         pts = np.clip(u + eps * rng.uniform(-1.0, 1.0, (2 * d, d)), 0.0, 1.0)
         grads = np.array([fun(u)[1]] + [fun(p)[1] for p in pts])
         evals += 2 * d + 1
-        g = _min_norm(grads, u)
+        g = _min_norm(grads, u, eps)
         measure = float(np.linalg.norm(g))
         stationary = measure <= tol
-        if stationary:
-            eps *= 0.1
+        checked = eps
+        if stationary:  # look closer: 1e-1, 1e-3, ..., 1e-9 of the box
+            eps *= 0.01
             continue
         s, direction = step0, -g / measure
-        while s >= eps_min * 1e-3:
+        while s >= eps * 1e-2:  # steps far below eps: the sampled hull says nothing there
             trial = _snap(u + s * direction)
             ft = fun(trial)[0]
             evals += 1
@@ -441,7 +444,7 @@ def _gradient_sampling(fun, u, t, rng, ends=(), eps=1e-2, eps_min=1e-9, max_eval
             eps *= 0.1
             continue
         u, t, step0 = trial, float(ft), min(1.0, 4.0 * s)
-    return u, t, stationary, measure, eps * 10.0, evals, None
+    return u, t, stationary, measure, checked, evals, None
 
 
 def _refine(fun, axes, lo_b, span, cand):
