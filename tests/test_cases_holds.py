@@ -220,7 +220,7 @@ def test_status_says_what_was_proven(tmp_path):
         "road = { spatial_frequency = [0.01, 0.1, 1.0, 10.0], "
         "psd_values = [1e300, 1e300, 1e300, 1e300] }"))
     df = optimise_speeds_batch([{"case": "reference"}, {"case": "extreme", "route": str(bad)},
-                                {"case": "impossible", "exposure_limit": 1e-9,
+                                {"case": "impossible", "exposure_limit": 0.01,
                                  "whole_trips": True}], progress=False)
     assert set(df["status"]) <= set(STATUSES)
     assert df.loc[0, "status"] == "global" and df.loc[0, "certified_global"]
