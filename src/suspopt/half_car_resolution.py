@@ -12,6 +12,11 @@ eigenvalues of its companion matrix, batched over designs; Delta is exact,
 :func:`~suspopt.half_car.polynomial_coefficients`), omega_n = |p| and
 zeta = -Re(p) / |p| for each complex pole of the band.  A flagged design is
 
+* refused (:class:`~suspopt.errors.SuspoptError`) when a mode lies outside the
+  band: an undamped natural frequency (the roots of Delta with every damper at zero,
+  :func:`undamped_frequencies`) or a resonance (a complex pole pair, zeta < 1)
+  outside it; the band misses its peak (a soft spring's heave below 0.1 Hz: the
+  front travel 27 % low).  The quarter car's rule (:func:`suspopt.spectral.resolve_flagged`);
 * infinite (a RuntimeWarning says why) when a resonance in the band has zeta
   below :data:`~suspopt.spectral.UNDAMPED_RATIO`: no damper and no tyre damping
   act on it, and the mean square of a white-ish input through an undamped mode
@@ -30,14 +35,32 @@ import warnings
 import jax
 import numpy as np
 
-from .errors import SuspoptWarning
+from .errors import SuspoptError, SuspoptWarning
 from .frequency_grid import FrequencyGrid, graded_cuts, rule_on_cuts
+from .half_car import polynomial_coefficients
+from .poles import modes_of_poles
 from .spectral import MIN_PEAK_GAPS, UNDAMPED_RATIO
 
-__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged"]
+__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged",
+           "undamped_frequencies", "DAMPING_FIELDS"]
+
+#: The HalfCar fields that damp (zero in :func:`undamped_frequencies`).
+DAMPING_FIELDS = ("front_damping", "rear_damping", "front_tyre_damping", "rear_tyre_damping",
+                  "seat_damping")
 
 #: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
 _REFINED_PHASE = 4.0
+
+
+def _poles(delta: np.ndarray) -> np.ndarray:
+    """Roots (..., K - 1) of the polynomials ``delta`` (..., K) (ascending coefficients):
+    eigenvalues of the companion matrix of Delta / delta_K (numpy, batched)."""
+    delta = np.asarray(delta, dtype=np.float64)
+    k = delta.shape[-1] - 1
+    comp = np.zeros(delta.shape[:-1] + (k, k))
+    comp[..., 1:, :-1] = np.eye(k - 1)
+    comp[..., :, -1] = -delta[..., :-1] / delta[..., -1:]
+    return np.linalg.eigvals(comp)
 
 
 def pole_estimates(delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -47,36 +70,102 @@ def pole_estimates(delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     companion matrix of Delta / delta_K (numpy, batched).  Real poles (overdamped
     pairs) have zeta >= 1 and are returned with zeta = 1.  Shapes (..., K - 1).
     """
-    delta = np.asarray(delta, dtype=np.float64)
-    k = delta.shape[-1] - 1
-    comp = np.zeros(delta.shape[:-1] + (k, k))
-    comp[..., 1:, :-1] = np.eye(k - 1)
-    comp[..., :, -1] = -delta[..., :-1] / delta[..., -1:]
-    poles = np.linalg.eigvals(comp)
+    poles = _poles(delta)
     omega = np.abs(poles)
     with np.errstate(invalid="ignore", divide="ignore"):
         zeta = np.where(poles.imag > 0, -poles.real / omega, 1.0)
     return omega, np.clip(zeta, None, 1.0)
 
 
-def flagged_designs(delta, grid: FrequencyGrid):
-    """(undamped, unresolved) boolean arrays of the batch (module docstring).
+def undamped_frequencies(hc) -> np.ndarray:
+    """The half car's undamped natural frequencies [rad/s], (hc.shape + (modes,)), sorted.
 
-    ``delta`` (..., K) from :func:`~suspopt.half_car.polynomial_coefficients`;
-    ``grid`` the rule the designs were integrated on (a finite band).
+    The roots s = +-j omega of Delta with every damper of :data:`DAMPING_FIELDS` at zero
+    (exact polynomial arithmetic, :func:`~suspopt.half_car.polynomial_coefficients`):
+    Delta is then a polynomial in s^2 whose roots x = s^2 = -omega^2 are real and
+    negative (M and K symmetric positive definite).  Where the springs and masses put
+    the modes, whatever the damping.  numpy.
     """
-    omega, zeta = pole_estimates(delta)
+    concrete = jax.tree_util.tree_map(lambda x: np.asarray(x, dtype=np.float64), hc)
+    zero = {n: 0.0 for n in DAMPING_FIELDS if getattr(concrete, n) is not None}
+    (delta, _, _), = polynomial_coefficients(concrete.replace(**zero), ("front_travel",))
+    roots = _poles(np.asarray(delta)[..., 0::2])
+    return np.sort(np.sqrt(np.abs(roots.real)), axis=-1)
+
+
+def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
+    """Per design (batch of ``delta``): "outside", "undamped", "sharp" (module docstring)
+    and the modes (omega_n, zeta) of the poles and the undamped frequencies (or None)."""
+    omega, zeta = modes_of_poles(_poles(delta))
     lo, hi = 2 * np.pi * np.asarray(grid.band, dtype=float)
-    in_band = (omega >= lo) & (omega <= hi) & (zeta < 1.0)
+    resonant = zeta < 1.0
+    in_band = (omega >= lo) & (omega <= hi)
+    outside = np.any(resonant & ~in_band, axis=-1)
+    free = None
+    if hc is not None:
+        free = undamped_frequencies(hc)
+        lead = delta.shape[:-1]
+        try:
+            free = np.broadcast_to(free, lead + free.shape[-1:])
+        except ValueError:  # a sweep block: designs made for the whole block, count used
+            free = free.reshape(-1, free.shape[-1])[: math.prod(lead)].reshape(
+                lead + free.shape[-1:])
+        outside = outside | np.any((free < lo) | (free > hi), axis=-1)
     log_omega = np.log(np.sort(grid.omega[grid.weights > 0]))
     n = log_omega.size
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         i = np.clip(np.searchsorted(log_omega, np.log(np.maximum(omega, 1e-300))), 1,
                     max(n - 1, 1))
     gap = log_omega[i] - log_omega[i - 1] if n > 1 else np.full(omega.shape, np.inf)
-    undamped = np.any(in_band & (zeta < UNDAMPED_RATIO), axis=-1)
-    sharp = np.any(in_band & (zeta < MIN_PEAK_GAPS * gap), axis=-1)
-    return undamped, sharp & ~undamped
+    live = resonant & in_band
+    return {"outside": outside, "undamped": np.any(live & (zeta < UNDAMPED_RATIO), axis=-1),
+            "sharp": np.any(live & (zeta < MIN_PEAK_GAPS * gap), axis=-1),
+            "modes": (omega, zeta), "free": free}
+
+
+def flagged_designs(delta, grid: FrequencyGrid, hc=None):
+    """(undamped, unresolved) boolean arrays of the batch (module docstring).
+
+    ``delta`` (..., K) from :func:`~suspopt.half_car.polynomial_coefficients`;
+    ``grid`` the rule the designs were integrated on (a finite band); ``hc`` the
+    designs (for their undamped frequencies; without it only the poles are checked).
+    A design with a mode outside the band is "unresolved": its mean square
+    (:func:`resolve_flagged`) refuses it.
+    """
+    f = _flags(delta, grid, hc)
+    undamped = f["undamped"] & ~f["outside"]
+    return undamped, (f["sharp"] | f["outside"]) & ~undamped
+
+
+def _outside_message(f: dict, shape, grid: FrequencyGrid, hc) -> str:
+    """The refusal of the first design with a mode outside the band (its frequency)."""
+    outside = np.broadcast_to(f["outside"], shape).ravel()
+    j = int(np.flatnonzero(outside)[0])
+    omega, zeta = (np.broadcast_to(x, shape + x.shape[-1:]).reshape(-1, x.shape[-1])[j]
+                   for x in f["modes"])
+    free = np.broadcast_to(f["free"], shape + f["free"].shape[-1:]).reshape(
+        -1, f["free"].shape[-1])[j]
+    lo, hi = grid.band
+    f_free = free / (2 * np.pi)
+    out = [x for x in f_free if not lo <= x <= hi]
+    if out:
+        what = f"an undamped natural frequency of {out[0]:.3g} Hz"
+    else:
+        k = int(np.flatnonzero((zeta < 1) & ~((omega >= 2 * np.pi * lo)
+                                               & (omega <= 2 * np.pi * hi)))[0])
+        what = (f"a resonance at {omega[k] / (2 * np.pi):.3g} Hz (damping ratio "
+                f"{zeta[k]:.3g})")
+    at = tuple(int(i) for i in np.unravel_index(j, shape))
+    where = "" if outside.size == 1 else f"design {at} of the batch ({int(outside.sum())} " \
+                                         f"of {outside.size}): "
+    springs = ", ".join(f"{n} = {_pick(getattr(hc, n), shape, j):g} {u}" for n, u in (
+        ("front_spring_stiffness", "N/m"), ("rear_spring_stiffness", "N/m"),
+        ("sprung_mass", "kg")))
+    return (f"{where}the half car ({springs}) has {what}, which lies outside the band "
+            f"{lo:g}-{hi:g} Hz "
+            "and misses its peak, which underestimates the rms (a heave at 0.087 Hz: the "
+            "front travel 27 % low); widen the band, e.g. grid=half_car_grid(speed, "
+            f"wheelbase, 0.01, {hi:g}), or give stiffer springs")
 
 
 def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyGrid:
@@ -110,9 +199,13 @@ def _pick(tree, shape, j):
 
 def resolve_flagged(hc, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
     """Mean squares ``values`` (one array per output, batch ``shape``) with the flagged
-    designs replaced (module docstring): inf with a RuntimeWarning where undamped,
-    ``evaluate(hc_j, road_j, v_j, refined_grid)`` -> mean squares where unresolved."""
-    undamped, sharp = flagged_designs(delta, grid)
+    designs replaced (module docstring): SuspoptError where a mode lies outside the
+    band, inf with a RuntimeWarning where undamped, ``evaluate(hc_j, road_j, v_j,
+    refined_grid)`` -> mean squares where unresolved."""
+    f = _flags(delta, grid, hc)
+    if f["outside"].any():
+        raise SuspoptError(_outside_message(f, shape, grid, hc))
+    undamped, sharp = f["undamped"], f["sharp"] & ~f["undamped"]
     if not (undamped.any() or sharp.any()):
         return values
     undamped = np.broadcast_to(undamped, shape).ravel()

@@ -50,9 +50,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._jax import is_tracer, jax, jnp, x64
-from .errors import SuspoptError, check_positive
+from .budget import check_memory
+from .errors import ResourceLimitError, SuspoptError, check_positive
 from .frequency_grid import (
     DEFAULT_NODES_PER_PANEL,
+    MAX_NODES,
     FrequencyGrid,
     check_grid,
     default_panels,
@@ -82,7 +84,7 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
            "gain_parts", "stacked_gain_parts", "delta_gain_squared", "coefficients",
-           "coefficient_kernel"]
+           "coefficient_kernel", "half_car_rule_size"]
 
 #: Most radians of omega tau one Gauss-Legendre panel of :func:`half_car_grid` spans.
 PHASE_PER_PANEL = 8.0
@@ -107,13 +109,45 @@ def _default_panels(f_min: float, f_max: float) -> np.ndarray:
                            for i in range(panels.size)] + [lo[-1:]])
 
 
+def _phase_pieces(tau: float, u: np.ndarray) -> list[int]:
+    """Pieces of each default panel (edges ``u`` in ln omega) so that none spans more than
+    :data:`PHASE_PER_PANEL` rad of omega ``tau`` [s]."""
+    return [max(1, math.ceil(tau * (math.exp(u1) - math.exp(u0)) / PHASE_PER_PANEL - 1e-9))
+            for u0, u1 in zip(u[:-1], u[1:], strict=True)]
+
+
+def half_car_rule_size(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> int:
+    """Nodes of :func:`half_car_grid` for the delay ``tau`` = L / v [s] over [f_min, f_max]
+    [Hz], before padding: 16 a piece, about 2 tau (omega_max - omega_min) at low speed
+    (it grows like 1 / v).  Computed without building the rule (the work budget)."""
+    return DEFAULT_NODES_PER_PANEL * sum(_phase_pieces(tau, _default_panels(f_min, f_max)))
+
+
+def _check_rule_size(tau: float, v: float, wheelbase: float, f_min: float, f_max: float):
+    """ResourceLimitError when the rule for ``tau`` would exceed MAX_NODES nodes (module
+    docstring: a mean square costs one pass per node and design)."""
+    nodes = half_car_rule_size(tau, f_min, f_max)
+    if nodes <= MAX_NODES:
+        return
+    u = _default_panels(f_min, f_max)
+    span = 2 * math.pi * (f_max - f_min)
+    # pieces <= tau span / PHASE_PER_PANEL + panels; 1 % for half_car_grid's rounding of tau
+    tau_max = max(MAX_NODES / DEFAULT_NODES_PER_PANEL - (u.size - 1), 1.0) \
+        * PHASE_PER_PANEL / span / 1.01
+    raise ResourceLimitError(
+        f"speed = {v:.3g} m/s ({v * 3.6:.3g} km/h) is too slow for the half car's rule: the "
+        f"wheelbase delay L / v = {tau:.3g} s needs {nodes:,} nodes over "
+        f"{f_min:g}-{f_max:g} Hz, more than the {MAX_NODES:,} allowed (the rule grows like "
+        f"1 / v); give a speed >= {wheelbase / tau_max:.3g} m/s "
+        f"({3.6 * wheelbase / tau_max:.3g} km/h) or a narrower band")
+
+
 @functools.lru_cache(maxsize=64)
 def _grid_cached(tau: float, f_min: float, f_max: float) -> FrequencyGrid:
     cuts = []
     u = _default_panels(f_min, f_max)
-    for u0, u1 in zip(u[:-1], u[1:], strict=True):
+    for u0, u1, n in zip(u[:-1], u[1:], _phase_pieces(tau, u), strict=True):
         w0, w1 = math.exp(u0), math.exp(u1)
-        n = max(1, math.ceil(tau * (w1 - w0) / PHASE_PER_PANEL - 1e-9))
         cuts.append(np.log(np.linspace(w0, w1, n + 1))[:-1])
     cuts = np.concatenate(cuts + [u[-1:]])
     x, wx = np.polynomial.legendre.leggauss(DEFAULT_NODES_PER_PANEL)
@@ -150,6 +184,14 @@ def half_car_grid(speed, wheelbase, f_min: float = 0.1, f_max: float = 50.0) -> 
         The default rule's panels, cut so that each spans at most
         :data:`PHASE_PER_PANEL` rad of omega tau_max; a multiple of 64 nodes
         (zero-weight padding).  Cached per (tau, band).
+
+    Raises
+    ------
+    ResourceLimitError
+        The rule would have more than :data:`~suspopt.frequency_grid.MAX_NODES`
+        nodes (:func:`half_car_rule_size`; below about 0.006 km/h on 0.1-50 Hz for
+        L = 2.7 m), checked before anything is built; the message names the speed
+        and the slowest one allowed.
     """
     v = float(np.min(check_speed(speed)))
     L = np.asarray(wheelbase, dtype=np.float64)
@@ -161,6 +203,7 @@ def half_car_grid(speed, wheelbase, f_min: float = 0.1, f_max: float = 50.0) -> 
     tau = float(np.max(L)) / v
     # round tau up to 3 significant digits: nearby speeds share one cached rule
     tau = float(f"{tau * (1 + 1e-3):.3g}")
+    _check_rule_size(tau, v, float(np.max(L)), float(f_min), float(f_max))
     return _grid_cached(tau, float(f_min), float(f_max))
 
 
@@ -388,6 +431,7 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     """
     outputs, single, weightings, speed, shape = _prepare(hc, road, speed, output, weighting)
     g = half_car_rule(hc, speed, grid)
+    _check_kernel_memory(shape, g.size, len(outputs))
     coeffs = coefficients(hc, outputs)
     values = _evaluate(hc, road, speed, weightings, g, coeffs)
 
@@ -398,6 +442,17 @@ def mean_square(hc: HalfCar, road, speed, output, grid=None, weighting=None):
     values = resolve_flagged(hc, road, speed, outputs, g, coeffs[0][0],
                              [np.asarray(v) for v in values], shape, refined)
     return _result(values, outputs, single, shape)
+
+
+def _check_kernel_memory(shape, nodes: int, n_outputs: int) -> None:
+    """ResourceLimitError (suspopt.budget) when the kernel's arrays would exceed the memory
+    budget: about 8 + 8 per output float64 arrays of (designs, nodes) (:func:`_sums`)."""
+    designs = math.prod(shape)
+    check_memory(8.0 * designs * nodes * (8 + 8 * n_outputs),
+                 f"the half car's mean squares of {designs} designs x {n_outputs} outputs on a "
+                 f"rule of {nodes} nodes",
+                 "give fewer designs at once (or use suspopt.sweep, which works in blocks), "
+                 "or a higher speed (the rule grows like 1 / v)")
 
 
 def _evaluate(hc, road, speed, weightings, grid, coeffs):

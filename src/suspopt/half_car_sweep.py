@@ -303,7 +303,7 @@ class HalfCarSweepPlan(BlockLayout):
                             d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
         # while the device integrates: which designs have sharp or undamped resonances
         _, count = self.block_range(i)
-        flags = flagged_designs(np.asarray(coeffs[0][0])[:count], self.grid)
+        flags = flagged_designs(np.asarray(coeffs[0][0])[:count], self.grid, hc)
         return rms, flags
 
     def finish(self, i: int, pending) -> np.ndarray:

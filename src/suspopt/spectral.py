@@ -47,6 +47,7 @@ from .frequency_grid import (
     rule_on_cuts,
 )
 from .iso2631 import WEIGHTINGS, weighting_magnitude_squared
+from .poles import quarter_car_delta, quarter_car_undamped, quartic_modes
 from .quarter_car import (
     NUMERATOR_TERMS,
     check_output,
@@ -65,7 +66,7 @@ __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "nor
            "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
            "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
            "unresolved_designs", "checked_mean_squares", "resolve_flagged", "refined_grid",
-           "check_whole_axis", "UNDAMPED_RATIO"]
+           "check_whole_axis", "UNDAMPED_RATIO", "FLAG_MARGIN"]
 
 #: Highest vehicle speed accepted [m/s] (720 km/h, above any road vehicle: beyond it the
 #: model's numbers mean nothing and v^(w-1) overflows).
@@ -291,22 +292,47 @@ def mode_estimates(qc, xp=np):
     return bounce, hop
 
 
-def unresolved_designs(qc, log_omega, band_omega, xp=np):
-    """True for each design whose resonances the rule cannot integrate (see resolve_flagged).
+#: Relative margin [-] of the in-kernel flags (:func:`unresolved_designs`): a mode within it
+#: of a band edge or of the peak criterion is flagged, and then classified on the host from
+#: the eigenvalues (:func:`resolve_flagged`), so rounding in either never loses a peak.
+FLAG_MARGIN = 1e-6
 
-    ``log_omega`` are the rule's sorted ln(omega) [ln(rad/s)], ``band_omega`` its
-    band (lo, hi) [rad/s].  A design is flagged when a mode estimate
-    (:func:`mode_estimates`) lies outside the band or its peak half-width
-    min(zeta, 1) spans fewer than :data:`MIN_PEAK_GAPS` local node gaps.
-    Array-library agnostic: the sweep evaluates it on the device, per block.
-    """
+
+def _peak_flags(omega_n, zeta, log_omega, band_omega, xp, margin=0.0):
+    """(outside, sharp) of one mode per design: omega_n [rad/s] outside the band
+    (lo, hi) [rad/s], or its peak half-width min(zeta, 1) spanning fewer than
+    :data:`MIN_PEAK_GAPS` local gaps of the sorted ``log_omega``; ``margin`` widens both."""
     lo, hi = band_omega
     n = log_omega.shape[0]
-    bad = False
-    for omega_n, zeta in mode_estimates(qc, xp):
-        i = xp.clip(xp.searchsorted(log_omega, xp.log(omega_n)), 1, max(n - 1, 1))
-        gap = log_omega[i] - log_omega[i - 1] if n > 1 else xp.inf
-        bad = bad | (omega_n < lo) | (omega_n > hi) | (xp.minimum(zeta, 1.0) < MIN_PEAK_GAPS * gap)
+    i = xp.clip(xp.searchsorted(log_omega, xp.log(omega_n)), 1, max(n - 1, 1))
+    gap = log_omega[i] - log_omega[i - 1] if n > 1 else xp.inf
+    outside = (omega_n < lo * (1 + margin)) | (omega_n > hi * (1 - margin))
+    sharp = xp.minimum(zeta, 1.0) < MIN_PEAK_GAPS * gap * (1 + margin) + margin
+    return outside, sharp
+
+
+def unresolved_designs(qc, log_omega, band_omega, xp=np):
+    """True for each design whose resonances the rule may not integrate (see resolve_flagged).
+
+    ``log_omega`` are the rule's sorted ln(omega) [ln(rad/s)], ``band_omega`` its
+    band (lo, hi) [rad/s].  From exact modes (issue 16: the uncoupled
+    :func:`mode_estimates` miss a stiff damper's tyre bounce), a design is flagged
+    when an undamped natural frequency (:func:`~suspopt.poles.quarter_car_undamped`)
+    or a resonance (a complex pole pair of Delta, :func:`~suspopt.poles.quartic_modes`,
+    closed form) lies outside the band, when a resonance's peak half-width
+    min(zeta, 1) spans fewer than :data:`MIN_PEAK_GAPS` local node gaps (each within
+    :data:`FLAG_MARGIN`), or when the factorisation did not converge.  A flag is a
+    request to look: :func:`resolve_flagged` classifies each flagged design from the
+    eigenvalues.  Array-library agnostic: the sweep evaluates it on the device, per
+    block, and :func:`checked_mean_squares` in the same call as the mean squares.
+    """
+    bounce, hop, converged = quartic_modes(quarter_car_delta(qc), xp)
+    bad = ~converged
+    for omega_n, zeta in (bounce, hop):
+        outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN)
+        bad = bad | (outside & (zeta < 1.0)) | sharp
+    for omega_n in quarter_car_undamped(qc, xp):
+        bad = bad | _peak_flags(omega_n, 1.0, log_omega, band_omega, xp, FLAG_MARGIN)[0]
     return bad
 
 
@@ -316,26 +342,34 @@ UNDAMPED_RATIO = 1e-9
 
 
 def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
-    """(kind, why) for one flagged design (field -> value): kind "outside", "undamped" or
-    "unresolved" (see :func:`resolve_flagged`)."""
+    """(kind, why) for one flagged design (field -> value) from its exact modes
+    (:func:`~suspopt.quarter_car.modes`, the eigenvalues): kind "outside", "undamped",
+    "unresolved" or "resolved" (the in-kernel flag's margin; the rule's value stands)
+    (see :func:`resolve_flagged`)."""
     qc = QuarterCar(**p)
     lo, hi = grid.band
-    for mode, (omega_n, _zeta) in zip(("bounce", "hop"), mode_estimates(qc), strict=True):
-        f = omega_n / (2 * np.pi)
-        if not lo <= f <= hi:
+    m = modes(qc)
+    undamped = [w / (2 * np.pi) for w in quarter_car_undamped(qc)]
+    for mode, f_0 in zip(("bounce", "hop"), undamped, strict=True):
+        f, zeta = m[mode]["natural_hz"], m[mode]["damping_ratio"]
+        if not lo <= f_0 <= hi or (zeta < 1.0 and not lo <= f <= hi):
             return "outside", (
-                f"the {mode} resonance ({f:.3g} Hz; spring_stiffness = "
-                f"{p['spring_stiffness']:g} N/m, sprung_mass = {p['sprung_mass']:g} kg) lies "
-                f"outside the band {lo:g}-{hi:g} Hz, which misses its peak and underestimates "
-                "the rms (travel about 2x for a bounce below 0.1 Hz); widen the band, e.g. "
-                "grid=FrequencyGrid.default(0, math.inf), or give a stiffer spring")
+                f"the {mode} resonance ({f:.3g} Hz, damping ratio {zeta:.3g}; {f_0:.3g} Hz "
+                f"undamped; spring_stiffness = {p['spring_stiffness']:g} N/m, sprung_mass = "
+                f"{p['sprung_mass']:g} kg) lies outside the band {lo:g}-{hi:g} Hz, which "
+                "misses its peak and underestimates the rms (travel about 2x for a bounce "
+                "below 0.1 Hz); widen the band, e.g. grid=FrequencyGrid.default(0, math.inf), "
+                "or give a stiffer spring")
     exact = _exact_modes(qc, grid)
     if any(z < UNDAMPED_RATIO for _, z in exact):
         return "undamped", (
             f"damping = {p['damping']:g} Ns/m and tyre_damping = {p['tyre_damping']:g} Ns/m: "
             f"a resonance in the band {lo:g}-{hi:g} Hz is undamped (damping ratio below "
             f"{UNDAMPED_RATIO:g}) and the mean square is infinite; give damping > 0 [Ns/m]")
-    zeta = min((z for _, z in exact), default=1.0)
+    band = (2 * np.pi * lo, 2 * np.pi * hi)
+    if not any(_peak_flags(w, z, grid.log_omega, band, np)[1] for w, z in exact):
+        return "resolved", ""
+    zeta = min(z for _, z in exact)
     return "unresolved", (
         f"a resonance (damping ratio {zeta:.2g}; damping = {p['damping']:g} Ns/m) is too sharp "
         f"for the rule '{grid.name}', which would be unconverged; give a finite band (it is "
@@ -368,9 +402,12 @@ def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
     return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
 
 
-def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float]:
-    """Mean squares of one flagged design: refined, inf (undamped) or SuspoptError."""
+def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float] | None:
+    """Mean squares of one flagged design: refined, inf (undamped), SuspoptError, or None
+    where the exact modes show the rule resolves it (its value stands)."""
     kind, why = _classify(p, grid)
+    if kind == "resolved":
+        return None
     if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
         raise SuspoptError(why)
     if kind == "undamped":
@@ -400,10 +437,15 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     ``values``, one per output, of the batch ``shape``); return them.
 
     Flagged by :func:`unresolved_designs` (``bad``, when the caller has it from
-    :func:`checked_mean_squares`), each design is then
+    :func:`checked_mean_squares`), each design is classified from its exact modes
+    (:func:`~suspopt.quarter_car.modes`, the eigenvalues of Eq. 12) and then
 
-    * refused (:class:`SuspoptError`) when a resonance lies outside a finite
-      band: the band misses its peak (a bounce below 0.1 Hz halves the travel);
+    * kept (the rule's value) when no mode is outside the band or too sharp for the
+      rule (a flag within :data:`FLAG_MARGIN` of the criteria);
+    * refused (:class:`SuspoptError`) when an undamped natural frequency
+      (:func:`~suspopt.poles.quarter_car_undamped`) or a resonance (zeta < 1) lies
+      outside a finite band: the band misses its peak (a bounce below 0.1 Hz halves
+      the travel);
     * inf (with a RuntimeWarning saying why) when a resonance in the band is
       undamped (damping ratio below :data:`UNDAMPED_RATIO`, e.g. damping =
       tyre_damping = 0): the mean square is infinite;
@@ -429,9 +471,12 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
         try:
             got = _flagged_values(p, grid, road_k, float(speeds[k]), outputs, weighting)
         except SuspoptError as e:
-            where = "" if shape == () else (f"design {np.unravel_index(k, shape)} of the batch "
+            at = tuple(int(i) for i in np.unravel_index(k, shape))
+            where = "" if shape == () else (f"design {at} of the batch "
                                             f"({int(bad.sum())} of {bad.size} flagged): ")
             raise SuspoptError(where + str(e)) from None
+        if got is None:
+            continue
         for v, g in zip(values, got, strict=True):
             v.reshape(-1)[k] = g
     return values
