@@ -244,3 +244,32 @@ def test_tiny_half_car_speed_sweep_is_one_line_exit_2(capsys, tmp_path):
     assert rc == 2 and out == "" and err.count("\n") == 1, err
     assert err.startswith("suspopt: error: speed = 2.78e-05 m/s (0.0001 km/h) is too slow")
     assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("seat", [None, "compliant", "rigid"])
+def test_half_car_undamped_frequencies_are_the_matrices_eigenvalues(seat):
+    """The batched undamped frequencies that decide the band check are the generalised
+    eigenvalues of half_car_matrices' K and M (every seat kind), per design of a batch."""
+    import scipy.linalg
+
+    from suspopt.half_car import Seat
+    from suspopt.half_car_modes import half_car_matrices
+    from suspopt.half_car_resolution import undamped_frequencies
+
+    car = so.reference_car()
+    if seat == "compliant":
+        hc = car.replace(pitch_inertia=2300.0, seat=Seat.from_frequency(
+            80.0, 4.0, 0.25, position=0.3, height=0.6)).half_car()
+    else:
+        hc = HALF if seat is None else HALF.replace(seat_mass=80.0, seat_position=-0.4)
+    batch = hc.replace(front_spring_stiffness=np.array([150.0, 30800.0, 62e3]),
+                       rear_tyre_stiffness=np.array([[150e3], [300e3]]))
+    got = undamped_frequencies(batch)
+    assert got.shape == (2, 3, 5 if seat == "compliant" else 4)
+    for i in range(2):
+        for j in range(3):
+            one = batch.replace(front_spring_stiffness=float(batch.front_spring_stiffness[j]),
+                                rear_tyre_stiffness=float(batch.rear_tyre_stiffness[i, 0]))
+            m = half_car_matrices(one)
+            want = np.sqrt(np.sort(scipy.linalg.eigvals(m["K"], m["M"]).real))
+            np.testing.assert_allclose(got[i, j], want, rtol=1e-10)  # QZ rounds to ~1e-12

@@ -37,7 +37,6 @@ import numpy as np
 
 from .errors import SuspoptError, SuspoptWarning
 from .frequency_grid import FrequencyGrid, graded_cuts, rule_on_cuts
-from .half_car import polynomial_coefficients
 from .poles import modes_of_poles
 from .spectral import MIN_PEAK_GAPS, UNDAMPED_RATIO
 
@@ -80,17 +79,45 @@ def pole_estimates(delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def undamped_frequencies(hc) -> np.ndarray:
     """The half car's undamped natural frequencies [rad/s], (hc.shape + (modes,)), sorted.
 
-    The roots s = +-j omega of Delta with every damper of :data:`DAMPING_FIELDS` at zero
-    (exact polynomial arithmetic, :func:`~suspopt.half_car.polynomial_coefficients`):
-    Delta is then a polynomial in s^2 whose roots x = s^2 = -omega^2 are real and
-    negative (M and K symmetric positive definite).  Where the springs and masses put
-    the modes, whatever the damping.  numpy.
+    The roots of det(K - omega^2 M) = 0 (every damper at zero), where the springs and
+    masses put the modes whatever the damping.  M and K as
+    :func:`suspopt.half_car_modes.half_car_matrices` states them (Lagrange; Gillespie
+    1992, ch. 5): K = sum_i k_i g_i g_i^T over the axle springs (2 k_f, g = [-1, -a, 1,
+    0]; 2 k_r, g = [-1, b, 0, 1]), the tyres (2 k_t on z_uf, z_ur) and a compliant seat
+    (k_s, g = [-1, -p, 0, 0, 1]); M = diag(M, I, 2 m_uf, 2 m_ur[, m_seat]) plus
+    m_seat h h^T, h = [1, p, 0, 0], for a rigid seat.  Batched (numpy): the eigenvalues
+    of L^-1 K L^-T with M = L L^T (tests/test_resolution_poles.py checks them against
+    half_car_matrices).
     """
-    concrete = jax.tree_util.tree_map(lambda x: np.asarray(x, dtype=np.float64), hc)
-    zero = {n: 0.0 for n in DAMPING_FIELDS if getattr(concrete, n) is not None}
-    (delta, _, _), = polynomial_coefficients(concrete.replace(**zero), ("front_travel",))
-    roots = _poles(np.asarray(delta)[..., 0::2])
-    return np.sort(np.sqrt(np.abs(roots.real)), axis=-1)
+    f = {n: np.asarray(getattr(hc, n), dtype=np.float64) for n in hc.present_fields()}
+    shape = tuple(np.broadcast_shapes(*(x.shape for x in f.values())))
+    seat = hc.seat_kind
+    n = 5 if seat == "compliant" else 4
+    a, b = f["cog_to_front_axle"], f["cog_to_rear_axle"]
+    p = f.get("seat_position", np.zeros(()))
+    one, zero = np.ones(shape), np.zeros(shape)
+    elements = [(2 * f["front_spring_stiffness"], (-one, -a * one, one, zero)),
+                (2 * f["rear_spring_stiffness"], (-one, b * one, zero, one)),
+                (2 * f["front_tyre_stiffness"], (zero, zero, one, zero)),
+                (2 * f["rear_tyre_stiffness"], (zero, zero, zero, one))]
+    if seat == "compliant":
+        elements = [(k, g + (zero,)) for k, g in elements]
+        elements.append((f["seat_stiffness"], (-one, -p * one, zero, zero, one)))
+    K = np.zeros(shape + (n, n))
+    for k, g in elements:
+        g = np.stack(g, axis=-1)
+        K += (k * one)[..., None, None] * g[..., :, None] * g[..., None, :]
+    masses = [f["sprung_mass"], f["pitch_inertia"], 2 * f["front_unsprung_mass"],
+              2 * f["rear_unsprung_mass"]] + ([f["seat_mass"]] if n == 5 else [])
+    M = np.zeros(shape + (n, n))
+    for i, m in enumerate(masses):
+        M[..., i, i] = m
+    if seat == "rigid":
+        h = np.stack([one, p * one, zero, zero], axis=-1)
+        M += (f["seat_mass"] * one)[..., None, None] * h[..., :, None] * h[..., None, :]
+    L = np.linalg.cholesky(M)
+    A = np.linalg.solve(L, np.swapaxes(np.linalg.solve(L, K), -1, -2))
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(A), 0.0))
 
 
 def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
