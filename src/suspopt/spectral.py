@@ -15,15 +15,19 @@ over the nodes and weights of a :class:`~suspopt.frequency_grid.FrequencyGrid`
 :func:`mean_squares` is the package's one mean-square kernel (jitted, moment
 form); :func:`mean_square`, :func:`rms` and :func:`response_psd` are the entry
 points.  Before integrating, the entry points check that the rule can give a
-converged answer for every design (:func:`resolve_flagged`): an undamped
+converged answer for every design, from the design's exact modes (the poles of
+Delta, :mod:`suspopt.poles`; flagged in the kernel, :func:`unresolved_designs`,
+classified from the eigenvalues, :func:`resolve_flagged`): an undamped
 corner (damping = tyre_damping = 0) with a resonance in the band has an
 infinite mean square (returned as inf, with a RuntimeWarning saying why); a
-resonance outside a finite band is missed (a spring so soft that bounce is
+mode outside a finite band is missed (a spring so soft that bounce is
 below 0.1 Hz underestimates travel about 2x: a
 :class:`~suspopt.errors.SuspoptError`); a peak narrower than the rule's node
-spacing (damping of a few Ns/m) is re-integrated on a rule refined at the
-resonance (:func:`refined_grid`).  On the whole axis (``FrequencyGrid.default(0, math.inf)``) an
-output whose integral diverges at an open end is refused
+spacing (damping of a few Ns/m, or a stiff damper of 1e6 Ns/m that locks the
+suspension so the corner bounces on an undamped tyre) is re-integrated on a rule
+refined at the resonance (:func:`refined_grid`).  On the whole axis
+(``FrequencyGrid.default(0, math.inf)``) an output whose integral diverges at an
+open end is refused
 (:func:`check_whole_axis`).
 """
 
@@ -281,6 +285,9 @@ def mode_estimates(qc, xp=np):
         omega_h = sqrt((c_s + c_t) / m_u),  zeta_h = (d_s + d_t) / (2 sqrt((c_s + c_t) m_u))
 
     Array-library agnostic (``xp`` is numpy or jax.numpy); broadcasts the fields.
+    Estimates only: the resolution checks use the exact modes (:mod:`suspopt.poles`),
+    since coupling moves them far (a 1e6 Ns/m damper: bounce zeta 0.0047 exactly,
+    estimate 105).
     """
     m_s, m_u = qc.sprung_mass, qc.unsprung_mass
     c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
