@@ -90,6 +90,15 @@ def test_stiff_damper_tyre_bounce_is_resolved(damping, low):
     assert df["sprung_accel_rms"].iloc[1] == pytest.approx(math.sqrt(ref), rel=1e-9)
 
 
+def test_stiff_damper_on_the_whole_axis_is_refused_not_wrong():
+    """The whole-axis rule has no refinement: the locked corner's sharp tyre bounce is
+    refused there with its frequency (before: integrated without a word, unconverged)."""
+    qc = FRONT.replace(damping=1e6)
+    with pytest.raises(SuspoptError, match=r"resonance at 3.26 Hz \(damping ratio 0.0047.*"
+                                           r"finite band"):
+        so.rms(qc, ROAD, V, grid=so.FrequencyGrid.default(0, math.inf))
+
+
 def test_exact_modes_of_the_quartic_match_the_eigenvalues():
     """The closed-form factorisation (used in the kernels) against numpy's eigenvalues over
     the whole QuarterCar range box (log-uniform, dampings including 0); numpy and jax agree."""

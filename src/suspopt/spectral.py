@@ -376,11 +376,12 @@ def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
     band = (2 * np.pi * lo, 2 * np.pi * hi)
     if not any(_peak_flags(w, z, grid.log_omega, band, np)[1] for w, z in exact):
         return "resolved", ""
-    zeta = min(z for _, z in exact)
+    omega_n, zeta = min(exact, key=lambda m: m[1])
     return "unresolved", (
-        f"a resonance (damping ratio {zeta:.2g}; damping = {p['damping']:g} Ns/m) is too sharp "
-        f"for the rule '{grid.name}', which would be unconverged; give a finite band (it is "
-        "refined there) or more damping")
+        f"a resonance at {omega_n / (2 * np.pi):.3g} Hz (damping ratio {zeta:.2g}; damping = "
+        f"{p['damping']:g} Ns/m, tyre_damping = {p['tyre_damping']:g} Ns/m) is too sharp for "
+        f"the rule '{grid.name}', which would be unconverged; give a finite band (the rule is "
+        "refined there) or more damping on that mode")
 
 
 def _exact_modes(qc: QuarterCar, grid: FrequencyGrid) -> list[tuple[float, float]]:
