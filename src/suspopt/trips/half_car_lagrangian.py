@@ -17,19 +17,34 @@ cell bounds: inside (every upper bound within its cap), outside (a lower bound a
 cap) or mixed, which are bisected; the plan uses the union of the inside cells, the lower
 bound the union of the inside and the remaining (tiny) mixed cells, a superset.
 
-**Closing a gap by splitting** (:func:`solve_split`).  The problem is not convex: at
-the critical multiplier a kind's minimiser may jump between two basins, and a kind with
-one segment cannot be split between them (the dual's gap).  Then that kind's speeds are
-split between the basins and each half solved alone; the least of their lower bounds is
-again a lower bound of the whole (a spatial branch and bound; Horst & Tuy, Global
-Optimization, 1996, ch. 4), and the better plan is kept.
+**The plan on a route** (:class:`RoutePlan`).  Each node of a best-first branch and
+bound (Horst & Tuy, Global Optimization, 1996, ch. 4) restricts every segment's speeds to
+an interval of ln v; on it: (1) the grid LP, each segment a mix of its grid nodes (the
+convex hull of the grid problem; its value is the maximum of the grid's dual, its
+multipliers the dual's maximiser, HiGHS); (2) the grid search: the best pure grid plan
+reached by single and pair moves from the LP's rounding and from the slowest plan, so no
+plan of the grid that these moves reach beats the answer; (3) SLSQP on the model itself
+from that feasible plan within its speed intervals, kept only as far as it stays
+feasible; (4) the proven dual bound q(mu) at the better (by the grid's estimate) of the
+LP's and the plan's KKT multipliers, never below the trip time at the node's fastest
+speeds (q(0)).  A multiplier above 1 is allowed (c0 = 1 - mu.q < 0 on a road whose dose
+per trip barely depends on the speed, w near 2).  Where the bound is not within the
+tolerance of the best plan, the segment contributing most to the gap,
+w_i (h_i(x_i) - min h_i), is split at a grid node between its plan's speed and the
+Lagrangian's minimiser; a node whose grid LP is infeasible is closed only when the
+phase-1 Lagrangian (no time term, the phase-1 LP's multipliers on the simplex) is
+proven positive.  The lower bound returned is the least bound of the open nodes.
+
+**One segment** (:func:`fastest_feasible`): the least trip time is at the fastest
+feasible speed, found by interval bounds of every constraint on cells of ln v.
 
 **Proof of the 1-D minimum** (:func:`kind_lower_bound`).  On a cell [x_a, x_b] the
 bounds give intervals of every a_c^2 and of d a_c^2 / dx, hence (interval arithmetic) of
-h and of h'.  h >= e^(-x_b) (c0 + sum_j c_j lo_j) (first order) and h >= max(h_a + s_lo t,
+h and of h'.  h >= e^(-x_b) (c0 + sum_j c_j lo_j) (first order; e^(-x_a) where the bracket
+may be negative) and h >= max(h_a + s_lo t,
 h_b - s_hi (delta - t)) with [s_lo, s_hi] the interval of h' (second order near a
 minimum, where the interval of h' shrinks to ~0).  Cells whose bound is not within
-``rtol`` of the best value found are bisected (new model evaluations) for up to
+``atol`` of the best value found are bisected (new model evaluations) for up to
 ``rounds`` rounds.  The bound is of the model as evaluated (the fixed rules of
 :class:`~.half_car_response.HalfCarResponse`), rounding of its sums aside (relative
 1e-12 subtracted).
@@ -42,18 +57,10 @@ import dataclasses
 import numpy as np
 
 from .half_car_response import interval_product
-from .lagrangian import (
-    GOLDEN,
-    LagrangianResult,
-    MultiplierSearch,
-    Problem,
-    exchange_segments,
-    hermite,
-    tangent_lower_bound,
-)
+from .lagrangian import LagrangianResult, Problem, tangent_lower_bound
 
-__all__ = ["KindData", "admissible_sets", "build_kinds", "multi_min", "kind_lower_bound",
-           "solve_multi", "solve_split", "restrict_kind"]
+__all__ = ["KindData", "admissible_sets", "build_kinds", "kind_lower_bound", "RoutePlan",
+           "fastest_feasible"]
 
 #: Most cells a classification level or a bound round holds per kind.
 _MAX_CELLS = 1 << 15
@@ -180,61 +187,6 @@ def _h(c0, cj, chan, power, x, f):
     return np.exp(-x) * acc
 
 
-def _interp(kd, j, left, right, x):
-    """Every channel's Hermite interpolant at x (n,) in node j's cells (C, n)."""
-    n = np.arange(kd.x.shape[0])
-    right_side = ((x > kd.x[n, j]) & (right > j)) | (left == j)
-    ja = np.where(right_side, j, j - 1)
-    jb = ja + 1
-    return np.stack([hermite(kd.x[n, ja], kd.x[n, jb], kd.f[c][n, ja], kd.f[c][n, jb],
-                             kd.d[c][n, ja], kd.d[c][n, jb], x) for c in range(kd.f.shape[0])])
-
-
-def multi_min(kd: KindData, terms, chan, power, iters=40, candidates=3):
-    """Minimiser of h per kind over its admissible grid: (x*, channels at x* (C, n), h).
-
-    The ``candidates`` best local minima of the node values, each refined by golden
-    section on the Hermite interpolant within its admissible interval.
-    """
-    c0, cj = terms
-    n, m = kd.part.shape
-    rows = np.arange(n)
-    h = np.where(kd.part >= 0, _h(c0, cj, chan, power, kd.x, kd.f), np.inf)
-    pad = np.pad(h, ((0, 0), (1, 1)), constant_values=np.inf)
-    local = (h <= pad[:, :-2]) & (h <= pad[:, 2:]) & np.isfinite(h)
-    order = np.argsort(np.where(local, h, np.inf), axis=1)[:, :candidates]
-    best_x, best_f, best_j = kd.x[rows, order[:, 0]], h[rows, order[:, 0]], order[:, 0]
-    for col in range(min(candidates, m)):
-        j = order[:, col]
-        jl, jr = np.maximum(j - 1, 0), np.minimum(j + 1, m - 1)
-        left = np.where(kd.part[rows, jl] == kd.part[rows, j], jl, j)
-        right = np.where(kd.part[rows, jr] == kd.part[rows, j], jr, j)
-        a, b = kd.x[rows, left], kd.x[rows, right]
-
-        def f(x, j=j, left=left, right=right):
-            return _h(c0, cj, chan, power, x, _interp(kd, j, left, right, x))
-
-        x1, x2 = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
-        f1, f2 = f(x1), f(x2)
-        for _ in range(iters):
-            go_left = f1 < f2
-            b, a = np.where(go_left, x2, b), np.where(go_left, a, x1)
-            new = np.where(go_left, b - GOLDEN * (b - a), a + GOLDEN * (b - a))
-            fn = f(new)
-            x1, x2 = np.where(go_left, new, x2), np.where(go_left, x1, new)
-            f1, f2 = np.where(go_left, fn, f2), np.where(go_left, f1, fn)
-        xs, fs = np.where(f1 < f2, x1, x2), np.minimum(f1, f2)
-        node = h[rows, j]
-        xs, fs = np.where(node <= fs, kd.x[rows, j], xs), np.minimum(node, fs)
-        take = local[rows, j] & (fs < best_f)
-        best_x, best_f = np.where(take, xs, best_x), np.where(take, fs, best_f)
-        best_j = np.where(take, j, best_j)
-    jl, jr = np.maximum(best_j - 1, 0), np.minimum(best_j + 1, m - 1)
-    left = np.where(kd.part[rows, jl] == kd.part[rows, best_j], jl, best_j)
-    right = np.where(kd.part[rows, jr] == kd.part[rows, best_j], jr, best_j)
-    return best_x, _interp(kd, best_j, left, right, best_x), best_f
-
-
 def _cell_bound(cl, c0, cj, chan, power):
     """Lower bound of h on each cell (module notes) and h at both ends."""
     fl, fh, dl, dh = cl["lo"], cl["hi"], cl["dlo"], cl["dhi"]
@@ -254,7 +206,8 @@ def _cell_bound(cl, c0, cj, chan, power):
     ha = _h(c0, cj, chan, power, cl["xa"], cl["fa"])
     hb = _h(c0, cj, chan, power, cl["xb"], cl["fb"])
     tan = tangent_lower_bound(cl["xa"], cl["xb"], ha, hb, s_lo, s_hi, 0.0)
-    return np.maximum(np.exp(-cl["xb"]) * acc_lo, tan), ha, hb
+    first = np.where(acc_lo >= 0, np.exp(-cl["xb"]), np.exp(-cl["xa"])) * acc_lo
+    return np.maximum(first, tan), ha, hb
 
 
 def _split(response, kind, dose, cl, keep):
@@ -271,12 +224,14 @@ def _split(response, kind, dose, cl, keep):
     return new, mid, fm, cl["inside"][keep]
 
 
-def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, rtol=1e-9,
+def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, atol,
                      rounds=48):
-    """Proven lower bound of min h of one kind (module notes); ``upper`` a value of h
-    reached at an admissible speed.  Returns (lower, upper, cells bisected)."""
+    """Proven lower bound of min h of one kind on ``cells`` (module notes); ``upper`` a
+    value of h reached there; cells whose bound is within ``atol`` of the best value
+    found are closed.  Returns (lower, upper, cells bisected)."""
     c0, cj = terms
     cl, lower, split = cells, np.inf, 0
+    upper = float(upper)
     for r in range(rounds + 1):
         if cl["xa"].size == 0:
             break
@@ -284,7 +239,7 @@ def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, rto
         ins = cl["inside"]
         if ins.any():
             upper = min(upper, float(np.min(np.where(ins, np.minimum(ha, hb), np.inf))))
-        open_ = lb < upper * (1.0 - rtol)
+        open_ = lb < upper - atol
         if (~open_).any():
             lower = min(lower, float(lb[~open_].min()))
         if not open_.any() or r == rounds or 2 * int(open_.sum()) > _MAX_CELLS:
@@ -297,152 +252,468 @@ def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, rto
     return min(lower, upper), upper, split
 
 
-class _Search(MultiplierSearch):
-    """Multiplier search on the interpolated responses (:class:`.lagrangian.MultiplierSearch`:
-    nested brackets over the subsets of at most two active constraints)."""
 
-    def __init__(self, problem: Problem, kd, w_kind):
-        self.problem, self.kd, self.w = problem, kd, w_kind
+
+def _restrict_cells(cl, a, b):
+    """The cells of ``cl`` that meet (a, b) (a superset of the set: a valid bound)."""
+    keep = (cl["xa"] < b) & (cl["xb"] > a)
+    return {key: v[..., keep] for key, v in cl.items()}
+
+
+class RoutePlan:
+    """The plan problem on a route's segments over the kinds' grids (module notes):
+    the grid LP, the grid search, the local refinement, the proven dual bound, and the
+    branch and bound (:meth:`solve`).
+
+    ``problem`` (constraints on the dose channels), ``response`` with the channel indices
+    ``dose`` it doses, ``kd`` (:func:`build_kinds`), ``seg_kind`` (n,), ``seg_w`` (n,)
+    length / 3600 [h m/s].
+    """
+
+    def __init__(self, problem: Problem, response, dose, kd: KindData, seg_kind, seg_w):
+        self.pb, self.resp, self.dose, self.kd = problem, response, list(dose), kd
+        self.kind, self.w = np.asarray(seg_kind), np.asarray(seg_w, float)
         self.chan, self.power = problem.channels(), problem.power
-        self.calls = 0
+        self.p, self.q, self.r = (np.asarray(v, float) for v in (problem.p, problem.q,
+                                                                 problem.r))
+        self.X = kd.x[self.kind]
+        self.F = kd.f[:, self.kind]
+        self.part = kd.part[self.kind]
+        self.base = self.part >= 0
+        self.cells = list(kd.cells)
+        self.t = self.w[:, None] * np.exp(-self.X)
+        self.G = np.stack([self.t * (self.p[j] * self.F[c] ** pw - self.q[j])
+                           for j, (c, pw) in enumerate(zip(self.chan, self.power,
+                                                           strict=True))])
+        self.stats = {"branch_and_bound_nodes": 0, "lp_solves": 0, "dual_bounds_proven": 0,
+                      "cells_bisected": 0, "local_refinements": 0}
+        self._cache = {}
 
-    def plan(self, rho):
-        self.calls += 1
-        c0, cj, _c, _mu = self.problem.terms(rho)
-        xs, fs, _ = multi_min(self.kd, (c0, cj), self.chan, self.power)
-        return (xs, fs, *self.problem.channel_residuals(self.w, xs, fs))
+    # -- the model at a plan ---------------------------------------------------------
+    def model(self, x):
+        """(T, dT/dx, g (J,), dg/dx (J, n)) of the plan x (ln v per segment), the model's
+        own mean squares (memoised)."""
+        key = x.tobytes()
+        if key not in self._cache:
+            f, d = np.empty((len(self.dose), x.size)), np.empty((len(self.dose), x.size))
+            for k in np.unique(self.kind):
+                sel = self.kind == k
+                f[:, sel], d[:, sel] = self.resp.evaluate(int(k), np.exp(x[sel]), self.dose)
+            tau = self.w * np.exp(-x)
+            g, dg = [], []
+            for j, (c, pw) in enumerate(zip(self.chan, self.power, strict=True)):
+                fp = f[c] ** pw
+                g.append(float(np.sum(tau * (self.p[j] * fp - self.q[j]))) - self.r[j])
+                dg.append(tau * (self.q[j] - self.p[j] * fp
+                                 + self.p[j] * pw * f[c] ** (pw - 1) * d[c]))
+            self._cache[key] = (float(tau.sum()), -tau, np.array(g), np.array(dg), f)
+        return self._cache[key]
 
+    def mask(self, node):
+        a, b = node
+        return self.base & (self.X >= a[:, None]) & (self.X <= b[:, None])
 
-def _model_plan(response, kd, dose, problem, w_kind, rho):
-    """Minimisers at rho with the model's own mean squares there: (xs, f (C, n), T, g)."""
-    c0, cj, _c, _mu = problem.terms(rho)
-    xs, _f, _ = multi_min(kd, (c0, cj), problem.channels(), problem.power)
-    f = np.stack([response.evaluate(k, [np.exp(xs[k])], dose)[0][:, 0]
-                  for k in range(xs.size)], axis=1)
-    return (xs, f, *problem.channel_residuals(w_kind, xs, f))
+    # -- the grid ----------------------------------------------------------------------
+    def lp(self, mask):
+        """The grid LP (each segment a mix of its allowed nodes: the convex hull of the
+        grid problem, whose value is the grid dual's maximum): (mix (n, m), mu) or, when
+        even the mix is infeasible, (None, mu of the phase-1 LP on the simplex)."""
+        from scipy.optimize import linprog
 
+        self.stats["lp_solves"] += 1
+        n = mask.shape[0]
+        ii, jj = np.nonzero(mask)
+        a_eq = np.zeros((n, ii.size))
+        a_eq[ii, np.arange(ii.size)] = 1.0
+        a_ub = self.G[:, ii, jj]
+        res = linprog(self.t[ii, jj], a_ub, self.r, a_eq, np.ones(n), bounds=(0, None),
+                      method="highs")
+        if res.status == 0:
+            mix = np.zeros(mask.shape)
+            mix[ii, jj] = res.x
+            return mix, np.maximum(-np.asarray(res.ineqlin.marginals), 0.0)
+        cost = np.zeros(ii.size + 1)
+        cost[-1] = 1.0
+        ph = linprog(cost, np.hstack([a_ub, -np.ones((a_ub.shape[0], 1))]), self.r,
+                     np.hstack([a_eq, np.zeros((n, 1))]), np.ones(n),
+                     bounds=[(0, None)] * ii.size + [(None, None)], method="highs")
+        mu = np.maximum(-np.asarray(ph.ineqlin.marginals), 0.0) if ph.status == 0 else \
+            np.full(len(self.power), 1.0 / len(self.power))
+        return None, mu / max(mu.sum(), 1e-300)
 
-def _exchange(problem, seg_kind, seg_w, hi, lo):
-    """:func:`.lagrangian.exchange_segments` with each constraint's channel's values."""
-    chan = problem.channels()
-    return exchange_segments(problem, seg_kind, seg_w, hi, lo,
-                             lambda values, j: values[chan[j]])
-
-
-def _dual_bound(response, kd, dose, problem, w_kind, rho, xs, f):
-    """Proven lower bound q(mu) on the least trip time at ``rho``."""
-    c0, cj, const, _mu = problem.terms(rho)
-    chan = problem.channels()
-    h_at = _h(c0, cj, chan, problem.power, xs, f)
-    total, split = const, 0
-    for k in range(xs.size):
-        lower, _u, s = kind_lower_bound(response, k, dose, kd.cells[k], (c0, cj), chan,
-                                        problem.power, float(h_at[k]))
-        total += w_kind[k] * lower
-        split += s
-    return float(total), split
-
-
-def solve_multi(problem: Problem, response, dose, kd: KindData, seg_kind, seg_w):
-    """Plan and certificate of ``problem`` (channels ``dose`` of ``response``) by Lagrangian
-    dual decomposition; None when no multiplier gives a feasible plan."""
-    w_kind = np.bincount(seg_kind, weights=seg_w, minlength=kd.x.shape[0])
-    search = _Search(problem, kd, w_kind)
-    found = search.run()
-    if found is None:
-        return None
-    rho_lo, rho_hi, active = found
-    for k in range(60):  # exact feasibility with the model's own values
-        hi = _model_plan(response, kd, dose, problem, w_kind, rho_hi)
-        if np.all(hi[3] <= 0):
-            break
-        rho_hi = rho_hi * (1.0 + 1e-12 * 2.0 ** k) + (1e-300 if not rho_hi.any() else 0.0)
-    else:
-        return None
-    lo = _model_plan(response, kd, dose, problem, w_kind, rho_lo)
-    x, moved = _exchange(problem, seg_kind, seg_w, hi[:2], lo[:2]) if active else \
-        (hi[0][seg_kind], 0)
-    if kd.cells[0] is None:  # no proof asked for
-        lower, split = -np.inf, 0
-    else:
-        lower, split = _dual_bound(response, kd, dose, problem, w_kind, rho_hi, *hi[:2])
-    if active and kd.cells[0] is not None:
-        other, s2 = _dual_bound(response, kd, dose, problem, w_kind, rho_lo, *lo[:2])
-        lower, split = max(lower, other), split + s2
-    _c0, _cj, _c, mu = problem.terms(rho_hi)
-    return LagrangianResult(x=x, trip=float(np.sum(seg_w * np.exp(-x))), lower=lower,
-                            rho=rho_hi, mu=mu,
-                            info={"kind_x": hi[0], "kind_x_lo": lo[0] if active else None,
-                                  "active_constraints": list(active),
-                                  "lagrangian_minimisations": search.calls,
-                                  "grid_nodes_per_kind": int(kd.x.shape[1]),
-                                  "kinds": int(kd.x.shape[0]), "cells_bisected": split,
-                                  "segments_exchanged": moved})
-
-
-def restrict_kind(kd: KindData, k: int, a: float, b: float) -> KindData:
-    """``kd`` with kind k's speeds restricted to [a, b] (ln v; a and b grid nodes or
-    infinite)."""
-    part = kd.part.copy()
-    part[k] = np.where((kd.x[k] >= a) & (kd.x[k] <= b), part[k], -1)
-    cl = kd.cells[k]
-    keep = (cl["xa"] >= a) & (cl["xb"] <= b)
-    cells = list(kd.cells)
-    cells[k] = {key: v[..., keep] for key, v in cl.items()}
-    return dataclasses.replace(kd, part=part, cells=cells)
-
-
-def _jump(kd, res, lo_x):
-    """(kind, split node) of the kind whose minimiser jumped the most, or None."""
-    if lo_x is None:
-        return None
-    d = np.abs(lo_x - res.info["kind_x"])
-    k = int(np.argmax(d))
-    if d[k] <= 1e-6:
-        return None
-    mid = 0.5 * (lo_x[k] + res.info["kind_x"][k])
-    ok = kd.part[k] >= 0
-    j = int(np.argmin(np.where(ok, np.abs(kd.x[k] - mid), np.inf)))
-    return k, float(kd.x[k, j])
-
-
-def solve_split(problem: Problem, response, dose, kd: KindData, seg_kind, seg_w, gap=1e-6,
-                solves=7):
-    """:func:`solve_multi`, then, while the relative gap exceeds ``gap``, the kind whose
-    minimiser jumped split at a node between its two minimisers (module notes), at most
-    ``solves`` solves in all; a part whose lower bound is not below the best plan's trip
-    time is not split further.  Returns the best plan with the least lower bound of the
-    parts (None when no part has a feasible plan)."""
-    pending, done, count = [(kd, -np.inf)], [], 0
-    while pending and count < solves:
-        solved = []
-        for sub, parent in pending[: solves - count]:
-            res = solve_multi(problem, response, dose, sub, seg_kind, seg_w)
-            count += 1
-            solved.append((sub, res, parent))
-        pending = pending[len(solved):]
-        plans = [r for _s, r, _p in solved if r is not None] + \
-            [r for r, _low in done if r is not None]
-        best = min((r.trip for r in plans), default=np.inf)
-        for sub, res, parent in solved:
-            if res is None:
-                done.append((None, -np.inf))
+    def grid_search(self, mask, start):
+        """Best pure grid plan reached from ``start`` (node per segment) by single and
+        pair moves (first to feasibility, then to less time): (nodes, feasible)."""
+        n = start.size
+        rows = np.arange(n)
+        cur = start.copy()
+        pairs = [(i, k) for i in range(n) for k in range(i + 1, n)]
+        use_pairs = len(pairs) * self.X.shape[1] ** 2 <= 4_000_000
+        for _ in range(20 * n + 20):
+            tc, gc = self.t[rows, cur], self.G[:, rows, cur]
+            T, g = tc.sum(), gc.sum(axis=1) - self.r
+            new_t = T - tc[:, None] + self.t
+            new_g = g[:, None, None] - gc[:, :, None] + self.G
+            if not np.all(g <= 0):
+                viol = np.where(mask, np.maximum(new_g, 0.0).sum(axis=0), np.inf)
+                i, j = np.unravel_index(np.argmin(viol), viol.shape)
+                if not viol[i, j] < np.maximum(g, 0.0).sum():
+                    return cur, False
+                cur[i] = j
                 continue
-            cut = _jump(sub, res, res.info.get("kind_x_lo"))
-            if (res.lower < best * (1.0 - gap) and res.relative_gap > gap and cut is not None
-                    and count + len(pending) + 2 <= solves):
-                k, x_cut = cut
-                pending += [(restrict_kind(sub, k, -np.inf, x_cut), res.lower),
-                            (restrict_kind(sub, k, x_cut, np.inf), res.lower)]
-                done.append((res, np.inf))  # its plan stays a candidate; its parts bound
+            score = np.where(mask & np.all(new_g <= 0, axis=0), new_t, np.inf)
+            i, j = np.unravel_index(np.argmin(score), score.shape)
+            best, move = score[i, j], ((i, j),)
+            if use_pairs:
+                for i1, i2 in pairs:
+                    tt = T - tc[i1] - tc[i2] + self.t[i1][:, None] + self.t[i2][None, :]
+                    gg = (g - gc[:, i1] - gc[:, i2])[:, None, None] + \
+                        self.G[:, i1][:, :, None] + self.G[:, i2][:, None, :]
+                    ok = mask[i1][:, None] & mask[i2][None, :] & np.all(gg <= 0, axis=0)
+                    sc = np.where(ok, tt, np.inf)
+                    j1, j2 = np.unravel_index(np.argmin(sc), sc.shape)
+                    if sc[j1, j2] < best:
+                        best, move = sc[j1, j2], ((i1, j1), (i2, j2))
+            if not best < T * (1.0 - 1e-14):
+                return cur, True
+            for i, j in move:
+                cur[i] = j
+        return cur, bool(np.all(self.G[:, rows, cur].sum(axis=1) - self.r <= 0))
+
+    def insert(self, i, x_new, x_near):
+        """Add the grid node x_new (ln v) to segment i (in the admissible interval of its
+        node nearest ``x_near``) and split the proof cell holding it; returns x_new."""
+        k = int(self.kind[i])
+        j = int(np.argmin(np.where(self.base[i], np.abs(self.X[i] - x_near), np.inf)))
+        f, d = self.resp.evaluate(k, np.exp([x_new]), self.dose)
+        col = np.zeros(self.kind.size, bool)
+        col[i] = True
+        self.X = np.concatenate([self.X, np.where(col[:, None], x_new, self.X[:, :1])], axis=1)
+        new_f = np.where(col[None, :, None], f[:, None, :1], self.F[:, :, :1])
+        self.F = np.concatenate([self.F, new_f], axis=2)
+        self.part = np.concatenate([self.part, np.where(col, self.part[i, j], -1)[:, None]],
+                                   axis=1)
+        self.base = self.part >= 0
+        self.t = self.w[:, None] * np.exp(-self.X)
+        new_g = [self.t[:, -1] * (self.p[jj] * self.F[c][:, -1] ** pw - self.q[jj])
+                 for jj, (c, pw) in enumerate(zip(self.chan, self.power, strict=True))]
+        self.G = np.concatenate([self.G, np.array(new_g)[:, :, None]], axis=2)
+        cl = self.cells[k]
+        hit = (cl["xa"] < x_new) & (cl["xb"] > x_new)
+        if hit.any():
+            q = int(np.nonzero(hit)[0][0])
+            keep = np.ones(cl["xa"].size, bool)
+            keep[q] = False
+            part = _cell_dict(self.resp, k, self.dose, np.array([cl["xa"][q], x_new]),
+                              np.array([x_new, cl["xb"][q]]),
+                              np.stack([cl["fa"][:, q], f[:, 0]], 1),
+                              np.stack([f[:, 0], cl["fb"][:, q]], 1),
+                              np.stack([cl["da"][:, q], d[:, 0]], 1),
+                              np.stack([d[:, 0], cl["db"][:, q]], 1),
+                              np.repeat(cl["inside"][q], 2))
+            self.cells[k] = {key: np.concatenate([v[..., keep], part[key]], axis=-1)
+                             for key, v in cl.items()}
+        return float(x_new)
+
+    # -- the continuous plan --------------------------------------------------------------
+    def bounds_of(self, nodes, node):
+        """Each segment's speed interval (ln v) around its grid node within the node."""
+        a, b = node
+        lo, hi = np.empty(nodes.size), np.empty(nodes.size)
+        for i, j in enumerate(nodes):
+            k = self.kind[i]
+            left, right = self.kd.intervals[k][int(self.part[i, j])]
+            lo[i], hi[i] = max(left, a[i]), min(right, b[i])
+        return lo, hi
+
+    def refine(self, x0, lo, hi):
+        """SLSQP from the feasible plan x0 within [lo, hi] on the model itself, then
+        the last point on the way from x0 that meets every constraint: (x, T)."""
+        from scipy.optimize import minimize
+
+        self.stats["local_refinements"] += 1
+        T0 = self.model(x0)[0]
+        sc = np.where(self.r != 0, 1.0, T0)
+        cons = {"type": "ineq", "fun": lambda x: -self.model(x)[2] / sc,
+                "jac": lambda x: -self.model(x)[3] / sc[:, None]}
+        res = minimize(lambda x: self.model(x)[0] / T0, x0, jac=lambda x: self.model(x)[1] / T0,
+                       bounds=list(zip(lo, hi, strict=True)), constraints=[cons],
+                       method="SLSQP", options={"ftol": 1e-16, "maxiter": 200})
+        x1 = np.clip(res.x, lo, hi)
+        for s in (1.0, 1 - 1e-13, 1 - 1e-11, 1 - 1e-9, 1 - 1e-7, 1 - 1e-5, 1 - 1e-3, 0.9,
+                  0.5):
+            xs = x0 + s * (x1 - x0)
+            T, _dT, g, _dg, _f = self.model(xs)
+            if np.all(g <= 0) and T < T0:
+                return xs, T
+        return x0, T0
+
+    def kkt_mu(self, x, lo, hi):
+        """Multipliers of the KKT conditions at x (non-negative least squares over the
+        free speeds and the active constraints)."""
+        from scipy.optimize import nnls
+
+        T, dT, g, dg, _f = self.model(x)
+        free = (x > lo + 1e-9) & (x < hi - 1e-9)
+        act = g >= -1e-7 * np.where(self.r != 0, 1.0, T)
+        mu = np.zeros(g.size)
+        if free.any() and act.any():
+            mu[act] = nnls(dg[act][:, free].T, -dT[free])[0]
+        return mu
+
+    # -- the dual bound ---------------------------------------------------------------------
+    def terms(self, mu, time=1.0):
+        return time - float(mu @ self.q), mu * self.p, -float(mu @ self.r)
+
+    def grid_dual(self, mu, mask, time=1.0):
+        """(grid estimate of q(mu) (not proven), h on the grid (n, m))."""
+        c0, cj, const = self.terms(mu, time)
+        h = np.where(mask, _h(c0, cj, self.chan, self.power, self.X, self.F), np.inf)
+        return const + float(np.sum(self.w * h.min(axis=1))), h
+
+    def proven_dual(self, mu, node, mask, time=1.0, rtol=2e-7):
+        """Proven lower bound q(mu) on the node's least trip time (``time`` 0: of the
+        phase-1 Lagrangian, > 0 proves the node infeasible).  Each segment's minimum is
+        resolved to within rtol T / n of its weight (T the trip time at the node's
+        fastest speeds): the bound is within rtol T of q(mu)."""
+        self.stats["dual_bounds_proven"] += 1
+        c0, cj, const = self.terms(mu, time)
+        _est, h = self.grid_dual(mu, mask, time)
+        a, b = node
+        done, total = {}, const
+        budget = rtol * self.fastest_time(node, mask) / self.kind.size
+        for i in range(self.kind.size):
+            key = (int(self.kind[i]), float(a[i]), float(b[i]))
+            if key not in done:
+                k = key[0]
+                cells = _restrict_cells(self.cells[k], a[i], b[i])
+                up = float(h[i].min())
+                low, _u, s = kind_lower_bound(self.resp, k, self.dose, cells, (c0, cj),
+                                              self.chan, self.power, up, budget / self.w[i])
+                self.stats["cells_bisected"] += s
+                done[key] = low
+            total += self.w[i] * done[key]
+        return float(total)
+
+    def fastest_time(self, node, mask):
+        """Trip time at every segment's fastest speed in the node (its allowed nodes and,
+        with the proof's cells, the cells of uncertain admissibility): a bound the node's
+        plans cannot beat (q at mu = 0)."""
+        x = np.where(mask, self.X, -np.inf).max(axis=1)
+        if self.cells[0] is not None:
+            for i in range(x.size):
+                cl = _restrict_cells(self.cells[self.kind[i]], node[0][i], node[1][i])
+                if cl["xb"].size:
+                    x[i] = max(x[i], min(float(cl["xb"].max()), node[1][i]))
+        return float(np.sum(self.w * np.exp(-x)))
+
+    # -- branch and bound -----------------------------------------------------------------
+    def evaluate(self, node, prove, tol=5e-7):
+        """One node: the grid LP, the grid search from its rounding and from the slowest
+        plan, the refinement of the best pure plan, the proven bound at the better of
+        the LP's and the KKT multipliers."""
+        mask = self.mask(node)
+        rows = np.arange(self.kind.size)
+        mix, mu = self.lp(mask)
+        ev = {"node": node, "plan": None, "mu": mu, "proven_infeasible": False, "mix": mix}
+        starts = [np.argmax(mask, axis=1)] + ([] if mix is None else [np.argmax(mix, axis=1)])
+        best = None
+        for st in starts:
+            cur, ok = self.grid_search(mask, st)
+            T = float(self.t[rows, cur].sum())
+            if ok and (best is None or T < best[1]):
+                best = (cur, T)
+        cands = [mu]
+        if best is not None:
+            lo, hi = self.bounds_of(best[0], node)
+            x, T = self.refine(self.X[rows, best[0]], lo, hi)
+            ev["plan"] = (x, T)
+            cands.append(self.kkt_mu(x, lo, hi))
+        floor = self.fastest_time(node, mask)
+        if mix is None and best is None:
+            if prove and self.proven_dual(mu, node, mask, time=0.0) > 0.0:
+                ev["lower"], ev["proven_infeasible"] = np.inf, True
             else:
-                done.append((res, max(res.lower, parent)))
-    lowers = [low for _r, low in done] + [parent for _s, parent in pending]
-    plans = [r for r, _ in done if r is not None]
-    if not plans:
-        return None
-    best = min(plans, key=lambda r: r.trip)
-    best.lower = float(min(lowers))
-    best.info["split_solves"] = count
-    best.info.pop("kind_x_lo", None)
-    return best
+                ev["lower"] = floor
+            return ev
+        ev["lower"] = floor
+        if prove:  # the plan's KKT multipliers first (exact where the node has no gap)
+            for m in cands[::-1]:
+                low = self.proven_dual(m, node, mask)
+                if low > ev["lower"]:
+                    ev["lower"], ev["mu"] = low, m
+                if ev["plan"] is not None and ev["lower"] >= ev["plan"][1] * (1.0 - tol):
+                    break
+        mu = ev["mu"]
+        if ev["plan"] is not None:
+            c0, cj, _const = self.terms(mu)
+            _e, h = self.grid_dual(mu, mask)
+            x = ev["plan"][0]
+            hx = _h(c0, cj, self.chan, self.power, x, self.model(x)[4])
+            ev["xhat"] = self.X[rows, np.argmin(h, axis=1)]
+            ev["contrib"] = self.w * (hx - h.min(axis=1))
+        return ev
+
+    def _split_segment(self, mix, mask):
+        """(segment, cut) of the segment the grid LP mixes over the widest span of
+        speeds (the convex hull's gap), cut at the allowed node nearest the middle of
+        its mix's two outermost nodes; None when every mix spans at most two nodes."""
+        best = None
+        for i in range(mix.shape[0]):
+            idx = np.nonzero(mix[i] > 1e-9)[0]
+            if idx.size < 2:
+                continue
+            a, b = self.X[i, idx].min(), self.X[i, idx].max()
+            inner = np.nonzero(mask[i] & (self.X[i] > a + 1e-12) & (self.X[i] < b - 1e-12))[0]
+            if inner.size and (best is None or b - a > best[0]):
+                j = inner[np.argmin(np.abs(self.X[i, inner] - 0.5 * (a + b)))]
+                best = (b - a, i, self.X[i, j])
+        return None if best is None else (best[1], best[2])
+
+    def branch(self, ev):
+        """Two children splitting one segment's speeds at a grid node: between the plan's
+        speed and the Lagrangian's minimiser on the segment contributing most to the gap
+        (or the middle of the widest segment where no plan is known); None if none."""
+        node, mask = ev["node"], self.mask(ev["node"])
+        cut, seg = None, None
+        if ev["plan"] is None:
+            cnt = mask.sum(axis=1)
+            seg = int(np.argmax(cnt))
+            idx = np.nonzero(mask[seg])[0]
+            if idx.size >= 3:
+                cut = self.X[seg, idx[idx.size // 2]]
+        elif ev["mix"] is not None and (split := self._split_segment(ev["mix"], mask)):
+            seg, cut = split
+        else:
+            x, xhat, contrib = ev["plan"][0], ev["xhat"], ev["contrib"]
+            for i in np.argsort(-contrib):
+                if not contrib[i] > 0:
+                    break
+                a, b = sorted((x[i], xhat[i]))
+                idx = np.nonzero(mask[i] & (self.X[i] > a + 1e-12) & (self.X[i] < b - 1e-12))[0]
+                if idx.size:
+                    j = idx[np.argmin(np.abs(self.X[i, idx] - 0.5 * (a + b)))]
+                    cut, seg = self.X[i, j], int(i)
+                    break
+                if b - a > 1e-9 and self.cells[0] is not None:  # no node between: add one
+                    cut, seg = self.insert(int(i), 0.5 * (a + b), x[i]), int(i)
+                    break
+        if cut is None:
+            return None
+        left = (node[0].copy(), node[1].copy())
+        right = (node[0].copy(), node[1].copy())
+        left[1][seg], right[0][seg] = cut, cut
+        return left, right
+
+    def solve(self, prove=True, tol=5e-7, max_nodes=41):
+        """Best-first branch and bound (Horst & Tuy 1996, ch. 4) on the segments' speeds:
+        (LagrangianResult or None, proven infeasible).  The lower bound is the least
+        bound of the open and unsplittable nodes; a node whose bound is not below the
+        best plan's time (1 - ``tol``) is closed."""
+        import heapq
+
+        n = self.kind.size
+        best, heap, floor, tick = None, [], np.inf, 0
+
+        def run(node):
+            nonlocal best, tick
+            self.stats["branch_and_bound_nodes"] += 1
+            ev = self.evaluate(node, prove, tol)
+            if ev["plan"] is not None and (best is None or ev["plan"][1] < best[1]):
+                best = (*ev["plan"], ev["mu"])
+            if ev["lower"] < np.inf:
+                tick += 1
+                heapq.heappush(heap, (ev["lower"], tick, ev))
+
+        run((np.full(n, -np.inf), np.full(n, np.inf)))
+        while heap:
+            low, _t, ev = heap[0]
+            if best is not None and low >= best[1] * (1.0 - tol):
+                break
+            if not prove or self.stats["branch_and_bound_nodes"] + 2 > max_nodes:
+                break
+            heapq.heappop(heap)
+            kids = self.branch(ev)
+            if kids is None:
+                floor = min(floor, low)
+                continue
+            for kid in kids:
+                run(kid)
+        lower = min([floor] + [h[0] for h in heap])
+        if best is None:
+            return None, bool(lower == np.inf)
+        x, T, mu = best
+        info = dict(self.stats)
+        info["method_detail"] = "branch and bound on the segments' speeds"
+        return LagrangianResult(x=x, trip=T, lower=float(min(lower, T)), rho=mu, mu=mu,
+                                info=info), False
+
+
+def fastest_feasible(response, kind, dose, caps, problem, w, x_lo, x_hi, tol=1e-11,
+                     n0=256, rounds=64):
+    """One segment: the fastest speed meeting every constraint (its dose limits and
+    the per-segment caps) and a proven bound on any faster one (module notes).
+
+    With one segment the constraint j reads G_j(x) = p_j a^(2 power_j)(x) - q_j -
+    r_j e^x / w <= 0 (the trip time w e^-x factored out), and the least trip time is at
+    the fastest feasible x.  Cells of ln v are dropped where a G's interval lower bound
+    is positive, kept whole where every upper bound is <= 0, and bisected otherwise;
+    the model is evaluated at the ends and midpoints.  Returns (x feasible (-inf: none
+    found), x_up: no feasible speed is faster, evaluations).
+    """
+    chan, power = problem.channels(), problem.power
+    p, q, r = (np.asarray(v, float) for v in (problem.p, problem.q, problem.r))
+    need = sorted({dose[c] for c in chan} | set(caps))
+    pos = {ch: i for i, ch in enumerate(need)}
+    cap_rows = [(pos[c], v) for c, v in caps.items()]
+
+    def rows(f_lo, f_hi, e_lo, e_hi):
+        lo = [p[j] * f_lo[pos[dose[c]]] ** pw - q[j] - r[j] * e_hi / w
+              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
+        hi = [p[j] * f_hi[pos[dose[c]]] ** pw - q[j] - r[j] * e_lo / w
+              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
+        lo += [f_lo[i] - v for i, v in cap_rows]
+        hi += [f_hi[i] - v for i, v in cap_rows]
+        return np.array(lo), np.array(hi)
+
+    evals = [0]
+
+    def ok_at(x):
+        evals[0] += x.size
+        f, _ = response.evaluate(kind, np.exp(x), need)
+        return np.all(rows(f, f, np.exp(x), np.exp(x))[1] <= 0.0, axis=0)
+
+    if ok_at(np.array([x_hi]))[0]:
+        return x_hi, x_hi, evals[0]
+    edges = np.linspace(x_lo, x_hi, n0 + 1)
+    good = ok_at(edges)
+    x_feas = float(edges[good].max()) if good.any() else -np.inf
+    xa, xb = edges[:-1], edges[1:]
+    x_up = x_hi
+    for _ in range(rounds):
+        keep = xb > x_feas
+        xa, xb = xa[keep], xb[keep]
+        if xa.size == 0:
+            x_up = x_feas
+            break
+        f_lo, f_hi = response.bounds(kind, np.exp(xa), np.exp(xb), channels=need)
+        g_lo, g_hi = rows(f_lo, f_hi, np.exp(xa), np.exp(xb))
+        live = ~np.any(g_lo > 0.0, axis=0)
+        xa, xb, g_hi = xa[live], xb[live], g_hi[:, live]
+        whole = np.all(g_hi <= 0.0, axis=0)
+        if whole.any():
+            top = np.nonzero(whole)[0]
+            top = top[ok_at(xb[top])]
+            if top.size:
+                x_feas = max(x_feas, float(xb[top].max()))
+        rest = xb > x_feas
+        xa, xb = xa[rest], xb[rest]
+        x_up = float(xb.max()) if xb.size else x_feas
+        if x_up - x_feas <= tol or xa.size > _MAX_CELLS:
+            break
+        mid = 0.5 * (xa + xb)
+        good = ok_at(mid)
+        if good.any():
+            x_feas = max(x_feas, float(mid[good].max()))
+        xa, xb = np.concatenate([xa, mid]), np.concatenate([mid, xb])
+    return x_feas, max(x_up, x_feas), evals[0]

@@ -21,7 +21,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .half_car_lagrangian import build_kinds, solve_multi, solve_split
+from .half_car_lagrangian import RoutePlan, build_kinds, fastest_feasible
 from .half_car_plan import (
     OptimalHalfCarSpeedPlan,
     check_half_car_plan_input,
@@ -31,7 +31,7 @@ from .half_car_plan import (
     plan_from_mean_squares,
 )
 from .half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
-from .lagrangian import Problem
+from .lagrangian import LagrangianResult, Problem
 from .limits import Limits
 
 __all__ = ["optimise_half_car_speeds", "half_car_problem", "HalfCarSetup"]
@@ -61,11 +61,16 @@ def half_car_problem(limits: Limits, hours: float, axes: int, trips=None) -> Pro
 
 
 class HalfCarSetup:
-    """A half car on a route: its responses per segment kind and the admissible speeds."""
+    """A half car on a route: its responses per segment kind and the admissible speeds.
+
+    ``prove`` False skips the proof's cells (a fast, uncertified plan for a design
+    search).  :meth:`solve` returns a :class:`~.lagrangian.LagrangianResult` or None;
+    ``proven_infeasible[trips]`` says whether None was proven.
+    """
 
     def __init__(self, hc, route, limits: Limits, prove: bool = True):
         check_half_car_plan_input(hc, route)
-        self.hc, self.route, self.limits = hc, route, limits
+        self.hc, self.route, self.limits, self.prove = hc, route, limits, bool(prove)
         self.channels, self.index = plan_channels(hc)
         self.dose = [i for n, i in self.index.items() if n.startswith("axis_")]
         n = len(route.segments)
@@ -79,15 +84,20 @@ class HalfCarSetup:
         self.first = first
         self.response = HalfCarResponse(hc, [route.segments[i].road for i in first],
                                         np.full(first.size, HALF_CAR_MIN_SPEED), self.channels)
-        caps = {}
+        self.caps = {}
         for name, chans in _LIMIT_CHANNELS.items():
             value = getattr(limits, name)
             for c in chans:
                 if value is not None and c in self.index:
-                    caps[self.index[c]] = value ** 2
+                    self.caps[self.index[c]] = value ** 2
         self.x_lo = np.full(first.size, math.log(HALF_CAR_MIN_SPEED))
         self.x_hi = np.log(v_hi[first])
-        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, caps,
+        self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
+        self.proven_infeasible = {}
+        self.kd = None
+        if n == 1:  # the fastest feasible speed (half_car_lagrangian.fastest_feasible)
+            return
+        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, self.caps,
                                    m=384 if prove else 192, prove=prove)
         if self.kd is None:
             seg = route.segments[int(first[bad])]
@@ -96,7 +106,6 @@ class HalfCarSetup:
             raise InfeasibleError(f"{set_} cannot be met on segment {seg.name!r} at any speed "
                                   f"from {HALF_CAR_MIN_SPEED / KMH:g} km/h to its speed limit "
                                   "(proven by interval bounds of the half car's responses)")
-        self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
 
     def mean_squares(self, v):
         """Every plan channel's mean square per segment at speeds v [m/s] (C, n_seg)."""
@@ -106,40 +115,80 @@ class HalfCarSetup:
             out[:, sel] = self.response.evaluate(k, v[sel])[0]
         return out
 
+    def problem(self, trips=None) -> Problem:
+        return half_car_problem(self.limits, self.route.driving_hours, len(self.dose), trips)
+
+    def slowest(self):
+        """ln v per segment of the slowest admissible plan."""
+        if self.kd is None:
+            return self.x_lo[self.seg_kind].copy()
+        return np.array([iv[0][0] for iv in self.kd.intervals])[self.seg_kind]
+
+    def meets(self, x, trips=None) -> bool:
+        """Whether the plan x (ln v per segment) meets every constraint of the model."""
+        ms = self.mean_squares(np.exp(x))
+        _T, g = self.problem(trips).channel_residuals(self.seg_w, x, ms[self.dose])
+        return bool(np.all(g <= 0) and all(np.all(ms[c] <= cap) for c, cap in self.caps.items()))
+
     def solve(self, trips=None):
-        """:func:`~.half_car_lagrangian.solve_split` of the fractional (``trips`` None) or
-        N-trip problem (:func:`~.half_car_lagrangian.solve_multi` without a proof)."""
-        problem = half_car_problem(self.limits, self.route.driving_hours, len(self.dose),
-                                   trips)
-        if self.kd.cells[0] is None:
-            return solve_multi(problem, self.response, self.dose, self.kd, self.seg_kind,
-                               self.seg_w)
-        return solve_split(problem, self.response, self.dose, self.kd, self.seg_kind,
-                           self.seg_w)
+        """The least-time plan of the fractional (``trips`` None) or N-trip problem:
+        one segment by :func:`~.half_car_lagrangian.fastest_feasible`, several by the
+        branch and bound of :class:`~.half_car_lagrangian.RoutePlan`.  None when no
+        feasible plan was found; then the slowest admissible plan, if it meets the
+        limits, is returned instead (not certified)."""
+        problem = self.problem(trips)
+        if self.kd is None:
+            res = self._one(problem, trips)
+        else:
+            plan = RoutePlan(problem, self.response, self.dose, self.kd, self.seg_kind,
+                             self.seg_w)
+            res, self.proven_infeasible[trips] = plan.solve(prove=self.prove)
+        if res is None and not self.proven_infeasible[trips]:
+            x = self.slowest()
+            if self.meets(x, trips):
+                trip = float(np.sum(self.seg_w * np.exp(-x)))
+                res = LagrangianResult(x=x, trip=trip, lower=-np.inf, rho=np.zeros(0),
+                                       mu=np.zeros(len(problem.power)),
+                                       info={"method_detail": "the slowest admissible plan "
+                                             "(the search found no other)"})
+        return res
+
+    def _one(self, problem, trips):
+        w = float(self.seg_w[0])
+        xf, xu, evals = fastest_feasible(self.response, 0, self.dose, self.caps, problem, w,
+                                         float(self.x_lo[0]), float(self.x_hi[0]))
+        self.proven_infeasible[trips] = bool(xu == -np.inf)
+        if not np.isfinite(xf):
+            return None
+        return LagrangianResult(
+            x=np.array([xf]), trip=w * math.exp(-xf), lower=w * math.exp(-xu),
+            rho=np.zeros(0), mu=np.zeros(len(problem.power)),
+            info={"method_detail": "one segment: the fastest speed meeting every limit, no "
+                  "faster one proven feasible by interval bounds of the half car's mean "
+                  "squares on cells of ln v", "model_evaluations": int(evals)})
 
 
 def _infeasible(setup: HalfCarSetup, trips):
-    """InfeasibleError with the A(8) of the slowest admissible plan (not proven lowest)."""
-    x = np.array([iv[0][0] for iv in setup.kd.intervals])[setup.seg_kind]
-    v = np.exp(x)
+    """InfeasibleError with the A(8) of the slowest admissible plan where no plan meets
+    the limits (proven), SuspoptError where none was found but none is not proven."""
+    v = np.exp(setup.slowest())
     hours = setup.route.driving_hours
     trip = float(np.sum(setup.seg_w / v))
     n = hours / trip if trips is None else trips
     plan = plan_from_mean_squares(setup.hc, setup.route, v / KMH, setup.mean_squares(v), n)
     lim = setup.limits
-    if plan.exposure <= lim.exposure_limit and (lim.vdv_limit is None
-                                                or plan.vdv_estimate <= lim.vdv_limit):
-        raise SuspoptError("the half car's multiplier search found no plan although the "
-                           f"slowest admissible plan meets the limits (A(8) = "
-                           f"{plan.exposure:.4g} m/s^2): a segment whose dose per trip does not "
-                           "depend on the speed (waviness 2 without a seat, dynamic index 1) "
-                           "leaves the Lagrangian flat; use the quarter car for that case")
-    raise InfeasibleError(f"exposure_limit = {lim.exposure_limit:g} m/s^2"
-                          + (f" with vdv_limit = {lim.vdv_limit:g} m/s^1.75"
-                             if lim.vdv_limit is not None else "")
-                          + " cannot be met by the half car's plans: at the slowest admissible "
-                          f"speeds A(8) = {plan.exposure:.4g} m/s^2 (not proven the lowest)",
-                          best=plan.exposure)
+    said = (f"exposure_limit = {lim.exposure_limit:g} m/s^2"
+            + (f" with vdv_limit = {lim.vdv_limit:g} m/s^1.75"
+               if lim.vdv_limit is not None else "")
+            + "".join(f", {k} = {getattr(lim, k):g}" for k in _LIMIT_CHANNELS
+                      if getattr(lim, k) is not None))
+    if not setup.proven_infeasible.get(trips, False):
+        raise SuspoptError(f"the half car's plan search found no plan meeting {said} and "
+                           "could not prove that none exists (at the slowest admissible "
+                           f"speeds A(8) = {plan.exposure:.4g} m/s^2)")
+    raise InfeasibleError(f"{said} cannot be met by the half car's plans (proven by interval "
+                          "bounds of its mean squares): at the slowest admissible speeds "
+                          f"A(8) = {plan.exposure:.4g} m/s^2", best=plan.exposure)
 
 
 def _whole(setup: HalfCarSetup):
@@ -158,8 +207,9 @@ def _whole(setup: HalfCarSetup):
     if n == 0:
         _infeasible(setup, 1)
     res = found[n]
-    above = found.get(n + 1)
-    proven = n == n_top or (above is not None and (n + 1) * above.lower > hours)
+    above = found.get(n + 1, "unchecked")
+    proven = (n == n_top or (above is None and setup.proven_infeasible.get(n + 1, False))
+              or (above not in (None, "unchecked") and (n + 1) * above.lower > hours))
     return res, float(n), {"candidates_checked": checked, "above_proven_infeasible": proven}
 
 
@@ -167,10 +217,15 @@ def _certificate(res, hours, trips, extra):
     gap = max(res.trip - res.lower, 0.0)
     rel = gap / res.trip if res.trip > 0 else math.inf
     axes = ("z", "x")
+    info = dict(res.info)
+    detail = info.pop("method_detail", "")
     cert = {"global": bool(np.isfinite(res.lower) and rel <= GAP_TOLERANCE),
-            "method": "Lagrangian dual decomposition over the seat's axes: per-segment global "
-                      "1-D minimisation over speed proven by interval bounds of the half "
-                      "car's mean squares, nested brackets on the multipliers",
+            "method": ("Lagrangian dual decomposition over the seat's axes with branch and "
+                       "bound on the segments' speeds: per-segment 1-D minima over speed "
+                       "proven by interval bounds of the half car's mean squares, "
+                       "multipliers of the grid LP and of the plan's KKT conditions, the "
+                       "plan from the grid search refined by SLSQP on the model"
+                       if len(res.x) > 1 else "") or detail,
             "duality_gap_hours": gap, "relative_gap": rel,
             "lower_bound_trip_hours": float(res.lower)}
     for j, mu in enumerate(res.mu):
@@ -178,10 +233,14 @@ def _certificate(res, hours, trips, extra):
         cert[f"multiplier_{kind}_{axes[j % extra['axes']]}"] = float(mu)
     if trips is None and res.lower > 0:
         cert["trips_per_day_upper_bound"] = hours / float(res.lower)
-    cert.update({k: v for k, v in res.info.items() if k not in ("kind_x", "kind_x_lo")})
+    if len(res.x) > 1 and detail:
+        cert["method_detail"] = detail
+    cert.update(info)
     cert.update({k: v for k, v in extra.items() if k not in ("vdv", "axes")})
     if not cert["global"]:
-        cert["not_global_because"] = f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}"
+        cert["not_global_because"] = (
+            f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}" if np.isfinite(rel)
+            else "no lower bound was proven")
     return cert
 
 
@@ -230,6 +289,8 @@ def optimise_half_car_speeds(hc, route, limits: Limits,
     cert["exposure_point"] = plan.exposure_point
     cert["default_rule_relative_difference"] = _default_difference(hc, route, plan)
     cert["global"] = bool(cert["global"] and cert["verified"])
+    cert["status"] = ("optimal" if cert["global"] else
+                      "feasible" if cert["verified"] else "limits not met")
     msg = plan_message(plan, limits, cert, checks)
     msg += f"; binding axis {plan.binding_axis} at the {plan.exposure_point}"
     return OptimalHalfCarSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
