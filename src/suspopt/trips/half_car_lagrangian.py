@@ -471,17 +471,17 @@ class RoutePlan:
         h = np.where(mask, _h(c0, cj, self.chan, self.power, self.X, self.F), np.inf)
         return const + float(np.sum(self.w * h.min(axis=1))), h
 
-    def proven_dual(self, mu, node, mask, time=1.0, rtol=2e-7):
+    def proven_dual(self, mu, node, mask, time=1.0, budget=0.0):
         """Proven lower bound q(mu) on the node's least trip time (``time`` 0: of the
         phase-1 Lagrangian, > 0 proves the node infeasible).  Each segment's minimum is
-        resolved to within rtol T / n of its weight (T the trip time at the node's
-        fastest speeds): the bound is within rtol T of q(mu)."""
+        resolved to within budget / n of its weight: the bound is within ``budget`` [h]
+        of q(mu)."""
         self.stats["dual_bounds_proven"] += 1
         c0, cj, const = self.terms(mu, time)
         _est, h = self.grid_dual(mu, mask, time)
         a, b = node
         done, total = {}, const
-        budget = rtol * self.fastest_time(node, mask) / self.kind.size
+        budget = budget / self.kind.size
         for i in range(self.kind.size):
             key = (int(self.kind[i]), float(a[i]), float(b[i]))
             if key not in done:
@@ -508,14 +508,16 @@ class RoutePlan:
         return float(np.sum(self.w * np.exp(-x)))
 
     # -- branch and bound -----------------------------------------------------------------
-    def evaluate(self, node, prove, tol=5e-7):
+    def evaluate(self, node):
         """One node: the grid LP, the grid search from its rounding and from the slowest
-        plan, the refinement of the best pure plan, the proven bound at the better of
-        the LP's and the KKT multipliers."""
+        plan, the refinement of the best pure plan, the candidate multipliers (the plan's
+        KKT multipliers first, then the LP's) and the grid's estimate of the best bound
+        (not proven: :meth:`prove`)."""
         mask = self.mask(node)
         rows = np.arange(self.kind.size)
         mix, mu = self.lp(mask)
-        ev = {"node": node, "plan": None, "mu": mu, "proven_infeasible": False, "mix": mix}
+        ev = {"node": node, "plan": None, "mu": mu, "mix": mix, "cands": [mu],
+              "floor": self.fastest_time(node, mask)}
         starts = [np.argmax(mask, axis=1)] + ([] if mix is None else [np.argmax(mix, axis=1)])
         best = None
         for st in starts:
@@ -523,36 +525,46 @@ class RoutePlan:
             T = float(self.t[rows, cur].sum())
             if ok and (best is None or T < best[1]):
                 best = (cur, T)
-        cands = [mu]
-        if best is not None:
-            lo, hi = self.bounds_of(best[0], node)
-            x, T = self.refine(self.X[rows, best[0]], lo, hi)
-            ev["plan"] = (x, T)
-            cands.append(self.kkt_mu(x, lo, hi))
-        floor = self.fastest_time(node, mask)
-        if mix is None and best is None:
-            if prove and self.proven_dual(mu, node, mask, time=0.0) > 0.0:
-                ev["lower"], ev["proven_infeasible"] = np.inf, True
-            else:
-                ev["lower"] = floor
+        if best is None:
+            ev["est"] = np.inf if mix is None else self.grid_dual(mu, mask)[0]
             return ev
-        ev["lower"] = floor
-        if prove:  # the plan's KKT multipliers first (exact where the node has no gap)
-            for m in cands[::-1]:
-                low = self.proven_dual(m, node, mask)
-                if low > ev["lower"]:
-                    ev["lower"], ev["mu"] = low, m
-                if ev["plan"] is not None and ev["lower"] >= ev["plan"][1] * (1.0 - tol):
-                    break
-        mu = ev["mu"]
-        if ev["plan"] is not None:
-            c0, cj, _const = self.terms(mu)
-            _e, h = self.grid_dual(mu, mask)
-            x = ev["plan"][0]
-            hx = _h(c0, cj, self.chan, self.power, x, self.model(x)[4])
-            ev["xhat"] = self.X[rows, np.argmin(h, axis=1)]
-            ev["contrib"] = self.w * (hx - h.min(axis=1))
+        lo, hi = self.bounds_of(best[0], node)
+        x, T = self.refine(self.X[rows, best[0]], lo, hi)
+        ev["plan"] = (x, T)
+        ev["mu"] = self.kkt_mu(x, lo, hi)
+        ev["cands"] = [ev["mu"]] + ([] if mix is None else [mu])
+        ev["est"] = max(self.grid_dual(m, mask)[0] for m in ev["cands"])
+        c0, cj, _const = self.terms(ev["mu"])
+        _e, h = self.grid_dual(ev["mu"], mask)
+        hx = _h(c0, cj, self.chan, self.power, x, self.model(x)[4])
+        ev["xhat"] = self.X[rows, np.argmin(h, axis=1)]
+        ev["contrib"] = self.w * (hx - h.min(axis=1))
         return ev
+
+    def prove(self, ev, target, rtol=2e-7):
+        """Proven lower bound of a node (memoised): the phase-1 bound where no plan is
+        known and the grid LP is infeasible (inf when positive), else the best of the
+        candidates' dual bounds, resolved to what closing at ``target`` needs."""
+        if "lower" in ev:
+            return ev["lower"]
+        node, mask = ev["node"], self.mask(ev["node"])
+        low = ev["floor"]
+        if ev["plan"] is None and ev["mix"] is None:
+            if self.proven_dual(ev["mu"], node, mask, time=0.0,
+                                budget=rtol * ev["floor"]) > 0.0:
+                low = np.inf
+        else:
+            tight = rtol * ev["floor"]
+            slack = max(tight, 0.5 * (ev["est"] - target) if np.isfinite(target) else 0.0)
+            for budget in dict.fromkeys((slack, tight)):  # loose first: enough to close?
+                for m in ev["cands"]:
+                    low = max(low, self.proven_dual(m, node, mask, budget=budget))
+                    if low >= target:
+                        break
+                if low >= target:
+                    break
+        ev["lower"] = low
+        return low
 
     def _split_segment(self, mix, mask):
         """(segment, cut) of the segment the grid LP mixes over the widest span of
@@ -607,39 +619,47 @@ class RoutePlan:
 
     def solve(self, prove=True, tol=5e-7, max_nodes=41):
         """Best-first branch and bound (Horst & Tuy 1996, ch. 4) on the segments' speeds:
-        (LagrangianResult or None, proven infeasible).  The lower bound is the least
-        bound of the open and unsplittable nodes; a node whose bound is not below the
-        best plan's time (1 - ``tol``) is closed."""
+        (LagrangianResult or None, proven infeasible).  Nodes are taken in the order of
+        the grid's estimate of their bound; a node whose estimate reaches the best plan's
+        time (1 - ``tol``) is proven and closed when its proof does, otherwise split.
+        The lower bound is the least proven bound of the closed, unsplittable and open
+        nodes (``prove`` False: the fastest-speed bound, q(0), no proof)."""
         import heapq
 
         n = self.kind.size
-        best, heap, floor, tick = None, [], np.inf, 0
+        best, heap, done, tick = None, [], [], 0
 
         def run(node):
             nonlocal best, tick
             self.stats["branch_and_bound_nodes"] += 1
-            ev = self.evaluate(node, prove, tol)
+            ev = self.evaluate(node)
             if ev["plan"] is not None and (best is None or ev["plan"][1] < best[1]):
                 best = (*ev["plan"], ev["mu"])
-            if ev["lower"] < np.inf:
-                tick += 1
-                heapq.heappush(heap, (ev["lower"], tick, ev))
+            tick += 1
+            heapq.heappush(heap, (ev["est"], tick, ev))
+
+        def target():
+            return best[1] * (1.0 - tol) if best is not None else np.inf
+
+        def bound(ev):
+            return self.prove(ev, target()) if prove else ev["floor"]
 
         run((np.full(n, -np.inf), np.full(n, np.inf)))
-        while heap:
-            low, _t, ev = heap[0]
-            if best is not None and low >= best[1] * (1.0 - tol):
+        while heap and prove:
+            est, _t, ev = heapq.heappop(heap)
+            if est >= target() and bound(ev) >= target():
+                done.append(ev)
+                continue
+            if self.stats["branch_and_bound_nodes"] + 2 > max_nodes:
+                heapq.heappush(heap, (est, _t, ev))
                 break
-            if not prove or self.stats["branch_and_bound_nodes"] + 2 > max_nodes:
-                break
-            heapq.heappop(heap)
             kids = self.branch(ev)
             if kids is None:
-                floor = min(floor, low)
+                done.append(ev)
                 continue
             for kid in kids:
                 run(kid)
-        lower = min([floor] + [h[0] for h in heap])
+        lower = min([bound(ev) for ev in done] + [bound(h[2]) for h in heap] + [np.inf])
         if best is None:
             return None, bool(lower == np.inf)
         x, T, mu = best
