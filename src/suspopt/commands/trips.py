@@ -100,6 +100,9 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
         gap = cert.get("relative_gap")
         lines.append(f"certificate: global={cert['global']}  method: {cert['method']}"
                      + (f"  relative gap {gap:.2e}" if gap is not None else ""))
+        if "status" in cert:  # the half car's: what was proven
+            why = cert.get("not_global_because")
+            lines.append(f"status: {cert['status']}" + (f" ({why})" if why else ""))
     if d.get("message") and d.get("success") is False:
         lines.append(f"NOT VALID: {d['message']}")
     return "\n".join(lines)

@@ -541,7 +541,7 @@ class RoutePlan:
         ev["contrib"] = self.w * (hx - h.min(axis=1))
         return ev
 
-    def prove(self, ev, target, rtol=2e-7):
+    def prove(self, ev, target, rtol=4e-7):
         """Proven lower bound of a node (memoised): the phase-1 bound where no plan is
         known and the grid LP is infeasible (inf when positive), else the best of the
         candidates' dual bounds, resolved to what closing at ``target`` needs."""
@@ -556,7 +556,8 @@ class RoutePlan:
         else:
             tight = rtol * ev["floor"]
             slack = max(tight, 0.5 * (ev["est"] - target) if np.isfinite(target) else 0.0)
-            for budget in dict.fromkeys((slack, tight)):  # loose first: enough to close?
+            budgets = (slack, tight) if slack > 2.0 * tight else (tight,)
+            for budget in budgets:  # loose first where that may be enough to close
                 for m in ev["cands"]:
                     low = max(low, self.proven_dual(m, node, mask, budget=budget))
                     if low >= target:

@@ -3,12 +3,28 @@
 :func:`optimise_half_car_speeds` is what :func:`suspopt.optimise_speeds` runs for a
 :class:`~suspopt.half_car.HalfCar` (:mod:`.half_car_plan` for the model and limits).  The
 v^(w-1) scaling behind the quarter car's convex program does not hold (the wheelbase
-filter), so the plan is the Lagrangian dual decomposition of :mod:`.half_car_lagrangian`:
-one multiplier per daily limit (A_z(8), 1.4 A_x(8), and with a VDV limit each axis's
-eVDV), a proven global minimisation over speed per segment kind, the dual bound and the
-relative gap in the certificate, ``global`` only when that gap is below 1e-6 and the
-plan, re-evaluated by the model, meets every limit.  Speeds are searched between
-:data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's speed limit.
+filter), so:
+
+* **one segment**: with fractional trips A(8)^2 = (H / 8 h) a^2(v) does not depend on the
+  trip time and trips grow with v, so the plan is the fastest speed meeting every limit
+  (the feasible speeds are a union of intervals); found and proven by interval bounds
+  (:func:`~.half_car_lagrangian.fastest_feasible`);
+* **several segments**: the Lagrangian dual decomposition with branch and bound on the
+  segments' speeds of :class:`~.half_car_lagrangian.RoutePlan`: one multiplier per daily
+  limit (A_z(8), 1.4 A_x(8), and with a VDV limit each axis's eVDV), a proven global
+  minimisation over speed per segment, the plan from the grid LP and grid search refined
+  by SLSQP on the model.
+
+The certificate: ``lower_bound_trip_hours`` (always finite where a bound is proven: never
+below the trip at the fastest speeds), ``relative_gap``, ``global`` only when that gap is
+<= 1e-6 and the plan, re-evaluated by the model, meets every limit, and ``status``:
+"optimal" (global), "feasible" (meets the limits; optimality not certified, the reason in
+``not_global_because``) or "limits not met".  ``success`` is True when the plan meets
+every limit: it is then the best plan the method knows (every grid plan its search
+reaches is no better).  InfeasibleError (CLI exit 3) only where no plan exists is
+proven; a search that finds no plan without that proof returns the slowest admissible
+plan if it meets the limits, else raises SuspoptError saying so.  Speeds are searched
+between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's speed limit.
 """
 
 from __future__ import annotations

@@ -87,11 +87,14 @@ def cos_range(lo, hi):
     """Exact (min, max) of cos on [lo, hi] (arrays, lo <= hi)."""
     c_lo, c_hi = np.cos(lo), np.cos(hi)
     mn, mx = np.minimum(c_lo, c_hi), np.maximum(c_lo, c_hi)
-    # a multiple of 2 pi inside: max 1; an odd multiple of pi inside: min -1
-    has_max = _TWO_PI * np.floor(hi / _TWO_PI) >= lo
-    has_min = np.pi + _TWO_PI * np.floor((hi - np.pi) / _TWO_PI) >= lo
-    wide = (hi - lo) >= _TWO_PI
-    return np.where(has_min | wide, -1.0, mn), np.where(has_max | wide, 1.0, mx)
+    # k pi, the last multiple of pi <= hi, and (k - 1) pi: the extrema of cos that may
+    # lie inside (cos(k pi) = 1 for even k, -1 for odd k)
+    k = np.floor(hi * (1.0 / np.pi))
+    top = k * np.pi >= lo
+    both = (k - 1.0) * np.pi >= lo
+    even = np.floor(0.5 * k) * 2.0 == k
+    return (np.where((top & ~even) | (both & even), -1.0, mn),
+            np.where((top & even) | (both & ~even), 1.0, mx))
 
 
 def interval_product(a_lo, a_hi, b_lo, b_hi):
