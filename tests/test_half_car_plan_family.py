@@ -233,3 +233,33 @@ def test_one_segment_cli_infeasible_is_exit_3_with_the_slowest_value(tmp_path, c
                  str(tmp_path / "r.toml"), "--exposure-limit", "0.6"]) == 3
     err = capsys.readouterr().err
     assert "proven" in err and "A(8) = 0.8597" in err
+
+
+def test_several_segments_infeasible_only_with_a_proof(issue_car):
+    # two w = 1.8 roads where even 1 m/s exceeds the limit: exit 3, proven
+    route = Route([Segment("harsh", 20_000.0, PowerLawRoad(100e-6, 1.8), 110 * KMH),
+                   Segment("harsher", 10_000.0, PowerLawRoad(120e-6, 1.8), 80 * KMH)],
+                  driving_hours=8.0)
+    best, *_ = brute_force(issue_car, route, 0.6)
+    assert best == 0.0
+    with pytest.raises(InfeasibleError, match="proven"):
+        optimise_speeds(issue_car, route, exposure_limit=0.6)
+    # a limit the slowest plan meets is planned, not refused
+    slow = evaluate_speeds(issue_car, route, [HALF_CAR_MIN_SPEED / KMH] * 2)
+    assert 0.6 < slow.exposure < 1.0
+    _check(issue_car, route, 1.0)
+
+
+def test_unproven_setup_for_design_searches_matches_the_certified_plan():
+    # HalfCarSetup(prove=False) is what the half-car codesign calls per design
+    from suspopt.trips.half_car_optimise import HalfCarSetup
+    from suspopt.trips.limits import Limits
+
+    hc = half_car(so.reference_car(), pitch_inertia=2500.0,
+                  seat=Seat(mass=80.0, stiffness=150000.0, damping=1500.0, position=-0.25,
+                            height=0.5))
+    route = so.reference_route()
+    res = HalfCarSetup(hc, route, Limits(exposure_limit=1.15), prove=False).solve()
+    plan = optimise_speeds(hc, route, exposure_limit=1.15)
+    assert route.driving_hours / res.trip == pytest.approx(plan.trips_per_day, rel=1e-3)
+    assert route.driving_hours / res.trip <= plan.certificate["trips_per_day_upper_bound"]
