@@ -666,6 +666,9 @@ class RoutePlan:
         x, T, mu = best
         info = dict(self.stats)
         info["method_detail"] = "branch and bound on the segments' speeds"
+        g = self.model(x)[2]
+        info["active_constraints"] = [int(j) for j in np.nonzero(
+            g >= -1e-9 * np.where(self.r != 0, 1.0, T))[0]]
         return LagrangianResult(x=x, trip=T, lower=float(min(lower, T)), rho=mu, mu=mu,
                                 info=info), False
 
