@@ -263,3 +263,24 @@ def test_unproven_setup_for_design_searches_matches_the_certified_plan():
     plan = optimise_speeds(hc, route, exposure_limit=1.15)
     assert route.driving_hours / res.trip == pytest.approx(plan.trips_per_day, rel=1e-3)
     assert route.driving_hours / res.trip <= plan.certificate["trips_per_day_upper_bound"]
+
+
+def test_a_spent_search_budget_is_an_honest_uncertified_plan():
+    from suspopt.trips.half_car_lagrangian import RoutePlan
+    from suspopt.trips.half_car_optimise import HalfCarSetup, _certificate
+    from suspopt.trips.limits import Limits
+
+    hc = half_car(so.reference_car(), pitch_inertia=2500.0,
+                  seat=Seat(mass=80.0, stiffness=150000.0, damping=1500.0, position=-0.25,
+                            height=0.5))
+    route = so.reference_route()
+    setup = HalfCarSetup(hc, route, Limits(exposure_limit=1.15))
+    best = optimise_speeds(hc, route, exposure_limit=1.15)
+    plan = RoutePlan(setup.problem(), setup.response, setup.dose, setup.kd, setup.seg_kind,
+                     setup.seg_w)
+    res, proven = plan.solve(max_nodes=3)
+    assert not proven and np.isfinite(res.lower) and res.relative_gap > 1e-6
+    assert res.lower <= best.trip_hours <= res.trip * (1 + 1e-12)   # bounds the optimum
+    assert setup.meets(res.x)                                        # and is a real plan
+    cert = _certificate(res, route.driving_hours, None, {"vdv": False, "axes": 2})
+    assert not cert["global"] and "nodes was spent" in cert["not_global_because"]

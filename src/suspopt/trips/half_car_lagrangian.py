@@ -628,7 +628,7 @@ class RoutePlan:
         import heapq
 
         n = self.kind.size
-        best, heap, done, tick = None, [], [], 0
+        best, heap, done, tick, stopped = None, [], [], 0, []
 
         def run(node):
             nonlocal best, tick
@@ -653,10 +653,12 @@ class RoutePlan:
                 continue
             if self.stats["branch_and_bound_nodes"] + 2 > max_nodes:
                 heapq.heappush(heap, (est, _t, ev))
+                stopped.append(f"the branch and bound's budget of {max_nodes} nodes was spent")
                 break
             kids = self.branch(ev)
             if kids is None:
                 done.append(ev)
+                stopped.append("a node's gap could not be split further")
                 continue
             for kid in kids:
                 run(kid)
@@ -666,6 +668,8 @@ class RoutePlan:
         x, T, mu = best
         info = dict(self.stats)
         info["method_detail"] = "branch and bound on the segments' speeds"
+        if stopped:
+            info["search_stopped"] = stopped[-1]
         g = self.model(x)[2]
         info["active_constraints"] = [int(j) for j in np.nonzero(
             g >= -1e-9 * np.where(self.r != 0, 1.0, T))[0]]

@@ -235,6 +235,7 @@ def _certificate(res, hours, trips, extra):
     axes = ("z", "x")
     info = dict(res.info)
     detail = info.pop("method_detail", "")
+    stopped = info.pop("search_stopped", None)
     cert = {"global": bool(np.isfinite(res.lower) and rel <= GAP_TOLERANCE),
             "method": ("Lagrangian dual decomposition over the seat's axes with branch and "
                        "bound on the segments' speeds: per-segment 1-D minima over speed "
@@ -256,7 +257,7 @@ def _certificate(res, hours, trips, extra):
     if not cert["global"]:
         cert["not_global_because"] = (
             f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}" if np.isfinite(rel)
-            else "no lower bound was proven")
+            else "no lower bound was proven") + (f" ({stopped})" if stopped else "")
     return cert
 
 
