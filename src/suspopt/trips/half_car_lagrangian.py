@@ -35,8 +35,9 @@ Lagrangian's minimiser; a node whose grid LP is infeasible is closed only when t
 phase-1 Lagrangian (no time term, the phase-1 LP's multipliers on the simplex) is
 proven positive.  The lower bound returned is the least bound of the open nodes.
 
-**One segment** (:func:`fastest_feasible`): the least trip time is at the fastest
-feasible speed, found by interval bounds of every constraint on cells of ln v.
+**One segment** (:func:`~.half_car_optimise.fastest_feasible`): the least trip time is
+at the fastest feasible speed, found by interval bounds of every constraint on cells of
+ln v.
 
 **Proof of the 1-D minimum** (:func:`kind_lower_bound`).  On a cell [x_a, x_b] the
 bounds give intervals of every a_c^2 and of d a_c^2 / dx, hence (interval arithmetic) of
@@ -60,10 +61,10 @@ from .half_car_response import interval_product
 from .lagrangian import LagrangianResult, Problem, tangent_lower_bound
 
 __all__ = ["KindData", "admissible_sets", "build_kinds", "kind_lower_bound", "RoutePlan",
-           "fastest_feasible"]
+           "MAX_CELLS"]
 
 #: Most cells a classification level or a bound round holds per kind.
-_MAX_CELLS = 1 << 15
+MAX_CELLS = 1 << 15
 
 
 @dataclasses.dataclass
@@ -98,7 +99,7 @@ def admissible_sets(response, kind, x_lo, x_hi, caps, n0=128, levels=36):
         mix = ~inn & ~np.any(lo > cap, axis=0)
         inside += list(zip(xa[inn], xb[inn], strict=True))
         xa, xb = xa[mix], xb[mix]
-        if xa.size == 0 or level == levels - 1 or 2 * xa.size > _MAX_CELLS:
+        if xa.size == 0 or level == levels - 1 or 2 * xa.size > MAX_CELLS:
             mixed = (xa, xb)
             break
         mid = 0.5 * (xa + xb)
@@ -242,7 +243,7 @@ def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, ato
         open_ = lb < upper - atol
         if (~open_).any():
             lower = min(lower, float(lb[~open_].min()))
-        if not open_.any() or r == rounds or 2 * int(open_.sum()) > _MAX_CELLS:
+        if not open_.any() or r == rounds or 2 * int(open_.sum()) > MAX_CELLS:
             if open_.any():
                 lower = min(lower, float(lb[open_].min()))
             break
@@ -675,73 +676,3 @@ class RoutePlan:
             g >= -1e-9 * np.where(self.r != 0, 1.0, T))[0]]
         return LagrangianResult(x=x, trip=T, lower=float(min(lower, T)), rho=mu, mu=mu,
                                 info=info), False
-
-
-def fastest_feasible(response, kind, dose, caps, problem, w, x_lo, x_hi, tol=1e-11,
-                     n0=256, rounds=64):
-    """One segment: the fastest speed meeting every constraint (its dose limits and
-    the per-segment caps) and a proven bound on any faster one (module notes).
-
-    With one segment the constraint j reads G_j(x) = p_j a^(2 power_j)(x) - q_j -
-    r_j e^x / w <= 0 (the trip time w e^-x factored out), and the least trip time is at
-    the fastest feasible x.  Cells of ln v are dropped where a G's interval lower bound
-    is positive, kept whole where every upper bound is <= 0, and bisected otherwise;
-    the model is evaluated at the ends and midpoints.  Returns (x feasible (-inf: none
-    found), x_up: no feasible speed is faster, evaluations).
-    """
-    chan, power = problem.channels(), problem.power
-    p, q, r = (np.asarray(v, float) for v in (problem.p, problem.q, problem.r))
-    need = sorted({dose[c] for c in chan} | set(caps))
-    pos = {ch: i for i, ch in enumerate(need)}
-    cap_rows = [(pos[c], v) for c, v in caps.items()]
-
-    def rows(f_lo, f_hi, e_lo, e_hi):
-        lo = [p[j] * f_lo[pos[dose[c]]] ** pw - q[j] - r[j] * e_hi / w
-              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
-        hi = [p[j] * f_hi[pos[dose[c]]] ** pw - q[j] - r[j] * e_lo / w
-              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
-        lo += [f_lo[i] - v for i, v in cap_rows]
-        hi += [f_hi[i] - v for i, v in cap_rows]
-        return np.array(lo), np.array(hi)
-
-    evals = [0]
-
-    def ok_at(x):
-        evals[0] += x.size
-        f, _ = response.evaluate(kind, np.exp(x), need)
-        return np.all(rows(f, f, np.exp(x), np.exp(x))[1] <= 0.0, axis=0)
-
-    if ok_at(np.array([x_hi]))[0]:
-        return x_hi, x_hi, evals[0]
-    edges = np.linspace(x_lo, x_hi, n0 + 1)
-    good = ok_at(edges)
-    x_feas = float(edges[good].max()) if good.any() else -np.inf
-    xa, xb = edges[:-1], edges[1:]
-    x_up = x_hi
-    for _ in range(rounds):
-        keep = xb > x_feas
-        xa, xb = xa[keep], xb[keep]
-        if xa.size == 0:
-            x_up = x_feas
-            break
-        f_lo, f_hi = response.bounds(kind, np.exp(xa), np.exp(xb), channels=need)
-        g_lo, g_hi = rows(f_lo, f_hi, np.exp(xa), np.exp(xb))
-        live = ~np.any(g_lo > 0.0, axis=0)
-        xa, xb, g_hi = xa[live], xb[live], g_hi[:, live]
-        whole = np.all(g_hi <= 0.0, axis=0)
-        if whole.any():
-            top = np.nonzero(whole)[0]
-            top = top[ok_at(xb[top])]
-            if top.size:
-                x_feas = max(x_feas, float(xb[top].max()))
-        rest = xb > x_feas
-        xa, xb = xa[rest], xb[rest]
-        x_up = float(xb.max()) if xb.size else x_feas
-        if x_up - x_feas <= tol or xa.size > _MAX_CELLS:
-            break
-        mid = 0.5 * (xa + xb)
-        good = ok_at(mid)
-        if good.any():
-            x_feas = max(x_feas, float(mid[good].max()))
-        xa, xb = np.concatenate([xa, mid]), np.concatenate([mid, xb])
-    return x_feas, max(x_up, x_feas), evals[0]

@@ -8,7 +8,7 @@ filter), so:
 * **one segment**: with fractional trips A(8)^2 = (H / 8 h) a^2(v) does not depend on the
   trip time and trips grow with v, so the plan is the fastest speed meeting every limit
   (the feasible speeds are a union of intervals); found and proven by interval bounds
-  (:func:`~.half_car_lagrangian.fastest_feasible`);
+  (:func:`fastest_feasible`);
 * **several segments**: the Lagrangian dual decomposition with branch and bound on the
   segments' speeds of :class:`~.half_car_lagrangian.RoutePlan`: one multiplier per daily
   limit (A_z(8), 1.4 A_x(8), and with a VDV limit each axis's eVDV), a proven global
@@ -37,7 +37,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .half_car_lagrangian import RoutePlan, build_kinds, fastest_feasible
+from .half_car_lagrangian import MAX_CELLS, RoutePlan, build_kinds
 from .half_car_plan import (
     OptimalHalfCarSpeedPlan,
     check_half_car_plan_input,
@@ -50,7 +50,7 @@ from .half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
 from .lagrangian import LagrangianResult, Problem
 from .limits import Limits
 
-__all__ = ["optimise_half_car_speeds", "half_car_problem", "HalfCarSetup"]
+__all__ = ["optimise_half_car_speeds", "half_car_problem", "HalfCarSetup", "fastest_feasible"]
 
 #: The per-segment limits and the plan channels each bounds.
 _LIMIT_CHANNELS = {"segment_rms_limit": ("axis_z", "axis_x"),
@@ -111,7 +111,7 @@ class HalfCarSetup:
         self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
         self.proven_infeasible = {}
         self.kd = None
-        if n == 1:  # the fastest feasible speed (half_car_lagrangian.fastest_feasible)
+        if n == 1:  # the fastest feasible speed (fastest_feasible)
             return
         self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, self.caps,
                                    m=384 if prove else 192, prove=prove)
@@ -148,7 +148,7 @@ class HalfCarSetup:
 
     def solve(self, trips=None):
         """The least-time plan of the fractional (``trips`` None) or N-trip problem:
-        one segment by :func:`~.half_car_lagrangian.fastest_feasible`, several by the
+        one segment by :func:`fastest_feasible`, several by the
         branch and bound of :class:`~.half_car_lagrangian.RoutePlan`.  None when no
         feasible plan was found; then the slowest admissible plan, if it meets the
         limits, is returned instead (not certified)."""
@@ -182,6 +182,76 @@ class HalfCarSetup:
             info={"method_detail": "one segment: the fastest speed meeting every limit, no "
                   "faster one proven feasible by interval bounds of the half car's mean "
                   "squares on cells of ln v", "model_evaluations": int(evals)})
+
+
+def fastest_feasible(response, kind, dose, caps, problem, w, x_lo, x_hi, tol=1e-11,
+                     n0=256, rounds=64):
+    """One segment: the fastest speed meeting every constraint (its dose limits and
+    the per-segment caps) and a proven bound on any faster one (module notes).
+
+    With one segment the constraint j reads G_j(x) = p_j a^(2 power_j)(x) - q_j -
+    r_j e^x / w <= 0 (the trip time w e^-x factored out), and the least trip time is at
+    the fastest feasible x.  Cells of ln v are dropped where a G's interval lower bound
+    is positive, kept whole where every upper bound is <= 0, and bisected otherwise;
+    the model is evaluated at the ends and midpoints.  Returns (x feasible (-inf: none
+    found), x_up: no feasible speed is faster, evaluations).
+    """
+    chan, power = problem.channels(), problem.power
+    p, q, r = (np.asarray(v, float) for v in (problem.p, problem.q, problem.r))
+    need = sorted({dose[c] for c in chan} | set(caps))
+    pos = {ch: i for i, ch in enumerate(need)}
+    cap_rows = [(pos[c], v) for c, v in caps.items()]
+
+    def rows(f_lo, f_hi, e_lo, e_hi):
+        lo = [p[j] * f_lo[pos[dose[c]]] ** pw - q[j] - r[j] * e_hi / w
+              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
+        hi = [p[j] * f_hi[pos[dose[c]]] ** pw - q[j] - r[j] * e_lo / w
+              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
+        lo += [f_lo[i] - v for i, v in cap_rows]
+        hi += [f_hi[i] - v for i, v in cap_rows]
+        return np.array(lo), np.array(hi)
+
+    evals = [0]
+
+    def ok_at(x):
+        evals[0] += x.size
+        f, _ = response.evaluate(kind, np.exp(x), need)
+        return np.all(rows(f, f, np.exp(x), np.exp(x))[1] <= 0.0, axis=0)
+
+    if ok_at(np.array([x_hi]))[0]:
+        return x_hi, x_hi, evals[0]
+    edges = np.linspace(x_lo, x_hi, n0 + 1)
+    good = ok_at(edges)
+    x_feas = float(edges[good].max()) if good.any() else -np.inf
+    xa, xb = edges[:-1], edges[1:]
+    x_up = x_hi
+    for _ in range(rounds):
+        keep = xb > x_feas
+        xa, xb = xa[keep], xb[keep]
+        if xa.size == 0:
+            x_up = x_feas
+            break
+        f_lo, f_hi = response.bounds(kind, np.exp(xa), np.exp(xb), channels=need)
+        g_lo, g_hi = rows(f_lo, f_hi, np.exp(xa), np.exp(xb))
+        live = ~np.any(g_lo > 0.0, axis=0)
+        xa, xb, g_hi = xa[live], xb[live], g_hi[:, live]
+        whole = np.all(g_hi <= 0.0, axis=0)
+        if whole.any():
+            top = np.nonzero(whole)[0]
+            top = top[ok_at(xb[top])]
+            if top.size:
+                x_feas = max(x_feas, float(xb[top].max()))
+        rest = xb > x_feas
+        xa, xb = xa[rest], xb[rest]
+        x_up = float(xb.max()) if xb.size else x_feas
+        if x_up - x_feas <= tol or xa.size > MAX_CELLS:
+            break
+        mid = 0.5 * (xa + xb)
+        good = ok_at(mid)
+        if good.any():
+            x_feas = max(x_feas, float(mid[good].max()))
+        xa, xb = np.concatenate([xa, mid]), np.concatenate([mid, xb])
+    return x_feas, max(x_up, x_feas), evals[0]
 
 
 def _infeasible(setup: HalfCarSetup, trips):
