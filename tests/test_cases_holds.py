@@ -213,7 +213,7 @@ def test_status_says_what_was_proven(tmp_path):
                                                     "relative_gap": 1e-4})
     assert plan_status(weaker) == "feasible"
     over = dataclasses.replace(plan, success=False)
-    assert plan_status(over) == "unverified"
+    assert plan_status(over) == "limits not met"
     bad = tmp_path / "bad.toml"
     bad.write_text(ONE_SEGMENT_TOML.replace(
         "road = { severity = 1e-06, waviness = 3.0 }",

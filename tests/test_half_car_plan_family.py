@@ -100,7 +100,7 @@ def _check(hc, route, limit):
         assert slow.exposure > limit
         return None
     cert = plan.certificate
-    assert plan.success and cert["verified"] and cert["status"] == "optimal"
+    assert plan.success and cert["verified"] and cert["status"] == "global"
     assert plan.exposure <= limit * (1 + 1e-9)
     assert plan.trips_per_day >= best * (1 - BEATEN_RTOL)
     assert cert["global"] and np.isfinite(cert["relative_gap"])
@@ -216,7 +216,7 @@ def test_one_segment_cli_case(tmp_path, capsys):
     assert main([*args, "--json", "--exposure-limit", "0.6"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["success"] and d["certificate"]["global"]
-    assert d["certificate"]["relative_gap"] <= 1e-6 and d["certificate"]["status"] == "optimal"
+    assert d["certificate"]["relative_gap"] <= 1e-6 and d["certificate"]["status"] == "global"
     assert d["speeds_kmh"]["one"] > 41.0 and d["trips_per_day"] > given["trips_per_day"]
     assert d["exposure_a8"] == pytest.approx(0.6, rel=1e-9)
     assert main([*args, "--exposure-limit", "0.6"]) == 0

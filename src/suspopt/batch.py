@@ -47,7 +47,7 @@ cells a row leaves unset.
 ``status`` says what was proven (:func:`plan_status`): ``"global"`` (the plan meets
 every limit and its certificate proves it optimal: relative duality gap <= 1e-6),
 ``"feasible"`` (the plan meets every limit; no proof that it is the best),
-``"unverified"`` (the plan returned exceeds a limit when re-evaluated),
+``"limits not met"`` (the plan returned exceeds a limit when re-evaluated),
 ``"infeasible"`` (no plan meets the limits; ``message`` gives the best value
 reachable), ``"bad input"`` (the row cannot be solved as given: a value, a file)
 or ``"error"`` (the solver failed on this row: the message names the exception).
@@ -67,6 +67,8 @@ import numpy as np
 import pandas as pd
 
 from .errors import SuspoptError, shorten
+from .trips.evaluation import PLAN_STATUSES
+from .trips.evaluation import plan_status as status_of
 from .units import QUARTER_CAR_UNITS
 
 __all__ = ["CASE_COLUMNS", "LIMIT_COLUMNS", "PLAN_COLUMNS", "STATUSES", "read_cases",
@@ -89,7 +91,7 @@ PLAN_COLUMNS = {"case": "", "model": "", "success": "", "status": "", "message":
                 "trip_hours": "h", "certified_global": "", "relative_gap": "-",
                 "segments": "", "speeds_kmh": "km/h (JSON list, in segment order)"}
 #: The values of the plans' ``status`` column (module docstring).
-STATUSES = ("global", "feasible", "unverified", "infeasible", "bad input", "error")
+STATUSES = PLAN_STATUSES + ("infeasible", "bad input", "error")
 
 
 def read_cases(source) -> pd.DataFrame:
@@ -324,10 +326,9 @@ def plan_status(plan) -> str:
     """What a plan's own evidence proves: ``"global"`` (verified within every limit and
     certified optimal: ``certificate["global"]``, a relative duality gap <= 1e-6),
     ``"feasible"`` (verified within every limit, optimality not proven) or
-    ``"unverified"`` (``success`` False: re-evaluated, the plan exceeds a limit)."""
-    if not plan.success:
-        return "unverified"
-    return "global" if plan.certificate.get("global") is True else "feasible"
+    ``"limits not met"`` (``success`` False: re-evaluated, the plan exceeds a limit);
+    :func:`suspopt.trips.evaluation.plan_status` of the plan's flags."""
+    return status_of(bool(plan.success), plan.certificate.get("global") is True)
 
 
 def solve_case(case: Mapping, defaults: Mapping | None = None) -> dict:

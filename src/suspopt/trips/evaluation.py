@@ -28,7 +28,20 @@ from ..vehicle import GRAVITY, QuarterCar
 from .route import Route
 
 __all__ = ["SpeedPlan", "evaluate_speeds", "segment_responses", "segment_mean_squares",
-           "speeds_to_array", "OUTPUTS3", "BATCH_MIN_SEGMENTS"]
+           "speeds_to_array", "OUTPUTS3", "BATCH_MIN_SEGMENTS", "PLAN_STATUSES", "plan_status"]
+
+#: What a plan's own evidence proves, in one vocabulary for every model (a half-car
+#: certificate's ``status``, the plans table's ``status`` column; see :func:`plan_status`).
+PLAN_STATUSES = ("global", "feasible", "limits not met")
+
+
+def plan_status(success: bool, certified_global: bool) -> str:
+    """``"global"`` when the plan meets every limit (``success``, re-evaluated by the model)
+    and its certificate proves it optimal (relative duality gap <= 1e-6); ``"feasible"``
+    when it meets every limit without that proof; ``"limits not met"`` otherwise."""
+    if not success:
+        return "limits not met"
+    return "global" if certified_global else "feasible"
 
 #: The three responses of a plan: weighted accel [m/s^2], tyre force [N], travel [m].
 OUTPUTS3 = ("sprung_accel", "tyre_force", "travel")

@@ -18,10 +18,10 @@ filter), so:
 The certificate: ``lower_bound_trip_hours`` (always finite where a bound is proven: never
 below the trip at the fastest speeds), ``relative_gap``, ``global`` only when that gap is
 <= 1e-6 and the plan, re-evaluated by the model, meets every limit, and ``status``:
-"optimal" (global), "feasible" (meets the limits; optimality not certified, the reason in
-``not_global_because``) or "limits not met".  ``success`` is True when the plan meets
-every limit: it is then the best plan the method knows (every grid plan its search
-reaches is no better).  InfeasibleError (CLI exit 3) only where no plan exists is
+"global", "feasible" (meets the limits; optimality not certified, the reason in
+``not_global_because``) or "limits not met" (:func:`~.evaluation.plan_status`).
+``success`` is True when the plan meets every limit: it is then the best plan the method
+knows (every grid plan its search reaches is no better).  InfeasibleError (CLI exit 3) only where no plan exists is
 proven; a search that finds no plan without that proof returns the slowest admissible
 plan if it meets the limits, else raises SuspoptError saying so.  Speeds are searched
 between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's speed limit.
@@ -37,6 +37,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
+from .evaluation import plan_status
 from .half_car_lagrangian import MAX_CELLS, RoutePlan, build_kinds
 from .half_car_plan import (
     OptimalHalfCarSpeedPlan,
@@ -376,8 +377,7 @@ def optimise_half_car_speeds(hc, route, limits: Limits,
     cert["exposure_point"] = plan.exposure_point
     cert["default_rule_relative_difference"] = _default_difference(hc, route, plan)
     cert["global"] = bool(cert["global"] and cert["verified"])
-    cert["status"] = ("optimal" if cert["global"] else
-                      "feasible" if cert["verified"] else "limits not met")
+    cert["status"] = plan_status(cert["verified"], cert["global"])
     msg = plan_message(plan, limits, cert, checks)
     msg += f"; binding axis {plan.binding_axis} at the {plan.exposure_point}"
     return OptimalHalfCarSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},

@@ -161,8 +161,9 @@ class OptimalHalfCarSpeedPlan(HalfCarSpeedPlan):
     ``success`` (no default: True when the plan, re-evaluated by the model, meets every
     limit; no better plan is then known to the method), ``message``, ``certificate``
     (``global``: True only with a proven lower bound and relative gap <= 1e-6 on a
-    verified plan; ``status``: "optimal" exactly when ``global``, "feasible" when the plan
-    meets the limits without that proof, "limits not met"; ``relative_gap``,
+    verified plan; ``status``: "global" exactly when ``global``, "feasible" when the plan
+    meets the limits without that proof, "limits not met" (:func:`~.evaluation.plan_status`);
+    ``relative_gap``,
     ``lower_bound_trip_hours``, ``binding_axis``, multipliers per axis,
     ``default_rule_relative_difference``), ``limits``, ``whole_trips``: as
     :class:`~.optimise.OptimalSpeedPlan`.
