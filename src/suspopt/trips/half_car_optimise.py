@@ -21,11 +21,11 @@ below the trip at the fastest speeds), ``relative_gap``, ``global`` only when th
 "global", "feasible" (meets the limits; optimality not certified, the reason in
 ``not_global_because``) or "limits not met" (:func:`~.evaluation.plan_status`).
 ``success`` is True when the plan meets every limit: it is then the best plan the method
-knows (every grid plan its search reaches is no better).  InfeasibleError (CLI exit 3)
-only where no plan exists is proven; a search that finds no plan without that proof returns the slowest admissible
-plan if it meets the limits, else raises SuspoptError saying so.  Speeds are searched
-between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's speed limit.
-"""
+knows (every grid plan its search reaches is no better). InfeasibleError (CLI exit 3) only
+where no plan exists is proven; a search that finds no plan without that proof returns the
+slowest admissible plan if it meets the limits, else raises SuspoptError saying so. Speeds
+are searched between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's
+speed limit. """
 
 from __future__ import annotations
 
