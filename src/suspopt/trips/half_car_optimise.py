@@ -25,7 +25,8 @@ knows (every grid plan its search reaches is no better). InfeasibleError (CLI ex
 where no plan exists is proven; a search that finds no plan without that proof returns the
 slowest admissible plan if it meets the limits, else raises SuspoptError saying so. Speeds
 are searched between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's
-speed limit. """
+speed limit.
+"""
 
 from __future__ import annotations
 
