@@ -94,8 +94,10 @@ def test_worker_environment_sizes_xla_threads():
     env = worker_environment(1)
     assert "intra_op_parallelism_threads=1" in env["XLA_FLAGS"]
     assert "--xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
-    assert env["OMP_NUM_THREADS"] == "1"
-    assert "intra_op_parallelism_threads" not in worker_environment(2).get("XLA_FLAGS", "")
+    assert env["OMP_NUM_THREADS"] == "1" and env["PJRT_NPROC"] == "1"
+    two = worker_environment(2)
+    assert "intra_op_parallelism_threads" not in two.get("XLA_FLAGS", "")
+    assert two["PJRT_NPROC"] == "2"  # XLA's pool sized to the worker's threads, not the cores
 
 
 def test_workers_are_spawned_with_their_thread_budget(client):
