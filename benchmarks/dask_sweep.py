@@ -1,33 +1,44 @@
-"""Benchmark: a 30 M-row sweep on dask.distributed workers vs the single-process stream.
+"""Benchmark: a sweep on dask.distributed workers against the single-process streamed sweep.
 
-1000 stiffness (15-62 kN/m) x 1000 damping (1-9 kNs/m) x 10 speeds (5-30 m/s)
-x the 3 reference roads = 30 M rows, three metrics (sprung-mass acceleration,
-tyre force, travel rms), each run in a fresh subprocess that does only this:
+The README's call: 1000 stiffness (15-62 kN/m) x 500 damping (1-9 kNs/m) x 20
+speeds (5-30 m/s) x the 3 reference roads = 30 M rows (``--quick``: 100 damping
+values, 6 M rows), three metrics, written as Parquet (one file locally, one
+file per block on the workers).  Compared in one process, interleaved
+(each repetition runs every configuration once, the order rotated; medians):
 
-* local: ``so.sweep(..., out="grid.parquet")``, one process (XLA uses both cores);
-* 1 worker and 2 workers: ``so.sweep(..., scheduler=client, out=DIR)`` on a
-  LocalCluster started by :func:`suspopt.distributed.connect` ("local:N": spawned
-  workers, each pinned to its share of the cores with its XLA threads sized to it),
-  writing one Parquet file per block.
+* **local**: ``so.sweep(..., out="grid.parquet")`` in the driver process (XLA on all cores);
+* **user-made cluster**: ``LocalCluster(n_workers=2, threads_per_worker=1)`` made by
+  the user, passed as ``scheduler=client``: suspopt's worker plugin sizes each
+  worker's XLA pool to its dask threads before JAX starts there;
+* **local:2 client**: the workers of ``suspopt.distributed.connect("local:2")``
+  (spawned, pinned, sized), reused across calls;
+* **unsized user cluster**: a user-made cluster whose workers ran JAX before the first
+  sweep, so their XLA pools (one thread per core) were fixed before suspopt could size
+  them (suspopt warns): what the sizing saves;
+* **``scheduler="local:2"`` call**: the whole call, cluster start and stop included.
 
-Reported: wall time of the sweep (cluster start-up separate), rows/s, peak RSS
-of the single process and of each worker (VmHWM read in the worker), the
-dataset's size on disk, and the overhead per block (a sweep of many tiny blocks
-on one worker against the same sweep in one process).  Every dataset's row
-count is checked, and rows are spot-checked against ``so.rms``.
+Cold: the first sweep of a fresh process (local), of a fresh cluster (JAX
+imported and the kernel compiled in its workers), and the ``local:2`` call.
+Warm: the medians of the repetitions.  Then the same repetitions with
+``--load`` CPU-bound processes (default: one per core) running beside them:
+"under load".  Wall time and CPU time (driver + workers) are reported; the CPU
+time measures the work done, whatever else the machine runs.
 
-Target: 2 local workers take <= 1.5 x the single-process streamed sweep, worker
-peak <= 1.5 GB.  Then the scale-out estimate (cores x hours and storage for
-1e10 rows) from the measured per-core rate.
+Targets (issue 16, section 4): any Client warm <= 1.3 x the local streamed sweep
+on 2 cores; under load its slowdown no worse than the local sweep's (within
+10 %: ratio under load <= 1.1 x the idle ratio, or <= 1.3).
 
-Run ``python benchmarks/dask_sweep.py`` (``--quick``: 100 x 100 x 10 x 3 rows).
+Run ``python benchmarks/dask_sweep.py`` (about 5 minutes on an idle 2-core
+machine; ``--quick`` about 2) ; it writes its section of RESULTS.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -38,26 +49,32 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _results import write_section  # noqa: E402
 
 NAME = "dask_sweep"
-RATIO_TARGET = 1.5
+RATIO_TARGET = 1.3
+LOAD_TOLERANCE = 1.1
 MEMORY_TARGET = 1.5e9
 
-
 CHILD = """
-import json, os, sys, time
+import json, sys
 sys.path.insert(0, {here!r})
-from _dask_sweep_child import run
-print(json.dumps(run({mode!r}, {quick!r}, {path!r}, {chunk!r})))
+import _dask_sweep_child as c
+print("@@" + json.dumps(c.{fn}(*{args!r})))
 """
 
+LABELS = {"local": "local, streamed (one process)", "user": "user-made cluster, 2 x 1 thread",
+          "localN": "`local:2` client (reused)",
+          "unsized": "user-made cluster, JAX started before suspopt (unsized)",
+          "call": '`scheduler="local:2"` call (start + sweep + stop)'}
 
-def child(mode, quick, path, chunk=None):
-    here = str(Path(__file__).parent)
-    code = CHILD.format(here=here, mode=mode, quick=quick, path=str(path), chunk=chunk)
+
+def child(fn, *args):
+    """Run ``_dask_sweep_child.fn(*args)`` in a fresh process; its JSON result."""
+    code = CHILD.format(here=str(Path(__file__).parent), fn=fn, args=args)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=3600)
-    if res.returncode != 0:
-        raise RuntimeError(f"{mode} failed:\n{res.stderr[-4000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    lines = [ln for ln in res.stdout.splitlines() if ln.startswith("@@")]
+    if res.returncode != 0 or not lines:
+        raise RuntimeError(f"{fn} failed:\n{res.stderr[-4000:]}")
+    return json.loads(lines[-1][2:])
 
 
 def size_of(path: Path) -> int:
@@ -66,14 +83,14 @@ def size_of(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
 
 
-def check_rows(path: Path, n_rows: int, quick: bool) -> None:
+def check_rows(path: Path, n_rows: int) -> None:
     """Row count from the Parquet metadata, and a few rows against so.rms."""
     import pyarrow.dataset as ds
 
     import suspopt as so
 
     data = ds.dataset(path, format="parquet")
-    assert data.count_rows() == n_rows, (data.count_rows(), n_rows)
+    assert data.count_rows() == n_rows, (path, data.count_rows(), n_rows)
     table = data.head(5000).to_pandas()
     qc = so.reference_car().corner("front")
     roads = {s.name: s.road for s in so.reference_route().segments}
@@ -85,65 +102,102 @@ def check_rows(path: Path, n_rows: int, quick: bool) -> None:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="6 M rows instead of 30 M")
+    ap.add_argument("--reps", type=int, default=3, help="interleaved repetitions (default 3)")
+    ap.add_argument("--load", type=int, default=None,
+                    help="CPU-bound processes beside the loaded repetitions (default: cores; 0: "
+                         "none)")
     ap.add_argument("--no-write", action="store_true")
     args = ap.parse_args(argv)
+    size = "quick" if args.quick else os.environ.get("SUSPOPT_BENCH_SIZE", "full")
+    load = len(os.sched_getaffinity(0)) if args.load is None else args.load
+    uptime = Path("/proc/loadavg").read_text().split()[:3]
     tmp = Path(tempfile.mkdtemp(prefix="suspopt-dist-"))
     try:
-        runs = {}
-        for mode in ("local", "workers:1", "workers:2"):
-            target = tmp / (f"{mode.replace(':', '')}" + (".parquet" if mode == "local" else ""))
-            runs[mode] = child(mode, args.quick, target)
-            runs[mode]["bytes"] = size_of(target)
-            check_rows(target, runs[mode]["rows"], args.quick)
-            shutil.rmtree(target, ignore_errors=True) if target.is_dir() else target.unlink()
-        tiny = {"local": child("local", True, tmp / "tiny.parquet", chunk=64),
-                "workers:1": child("workers:1", True, tmp / "tiny", chunk=64)}
-        body = report(runs, tiny, args.quick)
+        cold = child("cold_local", size, str(tmp / "cold.parquet"))
+        bytes_local = size_of(tmp / "cold.parquet")
+        res = child("driver", size, str(tmp), args.reps, 2, load)
+        for name in ("local.parquet", "user", "localN", "unsized", "call"):
+            check_rows(tmp / name, res["rows"])
+        res["bytes"] = {"local": bytes_local, "dataset": size_of(tmp / "user")}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    res["cold"], res["loadavg"] = cold, uptime
+    res["loadavg_after"] = Path("/proc/loadavg").read_text().split()[:3]
+    body = report(res, args.quick)
     print(body)
     if not args.no_write:
-        title = "dask.distributed: 30 M-row sweep on local workers vs one process"
-        write_section(NAME, title + (" (QUICK CHECK)" if args.quick else ""), body)
+        title = "dask.distributed: a user's cluster and local:N against the local streamed sweep"
+        write_section(NAME, title + (" (QUICK: 6 M rows)" if args.quick else ""), body)
     return 0
 
 
-def report(runs, tiny, quick) -> str:
-    local, one, two = runs["local"], runs["workers:1"], runs["workers:2"]
-    rows = local["rows"]
-    ratio = two["sweep"] / local["sweep"]
-    worker_peak = max(two["worker_peak"] + one["worker_peak"])
-    n_tiny = tiny["workers:1"]["chunks"]
-    overhead = (tiny["workers:1"]["sweep"] - tiny["local"]["sweep"]) / n_tiny
-    lines = [f"{rows / 1e6:.1f} M rows ({local['chunks']} blocks locally, {two['chunks']} on "
-             "the workers), 3 metrics, Parquet; each run in a fresh process.", "",
-             "| run | sweep [s] | rows/s | start-up [s] | peak RSS [GB] | on disk [MB] |",
-             "| --- | --- | --- | --- | --- | --- |"]
-    for name, r in (("one process, streamed", local), ("1 worker", one), ("2 workers", two)):
-        peak = r.get("peak") or max(r["worker_peak"])
-        lines.append(f"| {name} | {r['sweep']:.2f} | {rows / r['sweep']:.3g} | "
-                     f"{r['setup']:.2f} | {peak / 1e9:.2f} | {r['bytes'] / 1e6:.0f} |")
-    ok_t = ratio <= RATIO_TARGET
-    ok_m = worker_peak <= MEMORY_TARGET
-    per_core = rows / two["sweep"] / two["cores"]
-    bytes_per_row = two["bytes"] / rows
-    lines += ["", f"* 2 workers / one process: **{ratio:.2f}x** (target <= {RATIO_TARGET}x): "
-              f"{'PASS' if ok_t else 'FAIL'}",
-              f"* worker peak RSS: **{worker_peak / 1e9:.2f} GB** (target <= "
-              f"{MEMORY_TARGET / 1e9:.1f} GB): {'PASS' if ok_m else 'FAIL'}",
-              f"* overhead per block (scheduling, transfer, one file per block): "
-              f"{overhead * 1e3:.1f} ms ({n_tiny} blocks of 64 designs on 1 worker vs one "
-              "process)",
-              f"* per-core rate on the workers: {per_core:.3g} rows/s/core; storage "
-              f"{bytes_per_row:.1f} bytes/row",
-              f"* scale-out estimate for 1e10 rows: {1e10 / per_core / 3600:.3g} core-hours "
-              f"(e.g. {1e10 / per_core / 64 / 60:.3g} min on 64 cores, if the file system "
-              f"takes {64 * per_core * bytes_per_row / 1e9:.3g} GB/s of writes), "
-              f"{1e10 * bytes_per_row / 1e12:.2f} TB of Parquet at this row width; the "
-              "limits are the per-core kernel rate and the shared file system's write rate"]
+def _median(pairs, k=0):
+    return statistics.median(p[k] for p in pairs) if pairs else float("nan")
+
+
+def report(res, quick) -> str:
+    idle, loaded = res["idle"], res["loaded"]
+    rows = res["rows"]
+    li, ll = _median(idle["local"]), _median(loaded.get("local", []))
+    lc = _median(idle["local"], 1)
+    cold, first = res["cold"], res["first"]
+    lines = [f"{rows / 1e6:.0f} M rows ({res['chunks']} blocks of "
+             f"{rows / res['chunks'] / 1e3:.0f} k rows), 3 metrics, Parquet; "
+             f"{len(next(iter(idle.values())))} interleaved repetitions, medians; "
+             f"load average {' '.join(res['loadavg'])} before, {' '.join(res['loadavg_after'])} "
+             f"after (`/proc/loadavg`); under load: {res['load']} CPU-bound processes beside "
+             "the run.", "",
+             "| run | warm [s] | vs local | CPU [s] | vs local | under load [s] | vs local "
+             "| slowdown under load | cold [s] |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    cold_of = {"local": cold["first"], "user": first["user"], "localN": first["localN"],
+               "unsized": first["unsized"], "call": None}
+    for key, label in LABELS.items():
+        w, c = _median(idle[key]), _median(idle[key], 1)
+        lw = _median(loaded.get(key, []))
+        cells = [f"{w:.2f}", f"{w / li:.2f}x", f"{c:.1f}", f"{c / lc:.2f}x"]
+        if key in loaded:
+            cells += [f"{lw:.2f}", f"{lw / ll:.2f}x", f"{lw / w:.2f}x"]
+        else:
+            cells += ["", "", ""]
+        cells.append(f"{cold_of[key]:.2f}" if cold_of[key] is not None else "")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "Cold: local = a fresh process's first sweep (JAX imported and the kernel "
+              f"compiled; its second sweep {cold['second']:.2f} s); clusters = the first sweep on "
+              "fresh workers (the workers' JAX import and compile); CPU = user + system time of "
+              "the driver process (which also hosts the clusters' schedulers) and the workers; "
+              f"cluster start-up not counted: user-made {res['setup']['user']:.1f} s, local:2 "
+              f"{res['setup']['localN']:.1f} s. XLA pool threads per worker (tf_XLAEigen): "
+              + ", ".join(f"{k} {v}" for k, v in res["pool"].items()) + "."]
+    verdicts = []
+    for key in ("user", "localN"):
+        ratio = _median(idle[key]) / li
+        ok = ratio <= RATIO_TARGET
+        verdicts.append(f"* {LABELS[key]} warm / local: **{ratio:.2f}x** (target <= "
+                        f"{RATIO_TARGET}x): {'PASS' if ok else 'FAIL'}")
+        if key in loaded and loaded[key]:
+            lr = _median(loaded[key]) / ll
+            ok = lr <= max(RATIO_TARGET, LOAD_TOLERANCE * ratio)
+            verdicts.append(f"* {LABELS[key]} under load / local under load: **{lr:.2f}x** "
+                            f"(slowdown {_median(loaded[key]) / _median(idle[key]):.2f}x vs the "
+                            f"local sweep's {ll / li:.2f}x; target <= max({RATIO_TARGET}, "
+                            f"{LOAD_TOLERANCE} x idle ratio)): {'PASS' if ok else 'FAIL'}")
+    peak = max(res["peaks"]["user"], res["peaks"]["localN"])
+    verdicts.append(f"* worker peak RSS **{peak / 1e9:.2f} GB** (local process "
+                    f"{res['peaks']['local'] / 1e9:.2f} GB; target <= {MEMORY_TARGET / 1e9:.1f} "
+                    f"GB): {'PASS' if peak <= MEMORY_TARGET else 'FAIL'}")
+    b = res["bytes"]
+    verdicts.append(f"* on disk: {b['local'] / 1e6:.0f} MB (one file), {b['dataset'] / 1e6:.0f} "
+                    f"MB (dataset); every dataset's row count checked and rows spot-checked "
+                    "against `so.rms`")
+    if res["warnings"]:
+        verdicts.append("* warned (unsized cluster): " + "; ".join(res["warnings"]))
+    lines += [""] + verdicts
     if quick:
-        lines.insert(0, "QUICK CHECK: tiny sizes; the timings mean nothing.\n")
+        lines.insert(0, f"QUICK: 6 M rows (1000 x 100 designs x 3 roads x 20 speeds), "
+                        f"{res['chunks']} blocks for 2 workers: the last block's imbalance "
+                        "weighs more than at 30 M.\n")
     return "\n".join(lines)
 
 
