@@ -2,7 +2,7 @@
 
 :func:`cold_local` times a fresh process's first and second local sweeps;
 :func:`driver` holds the local sweep, a user-made LocalCluster, a ``local:N``
-client and an "unsized" user cluster at once and times them interleaved.
+client and an "unprepared" user cluster at once and times them interleaved.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def grid(size: str):
 
     import suspopt as so
 
-    n = {"full": 500, "quick": 100, "tiny": 10}[size]
+    n = {"full": 500, "quick": 98, "tiny": 10}[size]  # quick: 12 full blocks, 6 per worker
     roads = {s.name: s.road for s in so.reference_route().segments}
     return dict(road=roads, speed=np.linspace(5.0, 30.0, 20), progress=False,
                 spring_stiffness=np.linspace(15e3, 62e3, 1000), damping=np.linspace(1e3, 9e3, n))
@@ -108,15 +108,20 @@ class _Timed:
         return t
 
 
-def _user_cluster(n: int, stack, started_jax=False):
+def _user_cluster(n: int, stack, unprepared=False):
+    """A user's LocalCluster of n single-threaded workers; ``unprepared``: its workers start
+    JAX before suspopt's setup comes (XLA's pool one thread per core) and keep dask's fixed
+    malloc thresholds (``MALLOC_MMAP_THRESHOLD_`` set, which suspopt leaves alone): the
+    workers as they were before the setup prepared them."""
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
-    cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1,
+    env = {"MALLOC_MMAP_THRESHOLD_": "131072"} if unprepared else None
+    cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, env=env,
                                                processes=True, dashboard_address=":0"))
     client = stack.enter_context(Client(cluster))
     client.wait_for_workers(n, timeout=120)
-    if started_jax:
+    if unprepared:
         client.run(start_jax)
     return client, time.perf_counter() - t0
 
@@ -127,7 +132,7 @@ def _burners(n: int) -> list:
 
 
 def driver(size: str, folder: str, reps: int, n: int, load: int) -> dict:
-    """Time local streamed, a user-made cluster, a local:N client, an unsized user cluster
+    """Time local streamed, a user-made cluster, a local:N client, an unprepared user cluster
     and the whole ``scheduler="local:N"`` call, interleaved, idle and under load."""
     from suspopt.distributed import connect
 
@@ -149,7 +154,7 @@ def driver(size: str, folder: str, reps: int, n: int, load: int) -> dict:
         localn = _Timed("localN", ln, ln)
         out["first"]["localN"] = localn.run(tmp / localn.file, size)
         out["pool"]["localN"] = list(ln.run(xla_pool).values())
-        unsized_client, out["setup"]["unsized"] = _user_cluster(n, stack, started_jax=True)
+        unsized_client, out["setup"]["unsized"] = _user_cluster(n, stack, unprepared=True)
         unsized = _Timed("unsized", unsized_client, unsized_client)
         out["first"]["unsized"] = unsized.run(tmp / unsized.file, size)
         out["pool"]["unsized"] = list(unsized_client.run(xla_pool).values())

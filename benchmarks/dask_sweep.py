@@ -1,9 +1,10 @@
 """Benchmark: a sweep on dask.distributed workers against the single-process streamed sweep.
 
 The README's call: 1000 stiffness (15-62 kN/m) x 500 damping (1-9 kNs/m) x 20
-speeds (5-30 m/s) x the 3 reference roads = 30 M rows (``--quick``: 100 damping
-values, 6 M rows), three metrics, written as Parquet (one file locally, one
-file per block on the workers).  Compared in one process, interleaved
+speeds (5-30 m/s) x the 3 reference roads = 30 M rows, 62 blocks (``--quick``: 98
+damping values, 5.9 M rows in 12 blocks, the last 96 % full: as evenly shared by 2
+workers as the 30 M run's 61 full blocks and one small one), three metrics, written as Parquet
+(one file locally, one file per block on the workers).  Compared in one process, interleaved
 (each repetition runs every configuration once, the order rotated; medians):
 
 * **local**: ``so.sweep(..., out="grid.parquet")`` in the driver process (XLA on all cores);
@@ -12,9 +13,11 @@ file per block on the workers).  Compared in one process, interleaved
   worker's XLA pool to its dask threads before JAX starts there;
 * **local:2 client**: the workers of ``suspopt.distributed.connect("local:2")``
   (spawned, pinned, sized), reused across calls;
-* **unsized user cluster**: a user-made cluster whose workers ran JAX before the first
+* **unprepared user cluster**: a user-made cluster whose workers ran JAX before the first
   sweep, so their XLA pools (one thread per core) were fixed before suspopt could size
-  them (suspopt warns): what the sizing saves;
+  them (suspopt warns), and that keeps dask's fixed malloc thresholds
+  (``MALLOC_MMAP_THRESHOLD_`` set by hand, which suspopt leaves alone): the workers as
+  suspopt found them before its setup prepared them, i.e. what the setup saves;
 * **``scheduler="local:2"`` call**: the whole call, cluster start and stop included.
 
 Cold: the first sweep of a fresh process (local), of a fresh cluster (JAX
@@ -62,7 +65,7 @@ print("@@" + json.dumps(c.{fn}(*{args!r})))
 
 LABELS = {"local": "local, streamed (one process)", "user": "user-made cluster, 2 x 1 thread",
           "localN": "`local:2` client (reused)",
-          "unsized": "user-made cluster, JAX started before suspopt (unsized)",
+          "unsized": "user-made cluster, unprepared (JAX first, dask's malloc thresholds)",
           "call": '`scheduler="local:2"` call (start + sweep + stop)'}
 
 
@@ -102,7 +105,7 @@ def check_rows(path: Path, n_rows: int) -> None:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="6 M rows instead of 30 M")
+    ap.add_argument("--quick", action="store_true", help="5.9 M rows instead of 30 M")
     ap.add_argument("--reps", type=int, default=3, help="interleaved repetitions (default 3)")
     ap.add_argument("--load", type=int, default=None,
                     help="CPU-bound processes beside the loaded repetitions (default: cores; 0: "
@@ -128,7 +131,7 @@ def main(argv=None):
     print(body)
     if not args.no_write:
         title = "dask.distributed: a user's cluster and local:N against the local streamed sweep"
-        write_section(NAME, title + (" (QUICK: 6 M rows)" if args.quick else ""), body)
+        write_section(NAME, title + (" (QUICK: 5.9 M rows)" if args.quick else ""), body)
     return 0
 
 
@@ -142,7 +145,7 @@ def report(res, quick) -> str:
     li, ll = _median(idle["local"]), _median(loaded.get("local", []))
     lc = _median(idle["local"], 1)
     cold, first = res["cold"], res["first"]
-    lines = [f"{rows / 1e6:.0f} M rows ({res['chunks']} blocks of "
+    lines = [f"{rows / 1e6:.1f} M rows ({res['chunks']} blocks of "
              f"{rows / res['chunks'] / 1e3:.0f} k rows), 3 metrics, Parquet; "
              f"{len(next(iter(idle.values())))} interleaved repetitions, medians; "
              f"load average {' '.join(res['loadavg'])} before, {' '.join(res['loadavg_after'])} "
@@ -192,12 +195,12 @@ def report(res, quick) -> str:
                     f"MB (dataset); every dataset's row count checked and rows spot-checked "
                     "against `so.rms`")
     if res["warnings"]:
-        verdicts.append("* warned (unsized cluster): " + "; ".join(res["warnings"]))
+        verdicts.append("* warned (unprepared cluster): " + "; ".join(res["warnings"]))
     lines += [""] + verdicts
     if quick:
-        lines.insert(0, f"QUICK: 6 M rows (1000 x 100 designs x 3 roads x 20 speeds), "
-                        f"{res['chunks']} blocks for 2 workers: the last block's imbalance "
-                        "weighs more than at 30 M.\n")
+        lines.insert(0, f"QUICK: {rows / 1e6:.1f} M rows (1000 x 98 designs x 3 roads x 20 "
+                        f"speeds), {res['chunks']} blocks, 6 per worker; the 30 M run has "
+                        "61 full blocks and a small one.\n")
     return "\n".join(lines)
 
 
