@@ -157,7 +157,7 @@ def driver(size: str, folder: str, reps: int, n: int, load: int) -> dict:
         unsized_client, out["setup"]["unsized"] = _user_cluster(n, stack, unprepared=True)
         unsized = _Timed("unsized", unsized_client, unsized_client)
         out["first"]["unsized"] = unsized.run(tmp / unsized.file, size)
-        out["pool"]["unsized"] = list(unsized_client.run(xla_pool).values())
+        out["pool"]["unprepared"] = list(unsized_client.run(xla_pool).values())
         call = _Timed("call", f"local:{n}")
         configs = [local, users, localn, unsized, call]
         idle = {c.name: [] for c in configs}
