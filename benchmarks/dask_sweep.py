@@ -159,7 +159,8 @@ def report(res, quick) -> str:
     for key, label in LABELS.items():
         w, c = _median(idle[key]), _median(idle[key], 1)
         lw = _median(loaded.get(key, []))
-        cells = [f"{w:.2f}", f"{w / li:.2f}x", f"{c:.1f}", f"{c / lc:.2f}x"]
+        cells = [f"{w:.2f}", f"{w / li:.2f}x"]  # the call's own workers' CPU is not read:
+        cells += [f"{c:.1f}", f"{c / lc:.2f}x"] if key != "call" else ["", ""]
         if key in loaded:
             cells += [f"{lw:.2f}", f"{lw / ll:.2f}x", f"{lw / w:.2f}x"]
         else:
