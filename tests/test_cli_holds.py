@@ -306,3 +306,15 @@ def test_suspopt_warning_is_one_line_on_stderr(tmp_path):
             assert json.loads(r.stdout)["rows"] == 4
     # the package's own warning class: a RuntimeWarning, so filters on that still catch it
     assert issubclass(so.SuspoptWarning, RuntimeWarning)
+
+
+def test_a_workers_suspopt_warning_reaches_the_cli_as_one_line(tmp_path, address):
+    """The undamped design's warning raised in a dask worker is re-issued on the client:
+    one ``suspopt: warning:`` line, as in a local sweep (it used to stay in the worker)."""
+    r = run_cli("sweep", "--damping", "0,1000", "--speed-kmh", "60,80", "--scheduler",
+                address, "--out", tmp_path / "ds")
+    assert r.returncode == 0, r.stderr
+    lines = [x for x in r.stderr.strip().splitlines() if x.startswith("suspopt:")]
+    assert len(lines) == 1 and lines[0].startswith("suspopt: warning: infinite mean square"), \
+        r.stderr
+    assert "Traceback" not in r.stderr

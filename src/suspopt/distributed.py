@@ -439,19 +439,30 @@ def block_file_name(i: int) -> str:
 def write_block(i: int, plan, folder: str) -> dict:
     """Worker task: compute block ``i`` of ``plan`` and write it to ``folder`` atomically.
 
-    Returns the block's row count and the finite minimum of each metric with
-    its row (small: blocks stay on the workers' disks).  A block computed twice
+    Returns the block's row count, the finite minimum of each metric with its row
+    and the distinct SuspoptWarning texts the block raised (small: blocks stay on the
+    workers' disks; the client re-issues the warnings).  A block computed twice
     (a lost worker's block recomputed) writes the same file again.  The columns
     go to Parquet as they come from the kernel, as the local stream writes them
     (no DataFrame in between: building one and converting it back to Arrow
     cost as much as the kernel).
     """
+    import warnings
     from pathlib import Path
 
+    from .errors import SuspoptWarning
     from .exports import write_table
 
     first, count = plan.block_range(i)
-    cols = plan.block_columns(first, count, plan.block_values(i))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SuspoptWarning)
+        cols = plan.block_columns(first, count, plan.block_values(i))
+    said = []
+    for w in caught:  # the package's own warnings go back to the client, the rest as before
+        if issubclass(w.category, SuspoptWarning):
+            said += [] if str(w.message) in said else [str(w.message)]
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     minimum = _block_minimum(plan, cols)
     if plan.road_names is not None:
         import pandas as pd
@@ -460,7 +471,23 @@ def write_block(i: int, plan, folder: str) -> dict:
     write_table({name: cols[name] for name in plan.columns}, Path(folder) / block_file_name(i),
                 units=plan.units,
                 dictionary_columns=[c for c in plan.columns if c not in plan.metric_columns])
-    return {"block": int(i), "rows": count * plan.rows_per_design, "minimum": minimum}
+    return {"block": int(i), "rows": count * plan.rows_per_design, "minimum": minimum,
+            "warnings": said}
+
+
+def _warn_once(results) -> None:
+    """Re-issue on the client each distinct SuspoptWarning the workers' blocks recorded
+    (a worker's own warnings reach no one: the CLI shows these as one line each)."""
+    import warnings
+
+    from .errors import SuspoptWarning
+
+    seen = []
+    for r in results:
+        for text in r.get("warnings", ()):
+            if text not in seen:
+                seen.append(text)
+                warnings.warn(text, SuspoptWarning, stacklevel=3)
 
 
 def _block_minimum(plan, cols) -> dict:
@@ -551,6 +578,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
         _follow(distributed, futures, progress, "sweep", "block")
         results = client.gather(futures)
         _check_dataset(tmp, plan, results)
+        _warn_once(results)
     return SweepSummary(path=Path(out), rows=plan.n_rows, columns=tuple(plan.columns),
                         chunks=plan.n_blocks, minimum=_merge_minimum(plan, results),
                         grid=plan.grid.name)
