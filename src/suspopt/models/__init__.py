@@ -1,0 +1,1 @@
+"""Models: the LinearModel contract (:mod:`.linear`) that every vehicle model meets."""

@@ -1,0 +1,500 @@
+"""The contract every linear model meets: fields, wheels, exposure axes and second-order dynamics.
+
+A model is data plus dynamics (DESIGN.md, "Models"; issue 17).  Its dynamics are the
+second-order equations of motion in n coordinates q driven by the road under each of
+its wheels (Meirovitch, *Fundamentals of Vibrations*, 2001, ch. 7; Gillespie,
+*Fundamentals of Vehicle Dynamics*, 1992, ch. 5)::
+
+    M q'' + C q' + K q = K_r z_r + C_r z_r'                        [N]
+
+with M, C, K (n x n) [kg, N s/m, N/m] and the road forcing K_r, C_r (n x wheels)
+[N/m, N s/m]; and each output is a linear map of the motion and the road::
+
+    y = C_d q + C_v q' + C_a q'' + D_d z_r + D_v z_r'              [output unit]
+
+A user's own model is a function of its fields returning :class:`SecondOrder`,
+wrapped by :class:`LinearModel` with the fields' defaults, units and bounds
+(:class:`Field`), its wheels (:class:`Wheel`: longitudinal position [m] and track)
+and its ISO 2631-1 exposure axes (axis -> output, weighting, k factor).  Every
+field may be an array: fields broadcast against each other and the model is the
+batch of designs (``model.replace(damping=np.linspace(...))``).
+
+Validation happens once, when a model is built from concrete numbers: the fields
+inside their bounds, and the dynamics at the first design of the batch: M, C and K
+square and symmetric, M positive definite, the road matrices (n, wheels), every
+output row of the right length, every exposure axis naming a known output and an
+ISO 2631-1 weighting.  Each failure is one :class:`~suspopt.errors.SuspoptError`
+naming what is wrong.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from .._jax import is_tracer, jax, jnp, x64
+from ..errors import SuspoptError, describe
+
+__all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "EXPOSURE_AXES",
+           "TRACKS"]
+
+#: ISO 2631-1 axes a model may declare an exposure on (EU 2002/44/EC Annex B: x, y, z).
+EXPOSURE_AXES = ("x", "y", "z")
+#: Tracks a wheel may run on: None (the single track of a one-track model), left, right.
+TRACKS = (None, "left", "right")
+#: Output row names of :class:`Output` (the terms of y = C_d q + C_v q' + C_a q'' + D_d z_r
+#: + D_v z_r').
+_ROWS = ("displacement", "velocity", "acceleration", "road_displacement", "road_velocity")
+#: Relative asymmetry of M, C, K tolerated as rounding [-].
+_SYMMETRY_TOL = 1e-9
+
+# units whose quantity is physically > 0 (masses, inertias, stiffnesses) or >= 0 (dampings)
+_POSITIVE_UNITS = {"kg", "kg m^2", "kg m2", "N/m", "N m/rad", "Nm/rad"}
+_NONNEGATIVE_UNITS = {"N s/m", "Ns/m", "N m s/rad", "Nms/rad"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Field:
+    """One field of a model: its default value, unit and admissible range.
+
+    Parameters
+    ----------
+    default : float
+        The value a model takes when none is given [unit].
+    unit : str
+        SI unit as a person reads it ("kg", "N/m", "N s/m", "m", ...).
+    bounds : (float, float) or None
+        Closed admissible range [lo, hi].  None: the physical default of the unit:
+        > 0 for masses, inertias and stiffnesses; >= 0 for dampings; any finite value
+        otherwise (positions, heights).
+    """
+
+    default: float
+    unit: str
+    bounds: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if self.bounds is not None:
+            lo, hi = (float(b) for b in self.bounds)
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise SuspoptError(f"Field bounds = {self.bounds!r}: (lo, hi) with lo <= hi "
+                                   "is required")
+            object.__setattr__(self, "bounds", (lo, hi))
+
+    def check(self, name: str, value) -> None:
+        """Raise :class:`SuspoptError` unless every element of ``value`` is admissible."""
+        arr = np.asarray(value, dtype=float)
+        unit = f" [{self.unit}]"
+        if not np.all(np.isfinite(arr)):
+            raise SuspoptError(f"{name} = {describe(value)} is not finite; a finite real"
+                               f"{unit} is required")
+        if self.bounds is not None:
+            lo, hi = self.bounds
+            if np.any(arr < lo) or np.any(arr > hi):
+                raise SuspoptError(f"{name} = {describe(value)} is outside its range "
+                                   f"[{lo!r}, {hi!r}]{unit}")
+        elif self.unit in _POSITIVE_UNITS and np.any(arr <= 0):
+            raise SuspoptError(f"{name} = {describe(value)} is not allowed; a {self.unit} "
+                               f"quantity must be > 0{unit}")
+        elif self.unit in _NONNEGATIVE_UNITS and np.any(arr < 0):
+            raise SuspoptError(f"{name} = {describe(value)} is not allowed; a damping must be "
+                               f">= 0{unit}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Wheel:
+    """A road input of a model.
+
+    Parameters
+    ----------
+    position : float
+        Longitudinal position x [m], forward positive (any reference; only differences
+        matter): a wheel at x meets the road (x_front - x) / v later than the foremost.
+    track : None, "left" or "right"
+        The wheel track it runs on; None for a model on a single track.
+    """
+
+    position: float = 0.0
+    track: str | None = None
+
+    def __post_init__(self):
+        x = float(self.position)
+        if not math.isfinite(x):
+            raise SuspoptError(f"Wheel position = {self.position!r} is not finite; a finite "
+                               "x [m] is required")
+        if self.track not in TRACKS:
+            raise SuspoptError(f"Wheel track = {self.track!r} is not allowed; one of None, "
+                               "'left', 'right'")
+        object.__setattr__(self, "position", x)
+
+
+@dataclasses.dataclass(frozen=True)
+class Output:
+    """One output y = C_d q + C_v q' + C_a q'' + D_d z_r + D_v z_r' [unit].
+
+    Each row is a sequence (or array, possibly traced) of length n (``displacement``,
+    ``velocity``, ``acceleration``: over the coordinates) or of the number of wheels
+    (``road_displacement``, ``road_velocity``); an omitted row is zero.
+    """
+
+    unit: str
+    displacement: Any = None
+    velocity: Any = None
+    acceleration: Any = None
+    road_displacement: Any = None
+    road_velocity: Any = None
+
+    def rows(self, n: int, wheels: int) -> tuple:
+        """The five rows as float64 arrays (zeros where omitted), checked for their lengths."""
+        out = []
+        for name in _ROWS:
+            size = wheels if name.startswith("road") else n
+            row = getattr(self, name)
+            row = jnp.zeros(size) if row is None else jnp.asarray(row, dtype=jnp.float64)
+            if row.shape != (size,):
+                raise SuspoptError(
+                    f"Output {name} has shape {row.shape}; a row of length {size} is required "
+                    f"({'the number of wheels' if name.startswith('road') else 'n coordinates'})")
+            out.append(row)
+        return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class SecondOrder:
+    """Second-order dynamics M q'' + C q' + K q = K_r z_r + C_r z_r' and the outputs.
+
+    Parameters
+    ----------
+    mass, damping, stiffness : array (n, n)
+        M [kg], C [N s/m], K [N/m] (rotational coordinates: kg m^2, N m s/rad, N m/rad).
+    road_stiffness, road_damping : array (n, wheels)
+        K_r [N/m] and C_r [N s/m]: the force on each coordinate per unit road displacement
+        and velocity under each wheel.
+    outputs : mapping of str to Output
+        The model's outputs by name.
+    """
+
+    mass: Any
+    damping: Any
+    stiffness: Any
+    road_stiffness: Any
+    road_damping: Any
+    outputs: Mapping[str, Output]
+
+
+def _flatten_output(o: Output):
+    return tuple(getattr(o, r) for r in _ROWS), o.unit
+
+
+def _unflatten_output(unit, rows):
+    return Output(unit, *rows)
+
+
+def _flatten_second_order(s: SecondOrder):
+    names = tuple(s.outputs)
+    return ((s.mass, s.damping, s.stiffness, s.road_stiffness, s.road_damping,
+             tuple(s.outputs[k] for k in names)), names)
+
+
+def _unflatten_second_order(names, children):
+    *mats, outs = children
+    return SecondOrder(*mats, outputs=dict(zip(names, outs, strict=True)))
+
+
+jax.tree_util.register_pytree_node(Output, _flatten_output, _unflatten_output)
+jax.tree_util.register_pytree_node(SecondOrder, _flatten_second_order, _unflatten_second_order)
+
+
+@dataclasses.dataclass(frozen=True)
+class Matrices:
+    """The dynamics of a batch of designs in arrays (the engine's input).
+
+    ``mass``, ``damping``, ``stiffness`` (..., n, n); ``road_stiffness``, ``road_damping``
+    (..., n, W); ``rows`` (..., O, 5 kinds as in :class:`Output`) stacked as
+    ``c_d, c_v, c_a`` (..., O, n) and ``d_d, d_v`` (..., O, W).
+    """
+
+    mass: Any
+    damping: Any
+    stiffness: Any
+    road_stiffness: Any
+    road_damping: Any
+    c_d: Any
+    c_v: Any
+    c_a: Any
+    d_d: Any
+    d_v: Any
+
+
+jax.tree_util.register_pytree_node(
+    Matrices, lambda m: (tuple(getattr(m, f.name) for f in dataclasses.fields(m)), None),
+    lambda _a, c: Matrices(*c))
+
+
+def _stack(so2: SecondOrder, names: tuple, n: int, wheels: int) -> Matrices:
+    """One design's :class:`SecondOrder` as :class:`Matrices` (outputs in ``names`` order)."""
+    rows = [so2.outputs[k].rows(n, wheels) for k in names]
+    c_d, c_v, c_a, d_d, d_v = (jnp.stack([r[i] for r in rows]) for i in range(5))
+    return Matrices(_f64(so2.mass), _f64(so2.damping), _f64(so2.stiffness),
+                    _f64(so2.road_stiffness), _f64(so2.road_damping), c_d, c_v, c_a, d_d, d_v)
+
+
+def _f64(x):
+    """``x`` as a float64 jax array."""
+    return jnp.asarray(x, dtype=jnp.float64)
+
+
+class LinearModel:
+    """A linear vehicle model: fields, wheels, exposure axes and second-order dynamics.
+
+    Parameters
+    ----------
+    dynamics : callable
+        ``dynamics(p) -> SecondOrder`` with ``p`` a mapping field name -> value (scalars,
+        possibly traced: the engine maps it over the batch).  Pure jax.numpy.
+    fields : mapping of str to Field
+        The model's fields (defaults, units, bounds).
+    wheels : sequence of Wheel
+        The road inputs, in the column order of ``road_stiffness`` / ``road_damping``.
+    exposure : mapping of str to (str, str, float), optional
+        ISO 2631-1 axis ("x", "y", "z") -> (output name, weighting "Wk"/"Wd"/..., k factor);
+        the daily exposure is the highest k A_axis(8) (EU 2002/44/EC Annex B).
+    name : str, optional
+        What the model is called in messages.
+    values : mapping of str to array, optional
+        Field values (default: every field's default).
+    """
+
+    def __init__(self, dynamics: Callable, fields: Mapping[str, Field], wheels,
+                 exposure: Mapping | None = None, name: str = "model",
+                 values: Mapping | None = None):
+        if not callable(dynamics):
+            raise SuspoptError(f"dynamics = {describe(dynamics)} is not callable; a function "
+                               "of the fields returning so.SecondOrder is required")
+        fields = dict(fields)
+        for k, f in fields.items():
+            if not isinstance(f, Field):
+                raise SuspoptError(f"field {k!r} = {describe(f)} is not a so.Field")
+        wheels = tuple(wheels)
+        if not wheels or not all(isinstance(w, Wheel) for w in wheels):
+            raise SuspoptError(f"wheels = {describe(wheels)}: a non-empty sequence of so.Wheel "
+                               "is required")
+        self._dynamics = dynamics
+        self._fields = fields
+        self._wheels = wheels
+        self._name = str(name)
+        self._exposure = _check_exposure_shape(exposure)
+        given = dict(values or {})
+        unknown = sorted(set(given) - set(fields))
+        if unknown:
+            raise SuspoptError(f"{self._name} has no field {unknown[0]!r}; its fields are "
+                               f"{', '.join(fields)}")
+        self._values = {k: _as_value(given.get(k, f.default)) for k, f in fields.items()}
+        self._validate()
+
+    # ---- the data ------------------------------------------------------------------
+    @property
+    def fields(self) -> dict[str, Field]:
+        """Field name -> :class:`Field` (defaults, units, bounds)."""
+        return dict(self._fields)
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """Field name -> value (float64 arrays, read-only)."""
+        return dict(self._values)
+
+    @property
+    def wheels(self) -> tuple[Wheel, ...]:
+        return self._wheels
+
+    @property
+    def exposure(self) -> dict[str, tuple[str, str, float]]:
+        """ISO 2631-1 axis -> (output, weighting, k factor)."""
+        return dict(self._exposure)
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Broadcast batch shape of the fields."""
+        return tuple(np.broadcast_shapes(*(np.shape(v) for v in self._values.values())))
+
+    def __getattr__(self, name):
+        values = self.__dict__.get("_values")
+        if values is not None and name in values:
+            return values[name]
+        raise AttributeError(f"{type(self).__name__!s} has no attribute {name!r}")
+
+    def replace(self, **values) -> LinearModel:
+        """A copy with some field values replaced (arrays broadcast: a batch)."""
+        return LinearModel(self._dynamics, self._fields, self._wheels, self._exposure,
+                           self._name, {**self._values, **values})
+
+    def __repr__(self) -> str:
+        return f"LinearModel({self._name!r}, shape={self.shape}, outputs={self.output_names})"
+
+    # ---- the dynamics --------------------------------------------------------------
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return self._probe()[0]
+
+    @property
+    def output_units(self) -> dict[str, str]:
+        names, units, _n = self._probe()
+        return dict(zip(names, units, strict=True))
+
+    @property
+    def coordinates(self) -> int:
+        """Number n of generalised coordinates."""
+        return self._probe()[2]
+
+    @x64
+    def second_order(self, p: Mapping | None = None) -> SecondOrder:
+        """The dynamics of one design (``p``: field values; default the first design)."""
+        if p is None:
+            p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in self._values.items()}
+        return self._dynamics(dict(p))
+
+    @x64
+    def matrices(self) -> Matrices:
+        """The dynamics of every design of the batch, shaped ``shape + (n, n)`` etc."""
+        names, _units, n = self._probe()
+        wheels = len(self._wheels)
+        shape = self.shape
+        flat = {k: jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64), shape),
+                               (-1,)) for k, v in self._values.items()}
+
+        def one(p):
+            return _stack(self._dynamics(p), names, n, wheels)
+
+        mats = jax.vmap(one)(flat)
+        return jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), mats)
+
+    # ---- validation ----------------------------------------------------------------
+    def _probe(self):
+        """(output names, units, n) of the dynamics (at the defaults; cached)."""
+        cached = self.__dict__.get("_probed")
+        if cached is None:
+            with jax.enable_x64(True):
+                so2 = self._dynamics({k: jnp.float64(f.default) for k, f in self._fields.items()})
+            if not isinstance(so2, SecondOrder):
+                raise SuspoptError(f"{self._name}: dynamics returned {describe(so2)}; "
+                                   "so.SecondOrder is required")
+            n = int(np.shape(so2.mass)[0]) if np.ndim(so2.mass) == 2 else -1
+            units = tuple(o.unit for o in so2.outputs.values())
+            cached = (tuple(so2.outputs), units, n)
+            self.__dict__["_probed"] = cached
+        return cached
+
+    @x64
+    def _validate(self) -> None:
+        for k, v in self._values.items():
+            if not is_tracer(v):
+                self._fields[k].check(k, v)
+        try:
+            self.shape  # noqa: B018 - the fields must broadcast
+        except ValueError:
+            shapes = {k: np.shape(v) for k, v in self._values.items()}
+            raise SuspoptError(f"{self._name} fields do not broadcast together: "
+                               f"shapes {shapes}") from None
+        if any(is_tracer(v) for v in self._values.values()):
+            return
+        names, _units, _n = self._probe()
+        _check_dynamics(self.second_order(), len(self._wheels), self._name)
+        for axis, (output, _w, _k) in self._exposure.items():
+            if output not in names:
+                raise SuspoptError(f"{self._name} exposure axis {axis!r} names output "
+                                   f"{output!r}, which the model does not have; its outputs "
+                                   f"are {', '.join(names)}")
+
+
+def _as_value(v):
+    """A field value as a read-only float64 numpy array (jax arrays and tracers as they are)."""
+    if isinstance(v, jax.Array) or is_tracer(v):
+        return v
+    try:
+        arr = np.array(v, dtype=np.float64)  # a copy: the caller's array may change later
+    except (TypeError, ValueError):
+        raise SuspoptError(f"field value {describe(v)} is not a number") from None
+    arr.setflags(write=False)
+    return arr
+
+
+def _check_exposure_shape(exposure) -> dict:
+    from ..iso2631 import WEIGHTINGS
+
+    out = {}
+    for axis, spec in dict(exposure or {}).items():
+        if axis not in EXPOSURE_AXES:
+            raise SuspoptError(f"exposure axis {axis!r} is not an ISO 2631-1 axis; one of "
+                               f"{', '.join(EXPOSURE_AXES)}")
+        try:
+            output, weighting, k = spec
+            k = float(k)
+        except (TypeError, ValueError):
+            raise SuspoptError(f"exposure[{axis!r}] = {describe(spec)}: (output, weighting, "
+                               "k factor) is required") from None
+        if weighting not in WEIGHTINGS:
+            raise SuspoptError(f"exposure[{axis!r}] weighting {weighting!r} is not an ISO "
+                               f"2631-1 weighting; one of {', '.join(WEIGHTINGS)}")
+        if not (math.isfinite(k) and k > 0):
+            raise SuspoptError(f"exposure[{axis!r}] k factor = {k!r} must be finite and > 0")
+        out[axis] = (str(output), weighting, k)
+    return out
+
+
+def _check_dynamics(so2: SecondOrder, wheels: int, name: str) -> None:
+    """The first design's matrices: square, symmetric, M positive definite, road (n, W)."""
+    mats = {k: np.asarray(getattr(so2, k), dtype=float)
+            for k in ("mass", "damping", "stiffness", "road_stiffness", "road_damping")}
+    n = mats["mass"].shape[0] if mats["mass"].ndim == 2 else 0
+    for k in ("mass", "damping", "stiffness"):
+        m = mats[k]
+        if m.ndim != 2 or m.shape != (n, n) or n == 0:
+            raise SuspoptError(f"{name}: {k} matrix has shape {m.shape}; a square (n, n) "
+                               "matrix like the mass matrix is required")
+        if not np.all(np.isfinite(m)):
+            raise SuspoptError(f"{name}: {k} matrix is not finite at {describe(m)}")
+        scale = max(np.max(np.abs(m)), np.finfo(float).tiny)
+        if np.max(np.abs(m - m.T)) > _SYMMETRY_TOL * scale:
+            raise SuspoptError(f"{name}: {k} matrix is not symmetric; a passive linear model's "
+                               "M, C and K are symmetric")
+    try:
+        np.linalg.cholesky(mats["mass"])
+    except np.linalg.LinAlgError:
+        raise SuspoptError(f"{name}: the mass matrix is not positive definite (singular or "
+                           "with a non-positive mass); every coordinate needs inertia") from None
+    for k in ("road_stiffness", "road_damping"):
+        if mats[k].shape != (n, wheels):
+            raise SuspoptError(f"{name}: {k} has shape {mats[k].shape}; (n, wheels) = "
+                               f"({n}, {wheels}) is required")
+    for out_name, o in so2.outputs.items():
+        try:
+            o.rows(n, wheels)
+        except SuspoptError as e:
+            raise SuspoptError(f"{name}: output {out_name!r}: {e}") from None
+
+
+def _flatten_model(m: LinearModel):
+    keys = tuple(m._fields)
+    aux = (m._dynamics, tuple(m._fields.items()), m._wheels, tuple(m._exposure.items()),
+           m._name, keys)
+    return tuple(m._values[k] for k in keys), aux
+
+
+def _unflatten_model(aux, children):
+    dynamics, fields, wheels, exposure, name, keys = aux
+    obj = object.__new__(LinearModel)
+    obj._dynamics, obj._fields, obj._wheels = dynamics, dict(fields), wheels
+    obj._exposure, obj._name = dict(exposure), name
+    obj._values = dict(zip(keys, children, strict=True))
+    return obj
+
+
+jax.tree_util.register_pytree_node(LinearModel, _flatten_model, _unflatten_model)
