@@ -35,13 +35,14 @@ squares that can never be negative::
 
 Accuracy: the residue form is exact in exact arithmetic; in floating point its error
 grows with the condition of V, i.e. near a *defective* A (two modes merging, e.g. a
-mode at exactly critical damping).  :func:`modal_form` returns that condition number
-so a caller can detect such designs.
+mode at exactly critical damping); such designs are to be detected from cond(V) (not yet
+done: the next step of issue 17).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import numpy as np
@@ -58,7 +59,7 @@ class Modal:
     """The residue form of a batch of designs (arrays with the batch shape in front).
 
     ``poles`` (..., 2n) [rad/s, complex]; ``alpha`` (..., O, 2n); ``beta`` (..., 2n, W);
-    ``d0``, ``d1`` (..., O, W) the feed-through; ``condition`` (...,) cond(V) [-].
+    ``d0``, ``d1`` (..., O, W) the feed-through.
     """
 
     poles: Any
@@ -66,7 +67,6 @@ class Modal:
     beta: Any
     d0: Any
     d1: Any
-    condition: Any
 
 
 jax.tree_util.register_pytree_node(
@@ -100,8 +100,7 @@ def modal_form(m: Matrices) -> Modal:
     d0 = (m.d_d + m.c_a @ m_inv @ m.road_stiffness + m.c_v @ m_inv @ m.road_damping
           - m.c_a @ m_inv @ m.damping @ m_inv @ m.road_damping)
     d1 = m.d_v + m.c_a @ m_inv @ m.road_damping
-    cond = jnp.linalg.cond(v)
-    return Modal(lam, alpha, beta, d0, d1, cond)
+    return Modal(lam, alpha, beta, d0, d1)
 
 
 def delays(model: LinearModel, speed):
@@ -118,17 +117,40 @@ def track_groups(model: LinearModel) -> tuple[tuple[int, ...], tuple[int, ...]]:
     return left, right
 
 
-def _track_sums(modal: Modal, omega, tau, wheels):
-    """h_T(j omega) = sum_{w in T} H_w exp(-j omega tau_w): (..., O, N) for the wheels T."""
-    idx = jnp.asarray(wheels)
-    s = 1j * omega                                                   # (N,)
-    phase = jnp.exp(-1j * omega[..., None] * tau[..., None, idx])     # (..., N, |T|)
-    beta_t = jnp.einsum("...kw,...nw->...kn", modal.beta[..., idx], phase)
-    g = 1.0 / (s - modal.poles[..., :, None])                         # (..., 2n, N)
-    h = jnp.einsum("...ok,...kn->...on", modal.alpha, beta_t * g)
-    d = jnp.einsum("...ow,...nw->...on", modal.d0[..., idx].astype(phase.dtype), phase)
-    d = d + s * jnp.einsum("...ow,...nw->...on", modal.d1[..., idx].astype(phase.dtype), phase)
-    return h + d
+def _modal_sums(modal: Modal, omega, outputs):
+    """u_w = sum_k alpha_ok beta_kw / (j omega - lambda_k) + d0_ow + j omega d1_ow per wheel.
+
+    Real arithmetic (re, im), each (..., O, W, N): 2n real divisions per design and node,
+    the residue products alpha_ok beta_kw once per design (XLA's complex arithmetic on
+    the CPU is several times slower than the same sums written in real pairs).
+    """
+    o = jnp.asarray(outputs)
+    rho = modal.alpha[..., o, None, :] * jnp.swapaxes(modal.beta, -1, -2)[..., None, :, :]
+    # rho: (..., O, W, 2n)
+    lr = modal.poles.real[..., None, None, :, None]
+    li = modal.poles.imag[..., None, None, :, None]
+    dr, di = -lr, omega - li                                         # j omega - lambda
+    den = dr * dr + di * di
+    gr, gi = dr / den, -di / den
+    pr, pi_ = rho.real[..., None], rho.imag[..., None]
+    ur = jnp.sum(pr * gr - pi_ * gi, axis=-2) + modal.d0[..., o, :, None]
+    ui = jnp.sum(pr * gi + pi_ * gr, axis=-2) + omega * modal.d1[..., o, :, None]
+    return ur, ui
+
+
+def _track_sums(u, omega, tau, wheels):
+    """h_T = sum_{w in T} u_w exp(-j omega tau_w) as (re, im), each (..., O, N).
+
+    A track with one wheel keeps that wheel's phase (it matters between two tracks).
+    """
+    ur, ui = u
+    hr = hi = 0.0
+    for w in wheels:
+        c, s = jnp.cos(omega * tau[..., w, None]), -jnp.sin(omega * tau[..., w, None])
+        c, s = c[..., None, :], s[..., None, :]
+        hr = hr + ur[..., w, :] * c - ui[..., w, :] * s
+        hi = hi + ur[..., w, :] * s + ui[..., w, :] * c
+    return hr, hi
 
 
 @x64
@@ -140,13 +162,12 @@ def frequency_response(model: LinearModel, omega, speed=None):
     """
     modal = modal_form(model.matrices())
     omega = jnp.asarray(omega, dtype=jnp.float64)
+    u = _modal_sums(modal, omega, tuple(range(len(model.output_names))))
     if speed is None:
-        s = 1j * omega
-        g = 1.0 / (s - modal.poles[..., :, None])
-        h = jnp.einsum("...ok,...kw,...kn->...own", modal.alpha, modal.beta, g)
-        return h + modal.d0[..., None] + s * modal.d1[..., None]
+        return u[0] + 1j * u[1]
     tau = delays(model, speed)
-    return _track_sums(modal, omega, tau, tuple(range(len(model.wheels))))
+    hr, hi = _track_sums(u, omega, tau, tuple(range(len(model.wheels))))
+    return hr + 1j * hi
 
 
 @x64
@@ -156,6 +177,7 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
 
     E[y^2] = sum_i w_i G_zr(omega_i; v) |W(omega_i)|^2 (|h_L + gamma h_R|^2
     + (1 - gamma^2) |h_R|^2) (module docstring; the report's Eq. 26 for one track).
+    Jitted: one compile per model structure, batch shape, rule size and outputs.
 
     Parameters
     ----------
@@ -179,25 +201,38 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
     dict of str to array
         Mean square per output, shaped ``model.shape``.
     """
+    outputs = tuple(model.output_names if outputs is None else outputs)
+    values = _mean_squares(model, road, jnp.asarray(speed, dtype=jnp.float64),
+                           jnp.asarray(omega, dtype=jnp.float64),
+                           jnp.asarray(weights, dtype=jnp.float64), outputs,
+                           dict(weight_squared or {}), jnp.asarray(coherence, dtype=jnp.float64))
+    return dict(zip(outputs, values, strict=True))
+
+
+@functools.partial(jax.jit, static_argnames=("outputs",))
+def _mean_squares(model, road, speed, omega, weights, outputs, weight_squared, coherence):
     names = model.output_names
-    outputs = tuple(names if outputs is None else outputs)
     modal = modal_form(model.matrices())
-    omega = jnp.asarray(omega, dtype=jnp.float64)
     tau = delays(model, speed)
     left, right = track_groups(model)
-    h_l = _track_sums(modal, omega, tau, left)
-    power = jnp.abs(h_l) ** 2
-    if right:
-        gamma = jnp.asarray(coherence, dtype=jnp.float64)
-        h_r = _track_sums(modal, omega, tau, right)
-        power = jnp.abs(h_l + gamma * h_r) ** 2 + (1.0 - gamma ** 2) * jnp.abs(h_r) ** 2
-    q = road.psd(omega, speed) * jnp.asarray(weights, dtype=jnp.float64)
-    out = {}
-    for name in outputs:
-        o = names.index(name)
-        qo = q if not weight_squared or name not in weight_squared else q * weight_squared[name]
-        out[name] = jnp.sum(power[..., o, :] * qo, axis=-1)
-    return out
+    u = _modal_sums(modal, omega, tuple(names.index(k) for k in outputs))
+    if len(left) == 1 and not right:      # one wheel: |exp(-j omega tau)| = 1 drops out
+        ur, ui = u[0][..., 0, :], u[1][..., 0, :]
+        power = ur * ur + ui * ui
+    elif not right:
+        lr, li = _track_sums(u, omega, tau, left)
+        power = lr * lr + li * li
+    else:
+        lr, li = _track_sums(u, omega, tau, left)
+        rr, ri = _track_sums(u, omega, tau, right)
+        sr, si = lr + coherence * rr, li + coherence * ri
+        power = sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
+    q = road.psd(omega, speed) * weights
+    out = []
+    for i, name in enumerate(outputs):
+        qo = q * weight_squared[name] if name in weight_squared else q
+        out.append(jnp.sum(power[..., i, :] * qo, axis=-1))
+    return tuple(out)
 
 
 @x64
