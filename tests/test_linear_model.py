@@ -264,3 +264,28 @@ def test_values_are_copied():
     assert np.all(np.isfinite(model.damping))
     with pytest.raises(ValueError):
         model.damping[0] = 1.0
+
+
+def test_state_space_against_python_control(hc):
+    """python-control (the oracle) on the generic state space = the residue form."""
+    import control
+
+    model = contract_half_car(hc)
+    names = ("heave_accel", "front_tyre_force", "seat_accel_z", "rear_travel")
+    a, b, c, d = modal.state_space(model, names)
+    f = np.geomspace(0.2, 40.0, 80)
+    ref = control.ss(a, b, c, d).frequency_response(2 * np.pi * f).complex  # (O, W, N)
+    h = np.asarray(modal.frequency_response(model, 2 * np.pi * f))
+    idx = [model.output_names.index(k) for k in names]
+    np.testing.assert_allclose(h[idx], ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
+
+
+def test_improper_output_refused():
+    """An acceleration of a mass tied to the road by a damper has no state-space form."""
+    def dyn(p):
+        return SecondOrder(jnp.eye(1) * 10.0, jnp.eye(1) * p["c"], jnp.eye(1) * 1e4,
+                           jnp.array([[1e4]]), jnp.array([[p["c"]]]),
+                           {"a": Output("m/s^2", acceleration=[1.0])})
+    model = LinearModel(dyn, {"c": Field(100.0, "N s/m")}, [Wheel()])
+    with pytest.raises(SuspoptError, match="velocity directly"):
+        modal.state_space(model)

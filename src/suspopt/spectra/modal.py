@@ -51,7 +51,7 @@ from .._jax import jax, jnp, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "poles"]
+           "mean_squares", "poles", "state_space"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,3 +240,51 @@ def poles(model: LinearModel) -> np.ndarray:
     """The exact poles lambda of every design [rad/s]: complex (shape, 2n), by eigenvalue."""
     a, _m_inv = _state_matrix(model.matrices())
     return np.asarray(jnp.linalg.eigvals(a))
+
+
+@x64
+def state_space(model: LinearModel, outputs=None):
+    """(A, B, C, D) of the first design, input the road under each wheel (numpy arrays).
+
+    The state is (q, p) with p = q' - M^-1 C_r z_r, which removes the road velocity from
+    the input (Franklin, Powell & Emami-Naeini, *Feedback Control of Dynamic Systems*,
+    "state-space realisation of a transfer function with input derivatives")::
+
+        A = [[0, I], [-M^-1 K, -M^-1 C]],   B = [[M^-1 C_r], [M^-1 (K_r - C M^-1 C_r)]]
+        y = C_d q + C_v q' + C_a q'' + D_d z_r + D_v z_r'
+
+    with q' = p + M^-1 C_r z_r and q'' = -M^-1 K q - M^-1 C p + M^-1 (K_r - C M^-1 C_r) z_r
+    + M^-1 C_r z_r'.  An output whose z_r' term D_1 = D_v + C_a M^-1 C_r is not zero grows
+    like omega at high frequency (not proper) and has no state-space form: refused.
+
+    Returns
+    -------
+    A (2n, 2n), B (2n, W), C (O, 2n), D (O, W) : numpy float64 arrays
+    """
+    from ..errors import SuspoptError
+
+    names = model.output_names
+    outputs = tuple(names if outputs is None else outputs)
+    batch = len(model.shape)
+    m = jax.tree_util.tree_map(
+        lambda x: np.asarray(x).reshape((-1,) + x.shape[batch:])[0], model.matrices())
+    m_inv = np.linalg.inv(m.mass)
+    n = m.mass.shape[0]
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ m.stiffness, -m_inv @ m.damping]])
+    b_q = m_inv @ m.road_damping
+    b_p = m_inv @ (m.road_stiffness - m.damping @ m_inv @ m.road_damping)
+    b = np.vstack([b_q, b_p])
+    rows_c, rows_d = [], []
+    for name in outputs:
+        o = names.index(name)
+        cd, cv, ca, dd, dv = m.c_d[o], m.c_v[o], m.c_a[o], m.d_d[o], m.d_v[o]
+        d1 = dv + ca @ b_q
+        if np.any(np.abs(d1) > 1e-12 * max(np.abs(dd).max(), 1.0)):
+            raise SuspoptError(f"output {name!r} responds to the road's velocity directly "
+                               f"(D_1 = {d1.tolist()}): it grows like omega and has no proper "
+                               "state-space form")
+        c_q = cd - ca @ m_inv @ m.stiffness
+        c_p = cv - ca @ m_inv @ m.damping
+        rows_c.append(np.concatenate([c_q, c_p]))
+        rows_d.append(dd + cv @ b_q + ca @ b_p)
+    return a, b, np.array(rows_c), np.array(rows_d)
