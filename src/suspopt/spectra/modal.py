@@ -1,0 +1,290 @@
+"""H(j omega) of any linear model in modal (residue) form: exact poles, no solve per frequency.
+
+For M q'' + C q' + K q = K_r z_r + C_r z_r' (:mod:`suspopt.models.linear`) the state
+x = (q, q') obeys x' = A x + B_f f with A = [[0, I], [-M^-1 K, -M^-1 C]] and
+B_f = [0; M^-1].  With the eigen-decomposition A = V diag(lambda) V^-1, computed ONCE per
+design, the receptance is a sum over the 2n modes (Meirovitch, *Fundamentals of
+Vibrations*, 2001, sec. 7.15; Ewins, *Modal Testing*, 2000, sec. 2.7)::
+
+    Z(s)^-1 = (M s^2 + C s + K)^-1 = sum_k l_k r_k^T / (s - lambda_k),
+    l = [I 0] V  (n x 2n),   r = V^-1 B_f  (2n x n)
+
+and its Markov parameters give the polynomial parts of s^m Z^-1 exactly
+(sum_k R_k = 0, sum_k lambda_k R_k = M^-1, sum_k lambda_k^2 R_k = -M^-1 C M^-1), so
+every output y = (C_d + s C_v + s^2 C_a) q + (D_d + s D_v) z_r to the road under each wheel,
+q = Z^-1 (K_r + s C_r) z_r, is::
+
+    H(s) = sum_k alpha_k beta_k^T / (s - lambda_k) + D_0 + s D_1
+    alpha_k = (C_d + lambda_k C_v + lambda_k^2 C_a) l_k,   beta_k = (K_r + lambda_k C_r)^T r_k
+    D_0 = D_d + C_a M^-1 K_r + C_v M^-1 C_r - C_a M^-1 C M^-1 C_r,   D_1 = D_v + C_a M^-1 C_r
+
+(strictly proper modal sums plus the exact feed-through: no cancellation at high
+frequency).  Evaluating H at N frequencies costs 2n complex divisions per node and
+design plus the products with alpha and beta — no matrix is inverted per frequency.
+
+Wheels meet the road with delays tau_w = (x_front - x_w) / v; wheels on one track see
+the same profile, the left and right tracks have the real normalised cross spectrum
+gamma in [0, 1] (DESIGN.md, "Two tracks").  Writing the right track as
+gamma * left + sqrt(1 - gamma^2) * (an independent profile), the output PSD is a sum of
+squares that can never be negative::
+
+    G_y = G_zr(omega; v) (|h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2),
+    h_T = sum_{w on track T} H_w(j omega) exp(-j omega tau_w)
+
+(one-track models: G_y = G_zr |h|^2, the report's Eq. 25 with the delays).
+
+Accuracy: the residue form is exact in exact arithmetic; in floating point its error
+grows with the condition of V, i.e. near a *defective* A (two modes merging, e.g. a
+mode at exactly critical damping); such designs are to be detected from cond(V) (not yet
+done: the next step of issue 17).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Any
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..models.linear import LinearModel, Matrices
+
+__all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
+           "mean_squares", "poles", "state_space"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Modal:
+    """The residue form of a batch of designs (arrays with the batch shape in front).
+
+    ``poles`` (..., 2n) [rad/s, complex]; ``alpha`` (..., O, 2n); ``beta`` (..., 2n, W);
+    ``d0``, ``d1`` (..., O, W) the feed-through.
+    """
+
+    poles: Any
+    alpha: Any
+    beta: Any
+    d0: Any
+    d1: Any
+
+
+jax.tree_util.register_pytree_node(
+    Modal, lambda m: (tuple(getattr(m, f.name) for f in dataclasses.fields(m)), None),
+    lambda _a, c: Modal(*c))
+
+
+def _state_matrix(m: Matrices):
+    """A = [[0, I], [-M^-1 K, -M^-1 C]] and M^-1 of each design."""
+    n = m.mass.shape[-1]
+    m_inv = jnp.linalg.inv(m.mass)
+    eye = jnp.broadcast_to(jnp.eye(n), m.mass.shape)
+    top = jnp.concatenate([jnp.zeros_like(eye), eye], axis=-1)
+    bottom = jnp.concatenate([-m_inv @ m.stiffness, -m_inv @ m.damping], axis=-1)
+    return jnp.concatenate([top, bottom], axis=-2), m_inv
+
+
+def modal_form(m: Matrices) -> Modal:
+    """Poles, residue factors and feed-through of every design (module docstring)."""
+    a, m_inv = _state_matrix(m)
+    n = m.mass.shape[-1]
+    lam, v = jnp.linalg.eig(a)
+    b_f = jnp.concatenate([jnp.zeros_like(m_inv), m_inv], axis=-2).astype(v.dtype)
+    r = jnp.linalg.solve(v, b_f)                                  # (..., 2n, n)
+    left = v[..., :n, :]                                          # (..., n, 2n)
+    cd, cv, ca = (x.astype(v.dtype) for x in (m.c_d, m.c_v, m.c_a))
+    lam_row = lam[..., None, :]
+    alpha = cd @ left + lam_row * (cv @ left) + lam_row ** 2 * (ca @ left)   # (..., O, 2n)
+    lam_col = lam[..., :, None]
+    beta = r @ m.road_stiffness.astype(v.dtype) + lam_col * (r @ m.road_damping.astype(v.dtype))
+    d0 = (m.d_d + m.c_a @ m_inv @ m.road_stiffness + m.c_v @ m_inv @ m.road_damping
+          - m.c_a @ m_inv @ m.damping @ m_inv @ m.road_damping)
+    d1 = m.d_v + m.c_a @ m_inv @ m.road_damping
+    return Modal(lam, alpha, beta, d0, d1)
+
+
+def delays(model: LinearModel, speed):
+    """Delay tau_w = (x_front - x_w) / v of each wheel [s], shaped speed.shape + (W,)."""
+    x = np.array([w.position for w in model.wheels])
+    lag = (x.max() - x)
+    return jnp.asarray(lag) / jnp.asarray(speed, dtype=jnp.float64)[..., None]
+
+
+def track_groups(model: LinearModel) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Wheel indices on the (left or single, right) track; the right group empty on one track."""
+    left = tuple(i for i, w in enumerate(model.wheels) if w.track in (None, "left"))
+    right = tuple(i for i, w in enumerate(model.wheels) if w.track == "right")
+    return left, right
+
+
+def _modal_sums(modal: Modal, omega, outputs):
+    """u_w = sum_k alpha_ok beta_kw / (j omega - lambda_k) + d0_ow + j omega d1_ow per wheel.
+
+    Real arithmetic (re, im), each (..., O, W, N): 2n real divisions per design and node,
+    the residue products alpha_ok beta_kw once per design (XLA's complex arithmetic on
+    the CPU is several times slower than the same sums written in real pairs).
+    """
+    o = jnp.asarray(outputs)
+    rho = modal.alpha[..., o, None, :] * jnp.swapaxes(modal.beta, -1, -2)[..., None, :, :]
+    # rho: (..., O, W, 2n)
+    lr = modal.poles.real[..., None, None, :, None]
+    li = modal.poles.imag[..., None, None, :, None]
+    dr, di = -lr, omega - li                                         # j omega - lambda
+    den = dr * dr + di * di
+    gr, gi = dr / den, -di / den
+    pr, pi_ = rho.real[..., None], rho.imag[..., None]
+    ur = jnp.sum(pr * gr - pi_ * gi, axis=-2) + modal.d0[..., o, :, None]
+    ui = jnp.sum(pr * gi + pi_ * gr, axis=-2) + omega * modal.d1[..., o, :, None]
+    return ur, ui
+
+
+def _track_sums(u, omega, tau, wheels):
+    """h_T = sum_{w in T} u_w exp(-j omega tau_w) as (re, im), each (..., O, N).
+
+    A track with one wheel keeps that wheel's phase (it matters between two tracks).
+    """
+    ur, ui = u
+    hr = hi = 0.0
+    for w in wheels:
+        c, s = jnp.cos(omega * tau[..., w, None]), -jnp.sin(omega * tau[..., w, None])
+        c, s = c[..., None, :], s[..., None, :]
+        hr = hr + ur[..., w, :] * c - ui[..., w, :] * s
+        hi = hi + ur[..., w, :] * s + ui[..., w, :] * c
+    return hr, hi
+
+
+@x64
+def frequency_response(model: LinearModel, omega, speed=None):
+    """H of every output to every wheel at s = j omega: complex (shape, O, W, N).
+
+    With ``speed`` [m/s] the wheels' delays are included and the result is the response
+    to the (single) track: complex (shape, O, N).
+    """
+    modal = modal_form(model.matrices())
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    u = _modal_sums(modal, omega, tuple(range(len(model.output_names))))
+    if speed is None:
+        return u[0] + 1j * u[1]
+    tau = delays(model, speed)
+    hr, hi = _track_sums(u, omega, tau, tuple(range(len(model.wheels))))
+    return hr + 1j * hi
+
+
+@x64
+def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
+                 weight_squared=None, coherence=1.0):
+    """E[y^2] of each output on the quadrature rule (omega, weights) [unit^2].
+
+    E[y^2] = sum_i w_i G_zr(omega_i; v) |W(omega_i)|^2 (|h_L + gamma h_R|^2
+    + (1 - gamma^2) |h_R|^2) (module docstring; the report's Eq. 26 for one track).
+    Jitted: one compile per model structure, batch shape, rule size and outputs.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The designs (batch shape ``model.shape``).
+    road : road pytree
+        ``psd(omega, speed)`` [m^2/(rad/s)].
+    speed : float
+        Speed v [m/s].
+    omega, weights : array (N,)
+        Quadrature nodes [rad/s] and weights [rad/s].
+    outputs : sequence of str, optional
+        Output names (default all), in the order returned.
+    weight_squared : mapping of str to array (N,), optional
+        |W(omega_i)|^2 per output name (ISO 2631-1 weightings); others unweighted.
+    coherence : float or array (N,)
+        gamma between the left and right tracks (ignored by one-track models).
+
+    Returns
+    -------
+    dict of str to array
+        Mean square per output, shaped ``model.shape``.
+    """
+    outputs = tuple(model.output_names if outputs is None else outputs)
+    values = _mean_squares(model, road, jnp.asarray(speed, dtype=jnp.float64),
+                           jnp.asarray(omega, dtype=jnp.float64),
+                           jnp.asarray(weights, dtype=jnp.float64), outputs,
+                           dict(weight_squared or {}), jnp.asarray(coherence, dtype=jnp.float64))
+    return dict(zip(outputs, values, strict=True))
+
+
+@functools.partial(jax.jit, static_argnames=("outputs",))
+def _mean_squares(model, road, speed, omega, weights, outputs, weight_squared, coherence):
+    names = model.output_names
+    modal = modal_form(model.matrices())
+    tau = delays(model, speed)
+    left, right = track_groups(model)
+    u = _modal_sums(modal, omega, tuple(names.index(k) for k in outputs))
+    if len(left) == 1 and not right:      # one wheel: |exp(-j omega tau)| = 1 drops out
+        ur, ui = u[0][..., 0, :], u[1][..., 0, :]
+        power = ur * ur + ui * ui
+    elif not right:
+        lr, li = _track_sums(u, omega, tau, left)
+        power = lr * lr + li * li
+    else:
+        lr, li = _track_sums(u, omega, tau, left)
+        rr, ri = _track_sums(u, omega, tau, right)
+        sr, si = lr + coherence * rr, li + coherence * ri
+        power = sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
+    q = road.psd(omega, speed) * weights
+    out = []
+    for i, name in enumerate(outputs):
+        qo = q * weight_squared[name] if name in weight_squared else q
+        out.append(jnp.sum(power[..., i, :] * qo, axis=-1))
+    return tuple(out)
+
+
+@x64
+def poles(model: LinearModel) -> np.ndarray:
+    """The exact poles lambda of every design [rad/s]: complex (shape, 2n), by eigenvalue."""
+    a, _m_inv = _state_matrix(model.matrices())
+    return np.asarray(jnp.linalg.eigvals(a))
+
+
+@x64
+def state_space(model: LinearModel, outputs=None):
+    """(A, B, C, D) of the first design, input the road under each wheel (numpy arrays).
+
+    The state is (q, p) with p = q' - M^-1 C_r z_r, which removes the road velocity from
+    the input (Franklin, Powell & Emami-Naeini, *Feedback Control of Dynamic Systems*,
+    "state-space realisation of a transfer function with input derivatives")::
+
+        A = [[0, I], [-M^-1 K, -M^-1 C]],   B = [[M^-1 C_r], [M^-1 (K_r - C M^-1 C_r)]]
+        y = C_d q + C_v q' + C_a q'' + D_d z_r + D_v z_r'
+
+    with q' = p + M^-1 C_r z_r and q'' = -M^-1 K q - M^-1 C p + M^-1 (K_r - C M^-1 C_r) z_r
+    + M^-1 C_r z_r'.  An output whose z_r' term D_1 = D_v + C_a M^-1 C_r is not zero grows
+    like omega at high frequency (not proper) and has no state-space form: refused.
+
+    Returns
+    -------
+    A (2n, 2n), B (2n, W), C (O, 2n), D (O, W) : numpy float64 arrays
+    """
+    from ..errors import SuspoptError
+
+    names = model.output_names
+    outputs = tuple(names if outputs is None else outputs)
+    batch = len(model.shape)
+    m = jax.tree_util.tree_map(
+        lambda x: np.asarray(x).reshape((-1,) + x.shape[batch:])[0], model.matrices())
+    m_inv = np.linalg.inv(m.mass)
+    n = m.mass.shape[0]
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ m.stiffness, -m_inv @ m.damping]])
+    b_q = m_inv @ m.road_damping
+    b_p = m_inv @ (m.road_stiffness - m.damping @ m_inv @ m.road_damping)
+    b = np.vstack([b_q, b_p])
+    rows_c, rows_d = [], []
+    for name in outputs:
+        o = names.index(name)
+        cd, cv, ca, dd, dv = m.c_d[o], m.c_v[o], m.c_a[o], m.d_d[o], m.d_v[o]
+        d1 = dv + ca @ b_q
+        if np.any(np.abs(d1) > 1e-12 * max(np.abs(dd).max(), 1.0)):
+            raise SuspoptError(f"output {name!r} responds to the road's velocity directly "
+                               f"(D_1 = {d1.tolist()}): it grows like omega and has no proper "
+                               "state-space form")
+        c_q = cd - ca @ m_inv @ m.stiffness
+        c_p = cv - ca @ m_inv @ m.damping
+        rows_c.append(np.concatenate([c_q, c_p]))
+        rows_d.append(dd + cv @ b_q + ca @ b_p)
+    return a, b, np.array(rows_c), np.array(rows_d)
