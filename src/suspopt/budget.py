@@ -10,6 +10,13 @@ The default budget is 8 GiB, which leaves room on a 24 GiB machine for the
 process's other arrays and JAX's working set.  Change it with the environment
 variable ``SUSPOPT_MEMORY_BUDGET`` (bytes, or with a suffix K/M/G/T, e.g.
 ``16G``) or :func:`set_memory_budget` in Python.
+
+One block of a sweep (the unit of work of :mod:`suspopt.sweep_blocks`) is held
+to :func:`block_budget`: the memory budget, at most :data:`MAX_BLOCK_BYTES`.
+
+Work is bounded up front as well: a request whose work grows without bound in
+one count (the points of a Pareto front) is refused beyond a stated limit by
+:func:`check_work`, which names the count, its value and the limit.
 """
 
 from __future__ import annotations
@@ -19,10 +26,13 @@ import os
 from .errors import ResourceLimitError, SuspoptError
 
 __all__ = ["DEFAULT_MEMORY_BUDGET", "memory_budget", "set_memory_budget", "check_memory",
-           "format_bytes"]
+           "format_bytes", "MAX_BLOCK_BYTES", "block_budget", "check_work"]
 
 #: Default memory budget of one request [bytes] (8 GiB).
 DEFAULT_MEMORY_BUDGET = 8 * 1024**3
+
+#: Largest working set of one sweep block [bytes] (2 GiB; :func:`block_budget`).
+MAX_BLOCK_BYTES = 2 * 1024**3
 
 _SUFFIX = {"": 1, "K": 1024, "M": 1024**2, "G": 1024**3, "T": 1024**4}
 _override: list[int] = []
@@ -86,3 +96,28 @@ def check_memory(nbytes: float, what: str, advice: str) -> None:
             f"{what} needs about {format_bytes(nbytes)}, over the memory budget of "
             f"{format_bytes(budget)}; {advice} (or raise the budget with "
             "SUSPOPT_MEMORY_BUDGET / suspopt.budget.set_memory_budget)")
+
+
+def block_budget() -> int:
+    """Largest working set of one sweep block [bytes]: the memory budget, at most
+    :data:`MAX_BLOCK_BYTES`."""
+    return min(MAX_BLOCK_BYTES, memory_budget())
+
+
+def check_work(name: str, count: int, limit: int, why: str, advice: str) -> None:
+    """Raise :class:`ResourceLimitError` when the count ``name`` = ``count`` exceeds ``limit``.
+
+    Parameters
+    ----------
+    name : str
+        The argument, as the user gave it (``"n_points"``).
+    count, limit : int
+        Its value and the largest value allowed.
+    why : str
+        What one unit costs (``"each point is one constrained optimisation"``).
+    advice : str
+        What to do instead.
+    """
+    if count > limit:
+        raise ResourceLimitError(f"{name} = {count} is over the work limit of {limit} ({why}); "
+                                 f"{advice}")

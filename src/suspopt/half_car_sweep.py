@@ -63,10 +63,12 @@ from .sweep_blocks import (
     axis_array,
     check_roads,
     check_speed_kmh,
+    road_psd,
+    size_block,
 )
 
 __all__ = ["HalfCarSweepPlan", "half_car_sweep_plan", "DEFAULT_HALF_CAR_OUTPUTS",
-           "moment_polynomials",
+           "moment_polynomials", "half_car_block_bytes",
            "check_half_car_axes", "TRACE_COUNT"]
 
 #: Outputs of a half-car sweep when none are named (the seat's are added for a car with one).
@@ -74,6 +76,11 @@ DEFAULT_HALF_CAR_OUTPUTS = ("front_body_accel", "rear_body_accel", "front_tyre_f
                             "rear_tyre_force", "front_travel", "rear_travel")
 #: Target (design x node) elements per block; blocks are padded to a multiple of 8 designs.
 _BLOCK_ELEMENTS = 1 << 21
+#: Largest (design x node x road x speed) array of an automatic block [elements] (32 MiB).
+_ARRAY_ELEMENTS = 1 << 22
+#: Coefficients of a moment polynomial at most (Delta of degree <= 10 with a seat: the
+#: numerators' even and odd parts squared, in x = omega^2, padded to an even count).
+_MOMENT_TERMS = 12
 _WHEELBASE_FIELDS = ("cog_to_front_axle", "cog_to_rear_axle")
 
 #: Number of times the block kernel has been traced (compiled); read by the tests.
@@ -120,15 +127,35 @@ def _metrics(batch: HalfCar, output, weighting) -> tuple:
     return tuple(metrics)
 
 
-def _block_size(n_designs: int, n_nodes: int, chunk_size) -> int:
-    if chunk_size is not None:
-        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) \
-                or chunk_size < 1:
-            raise SuspoptError(f"chunk_size = {chunk_size!r} must be a whole number >= 1 "
-                               "(designs per chunk) or None")
-        return int(min(chunk_size, n_designs))
+def _preferred_size(n_designs: int, n_nodes: int, columns: int) -> int:
+    """Designs per block for speed: about :data:`_BLOCK_ELEMENTS` design-node elements and
+    the largest (designs x nodes x roads x speeds) array of the kernel at most
+    :data:`_ARRAY_ELEMENTS` (``columns`` = roads x speeds x weightings), a multiple of 8."""
     size = max(64, _BLOCK_ELEMENTS // max(n_nodes, 1) // 64 * 64)
+    size = min(size, max(8, _ARRAY_ELEMENTS // max(n_nodes * columns, 1) // 8 * 8))
     return min(size, -(-n_designs // 8) * 8)
+
+
+def half_car_block_bytes(size: int, n_nodes: int, n_roads: int, n_speeds: int, n_outputs: int,
+                         n_metrics: int, n_weightings: int, fixed: bool) -> int:
+    """Estimated working set of one half-car block of ``size`` designs [bytes].
+
+    Every intermediate of :func:`_block_kernel` that grows with the block, 8 bytes a
+    value: per weighting u = Q / |Delta|^2 and its products with the delay's cos and
+    sin, (B x N x roads x speeds), 3 arrays (4 when the wheelbase is an axis, with
+    its phase, cos and sin of B x N x speeds); 1 / |Delta|^2 and Horner's
+    temporaries (B x N, 4 arrays); the moments (B x J x roads x speeds, 3 per
+    weighting) and the polynomials A, C, D (B x outputs x J), J <=
+    :data:`_MOMENT_TERMS`; the rms and the host columns (B x rows x (metrics + 3), 4
+    arrays).  Checked against XLA's buffer assignment (``compiled.memory_analysis()``)
+    in tests/test_sweep_budget.py.
+    """
+    rs = n_roads * n_speeds
+    per = (n_weightings * n_nodes * rs * (3 if fixed else 4)
+           + (0 if fixed else 3 * n_nodes * n_speeds) + 4 * n_nodes
+           + 3 * _MOMENT_TERMS * (n_weightings * rs + n_outputs)
+           + 4 * rs * (n_metrics + 3))
+    return 8 * size * per
 
 
 # --------------------------------------------------------------------------- kernel
@@ -227,8 +254,8 @@ def _block_kernel(coeffs, wheelbase, omega, q0, speeds, outputs, metrics, fixed)
 
 def _road_columns(roads, speeds, omega, weights, metrics) -> np.ndarray:
     """Q (metrics, N, roads, speeds) = G_zr(omega; v) |W(omega)|^2 w [numpy]."""
-    g = np.stack([np.stack([np.asarray(r.psd(jnp.asarray(omega), float(v)), dtype=np.float64)
-                            for v in speeds], axis=-1) for r in roads], axis=1)  # (N, R, S)
+    g = np.stack([np.stack([road_psd(r, omega, float(v)) for v in speeds], axis=-1)
+                  for r in roads], axis=1)  # (N, R, S)
     g = g * weights[:, None, None]
     return np.stack([g * np.asarray(weighting_magnitude_squared(w, omega / (2 * np.pi))
                                     )[:, None, None] for _, w in metrics])
@@ -272,10 +299,11 @@ class HalfCarSweepPlan(BlockLayout):
 
     @property
     def block_bytes(self) -> int:
-        """Working set of one block [bytes]: A, C_re, C_im per output (B x N) and the rms."""
-        n_out = len({o for o, _ in self.metrics})
-        return 8 * self.block_designs * (4 * n_out * self.grid.size
-                                         + 4 * self.rows_per_design * (len(self.metrics) + 3))
+        """Working set of one block [bytes] (:func:`half_car_block_bytes`, plus Q)."""
+        return self.q0.nbytes + half_car_block_bytes(
+            self.block_designs, self.grid.size, len(self.roads), self.speeds.size,
+            len({o for o, _ in self.metrics}), len(self.metrics),
+            len({w for _, w in self.metrics}), not set(_WHEELBASE_FIELDS) & set(self.axis_names))
 
     def _device_args(self) -> dict:
         dev = self.__dict__.get("_device")
@@ -291,16 +319,30 @@ class HalfCarSweepPlan(BlockLayout):
             object.__setattr__(self, "_device", dev)
         return dev
 
-    def launch(self, i: int):
-        """Start block ``i`` (asynchronous; inside ``@x64``); :meth:`finish` collects it."""
-        first, _ = self.block_range(i)
+    def _kernel_args(self, first: int) -> tuple:
+        """The arguments of :func:`_block_kernel` for the block from design ``first``."""
         d = self._device_args()
         hc = _block_designs(np.array([first, self.n_designs], dtype=np.int64),
                             d["axis_values"], d["base_values"], d["size"], d["axis_names"],
                             d["base_names"])
         coeffs = coefficient_kernel(hc, d["outputs"])
-        rms = _block_kernel(coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"],
-                            d["q0"], d["speeds"], d["outputs"], d["metrics"], d["fixed"])
+        return (coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"], d["q0"],
+                d["speeds"], d["outputs"], d["metrics"], d["fixed"])
+
+    @x64
+    def compiled_block_bytes(self) -> int:
+        """What XLA allocates for one block's integration [bytes]: temporaries, arguments
+        and outputs of the compiled :func:`_block_kernel` (``memory_analysis()``; compiles
+        it; a check of :attr:`block_bytes`, which adds the host's columns)."""
+        m = _block_kernel.lower(*self._kernel_args(0)).compile().memory_analysis()
+        return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
+
+    def launch(self, i: int):
+        """Start block ``i`` (asynchronous; inside ``@x64``); :meth:`finish` collects it."""
+        first, _ = self.block_range(i)
+        args = self._kernel_args(first)
+        coeffs = args[0]
+        rms = _block_kernel(*args)
         # while the device integrates: which designs have sharp or undamped resonances
         _, count = self.block_range(i)
         flags = flagged_designs(np.asarray(coeffs[0][0])[:count], self.grid)
@@ -357,9 +399,17 @@ def half_car_sweep_plan(hc: HalfCar, road, speed, output=DEFAULT_OUTPUTS, weight
     n_designs = math.prod(a.size for a in axes.values())
     base = {n: float(getattr(hc, n)) for n in hc.present_fields()}
     base.update({n: float(v[0]) for n, v in axes.items()})
-    q0 = _road_columns(roads, speeds, grid.omega, grid.weights, metrics)
+    n_w = len({w for _, w in metrics})
+    one = half_car_block_bytes(1, grid.size, len(roads), speeds.size, len({o for o, _ in metrics}),
+                               len(metrics), n_w, not set(_WHEELBASE_FIELDS) & set(axes))
+    q0_bytes = 8 * len(metrics) * grid.size * len(roads) * speeds.size
+    size = size_block(n_designs, one, q0_bytes,
+                      _preferred_size(n_designs, grid.size, len(roads) * speeds.size * n_w),
+                      chunk_size, f"{grid.size} nodes x {len(roads)} road(s) x {speeds.size} "
+                      f"speed(s) x {n_w} weighting(s)")
+    q0 = _road_columns(roads, speeds, grid.omega, grid.weights, metrics)  # sized: make it
     return HalfCarSweepPlan(axis_names=tuple(axes), axis_values=tuple(axes.values()),
                             base=base, road_names=road_names, roads=roads, speeds=speeds,
                             speed_kmh=kmh, metrics=metrics, grid=grid,
-                            block_designs=_block_size(n_designs, grid.size, chunk_size),
+                            block_designs=size,
                             n_designs=n_designs, q0=q0)

@@ -29,7 +29,14 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._jax import jax, jnp, x64
-from .errors import SuspoptError, check_finite, check_nonnegative, check_positive
+from .budget import MAX_BLOCK_BYTES, block_budget, format_bytes
+from .errors import (
+    ResourceLimitError,
+    SuspoptError,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+)
 from .frequency_grid import check_grid
 from .iso2631 import weighting_magnitude_squared
 from .quarter_car import (
@@ -57,7 +64,7 @@ from .vehicle import QUARTER_CAR_RANGES, QuarterCar, check_range
 
 __all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS",
            "metric_name", "check_axes", "check_speed_kmh",
-           "check_roads", "block_bytes", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
+           "check_roads", "road_psd", "block_bytes", "size_block", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
 
 #: Outputs of a sweep when none are named.
 DEFAULT_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
@@ -71,8 +78,6 @@ _SINGLE_CHUNK_ELEMENTS = 1 << 23
 _CHUNK_ROWS = 1 << 20
 #: Blocks are padded to a multiple of this many designs.
 _PAD = 64
-#: Largest working set of one block [bytes] (an explicit ``chunk_size`` beyond it is refused).
-MAX_BLOCK_BYTES = 2 * 1024**3
 
 #: Number of times the block kernel has been traced (compiled); read by the tests.
 TRACE_COUNT = 0
@@ -235,41 +240,20 @@ def _road_psd_jit(road, omega, speed):
     return road.psd(omega, speed)
 
 
-def _road_psd(road, omega, speed) -> np.ndarray:
+def road_psd(road, omega, speed) -> np.ndarray:
     """road.psd(omega, speed) as numpy, jitted for pytree roads (one compile per table size)."""
     try:
-        g = _road_psd_jit(road, jnp.asarray(omega), jnp.asarray(speed, dtype=jnp.float64))
+        g = _road_psd_jit(road, np.asarray(omega, dtype=np.float64), np.float64(speed))
     except TypeError:  # a road class that is not a pytree: evaluate eagerly
         g = road.psd(omega, speed)
     return np.asarray(g, dtype=np.float64)
 
 
-_QUADRATURE: dict = {}
-_QUADRATURE_MAX = 8
-#: id(cached quadrature) -> (that quadrature, its device arrays): a repeated small sweep
-#: transfers nothing (each eager transfer is a dispatch of ~25 us).
-_DEVICE: dict = {}
-
-
-def _quadrature_key(base, folded, roads, speeds, metrics, grid):
-    try:
-        road_key = tuple((type(r).__qualname__, tuple(np.asarray(leaf).tobytes() for leaf in
-                          jax.tree_util.tree_leaves(r))) for r in roads)
-    except Exception:  # pragma: no cover - an exotic road: no caching
-        return None
-    if any(not k[1] for k in road_key):  # not a pytree: its parameters are unknown
-        return None
-    node = tuple(float(base[n]) for n in _NODE_FIELDS) if folded else None
-    # the grid by identity (FrequencyGrid is immutable and hashed by id): hashing its
-    # nodes cost more than the rest of a small sweep's overhead
-    return (road_key, speeds.tobytes(), metrics, node, grid)
-
-
 def _quadrature(base, folded, roads, speeds, metrics, grid):
-    """(quad matrices, gather indices, speed scales, x = omega^2): numpy, cached."""
-    key = _quadrature_key(base, folded, roads, speeds, metrics, grid)
-    if key is not None and key in _QUADRATURE:
-        return _QUADRATURE[key]
+    """(quad matrices, gather indices, speed scales, x = omega^2): numpy.
+
+    Recomputed for every plan (no cache: a road's parameters are whatever its
+    ``psd`` returns now; costs tens of microseconds on the default rule)."""
     omega, weights = grid.omega, grid.weights
     col_of_road = []  # per road: its column for each speed
     road_cols = []
@@ -277,13 +261,13 @@ def _quadrature(base, folded, roads, speeds, metrics, grid):
     for r, road in enumerate(roads):
         if getattr(road, "is_power_law", False):
             col_of_road.append([len(road_cols)] * speeds.size)
-            road_cols.append(_road_psd(road, omega, 1.0))
+            road_cols.append(road_psd(road, omega, 1.0))
             scale[r] = speeds ** float(np.asarray(road.speed_exponent))
         else:
             cols = []
             for v in speeds:
                 cols.append(len(road_cols))
-                road_cols.append(_road_psd(road, omega, float(v)))
+                road_cols.append(road_psd(road, omega, float(v)))
             col_of_road.append(cols)
     road_cols = np.stack(road_cols, axis=1) * weights[:, None]  # (N, C)
     n_c = road_cols.shape[1]
@@ -302,38 +286,69 @@ def _quadrature(base, folded, roads, speeds, metrics, grid):
             mats.append(q)
     quad = (np.concatenate(mats, axis=1),) if folded else tuple(mats)
     gather = np.stack([m * n_c + col_index for m in range(len(metrics))])
-    result = (quad, gather, scale, x)
-    if key is not None:
-        if len(_QUADRATURE) >= _QUADRATURE_MAX:
-            _QUADRATURE.pop(next(iter(_QUADRATURE)))
-        _QUADRATURE[key] = result
-    return result
+    return quad, gather, scale, x
 
 
-def block_bytes(size: int, n_nodes: int, rows_per_design: int, n_metrics: int) -> int:
-    """Estimated working set of one block [bytes]: 1/|Delta|^2 and its products (B x N, ~3 arrays),
-    the rms and the host columns (B x rows x metrics, ~4 arrays)."""
-    return 8 * size * (3 * n_nodes + 4 * rows_per_design * (n_metrics + 3))
+def block_bytes(size: int, n_nodes: int, rows_per_design: int, n_metrics: int,
+                quad_columns: int = 0, gains: int = 1) -> int:
+    """Estimated working set of one quarter-car block of ``size`` designs [bytes].
+
+    Every intermediate of :func:`_block_kernel` that grows with the block, 8 bytes a
+    value: the (B x N) gains (1 / |Delta|^2 when the node factors are folded, ``gains``
+    = 1; else one |H|^2 per output, ``gains`` = outputs + 1) and two more (B x N)
+    temporaries, the moments or products (B x ``quad_columns``), the rms, its
+    transpose and the host columns (B x rows x (metrics + 3), 4 arrays).  Checked
+    against XLA's own buffer assignment (``compiled.memory_analysis()``) in
+    tests/test_sweep_budget.py.
+    """
+    return 8 * size * ((gains + 2) * n_nodes + quad_columns
+                       + 4 * rows_per_design * (n_metrics + 3))
 
 
-def _block_designs(n_designs: int, n_nodes: int, rows_per_design: int, n_metrics: int,
-                   chunk_size) -> int:
-    """Designs per block (every block of a sweep has this size; the last is padded)."""
+def size_block(n_designs: int, design_bytes: int, fixed_bytes: int, preferred: int,
+               chunk_size, what: str) -> int:
+    """Designs per block: ``chunk_size`` if given, else ``preferred``, held to the budget.
+
+    A block of B designs needs about ``fixed_bytes + B * design_bytes`` bytes; it
+    must fit :func:`~suspopt.budget.block_budget` (the memory budget, at most
+    :data:`~suspopt.budget.MAX_BLOCK_BYTES`).  An explicit ``chunk_size`` beyond it is
+    refused (the message gives the largest that fits); an automatic size is cut to
+    fit (a multiple of 8 designs); a sweep whose one design does not fit is refused
+    with :class:`~suspopt.errors.ResourceLimitError`.  ``what`` describes one design's
+    work (``"576 nodes x 3 roads x 60 speeds"``).
+    """
+    budget = block_budget()
+    fits = max(0, (budget - fixed_bytes) // max(design_bytes, 1))
     if chunk_size is not None:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) \
                 or chunk_size < 1:
             raise SuspoptError(f"chunk_size = {chunk_size!r} must be a whole number >= 1 "
                                "(designs per chunk) or None")
         size = int(min(chunk_size, n_designs))
-        need = block_bytes(size, n_nodes, rows_per_design, n_metrics)
-        if need > MAX_BLOCK_BYTES:
+        need = fixed_bytes + size * design_bytes
+        if need > budget:
             raise SuspoptError(
                 f"chunk_size = {chunk_size} designs per chunk needs about "
-                f"{need / 1024**3:.3g} GiB per chunk, over the cap of "
-                f"{MAX_BLOCK_BYTES / 1024**3:g} GiB; give a smaller chunk_size (at most "
-                f"{max(1, MAX_BLOCK_BYTES // block_bytes(1, n_nodes, rows_per_design, n_metrics))}"
-                " here) or None (automatic)")
+                f"{format_bytes(need)} per chunk ({what} a design), over the cap of "
+                f"{format_bytes(budget)}; give a smaller chunk_size (at most {max(1, fits)} "
+                "here) or None (automatic)")
         return size
+    if fits < 1:
+        raise ResourceLimitError(
+            f"one design of this sweep ({what}) needs about "
+            f"{format_bytes(fixed_bytes + design_bytes)} per block, over the block budget of "
+            f"{format_bytes(budget)}; sweep fewer roads or speeds per call (or raise the "
+            "budget with SUSPOPT_MEMORY_BUDGET / suspopt.budget.set_memory_budget)")
+    size = int(min(preferred, fits if fits < 8 else fits // 8 * 8))
+    blocks = -(-n_designs // size)  # as many blocks, each as full as can be
+    even = -(-n_designs // blocks)
+    return min(size, -(-even // 8) * 8)
+
+
+def _preferred_designs(n_designs: int, n_nodes: int, rows_per_design: int) -> int:
+    """Designs per block for speed (every block of a sweep has this size; the last is
+    padded): about :data:`_CHUNK_ELEMENTS` design-node elements, at most
+    :data:`_CHUNK_ROWS` rows, one block for a small sweep."""
     size = max(_PAD, _CHUNK_ELEMENTS // max(n_nodes, 1))
     size = min(size, max(_PAD, _CHUNK_ROWS // max(rows_per_design, 1)))
     size = max(_PAD, size // _PAD * _PAD)
@@ -502,32 +517,35 @@ class SweepPlan(BlockLayout):
 
     @property
     def block_bytes(self) -> int:
-        """Working set of one block [bytes] (:func:`block_bytes`)."""
-        return block_bytes(self.block_designs, self.grid.size, self.rows_per_design,
-                           len(self.metrics))
+        """Working set of one block [bytes] (:func:`block_bytes`, plus the quadrature
+        matrices)."""
+        gains = 1 if self.folded else len({o for o, _ in self.metrics}) + 1
+        return 8 * sum(q.size for q in self.quad) + block_bytes(
+            self.block_designs, self.grid.size, self.rows_per_design, len(self.metrics),
+            sum(q.shape[1] for q in self.quad), gains)
 
     def _device_args(self) -> dict:
-        dev = self.__dict__.get("_device")
-        cached = _DEVICE.get(id(self.quad))
-        if dev is None and cached is not None and cached[0] is self.quad \
-                and cached[1]["axis_names"] == self.axis_names:
-            dev = dict(cached[1], axis_values=tuple(self.axis_values), base=self.base,
-                       size=self.block_designs)
-            object.__setattr__(self, "_device", dev)
+        dev = self.__dict__.get("_device")  # this plan's own arrays, made on first use
         if dev is None:  # numpy in: jit transfers its arguments in one go
-            log_omega = self.grid.log_omega
-            dev = dict(axis_values=tuple(self.axis_values), axis_names=tuple(self.axis_names),
-                       base=self.base, x=jnp.asarray(self.x),
-                       quad=tuple(jnp.asarray(q) for q in self.quad),
-                       gather=jnp.asarray(self.gather), scale=jnp.asarray(self.scale),
-                       log_omega=jnp.asarray(log_omega),
-                       band=jnp.asarray(2 * np.pi * np.array(self.grid.band)),
-                       folded=self.folded, metrics=self.metrics, size=self.block_designs)
+            arrays = dict(x=self.x, quad=tuple(self.quad), gather=self.gather, scale=self.scale,
+                          log_omega=self.grid.log_omega,
+                          band=2 * np.pi * np.array(self.grid.band, dtype=np.float64))
+            if self.n_blocks > 1:  # several blocks: on the device once, in one transfer
+                arrays = jax.device_put(arrays)
+            dev = dict(arrays, axis_values=tuple(self.axis_values),
+                       axis_names=tuple(self.axis_names), base=self.base, folded=self.folded,
+                       metrics=self.metrics, size=self.block_designs)
             object.__setattr__(self, "_device", dev)
-            if len(_DEVICE) >= _QUADRATURE_MAX:
-                _DEVICE.pop(next(iter(_DEVICE)))
-            _DEVICE[id(self.quad)] = (self.quad, dev)  # the quad keeps its id alive
         return dev
+
+    @x64
+    def compiled_block_bytes(self) -> int:
+        """What XLA allocates for one block [bytes]: temporaries, arguments and outputs of
+        the compiled block kernel (``memory_analysis()``; compiles it; a check of
+        :attr:`block_bytes`, which adds the host's columns)."""
+        m = _block_kernel.lower(np.array([0, self.n_designs], dtype=np.int64),
+                                **self._device_args()).compile().memory_analysis()
+        return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
 
     def launch(self, i: int):
         """Start block ``i`` on the device (asynchronous; call inside ``@x64``); :meth:`finish`
@@ -590,12 +608,18 @@ def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=No
     grid = check_grid(grid)
     n_designs = math.prod(a.size for a in axes.values())
     per_design = len(roads) * speeds.size
-    size = _block_designs(n_designs, grid.size, per_design, len(metrics), chunk_size)
     base = {n: float(getattr(qc, n)) for n in QuarterCar.field_names() if n not in axes}
     folded = not set(_NODE_FIELDS) & set(axes)
     if any(grid.whole_axis):
         _check_open_band(qc, axes, roads, speeds, metrics, grid)
     quad, gather, scale, x = _quadrature(base, folded, roads, speeds, metrics, grid)
+    columns = sum(q.shape[1] for q in quad)
+    gains = 1 if folded else len({o for o, _ in metrics}) + 1
+    size = size_block(n_designs, block_bytes(1, grid.size, per_design, len(metrics), columns,
+                                             gains),
+                      8 * sum(q.size for q in quad),
+                      _preferred_designs(n_designs, grid.size, per_design), chunk_size,
+                      f"{grid.size} nodes x {len(roads)} road(s) x {speeds.size} speed(s)")
     return SweepPlan(axis_names=tuple(axes), axis_values=tuple(axes.values()),
                      base=np.array([float(getattr(qc, n)) for n in QuarterCar.field_names()]),
                      road_names=road_names, roads=roads, speeds=speeds, speed_kmh=kmh,
