@@ -57,7 +57,7 @@ from .budget import check_memory
 from .errors import SuspoptError, check_positive
 from .half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
 from .half_car_modes import half_car_state_space
-from .timedomain import check_track
+from .timedomain import check_track, simulation_bytes
 
 __all__ = ["simulate_half_car", "discretise_half_car", "delayed_inputs"]
 
@@ -257,9 +257,10 @@ def simulate_half_car(hc: HalfCar, x, z, speed, outputs=None):
     speed = float(speed)
     n_designs = int(np.prod(hc.shape))
     states = 10 if hc.seat_kind == "compliant" else 8
-    check_memory(8.0 * 3 * n_designs * x.size * (states + len(names)),
-                 f"a half-car simulation of {n_designs} design(s) x {x.size} samples",
-                 "simulate fewer designs at a time or a shorter record")
+    check_memory(simulation_bytes(n_designs, x.size, states, len(names)),
+                 f"a half-car simulation of {n_designs} design(s) x {x.size} samples x "
+                 f"{len(names)} output(s)", "simulate fewer designs at a time, fewer outputs "
+                 "or a shorter record")
     ones, wheelbase = _designs(hc)
     inp = delayed_inputs(z, dx, wheelbase, speed)
     systems = [half_car_state_space(one) for one in ones]

@@ -29,6 +29,7 @@ import pandas as pd
 
 from ._jax import x64
 from .bounds import check_constraints, check_count, check_design_box, check_objectives
+from .budget import check_work
 from .damping_optimum import DampingResult, damping_table, optimal_damping
 from .dominance import hypervolume_2d, nondominated_mask, pareto_filter, polyline_distance
 from .errors import SuspoptError
@@ -49,10 +50,19 @@ from .units import QUARTER_CAR_UNITS
 from .vehicle import QuarterCar
 
 __all__ = ["pareto_front", "ParetoFront", "compare_to_front", "FrontSpec", "front_units",
-           "problem_of",
+           "problem_of", "check_front_points", "MAX_FRONT_POINTS",
+           "MAX_RESPACE",
            # re-exported from their modules
            "optimal_damping", "DampingResult", "damping_table", "pareto_filter",
            "hypervolume_2d"]
+
+#: Most points of one front (a work limit, :func:`check_front_points`): each point is an
+#: SLSQP solve, repeated on each arc-length pass (41 points take about 1 s on the quarter
+#: car, benchmarks/RESULTS.md; 1000 points about half a minute, longer for a half car).
+MAX_FRONT_POINTS = 1000
+#: Most arc-length re-spacing passes of one front (a work limit).
+MAX_RESPACE = 10
+
 
 def front_units(columns, model=None) -> dict[str, str]:
     """Unit of each column of a front or comparison table that has one.
@@ -101,7 +111,6 @@ def _check_front_inputs(qc, speed, bounds, objectives, constraints, n_points):
     checked = check_design_box(bounds)
     objectives = check_objectives(objectives, check_output, OUTPUTS)
     cons = check_constraints(constraints, objectives, check_output, OUTPUTS)
-    n_points = check_count("n_points", n_points, minimum=2)
     return checked, objectives, cons, n_points
 
 
@@ -186,12 +195,26 @@ def _frame(prob: FrontProblem, U: np.ndarray, V: np.ndarray) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
+def check_front_points(n_points, name: str = "n_points") -> int:
+    """``n_points`` as an int: a whole number >= 2 and at most :data:`MAX_FRONT_POINTS`
+    (a work limit: :class:`~suspopt.errors.ResourceLimitError` beyond it); ``name`` is the
+    argument as the caller typed it."""
+    n_points = check_count(name, n_points, minimum=2)
+    check_work(name, n_points, MAX_FRONT_POINTS,
+               "points per front; each point is a constrained optimisation (SLSQP, about "
+               "6-60 ms), solved again on each arc-length re-spacing pass",
+               f"give {name} <= {MAX_FRONT_POINTS} (a front of 41-100 points already shows "
+               "the trade-off; compare designs to it with compare_to_front)")
+    return n_points
+
+
 def _front_spec(qc, road, speed, bounds, objectives, constraints, n_points, weighting, grid):
     """(the validated FrontSpec, n_points) of :func:`pareto_front`'s arguments."""
+    n_points = check_front_points(n_points)
     if isinstance(qc, HalfCar):
         spec = half_car_front_spec(qc, road, speed, bounds, objectives, constraints,
                                    weighting, grid)
-        return spec, check_count("n_points", n_points, minimum=2)
+        return spec, n_points
     if bounds is None and isinstance(qc, QuarterCar) and qc.shape == ():
         bounds = default_design_box(float(qc.spring_stiffness))
     objectives = ("sprung_accel", "tyre_force") if objectives is None else objectives
@@ -255,7 +278,7 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
         Upper limits on the rms of other outputs, e.g. ``{"travel_rms": 0.02}`` [m]
         (one limit per output).
     n_points : int
-        Points on the front (a whole number >= 2).
+        Points on the front (a whole number >= 2, at most :data:`MAX_FRONT_POINTS`).
     weighting : str or mapping, optional
         ISO 2631-1 weighting of ``sprung_accel`` (column name stays ``sprung_accel_rms``);
         for a HalfCar one name for every m/s^2 output or a mapping output -> name.
@@ -265,7 +288,7 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
         box's longest wheelbase).
     respace : int
         Arc-length re-spacing passes at most (stops once the largest gap is
-        within 5 % of the smallest).
+        within 5 % of the smallest), at most :data:`MAX_RESPACE`.
 
     Returns
     -------
@@ -286,10 +309,16 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
     InfeasibleError
         A constraint no design in the box meets (``.best`` holds the lowest rms
         reachable).
+    ResourceLimitError
+        ``n_points`` over :data:`MAX_FRONT_POINTS` or ``respace`` over
+        :data:`MAX_RESPACE` (work limits, checked before any work).
     """
     spec, n_points = _front_spec(qc, road, speed, bounds, objectives, constraints, n_points,
                                  weighting, grid)
     respace = check_count("respace", respace, minimum=0)
+    check_work("respace", respace, MAX_RESPACE, "arc-length passes; each solves every point "
+               "again", f"give respace <= {MAX_RESPACE} (passes stop once the gaps are within "
+               "5 % of each other, usually after 1-3)")
     prob = problem_of(spec)
 
     starts = prob.starts()

@@ -64,7 +64,7 @@ from .quarter_car import OUTPUTS, check_output, state_space
 from .vehicle import QuarterCar
 
 __all__ = ["MAX_ROAD_HEIGHT", "road_profile", "simulate", "discretise", "profile_band",
-           "check_track", "PROFILE_BYTES_PER_SAMPLE"]
+           "check_track", "PROFILE_BYTES_PER_SAMPLE", "simulation_bytes"]
 
 #: Largest road height |z| [m] a sampled track may have (above it the squares of the
 #: responses overflow float64 long before any road is that high: Everest is 8849 m).
@@ -74,6 +74,21 @@ MAX_ROAD_HEIGHT = 1.0e4
 #: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
 #: is sized with it before anything is allocated.
 PROFILE_BYTES_PER_SAMPLE = 96
+
+
+def simulation_bytes(n_designs: int, n_samples: int, n_states: int, n_outputs: int) -> float:
+    """Estimated peak memory of a simulation [bytes], sized before anything is allocated.
+
+    8 bytes a value, per design and sample: the states three times (the scan's
+    output, its concatenation with the start, the host copy), each output four
+    times (its value, two temporaries of its formula, the frame's copy), and the
+    ``design`` and ``time`` columns with their repeats (4); per sample, the
+    track and its inputs (16).  Checked against tracemalloc (host) plus XLA's
+    buffer assignment of the scan (``compiled.memory_analysis()``) in
+    tests/test_sweep_budget.py.
+    """
+    return 8.0 * (float(n_designs) * n_samples * (3 * n_states + 4 * n_outputs + 4)
+                  + 16.0 * n_samples)
 
 
 def _rng(seed):
@@ -340,6 +355,14 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
         long: a leading integer column ``design`` (the C-order flat index into
         ``qc.shape``, which is stored in ``df.attrs["batch_shape"]``), N rows per
         design.  ``df.attrs`` also holds ``dt`` [s] and ``speed`` [m/s].
+
+    Raises
+    ------
+    SuspoptError
+        On bad input.
+    ResourceLimitError
+        If the states and outputs (:func:`simulation_bytes`) would exceed the
+        memory budget (:mod:`suspopt.budget`); checked before they are allocated.
     """
     import pandas as pd
 
@@ -359,9 +382,13 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     x, z, dx = check_track(x, z)
     speed = float(speed)
     dt = dx / speed
-    b = qc.broadcast()
     shape = qc.shape
     n_designs = int(np.prod(shape))
+    check_memory(simulation_bytes(n_designs, x.size, 4, len(names)),
+                 f"a simulation of {n_designs} design(s) x {x.size} samples x {len(names)} "
+                 "output(s)", "simulate fewer designs at a time, fewer outputs or a shorter "
+                 "record")
+    b = qc.broadcast()
     flat = {f: np.asarray(getattr(b, f), dtype=np.float64).reshape(-1)
             for f in QuarterCar.field_names()}
     F = np.empty((n_designs, 4, 4))

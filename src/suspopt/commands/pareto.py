@@ -102,8 +102,9 @@ def _report_designs(qc, road, speed):
 
 def run(args):
     from ..exports import TABLE_FORMATS, write_table
-    from ..pareto import pareto_front
+    from ..pareto import check_front_points, pareto_front
 
+    check_front_points(args.n_points, "--n-points")  # a work limit, before any work
     out = Path(args.out) if args.out else None
     if out is not None and out.suffix.lower() not in TABLE_FORMATS:
         raise CliError(f"--out {args.out!r}: the file name must end in "
