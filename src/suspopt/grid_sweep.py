@@ -162,8 +162,11 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
         Show a tqdm progress bar (on stderr) when the sweep has several blocks.
     chunk_size : int, optional
         Designs per block (default: about 2 M design-frequency elements, at
-        most 1 M rows; a sweep of up to 8 M elements runs as one block).  A
-        block whose working set exceeds :data:`MAX_BLOCK_BYTES` is refused.
+        most 1 M rows; a sweep of up to 8 M elements runs as one block; a half
+        car's largest array at most 4 M design-node-road-speed elements).
+        Every block is held to :func:`suspopt.budget.block_budget` (the memory
+        budget, at most :data:`MAX_BLOCK_BYTES`): an automatic size is cut to
+        fit, an explicit ``chunk_size`` beyond it is refused.
     speed_kmh : array_like, optional
         The same speeds in km/h as a person typed them: adds a ``speed_kmh``
         column [km/h] after ``speed``.

@@ -329,7 +329,7 @@ def size_block(n_designs: int, design_bytes: int, fixed_bytes: int, preferred: i
         if need > budget:
             raise SuspoptError(
                 f"chunk_size = {chunk_size} designs per chunk needs about "
-                f"{format_bytes(need)} per chunk ({what} a design), over the cap of "
+                f"{format_bytes(need)} per chunk (each design: {what}), over the cap of "
                 f"{format_bytes(budget)}; give a smaller chunk_size (at most {max(1, fits)} "
                 "here) or None (automatic)")
         return size
