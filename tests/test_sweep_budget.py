@@ -76,8 +76,12 @@ def test_a_mutated_road_is_evaluated_again(half):
 
 
 # --------------------------------------------------------------------------- 3.3 blocks
-def _half_plan(n_roads, n_speeds, wheelbase_axis=False, weighting=None, chunk_size=None):
+def _half_plan(n_roads, n_speeds, wheelbase_axis=False, weighting=None, chunk_size=None,
+               seat=False):
     hc = so.reference_car().half_car()
+    if seat:  # a compliant seat: the most states, the longest moment polynomials
+        hc = hc.replace(seat_mass=80.0, seat_stiffness=50000.0, seat_damping=1000.0,
+                        seat_position=0.3, seat_height=0.6)
     roads = {f"r{i}": so.PowerLawRoad(1e-6 * (i + 1), 2.5) for i in range(n_roads)}
     axes = dict(front_damping=np.linspace(1000.0, 5000.0, 24))
     axes.update(dict(cog_to_front_axle=np.linspace(1.0, 1.2, 3)) if wheelbase_axis
@@ -86,15 +90,15 @@ def _half_plan(n_roads, n_speeds, wheelbase_axis=False, weighting=None, chunk_si
                                   weighting=weighting, chunk_size=chunk_size, **axes)
 
 
-@pytest.mark.parametrize("n_roads, n_speeds, wheelbase_axis, weighting", [
-    (3, 6, False, None), (2, 30, False, "Wk"), (1, 20, True, "Wk")])
-def test_half_car_block_estimate_bounds_the_compiled_kernel(n_roads, n_speeds,
-                                                            wheelbase_axis, weighting):
+@pytest.mark.parametrize("n_roads, n_speeds, wheelbase_axis, weighting, seat", [
+    (3, 6, False, None, False), (2, 30, False, "Wk", True), (1, 20, True, "Wk", False)])
+def test_half_car_block_estimate_bounds_the_compiled_kernel(n_roads, n_speeds, wheelbase_axis,
+                                                            weighting, seat):
     """XLA's own buffer assignment of the block kernel (temporaries, arguments,
     outputs) stays within the plan's estimate, at every roads x speeds (the kernel's
     largest arrays are designs x nodes x roads x speeds), and the estimate is not so
     loose that blocks come out needlessly small."""
-    plan = _half_plan(n_roads, n_speeds, wheelbase_axis, weighting)
+    plan = _half_plan(n_roads, n_speeds, wheelbase_axis, weighting, seat=seat)
     real = plan.compiled_block_bytes()
     assert real <= plan.block_bytes <= 4 * real
     big = plan.block_designs * plan.grid.size * n_roads * n_speeds * 8  # one such array
