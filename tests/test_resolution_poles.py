@@ -168,10 +168,14 @@ LEGAL = st.fixed_dictionaries({
 def test_default_rule_matches_quad_over_legal_designs(p, output, waviness):
     """Family: legal designs of any damping 0 .. 1e6 Ns/m and tyre damping 0 .. 1e5 Ns/m.
     The default rule (with its flags and refinement) is within 1e-7 of quad, or inf with
-    a SuspoptWarning exactly when a mode in the band is undamped (d_s = d_t = 0)."""
+    a SuspoptWarning exactly when a mode in the band is undamped by the package's
+    documented rule (an exact mode's damping ratio below spectral.UNDAMPED_RATIO: d_s = d_t
+    = 0, or dampings so small, e.g. 1e-38 Ns/m, that no rule can integrate the peak)."""
+    from suspopt.spectral import UNDAMPED_RATIO
+
     qc = so.QuarterCar(**p)
     road = so.PowerLawRoad(10e-6, waviness)
-    if p["damping"] == 0.0 and p["tyre_damping"] == 0.0:
+    if min(m["damping_ratio"] for m in so.modes(qc).values()) < UNDAMPED_RATIO:
         with pytest.warns(SuspoptWarning, match="undamped"):
             assert so.mean_square(qc, road, 20.0, output) == math.inf
         return

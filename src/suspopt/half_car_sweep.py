@@ -319,12 +319,18 @@ class HalfCarSweepPlan(BlockLayout):
             object.__setattr__(self, "_device", dev)
         return dev
 
-    def _kernel_args(self, first: int) -> tuple:
-        """The arguments of :func:`_block_kernel` for the block from design ``first``."""
+    def _block_car(self, first: int) -> HalfCar:
+        """The designs of the block from design ``first`` (a padded HalfCar batch)."""
         d = self._device_args()
-        hc = _block_designs(np.array([first, self.n_designs], dtype=np.int64),
-                            d["axis_values"], d["base_values"], d["size"], d["axis_names"],
-                            d["base_names"])
+        return _block_designs(np.array([first, self.n_designs], dtype=np.int64),
+                              d["axis_values"], d["base_values"], d["size"], d["axis_names"],
+                              d["base_names"])
+
+    def _kernel_args(self, first: int, hc: HalfCar | None = None) -> tuple:
+        """The arguments of :func:`_block_kernel` for the block from design ``first``
+        (its designs ``hc``, built when not given)."""
+        d = self._device_args()
+        hc = self._block_car(first) if hc is None else hc
         coeffs = coefficient_kernel(hc, d["outputs"])
         return (coeffs, jnp.broadcast_to(hc.wheelbase, (d["size"],)), d["omega"], d["q0"],
                 d["speeds"], d["outputs"], d["metrics"], d["fixed"])
@@ -340,7 +346,8 @@ class HalfCarSweepPlan(BlockLayout):
     def launch(self, i: int):
         """Start block ``i`` (asynchronous; inside ``@x64``); :meth:`finish` collects it."""
         first, _ = self.block_range(i)
-        args = self._kernel_args(first)
+        hc = self._block_car(first)
+        args = self._kernel_args(first, hc)
         coeffs = args[0]
         rms = _block_kernel(*args)
         # while the device integrates: which designs have sharp or undamped resonances
