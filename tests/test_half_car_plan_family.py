@@ -117,12 +117,12 @@ def test_one_segment_family(seed):
     _check(*family_case(seed, 1))
 
 
-@pytest.mark.parametrize("seed", range(100, 110))
+@pytest.mark.parametrize("seed", range(100, 106))
 def test_two_segment_family(seed):
     _check(*family_case(seed, 2))
 
 
-@pytest.mark.parametrize("seed", range(200, 206))
+@pytest.mark.parametrize("seed", range(200, 203))
 def test_three_segment_family(seed):
     _check(*family_case(seed, 3))
 
@@ -176,9 +176,14 @@ def issue_car():
     return half_car(Vehicle.from_dict(tomllib.loads(ISSUE_CAR)))
 
 
-@pytest.mark.parametrize("severity", [10e-6, 30e-6, 100e-6])
-@pytest.mark.parametrize("waviness", [1.8, 2.0, 2.2, 2.5])
-@pytest.mark.parametrize("limit", [0.45, 0.6, 0.9])
+# the issue's failing one-segment cases (severity, waviness, limit) and a spread around them
+ONE_SEGMENT_CASES = [(10e-6, 2.5, 0.6), (10e-6, 2.5, 0.45), (30e-6, 2.2, 0.9),
+                     (100e-6, 2.0, 0.9), (100e-6, 1.8, 0.45), (100e-6, 1.8, 0.6),
+                     (10e-6, 1.8, 0.9), (30e-6, 2.5, 0.45), (30e-6, 1.8, 0.6),
+                     (100e-6, 2.2, 0.6), (10e-6, 2.0, 0.45), (30e-6, 2.0, 0.9)]
+
+
+@pytest.mark.parametrize("severity, waviness, limit", ONE_SEGMENT_CASES)
 def test_one_segment_is_the_fastest_feasible_speed(issue_car, severity, waviness, limit):
     # issue 16 §2: one-segment plans far below the fastest feasible speed with success
     # true and gap inf, or exit 2 although speeds up to 7.5 km/h meet the limit

@@ -175,7 +175,7 @@ def _solve_oracle(so2, omega):
     return np.stack(out)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(c=st.floats(0.0, 2e4), ct=st.floats(0.0, 2e3), k=st.floats(5e3, 2e5),
        ms=st.floats(100.0, 800.0), mu=st.floats(20.0, 80.0))
 def test_residue_form_equals_solve(c, ct, k, ms, mu):

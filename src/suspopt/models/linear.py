@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, x64
+from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
 
 __all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "EXPOSURE_AXES",
@@ -230,9 +230,7 @@ class Matrices:
     d_v: Any
 
 
-jax.tree_util.register_pytree_node(
-    Matrices, lambda m: (tuple(getattr(m, f.name) for f in dataclasses.fields(m)), None),
-    lambda _a, c: Matrices(*c))
+register_pytree(Matrices, tuple(f.name for f in dataclasses.fields(Matrices)))
 
 
 def _stack(so2: SecondOrder, names: tuple, n: int, wheels: int) -> Matrices:

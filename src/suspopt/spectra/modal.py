@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
@@ -69,9 +69,7 @@ class Modal:
     d1: Any
 
 
-jax.tree_util.register_pytree_node(
-    Modal, lambda m: (tuple(getattr(m, f.name) for f in dataclasses.fields(m)), None),
-    lambda _a, c: Modal(*c))
+register_pytree(Modal, tuple(f.name for f in dataclasses.fields(Modal)))
 
 
 def _state_matrix(m: Matrices):
