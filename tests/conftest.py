@@ -88,3 +88,28 @@ def run_cli(*args):
         fe.seek(0)
         return subprocess.CompletedProcess(list(args), code, fo.read().decode("utf-8"),
                                            fe.read().decode("utf-8"))
+
+
+#: The seated half car of issue 16 §2 (pitch inertia 2900 kg m^2, seat 80 kg / 50 kN/m /
+#: 1000 Ns/m at 0.3 m, height 0.6 m), as a vehicle TOML; shared by the plan and cases tests.
+ISSUE_16_HALF_CAR_TOML = """[vehicle]
+total_sprung_mass = 1675.0
+total_unsprung_mass = 185.0
+wheelbase = 2.675
+cog_to_front_axle = 1.07
+tyre_stiffness = 230000.0
+tyre_damping = 0.0
+pitch_inertia = 2900.0
+[vehicle.front]
+spring_stiffness = 30800.0
+damping = 4500.0
+[vehicle.rear]
+spring_stiffness = 29900.0
+damping = 3500.0
+[vehicle.seat]
+mass = 80.0
+stiffness = 50000.0
+damping = 1000.0
+position = 0.3
+height = 0.6
+"""

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import ISSUE_16_HALF_CAR_TOML as HALF_CAR_TOML
 from conftest import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -17,27 +18,6 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt.batch import STATUSES, optimise_speeds_batch, plan_status, read_cases, solve_case
 
-HALF_CAR_TOML = """[vehicle]
-total_sprung_mass = 1675.0
-total_unsprung_mass = 185.0
-wheelbase = 2.675
-cog_to_front_axle = 1.07
-tyre_stiffness = 230000.0
-tyre_damping = 0.0
-pitch_inertia = 2900.0
-[vehicle.front]
-spring_stiffness = 30800.0
-damping = 4500.0
-[vehicle.rear]
-spring_stiffness = 29900.0
-damping = 3500.0
-[vehicle.seat]
-mass = 80.0
-stiffness = 50000.0
-damping = 1000.0
-position = 0.3
-height = 0.6
-"""
 #: One smooth segment: every plan here drives it at its speed limit (solved quickly).
 ONE_SEGMENT_TOML = """[route]
 driving_hours = 8.0

@@ -15,6 +15,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from conftest import ISSUE_16_HALF_CAR_TOML
 
 import suspopt as so
 from suspopt.cli import main
@@ -148,27 +149,7 @@ def _one_segment(severity, waviness):
                  driving_hours=8.0)
 
 
-ISSUE_CAR = """[vehicle]
-total_sprung_mass = 1675.0
-total_unsprung_mass = 185.0
-wheelbase = 2.675
-cog_to_front_axle = 1.07
-tyre_stiffness = 230000.0
-tyre_damping = 0.0
-pitch_inertia = 2900.0
-[vehicle.front]
-spring_stiffness = 30800.0
-damping = 4500.0
-[vehicle.rear]
-spring_stiffness = 29900.0
-damping = 3500.0
-[vehicle.seat]
-mass = 80.0
-stiffness = 50000.0
-damping = 1000.0
-position = 0.3
-height = 0.6
-"""
+ISSUE_CAR = ISSUE_16_HALF_CAR_TOML
 
 
 @pytest.fixture(scope="module")
