@@ -134,7 +134,7 @@ def _burners(n: int) -> list:
 def driver(size: str, folder: str, reps: int, n: int, load: int) -> dict:
     """Time local streamed, a user-made cluster, a local:N client, an unprepared user cluster
     and the whole ``scheduler="local:N"`` call, interleaved, idle and under load."""
-    from suspopt.distributed import connect
+    from suspopt.sweeps.distributed import connect
 
     tmp = Path(folder)
     out = {"setup": {}, "first": {}, "warnings": [], "pool": {}}

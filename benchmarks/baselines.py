@@ -432,7 +432,7 @@ def numba_threads() -> int:
 
 # ------------------------------------------------------------------ suspopt glue
 def have_sweep() -> bool:
-    """True once ``so.sweep`` (:mod:`suspopt.grid_sweep`) is importable."""
+    """True once ``so.sweep`` (:mod:`suspopt.sweeps.grid`) is importable."""
     import suspopt as so
 
     try:

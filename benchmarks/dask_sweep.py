@@ -11,7 +11,7 @@ workers as the 30 M run's 61 full blocks and one small one), three metrics, writ
 * **user-made cluster**: ``LocalCluster(n_workers=2, threads_per_worker=1)`` made by
   the user, passed as ``scheduler=client``: suspopt's worker plugin sizes each
   worker's XLA pool to its dask threads before JAX starts there;
-* **local:2 client**: the workers of ``suspopt.distributed.connect("local:2")``
+* **local:2 client**: the workers of ``suspopt.sweeps.distributed.connect("local:2")``
   (spawned, pinned, sized), reused across calls;
 * **unprepared user cluster**: a user-made cluster whose workers ran JAX before the first
   sweep, so their XLA pools (one thread per core) were fixed before suspopt could size

@@ -11,7 +11,7 @@ waviness 2.5) at 80 km/h, the rms of every output the car has (the seat's also
 Wk / Wd weighted):
 
 (a) python-control per design: ``control.ss`` of
-    :func:`suspopt.half_car_modes.half_car_state_space` (inputs: the road under
+    :func:`suspopt.models.half_car_modes.half_car_state_space` (inputs: the road under
     the front and the rear axle), ``frequency_response`` on the converged
     rule, the rear column times e^{-j omega L / v} added to the front column
     (a state space has no delay); timed on a subset and scaled per design;
@@ -59,7 +59,7 @@ SPEED = 80.0 / 3.6  # [m/s]
 SEVERITY, WAVINESS = 10e-6, 2.5
 SPRING_FACTORS = np.array([0.5, 0.75, 1.0, 1.25, 1.5, 2.0])
 DAMPING = np.arange(1000.0, 9000.0 + 1e-9, 1000.0)  # 9 values [Ns/m]
-#: A typical compliant seat: 80 kg at 4 Hz, damping ratio 0.25 (suspopt.seat's typical values).
+#: A typical compliant seat: 80 kg at 4 Hz, damping ratio 0.25 (models.seat's typical values).
 SEAT = dict(mass=80.0, stiffness=80.0 * (2 * math.pi * 4.0) ** 2,
             damping=0.5 * 80.0 * 2 * math.pi * 4.0, position=0.3, height=0.6)
 SEAT_WEIGHTING = {"seat_accel_z": "Wk", "seat_accel_x": "Wd"}
@@ -289,7 +289,7 @@ def control_rms(hc, params, designs, omega, q, metrics, tau):
     """rms (len(designs), metrics) by python-control per design (module docstring, (a))."""
     import control
 
-    from suspopt.half_car_modes import half_car_state_space
+    from suspopt.models.half_car_modes import half_car_state_space
 
     outs = list(dict.fromkeys(o for o, _ in metrics))
     delay = np.exp(-1j * omega * tau)
@@ -469,7 +469,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     import suspopt as so
-    from suspopt.half_car import Seat
+    from suspopt.models.half_car import Seat
 
     car = so.reference_car()
     hc = car.half_car()

@@ -17,7 +17,7 @@ ranges); minimise rms sprung acceleration [m/s^2] and rms dynamic tyre force [N]
 Hypervolume: both fronts normalised with the same ideal and nadir points (the
 exact single-objective optima found by the gradient method: its ends), the same
 reference point (1.1, 1.1), exact 2-D hypervolume (pymoo's ``HV`` indicator,
-cross-checked with ``suspopt.dominance.hypervolume_2d``).  A dense 201-point
+cross-checked with ``suspopt.optimise.dominance.hypervolume_2d``).  A dense 201-point
 gradient front gives the hypervolume of the continuous front (the upper limit
 for any finite set).  Distances of NSGA-II's points to the gradient front (in
 normalised objectives) show how far above the exact front they lie.
@@ -54,7 +54,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     import suspopt as so
-    from suspopt.dominance import hypervolume_2d, nondominated_mask, polyline_distance
+    from suspopt.optimise.dominance import hypervolume_2d, nondominated_mask, polyline_distance
 
     try:
         from pymoo.algorithms.moo.nsga2 import NSGA2

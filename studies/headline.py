@@ -20,10 +20,11 @@ import json
 import time
 
 import suspopt as so
+import suspopt.metrics.iso2631
 
 TYRE = 0.3     # rms dynamic tyre force / static wheel load [-]
 TRAVEL = 0.015  # rms suspension travel [m]
-VDV = so.iso2631.VDV_LIMIT_VALUE  # eVDV limit [m/s^1.75], EU 2002/44/EC limit value 21
+VDV = suspopt.metrics.iso2631.VDV_LIMIT_VALUE  # eVDV limit [m/s^1.75], EU 2002/44/EC limit value 21
 
 
 def _row(case, plan, spring, damping, certificate=None, seconds=None):

@@ -24,7 +24,7 @@ import json
 import numpy as np
 
 import suspopt as so
-from suspopt.pareto import damping_table
+from suspopt.optimise.pareto import damping_table
 
 SPEED = 80 / 3.6
 FACTORS = np.array([0.5, 0.75, 1.0, 1.25, 1.5, 2.0])

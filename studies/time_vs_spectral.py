@@ -186,7 +186,7 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     target = out / "time_vs_spectral.png"
-    from suspopt._io import atomic_path
+    from suspopt.io.atomic import atomic_path
 
     with atomic_path(target) as tmp:
         fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt.batch import STATUSES, optimise_speeds_batch, plan_status, read_cases, solve_case
+from suspopt.trips.batch import STATUSES, optimise_speeds_batch, plan_status, read_cases, solve_case
 
 #: One smooth segment: every plan here drives it at its speed limit (solved quickly).
 ONE_SEGMENT_TOML = """[route]

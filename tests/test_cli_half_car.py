@@ -9,8 +9,8 @@ import pytest
 
 import suspopt as so
 from suspopt.cli import COMMANDS, HALF_CAR_COMMANDS, main
-from suspopt.half_car import Seat
-from suspopt.half_car_modes import half_car_modes
+from suspopt.models.half_car import Seat
+from suspopt.models.half_car_modes import half_car_modes
 
 #: `suspopt modes` of the reference car before the half car existed (byte for byte).
 QUARTER_TEXT = """\

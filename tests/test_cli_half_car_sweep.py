@@ -11,7 +11,7 @@ import pytest
 
 import suspopt as so
 from suspopt.cli import main
-from suspopt.half_car import Seat
+from suspopt.models.half_car import Seat
 
 CAR = so.reference_car()
 ROAD = so.PowerLawRoad(10e-6, 2.5)  # the route's "rough" segment and the Task 2 road

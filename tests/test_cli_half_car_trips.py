@@ -6,7 +6,7 @@ import pytest
 
 import suspopt as so
 from suspopt.cli import main
-from suspopt.seat import Seat
+from suspopt.models.seat import Seat
 
 ROUTE = """[route]
 driving_hours = 8.0

@@ -90,7 +90,7 @@ def test_api_sweep_on_a_cluster_refuses_a_users_folder_first(tmp_path, front):
 @pytest.fixture(scope="module")
 def address():
     """The address of a real LocalCluster (one worker), for ``--scheduler tcp://...``."""
-    from suspopt.distributed import connect
+    from suspopt.sweeps.distributed import connect
 
     with connect("local:1") as client:
         client.wait_for_workers(1, timeout=60)
@@ -148,7 +148,7 @@ def test_report_refuses_a_folder_with_a_users_summary_json_at_once(tmp_path):
 
 
 def test_folder_writer_replaces_only_its_own_folders(tmp_path):
-    """suspopt._io.atomic_directory, the one folder writer (report and datasets)."""
+    """suspopt.io.atomic.atomic_directory, the one folder writer (report and datasets)."""
     out = tmp_path / "R"
     with _io.atomic_directory(out, kind="report") as tmp:
         (tmp / "a.csv").write_text("1\n")

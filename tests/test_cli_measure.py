@@ -58,7 +58,7 @@ def record(tmp_path_factory):
 
 
 def test_good_record_json_matches_library(record):
-    from suspopt.iso2631 import assess_record
+    from suspopt.metrics.iso2631 import assess_record
 
     path, a = record
     r = run(path, "--column", "accel", "--hours", "4", "--json")

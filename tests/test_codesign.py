@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt.trips.codesign import trip_time_and_gradient, trip_time_batch
 from suspopt.trips.limits import Limits
 from suspopt.trips.optimise import power_coefficients
@@ -32,7 +33,7 @@ def test_envelope_gradient_matches_finite_differences(front, route, limits):
     theta = np.array([25_000.0, 3_600.0])
     fields = ("spring_stiffness", "damping")
     load = float(front.static_wheel_load)
-    grid = so.spectral.default_grid()
+    grid = suspopt.spectra.kernel.default_grid()
     t0, g = trip_time_and_gradient(theta, front, fields, route, Limits(**limits), load, grid)
     assert np.all(np.isfinite(g)) and np.any(g != 0)
     for j in range(2):

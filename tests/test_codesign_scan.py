@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt.budget import set_memory_budget
 from suspopt.cli import main
 from suspopt.trips import Route
@@ -112,7 +113,7 @@ def test_the_design_is_a_local_optimum_in_every_direction(front, route):
     def trip(th):
         return trip_time_and_gradient(th, front, fields, route, limits_of(kw),
                                       float(front.static_wheel_load),
-                                      so.spectral.default_grid())[0]
+                                      suspopt.spectra.kernel.default_grid())[0]
 
     t0 = trip(x)
     for a in np.linspace(0.0, 2 * np.pi, 72, endpoint=False):

@@ -9,8 +9,8 @@ import pytest
 from distributed import get_task_stream
 
 import suspopt as so
-from suspopt.batch import PLAN_COLUMNS, optimise_speeds_batch, read_cases
-from suspopt.distributed import connect, worker_environment
+from suspopt.sweeps.distributed import connect, worker_environment
+from suspopt.trips.batch import PLAN_COLUMNS, optimise_speeds_batch, read_cases
 
 
 @pytest.fixture(scope="module")

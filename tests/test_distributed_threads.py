@@ -16,7 +16,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 import suspopt as so
-from suspopt.distributed import connect, worker_threads
+from suspopt.sweeps.distributed import connect, worker_threads
 
 ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 
@@ -113,7 +113,7 @@ def test_worker_whose_jax_started_first_is_warned_about_once(tmp_path):
 @pytest.mark.parametrize("threads", [1, 2])
 def test_size_thread_pools_before_jax_starts(threads):
     """In a fresh process: sized before JAX starts, XLA's pool has exactly that many threads."""
-    code = ("import json, suspopt\nfrom suspopt.distributed import size_thread_pools, "
+    code = ("import json, suspopt\nfrom suspopt.sweeps.distributed import size_thread_pools, "
             f"worker_threads\nsize_thread_pools({threads})\nimport jax.numpy as jnp\n"
             "float(jnp.ones(3).sum())\nprint(json.dumps(worker_threads()))\n")
     env = {k: v for k, v in os.environ.items() if k not in ("PJRT_NPROC", "XLA_FLAGS")}

@@ -19,7 +19,7 @@ import pytest
 from scipy.integrate import quad
 
 import suspopt as so
-from suspopt.iso2631 import weighting_polynomials
+from suspopt.metrics.iso2631 import weighting_polynomials
 
 ROADS = [(1e-6, 3.0), (10e-6, 2.5), (100e-6, 2.0)]
 METRICS = [("sprung_accel", None), ("sprung_accel", "Wk"), ("tyre_force", None),

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt.errors import SuspoptError
-from suspopt.half_car import (
+from suspopt.models.half_car import (
     HALF_CAR_OUTPUTS,
     HalfCar,
     Seat,
@@ -22,7 +22,7 @@ from suspopt.half_car import (
     half_car_polynomials,
     half_car_response,
 )
-from suspopt.half_car_modes import half_car_matrices, half_car_modes, half_car_state_space
+from suspopt.models.half_car_modes import half_car_matrices, half_car_modes, half_car_state_space
 
 F_HZ = np.geomspace(0.05, 80.0, 64)
 OUTPUTS = tuple(HALF_CAR_OUTPUTS)

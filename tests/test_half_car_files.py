@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt.errors import SuspoptError
-from suspopt.half_car import HalfCar, Seat, half_car
-from suspopt.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
+from suspopt.models.half_car import HalfCar, Seat, half_car
+from suspopt.models.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
 
 SEAT = Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import suspopt as so
-from suspopt.dominance import nondominated_mask
-from suspopt.half_car import Seat
-from suspopt.half_car_spectral import half_car_grid
-from suspopt.pareto import problem_of
+from suspopt.models.half_car import Seat
+from suspopt.optimise.dominance import nondominated_mask
+from suspopt.optimise.pareto import problem_of
+from suspopt.spectra.half_car import half_car_grid
 
 CAR = so.reference_car()
 HC = CAR.half_car()  # dynamic index 1, no seat: the two corners

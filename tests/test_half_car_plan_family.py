@@ -20,14 +20,14 @@ from conftest import ISSUE_16_HALF_CAR_TOML
 import suspopt as so
 from suspopt.cli import main
 from suspopt.errors import InfeasibleError
-from suspopt.half_car import half_car
-from suspopt.road import PowerLawRoad
-from suspopt.seat import Seat
+from suspopt.models.half_car import half_car
+from suspopt.models.seat import Seat
+from suspopt.models.vehicle import Vehicle
+from suspopt.roads.psd import PowerLawRoad
 from suspopt.trips import Route, Segment, evaluate_speeds, optimise_speeds
 from suspopt.trips.half_car_plan import plan_channels
 from suspopt.trips.half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
 from suspopt.units import KMH
-from suspopt.vehicle import Vehicle
 
 #: The plan may trail the brute force by no more than this (relative; the brute force's
 #: points are plans of the same model, so the optimum is at least as good).

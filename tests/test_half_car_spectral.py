@@ -13,8 +13,14 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt import half_car_spectral as hs
 from suspopt.errors import SuspoptError
-from suspopt.frequency_grid import FrequencyGrid
-from suspopt.half_car import HALF_CAR_OUTPUTS, Seat, half_car, half_car_polynomials
+from suspopt.models.half_car import (
+    HALF_CAR_OUTPUTS,
+    Seat,
+    half_car,
+    half_car_polynomials,
+    half_car_response,
+)
+from suspopt.spectra.grid import FrequencyGrid
 
 CAR = so.reference_car()
 HC = half_car(CAR)
@@ -141,12 +147,12 @@ def test_response_psd_integrates_to_the_mean_square():
 def test_frequency_response_dispatch():
     f = np.geomspace(0.1, 30, 7)
     qc = CAR.corner("rear")
-    from suspopt.quarter_car import frequency_response
+    from suspopt.models.quarter_car import frequency_response
 
     assert np.array_equal(so.frequency_response(qc, f, "travel"),
                           frequency_response(qc, f, "travel"))
     h = so.frequency_response(HCS, f, "seat_accel_z", speed=15.0)
-    assert np.array_equal(h, so.half_car.half_car_response(HCS, f, "seat_accel_z", 15.0))
+    assert np.array_equal(h, half_car_response(HCS, f, "seat_accel_z", 15.0))
     with pytest.raises(SuspoptError, match="speed"):
         so.frequency_response(HCS, f, "seat_accel_z")
 

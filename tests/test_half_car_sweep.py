@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt import half_car_sweep as hsw
 from suspopt.errors import SuspoptError
-from suspopt.half_car import Seat, half_car
+from suspopt.models.half_car import Seat, half_car
 
 CAR = so.reference_car()
 HC = half_car(CAR)

@@ -5,9 +5,9 @@ import pytest
 
 import suspopt as so
 from suspopt.errors import SuspoptError
-from suspopt.half_car import half_car
-from suspopt.road import PowerLawRoad, TabulatedRoad
-from suspopt.seat import Seat
+from suspopt.models.half_car import half_car
+from suspopt.models.seat import Seat
+from suspopt.roads.psd import PowerLawRoad, TabulatedRoad
 from suspopt.trips import Route, Segment, evaluate_speeds, optimise_speeds
 from suspopt.trips.half_car_plan import plan_channels
 from suspopt.trips.half_car_response import Channel, HalfCarResponse, cos_range

@@ -49,7 +49,7 @@ def test_plain_bilinear_at_1khz_would_fail():
     """The check above can fail: bilinear at the record rate is ~3 % off at 80 Hz."""
     from scipy import signal
 
-    from suspopt.iso2631_time import _weighting_sos
+    from suspopt.metrics.iso2631_time import _weighting_sos
 
     sos = _weighting_sos("Wk", 1000.0)
     _, h = signal.sosfreqz(sos, worN=[80.0], fs=1000.0)

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
+import suspopt.metrics.iso2631
 from suspopt.errors import SuspoptError
 from suspopt.models.linear import Field, LinearModel, Output, SecondOrder, Wheel
 from suspopt.spectra import modal
@@ -52,7 +53,7 @@ def contract_quarter_car(qc):
 
 
 def half_car_dynamics(p):
-    """The half car of suspopt.half_car in q = (z_uf, z_ur, z, theta, z_seat) (axle totals)."""
+    """The half car of models.half_car in q = (z_uf, z_ur, z, theta, z_seat) (axle totals)."""
     M, Iy = p["sprung_mass"], p["pitch_inertia"]
     a, b = p["cog_to_front_axle"], p["cog_to_rear_axle"]
     muf, mur = 2 * p["front_unsprung_mass"], 2 * p["rear_unsprung_mass"]
@@ -126,7 +127,7 @@ def test_quarter_car_mean_squares_match_fast_path(qc):
     road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
     grid = so.FrequencyGrid.default()
     model = contract_quarter_car(batch)
-    wk = so.iso2631.weighting_magnitude_squared("Wk", grid.omega / (2 * np.pi))
+    wk = suspopt.metrics.iso2631.weighting_magnitude_squared("Wk", grid.omega / (2 * np.pi))
     weight = {"sprung_accel": wk}
     got = modal.mean_squares(model, road, 22.0, grid.omega, grid.weights, weight_squared=weight)
     for name in ("sprung_accel", "travel", "tyre_force"):

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt import iso2631 as iso
 from suspopt.cli import CliError
-from suspopt.commands import measure as M
-from suspopt.iso2631_time import RATE_TOLERANCE
+from suspopt.cli.commands import measure as M
+from suspopt.metrics.iso2631_time import RATE_TOLERANCE
 
 
 def measure(*args):

@@ -44,7 +44,7 @@ def test_blocks_join_to_the_one_pass_result():
     """The blocked filter gives, bit for bit, the one-pass interpolation and filter."""
     from scipy import signal
 
-    from suspopt.iso2631_time import _weighting_sos
+    from suspopt.metrics.iso2631_time import _weighting_sos
 
     fs, m = 1000.0, 8
     x = np.random.default_rng(2).standard_normal((2, 150_000)) + 1.0  # 5 blocks, a batch

@@ -18,15 +18,15 @@ from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt import iso2631
-from suspopt.half_car_modes import half_car_matrices
-from suspopt.half_car_spectral import half_car_grid
-from suspopt.road import TABLE_END_SLOPE, TABLE_PSD_RANGE, check_road
-from suspopt.seat import Seat
+from suspopt.models.half_car_modes import half_car_matrices
+from suspopt.models.seat import Seat
+from suspopt.models.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
+from suspopt.roads.psd import TABLE_END_SLOPE, TABLE_PSD_RANGE, check_road
+from suspopt.spectra.half_car import half_car_grid
 from suspopt.trips import Limits, Route, Segment
 from suspopt.trips.limits import LIMIT_RANGES
 from suspopt.trips.route import MAX_SPEED_LIMIT_KMH
 from suspopt.units import KMH
-from suspopt.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
 
 CAR = so.reference_car()
 FRONT = CAR.corner("front")
@@ -100,7 +100,7 @@ def test_frozen_fields_are_not_copied_twice_and_traces_pass_untouched():
     again = qc.replace(spring_stiffness=25000.0)
     assert again.damping is qc.damping  # already read-only: shared, not copied
     # jit, vmap and grad see the fields as given (tracers pass through validation)
-    from suspopt.quarter_car import transfer_function
+    from suspopt.models.quarter_car import transfer_function
 
     def gain(d):
         return abs(transfer_function(FRONT.replace(damping=d), 2j * np.pi * 1.5,

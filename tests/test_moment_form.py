@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 
 import suspopt as so
 from suspopt._jax import float64, jnp
-from suspopt.spectral import mean_squares, psd_kernel
+from suspopt.spectra.kernel import mean_squares, psd_kernel
 
 OUTS = ("sprung_accel", "travel", "tyre_force", "sprung_disp", "unsprung_disp")
 GRID = so.FrequencyGrid.default()

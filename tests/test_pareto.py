@@ -7,11 +7,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt import damping_optimum as D
 from suspopt import pareto as P
 from suspopt._jax import float64, jnp
-from suspopt.exports import write_table
-from suspopt.front_problem import FrontProblem
+from suspopt.io.tables import write_table
+from suspopt.optimise.front import FrontProblem
 
 V80 = 80 / 3.6
 STIFF = np.array([0.5, 0.75, 1.0, 1.25, 1.5, 2.0]) * 30800.0
@@ -121,7 +122,7 @@ def test_optimal_damping_batches_over_speed_and_weighting(front_corner, task2_ro
 
 
 def test_damping_derivatives_against_finite_differences(front_corner, task2_road):
-    grid = so.spectral.default_grid()
+    grid = suspopt.spectra.kernel.default_grid()
     d = np.array([1500.0, 2500.0, 4000.0])
     qc = front_corner.replace(spring_stiffness=np.array([15400.0, 30800.0, 61600.0]))
     qc = qc.replace(damping=d).broadcast()

@@ -13,8 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt.bounds import check_bounds, check_count, check_design_box, check_tolerance
-from suspopt.commands.damping import format_number
+import suspopt.models.vehicle
+from suspopt.cli.commands.damping import format_number
+from suspopt.optimise.bounds import check_bounds, check_count, check_design_box, check_tolerance
+from suspopt.optimise.pareto import damping_table
 
 V80 = 80 / 3.6
 BOUNDS = {"spring_stiffness": (15400.0, 61600.0), "damping": (1000.0, 9000.0)}
@@ -58,8 +60,8 @@ def test_optimal_damping_on_a_table_road_is_one_design(corner, task2_road, table
 
 
 def test_damping_table_on_a_table_road(corner, task2_road, table_road):
-    t = so.pareto.damping_table(corner, table_road, V80, [15400.0, 30800.0])
-    ref = so.pareto.damping_table(corner, task2_road, V80, [15400.0, 30800.0])
+    t = damping_table(corner, table_road, V80, [15400.0, 30800.0])
+    ref = damping_table(corner, task2_road, V80, [15400.0, 30800.0])
     assert len(t) == 2
     np.testing.assert_allclose(t["mean_damping"], ref["mean_damping"], rtol=1e-8)
     assert t.attrs["units"]["mean_damping"] == "Ns/m"
@@ -68,7 +70,7 @@ def test_damping_table_on_a_table_road(corner, task2_road, table_road):
 
 def test_damping_table_refuses_a_batched_speed(corner, task2_road):
     with pytest.raises(so.SuspoptError, match="one road and one speed"):
-        so.pareto.damping_table(corner, task2_road, [10.0, 20.0, 30.0], [15400.0, 30800.0])
+        damping_table(corner, task2_road, [10.0, 20.0, 30.0], [15400.0, 30800.0])
 
 
 # ------------------------------------------------------- issue 12 item 5: no tracebacks
@@ -106,7 +108,7 @@ def test_optimal_damping_on_non_finite_model_values_is_an_error(corner):
     with pytest.raises(so.SuspoptError, match="not finite"):
         so.optimal_damping(corner, _overflow_road(), V80)
     with pytest.raises(so.SuspoptError, match="not finite"):
-        so.pareto.damping_table(corner, _overflow_road(), V80, [30800.0], step=100.0)
+        damping_table(corner, _overflow_road(), V80, [30800.0], step=100.0)
 
 
 # ------------------------------------------------------- issue 12 item 16: silent nonsense
@@ -120,9 +122,9 @@ def test_cli_damping_step_wider_than_bounds_is_refused(capsys):
 
 def test_damping_table_step_wider_than_bounds(corner, task2_road):
     with pytest.raises(so.SuspoptError, match="one damping value"):
-        so.pareto.damping_table(corner, task2_road, V80, [30800.0], step=1e9)
+        damping_table(corner, task2_road, V80, [30800.0], step=1e9)
     # the widest step that still compares two dampings is accepted
-    t = so.pareto.damping_table(corner, task2_road, V80, [30800.0], step=8000.0)
+    t = damping_table(corner, task2_road, V80, [30800.0], step=8000.0)
     assert t["comfort_damping"].iloc[0] in (1000.0, 9000.0)
 
 
@@ -151,7 +153,7 @@ def test_front_on_absurd_bounds_is_refused(corner, task2_road, bounds):
 
 
 def test_front_over_a_wide_damping_range_is_a_real_front(corner, task2_road):
-    widest = so.vehicle.QUARTER_CAR_RANGES["damping"][1]
+    widest = suspopt.models.vehicle.QUARTER_CAR_RANGES["damping"][1]
     front = so.pareto_front(corner, task2_road, V80, {"damping": (1e-3, widest)}, n_points=3)
     assert front.success, front.message
     assert len(front) == 3 and "do not conflict" not in front.message
@@ -182,7 +184,7 @@ def test_memory_budget_is_the_limit(corner, task2_road):
     try:
         set_memory_budget("1M")
         with pytest.raises(so.ResourceLimitError, match="1 MiB"):
-            so.pareto.damping_table(corner, task2_road, V80, [15400.0, 30800.0], step=100.0,
+            damping_table(corner, task2_road, V80, [15400.0, 30800.0], step=100.0,
                                     grid=so.FrequencyGrid.uniform())
     finally:
         set_memory_budget(None)

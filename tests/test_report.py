@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 
 import suspopt as so
+import suspopt.metrics.iso2631
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
 
@@ -190,7 +191,7 @@ def test_summary_codesign(report):
 
 
 def test_plots_draw_results_without_touching_pyplot(report, front):
-    """suspopt.plots draws results read back from the report's own tables."""
+    """suspopt.plots.figures draws results read back from the report's own tables."""
     import matplotlib
     from matplotlib.figure import Figure
 
@@ -290,7 +291,7 @@ def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
 def test_summary_plan_under_both_daily_limits(report):
     s = report["summary"]
     vp, opt = s["optimised_plan_vdv"], s["optimised_plan"]
-    assert vp["vdv_limit"] == so.iso2631.VDV_LIMIT_VALUE
+    assert vp["vdv_limit"] == suspopt.metrics.iso2631.VDV_LIMIT_VALUE
     assert vp["vdv_estimate"] <= vp["vdv_limit"] * (1 + 1e-6)
     assert vp["exposure_a8"] <= s["exposure_limit"] * (1 + 1e-9)
     assert vp["certificate"]["global"]
@@ -454,7 +455,7 @@ def test_a_route_on_a_measured_road_is_reported_without_the_codesign(tmp_path):
     so.codesign, which needs power-law roads with w >= 2.  The report is written; the
     co-design is left out with a note, its section says why and has neither figure nor
     table, and summary.json's co-design entries are null (the plans are still solved)."""
-    from suspopt.reference_study import default_design_box
+    from suspopt.optimise.reference_study import default_design_box
     from suspopt.report.compute import codesign_step
 
     n = np.geomspace(0.01, 10.0, 30)

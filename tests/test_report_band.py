@@ -1,5 +1,5 @@
 """Issue 9 defect 5 (the band stated; what its tail takes of each limit's margin) and
-defect 6 (suspopt.plots takes explicit inputs, no guessed attributes)."""
+defect 6 (suspopt.plots.figures takes explicit inputs, no guessed attributes)."""
 
 import inspect
 import math
@@ -82,7 +82,7 @@ def test_fuzz_limit_row_is_consistent(limit, band, extra, name):
 
 def test_plan_table_states_the_band_and_json_does_not_change(tyre_case):
     """Defect 5: the CLI plan table (trips, codesign) states its band; --json unchanged."""
-    from suspopt.commands.trips import band_line, plan_text
+    from suspopt.cli.commands.trips import band_line, plan_text
 
     d = tyre_case[2].to_dict()
     text = plan_text(d, "plan")

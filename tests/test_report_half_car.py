@@ -14,8 +14,8 @@ import pytest
 import suspopt as so
 from suspopt import half_car_plots as hp
 from suspopt.errors import SuspoptError
+from suspopt.models.seat import Seat
 from suspopt.report import half_car as H
-from suspopt.seat import Seat
 
 CAR = so.reference_car()
 

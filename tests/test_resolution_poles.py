@@ -19,10 +19,10 @@ import suspopt as so
 from suspopt._jax import jnp, x64
 from suspopt.cli import main
 from suspopt.errors import ResourceLimitError, SuspoptError, SuspoptWarning
-from suspopt.frequency_grid import MAX_NODES
-from suspopt.half_car_spectral import half_car_grid, half_car_rule_size
-from suspopt.poles import modes_of_poles, quarter_car_delta, quartic_modes
-from suspopt.vehicle import QUARTER_CAR_RANGES
+from suspopt.models.vehicle import QUARTER_CAR_RANGES
+from suspopt.spectra.grid import MAX_NODES
+from suspopt.spectra.half_car import half_car_grid, half_car_rule_size
+from suspopt.spectra.poles import modes_of_poles, quarter_car_delta, quartic_modes
 
 FRONT = so.reference_car().corner("front")
 HALF = so.reference_car().half_car()
@@ -171,7 +171,7 @@ def test_default_rule_matches_quad_over_legal_designs(p, output, waviness):
     a SuspoptWarning exactly when a mode in the band is undamped by the package's
     documented rule (an exact mode's damping ratio below spectral.UNDAMPED_RATIO: d_s = d_t
     = 0, or dampings so small, e.g. 1e-38 Ns/m, that no rule can integrate the peak)."""
-    from suspopt.spectral import UNDAMPED_RATIO
+    from suspopt.spectra.kernel import UNDAMPED_RATIO
 
     qc = so.QuarterCar(**p)
     road = so.PowerLawRoad(10e-6, waviness)
@@ -221,8 +221,8 @@ def test_half_car_modes_outside_the_band_only_from_springs_not_locked_dampers():
     fine = so.rms(locked, ROAD, 20.0, "front_body_accel",
                   grid=so.FrequencyGrid.gauss_log(0.1, 50.0, 4000, 16))
     assert got == pytest.approx(fine, rel=1e-6)
-    from suspopt.half_car_resolution import flagged_designs
-    from suspopt.half_car_spectral import coefficients
+    from suspopt.spectra.half_car import coefficients
+    from suspopt.spectra.half_car_resolution import flagged_designs
 
     delta = coefficients(HALF, ("front_travel",))[0][0]
     assert not any(np.any(f) for f in flagged_designs(delta, half_car_grid(20.0, 2.675), HALF))
@@ -265,9 +265,9 @@ def test_half_car_undamped_frequencies_are_the_matrices_eigenvalues(seat):
     eigenvalues of half_car_matrices' K and M (every seat kind), per design of a batch."""
     import scipy.linalg
 
-    from suspopt.half_car import Seat
-    from suspopt.half_car_modes import half_car_matrices
-    from suspopt.half_car_resolution import undamped_frequencies
+    from suspopt.models.half_car import Seat
+    from suspopt.models.half_car_modes import half_car_matrices
+    from suspopt.spectra.half_car_resolution import undamped_frequencies
 
     car = so.reference_car()
     if seat == "compliant":

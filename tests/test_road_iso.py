@@ -5,6 +5,7 @@ import pytest
 from scipy.integrate import quad
 
 import suspopt as so
+import suspopt.roads.psd
 from suspopt import iso2631
 
 
@@ -22,7 +23,7 @@ def test_power_law_psd_formula():
 def test_iso8608_variance_over_a_band(cls):
     """Profile variance over 0.05-2 cycle/m equals the ISO G_d(n) integral."""
     road = so.iso8608_road(cls)
-    gd0 = iso2631_gd0 = so.road.ISO8608_CLASSES[cls]
+    gd0 = iso2631_gd0 = suspopt.roads.psd.ISO8608_CLASSES[cls]
     assert iso2631_gd0 == pytest.approx(16e-6 * 4 ** "ABCDEFGH".index(cls))
     n1, n2 = 0.05, 2.0
     iso_var, _ = quad(lambda n: gd0 * (n / 0.1) ** -2, n1, n2, epsrel=1e-13)

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt.errors import SuspoptError
 
 ROAD = so.PowerLawRoad(10e-6, 2.5)
@@ -115,7 +116,7 @@ def test_family_designs_keep_the_plain_rule(front):
     cs = np.linspace(15e3, 62e3, 12)[:, None]
     ds = np.linspace(1e3, 9e3, 12)[None, :]
     qc = so.QuarterCar(np.array([335.0, 502.5, 700.0])[:, None, None], 46.25, cs, ds, 230e3)
-    flagged = so.spectral.unresolved_designs(qc, grid.log_omega,
+    flagged = suspopt.spectra.kernel.unresolved_designs(qc, grid.log_omega,
                                              (2 * np.pi * 0.1, 2 * np.pi * 50.0))
     assert not np.any(flagged)
 

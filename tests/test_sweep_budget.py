@@ -182,7 +182,7 @@ def test_explicit_chunk_size_is_capped_by_the_budget(front, small_budget, half):
 # --------------------------------------------------------------------------- 5.6 work
 @pytest.mark.parametrize("half", [False, True])
 def test_pareto_n_points_over_the_work_limit_is_refused(front, task2_road, half):
-    from suspopt.pareto import MAX_FRONT_POINTS
+    from suspopt.optimise.pareto import MAX_FRONT_POINTS
 
     model = so.reference_car().half_car() if half else front
     with pytest.raises(ResourceLimitError,

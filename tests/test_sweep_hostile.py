@@ -26,7 +26,7 @@ KW = dict(road={"rough": ROAD, "B": so.iso8608_road("B")}, speed=np.array([10.0,
 
 
 def test_sweep_is_the_function_and_grid_sweep_the_module():
-    import suspopt.grid_sweep as module
+    import suspopt.sweeps.grid as module
 
     assert callable(so.sweep) and so.sweep is module.sweep
     assert type(module).__name__ == "module" and not callable(module)
@@ -167,7 +167,7 @@ def test_fuzz_sweep_finite_or_suspopt_error(front, axis, values, speed):
 def _undamped(qc) -> bool:
     """The package's documented rule: a mode with damping ratio below UNDAMPED_RATIO is
     undamped (its mean square is inf, with a warning)."""
-    from suspopt.spectral import UNDAMPED_RATIO
+    from suspopt.spectra.kernel import UNDAMPED_RATIO
 
     return min(m["damping_ratio"] for m in so.modes(qc).values()) < UNDAMPED_RATIO
 

@@ -7,6 +7,7 @@ import pytest
 from scipy import signal
 
 import suspopt as so
+import suspopt.metrics.iso2631
 from suspopt import timedomain as td
 
 
@@ -167,7 +168,7 @@ def test_time_vs_spectral_rms_on_a_long_record(front, task2_road):
     for out in outs:
         r = np.sqrt(np.mean(lap[out].to_numpy() ** 2))
         assert r == pytest.approx(spec[out], rel=2e-3), out
-    aw = so.iso2631.weighted_rms(df["sprung_accel"].to_numpy(), fs, "Wk")
+    aw = suspopt.metrics.iso2631.weighted_rms(df["sprung_accel"].to_numpy(), fs, "Wk")
     assert aw == pytest.approx(so.rms(front, task2_road, speed, weighting="Wk"), rel=5e-3)
 
     # a Gaussian realisation (Rayleigh amplitudes): within 4 standard deviations of the

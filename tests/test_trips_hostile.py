@@ -12,8 +12,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt.cli import main
-from suspopt.commands.trips import plan_text
+from suspopt.cli.commands.trips import plan_text
 from suspopt.trips import Limits, OptimalSpeedPlan, Route, Segment
 from suspopt.trips.optimise import plan_message
 
@@ -229,7 +230,7 @@ def test_item20_nonconvex_gradients_are_diagonal_and_exact(front):
                    Segment("b", 2e3, so.PowerLawRoad(1e-6, 2.5), 30.0),
                    Segment("t", 1e3, so.TabulatedRoad.sample(so.PowerLawRoad(1e-5, 2.0), n),
                            30.0)))
-    grid = so.spectral.default_grid()
+    grid = suspopt.spectra.kernel.default_grid()
     x = np.log([10.0, 20.0, 15.0])
     a2, da2 = segment_slopes(_Groups(route), x, front, grid)
     for i, s in enumerate(route.segments):

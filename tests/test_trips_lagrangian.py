@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
+import suspopt.spectra.kernel
 from suspopt.trips import Route, Segment
 from suspopt.trips.lagrangian import KindGrid, lower_bounds
 from suspopt.trips.segment_response import QuarterCarResponse
@@ -110,7 +111,7 @@ def test_many_segments_of_one_kind_close_the_gap(front):
 def test_lower_bound_is_below_a_dense_scan(front):
     """The proven 1-D minimum never exceeds the Lagrangian at any of 4096 speeds."""
     roads = [bumpy(), peaked(), so.PowerLawRoad(1e-5, 1.5)]
-    resp = QuarterCarResponse(front, roads, so.spectral.default_grid())
+    resp = QuarterCarResponse(front, roads, suspopt.spectra.kernel.default_grid())
     rows = np.arange(3)
     x_lo, x_hi = np.log(np.full(3, 0.5)), np.log(np.full(3, 30.0))
     kg = KindGrid.build(resp, rows, x_lo, x_hi, 64)

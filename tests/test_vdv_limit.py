@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 import suspopt as so
+import suspopt.metrics.iso2631
+import suspopt.spectra.kernel
 from suspopt.cli import main
 from suspopt.trips import Route
 from suspopt.trips.codesign import trip_time_and_gradient, trip_time_batch
@@ -77,7 +79,7 @@ def test_reference_case_a8_and_vdv(front, route, both, a8_only):
     assert both.exposure <= 1.15 * (1 + 1e-9)
     assert both.vdv_estimate <= 21.0 * (1 + 1e-9)
     assert both.vdv_estimate == pytest.approx(21.0, rel=1e-9)  # the VDV limit binds
-    assert so.iso2631.estimated_vdv(list(both.segment_weighted_rms.values()),
+    assert suspopt.metrics.iso2631.estimated_vdv(list(both.segment_weighted_rms.values()),
                                     list(both.segment_hours.values())) == both.vdv_estimate
     assert both.limits["vdv_limit"] == 21.0 and "eVDV" in both.message
     assert cert["multiplier_vdv"] > 0
@@ -206,7 +208,7 @@ def test_envelope_gradient_with_vdv(front, route, limits):
     theta = np.array([25_000.0, 3_600.0])
     fields = ("spring_stiffness", "damping")
     load = float(front.static_wheel_load)
-    grid = so.spectral.default_grid()
+    grid = suspopt.spectra.kernel.default_grid()
 
     def f(th):
         return trip_time_and_gradient(th, front, fields, route, Limits(**limits), load, grid)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import suspopt as so
-from suspopt.vehicle import QUARTER_CAR_RANGES, VEHICLE_RANGES
+from suspopt.models.vehicle import QUARTER_CAR_RANGES, VEHICLE_RANGES
 
 
 def cli(*args):
@@ -68,7 +68,7 @@ def test_the_box_gives_meaningful_modes():
 
 def test_reference_values_inside_the_ranges(car, front):
     """Nothing the reference study, the README or the tests use is refused."""
-    from suspopt.reference_study import TASK2_DAMPING, TASK2_STIFFNESS_FACTORS
+    from suspopt.optimise.reference_study import TASK2_DAMPING, TASK2_STIFFNESS_FACTORS
 
     for c in TASK2_STIFFNESS_FACTORS:
         front.replace(spring_stiffness=c * 30800.0, damping=TASK2_DAMPING)
@@ -152,7 +152,7 @@ def test_route_file_as_vehicle_says_so(tmp_path):
 
 
 def test_toml_reader_names_file_and_line(tmp_path):
-    from suspopt.tomlfile import read_toml
+    from suspopt.io.toml import read_toml
 
     p = tmp_path / "bad.toml"
     p.write_text("[vehicle]\nwheelbase = 2\nwheelbase = = 3\n")

@@ -13,67 +13,63 @@ import importlib
 
 __version__ = "0.1.0"
 
-# public name -> module that defines it (one physical concept per module)
-_LAZY = {
-    # errors
+# public name -> module that defines it: the package's face, in the order data flows
+_PUBLIC = {
+    # errors and the resource budget
     "SuspoptError": "errors", "InfeasibleError": "errors", "ResourceLimitError": "errors",
-    "SuspoptWarning": "errors",
-    # resource budget
-    "set_memory_budget": "budget", "memory_budget": "budget",
-    # vehicle
-    "Vehicle": "vehicle", "Axle": "vehicle", "QuarterCar": "vehicle",
-    "reference_car": "vehicle", "GRAVITY": "vehicle",
-    # model
-    "state_space": "quarter_car", "frequency_response": "half_car_spectral",
-    "transfer_function": "quarter_car", "natural_frequencies": "quarter_car",
-    "modes": "quarter_car", "OUTPUTS": "quarter_car",
-    # road
-    "PowerLawRoad": "road", "iso8608_road": "road", "TabulatedRoad": "road",
-    # spectral
-    "FrequencyGrid": "frequency_grid", "rms": "spectral", "mean_square": "spectral",
-    "response_psd": "spectral",
-    # half car (issue 10)
-    "seat_exposure": "half_car_spectral", "SeatExposure": "half_car_spectral",
-    "half_car_grid": "half_car_spectral",
-    # ISO 2631-1
-    "daily_exposure": "iso2631", "weighting": "iso2631",
-    # engine
-    "sweep": "grid_sweep", "sweep_plan": "sweep_blocks", "SweepPlan": "sweep_blocks",
-    # optimisers
-    "optimal_damping": "damping_optimum", "pareto_front": "pareto",
-    "pareto_filter": "dominance", "ParetoFront": "pareto",
-    # trips
-    "Route": "trips", "Segment": "trips", "reference_route": "trips",
-    "evaluate_speeds": "trips", "SpeedPlan": "trips", "optimise_speeds": "trips",
-    "codesign": "trips", "OptimalSpeedPlan": "trips", "CodesignResult": "trips",
-    "Limits": "trips",
-    # batches of speed plans (locally or on dask.distributed)
-    "optimise_speeds_batch": "batch",
-    # half car (issue 10: the model; every entry point above also takes a HalfCar)
-    "HalfCarSpeedPlan": "trips.half_car_plan",
-    "OptimalHalfCarSpeedPlan": "trips.half_car_plan",
-    "HalfCarCodesignResult": "trips.half_car_codesign",
-    "HalfCar": "half_car", "half_car_response": "half_car",
-    "half_car_gain_squared": "half_car", "Seat": "seat",
-    "half_car_state_space": "half_car_modes",
-    # time domain
-    "road_profile": "timedomain", "simulate": "timedomain",
+    "SuspoptWarning": "errors", "set_memory_budget": "budget", "memory_budget": "budget",
+    # models (models/)
+    "LinearModel": "models.linear", "SecondOrder": "models.linear", "Output": "models.linear",
+    "Field": "models.linear", "Wheel": "models.linear",
+    "Vehicle": "models.vehicle", "QuarterCar": "models.vehicle", "reference_car": "models.vehicle",
+    "HalfCar": "models.half_car", "Seat": "models.seat",
+    "state_space": "models.quarter_car", "modes": "models.quarter_car",
+    # roads (roads/)
+    "PowerLawRoad": "roads.psd", "iso8608_road": "roads.psd", "TabulatedRoad": "roads.psd",
+    # spectra (spectra/)
+    "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.half_car",
+    "response_psd": "spectra.kernel", "mean_square": "spectra.kernel", "rms": "spectra.kernel",
+    # metrics (metrics/)
+    "seat_exposure": "spectra.half_car", "daily_exposure": "metrics.iso2631",
+    "weighting": "metrics.iso2631",
+    # sweeps (sweeps/)
+    "sweep": "sweeps.grid", "sweep_plan": "sweeps.blocks",
+    # optimisers (optimise/)
+    "optimal_damping": "optimise.damping", "pareto_front": "optimise.pareto",
+    "ParetoFront": "optimise.pareto", "pareto_filter": "optimise.dominance",
+    # trips (trips/)
+    "Route": "trips", "Segment": "trips", "reference_route": "trips", "Limits": "trips",
+    "evaluate_speeds": "trips", "optimise_speeds": "trips", "codesign": "trips",
+    "SpeedPlan": "trips", "OptimalSpeedPlan": "trips", "CodesignResult": "trips",
+    "optimise_speeds_batch": "trips.batch",
+    # time domain (timedomain/)
+    "road_profile": "timedomain.simulate", "simulate": "timedomain.simulate",
 }
-_SUBMODULES = {"errors", "budget", "units", "reference_study", "vehicle", "quarter_car",
-               "frequency_grid", "sweep_blocks", "exports", "half_car_spectral", "half_car_sweep",
-               "road", "spectral", "iso2631", "grid_sweep", "pareto", "damping_optimum",
-               "dominance", "front_problem", "bounds", "trips", "timedomain",
-               "plots", "report", "cli", "batch", "distributed", "tomlfile", "iso2631_time",
-               "half_car", "half_car_modes", "seat", "half_car_design", "half_car_damping",
-               "half_car_front", "half_car_plots", "half_car_timedomain"}
+#: Names kept for scripts written against earlier versions: model-specific helpers and result
+#: types, reachable as ``so.NAME`` but not part of the face (:data:`__all__`); each lives in its
+#: model's or concept's module, where new code should import it from.
+_KEPT = {
+    "Axle": "models.vehicle", "GRAVITY": "models.vehicle",
+    "transfer_function": "models.quarter_car", "natural_frequencies": "models.quarter_car",
+    "OUTPUTS": "models.quarter_car",
+    "half_car_response": "models.half_car", "half_car_gain_squared": "models.half_car",
+    "half_car_state_space": "models.half_car_modes",
+    "SeatExposure": "spectra.half_car", "half_car_grid": "spectra.half_car",
+    "SweepPlan": "sweeps.blocks",
+    "HalfCarSpeedPlan": "trips.half_car_plan", "OptimalHalfCarSpeedPlan": "trips.half_car_plan",
+    "HalfCarCodesignResult": "trips.half_car_codesign",
+}
+#: Subpackages, in the order data flows (``so.trips``, ``so.report`` ...; imported on first use).
+_SUBPACKAGES = ("models", "roads", "spectra", "metrics", "timedomain", "sweeps", "optimise",
+                "trips", "io", "plots", "report", "cli", "data", "errors", "budget", "units")
 
-__all__ = sorted(_LAZY) + sorted(_SUBMODULES) + ["__version__"]
+__all__ = sorted(_PUBLIC) + ["__version__"]
 
 
 def __getattr__(name: str):
-    if name in _SUBMODULES:
+    if name in _SUBPACKAGES:
         return importlib.import_module(f".{name}", __name__)
-    module = _LAZY.get(name)
+    module = _PUBLIC.get(name) or _KEPT.get(name)
     if module is None:
         raise AttributeError(f"module 'suspopt' has no attribute {name!r}")
     value = getattr(importlib.import_module(f".{module}", __name__), name)

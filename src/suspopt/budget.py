@@ -11,7 +11,7 @@ process's other arrays and JAX's working set.  Change it with the environment
 variable ``SUSPOPT_MEMORY_BUDGET`` (bytes, or with a suffix K/M/G/T, e.g.
 ``16G``) or :func:`set_memory_budget` in Python.
 
-One block of a sweep (the unit of work of :mod:`suspopt.sweep_blocks`) is held
+One block of a sweep (the unit of work of :mod:`suspopt.sweeps.blocks`) is held
 to :func:`block_budget`: the memory budget, at most :data:`MAX_BLOCK_BYTES`.
 
 Work is bounded up front as well: a request whose work grows without bound in

@@ -1,1 +1,8 @@
-"""Models: the LinearModel contract (:mod:`.linear`) that every vehicle model meets."""
+"""Models: the LinearModel contract (:mod:`.linear`) and the vehicle models that meet it.
+
+:mod:`.vehicle` (the car's data, a corner's quarter car), :mod:`.quarter_car`
+(its closed-form transfer functions and modes), :mod:`.half_car` and
+:mod:`.half_car_modes` (the pitch-plane half car), :mod:`.seat` (the driver's
+seat), :mod:`.polynomial_ops` (exact polynomial arithmetic of the half car's
+transfer functions).  No file I/O here.
+"""

@@ -425,7 +425,7 @@ def _as_value(v):
 
 
 def _check_exposure_shape(exposure) -> dict:
-    from ..iso2631 import WEIGHTINGS
+    from ..metrics.iso2631 import WEIGHTINGS
 
     out = {}
     for axis, spec in dict(exposure or {}).items():

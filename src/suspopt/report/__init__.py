@@ -1,7 +1,7 @@
 """The whole reference study as a folder of figures, tables, a summary and a page to read.
 
 :func:`run_study` computes (with the numerical modules; one batched call per
-figure), :mod:`suspopt.plots` draws, :func:`write_report` writes.  The study is
+figure), :mod:`suspopt.plots.figures` draws, :func:`write_report` writes.  The study is
 the reference report's three tasks, done on any car and route:
 
 * Task 1: natural frequencies and modes of the front and rear corners
@@ -28,7 +28,7 @@ per step), :mod:`.tables` (CSV tables and ``summary.json``), :mod:`.figures`,
 :mod:`.prose` (the sections' text), :mod:`.render` (Markdown and HTML) and
 :mod:`.writer` (:func:`write_report`, :func:`make_report`); the half-car section is
 computed by :mod:`.half_car`, written by :mod:`.half_car_prose` and drawn by
-:mod:`suspopt.half_car_plots`.
+:mod:`suspopt.plots.half_car`.
 
 Example
 -------

@@ -1,13 +1,13 @@
 """What the frequency band leaves out: each limited quantity of a plan, in the band and beyond.
 
 Every rms value of the report is a mean-square integral over the report's band
-0.1-50 Hz (Eq. 26; :data:`suspopt.frequency_grid.DEFAULT_BAND`).  A limit met
+0.1-50 Hz (Eq. 26; :data:`suspopt.spectra.grid.DEFAULT_BAND`).  A limit met
 in the band may not be met over the whole frequency axis: the response PSDs
 of a power-law road do not vanish at the band's edges.  For each optimised plan
 and each limit it was solved under, :func:`band_tail` evaluates the limited
 quantity by the model over the band (the plan's own value) and over the whole
 axis (:meth:`FrequencyGrid.default(0, math.inf)
-<suspopt.frequency_grid.FrequencyGrid.default>`, the same speeds and trips), and
+<suspopt.spectra.grid.FrequencyGrid.default>`, the same speeds and trips), and
 says how much of the limit's margin the band's tail takes::
 
     margin      = limit - value in the band
@@ -22,9 +22,9 @@ from collections.abc import Mapping
 
 from .._jax import x64
 from ..errors import SuspoptError
-from ..frequency_grid import FrequencyGrid
+from ..models.vehicle import QuarterCar
+from ..spectra.grid import FrequencyGrid
 from ..trips import OptimalSpeedPlan, evaluate_speeds
-from ..vehicle import QuarterCar
 
 __all__ = ["LIMITED_QUANTITIES", "BINDING_MARGIN", "BAND_TAIL_COLUMNS", "band_text",
            "whole_axis_grid", "limit_row", "band_tail"]

@@ -15,13 +15,13 @@ import numpy as np
 
 from .._jax import x64
 from ..errors import SuspoptError
-from ..frequency_grid import FrequencyGrid
-from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
-from ..reference_study import default_design_box
-from ..road import PowerLawRoad
+from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..models.vehicle import QuarterCar, Vehicle, reference_car
+from ..optimise.reference_study import default_design_box
+from ..roads.psd import PowerLawRoad
+from ..spectra.grid import FrequencyGrid
 from ..trips import Route, evaluate_speeds, reference_route
 from ..units import KMH
-from ..vehicle import QuarterCar, Vehicle, reference_car
 from .half_car import HALF_CAR_STEPS, run_half_car
 from .study import (
     AT_LIMIT,
@@ -75,7 +75,7 @@ def _stack(qcs) -> QuarterCar:
 
 def _task1(vehicle) -> dict:
     """Natural frequencies, modes and transfer functions of both corners (one batch of 2)."""
-    from ..quarter_car import frequency_response, modes, natural_frequencies
+    from ..models.quarter_car import frequency_response, modes, natural_frequencies
 
     corners = {c: vehicle.corner(c) for c in CORNERS}
     tf_f = np.geomspace(0.1, 50.0, 1500)
@@ -91,7 +91,7 @@ def _task1(vehicle) -> dict:
 
 def _task2_psds(qc, report_grid) -> dict:
     """Response PSDs and rms at the Task 2 speed (report Fig. 6)."""
-    from ..spectral import response_psd, rms
+    from ..spectra.kernel import response_psd, rms
 
     v2 = TASK2_SPEED_KMH * KMH
     psd_f = report_grid.freq_hz
@@ -106,7 +106,7 @@ def _damping_study(vehicle, qc, report_grid) -> dict:
     """rms against damping per stiffness on the report's rule, and its grid optima (Table 2)."""
     import pandas as pd
 
-    from ..spectral import rms
+    from ..spectra.kernel import rms
 
     stiff = np.asarray(TASK2_STIFFNESS_FACTORS) * vehicle.front.spring_stiffness
     damp = TASK2_DAMPING
@@ -123,7 +123,7 @@ def _continuous_optima(qc, stiffness, bounds):
     """Continuous optimal damping over a fine stiffness axis and at the grid stiffnesses."""
     import pandas as pd
 
-    from ..pareto import optimal_damping
+    from ..optimise.pareto import optimal_damping
 
     fine = np.linspace(stiffness.min(), stiffness.max(), 31)
     allc = np.concatenate([fine, stiffness])
@@ -144,8 +144,8 @@ def _pareto_step(qc, stiff, opt, task2_rms, box) -> dict:
     """The comfort/grip front, its knee, the report's mean-optimal points and the car's own."""
     import pandas as pd
 
-    from ..pareto import pareto_front
-    from ..spectral import rms
+    from ..optimise.pareto import pareto_front
+    from ..spectra.kernel import rms
 
     v2 = TASK2_SPEED_KMH * KMH
     mean_damping = opt["mean_damping_grid"].to_numpy()
@@ -169,7 +169,7 @@ def _pareto_step(qc, stiff, opt, task2_rms, box) -> dict:
 
 def _speed_curves(qc, route) -> dict:
     """Wk-weighted rms against speed per segment (one batched call for scalar power laws)."""
-    from ..spectral import rms
+    from ..spectra.kernel import rms
 
     vmax = max(s.speed_limit for s in route.segments) / KMH
     speeds_kmh = np.linspace(1.0, vmax, 120)

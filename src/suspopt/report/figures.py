@@ -1,8 +1,8 @@
-"""The study's figures, drawn by :mod:`suspopt.plots` from a :class:`Study`."""
+"""The study's figures, drawn by :mod:`suspopt.plots.figures` from a :class:`Study`."""
 
 from __future__ import annotations
 
-from ..iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
@@ -48,7 +48,7 @@ def _task2_figures(study, plots) -> dict:
 
 def study_figures(study) -> dict:
     """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
-    from .. import plots
+    from ..plots import figures as plots
 
     figs = _task2_figures(study, plots)
     figs["pareto_front"] = plots.pareto_figure(
@@ -77,9 +77,9 @@ def study_figures(study) -> dict:
 
 
 def half_car_figures(hs) -> dict:
-    """The half-car section's figures (:mod:`suspopt.half_car_plots`) of a HalfCarStudy
+    """The half-car section's figures (:mod:`suspopt.plots.half_car`) of a HalfCarStudy
     (the plans' figure only where the section solved a plan at the seat)."""
-    from .. import half_car_plots as hp
+    from ..plots import half_car as hp
     from .half_car import OLLEY_RATIO
 
     kmh = hs.speed / KMH

@@ -1,11 +1,11 @@
 """The report's half-car section, computed (no drawing, no I/O): :func:`run_half_car`.
 
-The study's car as a pitch-plane half car (:meth:`suspopt.vehicle.Vehicle.half_car`:
+The study's car as a pitch-plane half car (:meth:`suspopt.models.vehicle.Vehicle.half_car`:
 the vehicle's own pitch inertia, else dynamic index 1; the vehicle's own seat,
 else the typical car seat :func:`study_seat`), at the Task 2 speed and road:
 
 * **Wheelbase filtering.**  Every response is H = H_f + H_r exp(-j omega L / v)
-  (:mod:`suspopt.half_car`).  For a car symmetric about its centre of gravity
+  (:mod:`suspopt.models.half_car`).  For a car symmetric about its centre of gravity
   (a = b, equal axles) and dynamic index 1, H_r = H_f for heave and H_r = -H_f
   for pitch, so heave vanishes where omega L / v = (2k + 1) pi and pitch where
   omega L / v = 2 k pi::
@@ -28,9 +28,9 @@ else the typical car seat :func:`study_seat`), at the Task 2 speed and road:
   Chassis Design: Principles and Analysis, 2002, ch. 5 on Olley's work).
 
 Transfer functions are evaluated from the half car's exact polynomial coefficients
-(:func:`suspopt.half_car.polynomial_coefficients`: no matrix inverse per frequency);
+(:func:`suspopt.models.half_car.polynomial_coefficients`: no matrix inverse per frequency);
 the flat-ride grid's mean squares in one batched call of the engine's kernel
-(:func:`suspopt.half_car_spectral.half_car_mean_squares`, one compile for all its
+(:func:`suspopt.spectra.half_car.half_car_mean_squares`, one compile for all its
 outputs); every rms over the report's band 0.1-50 Hz on the half car's default rule.
 """
 
@@ -44,15 +44,15 @@ import numpy as np
 
 from .._jax import x64
 from ..errors import SuspoptError
-from ..half_car import HalfCar, polynomial_coefficients
-from ..half_car_spectral import (
+from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE
+from ..models.half_car import HalfCar, polynomial_coefficients
+from ..models.seat import Seat
+from ..roads.psd import PowerLawRoad
+from ..spectra.half_car import (
     HEALTH_FACTORS,
     half_car_mean_squares,
     half_car_rule,
 )
-from ..iso2631 import EXPOSURE_LIMIT_VALUE
-from ..road import PowerLawRoad
-from ..seat import Seat
 from ..units import KMH
 from .study import TASK2_ROAD, TASK2_SPEED_KMH
 
@@ -75,7 +75,7 @@ TF_OUTPUTS_HALF_CAR = ("heave_accel", "pitch_accel", "seat_accel_z", "seat_accel
 SEAT_PLAN = "optimised at the seat"
 BODY_PLAN = "optimised at the body"
 
-#: The typical car seat used when the vehicle states none (:mod:`suspopt.seat`: a
+#: The typical car seat used when the vehicle states none (:mod:`suspopt.models.seat`: a
 #: conventional car seat resonates at about 3-5 Hz and carries 60-110 kg; Griffin,
 #: Handbook of Human Vibration, 1990, ch. 8 and 12): mass [kg], seat-on-rigid-floor
 #: frequency [Hz], damping ratio [-] and the height of its surface above the pitch
@@ -106,7 +106,7 @@ FLAT_RIDE_OBJECTIVES = {
 def study_seat(vehicle) -> Seat:
     """The typical car seat of the study (module constants), at the middle of the wheelbase.
 
-    k = m (2 pi f)^2, d = 2 zeta sqrt(k m) (:meth:`suspopt.seat.Seat.from_frequency`);
+    k = m (2 pi f)^2, d = 2 zeta sqrt(k m) (:meth:`suspopt.models.seat.Seat.from_frequency`);
     position x = (a - b) / 2 [m] forward of the centre of gravity.
     """
     a, b = vehicle.cog_to_front_axle, vehicle.cog_to_rear_axle
@@ -139,7 +139,7 @@ def symmetric_notches(wheelbase: float, speed: float, f_min: float, f_max: float
 def transfer_coefficients(hc: HalfCar, outputs) -> dict:
     """output -> (Delta, N_front, N_rear) of one design as numpy arrays (ascending powers).
 
-    :func:`suspopt.half_car.polynomial_coefficients` run eagerly (for one design the
+    :func:`suspopt.models.half_car.polynomial_coefficients` run eagerly (for one design the
     polynomial arithmetic is cheap; no compile): H(s) = (N_f + N_r e^{-s L/v}) / Delta.
     """
     if hc.shape != ():
@@ -312,7 +312,7 @@ def seat_plan_step(hc: HalfCar, route, body_plan, notes: list | None = None) -> 
 def corner_sprung_masses(hc: HalfCar) -> tuple[float, float]:
     """Sprung mass per wheel over the front and rear axle, M b / (2L) and M a / (2L) [kg].
 
-    The report's split (:meth:`suspopt.vehicle.Vehicle.corner`); the seat is not counted.
+    The report's split (:meth:`suspopt.models.vehicle.Vehicle.corner`); the seat is not counted.
     """
     M, a, b = (float(getattr(hc, n)) for n in ("sprung_mass", "cog_to_front_axle",
                                                "cog_to_rear_axle"))
@@ -544,7 +544,7 @@ def half_car_summary(hs: HalfCarStudy) -> dict:
     """summary.json's ``half_car``: the car and seat, the notches, the plans at the seat
     (with the seat plan's binding axis, exposure per axis and certificate) and the
     flat-ride summary."""
-    from .._io import to_jsonable
+    from ..io.atomic import to_jsonable
 
     hc, plan = hs.half_car, hs.seat_plan
     seat_plan = None if plan is None else {

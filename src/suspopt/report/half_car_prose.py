@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..iso2631 import EXPOSURE_LIMIT_VALUE
+from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE
 from ..units import KMH
 from .band import band_text
 from .half_car import (

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .band import band_text
 from .render import inline, short_sci

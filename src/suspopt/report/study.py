@@ -3,7 +3,7 @@
 The study is the reference report's three tasks done on any car and route
 (see :mod:`suspopt.report`).  The only numbers written here are its
 definition: the Task 2 road, speed and design grid (from
-:mod:`suspopt.reference_study`) and the speeds the report chose by hand in
+:mod:`suspopt.optimise.reference_study`) and the speeds the report chose by hand in
 its Tables 4 and 5.
 """
 
@@ -14,16 +14,16 @@ from typing import Any
 
 import numpy as np
 
-from ..reference_study import (
+from ..models.vehicle import Vehicle
+from ..optimise.reference_study import (
     TASK2_DAMPING,
     TASK2_SEVERITY,
     TASK2_SPEED_KMH,
     TASK2_STIFFNESS_FACTORS,
     TASK2_WAVINESS,
 )
-from ..road import PowerLawRoad
+from ..roads.psd import PowerLawRoad
 from ..trips import Route
-from ..vehicle import Vehicle
 
 __all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
@@ -65,7 +65,7 @@ class Study:
     """Every result of the reference study (no I/O; see :func:`suspopt.report.write_report`).
 
     Attributes are plain arrays, DataFrames and result objects; :meth:`figures`
-    draws them with :mod:`suspopt.plots`, :meth:`tables` returns the CSV tables,
+    draws them with :mod:`suspopt.plots.figures`, :meth:`tables` returns the CSV tables,
     :meth:`summary` the JSON summary.
     """
 
@@ -109,7 +109,7 @@ class Study:
         return self.plans[AT_LIMIT]
 
     def figures(self) -> dict:
-        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots`)."""
+        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots.figures`)."""
         from .figures import study_figures
 
         return study_figures(self)
@@ -144,7 +144,7 @@ class Study:
 
         The car's own front suspension with its optimised speeds first, then each co-design.
         """
-        from .._io import to_jsonable
+        from ..io.atomic import to_jsonable
         from .tables import plan_summary
 
         front = self.vehicle.front

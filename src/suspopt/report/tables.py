@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from .. import __version__
-from .._io import to_jsonable
-from ..iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
+from ..io.atomic import to_jsonable
+from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..trips import OptimalSpeedPlan
 from .half_car import HALF_CAR_TABLES, half_car_summary, half_car_tables
 from .study import (

@@ -1,7 +1,7 @@
 """Writing the report folder: figures (PNG), tables (CSV), ``report.md``, ``index.html``
 and ``summary.json``, atomically (a temporary folder renamed into place when complete).
 
-The folder carries the package's marker (``.suspopt``, :data:`suspopt._io.MARKER`); a
+The folder carries the package's marker (``.suspopt``, :data:`suspopt.io.atomic.MARKER`); a
 later run replaces only a folder with that marker and nothing the marker does not
 list, or an empty one.  Any other folder (one with a ``summary.json`` of the user's
 included) is refused before anything is computed."""
@@ -11,11 +11,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .._io import MARKER, atomic_directory, check_target, folder_refusal, to_jsonable
 from .._jax import x64
 from ..errors import SuspoptError
+from ..io.atomic import MARKER, atomic_directory, check_target, folder_refusal, to_jsonable
+from ..models.vehicle import Vehicle
 from ..trips import Route
-from ..vehicle import Vehicle
 from .compute import STEPS, progress_bar, run_study
 from .figures import FIGURE_NAMES
 from .prose import sections
@@ -26,7 +26,7 @@ from .tables import TABLE_NAMES
 __all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
            "make_report"]
 
-#: The marker file of a folder the package wrote (:data:`suspopt._io.MARKER`): a run
+#: The marker file of a folder the package wrote (:data:`suspopt.io.atomic.MARKER`): a run
 #: replaces only such a folder (or an empty one), never one that merely holds a
 #: ``summary.json``.
 REPORT_MARKER = MARKER

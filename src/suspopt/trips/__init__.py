@@ -11,7 +11,7 @@ the spring and damper that, with their own optimal plan, give the most trips
 (:mod:`.codesign`).
 """
 
-from ..road import road_from_dict
+from ..roads.psd import road_from_dict
 from ..units import KMH
 from .codesign import CodesignResult, codesign
 from .evaluation import SpeedPlan, evaluate_speeds, segment_responses

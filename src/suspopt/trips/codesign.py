@@ -33,10 +33,10 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
-from ..iso2631 import REFERENCE_DURATION_HOURS
-from ..reference_study import default_design_box
-from ..spectral import default_grid, mean_squares
-from ..vehicle import QuarterCar, Vehicle
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
+from ..models.vehicle import QuarterCar, Vehicle
+from ..optimise.reference_study import default_design_box
+from ..spectra.kernel import default_grid, mean_squares
 from .duals import VDV_K, dual_solve, dual_solve_vdv
 from .evaluation import OUTPUTS3
 from .limits import Limits
@@ -526,7 +526,7 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     bounds : mapping field -> (lo, hi), optional
         Design box in SI units (the unit of each field, e.g. [N/m] for
         ``spring_stiffness``, [Ns/m] for ``damping``); default the report's study range
-        (:func:`suspopt.reference_study.default_design_box`).
+        (:func:`suspopt.optimise.reference_study.default_design_box`).
     exposure_limit, tyre_force_ratio_limit, travel_rms_limit, segment_rms_limit
         As in :func:`optimise_speeds` [m/s^2, -, m, m/s^2].
     axle : {"front", "rear"}
@@ -553,13 +553,13 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     stationary, or when the inner plan fails its verification; the message says which,
     and always that the design is not proven global.
 
-    A :class:`~suspopt.half_car.HalfCar` is designed over its front and rear springs and
+    A :class:`~suspopt.models.half_car.HalfCar` is designed over its front and rear springs and
     dampers (and seat spring and damper when ``bounds`` names them) with its certified
     plan at the seat (:func:`~suspopt.trips.half_car_codesign.codesign_half_car`, which
     returns a :class:`~suspopt.trips.half_car_codesign.HalfCarCodesignResult`;
     ``scan_points`` default 3 per axis, ``axle`` and ``grid`` not used).
     """
-    from ..half_car import HalfCar
+    from ..models.half_car import HalfCar
 
     if isinstance(vehicle_or_corner, HalfCar):
         from .half_car_codesign import codesign_half_car

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..iso2631 import EVDV_FACTOR
+from ..metrics.iso2631 import EVDV_FACTOR
 
 __all__ = ["VDV_K", "seg_min", "dual_solve", "fractional_dual", "seg_min3", "vdv_residuals",
            "two_dual", "two_newton", "dual_solve_vdv", "restore_feasible",

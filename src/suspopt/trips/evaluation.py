@@ -8,7 +8,7 @@ For a speed v_i on each segment::
     daily exposure     A(8) = sqrt( sum_i a_wi^2 T_i / 8 h )      (ISO 2631-1 Annex B)
 
 with a_wi the Wk-weighted rms sprung-mass acceleration on segment i
-(:func:`suspopt.spectral.rms` with ``weighting="Wk"``).  With an 8 h driving day A(8)
+(:func:`suspopt.spectra.kernel.rms` with ``weighting="Wk"``).  With an 8 h driving day A(8)
 equals the report's time average sqrt(sum a_wi^2 T_i / sum T_i) (Eq. 27).
 """
 
@@ -21,10 +21,10 @@ import numpy as np
 
 from .._jax import jax, x64
 from ..errors import SuspoptError, check_positive
-from ..iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
-from ..spectral import mean_square
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
+from ..models.vehicle import GRAVITY, QuarterCar
+from ..spectra.kernel import mean_square
 from ..units import KMH
-from ..vehicle import GRAVITY, QuarterCar
 from .route import Route
 
 __all__ = ["SpeedPlan", "evaluate_speeds", "segment_responses", "segment_mean_squares",
@@ -178,7 +178,7 @@ def segment_responses(qc: QuarterCar, route: Route, speeds, grid=None):
     """Per-segment (weighted accel rms [m/s^2], tyre-force rms [N], travel rms [m]) at
     ``speeds`` [m/s] (array in route order)."""
     if len(route.segments) <= BATCH_MIN_SEGMENTS:
-        from ..spectral import rms
+        from ..spectra.kernel import rms
 
         aw, ft, tr = [], [], []
         for seg, v in zip(route.segments, speeds, strict=True):
@@ -216,9 +216,9 @@ def evaluate_speeds(qc: QuarterCar, route: Route, speeds_kmh, grid=None,
     -------
     SpeedPlan
         (a :class:`~suspopt.trips.half_car_plan.HalfCarSpeedPlan`, exposure at the seat,
-        for a :class:`~suspopt.half_car.HalfCar`)
+        for a :class:`~suspopt.models.half_car.HalfCar`)
     """
-    from ..half_car import HalfCar
+    from ..models.half_car import HalfCar
 
     if isinstance(qc, HalfCar):
         from .half_car_plan import evaluate_half_car_speeds

@@ -14,8 +14,8 @@ import numpy as np
 
 from .._jax import jax, jnp, x64
 from ..errors import InfeasibleError
-from ..iso2631 import REFERENCE_DURATION_HOURS
-from ..spectral import default_grid, mean_square, mean_squares
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
+from ..spectra.kernel import default_grid, mean_square, mean_squares
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
 from .lagrangian import Problem, solve_problem

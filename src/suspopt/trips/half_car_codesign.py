@@ -36,7 +36,7 @@ import numpy as np
 
 from ..budget import check_memory
 from ..errors import InfeasibleError, ResourceLimitError, SuspoptError, check_positive
-from ..half_car import HalfCar
+from ..models.half_car import HalfCar
 from .codesign import covers
 from .half_car_optimise import HalfCarSetup, optimise_half_car_speeds
 from .limits import Limits

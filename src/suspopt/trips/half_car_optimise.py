@@ -1,7 +1,7 @@
 """The trip-maximising speed plan of a half car, exposure at the seat, with a certificate.
 
 :func:`optimise_half_car_speeds` is what :func:`suspopt.optimise_speeds` runs for a
-:class:`~suspopt.half_car.HalfCar` (:mod:`.half_car_plan` for the model and limits).  The
+:class:`~suspopt.models.half_car.HalfCar` (:mod:`.half_car_plan` for the model and limits).  The
 v^(w-1) scaling behind the quarter car's convex program does not hold (the wheelbase
 filter), so:
 

@@ -5,7 +5,7 @@ surface, z weighted Wk and x weighted Wd with k_x = 1.4, and the daily exposure 
 
     A(8) = max(A_z(8), 1.4 A_x(8)),  A_c(8) = sqrt(sum_i a_wc,i^2 T_i / 8 h),
 
-``seat_accel_z`` and ``seat_accel_x`` of :mod:`suspopt.half_car`.  **Both** axes are
+``seat_accel_z`` and ``seat_accel_x`` of :mod:`suspopt.models.half_car`.  **Both** axes are
 daily limits (one multiplier each), and with a VDV limit both axes' eVDV
 (1.4 k_c a_wc,i)^4 doses (ISO 2631-1 6.3.2 / BS 6841).  A half car **without a seat**
 has no fore-aft seat motion: its exposure is the Wk-weighted vertical acceleration of
@@ -32,8 +32,8 @@ import math
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from ..half_car import HalfCar
-from ..iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
+from ..models.half_car import HalfCar
 from ..units import KMH
 from .evaluation import speeds_to_array
 from .half_car_response import HALF_CAR_MIN_SPEED, Channel, HalfCarResponse, static_axle_loads
@@ -264,7 +264,7 @@ def evaluate_half_car_speeds(hc: HalfCar, route: Route, speeds_kmh,
 def default_rule_difference(hc, route, plan) -> float:
     """Largest relative difference of the plan's exposure-axis mean squares from
     ``so.mean_square`` on its own default rule at the plan's speeds [-]."""
-    from ..half_car_spectral import mean_square
+    from ..spectra.half_car import mean_square
 
     worst = 0.0
     for axis, ch in dose_channels(hc).items():

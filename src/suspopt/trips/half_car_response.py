@@ -1,15 +1,15 @@
 """The half car's mean squares per segment kind on a fixed rule, with rigorous speed-cell bounds.
 
 On a fixed quadrature rule (nodes omega_k, weights w_k) the half car's mean square of an
-output y with weighting W (:mod:`suspopt.half_car_spectral`; the report's Eq. 26 with the
+output y with weighting W (:mod:`suspopt.spectra.half_car`; the report's Eq. 26 with the
 wheelbase delay tau = L / v) is
 
     E[y^2](v) = f sum_k w_k |W_k|^2 G_zr(omega_k; v) (A_k + C_re,k cos th_k - C_im,k sin th_k)
 
 with th_k = theta_k = omega_k L / v and A_k, C_re,k, C_im,k of
-:func:`~suspopt.half_car_spectral.gain_parts` at omega_k: numbers that do NOT depend on the
+:func:`~suspopt.spectra.half_car.gain_parts` at omega_k: numbers that do NOT depend on the
 speed (the polynomials N_f, N_r, Delta are evaluated at the fixed nodes).  On a power-law
-road G_zr = Phi omega^(-w) v^(w-1) (:class:`~suspopt.road.PowerLawRoad`), so v enters each
+road G_zr = Phi omega^(-w) v^(w-1) (:class:`~suspopt.roads.psd.PowerLawRoad`), so v enters each
 node's term only through v^(w-1) and the phase theta_k.  Write the bracket
 B_k = A_k + R_k cos(theta_k + beta_k) (R_k = |C_k| <= A_k, so B_k >= 0, it is |H|^2).
 
@@ -22,11 +22,11 @@ d/dx [v^e B_k] = v^e (e B_k + theta_k R_k sin(theta_k + beta_k)).  These bounds 
 the sum as evaluated (rounding aside), not of an interpolant, and shrink linearly with
 the cell.
 
-**The rule** of a kind is :func:`~suspopt.half_car_spectral.half_car_grid` of its lowest
+**The rule** of a kind is :func:`~suspopt.spectra.half_car.half_car_grid` of its lowest
 speed (it resolves the delay's oscillation at every faster speed too), zero-weight
 padding nodes dropped; over 1-40 m/s it agrees with ``so.mean_square`` on its own
 default rule to ~1e-9 relative (both within
-:data:`~suspopt.half_car_spectral.MEASURED_ERROR` of the converged value;
+:data:`~suspopt.spectra.half_car.MEASURED_ERROR` of the converged value;
 tests/test_half_car_trips.py).
 """
 
@@ -38,10 +38,10 @@ import numpy as np
 
 from .._jax import jnp, x64
 from ..errors import SuspoptError
-from ..half_car import polynomial_coefficients
-from ..half_car_spectral import gain_parts, half_car_grid
-from ..iso2631 import weighting_magnitude_squared
-from ..vehicle import GRAVITY
+from ..metrics.iso2631 import weighting_magnitude_squared
+from ..models.half_car import polynomial_coefficients
+from ..models.vehicle import GRAVITY
+from ..spectra.half_car import gain_parts, half_car_grid
 
 __all__ = ["Channel", "HalfCarResponse", "cos_range", "static_axle_loads",
            "HALF_CAR_MIN_SPEED", "interval_product"]
@@ -72,7 +72,7 @@ def static_axle_loads(hc) -> tuple[float, float]:
     (M b / (2 L) + m_seat (b + p) / (2 L) + m_uf) g and (M a / (2 L) + m_seat (a - p) /
     (2 L) + m_ur) g: the body and seat weight shared by the axles by moments about the
     other axle, two wheels per axle.  Without a seat the front value is the quarter-car
-    corner's (m_s + m_u) g (:attr:`suspopt.vehicle.QuarterCar.static_wheel_load`).
+    corner's (m_s + m_u) g (:attr:`suspopt.models.vehicle.QuarterCar.static_wheel_load`).
     """
     a, b = float(hc.cog_to_front_axle), float(hc.cog_to_rear_axle)
     L, M = a + b, float(hc.sprung_mass)

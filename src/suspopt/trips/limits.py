@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from ..iso2631 import REFERENCE_DURATION_HOURS
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 
 __all__ = ["Limits", "LIMIT_UNITS", "LIMIT_RANGES", "PER_SEGMENT_LIMITS", "safe_power"]
 

@@ -16,8 +16,8 @@ import numpy as np
 
 from .._jax import x64
 from ..errors import InfeasibleError, SuspoptError
+from ..models.vehicle import QuarterCar
 from ..units import KMH
-from ..vehicle import QuarterCar
 from .convex import GAP_TOLERANCE, solve_fractional_convex, solve_fractional_convex_vdv
 from .evaluation import OUTPUTS3, SpeedPlan, evaluate_speeds, segment_mean_squares
 from .general import general_plan, general_speed_bounds
@@ -183,7 +183,7 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
       ``travel_rms_limit``;
     * optionally, the day's estimated vibration dose value
       eVDV = (sum_i (1.4 a_wi)^4 T_i)^(1/4) <= ``vdv_limit``, T_i in seconds
-      (BS 6841:1987; ISO 2631-1:1997 6.3.2; :func:`suspopt.iso2631.estimated_vdv`;
+      (BS 6841:1987; ISO 2631-1:1997 6.3.2; :func:`suspopt.metrics.iso2631.estimated_vdv`;
       EU 2002/44/EC limit value 21 m/s^1.75, action value 9.1);
     * each segment's speed limit.
 
@@ -234,7 +234,7 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
 
     Notes
     -----
-    A :class:`~suspopt.half_car.HalfCar` (``qc``) is planned at the seat: A(8) =
+    A :class:`~suspopt.models.half_car.HalfCar` (``qc``) is planned at the seat: A(8) =
     max(A_z(8), 1.4 A_x(8)) with both axes daily limits, per-segment limits per axle, a
     certificate by Lagrangian dual decomposition (:mod:`suspopt.trips.half_car_optimise`;
     the result is an :class:`~suspopt.trips.half_car_plan.OptimalHalfCarSpeedPlan` with
@@ -250,7 +250,7 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i (q_i = 3 - 2 w_i); when it does not bind,
     the A(8)-only plan is returned unchanged.
     """
-    from ..half_car import HalfCar
+    from ..models.half_car import HalfCar
 
     if isinstance(qc, HalfCar):
         from .half_car_optimise import optimise_half_car_speeds

@@ -2,7 +2,7 @@
 
 A :class:`Route` is a tuple of :class:`Segment` and the daily driving time; it is read
 from and written to TOML (the packaged ``reference_route.toml`` is the report's Task 3
-route).  Road tables are parsed by :func:`suspopt.road.road_from_dict`.
+route).  Road tables are parsed by :func:`suspopt.roads.psd.road_from_dict`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from ..road import check_road, road_from_dict, road_to_dict
-from ..tomlfile import read_packaged_toml, read_toml
+from ..io.toml import read_packaged_toml, read_toml
+from ..roads.psd import check_road, road_from_dict, road_to_dict
 from ..units import KMH
 
 __all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS", "MAX_SPEED_LIMIT_KMH"]
@@ -52,8 +52,8 @@ class Segment:
     length : float
         Length driven per trip [m]; > 0.
     road : road object
-        Road spectrum (:class:`~suspopt.road.PowerLawRoad`,
-        :class:`~suspopt.road.TabulatedRoad` or another object with ``psd(omega, speed)``).
+        Road spectrum (:class:`~suspopt.roads.psd.PowerLawRoad`,
+        :class:`~suspopt.roads.psd.TabulatedRoad` or another object with ``psd(omega, speed)``).
     speed_limit : float
         Highest speed allowed [m/s]; > 0 and at most :data:`MAX_SPEED_LIMIT_KMH` (300 km/h).
     """

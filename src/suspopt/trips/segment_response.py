@@ -4,7 +4,7 @@ a^2(v) = sum_k w_k |W_k H_k|^2 G_zr(omega_k; v) (the report's Eq. 26 on the quad
 nodes omega_k, weights w_k > 0), and only the road factor G_zr(omega; v) =
 Phi(omega / v) / v depends on the speed.  In x = ln v each node's term is
 exp(ln Phi(omega_k e^(-x)) - x): on a power-law road Phi ~ Omega^(-w) it is one
-exponential e^((w - 1) x); on a log-log table (:class:`~suspopt.road.TabulatedRoad`)
+exponential e^((w - 1) x); on a log-log table (:class:`~suspopt.roads.psd.TabulatedRoad`)
 an exponential on each piece, with slope -(1 + s) for the table's log-log slope s.
 Hence (the promises :class:`~.lagrangian.SegmentResponse` needs):
 
@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jax import jax, jnp, x64
-from ..road import PowerLawRoad, TabulatedRoad
-from ..spectral import mean_squares, psd_kernel
+from ..roads.psd import PowerLawRoad, TabulatedRoad
+from ..spectra.kernel import mean_squares, psd_kernel
 
 __all__ = ["QuarterCarResponse", "road_key"]
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..errors import InfeasibleError, SuspoptError
-from ..iso2631 import REFERENCE_DURATION_HOURS
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from .convex import GAP_TOLERANCE, cp_dose, cvxpy_solver, run_cvxpy
 from .duals import (
     VDV_K,

@@ -1,0 +1,137 @@
+"""``suspopt damping``: optimal damping per spring stiffness (the report's Table 2)."""
+
+from __future__ import annotations
+
+from ...optimise.reference_study import (
+    TASK2_DAMPING_BOUNDS,
+    TASK2_SEVERITY,
+    TASK2_SPEED_KMH,
+    TASK2_STIFFNESS_FACTORS,
+    TASK2_WAVINESS,
+)
+from ..main import CliError, add_common_arguments, load_vehicle, parse_positive
+
+HELP = ("optimal damping per spring stiffness, the report's Table 2: comfort (rms sprung "
+        "acceleration [m/s^2]), grip (rms dynamic tyre force [N]) and mean optimum [Ns/m]; "
+        "exact continuous optima by default, --grid report for the report's 100 Ns/m grid")
+
+
+def format_number(value: float, decimals: int, width: int = 0) -> str:
+    """A table cell: ``decimals`` fixed decimals where that keeps three significant digits
+    (and the value is below 1e9), else four significant digits (``1e-06``, not ``0``)."""
+    v = float(value)
+    fixed = v == 0 or (10.0 ** (2 - decimals) <= abs(v) < 1e9)
+    return f"{v:>{width}.{decimals}f}" if fixed else f"{v:>{width}.4g}"
+
+
+def add_road_arguments(p) -> None:
+    """--speed-kmh, --axle, --severity, --waviness, --weighting (shared with ``pareto``)."""
+    p.add_argument("--speed-kmh", type=float, default=TASK2_SPEED_KMH, metavar="V",
+                   help=f"vehicle speed [km/h] (default {TASK2_SPEED_KMH:g}, the report's "
+                        "Task 2)")
+    p.add_argument("--axle", choices=("front", "rear"), default="front",
+                   help="which corner of the car (default front)")
+    p.add_argument("--severity", type=float, default=TASK2_SEVERITY, metavar="PHI",
+                   help="road severity Phi [m^2/(rad/m) at 1 rad/m] of G(omega) = "
+                        f"v^(w-1) Phi omega^-w (default {TASK2_SEVERITY:g}, Task 2 road)")
+    p.add_argument("--waviness", type=float, default=TASK2_WAVINESS, metavar="W",
+                   help=f"road waviness w [-] (default {TASK2_WAVINESS:g})")
+    p.add_argument("--weighting", default=None, metavar="NAME",
+                   help="ISO 2631-1 weighting of the sprung acceleration, e.g. Wk "
+                        "(default none, as the report's Table 2)")
+
+
+def road_and_speed(args):
+    """(PowerLawRoad, speed [m/s]) from the road options; bad values -> SuspoptError."""
+    from ...errors import check_positive
+    from ...roads.psd import PowerLawRoad
+    from ...units import kmh_to_ms
+
+    check_positive("--speed-kmh", args.speed_kmh, " [km/h]")
+    road = PowerLawRoad(severity=args.severity, waviness=args.waviness)
+    return road, kmh_to_ms(args.speed_kmh)
+
+
+def parse_range(text: str, name: str) -> tuple[float, float]:
+    """Parse ``LO:HI`` (two numbers, 0 < LO < HI)."""
+    parts = str(text).split(":")
+    try:
+        lo, hi = (float(p) for p in parts)
+    except ValueError:
+        raise CliError(f"{name} = {text!r}: give LO:HI (two numbers)") from None
+    if not (lo > 0 and hi > lo and hi < float("inf")):
+        raise CliError(f"{name} = {text!r}: need 0 < LO < HI (finite)")
+    return lo, hi
+
+
+def add_arguments(p):
+    add_common_arguments(p)
+    p.add_argument("--spring-stiffness", metavar="LIST|A:B:N",
+                   help="spring stiffnesses c_s [N/m] (default the report's 0.5, 0.75, 1, "
+                        "1.25, 1.5, 2 x the axle's nominal stiffness)")
+    p.add_argument("--grid", choices=("continuous", "report"), default="continuous",
+                   help="continuous: exact optimum by a gradient (Newton) solver (default); "
+                        "report: argmin on the report's damping grid LO:STEP:HI")
+    p.add_argument("--step", type=float, default=100.0, metavar="NS_PER_M",
+                   help="damping grid step for --grid report [Ns/m] (default 100)")
+    default_range = ":".join(f"{b:g}" for b in TASK2_DAMPING_BOUNDS)
+    p.add_argument("--damping-range", default=default_range, metavar="LO:HI",
+                   help=f"damping bounds [Ns/m] (default {default_range}, the report's)")
+    p.add_argument("--quadrature", choices=("default", "report"), default=None,
+                   help="frequency rule: the package's accurate Gauss-Legendre rule or the "
+                        "report's 0.1:0.01:50 Hz Riemann sum (default: report with --grid "
+                        "report, else default)")
+    add_road_arguments(p)
+
+
+def run(args):
+    from ...optimise.damping import damping_table
+    from ...spectra.kernel import FrequencyGrid, check_weighting
+
+    car = load_vehicle(args)
+    qc = car.corner(args.axle)
+    road, speed = road_and_speed(args)
+    check_weighting(args.weighting)
+    lo, hi = parse_range(args.damping_range, "--damping-range")
+    nominal = float(qc.spring_stiffness)
+    if args.spring_stiffness:
+        stiff = parse_positive(args.spring_stiffness, "--spring-stiffness")
+    else:
+        stiff = [f * nominal for f in TASK2_STIFFNESS_FACTORS]
+    quad = args.quadrature or ("report" if args.grid == "report" else "default")
+    grid = FrequencyGrid.uniform(0.1, 50.0, 0.01) if quad == "report" else FrequencyGrid.default()
+    step = args.step if args.grid == "report" else None
+    table = damping_table(qc, road, speed, stiff, bounds=(lo, hi), step=step, grid=grid,
+                          weighting=args.weighting)
+    rows = table.to_dict(orient="records")
+    method = (f"argmin on damping grid {lo:g}:{args.step:g}:{hi:g} Ns/m" if step else
+              "exact continuous optimum (safeguarded Newton on d rms^2/d d_s = 0, JAX "
+              "derivatives)")
+    data = {"method": method, "grid": args.grid, "quadrature": grid.name,
+            "axle": args.axle, "speed_kmh": args.speed_kmh,
+            "road": {"severity": args.severity, "waviness": args.waviness},
+            "weighting": args.weighting, "damping_bounds": [lo, hi],
+            "units": {"spring_stiffness": "N/m", "damping": "Ns/m",
+                      "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N", "travel_rms": "m"},
+            "rows": rows}
+    dec = 0 if step else 1
+    cell = format_number
+    lines = [f"Optimal damping ({method})",
+             f"{args.axle} corner, road Phi={args.severity:g} w={args.waviness:g}, "
+             f"{args.speed_kmh:g} km/h, {grid.name}",
+             f"{'c_s N/m':>9}{'comfort':>10}{'grip':>10}{'mean':>10}  {'acc@comf':>9}"
+             f"{'F@grip':>9}{'acc@mean':>9}{'F@mean':>9}{'trav@mean':>10}",
+             f"{'':>9}{'Ns/m':>10}{'Ns/m':>10}{'Ns/m':>10}  {'m/s^2':>9}{'N':>9}{'m/s^2':>9}"
+             f"{'N':>9}{'m':>10}"]
+    for r in rows:
+        flag = ""
+        if r["comfort_at_bound"] or r["grip_at_bound"]:
+            flag = "  (optimum on a damping bound)"
+        lines.append(cell(r["spring_stiffness"], 0, 9) + cell(r["comfort_damping"], dec, 10)
+                     + cell(r["grip_damping"], dec, 10) + cell(r["mean_damping"], dec, 10)
+                     + "  " + cell(r["sprung_accel_rms_at_comfort"], 4, 9)
+                     + cell(r["tyre_force_rms_at_grip"], 1, 9)
+                     + cell(r["sprung_accel_rms_at_mean"], 4, 9)
+                     + cell(r["tyre_force_rms_at_mean"], 1, 9)
+                     + cell(r["travel_rms_at_mean"], 5, 10) + flag)
+    return data, "\n".join(lines)

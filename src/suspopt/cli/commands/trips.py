@@ -1,0 +1,218 @@
+"""``suspopt trips``: the trip-maximising speed plan (or the evaluation of a given plan)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ...metrics.iso2631 import VDV_LIMIT_VALUE
+from ...spectra.grid import DEFAULT_BAND
+from ..main import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
+
+HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
+        "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
+        "per-segment limits, with a certificate")
+
+
+class _Typed(argparse.Action):
+    """Store the value and note the option as typed (``--cases`` takes typed flags as the
+    defaults of its rows, never a flag's own default)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        namespace.typed_options = {*getattr(namespace, "typed_options", ()), self.dest}
+
+
+def add_limit_arguments(p):
+    """The limit flags shared by ``trips`` and ``codesign``."""
+    p.add_argument("--exposure-limit", type=float, default=1.15, metavar="A8", action=_Typed,
+                   help="daily exposure limit A(8) [m/s^2] (default 1.15, the EU 2002/44/EC "
+                        "exposure limit value; its action value is 0.5)")
+    p.add_argument("--vdv-limit", type=float, metavar="VDV", action=_Typed,
+                   help="limit on the day's estimated vibration dose value eVDV = (sum "
+                        "(1.4 a_w)^4 T)^(1/4) [m/s^1.75] (ISO 2631-1 / BS 6841; EU 2002/44/EC "
+                        "VDV limit value 21, action value 9.1; default: no VDV limit)")
+    p.add_argument("--segment-rms-limit", type=float, metavar="AW", action=_Typed,
+                   help="Wk-weighted rms sprung acceleration limit on every segment [m/s^2] "
+                        "(the report's Table 4 uses 1.15)")
+    p.add_argument("--tyre-force-ratio-limit", type=float, metavar="R", action=_Typed,
+                   help="rms dynamic tyre force / static wheel load (m_s + m_u) g limit on "
+                        "every segment [-] (road holding, e.g. 0.3)")
+    p.add_argument("--travel-rms-limit", type=float, metavar="X", action=_Typed,
+                   help="rms suspension travel limit on every segment [m] (e.g. 0.02)")
+    p.add_argument("--axle", choices=("front", "rear"), default="front", action=_Typed,
+                   help="corner of the vehicle to study (default front; the half car "
+                        "(--model half-car) has both axles and its exposure at the seat)")
+
+
+def limit_kwargs(args) -> dict:
+    """The limit flags as keyword arguments, validated once by :class:`suspopt.trips.Limits`."""
+    from ...trips import Limits
+
+    return Limits(exposure_limit=args.exposure_limit, segment_rms_limit=args.segment_rms_limit,
+                  tyre_force_ratio_limit=args.tyre_force_ratio_limit,
+                  travel_rms_limit=args.travel_rms_limit, vdv_limit=args.vdv_limit).to_dict()
+
+
+def _speed(v: float) -> str:
+    """A speed [km/h] for the table: two decimals, significant digits below 0.01."""
+    return f"{v:>11.2f}" if v == 0 or abs(v) >= 0.01 else f"{v:>11.3g}"
+
+
+def add_arguments(p):
+    add_limit_arguments(p)
+    p.add_argument("--whole-trips", action="store_true",
+                   help="maximise a whole number of trips (the rest of the driving day is "
+                        "idle, unexposed; A(8) still over 8 h) instead of fractional trips")
+    p.add_argument("--speeds-kmh", metavar="V1,V2,...",
+                   help="evaluate this plan instead of optimising: one speed [km/h] per "
+                        "segment in route order, e.g. 110,101,8.9")
+    p.add_argument("--cases", metavar="FILE",
+                   help="optimise a batch: a .csv or .parquet table of cases, one per row "
+                        "(columns: case (an id, text), vehicle, model (quarter-car or "
+                        "half-car; default: as the vehicle file), corner, route, "
+                        "exposure_limit, vdv_limit, segment_rms_limit, "
+                        "tyre_force_ratio_limit, travel_rms_limit, whole_trips, QuarterCar "
+                        "fields [SI]; an empty field takes the default, a CSV row must have "
+                        "one field per column); --vehicle, --route, --model, --axle, "
+                        "--whole-trips and the limit flags, where given, are the defaults of "
+                        "the rows that leave that field empty (a row's own value wins; "
+                        "--axle for quarter-car rows only); a failing case is a row with its "
+                        "status and message")
+    p.add_argument("--out", metavar="FILE",
+                   help="with --cases: write the plans table (.parquet or .csv, atomically)")
+    p.add_argument("--scheduler", metavar="WHERE",
+                   help="with --cases: solve on dask.distributed, local:N or tcp://host:8786 "
+                        '(needs pip install "suspopt[dask]"; default: this process)')
+    add_common_arguments(p, route=True)
+
+
+def band_line(band=DEFAULT_BAND) -> str:
+    """The line stating the band [Hz] of every rms of a plan table."""
+    lo, hi = (float(b) for b in band)
+    whose = "the report's; " if (lo, hi) == DEFAULT_BAND else ""
+    return (f"band: {lo:g}-{hi:g} Hz ({whose}FrequencyGrid.default(0, inf) for the whole "
+            "axis)")
+
+
+def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
+    """A small table of a plan's dict; ``band`` (f_min, f_max) [Hz] of the rule it used."""
+    lines = [title,
+             f"{'segment':<12}{'speed km/h':>11}{'a_w m/s^2':>11}{'F/F_static':>11}"
+             f"{'travel m':>10}{'h/day':>8}"]
+    for name, v in d["speeds_kmh"].items():
+        lines.append(f"{name:<12}{_speed(v)}{d['segment_weighted_rms'][name]:>11.3f}"
+                     f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
+                     f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
+    lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
+                 f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value "
+                 f"{VDV_LIMIT_VALUE:g})")
+    lines.append(band_line(band))
+    if d.get("model") == "half-car":
+        ax = d["exposure_axes"]
+        lines.append(f"half car, exposure at the {d['exposure_point']}: A_z(8) {ax['z']:.4f}, "
+                     f"1.4 A_x(8) {ax['x']:.4f} m/s^2; binding axis {d['binding_axis']} "
+                     "(a_w, F/F_static, travel: the larger axis / axle)")
+    cert = d.get("certificate")
+    if cert:
+        gap = cert.get("relative_gap")
+        lines.append(f"certificate: global={cert['global']}  method: {cert['method']}"
+                     + (f"  relative gap {gap:.2e}" if gap is not None else ""))
+        if "status" in cert:  # the half car's: what was proven
+            why = cert.get("not_global_because")
+            lines.append(f"status: {cert['status']}" + (f" ({why})" if why else ""))
+    if d.get("message") and d.get("success") is False:
+        lines.append(f"NOT VALID: {d['message']}")
+    return "\n".join(lines)
+
+
+#: trips flags (their argparse dest) -> the cases column whose default they are.
+CASE_FLAGS = {"exposure_limit": "exposure_limit", "vdv_limit": "vdv_limit",
+              "segment_rms_limit": "segment_rms_limit",
+              "tyre_force_ratio_limit": "tyre_force_ratio_limit",
+              "travel_rms_limit": "travel_rms_limit", "axle": "corner"}
+
+
+def case_defaults(args) -> dict:
+    """The flags typed beside ``--cases``, as the defaults of its rows ({column: value})."""
+    typed = getattr(args, "typed_options", set())
+    defaults = {col: getattr(args, dest) for dest, col in CASE_FLAGS.items() if dest in typed}
+    if args.whole_trips:
+        defaults["whole_trips"] = True
+    for name in ("vehicle", "route", "model"):
+        if getattr(args, name, None) is not None:
+            defaults[name] = getattr(args, name)
+    return defaults
+
+
+def run_cases(args):
+    """``--cases``: a batch of speed plans (suspopt.trips.batch), written to ``--out``; the flags
+    given are the defaults of the rows that leave their field empty."""
+    from ...trips.batch import optimise_speeds_batch
+
+    if args.speeds_kmh is not None:
+        raise CliError("--speeds-kmh evaluates one plan; it cannot be combined with --cases "
+                       "(a batch optimises each row)")
+    limit_kwargs(args)  # a bad flag is refused once, not in every row
+    defaults = case_defaults(args)
+    if "vehicle" in defaults:
+        load_vehicle(args)
+    if "route" in defaults:
+        load_route(args)
+    progress = False if args.json else ("bar" if args.scheduler else True)
+    plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress,
+                                  defaults=defaults)
+    if args.out is not None:
+        from ...io.tables import write_table
+
+        write_table(plans, args.out)
+    solved = int(plans["success"].sum())
+    data = {"path": None if args.out is None else str(args.out), "cases": len(plans),
+            "solved": solved, "defaults": defaults, "plans": plans.to_dict(orient="records")}
+    lines = [f"{len(plans)} cases: {solved} solved, {len(plans) - solved} not"
+             + (f"; plans written to {args.out}" if args.out is not None else "")]
+    if defaults:
+        lines.append("defaults of empty fields (flags): "
+                     + ", ".join(f"{k} = {v}" for k, v in defaults.items()))
+    for row in plans.itertuples():
+        lines.append(f"  {row.case} ({row.status}): {row.message}")
+    return data, "\n".join(lines)
+
+
+def run(args):
+    from ...trips import evaluate_speeds, optimise_speeds
+    from ..main import vehicle_model
+
+    if args.cases is not None:
+        return run_cases(args)
+    for name in ("out", "scheduler"):
+        if getattr(args, name) is not None:
+            raise CliError(f"--{name} is for a batch of cases; give --cases FILE with it")
+    car = load_vehicle(args)
+    qc = car.half_car() if vehicle_model(args, car) == "half-car" else car.corner(args.axle)
+    route = load_route(args)
+    kw = limit_kwargs(args)
+    if args.speeds_kmh is not None:
+        speeds = parse_positive(args.speeds_kmh, "--speeds-kmh")
+        if len(speeds) != len(route.segments):
+            raise CliError(f"--speeds-kmh has {len(speeds)} values; the route has "
+                           f"{len(route.segments)} segments ({', '.join(route.names)})")
+        if args.whole_trips:
+            raise CliError("--whole-trips optimises; it cannot be combined with --speeds-kmh")
+        plan = evaluate_speeds(qc, route, speeds)
+        d = plan.to_dict()
+        d["certificate"] = None
+        d["limits_met"] = {"exposure_limit": plan.exposure <= kw["exposure_limit"]}
+        for name, key in (("segment_rms_limit", "segment_weighted_rms"),
+                          ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
+                          ("travel_rms_limit", "segment_travel_rms")):
+            if kw[name] is not None:
+                d["limits_met"][name] = max(d[key].values()) <= kw[name]
+        if kw["vdv_limit"] is not None:
+            d["limits_met"]["vdv_limit"] = plan.vdv_estimate <= kw["vdv_limit"]
+        text = plan_text(d, "Given speed plan (evaluated by the model)")
+        text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
+                                            for k, v in d["limits_met"].items())
+        return d, text
+    plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, **kw)
+    d = plan.to_dict()
+    return d, plan_text(d, "Trip-maximising speed plan")

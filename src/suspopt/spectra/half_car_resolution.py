@@ -1,0 +1,256 @@
+"""Sharp and undamped half-car resonances: detection per design and a rule that resolves them.
+
+The half car's default rule (:func:`~suspopt.spectra.half_car.half_car_grid`)
+places Gauss-Legendre panels for the road, the weightings and the wheelbase
+delay, not for the resonances of a particular design.  A resonance of damping
+ratio zeta has a peak of half-width about zeta in ln omega; the rule integrates it
+only when that spans at least :data:`~suspopt.spectra.kernel.MIN_PEAK_GAPS` local node
+gaps (the quarter car's criterion, :func:`suspopt.spectra.kernel.unresolved_designs`).
+
+The poles are the roots of the characteristic polynomial Delta(s) (the
+eigenvalues of its companion matrix, batched over designs; Delta is exact,
+:func:`~suspopt.models.half_car.polynomial_coefficients`), omega_n = |p| and
+zeta = -Re(p) / |p| for each complex pole of the band.  A flagged design is
+
+* refused (:class:`~suspopt.errors.SuspoptError`) when a mode lies outside the
+  band: an undamped natural frequency (the roots of Delta with every damper at zero,
+  :func:`undamped_frequencies`) or a resonance (a complex pole pair, zeta < 1)
+  outside it; the band misses its peak (a soft spring's heave below 0.1 Hz: the
+  front travel 27 % low).  The quarter car's rule (:func:`suspopt.spectra.kernel.resolve_flagged`);
+* infinite (a RuntimeWarning says why) when a resonance in the band has zeta
+  below :data:`~suspopt.spectra.kernel.UNDAMPED_RATIO`: no damper and no tyre damping
+  act on it, and the mean square of a white-ish input through an undamped mode
+  is infinite;
+* otherwise re-integrated on :func:`refined_half_car_grid`: the rule's delay
+  panels plus panels graded by a factor 4 away from each sharp pole (the
+  quarter car's :func:`suspopt.spectra.kernel.refined_grid`, a Bernstein-ellipse
+  bound of ~1e-15 per panel).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import jax
+import numpy as np
+
+from ..errors import SuspoptError, SuspoptWarning
+from .grid import FrequencyGrid, graded_cuts, rule_on_cuts
+from .kernel import MIN_PEAK_GAPS, UNDAMPED_RATIO
+from .poles import modes_of_poles
+
+__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged",
+           "undamped_frequencies", "DAMPING_FIELDS"]
+
+#: The HalfCar fields that damp (zero in :func:`undamped_frequencies`).
+DAMPING_FIELDS = ("front_damping", "rear_damping", "front_tyre_damping", "rear_tyre_damping",
+                  "seat_damping")
+
+#: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
+_REFINED_PHASE = 4.0
+
+
+def _poles(delta: np.ndarray) -> np.ndarray:
+    """Roots (..., K - 1) of the polynomials ``delta`` (..., K) (ascending coefficients):
+    eigenvalues of the companion matrix of Delta / delta_K (numpy, batched)."""
+    delta = np.asarray(delta, dtype=np.float64)
+    k = delta.shape[-1] - 1
+    comp = np.zeros(delta.shape[:-1] + (k, k))
+    comp[..., 1:, :-1] = np.eye(k - 1)
+    comp[..., :, -1] = -delta[..., :-1] / delta[..., -1:]
+    return np.linalg.eigvals(comp)
+
+
+def pole_estimates(delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(omega_n [rad/s], zeta [-]) of the upper-half-plane poles of Delta, per design.
+
+    ``delta`` (..., K) ascending coefficients; the roots are the eigenvalues of the
+    companion matrix of Delta / delta_K (numpy, batched).  Real poles (overdamped
+    pairs) have zeta >= 1 and are returned with zeta = 1.  Shapes (..., K - 1).
+    """
+    poles = _poles(delta)
+    omega = np.abs(poles)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        zeta = np.where(poles.imag > 0, -poles.real / omega, 1.0)
+    return omega, np.clip(zeta, None, 1.0)
+
+
+def undamped_frequencies(hc) -> np.ndarray:
+    """The half car's undamped natural frequencies [rad/s], (hc.shape + (modes,)), sorted.
+
+    The roots of det(K - omega^2 M) = 0 (every damper at zero), where the springs and
+    masses put the modes whatever the damping.  M and K as
+    :func:`suspopt.models.half_car_modes.half_car_matrices` states them (Lagrange; Gillespie
+    1992, ch. 5): K = sum_i k_i g_i g_i^T over the axle springs (2 k_f, g = [-1, -a, 1,
+    0]; 2 k_r, g = [-1, b, 0, 1]), the tyres (2 k_t on z_uf, z_ur) and a compliant seat
+    (k_s, g = [-1, -p, 0, 0, 1]); M = diag(M, I, 2 m_uf, 2 m_ur[, m_seat]) plus
+    m_seat h h^T, h = [1, p, 0, 0], for a rigid seat.  Batched (numpy): the eigenvalues
+    of L^-1 K L^-T with M = L L^T (tests/test_resolution_poles.py checks them against
+    half_car_matrices).
+    """
+    f = {n: np.asarray(getattr(hc, n), dtype=np.float64) for n in hc.present_fields()}
+    shape = tuple(np.broadcast_shapes(*(x.shape for x in f.values())))
+    seat = hc.seat_kind
+    n = 5 if seat == "compliant" else 4
+    a, b = f["cog_to_front_axle"], f["cog_to_rear_axle"]
+    p = f.get("seat_position", np.zeros(()))
+    one, zero = np.ones(shape), np.zeros(shape)
+    elements = [(2 * f["front_spring_stiffness"], (-one, -a * one, one, zero)),
+                (2 * f["rear_spring_stiffness"], (-one, b * one, zero, one)),
+                (2 * f["front_tyre_stiffness"], (zero, zero, one, zero)),
+                (2 * f["rear_tyre_stiffness"], (zero, zero, zero, one))]
+    if seat == "compliant":
+        elements = [(k, g + (zero,)) for k, g in elements]
+        elements.append((f["seat_stiffness"], (-one, -p * one, zero, zero, one)))
+    K = np.zeros(shape + (n, n))
+    for k, g in elements:
+        g = np.stack(g, axis=-1)
+        K += (k * one)[..., None, None] * g[..., :, None] * g[..., None, :]
+    masses = [f["sprung_mass"], f["pitch_inertia"], 2 * f["front_unsprung_mass"],
+              2 * f["rear_unsprung_mass"]] + ([f["seat_mass"]] if n == 5 else [])
+    M = np.zeros(shape + (n, n))
+    for i, m in enumerate(masses):
+        M[..., i, i] = m
+    if seat == "rigid":
+        h = np.stack([one, p * one, zero, zero], axis=-1)
+        M += (f["seat_mass"] * one)[..., None, None] * h[..., :, None] * h[..., None, :]
+    L = np.linalg.cholesky(M)
+    A = np.linalg.solve(L, np.swapaxes(np.linalg.solve(L, K), -1, -2))
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(A), 0.0))
+
+
+def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
+    """Per design (batch of ``delta``): "outside", "undamped", "sharp" (module docstring)
+    and the modes (omega_n, zeta) of the poles and the undamped frequencies (or None)."""
+    omega, zeta = modes_of_poles(_poles(delta))
+    lo, hi = 2 * np.pi * np.asarray(grid.band, dtype=float)
+    resonant = zeta < 1.0
+    in_band = (omega >= lo) & (omega <= hi)
+    outside = np.any(resonant & ~in_band, axis=-1)
+    free = None
+    if hc is not None:
+        free = undamped_frequencies(hc)
+        lead = delta.shape[:-1]
+        try:
+            free = np.broadcast_to(free, lead + free.shape[-1:])
+        except ValueError:  # a sweep block: designs made for the whole block, count used
+            free = free.reshape(-1, free.shape[-1])[: math.prod(lead)].reshape(
+                lead + free.shape[-1:])
+        outside = outside | np.any((free < lo) | (free > hi), axis=-1)
+    log_omega = np.log(np.sort(grid.omega[grid.weights > 0]))
+    n = log_omega.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        i = np.clip(np.searchsorted(log_omega, np.log(np.maximum(omega, 1e-300))), 1,
+                    max(n - 1, 1))
+    gap = log_omega[i] - log_omega[i - 1] if n > 1 else np.full(omega.shape, np.inf)
+    live = resonant & in_band
+    return {"outside": outside, "undamped": np.any(live & (zeta < UNDAMPED_RATIO), axis=-1),
+            "sharp": np.any(live & (zeta < MIN_PEAK_GAPS * gap), axis=-1),
+            "modes": (omega, zeta), "free": free}
+
+
+def flagged_designs(delta, grid: FrequencyGrid, hc=None):
+    """(undamped, unresolved) boolean arrays of the batch (module docstring).
+
+    ``delta`` (..., K) from :func:`~suspopt.models.half_car.polynomial_coefficients`;
+    ``grid`` the rule the designs were integrated on (a finite band); ``hc`` the
+    designs (for their undamped frequencies; without it only the poles are checked).
+    A design with a mode outside the band is "unresolved": its mean square
+    (:func:`resolve_flagged`) refuses it.
+    """
+    f = _flags(delta, grid, hc)
+    undamped = f["undamped"] & ~f["outside"]
+    return undamped, (f["sharp"] | f["outside"]) & ~undamped
+
+
+def _outside_message(f: dict, shape, grid: FrequencyGrid, hc) -> str:
+    """The refusal of the first design with a mode outside the band (its frequency)."""
+    outside = np.broadcast_to(f["outside"], shape).ravel()
+    j = int(np.flatnonzero(outside)[0])
+    omega, zeta = (np.broadcast_to(x, shape + x.shape[-1:]).reshape(-1, x.shape[-1])[j]
+                   for x in f["modes"])
+    free = np.broadcast_to(f["free"], shape + f["free"].shape[-1:]).reshape(
+        -1, f["free"].shape[-1])[j]
+    lo, hi = grid.band
+    f_free = free / (2 * np.pi)
+    out = [x for x in f_free if not lo <= x <= hi]
+    if out:
+        what = f"an undamped natural frequency of {out[0]:.3g} Hz"
+    else:
+        k = int(np.flatnonzero((zeta < 1) & ~((omega >= 2 * np.pi * lo)
+                                               & (omega <= 2 * np.pi * hi)))[0])
+        what = (f"a resonance at {omega[k] / (2 * np.pi):.3g} Hz (damping ratio "
+                f"{zeta[k]:.3g})")
+    at = tuple(int(i) for i in np.unravel_index(j, shape))
+    where = "" if outside.size == 1 else f"design {at} of the batch ({int(outside.sum())} " \
+                                         f"of {outside.size}): "
+    springs = ", ".join(f"{n} = {_pick(getattr(hc, n), shape, j):g} {u}" for n, u in (
+        ("front_spring_stiffness", "N/m"), ("rear_spring_stiffness", "N/m"),
+        ("sprung_mass", "kg")))
+    return (f"{where}the half car ({springs}) has {what}, which lies outside the band "
+            f"{lo:g}-{hi:g} Hz "
+            "and misses its peak, which underestimates the rms (a heave at 0.087 Hz: the "
+            "front travel 27 % low); widen the band, e.g. grid=half_car_grid(speed, "
+            f"wheelbase, 0.01, {hi:g}), or give stiffer springs")
+
+
+def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyGrid:
+    """A rule over ``grid``'s band resolving one design's sharp resonances and the delay.
+
+    Gauss-Legendre (16 nodes a panel) on panels in u = ln omega, each at most 0.25
+    wide and at most 4 rad of omega ``tau`` [s], plus around each pole of the band
+    (:func:`pole_estimates` of ``delta_one``, one design's (K,) coefficients) a
+    central panel [u_n - zeta, u_n + zeta] and panels growing by
+    :data:`~suspopt.spectra.grid.RESONANCE_GRADING` away from it
+    (:func:`~suspopt.spectra.grid.graded_cuts`).  Padded to a power of two nodes.
+    """
+    lo, hi = np.log(2 * np.pi * np.asarray(grid.band, dtype=float))
+    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.25) + 1))]
+    w_lo, w_hi = math.exp(lo), math.exp(hi)
+    n_phase = math.ceil(tau * (w_hi - w_lo) / _REFINED_PHASE)
+    if n_phase > 0:
+        cuts.append(np.log(np.linspace(w_lo, w_hi, n_phase + 1)))
+    omega_n, zeta = pole_estimates(delta_one)
+    cuts += [graded_cuts(math.log(w), z, hi - lo, UNDAMPED_RATIO)
+             for w, z in zip(omega_n, zeta, strict=True) if w_lo <= w <= w_hi and z < 1.0]
+    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
+
+
+def _pick(tree, shape, j):
+    """Element ``j`` (flat index of the batch ``shape``) of every leaf of ``tree``."""
+    return jax.tree_util.tree_map(
+        lambda leaf: float(np.broadcast_to(np.asarray(leaf, dtype=float), shape).ravel()[j]),
+        tree)
+
+
+def resolve_flagged(hc, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
+    """Mean squares ``values`` (one array per output, batch ``shape``) with the flagged
+    designs replaced (module docstring): SuspoptError where a mode lies outside the
+    band, inf with a RuntimeWarning where undamped, ``evaluate(hc_j, road_j, v_j,
+    refined_grid)`` -> mean squares where unresolved."""
+    f = _flags(delta, grid, hc)
+    if f["outside"].any():
+        raise SuspoptError(_outside_message(f, shape, grid, hc))
+    undamped, sharp = f["undamped"], f["sharp"] & ~f["undamped"]
+    if not (undamped.any() or sharp.any()):
+        return values
+    undamped = np.broadcast_to(undamped, shape).ravel()
+    sharp = np.broadcast_to(sharp, shape).ravel()
+    values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
+    if undamped.any():
+        warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
+                      "half-car designs have a resonance in the band with no damping (damping "
+                      f"ratio below {UNDAMPED_RATIO:g}); give front_damping / rear_damping "
+                      "(or tyre damping) > 0 [Ns/m]", SuspoptWarning, stacklevel=4)
+    delta_flat = np.broadcast_to(delta, shape + delta.shape[-1:]).reshape(-1, delta.shape[-1])
+    for j in np.flatnonzero(undamped | sharp):
+        got = [math.inf] * len(outputs)
+        if sharp[j]:
+            hc_j, v_j = _pick(hc, shape, j), float(np.broadcast_to(speed, shape).ravel()[j])
+            tau = float(hc_j.wheelbase) / v_j
+            got = evaluate(hc_j, _pick(road, shape, j), v_j,
+                           refined_half_car_grid(delta_flat[j], tau, grid))
+        for v, g in zip(values, got, strict=True):
+            v.reshape(-1)[j] = g
+    return values

@@ -1,0 +1,664 @@
+"""Frequency-domain quadrature: response PSDs, mean squares and rms values.
+
+The response PSD of an output y to the road (the report's Eq. 25, with an
+optional ISO 2631-1 weighting W) is::
+
+    G_y(omega) = |W(omega)|^2 |H(j omega)|^2 G_zr(omega; v)      [unit^2 / (rad/s)]
+
+and its mean square is the integral over the frequency band (Eq. 26)::
+
+    E[y^2] = integral G_y(omega) d omega  ~=  sum_i G_y(omega_i) w_i
+
+over the nodes and weights of a :class:`~suspopt.spectra.grid.FrequencyGrid`
+(default: 256 Gauss-Legendre nodes over the report's 0.1-50 Hz).
+
+:func:`mean_squares` is the package's one mean-square kernel (jitted, moment
+form); :func:`mean_square`, :func:`rms` and :func:`response_psd` are the entry
+points.  Before integrating, the entry points check that the rule can give a
+converged answer for every design, from the design's exact modes (the poles of
+Delta, :mod:`suspopt.spectra.poles`; flagged in the kernel, :func:`unresolved_designs`,
+classified from the eigenvalues, :func:`resolve_flagged`): an undamped
+corner (damping = tyre_damping = 0) with a resonance in the band has an
+infinite mean square (returned as inf, with a RuntimeWarning saying why); a
+mode outside a finite band is missed (a spring so soft that bounce is
+below 0.1 Hz underestimates travel about 2x: a
+:class:`~suspopt.errors.SuspoptError`); a peak narrower than the rule's node
+spacing (damping of a few Ns/m, or a stiff damper of 1e6 Ns/m that locks the
+suspension so the corner bounces on an undamped tyre) is re-integrated on a rule
+refined at the resonance (:func:`refined_grid`).  On the whole axis
+(``FrequencyGrid.default(0, math.inf)``) an output whose integral diverges at an
+open end is refused
+(:func:`check_whole_axis`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..errors import SuspoptError, SuspoptWarning, check_positive
+from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
+from ..models.quarter_car import (
+    NUMERATOR_TERMS,
+    check_output,
+    combine_moments,
+    gain_node_factor,
+    gain_numerator,
+    gain_squared,
+    inverse_delta_squared,
+    modes,
+    moment_columns,
+)
+from ..models.vehicle import QuarterCar
+from ..roads.psd import check_road  # noqa: F401 - one road validator (road.py), re-exported
+from .grid import (
+    DEFAULT_ZONES,
+    TAIL_LIMITS,
+    FrequencyGrid,
+    check_grid,
+    default_grid,
+    graded_cuts,
+    rule_on_cuts,
+)
+from .poles import quarter_car_delta, quarter_car_undamped, quartic_modes
+
+__all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
+           "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
+           "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
+           "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
+           "unresolved_designs", "checked_mean_squares", "resolve_flagged", "refined_grid",
+           "check_whole_axis", "UNDAMPED_RATIO", "FLAG_MARGIN"]
+
+#: Highest vehicle speed accepted [m/s] (720 km/h, above any road vehicle: beyond it the
+#: model's numbers mean nothing and v^(w-1) overflows).
+MAX_SPEED = 200.0
+
+#: A resonance peak must span at least this many node gaps: its half-width in ln omega
+#: (about its damping ratio) over the rule's local node spacing; a narrower peak is
+#: re-integrated on a refined rule.  (A pole zeta off the axis: Gauss-Legendre errs like
+#: rho^(-2n), rho the Bernstein ellipse of zeta over the half-panel, a Riemann sum like
+#: exp(-2 pi zeta / h).)  Measured on the default rule: ratios 2.1 and 1.7 err 1.6e-5 and
+#: 4.4e-6, 2.8 errs 5.7e-7; the design family (d_s >= 1 kNs/m) has ratios >= 4.1.
+MIN_PEAK_GAPS = 3.0
+
+
+# --------------------------------------------------------------------------- validators
+def normalise_outputs(output, check=check_output) -> tuple[tuple[str, ...], bool]:
+    """Return (tuple of checked output names, whether a single name was given).
+
+    ``check`` validates one name (default the quarter car's
+    :func:`~suspopt.models.quarter_car.check_output`; the half car passes its own)."""
+    if isinstance(output, str):
+        return (check(output),), True
+    try:
+        names = tuple(output)
+    except TypeError:
+        raise SuspoptError(f"output = {output!r} must be a name or a sequence of names") from None
+    if not names:
+        raise SuspoptError("output is empty; give at least one output name")
+    return tuple(check(n) for n in names), False
+
+
+def check_weighting(weighting) -> str | None:
+    """Validate an ISO 2631-1 weighting name (None: no weighting)."""
+    if weighting is not None and (not isinstance(weighting, str) or weighting not in WEIGHTINGS):
+        raise SuspoptError(f"weighting = {weighting!r} is not known; allowed: None, "
+                           f"{', '.join(WEIGHTINGS)}")
+    return weighting
+
+
+def check_speed(speed, name: str = "speed", one_d: bool = False) -> np.ndarray:
+    """Validate vehicle speed(s) v [m/s]: finite, > 0 and <= :data:`MAX_SPEED`.
+
+    Returns a float64 array (1-D and non-empty with ``one_d``).
+    """
+    try:
+        arr = np.asarray(speed, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"{name} = {speed!r} is not a number; give speeds > 0 "
+                           "[m/s]") from None
+    if one_d:
+        if arr.ndim > 1:
+            raise SuspoptError(f"{name} has shape {arr.shape}; give a number or a 1-D array "
+                               "[m/s]")
+        arr = arr.reshape(-1)
+        if arr.size == 0:
+            raise SuspoptError(f"{name} is empty; give at least one speed > 0 [m/s]")
+    check_positive(name, arr, " [m/s]")
+    if np.any(arr > MAX_SPEED):
+        raise SuspoptError(f"{name} = {float(arr.max()):g} m/s is not allowed; it must be <= "
+                           f"{MAX_SPEED:g} m/s ({MAX_SPEED * 3.6:g} km/h)")
+    return arr
+
+
+def check_quarter_car(qc, name: str = "qc") -> QuarterCar:
+    """``qc`` if it is a :class:`~suspopt.models.vehicle.QuarterCar`, else SuspoptError."""
+    if not isinstance(qc, QuarterCar):
+        raise SuspoptError(f"{name} must be a QuarterCar (e.g. reference_car().corner("
+                           f"'front')), got {type(qc).__name__}")
+    return qc
+
+
+# --------------------------------------------------------------------------- kernels
+def _trailing(x, n=1):
+    x = jnp.asarray(x, dtype=jnp.float64)
+    return x.reshape(x.shape + (1,) * n)
+
+
+def psd_kernel(qc, road, speed, omega, outputs, weighting):
+    """Response PSDs on ``omega`` (last axis), one array per output (pure jax).
+
+    G_y = |W|^2 |H(j omega)|^2 G_zr(omega; v) (Eq. 25), with |H|^2 from
+    :func:`~suspopt.models.quarter_car.gain_squared` (real arithmetic).  Weighting (if
+    any) applies to ``sprung_accel`` only.
+    """
+    qc_e = jax.tree_util.tree_map(_trailing, qc)
+    road_e = jax.tree_util.tree_map(_trailing, road)
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    g_road = road_e.psd(omega, _trailing(speed))
+    out = []
+    for name, h2 in zip(outputs, gain_squared(qc_e, omega, tuple(outputs)), strict=True):
+        g = h2 * g_road
+        if name == "sprung_accel" and weighting is not None:
+            g = g * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
+        out.append(g)
+    return out
+
+
+@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
+    """The package's one mean-square kernel: E[y^2] of each of ``outputs`` (pure jax, jitted).
+
+    E[y^2] = sum_i |W(omega_i)|^2 |H_y(j omega_i)|^2 G_zr(omega_i; v) w_i  (the report's
+    Eq. 26), in moment form: |H_y|^2 = n_y(x) N_y(x) / |Delta|^2 with x = omega^2
+    (:func:`~suspopt.models.quarter_car.gain_numerator`), so
+    E[y^2] = sum_j a_j S_j with S_j = sum_i (1/|Delta_i|^2) x_i^j n_y(x_i) |W_i|^2 G_i w_i
+    (:func:`~suspopt.models.quarter_car.moment_columns`,
+    :func:`~suspopt.models.quarter_car.combine_moments`).
+    The design batch costs one division per design and node; the sums are one
+    matrix product when road, speed and tyre are not batched (the usual case),
+    otherwise a broadcast reduction.  Agrees with summing :func:`psd_kernel`
+    to rounding (tests/test_moment_form.py).
+
+    A kernel, not an entry point: call it from inside an ``@x64`` function (it
+    is traced in whatever precision the caller runs; jit, grad and vmap go
+    through it).  One compile per argument shape, ``outputs`` and ``weighting``.
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        Designs [SI]; fields broadcast together (the batch).
+    road : road pytree
+        Road spectrum with ``psd(omega, speed)`` (PowerLawRoad, TabulatedRoad).
+    speed : array
+        Speed [m/s], broadcasting with the batch.
+    omega, weights : array (N,)
+        Quadrature nodes [rad/s] and weights [rad/s] (:class:`FrequencyGrid`).
+    outputs : tuple of str
+        Checked output names (:func:`normalise_outputs`).
+    weighting : str or None
+        ISO 2631-1 weighting of ``sprung_accel`` (:func:`check_weighting`).
+
+    Returns
+    -------
+    tuple of arrays
+        Mean square per output [unit^2], shaped like the broadcast batch.
+    """
+    qc_e = jax.tree_util.tree_map(_trailing, qc)
+    road_e = jax.tree_util.tree_map(_trailing, road)
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    x = omega * omega
+    q0 = road_e.psd(omega, _trailing(speed)) * weights
+    inv = inverse_delta_squared(qc_e, x)
+    cols = []
+    for name in outputs:
+        q = q0 * gain_node_factor(qc_e.tyre_stiffness, qc_e.tyre_damping, x, name)
+        if name == "sprung_accel" and weighting is not None:
+            q = q * weighting_magnitude_squared(weighting, omega / (2 * jnp.pi))
+        cols += moment_columns(q, x, name)
+    if all(c.ndim == 1 for c in cols):
+        moments = inv @ jnp.stack(cols, axis=-1)
+        moments = [moments[..., k] for k in range(len(cols))]
+    else:
+        moments = [jnp.sum(inv * c, axis=-1) for c in cols]
+    out, k = [], 0
+    for name in outputs:
+        n = NUMERATOR_TERMS[name]
+        out.append(combine_moments([jnp.asarray(a) for a in gain_numerator(qc, name)],
+                                   moments[k:k + n]))
+        k += n
+    return tuple(out)
+
+
+
+# --------------------------------------------------------------------------- batch shape
+def road_batch_shape(road) -> tuple:
+    """Batch shape of a road: its ``batch_shape`` if it has one (tables), else its leaves'.
+
+    A :class:`~suspopt.roads.psd.TabulatedRoad` holds its table in its leaves, so the
+    leaves' shapes are not its batch; it says its own ``batch_shape``.
+    """
+    shape = getattr(road, "batch_shape", None)
+    if shape is not None:
+        return tuple(shape)
+    return tuple(np.broadcast_shapes(*(np.shape(leaf)
+                                       for leaf in jax.tree_util.tree_leaves(road))))
+
+
+def batch_shape(qc: QuarterCar, road, speed, name: str = "qc") -> tuple:
+    """The batch shape of a call: designs, road and speed broadcast together.
+
+    The one batch-shape rule of every function that takes (qc, road, speed):
+    ``np.broadcast_shapes(qc.shape, np.shape(speed), road_batch_shape(road))``;
+    shapes that do not broadcast raise :class:`SuspoptError` (naming the model
+    argument ``name``).  A HalfCar has ``.shape`` too.
+    """
+    shapes = (qc.shape, np.shape(speed), road_batch_shape(road))
+    try:
+        return tuple(np.broadcast_shapes(*shapes))
+    except ValueError:
+        raise SuspoptError(f"the shapes of {name} {shapes[0]}, speed {shapes[1]} and road "
+                           f"{shapes[2]} do not broadcast together") from None
+
+
+# --------------------------------------------------------------------------- convergence checks
+def mode_estimates(qc, xp=np):
+    """Uncoupled bounce and wheel-hop modes: ((omega_b, zeta_b), (omega_h, zeta_h)) [rad/s, -].
+
+    The report's Eqs. 23-24 for the frequencies, with the damping of each
+    uncoupled oscillator: bounce is m_s on the suspension (c_s, d_s) in series
+    with the tyre (c_t, d_t), whose effective damping for light damping is
+    d_b = d_s (c_t / (c_s + c_t))^2 + d_t (c_s / (c_s + c_t))^2; hop is m_u on
+    both in parallel::
+
+        omega_b = sqrt(k_b / m_s), k_b = c_s c_t / (c_s + c_t),  zeta_b = d_b / (2 sqrt(k_b m_s))
+        omega_h = sqrt((c_s + c_t) / m_u),  zeta_h = (d_s + d_t) / (2 sqrt((c_s + c_t) m_u))
+
+    Array-library agnostic (``xp`` is numpy or jax.numpy); broadcasts the fields.
+    Estimates only: the resolution checks use the exact modes (:mod:`suspopt.spectra.poles`),
+    since coupling moves them far (a 1e6 Ns/m damper: bounce zeta 0.0047 exactly,
+    estimate 105).
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
+    c = c_s + c_t
+    k_b = c_s * c_t / c
+    d_b = d_s * (c_t / c) ** 2 + d_t * (c_s / c) ** 2
+    bounce = (xp.sqrt(k_b / m_s), d_b / (2 * xp.sqrt(k_b * m_s)))
+    hop = (xp.sqrt(c / m_u), (d_s + d_t) / (2 * xp.sqrt(c * m_u)))
+    return bounce, hop
+
+
+#: Relative margin [-] of the in-kernel flags (:func:`unresolved_designs`): a mode within it
+#: of a band edge or of the peak criterion is flagged, and then classified on the host from
+#: the eigenvalues (:func:`resolve_flagged`), so rounding in either never loses a peak.
+FLAG_MARGIN = 1e-6
+
+
+def _peak_flags(omega_n, zeta, log_omega, band_omega, xp, margin=0.0):
+    """(outside, sharp) of one mode per design: omega_n [rad/s] outside the band
+    (lo, hi) [rad/s], or its peak half-width min(zeta, 1) spanning fewer than
+    :data:`MIN_PEAK_GAPS` local gaps of the sorted ``log_omega``; ``margin`` widens both."""
+    lo, hi = band_omega
+    n = log_omega.shape[0]
+    i = xp.clip(xp.searchsorted(log_omega, xp.log(omega_n)), 1, max(n - 1, 1))
+    gap = log_omega[i] - log_omega[i - 1] if n > 1 else xp.inf
+    outside = (omega_n < lo * (1 + margin)) | (omega_n > hi * (1 - margin))
+    sharp = xp.minimum(zeta, 1.0) < MIN_PEAK_GAPS * gap * (1 + margin) + margin
+    return outside, sharp
+
+
+def unresolved_designs(qc, log_omega, band_omega, xp=np):
+    """True for each design whose resonances the rule may not integrate (see resolve_flagged).
+
+    ``log_omega`` are the rule's sorted ln(omega) [ln(rad/s)], ``band_omega`` its
+    band (lo, hi) [rad/s].  From exact modes (issue 16: the uncoupled
+    :func:`mode_estimates` miss a stiff damper's tyre bounce), a design is flagged
+    when an undamped natural frequency (:func:`~suspopt.spectra.poles.quarter_car_undamped`)
+    or a resonance (a complex pole pair of Delta, :func:`~suspopt.spectra.poles.quartic_modes`,
+    closed form) lies outside the band, when a resonance's peak half-width
+    min(zeta, 1) spans fewer than :data:`MIN_PEAK_GAPS` local node gaps (each within
+    :data:`FLAG_MARGIN`), or when the factorisation did not converge.  A flag is a
+    request to look: :func:`resolve_flagged` classifies each flagged design from the
+    eigenvalues.  Array-library agnostic: the sweep evaluates it on the device, per
+    block, and :func:`checked_mean_squares` in the same call as the mean squares.
+    """
+    bounce, hop, converged = quartic_modes(quarter_car_delta(qc), xp)
+    bad = ~converged
+    for omega_n, zeta in (bounce, hop):
+        outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN)
+        bad = bad | (outside & (zeta < 1.0)) | sharp
+    for omega_n in quarter_car_undamped(qc, xp):
+        bad = bad | _peak_flags(omega_n, 1.0, log_omega, band_omega, xp, FLAG_MARGIN)[0]
+    return bad
+
+
+#: Below this damping ratio [-] a resonance is undamped to float64 precision (its peak is
+#: narrower than the rounding of |Delta|^2 near it): the mean square is returned as inf.
+UNDAMPED_RATIO = 1e-9
+
+
+def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
+    """(kind, why) for one flagged design (field -> value) from its exact modes
+    (:func:`~suspopt.models.quarter_car.modes`, the eigenvalues): kind "outside", "undamped",
+    "unresolved" or "resolved" (the in-kernel flag's margin; the rule's value stands)
+    (see :func:`resolve_flagged`)."""
+    qc = QuarterCar(**p)
+    lo, hi = grid.band
+    m = modes(qc)
+    undamped = [w / (2 * np.pi) for w in quarter_car_undamped(qc)]
+    for mode, f_0 in zip(("bounce", "hop"), undamped, strict=True):
+        f, zeta = m[mode]["natural_hz"], m[mode]["damping_ratio"]
+        if not lo <= f_0 <= hi or (zeta < 1.0 and not lo <= f <= hi):
+            return "outside", (
+                f"the {mode} resonance ({f:.3g} Hz, damping ratio {zeta:.3g}; {f_0:.3g} Hz "
+                f"undamped; spring_stiffness = {p['spring_stiffness']:g} N/m, sprung_mass = "
+                f"{p['sprung_mass']:g} kg) lies outside the band {lo:g}-{hi:g} Hz, which "
+                "misses its peak and underestimates the rms (travel about 2x for a bounce "
+                "below 0.1 Hz); widen the band, e.g. grid=FrequencyGrid.default(0, math.inf), "
+                "or give a stiffer spring")
+    exact = _exact_modes(qc, grid)
+    if any(z < UNDAMPED_RATIO for _, z in exact):
+        return "undamped", (
+            f"damping = {p['damping']:g} Ns/m and tyre_damping = {p['tyre_damping']:g} Ns/m: "
+            f"a resonance in the band {lo:g}-{hi:g} Hz is undamped (damping ratio below "
+            f"{UNDAMPED_RATIO:g}) and the mean square is infinite; give damping > 0 [Ns/m]")
+    band = (2 * np.pi * lo, 2 * np.pi * hi)
+    if not any(_peak_flags(w, z, grid.log_omega, band, np)[1] for w, z in exact):
+        return "resolved", ""
+    omega_n, zeta = min(exact, key=lambda m: m[1])
+    return "unresolved", (
+        f"a resonance at {omega_n / (2 * np.pi):.3g} Hz (damping ratio {zeta:.2g}; damping = "
+        f"{p['damping']:g} Ns/m, tyre_damping = {p['tyre_damping']:g} Ns/m) is too sharp for "
+        f"the rule '{grid.name}', which would be unconverged; give a finite band (the rule is "
+        "refined there) or more damping on that mode")
+
+
+def _exact_modes(qc: QuarterCar, grid: FrequencyGrid) -> list[tuple[float, float]]:
+    """(omega_n [rad/s], zeta [-]) of the exact modes of one design inside the band."""
+    m = modes(qc)
+    lo, hi = grid.band
+    return [(2 * np.pi * m[k]["natural_hz"], max(m[k]["damping_ratio"], 0.0))
+            for k in ("bounce", "hop") if lo <= m[k]["natural_hz"] <= hi]
+
+
+def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
+    """A rule over ``grid``'s finite band that resolves one design's sharp resonances.
+
+    Gauss-Legendre (16 nodes a panel) on panels in u = ln omega: at most 0.5
+    wide, and around each exact mode (:func:`~suspopt.models.quarter_car.modes`) of
+    damping ratio zeta a central panel [u_n - zeta, u_n + zeta] and panels
+    growing by a factor 4 away from it (a panel at distance d from a pole
+    zeta off the axis integrates to ~1e-15, the Bernstein-ellipse bound).
+    O(log(1/zeta)) panels; padded with zero-weight nodes to a power of two
+    (few compiled shapes).
+    """
+    lo, hi = np.log(2 * np.pi * np.array(grid.band))
+    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
+    cuts += [graded_cuts(np.log(omega_n), zeta, hi - lo, UNDAMPED_RATIO)
+             for omega_n, zeta in _exact_modes(qc, grid)]
+    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
+
+
+def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float] | None:
+    """Mean squares of one flagged design: refined, inf (undamped), SuspoptError, or None
+    where the exact modes show the rule resolves it (its value stands)."""
+    kind, why = _classify(p, grid)
+    if kind == "resolved":
+        return None
+    if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
+        raise SuspoptError(why)
+    if kind == "undamped":
+        warnings.warn(f"infinite mean square: {why}", SuspoptWarning, stacklevel=4)
+        return [math.inf] * len(outputs)
+    qc = QuarterCar(**p)
+    g = refined_grid(qc, grid)
+    return [float(v) for v in mean_squares(qc, road, speed, jnp.asarray(g.omega),
+                                           jnp.asarray(g.weights), outputs, weighting)]
+
+
+@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+def checked_mean_squares(qc, road, speed, omega, weights, log_omega, band, outputs, weighting):
+    """(:func:`mean_squares`, :func:`unresolved_designs`) in one compiled call (a kernel).
+
+    The entry points' fast path: the mean squares and the flags of the designs the
+    rule cannot integrate come back from one dispatch (no host-side mode estimates).
+    ``log_omega`` and ``band`` [rad/s] as in :func:`unresolved_designs`.
+    """
+    values = mean_squares(qc, road, speed, omega, weights, outputs, weighting)
+    return values, unresolved_designs(qc, log_omega, band, xp=jnp)
+
+
+def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
+                    bad=None) -> list:
+    """Replace the mean squares of the designs the rule cannot integrate (the numpy arrays
+    ``values``, one per output, of the batch ``shape``); return them.
+
+    Flagged by :func:`unresolved_designs` (``bad``, when the caller has it from
+    :func:`checked_mean_squares`), each design is classified from its exact modes
+    (:func:`~suspopt.models.quarter_car.modes`, the eigenvalues of Eq. 12) and then
+
+    * kept (the rule's value) when no mode is outside the band or too sharp for the
+      rule (a flag within :data:`FLAG_MARGIN` of the criteria);
+    * refused (:class:`SuspoptError`) when an undamped natural frequency
+      (:func:`~suspopt.spectra.poles.quarter_car_undamped`) or a resonance (zeta < 1) lies
+      outside a finite band: the band misses its peak (a bounce below 0.1 Hz halves
+      the travel);
+    * inf (with a RuntimeWarning saying why) when a resonance in the band is
+      undamped (damping ratio below :data:`UNDAMPED_RATIO`, e.g. damping =
+      tyre_damping = 0): the mean square is infinite;
+    * otherwise re-integrated on :func:`refined_grid` (lightly damped peaks,
+      e.g. 1-10 Ns/m, that the rule's node spacing cannot resolve); on a
+      whole-axis rule this is refused instead.
+    """
+    if bad is None:
+        band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
+        bad = unresolved_designs(qc, grid.log_omega, band)
+    bad = np.broadcast_to(np.asarray(bad), shape).ravel()
+    if not bad.any():
+        return values
+    values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
+    fields = {n: np.broadcast_to(np.asarray(getattr(qc, n), dtype=np.float64), shape).ravel()
+              for n in QuarterCar.field_names()}
+    speeds = np.broadcast_to(speed, shape).ravel()
+    leaves = jax.tree_util.tree_leaves(road) if road_batch_shape(road) != () else None
+    for k in np.flatnonzero(bad):
+        p = {n: float(v[k]) for n, v in fields.items()}
+        road_k = road if leaves is None else jax.tree_util.tree_map(
+            lambda leaf, k=k: np.broadcast_to(np.asarray(leaf), shape).ravel()[k], road)
+        try:
+            got = _flagged_values(p, grid, road_k, float(speeds[k]), outputs, weighting)
+        except SuspoptError as e:
+            at = tuple(int(i) for i in np.unravel_index(k, shape))
+            where = "" if shape == () else (f"design {at} of the batch "
+                                            f"({int(bad.sum())} of {bad.size} flagged): ")
+            raise SuspoptError(where + str(e)) from None
+        if got is None:
+            continue
+        for v, g in zip(values, got, strict=True):
+            v.reshape(-1)[k] = g
+    return values
+
+
+#: Probe frequencies [rad/s] for the asymptotic slopes of an integrand at f -> 0 and f -> inf.
+_PROBES = {"f -> 0": (1e-20, 1e-19), "f -> inf": (1e19, 1e20)}
+
+
+def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
+    """On a rule open at f = 0 or f = inf, refuse outputs whose integral diverges there.
+
+    The integrand G_y falls like omega^s at each open end (s from two probe
+    frequencies, :data:`_PROBES`); the integral converges at f -> 0 iff s > -1 and at
+    f -> inf iff s < -1 (displacements diverge at f -> 0 on every road with
+    w >= 1; tyre force with tyre damping at f -> inf when w <= 3).  A convergent
+    tail beyond the rule's last node (:data:`~suspopt.spectra.grid.TAIL_LIMITS`),
+    G(omega_c) omega_c / |s + 1|, must be below 1e-9 of the mean square ``values``
+    (one array per output), else the integral converges too slowly to be computed.
+    """
+    open_lo, open_hi = grid.whole_axis
+    ends = [e for e, is_open in zip(_PROBES, (open_lo, open_hi), strict=True) if is_open]
+    for end in ends:
+        probes = jnp.asarray(_PROBES[end])
+        cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
+        for name, g, ms in zip(outputs, psd_kernel(qc, road, speed, probes, outputs, weighting),
+                               values, strict=True):
+            g = np.asarray(g)
+            with np.errstate(all="ignore"):
+                s = np.log(g[..., 1] / g[..., 0]) / np.log(probes[1] / probes[0])
+                tail = g[..., 0] * (cap / probes[0]) ** s * cap / np.abs(s + 1)
+            zero = g[..., 0] == 0
+            diverges = ~zero & ((s <= -1) if end == "f -> 0" else (s >= -1))
+            slow = ~zero & ~(tail <= 1e-9 * np.abs(ms))
+            if np.any(diverges | slow):
+                k = int(np.argmax(np.ravel(diverges | slow)))
+                slope = float(np.ravel(np.broadcast_to(s, np.shape(diverges)))[k])
+                what = "diverges" if np.ravel(diverges)[k] else "converges too slowly"
+                need = "above -1" if end == "f -> 0" else "below -1"
+                fix = "f_min > 0" if end == "f -> 0" else "a finite f_max"
+                raise SuspoptError(
+                    f"output {name!r} {what} over the whole axis at {end} on this road: its "
+                    f"PSD goes like f^{slope:.3g} there and the integral needs a slope {need}; "
+                    f"give a band with {fix}, e.g. grid=FrequencyGrid.default(0.1, 50)")
+
+
+# --------------------------------------------------------------------------- entry points
+def _result(values, outputs, single, shape):
+    vals = [np.broadcast_to(np.asarray(v), shape) for v in values]
+    vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
+    return vals[0] if single else dict(zip(outputs, vals, strict=True))
+
+
+def _half_car(qc, name: str):
+    """The half car's entry point ``name`` (:mod:`suspopt.spectra.half_car`) if ``qc`` is a
+    HalfCar (issue 10: one engine for every linear model), else None."""
+    if isinstance(qc, QuarterCar):
+        return None
+    from ..models.half_car import HalfCar
+
+    if not isinstance(qc, HalfCar):
+        return None
+    from . import half_car as half_car_spectral
+
+    return getattr(half_car_spectral, name)
+
+
+def _one_weighting(weighting):
+    """A mapping output -> weighting name as the quarter car's one weighting of sprung_accel."""
+    if weighting is None or isinstance(weighting, str):
+        return weighting
+    from .half_car import quarter_car_weighting
+
+    return quarter_car_weighting(weighting)
+
+
+def _prepare(qc, road, speed, output, weighting):
+    """Validated (outputs, single, speed, batch shape) of an entry point's arguments."""
+    check_quarter_car(qc)
+    check_road(road)
+    outputs, single = normalise_outputs(output)
+    check_weighting(weighting)
+    speed = check_speed(speed)
+    return outputs, single, speed, batch_shape(qc, road, speed)
+
+
+@x64
+def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
+    """Mean square of ``output`` on ``road`` at ``speed`` (the report's Eq. 26, squared).
+
+    Same arguments, batching and checks as :func:`rms`; returns [unit^2].  A
+    :class:`~suspopt.models.half_car.HalfCar` goes to :func:`suspopt.spectra.half_car.mean_square`.
+    """
+    if (half := _half_car(qc, "mean_square")) is not None:
+        return half(qc, road, speed, output, grid, weighting)
+    weighting = _one_weighting(weighting)
+    outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
+    grid = check_grid(grid)
+    band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
+    values, bad = checked_mean_squares(qc, road, speed, grid.omega, grid.weights,
+                                       grid.log_omega, band, outputs, weighting)
+    values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
+                             [np.asarray(v) for v in values], shape, bad=np.asarray(bad))
+    check_whole_axis(qc, road, speed, outputs, weighting, grid, values)
+    return _result(values, outputs, single, shape)
+
+
+@x64
+def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting=None):
+    """Root-mean-square response of a quarter car to a random road (Eqs. 25-26).
+
+    rms = sqrt( sum_i |W|^2 |H(j omega_i)|^2 G_zr(omega_i; v) w_i )
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        Parameters [SI]; any field may be an array (the result has the batch shape).
+    road : PowerLawRoad or other road
+        Road spectrum (fields may be arrays too).
+    speed : float or array_like
+        Vehicle speed [m/s], 0 < v <= :data:`MAX_SPEED`; broadcasts with the batch.
+    output : str or tuple of str
+        "sprung_accel" [m/s^2], "travel" [m], "tyre_force" [N], "sprung_disp" [m],
+        "unsprung_disp" [m]; a tuple gives a dict sharing one evaluation.
+    grid : FrequencyGrid, optional
+        Quadrature rule; default :meth:`FrequencyGrid.default` (0.1-50 Hz).
+        ``FrequencyGrid.default(0, math.inf)`` integrates the whole axis.
+    weighting : str or mapping, optional
+        ISO 2631-1 weighting name (e.g. "Wk") applied to ``sprung_accel`` only, or
+        a mapping output -> name (``{"sprung_accel": "Wk"}``).
+
+    Returns
+    -------
+    float, ndarray or dict
+        rms value(s) in the output's unit.
+
+    Notes
+    -----
+    ``qc`` may be a :class:`~suspopt.models.half_car.HalfCar` (its output names,
+    weighting one name for every m/s^2 output or a mapping output -> name,
+    the wheelbase delay included): :func:`suspopt.spectra.half_car.rms`.
+
+    Raises
+    ------
+    SuspoptError
+        Bad arguments (each names the field); a design the rule cannot
+        integrate: a resonance outside the band (:func:`resolve_flagged`); an
+        output that diverges on the whole axis (:func:`check_whole_axis`).
+        An undamped design's mean square is inf (with a RuntimeWarning), a
+        lightly damped one's is re-integrated on a refined rule.
+    """
+    return rms_of(mean_square(qc, road, speed, output, grid, weighting))
+
+
+def rms_of(mean_squares):
+    """The rms of mean square(s) as :func:`mean_square` returns them (float, array or dict
+    of either): their square roots, in the same form."""
+    if isinstance(mean_squares, dict):
+        return {k: rms_of(v) for k, v in mean_squares.items()}
+    ms = mean_squares
+    return np.sqrt(ms) if isinstance(ms, np.ndarray) else float(np.sqrt(ms))
+
+
+@x64
+def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
+    """Response PSD G_y(omega) [unit^2/(rad/s)] at frequencies ``f_hz`` [Hz] (Eq. 25).
+
+    Shape: broadcast batch shape + ``np.shape(f_hz)``.  Weighting applies to
+    ``sprung_accel`` only.  A tuple of outputs gives a dict output -> PSD
+    (like :func:`rms`).  A :class:`~suspopt.models.half_car.HalfCar` goes to
+    :func:`suspopt.spectra.half_car.response_psd` (its outputs, the delay included).
+    """
+    if (half := _half_car(qc, "response_psd")) is not None:
+        return half(qc, road, speed, output, f_hz, weighting)
+    weighting = _one_weighting(weighting)
+    outputs, single, speed, _ = _prepare(qc, road, speed, output, weighting)
+    f = np.asarray(f_hz, dtype=np.float64) if not isinstance(f_hz, str) else None
+    if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        check_positive("f_hz", f_hz, " [Hz]")
+    omega = 2 * np.pi * f
+    psds = [np.asarray(g) for g in psd_kernel(qc, road, speed, jnp.asarray(omega), outputs,
+                                              weighting)]
+    return psds[0] if single else dict(zip(outputs, psds, strict=True))

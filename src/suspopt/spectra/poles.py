@@ -1,0 +1,184 @@
+"""Exact modes (poles) of the models' characteristic polynomials, for the resolution checks.
+
+A mean square is integrated on a rule of fixed nodes; whether the rule resolves a
+design's resonance peaks, and whether they lie inside its band, is decided from
+the exact poles of the characteristic polynomial Delta(s) of the design (issue 16,
+section 3.1: the uncoupled estimates of the report's Eqs. 23-24 miss the peak of a
+stiff damper that locks the suspension, where the whole corner bounces on the tyre).
+
+A *mode* is a quadratic factor s^2 + 2 zeta omega_n s + omega_n^2 of Delta: a complex
+pole pair p, conj(p) (omega_n = |p|, zeta = -Re p / |p| < 1), or two real poles
+l_1, l_2 paired in order of magnitude (omega_n = sqrt(l_1 l_2),
+zeta = -(l_1 + l_2) / (2 omega_n) >= 1), as :func:`suspopt.models.quarter_car.modes` names
+them.
+
+* :func:`quartic_modes` factors the quarter car's quartic Delta in closed form
+  (Ferrari's method on the balanced polynomial, the resolvent cubic's largest real
+  root, then Bairstow's Newton step on each factor), array-library agnostic, so the
+  checks run inside the jitted kernels (sweep blocks, :func:`suspopt.rms`'s fast
+  path) at a few hundred flops a design; a factorisation whose componentwise
+  backward error exceeds :data:`FACTOR_TOLERANCE` is reported as not converged (the
+  caller treats the design as flagged and classifies it on the host).
+* :func:`quarter_car_undamped` gives the coupled undamped natural frequencies
+  (closed form), which say whether the band holds the modes (a soft spring puts the
+  bounce below it whatever the damping).
+* :func:`modes_of_poles` pairs the poles of any degree (numpy; the half car's
+  companion-matrix eigenvalues, :mod:`suspopt.spectra.half_car_resolution`).
+
+References: Abramowitz & Stegun, Handbook of Mathematical Functions, 1964, 3.8.2-3.8.3
+(the cubic and the quartic's resolvent cubic); Press et al., Numerical Recipes, 3rd ed.,
+2007, sec. 9.5 (Bairstow's method).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["quarter_car_delta", "quartic_modes", "modes_of_poles", "quarter_car_undamped",
+           "FACTOR_TOLERANCE"]
+
+#: Largest componentwise backward error [-] of a factorisation that :func:`quartic_modes`
+#: calls converged (measured: <= 1e-15 over the whole QuarterCar range box).
+FACTOR_TOLERANCE = 1e-9
+
+_BAIRSTOW_STEPS = 2
+
+
+def quarter_car_delta(qc) -> tuple:
+    """(a_0, ..., a_4) of the quarter car's Delta(s) = sum_k a_k s^k (the report's Eqs. 19-22).
+
+    Delta(s) = m_s m_u s^4 + ((m_s + m_u) d_s + m_s d_t) s^3
+    + ((m_s + m_u) c_s + m_s c_t + d_s d_t) s^2 + (c_t d_s + d_t c_s) s + c_s c_t,
+    the denominator of every transfer function (:func:`suspopt.models.quarter_car.gain_squared`
+    in real form).  Units [N^2/m^2 s^k]; broadcasts the fields; numpy or jax.
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
+    big = m_s + m_u
+    return (c_s * c_t, c_t * d_s + d_t * c_s, big * c_s + m_s * c_t + d_s * d_t,
+            big * d_s + m_s * d_t, m_s * m_u)
+
+
+def quarter_car_undamped(qc, xp=np) -> tuple:
+    """(omega_1, omega_2) [rad/s], omega_1 <= omega_2: the coupled quarter car's undamped
+    natural frequencies (d_s = d_t = 0; exact, not the uncoupled Eqs. 23-24).
+
+    They are where the springs and masses put the modes whatever the damping: the roots
+    x = omega^2 of m_s m_u x^2 - ((m_s + m_u) c_s + m_s c_t) x + c_s c_t = 0 (Delta of
+    :func:`quarter_car_delta` at zero damping), x_2 = (b + sqrt(b^2 - 4 a c)) / (2 a) and
+    x_1 = c / (a x_2) (no cancellation; b^2 - 4 a c >= 0 for these symmetric systems).
+    Broadcasts the fields; numpy or jax.
+    """
+    m_s, m_u, c_s, c_t = qc.sprung_mass, qc.unsprung_mass, qc.spring_stiffness, qc.tyre_stiffness
+    a, b, c = m_s * m_u, (m_s + m_u) * c_s + m_s * c_t, c_s * c_t
+    high = (b + xp.sqrt(xp.maximum(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
+    return xp.sqrt(c / (a * high)), xp.sqrt(high)
+
+
+def _resolvent_root(A, B, C, xp):
+    """Largest real root y of y^3 - B y^2 + (A C - 4) y - (A^2 - 4 B + C^2) = 0 (the
+    resolvent of t^4 + A t^3 + B t^2 + C t + 1), Cardano or the trigonometric form, then
+    two Newton steps."""
+    e2, e1, e0 = -B, A * C - 4.0, -(A * A - 4.0 * B + C * C)
+    p = e1 - e2 * e2 / 3.0
+    q = 2.0 * e2 ** 3 / 27.0 - e2 * e1 / 3.0 + e0
+    disc = (0.5 * q) ** 2 + (p / 3.0) ** 3
+    sq = xp.sqrt(xp.maximum(disc, 0.0))
+    u = xp.cbrt(-0.5 * q - xp.where(q >= 0, sq, -sq))
+    one = xp.where(u != 0, u - p / (3.0 * xp.where(u != 0, u, 1.0)), 0.0)
+    r = xp.sqrt(xp.maximum(-p / 3.0, 0.0))
+    arg = xp.clip(-q / (2.0 * xp.where(r > 0, r, 1.0) ** 3), -1.0, 1.0)
+    three = 2.0 * r * xp.cos(xp.arccos(arg) / 3.0)
+    y = xp.where(disc > 0, one, three) - e2 / 3.0
+    for _ in range(2):
+        f = ((y + e2) * y + e1) * y + e0
+        fp = (3.0 * y + 2.0 * e2) * y + e1
+        y = y - xp.where(fp != 0, f / xp.where(fp != 0, fp, 1.0), 0.0)
+    return y
+
+
+def _bairstow(coeffs, u, v, xp):
+    """Newton steps for the factor t^2 + u t + v of the monic quartic ``coeffs`` (descending
+    powers, 1 first): the remainder of the division vanishes at the factor."""
+    for _ in range(_BAIRSTOW_STEPS):
+        b = [coeffs[0], coeffs[1] - u * coeffs[0]]
+        for k in range(2, 5):
+            b.append(coeffs[k] - u * b[k - 1] - v * b[k - 2])
+        c = [b[0], b[1] - u * b[0]]
+        for k in range(2, 4):
+            c.append(b[k] - u * c[k - 1] - v * c[k - 2])
+        det = c[2] * c[2] - c[1] * c[3]
+        safe = xp.where(det != 0, det, 1.0)
+        du = xp.where(det != 0, (b[3] * c[2] - b[4] * c[1]) / safe, 0.0)
+        dv = xp.where(det != 0, (b[4] * c[2] - b[3] * c[3]) / safe, 0.0)
+        u, v = u + du, v + dv
+    return u, v
+
+
+def quartic_modes(coeffs, xp=np):
+    """The two modes of a quartic Delta with a_4 > 0, a_0 > 0: ((omega_1, zeta_1),
+    (omega_2, zeta_2), converged), omega_1 <= omega_2 [rad/s], zeta [-] (module docstring).
+
+    ``coeffs`` = (a_0, ..., a_4) ascending (:func:`quarter_car_delta`), arrays that
+    broadcast.  With s = sigma t, sigma = (a_0 / a_4)^(1/4), the monic balanced quartic
+    t^4 + A t^3 + B t^2 + C t + 1 is (t^2 + A/2 t + y/2)^2 - (alpha t + beta)^2 for the
+    resolvent's largest real root y (alpha^2 = A^2/4 - B + y, beta^2 = y^2/4 - 1,
+    alpha beta = A y / 4 - C / 2), so its factors are t^2 + (A/2 -+ alpha) t + (y/2 -+ beta);
+    each is polished by Bairstow's Newton step.  ``converged`` is False where the factors'
+    product misses a coefficient by more than :data:`FACTOR_TOLERANCE` of its terms (or
+    is not finite): there the modes are not to be trusted.  Array-library agnostic.
+    """
+    a0, a1, a2, a3, a4 = coeffs
+    sigma = (a0 / a4) ** 0.25
+    A, B, C = a3 / (a4 * sigma), a2 / (a4 * sigma * sigma), a1 / (a4 * sigma ** 3)
+    y = _resolvent_root(A, B, C, xp)
+    alpha2, beta2, prod = 0.25 * A * A - B + y, 0.25 * y * y - 1.0, 0.25 * A * y - 0.5 * C
+    by_alpha = alpha2 >= beta2
+    root_a, root_b = xp.sqrt(xp.maximum(alpha2, 0.0)), xp.sqrt(xp.maximum(beta2, 0.0))
+    alpha = xp.where(by_alpha, root_a, xp.where(root_b > 0, prod / xp.where(root_b > 0, root_b,
+                                                                               1.0), 0.0))
+    beta = xp.where(by_alpha, xp.where(root_a > 0, prod / xp.where(root_a > 0, root_a, 1.0),
+                                       0.0), root_b)
+    desc = (1.0, A, B, C, 1.0)
+    u1, v1 = _bairstow(desc, 0.5 * A - alpha, 0.5 * y - beta, xp)
+    u2, v2 = _bairstow(desc, 0.5 * A + alpha, 0.5 * y + beta, xp)
+    terms = ((u1 + u2, xp.abs(u1) + xp.abs(u2), A),
+             (v1 + v2 + u1 * u2, xp.abs(v1) + xp.abs(v2) + xp.abs(u1 * u2), B),
+             (u1 * v2 + u2 * v1, xp.abs(u1 * v2) + xp.abs(u2 * v1), C),
+             (v1 * v2, xp.abs(v1 * v2), 1.0))
+    ok = (v1 > 0) & (v2 > 0)
+    for got, size, want in terms:
+        ok = ok & (xp.abs(got - want) <= FACTOR_TOLERANCE * (size + xp.abs(want)))
+    modes = []
+    for u, v in ((u1, v1), (u2, v2)):
+        root = xp.sqrt(xp.where(v > 0, v, 1.0))
+        modes.append((sigma * root, 0.5 * u / root))
+    low = modes[0][0] <= modes[1][0]
+    first = tuple(xp.where(low, m1, m2) for m1, m2 in zip(modes[0], modes[1], strict=True))
+    second = tuple(xp.where(low, m2, m1) for m1, m2 in zip(modes[0], modes[1], strict=True))
+    return first, second, ok
+
+
+def modes_of_poles(poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(omega_n [rad/s], zeta [-]) of the modes of the poles (..., K), K even, each sorted
+    by omega_n: complex pairs (the pole of positive imaginary part of each) and the real
+    poles paired in order of magnitude (module docstring).  Shapes (..., K / 2); numpy,
+    vectorised over the batch (the half car's flags run on every design of a sweep block).
+    """
+    poles = np.asarray(poles, dtype=np.complex128)
+    k = poles.shape[-1]
+    size = np.abs(poles)
+    real = np.abs(poles.imag) <= 1e-9 * size
+    upper = ~real & (poles.imag > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w_c = np.where(upper, size, np.nan)
+        z_c = np.where(upper, -poles.real / size, np.nan)
+        order = np.argsort(np.where(real, size, np.inf), axis=-1)
+        re = np.take_along_axis(np.where(real, poles.real, np.nan), order, axis=-1)
+        l1, l2 = re[..., 0::2], re[..., 1::2]
+        w_r = np.sqrt(np.abs(l1 * l2))
+        z_r = np.where(w_r > 0, -(l1 + l2) / (2 * w_r), np.inf)
+    omega = np.concatenate([w_c, w_r], axis=-1)
+    zeta = np.concatenate([z_c, np.where(np.isnan(w_r), np.nan, z_r)], axis=-1)
+    pick = np.argsort(np.where(np.isnan(omega), np.inf, omega), axis=-1)[..., : k // 2]
+    return np.take_along_axis(omega, pick, axis=-1), np.take_along_axis(zeta, pick, axis=-1)

@@ -1,0 +1,433 @@
+"""Time domain: random road realisations and exact simulation of the quarter car.
+
+Road realisations (:func:`road_profile`)
+----------------------------------------
+A profile of ``N = round(length / dx)`` samples x_n = n dx is the random-phase
+sum of cosines on the discrete-Fourier grid Omega_k = k dOmega, dOmega =
+2 pi / (N dx) [rad/m] (Shinozuka's spectral-representation method, evaluated
+with one inverse real FFT)::
+
+    z(x_n) = sum_k A_k cos(Omega_k x_n + phi_k),   A_k = sqrt(2 Phi(Omega_k) dOmega)
+
+with phi_k independent and uniform on [0, 2 pi) and Phi the road's one-sided
+spatial PSD [m^2/(rad/m)] (``road.spatial_psd``; compendium Eq. 5.29 for a
+power-law road).  The band is k = 1 .. N/2, i.e. [2 pi / (N dx), pi / dx] rad/m,
+optionally narrowed to ``band``; the DC bin (k = 0) is zero, so the profile has
+zero mean.  At the Nyquist bin (k = N/2, N even) a cosine cannot have a free
+phase; it gets amplitude sqrt(Phi dOmega) and a random sign, so that its
+mean square is Phi dOmega too.  Hence, for every seed, the profile's
+mean square is exactly ``sum_k Phi(Omega_k) dOmega`` (a Riemann sum of the
+road's variance over the band) and its periodogram is exactly the road's PSD
+on the grid.  The profile is periodic with period N dx.
+
+``amplitudes="rayleigh"`` instead draws complex Gaussian Fourier coefficients
+with E|A_k|^2 = 2 Phi dOmega: a realisation of a stationary Gaussian process,
+whose mean square then fluctuates from seed to seed like a measured record's.
+
+Simulation (:func:`simulate`)
+-----------------------------
+The linear model of :func:`suspopt.models.quarter_car.state_space` (the report's
+Eq. 12, state x = [z_u, z_s, z_u', z_s']), x' = A x + b_1 z_r + b_2 z_r'
+(b_2 = [0, 0, d_t/m_u, 0] carries the tyre damping), is discretised exactly
+for a first-order hold on the road: between samples the road height is the
+straight line through them, z_r(t_k + tau) = z_k + s_k tau with slope
+s_k = (z_{k+1} - z_k) / dt, so the road velocity z_r' = s_k is constant on
+each step.  With the augmented state [x, z_r, s] the generator is
+M = [[A, b_1, b_2], [0, 0, 1], [0, 0, 0]], and expm(M dt)
+(``scipy.linalg.expm``) gives the exact one-step map::
+
+    x_{k+1} = F x_k + g_0 z_k + g_1 s_k,   F = E[:4, :4], g_0 = E[:4, 4], g_1 = E[:4, 5]
+
+which is then iterated in float64 by ``jax.lax.scan`` (a design batch is one
+scan over a stacked state).  The outputs at the sample times are exact
+functions of the state: sprung_accel = A[3] x (no feed-through),
+travel = z_u - z_s, sprung_disp = z_s, unsprung_disp = z_u, and
+tyre_force = c_t (z_r - z_u) + d_t (z_r' - z_u'), where z_r' at a sample (a
+corner of the piecewise-linear road) is taken as the mean of the slopes of the
+two adjacent steps (the central difference; one-sided at the ends).
+
+The motion starts at rest in static equilibrium on the first road height
+(z_u = z_s = z_r(0), velocities 0).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..budget import check_memory
+from ..errors import SuspoptError, check_positive
+from ..models.quarter_car import OUTPUTS, check_output, state_space
+from ..models.vehicle import QuarterCar
+
+__all__ = ["MAX_ROAD_HEIGHT", "road_profile", "simulate", "discretise", "profile_band",
+           "check_track", "PROFILE_BYTES_PER_SAMPLE", "simulation_bytes"]
+
+#: Largest road height |z| [m] a sampled track may have (above it the squares of the
+#: responses overflow float64 long before any road is that high: Everest is 8849 m).
+MAX_ROAD_HEIGHT = 1.0e4
+
+#: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
+#: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
+#: is sized with it before anything is allocated.
+PROFILE_BYTES_PER_SAMPLE = 96
+
+
+def simulation_bytes(n_designs: int, n_samples: int, n_states: int, n_outputs: int) -> float:
+    """Estimated peak memory of a simulation [bytes], sized before anything is allocated.
+
+    8 bytes a value, per design and sample: the states three times (the scan's
+    output, its concatenation with the start, the host copy), each output four
+    times (its value, two temporaries of its formula, the frame's copy), and the
+    ``design`` and ``time`` columns with their repeats (4); per sample, the
+    track and its inputs (16).  Checked against tracemalloc (host) plus XLA's
+    buffer assignment of the scan (``compiled.memory_analysis()``) in
+    tests/test_sweep_budget.py.
+    """
+    return 8.0 * (float(n_designs) * n_samples * (3 * n_states + 4 * n_outputs + 4)
+                  + 16.0 * n_samples)
+
+
+def _rng(seed):
+    if isinstance(seed, np.random.Generator):
+        return seed
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"seed = {seed!r} is not allowed; give None, a whole number >= 0 "
+                           "or a numpy Generator") from None
+
+
+def profile_band(length: float, dx: float) -> tuple[float, float]:
+    """Spatial band [2 pi / (N dx), pi / dx] [rad/m] of a profile from :func:`road_profile`."""
+    check_positive("length", length, " [m]")
+    check_positive("dx", dx, " [m]")
+    steps = float(length) / float(dx)
+    if not (math.isfinite(steps) and steps >= 0.5):
+        raise SuspoptError(f"length / dx = {steps:.4g} steps is not allowed; a profile needs a "
+                           "finite number >= 1 of steps")
+    n = int(round(steps))
+    return 2 * math.pi / (n * dx), math.pi / dx
+
+
+@x64
+def road_profile(road, length: float, dx: float, seed=None, band=None,
+                 amplitudes: str = "exact"):
+    """A random road profile whose spatial PSD is the road's (module docstring).
+
+    Parameters
+    ----------
+    road : PowerLawRoad or any road with ``spatial_psd(Omega)``
+        One road (scalar parameters): its one-sided spatial PSD Phi(Omega)
+        [m^2/(rad/m)] over Omega [rad/m] (ISO 8608 classes via
+        :func:`suspopt.iso8608_road`, a tabulated road, ...).
+    length : float
+        Profile length [m]; rounded to a whole number N = round(length/dx) of
+        steps, N >= 8.  The profile is periodic with period N dx.
+    dx : float
+        Sample spacing [m], > 0.  At speed v the time step is dx / v.
+    seed : None, int or numpy.random.Generator
+        Source of the random phases (``numpy.random.default_rng(seed)``); the
+        same seed gives the same profile.
+    band : (float, float), optional
+        Keep only the wavenumbers Omega_min <= Omega_k <= Omega_max [rad/m]
+        (others are zero).  For a study at speed v over f_min..f_max [Hz] use
+        ``(2 pi f_min / v, 2 pi f_max / v)``.  Default: the whole grid
+        [2 pi / (N dx), pi / dx].
+    amplitudes : {"exact", "rayleigh"}
+        "exact": A_k = sqrt(2 Phi(Omega_k) dOmega) (the mean square of every
+        realisation is the band's variance exactly); "rayleigh": Gaussian
+        Fourier coefficients (a Gaussian process; the mean square fluctuates).
+
+    Returns
+    -------
+    x : ndarray (N,)
+        Distance along the road [m], x_n = n dx.
+    z : ndarray (N,)
+        Road height [m], zero mean.
+
+    Raises
+    ------
+    ResourceLimitError
+        If the profile's memory (about :data:`PROFILE_BYTES_PER_SAMPLE` x N
+        bytes) exceeds the budget (:mod:`suspopt.budget`).
+    """
+    check_positive("length", length, " [m]")
+    check_positive("dx", dx, " [m]")
+    if amplitudes not in ("exact", "rayleigh"):
+        raise SuspoptError(f"amplitudes = {amplitudes!r} is not known; allowed: exact, rayleigh")
+    if not callable(getattr(road, "spatial_psd", None)):
+        raise SuspoptError(f"road = {road!r} has no spatial_psd(Omega) method; give a "
+                           "PowerLawRoad, an ISO 8608 road or a tabulated road")
+    length, dx = float(length), float(dx)
+    steps = length / dx  # may be inf (1e300 / 1e-300): sized before any int or array
+    if steps < 7.5:
+        raise SuspoptError(f"length / dx = {steps:.4g} steps is too few; at least 8 are "
+                           f"required (length = {length!r} m, dx = {dx!r} m)")
+    check_memory(PROFILE_BYTES_PER_SAMPLE * steps,
+                 f"a road profile of {steps:.4g} samples (length {length:g} m / dx {dx:g} m)",
+                 "shorten it or sample it more coarsely (a larger dx); a long road is a "
+                 "profile repeated (it is periodic) or several profiles of other seeds")
+    n = int(round(steps))
+    rng = _rng(seed)
+    d_omega = 2 * math.pi / (n * dx)
+    k = np.arange(n // 2 + 1)
+    wavenumber = k * d_omega
+    keep = k >= 1
+    if band is not None:
+        try:
+            lo, hi = (float(b) for b in band)
+        except (TypeError, ValueError):
+            raise SuspoptError(f"band = {band!r} must be two numbers (Omega_min, Omega_max) "
+                               "[rad/m]") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+            raise SuspoptError(f"band = {band!r} is not allowed; it needs 0 <= Omega_min < "
+                               "Omega_max, finite [rad/m]")
+        tol = 1e-9 * d_omega
+        keep &= (wavenumber >= lo - tol) & (wavenumber <= hi + tol)
+        if not keep.any():
+            raise SuspoptError(f"band = {band!r} rad/m holds no wavenumber of the grid "
+                               f"{d_omega:.4g}:{d_omega:.4g}:{math.pi / dx:.4g} rad/m; widen it "
+                               "or lengthen the profile")
+    phi = np.zeros(k.size)
+    psd = np.asarray(road.spatial_psd(wavenumber[keep]), dtype=np.float64)
+    if psd.shape != (int(keep.sum()),):
+        raise SuspoptError(f"road.spatial_psd returned shape {psd.shape} for "
+                           f"{int(keep.sum())} wavenumbers; give one road (scalar parameters)")
+    if not np.all(np.isfinite(psd)) or np.any(psd < 0):
+        raise SuspoptError("road.spatial_psd returned negative or non-finite values on the "
+                           f"band {wavenumber[keep][0]:.4g}-{wavenumber[keep][-1]:.4g} rad/m")
+    phi[keep] = psd
+    var = phi * d_omega  # variance per bin [m^2]
+    coef = np.zeros(k.size, dtype=np.complex128)
+    # irfft: z_n = (1/n) [X_0 + 2 sum_{0<k<n/2} Re(X_k e^{2 pi i k n/N}) + X_{N/2} (-1)^n]
+    if amplitudes == "exact":
+        phase = rng.uniform(0.0, 2 * math.pi, size=k.size)
+        coef = 0.5 * n * np.sqrt(2.0 * var) * np.exp(1j * phase)
+        if n % 2 == 0:
+            coef[-1] = n * np.sqrt(var[-1]) * rng.choice([-1.0, 1.0])
+    else:
+        g = rng.standard_normal((2, k.size))
+        coef = 0.5 * n * np.sqrt(var) * (g[0] + 1j * g[1])  # E|A|^2 = 2 var
+        if n % 2 == 0:
+            coef[-1] = n * np.sqrt(var[-1]) * g[0, -1]
+    coef[0] = 0.0
+    z = np.fft.irfft(coef, n=n)
+    x = np.arange(n) * dx
+    return x, z
+
+
+# --------------------------------------------------------------------------- simulation
+
+def discretise(qc: QuarterCar, dt: float):
+    """Exact one-step map of one design for a first-order hold on the road (module docstring).
+
+    Parameters
+    ----------
+    qc : QuarterCar
+        One design (scalar fields) [SI].
+    dt : float
+        Time step [s], > 0.
+
+    Returns
+    -------
+    F : ndarray (4, 4)
+        State transition expm(A dt).
+    g0, g1 : ndarray (4,)
+        Input vectors of the road height z_k [m] and of the step's road
+        slope s_k = (z_{k+1} - z_k) / dt [m/s]: x_{k+1} = F x_k + g0 z_k + g1 s_k.
+    """
+    from scipy.linalg import expm
+
+    check_positive("dt", dt, " [s]")
+    A, B, _, _ = state_space(qc, "sprung_disp")
+    M = np.zeros((6, 6))
+    M[:4, :4] = A
+    M[:4, 4] = B[:, 0]
+    if B.shape[1] == 2:
+        M[:4, 5] = B[:, 1]
+    M[4, 5] = 1.0
+    E = expm(M * float(dt))
+    return E[:4, :4], E[:4, 4].copy(), E[:4, 5].copy()
+
+
+@functools.partial(jax.jit, static_argnames="unroll")
+def _scan(F, g0, g1, x0, z, s, unroll=8):
+    """x_{k+1} = F x_k + g0 z_k + g1 s_k for a batch: F (B,4,4), g (B,4), x0 (B,4); z, s (N-1,)."""
+    def step(x, inp):
+        zk, sk = inp
+        xn = jnp.einsum("bij,bj->bi", F, x) + g0 * zk + g1 * sk
+        return xn, xn
+
+    _, xs = jax.lax.scan(step, x0, (z, s), unroll=unroll)
+    return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, 4)
+
+
+def check_track(x, z):
+    """Validated float64 copies of a sampled road and its step.
+
+    Parameters
+    ----------
+    x, z : array_like (N,)
+        Distance along the road [m] (uniformly spaced, increasing, N >= 3) and
+        road height [m], finite, |z| <= MAX_ROAD_HEIGHT.
+
+    Returns
+    -------
+    x, z : ndarray (N,)
+    dx : float
+        The mean step (x[-1] - x[0]) / (N - 1) [m].
+
+    Raises
+    ------
+    SuspoptError
+        Naming the first bad sample or step.
+    """
+    try:
+        x = np.asarray(x, dtype=np.float64)
+        z = np.asarray(z, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SuspoptError("x and z must be arrays of numbers [m]") from None
+    if x.ndim != 1 or z.ndim != 1 or x.shape != z.shape:
+        raise SuspoptError(f"x and z must be 1-D of one length, got shapes {x.shape} and "
+                           f"{z.shape}")
+    if x.size < 3:
+        raise SuspoptError(f"x has {x.size} samples; at least 3 are required")
+    for name, arr in (("x", x), ("z", z)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise SuspoptError(f"{name}[{i}] = {float(arr[i])!r} is not finite; finite values "
+                               "[m] are required")
+    high = np.abs(z) > MAX_ROAD_HEIGHT
+    if high.any():
+        i = int(np.argmax(high))
+        raise SuspoptError(f"z[{i}] = {float(z[i]):.6g} m is not a road height; |z| <= "
+                           f"{MAX_ROAD_HEIGHT:g} m is allowed (a profile relative to any datum "
+                           "on Earth)")
+    step = np.diff(x)
+    dx = float(x[-1] - x[0]) / (x.size - 1)
+    if not dx > 0:
+        raise SuspoptError("x must increase (distance along the road [m])")
+    off = np.abs(step - dx) > 1e-6 * dx
+    if off.any():
+        i = int(np.argmax(off))
+        raise SuspoptError(f"x is not uniformly spaced: step {i} (x[{i + 1}] - x[{i}] = "
+                           f"{float(step[i])!r} m) differs from the mean step {dx!r} m by more "
+                           "than 1e-6 relative")
+    return x, z, dx
+
+
+@x64
+def simulate(qc: QuarterCar, x, z, speed, outputs=None):
+    """Simulate the quarter car driving over a sampled road profile (exact, FOH).
+
+    Exact discretisation of the linear model for a piecewise-linear road
+    between the samples (module docstring), tyre damping included.  A
+    :class:`~suspopt.models.half_car.HalfCar` is simulated by
+    :func:`suspopt.timedomain.half_car.simulate_half_car` (the rear wheel on
+    the same road L / v later; its own outputs, time grid and start).
+
+    Parameters
+    ----------
+    qc : QuarterCar or HalfCar
+        Parameters [SI]; any field may be an array: the whole batch is
+        simulated at once (one ``jax.lax.scan`` over a stacked state).
+    x : array_like (N,)
+        Distance along the road [m], uniformly spaced, increasing.
+    z : array_like (N,)
+        Road height at ``x`` [m] (e.g. from :func:`road_profile`).
+    speed : float
+        Constant vehicle speed [m/s], > 0; time t = (x - x[0]) / speed,
+        time step dt = dx / speed.
+    outputs : sequence of str, optional
+        Columns to return (default all of :data:`suspopt.models.quarter_car.OUTPUTS`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``time`` [s] and each output: ``sprung_accel`` [m/s^2],
+        ``travel`` (z_u - z_s) [m], ``tyre_force`` (dynamic) [N],
+        ``sprung_disp`` [m], ``unsprung_disp`` [m].  For a batch the frame is
+        long: a leading integer column ``design`` (the C-order flat index into
+        ``qc.shape``, which is stored in ``df.attrs["batch_shape"]``), N rows per
+        design.  ``df.attrs`` also holds ``dt`` [s] and ``speed`` [m/s].
+
+    Raises
+    ------
+    SuspoptError
+        On bad input.
+    ResourceLimitError
+        If the states and outputs (:func:`simulation_bytes`) would exceed the
+        memory budget (:mod:`suspopt.budget`); checked before they are allocated.
+    """
+    import pandas as pd
+
+    from ..models.half_car import HalfCar
+
+    if isinstance(qc, HalfCar):
+        from .half_car import simulate_half_car  # it imports this module
+
+        return simulate_half_car(qc, x, z, speed, outputs)
+    if not isinstance(qc, QuarterCar):
+        raise SuspoptError(f"qc must be a QuarterCar or a HalfCar, got {type(qc).__name__}")
+    check_positive("speed", speed, " [m/s]")
+    if np.ndim(speed) != 0:
+        raise SuspoptError("speed must be one number [m/s] (one record); simulate several "
+                           "speeds one by one")
+    names = tuple(OUTPUTS) if outputs is None else tuple(check_output(o) for o in outputs)
+    x, z, dx = check_track(x, z)
+    speed = float(speed)
+    dt = dx / speed
+    shape = qc.shape
+    n_designs = int(np.prod(shape))
+    check_memory(simulation_bytes(n_designs, x.size, 4, len(names)),
+                 f"a simulation of {n_designs} design(s) x {x.size} samples x {len(names)} "
+                 "output(s)", "simulate fewer designs at a time, fewer outputs or a shorter "
+                 "record")
+    b = qc.broadcast()
+    flat = {f: np.asarray(getattr(b, f), dtype=np.float64).reshape(-1)
+            for f in QuarterCar.field_names()}
+    F = np.empty((n_designs, 4, 4))
+    g0 = np.empty((n_designs, 4))
+    g1 = np.empty((n_designs, 4))
+    for i in range(n_designs):
+        one = QuarterCar(**{f: flat[f][i] for f in flat})
+        F[i], g0[i], g1[i] = discretise(one, dt)
+    slope = np.diff(z) / dt  # road velocity on each step [m/s]
+    x0 = np.zeros((n_designs, 4))
+    x0[:, 0] = x0[:, 1] = z[0]
+    states = np.asarray(_scan(jnp.asarray(F), jnp.asarray(g0), jnp.asarray(g1),
+                              jnp.asarray(x0), jnp.asarray(z[:-1]), jnp.asarray(slope)))
+    states = np.moveaxis(states, 1, 0)  # (B, N, 4)
+    zu, zs, vu, vs = (states[..., i] for i in range(4))
+    m_s, c_s, d_s = (flat[f][:, None] for f in ("sprung_mass", "spring_stiffness", "damping"))
+    c_t, d_t = flat["tyre_stiffness"][:, None], flat["tyre_damping"][:, None]
+    cols = {}
+    for name in names:
+        if name == "sprung_accel":
+            cols[name] = (c_s * (zu - zs) + d_s * (vu - vs)) / m_s
+        elif name == "travel":
+            cols[name] = zu - zs
+        elif name == "sprung_disp":
+            cols[name] = zs
+        elif name == "unsprung_disp":
+            cols[name] = zu
+        else:  # tyre_force
+            zr_dot = np.empty_like(z)
+            zr_dot[1:-1] = 0.5 * (slope[1:] + slope[:-1])
+            zr_dot[0], zr_dot[-1] = slope[0], slope[-1]
+            cols[name] = c_t * (z - zu) + d_t * (zr_dot - vu)
+    time = (x - x[0]) / speed
+    n = x.size
+    if shape == ():
+        df = pd.DataFrame({"time": time, **{k: v[0] for k, v in cols.items()}})
+    else:
+        df = pd.DataFrame({"design": np.repeat(np.arange(n_designs), n),
+                           "time": np.tile(time, n_designs),
+                           **{k: v.reshape(-1) for k, v in cols.items()}})
+    df.attrs.update(batch_shape=shape, dt=dt, speed=speed)
+    return df
