@@ -39,7 +39,7 @@ import numpy as np
 from scipy import signal
 
 import suspopt as so
-from suspopt import iso2631
+from suspopt.metrics import iso2631 as iso2631
 
 OUTPUTS = ("sprung_accel", "travel", "tyre_force")
 UNITS = {"sprung_accel": "m/s^2", "travel": "m", "tyre_force": "N", "sprung_accel_Wk": "m/s^2"}

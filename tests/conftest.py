@@ -61,7 +61,7 @@ def run_cli(*args):
     import sys
     import tempfile
 
-    from suspopt import cli
+    from suspopt.cli import app as cli
 
     sys.stdout.flush()
     sys.stderr.flush()

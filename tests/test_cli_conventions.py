@@ -21,7 +21,7 @@ import pytest
 from conftest import run_cli
 
 import suspopt as so
-from suspopt import cli
+from suspopt.cli import app as cli
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
 #: every command: a missing command module fails the suite (build_parser imports each one)

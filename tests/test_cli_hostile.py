@@ -18,8 +18,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import _io, cli
+from suspopt.cli import app as cli
 from suspopt.errors import check_finite, describe
+from suspopt.io import atomic as _io
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
 

@@ -59,6 +59,19 @@ _KEPT = {
     "HalfCarSpeedPlan": "trips.half_car_plan", "OptimalHalfCarSpeedPlan": "trips.half_car_plan",
     "HalfCarCodesignResult": "trips.half_car_codesign",
 }
+#: Modules of earlier versions -> where they live now (``so.iso2631.weighting`` still works).
+_MOVED = {
+    "vehicle": "models.vehicle", "quarter_car": "models.quarter_car", "half_car": "models.half_car",
+    "half_car_modes": "models.half_car_modes", "seat": "models.seat", "road": "roads.psd",
+    "frequency_grid": "spectra.grid", "spectral": "spectra.kernel",
+    "half_car_spectral": "spectra.half_car", "iso2631": "metrics.iso2631",
+    "iso2631_time": "metrics.iso2631_time",
+    "grid_sweep": "sweeps.grid", "sweep_blocks": "sweeps.blocks",
+    "distributed": "sweeps.distributed",
+    "damping_optimum": "optimise.damping", "pareto": "optimise.pareto",
+    "dominance": "optimise.dominance", "batch": "trips.batch", "exports": "io.tables",
+    "tomlfile": "io.toml",
+}
 #: Subpackages, in the order data flows (``so.trips``, ``so.report`` ...; imported on first use).
 _SUBPACKAGES = ("models", "roads", "spectra", "metrics", "timedomain", "sweeps", "optimise",
                 "trips", "io", "plots", "report", "cli", "data", "errors", "budget", "units")
@@ -69,6 +82,8 @@ __all__ = sorted(_PUBLIC) + ["__version__"]
 def __getattr__(name: str):
     if name in _SUBPACKAGES:
         return importlib.import_module(f".{name}", __name__)
+    if name in _MOVED:
+        return importlib.import_module(f".{_MOVED[name]}", __name__)
     module = _PUBLIC.get(name) or _KEPT.get(name)
     if module is None:
         raise AttributeError(f"module 'suspopt' has no attribute {name!r}")

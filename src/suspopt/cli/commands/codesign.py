@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ...units import QUARTER_CAR_UNITS
-from ..main import CliError, add_common_arguments, load_route, load_vehicle, parse_numbers
+from ..app import CliError, add_common_arguments, load_route, load_vehicle, parse_numbers
 from .trips import add_limit_arguments, limit_kwargs, plan_text
 
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
@@ -72,7 +72,7 @@ def _run_half_car(car, route, args):
 
 def run(args):
     from ...trips import codesign
-    from ..main import vehicle_model
+    from ..app import vehicle_model
 
     car = load_vehicle(args)
     route = load_route(args)

@@ -9,7 +9,7 @@ from ...optimise.reference_study import (
     TASK2_STIFFNESS_FACTORS,
     TASK2_WAVINESS,
 )
-from ..main import CliError, add_common_arguments, load_vehicle, parse_positive
+from ..app import CliError, add_common_arguments, load_vehicle, parse_positive
 
 HELP = ("optimal damping per spring stiffness, the report's Table 2: comfort (rms sprung "
         "acceleration [m/s^2]), grip (rms dynamic tyre force [N]) and mean optimum [Ns/m]; "

@@ -6,7 +6,7 @@ import math
 import os
 
 from ...errors import SuspoptError
-from ..main import CliError
+from ..app import CliError
 
 HELP = ("judge a measured vertical acceleration record (CSV, [m/s^2]) by ISO 2631-1: weighted "
         "rms [m/s^2], VDV [m/s^1.75], MTVV [m/s^2], crest factor [-], A(8) and the day's VDV "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..main import add_common_arguments, load_vehicle, vehicle_model
+from ..app import add_common_arguments, load_vehicle, vehicle_model
 
 HELP = ("natural frequencies of the front and rear corners: the report's Eqs. 23-24 "
         "(Table 1) and the exact modes from the eigenvalues of A [Hz, -]; with --model "

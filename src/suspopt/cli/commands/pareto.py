@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...optimise.reference_study import TASK2_STIFFNESS_FACTORS, default_design_box
-from ..main import CliError, add_common_arguments, load_vehicle, vehicle_model
+from ..app import CliError, add_common_arguments, load_vehicle, vehicle_model
 from .damping import add_road_arguments, format_number, parse_range, road_and_speed
 from .sweep import parse_weighting
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..main import add_common_arguments, load_route, load_vehicle
+from ..app import add_common_arguments, load_route, load_vehicle
 
 #: ``--out`` names a folder (checked by suspopt.report.check_report_folder), not a file.
 OUT_KIND = "folder"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..main import (
+from ..app import (
     CliError,
     add_common_arguments,
     check_output_folder,

@@ -6,7 +6,7 @@ import argparse
 
 from ...metrics.iso2631 import VDV_LIMIT_VALUE
 from ...spectra.grid import DEFAULT_BAND
-from ..main import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
+from ..app import CliError, add_common_arguments, load_route, load_vehicle, parse_positive
 
 HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
         "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
@@ -180,7 +180,7 @@ def run_cases(args):
 
 def run(args):
     from ...trips import evaluate_speeds, optimise_speeds
-    from ..main import vehicle_model
+    from ..app import vehicle_model
 
     if args.cases is not None:
         return run_cases(args)
