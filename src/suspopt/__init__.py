@@ -26,6 +26,9 @@ _PUBLIC = {
     "state_space": "models.quarter_car", "modes": "models.quarter_car",
     # roads (roads/)
     "PowerLawRoad": "roads.psd", "iso8608_road": "roads.psd", "TabulatedRoad": "roads.psd",
+    "road_from_profile": "roads.measured", "ProfileRoad": "roads.measured",
+    "iri": "roads.iri", "spectral_iri": "roads.iri", "road_from_iri": "roads.iri",
+    "read_profile": "io.profiles",
     # spectra (spectra/)
     "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.half_car",
     "response_psd": "spectra.kernel", "mean_square": "spectra.kernel", "rms": "spectra.kernel",

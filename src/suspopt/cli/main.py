@@ -153,9 +153,10 @@ def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> Non
                    help="vehicle file replacing the embedded reference car (keys as in "
                         "reference_car.toml: masses [kg], stiffness [N/m], damping [Ns/m])")
     if route:
-        p.add_argument("--route", metavar="FILE.toml",
-                       help="route file replacing the embedded reference route (length_km "
-                            "[km], speed_limit_kmh [km/h], driving_hours [h])")
+        p.add_argument("--route", metavar="FILE",
+                       help="route file replacing the embedded reference route: TOML "
+                            "(length_km [km], speed_limit_kmh [km/h], driving_hours [h]) or "
+                            "a table of segments (.csv, .parquet, .geojson; Route.from_table)")
     p.add_argument("--model", choices=MODELS, default=None,
                    help="quarter-car (the front and rear corners) or half-car (pitch plane, "
                         "wheelbase delay, seat); default: half-car when the vehicle file "
@@ -211,7 +212,11 @@ def load_route(args):
     from ..trips import Route, reference_route
 
     path = _file_option(args, "route")
-    return reference_route() if path is None else Route.from_toml(path)
+    if path is None:
+        return reference_route()
+    if str(path).lower().endswith((".csv", ".parquet", ".geojson")):
+        return Route.from_table(path)  # a table of segments (trips/route_table.py)
+    return Route.from_toml(path)
 
 
 def check_output_file(path) -> None:

@@ -176,6 +176,48 @@ class Route:
         """Read a route file (keys as in the packaged ``reference_route.toml``)."""
         return cls.from_dict(read_toml(path), source=str(path))
 
+    @classmethod
+    def from_table(cls, table, driving_hours: float = 8.0, source: str | None = None) -> Route:
+        """A route from a table of segments: a DataFrame, rows, or a .csv/.parquet/.geojson file.
+
+        Columns (trips/route_table.py): ``name``, ``length_km`` [km], ``speed_limit_kmh``
+        [km/h] and the road as ``iso8608`` ("A"-"H"), ``severity`` + ``waviness``, or
+        ``iri`` [m/km] (+ optional ``waviness``, default 2).  A GeoJSON FeatureCollection
+        of LineStrings carries them as properties; without ``length_km`` the length is the
+        geometry's (haversine, Earth radius 6371.0088 km; io/route_tables.py).
+
+        Parameters
+        ----------
+        table : pandas.DataFrame, sequence of mapping, str or os.PathLike
+            The segments, one per row, or the file holding them.
+        driving_hours : float
+            Driving time per day [h]; > 0 and <= 24.
+        source : str, optional
+            Name of the table in messages (default: the file name, or "table").
+
+        Raises
+        ------
+        SuspoptError
+            One line naming the file, the row and the column of the first bad value.
+        """
+        from .route_table import rows_of, segments_from_rows
+
+        strict = True
+        if isinstance(table, str) or hasattr(table, "__fspath__"):
+            from ..io.route_tables import read_route_table
+
+            source = source or str(table)
+            strict = not str(table).lower().endswith(".geojson")
+            rows = read_route_table(table)
+        else:
+            rows = rows_of(table)
+        source = source or "table"
+        segments = segments_from_rows(rows, source=source, strict=strict)
+        try:
+            return cls(tuple(segments), driving_hours=driving_hours)
+        except SuspoptError as exc:
+            raise SuspoptError(f"{source}: {exc}") from None
+
     def to_toml(self) -> str:
         """The route as TOML text in the format :meth:`from_toml` reads."""
         lines = ["[route]", f"driving_hours = {self.driving_hours!r}"]
