@@ -86,6 +86,17 @@ def test_sinusoid_vs_frequency_response(wavelength):
     assert so.iri(x, z) == pytest.approx(expected, rel=3e-3)  # transient of the first metres
 
 
+def test_segments_average_to_the_whole():
+    x, z = road_profile(so.iso8608_road("C"), 1000.0, 0.25, seed=2)  # 4000 samples
+    seg = so.iri(x, z, segment_length=100.0)
+    assert seg.shape == (9,)  # 3999 steps of 0.25 m: the last 399 (99.75 m) are left out
+    # the 9 segments are the 3600 steps of the first 3601 samples (base length 1 sample)
+    assert seg.mean() == pytest.approx(so.iri(x[:3601], z[:3601]), rel=1e-12)
+    assert np.std(seg) > 0
+    with pytest.raises(so.SuspoptError, match="no whole segment"):
+        so.iri(x, z, segment_length=5000.0)
+
+
 def test_iri_of_a_plane_and_two_tracks():
     x = np.arange(0, 200, 0.1)
     assert so.iri(x, 0.03 * x + 2.0) == pytest.approx(0.0, abs=1e-9)  # a grade is not rough

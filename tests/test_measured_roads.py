@@ -181,6 +181,22 @@ def test_erd_text_file(tmp_path):
         read_erd(p)
 
 
+def test_erd_ltpp_header(tmp_path):
+    """The header of an LTPP profile file as published (3 channels: left, centre, right)."""
+    z = np.arange(3 * 40, dtype=float).reshape(40, 3) / 10
+    text = ("ERDFILEV2.00\n      3,   40,     -1,      1,      5,       0.0250,     -1,\n"
+            "TITLE   LTPP SPS Section 06B410SF: Run 1\nUNITSNAMmm      mm      mm\n"
+            "XUNITS  m\nDATE    11/Apr/1997\n\nEND\n"
+            + "".join(" ".join(f"{v:.1f}" for v in row) + "\n" for row in z))
+    p = tmp_path / "ltpp.erd"
+    p.write_text(text)
+    with pytest.raises(so.SuspoptError, match="3 channels; choose"):
+        read_erd(p)
+    x, lr = read_erd(p, channels=(0, 2))
+    assert x[-1] == pytest.approx(39 * 0.025)
+    assert np.allclose(lr, z[:, [0, 2]].T * 1e-3)
+
+
 def test_crg_sample_file():
     """ASAM's published sample (tests/data, Apache-2.0) read through pyopencrg."""
     pytest.importorskip("pyopencrg")

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SuspoptError
+from ..trips.route_table import GEOMETRY_LENGTH_KEY
 
 __all__ = ["read_route_table", "haversine_length_km", "ROUTE_TABLE_FORMATS", "EARTH_RADIUS_KM",
            "GEOMETRY_LENGTH"]
@@ -29,7 +30,7 @@ ROUTE_TABLE_FORMATS = (".csv", ".parquet", ".geojson")
 #: the sphere's distances differ from the ellipsoid's by at most about 0.5 %.
 EARTH_RADIUS_KM = 6371.0088
 #: Key under which a GeoJSON row carries its geometry's length [km].
-GEOMETRY_LENGTH = "_geometry_length_km"
+GEOMETRY_LENGTH = GEOMETRY_LENGTH_KEY
 
 
 def haversine_length_km(coordinates) -> float:

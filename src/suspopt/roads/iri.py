@@ -125,10 +125,13 @@ def _free_response(st, c, x0, steps: int):
     return (powers @ coef).real
 
 
-def _iri_track(z, dx: float, st, pr, out) -> float:
+def _rectified_slope(z, dx: float, st, pr, out) -> np.ndarray:
+    """RS_i = |z_s - z_u| [m/m] after each step i of the ASTM E1926 recursion."""
     from scipy import signal
 
-    k = max(1, int(round(IRI_BASE_LENGTH / dx)))
+    # samples per base length, a half rounded up (0.25 / 0.1 is 2.4999999999999996 in
+    # floating point; Sayers' Fortran NINT of the intended 2.5 is 3)
+    k = max(1, int(math.floor(IRI_BASE_LENGTH / dx + 0.5 + 1e-9)))
     u = (z[k:] - z[:-k]) / (k * dx)
     j = int(round(IRI_INITIAL_LENGTH / dx))
     s0 = (z[j] - z[0]) / (j * dx)
@@ -138,11 +141,10 @@ def _iri_track(z, dx: float, st, pr, out) -> float:
     # C (zI - ST)^-1 PR is strictly causal (num[0][0] = 0); z times it gives y_(i+1) from
     # u_0 ... u_i, the output after the step that u_i drives
     forced = signal.lfilter(np.concatenate([num[0][1:], [0.0]]), den, u)
-    y = forced + _free_response(st, out, x0, u.size)
-    return float(np.mean(np.abs(y)))
+    return np.abs(forced + _free_response(st, out, x0, u.size))
 
 
-def iri(x, z) -> float | np.ndarray:
+def iri(x, z, segment_length=None) -> float | np.ndarray:
     """International Roughness Index of a longitudinal profile [m/km] (ASTM E1926).
 
     Parameters
@@ -153,11 +155,16 @@ def iri(x, z) -> float | np.ndarray:
         :data:`MAX_IRI_SPACING` (0.3 m); the profile at least 11 m + 0.25 m long.
     z : array_like (N,) or (2, N)
         Profile heights [m] of one wheel track, or of the left and right tracks.
+    segment_length : float, optional
+        Report the IRI of consecutive segments of this length [m] (rounded to whole
+        samples; a shorter last piece is left out), as road agencies do (100 m is usual).
+        The car runs on across segment ends (its state is not reset), as in ASTM E1926.
 
     Returns
     -------
-    float or ndarray (2,)
-        IRI [m/km] (= mm/m); one per track for two tracks (their mean is the MRI).
+    float, ndarray (2,), (segments,) or (2, segments)
+        IRI [m/km] (= mm/m); one per track for two tracks (their mean is the MRI), one per
+        segment with ``segment_length``.
 
     Notes
     -----
@@ -174,8 +181,20 @@ def iri(x, z) -> float | np.ndarray:
                            f"the IRI; at least {need:g} m is required")
     st, pr = golden_car_transition(dx)
     _, _, out = golden_car()
-    vals = np.array([_iri_track(zi, dx, st, pr, out) for zi in z2]) * 1000.0
-    return float(vals[0]) if np.ndim(z) == 1 else vals
+    rs = np.stack([_rectified_slope(zi, dx, st, pr, out) for zi in z2]) * 1000.0
+    if segment_length is None:
+        vals = rs.mean(axis=1)
+        return float(vals[0]) if np.ndim(z) == 1 else vals
+    if isinstance(segment_length, bool) or np.ndim(segment_length) != 0:
+        raise SuspoptError(f"segment_length = {segment_length!r} must be one number > 0 [m]")
+    check_positive("segment_length", segment_length, " [m]")
+    steps = int(round(float(segment_length) / dx))
+    count = rs.shape[1] // steps if steps >= 1 else 0
+    if count == 0:
+        raise SuspoptError(f"segment_length = {float(segment_length)!r} m: the profile "
+                           f"({rs.shape[1] * dx:.4g} m of IRI steps) holds no whole segment")
+    vals = rs[:, :count * steps].reshape(rs.shape[0], count, steps).mean(axis=2)
+    return vals[0] if np.ndim(z) == 1 else vals
 
 
 def _spectral_nodes():

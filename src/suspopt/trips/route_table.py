@@ -27,14 +27,16 @@ from ..roads.iri import DEFAULT_IRI_WAVINESS, road_from_iri
 from ..roads.psd import PowerLawRoad, iso8608_road
 from ..units import KMH
 
-__all__ = ["segments_from_rows", "rows_of", "TABLE_COLUMNS", "ROAD_COLUMNS"]
+__all__ = ["segments_from_rows", "rows_of", "TABLE_COLUMNS", "ROAD_COLUMNS",
+           "GEOMETRY_LENGTH_KEY"]
 
 #: Columns a route table may have.
 TABLE_COLUMNS = ("name", "length_km", "speed_limit_kmh", "iso8608", "severity", "waviness",
                  "iri")
 #: The columns that state a segment's road.
 ROAD_COLUMNS = ("iso8608", "severity", "waviness", "iri")
-_GEOMETRY_LENGTH = "_geometry_length_km"  # io.route_tables.GEOMETRY_LENGTH
+#: Key of a row's geometry length [km] (set by io/route_tables.py for GeoJSON features).
+GEOMETRY_LENGTH_KEY = "_geometry_length_km"
 
 
 def _missing(value) -> bool:
@@ -103,7 +105,7 @@ def _segment(source: str, i: int, row: Mapping, strict: bool):
     if not isinstance(row, Mapping):
         raise SuspoptError(f"{where}: a row must be a mapping of column -> value")
     if strict:
-        unknown = sorted(k for k in row if k not in TABLE_COLUMNS and k != _GEOMETRY_LENGTH)
+        unknown = sorted(k for k in row if k not in TABLE_COLUMNS and k != GEOMETRY_LENGTH_KEY)
         if unknown:
             raise SuspoptError(f"{where}: unknown column {unknown[0]!r}; allowed: "
                                f"{', '.join(TABLE_COLUMNS)}")
@@ -114,8 +116,8 @@ def _segment(source: str, i: int, row: Mapping, strict: bool):
     where = f"{source}: row {i + 1} ({name!r})"
     if not _missing(row.get("length_km")):
         length = _number(where, "length_km", row["length_km"], " [km]")
-    elif _GEOMETRY_LENGTH in row:
-        length = _number(where, "geometry length", row[_GEOMETRY_LENGTH], " [km]")
+    elif GEOMETRY_LENGTH_KEY in row:
+        length = _number(where, "geometry length", row[GEOMETRY_LENGTH_KEY], " [km]")
     else:
         raise SuspoptError(f"{where}, column 'length_km': empty; the length [km] is required")
     if _missing(row.get("speed_limit_kmh")):
@@ -160,7 +162,7 @@ def segments_from_rows(rows, source: str = "table", strict: bool = True) -> list
         raise SuspoptError(f"{source}: the table has no row; give one segment per row")
     if strict and isinstance(rows[0], Mapping):
         missing = [c for c in ("name", "speed_limit_kmh") if c not in rows[0]]
-        if "length_km" not in rows[0] and _GEOMETRY_LENGTH not in rows[0]:
+        if "length_km" not in rows[0] and GEOMETRY_LENGTH_KEY not in rows[0]:
             missing.insert(1, "length_km")
         if missing:
             raise SuspoptError(f"{source}: column {missing[0]!r} is missing; a route table "
