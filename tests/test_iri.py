@@ -113,6 +113,16 @@ def test_spectral_iri_vs_long_profiles(road):
     assert so.iri(x, z) == pytest.approx(spectral_iri(road), rel=0.01)
 
 
+def test_spectral_iri_of_tables_and_measured_spectra():
+    road = so.PowerLawRoad(severity=2e-5, waviness=2.5)
+    table = so.TabulatedRoad.sample(road, np.geomspace(1e-3, 100.0, 60))
+    assert spectral_iri(table) == pytest.approx(spectral_iri(road), rel=1e-9)
+    x, z = road_profile(road, 2000.0, 0.05, seed=4, amplitudes="exact")
+    measured = so.road_from_profile(x, z)  # Welch, third-octave table: within 5 %
+    assert spectral_iri(measured.tabulated) == pytest.approx(so.iri(x, z), rel=0.05)
+    assert spectral_iri(measured.power_law) == pytest.approx(so.iri(x, z), rel=0.05)
+
+
 def test_road_from_iri_inverse():
     for value, w in ((1.0, 2.0), (4.5, 2.0), (8.0, 2.5)):
         road = road_from_iri(value, waviness=w)

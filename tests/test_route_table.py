@@ -141,6 +141,7 @@ def test_bad_files(tmp_path):
 
 def test_cli_route_tables(tmp_path):
     pd.DataFrame(REFERENCE_ROWS).to_csv(tmp_path / "segments.csv", index=False)
+    pd.DataFrame(REFERENCE_ROWS).to_parquet(tmp_path / "segments.parquet")
     (tmp_path / "route.toml").write_text(so.reference_route().to_toml())
     doc = {"type": "FeatureCollection", "features": [
         _feature(r["name"], [[0, 0], [0.1, 0]], **{k: v for k, v in r.items() if k != "name"})
@@ -148,7 +149,7 @@ def test_cli_route_tables(tmp_path):
     (tmp_path / "segments.geojson").write_text(json.dumps(doc))
     base = run_cli("trips", "--route", str(tmp_path / "route.toml"), "--json")
     assert base.returncode == 0, base.stderr
-    for name in ("segments.csv", "segments.geojson"):
+    for name in ("segments.csv", "segments.parquet", "segments.geojson"):
         r = run_cli("trips", "--route", str(tmp_path / name), "--json")
         assert r.returncode == 0, r.stderr
         assert json.loads(r.stdout) == json.loads(base.stdout)

@@ -20,8 +20,9 @@ stepped exactly over each interval dt = dx / v with u held constant:
 x_(i+1) = ST x_i + PR u_i, ST = expm(A dt), PR = A^-1 (ST - I) B (computed here without
 an inverse, as the corner of the exponential of the augmented matrix [[A, B], [0, 0]] dt;
 Van Loan 1978), started from z_s = z_u = the slope over the first 11 m and zero
-velocities.  The published ST and PR for dx = 0.25 m and 0.1 m (Sayers 1995, Table 1;
-ASTM E1926) are reproduced to their 7 digits (tests/test_iri.py).
+velocities.  The ST and PR published for dx = 0.25 m and 0.1 m with the IRI's reference
+programs (Sayers 1995; ASTM E1926) are reproduced to their 7 digits, all but PR's first,
+smallest element, published to 4 (tests/test_iri.py).
 
 From a spectrum: the slope-driven car's z_s - z_u per unit slope input is
 H(s) = -k1 s^2 / D(s), D(s) = (mu s^2 + k1)(s^2 + c s + k2) + s^2 (c s + k2) (the two
@@ -55,18 +56,19 @@ IRI_SPEED = 80.0 / 3.6
 IRI_BASE_LENGTH = 0.25
 #: Length over which the initial slope is taken [m] (ASTM E1926: 11 m, 0.5 s at 80 km/h).
 IRI_INITIAL_LENGTH = 11.0
-#: Coarsest sample spacing accepted [m].  The Golden Car responds to wavelengths 1.3-30 m
-#: (its wheel-hop and body resonances at 80 km/h); at 0.3 m spacing (a rule of this module:
-#: four samples per 1.2 m wavelength) the shortest of them is still resolved.
+#: Coarsest sample spacing accepted [m].  The Golden Car's slope response at 80 km/h peaks
+#: at wavelengths 2.3 m (wheel hop) and 15.8 m (body) and stays above half its peak from
+#: 1.5 m to 24 m (golden_car_response); at 0.3 m spacing (a rule of this module: five
+#: samples per 1.5 m wavelength) the shortest of them is still resolved.
 MAX_IRI_SPACING = 0.3
-#: Waviness of the road built from an IRI when none is given [-]: w = 2 (ISO 8608:2016
-#: Clause 5 states its classes with w = 2, i.e. a profile whose slope is white noise, the
-#: spectrum the IRI was scaled with; Sayers 1989, "Two quarter car models for defining
-#: road roughness: IRI and HRI", TRR 1215).
+#: Waviness of the road built from an IRI when none is given [-]: w = 2, the waviness with
+#: which ISO 8608:2016 states its classes (roads/psd.py iso8608_road): a profile whose
+#: slope PSD is flat, to which the IRI, a rectified slope, weighs all its wavelengths by
+#: the Golden Car's response alone.
 DEFAULT_IRI_WAVINESS = 2.0
-#: Largest IRI accepted [m/km]: unpaved roads in poor condition reach about 20-25 m/km
-#: (Sayers, Gillespie & Paterson 1986, World Bank Technical Paper 46, Fig. 1.1); IRI in
-#: in/mi is 63.36 x the value in m/km, so a number above 50 is most likely in/mi.
+#: Largest IRI accepted [m/km]: the IRI scale of Sayers, Gillespie & Paterson (1986, World
+#: Bank Technical Paper 46) ends near 20 m/km with rough unpaved roads; IRI in in/mi is
+#: 63.36 x the value in m/km, so a number above 50 is most likely in/mi.
 MAX_IRI = 50.0
 
 #: Spatial frequency grid of the spectral IRI [cycle/m]: log panels to 1 cycle/m, then
@@ -174,7 +176,7 @@ def iri(x, z, segment_length=None) -> float | np.ndarray:
     dx, z2, _ = uniform_profile(x, z)
     if dx > MAX_IRI_SPACING:
         raise SuspoptError(f"profile spacing dx = {dx!r} m is coarser than {MAX_IRI_SPACING} m; "
-                           "the IRI needs the wavelengths down to 1.3 m resolved")
+                           "the IRI needs the wavelengths down to 1.5 m resolved")
     need = IRI_INITIAL_LENGTH + max(dx, IRI_BASE_LENGTH)
     if (z2.shape[1] - 1) * dx < need:
         raise SuspoptError(f"profile length {(z2.shape[1] - 1) * dx:.4g} m is too short for "

@@ -3,15 +3,17 @@
 A profile is heights z_k [m] at stations x_k [m] along one wheel track (or two: left and
 right).  Its one-sided displacement PSD G_d(n) [m^2/(cycle/m)] = [m^3] over spatial
 frequency n [cycle/m] is estimated by Welch's method (Welch 1967; scipy.signal.welch) with
-what ISO 8608:2016 (clause 6 and Annex C, "Computation of the PSD by FFT") asks of an
-estimate: each segment has its linear trend removed (the profile's grade and offset are
+what ISO 8608:2016 asks of an FFT estimate of a displacement PSD (its informative annex
+on the computation: trend removal, a tapering window, averaged overlapping segments; the
+clause numbers are not repeated here because this module was written without the text of
+the standard at hand): each segment has its linear trend removed (the profile's grade and offset are
 not roughness), is tapered with a Hann window, and the periodograms of segments that
 overlap by half are averaged; the window's loss of power is corrected (``scaling =
 "density"``), so the integral of G_d over (0, 1/(2 dx)] is the profile's detrended
 variance.
 
-The spectrum is then averaged in third-octave bands (centres 10^(k/10) cycle/m, ISO 8608
-Annex C presents spectra in octave or third-octave bands) and fitted by least squares in
+The spectrum is then averaged in third-octave bands (centres 10^(k/10) cycle/m; ISO 8608
+presents spectra in octave or third-octave bands) and fitted by least squares in
 log-log with the power law G_d(n) = G_d(n0) (n / n0)^(-w), n0 = 0.1 cycle/m, over the
 bands whose centres lie in ISO 8608's range 0.011-2.83 cycle/m (wavelengths 90 m to 0.35 m).
 Fitting band means, one point per band, weighs each part of the range alike (the raw
@@ -296,13 +298,14 @@ def road_from_profile(x, z, *, nperseg=None, fit_band=ISO8608_FIT_BAND,
     Notes
     -----
     Welch (1967) with a Hann window, segments overlapping by half and the linear trend of
-    each segment removed, scaled to a one-sided density (ISO 8608:2016 clause 6, Annex C):
+    each segment removed, scaled to a one-sided density (ISO 8608:2016; module docstring):
     G_d(n) [m^3].  Power law by least squares on third-octave band means (module
     docstring); G_d(n0) -> severity = G_d(n0) (2 pi n0)^w / (2 pi) [m^2/(rad/m) at
     1 rad/m] (roads/psd.py).  Coherence of two tracks: the real part of the cross
-    spectrum normalised by the two auto spectra, band by band (Bendat & Piersol 2010,
-    Eq. 9.55 with the imaginary part dropped because the package's two-track model has a
-    real coherence, DESIGN.md "Two tracks"), clipped to [0, 1]: a negative real part
+    spectrum normalised by the two auto spectra, band by band (the coherence function of
+    Bendat & Piersol, "Random Data", 4th ed. 2010, ch. 5, with the imaginary part of the
+    cross spectrum dropped because the package's two-track model has a real coherence,
+    DESIGN.md "Two tracks"), clipped to [0, 1]: a negative real part
     (tracks in antiphase at that wavelength, or noise) becomes 0, the uncorrelated case
     the model can represent.
 
