@@ -83,6 +83,17 @@ def test_two_tracks_coherence():
         so.road_from_profile(x, a).coherence_at(0.1)
 
 
+def test_anti_alias_roll_off_trimmed_from_the_table():
+    from scipy import signal
+
+    x, z = _profile(so.iso8608_road("C"), 6)  # dx = 0.05 m: Nyquist 10 cycle/m
+    b, a = signal.butter(8, 4.0, fs=20.0)  # a profiler's anti-alias filter at 4 cycle/m
+    est = so.road_from_profile(x, signal.filtfilt(b, a, z))
+    n = est.tabulated.spatial_frequency
+    assert n[-1] < 8.0 and est.success  # the steep end bands left out, the fit unchanged
+    assert est.power_law.waviness == pytest.approx(2.0, abs=0.1)
+
+
 def test_uneven_stations_resampled():
     x, z = _profile(so.iso8608_road("C"), 4, length=1000.0, dx=0.1)
     rng = np.random.default_rng(0)

@@ -26,7 +26,8 @@ Phi dOmega = G_d dn::
     severity = G_d(n0) (2 pi n0)^w / (2 pi),   waviness = w.
 
 A :class:`~suspopt.roads.psd.TabulatedRoad` holds G_d(n) per cycle/m as estimated here
-(bands below 1e-30 m^3, the least PSD a table may hold, are left out of it).
+(bands below 1e-30 m^3, the least PSD a table may hold, are left out of it, and so are end
+bands steeper than a table's end slope may be: ``_table``).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from ..errors import SuspoptError, describe
 from .psd import (
     ISO8608_N0,
     SEVERITY_RANGE,
+    TABLE_END_SLOPE,
     TABLE_PSD_RANGE,
     WAVINESS_RANGE,
     PowerLawRoad,
@@ -254,6 +256,24 @@ def _welch(z2, dx: float, nperseg: int):
     return n[keep], g[:, keep], None if cross is None else cross[keep]
 
 
+def _table(centres, means, name: str) -> TabulatedRoad:
+    """The band means as a TabulatedRoad, trimmed to what a table may hold (roads/psd.py).
+
+    Bands below TABLE_PSD_RANGE (1e-30 m^3) are left out, then end bands are dropped while
+    the first or last interval is steeper than TABLE_END_SLOPE (12; the table is
+    extrapolated with it): an anti-alias filter's roll-off near the Nyquist frequency.
+    """
+    keep = means >= TABLE_PSD_RANGE[0]
+    n, g = np.log(centres[keep]), np.log(means[keep])
+    lo, hi = 0, n.size
+    while hi - lo > 2 and abs((g[lo + 1] - g[lo]) / (n[lo + 1] - n[lo])) > TABLE_END_SLOPE:
+        lo += 1
+    while hi - lo > 2 and abs((g[hi - 1] - g[hi - 2]) / (n[hi - 1] - n[hi - 2])) > \
+            TABLE_END_SLOPE:
+        hi -= 1
+    return TabulatedRoad(np.exp(n[lo:hi]), np.exp(g[lo:hi]), name=name)
+
+
 def _fit(centres, means, band):
     """Least squares log10 G = log10 G_d(n0) - w log10(n / n0) over band centres in band."""
     sel = (centres >= band[0] * (1 - 1e-9)) & (centres <= band[1] * (1 + 1e-9)) & (means > 0)
@@ -329,16 +349,16 @@ def road_from_profile(x, z, *, nperseg=None, fit_band=ISO8608_FIT_BAND,
     band = (max(lo, LOW_BINS / (nseg * dx)), min(hi, n[-1]))
     spectra = [g_mean] if cross is None else [g_mean, g[0], g[1], cross.real]
     centres, means = _bands(n, *spectra)
-    keep = means[0] >= TABLE_PSD_RANGE[0]  # a band below any road's PSD (roads/psd.py)
-    tab = TabulatedRoad(centres[keep], means[0][keep], name=name)
+    tab = _table(centres, means[0], name)
     gd_n0, w, resid = _fit(centres, means[0], band)
     coh_n = coh = None
     if cross is not None:
         coh_n = centres
-        coh = np.clip(means[3] / np.sqrt(means[1] * means[2]), 0.0, 1.0)
+        den = np.sqrt(means[1] * means[2])
+        coh = np.clip(np.divide(means[3], den, out=np.zeros_like(den), where=den > 0), 0.0, 1.0)
     severity = gd_n0 * (2 * math.pi * ISO8608_N0) ** w / (2 * math.pi)
-    ok = WAVINESS_RANGE[0] < w <= WAVINESS_RANGE[1] and \
-        SEVERITY_RANGE[0] <= severity <= SEVERITY_RANGE[1]
+    ok = bool(WAVINESS_RANGE[0] < w <= WAVINESS_RANGE[1] and
+              SEVERITY_RANGE[0] <= severity <= SEVERITY_RANGE[1])
     road = PowerLawRoad(severity=severity, waviness=w) if ok else None
     cls = iso8608_class(gd_n0) if ok else None
     where = f"{band[0]:.4g}-{band[1]:.4g} cycle/m"
