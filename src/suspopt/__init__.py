@@ -33,7 +33,7 @@ _PUBLIC = {
     "seat_exposure": "spectra.half_car", "daily_exposure": "metrics.iso2631",
     "weighting": "metrics.iso2631",
     # sweeps (sweeps/)
-    "sweep": "sweeps.grid", "sweep_plan": "sweeps.blocks",
+    "sweep": "sweeps.grid", "sweep_plan": "sweeps.blocks", "to_dataset": "sweeps.labelled",
     # optimisers (optimise/)
     "optimal_damping": "optimise.damping", "pareto_front": "optimise.pareto",
     "ParetoFront": "optimise.pareto", "pareto_filter": "optimise.dominance",
@@ -44,6 +44,8 @@ _PUBLIC = {
     "optimise_speeds_batch": "trips.batch",
     # time domain (timedomain/)
     "road_profile": "timedomain.simulate", "simulate": "timedomain.simulate",
+    # files (io/)
+    "read_table": "io.tables", "write_table": "io.tables", "open_sweep": "io.tables",
 }
 #: Names kept for scripts written against earlier versions: model-specific helpers and result
 #: types, reachable as ``so.NAME`` but not part of the face (:data:`__all__`); each lives in its

@@ -95,8 +95,27 @@ def nondominated_mask(f: np.ndarray, block: int = 512) -> np.ndarray:
     return keep_u[inverse]
 
 
-def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force")) -> pd.DataFrame:
-    """The non-dominated rows of a table (every objective minimised).
+def _group_codes(df: pd.DataFrame, by) -> np.ndarray | None:
+    """One integer per row naming its group of the ``by`` columns (None: one group)."""
+    if by is None:
+        return None
+    by = [by] if isinstance(by, str) else list(by)
+    missing = [b for b in by if b not in df.columns]
+    if missing:
+        raise SuspoptError(f"by names {missing[0]!r}, which is not a column of the table; "
+                           f"columns: {', '.join(map(str, df.columns))}")
+    if not by:
+        return None
+    codes = [pd.factorize(df[b], sort=False)[0] for b in by]
+    if any((c < 0).any() for c in codes):
+        raise SuspoptError(f"a by column ({', '.join(by)}) holds a missing value")
+    shape = tuple(int(c.max()) + 1 if len(c) else 1 for c in codes)
+    return np.ravel_multi_index(codes, shape)
+
+
+def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force"),
+                  by=None) -> pd.DataFrame:
+    """The non-dominated rows of a table (every objective minimised), per group.
 
     Parameters
     ----------
@@ -104,11 +123,15 @@ def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force")) -
         Any table, e.g. from :func:`suspopt.sweep` or :func:`pareto_front`.
     objectives : sequence of str
         Column names, or output names ``x`` whose column is ``x_rms``.
+    by : str or sequence of str, optional
+        Columns whose every combination is its own table, e.g. ``("road", "speed")``
+        for a sweep: a row is kept when no row *of its group* dominates it.  Default:
+        the whole table is one group.
 
     Returns
     -------
     DataFrame
-        The rows that no other row dominates, in their original order and with
+        The rows that no other row (of their group) dominates, in their original order and with
         their index (a row dominates another when it is no worse in every
         objective and better in one; equal rows are all kept).  Two objectives:
         one lexicographic sort and a running minimum, O(n log n); more: a
@@ -118,6 +141,16 @@ def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force")) -
     ------
     SuspoptError
         If a name is not a column, or an objective value is not finite.
+
+    Notes
+    -----
+    On a power-law road every mean square at speed v is v^(w-1) times its value at
+    1 m/s for the quarter car (one wheel input: ``roads.psd``), so every objective of
+    a (road, speed) group is the 1 m/s objective times one positive factor and the
+    comfort/grip Pareto set of the designs is the same at every speed.  The half car's
+    rear wheel sees the front input delayed by L/v: |H|^2 then depends on v through
+    cos(omega L / v), not as a factor, and the Pareto set changes with speed
+    (tests/test_labelled.py checks both).
     """
     points = getattr(df, "points", None)  # a ParetoFront: its table
     if not isinstance(df, pd.DataFrame) and isinstance(points, pd.DataFrame):
@@ -125,7 +158,15 @@ def pareto_filter(df: pd.DataFrame, objectives=("sprung_accel", "tyre_force")) -
     if not isinstance(df, pd.DataFrame):
         raise SuspoptError(f"pareto_filter needs a pandas DataFrame, got {type(df).__name__}")
     f, _ = _objective_matrix(df, objectives)
-    return df[nondominated_mask(f)]
+    groups = _group_codes(df, by)
+    if groups is None:
+        return df[nondominated_mask(f)]
+    keep = np.zeros(len(df), dtype=bool)
+    order = np.argsort(groups, kind="stable")
+    starts = np.flatnonzero(np.r_[True, np.diff(groups[order]) != 0]) if len(df) else []
+    for rows in np.split(order, starts[1:]) if len(df) else []:
+        keep[rows] = nondominated_mask(f[rows])
+    return df[keep]
 
 
 def hypervolume_2d(points, reference) -> float:

@@ -126,7 +126,8 @@ class SweepSummary:
 # --------------------------------------------------------------------------- public
 @x64
 def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
-          out=None, progress=True, chunk_size=None, speed_kmh=None, scheduler=None, **axes):
+          out=None, progress=True, chunk_size=None, speed_kmh=None, scheduler=None,
+          layout="frame", **axes):
     """rms responses over the full Cartesian product of design axes, roads and speeds.
 
     Parameters
@@ -178,6 +179,13 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
         :class:`SweepSummary` of the folder is returned; without ``out`` (a
         Client only) a lazy ``dask.dataframe.DataFrame``, one partition per
         block.  Rows and values equal the local sweep's, bit for bit.
+    layout : {"frame", "dataset"}
+        ``"frame"`` (default): the tidy DataFrame; ``"dataset"``: the same numbers as an
+        ``xarray.Dataset`` with one dimension per axis, ``road`` (for a mapping) and
+        ``speed`` [m/s] (a ``speed_kmh`` coordinate), one variable per metric, CF
+        ``units`` and ``long_name`` on everything (:func:`suspopt.sweeps.labelled.to_dataset`;
+        needs ``pip install "suspopt[xarray]"``).  In memory only: a sweep streamed
+        with ``out=`` opens as the same Dataset with :func:`suspopt.open_sweep`.
     **axes : 1-D array_like
         QuarterCar field -> values, e.g. ``spring_stiffness=`` [N/m],
         ``damping=`` [Ns/m], ``sprung_mass=`` / ``unsprung_mass=`` [kg],
@@ -211,10 +219,12 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     >>> df.shape
     (486, 6)
     """
+    if layout != "frame":
+        _check_layout(layout, out, scheduler)
     if out is not None and scheduler is None:
-        from ..io.tables import table_format
+        from ..io.tables import check_table_target
 
-        table_format(out)
+        check_table_target(out)
     elif out is not None:  # a dataset folder: refused before any work if not ours to replace
         from ..errors import SuspoptError
         from ..io.atomic import check_target
@@ -241,10 +251,31 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
         bar = tqdm(total=plan.n_rows, unit="row", desc="sweep", leave=False)
     try:
         blocks = _run_blocks(plan, bar)
-        return _to_frame(plan, blocks) if out is None else _stream(plan, blocks, Path(out))
+        if out is not None:
+            return _stream(plan, blocks, Path(out))
+        df = _to_frame(plan, blocks)
     finally:
         if bar is not None:
             bar.close()
+    if layout == "dataset":
+        from .labelled import to_dataset
+
+        return to_dataset(df)
+    return df
+
+
+def _check_layout(layout, out, scheduler) -> None:
+    """``layout="dataset"`` is for a sweep in memory (xarray installed), else SuspoptError."""
+    from ..errors import SuspoptError
+    from .labelled import LAYOUTS, require_xarray
+
+    if not isinstance(layout, str) or layout not in LAYOUTS:
+        raise SuspoptError(f"layout = {layout!r} must be one of {', '.join(LAYOUTS)}")
+    if out is not None or scheduler is not None:
+        raise SuspoptError('layout = "dataset" returns the sweep in memory; with out= or '
+                           "scheduler= the rows go to a file: open it as a Dataset with "
+                           "suspopt.open_sweep(path)")
+    require_xarray()
 
 
 def _plan_of(qc, weighting):
