@@ -41,7 +41,7 @@ def test_sweep_half_car_axes_rows_are_the_half_cars_rms(capsys, tmp_path):
     doc = json.loads(stdout)
     assert doc["model"] == "half-car" and doc["axle"] is None and doc["rows"] == 6
     assert doc["axes"]["front_damping"] == {"count": 3, "min": 1000.0, "max": 3000.0}
-    df = pd.read_csv(out)
+    df = pd.read_csv(out, skiprows=1)
     outputs = ("front_body_accel", "rear_body_accel", "front_tyre_force", "rear_tyre_force",
                "front_travel", "rear_travel")
     assert list(df.columns) == ["front_damping", "rear_spring_stiffness", "road", "speed",
@@ -91,8 +91,8 @@ def test_pareto_half_car_json_is_the_library_front(capsys, tmp_path):
     for c in ("front_damping", "front_body_accel_rms", "front_tyre_force_rms", "rear_travel_rms"):
         np.testing.assert_allclose(got[c], front[c], rtol=1e-12)
     assert doc["units"]["front_tyre_force_rms"] == "N"
-    np.testing.assert_allclose(pd.read_csv(out)["front_damping"], front["front_damping"],
-                               rtol=1e-12)
+    np.testing.assert_allclose(pd.read_csv(out, skiprows=1)["front_damping"],
+                               front["front_damping"], rtol=1e-12)
     rc, text, _ = cli(capsys, "pareto", "--model", "half-car", "--n-points", "5")
     assert rc == 0 and "half car, road Phi=1e-05" in text and "<- knee" in text
     assert "front_travel_rms" in text.splitlines()[2]

@@ -58,7 +58,7 @@ def test_pareto_json_and_csv_out(tmp_path):
             "model_evaluations", "success"} <= set(data)
     assert len(data["points"]) == 9 and data["success"]
     assert data["bounds"]["spring_stiffness"] == [15400.0, 61600.0]
-    df = pd.read_csv(out)
+    df = pd.read_csv(out, skiprows=1)
     assert len(df) == 9 and {"spring_stiffness", "damping", "sprung_accel_rms",
                              "tyre_force_rms", "travel_rms"} <= set(df.columns)
     np.testing.assert_allclose(df["damping"], [p["damping"] for p in data["points"]])

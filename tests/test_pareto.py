@@ -285,7 +285,7 @@ def test_bad_inputs_optimal_damping_and_batch(front_corner, task2_road):
 def test_export_atomic(front, tmp_path):
     csv = tmp_path / "f.csv"
     write_table(front.to_frame(), csv)
-    back = pd.read_csv(csv)
+    back = pd.read_csv(csv, skiprows=1)
     np.testing.assert_allclose(back["damping"], front["damping"], rtol=1e-15)
     pq = tmp_path / "f.parquet"
     write_table(front.to_frame(), pq)

@@ -144,7 +144,7 @@ def test_streaming_equals_in_memory(front, tmp_path, suffix):
     if suffix == ".parquet":
         disk = pd.read_parquet(path)
     else:
-        disk = pd.read_csv(path, dtype={c: float for c in mem.columns if c != "road"})
+        disk = pd.read_csv(path, skiprows=1, dtype={c: float for c in mem.columns if c != "road"})
         disk["road"] = pd.Categorical(disk["road"], categories=list(ROADS))
     pd.testing.assert_frame_equal(disk, mem, check_exact=True)
     k = int(np.argmin(mem["tyre_force_rms"].to_numpy()))
@@ -245,7 +245,7 @@ def test_cli_sweep_writes_file_and_json(tmp_path):
     p = _cli("sweep", "--damping", "1000,2000", "--speed-kmh", "80", "--out",
              str(tmp_path / "s.csv"))
     assert p.returncode == 0, p.stderr
-    assert "rows" in p.stdout and len(pd.read_csv(tmp_path / "s.csv")) == 2
+    assert "rows" in p.stdout and len(pd.read_csv(tmp_path / "s.csv", skiprows=1)) == 2
 
 
 @pytest.mark.parametrize("args, subprocess_", [

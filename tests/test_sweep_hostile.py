@@ -76,7 +76,7 @@ def test_cli_writes_speed_kmh_and_refuses_absurd_speeds(tmp_path):
                         "--speed-kmh", "60,80", "--out", str(out), "--json"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert list(pd.read_csv(out)["speed_kmh"]) == [60.0, 80.0, 60.0, 80.0]
+    assert list(pd.read_csv(out, skiprows=1)["speed_kmh"]) == [60.0, 80.0, 60.0, 80.0]
     from suspopt.cli import main
 
     for bad in ("1e300", "721"):  # issue 12, item 12: wrote inf with exit 0
@@ -98,7 +98,7 @@ def test_summary_reports_the_finite_minimum_and_where(front, tmp_path):
     s = so.sweep(front, road=_HalfNanRoad(), speed=[25.0, 10.0], output="travel",
                  damping=[1e3, 2e3, 3e3], out=tmp_path / "m.csv", progress=False)
     best = s.minimum["travel_rms"]
-    frame = pd.read_csv(tmp_path / "m.csv")
+    frame = pd.read_csv(tmp_path / "m.csv", skiprows=1)
     finite = frame[np.isfinite(frame["travel_rms"])]
     k = finite["travel_rms"].idxmin()
     assert best["value"] == finite["travel_rms"][k] and best["speed"] == 10.0

@@ -341,7 +341,8 @@ def _read_csv(p: Path):
                                f"and its header {len(names)} columns")
         units = {n: u for n, u in zip(names, row, strict=True) if u}
         skip = 1
-    return pd.read_csv(p, skiprows=skip, float_precision="round_trip"), units
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    return pd.read_csv(p, skiprows=skip, **exact), units
 
 
 def _read_json(p: Path):
