@@ -218,11 +218,15 @@ def check_output_file(path) -> None:
     """Refuse an ``--out`` file target before anything is computed (see
     :func:`suspopt.io.atomic.check_target`); the message names ``--out``."""
     from ..io.atomic import check_target
+    from ..io.tables import table_refusal
 
     try:
         check_target(path, folder=False)
     except SuspoptError as exc:
         raise CliError(f"--out {exc}") from None
+    why = table_refusal(path)  # a file is replaced only when suspopt wrote it
+    if why is not None:
+        raise CliError(f"--out {why}")
 
 
 def check_output_folder(path) -> None:

@@ -51,6 +51,20 @@ every limit and its certificate proves it optimal: relative duality gap <= 1e-6)
 ``"infeasible"`` (no plan meets the limits; ``message`` gives the best value
 reachable), ``"bad input"`` (the row cannot be solved as given: a value, a file)
 or ``"error"`` (the solver failed on this row: the message names the exception).
+
+Two forms of the result (``form=``):
+
+* ``"cases"`` (default): one row per case, :data:`PLAN_COLUMNS`.  Its ``segments``
+  and ``speeds_kmh`` cells are JSON lists (segment names, and speeds [km/h] in that
+  order), kept for scripts written against earlier versions;
+* ``"segments"``: the long form, one row per case x segment (what ``suspopt trips
+  --cases --out`` writes): the case's columns of :data:`PLAN_COLUMNS` except those
+  two JSON lists, repeated on each of its segments' rows, then the plan table's
+  columns (:func:`suspopt.trips.plan_table.plan_frame`: ``segment``, ``speed_kmh``,
+  ``hours``, ``trip_time_share``, ``weighted_rms``, ``dose_share``,
+  ``tyre_force_ratio``, ``travel_rms`` ...; a half car's per-axis and per-axle columns,
+  empty on quarter-car rows).  A case without a plan is one row with an empty
+  ``segment``.  Units of every column in ``df.attrs["units"]``.
 """
 
 from __future__ import annotations
@@ -70,9 +84,11 @@ from ..errors import SuspoptError, shorten
 from ..units import QUARTER_CAR_UNITS
 from .evaluation import PLAN_STATUSES
 from .evaluation import plan_status as status_of
+from .plan_table import PLAN_TABLE_UNITS, plan_rows
 
 __all__ = ["CASE_COLUMNS", "LIMIT_COLUMNS", "PLAN_COLUMNS", "STATUSES", "read_cases",
-           "solve_case", "plan_status", "check_defaults", "optimise_speeds_batch"]
+           "solve_case", "plan_status", "check_defaults", "optimise_speeds_batch", "FORMS",
+           "cases_of"]
 
 #: Limit columns of a case and their units.
 LIMIT_COLUMNS = {"exposure_limit": "m/s^2", "vdv_limit": "m/s^1.75",
@@ -90,6 +106,8 @@ PLAN_COLUMNS = {"case": "", "model": "", "success": "", "status": "", "message":
                 "trips_per_day": "1/day", "exposure_a8": "m/s^2", "vdv_estimate": "m/s^1.75",
                 "trip_hours": "h", "certified_global": "", "relative_gap": "-",
                 "segments": "", "speeds_kmh": "km/h (JSON list, in segment order)"}
+#: The forms of a batch's result (module docstring).
+FORMS = ("cases", "segments")
 #: The values of the plans' ``status`` column (module docstring).
 STATUSES = PLAN_STATUSES + ("infeasible", "bad input", "error")
 
@@ -378,6 +396,7 @@ def solve_case(case: Mapping, defaults: Mapping | None = None) -> dict:
         relative_gap=_float_or_none(cert.get("relative_gap")),
         segments=json.dumps(names), speeds_kmh=json.dumps([float(plan.speeds_kmh[n])
                                                           for n in names]))
+    row["segment_table"] = {k: list(v) for k, v in plan_rows(plan).items()}
     return row
 
 
@@ -396,8 +415,41 @@ def _plans_frame(rows: list[dict]) -> pd.DataFrame:
     return df
 
 
+def _long_frame(rows: list[dict]) -> pd.DataFrame:
+    """One row per case x segment (module docstring) from :func:`solve_case`'s rows."""
+    cases = _plans_frame(rows).drop(columns=["segments", "speeds_kmh"])
+    parts = []
+    for i, row in enumerate(rows):
+        seg = pd.DataFrame(row.get("segment_table") or {"segment": [None]})
+        head = cases.iloc[[i] * len(seg)].reset_index(drop=True)
+        parts.append(pd.concat([head, seg], axis=1))
+    df = pd.concat(parts, ignore_index=True)
+    plan_cols = [c for c in PLAN_TABLE_UNITS if c in df.columns]
+    df = df[list(cases.columns) + plan_cols]
+    for col in plan_cols[1:]:
+        df[col] = df[col].astype("float64")
+    df["segment"] = df["segment"].astype(object)
+    units = {k: v for k, v in PLAN_COLUMNS.items() if v and k in df.columns}
+    df.attrs["units"] = units | {c: PLAN_TABLE_UNITS[c] for c in plan_cols}
+    return df
+
+
+def cases_of(long: pd.DataFrame) -> pd.DataFrame:
+    """The one-row-per-case form of a long (``form="segments"``) result, equal to what
+    ``form="cases"`` gives (the ``segments`` / ``speeds_kmh`` JSON lists rebuilt)."""
+    rows = []
+    for _, part in long.groupby("case", sort=False):
+        row = {c: part.iloc[0][c] for c in PLAN_COLUMNS if c in part.columns}
+        solved = part["segment"].notna().any()
+        row["segments"] = json.dumps(list(part["segment"])) if solved else None
+        row["speeds_kmh"] = json.dumps([float(v) for v in part["speed_kmh"]]) if solved \
+            else None
+        rows.append(row)
+    return _plans_frame(rows)
+
+
 def optimise_speeds_batch(cases, scheduler=None, progress: bool = True,
-                          defaults: Mapping | None = None) -> pd.DataFrame:
+                          defaults: Mapping | None = None, form: str = "cases") -> pd.DataFrame:
     """Optimise the speed plan of every case: one row per case, in the cases' order.
 
     Parameters
@@ -416,13 +468,18 @@ def optimise_speeds_batch(cases, scheduler=None, progress: bool = True,
         lacks), e.g. ``{"exposure_limit": 0.8, "vehicle": "car.toml"}``; a row's own
         value wins, and ``corner`` and the QuarterCar fields apply to quarter-car rows
         only (the CLI's flags given with ``--cases``).
+    form : {"cases", "segments"}
+        One row per case (default) or per case x segment (module docstring).
 
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`PLAN_COLUMNS` (units in ``df.attrs["units"]``).  A case that
-        cannot be solved has ``success = False``, its ``status`` and its message.
+        Columns :data:`PLAN_COLUMNS` (units in ``df.attrs["units"]``), or the long form.
+        A case that cannot be solved has ``success = False``, its ``status`` and its
+        message.
     """
+    if not isinstance(form, str) or form not in FORMS:
+        raise SuspoptError(f"form = {form!r} must be one of {', '.join(FORMS)}")
     defaults = check_defaults(defaults)
     table = read_cases(cases)
     records = table.to_dict(orient="records")
@@ -437,4 +494,4 @@ def optimise_speeds_batch(cases, scheduler=None, progress: bool = True,
 
         rows = map_ordered(solve, records, scheduler, progress=progress,
                            desc="speed plans", unit="case")
-    return _plans_frame(rows)
+    return _plans_frame(rows) if form == "cases" else _long_frame(rows)

@@ -25,6 +25,7 @@ from ..metrics.iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
 from ..models.vehicle import GRAVITY, QuarterCar
 from ..spectra.kernel import mean_square
 from ..units import KMH
+from .plan_table import plan_frame
 from .route import Route
 
 __all__ = ["SpeedPlan", "evaluate_speeds", "segment_responses", "segment_mean_squares",
@@ -102,6 +103,10 @@ class SpeedPlan:
         d["exposure_a8"] = d["exposure"]
         d["vdv_estimate"] = self.vdv_estimate
         return d
+
+    def to_frame(self):
+        """One row per segment, with units (:func:`suspopt.trips.plan_table.plan_frame`)."""
+        return plan_frame(self)
 
 
 def speeds_to_array(route: Route, speeds_kmh) -> np.ndarray:

@@ -37,6 +37,7 @@ from ..models.half_car import HalfCar
 from ..units import KMH
 from .evaluation import speeds_to_array
 from .half_car_response import HALF_CAR_MIN_SPEED, Channel, HalfCarResponse, static_axle_loads
+from .plan_table import plan_frame
 from .route import Route
 from .segment_response import road_key
 
@@ -152,6 +153,10 @@ class HalfCarSpeedPlan:
         d["vdv_estimate"] = self.vdv_estimate
         d["model"] = "half-car"
         return d
+
+    def to_frame(self):
+        """One row per segment, with units (:func:`suspopt.trips.plan_table.plan_frame`)."""
+        return plan_frame(self)
 
 
 @dataclasses.dataclass(frozen=True)

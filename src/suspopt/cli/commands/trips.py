@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ...metrics.iso2631 import VDV_LIMIT_VALUE
 from ...spectra.grid import DEFAULT_BAND
@@ -79,7 +80,11 @@ def add_arguments(p):
                         "--axle for quarter-car rows only); a failing case is a row with its "
                         "status and message")
     p.add_argument("--out", metavar="FILE",
-                   help="with --cases: write the plans table (.parquet or .csv, atomically)")
+                   help="write the plan as a table, one row per segment (speed km/h, hours, "
+                        "trip time share, weighted rms, dose share, tyre-force ratio, travel; "
+                        "units in the file): .csv, .parquet or .json, atomically; with "
+                        "--cases one row per case x segment; an existing file is replaced "
+                        "only when suspopt wrote it")
     p.add_argument("--scheduler", metavar="WHERE",
                    help="with --cases: solve on dask.distributed, local:N or tcp://host:8786 "
                         '(needs pip install "suspopt[dask]"; default: this process)')
@@ -160,11 +165,14 @@ def run_cases(args):
         load_route(args)
     progress = False if args.json else ("bar" if args.scheduler else True)
     plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress,
-                                  defaults=defaults)
+                                  defaults=defaults, form="cases" if args.out is None
+                                  else "segments")
     if args.out is not None:
         from ...io.tables import write_table
+        from ...trips.batch import cases_of
 
-        write_table(plans, args.out)
+        write_table(plans, args.out)  # the long form: one row per case x segment
+        plans = cases_of(plans)
     solved = int(plans["success"].sum())
     data = {"path": None if args.out is None else str(args.out), "cases": len(plans),
             "solved": solved, "defaults": defaults, "plans": plans.to_dict(orient="records")}
@@ -182,11 +190,16 @@ def run(args):
     from ...trips import evaluate_speeds, optimise_speeds
     from ..main import vehicle_model
 
+    if args.out is not None:
+        from ...io.tables import TABLE_FORMATS
+
+        if Path(args.out).suffix.lower() not in TABLE_FORMATS:
+            raise CliError(f"--out {str(args.out)!r}: the file name must end in "
+                           f"{', '.join(TABLE_FORMATS)} (a table, one row per segment)")
     if args.cases is not None:
         return run_cases(args)
-    for name in ("out", "scheduler"):
-        if getattr(args, name) is not None:
-            raise CliError(f"--{name} is for a batch of cases; give --cases FILE with it")
+    if args.scheduler is not None:
+        raise CliError("--scheduler is for a batch of cases; give --cases FILE with it")
     car = load_vehicle(args)
     qc = car.half_car() if vehicle_model(args, car) == "half-car" else car.corner(args.axle)
     route = load_route(args)
@@ -212,7 +225,19 @@ def run(args):
         text = plan_text(d, "Given speed plan (evaluated by the model)")
         text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
                                             for k, v in d["limits_met"].items())
-        return d, text
+        return _written(plan, d, text, args.out)
     plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, **kw)
     d = plan.to_dict()
-    return d, plan_text(d, "Trip-maximising speed plan")
+    return _written(plan, d, plan_text(d, "Trip-maximising speed plan"), args.out)
+
+
+def _written(plan, d, text, out):
+    """With ``--out``: the plan's table (one row per segment, units in the file) written
+    atomically, its path in the JSON (``path``) and a line of the text."""
+    if out is None:
+        return d, text
+    from ...io.tables import write_table
+
+    write_table(plan.to_frame(), out)
+    d["path"] = str(out)
+    return d, text + f"\nplan written to {out} (one row per segment, units in the file)"
