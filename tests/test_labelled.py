@@ -206,3 +206,31 @@ def test_half_car_pareto_set_changes_with_speed(hc):
     sets = _design_sets(so.pareto_filter(df, ("heave_accel", "rear_tyre_force"), by="speed"),
                         ["front_damping", "rear_damping"])
     assert len(set(sets.values())) == 3
+
+
+# ------------------------------------------------------------------ figures (drawing only)
+def test_sweep_map_draws_the_metric_and_its_pareto_set(frame, dataset, tmp_path):
+    from suspopt.plots.sweep_figures import compare_sweeps, sweep_map
+
+    where = {"road": "rough", "speed": SPEEDS_KMH[1] / 3.6}
+    for sweep in (frame, dataset):
+        fig = sweep_map(sweep, "tyre_force_rms", "damping", "spring_stiffness", where=where)
+        ax = fig.axes[0]
+        rings = [ln for ln in ax.get_lines() if ln.get_marker() == "o"][0]
+        part = frame[(frame["road"] == "rough") & (frame["speed"] == where["speed"])]
+        front = so.pareto_filter(part, DEFAULT)
+        assert sorted(zip(rings.get_xdata(), rings.get_ydata(), strict=True)) == \
+            sorted(zip(front["damping"], front["spring_stiffness"], strict=True))
+        assert ax.get_xlabel() == "damping [Ns/m]"
+    fig.savefig(tmp_path / "map.png")
+    fig = compare_sweeps({"a": frame, "b": dataset}, "tyre_force_rms", "damping",
+                         "spring_stiffness", where=where)
+    assert [a.get_title() for a in fig.axes[:2]] == ["a", "b"]
+    with pytest.raises(SuspoptError, match="several rows per"):
+        sweep_map(frame, "tyre_force_rms", "damping", "spring_stiffness")
+    with pytest.raises(SuspoptError, match="no row of sweep has it"):
+        sweep_map(frame, "tyre_force_rms", "damping", "spring_stiffness",
+                  where={"road": "cobbles", "speed": 1.0})
+
+
+DEFAULT = ("sprung_accel_rms", "tyre_force_rms")
