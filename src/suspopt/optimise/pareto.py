@@ -131,8 +131,10 @@ def _check_values_finite(prob: FrontProblem, U, V) -> None:
 
 # --------------------------------------------------------------------------- the front
 
-def _trace(prob: FrontProblem, u_a, u_b, n_points: int, respace: int, utopia, span):
-    """Interior points between the ends, re-spaced to equal arc length.
+def _trace(prob: FrontProblem, u_a, u_b, n_points: int, respace: int, utopia, span,
+           tick=lambda: None):
+    """Interior points between the ends, re-spaced to equal arc length (``tick()`` after
+    each point solved).
 
     Returns (U, ok, arc, spacing): scaled designs (n_points, n), per-point
     success, cumulative arc length and the largest/smallest gap ratio (in
@@ -153,6 +155,7 @@ def _trace(prob: FrontProblem, u_a, u_b, n_points: int, respace: int, utopia, sp
             if not good and U_prev is not None:  # retry from the neighbour
                 u, _t, good = pascoletti_serafini(prob, a, r, utopia, span, U[k - 1])
             U[k], ok[k] = u, good
+            tick()
         F = np.array([(prob.values_jac(u)[0][oi] - utopia) / span for u in U])
         gaps = np.hypot(*np.diff(F, axis=0).T)
         arc = np.concatenate([[0.0], np.cumsum(gaps)])
@@ -228,8 +231,8 @@ def _front_spec(qc, road, speed, bounds, objectives, constraints, n_points, weig
 
 @x64
 def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, constraints=None,
-                 n_points: int = 41, weighting=None, grid=None, *, respace: int = 3
-                 ) -> ParetoFront:
+                 n_points: int = 41, weighting=None, grid=None, *, respace: int = 3,
+                 progress="auto") -> ParetoFront:
     """The Pareto front of two rms objectives over a box of design fields.
 
     Method (gradient-based scalarisation, not a grid search):
@@ -316,6 +319,9 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
     spec, n_points = _front_spec(qc, road, speed, bounds, objectives, constraints, n_points,
                                  weighting, grid)
     respace = check_count("respace", respace, minimum=0)
+    from .._progress import check_progress, progress_bar
+
+    check_progress(progress)
     check_work("respace", respace, MAX_RESPACE, "arc-length passes; each solves every point "
                "again", f"give respace <= {MAX_RESPACE} (passes stop once the gaps are within "
                "5 % of each other, usually after 1-3)")
@@ -346,7 +352,9 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
                             "point of the box is better in an objective: the solver failed "
                             "on this box (narrow the bounds)")
     else:
-        U, ok, arc, spacing = _trace(prob, u_a, u_b, n_points, respace, utopia, span)
+        with progress_bar(progress, "pareto front", unit="point") as bar:
+            U, ok, arc, spacing = _trace(prob, u_a, u_b, n_points, respace, utopia, span,
+                                         bar.update)
         V = np.array([prob.values_jac(u)[0] for u in U])
     _check_values_finite(prob, U, V)
     return _finish(prob, U, V, ok, arc, spacing, utopia, nadir, messages)

@@ -63,7 +63,7 @@ try:  # the optional extra: this module is imported only when a scheduler is giv
 except ImportError:  # pragma: no cover - the test extra installs it
     WorkerPlugin = object
 
-__all__ = ["connect", "map_ordered", "worker_environment", "size_thread_pools",
+__all__ = ["connect", "check_main_guard", "map_ordered", "worker_environment", "size_thread_pools",
            "adaptive_malloc", "worker_threads", "SuspoptWorkerSetup"]
 
 
@@ -285,19 +285,100 @@ def _compilation_cache_dir():
     return value or None
 
 
+def _is_main_test(node) -> bool:
+    """``__name__ == "__main__"`` (either order)."""
+    import ast
+
+    if not (isinstance(node, ast.Compare) and len(node.ops) == 1
+            and isinstance(node.ops[0], ast.Eq)):
+        return False
+    sides = [node.left, node.comparators[0]]
+    return (any(isinstance(x, ast.Name) and x.id == "__name__" for x in sides)
+            and any(isinstance(x, ast.Constant) and x.value == "__main__" for x in sides))
+
+
+def check_main_guard(scheduler: str) -> None:
+    """Refuse a ``local:N`` cluster started by a script's top-level code outside
+    ``if __name__ == "__main__":`` (its spawned workers import the script again and run
+    it again: hundreds of lines of tracebacks, then a hang), with one line that says so.
+
+    Only a script run as ``python script.py`` (or ``-m module``) is checked: the outermost
+    frame of ``__main__`` is looked up in the script's syntax tree.  A notebook, the
+    interactive prompt, ``python -c`` and a package's ``__main__`` are never refused.
+    """
+    import ast
+    import sys
+
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    spec = getattr(main, "__spec__", None)
+    if path is None or (spec is not None and spec.name.endswith("__main__")):
+        return
+    frame = sys._getframe(1)
+    line = None
+    while frame is not None:
+        if frame.f_globals is vars(main) and frame.f_code.co_name == "<module>":
+            line = frame.f_lineno
+        frame = frame.f_back
+    try:
+        with open(path, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read(), filename=path)
+    except (OSError, SyntaxError, ValueError):
+        return
+    if line is None or any(isinstance(n, ast.If) and _is_main_test(n.test)
+                           and n.lineno <= line <= (n.end_lineno or n.lineno)
+                           for n in ast.walk(tree)):
+        return
+    raise SuspoptError(
+        f"scheduler = {scheduler!r} starts worker processes that import "
+        f"{os.path.basename(path)} again; line {line} runs the sweep when the file is "
+        "imported: put it under if __name__ == \"__main__\": (Python's multiprocessing "
+        "rule for spawned processes)")
+
+
+def _announce(client) -> None:
+    """One line on stderr: where the cluster's dashboard is."""
+    import sys
+
+    link = getattr(client, "dashboard_link", None)
+    if link:
+        print(f"suspopt: dask dashboard at {link}", file=sys.stderr, flush=True)
+
+
+def _close_quietly(*closables) -> None:
+    """Close a client and its cluster without the shutdown chatter of dask's loggers
+    (closing comms, cancelled heartbeats, nannies that already left)."""
+    import logging
+
+    names = ("distributed", "tornado", "asyncio")
+    levels = {n: logging.getLogger(n).level for n in names}
+    try:
+        for n in names:
+            logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+        for thing in closables:
+            with contextlib.suppress(Exception):
+                thing.close()
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
 @contextlib.contextmanager
-def connect(scheduler):
+def connect(scheduler, announce: bool = False):
     """A :class:`dask.distributed.Client` for ``scheduler`` (see the module docstring).
 
     A Client given is yielded as it is and left open; an address is connected
     and the client closed afterwards; ``"local:N"`` starts a LocalCluster of N
     spawned worker processes (each pinned to its share of the cores, its XLA
-    threads sized to match) and closes it afterwards.
+    threads sized to match) and closes it afterwards, quietly.  With ``announce``
+    the dashboard's address of a cluster this call connects to is printed on stderr.
 
     Raises
     ------
     SuspoptError
-        For a scheduler that is none of these, or one that cannot be reached.
+        For a scheduler that is none of these, or one that cannot be reached; for
+        ``local:N`` started by a script's unguarded top-level code
+        (:func:`check_main_guard`).
     """
     distributed = _import_distributed()
     if isinstance(scheduler, distributed.Client):
@@ -310,6 +391,7 @@ def connect(scheduler):
             "an address such as 'tcp://host:8786', or 'local:N' for N local worker processes")
     if scheduler.startswith("local:"):
         n = _parse_local(scheduler)
+        check_main_guard(scheduler)
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
             os.cpu_count() or 1)
         per = max(1, cores // n)
@@ -318,12 +400,15 @@ def connect(scheduler):
         cluster = distributed.LocalCluster(
             n_workers=n, threads_per_worker=per, processes=True, dashboard_address=":0",
             silence_logs=logging.ERROR, env=worker_environment(per))
+        client = None
         try:
-            with distributed.Client(cluster) as client:
-                _register_setup(client, per if n * per <= cores else None)
-                yield client
+            client = distributed.Client(cluster)
+            _register_setup(client, per if n * per <= cores else None)
+            if announce:
+                _announce(client)
+            yield client
         finally:
-            cluster.close()
+            _close_quietly(*([client] if client is not None else []), cluster)
         return
     _check_address(distributed, scheduler)
     try:
@@ -334,9 +419,11 @@ def connect(scheduler):
                            f"{type(exc).__name__}{': ' + text if text else ''}") from None
     try:
         _register_setup(client, None)
+        if announce:
+            _announce(client)
         yield client
     finally:
-        client.close()
+        _close_quietly(client)
 
 
 def _check_address(distributed, address: str) -> None:
@@ -406,26 +493,28 @@ def map_ordered(fn, items, scheduler, progress=True, desc="tasks", unit="task"):
     scheduler : Client, str
         See the module docstring.
     progress : bool or "bar"
-        True: dask's progress bar; ``"bar"``: a tqdm bar (the CLI's); False: none.
+        True or ``"bar"``: a tqdm bar on stderr; False: none.
     """
     distributed = _import_distributed()
     items = list(items)
-    with connect(scheduler) as client:
+    with connect(scheduler, announce=bool(progress)) as client:
         futures = client.map(fn, items, pure=False)
         _follow(distributed, futures, progress, desc, unit)
         return client.gather(futures)
 
 
 def _follow(distributed, futures, progress, desc, unit):
-    """Wait for ``futures``, showing the chosen progress bar."""
-    if progress == "bar":
+    """Wait for ``futures``, with a tqdm bar on stderr unless ``progress`` is False (True and
+    ``"bar"`` alike: dask's own ``progress`` writes to stdout, which a script's output
+    and ``--json`` keep for themselves)."""
+    if progress:
+        import sys
+
         from tqdm.auto import tqdm
 
-        with tqdm(total=len(futures), desc=desc, unit=unit) as bar:
+        with tqdm(total=len(futures), desc=desc, unit=unit, file=sys.stderr) as bar:
             for _ in distributed.as_completed(futures):
                 bar.update(1)
-    elif progress:
-        distributed.progress(futures)
     else:
         distributed.wait(futures)
 
@@ -542,7 +631,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
         package wrote it (its ``.suspopt`` marker, :func:`suspopt.io.atomic.folder_refusal`),
         anything else is refused before the cluster is used; nothing is left on failure.
     progress : bool or "bar"
-        dask's progress bar (True), a tqdm bar (``"bar"``) or none.
+        A tqdm bar on stderr (True or ``"bar"``) or none.
 
     Returns
     -------
@@ -571,7 +660,8 @@ def run_sweep(plan, scheduler, out=None, progress=True):
     from .grid import SweepSummary
 
     check_target(out, folder=True)
-    with atomic_directory(Path(out), kind="sweep-dataset") as tmp, connect(scheduler) as client:
+    with atomic_directory(Path(out), kind="sweep-dataset") as tmp, \
+            connect(scheduler, announce=bool(progress)) as client:
         shared = client.submit(_identity, plan, pure=False)  # recomputed if its holder dies
         futures = client.map(write_block, range(plan.n_blocks), plan=shared, folder=str(tmp),
                              pure=False)

@@ -31,6 +31,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .._jax import jax, jnp, x64
+from .._progress import check_progress, progress_bar
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
@@ -511,7 +512,7 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
              exposure_limit: float = 1.15, tyre_force_ratio_limit: float | None = None,
              travel_rms_limit: float | None = None, segment_rms_limit: float | None = None,
              axle: str = "front", grid=None, scan_points: int | None = None,
-             vdv_limit: float | None = None) -> CodesignResult:
+             vdv_limit: float | None = None, progress="auto") -> CodesignResult:
     """Suspension parameters and speed plan that together maximise trips per day.
 
     Maximises over the design theta (QuarterCar fields within ``bounds``) the optimal
@@ -541,6 +542,9 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
         Limit on the day's eVDV [m/s^1.75] (EU 2002/44/EC limit value 21, action value
         9.1), as in :func:`optimise_speeds`; the scan, the envelope gradient and the
         final plan all include it.  None (default): no VDV limit.
+    progress : True, False or "auto"
+        A tqdm bar on stderr of the designs evaluated (``"auto"``: after 1 s, when
+        stderr is a terminal; :mod:`suspopt._progress`).
 
     Returns
     -------
@@ -570,19 +574,22 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
                         tyre_force_ratio_limit=tyre_force_ratio_limit,
                         travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
         return codesign_half_car(vehicle_or_corner, route, limits, bounds,
-                                 3 if scan_points is None else scan_points)
+                                 3 if scan_points is None else scan_points, progress=progress)
     qc, axle = _corner(vehicle_or_corner, axle, route)
     fields, lo_b, hi_b = _box(qc, bounds)
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
                     tyre_force_ratio_limit=tyre_force_ratio_limit,
                     travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
     grid = default_grid() if grid is None else grid
-    found = _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points)
+    with progress_bar(check_progress(progress), "codesign", unit="design") as bar:
+        found = _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points, bar.update)
     return _result(qc, axle, route, limits, grid, fields, found)
 
 
-def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points) -> dict:
-    """Scan, multi-start local searches, the tie rule: the design found (module notes)."""
+def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points,
+            tick=lambda: None) -> dict:
+    """Scan, multi-start local searches, the tie rule: the design found (module notes);
+    ``tick()`` after each design the local searches evaluate."""
     load = float(qc.static_wheel_load)
     d = len(fields)
     n = _scan_points(scan_points, d, grid)
@@ -598,6 +605,7 @@ def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points) -> dict:
             th = lo_b + span * np.asarray(u, float)
             t, g = trip_time_and_gradient(th, qc, fields, route, limits, load, grid)
             memo[key] = (t, g * span)
+            tick()
         return memo[key]
 
     best_t, best_u, runs, (local_ok, local_note) = _refine(fun, axes, lo_b, span, cand)

@@ -34,6 +34,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._progress import check_progress, progress_bar
 from ..budget import check_memory
 from ..errors import InfeasibleError, ResourceLimitError, SuspoptError, check_positive
 from ..models.half_car import HalfCar
@@ -132,10 +133,10 @@ def _check_box(hc, bounds):
 class _Trips:
     """u in [0, 1]^d -> unproven optimal trips per day (0 where infeasible), memoised."""
 
-    def __init__(self, hc, route, limits, fields, lo, hi):
+    def __init__(self, hc, route, limits, fields, lo, hi, tick=lambda: None):
         self.hc, self.route, self.limits = hc, route, limits
         self.fields, self.lo, self.span = fields, lo, hi - lo
-        self.memo = {}
+        self.memo, self.tick = {}, tick
 
     def design(self, u):
         return {f: float(v) for f, v in zip(self.fields, self.lo + self.span * u, strict=True)}
@@ -151,6 +152,7 @@ class _Trips:
             except InfeasibleError:
                 trips = 0.0
             self.memo[key] = trips
+            self.tick()
         return self.memo[key]
 
 
@@ -236,7 +238,7 @@ def _whole(name, value, least):
 
 def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_points=3,
                       samples=32, seed=0, min_step=1.0 / 64,
-                      starts=2) -> HalfCarCodesignResult:
+                      starts=2, progress="auto") -> HalfCarCodesignResult:
     """Front/rear springs and dampers (and seat) that, with their certified plan at the seat,
     give the most trips per day (module notes).
 
@@ -263,6 +265,9 @@ def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_poin
     starts : int
         Compass searches, from the best scanned designs that are local maxima of the
         scan (default 2).
+    progress : True, False or "auto"
+        A tqdm bar on stderr of the designs evaluated (``"auto"``: after 1 s, when
+        stderr is a terminal; :mod:`suspopt._progress`).
 
     Returns
     -------
@@ -281,18 +286,20 @@ def codesign_half_car(hc: HalfCar, route, limits: Limits, bounds=None, scan_poin
     fields, lo, hi = _check_box(hc, bounds)
     d = len(fields)
     _check_scan_size(d, scan_points, samples)
-    fun = _Trips(hc, route, limits, fields, lo, hi)
-    pts, vals, how = _scan(fun, d, scan_points, samples, seed)
-    begin = _starts(pts, vals, d, scan_points, starts)
-    if not begin:
-        raise InfeasibleError("no scanned half-car design meets the limits", best=None)
-    u, best, converged, runs = None, -np.inf, False, []
-    for i in begin:  # a search from each start (never below it); keep the best end
-        u_i, best_i, conv_i = _compass(fun, pts[i].copy(), float(vals[i]), min_step=min_step)
-        runs.append({"start": fun.design(pts[i]), "end": fun.design(u_i),
-                     "trips_per_day": float(best_i), "converged": bool(conv_i)})
-        if best_i > best:
-            u, best, converged = u_i, float(best_i), bool(conv_i)
+    check_progress(progress)
+    with progress_bar(progress, "codesign (half car)", unit="design") as bar:
+        fun = _Trips(hc, route, limits, fields, lo, hi, tick=bar.update)
+        pts, vals, how = _scan(fun, d, scan_points, samples, seed)
+        begin = _starts(pts, vals, d, scan_points, starts)
+        if not begin:
+            raise InfeasibleError("no scanned half-car design meets the limits", best=None)
+        u, best, converged, runs = None, -np.inf, False, []
+        for i in begin:  # a search from each start (never below it); keep the best end
+            u_i, best_i, conv_i = _compass(fun, pts[i].copy(), float(vals[i]), min_step=min_step)
+            runs.append({"start": fun.design(pts[i]), "end": fun.design(u_i),
+                         "trips_per_day": float(best_i), "converged": bool(conv_i)})
+            if best_i > best:
+                u, best, converged = u_i, float(best_i), bool(conv_i)
     design = fun.design(u)
     plan = optimise_half_car_speeds(hc.replace(**design), route, limits)
     nominal = optimise_half_car_speeds(hc, route, limits)
