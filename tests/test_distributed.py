@@ -245,8 +245,9 @@ def test_cli_trips_cases_on_a_running_cluster(client, tmp_path, capsys):
                             "--scheduler", client.scheduler.address], capsys)
     assert code == 0, err
     assert "3 cases: 2 solved, 1 not" in text
-    plans = pd.read_parquet(out)
-    local = optimise_speeds_batch(cases, progress=False)
-    pd.testing.assert_frame_equal(plans, local, check_exact=True)
-    code, _, err = _cli(["trips", "--out", str(tmp_path / "x.csv")], capsys)
+    plans = so.read_table(out)  # the long form: one row per case x segment
+    local = optimise_speeds_batch(cases, progress=False, form="segments")
+    assert plans.attrs["units"] == {k: v for k, v in local.attrs["units"].items()}
+    pd.testing.assert_frame_equal(plans, local, check_exact=True, check_dtype=False)
+    code, _, err = _cli(["trips", "--scheduler", "local:2"], capsys)
     assert code == 2 and "--cases" in err

@@ -129,3 +129,42 @@ def test_a_batch_in_long_form_is_one_row_per_case_and_segment(route, tmp_path, c
     assert list(back["segment"]) == list(route.names)
     np.testing.assert_array_equal(back["speed_kmh"], base["speed_kmh"])
     assert back.attrs["units"]["dose_share"] == "-"
+
+
+# ------------------------------------------------------------------ progress and dask
+def _run_as_main(monkeypatch, tmp_path, source: str):
+    """Run ``source`` as a script's top level (``__main__``, its own file)."""
+    import sys
+    import types
+
+    path = tmp_path / "script.py"
+    path.write_text(source)
+    main_module = types.ModuleType("__main__")
+    main_module.__file__ = str(path)
+    monkeypatch.setitem(sys.modules, "__main__", main_module)
+    exec(compile(source, str(path), "exec"), vars(main_module))
+
+
+def test_local_cluster_from_an_unguarded_script_is_one_error(monkeypatch, tmp_path):
+    pytest.importorskip("distributed")
+    call = "from suspopt.sweeps.distributed import check_main_guard\n"
+    with pytest.raises(so.SuspoptError, match=r"script.py again; line 3 runs the sweep .*"
+                                              r"if __name__ == \"__main__\":"):
+        _run_as_main(monkeypatch, tmp_path, call + "x = 1\ncheck_main_guard('local:2')\n")
+    _run_as_main(monkeypatch, tmp_path, call + "def main():\n    check_main_guard('local:2')\n"
+                 "if __name__ == '__main__':\n    main()\n")  # guarded: no error
+    _run_as_main(monkeypatch, tmp_path, call + "if '__main__' == __name__:\n"
+                 "    check_main_guard('local:2')\n")
+
+
+def test_progress_values():
+    from suspopt._progress import check_progress, progress_bar
+
+    for ok in (True, False, "auto"):
+        assert check_progress(ok) is ok
+    with pytest.raises(so.SuspoptError, match="progress = 'yes' must be True, False or 'auto'"):
+        check_progress("yes")
+    with progress_bar("auto", "x", total=3) as bar:  # stderr is not a terminal here
+        assert bar.disable
+    with progress_bar(False, "x", total=3) as bar:
+        assert bar.disable
