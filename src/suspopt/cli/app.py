@@ -447,7 +447,9 @@ def main(argv=None) -> int:
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     debug, as_json = _debug_requested(argv), _flag_given(argv, "--json")
-    with interrupts_raise(), _safe_text_streams(), _Warnings(debug) as shown:
+    # the handlers go in last, right before the try: an interrupt that arrives while the
+    # streams and warnings are set up is then ignored, never a traceback
+    with _safe_text_streams(), _Warnings(debug) as shown, interrupts_raise():
         try:
             code = _run(argv)
             shown.print()
