@@ -555,6 +555,11 @@ def _one_weighting(weighting):
     return quarter_car_weighting(weighting)
 
 
+def _host(qc: QuarterCar) -> QuarterCar:
+    """``qc`` with numpy float64 fields (for the host-side flags of :func:`mean_square`)."""
+    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf, dtype=np.float64), qc)
+
+
 def _prepare(qc, road, speed, output, weighting):
     """Validated (outputs, single, speed, batch shape) of an entry point's arguments."""
     check_quarter_car(qc)
@@ -577,9 +582,13 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     weighting = _one_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
+    # the flags on the host (numpy, a few hundred flops a design): compiling the closed-form
+    # factorisation into every shape's kernel cost ~80 % of each compile (issue 19, section 5)
+    values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
+                          outputs, weighting)
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
-    values, bad = checked_mean_squares(qc, road, speed, grid.omega, grid.weights,
-                                       grid.log_omega, band, outputs, weighting)
+    with np.errstate(all="ignore"):
+        bad = unresolved_designs(_host(qc), grid.log_omega, band)
     values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
                              [np.asarray(v) for v in values], shape, bad=np.asarray(bad))
     check_whole_axis(qc, road, speed, outputs, weighting, grid, values)
