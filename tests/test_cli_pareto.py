@@ -17,7 +17,7 @@ TABLE2 = [[1200, 2400, 1800], [1700, 2600, 2150], [2100, 2700, 2400], [2500, 300
 
 
 def test_damping_report_grid_reproduces_table2():
-    r = run("damping", "--grid", "report", "--json")
+    r = run("damping", "--method", "report", "--json")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     got = [[row["comfort_damping"], row["grip_damping"], row["mean_damping"]]

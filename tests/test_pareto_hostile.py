@@ -83,7 +83,7 @@ def test_cli_pareto_absurd_speed_is_one_line(capsys):
 
 def test_cli_damping_tiny_step_is_refused_before_allocating(capsys):
     t0 = time.perf_counter()
-    code, _, err = cli(["damping", "--grid", "report", "--step", "1e-300"], capsys)
+    code, _, err = cli(["damping", "--method", "report", "--step", "1e-300"], capsys)
     assert code == 2
     line = one_error_line(err)
     assert "memory budget" in line and "coarser damping step" in line
@@ -114,7 +114,7 @@ def test_optimal_damping_on_non_finite_model_values_is_an_error(corner):
 # ------------------------------------------------------- issue 12 item 16: silent nonsense
 
 def test_cli_damping_step_wider_than_bounds_is_refused(capsys):
-    code, _, err = cli(["damping", "--grid", "report", "--step", "1e9"], capsys)
+    code, _, err = cli(["damping", "--method", "report", "--step", "1e9"], capsys)
     assert code == 2
     line = one_error_line(err)
     assert "one damping value" in line and "8000" in line
@@ -170,7 +170,7 @@ def test_optimal_damping_huge_scan_is_refused(corner, task2_road):
 
 def test_cli_damping_report_grid_10000_stiffnesses_is_refused(capsys):
     t0 = time.perf_counter()
-    code, _, err = cli(["damping", "--grid", "report", "--spring-stiffness",
+    code, _, err = cli(["damping", "--method", "report", "--spring-stiffness",
                         "15000:60000:10000"], capsys)
     assert code == 2
     line = one_error_line(err)

@@ -37,6 +37,7 @@ import math
 import os
 import re
 import sys
+import textwrap
 import warnings
 
 from .. import __version__
@@ -74,7 +75,14 @@ class CliError(SuspoptError):
 
 
 class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line and raise instead of exiting."""
+    """ArgumentParser whose errors are one line and raise instead of exiting, and which
+    takes no abbreviation of an option (``--speed 80`` is refused, never read as
+    ``--speed-kmh 80``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs["allow_abbrev"] = False
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):  # noqa: D401 - argparse API
         raise CliError(f"{self.prog}: {message}")
@@ -246,13 +254,16 @@ def build_parser() -> argparse.ArgumentParser:
     """The full argument parser: every command of :data:`COMMANDS` (each must import)."""
     parser = _Parser(prog="suspopt",
                      description="Quarter-car ride comfort, road grip and ISO 2631-1 trip "
-                                 "planning on the reference car and route (or your own).")
+                                 "planning on the reference car and route (or your own).",
+                     epilog="example:\n  suspopt trips --vdv-limit 21\n  suspopt COMMAND "
+                            "--help   (each command's options and an example)")
     parser.add_argument("--version", action="version", version=f"suspopt {__version__}")
     parser.add_argument("--debug", action="store_true", dest="debug_global",
                         help="show a traceback on error (also after the command)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, module in _commands():
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        p = sub.add_parser(name, help=module.HELP, description=textwrap.fill(module.HELP, 79),
+                           epilog=f"example:\n  {module.EXAMPLE}")
         module.add_arguments(p)
         p.set_defaults(_run=module.run, _out_kind=getattr(module, "out_kind",
                                                          getattr(module, "OUT_KIND", "file")))

@@ -34,6 +34,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
+from .style import WIDTH, styled
 
 __all__ = ["OUTPUT_LABELS", "transfer_function_figure", "response_psd_figure",
            "rms_vs_damping_figure", "optimal_damping_figure", "pareto_figure",
@@ -48,11 +49,18 @@ OUTPUT_LABELS = {
     "unsprung_disp": ("unsprung-mass displacement", "m", "m/m"),
 }
 
-_FIGSIZE = (7.5, 4.6)
+_FIGSIZE = (WIDTH, 5.2)
 
 
 def _figure(figsize=_FIGSIZE, **kwargs) -> Figure:
     return Figure(figsize=figsize, layout="constrained", **kwargs)
+
+
+def _legend_below(fig, ax, ncols: int = 1, **kwargs) -> None:
+    """The legend of ``ax`` below the panels (it covers no curve at the page's width)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=ncols, **kwargs)
 
 
 def _plain_log_ticks(axis) -> None:
@@ -142,6 +150,7 @@ def _front_table(front, arg: str):
 
 
 # ---------------------------------------------------------------------------------------------
+@styled
 def transfer_function_figure(f_hz, responses: Mapping, output: str,
                              natural_frequencies: Mapping | None = None,
                              title: str | None = None) -> Figure:
@@ -168,7 +177,7 @@ def transfer_function_figure(f_hz, responses: Mapping, output: str,
     what, _, tf_unit = _label(output)
     _mapping(responses, "responses", "label -> H array")
     f = np.asarray(f_hz, dtype=float)
-    fig = _figure()
+    fig = _figure(figsize=(WIDTH, 6.2))
     ax = fig.add_subplot()
     styles = {"bounce_hz": ("--", "bounce"), "hop_hz": (":", "wheel hop")}
     for k, (label, h) in enumerate(responses.items()):
@@ -188,13 +197,14 @@ def transfer_function_figure(f_hz, responses: Mapping, output: str,
     ax.set_xlim(f.min(), f.max())
     ax.grid(True, which="both", alpha=0.3)
     ax.set_title(title or f"Transfer function road displacement → {what}")
-    ax.legend(fontsize="small", loc="best")
+    _legend_below(fig, ax)
     return fig
 
 
+@styled
 def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
-                        title: str | None = None) -> Figure:
-    """Response PSDs, one panel per output, rms in the legend (the report's Fig. 6).
+                        title: str | None = None, per: str = "Hz") -> Figure:
+    """Response PSDs, one panel per output (stacked), rms in the legend (the report's Fig. 6).
 
     Parameters
     ----------
@@ -206,6 +216,10 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
         rms value of each output [unit], shown in the legend.
     title : str, optional
         Overall title (e.g. the road and speed).
+    per : "Hz" or "rad/s"
+        Plot the PSD per Hz, G_y(f) = 2 pi G_y(omega) (the same mean square over a Hz
+        axis; Newland, An Introduction to Random Vibrations, 3rd ed., 1993, ch. 5), or
+        as given, per rad/s.
 
     Returns
     -------
@@ -213,28 +227,32 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
     """
     _mapping(psds, "psds", "output name -> PSD array")
     f = np.asarray(f_hz, dtype=float)
+    if per not in ("Hz", "rad/s"):
+        raise SuspoptError(f"per = {per!r}; allowed: 'Hz', 'rad/s'")
+    scale = 2.0 * np.pi if per == "Hz" else 1.0
     n = len(psds)
-    fig = _figure(figsize=(6.0 * n, 4.4))
+    fig = _figure(figsize=(WIDTH, 3.9 * n + 0.6))
     for k, (output, g) in enumerate(psds.items()):
         what, unit, _ = _label(output)
-        ax = fig.add_subplot(1, n, k + 1)
+        ax = fig.add_subplot(n, 1, k + 1)
         label = what
         if rms is not None and output in rms:
             label = f"{what}, rms = {float(rms[output]):#.4g} {unit}"
-        ax.loglog(f, np.asarray(g, dtype=float), color=f"C{k}", lw=1.6, label=label)
+        ax.loglog(f, scale * np.asarray(g, dtype=float), color=f"C{k}", lw=1.6, label=label)
         ax.set_xlabel("frequency [Hz]")
         _plain_log_ticks(ax.xaxis)
         sq = f"({unit})²" if "/" in unit else f"{unit}²"
-        ax.set_ylabel(f"PSD [{sq}/(rad/s)]")
+        ax.set_ylabel(f"PSD [{sq}/Hz]" if per == "Hz" else f"PSD [{sq}/(rad/s)]")
         ax.set_xlim(f.min(), f.max())
         ax.grid(True, which="both", alpha=0.3)
         ax.set_title(f"({'abcdefgh'[k]}) {what}")
-        ax.legend(fontsize="small", loc="lower left")
+        ax.legend(loc="lower left")
     if title:
         fig.suptitle(title)
     return fig
 
 
+@styled
 def rms_vs_damping_figure(damping, spring_stiffness, rms_values, output: str,
                           optimal_damping=None, title: str | None = None) -> Figure:
     """rms of one output against damping, one curve per spring stiffness (Figs. 7-8).
@@ -264,7 +282,7 @@ def rms_vs_damping_figure(damping, spring_stiffness, rms_values, output: str,
     if y.shape != (cs.size, d.size):
         raise SuspoptError(f"rms_values has shape {y.shape}; expected (len(spring_stiffness), "
                            f"len(damping)) = {(cs.size, d.size)}")
-    fig = _figure()
+    fig = _figure(figsize=(WIDTH, 6.0))
     ax = fig.add_subplot()
     for k, (c, row) in enumerate(zip(cs, y, strict=True)):
         ax.plot(d, row, color=f"C{k}", lw=1.6, label=f"c_s = {c:,.0f} N/m")
@@ -280,10 +298,11 @@ def rms_vs_damping_figure(damping, spring_stiffness, rms_values, output: str,
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
     ax.set_title(title or f"rms {what} against damping, one curve per spring stiffness")
-    ax.legend(fontsize="small", ncols=2, loc="best")
+    _legend_below(fig, ax, ncols=2)
     return fig
 
 
+@styled
 def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
                            mean_damping=None, continuous=None,
                            title: str | None = None) -> Figure:
@@ -308,7 +327,7 @@ def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
     matplotlib.figure.Figure
     """
     cs = np.asarray(spring_stiffness, dtype=float)
-    fig = _figure()
+    fig = _figure(figsize=(WIDTH, 6.2))
     ax = fig.add_subplot()
     ax.plot(cs, comfort_damping, "s-", color="C0", lw=1.2, ms=5,
             label="min rms acceleration (damping grid)")
@@ -330,7 +349,7 @@ def optimal_damping_figure(spring_stiffness, comfort_damping, grip_damping,
     ax.set_ylabel("optimal damping d_s [Ns/m]")
     ax.grid(True, alpha=0.3)
     ax.set_title(title or "Optimal damping against spring stiffness")
-    ax.legend(fontsize="small", loc="upper left")
+    _legend_below(fig, ax)
     return fig
 
 
@@ -342,6 +361,7 @@ def _fronts(front) -> dict:
     return {"Pareto front": _front_table(front, "front")}
 
 
+@styled
 def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
                   title: str | None = None) -> Figure:
     """Comfort/grip Pareto front: rms tyre force against rms sprung-mass acceleration.
@@ -382,8 +402,8 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
     fronts = _fronts(front)
     knees = (knee if isinstance(knee, Mapping) and set(knee) <= set(fronts) and knee
              else {next(iter(fronts)): knee}) if knee is not None else {}
-    fig = _figure(figsize=(12.0, 5.0))
-    ax, axz = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    fig = _figure(figsize=(WIDTH, 11.0))
+    ax, axz = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
     if cloud is not None:
         ax.scatter(_col(cloud, "sprung_accel_rms", "cloud"),
                    _col(cloud, "tyre_force_rms", "cloud"), s=4,
@@ -416,16 +436,13 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
                                                                    "points")
         for a in (ax, axz):
             a.scatter(px, py, s=55, c="tab:green", edgecolors="k", zorder=4,
-                      label="report's mean-optimal settings (Table 2)")
-        if _has(points, "spring_stiffness", "points") and _has(points, "damping", "points"):
-            pc, pd_ = _col(points, "spring_stiffness", "points"), _col(points, "damping",
-                                                                        "points")
-            for xi, yi, ci, di in zip(px, py, pc, pd_, strict=True):
-                ax.annotate(f"{ci / 1000:.1f} kN/m, {di:.0f} Ns/m", (xi, yi),
-                            textcoords="offset points", xytext=(7, -4), fontsize=7)
-                axz.annotate(f"{ci / 1000:.1f} kN/m, {di:.0f} Ns/m", (xi, yi),
-                             textcoords="offset points", xytext=(7, -4), fontsize=7,
-                             annotation_clip=True)
+                      label=f"report's mean-optimal settings 1-{px.size} (Table 2)")
+        # numbered (the page's table lists them): a setting's name beside each point
+        # overlapped its neighbours' (issue 19)
+        for i, (xi, yi) in enumerate(zip(px, py, strict=True)):
+            for a in (ax, axz):
+                a.annotate(f"{i + 1}", (xi, yi), textcoords="offset points", xytext=(-7, 5),
+                           ha="right", annotation_clip=True, zorder=7)
     if reference is not None:
         ax.plot([_number(reference, "sprung_accel_rms", "reference")],
                 [_number(reference, "tyre_force_rms", "reference")], "X", color="k", ms=9, zorder=5,
@@ -449,13 +466,17 @@ def pareto_figure(front, knee=None, points=None, cloud=None, reference=None,
         a.set_ylabel("rms dynamic tyre force [N]")
         a.grid(True, alpha=0.3)
         a.set_title(t)
-    ax.legend(fontsize="small", loc="upper left")
-    axz.legend(fontsize="small", loc="upper right")
+    handles = {}
+    for a in (ax, axz):
+        for h, lb in zip(*a.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lb, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center")
     if title:
         fig.suptitle(title)
     return fig
 
 
+@styled
 def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float | None = 1.15,
                                  action: float | None = None, plans: Mapping | None = None,
                                  title: str | None = None) -> Figure:
@@ -484,7 +505,7 @@ def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float
     _mapping(weighted_rms, "weighted_rms", "segment name -> a_w array")
     _mapping({} if plans is None else plans, "plans", "label -> plan")
     v = np.asarray(speeds_kmh, dtype=float)
-    fig = _figure()
+    fig = _figure(figsize=(WIDTH, 6.4))
     ax = fig.add_subplot()
     names = list(weighted_rms)
     for k, name in enumerate(names):
@@ -512,22 +533,57 @@ def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
     ax.set_title(title or "ISO 2631-1 weighted rms acceleration against speed per road type")
-    ax.legend(fontsize="small", loc="best")
+    _legend_below(fig, ax)
     return fig
 
 
 def _bar_labels(ax, bars, fmt):
+    """Each horizontal bar's value just right of its end."""
     for b in bars:
-        h = b.get_height()
-        ax.annotate(fmt.format(h), (b.get_x() + b.get_width() / 2, h),
-                    textcoords="offset points", xytext=(0, 2), ha="center", va="bottom",
-                    fontsize=7)
+        w = b.get_width()
+        ax.annotate(fmt.format(w), (w, b.get_y() + b.get_height() / 2),
+                    textcoords="offset points", xytext=(3, 0), ha="left", va="center")
 
 
+def _grouped_hbars(ax, groups, labels, values, fmt, colors=None):
+    """Horizontal bars: one group per ``groups`` entry (top to bottom), one bar per label.
+
+    ``values[label][group]``; bars are labelled with their value (``fmt``); returns the
+    bar containers.  Horizontal bars keep each value label on its own line (vertical
+    bars' labels overlapped, issue 19)."""
+    n = len(labels)
+    height = 0.8 / max(n, 1)
+    ys = np.arange(len(groups))[::-1].astype(float)
+    out = []
+    for j, label in enumerate(labels):
+        bars = ax.barh(ys + ((n - 1) / 2 - j) * height, [values[label][g] for g in groups],
+                       height, color=(colors or {}).get(label, f"C{j}"), label=label)
+        _bar_labels(ax, bars, fmt)
+        out.append(bars)
+    ax.set_yticks(ys, groups)
+    return out
+
+
+def _hbar_panel(ax, labels, values, fmt, xlabel, title, limit=None, limit_label=None,
+                headroom=1.3):
+    """One bar per plan (top to bottom), value labels, an optional limit line."""
+    ys = np.arange(len(labels))[::-1]
+    bars = ax.barh(ys, values, color=[f"C{j}" for j in range(len(labels))])
+    _bar_labels(ax, bars, fmt)
+    if limit is not None:
+        ax.axvline(limit, color="k", ls="--", lw=1.3, label=limit_label)
+    ax.set_yticks(ys, labels)
+    ax.set_xlabel(xlabel)
+    ax.set_xlim(0, max(list(values) + [limit or 0], default=1) * headroom)
+    ax.set_title(title)
+    ax.grid(True, axis="x", alpha=0.3)
+
+
+@styled
 def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
                        title: str | None = None, vdv_limit: float | None = 21.0) -> Figure:
-    """Speed plans side by side: speeds per segment, daily exposure A(8), trips per day
-    and, where the plans carry it, the day's estimated VDV.
+    """Speed plans, panels stacked: speeds per segment, daily exposure A(8), trips per day
+    and, where the plans carry it, the day's estimated VDV (horizontal bars).
 
     Parameters
     ----------
@@ -550,56 +606,45 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
                               ("speeds_kmh", "exposure_a8", "trips_per_day"))
           for label, p in plans.items()}
     labels = list(ps)
+    n = len(labels)
     segments = list(next(iter(ps.values()))["speeds_kmh"]) if ps else []
     with_vdv = bool(ps) and all(p.get("vdv_estimate") is not None for p in ps.values())
-    fig = _figure(figsize=(15.0, 5.2) if with_vdv else (12.0, 5.0))
-    gs = fig.add_gridspec(1, 4 if with_vdv else 3,
-                          width_ratios=[2.0, 1, 1, 1] if with_vdv else [2.0, 1, 1])
+    small = 0.9 + 0.42 * n
+    heights = [0.9 + 0.36 * n * max(len(segments), 1)] + [small] * (3 if with_vdv else 2)
+    fig = _figure(figsize=(WIDTH, sum(heights) + 1.6 + 0.25 * n))
+    gs = fig.add_gridspec(len(heights), 1, height_ratios=heights)
     ax1 = fig.add_subplot(gs[0])
-    n = len(labels)
-    width = 0.8 / max(n, 1)
-    xs = np.arange(len(segments))
-    for j, label in enumerate(labels):
-        sp = ps[label]["speeds_kmh"]
-        bars = ax1.bar(xs + (j - (n - 1) / 2) * width, [sp[s] for s in segments], width,
-                       color=f"C{j}", label=label)
-        _bar_labels(ax1, bars, "{:.1f}")
-    ax1.set_xticks(xs, segments)
-    ax1.set_xlabel("road type (segment)")
-    ax1.set_ylabel("speed [km/h]")
-    ax1.set_ylim(0, max((max(p["speeds_kmh"].values()) for p in ps.values()), default=1) * 1.12)
+    _grouped_hbars(ax1, segments, labels, {lb: ps[lb]["speeds_kmh"] for lb in labels},
+                   "{:.1f}")
+    ax1.set_xlabel("speed [km/h]")
+    ax1.set_xlim(0, max((max(p["speeds_kmh"].values()) for p in ps.values()), default=1) * 1.25)
     ax1.set_title("(a) speed per segment")
-    ax1.grid(True, axis="y", alpha=0.3)
-
-    def panel(k, values, fmt, ylabel, title, limit=None, limit_label=None, headroom=1.25):
-        ax = fig.add_subplot(gs[k])
-        bars = ax.bar(np.arange(n), values, color=[f"C{j}" for j in range(n)])
-        _bar_labels(ax, bars, fmt)
-        if limit is not None:
-            ax.axhline(limit, color="k", ls="--", lw=1.3, label=limit_label)
-            ax.legend(fontsize="small", loc="upper right")
-        ax.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
-        ax.set_ylabel(ylabel)
-        ax.set_ylim(0, max(list(values) + [limit or 0], default=1) * headroom)
-        ax.set_title(title)
-        ax.grid(True, axis="y", alpha=0.3)
-
+    ax1.grid(True, axis="x", alpha=0.3)
     a8 = [float(ps[label]["exposure_a8"]) for label in labels]
-    panel(1, a8, "{:.3f}", "daily exposure A(8) [m/s²]", "(b) daily exposure A(8)",
-          exposure_limit, None if exposure_limit is None else f"limit {exposure_limit:g} m/s²")
-    panel(2, [float(ps[label]["trips_per_day"]) for label in labels], "{:.2f}",
-          "trips per day [-]", "(c) trips per day", headroom=1.2)
+    _hbar_panel(fig.add_subplot(gs[1]), labels, a8, "{:.3f}", "daily exposure A(8) [m/s²]",
+                "(b) daily exposure A(8)", exposure_limit,
+                None if exposure_limit is None else f"limit {exposure_limit:g} m/s²")
+    _hbar_panel(fig.add_subplot(gs[2]), labels,
+                [float(ps[label]["trips_per_day"]) for label in labels], "{:.2f}",
+                "trips per day [-]", "(c) trips per day")
     if with_vdv:
-        panel(3, [float(ps[label]["vdv_estimate"]) for label in labels], "{:.1f}",
-              "estimated VDV of the day [m/s^1.75]", "(d) estimated VDV",
-              vdv_limit, None if vdv_limit is None else f"limit {vdv_limit:g} m/s^1.75")
-    fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncols=min(n, 5),
-               fontsize="small", title="plan")
+        _hbar_panel(fig.add_subplot(gs[3]), labels,
+                    [float(ps[label]["vdv_estimate"]) for label in labels], "{:.1f}",
+                    "estimated VDV of the day [m/s^1.75]", "(d) estimated VDV",
+                    vdv_limit, None if vdv_limit is None else f"limit {vdv_limit:g} m/s^1.75")
+    handles, names = ax1.get_legend_handles_labels()
+    for ax in fig.axes[1:]:
+        for h, lb in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lb not in names:
+                handles.append(h)
+                names.append(lb)
+    fig.legend(handles, names, loc="outside lower center", ncols=1, title="plan")
     if title:
         fig.suptitle(title)
     return fig
 
 
+@styled
 def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
                     bounds: Mapping | None = None, title: str | None = None) -> Figure:
     """Suspension + speed co-design against the vehicle's own suspension.
@@ -632,8 +677,10 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
                 ("spring_stiffness", "damping", "trips_per_day", "speeds_kmh"))
     labels = list(designs)
     n = len(labels)
-    fig = _figure(figsize=(12.0, 5.0))
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.2, 0.8, 1.5])
+    segments = list(designs[labels[0]]["speeds_kmh"]) if labels else []
+    heights = [3.4, 0.9 + 0.42 * n, 0.9 + 0.36 * n * max(len(segments), 1)]
+    fig = _figure(figsize=(WIDTH, sum(heights) + 1.4 + 0.25 * n))
+    gs = fig.add_gridspec(3, 1, height_ratios=heights)
     ax1 = fig.add_subplot(gs[0])
     if bounds is not None:
         (c0, c1), (d0, d1) = bounds["spring_stiffness"], bounds["damping"]
@@ -648,41 +695,26 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
     ax1.grid(True, alpha=0.3)
     ax1.margins(0.08)
     ax1.set_title("(a) suspension setting")
+    ax1.ticklabel_format(axis="x", style="sci", scilimits=(3, 3))
 
-    ax2 = fig.add_subplot(gs[1])
-    trips = [float(designs[label]["trips_per_day"]) for label in labels]
-    bars = ax2.bar(np.arange(n), trips, color=[f"C{j}" for j in range(n)])
-    _bar_labels(ax2, bars, "{:.3f}")
-    ax2.set_xticks(np.arange(n), labels, rotation=25, ha="right", fontsize="small")
-    ax2.set_ylabel("trips per day [-]")
-    ax2.set_ylim(0, max(trips, default=1) * 1.2)
-    ax2.set_title("(b) trips per day")
-    ax2.grid(True, axis="y", alpha=0.3)
-
+    _hbar_panel(fig.add_subplot(gs[1]), labels,
+                [float(designs[label]["trips_per_day"]) for label in labels], "{:.3f}",
+                "trips per day [-]", "(b) trips per day")
     ax3 = fig.add_subplot(gs[2])
-    segments = list(designs[labels[0]]["speeds_kmh"]) if labels else []
-    xs = np.arange(len(segments))
-    width = 0.8 / max(n, 1)
-    for j, label in enumerate(labels):
-        sp = designs[label]["speeds_kmh"]
-        bars = ax3.bar(xs + (j - (n - 1) / 2) * width, [sp[s] for s in segments], width,
-                       color=f"C{j}")
-        _bar_labels(ax3, bars, "{:.0f}")
-    ax3.set_xticks(xs, segments)
-    ax3.set_xlabel("road type (segment)")
-    ax3.set_ylabel("speed [km/h]")
+    _grouped_hbars(ax3, segments, labels, {lb: designs[lb]["speeds_kmh"] for lb in labels},
+                   "{:.0f}")
+    ax3.set_xlabel("speed [km/h]")
     top = max((max(designs[lb]["speeds_kmh"].values()) for lb in labels), default=1)
-    ax3.set_ylim(0, top * 1.12)
+    ax3.set_xlim(0, top * 1.25)
     ax3.set_title("(c) optimal speeds" + (f", A(8) ≤ {exposure_limit:g} m/s²"
                                           if exposure_limit is not None else ""))
-    ax3.grid(True, axis="y", alpha=0.3)
+    ax3.grid(True, axis="x", alpha=0.3)
     handles, names = ax1.get_legend_handles_labels()
     for label in labels:
         a8 = designs[label].get("exposure_a8")
         if a8 is not None:
             names[names.index(label)] = f"{label}: A(8) = {float(a8):.3f} m/s²"
-    fig.legend(handles, names, loc="outside lower center", ncols=min(len(names), 4),
-               fontsize="small")
+    fig.legend(handles, names, loc="outside lower center", ncols=1)
     if title:
         fig.suptitle(title)
     return fig

@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
+from .style import WIDTH, styled
 
 __all__ = ["HALF_CAR_LABELS", "transfer_figure", "seat_plan_figure", "flat_ride_figure"]
 
@@ -59,6 +60,7 @@ def _log_ticks(axis) -> None:
     axis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
 
 
+@styled
 def transfer_figure(f_hz, magnitudes: Mapping, notches, speed_kmh: float | None = None,
                     title: str | None = None) -> Figure:
     """|H| in dB of half-car outputs, one panel each, with the wheelbase-filter notches.
@@ -92,10 +94,9 @@ def transfer_figure(f_hz, magnitudes: Mapping, notches, speed_kmh: float | None 
     notches = _frame(notches, "notches", ("output", "family", "symmetric_hz", "notch_hz"))
     f = np.asarray(f_hz, dtype=float)
     n = len(magnitudes)
-    cols = 2 if n > 1 else 1
-    fig = Figure(figsize=(12.0, 3.6 * -(-n // cols) + 0.6), layout="constrained")
+    fig = Figure(figsize=(WIDTH, 3.3 * n + 1.8), layout="constrained")
     for k, (output, h) in enumerate(magnitudes.items()):
-        ax = fig.add_subplot(-(-n // cols), cols, k + 1)
+        ax = fig.add_subplot(n, 1, k + 1)
         mag = np.abs(np.asarray(h))
         if mag.shape != f.shape:
             raise SuspoptError(f"magnitudes[{output!r}] has shape {mag.shape}; f_hz has "
@@ -116,18 +117,23 @@ def transfer_figure(f_hz, magnitudes: Mapping, notches, speed_kmh: float | None 
                 ax.plot(fn, np.maximum(at, ax.get_ylim()[0]), ls="none", marker=marker,
                         color=color, ms=6, clip_on=False, label=f"{family} notch (computed)")
         what, unit = HALF_CAR_LABELS[output]
-        ax.set_title(f"{output}: {what}", fontsize="medium")
+        ax.set_title(f"{output}: {what}")
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(f"|H| [dB re 1 {unit}]")
         _log_ticks(ax.xaxis)
         ax.set_xlim(f.min(), f.max())
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize="x-small", loc="lower left")
+    handles = {}
+    for ax in fig.axes:
+        for h, lb in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lb, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center")
     speed = "" if speed_kmh is None else f" at {float(speed_kmh):g} km/h"
     fig.suptitle(title or f"Half car: road → heave, pitch and seat{speed}")
     return fig
 
 
+@styled
 def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
                      title: str | None = None) -> Figure:
     """Speed plans evaluated at the seat: speeds, A(8) per axis at the seat, trips per day.
@@ -147,61 +153,52 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
     -------
     matplotlib.figure.Figure
     """
+    from .figures import _grouped_hbars, _hbar_panel
+
     t = _frame(plans, "plans", ("plan", "segment", "speed_kmh", "plan_seat_A_z8",
                                 "plan_seat_1.4A_x8", "plan_trips_per_day"))
     labels = list(dict.fromkeys(t["plan"]))
     segments = list(dict.fromkeys(t["segment"]))
-    fig = Figure(figsize=(13.0, 4.8), layout="constrained")
-    gs = fig.add_gridspec(1, 3, width_ratios=[2.0, 1.4, 1.0])
+    n = len(labels)
+    heights = [0.9 + 0.36 * n * len(segments), 0.9 + 0.36 * 2 * n, 0.9 + 0.42 * n]
+    fig = Figure(figsize=(WIDTH, sum(heights) + 2.2), layout="constrained")
+    gs = fig.add_gridspec(3, 1, height_ratios=heights)
     ax = fig.add_subplot(gs[0])
-    width = 0.8 / max(len(labels), 1)
-    xs = np.arange(len(segments))
-    for j, label in enumerate(labels):
-        rows = t[t["plan"] == label].set_index("segment")
-        ax.bar(xs + (j - (len(labels) - 1) / 2) * width,
-               [float(rows.loc[s, "speed_kmh"]) for s in segments], width, color=f"C{j}",
-               label=label)
-    ax.set_xticks(xs, segments)
-    ax.set_xlabel("road type (segment)")
-    ax.set_ylabel("speed [km/h]")
-    ax.set_ylim(0, 1.25 * float(t["speed_kmh"].max()))
+    speeds = {lb: t[t["plan"] == lb].set_index("segment")["speed_kmh"].astype(float).to_dict()
+              for lb in labels}
+    _grouped_hbars(ax, segments, labels, speeds, "{:.1f}")
+    ax.set_xlabel("speed [km/h]")
+    ax.set_xlim(0, 1.25 * float(t["speed_kmh"].max()))
     ax.set_title("(a) speed per segment")
-    ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize="small", loc="upper center", ncols=2)
-    short = [textwrap.fill(str(p), 16) for p in labels]
+    ax.grid(True, axis="x", alpha=0.3)
+    short = {p: textwrap.fill(str(p), 16) for p in labels}
     first = t.drop_duplicates("plan").set_index("plan")
     ax2 = fig.add_subplot(gs[1])
-    xs2 = np.arange(len(labels))
-    for j, (col, name, hatch) in enumerate((("plan_seat_A_z8", "A_z(8) (Wk)", ""),
-                                            ("plan_seat_1.4A_x8", "1.4 A_x(8) (Wd)", "//"))):
-        vals = [float(first.loc[p, col]) for p in labels]
-        bars = ax2.bar(xs2 + (j - 0.5) * 0.38, vals, 0.38, color=[f"C{i}" for i in xs2],
-                       hatch=hatch, edgecolor="k", label=name)
-        for b, v in zip(bars, vals, strict=True):
-            ax2.annotate(f"{v:.3f}", (b.get_x() + b.get_width() / 2, v), fontsize=7,
-                         textcoords="offset points", xytext=(0, 2), ha="center")
+    axes = {"A_z(8) (Wk)": "plan_seat_A_z8", "1.4 A_x(8) (Wd)": "plan_seat_1.4A_x8"}
+    values = {name: {short[p]: float(first.loc[p, col]) for p in labels}
+              for name, col in axes.items()}
+    grouped = _grouped_hbars(ax2, [short[p] for p in labels], list(axes), values, "{:.3f}",
+                             colors={name: "0.75" for name in axes})
+    for bars, hatch in zip(grouped, ("", "//"), strict=True):
+        for bar in bars:
+            bar.set_hatch(hatch)
+            bar.set_edgecolor("k")
     if exposure_limit is not None:
-        ax2.axhline(exposure_limit, color="k", ls="--", lw=1.2,
+        ax2.axvline(exposure_limit, color="k", ls="--", lw=1.2,
                     label=f"limit {exposure_limit:g} m/s²")
-    ax2.set_xticks(xs2, short, fontsize="small")
-    top = max([float(first[c].max()) for c in ("plan_seat_A_z8", "plan_seat_1.4A_x8")]
-              + [exposure_limit or 0.0])
-    ax2.set_ylim(0, 1.22 * top)
-    ax2.set_ylabel("daily exposure at the seat [m/s²]")
+    top = max([float(first[c].max()) for c in axes.values()] + [exposure_limit or 0.0])
+    ax2.set_xlim(0, 1.3 * top)
+    ax2.set_xlabel("daily exposure at the seat [m/s²]")
     ax2.set_title("(b) A(8) at the seat, per axis")
-    ax2.legend(fontsize="x-small", loc="upper left", ncols=3)
-    ax2.grid(True, axis="y", alpha=0.3)
-    ax3 = fig.add_subplot(gs[2])
-    trips = [float(first.loc[p, "plan_trips_per_day"]) for p in labels]
-    ax3.bar(xs2, trips, color=[f"C{i}" for i in xs2])
-    ax3.set_ylim(0, 1.15 * max(trips))
-    for x, v in zip(xs2, trips, strict=True):
-        ax3.annotate(f"{v:.3f}", (x, v), textcoords="offset points", xytext=(0, 2),
-                     ha="center", fontsize=7)
-    ax3.set_xticks(xs2, short, fontsize="small")
-    ax3.set_ylabel("trips per day [-]")
-    ax3.set_title("(c) trips per day")
-    ax3.grid(True, axis="y", alpha=0.3)
+    ax2.grid(True, axis="x", alpha=0.3)
+    _hbar_panel(fig.add_subplot(gs[2]), [short[p] for p in labels],
+                [float(first.loc[p, "plan_trips_per_day"]) for p in labels], "{:.3f}",
+                "trips per day [-]", "(c) trips per day")
+    handles, names = ax.get_legend_handles_labels()
+    for h, lb in zip(*ax2.get_legend_handles_labels(), strict=True):
+        handles.append(h)
+        names.append(lb)
+    fig.legend(handles, names, loc="outside lower center")
     fig.suptitle(title or "Speed plans at the seat and at the body")
     return fig
 
@@ -226,6 +223,7 @@ def _heat(fig, ax, front_hz, rear_hz, values, label, olley, own, best):
     ax.set_ylabel("rear ride frequency f_r [Hz]")
 
 
+@styled
 def flat_ride_figure(front_hz, rear_hz, grid: Mapping, line, own: Mapping,
                      olley=(1.1, 1.3), title: str | None = None) -> Figure:
     """Flat ride: pitch and seat comfort over front x rear ride frequency, and along a line.
@@ -266,8 +264,8 @@ def flat_ride_figure(front_hz, rear_hz, grid: Mapping, line, own: Mapping,
     if not isinstance(own, Mapping) or not {"front_ride_hz", "rear_ride_hz"} <= set(own):
         raise SuspoptError("own must be a mapping with front_ride_hz and rear_ride_hz [Hz]")
     own_xy = (float(own["front_ride_hz"]), float(own["rear_ride_hz"]))
-    fig = Figure(figsize=(16.0, 4.9), layout="constrained")
-    gs = fig.add_gridspec(1, 3)
+    fig = Figure(figsize=(WIDTH, 14.0), layout="constrained")
+    gs = fig.add_gridspec(3, 1)
     labels = {"pitch_accel_rms": "rms pitch acceleration [rad/s²]",
               "seat_value": "seat: max(a_wz, 1.4 a_wx) [m/s²]"}
     for k, c in enumerate(cols):
@@ -282,9 +280,8 @@ def flat_ride_figure(front_hz, rear_hz, grid: Mapping, line, own: Mapping,
         inside = (line["front_ride_hz"] >= ff.min()) & (line["front_ride_hz"] <= ff.max())
         ax.plot(line["front_ride_hz"][inside], line["rear_ride_hz"][inside], color="r", lw=1.0,
                 label="line: own mean ride frequency")
-        ax.set_title(f"({'ab'[k]}) {labels[c].split(' [')[0]}", fontsize="medium")
-    fig.legend(*fig.axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=5,
-               fontsize="small")
+        ax.set_title(f"({'ab'[k]}) {labels[c].split(' [')[0]}")
+    fig.legend(*fig.axes[0].get_legend_handles_labels(), loc="outside lower center")
     ax = fig.add_subplot(gs[2])
     r = line["ratio_rear_to_front"].to_numpy(dtype=float)
     ax.axvspan(*olley, color="0.85", label=f"Olley {olley[0]:g}-{olley[1]:g}")
@@ -301,8 +298,10 @@ def flat_ride_figure(front_hz, rear_hz, grid: Mapping, line, own: Mapping,
              if r.min() * (1 - 1e-9) <= t <= r.max() * (1 + 1e-9)]
     ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
     ax.xaxis.set_minor_locator(NullLocator())
-    ax.set_title("(c) along the line of the own mean ride frequency", fontsize="medium")
+    ax.set_title("(c) along the line of the own mean ride frequency")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize="x-small")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + 0.75 * (hi - lo))  # room above the curves for the legend
+    ax.legend(loc="upper center")
     fig.suptitle(title or "Flat ride: front / rear ride frequencies")
     return fig

@@ -6,7 +6,7 @@ from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_L
 from ..units import KMH
 from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
-__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures"]
+__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
@@ -16,18 +16,26 @@ FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "half_car_speed_plans", "half_car_flat_ride")
 
 
+def exact_mode_marks(modes) -> dict:
+    """corner -> {"bounce_hz", "hop_hz"}: the undamped natural frequencies of the exact modes
+    (the eigenvalues of A, Eq. 12; :func:`suspopt.modes`), which Figs. 3-5 mark (not the
+    uncoupled estimates of Eqs. 23-24, which miss the coupled bounce by ~7 %)."""
+    return {c: {"bounce_hz": m["bounce"]["natural_hz"], "hop_hz": m["hop"]["natural_hz"]}
+            for c, m in modes.items()}
+
+
 def _task2_figures(study, plots) -> dict:
     """Report Figs. 3-9 (Tasks 1 and 2)."""
     figs = {}
     for k, output in enumerate(TF_OUTPUTS):
         figs[f"fig{3 + k}_transfer_{output}"] = plots.transfer_function_figure(
             study.tf_f_hz, study.transfer_functions[output], output,
-            natural_frequencies=study.natural_frequencies,
+            natural_frequencies=exact_mode_marks(study.modes),
             title=f"Report Fig. {3 + k}: road displacement → "
-                  f"{plots.OUTPUT_LABELS[output][0]}")
+                  f"{plots.OUTPUT_LABELS[output][0]} (lines: exact modes)")
     figs["fig6_response_psd"] = plots.response_psd_figure(
         study.psd_f_hz, study.psds, study.task2_rms,
-        title=f"Report Fig. 6: response PSDs, front corner, road Φ = "
+        title=f"Report Fig. 6: response PSDs per Hz, front corner, road Φ = "
               f"{float(TASK2_ROAD.severity):g}, w = {float(TASK2_ROAD.waviness):g} at "
               f"{TASK2_SPEED_KMH:g} km/h")
     opt = study.optimal_damping

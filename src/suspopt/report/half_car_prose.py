@@ -105,7 +105,8 @@ def _transfer_section(study, figure_files) -> dict:
             "symmetric-car zero (dotted): " + "; ".join(parts) + ". The fore-aft seat "
             "acceleration is the seat height times the pitch acceleration, so it has pitch's "
             "notches.")
-    return dict(title=HALF_CAR_SECTIONS[0], text=txt, figure=figure_files["half_car_transfer"],
+    return dict(key="half_transfer", title=HALF_CAR_SECTIONS[0], text=txt,
+                figure=figure_files["half_car_transfer"],
                 table="half_car_notches")
 
 
@@ -117,7 +118,7 @@ def _plan_section(study, figure_files) -> dict:
     hs = study.half_car
     plan, at = hs.seat_plan, hs.plan_at_seat
     if plan is None:
-        return dict(title=HALF_CAR_SECTIONS[1],
+        return dict(key="half_plan", title=HALF_CAR_SECTIONS[1],
                     text="Not solved on this route: the half car's speed plans need a scalar "
                          "power-law road on every segment (see the note above).")
     seat, body = at[SEAT_PLAN], at[BODY_PLAN]
@@ -148,7 +149,7 @@ def _plan_section(study, figure_files) -> dict:
             + f" {abs(gain):.3f} trips per day ({100 * gain / body['trips_per_day']:+.1f} %). "
             f"Both plans are evaluated at the seat by the model (the table; rms over "
             f"{band_text(study.band)}).")
-    return dict(title=HALF_CAR_SECTIONS[1], text=txt,
+    return dict(key="half_plan", title=HALF_CAR_SECTIONS[1], text=txt,
                 figure=figure_files["half_car_speed_plans"], table="half_car_speed_plans")
 
 
@@ -196,7 +197,7 @@ def _flat_section(study, figure_files) -> dict:
                     + (", on the grid's edge: softer springs may do better still"
                        if g["at_edge"] else "") + ")")
     txt += " Over the whole grid " + " and ".join(best) + "."
-    return dict(title=HALF_CAR_SECTIONS[2], text=txt,
+    return dict(key="half_flat", title=HALF_CAR_SECTIONS[2], text=txt,
                 figure=figure_files["half_car_flat_ride"], table="half_car_flat_ride")
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .band import band_text
-from .render import inline, short_sci
+from .render import BAND_SECTION, inline, short_sci
 from .study import (
     AT_LIMIT,
     CODESIGN_FREE,
@@ -27,8 +27,6 @@ from .tables import plan_summary
 
 __all__ = ["sections", "proof_text", "BAND_SECTION"]
 
-#: Title of the section on what the band leaves out.
-BAND_SECTION = "What the band leaves out"
 
 _NAMES = {"sprung_accel": "body acceleration", "travel": "suspension travel",
           "tyre_force": "dynamic tyre force"}
@@ -88,7 +86,7 @@ def _modes_section(study) -> dict:
     nf, md = study.natural_frequencies, study.modes
     f, r = nf["front"], nf["rear"]
     return dict(
-        title="Natural frequencies and modes (Task 1.4, report Table 1)",
+        key="modes", title="Natural frequencies and modes (Task 1.4, report Table 1)",
         text=(f"The front corner bounces at {f['bounce_hz']:.4f} Hz and hops at "
               f"{f['hop_hz']:.4f} Hz; the rear at {r['bounce_hz']:.4f} Hz and "
               f"{r['hop_hz']:.4f} Hz (uncoupled estimates, the report's Eqs. 23-24). The "
@@ -115,10 +113,12 @@ def _transfer_sections(study, figure_files) -> list[dict]:
                          f"{fpk:.2f} Hz ({20 * np.log10(h[i]):.1f} "
                          f"dB, nearest its {near} frequency)")
         secs.append(dict(
+            key=f"transfer_{output}",
             title=f"Transfer function to {_NAMES[output]} (report Fig. {3 + k})",
             text=(f"Magnitude in dB of the transfer function from road displacement to "
                   f"{_NAMES[output]}, front and rear corners; dashed and dotted lines mark the "
-                  f"bounce and wheel-hop frequencies of Table 1. {parts[0][0].upper()}"
+                  f"exact bounce and wheel-hop modes of Table 1 (eigenvalues of A, not the "
+                  f"uncoupled estimates). {parts[0][0].upper()}"
                   f"{parts[0][1:]}, {parts[1]}."),
             figure=figure_files[f"fig{3 + k}_transfer_{output}"]))
     return secs
@@ -128,7 +128,7 @@ def _transfer_sections(study, figure_files) -> list[dict]:
 def _psd_section(study, figure_files) -> dict:
     ra, rt = study.task2_rms, study.task2_rms_report_grid
     return dict(
-        title="Response PSDs on the Task 2 road (report Fig. 6)",
+        key="psd", title="Response PSDs on the Task 2 road (report Fig. 6)",
         text=(f"At {TASK2_SPEED_KMH:g} km/h on the report's Task 2 road (Phi = "
               f"{short_sci(float(TASK2_ROAD.severity))}, w = {float(TASK2_ROAD.waviness):g}) "
               f"the front corner's rms body acceleration is "
@@ -150,7 +150,7 @@ def _damping_sections(study, figure_files) -> list[dict]:
         lo, hi = float(vals.min()), float(vals.max())
         unit = "m/s²" if output == "sprung_accel" else "N"
         secs.append(dict(
-            title=f"rms {what} against damping (report Fig. {fig_no})",
+            key=f"damping_{output}", title=f"rms {what} against damping (report Fig. {fig_no})",
             text=(f"One curve per spring stiffness ({study.stiffness.min():,.0f} to "
                   f"{study.stiffness.max():,.0f} N/m) over damping "
                   f"{study.damping.min():.0f}:{study.damping[1] - study.damping[0]:.0f}:"
@@ -176,7 +176,8 @@ def _optimal_damping_section(study, figure_files) -> dict:
            f"report's compromise, the mean of the two grid optima (Table 2)."
            f" The continuous optimiser (dashed) differs from the 100 Ns/m grid by at "
            f"most {dev:.0f} Ns/m for comfort and {dev2:.0f} Ns/m for grip.")
-    return dict(title="Optimal damping against spring stiffness (report Table 2, Fig. 9)",
+    return dict(key="optimal_damping",
+                title="Optimal damping against spring stiffness (report Table 2, Fig. 9)",
                 text=txt, figure=figure_files["fig9_optimal_damping"], table="optimal_damping")
 
 
@@ -206,7 +207,7 @@ def _pareto_section(study, figure_files) -> dict:
     dom = _dominated_count(pf, study.mean_optimal_points)
     txt += (f" Of the report's {len(study.mean_optimal_points)} mean-optimal settings, "
             f"{dom} lie off the front (another design is better in both).")
-    return dict(title="Comfort / grip Pareto front", text=txt,
+    return dict(key="pareto", title="Comfort / grip Pareto front", text=txt,
                 figure=figure_files["pareto_front"], table="pareto_front")
 
 
@@ -215,7 +216,7 @@ def _speed_section(study, figure_files) -> dict:
     ref = plan_summary(study.reference_plan)
     worst = max(study.route.segments, key=lambda s: study.speed_curves[s.name][-1])
     return dict(
-        title="Weighted rms acceleration against speed (Task 3)",
+        key="speed", title="Weighted rms acceleration against speed (Task 3)",
         text=(f"Wk-weighted rms body acceleration per road type against speed. At its limit "
               f"of {worst.speed_limit / KMH:.0f} km/h the {inline(worst.name)} segment reaches "
               f"{ref['segment_weighted_rms'][worst.name]:.3f} m/s² (rms over "
@@ -270,7 +271,7 @@ def _plans_section(study, figure_files) -> dict:
             f"{vp['vdv_estimate']:.1f} m/s^1.75; it is {proof_text(study.vdv_plan.certificate)}.")
     txt += (f" Every a_w, A(8) and eVDV here is over {band_text(study.band)}; "
             f"'{BAND_SECTION}' shows them over the whole axis.")
-    return dict(title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
+    return dict(key="plans", title="Speed plans (report Tables 3-5 and the optimiser)", text=txt,
                 figure=figure_files["speed_plans"], table="speed_plans")
 
 
@@ -279,7 +280,7 @@ def _codesign_section(study, figure_files) -> dict:
     d = study.codesign_designs()
     own = d[CODESIGN_OWN]
     if not study.codesign:  # the route has a road the co-design cannot plan
-        return dict(title=title, text=(
+        return dict(key="codesign", title=title, text=(
             "Not solved on this route: the co-design's inner speed plan is the convex "
             "program, which needs power-law roads with waviness w >= 2 on every segment "
             "(a measured, tabulated road is not one). With its own front suspension "
@@ -307,7 +308,8 @@ def _codesign_section(study, figure_files) -> dict:
             f"Ns/m{edge} and {lim['trips_per_day']:.3f} trips per day "
             f"({lim['trips_per_day'] - own['trips_per_day']:+.3f} against the own "
             "suspension)" + _grip_text(lim, own) + ".")
-    return dict(title=title, text=txt, figure=figure_files["codesign"], table="codesign")
+    return dict(key="codesign", title=title, text=txt, figure=figure_files["codesign"],
+                table="codesign")
 
 
 def _listing(rows, fmt) -> str:
@@ -341,7 +343,7 @@ def _band_section(study) -> dict:
                 + " of it; " + ("every one of these limits still holds over the whole axis."
                                 if not over else
                                 f"{len(over)} of them no longer hold over the whole axis."))
-    return dict(title=BAND_SECTION, text=txt, table="band_tail")
+    return dict(key="band", title=BAND_SECTION, text=txt, table="band_tail")
 
 
 def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
@@ -349,12 +351,14 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
 
     ``figure_files`` maps figure name -> file name; ``table_files`` table name -> file name.
     """
+    from .findings import add_findings, inputs_section
     from .half_car_prose import half_car_sections
 
     del table_files  # the pages link the tables themselves
-    return [_modes_section(study), *_transfer_sections(study, figure_files),
+    return add_findings(study, [
+            inputs_section(study), _modes_section(study), *_transfer_sections(study, figure_files),
             _psd_section(study, figure_files), *_damping_sections(study, figure_files),
             _optimal_damping_section(study, figure_files),
             _pareto_section(study, figure_files), _speed_section(study, figure_files),
             _plans_section(study, figure_files), _codesign_section(study, figure_files),
-            _band_section(study), *half_car_sections(study, figure_files)]
+            _band_section(study), *half_car_sections(study, figure_files)])

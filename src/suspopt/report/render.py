@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,13 @@ import numpy as np
 from .. import __version__
 from .band import band_text
 
-__all__ = ["TABLE_NOTES", "format_number", "short_sci", "inline", "markdown_table",
-           "html_table", "shown_columns", "markdown_page", "html_page"]
+#: Titles the intro names (the sections' own, :mod:`.prose`).
+INPUTS_SECTION = "Inputs"
+BAND_SECTION = "What the band leaves out"
+
+__all__ = ["TABLE_NOTES", "COLUMN_HEADERS", "INPUTS_SECTION", "BAND_SECTION", "column_header",
+           "format_number", "short_sci", "inline", "markdown_table", "html_table",
+           "shown_columns", "numbers_frame", "notes", "markdown_page", "html_page"]
 
 #: table name -> what the Files list says of it.
 #: ``{band}`` is replaced by the band of the report's rms values (e.g. '0.1-50 Hz').
@@ -50,11 +56,73 @@ TABLE_NOTES = {
                                "{band})",
 }
 
-_CSS = ("body{font-family:system-ui,sans-serif;max-width:62rem;margin:2rem auto;padding:0 1rem;"
-        "line-height:1.45;color:#222}img{max-width:100%;border:1px solid #ddd}"
-        "table{border-collapse:collapse;font-size:.85rem;margin:.5rem 0}"
-        "td,th{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}"
-        "th{background:#f4f4f4}.note{background:#fff7e0;padding:.4rem .8rem}")
+#: The page's style: a text column at most 52rem wide; figures scale to it (never wider),
+#: tables wrap their headers and scroll inside their own box where they are still wider.
+_CSS = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:1.5rem auto;"
+        "padding:0 12px;line-height:1.45;color:#222}"
+        "img{display:block;max-width:100%;height:auto;margin:.5rem auto}"
+        "figure{margin:.8rem 0;border:1px solid #ddd}"
+        "figcaption{font-size:.9rem;color:#555;padding:.2rem .5rem}"
+        ".tbl{max-width:100%;overflow-x:auto;margin:.5rem 0}"
+        "table{border-collapse:collapse;font-size:.85rem}"
+        "td,th{border:1px solid #ccc;padding:.2rem .45rem;text-align:right}"
+        "th{background:#f4f4f4;vertical-align:bottom;min-width:4.5em;white-space:normal}"
+        "td{white-space:nowrap}td:first-child,th:first-child{text-align:left}"
+        ".finding{background:#eef5ff;border-left:4px solid #3a78c2;padding:.4rem .8rem}"
+        ".note{background:#fff7e0;padding:.4rem .8rem}nav ol{padding-left:1.6rem}"
+        "h2{margin-top:2rem}")
+
+#: column name -> the page's header, units in brackets (the CSV files keep the names).
+COLUMN_HEADERS = {
+    "corner": "corner", "bounce_hz": "bounce, uncoupled [Hz]", "hop_hz": "hop, uncoupled [Hz]",
+    "bounce_mode_natural_hz": "bounce, exact [Hz]", "bounce_mode_damped_hz":
+        "bounce, damped [Hz]", "bounce_mode_damping_ratio": "bounce damping ratio [-]",
+    "hop_mode_natural_hz": "hop, exact [Hz]", "hop_mode_damped_hz": "hop, damped [Hz]",
+    "hop_mode_damping_ratio": "hop damping ratio [-]",
+    "spring_stiffness": "spring c_s [N/m]", "damping": "damper d_s [Ns/m]",
+    "comfort_damping_grid": "comfort optimum, grid [Ns/m]",
+    "grip_damping_grid": "grip optimum, grid [Ns/m]",
+    "mean_damping_grid": "mean of the two (report) [Ns/m]",
+    "comfort_damping_continuous": "comfort optimum, continuous [Ns/m]",
+    "grip_damping_continuous": "grip optimum, continuous [Ns/m]",
+    "sprung_accel_rms": "rms body accel. [m/s²]", "tyre_force_rms": "rms tyre force [N]",
+    "travel_rms": "rms travel [m]", "arc_length": "arc length [-]",
+    "plan": "plan", "segment": "segment", "speed_kmh": "speed [km/h]",
+    "weighted_rms": "a_w (Wk) [m/s²]", "hours_per_day": "hours per day [h]",
+    "tyre_force_ratio": "rms tyre force / wheel load [-]",
+    "plan_exposure_a8": "plan A(8) [m/s²]", "plan_trips_per_day": "plan trips per day [-]",
+    "plan_vdv_estimate": "plan eVDV [m/s^1.75]", "design": "design",
+    "trips_per_day": "trips per day [-]", "exposure_a8": "A(8) [m/s²]",
+    "limit": "limit", "quantity": "quantity", "unit": "unit",
+    "limit_value": "limit [unit]", "band_value": "in the band [unit]",
+    "whole_axis_value": "whole axis [unit]", "margin": "margin [unit]",
+    "tail_share_of_margin": "tail / margin [-]", "whole_axis_excess_pct":
+        "whole axis over the limit [%]", "meets_limit_whole_axis": "meets it, whole axis",
+    "car": "car", "output": "output", "family": "family", "symmetric_hz": "symmetric zero [Hz]",
+    "notch_hz": "notch [Hz]", "gain": "|H| at the notch [unit/m]", "depth_db": "depth [dB]",
+    "seat_a_wz": "seat a_wz (Wk) [m/s²]", "seat_a_wx": "seat a_wx (Wd) [m/s²]",
+    "plan_seat_A_z8": "plan A_z(8) [m/s²]", "plan_seat_1.4A_x8": "plan 1.4 A_x(8) [m/s²]",
+    "plan_seat_A8": "plan A(8) [m/s²]", "plan_binding_axis": "binding axis",
+    "objective": "objective", "at_edge": "at the box's edge",
+    "front_spring_stiffness": "front spring [N/m]", "rear_spring_stiffness":
+        "rear spring [N/m]", "front_ride_hz": "front ride [Hz]", "rear_ride_hz":
+        "rear ride [Hz]", "ratio_rear_to_front": "rear / front [-]",
+    "within_olley": "within Olley", "pitch_accel_rms": "rms pitch accel. [rad/s²]",
+    "seat_value": "seat max(a_wz, 1.4 a_wx) [m/s²]",
+}
+
+
+def column_header(name: str) -> str:
+    """The page's header of a table column: :data:`COLUMN_HEADERS`, else the name with
+    its unit from its suffix (``_kmh`` [km/h], ``_hz`` [Hz], ``_rms`` of a speed [m/s²])."""
+    if name in COLUMN_HEADERS:
+        return COLUMN_HEADERS[name]
+    if name.startswith("speed_") and name.endswith("_kmh"):
+        return f"speed {name[6:-4].replace('_', ' ')} [km/h]"
+    for suffix, unit in (("_kmh", "km/h"), ("_hz", "Hz"), ("_weighted_rms", "m/s²")):
+        if name.endswith(suffix):
+            return f"{name[:-len(suffix)].replace('_', ' ')} [{unit}]"
+    return name.replace("_", " ")
 
 
 def format_number(x, digits: int = 4) -> str:
@@ -86,10 +154,15 @@ def _md_cell(text: str) -> str:
     return inline(text).replace("|", "\\|")
 
 
+def _md_header(c) -> str:
+    return _md_cell(column_header(str(c)))
+
+
 def markdown_table(df, digits: int = 5, max_rows: int | None = None) -> str:
-    """A Markdown table of ``df`` (the first ``max_rows`` rows and a count of the rest)."""
+    """A Markdown table of ``df`` (the first ``max_rows`` rows and a count of the rest);
+    headers with units (:func:`column_header`)."""
     rows = df if max_rows is None else df.head(max_rows)
-    head = "| " + " | ".join(_md_cell(c) for c in df.columns) + " |"
+    head = "| " + " | ".join(_md_header(c) for c in df.columns) + " |"
     sep = "| " + " | ".join("---" for _ in df.columns) + " |"
     body = ["| " + " | ".join(_md_cell(format_number(v, digits)) for v in row) + " |"
             for row in rows.itertuples(index=False)]
@@ -99,15 +172,17 @@ def markdown_table(df, digits: int = 5, max_rows: int | None = None) -> str:
 
 
 def html_table(df, digits: int = 5, max_rows: int | None = None) -> str:
-    """An HTML table of ``df`` (the first ``max_rows`` rows and a count of the rest)."""
+    """An HTML table of ``df`` (the first ``max_rows`` rows and a count of the rest) in a
+    box that scrolls sideways where it is wider than the text column; headers with units."""
     rows = df if max_rows is None else df.head(max_rows)
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    head = "".join(f"<th>{html.escape(column_header(str(c)))}</th>" for c in df.columns)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(format_number(v, digits))}</td>"
                                     for v in row)
                    + "</tr>" for row in rows.itertuples(index=False))
     more = ("" if max_rows is None or len(df) <= max_rows else
             f"<p><em>({len(df) - max_rows} more rows in the CSV file)</em></p>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>{more}"
+    return (f"<div class='tbl'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody>"
+            f"</table></div>{more}")
 
 
 def shown_columns(df):
@@ -118,68 +193,131 @@ def shown_columns(df):
     return df[keep]
 
 
-def _markdown_intro(study) -> list[str]:
-    v, rt = study.vehicle, study.route
-    return ["# suspopt report", "",
-            f"suspopt {__version__}: the reference study (report Tasks 1-3) on a car with "
-            f"front {v.front.spring_stiffness:,.0f} N/m / {v.front.damping:,.0f} Ns/m and rear "
-            f"{v.rear.spring_stiffness:,.0f} N/m / {v.rear.damping:,.0f} Ns/m per wheel, "
-            f"on a {rt.length / 1000:.0f} km route ({', '.join(map(inline, rt.names))}) driven "
-            f"{rt.driving_hours:g} h a day. All numbers below are computed by the model; every "
-            f"rms is over the report's band {band_text(study.band)} (the last section shows "
-            "what the whole frequency axis adds). "
-            "Key results are in `summary.json`; every table is a CSV file beside this page.",
-            ""]
+def numbers_frame(numbers):
+    """A section's key numbers [(quantity [unit], value), ...] as a two-column DataFrame."""
+    import pandas as pd
+
+    return pd.DataFrame([(inline(q), v) for q, v in numbers], columns=["quantity", "value"])
+
+
+def notes(text: str) -> list[str]:
+    """A section's explanation as its sentences (one bullet each on the page)."""
+    parts = re.split(r"(?<=[.!?])\s+(?=[A-Z(])", inline(text).strip())
+    return [p for p in parts if p]
+
+
+def _intro(study) -> str:
+    rt = study.route
+    return (f"suspopt {__version__}: the reference study (report Tasks 1-3) and a half-car "
+            f"section on the car and the {rt.length / 1000:.0f} km route listed in "
+            f"'{INPUTS_SECTION}'. All numbers are computed by the model; every rms is over the "
+            f"report's band {band_text(study.band)} ('{BAND_SECTION}' shows what the whole "
+            "frequency axis adds). Each section opens with its finding; key results are in "
+            "summary.json and every table is a CSV file beside this page.")
+
+
+def _contents_md(sections) -> list[str]:
+    lines = ["## Contents", ""]
+    lines += [f"{k}. [{inline(sec['title'])}](#{sec['id']})"
+              for k, sec in enumerate(sections, 1)]
+    return lines + [f"{len(sections) + 1}. [How this was made](#how)",
+                    f"{len(sections) + 2}. [Files](#files)", ""]
+
+
+def _section_md(k, sec, files, tables) -> list[str]:
+    lines = [f'<a id="{sec["id"]}"></a>', "", f"## {k}. {sec['title']}", ""]
+    if sec.get("finding"):
+        lines += [f"**Finding.** {inline(sec['finding'])}", ""]
+    if sec.get("numbers"):
+        lines += [markdown_table(numbers_frame(sec["numbers"])), ""]
+    if sec.get("figure"):
+        lines += [f"![{sec['title']}]({sec['figure']})", ""]
+    if sec.get("text"):
+        lines += [f"- {n}" for n in notes(sec["text"])] + [""]
+    if sec.get("frame") is not None:
+        lines += [markdown_table(sec["frame"]), ""]
+    if sec.get("table"):
+        name = sec["table"]
+        lines += [markdown_table(shown_columns(tables[name]), max_rows=12), "",
+                  f"Table: [`{files[name]}`]({files[name]})", ""]
+    return lines
+
+
+_HOW = ("Every number on this page is computed by suspopt from the inputs above: rms values "
+        "over {band} by the Gauss-Legendre rule on log-spaced panels, FrequencyGrid.default "
+        "(the report's Riemann sum over 0.1:0.01:50 Hz where the page says so: Figs. 7-8 and "
+        "the grid optima; the whole axis of '{band_section}' by "
+        "FrequencyGrid.default(0, math.inf)), speed plans by suspopt's trip optimiser (its "
+        "certificate in summary.json says whether the optimum is proven global). To study "
+        "another car or route:")
 
 
 def markdown_page(study, sections, files, tables) -> str:
-    """``report.md``: the sections with their figures and tables, then how it was made."""
-    lines = _markdown_intro(study)
+    """``report.md``: contents, then the sections (finding, numbers, figure, notes, table),
+    then how it was made and the files."""
+    band = band_text(study.band)
+    lines = ["# suspopt report", "", _intro(study), ""]
     for s in study.notes:
         lines += [f"> Note: {inline(s)}.", ""]
+    lines += _contents_md(sections)
     for k, sec in enumerate(sections, 1):
-        lines += [f"## {k}. {sec['title']}", "", sec["text"], ""]
-        if sec.get("figure"):
-            lines += [f"![{sec['title']}]({sec['figure']})", ""]
-        if sec.get("table"):
-            name = sec["table"]
-            lines += [markdown_table(shown_columns(tables[name]), max_rows=12), "",
-                      f"Table: [`{files[name]}`]({files[name]})", ""]
-    lines += ["## How this was made", "",
-              "Every number on this page is computed by suspopt from the car and route "
-              f"above: rms values over {band_text(study.band)} by the Gauss-Legendre rule on "
-              "log-spaced panels, FrequencyGrid.default (the "
-              "report's Riemann sum over 0.1:0.01:50 Hz where the page says so: Figs. 7-8 "
-              "and the grid optima; the whole axis of the last section by "
-              "FrequencyGrid.default(0, math.inf)), speed plans by suspopt's trip optimiser "
-              "(its certificate in summary.json says whether the optimum is proven global). "
-              "To study another car or route:", "",
+        lines += _section_md(k, sec, files, tables)
+    lines += ['<a id="how"></a>', "", "## How this was made", "",
+              _HOW.format(band=band, band_section=BAND_SECTION), "",
               "```", "suspopt report --vehicle car.toml --route route.toml --out DIR", "```",
-              "", "## Files", ""]
+              "", '<a id="files"></a>', "", "## Files", ""]
     for name, fn in files.items():
         note = TABLE_NOTES.get(name, name.replace("_", " "))
-        lines.append(f"- [`{fn}`]({fn}): {note.format(band=band_text(study.band))}")
+        lines.append(f"- [`{fn}`]({fn}): {note.format(band=band)}")
     return "\n".join(lines) + "\n"
+
+
+def _section_html(k, sec, folder, files, tables) -> list[str]:
+    out = [f"<section id='{sec['id']}'><h2>{k}. {html.escape(sec['title'])}</h2>"]
+    if sec.get("finding"):
+        out.append(f"<p class='finding'><strong>Finding.</strong> "
+                   f"{html.escape(inline(sec['finding']))}</p>")
+    if sec.get("numbers"):
+        out.append(html_table(numbers_frame(sec["numbers"])))
+    if sec.get("figure"):
+        data = base64.b64encode((Path(folder) / sec["figure"]).read_bytes()).decode("ascii")
+        out.append(f"<figure><img alt='{html.escape(sec['title'])}' "
+                   f"src='data:image/png;base64,{data}'><figcaption>{html.escape(sec['title'])}"
+                   f" ({html.escape(sec['figure'])})</figcaption></figure>")
+    if sec.get("text"):
+        out.append("<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes(sec["text"]))
+                   + "</ul>")
+    if sec.get("frame") is not None:
+        out.append(html_table(sec["frame"]))
+    if sec.get("table"):
+        out.append(html_table(shown_columns(tables[sec["table"]]), max_rows=12))
+        out.append(f"<p>Table: <a href='{files[sec['table']]}'>{files[sec['table']]}</a></p>")
+    out.append("</section>")
+    return out
 
 
 def html_page(study, sections, folder: Path, files, tables) -> str:
     """``index.html``: the same page, self-contained (figures embedded as PNG data)."""
-    out = ["<!doctype html><html><head><meta charset='utf-8'><title>suspopt report</title>",
-           f"<style>{_CSS}</style></head><body><h1>suspopt report</h1>",
-           f"<p>suspopt {__version__}: the reference study (report Tasks 1-3). All numbers "
-           f"are computed by the model, every rms over the report's band "
-           f"{html.escape(band_text(study.band))}; key results are in "
-           "<code>summary.json</code>.</p>"]
+    band = band_text(study.band)
+    out = ["<!doctype html><html><head><meta charset='utf-8'>",
+           "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+           f"<title>suspopt report</title><style>{_CSS}</style></head><body>",
+           f"<h1>suspopt report</h1><p>{html.escape(_intro(study))}</p>"]
     for s in study.notes:
         out.append(f"<p class='note'>Note: {html.escape(s)}.</p>")
+    out.append("<nav><h2>Contents</h2><ol>" + "".join(
+        f"<li><a href='#{sec['id']}'>{html.escape(sec['title'])}</a></li>" for sec in sections)
+        + "<li><a href='#how'>How this was made</a></li><li><a href='#files'>Files</a></li>"
+        "</ol></nav>")
     for k, sec in enumerate(sections, 1):
-        out.append(f"<h2>{k}. {html.escape(sec['title'])}</h2><p>{html.escape(sec['text'])}</p>")
-        if sec.get("figure"):
-            data = base64.b64encode((Path(folder) / sec["figure"]).read_bytes()).decode("ascii")
-            out.append(f"<img alt='{html.escape(sec['title'])}' "
-                       f"src='data:image/png;base64,{data}'>")
-        if sec.get("table"):
-            out.append(html_table(shown_columns(tables[sec["table"]]), max_rows=12))
-            out.append(f"<p>Table: <a href='{files[sec['table']]}'>{files[sec['table']]}</a></p>")
+        out += _section_html(k, sec, folder, files, tables)
+    n = len(sections)
+    out.append(f"<section id='how'><h2>{n + 1}. How this was made</h2><p>"
+               f"{html.escape(_HOW.format(band=band, band_section=BAND_SECTION))}</p><pre>"
+               "suspopt report --vehicle car.toml --route route.toml --out DIR</pre></section>")
+    out.append(f"<section id='files'><h2>{n + 2}. Files</h2><ul>" + "".join(
+        f"<li><a href='{fn}'>{html.escape(fn)}</a>: "
+        f"{html.escape(TABLE_NOTES.get(name, name.replace('_', ' ')).format(band=band))}</li>"
+        for name, fn in files.items()) + "</ul></section>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"

@@ -9,6 +9,8 @@ from .trips import add_limit_arguments, limit_kwargs, plan_text
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
         "trips per day under the A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and "
         "optional road-holding/travel limits")
+EXAMPLE = ("suspopt codesign --bounds spring_stiffness=15400:61600 --bounds damping=1000:9000\n"
+           "  suspopt codesign --model half-car --travel-rms-limit 0.02")
 
 
 def add_arguments(p):
@@ -47,10 +49,37 @@ def parse_bounds(items) -> dict | None:
     return out
 
 
-def design_line(res) -> str:
-    """What the result proves, in one line: the design is searched, its plan certified."""
-    line = f"what is proven: {res.certificate['covers']}"
-    return line if res.success else f"{line}; NOT CONVERGED: {res.message}"
+def design_line(res, bounds=None) -> str:
+    """What the result proves, in two lines (its speed plan for the returned design; the
+    design itself, searched, never proven global), then the fields at the box's edge."""
+    covers = res.certificate["covers"]
+    plan_part, _, design_part = covers.partition("; the design is ")
+    lines = ["what the certificate covers:",
+             f"  the inner speed plan: {plan_part.removeprefix('the speed plan of ')}",
+             f"  the design: {design_part or covers}"]
+    if not res.success:
+        lines.append(f"NOT CONVERGED: {res.message}")
+    edge = edge_text(res, bounds)
+    if edge:
+        lines.append(edge)
+    return "\n".join(lines)
+
+
+def edge_text(res, bounds=None) -> str | None:
+    """'AT THE EDGE of its box: field = value (lower bound), ...' or None."""
+    at = res.certificate.get("at_bounds") or []
+    if not at:
+        return None
+    parts = []
+    for f in at:
+        v = float(res.design[f])
+        side = ""
+        if bounds and f in bounds:
+            lo, hi = bounds[f]
+            side = " (lower bound)" if abs(v - lo) <= abs(v - hi) else " (upper bound)"
+        parts.append(f"{f} = {v:.6g}{side}")
+    return ("AT THE EDGE of its box: " + ", ".join(parts)
+            + "; the optimum may lie outside: widen --bounds to search further")
 
 
 def _run_half_car(car, route, args):
@@ -65,8 +94,8 @@ def _run_half_car(car, route, args):
     text = "\n".join([
         "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
-        f"{res.nominal_trips_per_day:.4f}); binding axis {res.plan.binding_axis}",
-        design_line(res), plan_text(d["plan"], "its speed plan")])
+        f"{res.nominal_trips_per_day:.4f})",
+        design_line(res, bounds), plan_text(d["plan"], "its speed plan")])
     return d, text
 
 
@@ -78,13 +107,17 @@ def run(args):
     route = load_route(args)
     if vehicle_model(args, car) == "half-car":
         return _run_half_car(car, route, args)
-    res = codesign(car, route, bounds=parse_bounds(args.bounds), axle=args.axle,
+    from ...optimise.reference_study import default_design_box
+
+    bounds = parse_bounds(args.bounds)
+    box = bounds or default_design_box(float(car.corner(args.axle).spring_stiffness))
+    res = codesign(car, route, bounds=bounds, axle=args.axle,
                    scan_points=args.scan_points, **limit_kwargs(args))
     d = res.to_dict()
     plan = res.plan.to_dict()
     text = "\n".join([f"Codesign ({args.axle} corner): " + ", ".join(
         f"{k} = {v:.6g} {QUARTER_CAR_UNITS[k]}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
-        f"{res.nominal_trips_per_day:.4f})", design_line(res),
+        f"{res.nominal_trips_per_day:.4f})", design_line(res, box),
         plan_text(plan, "its speed plan")])
     return d, text

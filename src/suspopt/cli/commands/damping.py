@@ -13,7 +13,8 @@ from ..main import CliError, add_common_arguments, load_vehicle, parse_positive
 
 HELP = ("optimal damping per spring stiffness, the report's Table 2: comfort (rms sprung "
         "acceleration [m/s^2]), grip (rms dynamic tyre force [N]) and mean optimum [Ns/m]; "
-        "exact continuous optima by default, --grid report for the report's 100 Ns/m grid")
+        "exact continuous optima by default, --method report for the report's 100 Ns/m grid")
+EXAMPLE = "suspopt damping --speed-kmh 80 --method report"
 
 
 def format_number(value: float, decimals: int, width: int = 0) -> str:
@@ -69,17 +70,17 @@ def add_arguments(p):
     p.add_argument("--spring-stiffness", metavar="LIST|A:B:N",
                    help="spring stiffnesses c_s [N/m] (default the report's 0.5, 0.75, 1, "
                         "1.25, 1.5, 2 x the axle's nominal stiffness)")
-    p.add_argument("--grid", choices=("continuous", "report"), default="continuous",
+    p.add_argument("--method", choices=("continuous", "report"), default="continuous",
                    help="continuous: exact optimum by a gradient (Newton) solver (default); "
                         "report: argmin on the report's damping grid LO:STEP:HI")
     p.add_argument("--step", type=float, default=100.0, metavar="NS_PER_M",
-                   help="damping grid step for --grid report [Ns/m] (default 100)")
+                   help="damping grid step for --method report [Ns/m] (default 100)")
     default_range = ":".join(f"{b:g}" for b in TASK2_DAMPING_BOUNDS)
     p.add_argument("--damping-range", default=default_range, metavar="LO:HI",
                    help=f"damping bounds [Ns/m] (default {default_range}, the report's)")
     p.add_argument("--quadrature", choices=("default", "report"), default=None,
                    help="frequency rule: the package's accurate Gauss-Legendre rule or the "
-                        "report's 0.1:0.01:50 Hz Riemann sum (default: report with --grid "
+                        "report's 0.1:0.01:50 Hz Riemann sum (default: report with --method "
                         "report, else default)")
     add_road_arguments(p)
 
@@ -98,16 +99,16 @@ def run(args):
         stiff = parse_positive(args.spring_stiffness, "--spring-stiffness")
     else:
         stiff = [f * nominal for f in TASK2_STIFFNESS_FACTORS]
-    quad = args.quadrature or ("report" if args.grid == "report" else "default")
+    quad = args.quadrature or ("report" if args.method == "report" else "default")
     grid = FrequencyGrid.uniform(0.1, 50.0, 0.01) if quad == "report" else FrequencyGrid.default()
-    step = args.step if args.grid == "report" else None
+    step = args.step if args.method == "report" else None
     table = damping_table(qc, road, speed, stiff, bounds=(lo, hi), step=step, grid=grid,
                           weighting=args.weighting)
     rows = table.to_dict(orient="records")
     method = (f"argmin on damping grid {lo:g}:{args.step:g}:{hi:g} Ns/m" if step else
               "exact continuous optimum (safeguarded Newton on d rms^2/d d_s = 0, JAX "
               "derivatives)")
-    data = {"method": method, "grid": args.grid, "quadrature": grid.name,
+    data = {"method": method, "grid": args.method, "quadrature": grid.name,
             "axle": args.axle, "speed_kmh": args.speed_kmh,
             "road": {"severity": args.severity, "waviness": args.waviness},
             "weighting": args.weighting, "damping_bounds": [lo, hi],

@@ -11,6 +11,7 @@ from ..main import CliError
 HELP = ("judge a measured vertical acceleration record (CSV, [m/s^2]) by ISO 2631-1: weighted "
         "rms [m/s^2], VDV [m/s^1.75], MTVV [m/s^2], crest factor [-], A(8) and the day's VDV "
         "against the EU 2002/44/EC action and limit values")
+EXAMPLE = "suspopt measure record.csv --hours 8"
 
 #: Largest deviation of a time step from the median step, relative to the median step,
 #: that a record's time stamps may show (a data logger's time-stamp jitter): beyond it the

@@ -8,6 +8,7 @@ HELP = ("natural frequencies of the front and rear corners: the report's Eqs. 23
         "(Table 1) and the exact modes from the eigenvalues of A [Hz, -]; with --model "
         "half-car (or a vehicle file giving pitch_inertia or a [vehicle.seat] table) the "
         "half car's heave, pitch, wheel-hop and seat modes")
+EXAMPLE = "suspopt modes\n  suspopt modes --model half-car --json"
 
 
 def add_arguments(p):

@@ -15,6 +15,8 @@ HELP = ("Pareto front of rms sprung acceleration [m/s^2] against rms dynamic tyr
         "half-car (or a vehicle file with pitch_inertia / [vehicle.seat]) the half car's "
         "fields and outputs (default the --axle's body acceleration against its tyre force "
         "over its spring and damper)")
+EXAMPLE = ("suspopt pareto --bounds spring_stiffness=15400:61600 --bounds damping=1000:9000 "
+           "--out front.csv")
 
 
 def add_arguments(p):

@@ -11,6 +11,8 @@ OUT_KIND = "folder"
 
 HELP = ("the whole reference study (report Tasks 1-3) on the car and route: figures (PNG), "
         "tables (CSV), report.md, index.html and summary.json in one folder")
+EXAMPLE = ("suspopt report --out my-report\n"
+           "  suspopt report --vehicle car.toml --route route.toml --out DIR")
 
 
 def add_arguments(p):

@@ -19,6 +19,7 @@ HELP = ("rms sprung-mass acceleration [m/s^2], tyre force [N] and suspension tra
         "every combination of design values, roads and speeds, written to a Parquet or CSV "
         "file; with --model half-car (or a vehicle file with pitch_inertia / [vehicle.seat]) "
         "the half car's fields as axes and its outputs (body, tyre, travel per axle, seat)")
+EXAMPLE = "suspopt sweep --damping 1000:9000:81 --speed-kmh 60,80,100 --out grid.parquet"
 
 #: QuarterCar field -> (option, unit)
 _AXES = {

@@ -11,6 +11,11 @@ from ..main import CliError, add_common_arguments, load_route, load_vehicle, par
 HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 2631-1 daily "
         "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
         "per-segment limits, with a certificate")
+EXAMPLE = ("suspopt trips --exposure-limit 1.15 --vdv-limit 21\n"
+           "  suspopt trips --speeds-kmh 110,101,8.9        (evaluate a given plan)")
+
+#: A limit met to this fraction binds [-] (an optimum meets its binding limit to rounding).
+BINDS = 1e-6
 
 
 class _Typed(argparse.Action):
@@ -94,6 +99,35 @@ def band_line(band=DEFAULT_BAND) -> str:
             "axis)")
 
 
+def _binds(value: float, limit) -> bool:
+    return limit is not None and float(value) >= float(limit) * (1 - BINDS)
+
+
+def binding_text(d: dict) -> str | None:
+    """What binds an optimised plan (its ``limits``): the daily exposure limits that are met
+    with no margin, else "speed limits bind" (the A(8) and eVDV limits have slack, so the
+    segments' speed limits, or a per-segment limit, hold the speeds); None for a plan
+    evaluated at given speeds (nothing was optimised)."""
+    limits = d.get("limits")
+    if not limits:
+        return None
+    daily = [name for name, value, key in (("A(8)", d["exposure_a8"], "exposure_limit"),
+                                          ("eVDV", d["vdv_estimate"], "vdv_limit"))
+             if _binds(value, limits.get(key))]
+    if not daily:
+        return "binding: speed limits bind (the daily exposure limits have a margin)"
+    axis = ""
+    if d.get("model") == "half-car" and "A(8)" in daily:
+        axis = f"; binding axis {d['binding_axis']}"
+    return f"binding: the {' and '.join(daily)} limit{'s' if len(daily) > 1 else ''}{axis}"
+
+
+def _vdv_text(vdv: float) -> str:
+    over = vdv > VDV_LIMIT_VALUE
+    return (f"eVDV {vdv:.1f} m/s^1.75 ("
+            + ("ABOVE " if over else "") + f"the EU limit value {VDV_LIMIT_VALUE:g})")
+
+
 def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
     """A small table of a plan's dict; ``band`` (f_min, f_max) [Hz] of the rule it used."""
     lines = [title,
@@ -104,14 +138,16 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
                      f"{d['segment_tyre_force_ratio'][name]:>11.3f}"
                      f"{d['segment_travel_rms'][name]:>10.4f}{d['segment_hours'][name]:>8.3f}")
     lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
-                 f"   eVDV {d['vdv_estimate']:.1f} m/s^1.75 (EU limit value "
-                 f"{VDV_LIMIT_VALUE:g})")
+                 f"   {_vdv_text(d['vdv_estimate'])}")
     lines.append(band_line(band))
     if d.get("model") == "half-car":
         ax = d["exposure_axes"]
         lines.append(f"half car, exposure at the {d['exposure_point']}: A_z(8) {ax['z']:.4f}, "
-                     f"1.4 A_x(8) {ax['x']:.4f} m/s^2; binding axis {d['binding_axis']} "
+                     f"1.4 A_x(8) {ax['x']:.4f} m/s^2, the larger axis {d['binding_axis']} "
                      "(a_w, F/F_static, travel: the larger axis / axle)")
+    binding = binding_text(d)
+    if binding:
+        lines.append(binding)
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")
