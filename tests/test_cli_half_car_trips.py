@@ -46,7 +46,9 @@ def test_trips_with_a_seat_file_is_the_half_car(files, capsys):
     assert d["exposure_a8"] == pytest.approx(0.5, rel=1e-6)
     assert main(["trips", "--vehicle", car, "--route", route, "--speeds-kmh", "60,50"]) == 0
     text = capsys.readouterr().out
-    assert "binding axis z" in text and "exposure at the seat" in text
+    # an evaluated plan optimised nothing: the larger axis, no "binding" (issue 19 s5)
+    assert "the larger axis z" in text and "exposure at the seat" in text
+    assert "binding" not in text
 
 
 def test_codesign_half_car_text_names_the_binding_axis(files, capsys):

@@ -112,6 +112,63 @@ def test_pages_show_every_figure_and_table(report):
     assert "nan" not in md.lower().replace("nanmin", "")
 
 
+def test_page_structure_contents_inputs_findings_units(report, car):
+    """Issue 19 s5: a table of contents naming every section; an Inputs section with the
+    car, the seat and the route as given; each section's finding first; every table
+    header of the page with a unit in brackets (or a name column); every figure the page
+    references exists; the page's CSS keeps images and tables inside the text column."""
+    import re
+
+    from suspopt.report.render import COLUMN_HEADERS, column_header
+
+    md = (report["out"] / "report.md").read_text(encoding="utf-8")
+    html = (report["out"] / "index.html").read_text(encoding="utf-8")
+    titles = re.findall(r"^## (\d+)\. (.+)$", md, flags=re.M)
+    assert [int(k) for k, _ in titles] == list(range(1, len(titles) + 1))
+    contents = md.split("## Contents", 1)[1].split("\n## ", 1)[0]
+    for k, title in titles:
+        if title != "Contents":
+            assert f"{k}. [{title}](#" in contents, title
+    assert titles[0][1] == "Inputs" and "<nav><h2>Contents</h2><ol>" in html
+    inputs = md.split("## 1. Inputs", 1)[1].split("\n## ", 1)[0]
+    assert f"| front spring per wheel [N/m] | {car.front.spring_stiffness:,.0f} |" in inputs
+    assert f"| rear damper per wheel [Ns/m] | {car.rear.damping:,.0f} |" in inputs
+    assert "seat stiffness [N/m]" in inputs and "speed limit [km/h]" in inputs
+    for seg in so.reference_route().segments:
+        assert f"| {seg.name} | {seg.length / 1000:g} |" in inputs
+    # every numbered section (but the closing two) opens with its finding
+    sections = re.split(r"^## \d+\. ", md, flags=re.M)[1:]
+    for body in sections[:-2]:
+        first = [x for x in body.splitlines()[1:] if x.strip()][0]
+        assert first.startswith("**Finding.** ") and first.count(". ") <= 2, first
+    # headers: every column the page shows has its header with a unit
+    for name, header in COLUMN_HEADERS.items():
+        assert column_header(name) == header
+    for head in re.findall(r"<th>([^<]*)</th>", html):
+        assert "[" in head or head in {
+            "quantity", "value", "corner", "plan", "segment", "design", "limit", "unit",
+            "car", "output", "family", "objective", "road", "binding axis", "within Olley",
+            "at the box's edge", "meets it, whole axis"}, head
+    assert "<div class='tbl'><table>" in html and ".tbl{max-width:100%;overflow-x:auto" in html
+    assert "img{display:block;max-width:100%" in html and "name='viewport'" in html
+    for fig in re.findall(r"!\[[^]]*\]\(([^)]+)\)", md):
+        assert (report["out"] / fig).is_file(), fig
+    assert "(lines: exact modes)" in md or "exact bounce and wheel-hop modes" in md
+
+
+def test_figures_are_legible_on_a_phone(report):
+    """Every figure is 4.8 in wide at 150 dpi (720 px) with no text under 12 pt, so that
+    scaled to a 390 px phone's text column (366 px) its text displays above 9 pt."""
+    import matplotlib.image as mpimg
+
+    from suspopt.plots.style import SMALLEST, WIDTH, displayed_points
+
+    assert displayed_points(SMALLEST, WIDTH, 390 - 24) >= 9.0
+    for fig in report["summary"]["files"]["figures"]:
+        h, w = mpimg.imread(report["out"] / fig).shape[:2]
+        assert w == round(WIDTH * 150), (fig, w)
+
+
 def test_summary_natural_frequencies_match_the_model(report, car):
     nf = report["summary"]["natural_frequencies"]
     for corner in ("front", "rear"):
@@ -389,7 +446,7 @@ def test_report_states_the_band_and_what_its_tail_takes(report):
     assert len(csv) == len(rows)
     np.testing.assert_array_equal(csv["whole_axis_value"], rows["whole_axis_value"])
     md = (report["out"] / "report.md").read_text(encoding="utf-8")
-    assert "## 13. What the band leaves out" in md
+    assert "## 14. What the band leaves out" in md
     assert "the tyre-force ratio limit 0.3 really admits 0.310" in md
     assert md.count("0.1-50 Hz") >= 10  # intro, sections, table notes
     for note in ("speed_plans.csv`](speed_plans.csv): speed plans per segment",
@@ -443,7 +500,7 @@ def test_half_car_section_states_what_the_model_computed(report):
     md = (report["out"] / "report.md").read_text(encoding="utf-8")
     for k, title in enumerate(("Half car: transfer functions and wheelbase filtering",
                                "Half car: the speed plan at the seat",
-                               "Half car: flat ride (front / rear ride frequencies)"), 14):
+                               "Half car: flat ride (front / rear ride frequencies)"), 15):
         assert f"## {k}. {title}" in md
     assert f"{plan['trips_per_day']:.3f} trips per day at A(8) = {plan['exposure_a8']:.4f}" in md
     assert f"ratio {own_row['ratio_rear_to_front']:.3f}" in md

@@ -80,7 +80,8 @@ def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
     figure_files, table_files = {}, {}
     for name, fig in study.figures().items():
         fn = f"{name}.png"
-        fig.savefig(folder / fn, dpi=max(int(dpi), 150))
+        # zlib level 1: a third of the default's time for PNGs of flat colours (~10 % larger)
+        fig.savefig(folder / fn, dpi=max(int(dpi), 150), pil_kwargs={"compress_level": 1})
         figure_files[name] = fn
         bar.update()
     tables = study.tables()

@@ -169,6 +169,11 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
     return out
 
 
+#: :func:`psd_kernel` compiled once per shape (the entry points' probes and PSDs: eagerly,
+#: each of its array operations compiled on its own, some 20 compiles a call shape).
+_psd_kernel_jit = jax.jit(psd_kernel, static_argnames=("outputs", "weighting"))
+
+
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
 def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
     """The package's one mean-square kernel: E[y^2] of each of ``outputs`` (pure jax, jitted).
@@ -504,8 +509,8 @@ def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
     for end in ends:
         probes = jnp.asarray(_PROBES[end])
         cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
-        for name, g, ms in zip(outputs, psd_kernel(qc, road, speed, probes, outputs, weighting),
-                               values, strict=True):
+        for name, g, ms in zip(outputs, _psd_kernel_jit(qc, road, speed, probes, outputs,
+                                                        weighting), values, strict=True):
             g = np.asarray(g)
             with np.errstate(all="ignore"):
                 s = np.log(g[..., 1] / g[..., 0]) / np.log(probes[1] / probes[0])
@@ -668,6 +673,6 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
         check_positive("f_hz", f_hz, " [Hz]")
     omega = 2 * np.pi * f
-    psds = [np.asarray(g) for g in psd_kernel(qc, road, speed, jnp.asarray(omega), outputs,
-                                              weighting)]
+    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, jnp.asarray(omega),
+                                                    outputs, weighting)]
     return psds[0] if single else dict(zip(outputs, psds, strict=True))

@@ -36,12 +36,16 @@ import dataclasses
 
 import numpy as np
 
-from .._jax import jnp, x64
+from .._jax import jax, jnp, x64
 from ..errors import SuspoptError
 from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.half_car import polynomial_coefficients
 from ..models.vehicle import GRAVITY
 from ..spectra.half_car import gain_parts, half_car_grid
+
+#: :func:`~suspopt.spectra.half_car.gain_parts` compiled once per rule size (eagerly each of
+#: its array operations compiled on its own: some 30 compiles a segment's rule).
+_gain_parts_jit = jax.jit(gain_parts)
 
 __all__ = ["Channel", "HalfCarResponse", "cos_range", "static_axle_loads",
            "HALF_CAR_MIN_SPEED", "interval_product"]
@@ -154,8 +158,8 @@ class HalfCarResponse:
             g = float(road.severity) * omega ** (-w) * wts
             a, r, beta = [], [], []
             for ch in self.channels:
-                av, cr, ci = (np.asarray(x) for x in gain_parts(coefs[ch.output],
-                                                                jnp.asarray(omega)))
+                av, cr, ci = (np.asarray(x) for x in _gain_parts_jit(coefs[ch.output],
+                                                                     jnp.asarray(omega)))
                 wsq = np.asarray(weighting_magnitude_squared(ch.weighting, omega / _TWO_PI))
                 a.append(ch.factor * wsq * av)
                 r.append(ch.factor * wsq * np.hypot(cr, ci))

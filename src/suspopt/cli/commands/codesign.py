@@ -55,7 +55,8 @@ def design_line(res, bounds=None) -> str:
     covers = res.certificate["covers"]
     plan_part, _, design_part = covers.partition("; the design is ")
     lines = ["what the certificate covers:",
-             f"  the inner speed plan: {plan_part.removeprefix('the speed plan of ')}",
+             "  the inner speed plan (of the returned design): "
+             + plan_part.removeprefix("the speed plan of the returned design ").removeprefix("is "),
              f"  the design: {design_part or covers}"]
     if not res.success:
         lines.append(f"NOT CONVERGED: {res.message}")
