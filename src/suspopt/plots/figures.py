@@ -204,7 +204,7 @@ def transfer_function_figure(f_hz, responses: Mapping, output: str,
 @styled
 def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
                         title: str | None = None, per: str = "Hz") -> Figure:
-    """Response PSDs, one panel per output (stacked), rms in the legend (the report's Fig. 6).
+    """Response PSDs, one panel per output (stacked), rms in its title (the report's Fig. 6).
 
     Parameters
     ----------
@@ -213,7 +213,7 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
     psds : mapping output name -> array
         One-sided response PSD G_y(omega) [unit^2/(rad/s)] of each output, shape (n,).
     rms : mapping output name -> float, optional
-        rms value of each output [unit], shown in the legend.
+        rms value of each output [unit], shown in its panel title.
     title : str, optional
         Overall title (e.g. the road and speed).
     per : "Hz" or "rad/s"
@@ -236,17 +236,16 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
         what, unit, _ = _label(output)
         ax = fig.add_subplot(n, 1, k + 1)
         label = what
-        if rms is not None and output in rms:
+        if rms is not None and output in rms:  # in the title: a legend overran the panel
             label = f"{what}, rms = {float(rms[output]):#.4g} {unit}"
-        ax.loglog(f, scale * np.asarray(g, dtype=float), color=f"C{k}", lw=1.6, label=label)
+        ax.loglog(f, scale * np.asarray(g, dtype=float), color=f"C{k}", lw=1.6)
         ax.set_xlabel("frequency [Hz]")
         _plain_log_ticks(ax.xaxis)
         sq = f"({unit})²" if "/" in unit else f"{unit}²"
         ax.set_ylabel(f"PSD [{sq}/Hz]" if per == "Hz" else f"PSD [{sq}/(rad/s)]")
         ax.set_xlim(f.min(), f.max())
         ax.grid(True, which="both", alpha=0.3)
-        ax.set_title(f"({'abcdefgh'[k]}) {what}")
-        ax.legend(loc="lower left")
+        ax.set_title(f"({'abcdefgh'[k]}) {label}")
     if title:
         fig.suptitle(title)
     return fig
@@ -690,12 +689,14 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
         d = designs[label]
         ax1.plot([float(d["spring_stiffness"])], [float(d["damping"])], "os^Dv"[j % 5],
                  color=f"C{j}", mec="k", ms=10, label=label, clip_on=False, zorder=3)
-    ax1.set_xlabel("spring stiffness c_s [N/m]")
+    from matplotlib.ticker import FuncFormatter
+
+    ax1.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x / 1000:g}"))
+    ax1.set_xlabel("spring stiffness c_s [kN/m]")
     ax1.set_ylabel("damping d_s [Ns/m]")
     ax1.grid(True, alpha=0.3)
     ax1.margins(0.08)
     ax1.set_title("(a) suspension setting")
-    ax1.ticklabel_format(axis="x", style="sci", scilimits=(3, 3))
 
     _hbar_panel(fig.add_subplot(gs[1]), labels,
                 [float(designs[label]["trips_per_day"]) for label in labels], "{:.3f}",

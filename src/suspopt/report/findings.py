@@ -111,8 +111,11 @@ def _transfer(study, sec, output, what):
 
 def _psd(study, sec):
     ra, rt = study.task2_rms, study.task2_rms_report_grid
-    sec["finding"] = ("On the Task 2 road the body acceleration's power lies around the bounce "
-                      "mode and the tyre force's around the wheel hop (PSDs per Hz).")
+    f = study.psd_f_hz
+    peak = {o: float(f[int(np.argmax(study.psds[o]))]) for o in ("sprung_accel", "tyre_force")}
+    sec["finding"] = (f"On the Task 2 road the body acceleration's PSD peaks at "
+                      f"{peak['sprung_accel']:.2f} Hz and the tyre force's at "
+                      f"{peak['tyre_force']:.2f} Hz.")
     sec["numbers"] = [("rms body acceleration [m/s²]", _f(ra["sprung_accel"], 5)),
                       ("rms dynamic tyre force [N]", _f(ra["tyre_force"], 5)),
                       ("rms suspension travel [mm]", _f(1000 * ra["travel"], 4)),
@@ -171,10 +174,13 @@ def _speed(study, sec):
     ref = plan_summary(study.reference_plan)
     over = [inline(n) for n, a in ref["segment_weighted_rms"].items()
             if a > EXPOSURE_LIMIT_VALUE]
-    sec["finding"] = ((f"At its speed limit {', '.join(over)} exceed"
-                       + ("s" if len(over) == 1 else "")
-                       + f" the A(8) limit value {EXPOSURE_LIMIT_VALUE:g} m/s² on its own; "
-                       "the other segments stay below it.") if over else
+    one = len(over) == 1
+    sec["finding"] = ((f"At {'its' if one else 'their'} speed limit{'' if one else 's'} "
+                       f"{' and '.join(over)} exceed{'s' if one else ''} the exposure limit "
+                       f"value {EXPOSURE_LIMIT_VALUE:g} m/s² on {'its' if one else 'their'} "
+                       "own (driven all day)"
+                       + ("." if len(over) == len(ref["segment_weighted_rms"]) else
+                          "; the other segments stay below it.")) if over else
                       f"At their speed limits no segment exceeds {EXPOSURE_LIMIT_VALUE:g} m/s².")
     sec["numbers"] = [(f"a_w at the speed limit, {inline(n)} [m/s²]", _f(a))
                       for n, a in ref["segment_weighted_rms"].items()]
@@ -186,7 +192,9 @@ def _plans(study, sec):
     sec["finding"] = (f"The optimised plan drives {op['trips_per_day']:.2f} trips per day at "
                       f"the A(8) limit of {EXPOSURE_LIMIT_VALUE:g} m/s², against "
                       f"{ref['trips_per_day']:.2f} with every segment at its speed limit "
-                      f"(A(8) {ref['exposure_a8']:.2f} m/s², over the limit).")
+                      f"(A(8) {ref['exposure_a8']:.2f} m/s², "
+                      + ("over" if ref["exposure_a8"] > EXPOSURE_LIMIT_VALUE else "within")
+                      + " the limit).")
     nums = []
     for label, p in plans.items():
         flag = " (above 21)" if p.get("vdv_estimate", 0.0) > VDV_LIMIT_VALUE else ""

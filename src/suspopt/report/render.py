@@ -68,6 +68,7 @@ _CSS = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:1.5rem aut
         "td,th{border:1px solid #ccc;padding:.2rem .45rem;text-align:right}"
         "th{background:#f4f4f4;vertical-align:bottom;min-width:4.5em;white-space:normal}"
         "td{white-space:nowrap}td:first-child,th:first-child{text-align:left}"
+        "td:first-child{white-space:normal;min-width:9em}"
         ".finding{background:#eef5ff;border-left:4px solid #3a78c2;padding:.4rem .8rem}"
         ".note{background:#fff7e0;padding:.4rem .8rem}nav ol{padding-left:1.6rem}"
         "h2{margin-top:2rem}")
@@ -202,7 +203,9 @@ def numbers_frame(numbers):
 
 def notes(text: str) -> list[str]:
     """A section's explanation as its sentences (one bullet each on the page)."""
-    parts = re.split(r"(?<=[.!?])\s+(?=[A-Z(])", inline(text).strip())
+    # a sentence ends at . ! ? before a capital, not after "..." or "e.g." / "i.e."
+    parts = re.split(r"(?<!\.\.\.)(?<!e\.g\.)(?<!i\.e\.)(?<=[.!?])\s+(?=[A-Z])",
+                     inline(text).strip())
     return [p for p in parts if p]
 
 
