@@ -34,6 +34,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
+from .bars import grouped_hbars, hbar_panel
 from .style import WIDTH, styled
 
 __all__ = ["OUTPUT_LABELS", "transfer_function_figure", "response_psd_figure",
@@ -536,48 +537,6 @@ def weighted_rms_vs_speed_figure(speeds_kmh, weighted_rms: Mapping, limit: float
     return fig
 
 
-def _bar_labels(ax, bars, fmt):
-    """Each horizontal bar's value just right of its end."""
-    for b in bars:
-        w = b.get_width()
-        ax.annotate(fmt.format(w), (w, b.get_y() + b.get_height() / 2),
-                    textcoords="offset points", xytext=(3, 0), ha="left", va="center")
-
-
-def _grouped_hbars(ax, groups, labels, values, fmt, colors=None):
-    """Horizontal bars: one group per ``groups`` entry (top to bottom), one bar per label.
-
-    ``values[label][group]``; bars are labelled with their value (``fmt``); returns the
-    bar containers.  Horizontal bars keep each value label on its own line (vertical
-    bars' labels overlapped, issue 19)."""
-    n = len(labels)
-    height = 0.8 / max(n, 1)
-    ys = np.arange(len(groups))[::-1].astype(float)
-    out = []
-    for j, label in enumerate(labels):
-        bars = ax.barh(ys + ((n - 1) / 2 - j) * height, [values[label][g] for g in groups],
-                       height, color=(colors or {}).get(label, f"C{j}"), label=label)
-        _bar_labels(ax, bars, fmt)
-        out.append(bars)
-    ax.set_yticks(ys, groups)
-    return out
-
-
-def _hbar_panel(ax, labels, values, fmt, xlabel, title, limit=None, limit_label=None,
-                headroom=1.3):
-    """One bar per plan (top to bottom), value labels, an optional limit line."""
-    ys = np.arange(len(labels))[::-1]
-    bars = ax.barh(ys, values, color=[f"C{j}" for j in range(len(labels))])
-    _bar_labels(ax, bars, fmt)
-    if limit is not None:
-        ax.axvline(limit, color="k", ls="--", lw=1.3, label=limit_label)
-    ax.set_yticks(ys, labels)
-    ax.set_xlabel(xlabel)
-    ax.set_xlim(0, max(list(values) + [limit or 0], default=1) * headroom)
-    ax.set_title(title)
-    ax.grid(True, axis="x", alpha=0.3)
-
-
 @styled
 def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
                        title: str | None = None, vdv_limit: float | None = 21.0) -> Figure:
@@ -613,21 +572,21 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     fig = _figure(figsize=(WIDTH, sum(heights) + 1.6 + 0.25 * n))
     gs = fig.add_gridspec(len(heights), 1, height_ratios=heights)
     ax1 = fig.add_subplot(gs[0])
-    _grouped_hbars(ax1, segments, labels, {lb: ps[lb]["speeds_kmh"] for lb in labels},
+    grouped_hbars(ax1, segments, labels, {lb: ps[lb]["speeds_kmh"] for lb in labels},
                    "{:.1f}")
     ax1.set_xlabel("speed [km/h]")
     ax1.set_xlim(0, max((max(p["speeds_kmh"].values()) for p in ps.values()), default=1) * 1.25)
     ax1.set_title("(a) speed per segment")
     ax1.grid(True, axis="x", alpha=0.3)
     a8 = [float(ps[label]["exposure_a8"]) for label in labels]
-    _hbar_panel(fig.add_subplot(gs[1]), labels, a8, "{:.3f}", "daily exposure A(8) [m/s²]",
+    hbar_panel(fig.add_subplot(gs[1]), labels, a8, "{:.3f}", "daily exposure A(8) [m/s²]",
                 "(b) daily exposure A(8)", exposure_limit,
                 None if exposure_limit is None else f"limit {exposure_limit:g} m/s²")
-    _hbar_panel(fig.add_subplot(gs[2]), labels,
+    hbar_panel(fig.add_subplot(gs[2]), labels,
                 [float(ps[label]["trips_per_day"]) for label in labels], "{:.2f}",
                 "trips per day [-]", "(c) trips per day")
     if with_vdv:
-        _hbar_panel(fig.add_subplot(gs[3]), labels,
+        hbar_panel(fig.add_subplot(gs[3]), labels,
                     [float(ps[label]["vdv_estimate"]) for label in labels], "{:.1f}",
                     "estimated VDV of the day [m/s^1.75]", "(d) estimated VDV",
                     vdv_limit, None if vdv_limit is None else f"limit {vdv_limit:g} m/s^1.75")
@@ -698,11 +657,11 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
     ax1.margins(0.08)
     ax1.set_title("(a) suspension setting")
 
-    _hbar_panel(fig.add_subplot(gs[1]), labels,
+    hbar_panel(fig.add_subplot(gs[1]), labels,
                 [float(designs[label]["trips_per_day"]) for label in labels], "{:.3f}",
                 "trips per day [-]", "(b) trips per day")
     ax3 = fig.add_subplot(gs[2])
-    _grouped_hbars(ax3, segments, labels, {lb: designs[lb]["speeds_kmh"] for lb in labels},
+    grouped_hbars(ax3, segments, labels, {lb: designs[lb]["speeds_kmh"] for lb in labels},
                    "{:.0f}")
     ax3.set_xlabel("speed [km/h]")
     top = max((max(designs[lb]["speeds_kmh"].values()) for lb in labels), default=1)

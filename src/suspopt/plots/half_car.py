@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
+from .bars import grouped_hbars, hbar_panel
 from .style import WIDTH, styled
 
 __all__ = ["HALF_CAR_LABELS", "transfer_figure", "seat_plan_figure", "flat_ride_figure"]
@@ -153,8 +154,6 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
     -------
     matplotlib.figure.Figure
     """
-    from .figures import _grouped_hbars, _hbar_panel
-
     t = _frame(plans, "plans", ("plan", "segment", "speed_kmh", "plan_seat_A_z8",
                                 "plan_seat_1.4A_x8", "plan_trips_per_day"))
     labels = list(dict.fromkeys(t["plan"]))
@@ -166,7 +165,7 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
     ax = fig.add_subplot(gs[0])
     speeds = {lb: t[t["plan"] == lb].set_index("segment")["speed_kmh"].astype(float).to_dict()
               for lb in labels}
-    _grouped_hbars(ax, segments, labels, speeds, "{:.1f}")
+    grouped_hbars(ax, segments, labels, speeds, "{:.1f}")
     ax.set_xlabel("speed [km/h]")
     ax.set_xlim(0, 1.25 * float(t["speed_kmh"].max()))
     ax.set_title("(a) speed per segment")
@@ -177,7 +176,7 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
     axes = {"A_z(8) (Wk)": "plan_seat_A_z8", "1.4 A_x(8) (Wd)": "plan_seat_1.4A_x8"}
     values = {name: {short[p]: float(first.loc[p, col]) for p in labels}
               for name, col in axes.items()}
-    grouped = _grouped_hbars(ax2, [short[p] for p in labels], list(axes), values, "{:.3f}",
+    grouped = grouped_hbars(ax2, [short[p] for p in labels], list(axes), values, "{:.3f}",
                              colors={name: "0.75" for name in axes})
     for bars, hatch in zip(grouped, ("", "//"), strict=True):
         for bar in bars:
@@ -191,7 +190,7 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
     ax2.set_xlabel("daily exposure at the seat [m/s²]")
     ax2.set_title("(b) A(8) at the seat, per axis")
     ax2.grid(True, axis="x", alpha=0.3)
-    _hbar_panel(fig.add_subplot(gs[2]), [short[p] for p in labels],
+    hbar_panel(fig.add_subplot(gs[2]), [short[p] for p in labels],
                 [float(first.loc[p, "plan_trips_per_day"]) for p in labels], "{:.3f}",
                 "trips per day [-]", "(c) trips per day")
     handles, names = ax.get_legend_handles_labels()

@@ -25,7 +25,9 @@ the reference report's three tasks, done on any car and route:
 The package, one concept a module: :mod:`.study` (the study's definition and
 its result :class:`Study`), :mod:`.compute` (:func:`run_study`, one function
 per step), :mod:`.tables` (CSV tables and ``summary.json``), :mod:`.figures`,
-:mod:`.prose` (the sections' text), :mod:`.render` (Markdown and HTML) and
+:mod:`.prose` (the sections' text), :mod:`.findings` (the Inputs section, each
+section's one-sentence finding and its key numbers), :mod:`.render` (Markdown and HTML:
+contents, sections, tables with units in their headers) and
 :mod:`.writer` (:func:`write_report`, :func:`make_report`); the half-car section is
 computed by :mod:`.half_car`, written by :mod:`.half_car_prose` and drawn by
 :mod:`suspopt.plots.half_car`.

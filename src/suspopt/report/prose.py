@@ -1,4 +1,5 @@
-"""The report's sections: a title, a paragraph of computed numbers, a figure and a table each."""
+"""The report's sections: a title, the computed explanation (shown as one bullet a sentence),
+a figure and a table each; :mod:`.findings` adds each one's finding and key numbers."""
 
 from __future__ import annotations
 
