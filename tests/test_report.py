@@ -71,7 +71,8 @@ def test_every_figure_written_and_not_blank(report):
     for name in figs:
         path = report["out"] / name
         img = mpimg.imread(path)
-        assert img.ndim == 3 and img.shape[0] > 500 and img.shape[1] > 800, name
+        # 4.8 in at 150 dpi (720 px), one column, legible on a phone (issue 19 s5)
+        assert img.ndim == 3 and img.shape[0] > 500 and img.shape[1] >= 720, name
         gray = img[..., :3].mean(axis=2)
         assert gray.std() > 0.05, f"{name} looks blank"
         assert (gray < 0.5).mean() > 0.005, f"{name} has almost no ink"
@@ -144,7 +145,9 @@ def test_page_structure_contents_inputs_findings_units(report, car):
     # headers: every column the page shows has its header with a unit
     for name, header in COLUMN_HEADERS.items():
         assert column_header(name) == header
-    for head in re.findall(r"<th>([^<]*)</th>", html):
+    import html as html_lib
+
+    for head in map(html_lib.unescape, re.findall(r"<th>([^<]*)</th>", html)):
         assert "[" in head or head in {
             "quantity", "value", "corner", "plan", "segment", "design", "limit", "unit",
             "car", "output", "family", "objective", "road", "binding axis", "within Olley",
@@ -282,7 +285,9 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
     assert all(isinstance(fig, Figure) for fig in figs)
     assert all(fig.axes and fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel()
                for fig in figs)
-    assert all("[" in fig.axes[0].get_ylabel() for fig in figs)  # a unit on every y axis
+    # a unit on the quantity's axis (y; x for the plans' horizontal bars)
+    assert all("[" in fig.axes[0].get_ylabel() or "[" in fig.axes[0].get_xlabel()
+               for fig in figs)
     assert "matplotlib.pyplot" not in sys.modules or not sys.modules[
         "matplotlib.pyplot"].get_fignums()
     assert matplotlib.get_backend() == backend
@@ -536,6 +541,7 @@ def test_a_route_on_a_measured_road_is_reported_without_the_codesign(tmp_path):
     assert any("co-design is left out" in s for s in summary["notes"])
     assert summary["optimised_plan"]["certificate"]["global"] is True
     md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
-    section = md.split("Suspension + speed co-design", 1)[1].split("\n## ", 1)[0]
+    section = next(b for b in md.split("\n## ")
+                   if b.split("\n", 1)[0].endswith(". Suspension + speed co-design"))
     assert "Not solved on this route" in section and "![" not in section
     assert "Table:" not in section

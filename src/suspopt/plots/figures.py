@@ -575,6 +575,7 @@ def speed_plans_figure(plans: Mapping, exposure_limit: float | None = 1.15,
     grouped_hbars(ax1, segments, labels, {lb: ps[lb]["speeds_kmh"] for lb in labels},
                    "{:.1f}")
     ax1.set_xlabel("speed [km/h]")
+    ax1.set_ylabel("road type (segment)")
     ax1.set_xlim(0, max((max(p["speeds_kmh"].values()) for p in ps.values()), default=1) * 1.25)
     ax1.set_title("(a) speed per segment")
     ax1.grid(True, axis="x", alpha=0.3)

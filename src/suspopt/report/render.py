@@ -60,7 +60,7 @@ TABLE_NOTES = {
 #: tables wrap their headers and scroll inside their own box where they are still wider.
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:1.5rem auto;"
         "padding:0 12px;line-height:1.45;color:#222}"
-        "img{display:block;max-width:100%;height:auto;margin:.5rem auto}"
+        "img{display:block;max-width:100%;width:36rem;height:auto;margin:.5rem auto}"
         "figure{margin:.8rem 0;border:1px solid #ddd}"
         "figcaption{font-size:.9rem;color:#555;padding:.2rem .5rem}"
         ".tbl{max-width:100%;overflow-x:auto;margin:.5rem 0}"
