@@ -26,8 +26,10 @@ STYLE = {"font.size": SMALLEST, "axes.titlesize": 13.0, "axes.labelsize": 12.5,
          "xtick.labelsize": SMALLEST, "ytick.labelsize": SMALLEST,
          "legend.fontsize": SMALLEST, "legend.title_fontsize": SMALLEST,
          "figure.titlesize": 13.5, "legend.framealpha": 0.9}
-#: Characters per line of a wrapped title at :data:`WIDTH`.
+#: Characters per line of a wrapped figure title / panel title at :data:`WIDTH` (a panel
+#: with long tick labels on its y axis is narrower than the figure).
 _TITLE_CHARS = 38
+_PANEL_CHARS = 30
 
 
 def displayed_points(font_pt: float, figure_in: float, shown_px: float) -> float:
@@ -41,8 +43,8 @@ def finish(fig):
     for ax in fig.axes:
         ax.tick_params(labelsize=SMALLEST)
         title = ax.get_title()
-        if len(title) > _TITLE_CHARS:
-            ax.set_title(textwrap.fill(title, _TITLE_CHARS))
+        if len(title) > _PANEL_CHARS and "\n" not in title:
+            ax.set_title(textwrap.fill(title, _PANEL_CHARS))
     sup = getattr(fig, "_suptitle", None)
     if sup is not None and len(sup.get_text()) > _TITLE_CHARS:
         sup.set_text(textwrap.fill(sup.get_text(), _TITLE_CHARS))
