@@ -169,6 +169,11 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
     return out
 
 
+#: :func:`psd_kernel` compiled once per shape (the entry points' probes and PSDs: eagerly,
+#: each of its array operations compiled on its own, some 20 compiles a call shape).
+_psd_kernel_jit = jax.jit(psd_kernel, static_argnames=("outputs", "weighting"))
+
+
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
 def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
     """The package's one mean-square kernel: E[y^2] of each of ``outputs`` (pure jax, jitted).
@@ -504,8 +509,8 @@ def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
     for end in ends:
         probes = jnp.asarray(_PROBES[end])
         cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
-        for name, g, ms in zip(outputs, psd_kernel(qc, road, speed, probes, outputs, weighting),
-                               values, strict=True):
+        for name, g, ms in zip(outputs, _psd_kernel_jit(qc, road, speed, probes, outputs,
+                                                        weighting), values, strict=True):
             g = np.asarray(g)
             with np.errstate(all="ignore"):
                 s = np.log(g[..., 1] / g[..., 0]) / np.log(probes[1] / probes[0])
@@ -555,6 +560,11 @@ def _one_weighting(weighting):
     return quarter_car_weighting(weighting)
 
 
+def _host(qc: QuarterCar) -> QuarterCar:
+    """``qc`` with numpy float64 fields (for the host-side flags of :func:`mean_square`)."""
+    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf, dtype=np.float64), qc)
+
+
 def _prepare(qc, road, speed, output, weighting):
     """Validated (outputs, single, speed, batch shape) of an entry point's arguments."""
     check_quarter_car(qc)
@@ -577,9 +587,13 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     weighting = _one_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
+    # the flags on the host (numpy, a few hundred flops a design): compiling the closed-form
+    # factorisation into every shape's kernel cost ~80 % of each compile (issue 19, section 5)
+    values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
+                          outputs, weighting)
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
-    values, bad = checked_mean_squares(qc, road, speed, grid.omega, grid.weights,
-                                       grid.log_omega, band, outputs, weighting)
+    with np.errstate(all="ignore"):
+        bad = unresolved_designs(_host(qc), grid.log_omega, band)
     values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
                              [np.asarray(v) for v in values], shape, bad=np.asarray(bad))
     check_whole_axis(qc, road, speed, outputs, weighting, grid, values)
@@ -659,6 +673,6 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
         check_positive("f_hz", f_hz, " [Hz]")
     omega = 2 * np.pi * f
-    psds = [np.asarray(g) for g in psd_kernel(qc, road, speed, jnp.asarray(omega), outputs,
-                                              weighting)]
+    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, jnp.asarray(omega),
+                                                    outputs, weighting)]
     return psds[0] if single else dict(zip(outputs, psds, strict=True))
