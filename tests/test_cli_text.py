@@ -11,9 +11,9 @@ import types
 import pytest
 
 from suspopt import cli
+from suspopt.cli import main
 from suspopt.cli.commands.codesign import design_line, edge_text
 from suspopt.cli.commands.trips import binding_text
-from suspopt.cli.main import main
 
 
 @pytest.mark.parametrize("argv", [["damping", "--speed", "80"], ["trips", "--exposure", "1"],
