@@ -10,6 +10,7 @@ data, number options take ``a,b,c`` and ``A:B:N`` alike, and the wider matrix of
 inputs.
 """
 
+import importlib
 import json
 import math
 import re
@@ -21,7 +22,8 @@ import pytest
 from conftest import run_cli
 
 import suspopt as so
-from suspopt import cli
+
+cli = importlib.import_module("suspopt.cli.main")
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
 #: every command: a missing command module fails the suite (build_parser imports each one)

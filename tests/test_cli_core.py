@@ -38,7 +38,7 @@ def test_bad_input_one_line_exit_2(args):
 
 
 def test_parse_numbers():
-    from suspopt.cli import CliError, parse_numbers
+    from suspopt.cli.main import CliError, parse_numbers
 
     assert parse_numbers("1,2.5,3") == [1.0, 2.5, 3.0]
     assert parse_numbers("1000:9000:5") == [1000.0, 3000.0, 5000.0, 7000.0, 9000.0]

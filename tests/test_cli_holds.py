@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import _io
+from suspopt.io import atomic as _io
 from suspopt.report import make_report
 
 CLI = [sys.executable, "-m", "suspopt.cli"]

@@ -4,6 +4,7 @@ Every failure is one ``suspopt: error:`` line on stderr, exit 2 (3 for a limit n
 meets, 128 + signal for an interrupt), no traceback, and nothing left on disk.
 """
 
+import importlib
 import json
 import os
 import signal
@@ -18,8 +19,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import _io, cli
 from suspopt.errors import check_finite, describe
+from suspopt.io import atomic as _io
+
+cli = importlib.import_module("suspopt.cli.main")
 
 CLI = [sys.executable, "-m", "suspopt.cli"]
 

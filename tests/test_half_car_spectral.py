@@ -11,7 +11,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import half_car_spectral as hs
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car import (
     HALF_CAR_OUTPUTS,
@@ -20,6 +19,7 @@ from suspopt.models.half_car import (
     half_car_polynomials,
     half_car_response,
 )
+from suspopt.spectra import half_car as hs
 from suspopt.spectra.grid import FrequencyGrid
 
 CAR = so.reference_car()

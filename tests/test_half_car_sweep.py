@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import half_car_sweep as hsw
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car import Seat, half_car
+from suspopt.sweeps import half_car as hsw
 
 CAR = so.reference_car()
 HC = half_car(CAR)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import suspopt as so
-from suspopt import iso2631 as iso
+from suspopt.metrics import iso2631 as iso
 
 FS = 1000.0
 

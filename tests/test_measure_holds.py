@@ -17,9 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import iso2631 as iso
-from suspopt.cli import CliError
 from suspopt.cli.commands import measure as M
+from suspopt.cli.main import CliError
+from suspopt.metrics import iso2631 as iso
 from suspopt.metrics.iso2631_time import RATE_TOLERANCE
 
 

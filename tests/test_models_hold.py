@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import iso2631
+from suspopt.metrics import iso2631
 from suspopt.models.half_car_modes import half_car_matrices
 from suspopt.models.seat import Seat
 from suspopt.models.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES

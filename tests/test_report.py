@@ -28,7 +28,7 @@ def run(*args, cwd=None, timeout=300):
 
 def _earlier_report(out):
     """A report folder an earlier run of the package wrote (through its own folder writer)."""
-    from suspopt import _io
+    from suspopt.io import atomic as _io
 
     with _io.atomic_directory(out, kind="report") as tmp:
         (tmp / "summary.json").write_text('{"earlier": true}\n')
@@ -195,7 +195,7 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
     import matplotlib
     from matplotlib.figure import Figure
 
-    from suspopt import plots
+    from suspopt.plots import figures as plots
 
     backend, rc = matplotlib.get_backend(), dict(matplotlib.rcParams)
     out, s = report["out"], report["summary"]

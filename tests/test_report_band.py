@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import suspopt as so
-from suspopt import plots
 from suspopt.errors import SuspoptError
+from suspopt.plots import figures as plots
 from suspopt.report.band import (
     BAND_TAIL_COLUMNS,
     LIMITED_QUANTITIES,

@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 
 import suspopt as so
-from suspopt import half_car_plots as hp
 from suspopt.errors import SuspoptError
 from suspopt.models.seat import Seat
+from suspopt.plots import half_car as hp
 from suspopt.report import half_car as H
 
 CAR = so.reference_car()

@@ -6,7 +6,7 @@ from scipy.integrate import quad
 
 import suspopt as so
 import suspopt.roads.psd
-from suspopt import iso2631
+from suspopt.metrics import iso2631
 
 
 def test_power_law_psd_formula():

@@ -9,9 +9,9 @@ import pytest
 from conftest import run_cli
 
 import suspopt as so
-from suspopt import grid_sweep as sweep_module
-from suspopt import sweep_blocks
 from suspopt.errors import SuspoptError
+from suspopt.sweeps import blocks as sweep_blocks
+from suspopt.sweeps import grid as sweep_module
 
 ROADS = {"smooth": so.PowerLawRoad(1e-6, 3.0), "rough": so.PowerLawRoad(10e-6, 2.5),
          "very_rough": so.PowerLawRoad(100e-6, 2.0)}

@@ -10,10 +10,10 @@ from conftest import run_cli
 
 import suspopt as so
 from suspopt import budget
-from suspopt import half_car_sweep as hs
-from suspopt import timedomain as td
 from suspopt._jax import jnp, x64
 from suspopt.errors import ResourceLimitError, SuspoptError
+from suspopt.sweeps import half_car as hs
+from suspopt.timedomain import simulate as td
 
 
 @pytest.fixture
@@ -224,7 +224,7 @@ def test_simulate_over_the_budget_is_refused_before_allocating(front, small_budg
 def test_simulate_estimate_bounds_host_and_xla_memory(front, half):
     """tracemalloc (numpy's host arrays) plus XLA's buffers of the scan stay within the
     estimate the budget is checked with."""
-    from suspopt import half_car_timedomain as htd
+    from suspopt.timedomain import half_car as htd
 
     model = (so.reference_car().half_car().replace(front_damping=np.linspace(1e3, 4e3, 6))
              if half else front.replace(damping=np.linspace(1e3, 4e3, 6)))

@@ -8,7 +8,7 @@ from scipy import signal
 
 import suspopt as so
 import suspopt.metrics.iso2631
-from suspopt import timedomain as td
+from suspopt.timedomain import simulate as td
 
 
 def _roads():
