@@ -91,10 +91,13 @@ def brute_force(hc, route, limit, n=24, n_fine=11):
     return best, v, trips, ok
 
 
-def _check(hc, route, limit):
+def _check(hc, route, limit, plan=None):
+    """``plan``: the plan ``optimise_speeds(hc, route, exposure_limit=limit)`` returned, when
+    the caller already has it (solved again otherwise)."""
     best, _v, trips, ok = brute_force(hc, route, limit)
     try:
-        plan = optimise_speeds(hc, route, exposure_limit=limit)
+        if plan is None:
+            plan = optimise_speeds(hc, route, exposure_limit=limit)
     except InfeasibleError:
         assert best == 0.0, "refused as infeasible although the brute force meets the limit"
         slow = evaluate_speeds(hc, route, [HALF_CAR_MIN_SPEED / KMH] * len(route.segments))
@@ -130,14 +133,22 @@ def test_three_segment_family(seed):
 
 # -- the issue's cases -------------------------------------------------------------------
 
-def test_reference_route_stiff_seat_reaches_the_brute_force():
-    # issue 16 §2: 3.836 trips at 67.9/110/110 km/h, A(8) 1.1415 (slack), multipliers 0,
-    # gap inf, success=True; a brute force reaches 3.893 at 69.2/110/110 km/h
+@pytest.fixture(scope="module")
+def stiff_seat():
+    """Issue 16 §2's stiff seat on the reference route: (half car, route, its certified plan
+    at 1.15 m/s^2), solved once for the three tests that need that plan."""
     hc = half_car(so.reference_car(), pitch_inertia=2500.0,
                   seat=Seat(mass=80.0, stiffness=150000.0, damping=1500.0, position=-0.25,
                             height=0.5))
     route = so.reference_route()
-    plan = _check(hc, route, 1.15)
+    return hc, route, optimise_speeds(hc, route, exposure_limit=1.15)
+
+
+def test_reference_route_stiff_seat_reaches_the_brute_force(stiff_seat):
+    # issue 16 §2: 3.836 trips at 67.9/110/110 km/h, A(8) 1.1415 (slack), multipliers 0,
+    # gap inf, success=True; a brute force reaches 3.893 at 69.2/110/110 km/h
+    hc, route, plan = stiff_seat
+    plan = _check(hc, route, 1.15, plan)
     assert plan.trips_per_day > 3.8929
     assert plan.exposure == pytest.approx(1.15, rel=1e-9)          # the limit binds
     assert plan.speeds_kmh["smooth"] == pytest.approx(69.19, abs=0.01)
@@ -236,32 +247,24 @@ def test_several_segments_infeasible_only_with_a_proof(issue_car):
     _check(issue_car, route, 1.0)
 
 
-def test_unproven_setup_for_design_searches_matches_the_certified_plan():
+def test_unproven_setup_for_design_searches_matches_the_certified_plan(stiff_seat):
     # HalfCarSetup(prove=False) is what the half-car codesign calls per design
     from suspopt.trips.half_car_optimise import HalfCarSetup
     from suspopt.trips.limits import Limits
 
-    hc = half_car(so.reference_car(), pitch_inertia=2500.0,
-                  seat=Seat(mass=80.0, stiffness=150000.0, damping=1500.0, position=-0.25,
-                            height=0.5))
-    route = so.reference_route()
+    hc, route, plan = stiff_seat
     res = HalfCarSetup(hc, route, Limits(exposure_limit=1.15), prove=False).solve()
-    plan = optimise_speeds(hc, route, exposure_limit=1.15)
     assert route.driving_hours / res.trip == pytest.approx(plan.trips_per_day, rel=1e-3)
     assert route.driving_hours / res.trip <= plan.certificate["trips_per_day_upper_bound"]
 
 
-def test_a_spent_search_budget_is_an_honest_uncertified_plan():
+def test_a_spent_search_budget_is_an_honest_uncertified_plan(stiff_seat):
     from suspopt.trips.half_car_lagrangian import RoutePlan
     from suspopt.trips.half_car_optimise import HalfCarSetup, _certificate
     from suspopt.trips.limits import Limits
 
-    hc = half_car(so.reference_car(), pitch_inertia=2500.0,
-                  seat=Seat(mass=80.0, stiffness=150000.0, damping=1500.0, position=-0.25,
-                            height=0.5))
-    route = so.reference_route()
+    hc, route, best = stiff_seat
     setup = HalfCarSetup(hc, route, Limits(exposure_limit=1.15))
-    best = optimise_speeds(hc, route, exposure_limit=1.15)
     plan = RoutePlan(setup.problem(), setup.response, setup.dose, setup.kd, setup.seg_kind,
                      setup.seg_w)
     res, proven = plan.solve(max_nodes=3)
