@@ -8,10 +8,10 @@ from hypothesis import strategies as st
 
 import suspopt as so
 import suspopt.spectra.kernel
-from suspopt import damping_optimum as D
-from suspopt import pareto as P
 from suspopt._jax import float64, jnp
 from suspopt.io.tables import write_table
+from suspopt.optimise import damping as D
+from suspopt.optimise import pareto as P
 from suspopt.optimise.front import FrontProblem
 
 V80 = 80 / 3.6

@@ -41,9 +41,11 @@ from ..spectra.kernel import (
 )
 from ..units import QUARTER_CAR_UNITS
 from .bounds import check_bounds, check_count, check_tolerance
+from .registry import ModelRegistry
 
 __all__ = ["optimal_damping", "DampingResult", "damping_table", "DAMPING_TABLE_UNITS",
-           "bracketed_minimum", "BracketedMinimum", "damping_result"]
+           "bracketed_minimum", "BracketedMinimum", "damping_result", "OPTIMAL_DAMPING",
+           "quarter_car_optimal_damping", "REPORT_DAMPING_BOUNDS"]
 
 _FIELDS = QuarterCar.field_names()
 
@@ -104,7 +106,9 @@ class DampingResult:
     objective, weighting : str
         What was minimised.
     bounds : tuple
-        (lo, hi) [Ns/m].
+        (lo, hi) [``unit``].
+    field, unit : str
+        The field optimised and its unit ("damping", "Ns/m" for a QuarterCar).
     """
 
     damping: np.ndarray
@@ -119,6 +123,8 @@ class DampingResult:
     objective: str
     weighting: str | None
     bounds: tuple[float, float]
+    field: str = "damping"
+    unit: str = "Ns/m"
 
     @property
     def x(self):
@@ -218,15 +224,6 @@ def _newton(evaluate, x, a, b, active, xtol, maxiter):
     return x, converged, nit, nfev
 
 
-def _is_half_car(model) -> bool:
-    """Whether ``model`` is a :class:`~suspopt.models.half_car.HalfCar` (imported when needed)."""
-    if isinstance(model, QuarterCar):
-        return False
-    from ..models.half_car import HalfCar
-
-    return isinstance(model, HalfCar)
-
-
 def _check_damping_inputs(qc, road, objective, weighting, bounds, grid, speed, n_scan, xtol,
                           maxiter):
     check_output(objective)
@@ -242,85 +239,117 @@ def _check_damping_inputs(qc, road, objective, weighting, bounds, grid, speed, n
     return lo, hi, grid, n_scan, xtol, maxiter
 
 
-@x64
-def optimal_damping(qc: QuarterCar, road, speed, objective: str | None = None,
-                    bounds=(1000.0, 9000.0), weighting=None, grid=None, *, n_scan: int = 17,
-                    xtol: float = 1e-9, maxiter: int = 100, field: str | None = None
-                    ) -> DampingResult:
-    """Damping that minimises one rms response, for every design of a batch.
+#: Implementations of :func:`optimal_damping` by model class (:mod:`.registry`).
+OPTIMAL_DAMPING = ModelRegistry("optimal_damping")
+#: The damping interval searched when none is given for a QuarterCar or a HalfCar (the
+#: report's Task 2 range) [Ns/m].
+REPORT_DAMPING_BOUNDS = (1000.0, 9000.0)
 
-    Minimises f(d_s) = E[y^2] (the report's Eq. 26 squared) over
-    ``bounds[0] <= d_s <= bounds[1]`` separately for each design of the batch
-    given by ``qc``'s other fields, ``road`` and ``speed`` (its own damping is
-    ignored; the batch shape is :func:`suspopt.spectra.kernel.batch_shape`'s, so a
-    tabulated road is one road).  Method: a scan of ``n_scan`` evenly spaced
-    dampings brackets the best node; then a safeguarded Newton iteration on
-    f'(d_s) = 0 with f' and f'' from ``jax.grad``/``jax.jvp`` (exact
-    derivatives of the quadrature), falling back to bisection whenever a
-    Newton step leaves the bracket.  All designs are iterated together (one
-    batched evaluation per iteration).
+
+@x64
+def optimal_damping(model, road, speed, objective: str | None = None, bounds=None,
+                    weighting=None, grid=None, *, n_scan: int = 17, xtol: float = 1e-9,
+                    maxiter: int = 100, field: str | None = None) -> DampingResult:
+    """The value of one field that minimises one rms response, for every design of a batch.
+
+    Minimises f(d) = E[y^2] (the report's Eq. 26 squared) over
+    ``bounds[0] <= d <= bounds[1]`` separately for each design of the batch
+    given by the model's other fields (its own value of ``field`` is ignored),
+    ``road`` and ``speed``.  Method, for every model: a scan of ``n_scan``
+    evenly spaced values brackets the best node; then a safeguarded Newton
+    iteration on f'(d) = 0 with f' and f'' from JAX (exact derivatives of the
+    quadrature), falling back to bisection whenever a Newton step leaves the
+    bracket (:func:`bracketed_minimum`); it stops when a step is below ``xtol``
+    relative.  All designs are iterated together (one batched evaluation per
+    iteration).  The model's part (the mean squares and their derivatives) is
+    looked up by its class in :data:`OPTIMAL_DAMPING`:
+
+    * a :class:`~suspopt.models.vehicle.QuarterCar`: its one ``damping``
+      (closed-form transfer functions, :mod:`suspopt.spectra.kernel`; the batch
+      shape is :func:`~suspopt.spectra.kernel.batch_shape`'s, so a tabulated road
+      is one road and ``speed`` may be an array);
+    * a :class:`~suspopt.models.half_car.HalfCar`: ``field`` "front_damping" (the
+      default), "rear_damping" or "seat_damping", the wheelbase delay included
+      (:func:`suspopt.optimise.half_car_damping.half_car_optimal_damping`);
+    * any other :class:`~suspopt.models.linear.LinearModel`: any one of its
+      fields (``field`` required), the mean squares of the modal form
+      (:func:`suspopt.optimise.design.model_optimal_damping`), one speed.
 
     An optimum on a bound (f' >= 0 at the lower bound or f' <= 0 at the upper
     one, e.g. travel, which falls monotonically with damping) is returned as
     that bound with ``at_bound`` = -1 or +1 and said in ``message``; it is a
     true (KKT) optimum of the bounded problem and counts as converged.
 
-    A :class:`~suspopt.models.half_car.HalfCar` optimises one of its dampers
-    (``field``: "front_damping", the default, "rear_damping" or "seat_damping")
-    for one of its outputs by the same method, the wheelbase delay included
-    (:func:`suspopt.optimise.half_car_damping.half_car_optimal_damping`).
-
     Parameters
     ----------
-    qc : QuarterCar or HalfCar
-        Designs [SI]; fields other than the damping optimised may be arrays (a batch).
+    model : QuarterCar, HalfCar or LinearModel
+        Designs [SI]; fields other than the one optimised may be arrays (a batch).
     road : PowerLawRoad or other road
         Road spectrum.
     speed : float or array_like
-        Speed [m/s], > 0; broadcasts with the batch.
+        Speed [m/s], > 0 (a QuarterCar's broadcasts with the batch).
     objective : str, optional
-        Output name: "sprung_accel" [m/s^2] (the default), "tyre_force" [N],
-        "travel" [m], ...; for a HalfCar one of
+        Output name.  QuarterCar: "sprung_accel" [m/s^2] (the default),
+        "tyre_force" [N], "travel" [m], ...; HalfCar: one of
         :data:`~suspopt.models.half_car.HALF_CAR_OUTPUTS` (default the body
-        acceleration over the damper's axle, ``seat_accel_z`` for the seat's).
-    bounds : (float, float)
-        Damping interval [Ns/m], 0 < lo < hi.  Default the report's 1000-9000 Ns/m.
+        acceleration over the damper's axle, ``seat_accel_z`` for the seat's);
+        LinearModel: one of its ``output_names`` (default the output of its
+        exposure axis z).
+    bounds : (float, float), optional
+        Interval of ``field`` [its unit], lo < hi.  Default: the report's
+        1000-9000 Ns/m for a QuarterCar or HalfCar (0 < lo there); for a
+        LinearModel the field's own range (``model.fields[field].bounds``), and
+        given bounds must lie inside it.
     weighting : str or mapping, optional
-        ISO 2631-1 weighting of ``sprung_accel`` (e.g. "Wk"); for a HalfCar one
-        name (applied to an m/s^2 objective) or a mapping output -> name.
+        ISO 2631-1 weighting: QuarterCar, of ``sprung_accel`` (e.g. "Wk");
+        HalfCar and LinearModel, one name (applied to an m/s^2 objective) or a
+        mapping output -> name (e.g. ``{"seat_accel_z": "Wk"}``).
     grid : FrequencyGrid, optional
-        Quadrature rule; default the package's accurate rule (a HalfCar's:
-        :func:`~suspopt.spectra.half_car.half_car_grid`).
+        Quadrature rule; default the model's accurate rule (a HalfCar's:
+        :func:`~suspopt.spectra.half_car.half_car_grid`; a LinearModel's:
+        :func:`~suspopt.optimise.design.model_rule`).
         ``FrequencyGrid.uniform()`` is the report's 4991-point Riemann sum.
     n_scan : int
         Nodes of the bracketing scan (a whole number >= 3).
     xtol : float
-        Relative step tolerance on d_s [-], 0 < xtol < 1.
+        Relative step tolerance on the optimum [-], 0 < xtol < 1.
     maxiter : int
         Iteration limit (>= 1).
     field : str, optional
-        The damping optimised: None or "damping" for a QuarterCar; for a HalfCar
-        "front_damping" (default), "rear_damping" or "seat_damping" (a compliant seat).
+        The field optimised: None or "damping" for a QuarterCar; for a HalfCar
+        "front_damping" (default), "rear_damping" or "seat_damping" (a compliant
+        seat); for a LinearModel any of its fields (required).
 
     Returns
     -------
     DampingResult
+        ``x`` (alias ``damping``) the optimum per design, ``fun`` (alias
+        ``rms``) the objective's rms there, ``success`` and ``message``.
 
     Raises
     ------
     SuspoptError
-        Bad inputs, or a model value that is not finite (inputs outside the
-        model's numeric range).
+        Bad inputs (an unknown field or objective, bounds outside the field's
+        range or lo >= hi, ...), a model that is none of the above, or a model
+        value that is not finite (inputs outside the model's numeric range).
     ResourceLimitError
         A batch x scan (or batch x quadrature) beyond the memory budget
         (:mod:`suspopt.budget`).
     """
-    if _is_half_car(qc):
-        from .half_car_damping import half_car_optimal_damping
+    implementation = OPTIMAL_DAMPING(model)
+    return implementation(model, road, speed, objective, bounds, weighting, grid,
+                          n_scan=n_scan, xtol=xtol, maxiter=maxiter, field=field)
 
-        return half_car_optimal_damping(qc, road, speed, objective, bounds, weighting, grid,
-                                        n_scan=n_scan, xtol=xtol, maxiter=maxiter,
-                                        field="front_damping" if field is None else field)
+
+@OPTIMAL_DAMPING.register(QuarterCar)
+@x64
+def quarter_car_optimal_damping(qc: QuarterCar, road, speed, objective=None, bounds=None,
+                                weighting=None, grid=None, *, n_scan: int = 17,
+                                xtol: float = 1e-9, maxiter: int = 100, field=None
+                                ) -> DampingResult:
+    """:func:`optimal_damping` of a QuarterCar's damping (closed-form kernel); arguments
+    as there, ``bounds`` None the report's 1000-9000 Ns/m."""
+    bounds = REPORT_DAMPING_BOUNDS if bounds is None else bounds
     if field not in (None, "damping"):
         raise SuspoptError(f"field = {field!r} is not allowed for a QuarterCar; it has one "
                            "damping: give field=None or 'damping'")
@@ -420,11 +449,13 @@ def bracketed_minimum(evaluate, scan, lo: float, hi: float, size: int, n_scan: i
 
 
 def damping_result(found: BracketedMinimum, shaped, objective: str, weighting,
-                   bounds: tuple[float, float], xtol: float) -> DampingResult:
+                   bounds: tuple[float, float], xtol: float, field: str = "damping",
+                   unit: str = "Ns/m") -> DampingResult:
     """The :class:`DampingResult` of a :func:`bracketed_minimum` of mean squares.
 
     ``found.f`` are mean squares [unit^2] and ``found.g`` their derivatives;
-    ``shaped`` puts a flat array back in the batch shape.
+    ``shaped`` puts a flat array back in the batch shape; ``field`` [``unit``] is what
+    was optimised.
     """
     lo, hi = bounds
     converged, at_bound = found.converged, found.at_bound
@@ -436,12 +467,13 @@ def damping_result(found: BracketedMinimum, shaped, objective: str, weighting,
            f"{converged.size} designs to a relative step of {xtol:g} in {found.nit} iterations")
     if n_lo or n_hi:
         msg += (f"; optimum on a bound for {n_lo + n_hi} design(s) ({n_lo} at the lower "
-                f"bound {lo:g} Ns/m, {n_hi} at the upper bound {hi:g} Ns/m): widen the bounds "
+                f"bound {lo:g} {unit}, {n_hi} at the upper bound {hi:g} {unit}): widen the bounds "
                 f"to look further")
     return DampingResult(damping=shaped(found.x), rms=shaped(rms_), gradient=shaped(grad_rms),
                          at_bound=shaped(at_bound), converged=shaped(converged),
                          success=success, message=msg, nit=found.nit, nfev=found.nfev,
-                         objective=objective, weighting=weighting, bounds=(lo, hi))
+                         objective=objective, weighting=weighting, bounds=(lo, hi),
+                         field=field, unit=unit)
 
 
 def _rms_checked(qc, road, speed, outputs, grid, weighting) -> dict[str, np.ndarray]:

@@ -1,8 +1,11 @@
 """The front's subproblems: a design box in scaled variables, solved by SLSQP on JAX gradients.
 
 :class:`FrontProblem` evaluates the rms outputs of designs in a box and their
-Jacobian (forward-mode JAX through the closed-form transfer functions and the
-quadrature, :func:`suspopt.spectra.kernel.mean_squares`).  On it:
+Jacobian (forward-mode JAX through the model's mean squares and the quadrature),
+for any model: the model's part is looked up in :data:`FRONT_MODELS` by its class
+(the QuarterCar's closed-form kernel, :class:`QuarterCarFront`; the HalfCar's in
+:mod:`suspopt.optimise.half_car_front`; any other LinearModel's modal form,
+:class:`ModelFront`).  On it:
 
 * :func:`minimise_output` -- one rms minimised over the box (and constraints);
 * :func:`anchor` -- a lexicographic single-objective optimum (an end of the front);
@@ -27,15 +30,35 @@ from typing import Any
 import numpy as np
 
 from .._jax import jax, jnp, x64
-from ..errors import InfeasibleError
-from ..models.quarter_car import OUTPUTS
+from ..errors import InfeasibleError, SuspoptError
+from ..models.linear import LinearModel
+from ..models.quarter_car import OUTPUTS, check_output
 from ..models.vehicle import QuarterCar
 from ..spectra.grid import FrequencyGrid
-from ..spectra.kernel import mean_squares, rms
+from ..spectra.kernel import (
+    check_grid,
+    check_quarter_car,
+    check_road,
+    check_speed,
+    check_weighting,
+    mean_squares,
+    rms,
+)
 from ..units import QUARTER_CAR_UNITS
+from .bounds import check_constraints, check_design_box, check_objectives
+from .design import (
+    ModelDesign,
+    check_model_box,
+    check_model_output,
+    check_model_weighting,
+    model_rule,
+)
+from .reference_study import default_design_box
+from .registry import ModelRegistry
 
-__all__ = ["FrontSpec", "FrontProblem", "slsqp", "kkt_residual", "minimise_output", "anchor",
-           "pascoletti_serafini", "check_feasible", "snap"]
+__all__ = ["FrontSpec", "FrontProblem", "FRONT_MODELS", "QuarterCarFront", "ModelFront",
+           "slsqp", "kkt_residual", "minimise_output", "anchor", "pascoletti_serafini",
+           "check_feasible", "snap"]
 
 
 @functools.partial(jax.jit, static_argnames=("fields", "outputs", "weighting"))
@@ -60,7 +83,7 @@ class FrontSpec:
 
     Attributes
     ----------
-    qc : QuarterCar or HalfCar
+    qc : QuarterCar, HalfCar or LinearModel
         Base design (scalar) [SI]; fields not in ``bounds`` stay as given.
     road : road
         Road spectrum.
@@ -99,21 +122,171 @@ class FrontSpec:
             object.__setattr__(self, "weighting", MappingProxyType(dict(self.weighting)))
 
 
+#: The model's part of a front, by model class (:mod:`.registry`): a class with
+#: ``spec(model, road, speed, bounds, objectives, constraints, weighting, grid)`` (the
+#: validated :class:`FrontSpec`), ``units(model)`` ((field units, output units)),
+#: ``ALWAYS`` (outputs evaluated at every design) and, built from a spec, the methods
+#: ``rms_values``, ``rms_jacobian``, ``model_fields``, ``extra_values`` and
+#: ``design_values`` of :class:`FrontProblem` (with the fields and outputs as arguments).
+FRONT_MODELS = ModelRegistry("pareto_front")
+
+
+@FRONT_MODELS.register(QuarterCar)
+class QuarterCarFront:
+    """The QuarterCar's part of a front: the closed-form kernel (:mod:`suspopt.spectra.kernel`)."""
+
+    ALWAYS: tuple[str, ...] = ("sprung_accel", "tyre_force", "travel")
+
+    @staticmethod
+    def units(model=None) -> tuple[Mapping[str, str], Mapping[str, str]]:
+        return QUARTER_CAR_UNITS, OUTPUTS
+
+    @staticmethod
+    def spec(qc, road, speed, bounds, objectives, constraints, weighting, grid) -> FrontSpec:
+        """The validated spec (``bounds`` None the study's box, objectives None
+        ``("sprung_accel", "tyre_force")``)."""
+        check_quarter_car(qc)
+        if qc.shape != ():
+            raise SuspoptError(f"pareto_front needs one base design; qc has batch shape "
+                               f"{qc.shape} (give the ranges as bounds instead)")
+        if bounds is None:
+            bounds = default_design_box(float(qc.spring_stiffness))
+        if np.ndim(speed) != 0:
+            raise SuspoptError(f"speed = {speed!r} must be one value [m/s] for a front")
+        check_speed(speed)
+        checked = check_design_box(bounds)
+        objectives = check_objectives(("sprung_accel", "tyre_force") if objectives is None
+                                      else objectives, check_output, OUTPUTS)
+        cons = check_constraints(constraints, objectives, check_output, OUTPUTS)
+        check_road(road)
+        check_weighting(weighting)
+        return FrontSpec(qc, road, speed, checked, objectives, cons, weighting,
+                         check_grid(grid))
+
+    def __init__(self, spec: FrontSpec):
+        self.spec = spec
+        self._args = None  # device arrays, made under x64 on first use
+
+    def _kernel_args(self) -> tuple:
+        if self._args is None:
+            s = self.spec
+            self._args = (s.qc, s.road, jnp.float64(s.speed), jnp.asarray(s.grid.omega),
+                          jnp.asarray(s.grid.weights))
+        return self._args
+
+    @x64
+    def rms_values(self, X, fields, outputs) -> np.ndarray:
+        return np.asarray(_rms_batch(jnp.asarray(X), *self._kernel_args(), fields, outputs,
+                                     self.spec.weighting))
+
+    @x64
+    def rms_jacobian(self, x, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
+        v, j = _rms_and_jacobian(jnp.asarray(x), *self._kernel_args(), fields, outputs,
+                                 self.spec.weighting)
+        return np.asarray(v), np.asarray(j)
+
+    def model_fields(self) -> tuple[str, ...]:
+        return QuarterCar.field_names()
+
+    def extra_values(self, X, fields, outputs) -> dict[str, np.ndarray]:
+        return {}  # ALWAYS are among the outputs
+
+    @x64
+    def design_values(self, designs, outputs) -> np.ndarray:
+        s = self.spec
+        qc_b = s.qc.replace(**{f: np.asarray(designs[f]) for f in self.model_fields()})
+        return np.stack([np.atleast_1d(rms(qc_b, s.road, s.speed, o, s.grid,
+                                           s.weighting if o == "sprung_accel" else None))
+                         for o in outputs], axis=-1)
+
+
+@FRONT_MODELS.register(LinearModel)
+class ModelFront:
+    """Any LinearModel's part of a front: the modal form with JAX derivatives
+    (:class:`~suspopt.optimise.design.ModelDesign`); shows every output of the model."""
+
+    ALWAYS: tuple[str, ...] = ()
+
+    @staticmethod
+    def units(model) -> tuple[Mapping[str, str], Mapping[str, str]]:
+        return {f: spec.unit for f, spec in model.fields.items()}, model.output_units
+
+    @staticmethod
+    def spec(model, road, speed, bounds, objectives, constraints, weighting, grid
+             ) -> FrontSpec:
+        """The validated spec: ``bounds`` (a box of the model's fields inside their ranges)
+        and ``objectives`` (two of its outputs) are required."""
+        if model.shape != ():
+            raise SuspoptError(f"pareto_front needs one base design; {model.name} has batch "
+                               f"shape {model.shape} (give the ranges as bounds instead)")
+        if np.ndim(speed) != 0:
+            raise SuspoptError(f"speed = {speed!r} must be one value [m/s] for a front")
+        check_speed(speed)
+        if bounds is None:
+            raise SuspoptError(f"bounds is None: give a box of {model.name}'s fields, a dict "
+                               f"field -> (lo, hi); its fields are {', '.join(model.fields)}")
+        box = check_model_box(model, bounds)
+        check = functools.partial(check_model_output, model)
+        if objectives is None:
+            raise SuspoptError(f"objectives is None: name two outputs of {model.name}: "
+                               f"{', '.join(model.output_names)}")
+        objectives = check_objectives(objectives, check, model.output_units)
+        cons = check_constraints(constraints, objectives, check, model.output_units)
+        check_model_weighting(model, weighting, tuple(objectives) + tuple(cons))
+        check_road(road)
+        return FrontSpec(model, road, float(speed), box, objectives, cons, weighting,
+                         model_rule(model, speed, grid))
+
+    def __init__(self, spec: FrontSpec):
+        self.spec = spec
+        model = spec.qc
+        self.design = ModelDesign(model, spec.road, spec.speed, spec.grid,
+                                  check_model_weighting(model, spec.weighting,
+                                                        model.output_names))
+
+    def rms_values(self, X, fields, outputs) -> np.ndarray:
+        return np.sqrt(self.design.values(X, fields, outputs))
+
+    def rms_jacobian(self, x, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
+        """d rms = d E[y^2] / (2 rms)."""
+        ms, j = self.design.jacobian(x, fields, outputs)
+        v = np.sqrt(ms)
+        return v, j / (2.0 * v[:, None])
+
+    def model_fields(self) -> tuple[str, ...]:
+        return tuple(self.spec.qc.fields)
+
+    def extra_values(self, X, fields, outputs) -> dict[str, np.ndarray]:
+        extra = tuple(o for o in self.spec.qc.output_names if o not in outputs)
+        if not extra or len(X) == 0:
+            return {}
+        v = self.rms_values(X, fields, extra)
+        return {o: v[:, k] for k, o in enumerate(extra)}
+
+    def design_values(self, designs, outputs) -> np.ndarray:
+        fields = self.model_fields()
+        X = np.stack([np.atleast_1d(np.asarray(designs[f], dtype=np.float64))
+                      for f in fields], axis=-1)
+        return self.rms_values(X, fields, outputs)
+
+
 class FrontProblem:
     """The multi-objective problem of a :class:`FrontSpec` in scaled variables.
 
     u in [0, 1]^n with x = lo + u (hi - lo) per bounded field.  It evaluates
-    the rms of every output involved (objectives, constrained outputs and
-    :attr:`ALWAYS`) and its Jacobian by forward-mode JAX, caching the last few
-    designs; ``nfev``/``njev`` count designs evaluated (values) and with
-    gradients.  Build a fresh one per solve.  This class is the QuarterCar's;
-    :class:`suspopt.optimise.half_car_front.HalfCarFrontProblem` is the HalfCar's (the
-    model-specific parts are :meth:`rms_values`, :meth:`rms_jacobian`,
-    :meth:`model_fields`, :meth:`design_values` and :meth:`extra_values`).
+    the rms of every output involved (objectives, constrained outputs and the
+    model part's ``ALWAYS``) and its Jacobian, caching the last few designs;
+    ``nfev``/``njev`` count designs evaluated (values) and with gradients.
+    Build a fresh one per solve.  One class for every model: the model's part
+    (kernel, fields, units) is :data:`FRONT_MODELS` of the spec's model
+    (:class:`QuarterCarFront`, :class:`ModelFront`, the HalfCar's in
+    :mod:`suspopt.optimise.half_car_front`).
 
     Attributes
     ----------
     spec : FrontSpec
+    part : object
+        The model's part (:data:`FRONT_MODELS`).
     fields : tuple of str
         The bounded fields, in order of u.
     lo, hi : ndarray
@@ -124,24 +297,23 @@ class FrontProblem:
         Positions of the objectives and of the constrained outputs in ``outputs``.
     limits : ndarray
         The constraints' limits, in the order of ``con_idx``.
+    FIELD_UNITS, OUTPUT_UNITS : mapping
+        Units of the model's fields and outputs (messages, table units).
     """
-
-    #: Outputs evaluated with the objectives and constraints at every design.
-    ALWAYS: tuple[str, ...] = ("sprung_accel", "tyre_force", "travel")
-    #: Units of the model's fields and of its outputs (messages, table units).
-    FIELD_UNITS: Mapping[str, str] = QUARTER_CAR_UNITS
-    OUTPUT_UNITS: Mapping[str, str] = OUTPUTS
 
     def __init__(self, spec: FrontSpec):
         self.spec = spec
         self.qc, self.road, self.speed = spec.qc, spec.road, spec.speed
+        part_type = FRONT_MODELS(spec.qc)
+        self.part = part_type(spec)
+        self.FIELD_UNITS, self.OUTPUT_UNITS = part_type.units(spec.qc)
         self.fields = tuple(spec.bounds)
         self.lo = np.array([spec.bounds[f][0] for f in self.fields])
         self.hi = np.array([spec.bounds[f][1] for f in self.fields])
         self.objectives = spec.objectives
         self.constraints = dict(spec.constraints)
         outs = list(self.objectives)
-        for o in [*self.constraints, *self.ALWAYS]:
+        for o in [*self.constraints, *part_type.ALWAYS]:
             if o not in outs:
                 outs.append(o)
         self.outputs = tuple(outs)
@@ -149,16 +321,9 @@ class FrontProblem:
         self.con_idx = [self.outputs.index(o) for o in self.constraints]
         self.limits = np.array([self.constraints[o] for o in self.constraints])
         self.weighting, self.grid = spec.weighting, spec.grid
-        self._args: tuple | None = None  # device arrays, made under x64 on first use
         self.nfev = 0  # designs evaluated (values)
         self.njev = 0  # designs whose gradient was evaluated
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-
-    def _kernel_args(self) -> tuple:
-        if self._args is None:
-            self._args = (self.qc, self.road, jnp.float64(self.speed),
-                          jnp.asarray(self.grid.omega), jnp.asarray(self.grid.weights))
-        return self._args
 
     def x_of(self, u):
         """Designs [SI] of scaled variables u."""
@@ -168,37 +333,27 @@ class FrontProblem:
         """Scaled variables of designs x [SI]."""
         return (np.asarray(x, dtype=np.float64) - self.lo) / (self.hi - self.lo)
 
-    @x64
     def rms_values(self, X) -> np.ndarray:
         """rms of every output at designs X (m, n) [SI] of the bounded fields -> (m, n_outputs)."""
-        return np.asarray(_rms_batch(jnp.asarray(X), *self._kernel_args(), self.fields,
-                                     self.outputs, self.weighting))
+        return self.part.rms_values(np.atleast_2d(X), self.fields, self.outputs)
 
-    @x64
     def rms_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(rms (n_outputs,), d rms / d x (n_outputs, n) [per SI unit]) at one design x [SI]."""
-        v, j = _rms_and_jacobian(jnp.asarray(x), *self._kernel_args(), self.fields,
-                                 self.outputs, self.weighting)
-        return np.asarray(v), np.asarray(j)
+        return self.part.rms_jacobian(np.asarray(x, dtype=np.float64), self.fields,
+                                      self.outputs)
 
     def model_fields(self) -> tuple[str, ...]:
         """Every field of the model (the columns of a front's table)."""
-        return QuarterCar.field_names()
+        return self.part.model_fields()
 
-    @x64
     def extra_values(self, X) -> dict[str, np.ndarray]:
-        """rms of outputs shown with a front but not in :attr:`outputs`, at designs X [SI]
-        (none for the QuarterCar: :attr:`ALWAYS` are in the outputs)."""
-        return {}
+        """rms of outputs shown with a front but not in :attr:`outputs`, at designs X [SI]."""
+        return self.part.extra_values(X, self.fields, self.outputs)
 
-    @x64
     def design_values(self, designs: Mapping[str, np.ndarray]) -> np.ndarray:
         """rms of every output at the designs given by full columns field -> values [SI]
         (every :meth:`model_fields` entry) -> (n, n_outputs)."""
-        qc_b = self.qc.replace(**{f: np.asarray(designs[f]) for f in self.model_fields()})
-        return np.stack([np.atleast_1d(rms(qc_b, self.road, self.speed, o, self.grid,
-                                           self.weighting if o == "sprung_accel" else None))
-                         for o in self.outputs], axis=-1)
+        return self.part.design_values(designs, self.outputs)
 
     @x64
     def values(self, U) -> np.ndarray:

@@ -27,11 +27,17 @@ import numpy as np
 from .._jax import jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError
-from ..models.half_car import HALF_CAR_UNITS, check_half_car
+from ..models.half_car import HALF_CAR_UNITS, HalfCar, check_half_car
 from ..spectra.half_car import half_car_batch_shape, half_car_rule
 from ..spectra.kernel import check_road, check_speed
 from .bounds import check_bounds, check_count, check_tolerance
-from .damping import DampingResult, bracketed_minimum, damping_result
+from .damping import (
+    OPTIMAL_DAMPING,
+    REPORT_DAMPING_BOUNDS,
+    DampingResult,
+    bracketed_minimum,
+    damping_result,
+)
 from .half_car_design import (
     DAMPING_FIELDS,
     check_half_car_objective,
@@ -69,11 +75,12 @@ def _check_interval(hc, field, bounds) -> tuple[float, float]:
     return lo, hi
 
 
+@OPTIMAL_DAMPING.register(HalfCar)
 @x64
-def half_car_optimal_damping(hc, road, speed, objective=None, bounds=(1000.0, 9000.0),
+def half_car_optimal_damping(hc, road, speed, objective=None, bounds=None,
                              weighting=None, grid=None, *, n_scan: int = 17,
                              xtol: float = 1e-9, maxiter: int = 100,
-                             field: str = "front_damping") -> DampingResult:
+                             field: str | None = None) -> DampingResult:
     """The damping ``field`` of a HalfCar that minimises the rms of one output.
 
     Arguments and result as :func:`suspopt.optimal_damping` (module docstring
@@ -81,8 +88,9 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=(1000.0, 90
     damper's axle (``seat_accel_z`` for ``seat_damping``); ``weighting`` one
     ISO 2631-1 name (applied if the objective is an m/s^2 output) or a mapping
     output -> name; ``grid`` None the half car's default rule
-    (:func:`~suspopt.spectra.half_car.half_car_grid`).  ``speed`` [m/s] is
-    required (the wheelbase delay).
+    (:func:`~suspopt.spectra.half_car.half_car_grid`); ``bounds`` None the report's
+    1000-9000 Ns/m; ``field`` None "front_damping".  ``speed`` [m/s] is required
+    (the wheelbase delay).
 
     Raises
     ------
@@ -92,7 +100,8 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=(1000.0, 90
         that is not finite.
     """
     check_half_car(hc)
-    field = _check_field(hc, field)
+    field = _check_field(hc, "front_damping" if field is None else field)
+    bounds = REPORT_DAMPING_BOUNDS if bounds is None else bounds
     objective = check_half_car_objective(hc, DAMPING_FIELDS[field] if objective is None
                                          else objective)
     weightings = weighting_of(hc, weighting, (objective,))
@@ -146,4 +155,5 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=(1000.0, 90
         v = np.asarray(v).reshape(shape)
         return v[()] if v.ndim == 0 else v
 
-    return damping_result(found, shaped, objective, weighting, (lo, hi), xtol)
+    return damping_result(found, shaped, objective, weighting, (lo, hi), xtol, field=field,
+                          unit=HALF_CAR_UNITS[field])

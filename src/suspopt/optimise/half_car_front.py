@@ -14,7 +14,8 @@ differs, and lives here:
   (the wheelbase delay L / v) and the rule (default
   :func:`~suspopt.spectra.half_car.half_car_grid` for the box's longest
   wheelbase).
-* :class:`HalfCarFrontProblem` evaluates the rms of the objectives and
+* :class:`HalfCarFront` (the model's part of the one
+  :class:`~suspopt.optimise.front.FrontProblem`) evaluates the rms of the objectives and
   constrained outputs and their Jacobian by forward-mode JAX
   (:func:`suspopt.optimise.half_car_design.half_car_ms_jvp`), and the outputs shown
   with every front (:func:`~suspopt.optimise.half_car_design.shown_outputs`) at its
@@ -45,7 +46,7 @@ from ..models.half_car import (
 from ..spectra.half_car import half_car_rule, mean_square
 from ..spectra.kernel import check_road, check_speed
 from .bounds import check_constraints, check_half_car_box, check_objectives
-from .front import FrontProblem, FrontSpec
+from .front import FRONT_MODELS, FrontSpec
 from .half_car_design import (
     flat_designs,
     half_car_ms_jvp,
@@ -55,10 +56,10 @@ from .half_car_design import (
 )
 from .reference_study import TASK2_DAMPING_BOUNDS, TASK2_STIFFNESS_FACTORS
 
-__all__ = ["HalfCarFrontProblem", "half_car_front_spec", "default_half_car_box",
+__all__ = ["HalfCarFront", "half_car_front_spec", "default_half_car_box",
            "DEFAULT_HALF_CAR_OBJECTIVES"]
 
-#: Most designs :meth:`HalfCarFrontProblem.rms_values` evaluates one by one.
+#: Most designs :meth:`HalfCarFront.rms_values` evaluates one by one.
 _LOOP_DESIGNS = 256
 
 #: Objectives of a half-car front when none are named: comfort and grip over the front axle.
@@ -107,8 +108,9 @@ def half_car_front_spec(hc, road, speed, bounds, objectives, constraints, weight
     return FrontSpec(hc, road, float(speed), box, objectives, cons, weighting, grid)
 
 
-class HalfCarFrontProblem(FrontProblem):
-    """:class:`~suspopt.optimise.front.FrontProblem` of a HalfCar (same attributes and solvers).
+@FRONT_MODELS.register(HalfCar)
+class HalfCarFront:
+    """The HalfCar's part of a :class:`~suspopt.optimise.front.FrontProblem`.
 
     The outputs evaluated at every design are the objectives and the
     constrained outputs (no others: each output costs its share of the
@@ -117,13 +119,18 @@ class HalfCarFrontProblem(FrontProblem):
     HalfCar: one name to every m/s^2 output, or a mapping output -> name.
     """
 
-    ALWAYS = ()
-    FIELD_UNITS = HALF_CAR_UNITS
-    OUTPUT_UNITS = HALF_CAR_OUTPUTS
+    ALWAYS: tuple[str, ...] = ()
+    spec = staticmethod(half_car_front_spec)
+
+    @staticmethod
+    def units(model=None):
+        return HALF_CAR_UNITS, HALF_CAR_OUTPUTS
 
     def __init__(self, spec: FrontSpec):
-        super().__init__(spec)
-        self.weightings = weighting_of(spec.qc, spec.weighting, self.outputs)
+        self.spec = spec
+        self.qc, self.road, self.speed, self.grid = spec.qc, spec.road, spec.speed, spec.grid
+        self._args = None
+        self._weightings: dict[tuple, tuple] = {}
 
     def _kernel_args(self) -> tuple:
         if self._args is None:
@@ -131,14 +138,19 @@ class HalfCarFrontProblem(FrontProblem):
                           jnp.asarray(self.grid.omega), jnp.asarray(self.grid.weights))
         return self._args
 
+    def _weightings_of(self, outputs) -> tuple:
+        outputs = tuple(outputs)
+        if outputs not in self._weightings:
+            self._weightings[outputs] = weighting_of(self.qc, self.spec.weighting, outputs)
+        return self._weightings[outputs]
+
     def _mean_squares(self, designs: dict, outputs) -> dict:
-        weighting = weighting_mapping(outputs, weighting_of(self.qc, self.spec.weighting,
-                                                            outputs))
+        weighting = weighting_mapping(outputs, self._weightings_of(outputs))
         return mean_square(flat_designs(self.qc, designs), self.road, self.speed,
                            tuple(outputs), self.grid, weighting)
 
     @x64
-    def rms_values(self, X) -> np.ndarray:
+    def rms_values(self, X, fields, outputs) -> np.ndarray:
         """rms of every output at designs X (m, n) [SI] -> (m, n_outputs).
 
         Design by design through the kernel of :meth:`rms_jacobian` (compiled once
@@ -146,18 +158,19 @@ class HalfCarFrontProblem(FrontProblem):
         entry point for larger batches."""
         X = np.atleast_2d(X)
         if len(X) <= _LOOP_DESIGNS:
-            return np.array([self.rms_jacobian(x)[0] for x in X]).reshape(len(X), -1)
-        ms = self._mean_squares({f: X[:, i] for i, f in enumerate(self.fields)}, self.outputs)
-        return np.sqrt(np.stack([np.asarray(ms[o]) for o in self.outputs], axis=-1))
+            return np.array([self.rms_jacobian(x, fields, outputs)[0] for x in X]).reshape(
+                len(X), -1)
+        ms = self._mean_squares({f: X[:, i] for i, f in enumerate(fields)}, outputs)
+        return np.sqrt(np.stack([np.asarray(ms[o]) for o in outputs], axis=-1))
 
     @x64
-    def rms_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+    def rms_jacobian(self, x, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
         """(rms (n_outputs,), d rms / d x (n_outputs, n) [per SI unit]) at one design x [SI]:
         d rms = d E[y^2] / (2 rms), the derivatives exact (forward-mode JAX)."""
-        n = len(self.fields)
+        n = len(fields)
         ms, d = half_car_ms_jvp(jnp.asarray(x, dtype=jnp.float64), jnp.eye(n),
-                                *self._kernel_args(), self.fields, self.outputs,
-                                self.weightings)
+                                *self._kernel_args(), tuple(fields), tuple(outputs),
+                                self._weightings_of(outputs))
         v = np.sqrt(np.asarray(ms))
         return v, np.asarray(d) / (2.0 * v[:, None])
 
@@ -169,17 +182,17 @@ class HalfCarFrontProblem(FrontProblem):
         return fields
 
     @x64
-    def extra_values(self, X) -> dict[str, np.ndarray]:
-        """rms of the shown outputs not among :attr:`outputs` at designs X [SI]."""
-        extra = tuple(o for o in shown_outputs(self.qc) if o not in self.outputs)
+    def extra_values(self, X, fields, outputs) -> dict[str, np.ndarray]:
+        """rms of the shown outputs not among ``outputs`` at designs X [SI]."""
+        extra = tuple(o for o in shown_outputs(self.qc) if o not in outputs)
         if not extra or len(X) == 0:
             return {}
-        ms = self._mean_squares({f: X[:, i] for i, f in enumerate(self.fields)}, extra)
+        ms = self._mean_squares({f: X[:, i] for i, f in enumerate(fields)}, extra)
         return {o: np.sqrt(np.atleast_1d(np.asarray(ms[o]))) for o in extra}
 
     @x64
-    def design_values(self, designs) -> np.ndarray:
+    def design_values(self, designs, outputs) -> np.ndarray:
         """rms of every output at designs given by full columns field -> values [SI]."""
-        ms = self._mean_squares(dict(designs), self.outputs)
-        return np.sqrt(np.stack([np.atleast_1d(np.asarray(ms[o])) for o in self.outputs],
+        ms = self._mean_squares(dict(designs), outputs)
+        return np.sqrt(np.stack([np.atleast_1d(np.asarray(ms[o])) for o in outputs],
                                 axis=-1))

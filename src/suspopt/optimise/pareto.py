@@ -30,24 +30,19 @@ import pandas as pd
 from .._jax import x64
 from ..budget import check_work
 from ..errors import SuspoptError
-from ..models.half_car import HALF_CAR_OUTPUTS, HALF_CAR_UNITS, HalfCar
-from ..models.quarter_car import OUTPUTS, check_output
-from ..models.vehicle import QuarterCar
-from ..spectra.kernel import check_grid, check_quarter_car, check_road, check_speed, check_weighting
-from ..units import QUARTER_CAR_UNITS
-from .bounds import check_constraints, check_count, check_design_box, check_objectives
+from .bounds import check_count
 from .damping import DampingResult, damping_table, optimal_damping
 from .dominance import hypervolume_2d, nondominated_mask, pareto_filter, polyline_distance
 from .front import (
+    FRONT_MODELS,
     FrontProblem,
     FrontSpec,
+    QuarterCarFront,
     anchor,
     check_feasible,
     minimise_output,
     pascoletti_serafini,
 )
-from .half_car_front import HalfCarFrontProblem, half_car_front_spec
-from .reference_study import default_design_box
 
 __all__ = ["pareto_front", "ParetoFront", "compare_to_front", "FrontSpec", "front_units",
            "problem_of", "check_front_points", "MAX_FRONT_POINTS",
@@ -70,12 +65,11 @@ def front_units(columns, model=None) -> dict[str, str]:
     The model's fields (and ``best_<field>``) in their SI unit, ``<output>_rms``
     (and ``best_``/``_at_equal_`` variants) in the output's unit, ``*_pct`` in
     ``%``, normalised quantities (``arc_length``, ``improvement``,
-    ``distance``) as ``-``.  ``model``: a QuarterCar (the default, also None)
-    or a HalfCar (its fields and outputs).
+    ``distance``) as ``-``.  ``model``: a QuarterCar (the default, also None),
+    a HalfCar or any LinearModel (its fields and outputs).
     """
-    half = isinstance(model, HalfCar)
-    fields = HALF_CAR_UNITS if half else QUARTER_CAR_UNITS
-    outputs = HALF_CAR_OUTPUTS if half else OUTPUTS
+    part = QuarterCarFront if model is None else FRONT_MODELS(model)
+    fields, outputs = part.units(model)
     units = {}
     for c in map(str, columns):
         base = c.removeprefix("best_")
@@ -93,26 +87,12 @@ def front_units(columns, model=None) -> dict[str, str]:
 
 
 def problem_of(spec: FrontSpec) -> FrontProblem:
-    """The subproblems of ``spec``: a :class:`FrontProblem` (QuarterCar) or a
-    :class:`~suspopt.optimise.half_car_front.HalfCarFrontProblem` (HalfCar)."""
-    return HalfCarFrontProblem(spec) if isinstance(spec.qc, HalfCar) else FrontProblem(spec)
+    """The subproblems of ``spec``: a :class:`FrontProblem` (one type for every model; the
+    model's part is looked up by its class, :data:`~suspopt.optimise.front.FRONT_MODELS`)."""
+    return FrontProblem(spec)
 
 
 # --------------------------------------------------------------------------- inputs
-
-def _check_front_inputs(qc, speed, bounds, objectives, constraints, n_points):
-    check_quarter_car(qc)
-    if qc.shape != ():
-        raise SuspoptError(f"pareto_front needs one base design; qc has batch shape {qc.shape} "
-                           "(give the ranges as bounds instead)")
-    if np.ndim(speed) != 0:
-        raise SuspoptError(f"speed = {speed!r} must be one value [m/s] for a front")
-    check_speed(speed)
-    checked = check_design_box(bounds)
-    objectives = check_objectives(objectives, check_output, OUTPUTS)
-    cons = check_constraints(constraints, objectives, check_output, OUTPUTS)
-    return checked, objectives, cons, n_points
-
 
 def _check_values_finite(prob: FrontProblem, U, V) -> None:
     """Refuse model values that overflowed: the inputs are outside the model's range."""
@@ -211,23 +191,13 @@ def check_front_points(n_points, name: str = "n_points") -> int:
 def _front_spec(qc, road, speed, bounds, objectives, constraints, n_points, weighting, grid):
     """(the validated FrontSpec, n_points) of :func:`pareto_front`'s arguments."""
     n_points = check_front_points(n_points)
-    if isinstance(qc, HalfCar):
-        spec = half_car_front_spec(qc, road, speed, bounds, objectives, constraints,
-                                   weighting, grid)
-        return spec, n_points
-    if bounds is None and isinstance(qc, QuarterCar) and qc.shape == ():
-        bounds = default_design_box(float(qc.spring_stiffness))
-    objectives = ("sprung_accel", "tyre_force") if objectives is None else objectives
-    checked, objectives, cons, n_points = _check_front_inputs(
-        qc, speed, bounds, objectives, constraints, n_points)
-    check_road(road)
-    check_weighting(weighting)
-    grid = check_grid(grid)
-    return FrontSpec(qc, road, speed, checked, objectives, cons, weighting, grid), n_points
+    spec = FRONT_MODELS(qc).spec(qc, road, speed, bounds, objectives, constraints, weighting,
+                                 grid)
+    return spec, n_points
 
 
 @x64
-def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, constraints=None,
+def pareto_front(model, road, speed, bounds=None, objectives=None, constraints=None,
                  n_points: int = 41, weighting=None, grid=None, *, respace: int = 3
                  ) -> ParetoFront:
     """The Pareto front of two rms objectives over a box of design fields.
@@ -248,16 +218,24 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
     3. The reference points are re-placed ``respace`` times so that the front's
        points are equally spaced in arc length (normalised objectives).
 
-    A :class:`~suspopt.models.half_car.HalfCar` is traced by the same method
-    (:mod:`suspopt.optimise.half_car_front`): its fields in ``bounds``
-    (``front_spring_stiffness``, ``rear_damping``, ``pitch_inertia``, seat
-    fields ...), its outputs as objectives and constraints
+    Every model is traced by the same method; its part (kernel, fields,
+    outputs, defaults) is looked up by its class
+    (:data:`~suspopt.optimise.front.FRONT_MODELS`).  A
+    :class:`~suspopt.models.half_car.HalfCar` (:mod:`suspopt.optimise.half_car_front`):
+    its fields in ``bounds`` (``front_spring_stiffness``, ``rear_damping``,
+    ``pitch_inertia``, seat fields ...), its outputs as objectives and constraints
     (:data:`~suspopt.models.half_car.HALF_CAR_OUTPUTS`, e.g. ``("seat_accel_z",
-    "front_tyre_force")``), the wheelbase delay at ``speed``.
+    "front_tyre_force")``), the wheelbase delay at ``speed``.  Any other
+    :class:`~suspopt.models.linear.LinearModel`
+    (:class:`~suspopt.optimise.front.ModelFront`): any of its fields in ``bounds``
+    (required; inside each field's range), two of its outputs as objectives
+    (required), its other outputs as constraints, the modal form's mean squares
+    with exact JAX gradients (:class:`~suspopt.optimise.design.ModelDesign`); its
+    front shows every output of the model.
 
     Parameters
     ----------
-    qc : QuarterCar or HalfCar
+    model : QuarterCar, HalfCar or LinearModel
         Base design (scalar) [SI]; fields not in ``bounds`` stay as given.
     road : PowerLawRoad or other road
     speed : float
@@ -271,9 +249,11 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
         A HalfCar: its fields [SI] (:data:`~suspopt.models.half_car.HALF_CAR_UNITS`),
         default the same box on the front axle
         (:func:`~suspopt.optimise.half_car_front.default_half_car_box`).
+        A LinearModel: its fields [their units] (``model.fields``), no default.
     objectives : (str, str), optional
         Two output names to minimise (rms); default ``("sprung_accel",
-        "tyre_force")``, for a HalfCar ``("front_body_accel", "front_tyre_force")``.
+        "tyre_force")``, for a HalfCar ``("front_body_accel", "front_tyre_force")``;
+        a LinearModel's are required.
     constraints : dict, optional
         Upper limits on the rms of other outputs, e.g. ``{"travel_rms": 0.02}`` [m]
         (one limit per output).
@@ -281,7 +261,8 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
         Points on the front (a whole number >= 2, at most :data:`MAX_FRONT_POINTS`).
     weighting : str or mapping, optional
         ISO 2631-1 weighting of ``sprung_accel`` (column name stays ``sprung_accel_rms``);
-        for a HalfCar one name for every m/s^2 output or a mapping output -> name.
+        for a HalfCar or LinearModel one name for every m/s^2 output or a mapping
+        output -> name (e.g. ``{"seat_accel_z": "Wk"}``).
     grid : FrequencyGrid, optional
         Quadrature rule; default the package's accurate rule (a HalfCar's:
         :func:`~suspopt.spectra.half_car.half_car_grid` of the speed and the
@@ -313,8 +294,8 @@ def pareto_front(qc: QuarterCar, road, speed, bounds=None, objectives=None, cons
         ``n_points`` over :data:`MAX_FRONT_POINTS` or ``respace`` over
         :data:`MAX_RESPACE` (work limits, checked before any work).
     """
-    spec, n_points = _front_spec(qc, road, speed, bounds, objectives, constraints, n_points,
-                                 weighting, grid)
+    spec, n_points = _front_spec(model, road, speed, bounds, objectives, constraints,
+                                 n_points, weighting, grid)
     respace = check_count("respace", respace, minimum=0)
     check_work("respace", respace, MAX_RESPACE, "arc-length passes; each solves every point "
                "again", f"give respace <= {MAX_RESPACE} (passes stop once the gaps are within "

@@ -86,7 +86,7 @@ def modal_form(m: Matrices) -> Modal:
     """Poles, residue factors and feed-through of every design (module docstring)."""
     a, m_inv = _state_matrix(m)
     n = m.mass.shape[-1]
-    lam, v = jnp.linalg.eig(a)
+    lam, v = jax.lax.linalg.eig(a, compute_left_eigenvectors=False, enable_eigvec_derivs=True)
     b_f = jnp.concatenate([jnp.zeros_like(m_inv), m_inv], axis=-2).astype(v.dtype)
     r = jnp.linalg.solve(v, b_f)                                  # (..., 2n, n)
     left = v[..., :n, :]                                          # (..., n, 2n)

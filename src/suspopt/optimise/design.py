@@ -1,0 +1,386 @@
+"""Any linear model for the optimisers: mean squares as a function of design fields.
+
+:class:`ModelDesign` is the model's part of :func:`~suspopt.optimise.damping.optimal_damping`
+and :func:`~suspopt.optimise.pareto.pareto_front` for a
+:class:`~suspopt.models.linear.LinearModel` (a user's own model, or any model without a
+registered fast path): the mean squares of its outputs
+
+    E[y^2] = sum_i w_i G_zr(omega_i; v) |W(omega_i)|^2 |h(j omega_i)|^2    [unit^2]
+
+(the report's Eq. 26 with the wheels' delays and tracks, in residue form:
+:func:`suspopt.spectra.modal.mean_squares`) at designs that differ from a base model
+in a few fields, and their derivatives along those fields by JAX through the modal
+form (``jax.grad``/``jax.jvp``/``jax.jacfwd``: exact derivatives of the quadrature).
+The eigenvector derivatives of the modal form exist while the poles are distinct
+(Magnus, "On differentiating eigenvalues and eigenvectors", Econometric Theory 1,
+1985); where a derivative comes out not finite (repeated poles) it is replaced by a
+central difference of the values with the relative step :data:`FD_STEP`
+(Nocedal & Wright, *Numerical Optimization*, 2006, sec. 8.1: error O(step^2)).
+
+:func:`model_optimal_damping` is :func:`~suspopt.optimise.damping.optimal_damping` of any
+LinearModel (registered for the class; the quarter car and half car register their fast
+paths): the 1-D machinery of :func:`~suspopt.optimise.damping.bracketed_minimum` on
+:meth:`ModelDesign.derivatives`.
+
+The validators here name the field, output, weighting or interval they refuse: a field
+is the model's (:attr:`~suspopt.models.linear.LinearModel.fields`), an interval lies
+inside the field's own range (:class:`~suspopt.models.linear.Field`), an output is one
+of :attr:`~suspopt.models.linear.LinearModel.output_names`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..budget import check_memory
+from ..errors import SuspoptError, describe
+from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
+from ..models.linear import LinearModel
+from ..spectra import modal
+from ..spectra.grid import FrequencyGrid, check_grid
+from ..spectra.kernel import check_road, check_speed
+from .bounds import check_count, check_tolerance
+from .damping import (
+    OPTIMAL_DAMPING,
+    DampingResult,
+    bracketed_minimum,
+    damping_result,
+)
+
+__all__ = ["ModelDesign", "model_ms_jvp", "check_model_field", "check_model_output",
+           "check_model_weighting", "check_field_interval", "check_model_box", "model_rule",
+           "model_optimal_damping", "FD_STEP", "ACCELERATION_UNITS"]
+
+#: Bytes per design, quadrature node and coordinate of one kernel call (three values of
+#: the field, value and derivative of the modal sums) -- a bound for the memory check.
+_BYTES_PER_NODE = 3 * 16 * 8
+
+#: Relative step of the central differences that replace a derivative that is not finite.
+FD_STEP = 1e-4
+#: Units of the outputs a single weighting name applies to (ISO 2631-1 weights accelerations).
+ACCELERATION_UNITS = ("m/s^2", "m/s2", "m s^-2")
+
+
+def check_model_field(model: LinearModel, field, what: str = "field") -> str:
+    """``field`` if ``model`` has it, else a SuspoptError naming it and the model's fields."""
+    if not isinstance(field, str) or field not in model.fields:
+        raise SuspoptError(f"{what} = {describe(field)} is not a field of {model.name}; its "
+                           f"fields are {', '.join(model.fields)}")
+    return field
+
+
+def check_model_output(model: LinearModel, name, what: str = "objective") -> str:
+    """``name`` if ``model`` has that output, else a SuspoptError naming it and the outputs."""
+    if not isinstance(name, str) or name not in model.output_names:
+        raise SuspoptError(f"{what} = {describe(name)} is not an output of {model.name}; its "
+                           f"outputs are {', '.join(model.output_names)}")
+    return name
+
+
+def check_model_weighting(model: LinearModel, weighting, outputs) -> dict[str, str]:
+    """The ISO 2631-1 weighting of each weighted output among ``outputs``: output -> name.
+
+    ``weighting`` None (none), one name (every m/s^2 output among ``outputs``) or a mapping
+    output -> name (any of the model's outputs; those not in ``outputs`` are ignored).
+    """
+    if weighting is None:
+        return {}
+    units = model.output_units
+    if isinstance(weighting, str):
+        if weighting not in WEIGHTINGS:
+            raise SuspoptError(f"weighting = {weighting!r} is not an ISO 2631-1 weighting; "
+                               f"allowed: None, {', '.join(WEIGHTINGS)}")
+        return {o: weighting for o in outputs if units[o] in ACCELERATION_UNITS}
+    if not isinstance(weighting, Mapping):
+        raise SuspoptError(f"weighting = {describe(weighting)}: give None, one ISO 2631-1 name "
+                           "or a dict output -> name")
+    for o, w in weighting.items():
+        check_model_output(model, o, "weighting names output")
+        if w is not None and w not in WEIGHTINGS:
+            raise SuspoptError(f"weighting[{o!r}] = {describe(w)} is not an ISO 2631-1 "
+                               f"weighting; allowed: None, {', '.join(WEIGHTINGS)}")
+    return {o: weighting[o] for o in outputs if weighting.get(o) is not None}
+
+
+def _pair(field: str, bounds, unit: str) -> tuple[float, float]:
+    """``bounds`` as (lo, hi): two finite numbers with lo < hi."""
+    try:
+        if isinstance(bounds, (str, bytes)):
+            raise TypeError
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise SuspoptError(f"bounds for {field} = {describe(bounds)} must be a pair (lo, hi) "
+                           f"[{unit}]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise SuspoptError(f"bounds for {field} = ({lo!r}, {hi!r}) must be finite [{unit}]")
+    if not lo < hi:
+        raise SuspoptError(f"bounds for {field} = ({lo!r}, {hi!r}): lo must be < hi [{unit}]")
+    return lo, hi
+
+
+def check_field_interval(model: LinearModel, field: str, bounds=None) -> tuple[float, float]:
+    """The interval (lo, hi) searched for ``field`` [its unit].
+
+    ``bounds`` None is the field's own range (:attr:`Field.bounds`), which must then be
+    finite; given bounds must be finite with lo < hi and inside the field's range (its
+    bounds, or the physical default of its unit: > 0 for masses and stiffnesses, >= 0
+    for dampings).
+    """
+    spec = model.fields[field]
+    if bounds is None:
+        if spec.bounds is None or not all(math.isfinite(b) for b in spec.bounds) \
+                or not spec.bounds[0] < spec.bounds[1]:
+            raise SuspoptError(f"field {field} of {model.name} has no finite range "
+                               f"(bounds = {spec.bounds!r}); give bounds=(lo, hi) "
+                               f"[{spec.unit}]")
+        bounds = spec.bounds
+    lo, hi = _pair(field, bounds, spec.unit)
+    for end, value in (("lo", lo), ("hi", hi)):
+        try:
+            spec.check(field, value)
+        except SuspoptError as exc:
+            raise SuspoptError(f"bounds for {field}: {end} = {value!r} is outside the field's "
+                               f"physical range ({exc})") from None
+    return lo, hi
+
+
+def check_model_box(model: LinearModel, bounds) -> dict[str, tuple[float, float]]:
+    """A design box of ``model``: a non-empty mapping field -> (lo, hi), in field order."""
+    if not isinstance(bounds, Mapping) or not bounds:
+        raise SuspoptError(f"bounds = {describe(bounds)} must be a non-empty dict field -> "
+                           f"(lo, hi); fields: {', '.join(model.fields)}")
+    for f in bounds:
+        check_model_field(model, f, "bounds name")
+    return {f: check_field_interval(model, f, bounds[f]) for f in model.fields if f in bounds}
+
+
+def model_rule(model: LinearModel, speed, grid=None) -> FrequencyGrid:
+    """The quadrature rule of ``model`` at ``speed``: ``grid`` checked, or the default.
+
+    The default is :meth:`FrequencyGrid.default` (0.1-50 Hz, 256 Gauss-Legendre nodes
+    on graded log panels; accurate to ~1e-12 for resonances with damping ratio >= 0.06
+    there); a rule sized by the model's exact poles and delays replaces it once the
+    engine has one for every LinearModel.
+    """
+    return FrequencyGrid.default() if grid is None else check_grid(grid)
+
+
+@functools.partial(jax.jit, static_argnames=("fields", "outputs"))
+def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, w2):
+    """Mean squares at designs x and their derivatives along each tangent (pure jax, jitted).
+
+    The designs are ``model`` with ``fields`` replaced by ``x[..., i]`` (broadcasting
+    against the model's batch); E[y^2] is :func:`suspopt.spectra.modal.mean_squares`
+    and d E[y^2] along tangent t is ``jax.jvp`` of it in direction t (the same t for
+    every design, so independent designs get each their own derivative).
+
+    Parameters
+    ----------
+    x : array (..., n_fields)
+        Values of ``fields`` [SI].
+    tangents : array (n_tangents, n_fields)
+        Directions [SI]; the identity gives the Jacobian of one design.
+    model, road, speed, omega, weights
+        Base model, road, speed [m/s] and quadrature rule [rad/s].
+    fields, outputs : tuple of str
+    w2 : dict output -> array (N,)
+        |W(omega_i)|^2 of the weighted outputs.
+
+    Returns
+    -------
+    (values, derivatives)
+        values (batch..., n_outputs) [unit^2]; derivatives (batch..., n_outputs,
+        n_tangents) [unit^2 per SI unit of the tangent].
+    """
+
+    def at(xx):
+        m = model.replace(**{f: xx[..., i] for i, f in enumerate(fields)})
+        ms = modal.mean_squares(m, road, speed, omega, weights, outputs, w2)
+        return jnp.stack([ms[o] for o in outputs], axis=-1)
+
+    def along(t):
+        return jax.jvp(at, (x,), (jnp.broadcast_to(t, x.shape),))
+
+    return jax.vmap(along, out_axes=(None, -1))(tangents)
+
+
+class ModelDesign:
+    """Mean squares of a LinearModel's outputs as a function of some of its fields.
+
+    Every evaluation goes through one jitted kernel (:func:`model_ms_jvp`), so a front
+    (one design at a time) or a 1-D optimum (three values per design of the batch at a
+    time) compiles it once.
+
+    Parameters
+    ----------
+    model : LinearModel
+        Base designs [SI] (a flat batch for :meth:`derivatives`; one design for the front).
+    road : road
+        ``psd(omega, speed)`` [m^2/(rad/s)].
+    speed : float
+        Speed v [m/s].
+    grid : FrequencyGrid
+        Quadrature rule (:func:`model_rule`).
+    weightings : mapping output -> ISO 2631-1 name
+        The weighted outputs (:func:`check_model_weighting`).
+    """
+
+    def __init__(self, model: LinearModel, road, speed: float, grid: FrequencyGrid,
+                 weightings: Mapping[str, str]):
+        self.model, self.road, self.speed, self.grid = model, road, float(speed), grid
+        self.weightings = dict(weightings)
+        self._rule = None
+
+    @x64
+    def kernel(self, x, tangents, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`model_ms_jvp` at designs x [SI] along ``tangents`` (numpy in and out).
+
+        Every output of the model is evaluated (each weighted or with |W|^2 = 1) and
+        ``outputs`` selected, so one compiled kernel serves every objective, constraint
+        and shown output of a problem (the outputs' sums are cheap beside the modal form).
+        """
+        names = self.model.output_names
+        if self._rule is None:
+            f_hz = self.grid.omega / (2.0 * np.pi)
+            w2 = {o: jnp.asarray(weighting_magnitude_squared(self.weightings.get(o), f_hz))
+                  for o in names}
+            self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
+                          jnp.asarray(self.grid.weights), w2)
+        speed, omega, weights, w2 = self._rule
+        v, d = model_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
+                            jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
+                            speed, omega, weights, tuple(fields), names, w2)
+        pick = [names.index(o) for o in outputs]
+        return np.asarray(v)[..., pick], np.asarray(d)[..., pick, :]
+
+    def jacobian(self, x, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
+        """(E[y^2] (n_outputs,), d E[y^2] / d x (n_outputs, n_fields)) at one design x [SI].
+
+        A column that is not finite (repeated poles) is a central difference of the
+        values over +-:data:`FD_STEP` relative."""
+        x = np.asarray(x, dtype=np.float64)
+        v, j = self.kernel(x, np.eye(len(x)), fields, outputs)
+        for i in np.nonzero(~np.all(np.isfinite(j), axis=0))[0]:
+            step = FD_STEP * max(abs(x[i]), 1.0)
+            e = np.zeros_like(x)
+            e[i] = step
+            up, down = (self.kernel(y, np.eye(len(x)), fields, outputs)[0]
+                        for y in (x + e, x - e))
+            j[:, i] = (up - down) / (2.0 * step)
+        return v, j
+
+    def values(self, X, fields, outputs) -> np.ndarray:
+        """Mean squares (m, n_outputs) [unit^2] at designs X (m, n_fields) [SI], one by one
+        through the kernel of :meth:`jacobian` (compiled once for one design)."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        eye = np.eye(X.shape[1])
+        return np.array([self.kernel(x, eye, fields, outputs)[0] for x in X]).reshape(
+            len(X), len(outputs))
+
+    def derivatives(self, field: str, output: str, d) -> tuple[np.ndarray, ...]:
+        """(f, f', f'') at ``field`` = d (size,) for each design of a flat batch of ``size``.
+
+        f = E[output^2] [unit^2] and f' exact (forward-mode JAX); f'' only steers a
+        Newton step and is the central difference of f' over +-:data:`FD_STEP` relative.
+        Where f' is not finite (repeated poles) f' and f'' are central differences of f.
+        """
+        d = np.asarray(d, dtype=np.float64)
+        step = FD_STEP * np.maximum(np.abs(d), 1.0)
+        ms, der = self._three(field, output, np.stack([d, d - step, d + step]))
+        g, h = der[0], (der[2] - der[1]) / (2.0 * step)
+        bad = ~(np.isfinite(g) & np.isfinite(h))
+        if bad.any():
+            g = np.where(bad, (ms[2] - ms[1]) / (2.0 * step), g)
+            h = np.where(bad, (ms[2] - 2.0 * ms[0] + ms[1]) / step ** 2, h)
+        return ms[0], g, h
+
+    def scan(self, field: str, output: str, nodes, size: int) -> np.ndarray:
+        """E[output^2] (size, len(nodes)) with ``field`` at each node for every design."""
+        nodes = np.asarray(nodes, dtype=np.float64)
+        groups = np.resize(nodes, -(-len(nodes) // 3) * 3).reshape(-1, 3)
+        cols = [self._three(field, output, np.repeat(g[:, None], size, axis=1))[0]
+                for g in groups]
+        return np.concatenate(cols, axis=0)[:len(nodes)].T
+
+    def _three(self, field, output, d3):
+        """(ms, f') each (3, size) at three values of ``field`` per design, d3 (3, size)."""
+        v, der = self.kernel(d3[..., None], np.ones((1, 1)), (field,), (output,))
+        return v[..., 0], der[..., 0, 0]
+
+
+@OPTIMAL_DAMPING.register(LinearModel)
+@x64
+def model_optimal_damping(model: LinearModel, road, speed, objective=None, bounds=None,
+                          weighting=None, grid=None, *, n_scan: int = 17, xtol: float = 1e-9,
+                          maxiter: int = 100, field=None) -> DampingResult:
+    """:func:`optimal_damping` of any one field of a LinearModel (the generic path).
+
+    Arguments as there; the mean squares and their derivatives are the modal form's
+    (:meth:`~suspopt.optimise.design.ModelDesign.derivatives`: f' and f'' by JAX, central
+    differences where they are not finite), on the rule of
+    :func:`~suspopt.optimise.design.model_rule`; the batch is the model's
+    (``model.shape`` with ``field`` left out), at one speed and on one road.
+    """
+    if field is None:
+        raise SuspoptError(f"field is None: name the field of {model.name} to optimise; its "
+                           f"fields are {', '.join(model.fields)}")
+    field = check_model_field(model, field)
+    if objective is None:
+        if "z" not in model.exposure:
+            raise SuspoptError(f"objective is None and {model.name} has no exposure axis z; "
+                               f"name one of its outputs: {', '.join(model.output_names)}")
+        objective = model.exposure["z"][0]
+    objective = check_model_output(model, objective)
+    weightings = check_model_weighting(model, weighting, (objective,))
+    lo, hi = check_field_interval(model, field, bounds)
+    speed = check_speed(speed)
+    if speed.ndim != 0:
+        raise SuspoptError(f"speed = {describe(speed)}: a LinearModel is optimised at one "
+                           "speed [m/s]; call once per speed")
+    check_road(road)
+    n_scan = check_count("n_scan", n_scan, minimum=3)
+    xtol = check_tolerance("xtol", xtol)
+    maxiter = check_count("maxiter", maxiter, minimum=1)
+    grid = model_rule(model, speed, grid)
+    shape = model.replace(**{field: lo}).shape
+    size = int(np.prod(shape, dtype=int))
+    check_memory(8.0 * size * n_scan + _BYTES_PER_NODE * size * grid.size
+                 * max(model.coordinates, 1), f"optimal_damping of {size} design(s) with "
+                 f"n_scan = {n_scan}", "use fewer scan nodes (the default 17 brackets the "
+                 "optimum) or fewer designs per call")
+    flat = model.replace(**{k: np.broadcast_to(lo if k == field else v, shape).reshape(size)
+                            for k, v in model.values.items()})
+    design = ModelDesign(flat, road, float(speed), grid, weightings)
+
+    def finite(ms, d, where):
+        bad = ~np.isfinite(ms)
+        if bad.any():
+            k = tuple(np.argwhere(bad)[0])  # (design,) or (node, design)
+            raise SuspoptError(
+                f"the mean square of {objective} is not finite at {field} = "
+                f"{float(np.broadcast_to(d, ms.shape)[k]):g} {model.fields[field].unit} "
+                f"(design {int(k[-1])} of the batch, {where}; speed = {float(speed):g} m/s): "
+                "the inputs are outside the range where the model's numbers mean anything")
+        return ms
+
+    def evaluate(d):
+        ms, g, h = design.derivatives(field, objective, d)
+        return finite(ms, d, "an iterate"), g, h
+
+    def scan(nodes):
+        ms = design.scan(field, objective, nodes, size)
+        return finite(ms.T, nodes[:, None], "a node of the bracketing scan").T
+
+    found = bracketed_minimum(evaluate, scan, lo, hi, size, n_scan, xtol, maxiter)
+
+    def shaped(v):
+        v = np.asarray(v).reshape(shape)
+        return v[()] if v.ndim == 0 else v
+
+    return damping_result(found, shaped, objective, weighting, (lo, hi), xtol, field=field,
+                          unit=model.fields[field].unit)
