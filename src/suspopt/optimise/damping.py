@@ -85,12 +85,14 @@ class DampingResult:
     Attributes
     ----------
     damping : ndarray
-        Optimal damping d_s* [Ns/m], one per design (batch shape).
+        The optimum d* of the field optimised [``unit``; Ns/m for a damper], one per
+        design (batch shape); also :attr:`x`.
     rms : ndarray
-        rms of the objective at d_s* (output's unit; weighted if a weighting was given).
+        rms of the objective at d* (output's unit; weighted if a weighting was given);
+        also :attr:`fun`.
     gradient : ndarray
-        d rms / d d_s at d_s* [unit/(Ns/m)]: ~0 inside the bounds, the sign of the
-        bound's pull on a bound.
+        d rms / d d at d* [output unit / ``unit``]: ~0 inside the bounds, the sign of
+        the bound's pull on a bound.
     at_bound : ndarray of int
         -1 where d_s* is the lower bound, +1 the upper bound, 0 inside.
     converged : ndarray of bool

@@ -52,9 +52,10 @@ from .damping import (
     damping_result,
 )
 
-__all__ = ["ModelDesign", "model_ms_jvp", "check_model_field", "check_model_output",
-           "check_model_weighting", "check_field_interval", "check_model_box", "model_rule",
-           "model_optimal_damping", "FD_STEP", "ACCELERATION_UNITS"]
+__all__ = ["FieldDesign", "ModelDesign", "model_ms_jvp", "minimise_field",
+           "check_model_field", "check_model_output", "check_model_weighting",
+           "check_field_interval", "check_model_box", "model_rule", "model_optimal_damping",
+           "FD_STEP", "ACCELERATION_UNITS"]
 
 #: Bytes per design, quadrature node and coordinate of one kernel call (three values of
 #: the field, value and derivative of the modal sums) -- a bound for the memory check.
@@ -209,54 +210,24 @@ def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, output
     return jax.vmap(along, out_axes=(None, -1))(tangents)
 
 
-class ModelDesign:
-    """Mean squares of a LinearModel's outputs as a function of some of its fields.
+class FieldDesign:
+    """Mean squares as a function of design fields: what the optimisers do with a kernel.
 
-    Every evaluation goes through one jitted kernel (:func:`model_ms_jvp`), so a front
-    (one design at a time) or a 1-D optimum (three values per design of the batch at a
-    time) compiles it once.
-
-    Parameters
-    ----------
-    model : LinearModel
-        Base designs [SI] (a flat batch for :meth:`derivatives`; one design for the front).
-    road : road
-        ``psd(omega, speed)`` [m^2/(rad/s)].
-    speed : float
-        Speed v [m/s].
-    grid : FrequencyGrid
-        Quadrature rule (:func:`model_rule`).
-    weightings : mapping output -> ISO 2631-1 name
-        The weighted outputs (:func:`check_model_weighting`).
+    A subclass gives :meth:`kernel` (values and forward-mode derivatives at designs x
+    along tangents) and :attr:`batch_shape` (the shape of the batch of independent
+    designs of :meth:`derivatives`); the Jacobian, the values, the 1-D derivatives with
+    their finite-difference fallback and the bracketing scan are written here once.
+    :class:`ModelDesign` is any LinearModel's;
+    :class:`~suspopt.optimise.half_car_design.HalfCarDesign` the half car's closed form.
     """
 
-    def __init__(self, model: LinearModel, road, speed: float, grid: FrequencyGrid,
-                 weightings: Mapping[str, str]):
-        self.model, self.road, self.speed, self.grid = model, road, float(speed), grid
-        self.weightings = dict(weightings)
-        self._rule = None
+    #: Shape of the batch of independent designs (:meth:`derivatives`, :meth:`scan`).
+    batch_shape: tuple[int, ...] = ()
 
-    @x64
     def kernel(self, x, tangents, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`model_ms_jvp` at designs x [SI] along ``tangents`` (numpy in and out).
-
-        Every output of the model is evaluated (each weighted or with |W|^2 = 1) and
-        ``outputs`` selected, so one compiled kernel serves every objective, constraint
-        and shown output of a problem (the outputs' sums are cheap beside the modal form).
-        """
-        names = self.model.output_names
-        if self._rule is None:
-            f_hz = self.grid.omega / (2.0 * np.pi)
-            w2 = {o: jnp.asarray(weighting_magnitude_squared(self.weightings.get(o), f_hz))
-                  for o in names}
-            self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
-                          jnp.asarray(self.grid.weights), w2)
-        speed, omega, weights, w2 = self._rule
-        v, d = model_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
-                            jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
-                            speed, omega, weights, tuple(fields), names, w2)
-        pick = [names.index(o) for o in outputs]
-        return np.asarray(v)[..., pick], np.asarray(d)[..., pick, :]
+        """(values (batch..., n_outputs), derivatives (batch..., n_outputs, n_tangents)) at
+        designs x (batch..., n_fields) [SI] along ``tangents`` (n_tangents, n_fields)."""
+        raise NotImplementedError
 
     def jacobian(self, x, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
         """(E[y^2] (n_outputs,), d E[y^2] / d x (n_outputs, n_fields)) at one design x [SI].
@@ -309,8 +280,61 @@ class ModelDesign:
 
     def _three(self, field, output, d3):
         """(ms, f') each (3, size) at three values of ``field`` per design, d3 (3, size)."""
-        v, der = self.kernel(d3[..., None], np.ones((1, 1)), (field,), (output,))
-        return v[..., 0], der[..., 0, 0]
+        x = np.asarray(d3).reshape((3,) + tuple(self.batch_shape) + (1,))
+        v, der = self.kernel(x, np.ones((1, 1)), (field,), (output,))
+        return v[..., 0].reshape(3, -1), der[..., 0, 0].reshape(3, -1)
+
+
+
+class ModelDesign(FieldDesign):
+    """Mean squares of a LinearModel's outputs as a function of some of its fields.
+
+    Every evaluation goes through one jitted kernel (:func:`model_ms_jvp`), so a front
+    (one design at a time) or a 1-D optimum (three values per design of the batch at a
+    time) compiles it once.
+
+    Parameters
+    ----------
+    model : LinearModel
+        Base designs [SI] (a flat batch for :meth:`derivatives`; one design for the front).
+    road : road
+        ``psd(omega, speed)`` [m^2/(rad/s)].
+    speed : float
+        Speed v [m/s].
+    grid : FrequencyGrid
+        Quadrature rule (:func:`model_rule`).
+    weightings : mapping output -> ISO 2631-1 name
+        The weighted outputs (:func:`check_model_weighting`).
+    """
+
+    def __init__(self, model: LinearModel, road, speed: float, grid: FrequencyGrid,
+                 weightings: Mapping[str, str]):
+        self.model, self.road, self.speed, self.grid = model, road, float(speed), grid
+        self.weightings = dict(weightings)
+        self.batch_shape = model.shape
+        self._rule = None
+
+    @x64
+    def kernel(self, x, tangents, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`model_ms_jvp` at designs x [SI] along ``tangents`` (numpy in and out).
+
+        Every output of the model is evaluated (each weighted or with |W|^2 = 1) and
+        ``outputs`` selected, so one compiled kernel serves every objective, constraint
+        and shown output of a problem (the outputs' sums are cheap beside the modal form).
+        """
+        names = self.model.output_names
+        if self._rule is None:
+            f_hz = self.grid.omega / (2.0 * np.pi)
+            w2 = {o: jnp.asarray(weighting_magnitude_squared(self.weightings.get(o), f_hz))
+                  for o in names}
+            self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
+                          jnp.asarray(self.grid.weights), w2)
+        speed, omega, weights, w2 = self._rule
+        v, d = model_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
+                            jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
+                            speed, omega, weights, tuple(fields), names, w2)
+        pick = [names.index(o) for o in outputs]
+        return np.asarray(v)[..., pick], np.asarray(d)[..., pick, :]
 
 
 @OPTIMAL_DAMPING.register(LinearModel)
@@ -356,6 +380,25 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
     flat = model.replace(**{k: np.broadcast_to(lo if k == field else v, shape).reshape(size)
                             for k, v in model.values.items()})
     design = ModelDesign(flat, road, float(speed), grid, weightings)
+    return minimise_field(design, field, objective, (lo, hi), shape, speed, n_scan=n_scan,
+                          xtol=xtol, maxiter=maxiter, weighting=weighting,
+                          unit=model.fields[field].unit)
+
+
+def minimise_field(design: FieldDesign, field: str, objective: str, bounds, shape, speed, *,
+                   n_scan: int, xtol: float, maxiter: int, weighting, unit: str
+                   ) -> DampingResult:
+    """The optimum of ``field`` in ``bounds`` for every design of ``design``'s batch.
+
+    :func:`~suspopt.optimise.damping.bracketed_minimum` (scan, bound checks, safeguarded
+    Newton on f' = 0) on :meth:`FieldDesign.derivatives` and :meth:`FieldDesign.scan`;
+    ``shape`` is the batch shape of the result (``design.batch_shape`` flattened is its
+    size), ``speed`` [m/s] broadcasts with it (for messages).  A mean square that is not
+    finite is refused by name.
+    """
+    lo, hi = bounds
+    size = int(np.prod(shape, dtype=int))
+    speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), shape).reshape(size)
 
     def finite(ms, d, where):
         bad = ~np.isfinite(ms)
@@ -363,9 +406,10 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
             k = tuple(np.argwhere(bad)[0])  # (design,) or (node, design)
             raise SuspoptError(
                 f"the mean square of {objective} is not finite at {field} = "
-                f"{float(np.broadcast_to(d, ms.shape)[k]):g} {model.fields[field].unit} "
-                f"(design {int(k[-1])} of the batch, {where}; speed = {float(speed):g} m/s): "
-                "the inputs are outside the range where the model's numbers mean anything")
+                f"{float(np.broadcast_to(d, ms.shape)[k]):g} {unit} (design {int(k[-1])} of "
+                f"the batch, {where}; speed = {float(speeds[k[-1]]):g} m/s): the inputs "
+                "(speed, road, design fields or bounds) are outside the range where the "
+                "model's numbers mean anything")
         return ms
 
     def evaluate(d):
@@ -383,4 +427,4 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
         return v[()] if v.ndim == 0 else v
 
     return damping_result(found, shaped, objective, weighting, (lo, hi), xtol, field=field,
-                          unit=model.fields[field].unit)
+                          unit=unit)

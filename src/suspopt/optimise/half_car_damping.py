@@ -6,13 +6,15 @@ compliant seat's ``seat_damping``; :data:`~suspopt.optimise.half_car_design.DAMP
 is varied, every other field stays as given (fields may be arrays: a batch of
 independent 1-D problems, with ``speed`` and the road broadcasting), and the
 mean square of one output (Eq. 26 with the wheelbase delay) is minimised by
-the quarter car's method (:func:`suspopt.optimise.damping.bracketed_minimum`:
-a bracketing scan, the bound checks, a safeguarded Newton iteration on
-f'(d) = 0).  f and f' are exact (forward-mode JAX through the closed-form
-coefficients and the quadrature, :func:`~suspopt.optimise.half_car_design.half_car_ms_jvp`);
-f'' only steers the Newton step and is the central difference of the exact
-f' over +-1e-4 relative in d (its error moves no optimum: the iteration stops
-on f' = 0 within the bracket, to the relative step ``xtol``).
+the method of every model (:func:`suspopt.optimise.design.minimise_field` on
+:class:`~suspopt.optimise.half_car_design.HalfCarDesign`:
+:func:`suspopt.optimise.damping.bracketed_minimum`'s bracketing scan, bound checks
+and safeguarded Newton iteration on f'(d) = 0).  f and f' are exact (forward-mode
+JAX through the closed-form coefficients and the quadrature,
+:func:`~suspopt.optimise.half_car_design.half_car_ms_jvp`); f'' only steers the
+Newton step and is the central difference of the exact f' over +-1e-4 relative
+in d (its error moves no optimum: the iteration stops on f' = 0 within the
+bracket, to the relative step ``xtol``).
 
 At dynamic index 1 without a seat the front damper's optimum for
 ``front_body_accel`` (``front_tyre_force``, ``front_travel``) is the quarter
@@ -24,31 +26,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import jnp, x64
+from .._jax import x64
 from ..budget import check_memory
 from ..errors import SuspoptError
 from ..models.half_car import HALF_CAR_UNITS, HalfCar, check_half_car
 from ..spectra.half_car import half_car_batch_shape, half_car_rule
 from ..spectra.kernel import check_road, check_speed
 from .bounds import check_bounds, check_count, check_tolerance
-from .damping import (
-    OPTIMAL_DAMPING,
-    REPORT_DAMPING_BOUNDS,
-    DampingResult,
-    bracketed_minimum,
-    damping_result,
-)
+from .damping import OPTIMAL_DAMPING, REPORT_DAMPING_BOUNDS, DampingResult
+from .design import FD_STEP, minimise_field
 from .half_car_design import (
     DAMPING_FIELDS,
+    HalfCarDesign,
     check_half_car_objective,
-    half_car_ms_jvp,
     weighting_of,
 )
 
 __all__ = ["half_car_optimal_damping", "RELATIVE_STEP"]
 
 #: Relative step of the central difference of f' that gives f'' (the Newton step only).
-RELATIVE_STEP = 1e-4
+RELATIVE_STEP = FD_STEP
 #: Bytes per design and quadrature node of one evaluation (three dampings, value and
 #: derivative of the coefficients and of the sums).
 _BYTES_PER_NODE = 3 * 12 * 8
@@ -104,7 +101,7 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=None,
     bounds = REPORT_DAMPING_BOUNDS if bounds is None else bounds
     objective = check_half_car_objective(hc, DAMPING_FIELDS[field] if objective is None
                                          else objective)
-    weightings = weighting_of(hc, weighting, (objective,))
+    weighting_of(hc, weighting, (objective,))  # validates
     lo, hi = _check_interval(hc, field, bounds)
     if speed is None:
         raise SuspoptError("speed is None; a HalfCar's response depends on the speed: give "
@@ -122,38 +119,7 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=None,
                  f"optimal_damping of {size} design(s) with n_scan = {n_scan}",
                  "use fewer scan nodes (the default 17 brackets the optimum) or fewer designs "
                  "per call")
-    args = (jnp.eye(1), base, road, jnp.asarray(speed), jnp.asarray(grid.omega),
-            jnp.asarray(grid.weights), (field,), (objective,), weightings)
-
-    def three(d3):
-        """(ms, f') at three dampings per design: d3 (3, size) -> two (3, size) arrays."""
-        x = jnp.asarray(d3.reshape((3,) + shape + (1,)))
-        ms, der = half_car_ms_jvp(x, *args)
-        ms, der = np.asarray(ms)[..., 0], np.asarray(der)[..., 0, 0]
-        bad = ~np.isfinite(ms) | ~np.isfinite(der)
-        if bad.any():
-            raise SuspoptError(
-                f"the mean square of {objective} is not finite at {field} = "
-                f"{float(d3.reshape(ms.shape)[bad][0]):g} Ns/m: the inputs (speed, road, "
-                "design fields or damping bounds) are outside the range where the model's "
-                "numbers mean anything")
-        return ms.reshape(3, size), der.reshape(3, size)
-
-    def evaluate(d):
-        step = RELATIVE_STEP * np.maximum(np.abs(d), 1.0)
-        ms, der = three(np.stack([d, d - step, d + step]))
-        return ms[0], der[0], (der[2] - der[1]) / (2.0 * step)
-
-    def scan(nodes):
-        groups = np.resize(nodes, -(-len(nodes) // 3) * 3).reshape(-1, 3)
-        cols = [three(np.repeat(g[:, None], size, axis=1))[0] for g in groups]
-        return np.concatenate(cols, axis=0)[:len(nodes)].T
-
-    found = bracketed_minimum(evaluate, scan, lo, hi, size, n_scan, xtol, maxiter)
-
-    def shaped(v):
-        v = np.asarray(v).reshape(shape)
-        return v[()] if v.ndim == 0 else v
-
-    return damping_result(found, shaped, objective, weighting, (lo, hi), xtol, field=field,
+    design = HalfCarDesign(base, road, speed, grid, weighting, shape)
+    return minimise_field(design, field, objective, (lo, hi), shape, speed, n_scan=n_scan,
+                          xtol=xtol, maxiter=maxiter, weighting=weighting,
                           unit=HALF_CAR_UNITS[field])

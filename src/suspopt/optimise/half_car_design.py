@@ -21,12 +21,13 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp
+from .._jax import jax, jnp, x64
 from ..errors import SuspoptError
 from ..models.half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car_output
 from ..spectra.half_car import half_car_mean_squares, normalise_weighting
+from .design import FieldDesign
 
-__all__ = ["half_car_ms_jvp", "check_half_car_objective", "weighting_of",
+__all__ = ["HalfCarDesign", "half_car_ms_jvp", "check_half_car_objective", "weighting_of",
            "weighting_mapping", "shown_outputs", "flat_designs", "DAMPING_FIELDS",
            "SHOWN_OUTPUTS"]
 
@@ -114,3 +115,35 @@ def flat_designs(hc: HalfCar, columns) -> HalfCar:
     """``hc`` with the given fields replaced by 1-D columns field -> values [SI] (validated)."""
     return hc.replace(**{f: np.asarray(v, dtype=np.float64).reshape(-1)
                          for f, v in columns.items()})
+
+
+class HalfCarDesign(FieldDesign):
+    """:class:`~suspopt.optimise.design.FieldDesign` of a HalfCar: :func:`half_car_ms_jvp`.
+
+    Parameters
+    ----------
+    hc : HalfCar
+        Base designs [SI]; its batch with the road's and speed's is ``batch_shape``.
+    road, speed, grid
+        Road, speed [m/s] (may be an array broadcasting with the batch) and rule.
+    weighting : str, mapping or None
+        As :func:`weighting_of`.
+    batch_shape : tuple
+        :func:`~suspopt.spectra.half_car.half_car_batch_shape` of the designs.
+    """
+
+    def __init__(self, hc: HalfCar, road, speed, grid, weighting, batch_shape=()):
+        self.hc, self.road, self.speed, self.grid = hc, road, speed, grid
+        self.weighting, self.batch_shape = weighting, tuple(batch_shape)
+        self._weightings: dict[tuple, tuple] = {}
+
+    @x64
+    def kernel(self, x, tangents, fields, outputs):
+        outputs = tuple(outputs)
+        if outputs not in self._weightings:
+            self._weightings[outputs] = weighting_of(self.hc, self.weighting, outputs)
+        ms, der = half_car_ms_jvp(jnp.asarray(x), jnp.asarray(tangents), self.hc, self.road,
+                                  jnp.asarray(self.speed), jnp.asarray(self.grid.omega),
+                                  jnp.asarray(self.grid.weights), tuple(fields), outputs,
+                                  self._weightings[outputs])
+        return np.asarray(ms), np.array(der)
