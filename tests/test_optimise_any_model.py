@@ -133,10 +133,10 @@ def test_contract_quarter_car_has_the_quarter_cars_optimum(objective, weighting)
                              bounds=(1000.0, 9000.0),
                              weighting=None if weighting is None else {objective: weighting})
     assert ref.success and got.success, (ref.message, got.message)
-    # both rules integrate the mean square to ~1e-12; the optimum of a flat minimum is
-    # fixed by them to ~1e-6 relative
-    np.testing.assert_allclose(got.x, ref.x, rtol=1e-6)
-    np.testing.assert_allclose(got.fun, ref.fun, rtol=1e-10)
+    # the same rule (FrequencyGrid.default), the same mean squares to ~1e-13 and the same
+    # minimiser: the optima agree to its relative step xtol = 1e-9 (measured: 3e-15)
+    np.testing.assert_allclose(got.x, ref.x, rtol=1e-9)
+    np.testing.assert_allclose(got.fun, ref.fun, rtol=1e-12)
 
 
 def _oscillators(p, n):
@@ -209,6 +209,18 @@ def test_front_is_not_dominated_by_a_scan(front):
     # the ends are the single-objective optima of the scan, to the scan's resolution
     assert pts[0, 0] <= scan[:, 0].min() * (1 + 1e-12)
     assert pts[-1, 1] <= scan[:, 1].min() * (1 + 1e-12)
+
+
+def test_constrained_front_meets_its_limit(front):
+    travel = front["travel_rms"].to_numpy()
+    limit = 0.5 * (travel.min() + travel.max())
+    cons = so.pareto_front(MODEL, ROAD, V, objectives=("seat_accel_z", "tyre_force"),
+                           bounds=BOX, weighting=WK, n_points=5,
+                           constraints={"travel_rms": limit})
+    assert cons.success, cons.message
+    assert np.all(cons["travel_rms"].to_numpy() <= limit * (1 + 1e-8))
+    # the limit binds somewhere: the constrained front is not the unconstrained one
+    assert np.any(np.isclose(cons["travel_rms"].to_numpy(), limit, rtol=1e-6))
 
 
 # --------------------------------------------------------------------------- bad input
