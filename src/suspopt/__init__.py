@@ -23,14 +23,15 @@ _PUBLIC = {
     "Field": "models.linear", "Wheel": "models.linear",
     "Vehicle": "models.vehicle", "QuarterCar": "models.vehicle", "reference_car": "models.vehicle",
     "HalfCar": "models.half_car", "Seat": "models.seat",
-    "state_space": "models.quarter_car", "modes": "models.quarter_car",
+    "state_space": "spectra.response", "modes": "spectra.response",
     # roads (roads/)
     "PowerLawRoad": "roads.psd", "iso8608_road": "roads.psd", "TabulatedRoad": "roads.psd",
     # spectra (spectra/)
-    "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.half_car",
-    "response_psd": "spectra.kernel", "mean_square": "spectra.kernel", "rms": "spectra.kernel",
+    "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.response",
+    "response_psd": "spectra.response", "mean_square": "spectra.response",
+    "rms": "spectra.response",
     # metrics (metrics/)
-    "seat_exposure": "spectra.half_car", "daily_exposure": "metrics.iso2631",
+    "seat_exposure": "spectra.response", "daily_exposure": "metrics.iso2631",
     "weighting": "metrics.iso2631",
     # sweeps (sweeps/)
     "sweep": "sweeps.grid", "sweep_plan": "sweeps.blocks",

@@ -31,7 +31,8 @@ from ..errors import SuspoptError, check_positive
 
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
            "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING",
-           "default_panels"]
+           "default_panels", "PHASE_PER_PANEL", "NODE_BUCKET", "default_log_cuts", "phase_pieces",
+           "delay_rule_size", "max_delay", "round_delay_up", "delay_rule", "delay_cuts"]
 
 #: The report's band [Hz] (Eq. 26, Listing 2): the default of every rule.
 DEFAULT_BAND = (0.1, 50.0)
@@ -400,3 +401,98 @@ def default_panels(f_min: float, f_max: float) -> tuple[np.ndarray, np.ndarray]:
                    len(DEFAULT_ZONES) - 1)
     panels = np.maximum(1, np.ceil(density[zone] * np.diff(np.log(edges)) - 1e-6))
     return edges, panels.astype(int)
+
+
+# --------------------------------------------------------------------------- delayed inputs
+#: Most radians of omega tau one Gauss-Legendre panel of :func:`delay_rule` spans (GL-16
+#: integrates e^{j kappa x} on [-1, 1] to ~1e-15 for kappa <= 4; Davis & Rabinowitz,
+#: *Methods of Numerical Integration*, 2nd ed., 1984, sec. 2.7).
+PHASE_PER_PANEL = 8.0
+
+#: :func:`delay_rule` pads its nodes (zero weights) to a multiple of this (few compiled shapes).
+NODE_BUCKET = 64
+
+
+def default_log_cuts(f_min: float, f_max: float) -> np.ndarray:
+    """Edges in ln omega of the default rule's graded panels over [f_min, f_max] [Hz]
+    (:func:`default_panels`, as :meth:`FrequencyGrid.default`)."""
+    edges, panels = default_panels(f_min, f_max)
+    lo = np.log(2 * np.pi * edges)
+    return np.concatenate([np.linspace(lo[i], lo[i + 1], panels[i] + 1)[:-1]
+                           for i in range(panels.size)] + [lo[-1:]])
+
+
+def phase_pieces(tau: float, u: np.ndarray) -> list[int]:
+    """Pieces of each panel (edges ``u`` in ln omega) so that none spans more than
+    :data:`PHASE_PER_PANEL` rad of omega ``tau`` [s]."""
+    return [max(1, math.ceil(tau * (math.exp(u1) - math.exp(u0)) / PHASE_PER_PANEL - 1e-9))
+            for u0, u1 in zip(u[:-1], u[1:], strict=True)]
+
+
+def delay_rule_size(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> int:
+    """Nodes of :func:`delay_rule` for the longest delay ``tau`` [s] over [f_min, f_max]
+    [Hz], before padding: 16 a piece, about 2 tau (omega_max - omega_min) for long
+    delays.  Computed without building the rule (the work budget)."""
+    return DEFAULT_NODES_PER_PANEL * sum(phase_pieces(tau, default_log_cuts(f_min, f_max)))
+
+
+def max_delay(f_min: float, f_max: float) -> float:
+    """The longest delay [s] whose :func:`delay_rule` over [f_min, f_max] [Hz] stays within
+    :data:`MAX_NODES` (1 % margin for :func:`round_delay_up`)."""
+    u = default_log_cuts(f_min, f_max)
+    span = 2 * math.pi * (f_max - f_min)
+    # pieces <= tau span / PHASE_PER_PANEL + panels
+    return max(MAX_NODES / DEFAULT_NODES_PER_PANEL - (u.size - 1), 1.0) \
+        * PHASE_PER_PANEL / span / 1.01
+
+
+def round_delay_up(tau: float) -> float:
+    """``tau`` [s] rounded up to 3 significant digits (0 stays 0): nearby speeds share one
+    cached rule, and a rule cut for the longer delay is as fine or finer (1.0035 s ->
+    1.01 s, never down to 1 s)."""
+    if tau <= 0:
+        return 0.0
+    scale = 10.0 ** (2 - math.floor(math.log10(tau)))
+    up = math.ceil(tau * scale)
+    return up / scale if up / scale >= tau else (up + 1) / scale
+
+
+def delay_cuts(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> np.ndarray:
+    """Panel edges in ln omega of :func:`delay_rule`: the default rule's graded panels, each
+    cut into :func:`phase_pieces` equal pieces in omega."""
+    cuts = []
+    u = default_log_cuts(f_min, f_max)
+    for u0, u1, n in zip(u[:-1], u[1:], phase_pieces(tau, u), strict=True):
+        w0, w1 = math.exp(u0), math.exp(u1)
+        cuts.append(np.log(np.linspace(w0, w1, n + 1))[:-1])
+    return np.concatenate(cuts + [u[-1:]])
+
+
+@functools.lru_cache(maxsize=64)
+def delay_rule(tau: float, f_min: float = 0.1, f_max: float = 50.0,
+               label: str = "default") -> FrequencyGrid:
+    """The default rule for inputs delayed by up to ``tau`` [s] over [f_min, f_max] [Hz].
+
+    The default rule's graded log panels (:func:`default_log_cuts`), each cut into equal
+    pieces in omega so that none spans more than :data:`PHASE_PER_PANEL` rad of
+    omega tau; Gauss-Legendre with 16 nodes a piece, padded with zero-weight nodes to a
+    multiple of :data:`NODE_BUCKET`.  With ``tau`` = 0 it has the default rule's panels.
+    The half car's rule (:func:`suspopt.spectra.half_car.half_car_grid`, its accuracy
+    measured there) and any LinearModel's (:func:`suspopt.spectra.modal.default_rule`).
+    Cached per (tau, band, label); give ``tau`` through :func:`round_delay_up`.
+    """
+    cuts = delay_cuts(tau, f_min, f_max)
+    x, wx = np.polynomial.legendre.leggauss(DEFAULT_NODES_PER_PANEL)
+    half = 0.5 * np.diff(cuts)[:, None]
+    mid = 0.5 * (cuts[1:] + cuts[:-1])[:, None]
+    omega = np.exp((mid + half * x[None, :]).ravel())
+    weights = (half * wx[None, :]).ravel() * omega
+    n_panels = cuts.size - 1
+    pad = -omega.size % NODE_BUCKET
+    omega = np.concatenate([omega, np.full(pad, omega[0])])
+    weights = np.concatenate([weights, np.zeros(pad)])
+    return FrequencyGrid(omega / (2 * np.pi), weights, band=(f_min, f_max),
+                         name=f"{label}: Gauss-Legendre {n_panels}x"
+                              f"{DEFAULT_NODES_PER_PANEL} graded log panels, <= "
+                              f"{PHASE_PER_PANEL:g} rad of delay phase each, tau = {tau:.4g} s, "
+                              f"{f_min:g}-{f_max:g} Hz ({omega.size} nodes)")

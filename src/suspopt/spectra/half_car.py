@@ -45,7 +45,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Mapping
 
 import numpy as np
 
@@ -54,7 +53,6 @@ from ..budget import check_memory
 from ..errors import ResourceLimitError, SuspoptError, check_positive
 from ..metrics.iso2631 import (
     REFERENCE_DURATION_HOURS,
-    WEIGHTINGS,
     check_exposure_hours,
     weighting_magnitude_squared,
 )
@@ -67,13 +65,15 @@ from ..models.half_car import (
     half_car_response,
     polynomial_coefficients,
 )
-from ..models.quarter_car import OUTPUTS as QUARTER_CAR_OUTPUTS
 from .grid import (
-    DEFAULT_NODES_PER_PANEL,
     MAX_NODES,
+    PHASE_PER_PANEL,
     FrequencyGrid,
     check_grid,
-    default_panels,
+    delay_rule,
+    delay_rule_size,
+    max_delay,
+    round_delay_up,
 )
 from .half_car_resolution import resolve_flagged
 from .kernel import (
@@ -81,7 +81,13 @@ from .kernel import (
     check_road,
     check_speed,
     normalise_outputs,
+    quarter_car_weighting,
     rms_of,
+)
+from .registry import (
+    normalise_weighting,
+    register_fast_path,
+    weightable_outputs,
 )
 
 __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "response_psd",
@@ -89,10 +95,7 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
            "gain_parts", "stacked_gain_parts", "delta_gain_squared", "coefficients",
-           "coefficient_kernel", "half_car_rule_size"]
-
-#: Most radians of omega tau one Gauss-Legendre panel of :func:`half_car_grid` spans.
-PHASE_PER_PANEL = 8.0
+           "coefficient_kernel", "half_car_rule_size", "half_car_output_units"]
 
 #: Worst relative error of :func:`half_car_grid`'s mean squares against the converged
 #: reference, over the family stated in the module docstring (benchmarks/accuracy.py).
@@ -101,74 +104,27 @@ MEASURED_ERROR = 2.0e-9
 #: Health multiplying factors k of ISO 2631-1 Annex B / EU 2002/44/EC Annex B (seated).
 HEALTH_FACTORS = {"z": 1.0, "x": 1.4, "y": 1.4}
 
-_NODE_BUCKET = 64
-
 
 # --------------------------------------------------------------------------- the rule
-def _default_panels(f_min: float, f_max: float) -> np.ndarray:
-    """Edges in ln omega of the default rule's graded panels over [f_min, f_max] [Hz]
-    (:func:`~suspopt.spectra.grid.default_panels`, as :meth:`FrequencyGrid.default`)."""
-    edges, panels = default_panels(f_min, f_max)
-    lo = np.log(2 * np.pi * edges)
-    return np.concatenate([np.linspace(lo[i], lo[i + 1], panels[i] + 1)[:-1]
-                           for i in range(panels.size)] + [lo[-1:]])
-
-
-def _phase_pieces(tau: float, u: np.ndarray) -> list[int]:
-    """Pieces of each default panel (edges ``u`` in ln omega) so that none spans more than
-    :data:`PHASE_PER_PANEL` rad of omega ``tau`` [s]."""
-    return [max(1, math.ceil(tau * (math.exp(u1) - math.exp(u0)) / PHASE_PER_PANEL - 1e-9))
-            for u0, u1 in zip(u[:-1], u[1:], strict=True)]
-
-
 def half_car_rule_size(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> int:
     """Nodes of :func:`half_car_grid` for the delay ``tau`` = L / v [s] over [f_min, f_max]
-    [Hz], before padding: 16 a piece, about 2 tau (omega_max - omega_min) at low speed
-    (it grows like 1 / v).  Computed without building the rule (the work budget)."""
-    return DEFAULT_NODES_PER_PANEL * sum(_phase_pieces(tau, _default_panels(f_min, f_max)))
+    [Hz], before padding (:func:`~suspopt.spectra.grid.delay_rule_size`)."""
+    return delay_rule_size(tau, f_min, f_max)
 
 
 def _check_rule_size(tau: float, v: float, wheelbase: float, f_min: float, f_max: float):
     """ResourceLimitError when the rule for ``tau`` would exceed MAX_NODES nodes (module
     docstring: a mean square costs one pass per node and design)."""
-    nodes = half_car_rule_size(tau, f_min, f_max)
+    nodes = delay_rule_size(tau, f_min, f_max)
     if nodes <= MAX_NODES:
         return
-    u = _default_panels(f_min, f_max)
-    span = 2 * math.pi * (f_max - f_min)
-    # pieces <= tau span / PHASE_PER_PANEL + panels; 1 % for half_car_grid's rounding of tau
-    tau_max = max(MAX_NODES / DEFAULT_NODES_PER_PANEL - (u.size - 1), 1.0) \
-        * PHASE_PER_PANEL / span / 1.01
+    tau_max = max_delay(f_min, f_max)
     raise ResourceLimitError(
         f"speed = {v:.3g} m/s ({v * 3.6:.3g} km/h) is too slow for the half car's rule: the "
         f"wheelbase delay L / v = {tau:.3g} s needs {nodes:,} nodes over "
         f"{f_min:g}-{f_max:g} Hz, more than the {MAX_NODES:,} allowed (the rule grows like "
         f"1 / v); give a speed >= {wheelbase / tau_max:.3g} m/s "
         f"({3.6 * wheelbase / tau_max:.3g} km/h) or a narrower band")
-
-
-@functools.lru_cache(maxsize=64)
-def _grid_cached(tau: float, f_min: float, f_max: float) -> FrequencyGrid:
-    cuts = []
-    u = _default_panels(f_min, f_max)
-    for u0, u1, n in zip(u[:-1], u[1:], _phase_pieces(tau, u), strict=True):
-        w0, w1 = math.exp(u0), math.exp(u1)
-        cuts.append(np.log(np.linspace(w0, w1, n + 1))[:-1])
-    cuts = np.concatenate(cuts + [u[-1:]])
-    x, wx = np.polynomial.legendre.leggauss(DEFAULT_NODES_PER_PANEL)
-    half = 0.5 * np.diff(cuts)[:, None]
-    mid = 0.5 * (cuts[1:] + cuts[:-1])[:, None]
-    omega = np.exp((mid + half * x[None, :]).ravel())
-    weights = (half * wx[None, :]).ravel() * omega
-    n_panels = cuts.size - 1
-    pad = -omega.size % _NODE_BUCKET
-    omega = np.concatenate([omega, np.full(pad, omega[0])])
-    weights = np.concatenate([weights, np.zeros(pad)])
-    return FrequencyGrid(omega / (2 * np.pi), weights, band=(f_min, f_max),
-                         name=f"half-car default: Gauss-Legendre {n_panels}x"
-                              f"{DEFAULT_NODES_PER_PANEL} graded log panels, <= "
-                              f"{PHASE_PER_PANEL:g} rad of delay phase each, tau = {tau:.4g} s, "
-                              f"{f_min:g}-{f_max:g} Hz ({omega.size} nodes)")
 
 
 def half_car_grid(speed, wheelbase, f_min: float = 0.1, f_max: float = 50.0) -> FrequencyGrid:
@@ -205,14 +161,9 @@ def half_car_grid(speed, wheelbase, f_min: float = 0.1, f_max: float = 50.0) -> 
         raise SuspoptError(f"the half car's band f_min = {f_min!r}, f_max = {f_max!r} Hz must "
                            "satisfy 0 < f_min < f_max < inf (the delay's oscillation has no "
                            "whole-axis rule)")
-    tau = float(np.max(L)) / v
-    # round tau up to 3 significant digits: nearby speeds share one cached rule, and a rule
-    # cut for the longer delay is as fine or finer (1.0035 s -> 1.01 s, never down to 1 s)
-    scale = 10.0 ** (2 - math.floor(math.log10(tau)))
-    up = math.ceil(tau * scale)
-    tau = up / scale if up / scale >= tau else (up + 1) / scale
+    tau = round_delay_up(float(np.max(L)) / v)
     _check_rule_size(tau, v, float(np.max(L)), float(f_min), float(f_max))
-    return _grid_cached(tau, float(f_min), float(f_max))
+    return delay_rule(tau, float(f_min), float(f_max), "half-car default")
 
 
 # --------------------------------------------------------------------------- kernel
@@ -331,52 +282,6 @@ def coefficients(hc: HalfCar, outputs: tuple):
 
 
 # --------------------------------------------------------------------------- validation
-def weightable_outputs(model) -> tuple[str, ...]:
-    """The outputs a weighting may apply to: translational accelerations [m/s^2]."""
-    if isinstance(model, HalfCar):
-        return tuple(n for n, u in HALF_CAR_OUTPUTS.items() if u == "m/s^2")
-    return ("sprung_accel",)
-
-
-def normalise_weighting(weighting, outputs, model) -> tuple:
-    """One ISO 2631-1 weighting name or None per output of ``outputs``.
-
-    ``weighting`` is None, one name (applied to every translational
-    acceleration among ``outputs``: :func:`weightable_outputs`) or a mapping
-    output -> name (outputs not asked for are ignored; an unknown or
-    non-acceleration output, or an unknown weighting, is a SuspoptError).
-    """
-    known = tuple(HALF_CAR_OUTPUTS if isinstance(model, HalfCar) else QUARTER_CAR_OUTPUTS)
-    accel = weightable_outputs(model)
-    if weighting is None or isinstance(weighting, str):
-        _check_name("weighting", weighting)
-        return tuple(weighting if o in accel else None for o in outputs)
-    if not isinstance(weighting, Mapping):
-        raise SuspoptError(f"weighting = {weighting!r} must be None, a weighting name or a "
-                           "mapping output -> name")
-    for o, w in weighting.items():
-        if o not in known:
-            raise SuspoptError(f"weighting names output {o!r}, which is not known; allowed: "
-                               f"{', '.join(known)}")
-        if o not in accel:
-            raise SuspoptError(f"weighting names output {o!r}; a weighting applies to "
-                               f"accelerations only: {', '.join(accel)}")
-        _check_name(f"weighting[{o!r}]", w)
-    return tuple(weighting.get(o) for o in outputs)
-
-
-def _check_name(field, w):
-    if w is not None and (not isinstance(w, str) or w not in WEIGHTINGS):
-        raise SuspoptError(f"{field} = {w!r} is not known; allowed: None, "
-                           f"{', '.join(WEIGHTINGS)}")
-
-
-def quarter_car_weighting(weighting) -> str | None:
-    """The quarter car's one weighting (of ``sprung_accel``) from a mapping output -> name."""
-    (w,) = normalise_weighting(weighting, ("sprung_accel",), None)
-    return w
-
-
 def check_half_car_outputs(hc, output) -> tuple[tuple[str, ...], bool]:
     """(checked output names, whether a single name was given) for a HalfCar."""
     return normalise_outputs(output, lambda name: check_half_car_output(hc, name))
@@ -524,26 +429,19 @@ def response_psd(hc: HalfCar, road, speed, output, f_hz, weighting=None):
 
 
 @x64
-def frequency_response(model, f_hz, output: str, speed=None):
-    """H(j omega) of a QuarterCar or a HalfCar (the half car needs ``speed`` [m/s]).
+def frequency_response(hc: HalfCar, f_hz, output: str, speed=None):
+    """H(j omega) of a HalfCar with the wheelbase delay tau = L / v (``speed`` [m/s] needed).
 
-    A :class:`~suspopt.models.vehicle.QuarterCar` gives
-    :func:`suspopt.models.quarter_car.frequency_response` exactly (``speed`` is not
-    used); a :class:`~suspopt.models.half_car.HalfCar` gives
-    :func:`~suspopt.models.half_car.half_car_response` with the wheelbase delay
-    tau = L / v.  Shape: the batch shape + ``np.shape(f_hz)``; complex.
+    :func:`~suspopt.models.half_car.half_car_response`.  Shape: the batch shape +
+    ``np.shape(f_hz)``; complex.
     """
-    if isinstance(model, HalfCar):
-        if speed is None:
-            raise SuspoptError("speed is None; a HalfCar's response depends on the speed "
-                               "(the rear wheels follow the front ones L / v later): give "
-                               "speed [m/s]")
-        if not is_tracer(speed):
-            speed = check_speed(speed)
-        return half_car_response(model, f_hz, output, speed)
-    from ..models.quarter_car import frequency_response as quarter
-
-    return quarter(model, f_hz, output)
+    if speed is None:
+        raise SuspoptError("speed is None; a HalfCar's response depends on the speed "
+                           "(the rear wheels follow the front ones L / v later): give "
+                           "speed [m/s]")
+    if not is_tracer(speed):
+        speed = check_speed(speed)
+    return half_car_response(hc, f_hz, output, speed)
 
 
 # --------------------------------------------------------------------------- seat exposure
@@ -596,3 +494,14 @@ def seat_exposure(hc: HalfCar, road, speed, grid=None, hours=None) -> SeatExposu
         return SeatExposure(float(az), float(ax), float(value), str(binding),
                             None if hours is None else float(hours))
     return SeatExposure(az, ax, value, binding, None if hours is None else float(hours))
+
+
+def half_car_output_units(hc: HalfCar) -> dict[str, str]:
+    """Output name -> unit of a HalfCar (:data:`~suspopt.models.half_car.HALF_CAR_OUTPUTS`)."""
+    return dict(HALF_CAR_OUTPUTS)
+
+
+register_fast_path(HalfCar, mean_square=mean_square, response_psd=response_psd,
+                   frequency_response=frequency_response, seat_exposure=seat_exposure,
+                   modes=HalfCar.modes, state_space=HalfCar.state_space,
+                   output_units=half_car_output_units)

@@ -36,9 +36,9 @@ import jax
 import numpy as np
 
 from ..errors import SuspoptError, SuspoptWarning
-from .grid import FrequencyGrid, graded_cuts, rule_on_cuts
-from .kernel import MIN_PEAK_GAPS, UNDAMPED_RATIO
-from .poles import modes_of_poles
+from .grid import FrequencyGrid
+from .kernel import UNDAMPED_RATIO
+from .resolution import pole_flags, refined_rule, undamped_frequencies_of
 
 __all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged",
            "undamped_frequencies", "DAMPING_FIELDS"]
@@ -46,9 +46,6 @@ __all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolv
 #: The HalfCar fields that damp (zero in :func:`undamped_frequencies`).
 DAMPING_FIELDS = ("front_damping", "rear_damping", "front_tyre_damping", "rear_tyre_damping",
                   "seat_damping")
-
-#: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
-_REFINED_PHASE = 4.0
 
 
 def _poles(delta: np.ndarray) -> np.ndarray:
@@ -115,19 +112,13 @@ def undamped_frequencies(hc) -> np.ndarray:
     if seat == "rigid":
         h = np.stack([one, p * one, zero, zero], axis=-1)
         M += (f["seat_mass"] * one)[..., None, None] * h[..., :, None] * h[..., None, :]
-    L = np.linalg.cholesky(M)
-    A = np.linalg.solve(L, np.swapaxes(np.linalg.solve(L, K), -1, -2))
-    return np.sqrt(np.maximum(np.linalg.eigvalsh(A), 0.0))
+    return undamped_frequencies_of(M, K)
 
 
 def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
     """Per design (batch of ``delta``): "outside", "undamped", "sharp" (module docstring)
-    and the modes (omega_n, zeta) of the poles and the undamped frequencies (or None)."""
-    omega, zeta = modes_of_poles(_poles(delta))
-    lo, hi = 2 * np.pi * np.asarray(grid.band, dtype=float)
-    resonant = zeta < 1.0
-    in_band = (omega >= lo) & (omega <= hi)
-    outside = np.any(resonant & ~in_band, axis=-1)
+    and the modes (omega_n, zeta) of the poles and the undamped frequencies (or None)
+    (:func:`~suspopt.spectra.resolution.pole_flags` of the roots of Delta)."""
     free = None
     if hc is not None:
         free = undamped_frequencies(hc)
@@ -137,17 +128,7 @@ def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
         except ValueError:  # a sweep block: designs made for the whole block, count used
             free = free.reshape(-1, free.shape[-1])[: math.prod(lead)].reshape(
                 lead + free.shape[-1:])
-        outside = outside | np.any((free < lo) | (free > hi), axis=-1)
-    log_omega = np.log(np.sort(grid.omega[grid.weights > 0]))
-    n = log_omega.size
-    with np.errstate(divide="ignore", invalid="ignore"):
-        i = np.clip(np.searchsorted(log_omega, np.log(np.maximum(omega, 1e-300))), 1,
-                    max(n - 1, 1))
-    gap = log_omega[i] - log_omega[i - 1] if n > 1 else np.full(omega.shape, np.inf)
-    live = resonant & in_band
-    return {"outside": outside, "undamped": np.any(live & (zeta < UNDAMPED_RATIO), axis=-1),
-            "sharp": np.any(live & (zeta < MIN_PEAK_GAPS * gap), axis=-1),
-            "modes": (omega, zeta), "free": free}
+    return pole_flags(_poles(delta), grid, free)
 
 
 def flagged_designs(delta, grid: FrequencyGrid, hc=None):
@@ -205,16 +186,7 @@ def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> Frequen
     :data:`~suspopt.spectra.grid.RESONANCE_GRADING` away from it
     (:func:`~suspopt.spectra.grid.graded_cuts`).  Padded to a power of two nodes.
     """
-    lo, hi = np.log(2 * np.pi * np.asarray(grid.band, dtype=float))
-    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.25) + 1))]
-    w_lo, w_hi = math.exp(lo), math.exp(hi)
-    n_phase = math.ceil(tau * (w_hi - w_lo) / _REFINED_PHASE)
-    if n_phase > 0:
-        cuts.append(np.log(np.linspace(w_lo, w_hi, n_phase + 1)))
-    omega_n, zeta = pole_estimates(delta_one)
-    cuts += [graded_cuts(math.log(w), z, hi - lo, UNDAMPED_RATIO)
-             for w, z in zip(omega_n, zeta, strict=True) if w_lo <= w <= w_hi and z < 1.0]
-    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
+    return refined_rule(pole_estimates(delta_one), tau, grid)
 
 
 def _pick(tree, shape, j):

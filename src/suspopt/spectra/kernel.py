@@ -44,6 +44,7 @@ from ..errors import SuspoptError, SuspoptWarning, check_positive
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from ..models.quarter_car import (
     NUMERATOR_TERMS,
+    OUTPUTS,
     check_output,
     combine_moments,
     gain_node_factor,
@@ -53,6 +54,8 @@ from ..models.quarter_car import (
     modes,
     moment_columns,
 )
+from ..models.quarter_car import frequency_response as quarter_car_response
+from ..models.quarter_car import state_space as quarter_car_state_space
 from ..models.vehicle import QuarterCar
 from ..roads.psd import check_road  # noqa: F401 - one road validator (road.py), re-exported
 from .grid import (
@@ -65,13 +68,15 @@ from .grid import (
     rule_on_cuts,
 )
 from .poles import quarter_car_delta, quarter_car_undamped, quartic_modes
+from .registry import register_fast_path, weighting_per_output
 
 __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
            "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
            "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
            "unresolved_designs", "checked_mean_squares", "resolve_flagged", "refined_grid",
-           "check_whole_axis", "UNDAMPED_RATIO", "FLAG_MARGIN"]
+           "check_whole_axis", "UNDAMPED_RATIO", "FLAG_MARGIN", "quarter_car_weighting",
+           "quarter_car_frequency_response", "quarter_car_output_units"]
 
 #: Highest vehicle speed accepted [m/s] (720 km/h, above any road vehicle: beyond it the
 #: model's numbers mean nothing and v^(w-1) overflows).
@@ -532,27 +537,11 @@ def _result(values, outputs, single, shape):
     return vals[0] if single else dict(zip(outputs, vals, strict=True))
 
 
-def _half_car(qc, name: str):
-    """The half car's entry point ``name`` (:mod:`suspopt.spectra.half_car`) if ``qc`` is a
-    HalfCar (issue 10: one engine for every linear model), else None."""
-    if isinstance(qc, QuarterCar):
-        return None
-    from ..models.half_car import HalfCar
-
-    if not isinstance(qc, HalfCar):
-        return None
-    from . import half_car as half_car_spectral
-
-    return getattr(half_car_spectral, name)
-
-
-def _one_weighting(weighting):
-    """A mapping output -> weighting name as the quarter car's one weighting of sprung_accel."""
-    if weighting is None or isinstance(weighting, str):
-        return weighting
-    from .half_car import quarter_car_weighting
-
-    return quarter_car_weighting(weighting)
+def quarter_car_weighting(weighting) -> str | None:
+    """The quarter car's one weighting (of ``sprung_accel``): a name, None, or a mapping
+    output -> name (:func:`~suspopt.spectra.registry.weighting_per_output`)."""
+    (w,) = weighting_per_output(weighting, ("sprung_accel",), OUTPUTS)
+    return w
 
 
 def _prepare(qc, road, speed, output, weighting):
@@ -572,9 +561,7 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     Same arguments, batching and checks as :func:`rms`; returns [unit^2].  A
     :class:`~suspopt.models.half_car.HalfCar` goes to :func:`suspopt.spectra.half_car.mean_square`.
     """
-    if (half := _half_car(qc, "mean_square")) is not None:
-        return half(qc, road, speed, output, grid, weighting)
-    weighting = _one_weighting(weighting)
+    weighting = quarter_car_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
@@ -651,9 +638,7 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     (like :func:`rms`).  A :class:`~suspopt.models.half_car.HalfCar` goes to
     :func:`suspopt.spectra.half_car.response_psd` (its outputs, the delay included).
     """
-    if (half := _half_car(qc, "response_psd")) is not None:
-        return half(qc, road, speed, output, f_hz, weighting)
-    weighting = _one_weighting(weighting)
+    weighting = quarter_car_weighting(weighting)
     outputs, single, speed, _ = _prepare(qc, road, speed, output, weighting)
     f = np.asarray(f_hz, dtype=np.float64) if not isinstance(f_hz, str) else None
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
@@ -662,3 +647,20 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     psds = [np.asarray(g) for g in psd_kernel(qc, road, speed, jnp.asarray(omega), outputs,
                                               weighting)]
     return psds[0] if single else dict(zip(outputs, psds, strict=True))
+
+
+def quarter_car_frequency_response(qc: QuarterCar, f_hz, output: str, speed=None):
+    """H(j omega) of a QuarterCar (:func:`suspopt.models.quarter_car.frequency_response`,
+    closed form; ``speed`` is not used: one wheel, no delay)."""
+    return quarter_car_response(qc, f_hz, output)
+
+
+def quarter_car_output_units(qc: QuarterCar) -> dict[str, str]:
+    """Output name -> unit of a QuarterCar (:data:`~suspopt.models.quarter_car.OUTPUTS`)."""
+    return dict(OUTPUTS)
+
+
+register_fast_path(QuarterCar, mean_square=mean_square, response_psd=response_psd,
+                   frequency_response=quarter_car_frequency_response,
+                   modes=modes, state_space=quarter_car_state_space,
+                   output_units=quarter_car_output_units)

@@ -51,7 +51,7 @@ from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "poles", "state_space"]
+           "mean_squares", "column_mean_squares", "poles", "state_space"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -200,37 +200,67 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
         Mean square per output, shaped ``model.shape``.
     """
     outputs = tuple(model.output_names if outputs is None else outputs)
-    values = _mean_squares(model, road, jnp.asarray(speed, dtype=jnp.float64),
-                           jnp.asarray(omega, dtype=jnp.float64),
-                           jnp.asarray(weights, dtype=jnp.float64), outputs,
-                           dict(weight_squared or {}), jnp.asarray(coherence, dtype=jnp.float64))
-    return dict(zip(outputs, values, strict=True))
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    q0 = road.psd(omega, jnp.asarray(speed, dtype=jnp.float64)) * jnp.asarray(weights)
+    ws = dict(weight_squared or {})
+    q = jnp.stack([q0 * ws[k] if k in ws else q0 for k in outputs])[None]   # (1, O, N)
+    tau = delays(model, jnp.reshape(jnp.asarray(speed, dtype=jnp.float64), (1,)))
+    values, _poles, _free = column_mean_squares(model, tau, omega, q,
+                                                jnp.asarray(coherence, dtype=jnp.float64),
+                                                outputs, False)
+    return {k: values[..., 0, i] for i, k in enumerate(outputs)}
 
 
-@functools.partial(jax.jit, static_argnames=("outputs",))
-def _mean_squares(model, road, speed, omega, weights, outputs, weight_squared, coherence):
-    names = model.output_names
-    modal = modal_form(model.matrices())
-    tau = delays(model, speed)
-    left, right = track_groups(model)
-    u = _modal_sums(modal, omega, tuple(names.index(k) for k in outputs))
+def _power(u, omega, tau, groups, coherence):
+    """|h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2 of the wheel responses ``u`` (module
+    docstring); one wheel alone: |u|^2 (its delay drops out)."""
+    left, right = groups
     if len(left) == 1 and not right:      # one wheel: |exp(-j omega tau)| = 1 drops out
         ur, ui = u[0][..., 0, :], u[1][..., 0, :]
-        power = ur * ur + ui * ui
-    elif not right:
-        lr, li = _track_sums(u, omega, tau, left)
-        power = lr * lr + li * li
+        return ur * ur + ui * ui
+    lr, li = _track_sums(u, omega, tau, left)
+    if not right:
+        return lr * lr + li * li
+    rr, ri = _track_sums(u, omega, tau, right)
+    sr, si = lr + coherence * rr, li + coherence * ri
+    return sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
+
+
+@functools.partial(jax.jit, static_argnames=("outputs", "paired"))
+def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
+    """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
+
+    E[b, c, o] = sum_i power_o(omega_i; tau_c)[b] q[c, o, i], with ``q`` the road's PSD
+    times the rule's weights and the output's |W|^2 and ``tau`` (C, W) the wheels'
+    delays of each column (:func:`delays`).  ``paired``: the columns are the designs
+    (``tau`` batch + (W,), ``q`` batch + (O, N)) and the result is batch + (O,);
+    otherwise it is batch + (C, O) (a one-wheel model: one product of the power and
+    ``q``, whatever the number of columns).  Also returns the exact poles (batch, 2n)
+    [rad/s] and undamped natural frequencies (batch, n) [rad/s] of the designs (the
+    resolution checks: :func:`suspopt.spectra.resolution.pole_flags`).  A kernel
+    (jitted; call inside ``@x64``).
+    """
+    names = model.output_names
+    m = model.matrices()
+    modal = modal_form(m)
+    u = _modal_sums(modal, omega, tuple(names.index(k) for k in outputs))
+    groups = track_groups(model)
+    one = len(groups[0]) == 1 and not groups[1]
+    if paired:
+        power = _power(u, omega, tau, groups, coherence)                   # (..., O, N)
+        out = jnp.sum(power * q, axis=-1)
+    elif one:
+        power = _power(u, omega, tau, groups, coherence)                   # (..., O, N)
+        out = jnp.einsum("...on,con->...co", power, q)
     else:
-        lr, li = _track_sums(u, omega, tau, left)
-        rr, ri = _track_sums(u, omega, tau, right)
-        sr, si = lr + coherence * rr, li + coherence * ri
-        power = sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
-    q = road.psd(omega, speed) * weights
-    out = []
-    for i, name in enumerate(outputs):
-        qo = q * weight_squared[name] if name in weight_squared else q
-        out.append(jnp.sum(power[..., i, :] * qo, axis=-1))
-    return tuple(out)
+        u = tuple(x[..., None, :, :, :] for x in u)                        # (..., 1, O, W, N)
+        power = _power(u, omega, tau, groups, coherence)                   # (..., C, O, N)
+        out = jnp.sum(power * q, axis=-1)
+    chol = jnp.linalg.cholesky(m.mass)
+    k = jax.scipy.linalg.solve_triangular(chol, m.stiffness, lower=True)
+    k = jax.scipy.linalg.solve_triangular(chol, jnp.swapaxes(k, -1, -2), lower=True)
+    free = jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
+    return out, modal.poles, free
 
 
 @x64

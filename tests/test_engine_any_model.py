@@ -1,0 +1,205 @@
+"""One engine for any linear model (issue 17): so.rms & co. on QuarterCar, HalfCar, LinearModel.
+
+Oracles: a per-frequency numpy solve of the equations of motion (independent code),
+python-control's frequency response of the state space, the closed-form models' fast
+paths (the quarter car and the half car written through the contract), and a fine
+Gauss-Legendre rule for the default rule's accuracy.
+"""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from test_linear_model import contract_half_car, contract_quarter_car
+
+import suspopt as so
+from suspopt.errors import SuspoptError, SuspoptWarning
+from suspopt.metrics.iso2631 import weighting_magnitude_squared
+from suspopt.spectra import engine
+
+
+def seated_quarter_car(p):
+    """Issue 17's user model, q = (z_u, z_s, z_c)."""
+    ms, mu, mc = p["sprung_mass"], p["unsprung_mass"], p["seat_mass"]
+    k, c, kt = p["spring_stiffness"], p["damping"], p["tyre_stiffness"]
+    kc, cc = p["seat_stiffness"], p["seat_damping"]
+    z = 0.0 * ms
+    return so.SecondOrder(
+        mass=jnp.diag(jnp.stack([mu, ms, mc])),
+        damping=jnp.array([[c, -c, z], [-c, c + cc, -cc], [z, -cc, cc]]),
+        stiffness=jnp.array([[k + kt, -k, z], [-k, k + kc, -kc], [z, -kc, kc]]),
+        road_stiffness=jnp.array([[kt], [z], [z]]), road_damping=jnp.zeros((3, 1)),
+        outputs={"seat_accel_z": so.Output("m/s^2", acceleration=[0.0, 0.0, 1.0]),
+                 "body_accel": so.Output("m/s^2", acceleration=[0.0, 1.0, 0.0]),
+                 "travel": so.Output("m", displacement=[1.0, -1.0, 0.0]),
+                 "tyre_force": so.Output("N", displacement=jnp.array([-kt, z, z]),
+                                         road_displacement=jnp.array([kt]))})
+
+
+FIELDS = {"sprung_mass": so.Field(400.0, "kg"), "unsprung_mass": so.Field(45.0, "kg"),
+          "spring_stiffness": so.Field(20000.0, "N/m"),
+          "damping": so.Field(1500.0, "N s/m", bounds=(0.0, 1e5)),
+          "tyre_stiffness": so.Field(230000.0, "N/m"), "seat_mass": so.Field(80.0, "kg"),
+          "seat_stiffness": so.Field(60000.0, "N/m"),
+          "seat_damping": so.Field(1200.0, "N s/m", bounds=(0.0, 1e5))}
+
+ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
+V = 80 / 3.6
+SEAT_DAMPING = np.linspace(300.0, 3000.0, 10)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return so.LinearModel(seated_quarter_car, FIELDS, [so.Wheel(position=0.0)],
+                          exposure={"z": ("seat_accel_z", "Wk", 1.0)}, name="seated quarter car")
+
+
+def _solve_h(model, omega, output):
+    """H (designs, N) of ``output`` by a linear solve per frequency and design (numpy)."""
+    names = model.output_names
+    out = []
+    for j in range(int(np.prod(model.shape))):
+        p = {k: float(np.broadcast_to(v, model.shape).ravel()[j]) for k, v in model.values.items()}
+        so2 = model.second_order(p)
+        m, c, k = (np.asarray(x, float) for x in (so2.mass, so2.damping, so2.stiffness))
+        kr, cr = np.asarray(so2.road_stiffness, float), np.asarray(so2.road_damping, float)
+        o = so2.outputs[names[names.index(output)]]
+        rows = [np.zeros(3) if r is None else np.asarray(r, float)
+                for r in (o.displacement, o.velocity, o.acceleration)]
+        dd = np.zeros(1) if o.road_displacement is None else np.asarray(o.road_displacement)
+        h = []
+        for om in omega:
+            s = 1j * om
+            q = np.linalg.solve(m * s * s + c * s + k, kr + s * cr)[:, 0]
+            h.append((rows[0] + s * rows[1] + s * s * rows[2]) @ q + dd[0])
+        out.append(h)
+    return np.array(out)
+
+
+def _oracle_ms(model, output, grid, weighting=None):
+    """E[y^2] on ``grid`` from the per-frequency solve (the oracle)."""
+    h = _solve_h(model, grid.omega, output)
+    g = np.abs(h) ** 2 * np.asarray(ROAD.psd(grid.omega, V)) * grid.weights
+    if weighting is not None:
+        g = g * np.asarray(weighting_magnitude_squared(weighting, grid.freq_hz))
+    return g.sum(axis=-1)
+
+
+def test_user_model_rms_equals_solve_oracle(model):
+    batch = model.replace(seat_damping=SEAT_DAMPING)
+    grid = engine.default_rule(batch, V)
+    got = so.rms(batch, ROAD, V, "seat_accel_z", weighting="Wk")
+    ref = np.sqrt(_oracle_ms(batch, "seat_accel_z", grid, "Wk"))
+    np.testing.assert_allclose(got, ref, rtol=1e-10)
+    ms = so.mean_square(batch, ROAD, V, ("tyre_force", "travel"))
+    np.testing.assert_allclose(ms["tyre_force"], _oracle_ms(batch, "tyre_force", grid), rtol=1e-10)
+    np.testing.assert_allclose(ms["travel"], _oracle_ms(batch, "travel", grid), rtol=1e-10)
+
+
+def test_user_model_psd_and_response_equal_oracles(model):
+    import control
+
+    f = np.geomspace(0.2, 40.0, 37)
+    batch = model.replace(seat_damping=SEAT_DAMPING[:3])
+    h = so.frequency_response(batch, f, "seat_accel_z")
+    np.testing.assert_allclose(h, _solve_h(batch, 2 * np.pi * f, "seat_accel_z"), rtol=1e-10)
+    psd = so.response_psd(batch, ROAD, V, "seat_accel_z", f, weighting="Wk")
+    ref = np.abs(h) ** 2 * np.asarray(ROAD.psd(2 * np.pi * f, V)) \
+        * np.asarray(weighting_magnitude_squared("Wk", f))
+    np.testing.assert_allclose(psd, ref, rtol=1e-12)
+    a, b, c, d = so.state_space(model, "seat_accel_z")
+    ctl = control.ss(a, b, c, d).frequency_response(2 * np.pi * f).complex
+    np.testing.assert_allclose(so.frequency_response(model, f, "seat_accel_z"),
+                               np.ravel(ctl), rtol=1e-9)
+
+
+def test_quarter_car_through_the_contract_equals_quarter_car(front):
+    batch = front.replace(damping=np.array([800.0, 2000.0, 6000.0]))
+    contract = contract_quarter_car(batch)
+    for name in ("sprung_accel", "travel", "tyre_force"):
+        w = "Wk" if name == "sprung_accel" else None
+        np.testing.assert_allclose(so.rms(contract, ROAD, V, name, weighting=w),
+                                   so.rms(batch, ROAD, V, name, weighting=w), rtol=1e-9)
+    np.testing.assert_allclose(so.frequency_response(contract, [1.0, 10.0], "travel"),
+                               so.frequency_response(batch, [1.0, 10.0], "travel"), rtol=1e-10)
+
+
+def test_half_car_through_the_contract_equals_half_car(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    hc = car.half_car(pitch_inertia=2500.0, seat=seat)
+    contract = contract_half_car(hc)
+    for v in (4.0, V):
+        names = ("heave_accel", "seat_accel_z", "seat_accel_x", "front_tyre_force")
+        got = so.rms(contract, ROAD, v, names, weighting="Wk")
+        ref = so.rms(hc, ROAD, v, names, weighting="Wk")
+        for k in names:
+            assert got[k] == pytest.approx(ref[k], rel=1e-8), (v, k)
+    got, ref = so.seat_exposure(contract, ROAD, V), so.seat_exposure(hc, ROAD, V)
+    assert got.a_wz == pytest.approx(ref.a_wz, rel=1e-8)
+    assert got.a_wx == pytest.approx(ref.a_wx, rel=1e-8)
+    assert got.value == pytest.approx(ref.value, rel=1e-8) and got.binding == ref.binding
+
+
+def test_default_rule_accuracy_against_a_fine_rule(model):
+    """The default rule (and its refinement at sharp poles) = a 16 000-node rule to 1e-9."""
+    fine = so.FrequencyGrid.gauss_log(0.1, 50.0, 1000, 16)
+    batch = model.replace(seat_damping=np.array([20.0, 300.0, 3000.0]),
+                          damping=np.array([200.0, 1500.0, 9000.0]))
+    for name, w in (("seat_accel_z", "Wk"), ("tyre_force", None), ("travel", None)):
+        got = so.mean_square(batch, ROAD, V, name, weighting=w)
+        ref = so.mean_square(batch, ROAD, V, name, grid=fine, weighting=w)
+        np.testing.assert_allclose(got, ref, rtol=1e-9)
+
+
+def test_default_rule_is_sized_by_the_delays(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
+    slow, fast = engine.default_rule(contract, 2.0), engine.default_rule(contract, 30.0)
+    assert slow.size > fast.size and "tau = 1.34 s" in slow.name      # L / v = 2.675 / 2
+    assert so.half_car_grid(2.0, 2.675).size == slow.size
+    stiff = so.LinearModel(seated_quarter_car, FIELDS, [so.Wheel()]).replace(
+        seat_damping=5000.0, seat_stiffness=30000.0)
+    assert engine.default_rule(stiff, 2.0).size == so.FrequencyGrid.default().size
+    light = stiff.replace(seat_damping=30.0)                 # a seat mode of zeta ~ 0.01
+    assert "graded at 1 resonance" in engine.default_rule(light, 2.0).name
+
+
+def test_undamped_and_outside_band(model):
+    undamped = model.replace(damping=0.0, seat_damping=0.0)
+    with pytest.warns(SuspoptWarning, match="infinite"):
+        assert so.rms(undamped, ROAD, V, "travel") == np.inf
+    soft = model.replace(spring_stiffness=100.0)
+    with pytest.raises(SuspoptError, match="outside the band"):
+        so.rms(soft, ROAD, V, "travel")
+
+
+def test_modes_are_the_exact_poles(model):
+    m = so.modes(model)
+    assert len(m) == 3
+    lam = np.linalg.eigvals(np.block([[np.zeros((3, 3)), np.eye(3)], [
+        -np.linalg.solve(*(np.asarray(x, float) for x in (model.second_order().mass,
+                                                           model.second_order().stiffness))),
+        -np.linalg.solve(*(np.asarray(x, float) for x in (model.second_order().mass,
+                                                           model.second_order().damping)))]]))
+    lam = lam[lam.imag > 0]
+    np.testing.assert_allclose(sorted(np.abs(lam) / (2 * np.pi)),
+                               [m[f"mode_{k}"]["natural_hz"] for k in (1, 2, 3)], rtol=1e-10)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(output="seat_accel_y"), "seat_accel_y"),
+    (dict(weighting="Wq"), "Wq"),
+    (dict(weighting={"travel": "Wk"}), "travel"),
+    (dict(weighting={"nope": "Wk"}), "nope"),
+    (dict(speed=-1.0), "speed"),
+    (dict(road="rough"), "road"),
+])
+def test_bad_input_names_it(model, kwargs, match):
+    kw = dict(model=model, road=ROAD, speed=V, output="seat_accel_z")
+    kw.update(kwargs)
+    with pytest.raises(SuspoptError, match=match):
+        so.rms(**kw)
+
+
+def test_not_a_model_names_the_argument():
+    with pytest.raises(SuspoptError, match="model"):
+        so.rms("front", ROAD, V)
