@@ -12,9 +12,7 @@ import pytest
 from test_linear_model import contract_quarter_car
 
 import suspopt as so
-from suspopt.metrics.iso2631 import weighting_magnitude_squared
 from suspopt.optimise.design import model_rule
-from suspopt.spectra import modal
 
 V = 80 / 3.6
 ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
@@ -53,20 +51,22 @@ MODEL = so.LinearModel(
 
 #: Designs per oracle evaluation (every batch padded to it: one compile for all of them).
 ORACLE = 1024
+#: The seat damping interval of most tests [N s/m], and its default rule (the engine's, from
+#: the exact poles of the seated quarter car at 17 seat dampings across it).
+SEAT_BOUNDS = (100.0, 5000.0)
+RULE = model_rule(MODEL, V, None, {"seat_damping": SEAT_BOUNDS}, 17)
 
 
-def modal_ms(**columns):
+def modal_ms(grid=RULE, **columns):
     """Mean squares of every output of MODEL (seat Wk-weighted) at the designs given by
-    columns field -> values, on the optimisers' default rule (the oracle's engine)."""
+    columns field -> values: so.mean_square (the engine's entry point) on ``grid``."""
     n = len(next(iter(columns.values())))
     assert n <= ORACLE
     padded = {f: np.full(ORACLE, float(v)) for f, v in MODEL.values.items()}
     for f, v in columns.items():
         padded[f][:n], padded[f][n:] = v, v[-1]
-    grid = model_rule(MODEL, V)
-    wk = {"seat_accel_z": weighting_magnitude_squared("Wk", grid.omega / (2 * np.pi))}
-    ms = modal.mean_squares(MODEL.replace(**padded), ROAD, V, grid.omega, grid.weights,
-                            weight_squared=wk)
+    ms = so.mean_square(MODEL.replace(**padded), ROAD, V, MODEL.output_names, grid=grid,
+                        weighting=WK)
     return {o: np.asarray(v)[:n] for o, v in ms.items()}
 
 
@@ -75,14 +75,14 @@ def modal_ms(**columns):
 @pytest.fixture(scope="module")
 def seat_optimum():
     return so.optimal_damping(MODEL, ROAD, V, field="seat_damping", objective="seat_accel_z",
-                              weighting=WK, bounds=(100.0, 5000.0))
+                              weighting=WK, bounds=SEAT_BOUNDS)
 
 
 def test_seat_damping_optimum_beats_a_dense_scan(seat_optimum):
     res = seat_optimum
     assert res.success, res.message
     assert res.field == "seat_damping" and res.unit == "N s/m"
-    scan = np.linspace(100.0, 5000.0, 981)          # 5 Ns/m apart
+    scan = np.linspace(*SEAT_BOUNDS, 981)            # 5 Ns/m apart
     ms = modal_ms(seat_damping=scan)["seat_accel_z"]
     best = int(np.argmin(ms))
     assert 0 < best < len(scan) - 1                  # an interior optimum
@@ -104,7 +104,8 @@ def test_default_bounds_are_the_fields_range(seat_optimum):
 
 @pytest.mark.parametrize("bounds, side", [((100.0, 800.0), 1), ((4000.0, 5000.0), -1)])
 def test_bounds_are_respected(seat_optimum, bounds, side):
-    res = so.optimal_damping(MODEL, ROAD, V, field="seat_damping", weighting=WK, bounds=bounds)
+    res = so.optimal_damping(MODEL, ROAD, V, field="seat_damping", weighting=WK, bounds=bounds,
+                             grid=RULE)
     assert res.success and int(res.at_bound) == side
     assert res.x == bounds[(side + 1) // 2]
     assert "on a bound" in res.message and "N s/m" in res.message
@@ -113,11 +114,12 @@ def test_bounds_are_respected(seat_optimum, bounds, side):
 def test_batch_gives_each_designs_optimum():
     stiff = np.array([40000.0, 60000.0, 90000.0])
     res = so.optimal_damping(MODEL.replace(seat_stiffness=stiff), ROAD, V,
-                             field="seat_damping", weighting=WK, bounds=(100.0, 5000.0))
+                             field="seat_damping", weighting=WK, bounds=SEAT_BOUNDS, grid=RULE)
     assert res.success and res.x.shape == (3,) and np.all(res.at_bound == 0)
     for k, x in zip(stiff, res.x, strict=True):
         one = so.optimal_damping(MODEL.replace(seat_stiffness=k), ROAD, V,
-                                 field="seat_damping", weighting=WK, bounds=(100.0, 5000.0))
+                                 field="seat_damping", weighting=WK, bounds=SEAT_BOUNDS,
+                                 grid=RULE)
         np.testing.assert_allclose(x, one.x, rtol=1e-8)
     # the optimum moves with the seat's stiffness (critical damping grows like sqrt(k))
     assert np.all(np.diff(res.x) > 0)
@@ -127,10 +129,11 @@ def test_batch_gives_each_designs_optimum():
                                                   ("tyre_force", None)])
 def test_contract_quarter_car_has_the_quarter_cars_optimum(objective, weighting):
     qc = so.reference_car().corner("front")
-    ref = so.optimal_damping(qc, ROAD, V, objective, weighting=weighting)
+    grid = so.FrequencyGrid.default()
+    ref = so.optimal_damping(qc, ROAD, V, objective, weighting=weighting, grid=grid)
     model = contract_quarter_car(qc)
     got = so.optimal_damping(model, ROAD, V, field="damping", objective=objective,
-                             bounds=(1000.0, 9000.0),
+                             bounds=(1000.0, 9000.0), grid=grid,
                              weighting=None if weighting is None else {objective: weighting})
     assert ref.success and got.success, (ref.message, got.message)
     # the same rule (FrequencyGrid.default), the same mean squares to ~1e-13 and the same
@@ -195,14 +198,14 @@ def test_front_is_not_dominated_by_a_scan(front):
     assert np.all(front[["damping", "seat_damping"]].to_numpy() <= hi + 1e-9)
     # a 32 x 32 scan of the box: no scan point beats a front point in both objectives
     d, s = np.meshgrid(np.linspace(*BOX["damping"], 32), np.linspace(*BOX["seat_damping"], 32))
-    ms = modal_ms(damping=d.ravel(), seat_damping=s.ravel())
+    ms = modal_ms(front.spec.grid, damping=d.ravel(), seat_damping=s.ravel())
     scan = np.sqrt(np.stack([ms["seat_accel_z"], ms["tyre_force"]], axis=1))
     pts = front[["seat_accel_z_rms", "tyre_force_rms"]].to_numpy()
     tol = 1e-6
     for p in pts:
         assert not np.any(np.all(scan < p * (1 - tol), axis=1)), p
     # the front's values are the model's at its designs
-    at = modal_ms(damping=front["damping"].to_numpy(),
+    at = modal_ms(front.spec.grid, damping=front["damping"].to_numpy(),
                   seat_damping=front["seat_damping"].to_numpy())
     for o in MODEL.output_names:
         np.testing.assert_allclose(front[f"{o}_rms"], np.sqrt(at[o]), rtol=1e-12)

@@ -30,6 +30,7 @@ of :attr:`~suspopt.models.linear.LinearModel.output_names`.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Mapping
@@ -42,6 +43,8 @@ from ..errors import SuspoptError, describe
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from ..models.linear import LinearModel
 from ..spectra import modal
+from ..spectra.engine import default_rule
+from ..spectra.engine import mean_square as engine_mean_square
 from ..spectra.grid import FrequencyGrid, check_grid
 from ..spectra.kernel import check_road, check_speed
 from .bounds import check_count, check_tolerance
@@ -160,15 +163,34 @@ def check_model_box(model: LinearModel, bounds) -> dict[str, tuple[float, float]
     return {f: check_field_interval(model, f, bounds[f]) for f in model.fields if f in bounds}
 
 
-def model_rule(model: LinearModel, speed, grid=None) -> FrequencyGrid:
-    """The quadrature rule of ``model`` at ``speed``: ``grid`` checked, or the default.
+def model_rule(model: LinearModel, speed, grid=None, box=None, points: int = 3
+               ) -> FrequencyGrid:
+    """The quadrature rule of an optimisation of ``model`` at ``speed`` [m/s].
 
-    The default is :meth:`FrequencyGrid.default` (0.1-50 Hz, 256 Gauss-Legendre nodes
-    on graded log panels; accurate to ~1e-12 for resonances with damping ratio >= 0.06
-    there); a rule sized by the model's exact poles and delays replaces it once the
-    engine has one for every LinearModel.
+    ``grid`` given: checked (a finite band).  None: the engine's default rule
+    (:func:`suspopt.spectra.engine.default_rule`: the delay rule plus graded panels at
+    every resonance it does not resolve, from the exact poles) of the designs the
+    optimiser will visit, sampled as ``model`` with each field of ``box`` (field ->
+    (lo, hi)) on ``points`` evenly spaced values (a lattice for several fields; every
+    design of a batch at each).  Between samples resonances move little; the rms the
+    optimisers report at their optima are the entry point's (:func:`suspopt.mean_square`,
+    which re-integrates any design its rule does not resolve).
     """
-    return FrequencyGrid.default() if grid is None else check_grid(grid)
+    if grid is not None:
+        grid = check_grid(grid)
+        if any(grid.whole_axis):
+            raise SuspoptError(f"grid '{grid.name}' reaches f = 0 or f = inf; a LinearModel "
+                               "is optimised over a finite band: give one, e.g. "
+                               "FrequencyGrid.default(0.01, 100), or grid=None")
+        return grid
+    sample = model
+    if box:
+        axes = np.meshgrid(*[np.linspace(lo, hi, points) for lo, hi in box.values()],
+                           indexing="ij")
+        lattice = {f: a.reshape((-1,) + (1,) * len(model.shape)) for f, a in
+                   zip(box, axes, strict=True)}
+        sample = model.replace(**lattice)
+    return default_rule(sample, speed)
 
 
 @functools.partial(jax.jit, static_argnames=("fields", "outputs"))
@@ -370,7 +392,7 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
     n_scan = check_count("n_scan", n_scan, minimum=3)
     xtol = check_tolerance("xtol", xtol)
     maxiter = check_count("maxiter", maxiter, minimum=1)
-    grid = model_rule(model, speed, grid)
+    grid = model_rule(model, speed, grid, {field: (lo, hi)}, n_scan)
     shape = model.replace(**{field: lo}).shape
     size = int(np.prod(shape, dtype=int))
     check_memory(8.0 * size * n_scan + _BYTES_PER_NODE * size * grid.size
@@ -380,9 +402,14 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
     flat = model.replace(**{k: np.broadcast_to(lo if k == field else v, shape).reshape(size)
                             for k, v in model.values.items()})
     design = ModelDesign(flat, road, float(speed), grid, weightings)
-    return minimise_field(design, field, objective, (lo, hi), shape, speed, n_scan=n_scan,
-                          xtol=xtol, maxiter=maxiter, weighting=weighting,
-                          unit=model.fields[field].unit)
+    found = minimise_field(design, field, objective, (lo, hi), shape, speed, n_scan=n_scan,
+                           xtol=xtol, maxiter=maxiter, weighting=weighting,
+                           unit=model.fields[field].unit)
+    # the reported rms is the entry point's on the same rule (a design the rule does not
+    # resolve re-integrated on a refined one), so it is the value so.rms gives there
+    at = model.replace(**{field: found.x})
+    ms = engine_mean_square(at, road, float(speed), objective, grid, weightings or None)
+    return dataclasses.replace(found, rms=np.sqrt(ms))
 
 
 def minimise_field(design: FieldDesign, field: str, objective: str, bounds, shape, speed, *,

@@ -235,7 +235,7 @@ class ModelFront:
         check_model_weighting(model, weighting, tuple(objectives) + tuple(cons))
         check_road(road)
         return FrontSpec(model, road, float(speed), box, objectives, cons, weighting,
-                         model_rule(model, speed, grid))
+                         model_rule(model, speed, grid, box))
 
     def __init__(self, spec: FrontSpec):
         self.spec = spec
