@@ -40,7 +40,7 @@ from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
 
 __all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "EXPOSURE_AXES",
-           "TRACKS"]
+           "TRACKS", "register_model"]
 
 #: ISO 2631-1 axes a model may declare an exposure on (EU 2002/44/EC Annex B: x, y, z).
 EXPOSURE_AXES = ("x", "y", "z")
@@ -347,6 +347,25 @@ class LinearModel:
         names, units, _n = self._probe()
         return dict(zip(names, units, strict=True))
 
+    def check_output(self, name) -> str:
+        """``name`` if the model has that output, else :class:`SuspoptError` naming it.
+
+        A model module may override this to say why an output is missing (a seat output
+        of a car without a seat)."""
+        names = self.output_names
+        if not isinstance(name, str) or name not in names:
+            raise SuspoptError(f"output = {describe(name)} is not an output of {self._name}; "
+                               f"its outputs are {', '.join(names)}")
+        return name
+
+    def track_separation(self):
+        """Lateral separation B [m] of the left and right wheel tracks, per design.
+
+        None for a model on one track, or one that does not state it (its roads' coherence
+        must then be a number).  A model module with track widths overrides this.
+        """
+        return None
+
     @property
     def coordinates(self) -> int:
         """Number n of generalised coordinates."""
@@ -481,18 +500,32 @@ def _check_dynamics(so2: SecondOrder, wheels: int, name: str) -> None:
 
 def _flatten_model(m: LinearModel):
     keys = tuple(m._fields)
-    aux = (m._dynamics, tuple(m._fields.items()), m._wheels, tuple(m._exposure.items()),
-           m._name, keys)
+    aux = (type(m), m._dynamics, tuple(m._fields.items()), m._wheels,
+           tuple(m._exposure.items()), m._name, keys)
     return tuple(m._values[k] for k in keys), aux
 
 
 def _unflatten_model(aux, children):
-    dynamics, fields, wheels, exposure, name, keys = aux
-    obj = object.__new__(LinearModel)
+    cls, dynamics, fields, wheels, exposure, name, keys = aux
+    obj = object.__new__(cls)  # no validation: leaves may be tracers
     obj._dynamics, obj._fields, obj._wheels = dynamics, dict(fields), wheels
     obj._exposure, obj._name = dict(exposure), name
     obj._values = dict(zip(keys, children, strict=True))
     return obj
 
 
-jax.tree_util.register_pytree_node(LinearModel, _flatten_model, _unflatten_model)
+def register_model(cls: type) -> type:
+    """Register a subclass of :class:`LinearModel` as a pytree (JAX registers exact types).
+
+    A model module that subclasses LinearModel (to give its constructor named fields, or
+    better messages) calls this once; flattening and unflattening are LinearModel's, the
+    leaves its field values, and unflattening rebuilds an instance of ``cls`` (without
+    ``__init__``: leaves may be tracers), so the subclass keeps no state of its own.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, LinearModel)):
+        raise SuspoptError(f"register_model needs a subclass of LinearModel, got {cls!r}")
+    jax.tree_util.register_pytree_node(cls, _flatten_model, _unflatten_model)
+    return cls
+
+
+register_model(LinearModel)

@@ -42,7 +42,7 @@ __all__ = ["Seat", "SEAT_UNITS"]
 
 #: Unit of each Seat field.
 SEAT_UNITS = {"mass": "kg", "stiffness": "N/m", "damping": "Ns/m", "position": "m",
-              "height": "m"}
+              "height": "m", "lateral_position": "m"}
 
 
 def _number(name: str, value) -> float:
@@ -80,6 +80,11 @@ class Seat:
         vehicle and the half car check -3 <= height <= 3 m,
         :data:`suspopt.models.vehicle.HALF_CAR_DATA_RANGES`); the fore-aft seat
         acceleration is ``height * theta''``.
+    lateral_position : float
+        y of the seat [m], left of the centreline positive (default 0: on the centreline);
+        used by the full car (:class:`suspopt.models.full_car.FullCar`, which checks that it
+        lies inside the body's footprint and reads seat_accel_y = -height * phi''); the
+        pitch-plane half car has no lateral axis and ignores it.
 
     Notes
     -----
@@ -93,6 +98,7 @@ class Seat:
     damping: float = 0.0
     position: float = 0.0
     height: float = 0.0
+    lateral_position: float = 0.0
 
     def __post_init__(self):
         mass = _number("seat.mass", self.mass)
@@ -110,6 +116,8 @@ class Seat:
         object.__setattr__(self, "damping", d)
         object.__setattr__(self, "position", _number("seat.position", self.position))
         object.__setattr__(self, "height", _number("seat.height", self.height))
+        object.__setattr__(self, "lateral_position",
+                           _number("seat.lateral_position", self.lateral_position))
 
     @property
     def rigid(self) -> bool:
@@ -125,7 +133,8 @@ class Seat:
 
     @classmethod
     def from_frequency(cls, mass: float, frequency_hz: float, damping_ratio: float = 0.0,
-                       position: float = 0.0, height: float = 0.0) -> Seat:
+                       position: float = 0.0, height: float = 0.0,
+                       lateral_position: float = 0.0) -> Seat:
         """A seat tuned to ``frequency_hz`` [Hz] with ``damping_ratio`` [-] on a rigid floor.
 
         k = m (2 pi f)^2 and d = 2 zeta sqrt(k m) (single-degree-of-freedom
@@ -138,4 +147,4 @@ class Seat:
         check_positive("seat.mass", m, " [kg]")
         k = m * (2.0 * math.pi * f) ** 2
         return cls(mass=m, stiffness=k, damping=2.0 * float(damping_ratio) * math.sqrt(k * m),
-                   position=position, height=height)
+                   position=position, height=height, lateral_position=lateral_position)

@@ -82,6 +82,8 @@ HALF_CAR_DATA_RANGES = {
     "seat.stiffness": (1.0, 1e9),
     "seat.damping": (0.0, 1e7),
     "seat.height": (-3.0, 3.0),
+    "roll_inertia": (1e-3, 1e8), "front_track": (0.5, 3.0), "rear_track": (0.5, 3.0),
+    "front_anti_roll_stiffness": (0.0, 1e8), "rear_anti_roll_stiffness": (0.0, 1e8),
 }
 #: Why seat.height is in [-3, 3] m (the seat surface above the body's pitch axis, through
 #: the centre of gravity): a passenger car's centre of gravity is 0.45-0.6 m above the
@@ -329,7 +331,12 @@ _VEHICLE_KEYS = {
 _AXLE_KEYS = {"spring_stiffness": ("N/m", "positive"), "damping": ("Ns/m", "nonnegative")}
 _SEAT_KEYS = {"mass": ("kg", "positive"), "stiffness": ("N/m", "positive"),
               "damping": ("Ns/m", "nonnegative"), "position": ("m", "finite"),
-              "height": ("m", "finite")}
+              "height": ("m", "finite"), "lateral_position": ("m", "finite")}
+#: Optional whole-vehicle keys of the half car (pitch_inertia) and the full car (the rest).
+_MODEL_KEYS = {"pitch_inertia": ("kg m^2", "positive"), "roll_inertia": ("kg m^2", "positive"),
+               "front_track": ("m", "positive"), "rear_track": ("m", "positive"),
+               "front_anti_roll_stiffness": ("N m/rad", "nonnegative"),
+               "rear_anti_roll_stiffness": ("N m/rad", "nonnegative")}
 
 
 def _short(value, limit: int = 60) -> str:
@@ -400,7 +407,9 @@ class Vehicle:
     In a vehicle file the half-car data are an optional ``pitch_inertia`` key
     of ``[vehicle]`` and an optional ``[vehicle.seat]`` table (keys ``mass``
     [kg], ``stiffness`` [N/m] (left out: a rigid seat), ``damping`` [Ns/m],
-    ``position`` [m], ``height`` [m]; :data:`HALF_CAR_DATA_RANGES`).
+    ``position``, ``height``, ``lateral_position`` [m]; :data:`HALF_CAR_DATA_RANGES`); the
+    full car's (:meth:`full_car`) optional keys ``roll_inertia`` [kg m^2], ``front_track``,
+    ``rear_track`` [m], ``front_anti_roll_stiffness``, ``rear_anti_roll_stiffness`` [N m/rad].
     """
 
     total_sprung_mass: float
@@ -413,6 +422,11 @@ class Vehicle:
     rear: Axle
     pitch_inertia: float | None = None
     seat: Seat | None = None
+    roll_inertia: float | None = None
+    front_track: float | None = None
+    rear_track: float | None = None
+    front_anti_roll_stiffness: float | None = None
+    rear_anti_roll_stiffness: float | None = None
 
     def __post_init__(self):
         fields = [(key, getattr(self, key), unit, rule)
@@ -443,11 +457,13 @@ class Vehicle:
     def _check_half_car_data(self) -> None:
         """pitch_inertia and the seat: of the right sign, in range, the seat between the axles."""
         a, b = self.cog_to_front_axle, self.cog_to_rear_axle
+        for key, (unit, rule) in _MODEL_KEYS.items():  # the full car's too
+            if getattr(self, key) is not None:
+                v = _check_scalar(key, getattr(self, key), unit, rule)
+                check_range(key, v, *HALF_CAR_DATA_RANGES[key], unit)
+                object.__setattr__(self, key, v)
         if self.pitch_inertia is not None:
-            v = _check_scalar("pitch_inertia", self.pitch_inertia, "kg m^2", "positive")
-            check_range("pitch_inertia", v, *HALF_CAR_DATA_RANGES["pitch_inertia"], "kg m^2")
-            check_dynamic_index(v, self.total_sprung_mass, a, b)
-            object.__setattr__(self, "pitch_inertia", v)
+            check_dynamic_index(self.pitch_inertia, self.total_sprung_mass, a, b)
         seat = self.seat
         if seat is None:
             return
@@ -526,6 +542,12 @@ class Vehicle:
 
         return half_car(self, pitch_inertia, seat)  # None: the vehicle's own data
 
+    def full_car(self, *args, **kwargs):
+        """The full car: :func:`suspopt.models.full_car.full_car` (its arguments) of self."""
+        from .full_car import full_car  # the full car imports this module
+
+        return full_car(self, *args, **kwargs)
+
     @property
     def has_half_car_data(self) -> bool:
         """True when the vehicle states a pitch inertia or a seat (data only a half car uses)."""
@@ -548,10 +570,9 @@ class Vehicle:
             axles = {side: _axle(body, side) for side in ("front", "rear")}
             values = {k: _check_value(f"vehicle.{k}", body[k], u, r)
                       for k, (u, r) in _VEHICLE_KEYS.items() if k in body}
-            if "pitch_inertia" in body:
-                values["pitch_inertia"] = _check_scalar("vehicle.pitch_inertia",
-                                                        body["pitch_inertia"], "kg m^2",
-                                                        "positive")
+            for k, (unit, rule) in _MODEL_KEYS.items():
+                if k in body:
+                    values[k] = _check_scalar(f"vehicle.{k}", body[k], unit, rule)
             if "seat" in body:
                 values["seat"] = _seat(body["seat"])
         except SuspoptError as exc:
@@ -580,20 +601,17 @@ class Vehicle:
         body = {k: getattr(self, k) for k in _VEHICLE_KEYS}
         body["front"] = dataclasses.asdict(self.front)
         body["rear"] = dataclasses.asdict(self.rear)
-        if self.pitch_inertia is not None:
-            body["pitch_inertia"] = self.pitch_inertia
+        body.update({k: getattr(self, k) for k in _MODEL_KEYS if getattr(self, k) is not None})
         if self.seat is not None:
-            body["seat"] = {k: getattr(self.seat, k) for k in _SEAT_KEYS
-                            if getattr(self.seat, k) is not None}
+            body["seat"] = {k: getattr(self.seat, k) for k in _SEAT_KEYS if getattr(self.seat, k)
+                            is not None and (k != "lateral_position" or getattr(self.seat, k))}
         return {"vehicle": body}
 
     def to_toml(self) -> str:
         """The vehicle as TOML text in the format :meth:`from_toml` reads."""
         v = self.to_dict()["vehicle"]
         lines = ["[vehicle]"]
-        lines += [f"{k} = {float(v[k])!r}" for k in _VEHICLE_KEYS]
-        if "pitch_inertia" in v:
-            lines.append(f"pitch_inertia = {float(v['pitch_inertia'])!r}")
+        lines += [f"{k} = {float(v[k])!r}" for k in (*_VEHICLE_KEYS, *_MODEL_KEYS) if k in v]
         for side in ("front", "rear"):
             lines += ["", f"[vehicle.{side}]"]
             lines += [f"{k} = {float(v[side][k])!r}" for k in _AXLE_KEYS]
@@ -619,7 +637,7 @@ def _vehicle_body(data) -> dict:
         data = data["vehicle"]
         if not isinstance(data, dict):
             raise SuspoptError("[vehicle] must be a table")
-    optional = {"tyre_damping", "pitch_inertia", "seat"}
+    optional = {"tyre_damping", "seat", *_MODEL_KEYS}
     allowed = set(_VEHICLE_KEYS) | {"front", "rear"} | optional
     unknown = sorted(set(data) - allowed)
     if unknown:
