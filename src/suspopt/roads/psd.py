@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, register_pytree, x64
+from .._jax import is_tracer, jax, jnp, x64
 from ..errors import SuspoptError, check_positive, describe, shorten
 from ..models.vehicle import check_range, frozen_param
+from .coherence import DEFAULT_COHERENCE, check_coherence
 
 __all__ = ["PowerLawRoad", "TabulatedRoad", "iso8608_road", "ISO8608_CLASSES", "ISO8608_N0",
            "SEVERITY_RANGE", "WAVINESS_RANGE", "TABLE_FREQUENCY_RANGE", "TABLE_PSD_RANGE",
@@ -144,6 +145,10 @@ class PowerLawRoad:
         :data:`SEVERITY_RANGE` (1e-12 ... 1).
     waviness : float or array
         w [-]; 0 < w <= 6 (:data:`WAVINESS_RANGE`; ISO 8608 uses 2).
+    coherence : "isotropic", float or callable
+        gamma(n) between the left and right tracks (:mod:`suspopt.roads.coherence`):
+        "isotropic" (default, Kamash & Robson 1978), a number in [0, 1], or gamma(n, B).
+        Only two-track models (the full car) read it; static (not a pytree leaf).
 
     Notes
     -----
@@ -155,8 +160,10 @@ class PowerLawRoad:
 
     severity: Any
     waviness: Any
+    coherence: Any = DEFAULT_COHERENCE
 
     def __post_init__(self):
+        object.__setattr__(self, "coherence", check_coherence(self.coherence, "road coherence"))
         for name in ("severity", "waviness"):
             v = getattr(self, name)
             if is_tracer(v) or isinstance(v, jax.Array):
@@ -213,7 +220,19 @@ class PowerLawRoad:
                f"{float(self.waviness):.4g})"
 
 
-register_pytree(PowerLawRoad, ("severity", "waviness"))
+def _flatten_power_law(road):
+    return (road.severity, road.waviness), road.coherence
+
+
+def _unflatten_power_law(coherence, children):
+    obj = object.__new__(PowerLawRoad)  # no validation: leaves may be tracers
+    object.__setattr__(obj, "severity", children[0])
+    object.__setattr__(obj, "waviness", children[1])
+    object.__setattr__(obj, "coherence", coherence)
+    return obj
+
+
+jax.tree_util.register_pytree_node(PowerLawRoad, _flatten_power_law, _unflatten_power_law)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,6 +248,9 @@ class TabulatedRoad:
         per cycle/m, as ISO 8608 and most profilometers state it.
     name : str, optional
         Label for tables and files.
+    coherence : "isotropic", float or callable
+        Between the left and right tracks, as :class:`PowerLawRoad`'s ("isotropic" uses
+        the table's local slope: :func:`suspopt.roads.coherence.local_waviness`).
 
     Notes
     -----
@@ -248,8 +270,10 @@ class TabulatedRoad:
     spatial_frequency: Any
     psd_values: Any
     name: str = "tabulated"
+    coherence: Any = DEFAULT_COHERENCE
 
     def __post_init__(self):
+        object.__setattr__(self, "coherence", check_coherence(self.coherence, "road coherence"))
         n, g = self.spatial_frequency, self.psd_values
         if is_tracer(n) or is_tracer(g) or isinstance(n, jax.Array) or isinstance(g, jax.Array):
             return
@@ -339,14 +363,15 @@ class TabulatedRoad:
 
 
 def _flatten_tabulated(road):
-    return (road.spatial_frequency, road.psd_values), road.name
+    return (road.spatial_frequency, road.psd_values), (road.name, road.coherence)
 
 
-def _unflatten_tabulated(name, children):
+def _unflatten_tabulated(aux, children):
     obj = object.__new__(TabulatedRoad)  # no validation: leaves may be tracers
     object.__setattr__(obj, "spatial_frequency", children[0])
     object.__setattr__(obj, "psd_values", children[1])
-    object.__setattr__(obj, "name", name)
+    object.__setattr__(obj, "name", aux[0])
+    object.__setattr__(obj, "coherence", aux[1])
     return obj
 
 
@@ -475,7 +500,9 @@ def road_from_dict(spec, where: str = "road", name: str = "tabulated"):
     Accepted forms: ``{severity = PHI, waviness = W}`` (a :class:`PowerLawRoad`),
     ``{iso8608 = "A".."H"}`` (:func:`iso8608_road`), or a measured spectrum
     ``{spatial_frequency = [n_k ...], psd_values = [G_d(n_k) ...]}`` in [cycle/m] and
-    [m^3] (a :class:`TabulatedRoad`, as :func:`road_to_dict` writes it).
+    [m^3] (a :class:`TabulatedRoad`, as :func:`road_to_dict` writes it); each may add
+    ``coherence = "isotropic"`` or a number in [0, 1] (between the left and right tracks,
+    :mod:`suspopt.roads.coherence`; default "isotropic"; read by two-track models only).
 
     Parameters
     ----------
@@ -496,6 +523,10 @@ def road_from_dict(spec, where: str = "road", name: str = "tabulated"):
     if not isinstance(spec, Mapping):
         raise SuspoptError(f"{where} must be a table like {{ severity = 1e-6, waviness = 3.0 }} "
                            f"or {{ iso8608 = \"B\" }}, got {spec!r}")
+    if "coherence" in spec:
+        coherence = check_coherence(spec["coherence"], f"{where}.coherence")
+        rest = {k: v for k, v in spec.items() if k != "coherence"}
+        return dataclasses.replace(road_from_dict(rest, where, name), coherence=coherence)
     keys = set(spec)
     if keys == {"iso8608"}:
         try:
@@ -531,8 +562,13 @@ def road_to_dict(road) -> dict:
     ``{"severity", "waviness"}`` for a :class:`PowerLawRoad`, the road's own
     ``to_dict()`` otherwise (a :class:`TabulatedRoad`'s table [cycle/m], [m^3]).
     """
+    coherence = getattr(road, "coherence", DEFAULT_COHERENCE)
+    extra = {} if coherence == DEFAULT_COHERENCE else {"coherence": coherence}
+    if callable(coherence):
+        raise SuspoptError(f"road {road!r} has a callable coherence, which a file cannot hold; "
+                           "give it 'isotropic' or a number in [0, 1] to write it")
     if isinstance(road, PowerLawRoad):
-        return {"severity": float(road.severity), "waviness": float(road.waviness)}
+        return {"severity": float(road.severity), "waviness": float(road.waviness), **extra}
     if hasattr(road, "to_dict"):
-        return road.to_dict()
+        return {**road.to_dict(), **extra}
     raise SuspoptError(f"road {road!r} cannot be written to a file")

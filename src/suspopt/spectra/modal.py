@@ -24,12 +24,22 @@ design plus the products with alpha and beta — no matrix is inverted per frequ
 
 Wheels meet the road with delays tau_w = (x_front - x_w) / v; wheels on one track see
 the same profile, the left and right tracks have the real normalised cross spectrum
-gamma in [0, 1] (DESIGN.md, "Two tracks").  Writing the right track as
-gamma * left + sqrt(1 - gamma^2) * (an independent profile), the output PSD is a sum of
-squares that can never be negative::
+gamma in [0, 1] (DESIGN.md, "Two tracks"): the input cross-spectral matrix of the two
+profiles is G_zr [[1, gamma], [gamma, 1]], so y = h_L z_L + h_R z_R has the PSD
+G_zr (|h_L|^2 + |h_R|^2 + 2 gamma Re(h_L conj(h_R))) (Newland, *An Introduction to Random
+Vibrations*, 1993, ch. 7, the multi-input response).  Writing the right track as
+gamma * left + sqrt(1 - gamma^2) * (an independent profile) gives the same PSD as a sum
+of squares over the two independent inputs, which can never come out negative::
 
     G_y = G_zr(omega; v) (|h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2),
     h_T = sum_{w on track T} H_w(j omega) exp(-j omega tau_w)
+
+(expanding: |h_L|^2 + 2 gamma Re(h_L conj h_R) + gamma^2 |h_R|^2 + (1 - gamma^2) |h_R|^2,
+the matrix form above).  The wheels' cross spectra are G_zr c_ij exp(-j omega (tau_i -
+tau_j)), c = 1 on one track and gamma across.  gamma is the road's (``road.coherence``,
+:mod:`suspopt.roads.coherence`) at the spatial frequency n = omega / (2 pi v) and the
+model's track separation (:meth:`~suspopt.models.linear.LinearModel.track_separation`):
+:func:`track_coherence`.
 
 (one-track models: G_y = G_zr |h|^2, the report's Eq. 25 with the delays).
 
@@ -51,7 +61,7 @@ from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "poles", "state_space"]
+           "mean_squares", "track_coherence", "poles", "state_space"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,9 +178,26 @@ def frequency_response(model: LinearModel, omega, speed=None):
     return hr + 1j * hi
 
 
+def track_coherence(model: LinearModel, road, speed, omega):
+    """gamma between the model's left and right tracks at each node [-] (numpy).
+
+    1.0 for a one-track model; else the road's ``coherence`` (default "isotropic") at
+    n = omega / (2 pi v) [cycle/m] and the model's track separation (module docstring),
+    shaped ``np.shape(separation) + omega.shape`` (``omega.shape`` for a number).
+    ``speed`` and ``omega`` must be concrete (the isotropic form is scipy's K_nu).
+    """
+    from ..roads.coherence import DEFAULT_COHERENCE, coherence_values
+
+    if not track_groups(model)[1]:
+        return 1.0
+    n = np.asarray(omega, dtype=np.float64) / (2.0 * np.pi * float(speed))
+    spec = getattr(road, "coherence", DEFAULT_COHERENCE)
+    return coherence_values(spec, road, n, model.track_separation())
+
+
 @x64
 def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
-                 weight_squared=None, coherence=1.0):
+                 weight_squared=None, coherence=None):
     """E[y^2] of each output on the quadrature rule (omega, weights) [unit^2].
 
     E[y^2] = sum_i w_i G_zr(omega_i; v) |W(omega_i)|^2 (|h_L + gamma h_R|^2
@@ -191,15 +218,19 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
         Output names (default all), in the order returned.
     weight_squared : mapping of str to array (N,), optional
         |W(omega_i)|^2 per output name (ISO 2631-1 weightings); others unweighted.
-    coherence : float or array (N,)
-        gamma between the left and right tracks (ignored by one-track models).
+    coherence : float, array (N,) or (batch..., N), or None
+        gamma between the left and right tracks at the nodes (ignored by one-track
+        models); None: the road's (:func:`track_coherence`).
 
     Returns
     -------
     dict of str to array
         Mean square per output, shaped ``model.shape``.
     """
-    outputs = tuple(model.output_names if outputs is None else outputs)
+    outputs = tuple(model.output_names if outputs is None else
+                    (model.check_output(k) for k in outputs))
+    if coherence is None:
+        coherence = track_coherence(model, road, speed, omega)
     values = _mean_squares(model, road, jnp.asarray(speed, dtype=jnp.float64),
                            jnp.asarray(omega, dtype=jnp.float64),
                            jnp.asarray(weights, dtype=jnp.float64), outputs,
@@ -223,8 +254,9 @@ def _mean_squares(model, road, speed, omega, weights, outputs, weight_squared, c
     else:
         lr, li = _track_sums(u, omega, tau, left)
         rr, ri = _track_sums(u, omega, tau, right)
-        sr, si = lr + coherence * rr, li + coherence * ri
-        power = sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
+        g = coherence[..., None, :] if coherence.ndim > 1 else coherence   # (..., O, N)
+        sr, si = lr + g * rr, li + g * ri
+        power = sr * sr + si * si + (1.0 - g * g) * (rr * rr + ri * ri)
     q = road.psd(omega, speed) * weights
     out = []
     for i, name in enumerate(outputs):
