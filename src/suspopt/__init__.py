@@ -22,7 +22,7 @@ _PUBLIC = {
     "LinearModel": "models.linear", "SecondOrder": "models.linear", "Output": "models.linear",
     "Field": "models.linear", "Wheel": "models.linear",
     "Vehicle": "models.vehicle", "QuarterCar": "models.vehicle", "reference_car": "models.vehicle",
-    "HalfCar": "models.half_car", "Seat": "models.seat",
+    "HalfCar": "models.half_car", "Seat": "models.seat", "FullCar": "models.full_car",
     "state_space": "models.quarter_car", "modes": "models.quarter_car",
     # roads (roads/)
     "PowerLawRoad": "roads.psd", "iso8608_road": "roads.psd", "TabulatedRoad": "roads.psd",
