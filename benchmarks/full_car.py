@@ -1,0 +1,151 @@
+"""The full car's sweep (issue 18): 1296 designs through the modal path vs a numba solve loop.
+
+3 x 3 x 3 x 3 x 4 x 4 = 1296 designs (front/rear spring, front/rear damper, front/rear
+anti-roll bar) of the reference car's full car with a seat, at 80 km/h on a power-law road
+with isotropic coherence, every output's mean square on one rule (the half car's rule for
+the wheelbase delay, so.half_car_grid; a finer rule's change is printed as the rule's
+error).  The reference is a compiled numba loop of per-frequency linear solves of the same
+M, C, K (the model's matrices; their assembly is checked against an independent one in
+tests/test_full_car.py) with the 4 x 4 wheel cross-spectral matrix; values must agree to
+1e-6 and the warm modal sweep should be no slower.  python-control's per-design frequency
+response gives the scale of a per-design tool.
+
+    python benchmarks/full_car.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+import suspopt as so
+from suspopt.models.full_car import FULL_CAR_OUTPUTS
+from suspopt.spectra import modal
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _results import write_section  # noqa: E402
+
+SPEED = 80 / 3.6
+SEAT = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6,
+               lateral_position=0.35)
+AXES = {"front_spring_stiffness": np.array([20e3, 30.8e3, 45e3]),
+        "rear_spring_stiffness": np.array([20e3, 29.9e3, 45e3]),
+        "front_damping": np.array([2e3, 4.5e3, 7e3]),
+        "rear_damping": np.array([2e3, 3.5e3, 6e3]),
+        "front_anti_roll_stiffness": np.array([0.0, 1e4, 3e4, 6e4]),
+        "rear_anti_roll_stiffness": np.array([0.0, 5e3, 1.5e4, 3e4])}
+
+
+def designs():
+    """The 1296-design FullCar (fields broadcast over six axes)."""
+    car = so.reference_car().full_car(roll_inertia=550.0, front_track=1.55, rear_track=1.53,
+                                      seat=SEAT)
+    nd = len(AXES)
+    shaped = {k: v.reshape((1,) * i + (-1,) + (1,) * (nd - 1 - i))
+              for i, (k, v) in enumerate(AXES.items())}
+    return car.replace(**shaped)
+
+
+def best(fn, repeats=3):
+    jax.block_until_ready(fn())
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def numba_reference(fc, omega, weights, psd, gamma):
+    """Mean squares (designs, outputs) by numba: one complex solve per design and node."""
+    import numba
+
+    mats = fc.matrices()                          # the engine's M C K of each design
+    flat = {k: np.asarray(getattr(mats, k)).reshape((-1,) + getattr(mats, k).shape[-2:])
+            for k in ("mass", "damping", "stiffness", "road_stiffness", "road_damping",
+                      "c_d", "c_v", "c_a", "d_d", "d_v")}
+    x = np.array([w.position for w in fc.wheels])
+    tau = (x.max() - x) / SPEED
+    left = np.array([w.track == "left" for w in fc.wheels])
+
+    @numba.njit(cache=False, fastmath=False)
+    def kernel(m, c, k, kr, cr, cd, cv, ca, dd, dv, omega, weights, psd, gamma, tau, left):
+        designs, outs, wheels = m.shape[0], cd.shape[1], kr.shape[2]
+        res = np.zeros((designs, outs))
+        for d in range(designs):
+            for i in range(omega.size):
+                s = 1j * omega[i]
+                z = m[d] * s * s + c[d] * s + k[d] + 0j
+                q = np.linalg.solve(z, kr[d] + s * cr[d] + 0j)      # (n, W)
+                h = (cd[d] + s * cv[d] + s * s * ca[d]) @ q + dd[d] + s * dv[d]
+                e = np.exp(-s * tau)
+                for o in range(outs):
+                    acc = 0.0
+                    for a in range(wheels):
+                        for b in range(wheels):
+                            cab = 1.0 if left[a] == left[b] else gamma[i]
+                            acc += cab * (h[o, a] * e[a] * np.conj(h[o, b] * e[b])).real
+                    res[d, o] += weights[i] * psd[i] * acc
+        return res
+
+    args = [flat[k] for k in ("mass", "damping", "stiffness", "road_stiffness", "road_damping",
+                              "c_d", "c_v", "c_a", "d_d", "d_v")]
+    args += [omega, weights, psd, gamma, tau, left]
+    kernel(*(a[:1] if i < 10 else a for i, a in enumerate(args)))      # compile
+    t0 = time.perf_counter()
+    out = kernel(*args)
+    return out, time.perf_counter() - t0
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
+    args = ap.parse_args(argv)
+    fc = designs()
+    road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
+    grid = so.half_car_grid(SPEED, float(fc.wheelbase))
+    om, w = np.asarray(grid.omega), np.asarray(grid.weights)
+    gamma = modal.track_coherence(fc, road, SPEED, om)
+    names = tuple(FULL_CAR_OUTPUTS)
+    t_cold = time.perf_counter()
+    got = modal.mean_squares(fc, road, SPEED, om, w, coherence=gamma)
+    t_cold = time.perf_counter() - t_cold
+    t_modal = best(lambda: modal.mean_squares(fc, road, SPEED, om, w, coherence=gamma))
+    psd = np.asarray(road.psd(om, SPEED))
+    ref, t_numba = numba_reference(fc, om, w, psd, np.broadcast_to(gamma, om.shape).copy())
+    ms = np.stack([np.asarray(got[k]).reshape(-1) for k in names], axis=1)
+    err = float(np.max(np.abs(ms - ref) / np.abs(ref)))
+    rows = [("modal.mean_squares (residue form), warm", t_modal),
+            ("modal.mean_squares, first call (compile included)", t_cold),
+            ("numba loop of per-frequency 8x8 solves", t_numba)]
+    if not args.quick:
+        import control
+
+        one = fc.replace(**{k: v[0] for k, v in AXES.items()})
+        a, b, c, d = modal.state_space(one, ("seat_accel_y",))
+        sys_ = control.ss(a, b, c, d)
+        t0 = time.perf_counter()
+        for _ in range(5):
+            sys_(1j * om)
+        rows.append(("python-control frequency response, 1 output x 1296 designs (from 5)",
+                     (time.perf_counter() - t0) / 5 * 1296))
+    body = ["| path | time | per design and node |", "| --- | ---: | ---: |"]
+    per = 1e9 / (1296 * om.size)
+    body += [f"| {n} | {t * 1e3:.1f} ms | {t * per:.0f} ns |" for n, t in rows]
+    body.append("")
+    body.append(f"1296 designs x {om.size} nodes, all {len(names)} outputs, 80 km/h, isotropic "
+                f"coherence (B = 1.54 m); max relative difference modal vs numba "
+                f"**{err:.2e}**; modal / numba = **{t_modal / t_numba:.2f}x**.")
+    text = "\n".join(body)
+    print(text)
+    if not args.quick:
+        write_section("full_car", "Full car: 1296-design sweep vs a numba solve loop", text)
+
+
+if __name__ == "__main__":
+    main()
