@@ -5,8 +5,8 @@ equations of motion and outputs, and every generic entry point (the residue form
 :mod:`suspopt.spectra.modal`, rms, exposure, sweeps, plans) takes it as it takes any model.
 
 Conventions (issue 18; Gillespie, *Fundamentals of Vehicle Dynamics*, 1992, ch. 5 "ride";
-Wong, *Theory of Ground Vehicles*, 2001, ch. 7; Jazar, *Vehicle Dynamics*, 2008, ch. 15
-"full car vibrations"):
+Wong, *Theory of Ground Vehicles*, 2001, ch. 7; Jazar, *Vehicle Dynamics: Theory and
+Application*, 2008, the full-car vibration model):
 
 * Body: heave z [m], pitch theta [rad] (nose up positive), roll phi [rad] (left side up
   positive); the body's vertical motion at (x forward of the centre of gravity, y to the
@@ -50,11 +50,11 @@ Special cases (tests/test_full_car.py): identical tracks (coherence 1), a symmet
 (I_yy = M a b) without a seat the car splits further into the quarter-car corners.
 
 Typical values (not defaults; a missing one is an error naming it): passenger-car track
-widths 1.4-1.7 m (Gillespie 1992, ch. 1; Wong 2001, ch. 7), roll inertia I_xx about
-300-800 kg m^2 for 1000-2000 kg cars, about 0.25-0.35 of I_yy (Heydinger et al., "Measured
+widths 1.4-1.7 m (manufacturers' data; a heavy truck's about 2 m), roll inertia I_xx about
+300-800 kg m^2 for 1000-2000 kg cars, about 0.2-0.35 of I_yy (Heydinger et al., "Measured
 vehicle inertial parameters - NHTSA's data through November 1998", SAE 1999-01-1336), and
-anti-roll bars of 10-60 kN m/rad per axle (Gillespie 1992, ch. 8; Milliken & Milliken,
-*Race Car Vehicle Dynamics*, 1995, ch. 16).
+anti-roll bars of 10-60 kN m/rad per axle (Gillespie 1992, ch. 8 on roll stiffness;
+Milliken & Milliken, *Race Car Vehicle Dynamics*, 1995, ch. 16 "ride and roll rates").
 """
 
 from __future__ import annotations

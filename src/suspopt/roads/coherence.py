@@ -4,14 +4,14 @@ A road's left and right profiles have the same PSD G(n) and the real cross-spect
 G_LR(n) = gamma(n) G(n), gamma in [0, 1]: the normalised cross spectrum (not the squared
 coherence of signal processing; "coherence" here, as in the road literature).  The input
 cross spectra between wheels i and j are then G(omega; v) c_ij exp(-j omega (tau_i - tau_j))
-with c = 1 on one track and gamma across (ISO 8608:2016 Annex; Dodds & Robson, "The
-description of road surface roughness", J. Sound Vib. 31, 1973).  A road's ``coherence`` is
+with c = 1 on one track and gamma across (Dodds & Robson, "The description of road
+surface roughness", J. Sound Vib. 31, 1973).  A road's ``coherence`` is
 
 * ``"isotropic"`` (the default): Robson's isotropic surface (Kamash & Robson, "The
   application of isotropy in road surface modelling", J. Sound Vib. 57, 1978), below;
 * a number in [0, 1], frequency independent: 1 identical tracks, 0 independent tracks;
 * a callable ``gamma(n [cycle/m], B [m])`` for a fitted model (e.g. the Ammon-Bormann form
-  fitted to 3492 records, Mucka, "Road surface coherence", 2021), validated on a grid
+  fitted to 3492 records, Mucka 2021, as issue 18 cites it), validated on a grid
   (:data:`PROBE_N`, :data:`PROBE_SEPARATION`): finite and within [0, 1].
 
 Derivation of the isotropic coherence.  An isotropic surface has a two-dimensional PSD
