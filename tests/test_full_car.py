@@ -304,3 +304,25 @@ def test_vehicle_file_full_car_keys(car):
         bad = {**data, "vehicle": {**data["vehicle"], key: value}}
         with pytest.raises(SuspoptError, match=f"vehicle.{key}"):
             so.Vehicle.from_dict(bad, source="car.toml")
+
+
+def test_two_track_profile_has_the_coherence():
+    """Seed-averaged cross spectrum / auto spectra of the realisation = gamma (in bands)."""
+    from suspopt.timedomain.two_track import two_track_profile
+
+    dx, sep = 0.1, 1.5
+    acc = np.zeros((3, 2501))
+    for seed in range(12):
+        _x, z = two_track_profile(ROAD, 500.0, dx, sep, seed=seed)
+        cl, cr = np.fft.rfft(z[0]), np.fft.rfft(z[1])
+        acc += [np.abs(cl) ** 2, np.abs(cr) ** 2, (cl * cr.conj()).real]
+    n = np.fft.rfftfreq(z.shape[1], dx)
+    est = acc[2] / np.sqrt(acc[0] * acc[1])
+    want = coh.isotropic_coherence(n, sep, 2.5)
+    for lo, hi in ((0.01, 0.06), (0.06, 0.2), (0.2, 0.5), (0.5, 2.0)):
+        band = (n >= lo) & (n < hi)
+        assert abs(est[band].mean() - want[band].mean()) < 0.05, (lo, hi)
+    _x, same = two_track_profile(ROAD, 500.0, dx, sep, seed=1, coherence=1.0)
+    np.testing.assert_allclose(same[1], same[0], atol=1e-12 * np.abs(same[0]).max())
+    with pytest.raises(SuspoptError, match="separation"):
+        two_track_profile(ROAD, 500.0, dx, -1.0)
