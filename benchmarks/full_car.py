@@ -16,6 +16,7 @@ response gives the scale of a per-design tool.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -106,6 +107,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
     args = ap.parse_args(argv)
+    load = os.getloadavg()[0]
     fc = designs()
     road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
     grid = so.half_car_grid(SPEED, float(fc.wheelbase))
@@ -140,7 +142,8 @@ def main(argv=None):
     body.append("")
     body.append(f"1296 designs x {om.size} nodes, all {len(names)} outputs, 80 km/h, isotropic "
                 f"coherence (B = 1.54 m); max relative difference modal vs numba "
-                f"**{err:.2e}**; modal / numba = **{t_modal / t_numba:.2f}x**.")
+                f"**{err:.2e}**; modal / numba = **{t_modal / t_numba:.2f}x** (one thread "
+                f"of numba, XLA's own threads; load average {load:.1f} at the start).")
     text = "\n".join(body)
     print(text)
     if not args.quick:
