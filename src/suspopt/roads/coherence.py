@@ -145,11 +145,13 @@ def local_waviness(road, n):
 
     A road with a ``waviness`` (a power law) gives it exactly; any other its spectrum's
     central difference (Phi(Omega) = psd(Omega, v = 1), compendium Eq. 5.29), taken at
-    least :data:`MIN_LOCAL_WAVINESS`.
+    least :data:`MIN_LOCAL_WAVINESS`.  ``n`` (..., N); a batch of power-law roads gives
+    its waviness shaped (..., 1), to broadcast with ``n``'s leading axes.
     """
     n = np.asarray(n, dtype=np.float64)
     if getattr(road, "is_power_law", False) and hasattr(road, "waviness"):
-        return np.broadcast_to(np.asarray(road.waviness, dtype=np.float64), n.shape)
+        w = np.asarray(road.waviness, dtype=np.float64)   # a batch of roads: (..., 1)
+        return w[..., None] if w.ndim else w
     h = _SLOPE_STEP
     omega = 2.0 * np.pi * n
     hi = np.asarray(road.psd(omega * (1.0 + h), 1.0), dtype=np.float64)
@@ -167,16 +169,16 @@ def coherence_values(coherence, road, n, separation):
         As :func:`check_coherence` accepts.
     road : road
         The road (its waviness or local slope for "isotropic").
-    n : array (N,)
-        Spatial frequencies [cycle/m] (concrete: e.g. a rule's nodes over the speed).
+    n : array (..., N)
+        Spatial frequencies [cycle/m] (concrete: e.g. a rule's nodes over the speeds).
     separation : float, array or None
-        B [m], any batch shape (the model's :meth:`track_separation`); None is allowed only
-        with a numeric coherence.
+        B [m], shaped to broadcast with ``n`` (the model's :meth:`track_separation` with
+        axes added by the caller); None is allowed only with a numeric coherence.
 
     Returns
     -------
     ndarray
-        gamma, shape ``np.shape(separation) + n.shape`` (``n.shape`` for a number).
+        gamma, the broadcast shape of ``separation`` and ``n`` (``n.shape`` for a number).
     """
     coherence = check_coherence(coherence)
     n = np.asarray(n, dtype=np.float64)
@@ -186,7 +188,7 @@ def coherence_values(coherence, road, n, separation):
         raise SuspoptError(f"coherence = {describe(coherence)} needs the separation of the "
                            "tracks, which this model does not state; give the road a number "
                            "coherence in [0, 1]")
-    b = np.asarray(separation, dtype=np.float64)[..., None]
+    b = np.asarray(separation, dtype=np.float64)
     if coherence == "isotropic":
         return isotropic_coherence(n, b, local_waviness(road, n))
     g = np.asarray(coherence(n, b), dtype=np.float64)

@@ -178,21 +178,29 @@ def frequency_response(model: LinearModel, omega, speed=None):
     return hr + 1j * hi
 
 
-def track_coherence(model: LinearModel, road, speed, omega):
+def track_coherence(model: LinearModel, road, speed, omega, paired: bool = False):
     """gamma between the model's left and right tracks at each node [-] (numpy).
 
     1.0 for a one-track model; else the road's ``coherence`` (default "isotropic") at
-    n = omega / (2 pi v) [cycle/m] and the model's track separation (module docstring),
-    shaped ``np.shape(separation) + omega.shape`` (``omega.shape`` for a number).
-    ``speed`` and ``omega`` must be concrete (the isotropic form is scipy's K_nu).
+    n = omega / (2 pi v) [cycle/m] and the model's track separation B (module docstring).
+    ``speed`` a number or an array of columns (C...): gamma is shaped
+    ``np.shape(B) + np.shape(speed) + omega.shape``; ``paired`` (B and the speeds, and a
+    batch of roads, one per design, of one shape): ``np.shape(speed) + omega.shape``.
+    A number coherence gives ``omega.shape``.  ``speed``, ``omega``, B concrete (the
+    isotropic form is scipy's K_nu).
     """
     from ..roads.coherence import DEFAULT_COHERENCE, coherence_values
 
     if not track_groups(model)[1]:
         return 1.0
-    n = np.asarray(omega, dtype=np.float64) / (2.0 * np.pi * float(speed))
+    v = np.asarray(speed, dtype=np.float64)
+    n = np.asarray(omega, dtype=np.float64) / (2.0 * np.pi * v[..., None])
     spec = getattr(road, "coherence", DEFAULT_COHERENCE)
-    return coherence_values(spec, road, n, model.track_separation())
+    sep = model.track_separation()
+    if sep is not None:
+        sep = np.asarray(sep, dtype=np.float64)
+        sep = sep[..., None] if paired else sep.reshape(sep.shape + (1,) * n.ndim)
+    return coherence_values(spec, road, n, sep)
 
 
 @x64
@@ -254,7 +262,7 @@ def _mean_squares(model, road, speed, omega, weights, outputs, weight_squared, c
     else:
         lr, li = _track_sums(u, omega, tau, left)
         rr, ri = _track_sums(u, omega, tau, right)
-        g = coherence[..., None, :] if coherence.ndim > 1 else coherence   # (..., O, N)
+        g = coherence[..., None, :] if coherence.ndim else coherence   # (..., 1, N)
         sr, si = lr + g * rr, li + g * ri
         power = sr * sr + si * si + (1.0 - g * g) * (rr * rr + ri * ri)
     q = road.psd(omega, speed) * weights
