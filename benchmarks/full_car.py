@@ -10,7 +10,11 @@ tests/test_full_car.py) with the 4 x 4 wheel cross-spectral matrix; values must 
 1e-6 and the warm modal sweep should be no slower.  python-control's per-design frequency
 response gives the scale of a per-design tool.
 
-    python benchmarks/full_car.py [--quick]
+    python benchmarks/full_car.py [--quick] [--accuracy]
+
+``--accuracy``: the rule's error for every output over speeds 1-40 m/s and power-law
+roads 2 <= w <= 3 against a converged reference (Gauss-Legendre on 1200 and 2400 log
+panels, whose own difference is printed), in its own section.
 """
 
 from __future__ import annotations
@@ -103,14 +107,55 @@ def numba_reference(fc, omega, weights, psd, gamma):
     return out, time.perf_counter() - t0
 
 
+RULE_NAME = ["so.half_car_grid (the half car's rule sized for the wheelbase delay)"]
+
+
+def rule_for(fc, speed):
+    """The rule a full car gets: the engine's default when merged, else the half car's."""
+    try:
+        from suspopt.spectra.engine import default_rule
+    except ImportError:
+        return so.half_car_grid(speed, float(fc.wheelbase))
+    RULE_NAME[0] = "suspopt.spectra.engine.default_rule (the engine's default)"
+    return default_rule(fc, speed)
+
+
+def accuracy():
+    """Largest relative error of the rule over outputs, per (waviness, speed)."""
+    fc = designs().replace(**{k: v[1] for k, v in AXES.items()})
+    refs = [so.FrequencyGrid.gauss_log(0.1, 50.0, panels=p) for p in (1200, 2400)]
+    body = ["| waviness | speed [m/s] | rule nodes | max relative error (14 outputs) | "
+            "reference's own |", "| ---: | ---: | ---: | ---: | ---: |"]
+    worst = 0.0
+    for w in (2.0, 2.5, 3.0):
+        road = so.PowerLawRoad(severity=10e-6, waviness=w)
+        for v in (1.0, 2.0, 5.0, 10.0, 20.0, 40.0):
+            g = rule_for(fc, v)
+            got, r1, r2 = (modal.mean_squares(fc, road, v, x.omega, x.weights)
+                           for x in (g, *refs))
+            err = max(abs(float(got[k]) / float(r2[k]) - 1) for k in got)
+            own = max(abs(float(r1[k]) / float(r2[k]) - 1) for k in got)
+            worst = max(worst, err)
+            body.append(f"| {w:g} | {v:g} | {g.size} | {err:.1e} | {own:.1e} |")
+    body += ["", f"The reference car's full car with a seat (0.35 m off the centreline), bars "
+                 f"1e4/5e3 N m/rad, isotropic coherence, 0.1-50 Hz, rule {RULE_NAME[0]}; worst "
+                 f"**{worst:.1e}** (issue 18: <= 1e-6)."]
+    text = "\n".join(body)
+    print(text)
+    write_section("full_car_accuracy", "Full car: accuracy of its rule", text)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
+    ap.add_argument("--accuracy", action="store_true", help="the rule's accuracy only")
     args = ap.parse_args(argv)
+    if args.accuracy:
+        return accuracy()
     load = os.getloadavg()[0]
     fc = designs()
     road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
-    grid = so.half_car_grid(SPEED, float(fc.wheelbase))
+    grid = rule_for(fc, SPEED)
     om, w = np.asarray(grid.omega), np.asarray(grid.weights)
     gamma = modal.track_coherence(fc, road, SPEED, om)
     names = tuple(FULL_CAR_OUTPUTS)
