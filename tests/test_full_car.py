@@ -326,3 +326,35 @@ def test_two_track_profile_has_the_coherence():
     np.testing.assert_allclose(same[1], same[0], atol=1e-12 * np.abs(same[0]).max())
     with pytest.raises(SuspoptError, match="separation"):
         two_track_profile(ROAD, 500.0, dx, -1.0)
+
+
+# ------------------------------------------------------------------ through the engine (so.*)
+def test_public_entry_points_take_the_full_car(car):
+    """so.rms / seat_exposure on a FullCar: the modal path with the road's coherence."""
+    from suspopt.metrics.iso2631 import weighting_magnitude_squared
+    from suspopt.spectra.engine import default_rule
+
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6,
+                   lateral_position=0.35)
+    fc = _full(car, seat=seat, front_track=1.55, rear_track=1.53)
+    v = 80 / 3.6
+    got = so.rms(fc, ROAD, v, "seat_accel_y", weighting="Wd")
+    rule = default_rule(fc, v)
+    w2 = weighting_magnitude_squared("Wd", rule.omega / (2 * np.pi))
+    ref = modal.mean_squares(fc, ROAD, v, rule.omega, rule.weights, outputs=("seat_accel_y",),
+                             weight_squared={"seat_accel_y": w2})["seat_accel_y"]
+    assert got == pytest.approx(np.sqrt(float(ref)), rel=1e-12) and got > 0.05
+    ex = so.seat_exposure(fc, ROAD, v)
+    assert ex.a_w["y"] == pytest.approx(got, rel=1e-12)
+    k_a = {"z": ex.a_w["z"], "x": 1.4 * ex.a_w["x"], "y": 1.4 * ex.a_w["y"]}
+    assert ex.binding == max(k_a, key=k_a.get) and ex.value == pytest.approx(max(k_a.values()))
+    batch = fc.replace(front_track=np.array([1.45, 1.6]))
+    speeds = np.array([15.0, 25.0])[:, None]
+    grid = so.half_car_grid(15.0, float(fc.wheelbase))   # one rule for all four
+    table = so.rms(batch, ROAD, speeds, "seat_accel_y", grid=grid)
+    for i, s in enumerate(speeds[:, 0]):
+        for j, t in enumerate((1.45, 1.6)):
+            one = so.rms(fc.replace(front_track=t), ROAD, s, "seat_accel_y", grid=grid)
+            assert table[i, j] == pytest.approx(one, rel=1e-12)
+    with pytest.raises(SuspoptError, match="seat_accel_y.*seat"):
+        so.rms(_full(car), ROAD, v, "seat_accel_y", weighting="Wd")

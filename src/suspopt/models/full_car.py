@@ -325,7 +325,7 @@ class FullCar(LinearModel):
         v = self._values
         if any(is_tracer(x) for x in v.values()):
             return
-        a, b = float(v["cog_to_front_axle"]), float(v["cog_to_rear_axle"])
+        a, b = self._wheels[0].position, -self._wheels[2].position   # one number each
         check_dynamic_index(v["pitch_inertia"], v["sprung_mass"], a, b)
         if self.seat_kind == "none":
             return
