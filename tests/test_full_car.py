@@ -358,3 +358,14 @@ def test_public_entry_points_take_the_full_car(car):
             assert table[i, j] == pytest.approx(one, rel=1e-12)
     with pytest.raises(SuspoptError, match="seat_accel_y.*seat"):
         so.rms(_full(car), ROAD, v, "seat_accel_y", weighting="Wd")
+
+
+def test_response_psd_integrates_to_the_mean_square(car):
+    """so.response_psd of a two-track model carries the road's coherence: its sum on a rule
+    is so.mean_square on that rule."""
+    fc = _full(car, seat=SEAT, front_track=1.55, rear_track=1.53)
+    grid = so.half_car_grid(SPEED, float(fc.wheelbase))
+    psd = so.response_psd(fc, ROAD, SPEED, ("roll_accel", "heave_accel"), grid.omega / (2 * np.pi))
+    ms = so.mean_square(fc, ROAD, SPEED, ("roll_accel", "heave_accel"), grid=grid)
+    for k in ms:
+        assert float(np.sum(psd[k] * grid.weights)) == pytest.approx(ms[k], rel=1e-10)

@@ -325,7 +325,8 @@ def frequency_response(model: LinearModel, f_hz, output: str, speed=None):
 @x64
 def response_psd(model: LinearModel, road, speed, output, f_hz, weighting=None):
     """G_y(omega) = |W|^2 G_y,zr [unit^2/(rad/s)] at ``f_hz`` [Hz] > 0 (Eq. 25 with the
-    delays and the tracks' coherence 1); a tuple of outputs gives a dict."""
+    delays and, on two tracks, the road's coherence: :func:`~suspopt.spectra.modal.
+    gain_squared`); a tuple of outputs gives a dict."""
     check_road(road)
     outputs, single = check_outputs(model, output)
     weightings = normalise_weighting(weighting, outputs, model)
@@ -336,7 +337,21 @@ def response_psd(model: LinearModel, road, speed, output, f_hz, weighting=None):
         check_positive("f_hz", f_hz, " [Hz]")
     flat_v = np.broadcast_to(speed, shape).reshape(-1) if np.ndim(speed) else None
     out = {}
+    if modal.track_groups(model)[1]:                 # two tracks: the road's coherence
+        flat_v = np.broadcast_to(speed, shape).reshape(-1)
+        roads = [road if road_batch_shape(road) == () else _pick(road, shape, j)
+                 for j in range(flat_v.size)]
+        omega = 2 * np.pi * f.ravel()
     for k, w in zip(outputs, weightings, strict=True):
+        if modal.track_groups(model)[1]:
+            h2 = np.stack([modal.gain_squared(_pick_model(model, shape, j), roads[j], omega,
+                                              float(v), k) for j, v in enumerate(flat_v)])
+            g_road = np.asarray(column_psd(road, np.asarray(speed, dtype=float),
+                                           jnp.asarray(omega), 1.0, (w,)))
+            g_road = g_road[..., 0, :].reshape(g_road.shape[:-2] + f.shape)
+            g = h2.reshape(shape + f.shape) * g_road
+            out[k] = np.array(np.broadcast_to(g, shape + f.shape))
+            continue
         if flat_v is None:
             h = frequency_response(model, f, k, float(speed))
         else:                               # the delays differ per speed: one at a time

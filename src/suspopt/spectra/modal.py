@@ -61,7 +61,7 @@ from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "track_coherence", "column_mean_squares", "poles",
+           "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
            "state_space"]
 
 
@@ -264,6 +264,22 @@ def _power(u, omega, tau, groups, coherence):
     rr, ri = _track_sums(u, omega, tau, right)
     sr, si = lr + coherence * rr, li + coherence * ri
     return sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
+
+
+@x64
+def gain_squared(model: LinearModel, road, omega, speed: float, output: str):
+    """G_y / G_zr of ``output`` at the nodes for one speed [unit^2/m^2] (numpy, batch + (N,)).
+
+    |h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2 with the road's coherence between the
+    model's tracks (module docstring); a one-track model |h|^2.  One road (not a batch).
+    """
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    o = model.output_names.index(model.check_output(output))
+    u = _modal_sums(modal_form(model.matrices()), omega, (o,))
+    gamma = jnp.asarray(track_coherence(model, road, speed, np.asarray(omega)))
+    gamma = gamma[..., None, :] if gamma.ndim else gamma
+    power = _power(u, omega, delays(model, speed), track_groups(model), gamma)
+    return np.asarray(power)[..., 0, :]
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "paired"))
