@@ -132,15 +132,7 @@ def _rule(model: LinearModel, speed, grid) -> FrequencyGrid:
 
 def check_outputs(model: LinearModel, output) -> tuple[tuple[str, ...], bool]:
     """(checked output names, whether a single name was given) of ``model``."""
-    names = model.output_names
-
-    def check(name):
-        if not isinstance(name, str) or name not in names:
-            raise SuspoptError(f"output = {name!r} is not an output of {model.name}; allowed: "
-                               f"{', '.join(names)}")
-        return name
-
-    return normalise_outputs(output, check)
+    return normalise_outputs(output, model.check_output)   # the model's own message
 
 
 def _trailing(x, n=1):
@@ -159,15 +151,24 @@ def column_psd(road, speed, omega, weights, weightings):
     return jnp.stack([by[w] for w in weightings], axis=-2)
 
 
-def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=1.0):
+def _gamma(model, road, v, omega, coherence, paired):
+    """The tracks' coherence shaped for the power (..., [C,] 1, N): the road's
+    (:func:`~suspopt.spectra.modal.track_coherence`) unless ``coherence`` is given."""
+    if coherence is None:
+        coherence = modal.track_coherence(model, road, v, np.asarray(omega), paired)
+    g = jnp.asarray(coherence, dtype=jnp.float64)
+    return g[..., None, :] if g.ndim else g
+
+
+def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=None):
     """(values (shape + (O,)), poles, free) on ``grid``: the designs against the columns of
     (road, speed) (one product for a one-wheel model), or design by design when both
-    are batched (:func:`~suspopt.spectra.modal.column_mean_squares`)."""
+    are batched (:func:`~suspopt.spectra.modal.column_mean_squares`).  ``coherence``
+    None: the road's between the model's tracks."""
     omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
     lag = np.array([max(w.position for w in model.wheels) - w.position for w in model.wheels])
-    gamma = jnp.asarray(coherence, dtype=jnp.float64)
     if paired:
         flat = {k: np.broadcast_to(np.asarray(v), shape).ravel() for k, v in model.values.items()}
         model = model.replace(**flat)
@@ -177,7 +178,9 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=1.
             if road_batch_shape(road) != () else road
         q = column_psd(road_b, v, omega, weights, weightings)             # (B, O, N)
         tau = jnp.asarray(lag[None, :] / v[:, None])
+        gamma = _gamma(model, road_b, v, omega, coherence, True)           # (B, 1, N)
         out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, True)
+        poles, free = (np.asarray(x).reshape(shape + x.shape[-1:]) for x in (poles, free))
         return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
     v = np.broadcast_to(speed, cols).ravel()
     road_c = road
@@ -187,6 +190,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=1.
     q = column_psd(road_c, v, omega, weights, weightings)
     q = jnp.broadcast_to(q, (v.size,) + q.shape[-2:])                     # (C, O, N)
     tau = jnp.asarray(lag[None, :] / v[:, None])
+    gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
     out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, False)
     return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
 
@@ -226,7 +230,7 @@ def _outside_message(model, f, shape, grid, j) -> str:
 
 
 def resolve_designs(model, road, speed, outputs, weightings, grid, values, poles, free,
-                    shape, coherence=1.0):
+                    shape, coherence=None):
     """``values`` (shape + (O,)) with the designs the rule cannot integrate replaced (module
     docstring): SuspoptError where a mode lies outside the band, inf with a
     SuspoptWarning where undamped, the refined rule of the exact poles where sharp."""
@@ -321,7 +325,8 @@ def frequency_response(model: LinearModel, f_hz, output: str, speed=None):
 @x64
 def response_psd(model: LinearModel, road, speed, output, f_hz, weighting=None):
     """G_y(omega) = |W|^2 G_y,zr [unit^2/(rad/s)] at ``f_hz`` [Hz] > 0 (Eq. 25 with the
-    delays and the tracks' coherence 1); a tuple of outputs gives a dict."""
+    delays and, on two tracks, the road's coherence: :func:`~suspopt.spectra.modal.
+    gain_squared`); a tuple of outputs gives a dict."""
     check_road(road)
     outputs, single = check_outputs(model, output)
     weightings = normalise_weighting(weighting, outputs, model)
@@ -332,7 +337,21 @@ def response_psd(model: LinearModel, road, speed, output, f_hz, weighting=None):
         check_positive("f_hz", f_hz, " [Hz]")
     flat_v = np.broadcast_to(speed, shape).reshape(-1) if np.ndim(speed) else None
     out = {}
+    if modal.track_groups(model)[1]:                 # two tracks: the road's coherence
+        flat_v = np.broadcast_to(speed, shape).reshape(-1)
+        roads = [road if road_batch_shape(road) == () else _pick(road, shape, j)
+                 for j in range(flat_v.size)]
+        omega = 2 * np.pi * f.ravel()
     for k, w in zip(outputs, weightings, strict=True):
+        if modal.track_groups(model)[1]:
+            h2 = np.stack([modal.gain_squared(_pick_model(model, shape, j), roads[j], omega,
+                                              float(v), k) for j, v in enumerate(flat_v)])
+            g_road = np.asarray(column_psd(road, np.asarray(speed, dtype=float),
+                                           jnp.asarray(omega), 1.0, (w,)))
+            g_road = g_road[..., 0, :].reshape(g_road.shape[:-2] + f.shape)
+            g = h2.reshape(shape + f.shape) * g_road
+            out[k] = np.array(np.broadcast_to(g, shape + f.shape))
+            continue
         if flat_v is None:
             h = frequency_response(model, f, k, float(speed))
         else:                               # the delays differ per speed: one at a time

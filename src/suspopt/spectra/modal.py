@@ -24,12 +24,22 @@ design plus the products with alpha and beta — no matrix is inverted per frequ
 
 Wheels meet the road with delays tau_w = (x_front - x_w) / v; wheels on one track see
 the same profile, the left and right tracks have the real normalised cross spectrum
-gamma in [0, 1] (DESIGN.md, "Two tracks").  Writing the right track as
-gamma * left + sqrt(1 - gamma^2) * (an independent profile), the output PSD is a sum of
-squares that can never be negative::
+gamma in [0, 1] (DESIGN.md, "Two tracks"): the input cross-spectral matrix of the two
+profiles is G_zr [[1, gamma], [gamma, 1]], so y = h_L z_L + h_R z_R has the PSD
+G_zr (|h_L|^2 + |h_R|^2 + 2 gamma Re(h_L conj(h_R))) (Newland, *An Introduction to Random
+Vibrations*, 1993, ch. 7, the multi-input response).  Writing the right track as
+gamma * left + sqrt(1 - gamma^2) * (an independent profile) gives the same PSD as a sum
+of squares over the two independent inputs, which can never come out negative::
 
     G_y = G_zr(omega; v) (|h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2),
     h_T = sum_{w on track T} H_w(j omega) exp(-j omega tau_w)
+
+(expanding: |h_L|^2 + 2 gamma Re(h_L conj h_R) + gamma^2 |h_R|^2 + (1 - gamma^2) |h_R|^2,
+the matrix form above).  The wheels' cross spectra are G_zr c_ij exp(-j omega (tau_i -
+tau_j)), c = 1 on one track and gamma across.  gamma is the road's (``road.coherence``,
+:mod:`suspopt.roads.coherence`) at the spatial frequency n = omega / (2 pi v) and the
+model's track separation (:meth:`~suspopt.models.linear.LinearModel.track_separation`):
+:func:`track_coherence`.
 
 (one-track models: G_y = G_zr |h|^2, the report's Eq. 25 with the delays).
 
@@ -51,7 +61,8 @@ from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "column_mean_squares", "poles", "state_space"]
+           "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
+           "state_space"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,9 +179,34 @@ def frequency_response(model: LinearModel, omega, speed=None):
     return hr + 1j * hi
 
 
+def track_coherence(model: LinearModel, road, speed, omega, paired: bool = False):
+    """gamma between the model's left and right tracks at each node [-] (numpy).
+
+    1.0 for a one-track model; else the road's ``coherence`` (default "isotropic") at
+    n = omega / (2 pi v) [cycle/m] and the model's track separation B (module docstring).
+    ``speed`` a number or an array of columns (C...): gamma is shaped
+    ``np.shape(B) + np.shape(speed) + omega.shape``; ``paired`` (B and the speeds, and a
+    batch of roads, one per design, of one shape): ``np.shape(speed) + omega.shape``.
+    A number coherence gives ``omega.shape``.  ``speed``, ``omega``, B concrete (the
+    isotropic form is scipy's K_nu).
+    """
+    from ..roads.coherence import DEFAULT_COHERENCE, coherence_values
+
+    if not track_groups(model)[1]:
+        return 1.0
+    v = np.asarray(speed, dtype=np.float64)
+    n = np.asarray(omega, dtype=np.float64) / (2.0 * np.pi * v[..., None])
+    spec = getattr(road, "coherence", DEFAULT_COHERENCE)
+    sep = model.track_separation()
+    if sep is not None:
+        sep = np.asarray(sep, dtype=np.float64)
+        sep = sep[..., None] if paired else sep.reshape(sep.shape + (1,) * n.ndim)
+    return coherence_values(spec, road, n, sep)
+
+
 @x64
 def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
-                 weight_squared=None, coherence=1.0):
+                 weight_squared=None, coherence=None):
     """E[y^2] of each output on the quadrature rule (omega, weights) [unit^2].
 
     E[y^2] = sum_i w_i G_zr(omega_i; v) |W(omega_i)|^2 (|h_L + gamma h_R|^2
@@ -191,23 +227,27 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
         Output names (default all), in the order returned.
     weight_squared : mapping of str to array (N,), optional
         |W(omega_i)|^2 per output name (ISO 2631-1 weightings); others unweighted.
-    coherence : float or array (N,)
-        gamma between the left and right tracks (ignored by one-track models).
+    coherence : float, array (N,) or (batch..., N), or None
+        gamma between the left and right tracks at the nodes (ignored by one-track
+        models); None: the road's (:func:`track_coherence`).
 
     Returns
     -------
     dict of str to array
         Mean square per output, shaped ``model.shape``.
     """
-    outputs = tuple(model.output_names if outputs is None else outputs)
+    outputs = tuple(model.output_names if outputs is None else
+                    (model.check_output(k) for k in outputs))
+    if coherence is None:
+        coherence = track_coherence(model, road, speed, omega)
+    gamma = jnp.asarray(coherence, dtype=jnp.float64)
+    gamma = gamma[..., None, None, :] if gamma.ndim else gamma        # (..., C=1, O, N)
     omega = jnp.asarray(omega, dtype=jnp.float64)
     q0 = road.psd(omega, jnp.asarray(speed, dtype=jnp.float64)) * jnp.asarray(weights)
     ws = dict(weight_squared or {})
     q = jnp.stack([q0 * ws[k] if k in ws else q0 for k in outputs])[None]   # (1, O, N)
     tau = delays(model, jnp.reshape(jnp.asarray(speed, dtype=jnp.float64), (1,)))
-    values, _poles, _free = column_mean_squares(model, tau, omega, q,
-                                                jnp.asarray(coherence, dtype=jnp.float64),
-                                                outputs, False)
+    values, _poles, _free = column_mean_squares(model, tau, omega, q, gamma, outputs, False)
     return {k: values[..., 0, i] for i, k in enumerate(outputs)}
 
 
@@ -226,6 +266,22 @@ def _power(u, omega, tau, groups, coherence):
     return sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
 
 
+@x64
+def gain_squared(model: LinearModel, road, omega, speed: float, output: str):
+    """G_y / G_zr of ``output`` at the nodes for one speed [unit^2/m^2] (numpy, batch + (N,)).
+
+    |h_L + gamma h_R|^2 + (1 - gamma^2) |h_R|^2 with the road's coherence between the
+    model's tracks (module docstring); a one-track model |h|^2.  One road (not a batch).
+    """
+    omega = jnp.asarray(omega, dtype=jnp.float64)
+    o = model.output_names.index(model.check_output(output))
+    u = _modal_sums(modal_form(model.matrices()), omega, (o,))
+    gamma = jnp.asarray(track_coherence(model, road, speed, np.asarray(omega)))
+    gamma = gamma[..., None, :] if gamma.ndim else gamma
+    power = _power(u, omega, delays(model, speed), track_groups(model), gamma)
+    return np.asarray(power)[..., 0, :]
+
+
 @functools.partial(jax.jit, static_argnames=("outputs", "paired"))
 def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
     """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
@@ -237,8 +293,10 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
     otherwise it is batch + (C, O) (a one-wheel model: one product of the power and
     ``q``, whatever the number of columns).  Also returns the exact poles (batch, 2n)
     [rad/s] and undamped natural frequencies (batch, n) [rad/s] of the designs (the
-    resolution checks: :func:`suspopt.spectra.resolution.pole_flags`).  A kernel
-    (jitted; call inside ``@x64``).
+    resolution checks: :func:`suspopt.spectra.resolution.pole_flags`).  ``coherence``
+    gamma between the tracks, broadcasting with the power (..., [C,] O, N): a number or
+    e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (jitted;
+    call inside ``@x64``).
     """
     names = model.output_names
     m = model.matrices()
