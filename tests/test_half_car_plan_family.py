@@ -252,7 +252,7 @@ def test_unproven_setup_for_design_searches_matches_the_certified_plan():
 
 
 def test_a_spent_search_budget_is_an_honest_uncertified_plan():
-    from suspopt.trips.half_car_lagrangian import RoutePlan
+    from suspopt.trips.branch_bound import RoutePlan
     from suspopt.trips.half_car_optimise import HalfCarSetup, _certificate
     from suspopt.trips.limits import Limits
 

@@ -14,34 +14,28 @@ equals the report's time average sqrt(sum a_wi^2 T_i / sum T_i) (Eq. 27).
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Mapping, Sequence
-
 import numpy as np
 
 from .._jax import jax, x64
 from ..errors import SuspoptError, check_positive
-from ..metrics.iso2631 import REFERENCE_DURATION_HOURS, estimated_vdv
+from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..models.vehicle import GRAVITY, QuarterCar
 from ..spectra.kernel import mean_square
 from ..units import KMH
+from . import half_car_plan, linear_plan  # noqa: F401 - register their models' plan specs
+from .plan import (
+    PLAN_STATUSES,
+    SpeedPlan,
+    evaluate_spec,
+    has_plan_spec,
+    plan_spec,
+    plan_status,
+    speeds_to_array,
+)
 from .route import Route
 
 __all__ = ["SpeedPlan", "evaluate_speeds", "segment_responses", "segment_mean_squares",
            "speeds_to_array", "OUTPUTS3", "BATCH_MIN_SEGMENTS", "PLAN_STATUSES", "plan_status"]
-
-#: What a plan's own evidence proves, in one vocabulary for every model (a half-car
-#: certificate's ``status``, the plans table's ``status`` column; see :func:`plan_status`).
-PLAN_STATUSES = ("global", "feasible", "limits not met")
-
-
-def plan_status(success: bool, certified_global: bool) -> str:
-    """``"global"`` when the plan meets every limit (``success``, re-evaluated by the model)
-    and its certificate proves it optimal (relative duality gap <= 1e-6); ``"feasible"``
-    when it meets every limit without that proof; ``"limits not met"`` otherwise."""
-    if not success:
-        return "limits not met"
-    return "global" if certified_global else "feasible"
 
 #: The three responses of a plan: weighted accel [m/s^2], tyre force [N], travel [m].
 OUTPUTS3 = ("sprung_accel", "tyre_force", "travel")
@@ -50,94 +44,6 @@ OUTPUTS3 = ("sprung_accel", "tyre_force", "travel")
 #: (shorter routes segment by segment; the two agree to rounding).
 BATCH_MIN_SEGMENTS = 16
 _CHUNK = 512
-
-
-@dataclasses.dataclass(frozen=True)
-class SpeedPlan:
-    """A speed plan on a route and what it causes.
-
-    Attributes
-    ----------
-    speeds_kmh : dict
-        Speed per segment [km/h].
-    segment_weighted_rms : dict
-        Wk-weighted rms sprung-mass acceleration per segment [m/s^2].
-    segment_hours : dict
-        Time spent per day on each segment [h].
-    segment_tyre_force_ratio : dict
-        rms dynamic tyre force / static wheel load (m_s + m_u) g per segment [-].
-    segment_travel_rms : dict
-        rms suspension travel per segment [m].
-    trip_hours : float
-        Time of one trip [h].
-    trips_per_day : float
-        driving_hours / trip_hours (fractional) or the whole number driven.
-    exposure : float
-        Daily exposure A(8) [m/s^2].
-    """
-
-    speeds_kmh: dict
-    segment_weighted_rms: dict
-    segment_hours: dict
-    segment_tyre_force_ratio: dict
-    segment_travel_rms: dict
-    trip_hours: float
-    trips_per_day: float
-    exposure: float
-
-    @property
-    def vdv_estimate(self) -> float:
-        """The day's estimated vibration dose value eVDV [m/s^1.75] (iso2631.estimated_vdv).
-
-        From each segment's weighted rms and daily hours; the EU 2002/44/EC VDV
-        action and limit values are 9.1 and 21 m/s^1.75.
-        """
-        names = list(self.segment_hours)
-        return estimated_vdv([self.segment_weighted_rms[n] for n in names],
-                             [self.segment_hours[n] for n in names])
-
-    def to_dict(self) -> dict:
-        """Plain JSON-ready dict (``exposure`` also as ``exposure_a8``, and ``vdv_estimate``)."""
-        d = dataclasses.asdict(self)
-        d["exposure_a8"] = d["exposure"]
-        d["vdv_estimate"] = self.vdv_estimate
-        return d
-
-
-def speeds_to_array(route: Route, speeds_kmh) -> np.ndarray:
-    """Speeds [km/h] by segment name or in route order -> array in route order, checked
-    against each segment's speed limit."""
-    if isinstance(speeds_kmh, Mapping):
-        unknown = sorted(set(speeds_kmh) - set(route.names))
-        if unknown:
-            raise SuspoptError(f"speeds_kmh names segment {unknown[0]!r}, which is not on the "
-                               f"route; segments: {', '.join(route.names)}")
-        missing = [n for n in route.names if n not in speeds_kmh]
-        if missing:
-            raise SuspoptError(f"speeds_kmh has no speed for segment {missing[0]!r}")
-        vals = [speeds_kmh[n] for n in route.names]
-    elif isinstance(speeds_kmh, Sequence | np.ndarray) and not isinstance(speeds_kmh,
-                                                                           str | bytes):
-        try:
-            vals = list(np.asarray(speeds_kmh, dtype=float).ravel())
-        except (TypeError, ValueError):
-            raise SuspoptError(f"speeds_kmh = {speeds_kmh!r} must hold numbers [km/h]") from None
-        if len(vals) != len(route.segments):
-            raise SuspoptError(f"speeds_kmh has {len(vals)} values; the route has "
-                               f"{len(route.segments)} segments ({', '.join(route.names)})")
-    else:
-        raise SuspoptError(f"speeds_kmh = {speeds_kmh!r} must be a mapping segment -> km/h or "
-                           "a sequence of numbers in route order")
-    for name, v in zip(route.names, vals, strict=True):
-        if isinstance(v, bool | np.bool_ | str) or np.ndim(v) != 0:
-            raise SuspoptError(f"speed on segment {name!r} = {v!r} must be one number [km/h]")
-        check_positive(f"speed on segment {name!r}", v, " [km/h]")
-    out = np.asarray(vals, dtype=float)
-    for name, v, seg in zip(route.names, out, route.segments, strict=True):
-        if v > seg.speed_limit / KMH * (1 + 1e-12):
-            raise SuspoptError(f"speed on segment {name!r} = {float(v)!r} km/h exceeds its "
-                               f"speed limit {seg.speed_limit / KMH:g} km/h")
-    return out
 
 
 def _batchable(road) -> bool:
@@ -215,20 +121,21 @@ def evaluate_speeds(qc: QuarterCar, route: Route, speeds_kmh, grid=None,
     Returns
     -------
     SpeedPlan
-        (a :class:`~suspopt.trips.half_car_plan.HalfCarSpeedPlan`, exposure at the seat,
-        for a :class:`~suspopt.models.half_car.HalfCar`)
+        For a model other than the quarter car (a HalfCar, any LinearModel with exposure
+        axes) the exposure from its axes, A(8) = max_c k_c A_c(8), with ``exposure_axes``
+        and ``binding_axis`` (:mod:`.plan`), each segment's mean squares on the fixed rule
+        of :mod:`.rule_response` (the rule the optimiser proves its bounds on).
     """
-    from ..models.half_car import HalfCar
-
-    if isinstance(qc, HalfCar):
-        from .half_car_plan import evaluate_half_car_speeds
-
+    if has_plan_spec(qc):
+        spec = plan_spec(qc)
         if grid is not None:
-            raise SuspoptError("grid is not used for a HalfCar (its plans use the fixed rule "
-                               "half_car_grid(min(1 m/s, v), L) per segment); give grid=None")
-        return evaluate_half_car_speeds(qc, route, speeds_kmh, trips_per_day)
+            raise SuspoptError(f"grid is not used for {spec.who}'s plans (a fixed rule per "
+                               "segment kind, :mod:`suspopt.trips.rule_response`); give "
+                               "grid=None")
+        return evaluate_spec(spec, route, speeds_kmh, trips_per_day)
     if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"qc must be a QuarterCar or a HalfCar, got {type(qc).__name__}")
+        raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel with exposure "
+                           f"axes, got {type(qc).__name__}")
     if qc.shape != ():
         raise SuspoptError(f"evaluate_speeds needs one design, got a batch of shape {qc.shape}")
     if not isinstance(route, Route):

@@ -1,394 +1,43 @@
-"""The trip-maximising speed plan of a half car, exposure at the seat, with a certificate.
+"""The half car's trip-maximising plan: :mod:`.decomposition` with the half car's
+:class:`~.plan.PlanSpec` (:func:`~.half_car_plan.half_car_spec`; the names of issue 10).
 
-:func:`optimise_half_car_speeds` is what :func:`suspopt.optimise_speeds` runs for a
-:class:`~suspopt.models.half_car.HalfCar` (:mod:`.half_car_plan` for the model and limits).  The
-v^(w-1) scaling behind the quarter car's convex program does not hold (the wheelbase
-filter), so:
-
-* **one segment**: with fractional trips A(8)^2 = (H / 8 h) a^2(v) does not depend on the
-  trip time and trips grow with v, so the plan is the fastest speed meeting every limit
-  (the feasible speeds are a union of intervals); found and proven by interval bounds
-  (:func:`fastest_feasible`);
-* **several segments**: the Lagrangian dual decomposition with branch and bound on the
-  segments' speeds of :class:`~.half_car_lagrangian.RoutePlan`: one multiplier per daily
-  limit (A_z(8), 1.4 A_x(8), and with a VDV limit each axis's eVDV), a proven global
-  minimisation over speed per segment, the plan from the grid LP and grid search refined
-  by SLSQP on the model.
-
-The certificate: ``lower_bound_trip_hours`` (always finite where a bound is proven: never
-below the trip at the fastest speeds), ``relative_gap``, ``global`` only when that gap is
-<= 1e-6 and the plan, re-evaluated by the model, meets every limit, and ``status``:
-"global", "feasible" (meets the limits; optimality not certified, the reason in
-``not_global_because``) or "limits not met" (:func:`~.evaluation.plan_status`).
-``success`` is True when the plan meets every limit: it is then the best plan the method
-knows (every grid plan its search reaches is no better). InfeasibleError (CLI exit 3) only
-where no plan exists is proven; a search that finds no plan without that proof returns the
-slowest admissible plan if it meets the limits, else raises SuspoptError saying so. Speeds
-are searched between :data:`~.half_car_response.HALF_CAR_MIN_SPEED` and each segment's
-speed limit.
+The exposure is at the seat, A(8) = max(A_z(8), 1.4 A_x(8)) (EU 2002/44/EC Annex B), or at
+the front body without a seat; the per-segment limits per axle; the method, certificate
+and errors those of :func:`~.decomposition.optimise_spec`.
 """
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
-from ..errors import InfeasibleError, SuspoptError
-from ..units import KMH
-from .convex import GAP_TOLERANCE
-from .duals import VDV_K
-from .evaluation import plan_status
-from .half_car_lagrangian import MAX_CELLS, RoutePlan, build_kinds
-from .half_car_plan import (
-    OptimalHalfCarSpeedPlan,
-    check_half_car_plan_input,
-    default_rule_difference,
-    kinds_of,
-    plan_channels,
-    plan_from_mean_squares,
-)
-from .half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
-from .lagrangian import LagrangianResult, Problem
+from .decomposition import PlanSetup, certificate, dose_problem, fastest_feasible, optimise_spec
+from .half_car_plan import OptimalHalfCarSpeedPlan, half_car_spec
 from .limits import Limits
 
 __all__ = ["optimise_half_car_speeds", "half_car_problem", "HalfCarSetup", "fastest_feasible"]
 
-#: The per-segment limits and the plan channels each bounds.
-_LIMIT_CHANNELS = {"segment_rms_limit": ("axis_z", "axis_x"),
-                   "tyre_force_ratio_limit": ("front_tyre_force_ratio", "rear_tyre_force_ratio"),
-                   "travel_rms_limit": ("front_travel", "rear_travel")}
+#: The daily limits as a Problem (issue 10's name of :func:`~.decomposition.dose_problem`).
+half_car_problem = dose_problem
 
 
-def half_car_problem(limits: Limits, hours: float, axes: int, trips=None) -> Problem:
-    """The daily limits as a :class:`~.lagrangian.Problem` on the dose channels (0: z,
-    1: x): A(8) per axis (power 1) and, with a VDV limit, eVDV per axis (power 2).
-
-    Fractional trips: H sum a_c^2 tau <= K sum tau, VDV_K H sum a_c^4 tau <= V^4 sum tau
-    (K = 8 h L^2); ``trips`` = N: N sum a_c^2 tau <= K, VDV_K N sum a_c^4 tau <= V^4.
-    """
-    caps = [(ax, 1, limits.exposure_cap) for ax in range(axes)]
-    if limits.vdv_limit is not None:
-        caps += [(ax, 2, limits.vdv_cap / VDV_K) for ax in range(axes)]
-    chan, power = tuple(c[0] for c in caps), tuple(c[1] for c in caps)
-    if trips is None:
-        return Problem(power, tuple(hours / c for *_, c in caps), (1.0,) * len(caps),
-                       (0.0,) * len(caps), True, chan)
-    return Problem(power, tuple(trips / c for *_, c in caps), (0.0,) * len(caps),
-                   (1.0,) * len(caps), False, chan)
-
-
-class HalfCarSetup:
-    """A half car on a route: its responses per segment kind and the admissible speeds.
-
-    ``prove`` False skips the proof's cells (a fast, uncertified plan for a design
-    search).  :meth:`solve` returns a :class:`~.lagrangian.LagrangianResult` or None;
-    ``proven_infeasible[trips]`` says whether None was proven.
-    """
+class HalfCarSetup(PlanSetup):
+    """A half car on a route: :class:`~.decomposition.PlanSetup` of its spec."""
 
     def __init__(self, hc, route, limits: Limits, prove: bool = True):
-        check_half_car_plan_input(hc, route)
-        self.hc, self.route, self.limits, self.prove = hc, route, limits, bool(prove)
-        self.channels, self.index = plan_channels(hc)
-        self.dose = [i for n, i in self.index.items() if n.startswith("axis_")]
-        n = len(route.segments)
-        v_hi = np.array([s.speed_limit for s in route.segments])
-        if np.any(v_hi <= HALF_CAR_MIN_SPEED):
-            bad = route.segments[int(np.argmin(v_hi))]
-            raise SuspoptError(f"segment {bad.name!r}: speed limit {bad.speed_limit / KMH:g} "
-                               f"km/h; the half car's plans need limits above "
-                               f"{HALF_CAR_MIN_SPEED / KMH:g} km/h")
-        self.seg_kind, first = kinds_of(route, np.full(n, HALF_CAR_MIN_SPEED))
-        self.first = first
-        self.response = HalfCarResponse(hc, [route.segments[i].road for i in first],
-                                        np.full(first.size, HALF_CAR_MIN_SPEED), self.channels)
-        self.caps = {}
-        for name, chans in _LIMIT_CHANNELS.items():
-            value = getattr(limits, name)
-            for c in chans:
-                if value is not None and c in self.index:
-                    self.caps[self.index[c]] = value ** 2
-        self.x_lo = np.full(first.size, math.log(HALF_CAR_MIN_SPEED))
-        self.x_hi = np.log(v_hi[first])
-        self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
-        self.proven_infeasible = {}
-        self.kd = None
-        if n == 1:  # the fastest feasible speed (fastest_feasible)
-            return
-        self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, self.caps,
-                                   m=384 if prove else 192, prove=prove)
-        if self.kd is None:
-            seg = route.segments[int(first[bad])]
-            set_ = ", ".join(f"{n} = {getattr(limits, n):g}" for n in _LIMIT_CHANNELS
-                             if getattr(limits, n) is not None)
-            raise InfeasibleError(f"{set_} cannot be met on segment {seg.name!r} at any speed "
-                                  f"from {HALF_CAR_MIN_SPEED / KMH:g} km/h to its speed limit "
-                                  "(proven by interval bounds of the half car's responses)")
-
-    def mean_squares(self, v):
-        """Every plan channel's mean square per segment at speeds v [m/s] (C, n_seg)."""
-        out = np.empty((len(self.channels), v.size))
-        for k in range(self.first.size):
-            sel = self.seg_kind == k
-            out[:, sel] = self.response.evaluate(k, v[sel])[0]
-        return out
-
-    def problem(self, trips=None) -> Problem:
-        return half_car_problem(self.limits, self.route.driving_hours, len(self.dose), trips)
-
-    def slowest(self):
-        """ln v per segment of the slowest admissible plan."""
-        if self.kd is None:
-            return self.x_lo[self.seg_kind].copy()
-        return np.array([iv[0][0] for iv in self.kd.intervals])[self.seg_kind]
-
-    def meets(self, x, trips=None) -> bool:
-        """Whether the plan x (ln v per segment) meets every constraint of the model."""
-        ms = self.mean_squares(np.exp(x))
-        _T, g = self.problem(trips).channel_residuals(self.seg_w, x, ms[self.dose])
-        return bool(np.all(g <= 0) and all(np.all(ms[c] <= cap) for c, cap in self.caps.items()))
-
-    def solve(self, trips=None):
-        """The least-time plan of the fractional (``trips`` None) or N-trip problem:
-        one segment by :func:`fastest_feasible`, several by the
-        branch and bound of :class:`~.half_car_lagrangian.RoutePlan`.  None when no
-        feasible plan was found; then the slowest admissible plan, if it meets the
-        limits, is returned instead (not certified)."""
-        problem = self.problem(trips)
-        if self.kd is None:
-            res = self._one(problem, trips)
-        else:
-            plan = RoutePlan(problem, self.response, self.dose, self.kd, self.seg_kind,
-                             self.seg_w)
-            res, self.proven_infeasible[trips] = plan.solve(prove=self.prove)
-        if res is None and not self.proven_infeasible[trips]:
-            x = self.slowest()
-            if self.meets(x, trips):
-                trip = float(np.sum(self.seg_w * np.exp(-x)))
-                res = LagrangianResult(x=x, trip=trip, lower=-np.inf, rho=np.zeros(0),
-                                       mu=np.zeros(len(problem.power)),
-                                       info={"method_detail": "the slowest admissible plan "
-                                             "(the search found no other)"})
-        return res
-
-    def _one(self, problem, trips):
-        w = float(self.seg_w[0])
-        xf, xu, evals = fastest_feasible(self.response, 0, self.dose, self.caps, problem, w,
-                                         float(self.x_lo[0]), float(self.x_hi[0]))
-        self.proven_infeasible[trips] = bool(xu == -np.inf)
-        if not np.isfinite(xf):
-            return None
-        return LagrangianResult(
-            x=np.array([xf]), trip=w * math.exp(-xf), lower=w * math.exp(-xu),
-            rho=np.zeros(0), mu=np.zeros(len(problem.power)),
-            info={"method_detail": "one segment: the fastest speed meeting every limit, no "
-                  "faster one proven feasible by interval bounds of the half car's mean "
-                  "squares on cells of ln v", "model_evaluations": int(evals)})
-
-
-def fastest_feasible(response, kind, dose, caps, problem, w, x_lo, x_hi, tol=1e-11,
-                     n0=256, rounds=64):
-    """One segment: the fastest speed meeting every constraint (its dose limits and
-    the per-segment caps) and a proven bound on any faster one (module notes).
-
-    With one segment the constraint j reads G_j(x) = p_j a^(2 power_j)(x) - q_j -
-    r_j e^x / w <= 0 (the trip time w e^-x factored out), and the least trip time is at
-    the fastest feasible x.  Cells of ln v are dropped where a G's interval lower bound
-    is positive, kept whole where every upper bound is <= 0, and bisected otherwise;
-    the model is evaluated at the ends and midpoints.  Returns (x feasible (-inf: none
-    found), x_up: no feasible speed is faster, evaluations).
-    """
-    chan, power = problem.channels(), problem.power
-    p, q, r = (np.asarray(v, float) for v in (problem.p, problem.q, problem.r))
-    need = sorted({dose[c] for c in chan} | set(caps))
-    pos = {ch: i for i, ch in enumerate(need)}
-    cap_rows = [(pos[c], v) for c, v in caps.items()]
-
-    def rows(f_lo, f_hi, e_lo, e_hi):
-        lo = [p[j] * f_lo[pos[dose[c]]] ** pw - q[j] - r[j] * e_hi / w
-              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
-        hi = [p[j] * f_hi[pos[dose[c]]] ** pw - q[j] - r[j] * e_lo / w
-              for j, (c, pw) in enumerate(zip(chan, power, strict=True))]
-        lo += [f_lo[i] - v for i, v in cap_rows]
-        hi += [f_hi[i] - v for i, v in cap_rows]
-        return np.array(lo), np.array(hi)
-
-    evals = [0]
-
-    def ok_at(x):
-        evals[0] += x.size
-        f, _ = response.evaluate(kind, np.exp(x), need)
-        return np.all(rows(f, f, np.exp(x), np.exp(x))[1] <= 0.0, axis=0)
-
-    if ok_at(np.array([x_hi]))[0]:
-        return x_hi, x_hi, evals[0]
-    edges = np.linspace(x_lo, x_hi, n0 + 1)
-    good = ok_at(edges)
-    x_feas = float(edges[good].max()) if good.any() else -np.inf
-    xa, xb = edges[:-1], edges[1:]
-    x_up = x_hi
-    for _ in range(rounds):
-        keep = xb > x_feas
-        xa, xb = xa[keep], xb[keep]
-        if xa.size == 0:
-            x_up = x_feas
-            break
-        f_lo, f_hi = response.bounds(kind, np.exp(xa), np.exp(xb), channels=need)
-        g_lo, g_hi = rows(f_lo, f_hi, np.exp(xa), np.exp(xb))
-        live = ~np.any(g_lo > 0.0, axis=0)
-        xa, xb, g_hi = xa[live], xb[live], g_hi[:, live]
-        whole = np.all(g_hi <= 0.0, axis=0)
-        if whole.any():
-            top = np.nonzero(whole)[0]
-            top = top[ok_at(xb[top])]
-            if top.size:
-                x_feas = max(x_feas, float(xb[top].max()))
-        rest = xb > x_feas
-        xa, xb = xa[rest], xb[rest]
-        x_up = float(xb.max()) if xb.size else x_feas
-        if x_up - x_feas <= tol or xa.size > MAX_CELLS:
-            break
-        mid = 0.5 * (xa + xb)
-        good = ok_at(mid)
-        if good.any():
-            x_feas = max(x_feas, float(mid[good].max()))
-        xa, xb = np.concatenate([xa, mid]), np.concatenate([mid, xb])
-    return x_feas, max(x_up, x_feas), evals[0]
-
-
-def _infeasible(setup: HalfCarSetup, trips):
-    """InfeasibleError with the A(8) of the slowest admissible plan where no plan meets
-    the limits (proven), SuspoptError where none was found but none is not proven."""
-    v = np.exp(setup.slowest())
-    hours = setup.route.driving_hours
-    trip = float(np.sum(setup.seg_w / v))
-    n = hours / trip if trips is None else trips
-    plan = plan_from_mean_squares(setup.hc, setup.route, v / KMH, setup.mean_squares(v), n)
-    lim = setup.limits
-    said = (f"exposure_limit = {lim.exposure_limit:g} m/s^2"
-            + (f" with vdv_limit = {lim.vdv_limit:g} m/s^1.75"
-               if lim.vdv_limit is not None else "")
-            + "".join(f", {k} = {getattr(lim, k):g}" for k in _LIMIT_CHANNELS
-                      if getattr(lim, k) is not None))
-    if not setup.proven_infeasible.get(trips, False):
-        raise SuspoptError(f"the half car's plan search found no plan meeting {said} and "
-                           "could not prove that none exists (at the slowest admissible "
-                           f"speeds A(8) = {plan.exposure:.4g} m/s^2)")
-    raise InfeasibleError(f"{said} cannot be met by the half car's plans (proven by interval "
-                          "bounds of its mean squares): at the slowest admissible speeds "
-                          f"A(8) = {plan.exposure:.4g} m/s^2", best=plan.exposure)
-
-
-def _whole(setup: HalfCarSetup):
-    from .whole import largest_feasible, top_trip_count
-
-    hours = setup.route.driving_hours
-    v_hi = np.exp(setup.x_hi)[setup.seg_kind]
-    n_top = top_trip_count(float(np.sum(setup.seg_w / v_hi)), hours)
-    found = {}
-
-    def feasible(n):
-        found[n] = setup.solve(n)
-        return found[n] is not None and n * found[n].trip <= hours * (1 + 1e-12)
-
-    n, checked = largest_feasible(n_top, feasible)
-    if n == 0:
-        _infeasible(setup, 1)
-    res = found[n]
-    above = found.get(n + 1, "unchecked")
-    proven = (n == n_top or (above is None and setup.proven_infeasible.get(n + 1, False))
-              or (above not in (None, "unchecked") and (n + 1) * above.lower > hours))
-    return res, float(n), {"candidates_checked": checked, "above_proven_infeasible": proven}
-
-
-def _certificate(res, hours, trips, extra):
-    gap = max(res.trip - res.lower, 0.0)
-    rel = gap / res.trip if res.trip > 0 else math.inf
-    axes = ("z", "x")
-    info = dict(res.info)
-    detail = info.pop("method_detail", "")
-    stopped = info.pop("search_stopped", None)
-    cert = {"global": bool(np.isfinite(res.lower) and rel <= GAP_TOLERANCE),
-            "method": ("Lagrangian dual decomposition over the seat's axes with branch and "
-                       "bound on the segments' speeds: per-segment 1-D minima over speed "
-                       "proven by interval bounds of the half car's mean squares, "
-                       "multipliers of the grid LP and of the plan's KKT conditions, the "
-                       "plan from the grid search refined by SLSQP on the model"
-                       if len(res.x) > 1 else "") or detail,
-            "duality_gap_hours": gap, "relative_gap": rel,
-            "lower_bound_trip_hours": float(res.lower)}
-    for j, mu in enumerate(res.mu):
-        kind = "exposure" if j < extra["axes"] else "vdv"
-        cert[f"multiplier_{kind}_{axes[j % extra['axes']]}"] = float(mu)
-    if trips is None and res.lower > 0:
-        cert["trips_per_day_upper_bound"] = hours / float(res.lower)
-    if len(res.x) > 1 and detail:
-        cert["method_detail"] = detail
-    cert.update(info)
-    cert.update({k: v for k, v in extra.items() if k not in ("vdv", "axes")})
-    if not cert["global"]:
-        cert["not_global_because"] = (
-            f"relative duality gap {rel:.3g} exceeds {GAP_TOLERANCE:g}" if np.isfinite(rel)
-            else "no lower bound was proven") + (f" ({stopped})" if stopped else "")
-    return cert
-
-
-def _checks(plan, limits: Limits):
-    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
-    for name, attr in (("segment_rms_limit", "segment_weighted_rms"),
-                       ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
-                       ("travel_rms_limit", "segment_travel_rms")):
-        if getattr(limits, name) is not None:
-            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
-    if limits.vdv_limit is not None:
-        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
-    return checks
+        self.hc = hc
+        super().__init__(half_car_spec(hc), route, limits, prove)
 
 
 def optimise_half_car_speeds(hc, route, limits: Limits,
                              whole_trips: bool = False) -> OptimalHalfCarSpeedPlan:
-    """The half car's trip-maximising plan under ``limits`` (module notes; the arguments
-    of :func:`suspopt.optimise_speeds`).  Raises InfeasibleError when no plan meets them."""
-    from .optimise import VERIFY_TOLERANCE, plan_message
-
-    setup = HalfCarSetup(hc, route, limits)
-    hours = route.driving_hours
-    extra = {"vdv": limits.vdv_limit is not None, "axes": len(setup.dose)}
-    if whole_trips:
-        res, trips, more = _whole(setup)
-        extra.update(more)
-    else:
-        res, trips = setup.solve(), None
-        if res is None:
-            _infeasible(setup, None)
-    cert = _certificate(res, hours, trips, extra)
-    if whole_trips and not extra["above_proven_infeasible"]:
-        cert["global"] = False
-        cert["not_global_because"] = (f"{int(trips) + 1} whole trips are not proven "
-                                      "infeasible (their dual bound does not exceed the day)")
-    v = np.exp(res.x)
-    n = hours / float(np.sum(setup.seg_w / v)) if trips is None else trips
-    plan = plan_from_mean_squares(hc, route, v / KMH, setup.mean_squares(v), n)
-    checks = _checks(plan, limits)
-    worst = max(val / lim - 1.0 for val, lim in checks.values())
-    cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
-    cert["max_relative_limit_excess"] = float(worst)
-    cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
-    cert["binding_axis"] = plan.binding_axis
-    cert["exposure_point"] = plan.exposure_point
-    cert["default_rule_relative_difference"] = _default_difference(hc, route, plan)
-    cert["global"] = bool(cert["global"] and cert["verified"])
-    cert["status"] = plan_status(cert["verified"], cert["global"])
-    msg = plan_message(plan, limits, cert, checks)
-    msg += f"; binding axis {plan.binding_axis} at the {plan.exposure_point}"
-    return OptimalHalfCarSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
-                                   success=cert["verified"], message=msg, certificate=cert,
-                                   limits=limits.to_dict(), whole_trips=bool(whole_trips))
+    """The half car's trip-maximising plan under ``limits`` (the arguments of
+    :func:`suspopt.optimise_speeds`).  Raises InfeasibleError when no plan meets them."""
+    return optimise_spec(half_car_spec(hc), route, limits, whole_trips)
 
 
-def _default_difference(hc, route, plan) -> float:
-    try:
-        return default_rule_difference(hc, route, plan)
-    except SuspoptError:  # pragma: no cover - a speed outside the default rule's range
-        return math.nan
-
+def _certificate(res, hours, trips, extra):
+    """:func:`~.decomposition.certificate` with issue 10's ``axes`` count (z, then x)."""
+    extra = dict(extra)
+    if isinstance(extra.get("axes"), int):
+        extra["axes"] = ["z", "x"][:extra["axes"]]
+    extra.setdefault("who", "the half car")
+    extra.setdefault("method_axes", "the seat's axes")
+    return certificate(res, hours, trips, extra)

@@ -32,16 +32,22 @@ tests/test_half_car_trips.py).
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from .._jax import jnp, x64
-from ..errors import SuspoptError
 from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.half_car import polynomial_coefficients
 from ..models.vehicle import GRAVITY
 from ..spectra.half_car import gain_parts, half_car_grid
+from .rule_response import (
+    Channel,
+    RuleKind,
+    RuleResponse,
+    check_power_law,
+    cos_range,
+    interval_product,
+    road_factor,
+)
 
 __all__ = ["Channel", "HalfCarResponse", "cos_range", "static_axle_loads",
            "HALF_CAR_MIN_SPEED", "interval_product"]
@@ -50,20 +56,6 @@ __all__ = ["Channel", "HalfCarResponse", "cos_range", "static_axle_loads",
 HALF_CAR_MIN_SPEED = 1.0
 
 _TWO_PI = 2.0 * np.pi
-_CHUNK = 1 << 20
-
-
-@dataclasses.dataclass(frozen=True)
-class Channel:
-    """A mean square the plan uses: ``factor`` E[y^2] of ``output`` weighted ``weighting``.
-
-    E.g. ("seat_accel_x", "Wd", 1.96): (1.4 a_wx)^2, the directive's x axis (ISO 2631-1
-    Annex B, k_x = 1.4).
-    """
-
-    output: str
-    weighting: str | None
-    factor: float = 1.0
 
 
 def static_axle_loads(hc) -> tuple[float, float]:
@@ -83,43 +75,10 @@ def static_axle_loads(hc) -> tuple[float, float]:
     return front, rear
 
 
-def cos_range(lo, hi):
-    """Exact (min, max) of cos on [lo, hi] (arrays, lo <= hi)."""
-    c_lo, c_hi = np.cos(lo), np.cos(hi)
-    mn, mx = np.minimum(c_lo, c_hi), np.maximum(c_lo, c_hi)
-    # k pi, the last multiple of pi <= hi, and (k - 1) pi: the extrema of cos that may
-    # lie inside (cos(k pi) = 1 for even k, -1 for odd k)
-    k = np.floor(hi * (1.0 / np.pi))
-    top = k * np.pi >= lo
-    both = (k - 1.0) * np.pi >= lo
-    even = np.floor(0.5 * k) * 2.0 == k
-    return (np.where((top & ~even) | (both & even), -1.0, mn),
-            np.where((top & even) | (both & ~even), 1.0, mx))
-
-
-def interval_product(a_lo, a_hi, b_lo, b_hi):
-    """[a] x [b] in interval arithmetic (Moore 1966): (lo, hi)."""
-    p = (a_lo * b_lo, a_lo * b_hi, a_hi * b_lo, a_hi * b_hi)
-    return (np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
-            np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
-
-
-@dataclasses.dataclass
-class _Kind:
-    """One segment kind's fixed rule: per node phase omega L and road factor, per channel
-    the constants a_k, R_k, beta_k (module notes)."""
-
-    phi: np.ndarray
-    g: np.ndarray
-    e: float
-    a: np.ndarray
-    r: np.ndarray
-    beta: np.ndarray
-    nodes: int
-
-
-class HalfCarResponse:
-    """Mean squares of ``channels`` of one half car per segment kind (module notes).
+class HalfCarResponse(RuleResponse):
+    """Mean squares of ``channels`` of one half car per segment kind (module notes): a
+    :class:`~.rule_response.RuleResponse` of one wheel spacing, the wheelbase, its
+    constants from the half car's transfer polynomials.
 
     Parameters
     ----------
@@ -136,89 +95,26 @@ class HalfCarResponse:
 
     @x64
     def __init__(self, hc, roads, v_lo, channels, band=(0.1, 50.0)):
-        self.channels = tuple(channels)
+        channels = tuple(channels)
         L = float(hc.wheelbase)
-        names = tuple(dict.fromkeys(c.output for c in self.channels))
+        names = tuple(dict.fromkeys(c.output for c in channels))
         coefs = dict(zip(names, polynomial_coefficients(hc, names), strict=True))
-        self.kinds = []
+        kinds = []
         for road, v in zip(roads, np.asarray(v_lo, float), strict=True):
-            if not (getattr(road, "is_power_law", False) and np.ndim(road.waviness) == 0
-                    and np.ndim(road.severity) == 0):
-                raise SuspoptError("the half car's speed plan needs scalar power-law roads "
-                                   f"(PowerLawRoad); got {type(road).__name__}")
+            check_power_law(road, "the half car's speed plan")
             grid = half_car_grid(float(v), L, *band)
             keep = np.asarray(grid.weights) > 0
             omega = np.asarray(grid.omega)[keep]
-            wts = np.asarray(grid.weights)[keep]
-            w = float(road.waviness)
-            g = float(road.severity) * omega ** (-w) * wts
+            g, e = road_factor(road, omega, np.asarray(grid.weights)[keep])
             a, r, beta = [], [], []
-            for ch in self.channels:
+            for ch in channels:
                 av, cr, ci = (np.asarray(x) for x in gain_parts(coefs[ch.output],
                                                                 jnp.asarray(omega)))
                 wsq = np.asarray(weighting_magnitude_squared(ch.weighting, omega / _TWO_PI))
                 a.append(ch.factor * wsq * av)
                 r.append(ch.factor * wsq * np.hypot(cr, ci))
                 beta.append(np.arctan2(ci, cr))
-            self.kinds.append(_Kind(omega * L, g, w - 1.0, np.array(a), np.array(r),
-                                    np.array(beta), int(omega.size)))
-
-    def nodes(self, kind: int) -> int:
-        """Quadrature nodes of a kind's rule."""
-        return self.kinds[kind].nodes
-
-    def evaluate(self, kind: int, v, channels=None):
-        """(E [unit^2], dE / d ln v) of the channels (indices, default all) at speeds ``v``
-        [m/s] (P,): (C, P) each."""
-        k = self.kinds[kind]
-        v = np.asarray(v, float).ravel()
-        chans = range(len(self.channels)) if channels is None else list(channels)
-        val = np.zeros((len(chans), v.size))
-        der = np.zeros_like(val)
-        step = max(1, _CHUNK // k.nodes)
-        for s in range(0, v.size, step):
-            vv = v[s:s + step, None]
-            theta = k.phi[None, :] / vv
-            ge = k.g[None, :] * vv ** k.e
-            for c, ch in enumerate(chans):
-                ang = theta + k.beta[ch]
-                bra = k.a[ch] + k.r[ch] * np.cos(ang)
-                val[c, s:s + step] = np.sum(ge * bra, axis=1)
-                der[c, s:s + step] = np.sum(ge * (k.e * bra + theta * k.r[ch] * np.sin(ang)),
-                                            axis=1)
-        return val, der
-
-    def bounds(self, kind: int, va, vb, derivative: bool = False, channels=None):
-        """Rigorous bounds of the channels on speed cells [va, vb] [m/s] (P,) (module notes).
-
-        ``channels``: indices of the channels wanted (default all).  Returns (lo, hi)
-        (C, P) of E, and with ``derivative`` also (dlo, dhi) of dE / d ln v.
-        """
-        k = self.kinds[kind]
-        va, vb = np.asarray(va, float).ravel(), np.asarray(vb, float).ravel()
-        chans = range(len(self.channels)) if channels is None else list(channels)
-        C = len(chans)
-        out = [np.zeros((C, va.size)) for _ in range(4 if derivative else 2)]
-        step = max(1, _CHUNK // (4 * k.nodes))
-        for s in range(0, va.size, step):
-            a_, b_ = va[s:s + step, None], vb[s:s + step, None]
-            t_lo, t_hi = k.phi[None, :] / b_, k.phi[None, :] / a_
-            p_a, p_b = k.g[None, :] * a_ ** k.e, k.g[None, :] * b_ ** k.e
-            g_lo, g_hi = np.minimum(p_a, p_b), np.maximum(p_a, p_b)
-            for c, ch in enumerate(chans):
-                c_lo, c_hi = cos_range(t_lo + k.beta[ch], t_hi + k.beta[ch])
-                b_lo = np.maximum(k.a[ch] + k.r[ch] * c_lo, 0.0)
-                b_hi = k.a[ch] + k.r[ch] * c_hi
-                out[0][c, s:s + step] = np.sum(g_lo * b_lo, axis=1)
-                out[1][c, s:s + step] = np.sum(g_hi * b_hi, axis=1)
-                if derivative:
-                    # sin(u) = cos(u - pi/2)
-                    s_lo, s_hi = cos_range(t_lo + k.beta[ch] - 0.5 * np.pi,
-                                           t_hi + k.beta[ch] - 0.5 * np.pi)
-                    q_lo, q_hi = interval_product(t_lo * k.r[ch], t_hi * k.r[ch], s_lo, s_hi)
-                    e_lo, e_hi = (k.e * b_lo, k.e * b_hi) if k.e >= 0 else (k.e * b_hi,
-                                                                            k.e * b_lo)
-                    d_lo, d_hi = interval_product(g_lo, g_hi, e_lo + q_lo, e_hi + q_hi)
-                    out[2][c, s:s + step] = np.sum(d_lo, axis=1)
-                    out[3][c, s:s + step] = np.sum(d_hi, axis=1)
-        return tuple(out)
+            kinds.append(RuleKind((omega * L)[None, :], g, e, np.array(a),
+                                  np.array(r)[:, None, :], np.array(beta)[:, None, :],
+                                  int(omega.size)))
+        super().__init__(channels, kinds)

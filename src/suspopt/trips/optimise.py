@@ -19,9 +19,11 @@ from ..errors import InfeasibleError, SuspoptError
 from ..models.vehicle import QuarterCar
 from ..units import KMH
 from .convex import GAP_TOLERANCE, solve_fractional_convex, solve_fractional_convex_vdv
-from .evaluation import OUTPUTS3, SpeedPlan, evaluate_speeds, segment_mean_squares
+from .decomposition import optimise_spec
+from .evaluation import OUTPUTS3, evaluate_speeds, segment_mean_squares
 from .general import general_plan, general_speed_bounds
 from .limits import PER_SEGMENT_LIMITS, Limits
+from .plan import OptimalSpeedPlan, SpeedPlan, has_plan_spec, plan_spec
 from .route import Route
 from .whole import whole_convex, whole_convex_vdv
 
@@ -30,39 +32,6 @@ __all__ = ["OptimalSpeedPlan", "optimise_speeds", "plan_under", "plan_message",
 
 #: A plan is verified when no limit is exceeded by more than this (relative) [-].
 VERIFY_TOLERANCE = 1e-6
-
-
-@dataclasses.dataclass(frozen=True)
-class OptimalSpeedPlan(SpeedPlan):
-    """A speed plan found by :func:`optimise_speeds` (a :class:`SpeedPlan` plus solver facts).
-
-    Attributes
-    ----------
-    success : bool
-        True when the plan, re-evaluated by the model, meets every limit (scipy.optimize
-        style); no default.
-    message : str
-        What was found, or which limit the plan exceeds.
-    certificate : dict
-        ``global`` (bool: True only for the convex program's proven optimum, with a finite
-        relative duality gap <= 1e-6 and a verified plan), ``method``, and the optimality
-        evidence: ``duality_gap_hours`` / ``relative_gap`` and ``kkt_residual`` (convex
-        path) or the multi-start spread and ``kkt_residual`` (non-convex path);
-        ``verified`` compares the plan's A(8) (and eVDV [m/s^1.75] when a VDV limit is
-        set) re-evaluated by the model with the limits; with a VDV limit also
-        ``multiplier_vdv``.
-    limits : dict
-        The limits the plan was solved under (None where not set), ``vdv_limit``
-        [m/s^1.75] included.
-    whole_trips : bool
-        Whether ``trips_per_day`` is a whole number of trips.
-    """
-
-    success: bool
-    message: str = ""
-    certificate: dict = dataclasses.field(default_factory=dict)
-    limits: dict = dataclasses.field(default_factory=dict)
-    whole_trips: bool = False
 
 
 def is_convex_route(route: Route) -> bool:
@@ -189,8 +158,8 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
 
     Parameters
     ----------
-    qc : QuarterCar
-        One corner (scalar fields).
+    qc : QuarterCar, HalfCar or LinearModel
+        One design (scalar fields).
     route : Route
         The route (segments, driving hours).
     exposure_limit : float
@@ -234,11 +203,14 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
 
     Notes
     -----
-    A :class:`~suspopt.models.half_car.HalfCar` (``qc``) is planned at the seat: A(8) =
-    max(A_z(8), 1.4 A_x(8)) with both axes daily limits, per-segment limits per axle, a
-    certificate by Lagrangian dual decomposition (:mod:`suspopt.trips.half_car_optimise`;
-    the result is an :class:`~suspopt.trips.half_car_plan.OptimalHalfCarSpeedPlan` with
-    ``binding_axis`` and ``exposure_axes``).
+    Every model but the quarter car (a :class:`~suspopt.models.half_car.HalfCar`, any
+    :class:`~suspopt.models.linear.LinearModel` with exposure axes) is planned from its
+    exposure axes: A(8) = max_c k_c A_c(8) (EU 2002/44/EC Annex B; ISO 2631-1 7.2) with
+    every axis a daily limit, the per-segment limits on every tyre-force and travel output
+    (SuspoptError for a limit whose output the model lacks), and a certificate by
+    Lagrangian dual decomposition with proven per-segment minima
+    (:mod:`suspopt.trips.decomposition`; the plan has ``exposure_axes`` and
+    ``binding_axis``; the half car's exposure is at the seat, :mod:`.half_car_plan`).
 
     On power-law roads with every waviness w_i >= 2 the problem is convex (decisions:
     per-trip segment times tau_i = D_i / v_i; :mod:`suspopt.trips.duals`), solved
@@ -250,30 +222,26 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     sum_i beta_i tau_i^q_i <= V^4 sum_i tau_i (q_i = 3 - 2 w_i); when it does not bind,
     the A(8)-only plan is returned unchanged.
     """
-    from ..models.half_car import HalfCar
-
-    if isinstance(qc, HalfCar):
-        from .half_car_optimise import optimise_half_car_speeds
-
+    if not isinstance(whole_trips, bool | np.bool_):
+        raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
+    if has_plan_spec(qc):
+        spec = plan_spec(qc)
         if grid is not None:
-            raise SuspoptError("grid is not used for a HalfCar: its plans use the fixed rule "
-                               "half_car_grid(1 m/s, L) per segment (give grid=None)")
-        if not isinstance(whole_trips, bool | np.bool_):
-            raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
+            raise SuspoptError(f"grid is not used for {spec.who}'s plans (a fixed rule per "
+                               "segment kind, :mod:`suspopt.trips.rule_response`); give "
+                               "grid=None")
         limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
                         tyre_force_ratio_limit=tyre_force_ratio_limit,
                         travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
-        return optimise_half_car_speeds(qc, route, limits, bool(whole_trips))
+        return optimise_spec(spec, route, limits, bool(whole_trips))
     if not isinstance(qc, QuarterCar) or qc.shape != ():
-        raise SuspoptError("optimise_speeds needs one QuarterCar (or HalfCar) with scalar "
-                           "fields")
+        raise SuspoptError("optimise_speeds needs one QuarterCar, HalfCar or LinearModel "
+                           "with exposure axes (scalar fields)")
     if not isinstance(route, Route):
         raise SuspoptError(f"route must be a Route, got {type(route).__name__}")
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
                     tyre_force_ratio_limit=tyre_force_ratio_limit,
                     travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
-    if not isinstance(whole_trips, bool | np.bool_):
-        raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
     return plan_under(qc, route, limits, bool(whole_trips), grid)
 
 

@@ -57,8 +57,8 @@ import dataclasses
 
 import numpy as np
 
-from .half_car_response import interval_product
 from .lagrangian import LagrangianResult, Problem, tangent_lower_bound
+from .rule_response import interval_product
 
 __all__ = ["KindData", "admissible_sets", "build_kinds", "kind_lower_bound", "RoutePlan",
            "MAX_CELLS"]
