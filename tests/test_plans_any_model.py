@@ -1,0 +1,238 @@
+"""Speed plans of any LinearModel from its exposure axes (issue 17): one plan type.
+
+Oracles: the mean squares by a per-frequency numpy solve of the second-order equations
+(independent of the plan's residue-form rule response); a scan of speed combinations;
+the quarter car's own convex program; the half car's own plan path.
+"""
+
+import itertools
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from test_linear_model import contract_half_car, contract_quarter_car
+
+import suspopt as so
+from suspopt.errors import SuspoptError
+from suspopt.metrics.iso2631 import weighting_magnitude_squared
+from suspopt.models.linear import Field, LinearModel, Output, SecondOrder, Wheel
+from suspopt.spectra.grid import FrequencyGrid
+from suspopt.trips.linear_plan import static_loads
+from suspopt.trips.plan import OptimalSpeedPlan, SpeedPlan
+
+LIMIT = 1.15
+#: The seat isolates: at every speed limit A(8) = 0.89 m/s^2; this limit binds.
+SEATED_LIMIT = 0.5
+
+
+def seated_quarter_car(p, x_row=None):
+    """Issue 17's contract model, q = (z_u, z_s, z_c); ``x_row``: a fore-aft output's row."""
+    ms, mu, mc = p["sprung_mass"], p["unsprung_mass"], p["seat_mass"]
+    k, c, kt, kc, cc = (p["spring_stiffness"], p["damping"], p["tyre_stiffness"],
+                        p["seat_stiffness"], p["seat_damping"])
+    outputs = {"seat_accel_z": Output("m/s^2", acceleration=[0.0, 0.0, 1.0]),
+               "body_accel": Output("m/s^2", acceleration=[0.0, 1.0, 0.0]),
+               "travel": Output("m", displacement=[1.0, -1.0, 0.0]),
+               "tyre_force": Output("N", displacement=jnp.stack([-kt, 0.0 * kt, 0.0 * kt]),
+                                    road_displacement=jnp.stack([kt]))}
+    if x_row is not None:
+        outputs["seat_accel_x"] = Output("m/s^2", acceleration=x_row)
+    return SecondOrder(
+        mass=jnp.diag(jnp.stack([mu, ms, mc])),
+        damping=jnp.array([[c, -c, 0.0], [-c, c + cc, -cc], [0.0, -cc, cc]]),
+        stiffness=jnp.array([[k + kt, -k, 0.0], [-k, k + kc, -kc], [0.0, -kc, kc]]),
+        road_stiffness=jnp.array([[kt], [0.0], [0.0]]),
+        road_damping=jnp.zeros((3, 1)),
+        outputs=outputs)
+
+
+FIELDS = {"sprung_mass": Field(400.0, "kg"), "unsprung_mass": Field(45.0, "kg"),
+          "spring_stiffness": Field(20000.0, "N/m"),
+          "damping": Field(1500.0, "N s/m", bounds=(0.0, 1e5)),
+          "tyre_stiffness": Field(230000.0, "N/m"), "seat_mass": Field(80.0, "kg"),
+          "seat_stiffness": Field(60000.0, "N/m"),
+          "seat_damping": Field(1200.0, "N s/m", bounds=(0.0, 1e5))}
+
+
+def seated(x_gain=None):
+    """The seated quarter car; with ``x_gain`` an x axis (Wd, k = 1.4) on x_gain * z_s''."""
+    if x_gain is None:
+        return LinearModel(seated_quarter_car, FIELDS, [Wheel(position=0.0)],
+                           exposure={"z": ("seat_accel_z", "Wk", 1.0)})
+    return LinearModel(lambda p: seated_quarter_car(p, [0.0, x_gain, 0.0]), FIELDS,
+                       [Wheel(position=0.0)],
+                       exposure={"z": ("seat_accel_z", "Wk", 1.0),
+                                 "x": ("seat_accel_x", "Wd", 1.4)}, name="two-axis car")
+
+
+def oracle_mean_square(model, road, v, output, weighting):
+    """E[y^2] by a per-frequency numpy solve on the default rule (one wheel)."""
+    grid = FrequencyGrid.default()
+    omega, w = np.asarray(grid.omega), np.asarray(grid.weights)
+    m = model.matrices()
+    M, C, K = (np.asarray(x) for x in (m.mass, m.damping, m.stiffness))
+    Kr, Cr = np.asarray(m.road_stiffness), np.asarray(m.road_damping)
+    o = model.output_names.index(output)
+    cd, cv, ca = np.asarray(m.c_d)[o], np.asarray(m.c_v)[o], np.asarray(m.c_a)[o]
+    dd, dv = np.asarray(m.d_d)[o], np.asarray(m.d_v)[o]
+    h = np.empty(omega.size, complex)
+    for i, om in enumerate(omega):
+        s = 1j * om
+        q = np.linalg.solve(M * s * s + C * s + K, (Kr + s * Cr)[:, 0])
+        h[i] = (cd + s * cv + s * s * ca) @ q + dd[0] + s * dv[0]
+    wsq = np.asarray(weighting_magnitude_squared(weighting, omega / (2 * np.pi)))
+    return float(np.sum(w * np.asarray(road.psd(omega, v)) * wsq * np.abs(h) ** 2))
+
+
+def oracle_axes(model, route, speeds_kmh, trips=None):
+    """{axis: k A_axis(8)} of a plan, per-frequency oracle."""
+    v = np.array([speeds_kmh[s.name] for s in route.segments]) / 3.6
+    lengths = np.array([s.length for s in route.segments])
+    n = route.driving_hours / (np.sum(lengths / v) / 3600.0) if trips is None else trips
+    hours = n * lengths / v / 3600.0
+    out = {}
+    for axis, (output, weighting, k) in model.exposure.items():
+        ms = [oracle_mean_square(model, s.road, vi, output, weighting)
+              for s, vi in zip(route.segments, v, strict=True)]
+        out[axis] = k * float(np.sqrt(np.sum(np.array(ms) * hours) / 8.0))
+    return out
+
+
+@pytest.fixture(scope="module")
+def route():
+    return so.reference_route()
+
+
+@pytest.fixture(scope="module")
+def plan(route):
+    return so.optimise_speeds(seated(), route, exposure_limit=SEATED_LIMIT)
+
+
+def test_seated_plan_at_the_directive_limit_is_every_speed_limit(route):
+    plan = so.optimise_speeds(seated(), route, exposure_limit=LIMIT)
+    assert plan.success and plan.certificate["global"]
+    assert plan.exposure <= LIMIT
+    for s in route.segments:
+        assert plan.speeds_kmh[s.name] == pytest.approx(s.speed_limit * 3.6, rel=1e-9)
+
+
+def test_seated_plan_is_feasible_and_reproduced(plan, route):
+    model = seated()
+    assert isinstance(plan, OptimalSpeedPlan) and isinstance(plan, SpeedPlan)
+    assert plan.success and plan.certificate["verified"]
+    assert plan.exposure <= SEATED_LIMIT * (1 + 1e-6)
+    assert plan.binding_axis == "z" and set(plan.exposure_axes) == {"z"}
+    assert plan.exposure == pytest.approx(SEATED_LIMIT, rel=1e-6)   # the limit binds
+    again = so.evaluate_speeds(model, route, speeds_kmh=plan.speeds_kmh)
+    assert again.exposure == pytest.approx(plan.exposure, rel=1e-12)
+    assert again.trips_per_day == pytest.approx(plan.trips_per_day, rel=1e-12)
+    # and the per-frequency solve gives the same A(8)
+    assert oracle_axes(model, route, plan.speeds_kmh)["z"] == pytest.approx(plan.exposure,
+                                                                            rel=1e-9)
+
+
+def test_seated_certificate_is_honest_against_a_scan(plan, route):
+    """No scanned feasible plan beats the plan or the certificate's bound."""
+    model = seated()
+    lengths = np.array([s.length for s in route.segments])
+    grids = [np.linspace(3.6, s.speed_limit * 3.6, 14) for s in route.segments]
+    ms = np.array([[oracle_mean_square(model, s.road, v / 3.6, "seat_accel_z", "Wk")
+                    for v in g] for s, g in zip(route.segments, grids, strict=True)])
+    best = 0.0
+    for idx in itertools.product(*(range(g.size) for g in grids)):
+        v = np.array([grids[i][j] for i, j in enumerate(idx)]) / 3.6
+        a2 = np.array([ms[i][j] for i, j in enumerate(idx)])
+        t = lengths / v / 3600.0
+        trips = route.driving_hours / t.sum()
+        if np.sqrt(np.sum(a2 * trips * t) / 8.0) <= SEATED_LIMIT:
+            best = max(best, trips)
+    assert best > 0
+    cert = plan.certificate
+    assert plan.trips_per_day >= best * (1 - 1e-9)
+    assert cert["trips_per_day_upper_bound"] >= plan.trips_per_day * (1 - 1e-12)
+    assert cert["lower_bound_trip_hours"] <= plan.trip_hours * (1 + 1e-12)
+    assert cert["global"] == (cert["relative_gap"] <= 1e-6)
+
+
+def test_contract_quarter_car_gives_the_quarter_cars_trips(route):
+    qc = so.reference_car().corner("front")
+    ref = so.optimise_speeds(qc, route, exposure_limit=LIMIT)
+    mine = so.optimise_speeds(contract_quarter_car(qc), route, exposure_limit=LIMIT)
+    assert mine.success and mine.certificate["global"]
+    assert mine.trips_per_day == pytest.approx(ref.trips_per_day, rel=1e-6)
+    for n in route.names:   # tyre-force ratio from the static load under gravity
+        assert mine.segment_tyre_force_ratio[n] == pytest.approx(
+            ref.segment_tyre_force_ratio[n], rel=1e-6)
+    assert float(static_loads(contract_quarter_car(qc), ["tyre_force"])[0]) == \
+        pytest.approx(float(qc.static_wheel_load), rel=1e-12)
+
+
+@pytest.mark.parametrize("x_gain, binding", [(0.2, "z"), (3.0, "x")])
+def test_two_axis_exposure_and_binding_axis(route, x_gain, binding):
+    model = seated(x_gain)
+    speeds = {"smooth": 90.0, "rough": 40.0, "very_rough": 20.0}
+    plan = so.evaluate_speeds(model, route, speeds_kmh=speeds)
+    want = oracle_axes(model, route, speeds)
+    assert plan.binding_axis == binding == max(want, key=want.get)
+    for axis in ("z", "x"):
+        assert plan.exposure_axes[axis] == pytest.approx(want[axis], rel=1e-9)
+    assert plan.exposure == pytest.approx(max(want.values()), rel=1e-9)
+    d = plan.to_dict()
+    assert d["binding_axis"] == binding and d["model"] == "two-axis car"
+
+
+def test_two_axis_plan_binds_on_x(route):
+    plan = so.optimise_speeds(seated(3.0), route, exposure_limit=LIMIT)
+    assert plan.success and plan.binding_axis == "x"
+    assert plan.exposure_axes["x"] == pytest.approx(LIMIT, rel=1e-6)
+    assert plan.exposure_axes["z"] < LIMIT
+    assert "binding axis x" in plan.message
+    assert {"multiplier_exposure_z", "multiplier_exposure_x"} <= set(plan.certificate)
+    want = oracle_axes(seated(3.0), route, plan.speeds_kmh)
+    assert want["x"] <= LIMIT * (1 + 1e-6)
+
+
+def test_contract_half_car_evaluates_as_the_half_car(route):
+    car = so.reference_car()
+    hc = car.half_car(pitch_inertia=2500.0, seat=so.Seat(mass=80.0, stiffness=50000.0,
+                                                         damping=1000.0, position=0.3,
+                                                         height=0.6))
+    speeds = {"smooth": 95.0, "rough": 33.0, "very_rough": 12.0}
+    ref = so.evaluate_speeds(hc, route, speeds_kmh=speeds)
+    mine = so.evaluate_speeds(contract_half_car(hc), route, speeds_kmh=speeds)
+    for axis in ("z", "x"):
+        assert mine.exposure_axes[axis] == pytest.approx(ref.exposure_axes[axis], rel=1e-8)
+    assert mine.binding_axis == ref.binding_axis
+    for n in route.names:
+        assert mine.segment_travel_rms[n] == pytest.approx(ref.segment_travel_rms[n],
+                                                           rel=1e-8)
+        assert mine.segment_tyre_force_ratio[n] == pytest.approx(
+            ref.segment_tyre_force_ratio[n], rel=1e-8)
+
+
+def test_limits_need_their_outputs(route):
+    no_tyre = LinearModel(
+        lambda p: SecondOrder(**{k: v for k, v in vars(seated_quarter_car(p)).items()
+                                 if k != "outputs"},
+                              outputs={"seat_accel_z": Output("m/s^2",
+                                                              acceleration=[0.0, 0.0, 1.0])}),
+        FIELDS, [Wheel(0.0)], exposure={"z": ("seat_accel_z", "Wk", 1.0)})
+    with pytest.raises(SuspoptError, match="tyre_force_ratio_limit.*tyre force"):
+        so.optimise_speeds(no_tyre, route, tyre_force_ratio_limit=0.3)
+    with pytest.raises(SuspoptError, match="travel_rms_limit.*travel"):
+        so.optimise_speeds(no_tyre, route, travel_rms_limit=0.02)
+    plain = LinearModel(seated_quarter_car, FIELDS, [Wheel(0.0)])
+    with pytest.raises(SuspoptError, match="no exposure axes"):
+        so.evaluate_speeds(plain, route, speeds_kmh=[50.0, 50.0, 10.0])
+    with pytest.raises(SuspoptError, match="one design"):
+        so.optimise_speeds(seated().replace(damping=np.array([1000.0, 2000.0])), route)
+    with pytest.raises(SuspoptError, match="grid"):
+        so.optimise_speeds(seated(), route, grid=FrequencyGrid.default())
+
+
+def test_per_segment_travel_limit_holds(route):
+    plan = so.optimise_speeds(seated(), route, exposure_limit=SEATED_LIMIT,
+                              travel_rms_limit=0.012)
+    assert plan.success
+    assert max(plan.segment_travel_rms.values()) <= 0.012 * (1 + 1e-6)
+    assert plan.exposure <= SEATED_LIMIT * (1 + 1e-6)
