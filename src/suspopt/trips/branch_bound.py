@@ -1,17 +1,17 @@
-"""Lagrangian dual decomposition of half-car speed plans: several mean squares per segment.
+"""Lagrangian dual decomposition of speed plans with several mean squares per segment.
 
-The half car's daily limits dose two different mean squares (the seat's a_wz^2 and
-(1.4 a_wx)^2, ISO 2631-1 Annex B), each also in the fourth power for the eVDV, so the
+A model's daily limits dose one mean square per exposure axis (a half car's seat: a_wz^2
+and (1.4 a_wx)^2, ISO 2631-1 Annex B), each also in the fourth power for the eVDV, so the
 :class:`~.lagrangian.Problem` carries a ``channel`` per constraint and the Lagrangian of
 segment kind i is (Boyd & Vandenberghe, Convex Optimization, 2004, 5.1-5.2)
 
     h_i(x) = e^(-x) (c0 + sum_j c_j a_(c_j),i^(2 power_j)(x)),   x = ln v,
 
 one 1-D global minimisation per kind over its admissible speeds, the same decomposition as
-:mod:`.lagrangian` with the half car's responses (:mod:`.half_car_response`).
+:mod:`.lagrangian` with any model's responses on fixed rules (:mod:`.rule_response`).
 
-**Admissible speeds** (:func:`admissible_sets`): the per-segment limits (seat rms, tyre
-force per axle, travel per axle) need not hold on one interval of speeds (the wheelbase
+**Admissible speeds** (:func:`admissible_sets`): the per-segment limits (axis rms, tyre
+force per wheel, travel per wheel) need not hold on one interval of speeds (a wheelbase
 filter makes the responses oscillate in v).  Cells of ln v are classified by the rigorous
 cell bounds: inside (every upper bound within its cap), outside (a lower bound above a
 cap) or mixed, which are bisected; the plan uses the union of the inside cells, the lower
@@ -35,7 +35,7 @@ Lagrangian's minimiser; a node whose grid LP is infeasible is closed only when t
 phase-1 Lagrangian (no time term, the phase-1 LP's multipliers on the simplex) is
 proven positive.  The lower bound returned is the least bound of the open nodes.
 
-**One segment** (:func:`~.half_car_optimise.fastest_feasible`): the least trip time is
+**One segment** (:func:`~.decomposition.fastest_feasible`): the least trip time is
 at the fastest feasible speed, found by interval bounds of every constraint on cells of
 ln v.
 
@@ -47,7 +47,7 @@ h_b - s_hi (delta - t)) with [s_lo, s_hi] the interval of h' (second order near 
 minimum, where the interval of h' shrinks to ~0).  Cells whose bound is not within
 ``atol`` of the best value found are bisected (new model evaluations) for up to
 ``rounds`` rounds.  The bound is of the model as evaluated (the fixed rules of
-:class:`~.half_car_response.HalfCarResponse`), rounding of its sums aside (relative
+:class:`~.rule_response.RuleResponse`), rounding of its sums aside (relative
 1e-12 subtracted).
 """
 

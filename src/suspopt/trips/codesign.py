@@ -37,6 +37,7 @@ from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..models.vehicle import QuarterCar, Vehicle
 from ..optimise.reference_study import default_design_box
 from ..spectra.kernel import default_grid, mean_squares
+from .design_search import codesign_spec, covers
 from .duals import VDV_K, dual_solve, dual_solve_vdv
 from .evaluation import OUTPUTS3
 from .limits import Limits
@@ -47,6 +48,7 @@ from .optimise import (
     power_coefficients,
     power_speed_bounds,
 )
+from .plan import has_plan_spec, plan_spec
 from .route import Route
 
 __all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient",
@@ -489,17 +491,6 @@ def _refine(fun, axes, lo_b, span, cand):
     return best_t, best_u, runs, best_ok
 
 
-def covers(plan, search: str, local: bool) -> str:
-    """What a codesign result proves, in words: its plan's certificate, how the design was
-    found (``search``) and whether its local check passed (``local``); never global."""
-    inner = ("is certified optimal for it (certificate inner)"
-             if plan.success and plan.certificate.get("global") is True else
-             "is NOT certified (see certificate inner)")
-    found = "a local optimum" if local else "NOT shown to be a local optimum"
-    return (f"the speed plan of the returned design {inner}; the design is {search}: "
-            f"{found}, not proven global")
-
-
 def _box(qc, bounds):
     if bounds is None:
         bounds = default_design_box(float(qc.spring_stiffness))
@@ -553,24 +544,24 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     stationary, or when the inner plan fails its verification; the message says which,
     and always that the design is not proven global.
 
-    A :class:`~suspopt.models.half_car.HalfCar` is designed over its front and rear springs and
-    dampers (and seat spring and damper when ``bounds`` names them) with its certified
-    plan at the seat (:func:`~suspopt.trips.half_car_codesign.codesign_half_car`, which
-    returns a :class:`~suspopt.trips.half_car_codesign.HalfCarCodesignResult`;
-    ``scan_points`` default 3 per axis, ``axle`` and ``grid`` not used).
+    A :class:`~suspopt.models.half_car.HalfCar` or a
+    :class:`~suspopt.models.linear.LinearModel` with exposure axes is designed by a scan
+    of the box and compass searches with its certified plan from its exposure axes
+    (:func:`~suspopt.trips.design_search.codesign_spec`, which returns a
+    :class:`~suspopt.trips.design_search.DesignSearchResult`): the half car over its front
+    and rear springs and dampers (and seat spring and damper when ``bounds`` names them),
+    a LinearModel over any of its fields (``bounds`` required); ``scan_points`` default 3
+    per axis, ``axle`` and ``grid`` not used.
     """
-    from ..models.half_car import HalfCar
-
-    if isinstance(vehicle_or_corner, HalfCar):
-        from .half_car_codesign import codesign_half_car
-
+    if has_plan_spec(vehicle_or_corner):
         if grid is not None:
-            raise SuspoptError("grid is not used for a HalfCar (give grid=None)")
+            raise SuspoptError(f"grid is not used for {plan_spec(vehicle_or_corner).who}'s "
+                               "plans (give grid=None)")
         limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
                         tyre_force_ratio_limit=tyre_force_ratio_limit,
                         travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
-        return codesign_half_car(vehicle_or_corner, route, limits, bounds,
-                                 3 if scan_points is None else scan_points)
+        return codesign_spec(vehicle_or_corner, route, limits, bounds,
+                             3 if scan_points is None else scan_points)
     qc, axle = _corner(vehicle_or_corner, axle, route)
     fields, lo_b, hi_b = _box(qc, bounds)
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,

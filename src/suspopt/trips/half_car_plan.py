@@ -26,7 +26,7 @@ relative (the certificate's ``default_rule_relative_difference``).
 
 from __future__ import annotations
 
-from ..errors import SuspoptError
+from ..errors import SuspoptError, check_positive
 from ..models.half_car import HalfCar
 from .half_car_response import HALF_CAR_MIN_SPEED, Channel, HalfCarResponse, static_axle_loads
 from .plan import (
@@ -41,13 +41,35 @@ from .plan import (
 
 __all__ = ["HalfCarSpeedPlan", "OptimalHalfCarSpeedPlan", "evaluate_half_car_speeds",
            "dose_channels", "limit_channels", "plan_channels", "check_half_car_plan_input",
-           "kinds_of", "half_car_spec"]
+           "kinds_of", "half_car_spec", "default_half_car_box", "SUSPENSION_FIELDS",
+           "SEAT_DESIGN_FIELDS"]
 
 _X_FACTOR = 1.4  # k_x of ISO 2631-1 Annex B (health, seated)
+
+#: The 4-D design: front and rear spring [N/m] and damper [Ns/m] per wheel.
+SUSPENSION_FIELDS = ("front_spring_stiffness", "front_damping", "rear_spring_stiffness",
+                     "rear_damping")
+#: The seat's two design fields [N/m], [Ns/m] (6-D with the suspension).
+SEAT_DESIGN_FIELDS = ("seat_stiffness", "seat_damping")
 
 #: The one plan type under its old names (scripts written for issue 10 still run).
 HalfCarSpeedPlan = SpeedPlan
 OptimalHalfCarSpeedPlan = OptimalSpeedPlan
+
+
+def default_half_car_box(hc: HalfCar, seat: bool = False) -> dict:
+    """0.5x-2x the nominal springs, 1000-9000 Ns/m dampers (the report's box per corner);
+    with ``seat`` also 0.25x-2x the seat spring and 100-3000 Ns/m seat damping."""
+    box = {"front_spring_stiffness": (0.5 * float(hc.front_spring_stiffness),
+                                      2.0 * float(hc.front_spring_stiffness)),
+           "front_damping": (1000.0, 9000.0),
+           "rear_spring_stiffness": (0.5 * float(hc.rear_spring_stiffness),
+                                     2.0 * float(hc.rear_spring_stiffness)),
+           "rear_damping": (1000.0, 9000.0)}
+    if seat:
+        box["seat_stiffness"] = (0.25 * float(hc.seat_stiffness), 2.0 * float(hc.seat_stiffness))
+        box["seat_damping"] = (100.0, 3000.0)
+    return box
 
 
 def dose_channels(hc: HalfCar) -> dict:
@@ -94,7 +116,11 @@ def half_car_spec(hc: HalfCar) -> PlanSpec:
         min_speed=HALF_CAR_MIN_SPEED, who="the half car", model="half-car",
         reported_axes=("z", "x"),
         exposure_point="front body (no seat)" if hc.seat_kind == "none" else "seat",
-        method_axes="the seat's axes", reference=_reference(hc))
+        method_axes="the seat's axes", reference=_reference(hc),
+        design_fields=SUSPENSION_FIELDS + (SEAT_DESIGN_FIELDS if hc.seat_kind == "compliant"
+                                           else ()),
+        default_box=lambda: default_half_car_box(hc),
+        check_design=lambda _field, label, value: check_positive(label, value))
 
 
 register_plan_spec(HalfCar, half_car_spec)

@@ -250,8 +250,8 @@ class Problem:
     several mean squares a_c^2 constraint j doses: g_j = sum_i tau_i (p_j a_(c_j),i^(2
     power_j) - q_j) - r_j, and the Lagrangian is h_i(x) = e^(-x) (c0 + sum_j c_j
     a_(c_j),i^(2 power_j)(x)) (:meth:`terms`, :meth:`channel_residuals`; the half car's
-    two seat axes, :mod:`.branch_bound`).  The quarter car uses one channel
-    (:meth:`coefficients`, :meth:`residuals`).
+    two seat axes, any model's exposure axes: :mod:`.branch_bound`).  The quarter car
+    uses one channel (:meth:`coefficients`, :meth:`residuals`).
     """
 
     power: tuple
@@ -379,7 +379,7 @@ class MultiplierSearch:
     constraint, over no, one and then two active constraints (the illinois-rule roots of
     :func:`bracket_root`).  A subclass gives ``plan(rho)`` -> (x*, values, T, g) and
     ``problem`` (with ``power``, one entry per constraint); used by
-    :func:`solve_problem` and the half car's :mod:`.branch_bound`."""
+    :func:`solve_problem` and :mod:`.branch_bound`."""
 
     problem = None
 

@@ -95,7 +95,9 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
                 "travel_rms_limit": tuple(travels)},
         breakdown={"tyre": {t: f"{t}_ratio" for t in tyres}, "travel": {t: t for t in travels}},
         response=lambda roads, v_lo, channels: model_response(model, roads, v_lo, channels),
-        min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name)
+        min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name,
+        design_fields=tuple(model.fields),
+        check_design=lambda field, label, value: model.fields[field].check(label, value))
 
 
 register_plan_spec(LinearModel, linear_model_spec)

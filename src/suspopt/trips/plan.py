@@ -192,7 +192,9 @@ class PlanSpec:
     absent); ``exposure_point``, ``model``: as in :class:`SpeedPlan`; ``method_axes``: the
     axes in the certificate's method; ``reference``: optional (road, v, channel) -> the
     model's mean square on its own default rule (the certificate's
-    ``default_rule_relative_difference``).
+    ``default_rule_relative_difference``); ``design_fields``: the fields a codesign may
+    design, ``default_box()``: its default box (None: bounds are required),
+    ``check_design(field, label, value)``: SuspoptError unless value is admissible.
     """
 
     dose: dict
@@ -207,6 +209,9 @@ class PlanSpec:
     exposure_point: str | None = None
     method_axes: str = "the model's exposure axes"
     reference: Callable | None = None
+    design_fields: tuple = ()
+    default_box: Callable | None = None
+    check_design: Callable | None = None
 
     def channels(self) -> tuple[list, dict]:
         """(channels, {name: index}) of every response a plan reports, doses first
