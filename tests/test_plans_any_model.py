@@ -230,9 +230,31 @@ def test_limits_need_their_outputs(route):
         so.optimise_speeds(seated(), route, grid=FrequencyGrid.default())
 
 
-def test_per_segment_travel_limit_holds(route):
-    plan = so.optimise_speeds(seated(), route, exposure_limit=SEATED_LIMIT,
-                              travel_rms_limit=0.012)
-    assert plan.success
-    assert max(plan.segment_travel_rms.values()) <= 0.012 * (1 + 1e-6)
-    assert plan.exposure <= SEATED_LIMIT * (1 + 1e-6)
+def test_travel_and_vdv_limits_hold(plan, route):
+    vdv = 0.9 * plan.vdv_estimate       # below the A(8)-only plan's eVDV: it binds
+    both = so.optimise_speeds(seated(), route, exposure_limit=SEATED_LIMIT,
+                              travel_rms_limit=0.012, vdv_limit=vdv)
+    assert both.success and both.trips_per_day < plan.trips_per_day
+    assert max(both.segment_travel_rms.values()) <= 0.012 * (1 + 1e-6)
+    assert both.exposure <= SEATED_LIMIT * (1 + 1e-6)
+    assert both.vdv_estimate <= vdv * (1 + 1e-6)
+    assert both.vdv_estimate == pytest.approx(vdv, rel=1e-6) or \
+        max(both.segment_travel_rms.values()) == pytest.approx(0.012, rel=1e-6)
+
+
+def test_codesign_of_a_linear_model_never_loses_to_its_box(route):
+    box = (300.0, 3000.0)
+    res = so.codesign(seated(), route, bounds={"seat_damping": box},
+                      exposure_limit=SEATED_LIMIT)
+    assert res.success and res.plan.success and set(res.design) == {"seat_damping"}
+    assert box[0] <= res.design["seat_damping"] <= box[1]
+    assert res.to_dict()["model"] == "model" and res.plan.binding_axis == "z"
+    assert res.trips_per_day >= res.nominal_trips_per_day * (1 - 1e-9)
+    for c in (*box, 0.5 * (box[0] + box[1])):     # the scan's own designs, certified
+        other = so.optimise_speeds(seated().replace(seat_damping=c), route,
+                                   exposure_limit=SEATED_LIMIT)
+        assert res.trips_per_day >= other.trips_per_day * (1 - 1e-6)
+    with pytest.raises(SuspoptError, match="needs bounds"):
+        so.codesign(seated(), route)
+    with pytest.raises(SuspoptError, match="outside its range"):
+        so.codesign(seated(), route, bounds={"seat_damping": (300.0, 2e5)})
