@@ -258,3 +258,50 @@ def test_codesign_of_a_linear_model_never_loses_to_its_box(route):
         so.codesign(seated(), route)
     with pytest.raises(SuspoptError, match="outside its range"):
         so.codesign(seated(), route, bounds={"seat_damping": (300.0, 2e5)})
+
+
+def three_axle(p):
+    """A rigid body in heave and pitch on three axles at x = 2, 0, -2 m (equal spacings:
+    the pair terms of spacing 2 m add), q = (z_u1, z_u2, z_u3, z, theta)."""
+    M, iy, mu, k, c, kt = (p["body_mass"], p["pitch_inertia"], p["axle_mass"], p["stiffness"],
+                           p["damping"], p["tyre_stiffness"])
+    xs = (2.0, 0.0, -2.0)
+    e = [jnp.array([1.0 * (i == j) for j in range(3)] + [-1.0, -x]) for i, x in enumerate(xs)]
+    t = [jnp.array([1.0 * (i == j) for j in range(3)] + [0.0, 0.0]) for i in range(3)]
+    stiff = sum(k * jnp.outer(ei, ei) + kt * jnp.outer(ti, ti) for ei, ti in zip(e, t, strict=True))
+    damp = sum(c * jnp.outer(ei, ei) for ei in e)
+    z = 0.0 * M
+    road = jnp.array([[kt, z, z], [z, kt, z], [z, z, kt], [z, z, z], [z, z, z]])
+    return SecondOrder(jnp.diag(jnp.stack([mu, mu, mu, M, iy])), damp, stiff, road,
+                       jnp.zeros((5, 3)),
+                       {"cab_accel": Output("m/s^2", acceleration=[0, 0, 0, 1.0, 2.5]),
+                        "front_travel": Output("m", displacement=e[0])})
+
+
+def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
+    from suspopt.trips.rule_response import plan_rule
+
+    fields = {"body_mass": Field(8000.0, "kg"), "pitch_inertia": Field(3e4, "kg m^2"),
+              "axle_mass": Field(400.0, "kg"), "stiffness": Field(2e5, "N/m"),
+              "damping": Field(1.2e4, "N s/m"), "tyre_stiffness": Field(1.5e6, "N/m")}
+    model = LinearModel(three_axle, fields, [Wheel(2.0), Wheel(0.0), Wheel(-2.0)],
+                        exposure={"z": ("cab_accel", "Wk", 1.0)}, name="truck")
+    speeds = {"smooth": 80.0, "rough": 45.0, "very_rough": 25.0}
+    plan = so.evaluate_speeds(model, route, speeds_kmh=speeds)
+    m = model.matrices()
+    M, C, K, Kr = (np.asarray(x) for x in (m.mass, m.damping, m.stiffness, m.road_stiffness))
+    d = np.array([0.0, 2.0, 4.0])
+    for s in route.segments:
+        v = speeds[s.name] / 3.6
+        grid = plan_rule(4.0, min(1.0, v))
+        omega, w = np.asarray(grid.omega), np.asarray(grid.weights)
+        total = 0.0
+        for om, wk in zip(omega, w, strict=True):
+            if wk == 0:
+                continue
+            q = np.linalg.solve(K - om * om * M + 1j * om * C, Kr @ np.exp(-1j * om * d / v))
+            y = -om * om * (q[3] + 2.5 * q[4])
+            wsq = float(weighting_magnitude_squared("Wk", om / (2 * np.pi)))
+            total += wk * float(s.road.psd(om, v)) * wsq * abs(y) ** 2
+        assert plan.segment_axis_rms["z"][s.name] == pytest.approx(np.sqrt(total), rel=1e-9)
+    assert plan.segment_tyre_force_ratio is None and plan.binding_axis == "z"
