@@ -305,3 +305,14 @@ def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
             total += wk * float(s.road.psd(om, v)) * wsq * abs(y) ** 2
         assert plan.segment_axis_rms["z"][s.name] == pytest.approx(np.sqrt(total), rel=1e-9)
     assert plan.segment_tyre_force_ratio is None and plan.binding_axis == "z"
+
+
+def test_two_track_models_are_refused_by_name(route):
+    fields = {"body_mass": Field(8000.0, "kg"), "pitch_inertia": Field(3e4, "kg m^2"),
+              "axle_mass": Field(400.0, "kg"), "stiffness": Field(2e5, "N/m"),
+              "damping": Field(1.2e4, "N s/m"), "tyre_stiffness": Field(1.5e6, "N/m")}
+    model = LinearModel(three_axle, fields,
+                        [Wheel(2.0, "left"), Wheel(0.0, "right"), Wheel(-2.0, "left")],
+                        exposure={"z": ("cab_accel", "Wk", 1.0)}, name="truck")
+    with pytest.raises(SuspoptError, match="two-track"):
+        so.evaluate_speeds(model, route, speeds_kmh=[80.0, 45.0, 25.0])
