@@ -10,6 +10,11 @@ For a speed v_i on each segment::
 with a_wi the Wk-weighted rms sprung-mass acceleration on segment i
 (:func:`suspopt.spectra.kernel.rms` with ``weighting="Wk"``).  With an 8 h driving day A(8)
 equals the report's time average sqrt(sum a_wi^2 T_i / sum T_i) (Eq. 27).
+
+That is the quarter car's evaluation (its one axis, z); every other model (a HalfCar, any
+LinearModel with exposure axes) is evaluated from its exposure axes by its
+:class:`~.plan.PlanSpec` (:func:`~.plan.evaluate_spec`), found by type in the registry of
+:mod:`.plan`; the plan type is the same (:class:`~.plan.SpeedPlan`).
 """
 
 from __future__ import annotations
