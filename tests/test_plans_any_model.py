@@ -316,3 +316,11 @@ def test_two_track_models_are_refused_by_name(route):
                         exposure={"z": ("cab_accel", "Wk", 1.0)}, name="truck")
     with pytest.raises(SuspoptError, match="two-track"):
         so.evaluate_speeds(model, route, speeds_kmh=[80.0, 45.0, 25.0])
+
+
+def test_whole_trips_of_a_linear_model(plan, route):
+    whole = so.optimise_speeds(seated(), route, exposure_limit=SEATED_LIMIT, whole_trips=True)
+    assert whole.success and whole.whole_trips
+    assert whole.trips_per_day == int(plan.trips_per_day)          # 1.96 fractional -> 1
+    assert whole.exposure <= SEATED_LIMIT * (1 + 1e-6)
+    assert whole.trips_per_day * whole.trip_hours <= route.driving_hours * (1 + 1e-12)
