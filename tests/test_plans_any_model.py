@@ -295,14 +295,12 @@ def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
         v = speeds[s.name] / 3.6
         grid = plan_rule(4.0, min(1.0, v))
         omega, w = np.asarray(grid.omega), np.asarray(grid.weights)
-        total = 0.0
-        for om, wk in zip(omega, w, strict=True):
-            if wk == 0:
-                continue
-            q = np.linalg.solve(K - om * om * M + 1j * om * C, Kr @ np.exp(-1j * om * d / v))
-            y = -om * om * (q[3] + 2.5 * q[4])
-            wsq = float(weighting_magnitude_squared("Wk", om / (2 * np.pi)))
-            total += wk * float(s.road.psd(om, v)) * wsq * abs(y) ** 2
+        z = K[None] - omega[:, None, None] ** 2 * M[None] + 1j * omega[:, None, None] * C[None]
+        f = np.exp(-1j * omega[:, None] * d[None, :] / v) @ Kr.T          # (N, n)
+        q = np.linalg.solve(z, f[..., None])[..., 0]                       # a solve per node
+        y = -omega ** 2 * (q[:, 3] + 2.5 * q[:, 4])
+        wsq = np.asarray(weighting_magnitude_squared("Wk", omega / (2 * np.pi)))
+        total = float(np.sum(w * np.asarray(s.road.psd(omega, v)) * wsq * np.abs(y) ** 2))
         assert plan.segment_axis_rms["z"][s.name] == pytest.approx(np.sqrt(total), rel=1e-9)
     assert plan.segment_tyre_force_ratio is None and plan.binding_axis == "z"
 
