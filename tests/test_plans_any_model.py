@@ -279,7 +279,7 @@ def three_axle(p):
 
 
 def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
-    from suspopt.trips.rule_response import plan_rule
+    from suspopt.spectra.engine import default_rule
 
     fields = {"body_mass": Field(8000.0, "kg"), "pitch_inertia": Field(3e4, "kg m^2"),
               "axle_mass": Field(400.0, "kg"), "stiffness": Field(2e5, "N/m"),
@@ -293,7 +293,7 @@ def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
     d = np.array([0.0, 2.0, 4.0])
     for s in route.segments:
         v = speeds[s.name] / 3.6
-        grid = plan_rule(4.0, min(1.0, v))
+        grid = default_rule(model, min(1.0, v))
         omega, w = np.asarray(grid.omega), np.asarray(grid.weights)
         z = K[None] - omega[:, None, None] ** 2 * M[None] + 1j * omega[:, None, None] * C[None]
         f = np.exp(-1j * omega[:, None] * d[None, :] / v) @ Kr.T          # (N, n)

@@ -12,8 +12,10 @@
 
 A limit whose outputs the model lacks is refused with a SuspoptError naming it
 (:func:`~.decomposition.optimise_spec`).  Mean squares on the fixed rules of
-:mod:`.rule_response` from the model's residue form; speeds from 1 m/s (as the half
-car's) to each segment's speed limit.
+:mod:`.rule_response` from the model's residue form (each kind's rule the model's default
+rule at its lowest speed); the certificate's ``default_rule_relative_difference``
+compares them with ``so.mean_square`` on its own default rule at the plan's speeds;
+speeds from 1 m/s (as the half car's) to each segment's speed limit.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from .._jax import x64
 from ..errors import SuspoptError
 from ..models.linear import LinearModel
 from ..models.vehicle import GRAVITY
+from ..spectra.engine import mean_square
 from .plan import PlanSpec, register_plan_spec
 from .rule_response import Channel, model_response, wheel_spacings
 
@@ -68,6 +71,13 @@ def static_loads(model: LinearModel, outputs) -> np.ndarray:
     return np.abs(rows @ q_s)
 
 
+def _reference(model: LinearModel):
+    def reference(road, v, channel):
+        return channel.factor * float(mean_square(model, road, v, channel.output,
+                                                  weighting=channel.weighting))
+    return reference
+
+
 def linear_model_spec(model: LinearModel) -> PlanSpec:
     """The :class:`~.plan.PlanSpec` of one design of a LinearModel (module notes)."""
     if model.shape != ():
@@ -96,6 +106,7 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
         breakdown={"tyre": {t: f"{t}_ratio" for t in tyres}, "travel": {t: t for t in travels}},
         response=lambda roads, v_lo, channels: model_response(model, roads, v_lo, channels),
         min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name,
+        reference=_reference(model),
         design_fields=tuple(model.fields),
         check_design=lambda field, label, value: model.fields[field].check(label, value))
 

@@ -31,11 +31,12 @@ d/dx [v^e B_k] = v^e (e B_k + sum_p theta_kp R_kp sin(theta_kp + beta_kp)).  The
 of the sum as evaluated (rounding aside), not of an interpolant, and shrink linearly with
 the cell.
 
-**The rule** of a kind (:func:`plan_rule`): the default rule's panels cut so that each
-spans a bounded phase of omega Delta_max / v at the kind's lowest speed
-(:func:`~suspopt.spectra.half_car.half_car_grid`, which depends on the longest delay
-only), zero-weight padding nodes dropped; with one wheel position the default rule
-(:meth:`~suspopt.spectra.grid.FrequencyGrid.default`).
+**The rule** of a kind: the model's default rule at the kind's lowest speed
+(:func:`suspopt.spectra.engine.default_rule`: the default rule's graded panels cut so
+that each spans a bounded phase of omega tau_max, tau_max the longest wheel delay at that
+speed, which resolves the delays' oscillation at every faster speed too, plus graded
+panels at every resonance of its exact poles it does not resolve), zero-weight padding
+nodes dropped; the half car's is :func:`~suspopt.spectra.half_car.half_car_grid`.
 """
 
 from __future__ import annotations
@@ -47,11 +48,10 @@ import numpy as np
 from .._jax import x64
 from ..errors import SuspoptError
 from ..metrics.iso2631 import weighting_magnitude_squared
-from ..spectra.grid import FrequencyGrid
-from ..spectra.half_car import half_car_grid
+from ..spectra.engine import default_rule
 
 __all__ = ["Channel", "RuleResponse", "RuleKind", "cos_range", "interval_product",
-           "plan_rule", "model_response", "check_power_law", "wheel_spacings", "road_factor"]
+           "model_response", "check_power_law", "wheel_spacings", "road_factor"]
 
 _TWO_PI = 2.0 * np.pi
 _CHUNK = 1 << 20
@@ -218,14 +218,6 @@ def wheel_spacings(model) -> np.ndarray:
     return x.max() - x
 
 
-def plan_rule(spacing: float, v_lo: float, band=(0.1, 50.0)) -> FrequencyGrid:
-    """The fixed rule of a segment kind whose lowest speed is ``v_lo`` [m/s] for a model
-    whose wheels span ``spacing`` [m] (module notes)."""
-    if spacing > 0:
-        return half_car_grid(float(v_lo), float(spacing), *band)
-    return FrequencyGrid.default(*band)
-
-
 def _pair_terms(h, d):
     """(A (C, N), C_p (C, P, N) complex, Delta_p (P,)) of gains h (C, W, N) and d (W,)."""
     a = np.sum(np.abs(h) ** 2, axis=1)
@@ -251,7 +243,8 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
     """The :class:`RuleResponse` of one design of any LinearModel (module notes).
 
     ``roads``: the road of each kind (scalar power laws); ``v_lo`` (n_kinds,): each
-    kind's lowest speed [m/s]; H(j omega) from the model's residue form
+    kind's lowest speed [m/s] (its rule: the model's default rule at that speed); H(j
+    omega) from the model's residue form
     (:func:`suspopt.spectra.modal.frequency_response`, no solve per frequency).
     """
     from ..spectra.modal import frequency_response
@@ -264,7 +257,7 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
     kinds = []
     for road, v in zip(roads, np.asarray(v_lo, float), strict=True):
         check_power_law(road)
-        grid = plan_rule(float(d.max()), float(v), band)
+        grid = default_rule(model, float(v), *band)
         keep = np.asarray(grid.weights) > 0
         omega = np.asarray(grid.omega)[keep]
         g, e = road_factor(road, omega, np.asarray(grid.weights)[keep])
