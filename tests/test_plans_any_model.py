@@ -192,24 +192,6 @@ def test_two_axis_plan_binds_on_x(route):
     assert want["x"] <= LIMIT * (1 + 1e-6)
 
 
-def test_contract_half_car_evaluates_as_the_half_car(route):
-    car = so.reference_car()
-    hc = car.half_car(pitch_inertia=2500.0, seat=so.Seat(mass=80.0, stiffness=50000.0,
-                                                         damping=1000.0, position=0.3,
-                                                         height=0.6))
-    speeds = {"smooth": 95.0, "rough": 33.0, "very_rough": 12.0}
-    ref = so.evaluate_speeds(hc, route, speeds_kmh=speeds)
-    mine = so.evaluate_speeds(contract_half_car(hc), route, speeds_kmh=speeds)
-    for axis in ("z", "x"):
-        assert mine.exposure_axes[axis] == pytest.approx(ref.exposure_axes[axis], rel=1e-8)
-    assert mine.binding_axis == ref.binding_axis
-    for n in route.names:
-        assert mine.segment_travel_rms[n] == pytest.approx(ref.segment_travel_rms[n],
-                                                           rel=1e-8)
-        assert mine.segment_tyre_force_ratio[n] == pytest.approx(
-            ref.segment_tyre_force_ratio[n], rel=1e-8)
-
-
 def test_limits_need_their_outputs(route):
     no_tyre = LinearModel(
         lambda p: SecondOrder(**{k: v for k, v in vars(seated_quarter_car(p)).items()
@@ -322,3 +304,22 @@ def test_whole_trips_of_a_linear_model(plan, route):
     assert whole.trips_per_day == int(plan.trips_per_day)          # 1.96 fractional -> 1
     assert whole.exposure <= SEATED_LIMIT * (1 + 1e-6)
     assert whole.trips_per_day * whole.trip_hours <= route.driving_hours * (1 + 1e-12)
+
+
+def test_contract_half_car_plans_as_the_half_car(route):
+    """Two wheels, two axes: the generic plan is the half car's own (to 1e-9)."""
+    hc = so.reference_car().half_car(pitch_inertia=2500.0, seat=so.Seat(
+        mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6))
+    ref = so.optimise_speeds(hc, route, exposure_limit=SEATED_LIMIT)
+    mine = so.optimise_speeds(contract_half_car(hc), route, exposure_limit=SEATED_LIMIT)
+    assert mine.success and mine.certificate["global"] and ref.certificate["global"]
+    assert mine.trips_per_day == pytest.approx(ref.trips_per_day, rel=1e-9)
+    assert mine.binding_axis == ref.binding_axis
+    for axis in ("z", "x"):
+        assert mine.exposure_axes[axis] == pytest.approx(ref.exposure_axes[axis], rel=1e-8)
+    assert mine.certificate["default_rule_relative_difference"] < 1e-8
+    for n in route.names:   # per wheel: the contract's tyre forces and travels per wheel
+        assert mine.segment_travel_rms[n] == pytest.approx(ref.segment_travel_rms[n],
+                                                           rel=1e-7)
+        assert mine.segment_tyre_force_ratio[n] == pytest.approx(
+            ref.segment_tyre_force_ratio[n], rel=1e-7)
