@@ -33,7 +33,7 @@ import numpy as np
 
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 
-__all__ = ["plan_frame", "PLAN_TABLE_UNITS", "plan_rows"]
+__all__ = ["plan_frame", "PLAN_TABLE_UNITS", "plan_rows", "column_unit"]
 
 #: Unit of each column a plan table may have.
 PLAN_TABLE_UNITS = {
@@ -44,6 +44,18 @@ PLAN_TABLE_UNITS = {
     "front_tyre_force_ratio": "-", "rear_tyre_force_ratio": "-",
     "front_travel_rms": "m", "rear_travel_rms": "m",
 }
+
+
+def column_unit(column: str) -> str:
+    """The unit of a plan-table column: :data:`PLAN_TABLE_UNITS`, or by its suffix for the
+    per-axis (``weighted_rms_<axis>``, ``dose_<axis>``) and per-axle or per-output
+    (``<name>_tyre_force_ratio``, ``<name>_travel_rms``) columns of any model."""
+    if column in PLAN_TABLE_UNITS:
+        return PLAN_TABLE_UNITS[column]
+    for prefix_or_suffix, unit in (("weighted_rms_", "m/s^2"), ("dose_", "m^2/s^4")):
+        if column.startswith(prefix_or_suffix):
+            return unit
+    return "-" if column.endswith("_tyre_force_ratio") else "m"
 
 
 def _axis_rms(plan, names) -> dict:
@@ -76,9 +88,10 @@ def plan_rows(plan) -> dict:
     dose_total = doses[binding].sum()
     cols["dose_share"] = doses[binding] / dose_total if dose_total > 0 else \
         np.full(v.shape, np.nan)
-    cols["tyre_force_ratio"] = np.array([plan.segment_tyre_force_ratio[n] for n in names],
-                                        dtype=float)
-    cols["travel_rms"] = np.array([plan.segment_travel_rms[n] for n in names], dtype=float)
+    for col, per in (("tyre_force_ratio", plan.segment_tyre_force_ratio),
+                     ("travel_rms", plan.segment_travel_rms)):
+        if per is not None:  # None: the model has no such output
+            cols[col] = np.array([per[n] for n in names], dtype=float)
     for key, col in (("segment_axle_tyre_force_ratio", "tyre_force_ratio"),
                      ("segment_axle_travel_rms", "travel_rms")):
         for axle, per in (getattr(plan, key, None) or {}).items():
@@ -113,7 +126,7 @@ def plan_frame(plan):
 
     cols = plan_rows(plan)
     df = pd.DataFrame(cols)
-    df.attrs["units"] = {c: PLAN_TABLE_UNITS[c] for c in df.columns}
+    df.attrs["units"] = {c: column_unit(c) for c in df.columns}
     axes = sorted(c[len("dose_"):] for c in cols if c.startswith("dose_") and c != "dose_share")
     df.attrs["plan"] = {
         "trips_per_day": float(plan.trips_per_day), "trip_hours": float(plan.trip_hours),
