@@ -203,3 +203,57 @@ def test_bad_input_names_it(model, kwargs, match):
 def test_not_a_model_names_the_argument():
     with pytest.raises(SuspoptError, match="model"):
         so.rms("front", ROAD, V)
+
+
+def test_sweep_rows_equal_rms_per_design(model):
+    roads = {"A": ROAD, "B": so.PowerLawRoad(severity=40e-6, waviness=2.0)}
+    df = so.sweep(model, road=roads, speed=[10.0, 30.0], seat_damping=[300.0, 1500.0],
+                  seat_stiffness=[40e3, 60e3], output=("seat_accel_z", "travel"),
+                  weighting="Wk", progress=False)
+    assert df.shape == (16, 7)
+    assert df.attrs["units"] == {"seat_damping": "N s/m", "seat_stiffness": "N/m", "road": "-",
+                                 "speed": "m/s", "seat_accel_z_rms": "m/s^2", "travel_rms": "m",
+                                 "seat_accel_z_wk_rms": "m/s^2"}
+    assert list(df.seat_damping[:8]) == [300.0] * 8 and list(df.speed[:2]) == [10.0, 30.0]
+    for k in (0, 5, 11, 15):
+        r = df.iloc[k]
+        one = model.replace(seat_damping=r.seat_damping, seat_stiffness=r.seat_stiffness)
+        ref = so.rms(one, roads[r.road], r.speed, ("seat_accel_z", "travel"),
+                     weighting={"seat_accel_z": "Wk"})
+        assert r.seat_accel_z_wk_rms == pytest.approx(ref["seat_accel_z"], rel=1e-9)
+        assert r.travel_rms == pytest.approx(ref["travel"], rel=1e-9)
+        assert r.seat_accel_z_rms == pytest.approx(
+            so.rms(one, roads[r.road], r.speed, "seat_accel_z"), rel=1e-9)
+
+
+def test_sweep_in_blocks_equals_one_block(model):
+    kw = dict(road=ROAD, speed=[15.0], damping=np.linspace(500.0, 5000.0, 11),
+              output=("tyre_force",), progress=False)
+    one = so.sweep(model, **kw)
+    blocks = so.sweep(model, chunk_size=8, **kw)
+    np.testing.assert_array_equal(one.tyre_force_rms, blocks.tyre_force_rms)
+
+
+def test_sweep_of_a_two_wheel_model_equals_rms(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
+    df = so.sweep(contract, road=ROAD, speed=[8.0, 25.0], front_damping=[800.0, 1600.0],
+                  output=("heave_accel",), progress=False)
+    for k in range(4):
+        r = df.iloc[k]
+        ref = so.rms(contract.replace(front_damping=r.front_damping), ROAD, r.speed,
+                     "heave_accel")
+        assert r.heave_accel_rms == pytest.approx(ref, rel=1e-9)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(seat_dampign=[1.0]), "seat_dampign"),
+    (dict(seat_damping=[-5.0]), "seat_damping"),
+    (dict(output=("nope",)), "nope"),
+    (dict(weighting="Wq"), "Wq"),
+])
+def test_sweep_bad_input_names_it(model, kwargs, match):
+    kw = dict(road=ROAD, speed=[10.0], progress=False)
+    kw.update(kwargs)
+    with pytest.raises(SuspoptError, match=match):
+        so.sweep(model, **kw)

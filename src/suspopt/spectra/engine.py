@@ -64,7 +64,8 @@ from .resolution import pole_flags, refined_rule, resolving_cuts
 
 __all__ = ["default_rule", "mean_square", "response_psd", "frequency_response",
            "seat_exposure", "Exposure", "modes", "state_space", "check_outputs", "max_lag",
-           "column_psd", "resolve_designs"]
+           "column_psd", "resolve_designs", "check_finite_rule", "PEAK_GAPS",
+           "MAX_RESOLVING_NODES", "linear_output_units"]
 
 
 def max_lag(model: LinearModel) -> float:
@@ -78,8 +79,10 @@ def max_lag(model: LinearModel) -> float:
 MAX_RESOLVING_NODES = 8192
 
 #: Node gaps a resonance's peak half-width must span on a given rule (the refinement
-#: flag of :func:`resolve_designs`): ~ :data:`~suspopt.spectra.resolution.PANEL_RATIO`.
-PEAK_GAPS = 8.0
+#: flag of :func:`resolve_designs`): zeta >= the half-width h of its Gauss-Legendre panel
+#: (:data:`~suspopt.spectra.resolution.PANEL_RATIO`) is about 5 gaps at the panel centre
+#: (pi h / 16).
+PEAK_GAPS = 5.0
 
 
 def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 50.0,
@@ -122,6 +125,11 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
 def _rule(model: LinearModel, speed, grid) -> FrequencyGrid:
     if grid is None:
         return default_rule(model, speed)
+    return check_finite_rule(grid)
+
+
+def check_finite_rule(grid) -> FrequencyGrid:
+    """``grid`` checked (a FrequencyGrid over a finite band), else SuspoptError."""
     grid = check_grid(grid)
     if any(grid.whole_axis):
         raise SuspoptError(f"grid '{grid.name}' reaches f = 0 or f = inf; a LinearModel is "

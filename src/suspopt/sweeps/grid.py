@@ -66,7 +66,11 @@ import numpy as np
 
 from .._jax import x64
 from ..budget import check_memory
+from ..errors import SuspoptError
+from ..models.half_car import HalfCar
+from ..models.linear import LinearModel
 from ..models.vehicle import QuarterCar
+from ..spectra.kernel import quarter_car_weighting
 from .blocks import (
     DEFAULT_OUTPUTS,
     MAX_BLOCK_BYTES,
@@ -76,6 +80,8 @@ from .blocks import (
     metric_name,
     sweep_plan,
 )
+from .half_car import half_car_sweep_plan
+from .linear import linear_sweep_plan
 
 __all__ = ["sweep", "sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS",
            "metric_name", "check_axes", "check_roads", "MAX_BLOCK_BYTES"]
@@ -216,7 +222,6 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
 
         table_format(out)
     elif out is not None:  # a dataset folder: refused before any work if not ours to replace
-        from ..errors import SuspoptError
         from ..io.atomic import check_target
 
         try:
@@ -247,21 +252,23 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
             bar.close()
 
 
+def _quarter_car_plan(qc, road, speed, output, weighting, *args, **kw):
+    """:func:`sweep_plan` with a weighting mapping read as the quarter car's one weighting."""
+    return sweep_plan(qc, road, speed, output, quarter_car_weighting(weighting), *args, **kw)
+
+
+#: The plan builder of each model class (the first of a model's method resolution order).
+_PLANS = {QuarterCar: _quarter_car_plan, HalfCar: half_car_sweep_plan,
+          LinearModel: linear_sweep_plan}
+
+
 def _plan_of(qc, weighting):
-    """The plan builder of the model: :func:`~suspopt.sweeps.half_car.half_car_sweep_plan` for a
-    HalfCar (issue 10), else :func:`sweep_plan` (a weighting mapping as its one weighting)."""
-    from ..models.half_car import HalfCar
-
-    if isinstance(qc, HalfCar):
-        from .half_car import half_car_sweep_plan
-
-        return half_car_sweep_plan
-    if weighting is None or isinstance(weighting, str):
-        return sweep_plan
-    from ..spectra.half_car import quarter_car_weighting
-
-    one = quarter_car_weighting(weighting)
-    return lambda *args, **kw: sweep_plan(*args[:4], one, *args[5:], **kw)
+    """The plan builder registered for the model's class (:data:`_PLANS`), else SuspoptError."""
+    for cls in type(qc).__mro__:
+        if cls in _PLANS:
+            return _PLANS[cls]
+    raise SuspoptError(f"qc = {type(qc).__name__} cannot be swept; a QuarterCar, HalfCar or "
+                       "so.LinearModel is required")
 
 
 def _run_blocks(plan: SweepPlan, bar):
