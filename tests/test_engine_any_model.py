@@ -257,3 +257,33 @@ def test_sweep_bad_input_names_it(model, kwargs, match):
     kw.update(kwargs)
     with pytest.raises(SuspoptError, match=match):
         so.sweep(model, **kw)
+
+
+def test_to_control_named_and_exact_without_delay(model):
+    sys = so.to_control(model, ("seat_accel_z", "travel"))
+    assert sys.input_labels == ["road"] and sys.output_labels == ["seat_accel_z", "travel"]
+    f = np.geomspace(0.2, 40.0, 25)
+    h = sys.frequency_response(2 * np.pi * f, squeeze=False).complex
+    np.testing.assert_allclose(h[1, 0], _solve_h(model, 2 * np.pi * f, "travel")[0], rtol=1e-9)
+
+
+def test_to_control_delays_by_pade(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
+    sys = so.to_control(contract, "heave_accel", speed=20.0, pade_order=10)
+    f = np.geomspace(0.2, 10.0, 25)
+    h = sys.frequency_response(2 * np.pi * f, squeeze=False).complex[0, 0]
+    ref = so.frequency_response(contract, f, "heave_accel", 20.0)
+    np.testing.assert_allclose(h, ref, rtol=1e-5)      # order 10: 1.1e-6 at 10 Hz, 7e-13 < 2 Hz
+    with pytest.raises(SuspoptError, match="speed"):
+        so.to_control(contract, "heave_accel")
+    with pytest.raises(SuspoptError, match="pade_order"):
+        so.to_control(contract, "heave_accel", speed=20.0, pade_order=0)
+
+
+def test_to_control_without_python_control(model, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "control", None)     # import control -> ImportError
+    with pytest.raises(SuspoptError, match="python-control"):
+        so.to_control(model)

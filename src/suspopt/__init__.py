@@ -29,7 +29,7 @@ _PUBLIC = {
     # spectra (spectra/)
     "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.response",
     "response_psd": "spectra.response", "mean_square": "spectra.response",
-    "rms": "spectra.response",
+    "rms": "spectra.response", "to_control": "spectra.interop",
     # metrics (metrics/)
     "seat_exposure": "spectra.response", "daily_exposure": "metrics.iso2631",
     "weighting": "metrics.iso2631",
