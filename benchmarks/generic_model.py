@@ -54,6 +54,12 @@ FIELDS = {"sprung_mass": Field(400.0, "kg"), "unsprung_mass": Field(45.0, "kg"),
           "seat_damping": Field(1200.0, "N s/m", bounds=(0.0, 1e5))}
 
 
+@jax.jit
+def _eig(model):
+    """The eigen-decomposition of every design's state matrix (the generic path's floor)."""
+    return jnp.linalg.eig(modal.state_matrix(model.matrices()))
+
+
 def best(fn, repeats=7):
     jax.block_until_ready(fn())
     times = []
@@ -79,16 +85,23 @@ def main(argv=None):
     t_fast = best(lambda: so.mean_square(qc, road, 22.0, "tyre_force", grid=grid))
     t_gen = best(lambda: modal.mean_squares(seated, road, 22.0, om, w,
                                             outputs=("tyre_force",))["tyre_force"])
+    t_entry = best(lambda: so.mean_square(seated, road, 22.0, "tyre_force", grid=grid))
+    with jax.enable_x64(True):
+        t_eig = best(lambda: _eig(seated))
     per = 1e9 / (n * grid.size)
     rows = [("so.mean_square, QuarterCar (closed-form fast path)", t_fast),
-            ("modal.mean_squares, seated quarter car (generic path, 3 coordinates)", t_gen)]
+            ("modal.mean_squares, seated quarter car (generic path, 3 coordinates)", t_gen),
+            ("so.mean_square, seated quarter car (entry point: exact-pole checks)", t_entry),
+            ("of which: the eigenvalues alone (jnp.linalg.eig of A per design)", t_eig)]
     body = ["| path | warm call | per design and node |", "| --- | ---: | ---: |"]
     body += [f"| {name} | {t * 1e3:.2f} ms | {t * per:.1f} ns |" for name, t in rows]
     body.append("")
     body.append(f"{n} designs x {grid.size} nodes (default rule), tyre force, 80 km/h; "
                 f"generic / fast = **{t_gen / t_fast:.2f}x** (issue 17's target: <= 3x). "
+                f"entry point / fast = {t_entry / t_fast:.2f}x. "
                 "The generic path costs one eigen-decomposition per design (LAPACK through "
-                "XLA) plus 2n real divisions per design and node.")
+                "XLA, one call per design: the 'eigenvalues alone' row) plus 2n real "
+                "divisions per design and node.")
     text = "\n".join(body)
     print(text)
     write_section("generic_model", "Generic LinearModel path vs the quarter car's fast path",

@@ -51,7 +51,7 @@ from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
-           "mean_squares", "column_mean_squares", "poles", "state_space"]
+           "mean_squares", "column_mean_squares", "poles", "state_space", "state_matrix"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,6 +70,11 @@ class Modal:
 
 
 register_pytree(Modal, tuple(f.name for f in dataclasses.fields(Modal)))
+
+
+def state_matrix(m: Matrices):
+    """A = [[0, I], [-M^-1 K, -M^-1 C]] of each design (module docstring)."""
+    return _state_matrix(m)[0]
 
 
 def _state_matrix(m: Matrices):
@@ -207,7 +212,7 @@ def mean_squares(model: LinearModel, road, speed, omega, weights, outputs=None,
     tau = delays(model, jnp.reshape(jnp.asarray(speed, dtype=jnp.float64), (1,)))
     values, _poles, _free = column_mean_squares(model, tau, omega, q,
                                                 jnp.asarray(coherence, dtype=jnp.float64),
-                                                outputs, False)
+                                                outputs, False, False)
     return {k: values[..., 0, i] for i, k in enumerate(outputs)}
 
 
@@ -226,8 +231,8 @@ def _power(u, omega, tau, groups, coherence):
     return sr * sr + si * si + (1.0 - coherence ** 2) * (rr * rr + ri * ri)
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "paired"))
-def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
+@functools.partial(jax.jit, static_argnames=("outputs", "paired", "checks"))
+def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks=True):
     """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
 
     E[b, c, o] = sum_i power_o(omega_i; tau_c)[b] q[c, o, i], with ``q`` the road's PSD
@@ -235,10 +240,10 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
     delays of each column (:func:`delays`).  ``paired``: the columns are the designs
     (``tau`` batch + (W,), ``q`` batch + (O, N)) and the result is batch + (O,);
     otherwise it is batch + (C, O) (a one-wheel model: one product of the power and
-    ``q``, whatever the number of columns).  Also returns the exact poles (batch, 2n)
-    [rad/s] and undamped natural frequencies (batch, n) [rad/s] of the designs (the
-    resolution checks: :func:`suspopt.spectra.resolution.pole_flags`).  A kernel
-    (jitted; call inside ``@x64``).
+    ``q``, whatever the number of columns).  With ``checks`` also returns the exact
+    poles (batch, 2n) [rad/s] and undamped natural frequencies (batch, n) [rad/s] of
+    the designs (the resolution checks: :func:`suspopt.spectra.resolution.pole_flags`),
+    else None for both.  A kernel (jitted; call inside ``@x64``).
     """
     names = model.output_names
     m = model.matrices()
@@ -256,6 +261,8 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired):
         u = tuple(x[..., None, :, :, :] for x in u)                        # (..., 1, O, W, N)
         power = _power(u, omega, tau, groups, coherence)                   # (..., C, O, N)
         out = jnp.sum(power * q, axis=-1)
+    if not checks:
+        return out, None, None
     chol = jnp.linalg.cholesky(m.mass)
     k = jax.scipy.linalg.solve_triangular(chol, m.stiffness, lower=True)
     k = jax.scipy.linalg.solve_triangular(chol, jnp.swapaxes(k, -1, -2), lower=True)
