@@ -287,3 +287,25 @@ def test_to_control_without_python_control(model, monkeypatch):
     monkeypatch.setitem(sys.modules, "control", None)     # import control -> ImportError
     with pytest.raises(SuspoptError, match="python-control"):
         so.to_control(model)
+
+
+def test_simulate_through_the_contract_equals_the_closed_models(front, car):
+    x, z = so.road_profile(ROAD, 60.0, 0.025, seed=3)
+    a, b = so.simulate(front, x, z, 20.0), so.simulate(contract_quarter_car(front), x, z, 20.0)
+    for k in ("sprung_accel", "travel", "tyre_force"):
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * np.abs(a[k]).max())
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    hc = car.half_car(pitch_inertia=2500.0, seat=seat)
+    a, b = so.simulate(hc, x, z, 20.0), so.simulate(contract_half_car(hc), x, z, 20.0)
+    assert len(a) == len(b) and b.attrs["start"] == pytest.approx(a.attrs["front_start"])
+    for k in ("heave_accel", "seat_accel_z", "front_tyre_force", "rear_travel"):
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * np.abs(a[k]).max())
+
+
+def test_simulate_user_model_batch(model):
+    x, z = so.road_profile(ROAD, 30.0, 0.05, seed=4)
+    df = so.simulate(model.replace(seat_damping=[500.0, 2000.0]), x, z, 15.0,
+                     outputs=("seat_accel_z",))
+    assert list(df.columns) == ["design", "time", "seat_accel_z"] and len(df) == 2 * x.size
+    with pytest.raises(SuspoptError, match="nope"):
+        so.simulate(model, x, z, 15.0, outputs=("nope",))

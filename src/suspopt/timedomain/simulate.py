@@ -60,6 +60,7 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
+from ..models.linear import LinearModel
 from ..models.quarter_car import OUTPUTS, check_output, state_space
 from ..models.vehicle import QuarterCar
 
@@ -372,8 +373,13 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
         from .half_car import simulate_half_car  # it imports this module
 
         return simulate_half_car(qc, x, z, speed, outputs)
+    if isinstance(qc, LinearModel):
+        from .linear import simulate_linear  # it imports this module
+
+        return simulate_linear(qc, x, z, speed, outputs)
     if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"qc must be a QuarterCar or a HalfCar, got {type(qc).__name__}")
+        raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel, got "
+                           f"{type(qc).__name__}")
     check_positive("speed", speed, " [m/s]")
     if np.ndim(speed) != 0:
         raise SuspoptError("speed must be one number [m/s] (one record); simulate several "
