@@ -35,9 +35,9 @@ benchmarks/accuracy.py (32 speeds x 5 wavinesses x 72 designs, written to
 benchmarks/RESULTS.md).
 
 :func:`half_car_mean_squares` is the jitted, differentiable kernel (batched over
-designs x nodes); :func:`mean_square`, :func:`rms`, :func:`response_psd`
-(reached through :func:`suspopt.rms` etc., which dispatch on the model's type),
-:func:`frequency_response` and :func:`seat_exposure` are the entry points.
+designs x nodes); :func:`mean_square`, :func:`rms`, :func:`response_psd`,
+:func:`frequency_response` and :func:`seat_exposure` are the entry points (registered
+for HalfCar in :mod:`suspopt.spectra.registry`, reached through :func:`suspopt.rms` etc.).
 """
 
 from __future__ import annotations
