@@ -203,3 +203,109 @@ def test_bad_input_names_it(model, kwargs, match):
 def test_not_a_model_names_the_argument():
     with pytest.raises(SuspoptError, match="model"):
         so.rms("front", ROAD, V)
+
+
+def test_sweep_rows_equal_rms_per_design(model):
+    roads = {"A": ROAD, "B": so.PowerLawRoad(severity=40e-6, waviness=2.0)}
+    df = so.sweep(model, road=roads, speed=[10.0, 30.0], seat_damping=[300.0, 1500.0],
+                  seat_stiffness=[40e3, 60e3], output=("seat_accel_z", "travel"),
+                  weighting="Wk", progress=False)
+    assert df.shape == (16, 7)
+    assert df.attrs["units"] == {"seat_damping": "N s/m", "seat_stiffness": "N/m", "road": "-",
+                                 "speed": "m/s", "seat_accel_z_rms": "m/s^2", "travel_rms": "m",
+                                 "seat_accel_z_wk_rms": "m/s^2"}
+    assert list(df.seat_damping[:8]) == [300.0] * 8 and list(df.speed[:2]) == [10.0, 30.0]
+    for k in (0, 5, 11, 15):
+        r = df.iloc[k]
+        one = model.replace(seat_damping=r.seat_damping, seat_stiffness=r.seat_stiffness)
+        ref = so.rms(one, roads[r.road], r.speed, ("seat_accel_z", "travel"),
+                     weighting={"seat_accel_z": "Wk"})
+        assert r.seat_accel_z_wk_rms == pytest.approx(ref["seat_accel_z"], rel=1e-9)
+        assert r.travel_rms == pytest.approx(ref["travel"], rel=1e-9)
+        assert r.seat_accel_z_rms == pytest.approx(
+            so.rms(one, roads[r.road], r.speed, "seat_accel_z"), rel=1e-9)
+
+
+def test_sweep_in_blocks_equals_one_block(model):
+    kw = dict(road=ROAD, speed=[15.0], damping=np.linspace(500.0, 5000.0, 11),
+              output=("tyre_force",), progress=False)
+    one = so.sweep(model, **kw)
+    blocks = so.sweep(model, chunk_size=8, **kw)
+    np.testing.assert_array_equal(one.tyre_force_rms, blocks.tyre_force_rms)
+
+
+def test_sweep_of_a_two_wheel_model_equals_rms(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
+    df = so.sweep(contract, road=ROAD, speed=[8.0, 25.0], front_damping=[800.0, 1600.0],
+                  output=("heave_accel",), progress=False)
+    for k in range(4):
+        r = df.iloc[k]
+        ref = so.rms(contract.replace(front_damping=r.front_damping), ROAD, r.speed,
+                     "heave_accel")
+        assert r.heave_accel_rms == pytest.approx(ref, rel=1e-9)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(seat_dampign=[1.0]), "seat_dampign"),
+    (dict(seat_damping=[-5.0]), "seat_damping"),
+    (dict(output=("nope",)), "nope"),
+    (dict(weighting="Wq"), "Wq"),
+])
+def test_sweep_bad_input_names_it(model, kwargs, match):
+    kw = dict(road=ROAD, speed=[10.0], progress=False)
+    kw.update(kwargs)
+    with pytest.raises(SuspoptError, match=match):
+        so.sweep(model, **kw)
+
+
+def test_to_control_named_and_exact_without_delay(model):
+    sys = so.to_control(model, ("seat_accel_z", "travel"))
+    assert sys.input_labels == ["road"] and sys.output_labels == ["seat_accel_z", "travel"]
+    f = np.geomspace(0.2, 40.0, 25)
+    h = sys.frequency_response(2 * np.pi * f, squeeze=False).complex
+    np.testing.assert_allclose(h[1, 0], _solve_h(model, 2 * np.pi * f, "travel")[0], rtol=1e-9)
+
+
+def test_to_control_delays_by_pade(car):
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
+    sys = so.to_control(contract, "heave_accel", speed=20.0, pade_order=10)
+    f = np.geomspace(0.2, 10.0, 25)
+    h = sys.frequency_response(2 * np.pi * f, squeeze=False).complex[0, 0]
+    ref = so.frequency_response(contract, f, "heave_accel", 20.0)
+    np.testing.assert_allclose(h, ref, rtol=1e-5)      # order 10: 1.1e-6 at 10 Hz, 7e-13 < 2 Hz
+    with pytest.raises(SuspoptError, match="speed"):
+        so.to_control(contract, "heave_accel")
+    with pytest.raises(SuspoptError, match="pade_order"):
+        so.to_control(contract, "heave_accel", speed=20.0, pade_order=0)
+
+
+def test_to_control_without_python_control(model, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "control", None)     # import control -> ImportError
+    with pytest.raises(SuspoptError, match="python-control"):
+        so.to_control(model)
+
+
+def test_simulate_through_the_contract_equals_the_closed_models(front, car):
+    x, z = so.road_profile(ROAD, 60.0, 0.025, seed=3)
+    a, b = so.simulate(front, x, z, 20.0), so.simulate(contract_quarter_car(front), x, z, 20.0)
+    for k in ("sprung_accel", "travel", "tyre_force"):
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * np.abs(a[k]).max())
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
+    hc = car.half_car(pitch_inertia=2500.0, seat=seat)
+    a, b = so.simulate(hc, x, z, 20.0), so.simulate(contract_half_car(hc), x, z, 20.0)
+    assert len(a) == len(b) and b.attrs["start"] == pytest.approx(a.attrs["front_start"])
+    for k in ("heave_accel", "seat_accel_z", "front_tyre_force", "rear_travel"):
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * np.abs(a[k]).max())
+
+
+def test_simulate_user_model_batch(model):
+    x, z = so.road_profile(ROAD, 30.0, 0.05, seed=4)
+    df = so.simulate(model.replace(seat_damping=[500.0, 2000.0]), x, z, 15.0,
+                     outputs=("seat_accel_z",))
+    assert list(df.columns) == ["design", "time", "seat_accel_z"] and len(df) == 2 * x.size
+    with pytest.raises(SuspoptError, match="nope"):
+        so.simulate(model, x, z, 15.0, outputs=("nope",))

@@ -369,3 +369,26 @@ def test_response_psd_integrates_to_the_mean_square(car):
     ms = so.mean_square(fc, ROAD, SPEED, ("roll_accel", "heave_accel"), grid=grid)
     for k in ms:
         assert float(np.sum(psd[k] * grid.weights)) == pytest.approx(ms[k], rel=1e-10)
+
+
+def test_sweep_of_the_full_car_uses_the_road_coherence(car):
+    """so.sweep of a two-track model: every row equals so.rms of its design on the same
+    rule, with the road's coherence between the tracks (a sweep that took gamma = 1 gave
+    the identical-tracks answer: no roll and no lateral seat motion); a swept track width
+    (the separation, hence gamma, per design) is refused naming the field."""
+    seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6,
+                   lateral_position=0.35)
+    fc = _full(car, seat=seat, front_track=1.55, rear_track=1.53)
+    grid = so.half_car_grid(15.0, float(fc.wheelbase))
+    dampers = np.array([1500.0, 3000.0])
+    df = so.sweep(fc, road=ROAD, speed=[15.0, 25.0], output=("seat_accel_y", "roll_accel"),
+                  grid=grid, front_damping=dampers, progress=False)
+    assert len(df) == 4
+    for _, row in df.iterrows():
+        one = fc.replace(front_damping=row["front_damping"])
+        for out in ("seat_accel_y", "roll_accel"):
+            ref = so.rms(one, ROAD, row["speed"], out, grid=grid)
+            assert row[f"{out}_rms"] == pytest.approx(ref, rel=1e-9) and ref > 0
+    with pytest.raises(SuspoptError, match="front_track"):
+        so.sweep(fc, road=ROAD, speed=15.0, grid=grid, front_track=np.array([1.4, 1.6]),
+                 progress=False)
