@@ -317,4 +317,5 @@ def test_a_workers_suspopt_warning_reaches_the_cli_as_one_line(tmp_path, address
     lines = [x for x in r.stderr.strip().splitlines() if x.startswith("suspopt:")]
     assert len(lines) == 1 and lines[0].startswith("suspopt: warning: infinite mean square"), \
         r.stderr
+    assert "dask dashboard: http" in r.stderr   # where to watch it (issue 19 §4), not a warning
     assert "Traceback" not in r.stderr

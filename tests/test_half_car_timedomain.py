@@ -226,7 +226,7 @@ def test_batch_equals_one_design_at_a_time_and_outputs():
     (lambda x, z: so.simulate(CAR.half_car(), x, z, -1.0), "speed"),
     (lambda x, z: so.simulate(CAR.half_car(), x, np.where(x > 3, np.nan, z), 10.0),
      "not finite"),
-    (lambda x, z: so.simulate("car", x, z, 10.0), "QuarterCar or a HalfCar"),
+    (lambda x, z: so.simulate("car", x, z, 10.0), "QuarterCar, a HalfCar or a LinearModel"),
 ])
 def test_bad_input(call, words):
     x, z = so.road_profile(ROAD, 10.0, 0.05, seed=1)

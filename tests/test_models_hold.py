@@ -254,8 +254,11 @@ def test_every_model_function_takes_a_half_car_or_says_why():
     }
     for name, call in calls.items():
         assert call(HC) is not None, name
-    for name in ("natural_frequencies", "modes", "state_space", "transfer_function"):
+    for name in ("natural_frequencies", "transfer_function"):  # the two cars' closed forms
         with pytest.raises(so.SuspoptError, match="takes a QuarterCar .* or a HalfCar"):
+            calls[name]({"sprung_mass": 400.0})
+    for name in ("modes", "state_space"):  # every model (the engine's registry)
+        with pytest.raises(so.SuspoptError, match="HalfCar, LinearModel, QuarterCar"):
             calls[name]({"sprung_mass": 400.0})
 
 

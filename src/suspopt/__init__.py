@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 _PUBLIC = {
     # errors and the resource budget
     "SuspoptError": "errors", "InfeasibleError": "errors", "ResourceLimitError": "errors",
-    "SuspoptWarning": "errors", "set_memory_budget": "budget", "memory_budget": "budget",
+    "SuspoptWarning": "errors", "set_memory_budget": "budget",
     # models (models/)
     "LinearModel": "models.linear", "SecondOrder": "models.linear", "Output": "models.linear",
     "Field": "models.linear", "Wheel": "models.linear",
@@ -26,9 +26,7 @@ _PUBLIC = {
     "state_space": "spectra.response", "modes": "spectra.response",
     # roads (roads/)
     "PowerLawRoad": "roads.psd", "iso8608_road": "roads.psd", "TabulatedRoad": "roads.psd",
-    "road_from_profile": "roads.measured", "ProfileRoad": "roads.measured",
-    "iri": "roads.iri", "spectral_iri": "roads.iri", "road_from_iri": "roads.iri",
-    "read_profile": "io.profiles",
+    "road_from_profile": "roads.measured", "iri": "roads.iri", "read_profile": "io.profiles",
     # spectra (spectra/)
     "FrequencyGrid": "spectra.grid", "frequency_response": "spectra.response",
     "response_psd": "spectra.response", "mean_square": "spectra.response",
@@ -37,10 +35,10 @@ _PUBLIC = {
     "seat_exposure": "spectra.response", "daily_exposure": "metrics.iso2631",
     "weighting": "metrics.iso2631",
     # sweeps (sweeps/)
-    "sweep": "sweeps.grid", "sweep_plan": "sweeps.blocks", "to_dataset": "sweeps.labelled",
+    "sweep": "sweeps.grid",
     # optimisers (optimise/)
     "optimal_damping": "optimise.damping", "pareto_front": "optimise.pareto",
-    "ParetoFront": "optimise.pareto", "pareto_filter": "optimise.dominance",
+    "pareto_filter": "optimise.dominance",
     # trips (trips/)
     "Route": "trips", "Segment": "trips", "reference_route": "trips", "Limits": "trips",
     "evaluate_speeds": "trips", "optimise_speeds": "trips", "codesign": "trips",
@@ -49,12 +47,16 @@ _PUBLIC = {
     # time domain (timedomain/)
     "road_profile": "timedomain.simulate", "simulate": "timedomain.simulate",
     # files (io/)
-    "read_table": "io.tables", "write_table": "io.tables", "open_sweep": "io.tables",
+    "read_table": "io.tables",
 }
-#: Names kept for scripts written against earlier versions: model-specific helpers and result
-#: types, reachable as ``so.NAME`` but not part of the face (:data:`__all__`); each lives in its
-#: model's or concept's module, where new code should import it from.
+#: Names reachable as ``so.NAME`` but not part of the face (:data:`__all__`): result types
+#: (returned, rarely built), the second-line helpers of a concept, and the model-specific
+#: helpers of earlier versions; each lives in its model's or concept's module, where new code
+#: should import it from.
 _KEPT = {
+    "memory_budget": "budget", "ProfileRoad": "roads.measured", "spectral_iri": "roads.iri",
+    "road_from_iri": "roads.iri", "sweep_plan": "sweeps.blocks", "to_dataset": "sweeps.labelled",
+    "ParetoFront": "optimise.pareto", "write_table": "io.tables", "open_sweep": "io.tables",
     "Axle": "models.vehicle", "GRAVITY": "models.vehicle",
     "transfer_function": "models.quarter_car", "natural_frequencies": "models.quarter_car",
     "OUTPUTS": "models.quarter_car",

@@ -132,12 +132,16 @@ def interrupts_raise():
     if threading.current_thread() is not threading.main_thread() or _state["hook"]:
         yield
         return
-    old = {s: signal.signal(s, _handler) for s in _SIGNALS
-           if signal.getsignal(s) is not signal.SIG_IGN}
+    # active before the handlers go in: a signal the instant after signal.signal() must
+    # raise, not meet an inactive handler and be dropped (seen under load: exit 0)
     _state.update(active=True, pending=None, hook=sys.unraisablehook,
                   import_base=_imports_under(sys._getframe()))
     sys.unraisablehook = _unraisable
+    old = {}
     try:
+        for s in _SIGNALS:
+            if signal.getsignal(s) is not signal.SIG_IGN:
+                old[s] = signal.signal(s, _handler)
         yield
     finally:
         sys.unraisablehook = _state["hook"]

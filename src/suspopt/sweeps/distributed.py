@@ -337,12 +337,13 @@ def check_main_guard(scheduler: str) -> None:
 
 
 def _announce(client) -> None:
-    """One line on stderr: where the cluster's dashboard is."""
+    """One line on stderr: where the cluster's dashboard is (information, so not a
+    ``suspopt:`` line: those are the CLI's one error or warning lines)."""
     import sys
 
     link = getattr(client, "dashboard_link", None)
     if link:
-        print(f"suspopt: dask dashboard at {link}", file=sys.stderr, flush=True)
+        print(f"dask dashboard: {link}", file=sys.stderr, flush=True)
 
 
 def _close_quietly(*closables) -> None:
