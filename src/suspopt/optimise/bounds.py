@@ -20,7 +20,7 @@ from ..errors import SuspoptError, check_positive
 from ..models.vehicle import QUARTER_CAR_RANGES, check_range
 from ..units import QUARTER_CAR_UNITS
 
-__all__ = ["check_bounds", "check_design_box", "check_count", "check_tolerance",
+__all__ = ["check_pair", "check_bounds", "check_design_box", "check_count", "check_tolerance",
            "check_objectives", "check_constraints", "check_half_car_box", "SIGNED_FIELDS"]
 
 #: HalfCar fields of either sign (their bounds need only lo < hi; the HalfCar checks the rest).
@@ -226,8 +226,10 @@ def check_constraints(constraints, objectives, check_output,
     return cons
 
 
-def _signed_pair(name: str, bounds, unit: str) -> tuple[float, float]:
-    """A pair (lo, hi) of finite numbers with lo < hi (any sign)."""
+def check_pair(name: str, bounds, unit: str) -> tuple[float, float]:
+    """A pair (lo, hi) of finite numbers with lo < hi (any sign) [``unit``]: the interval of
+    a field that may be negative (a seat position) or of any model's field, whose physical
+    range is checked by the caller."""
     try:
         if isinstance(bounds, (str, bytes)):
             raise TypeError
@@ -235,8 +237,10 @@ def _signed_pair(name: str, bounds, unit: str) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise SuspoptError(f"bounds for {name} = {_show(bounds)} must be a pair (lo, hi) "
                            f"[{unit}]") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise SuspoptError(f"bounds for {name} = ({lo!r}, {hi!r}): need finite lo < hi [{unit}]")
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise SuspoptError(f"bounds for {name} = ({lo!r}, {hi!r}) must be finite [{unit}]")
+    if not lo < hi:
+        raise SuspoptError(f"bounds for {name} = ({lo!r}, {hi!r}): lo must be < hi [{unit}]")
     return lo, hi
 
 
@@ -274,7 +278,7 @@ def check_half_car_box(hc, bounds) -> dict[str, tuple[float, float]]:
     box = {}
     for f in HalfCar.field_names():
         if f in bounds:
-            check = _signed_pair if f in SIGNED_FIELDS else check_bounds
+            check = check_pair if f in SIGNED_FIELDS else check_bounds
             box[f] = check(f, bounds[f], HALF_CAR_UNITS[f])
     corners = np.meshgrid(*[np.array(v) for v in box.values()], indexing="ij")
     try:

@@ -47,7 +47,7 @@ from ..spectra.engine import default_rule
 from ..spectra.engine import mean_square as engine_mean_square
 from ..spectra.grid import FrequencyGrid, check_grid
 from ..spectra.kernel import check_road, check_speed
-from .bounds import check_count, check_tolerance
+from .bounds import check_count, check_pair, check_tolerance
 from .damping import (
     OPTIMAL_DAMPING,
     DampingResult,
@@ -111,22 +111,6 @@ def check_model_weighting(model: LinearModel, weighting, outputs) -> dict[str, s
     return {o: weighting[o] for o in outputs if weighting.get(o) is not None}
 
 
-def _pair(field: str, bounds, unit: str) -> tuple[float, float]:
-    """``bounds`` as (lo, hi): two finite numbers with lo < hi."""
-    try:
-        if isinstance(bounds, (str, bytes)):
-            raise TypeError
-        lo, hi = (float(b) for b in bounds)
-    except (TypeError, ValueError):
-        raise SuspoptError(f"bounds for {field} = {describe(bounds)} must be a pair (lo, hi) "
-                           f"[{unit}]") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise SuspoptError(f"bounds for {field} = ({lo!r}, {hi!r}) must be finite [{unit}]")
-    if not lo < hi:
-        raise SuspoptError(f"bounds for {field} = ({lo!r}, {hi!r}): lo must be < hi [{unit}]")
-    return lo, hi
-
-
 def check_field_interval(model: LinearModel, field: str, bounds=None) -> tuple[float, float]:
     """The interval (lo, hi) searched for ``field`` [its unit].
 
@@ -143,7 +127,7 @@ def check_field_interval(model: LinearModel, field: str, bounds=None) -> tuple[f
                                f"(bounds = {spec.bounds!r}); give bounds=(lo, hi) "
                                f"[{spec.unit}]")
         bounds = spec.bounds
-    lo, hi = _pair(field, bounds, spec.unit)
+    lo, hi = check_pair(field, bounds, spec.unit)
     for end, value in (("lo", lo), ("hi", hi)):
         try:
             spec.check(field, value)
