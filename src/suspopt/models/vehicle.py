@@ -28,7 +28,7 @@ import numpy as np
 
 from .._jax import is_tracer, jax, register_pytree
 from ..errors import SuspoptError, check_nonnegative, check_positive
-from ..io.toml import read_packaged_toml, read_toml
+from ..files.toml import read_packaged_toml, read_toml
 from ..units import NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 from .seat import Seat
 

@@ -541,7 +541,7 @@ def write_block(i: int, plan, folder: str) -> dict:
     from pathlib import Path
 
     from ..errors import SuspoptWarning
-    from ..io.tables import write_table
+    from ..files.tables import write_table
 
     first, count = plan.block_range(i)
     with warnings.catch_warnings(record=True) as caught:
@@ -657,7 +657,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
                            divisions=_divisions(plan), enforce_metadata=False)
     from pathlib import Path
 
-    from ..io.atomic import atomic_directory, check_target
+    from ..files.atomic import atomic_directory, check_target
     from .grid import SweepSummary
 
     check_target(out, folder=True)

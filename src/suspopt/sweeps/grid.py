@@ -228,11 +228,11 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
     if layout != "frame":
         _check_layout(layout, out, scheduler)
     if out is not None and scheduler is None:
-        from ..io.tables import check_table_target
+        from ..files.tables import check_table_target
 
         check_table_target(out)
     elif out is not None:  # a dataset folder: refused before any work if not ours to replace
-        from ..io.atomic import check_target
+        from ..files.atomic import check_target
 
         try:
             check_target(out, folder=True)
@@ -382,7 +382,7 @@ class _Minimum:
 def _stream(plan: SweepPlan, blocks, path: Path) -> SweepSummary:
     import pandas as pd
 
-    from ..io.tables import write_table
+    from ..files.tables import write_table
 
     minimum = _Minimum(plan)
 

@@ -10,72 +10,20 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Mapping
-from typing import Any
-
-import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from ..io.toml import read_packaged_toml, read_toml
-from ..roads.psd import check_road, road_from_dict, road_to_dict
+from ..files.toml import read_packaged_toml, read_toml
+from ..roads.psd import road_from_dict, road_to_dict
 from ..units import KMH
+from .route_table import rows_of, segments_from_rows
+from .segment import MAX_SPEED_LIMIT_KMH, Segment, positive_scalar
 
 __all__ = ["Segment", "Route", "reference_route", "MAX_SEGMENTS", "MAX_SPEED_LIMIT_KMH"]
 
 #: Most segments a route may have (the optimisers' arrays are sized by it).
 MAX_SEGMENTS = 100_000
 
-#: Highest speed limit a segment may have [km/h].  The highest posted limits are 140 km/h
-#: (several European motorways) and 160 km/h (Abu Dhabi - Al Ain, UAE); trucks are limited
-#: to 90 km/h (EU Directive 92/6/EEC) and few road cars reach 300 km/h.  A segment without
-#: a limit is given the vehicle's top speed; above 300 km/h a limit is a slip of units
-#: (1e6 km/h was accepted and "certified" at 321 km/h; issue 16, section 5.4).
-MAX_SPEED_LIMIT_KMH = 300.0
-
 _SEGMENT_KEYS = {"name", "length_km", "speed_limit_kmh", "road"}
-
-
-def _scalar(name: str, value, unit: str) -> float:
-    if isinstance(value, bool | np.bool_) or np.ndim(value) != 0:
-        raise SuspoptError(f"{name} = {value!r} must be one number > 0{unit}")
-    check_positive(name, value, unit)
-    return float(value)
-
-
-@dataclasses.dataclass(frozen=True)
-class Segment:
-    """One road type of a route.
-
-    Parameters
-    ----------
-    name : str
-        Segment name (a key of speed plans).
-    length : float
-        Length driven per trip [m]; > 0.
-    road : road object
-        Road spectrum (:class:`~suspopt.roads.psd.PowerLawRoad`,
-        :class:`~suspopt.roads.psd.TabulatedRoad` or another object with ``psd(omega, speed)``).
-    speed_limit : float
-        Highest speed allowed [m/s]; > 0 and at most :data:`MAX_SPEED_LIMIT_KMH` (300 km/h).
-    """
-
-    name: str
-    length: float
-    road: Any
-    speed_limit: float
-
-    def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise SuspoptError(f"segment name = {self.name!r} must be a non-empty string")
-        length = _scalar(f"segment {self.name!r} length", self.length, " [m]")
-        speed = _scalar(f"segment {self.name!r} speed_limit", self.speed_limit, " [m/s]")
-        if speed > MAX_SPEED_LIMIT_KMH * KMH * (1 + 1e-12):
-            raise SuspoptError(f"segment {self.name!r} speed_limit = {speed!r} m/s "
-                               f"({speed / KMH:.6g} km/h) is above {MAX_SPEED_LIMIT_KMH:g} km/h, "
-                               "faster than any road's limit; give the limit in km/h in a "
-                               "route file (speed_limit_kmh), in m/s to Segment")
-        check_road(self.road, f"segment {self.name!r} road")
-        object.__setattr__(self, "length", length)
-        object.__setattr__(self, "speed_limit", speed)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,7 +64,7 @@ class Route:
             seen.add(n)
         if dup is not None:
             raise SuspoptError(f"route segment name {dup!r} appears twice; names must differ")
-        hours = _scalar("driving_hours", self.driving_hours, " [h]")
+        hours = positive_scalar("driving_hours", self.driving_hours, " [h]")
         if hours > 24:
             raise SuspoptError(f"driving_hours = {hours!r} h is more than a day; "
                                "it must be in (0, 24]")
@@ -184,7 +132,7 @@ class Route:
         [km/h] and the road as ``iso8608`` ("A"-"H"), ``severity`` + ``waviness``, or
         ``iri`` [m/km] (+ optional ``waviness``, default 2).  A GeoJSON FeatureCollection
         of LineStrings carries them as properties; without ``length_km`` the length is the
-        geometry's (haversine, Earth radius 6371.0088 km; io/route_tables.py).
+        geometry's (haversine, Earth radius 6371.0088 km; suspopt.files.rows).
 
         Parameters
         ----------
@@ -200,11 +148,9 @@ class Route:
         SuspoptError
             One line naming the file, the row and the column of the first bad value.
         """
-        from .route_table import rows_of, segments_from_rows
-
         strict = True
         if isinstance(table, str) or hasattr(table, "__fspath__"):
-            from ..io.route_tables import read_route_table
+            from ..files.rows import read_route_table
 
             source = source or str(table)
             strict = not str(table).lower().endswith(".geojson")

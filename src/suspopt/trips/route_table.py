@@ -9,7 +9,7 @@ one of:
   the power law whose spectral IRI is the row's).
 
 An empty cell (blank, NaN) is an absent value, so one table may mix the three forms.  A
-GeoJSON row without ``length_km`` takes its geometry's length (io/route_tables.py).  A
+GeoJSON row without ``length_km`` takes its geometry's length (suspopt.files.rows).  A
 table's columns must be among those above (a typo is refused); a GeoJSON feature's other
 properties are ignored (features carry map attributes).  Rows are counted from 1 (the
 first segment; the header of a CSV is not a row).
@@ -23,9 +23,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..errors import SuspoptError
+from ..files.rows import GEOMETRY_KEY, GEOMETRY_LENGTH
 from ..roads.iri import DEFAULT_IRI_WAVINESS, road_from_iri
 from ..roads.psd import PowerLawRoad, iso8608_road
 from ..units import KMH
+from .segment import MAX_SPEED_LIMIT_KMH, Segment
 
 __all__ = ["segments_from_rows", "rows_of", "TABLE_COLUMNS", "ROAD_COLUMNS",
            "GEOMETRY_LENGTH_KEY"]
@@ -35,8 +37,8 @@ TABLE_COLUMNS = ("name", "length_km", "speed_limit_kmh", "iso8608", "severity", 
                  "iri")
 #: The columns that state a segment's road.
 ROAD_COLUMNS = ("iso8608", "severity", "waviness", "iri")
-#: Key of a row's geometry length [km] (set by io/route_tables.py for GeoJSON features).
-GEOMETRY_LENGTH_KEY = "_geometry_length_km"
+#: Key of a row's geometry length [km] (set by suspopt.files.rows for GeoJSON features).
+GEOMETRY_LENGTH_KEY = GEOMETRY_LENGTH
 
 
 def _missing(value) -> bool:
@@ -99,13 +101,12 @@ def _road(where: str, row: Mapping):
 
 
 def _segment(source: str, i: int, row: Mapping, strict: bool):
-    from .route import MAX_SPEED_LIMIT_KMH, Segment
-
     where = f"{source}: row {i + 1}"
     if not isinstance(row, Mapping):
         raise SuspoptError(f"{where}: a row must be a mapping of column -> value")
     if strict:
-        unknown = sorted(k for k in row if k not in TABLE_COLUMNS and k != GEOMETRY_LENGTH_KEY)
+        unknown = sorted(k for k in row if k not in TABLE_COLUMNS and k not in
+                         (GEOMETRY_LENGTH_KEY, GEOMETRY_KEY))
         if unknown:
             raise SuspoptError(f"{where}: unknown column {unknown[0]!r}; allowed: "
                                f"{', '.join(TABLE_COLUMNS)}")
@@ -129,7 +130,8 @@ def _segment(source: str, i: int, row: Mapping, strict: bool):
                            f"is above {MAX_SPEED_LIMIT_KMH:g} km/h, faster than any road's limit")
     road = _road(where, row)
     try:
-        return Segment(name=name, length=length * 1000.0, road=road, speed_limit=speed * KMH)
+        return Segment(name=name, length=length * 1000.0, road=road, speed_limit=speed * KMH,
+                       geometry=row.get(GEOMETRY_KEY))
     except SuspoptError as exc:
         raise SuspoptError(f"{where}: {exc}") from None
 
