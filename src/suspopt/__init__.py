@@ -47,7 +47,7 @@ _PUBLIC = {
     # time domain (timedomain/)
     "road_profile": "timedomain.simulate", "simulate": "timedomain.simulate",
     # files (io/)
-    "read_table": "io.tables",
+    "read_table": "io.tables", "write_plan": "io.geojson",
 }
 #: Names reachable as ``so.NAME`` but not part of the face (:data:`__all__`): result types
 #: (returned, rarely built), the second-line helpers of a concept, and the model-specific
@@ -57,6 +57,7 @@ _KEPT = {
     "memory_budget": "budget", "ProfileRoad": "roads.measured", "spectral_iri": "roads.iri",
     "road_from_iri": "roads.iri", "sweep_plan": "sweeps.blocks", "to_dataset": "sweeps.labelled",
     "ParetoFront": "optimise.pareto", "write_table": "io.tables", "open_sweep": "io.tables",
+    "plan_geojson": "io.geojson",
     "Axle": "models.vehicle", "GRAVITY": "models.vehicle",
     "transfer_function": "models.quarter_car", "natural_frequencies": "models.quarter_car",
     "OUTPUTS": "models.quarter_car",

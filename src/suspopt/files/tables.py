@@ -116,7 +116,10 @@ def _json_is_ours(path: Path) -> bool:
     return isinstance(doc, dict) and doc.get("written_by") == WRITTEN_BY
 
 
-_OURS = {".parquet": _parquet_is_ours, ".csv": _csv_is_ours, ".json": _json_is_ours}
+#: How a file the package wrote is known, by suffix (a GeoJSON plan is JSON with the
+#: signature; suspopt.io.geojson).
+_OURS = {".parquet": _parquet_is_ours, ".csv": _csv_is_ours, ".json": _json_is_ours,
+         ".geojson": _json_is_ours}
 
 
 def table_refusal(path) -> str | None:

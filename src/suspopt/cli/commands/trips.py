@@ -87,9 +87,11 @@ def add_arguments(p):
     p.add_argument("--out", metavar="FILE",
                    help="write the plan as a table, one row per segment (speed km/h, hours, "
                         "trip time share, weighted rms, dose share, tyre-force ratio, travel; "
-                        "units in the file): .csv, .parquet or .json, atomically; with "
-                        "--cases one row per case x segment; an existing file is replaced "
-                        "only when suspopt wrote it")
+                        "units in the file): .csv, .parquet or .json; or, for a --route "
+                        ".geojson, .geojson: its LineStrings with those as properties, units "
+                        "in a top-level 'units'; atomically; with --cases a table, one row "
+                        "per case x segment; an existing file is replaced only when suspopt "
+                        "wrote it")
     p.add_argument("--scheduler", metavar="WHERE",
                    help="with --cases: solve on dask.distributed, local:N or tcp://host:8786 "
                         '(needs pip install "suspopt[dask]"; default: this process)')
@@ -226,12 +228,7 @@ def run(args):
     from ...trips import evaluate_speeds, optimise_speeds
     from ..app import vehicle_model
 
-    if args.out is not None:
-        from ...io.tables import TABLE_FORMATS
-
-        if Path(args.out).suffix.lower() not in TABLE_FORMATS:
-            raise CliError(f"--out {str(args.out)!r}: the file name must end in "
-                           f"{', '.join(TABLE_FORMATS)} (a table, one row per segment)")
+    _check_out_name(args)
     if args.cases is not None:
         return run_cases(args)
     if args.scheduler is not None:
@@ -239,6 +236,7 @@ def run(args):
     car = load_vehicle(args)
     qc = car.half_car() if vehicle_model(args, car) == "half-car" else car.corner(args.axle)
     route = load_route(args)
+    _check_geometry(args.out, route)
     kw = limit_kwargs(args)
     if args.speeds_kmh is not None:
         speeds = parse_positive(args.speeds_kmh, "--speeds-kmh")
@@ -261,19 +259,49 @@ def run(args):
         text = plan_text(d, "Given speed plan (evaluated by the model)")
         text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
                                             for k, v in d["limits_met"].items())
-        return _written(plan, d, text, args.out)
+        return _written(plan, route, d, text, args.out)
     plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, **kw)
     d = plan.to_dict()
-    return _written(plan, d, plan_text(d, "Trip-maximising speed plan"), args.out)
+    return _written(plan, route, d, plan_text(d, "Trip-maximising speed plan"), args.out)
 
 
-def _written(plan, d, text, out):
-    """With ``--out``: the plan's table (one row per segment, units in the file) written
-    atomically, its path in the JSON (``path``) and a line of the text."""
+def _check_out_name(args) -> None:
+    """``--out``'s suffix, before anything is read: a plan table or map, a batch's table."""
+    if args.out is None:
+        return
+    from ...io.geojson import PLAN_FORMATS
+    from ...io.tables import TABLE_FORMATS
+
+    suffix = Path(args.out).suffix.lower()
+    if args.cases is not None and suffix not in TABLE_FORMATS:
+        raise CliError(f"--out {str(args.out)!r}: with --cases the file name must end in "
+                       f"{', '.join(TABLE_FORMATS)} (one row per case x segment)")
+    if suffix not in PLAN_FORMATS:
+        raise CliError(f"--out {str(args.out)!r}: the file name must end in "
+                       f"{', '.join(TABLE_FORMATS)} (a table, one row per segment) or "
+                       ".geojson (the plan on a GeoJSON route's map)")
+
+
+def _check_geometry(out, route) -> None:
+    """A ``.geojson`` ``--out`` needs a route with geometry: refused before any work."""
+    if out is None or Path(out).suffix.lower() != ".geojson":
+        return
+    from ...io.geojson import NO_GEOMETRY
+
+    if any(s.geometry is None for s in route.segments):
+        raise CliError(f"--out {str(out)!r}: {NO_GEOMETRY}")
+
+
+def _written(plan, route, d, text, out):
+    """With ``--out``: the plan's table (one row per segment, units in the file) or its
+    GeoJSON map written atomically, its path in the JSON (``path``) and a line of the
+    text."""
     if out is None:
         return d, text
-    from ...io.tables import write_table
+    from ...io.geojson import write_plan
 
-    write_table(plan.to_frame(), out)
+    write_plan(plan, out, route=route)
     d["path"] = str(out)
-    return d, text + f"\nplan written to {out} (one row per segment, units in the file)"
+    what = ("one Feature per segment, units in 'units'" if Path(out).suffix.lower() ==
+            ".geojson" else "one row per segment, units in the file")
+    return d, text + f"\nplan written to {out} ({what})"
