@@ -57,6 +57,7 @@ import dataclasses
 
 import numpy as np
 
+from .._progress import tick as progress_tick
 from .lagrangian import LagrangianResult, Problem, tangent_lower_bound
 from .rule_response import interval_product
 
@@ -143,6 +144,7 @@ def build_kinds(response, dose, x_lo, x_hi, caps, m=384, prove=True):
     """
     nodes, parts, vals, ders, cells, ivs = [], [], [], [], [], []
     for k in range(len(x_lo)):
+        progress_tick("admissible speeds")
         intervals, (ma, mb) = admissible_sets(response, k, x_lo[k], x_hi[k], caps)
         if not intervals:
             return None, k
@@ -249,6 +251,7 @@ def kind_lower_bound(response, kind, dose, cells, terms, chan, power, upper, ato
             break
         cl, mid, fm, ins_m = _split(response, kind, dose, cl, open_)
         split += int(open_.sum())
+        progress_tick("proving minima")
     lower = lower - 1e-12 * abs(lower)
     return min(lower, upper), upper, split
 
@@ -634,6 +637,7 @@ class RoutePlan:
         def run(node):
             nonlocal best, tick
             self.stats["branch_and_bound_nodes"] += 1
+            progress_tick("branch and bound")
             ev = self.evaluate(node)
             if ev["plan"] is not None and (best is None or ev["plan"][1] < best[1]):
                 best = (*ev["plan"], ev["mu"])

@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+from .._progress import tick as progress_tick
 from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .branch_bound import MAX_CELLS, RoutePlan, build_kinds
@@ -98,6 +99,7 @@ class PlanSetup:
                                f"{v_min / KMH:g} km/h")
         self.seg_kind, first = kinds_of(route, np.full(n, v_min))
         self.first = first
+        progress_tick("responses")
         self.response = spec.response([route.segments[i].road for i in first],
                                       np.full(first.size, v_min), self.channels)
         self.caps = _caps(spec, limits, self.index)
@@ -392,6 +394,7 @@ def optimise_spec(spec: PlanSpec, route, limits: Limits,
                                       "infeasible (their dual bound does not exceed the day)")
     v = np.exp(res.x)
     n = hours / float(np.sum(setup.seg_w / v)) if trips is None else trips
+    progress_tick("verifying")
     plan = setup.plan(v, n)
     checks = _checks(plan, limits)
     worst = max(val / lim - 1.0 for val, lim in checks.values())

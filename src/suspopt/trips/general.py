@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jax import jax, jnp, x64
+from .._progress import tick as progress_tick
 from ..errors import InfeasibleError
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..spectra.kernel import default_grid, mean_square, mean_squares
@@ -233,6 +234,7 @@ def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed, starts=None):
                              for _ in range(n_random)]
     found = []
     for x0 in starts:
+        progress_tick("SLSQP starts")
         res = so_opt.minimize(lambda x: float(parts(x)[0]), x0,
                               jac=lambda x: np.asarray(parts(x)[1]),
                               bounds=list(zip(xl, xh, strict=True)), constraints=constraints,

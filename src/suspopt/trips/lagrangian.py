@@ -42,6 +42,8 @@ from typing import Protocol
 
 import numpy as np
 
+from .._progress import tick as progress_tick
+
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
            "MultiplierSearch", "exchange_segments",
            "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
@@ -145,6 +147,7 @@ def lagrangian_min(kg: KindGrid, c, iters=48, candidates=3):
     local minima of the grid (near-ties between basins are ranked after refining),
     each refined by golden section on the Hermite interpolant; the best is returned.
     """
+    progress_tick("dual search")
     c = [float(v) for v in c]
     h = _h(c, kg.x, kg.a2)
     n = np.arange(len(kg.rows))
@@ -212,6 +215,7 @@ def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
     for _ in range(rounds):
         if cells[0].size == 0:
             break
+        progress_tick("proving minima")
         k, ca, cb, fa, fb, da, db = cells
         drop = _cell_drop(response, c, kg.rows[k], ca, cb, fa, fb, emax[k])
         lb = _tangent_lb(ca, cb, _h(c, ca, fa), _h(c, cb, fb), _dh(c, ca, fa, da),

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .._jax import x64
+from .._progress import step_bar
 from ..errors import InfeasibleError, SuspoptError
 from ..models.vehicle import QuarterCar
 from ..units import KMH
@@ -139,7 +140,8 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
                     segment_rms_limit: float | None = None,
                     tyre_force_ratio_limit: float | None = None,
                     travel_rms_limit: float | None = None, whole_trips: bool = False,
-                    grid=None, vdv_limit: float | None = None) -> OptimalSpeedPlan:
+                    grid=None, vdv_limit: float | None = None,
+                    progress="auto") -> OptimalSpeedPlan:
     """The speed plan that maximises trips per day under whole-body-vibration limits.
 
     Maximises N = driving_hours / trip time subject to
@@ -181,6 +183,11 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     vdv_limit : float, optional
         Limit on the day's eVDV [m/s^1.75], > 0 (EU 2002/44/EC VDV limit value 21,
         action value 9.1).  None (default): no VDV limit.
+    progress : True, False or "auto"
+        A tqdm bar on stderr counting the plan's steps (segment kinds, proofs, branch and
+        bound nodes, SLSQP starts); "auto" (default) shows it once the plan has run for
+        over a second and stderr is a terminal, and never under another bar (a
+        co-design's, a batch's); :mod:`suspopt._progress`.
 
     Returns
     -------
@@ -224,6 +231,14 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     """
     if not isinstance(whole_trips, bool | np.bool_):
         raise SuspoptError(f"whole_trips = {whole_trips!r} must be True or False")
+    with step_bar(progress, "speed plan"):
+        return _optimise_speeds(qc, route, exposure_limit, segment_rms_limit,
+                                tyre_force_ratio_limit, travel_rms_limit, whole_trips, grid,
+                                vdv_limit)
+
+
+def _optimise_speeds(qc, route, exposure_limit, segment_rms_limit, tyre_force_ratio_limit,
+                     travel_rms_limit, whole_trips, grid, vdv_limit) -> OptimalSpeedPlan:
     if has_plan_spec(qc):
         spec = plan_spec(qc)
         if grid is not None:

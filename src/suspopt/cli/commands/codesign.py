@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ...units import QUARTER_CAR_UNITS
 from ..app import CliError, add_common_arguments, load_route, load_vehicle, parse_numbers
-from .trips import add_limit_arguments, limit_kwargs, plan_text
+from .trips import add_limit_arguments, add_quiet_argument, limit_kwargs, plan_text, progress_of
 
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
         "trips per day under the A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and "
@@ -26,6 +26,7 @@ def add_arguments(p):
     p.add_argument("--scan-points", type=int, default=None, metavar="N",
                    help="points per design axis of the coarse scan (default 21 for two "
                         "fields; with --model half-car default 3, at most 10,000 designs)")
+    add_quiet_argument(p)
     add_common_arguments(p, route=True)
 
 
@@ -90,7 +91,7 @@ def _run_half_car(car, route, args):
     hc = car.half_car()
     bounds = parse_bounds(args.bounds) or default_half_car_box(hc)
     res = codesign(hc, route, bounds=bounds, scan_points=args.scan_points,
-                   **limit_kwargs(args))
+                   progress=progress_of(args), **limit_kwargs(args))
     d = res.to_dict()
     text = "\n".join([
         "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
@@ -113,7 +114,8 @@ def run(args):
     bounds = parse_bounds(args.bounds)
     box = bounds or default_design_box(float(car.corner(args.axle).spring_stiffness))
     res = codesign(car, route, bounds=bounds, axle=args.axle,
-                   scan_points=args.scan_points, **limit_kwargs(args))
+                   scan_points=args.scan_points, progress=progress_of(args),
+                   **limit_kwargs(args))
     d = res.to_dict()
     plan = res.plan.to_dict()
     text = "\n".join([f"Codesign ({args.axle} corner): " + ", ".join(

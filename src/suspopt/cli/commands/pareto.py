@@ -8,6 +8,7 @@ from ...optimise.reference_study import TASK2_STIFFNESS_FACTORS, default_design_
 from ..app import CliError, add_common_arguments, load_vehicle, vehicle_model
 from .damping import add_road_arguments, format_number, parse_range, road_and_speed
 from .sweep import parse_weighting
+from .trips import add_quiet_argument, progress_of
 
 HELP = ("Pareto front of rms sprung acceleration [m/s^2] against rms dynamic tyre force [N] "
         "over spring stiffness [N/m] x damping [Ns/m] (gradient-traced), its knee, and the "
@@ -38,6 +39,7 @@ def add_arguments(p):
     p.add_argument("--constraint", action="append", default=None, metavar="OUTPUT_rms=LIMIT",
                    help="upper limit on another output's rms, repeatable, e.g. "
                         "travel_rms=0.02 [m]")
+    add_quiet_argument(p)
     add_road_arguments(p)
 
 
@@ -122,7 +124,7 @@ def run(args):
                        "give one name (it weights sprung_accel)")
     front = pareto_front(model, road, speed, bounds=bounds, objectives=objectives,
                          constraints=constraints, n_points=args.n_points,
-                         weighting=weighting)
+                         weighting=weighting, progress=progress_of(args))
     cmp = None
     if not half and set(front.bounds) == {"spring_stiffness", "damping"}:
         cmp = front.compare(_report_designs(model, road, speed))

@@ -50,6 +50,19 @@ def add_limit_arguments(p):
                         "(--model half-car) has both axles and its exposure at the seat)")
 
 
+def add_quiet_argument(p):
+    """``--quiet``, as ``suspopt report`` has it: no progress bar."""
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar on stderr (also off with --json; otherwise a bar "
+                        "appears on a terminal once the work has run for over a second)")
+
+
+def progress_of(args):
+    """The ``progress=`` of a planner: off with --quiet or --json, else "auto" (a bar on a
+    terminal after one second; suspopt._progress)."""
+    return False if (getattr(args, "quiet", False) or args.json) else "auto"
+
+
 def limit_kwargs(args) -> dict:
     """The limit flags as keyword arguments, validated once by :class:`suspopt.trips.Limits`."""
     from ...trips import Limits
@@ -95,6 +108,7 @@ def add_arguments(p):
     p.add_argument("--scheduler", metavar="WHERE",
                    help="with --cases: solve on dask.distributed, local:N or tcp://host:8786 "
                         '(needs pip install "suspopt[dask]"; default: this process)')
+    add_quiet_argument(p)
     add_common_arguments(p, route=True)
 
 
@@ -201,7 +215,7 @@ def run_cases(args):
         load_vehicle(args)
     if "route" in defaults:
         load_route(args)
-    progress = False if args.json else ("bar" if args.scheduler else True)
+    progress = False if (args.json or args.quiet) else ("bar" if args.scheduler else True)
     plans = optimise_speeds_batch(args.cases, scheduler=args.scheduler, progress=progress,
                                   defaults=defaults, form="cases" if args.out is None
                                   else "segments")
@@ -260,7 +274,8 @@ def run(args):
         text += "\nlimits met: " + ", ".join(f"{k} {'yes' if v else 'NO'}"
                                             for k, v in d["limits_met"].items())
         return _written(plan, route, d, text, args.out)
-    plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, **kw)
+    plan = optimise_speeds(qc, route, whole_trips=args.whole_trips, progress=progress_of(args),
+                           **kw)
     d = plan.to_dict()
     return _written(plan, route, d, plan_text(d, "Trip-maximising speed plan"), args.out)
 
