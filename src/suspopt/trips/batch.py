@@ -374,7 +374,7 @@ def solve_case(case: Mapping, defaults: Mapping | None = None) -> dict:
     row["case"] = case.get("case")
     try:
         row["model"], car, route, kwargs = _case_arguments(case, defaults)
-        plan = optimise_speeds(car, route, **kwargs)
+        plan = optimise_speeds(car, route, progress=False, **kwargs)  # the batch has its bar
     except InfeasibleError as exc:
         row.update(success=False, status="infeasible", message=str(exc))
         return row
