@@ -215,8 +215,12 @@ def test_crg_sample_file():
     assert x.size == 23 and x[-1] == pytest.approx(22.0)
     # the file's long section 4 (on the reference line), rows 1-3 of its data block
     assert z[:3] == pytest.approx([0.0, 0.0111111, 0.0111111], abs=1e-7)
-    x2, z2 = read_profile(DATA / "handmade_straight.crg", lateral=(1.5, -1.5))
-    assert z2.shape == (2, 23)
+    x2, z2 = read_profile(DATA / "handmade_straight.crg", lateral=(1.0, -1.0))
+    assert z2.shape == (2, 23) and np.all(np.isfinite(z2))
+    # the sample's grid has holes (NaN) at v = -1.5 m (u = 7, 8 m) and v = 1.5 m (u = 7 m)
+    with pytest.raises(so.SuspoptError, match=r"v = 1.5 m has 1 missing \(NaN\) heights, "
+                                              "the first at u = 7 m"):
+        read_crg(DATA / "handmade_straight.crg", lateral=(1.5,))
     with pytest.raises(so.SuspoptError, match="outside the file's grid"):
         read_crg(DATA / "handmade_straight.crg", lateral=(2.0,))
 

@@ -25,6 +25,7 @@ the file (and the line or column).
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -169,7 +170,10 @@ def read_crg(path, lateral=(0.0,)):
 
     Read with ``pyopencrg`` (grid, reference line and banking, without the file's
     modifiers); ``lateral`` = one v for one track, (v_left, v_right) for two (v > 0 is
-    left of the reference line, OpenCRG's convention).
+    left of the reference line, OpenCRG's convention).  A file pyopencrg reads with
+    errors (binary data cut short or re-encoded, e.g. by a line-ending conversion: it
+    then returns heights of 1e38) and a long section with missing (NaN) heights are
+    refused.
     """
     try:
         import pyopencrg
@@ -182,10 +186,16 @@ def read_crg(path, lateral=(0.0,)):
     if len(lateral) not in (1, 2):
         raise SuspoptError(f"lateral = {lateral!r}: one or two positions v [m] are required")
     try:
-        road = pyopencrg.read(str(path), apply_mods=False, check=False)
+        with warnings.catch_warnings():  # a corrupted file's casts warn; its errors are read
+            warnings.simplefilter("ignore", RuntimeWarning)
+            road = pyopencrg.read(str(path), apply_mods=False, check=False)
     except Exception as exc:  # noqa: BLE001 - any failure of the reader is the file's
         raise SuspoptError(f"{path}: not a readable OpenCRG file: {type(exc).__name__}: "
                            f"{' '.join(str(exc).split())[:200]}") from None
+    errors = list(getattr(road, "read_errors", None) or [])
+    if errors:  # e.g. binary data cut or re-encoded: pyopencrg reads it as garbage
+        raise SuspoptError(f"{path}: not a readable OpenCRG file: {errors[0]}"
+                           + (f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""))
     v = np.asarray(road.v, dtype=np.float64)
     for lv in lateral:
         if not v.min() - 1e-9 <= lv <= v.max() + 1e-9:
@@ -194,6 +204,12 @@ def read_crg(path, lateral=(0.0,)):
     sections = [road.long_section(lv) for lv in lateral]
     x = np.asarray(sections[0][0], dtype=np.float64)
     z = np.stack([np.asarray(s[1], dtype=np.float64) for s in sections])
+    for lv, zi in zip(lateral, z, strict=True):
+        bad = np.flatnonzero(~np.isfinite(zi))
+        if bad.size:
+            raise SuspoptError(f"{path}: the long section at v = {lv:g} m has {bad.size} "
+                               f"missing (NaN) heights, the first at u = {x[bad[0]]:g} m; "
+                               "choose another lateral position or fill the file's holes")
     return x, z[0] if len(lateral) == 1 else z
 
 
