@@ -53,6 +53,14 @@ def test_binding_wording():
     # a half car whose A(8) has a margin: no axis binds
     assert "axis" not in binding_text(_plan(0.4, 9.0, a8, model="half-car", binding_axis="z"))
     assert binding_text(_plan(1.15, 30.0, None)) is None  # an evaluated plan
+    # a per-segment limit that holds some segments is named, not "speed limits bind"
+    rms = {"smooth": 0.39, "rough": 1.15, "very_rough": 1.1499999999}
+    seg = {"exposure_limit": 1.15, "vdv_limit": None, "segment_rms_limit": 1.15}
+    assert binding_text(_plan(0.99, 19.3, seg, segment_weighted_rms=rms)) == (
+        "binding: the per-segment limits (segment_rms_limit on rough, very_rough; the other "
+        "segments at their speed limits); the daily exposure limits have a margin")
+    assert binding_text(_plan(1.15, 30.0, seg, segment_weighted_rms=rms)) == (
+        "binding: the A(8) limit; segment_rms_limit on rough, very_rough")
 
 
 def test_trips_text_speed_limits_bind_and_evdv_flagged(capsys):

@@ -85,7 +85,8 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message):  # noqa: D401 - argparse API
-        raise CliError(f"{self.prog}: {message}")
+        command = self.prog.removeprefix("suspopt").strip()  # "suspopt: error:" says the rest
+        raise CliError(f"{command}: {message}" if command else message)
 
 
 def _range_values(s: str, name: str) -> list[float]:

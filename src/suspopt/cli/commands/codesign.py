@@ -9,6 +9,8 @@ from .trips import add_limit_arguments, add_quiet_argument, limit_kwargs, plan_t
 HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together maximise "
         "trips per day under the A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and "
         "optional road-holding/travel limits")
+#: The label of the inner plan's certificate line (it does not cover the design).
+INNER = "certificate of this speed plan for this design (not of the design)"
 EXAMPLE = ("suspopt codesign --bounds spring_stiffness=15400:61600 --bounds damping=1000:9000\n"
            "  suspopt codesign --model half-car --travel-rms-limit 0.02")
 
@@ -97,7 +99,7 @@ def _run_half_car(car, route, args):
         "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
         f"{res.nominal_trips_per_day:.4f})",
-        design_line(res, bounds), plan_text(d["plan"], "its speed plan")])
+        design_line(res, bounds), plan_text(d["plan"], "its speed plan", certificate=INNER)])
     return d, text
 
 
@@ -122,5 +124,5 @@ def run(args):
         f"{k} = {v:.6g} {QUARTER_CAR_UNITS[k]}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
         f"{res.nominal_trips_per_day:.4f})", design_line(res, box),
-        plan_text(plan, "its speed plan")])
+        plan_text(plan, "its speed plan", certificate=INNER)])
     return d, text

@@ -13,7 +13,8 @@ HELP = ("speeds per segment [km/h] that maximise trips per day under the ISO 263
         "exposure A(8) limit [m/s^2], an optional eVDV limit [m/s^1.75] and optional "
         "per-segment limits, with a certificate")
 EXAMPLE = ("suspopt trips --exposure-limit 1.15 --vdv-limit 21\n"
-           "  suspopt trips --speeds-kmh 110,101,8.9        (evaluate a given plan)")
+           "  suspopt trips --speeds-kmh 110,101,8.9        (evaluate a given plan)\n"
+           "  suspopt trips --route segments.geojson --out plan.geojson   (speeds on the map)")
 
 #: A limit met to this fraction binds [-] (an optimum meets its binding limit to rounding).
 BINDS = 1e-6
@@ -124,10 +125,29 @@ def _binds(value: float, limit) -> bool:
     return limit is not None and float(value) >= float(limit) * (1 - BINDS)
 
 
+#: Per-segment limit (its key in ``limits``) -> the plan dict's per-segment values.
+SEGMENT_LIMITS = {"segment_rms_limit": "segment_weighted_rms",
+                  "tyre_force_ratio_limit": "segment_tyre_force_ratio",
+                  "travel_rms_limit": "segment_travel_rms"}
+
+
+def _segments_at(d: dict, limits: dict) -> list[str]:
+    """'segment_rms_limit on rough, very_rough' for each per-segment limit met with no
+    margin (empty when the dict has no per-segment values)."""
+    out = []
+    for key, values in SEGMENT_LIMITS.items():
+        at = [name for name, v in (d.get(values) or {}).items()
+              if v is not None and _binds(v, limits.get(key))]
+        if at:
+            out.append(f"{key} on {', '.join(at)}")
+    return out
+
+
 def binding_text(d: dict) -> str | None:
     """What binds an optimised plan (its ``limits``): the daily exposure limits that are met
-    with no margin, else "speed limits bind" (the A(8) and eVDV limits have slack, so the
-    segments' speed limits, or a per-segment limit, hold the speeds); None for a plan
+    with no margin (and the half car's binding axis), then the per-segment limits met with
+    no margin and on which segments; with neither, "speed limits bind" (the A(8) and eVDV
+    limits have slack, so the segments' speed limits hold the speeds); None for a plan
     evaluated at given speeds (nothing was optimised)."""
     limits = d.get("limits")
     if not limits:
@@ -135,12 +155,17 @@ def binding_text(d: dict) -> str | None:
     daily = [name for name, value, key in (("A(8)", d["exposure_a8"], "exposure_limit"),
                                           ("eVDV", d["vdv_estimate"], "vdv_limit"))
              if _binds(value, limits.get(key))]
+    per_segment = _segments_at(d, limits)
     if not daily:
+        if per_segment:
+            return (f"binding: the per-segment limits ({'; '.join(per_segment)}; the other "
+                    "segments at their speed limits); the daily exposure limits have a margin")
         return "binding: speed limits bind (the daily exposure limits have a margin)"
     axis = ""
     if d.get("model") == "half-car" and "A(8)" in daily:
         axis = f"; binding axis {d['binding_axis']}"
-    return f"binding: the {' and '.join(daily)} limit{'s' if len(daily) > 1 else ''}{axis}"
+    text = f"binding: the {' and '.join(daily)} limit{'s' if len(daily) > 1 else ''}{axis}"
+    return text + "".join(f"; {p}" for p in per_segment)
 
 
 def _vdv_text(vdv: float) -> str:
@@ -149,8 +174,10 @@ def _vdv_text(vdv: float) -> str:
             + ("ABOVE " if over else "") + f"the EU limit value {VDV_LIMIT_VALUE:g})")
 
 
-def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
-    """A small table of a plan's dict; ``band`` (f_min, f_max) [Hz] of the rule it used."""
+def plan_text(d: dict, title: str, band=DEFAULT_BAND, certificate: str = "certificate") -> str:
+    """A small table of a plan's dict; ``band`` (f_min, f_max) [Hz] of the rule it used;
+    ``certificate`` the label of its certificate line (a co-design's says it is the inner
+    plan's)."""
     lines = [title,
              f"{'segment':<12}{'speed km/h':>11}{'a_w m/s^2':>11}{'F/F_static':>11}"
              f"{'travel m':>10}{'h/day':>8}"]
@@ -172,7 +199,7 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND) -> str:
     cert = d.get("certificate")
     if cert:
         gap = cert.get("relative_gap")
-        lines.append(f"certificate: global={cert['global']}  method: {cert['method']}"
+        lines.append(f"{certificate}: global={cert['global']}  method: {cert['method']}"
                      + (f"  relative gap {gap:.2e}" if gap is not None else ""))
         if "status" in cert:  # the half car's: what was proven
             why = cert.get("not_global_because")
