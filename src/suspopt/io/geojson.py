@@ -18,7 +18,6 @@ input unchanged.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from ..errors import SuspoptError
@@ -26,7 +25,7 @@ from ..files.atomic import WRITTEN_BY, atomic_path, to_jsonable
 from ..files.tables import TABLE_FORMATS, table_refusal, write_table
 from ..units import KMH
 
-__all__ = ["plan_geojson", "write_plan", "PLAN_FORMATS", "NO_GEOMETRY"]
+__all__ = ["plan_geojson", "write_plan", "route_geometries", "PLAN_FORMATS", "NO_GEOMETRY"]
 
 #: File suffixes :func:`write_plan` writes.
 PLAN_FORMATS = (*TABLE_FORMATS, ".geojson")
@@ -35,15 +34,14 @@ NO_GEOMETRY = ("GeoJSON out needs a route read from a .geojson file of LineStrin
                "segments' geometry); this route has none: write .csv, .parquet or .json")
 
 
-def _route_geometries(route, plan_names) -> list:
+def route_geometries(route) -> list:
+    """Each segment's GeoJSON geometry, in route order; SuspoptError (one line) when a
+    segment has none (a route not read from GeoJSON)."""
     segs = list(getattr(route, "segments", ()))
-    names = [s.name for s in segs]
-    if names != list(plan_names):
-        raise SuspoptError(f"route segments {names} are not the plan's {list(plan_names)}; "
-                           "give the route the plan was made for")
-    missing = [s.name for s in segs if s.geometry is None]
-    if missing:
-        raise SuspoptError(f"segment {missing[0]!r} has no geometry: {NO_GEOMETRY}")
+    missing = [s.name for s in segs if getattr(s, "geometry", None) is None]
+    if missing or not segs:
+        where = f"segment {missing[0]!r} has no geometry: " if missing else ""
+        raise SuspoptError(f"{where}{NO_GEOMETRY}")
     return [s.geometry for s in segs]
 
 
@@ -71,7 +69,10 @@ def plan_geojson(plan, route) -> dict:
     from .. import __version__
 
     df = plan.to_frame()
-    geometries = _route_geometries(route, df["segment"])
+    geometries = route_geometries(route)
+    if list(route.names) != list(df["segment"]):
+        raise SuspoptError(f"route segments {list(route.names)} are not the plan's "
+                           f"{list(df['segment'])}; give the route the plan was made for")
     limits = {s.name: s.speed_limit / KMH for s in route.segments}
     units = {"name": "-", **{c: u for c, u in df.attrs["units"].items() if c != "segment"},
              "speed_limit_kmh": "km/h"}
@@ -81,10 +82,9 @@ def plan_geojson(plan, route) -> dict:
         props = {"name": name, **rec, "speed_limit_kmh": limits[name]}
         features.append({"type": "Feature", "geometry": geom,
                          "properties": to_jsonable(props)})
-    totals = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-              for k, v in df.attrs["plan"].items()}
     return {"type": "FeatureCollection", "features": features, "units": units,
-            "plan": to_jsonable(totals), "written_by": WRITTEN_BY, "version": __version__}
+            "plan": to_jsonable(df.attrs["plan"]), "written_by": WRITTEN_BY,
+            "version": __version__}
 
 
 def write_plan(plan, path, route=None) -> Path:

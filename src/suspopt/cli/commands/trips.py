@@ -328,10 +328,13 @@ def _check_geometry(out, route) -> None:
     """A ``.geojson`` ``--out`` needs a route with geometry: refused before any work."""
     if out is None or Path(out).suffix.lower() != ".geojson":
         return
-    from ...io.geojson import NO_GEOMETRY
+    from ...errors import SuspoptError
+    from ...io.geojson import route_geometries
 
-    if any(s.geometry is None for s in route.segments):
-        raise CliError(f"--out {str(out)!r}: {NO_GEOMETRY}")
+    try:
+        route_geometries(route)
+    except SuspoptError as exc:
+        raise CliError(f"--out {str(out)!r}: {exc}") from None
 
 
 def _written(plan, route, d, text, out):
