@@ -4,8 +4,10 @@
 quarter car (whose convex program is :mod:`.optimise`): a
 :class:`~suspopt.models.half_car.HalfCar` (:mod:`.half_car_plan`) or any
 :class:`~suspopt.models.linear.LinearModel` (:mod:`.linear_plan`), from the model's
-:class:`~.plan.PlanSpec`.  The v^(w-1) scaling behind the quarter car's convex program
-does not hold in general (a wheelbase filter; several exposure axes), so:
+:class:`~.plan.PlanSpec`.  A model with one wheel input (the spec's ``power_law_exact``)
+on power-law roads with every w >= 2 has the quarter car's v^(w-1) scaling and takes its
+convex program (:mod:`.convex_plan`).  Otherwise the scaling does not hold (a wheelbase
+filter), so:
 
 * **one segment**: with fractional trips A(8)^2 = (H / 8 h) a^2(v) does not depend on the
   trip time and trips grow with v, so the plan is the fastest speed meeting every limit
@@ -39,6 +41,7 @@ from ..errors import InfeasibleError, SuspoptError
 from ..units import KMH
 from .branch_bound import MAX_CELLS, RoutePlan, build_kinds
 from .convex import GAP_TOLERANCE
+from .convex_plan import convex_spec_plan, is_convex_route
 from .duals import VDV_K
 from .lagrangian import LagrangianResult, Problem
 from .limits import Limits
@@ -47,9 +50,10 @@ from .plan import (
     OptimalSpeedPlan,
     PlanSpec,
     check_route,
+    finish_plan,
     kinds_of,
     plan_from_mean_squares,
-    plan_status,
+    spec_caps,
 )
 
 __all__ = ["optimise_spec", "dose_problem", "PlanSetup", "fastest_feasible", "certificate"]
@@ -100,7 +104,7 @@ class PlanSetup:
         self.first = first
         self.response = spec.response([route.segments[i].road for i in first],
                                       np.full(first.size, v_min), self.channels)
-        self.caps = _caps(spec, limits, self.index)
+        self.caps = spec_caps(spec, limits, self.index)
         self.x_lo = np.full(first.size, math.log(v_min))
         self.x_hi = np.log(v_hi[first])
         self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
@@ -335,45 +339,19 @@ def certificate(res, hours, trips, extra):
     return cert
 
 
-def _checks(plan, limits: Limits):
-    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
-    for name, attr in (("segment_rms_limit", "segment_weighted_rms"),
-                       ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
-                       ("travel_rms_limit", "segment_travel_rms")):
-        if getattr(limits, name) is not None:
-            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
-    if limits.vdv_limit is not None:
-        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
-    return checks
-
-
-def _caps(spec: PlanSpec, limits: Limits, index: dict) -> dict:
-    """{channel index: mean-square cap} of the per-segment limits; SuspoptError for a limit
-    whose outputs the model lacks."""
-    caps = {}
-    for name in LIMIT_GROUPS:
-        value = getattr(limits, name)
-        if value is None:
-            continue
-        chans = spec.groups.get(name, ())
-        if not chans:
-            need = {"tyre_force_ratio_limit": "a tyre force ('tyre_force' or "
-                    "'<wheel>_tyre_force')", "travel_rms_limit": "a suspension travel "
-                    "('travel' or '<wheel>_travel')"}.get(name, "an exposure axis")
-            raise SuspoptError(f"{name} = {value:g} needs {need} output; {spec.who} has "
-                               "none (give the output, or leave the limit unset)")
-        for c in chans:
-            caps[index[c]] = value ** 2
-    return caps
-
-
 def optimise_spec(spec: PlanSpec, route, limits: Limits,
                   whole_trips: bool = False) -> OptimalSpeedPlan:
     """The trip-maximising plan of the spec's model under ``limits`` (module notes; the
     arguments of :func:`suspopt.optimise_speeds`).  Raises InfeasibleError when no plan
-    meets them."""
-    from .optimise import VERIFY_TOLERANCE, plan_message
+    meets them.
 
+    A spec with ``power_law_exact`` (one wheel input) on a route of power-law roads with
+    every w >= 2 takes the convex program (:func:`~.convex_plan.convex_spec_plan`); the
+    decomposition only where that program's per-axis relaxation does not settle it."""
+    if spec.power_law_exact and is_convex_route(route):
+        plan = convex_spec_plan(spec, route, limits, whole_trips)
+        if plan is not None:
+            return plan
     setup = PlanSetup(spec, route, limits)
     hours = route.driving_hours
     extra = {"vdv": limits.vdv_limit is not None, "axes": list(spec.dose), "who": spec.who,
@@ -393,35 +371,4 @@ def optimise_spec(spec: PlanSpec, route, limits: Limits,
     v = np.exp(res.x)
     n = hours / float(np.sum(setup.seg_w / v)) if trips is None else trips
     plan = setup.plan(v, n)
-    checks = _checks(plan, limits)
-    worst = max(val / lim - 1.0 for val, lim in checks.values())
-    cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
-    cert["max_relative_limit_excess"] = float(worst)
-    cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
-    cert["binding_axis"] = plan.binding_axis
-    if plan.exposure_point is not None:
-        cert["exposure_point"] = plan.exposure_point
-    if spec.reference is not None:
-        cert["default_rule_relative_difference"] = _default_difference(spec, route, plan)
-    cert["global"] = bool(cert["global"] and cert["verified"])
-    cert["status"] = plan_status(cert["verified"], cert["global"])
-    msg = plan_message(plan, limits, cert, checks) + spec.binding_note(plan.binding_axis)
-    return OptimalSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
-                            success=cert["verified"], message=msg, certificate=cert,
-                            limits=limits.to_dict(), whole_trips=bool(whole_trips))
-
-
-def _default_difference(spec: PlanSpec, route, plan) -> float:
-    """Largest relative difference of the plan's exposure-axis mean squares from the
-    model's own default rule at the plan's speeds [-]."""
-    worst = 0.0
-    try:
-        for axis, ch in spec.dose.items():
-            for s in route.segments:
-                ref = spec.reference(s.road, plan.speeds_kmh[s.name] * KMH, ch)
-                mine = plan.segment_axis_rms[axis][s.name] ** 2
-                if ref > 0:
-                    worst = max(worst, abs(mine - ref) / ref)
-    except SuspoptError:  # pragma: no cover - a speed outside the default rule's range
-        return math.nan
-    return float(worst) if math.isfinite(worst) else math.inf
+    return finish_plan(spec, plan, limits, cert, whole_trips, route)

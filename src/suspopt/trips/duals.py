@@ -45,7 +45,7 @@ from ..metrics.iso2631 import EVDV_FACTOR
 
 __all__ = ["VDV_K", "seg_min", "dual_solve", "fractional_dual", "seg_min3", "vdv_residuals",
            "two_dual", "two_newton", "dual_solve_vdv", "restore_feasible",
-           "min_dose_within_time", "fastest_under_dose"]
+           "min_dose_within_time", "fastest_under_dose", "dual_solve_pair"]
 
 #: eVDV^4 = VDV_K sum_i a_i^4 T_i with T_i in [h] (1.4^4 3600 s/h; ISO 2631-1 / BS 6841).
 VDV_K = EVDV_FACTOR ** 4 * 3600.0
@@ -397,3 +397,42 @@ def fastest_under_dose(c, p, lo, cap, iters=200):
     tau, mu = taus(s_hi), float(np.exp(s_hi))
     _, vals = seg_min(1.0, mu * c, p, lo)
     return tau, mu, max(float(tau.sum() - (np.sum(vals) - mu * cap)), 0.0)
+
+
+def dual_solve_pair(A1, A2, p, lo, iters=200):
+    """Exact solution of min sum tau s.t. sum A1 tau^p <= sum tau, sum A2 tau^p <= sum tau,
+    tau >= lo: two constraints with the same exponents (two exposure axes).
+
+    For theta in [0, 1] the combination theta g1 + (1 - theta) g2 <= 0 is implied by both
+    constraints, so its exact 1-D program (:func:`dual_solve`, weight
+    theta A1 + (1 - theta) A2) is a relaxation whose dual bound (multipliers
+    lam theta, lam (1 - theta)) bounds the joint optimum; at the theta where its plan
+    meets both with equality the bound is tight (strong duality; Boyd & Vandenberghe
+    2004, 5.2.3).  g1 - g2 of that plan falls from theta = 0 to 1, so theta is found by
+    bisection; the plan is then made exactly feasible by the least growth of tau
+    (:func:`restore_feasible`: every dose per unit time falls as tau grows).
+
+    Returns (tau, (l1, l2) multipliers, lower bound on sum tau [h]).
+    """
+    A1, A2, p, lo = (np.asarray(x, float) for x in (A1, A2, p, lo))
+
+    def at(theta):
+        w = theta * A1 + (1.0 - theta) * A2
+        tau, lam, _ = dual_solve(w, p, lo, 1.0)
+        return tau, float(lam), float(fractional_dual(lam, w, p, lo, 1.0))
+
+    def resid(tau):
+        return vdv_residuals(tau, A1, p, A2, p)
+
+    t_lo, t_hi, lower, best = 0.0, 1.0, -np.inf, None
+    for _ in range(iters):
+        mid = 0.5 * (t_lo + t_hi)
+        tau, lam, bound = at(mid)
+        if bound > lower:
+            lower, best = bound, (lam * mid, lam * (1.0 - mid))
+        g1, g2 = resid(tau)
+        t_lo, t_hi = (mid, t_hi) if g1 > g2 else (t_lo, mid)
+        if t_hi - t_lo < 1e-16:
+            break
+    tau = restore_feasible(tau, lambda t: max(resid(t)) <= 0, lambda t, f: t * f)
+    return tau, best, lower

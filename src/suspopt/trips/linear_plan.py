@@ -108,7 +108,8 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
         min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name,
         reference=_reference(model),
         design_fields=tuple(model.fields),
-        check_design=lambda field, label, value: model.fields[field].check(label, value))
+        check_design=lambda field, label, value: model.fields[field].check(label, value),
+        power_law_exact=len({(w.position, w.track) for w in model.wheels}) == 1)
 
 
 register_plan_spec(LinearModel, linear_model_spec)

@@ -18,27 +18,25 @@ from .._jax import x64
 from ..errors import InfeasibleError, SuspoptError
 from ..models.vehicle import QuarterCar
 from ..units import KMH
-from .convex import GAP_TOLERANCE, solve_fractional_convex, solve_fractional_convex_vdv
+from .convex import GAP_TOLERANCE
+from .convex_plan import is_convex_route, solve_convex
 from .decomposition import optimise_spec
 from .evaluation import OUTPUTS3, evaluate_speeds, segment_mean_squares
 from .general import general_plan, general_speed_bounds
-from .limits import PER_SEGMENT_LIMITS, Limits
-from .plan import OptimalSpeedPlan, SpeedPlan, has_plan_spec, plan_spec
+from .limits import Limits
+from .plan import (
+    VERIFY_TOLERANCE,
+    OptimalSpeedPlan,
+    SpeedPlan,
+    has_plan_spec,
+    plan_checks,
+    plan_message,
+    plan_spec,
+)
 from .route import Route
-from .whole import whole_convex, whole_convex_vdv
 
 __all__ = ["OptimalSpeedPlan", "optimise_speeds", "plan_under", "plan_message",
            "is_convex_route", "power_coefficients", "power_speed_bounds", "VERIFY_TOLERANCE"]
-
-#: A plan is verified when no limit is exceeded by more than this (relative) [-].
-VERIFY_TOLERANCE = 1e-6
-
-
-def is_convex_route(route: Route) -> bool:
-    """True when every segment is a scalar power-law road with waviness >= 2."""
-    return all(bool(getattr(s.road, "is_power_law", False)) and np.ndim(s.road.waviness) == 0
-               and float(s.road.waviness) >= 2.0 for s in route.segments)
-
 
 def power_coefficients(qc, route, grid) -> dict:
     """Mean squares at 1 m/s per segment: {output: array (n_seg,) + qc batch shape}."""
@@ -90,48 +88,7 @@ def _convex_plan(qc, route, limits: Limits, whole_trips, grid):
     if not (np.all(np.isfinite(c)) and np.all(np.isfinite(lo)) and np.all(lo > 0)):
         raise SuspoptError("the route's doses or trip times are not representable in floating "
                            "point (a segment too long, too rough or a speed limit too low)")
-    if limits.vdv_limit is not None:
-        if not whole_trips:
-            tau, cert = solve_fractional_convex_vdv(c, p, lo, hours, limits)
-            return tau, None, cert
-        return whole_convex_vdv(c, p, lo, hours, limits)
-    if not whole_trips:
-        tau, cert = solve_fractional_convex(c, p, lo, hours, limits)
-        return tau, None, cert
-    return whole_convex(c, p, lo, hours, limits)
-
-
-def _verify(plan, limits: Limits):
-    """{check: (value, limit)} of the plan re-evaluated by the model."""
-    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
-    for name, _key, attr in PER_SEGMENT_LIMITS:
-        if getattr(limits, name) is not None:
-            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
-    if limits.vdv_limit is not None:
-        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
-    return checks
-
-
-def plan_message(plan, limits: Limits, cert: dict, checks: dict) -> str:
-    """The message of a plan, from its verification: what it reaches and how proven, or,
-    when the re-evaluated plan exceeds a limit, which one and by how much.
-
-    ``checks`` is {check: (value, limit)}; ``cert`` carries ``verified`` and ``global``.
-    """
-    evdv = f", eVDV = {plan.vdv_estimate:.4g} m/s^1.75" if limits.vdv_limit is not None else ""
-    head = f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2{evdv}"
-    if not cert["verified"]:
-        name, (value, lim) = max(checks.items(), key=lambda kv: kv[1][0] / kv[1][1])
-        return (f"{head}: verification failed, the plan exceeds {name} = {lim:g} by "
-                f"{100 * (value / lim - 1):.3g} % (re-evaluated by the model); not a valid "
-                "plan")
-    if cert["global"]:
-        proof = "certified global optimum"
-    elif "not_global_because" in cert:
-        proof = f"not certified: {cert['not_global_because']}"
-    else:
-        proof = "best of several local optima"
-    return f"{head} ({proof})"
+    return solve_convex(c, p, lo, hours, limits, whole_trips)
 
 
 @x64
@@ -207,10 +164,12 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     :class:`~suspopt.models.linear.LinearModel` with exposure axes) is planned from its
     exposure axes: A(8) = max_c k_c A_c(8) (EU 2002/44/EC Annex B; ISO 2631-1 7.2) with
     every axis a daily limit, the per-segment limits on every tyre-force and travel output
-    (SuspoptError for a limit whose output the model lacks), and a certificate by
-    Lagrangian dual decomposition with proven per-segment minima
-    (:mod:`suspopt.trips.decomposition`; the plan has ``exposure_axes`` and
-    ``binding_axis``; the half car's exposure is at the seat, :mod:`.half_car_plan`).
+    (SuspoptError for a limit whose output the model lacks); the plan has
+    ``exposure_axes`` and ``binding_axis`` (the half car's exposure is at the seat,
+    :mod:`.half_car_plan`).  A model with one wheel input on power-law roads with every
+    w_i >= 2 takes the quarter car's convex program below, each axis a constraint
+    (:mod:`suspopt.trips.convex_plan`); otherwise the certificate is by Lagrangian dual
+    decomposition with proven per-segment minima (:mod:`suspopt.trips.decomposition`).
 
     On power-law roads with every waviness w_i >= 2 the problem is convex (decisions:
     per-trip segment times tau_i = D_i / v_i; :mod:`suspopt.trips.duals`), solved
@@ -262,7 +221,7 @@ def plan_under(qc: QuarterCar, route: Route, limits: Limits, whole_trips: bool =
         raise SuspoptError("the optimal plan's speeds are not representable in floating point "
                            "(limits or route too extreme)")
     plan = evaluate_speeds(qc, route, speeds_kmh, grid=grid, trips_per_day=trips)
-    checks = _verify(plan, limits)
+    checks = plan_checks(plan, limits)
     worst = max(v / lim - 1.0 for v, lim in checks.values())
     cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
     cert["max_relative_limit_excess"] = float(worst)

@@ -26,6 +26,7 @@ names: :mod:`.linear_plan`; the half car's: :mod:`.half_car_plan`).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
@@ -40,7 +41,11 @@ from .segment_response import road_key
 __all__ = ["SpeedPlan", "OptimalSpeedPlan", "PlanSpec", "PLAN_STATUSES", "plan_status",
            "plan_spec", "register_plan_spec", "plan_from_mean_squares", "kinds_of",
            "evaluate_spec", "spec_mean_squares", "LIMIT_GROUPS", "has_plan_spec",
-           "speeds_to_array", "check_route"]
+           "speeds_to_array", "check_route", "VERIFY_TOLERANCE", "plan_checks", "plan_message",
+           "spec_caps", "finish_plan"]
+
+#: A plan is verified when no limit is exceeded by more than this (relative) [-].
+VERIFY_TOLERANCE = 1e-6
 
 #: What a plan's own evidence proves, in one vocabulary for every model (a certificate's
 #: ``status``, the plans table's ``status`` column; see :func:`plan_status`).
@@ -199,7 +204,10 @@ class PlanSpec:
     model's mean square on its own default rule (the certificate's
     ``default_rule_relative_difference``); ``design_fields``: the fields a codesign may
     design, ``default_box()``: its default box (None: bounds are required),
-    ``check_design(field, label, value)``: SuspoptError unless value is admissible.
+    ``check_design(field, label, value)``: SuspoptError unless value is admissible;
+    ``power_law_exact``: every mean square is E[y^2](v) = v^(w-1) E[y^2](1 m/s) exactly on a
+    power-law road (one wheel input: no delays; :mod:`.rule_response`), so its plans on
+    roads with w >= 2 are the convex program (:mod:`.convex_plan`).
     """
 
     dose: dict
@@ -217,6 +225,7 @@ class PlanSpec:
     design_fields: tuple = ()
     default_box: Callable | None = None
     check_design: Callable | None = None
+    power_law_exact: bool = False
 
     def channels(self) -> tuple[list, dict]:
         """(channels, {name: index}) of every response a plan reports, doses first
@@ -386,3 +395,100 @@ def evaluate_spec(spec: PlanSpec, route, speeds_kmh, trips_per_day=None) -> Spee
     if not np.all(np.isfinite(ms)):
         raise SuspoptError(f"{spec.who}'s responses are not finite at these speeds")
     return plan_from_mean_squares(spec, route, v_kmh, ms, trips)
+
+
+def plan_checks(plan, limits) -> dict:
+    """{check: (value, limit)} of a plan re-evaluated by the model: A(8), each per-segment
+    limit set (its largest segment), and eVDV with a VDV limit."""
+    checks = {"exposure_a8": (plan.exposure, limits.exposure_limit)}
+    for name, attr in (("segment_rms_limit", "segment_weighted_rms"),
+                       ("tyre_force_ratio_limit", "segment_tyre_force_ratio"),
+                       ("travel_rms_limit", "segment_travel_rms")):
+        if getattr(limits, name) is not None:
+            checks[name] = (max(getattr(plan, attr).values()), getattr(limits, name))
+    if limits.vdv_limit is not None:
+        checks["vdv_estimate"] = (plan.vdv_estimate, limits.vdv_limit)
+    return checks
+
+
+def plan_message(plan, limits, cert: dict, checks: dict) -> str:
+    """The message of a plan, from its verification: what it reaches and how proven, or,
+    when the re-evaluated plan exceeds a limit, which one and by how much.
+
+    ``checks`` is {check: (value, limit)}; ``cert`` carries ``verified`` and ``global``.
+    """
+    evdv = f", eVDV = {plan.vdv_estimate:.4g} m/s^1.75" if limits.vdv_limit is not None else ""
+    head = f"{plan.trips_per_day:.4g} trips/day at A(8) = {plan.exposure:.4g} m/s^2{evdv}"
+    if not cert["verified"]:
+        name, (value, lim) = max(checks.items(), key=lambda kv: kv[1][0] / kv[1][1])
+        return (f"{head}: verification failed, the plan exceeds {name} = {lim:g} by "
+                f"{100 * (value / lim - 1):.3g} % (re-evaluated by the model); not a valid "
+                "plan")
+    if cert["global"]:
+        proof = "certified global optimum"
+    elif "not_global_because" in cert:
+        proof = f"not certified: {cert['not_global_because']}"
+    else:
+        proof = "best of several local optima"
+    return f"{head} ({proof})"
+
+
+def spec_caps(spec: PlanSpec, limits, index: dict) -> dict:
+    """{channel index: mean-square cap} of the per-segment limits; SuspoptError for a limit
+    whose outputs the model lacks."""
+    caps = {}
+    for name in LIMIT_GROUPS:
+        value = getattr(limits, name)
+        if value is None:
+            continue
+        chans = spec.groups.get(name, ())
+        if not chans:
+            need = {"tyre_force_ratio_limit": "a tyre force ('tyre_force' or "
+                    "'<wheel>_tyre_force')", "travel_rms_limit": "a suspension travel "
+                    "('travel' or '<wheel>_travel')"}.get(name, "an exposure axis")
+            raise SuspoptError(f"{name} = {value:g} needs {need} output; {spec.who} has "
+                               "none (give the output, or leave the limit unset)")
+        for c in chans:
+            caps[index[c]] = value ** 2
+    return caps
+
+
+def finish_plan(spec: PlanSpec, plan: SpeedPlan, limits, cert: dict, whole_trips: bool,
+                route=None) -> OptimalSpeedPlan:
+    """The :class:`OptimalSpeedPlan` of a spec's plan (re-evaluated by the model) and its
+    certificate: ``verified`` against every limit (:func:`plan_checks`, to
+    :data:`VERIFY_TOLERANCE`), ``global`` only for a verified plan, ``status``
+    (:func:`plan_status`), the message; with ``route`` and the spec's ``reference``, the
+    certificate's ``default_rule_relative_difference``."""
+    checks = plan_checks(plan, limits)
+    worst = max(val / lim - 1.0 for val, lim in checks.values())
+    cert["verified"] = bool(worst <= VERIFY_TOLERANCE)
+    cert["max_relative_limit_excess"] = float(worst)
+    cert["plan"] = "fastest whole trips" if whole_trips else "fractional trips"
+    cert["binding_axis"] = plan.binding_axis
+    if plan.exposure_point is not None:
+        cert["exposure_point"] = plan.exposure_point
+    if spec.reference is not None and route is not None:
+        cert["default_rule_relative_difference"] = _default_difference(spec, route, plan)
+    cert["global"] = bool(cert["global"] and cert["verified"])
+    cert["status"] = plan_status(cert["verified"], cert["global"])
+    msg = plan_message(plan, limits, cert, checks) + spec.binding_note(plan.binding_axis)
+    return OptimalSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
+                            success=cert["verified"], message=msg, certificate=cert,
+                            limits=limits.to_dict(), whole_trips=bool(whole_trips))
+
+
+def _default_difference(spec: PlanSpec, route, plan) -> float:
+    """Largest relative difference of the plan's exposure-axis mean squares from the
+    model's own default rule at the plan's speeds [-]."""
+    worst = 0.0
+    try:
+        for axis, ch in spec.dose.items():
+            for s in route.segments:
+                ref = spec.reference(s.road, plan.speeds_kmh[s.name] * KMH, ch)
+                mine = plan.segment_axis_rms[axis][s.name] ** 2
+                if ref > 0:
+                    worst = max(worst, abs(mine - ref) / ref)
+    except SuspoptError:  # pragma: no cover - a speed outside the default rule's range
+        return math.nan
+    return float(worst) if math.isfinite(worst) else math.inf
