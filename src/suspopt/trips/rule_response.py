@@ -254,18 +254,19 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
     d = wheel_spacings(model)
     names = model.output_names
     rows = [names.index(c.output) for c in channels]
-    kinds = []
+    kinds, rules = [], {}
     for road, v in zip(roads, np.asarray(v_lo, float), strict=True):
         check_power_law(road)
-        grid = default_rule(model, float(v), *band)
-        keep = np.asarray(grid.weights) > 0
-        omega = np.asarray(grid.omega)[keep]
-        g, e = road_factor(road, omega, np.asarray(grid.weights)[keep])
-        h = np.asarray(frequency_response(model, omega))[rows]          # (C, W, N)
-        a, cp, spans = _pair_terms(h, d)
-        wsq = np.array([c.factor * np.asarray(weighting_magnitude_squared(c.weighting,
-                                                                          omega / _TWO_PI))
-                        for c in channels])
+        if float(v) not in rules:   # kinds of one lowest speed share the rule and H
+            grid = default_rule(model, float(v), *band)
+            keep = np.asarray(grid.weights) > 0
+            omega = np.asarray(grid.omega)[keep]
+            h = np.asarray(frequency_response(model, omega))[rows]      # (C, W, N)
+            wsq = np.array([c.factor * np.asarray(weighting_magnitude_squared(
+                c.weighting, omega / _TWO_PI)) for c in channels])
+            rules[float(v)] = (omega, np.asarray(grid.weights)[keep], _pair_terms(h, d), wsq)
+        omega, weights, (a, cp, spans), wsq = rules[float(v)]
+        g, e = road_factor(road, omega, weights)
         kinds.append(RuleKind(omega[None, :] * spans[:, None], g, e, wsq * a,
                               wsq[:, None, :] * np.abs(cp), -np.angle(cp), int(omega.size)))
     return RuleResponse(channels, kinds)
