@@ -292,6 +292,74 @@ def _check_inputs(vehicle, route):
     return vehicle, route
 
 
+def _tasks_1_2(vehicle, qc, report_grid, box, bar, step) -> dict:
+    """Tasks 1 and 2: modes, transfer functions, PSDs, the damping study, the optima, the
+    Pareto front (independent of the route)."""
+    r = {}
+    for compute in (lambda: _task1(vehicle), lambda: _task2_psds(qc, report_grid),
+                    lambda: _damping_study(vehicle, qc, report_grid)):
+        step()
+        r.update(compute())
+        bar.update()
+    step()
+    r["continuous_optima"], at_grid = _continuous_optima(qc, r["stiffness"], box["damping"])
+    r["optimal_damping"]["comfort_damping_continuous"] = at_grid["sprung_accel"]
+    r["optimal_damping"]["grip_damping_continuous"] = at_grid["tyre_force"]
+    bar.update()
+    step()
+    r.update(_pareto_step(qc, r["stiffness"], r["optimal_damping"], r["task2_rms"], box))
+    bar.update()
+    return r
+
+
+def _task3(vehicle, route, qc, box, bar, step, notes) -> dict:
+    """Task 3 on the route: rms against speed, the plans, the co-design and the band."""
+    r = {}
+    for compute in (lambda: _speed_curves(qc, route),
+                    lambda: {"plans": _evaluated_plans(qc, route, notes)},
+                    lambda: _optimised_plans(qc, route),
+                    lambda: codesign_step(vehicle, route, box, r["optimised_plan"], notes),
+                    lambda: _band_step(qc, route, r, notes)):
+        step()
+        r.update(compute())
+        bar.update()
+    return r
+
+
+@x64
+def _in_float64(fn):
+    """``fn()`` under float64 (a worker thread's JAX context is its own)."""
+    return fn()
+
+
+def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
+    """Every step of the study: (results, notes).
+
+    Tasks 1-2 run in a second thread beside Task 3 and the half-car section (which
+    needs Task 3's optimised plan): the two share no result, and most of their time is
+    XLA compiling, which releases the GIL, so on two cores they overlap.  Each step's
+    numbers are those of a sequential run (each kernel is deterministic); the notes
+    keep the sequential order (Task 3's, then the half car's).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    qc = vehicle.corner("front")
+    report_grid = FrequencyGrid.uniform(0.1, 50.0, 0.01)
+    box = default_design_box(vehicle.front.spring_stiffness)
+    notes = []
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report") as pool:
+        first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
+                                                            bar, step))
+        try:
+            r = _task3(vehicle, route, qc, box, bar, step, notes)
+            r["half_car"] = run_half_car(
+                vehicle, route, r["optimised_plan"], notes=notes,
+                step=lambda name: bar.update() if name is None else step())
+        finally:
+            r_first = first.result()  # its exception, if any, after ours
+    return {**r_first, **r}, notes
+
+
 @x64
 def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
               progress: bool = False, bar=None) -> Study:
@@ -320,38 +388,9 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
     vehicle, route = _check_inputs(vehicle, route)
     own_bar = bar is None
     bar = progress_bar(len(STEPS), progress) if own_bar else bar
-    steps = iter(STEPS)
-
-    def step():
-        bar.set_postfix_str(next(steps))
-
-    notes, r = [], {}
+    bar.set_postfix_str("computing")
     try:
-        qc = vehicle.corner("front")
-        report_grid = FrequencyGrid.uniform(0.1, 50.0, 0.01)
-        box = default_design_box(vehicle.front.spring_stiffness)
-        for compute in (lambda: _task1(vehicle), lambda: _task2_psds(qc, report_grid),
-                        lambda: _damping_study(vehicle, qc, report_grid)):
-            step()
-            r.update(compute())
-            bar.update()
-        step()
-        r["continuous_optima"], at_grid = _continuous_optima(qc, r["stiffness"], box["damping"])
-        r["optimal_damping"]["comfort_damping_continuous"] = at_grid["sprung_accel"]
-        r["optimal_damping"]["grip_damping_continuous"] = at_grid["tyre_force"]
-        bar.update()
-        for compute in (lambda: _pareto_step(qc, r["stiffness"], r["optimal_damping"],
-                                             r["task2_rms"], box),
-                        lambda: _speed_curves(qc, route),
-                        lambda: {"plans": _evaluated_plans(qc, route, notes)},
-                        lambda: _optimised_plans(qc, route),
-                        lambda: codesign_step(vehicle, route, box, r["optimised_plan"], notes),
-                        lambda: _band_step(qc, route, r, notes)):
-            step()
-            r.update(compute())
-            bar.update()
-        r["half_car"] = run_half_car(vehicle, route, r["optimised_plan"], notes=notes,
-                                     step=lambda name: bar.update() if name is None else step())
+        r, notes = _compute(vehicle, route, bar, lambda: None)
     finally:
         if own_bar:
             bar.close()
