@@ -91,11 +91,16 @@ def test_every_table_written_and_readable(report):
                 "half_car_flat_ride_grid"}
     assert expected == {Path(t).stem for t in tables}
     for name in tables:
-        df = pd.read_csv(report["out"] / name)
+        df = so.read_table(report["out"] / name)
         assert len(df) > 0 and df.shape[1] > 1, name
-    grid = pd.read_csv(report["out"] / "rms_vs_damping.csv")
+        # issue 19 section 2: every numeric column comes back with its unit
+        numeric = [c for c in df.columns if df[c].dtype.kind in "fi"]
+        assert numeric and set(numeric) <= set(df.attrs["units"]), (name, numeric,
+                                                                     df.attrs["units"])
+    assert so.read_table(report["out"] / "speed_plans.csv").attrs["units"]["speed_kmh"] == "km/h"
+    grid = so.read_table(report["out"] / "rms_vs_damping.csv")
     assert len(grid) == 6 * 81
-    pf = pd.read_csv(report["out"] / "pareto_front.csv")
+    pf = so.read_table(report["out"] / "pareto_front.csv")
     assert {"spring_stiffness", "damping", "sprung_accel_rms", "tyre_force_rms",
             "travel_rms"} <= set(pf.columns)
 
@@ -178,7 +183,7 @@ def test_summary_natural_frequencies_match_the_model(report, car):
         expect = so.natural_frequencies(car.corner(corner))
         assert nf[corner]["bounce_hz"] == pytest.approx(expect["bounce_hz"], rel=1e-12)
         assert nf[corner]["hop_hz"] == pytest.approx(expect["hop_hz"], rel=1e-12)
-    csv = pd.read_csv(report["out"] / "natural_frequencies.csv").set_index("corner")
+    csv = so.read_table(report["out"] / "natural_frequencies.csv").set_index("corner")
     assert csv.loc["rear", "hop_hz"] == pytest.approx(nf["rear"]["hop_hz"], rel=1e-12)
 
 
@@ -202,7 +207,7 @@ def test_summary_optimal_damping_is_the_report_grid_argmin(report, front, report
 
 
 def test_weighted_rms_against_speed_is_the_model(report, front, route):
-    curves = pd.read_csv(report["out"] / "weighted_rms_vs_speed.csv")
+    curves = so.read_table(report["out"] / "weighted_rms_vs_speed.csv")
     rows = curves.iloc[[0, len(curves) // 2, -1]]
     for seg in route.segments:
         expect = so.rms(front, seg.road, rows["speed_kmh"].to_numpy() / 3.6, "sprung_accel",
@@ -259,13 +264,13 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
 
     backend, rc = matplotlib.get_backend(), dict(matplotlib.rcParams)
     out, s = report["out"], report["summary"]
-    grid = pd.read_csv(out / "rms_vs_damping.csv")
+    grid = so.read_table(out / "rms_vs_damping.csv")
     stiff = np.unique(grid["spring_stiffness"])
     damp = np.unique(grid["damping"])
     acc = grid.pivot(index="spring_stiffness", columns="damping",
                      values="sprung_accel_rms").to_numpy()
     opt = pd.DataFrame(s["optimal_damping"])
-    curves = pd.read_csv(out / "weighted_rms_vs_speed.csv")
+    curves = so.read_table(out / "weighted_rms_vs_speed.csv")
     f = np.geomspace(0.1, 50, 200)
     figs = [
         plots.transfer_function_figure(f, {"front": so.frequency_response(front, f, "travel")},
@@ -280,7 +285,7 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
             plans={"at the limit": s["reference_plan"]}),
         plots.speed_plans_figure({"at the limit": s["reference_plan"], **s["hand_plans"]}),
     ]
-    pf = pd.read_csv(out / "pareto_front.csv")
+    pf = so.read_table(out / "pareto_front.csv")
     figs.append(plots.pareto_figure(pf, knee=pf.iloc[len(pf) // 2], cloud=grid))
     assert all(isinstance(fig, Figure) for fig in figs)
     assert all(fig.axes and fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel()
@@ -362,8 +367,8 @@ def test_summary_plan_under_both_daily_limits(report):
     assert vp["trips_per_day"] < opt["trips_per_day"]
     md = (report["out"] / "report.md").read_text(encoding="utf-8")
     assert f"{vp['trips_per_day']:.2f} trips per day at A(8) = {vp['exposure_a8']:.3f}" in md
-    plans = (report["out"] / "speed_plans.csv").read_text().splitlines()[1:]
-    assert any(line.startswith("optimised + VDV,") for line in plans)
+    plans = so.read_table(report["out"] / "speed_plans.csv")
+    assert (plans["plan"] == "optimised + VDV").any()
 
 
 # --------------------------------------------------------------------------- issue 9
@@ -447,7 +452,7 @@ def test_report_states_the_band_and_what_its_tail_takes(report):
         "exposure_limit", "travel_rms_limit"}
     vdv_a8 = rows[(rows["plan"] == "optimised + VDV") & (rows["limit"] == "exposure_limit")]
     assert 0 < vdv_a8["tail_share_of_margin"].iloc[0] < 0.01  # a margin, barely touched
-    csv = pd.read_csv(report["out"] / "band_tail.csv")
+    csv = so.read_table(report["out"] / "band_tail.csv")
     assert len(csv) == len(rows)
     np.testing.assert_array_equal(csv["whole_axis_value"], rows["whole_axis_value"])
     md = (report["out"] / "report.md").read_text(encoding="utf-8")
@@ -471,7 +476,7 @@ def test_half_car_section_states_what_the_model_computed(report):
     s = report["summary"]
     hc = s["half_car"]
     v, L = hc["speed_kmh"] / 3.6, hc["wheelbase"]
-    nt = pd.read_csv(report["out"] / "half_car_notches.csv")
+    nt = so.read_table(report["out"] / "half_car_notches.csv")
     twin = nt[nt["car"] == "symmetric twin"]
     for output, family, formula in (("heave_accel", "heave", lambda k: (2 * k + 1) * v / (2 * L)),
                                     ("pitch_accel", "pitch", lambda k: (k + 1) * v / L)):
@@ -496,7 +501,7 @@ def test_half_car_section_states_what_the_model_computed(report):
     if body["a8"] <= plan["exposure_limit"]:  # the body plan is feasible at the seat
         assert plan["trips_per_day"] >= body["trips_per_day"] * (1 - 1e-9)
     fr = pd.DataFrame(hc["flat_ride"]["summary"])
-    grid = pd.read_csv(report["out"] / "half_car_flat_ride_grid.csv")
+    grid = so.read_table(report["out"] / "half_car_flat_ride_grid.csv")
     for _, row in fr[fr["design"] != "own"].iterrows():
         pool = grid[grid["set"] == ("grid" if row["design"] == "grid best" else "line")]
         assert row[row["objective"]] == pytest.approx(pool[row["objective"]].min(), rel=1e-12)

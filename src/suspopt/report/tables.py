@@ -17,7 +17,8 @@ from .study import (
     TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["TABLE_NAMES", "plan_summary", "study_tables", "study_summary", "band_summary"]
+__all__ = ["TABLE_NAMES", "COLUMN_UNITS", "column_unit", "with_units", "plan_summary",
+           "study_tables", "study_summary", "band_summary"]
 
 #: The tables of the report, in order (one CSV file each).
 TABLE_NAMES = ("natural_frequencies", "rms_vs_damping", "optimal_damping",
@@ -91,6 +92,54 @@ def _codesign_table(study):
     return pd.DataFrame(rows)
 
 
+#: column -> unit of the report's CSV tables (the commented unit row that
+#: :func:`suspopt.read_table` reads back; :mod:`suspopt.io.tables`).  A column not named
+#: here takes its unit from its suffix (:func:`column_unit`); "" is a name or a flag.
+COLUMN_UNITS = {
+    "bounce_hz": "Hz", "hop_hz": "Hz", "bounce_mode_natural_hz": "Hz",
+    "bounce_mode_damped_hz": "Hz", "bounce_mode_damping_ratio": "-",
+    "hop_mode_natural_hz": "Hz", "hop_mode_damped_hz": "Hz", "hop_mode_damping_ratio": "-",
+    "sprung_mass": "kg", "unsprung_mass": "kg", "spring_stiffness": "N/m",
+    "damping": "Ns/m", "tyre_stiffness": "N/m", "tyre_damping": "Ns/m",
+    "comfort_damping_grid": "Ns/m", "grip_damping_grid": "Ns/m", "mean_damping_grid": "Ns/m",
+    "comfort_damping_continuous": "Ns/m", "grip_damping_continuous": "Ns/m",
+    "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N", "travel_rms": "m", "arc_length": "-",
+    "weighted_rms": "m/s^2", "hours_per_day": "h", "tyre_force_ratio": "-",
+    "plan_exposure_a8": "m/s^2", "plan_trips_per_day": "1/day",
+    "plan_vdv_estimate": "m/s^1.75", "trips_per_day": "1/day", "exposure_a8": "m/s^2",
+    "symmetric_hz": "Hz", "notch_hz": "Hz", "gain": "output unit/m", "depth_db": "dB",
+    "seat_a_wz": "m/s^2", "seat_a_wx": "m/s^2", "plan_seat_A_z8": "m/s^2",
+    "plan_seat_1.4A_x8": "m/s^2", "plan_seat_A8": "m/s^2", "front_spring_stiffness": "N/m",
+    "rear_spring_stiffness": "N/m", "front_ride_hz": "Hz", "rear_ride_hz": "Hz",
+    "ratio_rear_to_front": "-", "pitch_accel_rms": "rad/s^2", "seat_value": "m/s^2",
+    "limit_value": "see unit", "band_value": "see unit", "whole_axis_value": "see unit",
+    "margin": "see unit", "tail_share_of_margin": "-", "whole_axis_excess_pct": "%",
+}
+#: The continuous optima's columns are dampings named after their objective.
+_OPTIMA_UNITS = {"sprung_accel": "Ns/m", "tyre_force": "Ns/m"}
+
+
+def column_unit(name: str) -> str:
+    """The unit of a report table's column: :data:`COLUMN_UNITS`, else from its suffix
+    (``_kmh`` km/h, ``_hz`` Hz, ``_weighted_rms`` m/s^2), else "" (a name or a flag)."""
+    if name in COLUMN_UNITS:
+        return COLUMN_UNITS[name]
+    for suffix, unit in (("_kmh", "km/h"), ("_hz", "Hz"), ("_weighted_rms", "m/s^2")):
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+def with_units(name: str, df):
+    """``df`` with ``attrs["units"]`` (column -> unit) for every column that has one."""
+    df = df.copy()
+    units = {c: column_unit(c) for c in df.columns}
+    if name == "optimal_damping_continuous":
+        units.update(_OPTIMA_UNITS)
+    df.attrs["units"] = {c: u for c, u in units.items() if u}
+    return df
+
+
 def study_tables(study) -> dict:
     """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order (less the
     co-design and the half car's plans where the route has none:
@@ -114,7 +163,7 @@ def study_tables(study) -> dict:
     if not study.codesign:  # none on a route the co-design cannot plan (a note says so)
         del tables["codesign"]
     assert tuple(tables) == tuple(n for n in TABLE_NAMES if n in tables)
-    return tables
+    return {name: with_units(name, df) for name, df in tables.items()}
 
 
 def study_summary(study) -> dict:

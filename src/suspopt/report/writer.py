@@ -14,6 +14,7 @@ from pathlib import Path
 from .._jax import x64
 from ..errors import SuspoptError
 from ..io.atomic import MARKER, atomic_directory, check_target, folder_refusal, to_jsonable
+from ..io.tables import write_table
 from ..models.vehicle import Vehicle
 from ..trips import Route
 from .compute import STEPS, progress_bar, run_study
@@ -87,7 +88,7 @@ def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
     tables = study.tables()
     for name, df in tables.items():
         fn = f"{name}.csv"
-        df.to_csv(folder / fn, index=False)
+        write_table(df, folder / fn)  # with its unit row (df.attrs["units"])
         table_files[name] = fn
         bar.update()
     secs = sections(study, figure_files, table_files)
