@@ -382,8 +382,8 @@ def test_report_code_has_no_feature_detection_or_swallowed_failures():
     from suspopt.report import (
         compute,
         figures,
-        half_car,
-        half_car_prose,
+        model_prose,
+        model_section,
         prose,
         render,
         study,
@@ -392,8 +392,8 @@ def test_report_code_has_no_feature_detection_or_swallowed_failures():
     )
 
     text = "".join(inspect.getsource(m) for m in (rep, compute, figures, prose, render,
-                                                  study, tables, writer, half_car,
-                                                  half_car_prose))
+                                                  study, tables, writer, model_section,
+                                                  model_prose))
     for banned in ("_available", "find_spec", "STOP_REQUESTED", "_pareto_frame",
                    'Error(f"--', 'Error("--'):
         assert banned not in text, banned

@@ -2,7 +2,7 @@
 
 The section inside the report (pages, summary, tables) is tested on the report run by
 tests/test_report.py; here the pieces, in-process and cheap (the transfer functions and
-notches need no compile; one frequency response and one seat exposure compile each).
+notches one frequency-response compile per output; one seat exposure compile).
 """
 
 import json
@@ -12,12 +12,26 @@ import pandas as pd
 import pytest
 
 import suspopt as so
+from suspopt._jax import float64
 from suspopt.errors import SuspoptError
+from suspopt.models.half_car import polynomial_coefficients
 from suspopt.models.seat import Seat
-from suspopt.plots import half_car as hp
-from suspopt.report import half_car as H
+from suspopt.optimise import analyses as A
+from suspopt.plots import model_figures as hp
+from suspopt.report import model_section as H
 
 CAR = so.reference_car()
+
+
+def _oracle_gain(hc, output, tau, f_hz):
+    """|H| from the half car's exact polynomial coefficients by numpy's Horner rule, an
+    evaluation independent of the engine's jitted kernel (the test's oracle)."""
+    from numpy.polynomial import polynomial as P
+
+    with float64():
+        delta, nf, nr = (np.asarray(c) for c in polynomial_coefficients(hc, output))
+    s = 2j * np.pi * np.asarray(f_hz, dtype=float)
+    return np.abs((P.polyval(s, nf) + P.polyval(s, nr) * np.exp(-s * tau)) / P.polyval(s, delta))
 
 
 @pytest.fixture(scope="module")
@@ -36,16 +50,15 @@ def test_symmetric_car_heave_and_pitch_vanish_at_the_wheelbase_notches(speed_kmh
     assert float(twin.dynamic_index) == pytest.approx(1.0, rel=1e-14)
     assert twin.seat_kind == "none"
     v, L = speed_kmh / 3.6, float(twin.wheelbase)
-    coeffs = H.transfer_coefficients(twin, ("heave_accel", "pitch_accel"))
     for output, family, first, step in (("heave_accel", "heave", v / (2 * L), v / L),
                                         ("pitch_accel", "pitch", v / L, v / L)):
-        rows = pd.DataFrame(H.find_notches(coeffs[output], L, v, 0.1, 50.0))
+        rows = pd.DataFrame(A.find_notches(twin, output, v, 0.1, 50.0))
         assert set(rows["family"]) == {family}
         expect = first + step * np.arange(len(rows))
         assert expect[-1] <= 50.0 < expect[-1] + step
         np.testing.assert_allclose(rows["notch_hz"], expect, rtol=1e-6)
         assert (rows["depth_db"] < -100.0).all(), rows
-        peak = H.gain(coeffs[output], L / v, np.geomspace(0.1, 50, 2000)).max()
+        peak = _oracle_gain(twin, output, L / v, np.geomspace(0.1, 50, 2000)).max()
         assert (rows["gain"] < 1e-5 * peak).all()
 
 
@@ -55,12 +68,12 @@ def test_asymmetric_car_notches_are_marked_where_they_are(own):
     tf = H.transfer_step(own, v)
     nt = tf["notches"]
     assert set(nt["output"]) == set(H.TF_OUTPUTS_HALF_CAR) and set(nt["car"]) == {"own"}
-    coeffs = H.transfer_coefficients(own, H.TF_OUTPUTS_HALF_CAR)
     for o in H.TF_OUTPUTS_HALF_CAR:
-        np.testing.assert_array_equal(tf["magnitudes"][o], H.gain(coeffs[o], tau, tf["f_hz"]))
+        np.testing.assert_allclose(tf["magnitudes"][o], _oracle_gain(own, o, tau, tf["f_hz"]),
+                                   rtol=1e-10)
     for _, r in nt.iterrows():
         f = np.geomspace(r["notch_hz"] * 0.98, r["notch_hz"] * 1.02, 401)
-        h = H.gain(coeffs[r["output"]], tau, f)
+        h = _oracle_gain(own, r["output"], tau, f)
         assert r["gain"] <= h.min() * (1 + 1e-9)  # a true local minimum of |H|
         assert abs(r["notch_hz"] - r["symmetric_hz"]) < 0.25 / tau  # in its own window
         assert -100 < r["depth_db"] < 0  # shallower than a zero: the car is not symmetric
@@ -72,8 +85,7 @@ def test_asymmetric_car_notches_are_marked_where_they_are(own):
 def test_gain_is_the_engines_frequency_response(own):
     f = np.geomspace(0.1, 50, 300)
     h = so.frequency_response(own, f, "seat_accel_z", speed=80 / 3.6)
-    g = H.gain(H.transfer_coefficients(own, ("seat_accel_z",))["seat_accel_z"],
-               float(own.wheelbase) / (80 / 3.6), f)
+    g = _oracle_gain(own, "seat_accel_z", float(own.wheelbase) / (80 / 3.6), f)
     np.testing.assert_allclose(g, np.abs(h), rtol=1e-10)
 
 
@@ -170,7 +182,7 @@ def test_a_route_the_half_car_cannot_plan_leaves_the_plan_out_and_says_so(own, f
     from types import SimpleNamespace
 
     from suspopt.report.figures import half_car_figures
-    from suspopt.report.half_car_prose import half_car_sections
+    from suspopt.report.model_prose import half_car_sections
 
     n = np.geomspace(0.01, 10.0, 30)
     road = so.TabulatedRoad(n, 1e-6 * (n / 0.1) ** -2.0)

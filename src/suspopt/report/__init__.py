@@ -17,7 +17,7 @@ the reference report's three tasks, done on any car and route:
   hand-made plans (Tables 4 and 5, on the reference route), the optimised speed
   plan under the EU exposure limit value A(8) = 1.15 m/s^2, and the suspension +
   speed co-design;
-* the half car (:mod:`.half_car`, issue 10): heave, pitch and seat transfer functions
+* the half car (:mod:`.model_section`, issue 10): heave, pitch and seat transfer functions
   at the Task 2 speed with the wheelbase-filter notches, the speed plan at the seat
   against the plan at the body with the binding axis, and the flat-ride front/rear
   ride-frequency study against Olley's rule.
@@ -29,8 +29,8 @@ per step), :mod:`.tables` (CSV tables and ``summary.json``), :mod:`.figures`,
 section's one-sentence finding and its key numbers), :mod:`.render` (Markdown and HTML:
 contents, sections, tables with units in their headers) and
 :mod:`.writer` (:func:`write_report`, :func:`make_report`); the half-car section is
-computed by :mod:`.half_car`, written by :mod:`.half_car_prose` and drawn by
-:mod:`suspopt.plots.half_car`.
+computed by :mod:`.model_section`, written by :mod:`.model_prose` and drawn by
+:mod:`suspopt.plots.model_figures`.
 
 Example
 -------

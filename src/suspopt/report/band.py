@@ -22,7 +22,6 @@ from collections.abc import Mapping
 
 from .._jax import x64
 from ..errors import SuspoptError
-from ..models.vehicle import QuarterCar
 from ..spectra.grid import FrequencyGrid
 from ..trips import OptimalSpeedPlan, evaluate_speeds
 
@@ -88,8 +87,9 @@ def band_tail(cases: Mapping, grid: FrequencyGrid | None = None):
 
     Parameters
     ----------
-    cases : mapping label -> (QuarterCar, Route, OptimalSpeedPlan)
-        The corner the plan was solved for (scalar fields), its route and the plan
+    cases : mapping label -> (model, Route, OptimalSpeedPlan)
+        The model the plan was solved for (one design; any model
+        :func:`suspopt.evaluate_speeds` takes), its route and the plan
         (its ``limits`` say which quantities are limited; evaluated on the default
         rule over the report's band).
     grid : FrequencyGrid, optional
@@ -109,16 +109,16 @@ def band_tail(cases: Mapping, grid: FrequencyGrid | None = None):
     Raises
     ------
     SuspoptError
-        A case that is not (QuarterCar, Route, OptimalSpeedPlan).
+        A case that is not (model, Route, OptimalSpeedPlan).
     """
     import pandas as pd
 
     grid = whole_axis_grid() if grid is None else grid
     rows = []
     for label, case in cases.items():
-        if not (isinstance(case, tuple) and len(case) == 3 and isinstance(case[0], QuarterCar)
+        if not (isinstance(case, tuple) and len(case) == 3
                 and isinstance(case[2], OptimalSpeedPlan)):
-            raise SuspoptError(f"band_tail case {label!r} must be (QuarterCar, Route, "
+            raise SuspoptError(f"band_tail case {label!r} must be (model, Route, "
                                f"OptimalSpeedPlan), got {type(case).__name__}")
         qc, route, plan = case
         whole = evaluate_speeds(qc, route, plan.speeds_kmh, grid=grid,

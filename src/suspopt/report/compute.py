@@ -22,8 +22,7 @@ from ..roads.psd import PowerLawRoad
 from ..spectra.grid import FrequencyGrid
 from ..trips import Route, evaluate_speeds, reference_route
 from ..units import KMH
-from .half_car import HALF_CAR_STEPS, run_half_car
-from .study import (
+from .definition import (
     AT_LIMIT,
     CODESIGN_FREE,
     CODESIGN_TRAVEL,
@@ -38,8 +37,9 @@ from .study import (
     TASK2_STIFFNESS_FACTORS,
     TF_OUTPUTS,
     TYRE_RATIO_LIMIT,
-    Study,
 )
+from .model_section import HALF_CAR_STEPS, run_half_car
+from .study import Study
 
 __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
 
@@ -292,23 +292,26 @@ def _check_inputs(vehicle, route):
     return vehicle, route
 
 
-def _tasks_1_2(vehicle, qc, report_grid, box, bar, step) -> dict:
+def _tasks_1_2(vehicle, qc, report_grid, box, bar, stop) -> dict:
     """Tasks 1 and 2: modes, transfer functions, PSDs, the damping study, the optima, the
-    Pareto front (independent of the route)."""
+    Pareto front (independent of the route).  Returns what it has when ``stop`` (a
+    threading.Event) is set before a step: the caller has failed or been interrupted."""
     r = {}
+
+    def optima():
+        cont, at_grid = _continuous_optima(qc, r["stiffness"], box["damping"])
+        r["optimal_damping"]["comfort_damping_continuous"] = at_grid["sprung_accel"]
+        r["optimal_damping"]["grip_damping_continuous"] = at_grid["tyre_force"]
+        return {"continuous_optima": cont}
+
     for compute in (lambda: _task1(vehicle), lambda: _task2_psds(qc, report_grid),
-                    lambda: _damping_study(vehicle, qc, report_grid)):
-        step()
+                    lambda: _damping_study(vehicle, qc, report_grid), optima,
+                    lambda: _pareto_step(qc, r["stiffness"], r["optimal_damping"],
+                                         r["task2_rms"], box)):
+        if stop.is_set():
+            return r
         r.update(compute())
         bar.update()
-    step()
-    r["continuous_optima"], at_grid = _continuous_optima(qc, r["stiffness"], box["damping"])
-    r["optimal_damping"]["comfort_damping_continuous"] = at_grid["sprung_accel"]
-    r["optimal_damping"]["grip_damping_continuous"] = at_grid["tyre_force"]
-    bar.update()
-    step()
-    r.update(_pareto_step(qc, r["stiffness"], r["optimal_damping"], r["task2_rms"], box))
-    bar.update()
     return r
 
 
@@ -339,25 +342,30 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     needs Task 3's optimised plan): the two share no result, and most of their time is
     XLA compiling, which releases the GIL, so on two cores they overlap.  Each step's
     numbers are those of a sequential run (each kernel is deterministic); the notes
-    keep the sequential order (Task 3's, then the half car's).
+    keep the sequential order (Task 3's, then the half car's).  Where this thread fails
+    or is interrupted (a signal is handled here), the other stops before its next step
+    and that failure is the one raised.
     """
+    import threading
     from concurrent.futures import ThreadPoolExecutor
 
     qc = vehicle.corner("front")
     report_grid = FrequencyGrid.uniform(0.1, 50.0, 0.01)
     box = default_design_box(vehicle.front.spring_stiffness)
-    notes = []
+    notes, stop, done = [], threading.Event(), False
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report") as pool:
         first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
-                                                            bar, step))
+                                                            bar, stop))
         try:
             r = _task3(vehicle, route, qc, box, bar, step, notes)
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
                 step=lambda name: bar.update() if name is None else step())
+            done = True
         finally:
-            r_first = first.result()  # its exception, if any, after ours
-    return {**r_first, **r}, notes
+            if not done:  # the pool waits for the other thread's current step, no more
+                stop.set()
+    return {**first.result(), **r}, notes
 
 
 @x64

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
-from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
+from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
 __all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
 
@@ -85,10 +85,10 @@ def study_figures(study) -> dict:
 
 
 def half_car_figures(hs) -> dict:
-    """The half-car section's figures (:mod:`suspopt.plots.half_car`) of a HalfCarStudy
+    """The half-car section's figures (:mod:`suspopt.plots.model_figures`) of a HalfCarStudy
     (the plans' figure only where the section solved a plan at the seat)."""
-    from ..plots import half_car as hp
-    from .half_car import OLLEY_RATIO
+    from ..plots import model_figures as hp
+    from .model_section import OLLEY_RATIO
 
     kmh = hs.speed / KMH
     own = hs.notches[hs.notches["car"] == "own"]

@@ -17,8 +17,8 @@ import numpy as np
 from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..roads.psd import PowerLawRoad
 from ..units import KMH
+from .definition import AT_LIMIT, CODESIGN_FREE, CODESIGN_OWN, CODESIGN_TRAVEL
 from .render import INPUTS_SECTION, inline
-from .study import AT_LIMIT, CODESIGN_FREE, CODESIGN_OWN, CODESIGN_TRAVEL
 from .tables import plan_summary
 
 __all__ = ["inputs_section", "add_findings"]

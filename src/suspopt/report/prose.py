@@ -10,8 +10,7 @@ import numpy as np
 from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .band import band_text
-from .render import BAND_SECTION, inline, short_sci
-from .study import (
+from .definition import (
     AT_LIMIT,
     CODESIGN_FREE,
     CODESIGN_OWN,
@@ -24,6 +23,7 @@ from .study import (
     TF_OUTPUTS,
     TYRE_RATIO_LIMIT,
 )
+from .render import BAND_SECTION, inline, proof_text, short_sci
 from .tables import plan_summary
 
 __all__ = ["sections", "proof_text", "BAND_SECTION"]
@@ -31,19 +31,6 @@ __all__ = ["sections", "proof_text", "BAND_SECTION"]
 
 _NAMES = {"sprung_accel": "body acceleration", "travel": "suspension travel",
           "tyre_force": "dynamic tyre force"}
-
-
-def proof_text(cert: dict) -> str:
-    """What a plan's certificate proves, as words for the page."""
-    gap = cert.get("relative_gap")
-    if cert.get("global") and gap is not None and math.isfinite(float(gap)):
-        return (f"a certified global optimum (relative duality gap {float(gap):.1e}, details "
-                "in summary.json)")
-    if cert.get("global"):
-        return ("reported by the solver as the global optimum of the convex program, but "
-                "without a finite duality gap (see the certificate in summary.json)")
-    return (f"not proven global ({cert.get('method', 'see summary.json')}; certificate in "
-            "summary.json)")
 
 
 def _grip_text(design, own) -> str:
@@ -353,7 +340,7 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
     ``figure_files`` maps figure name -> file name; ``table_files`` table name -> file name.
     """
     from .findings import add_findings, inputs_section
-    from .half_car_prose import half_car_sections
+    from .model_prose import half_car_sections
 
     del table_files  # the pages link the tables themselves
     return add_findings(study, [

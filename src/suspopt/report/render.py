@@ -22,7 +22,7 @@ INPUTS_SECTION = "Inputs"
 BAND_SECTION = "What the band leaves out"
 
 __all__ = ["TABLE_NOTES", "COLUMN_HEADERS", "INPUTS_SECTION", "BAND_SECTION", "column_header",
-           "format_number", "short_sci", "inline", "markdown_table", "html_table",
+           "format_number", "short_sci", "proof_text", "inline", "markdown_table", "html_table",
            "shown_columns", "numbers_frame", "notes", "markdown_page", "html_page"]
 
 #: table name -> what the Files list says of it.
@@ -111,6 +111,19 @@ COLUMN_HEADERS = {
     "within_olley": "within Olley", "pitch_accel_rms": "rms pitch accel. [rad/s²]",
     "seat_value": "seat max(a_wz, 1.4 a_wx) [m/s²]",
 }
+
+
+def proof_text(cert: dict) -> str:
+    """What a plan's certificate proves, as words for the page."""
+    gap = cert.get("relative_gap")
+    if cert.get("global") and gap is not None and math.isfinite(float(gap)):
+        return (f"a certified global optimum (relative duality gap {float(gap):.1e}, details "
+                "in summary.json)")
+    if cert.get("global"):
+        return ("reported by the solver as the global optimum of the convex program, but "
+                "without a finite duality gap (see the certificate in summary.json)")
+    return (f"not proven global ({cert.get('method', 'see summary.json')}; certificate in "
+            "summary.json)")
 
 
 def column_header(name: str) -> str:

@@ -1,10 +1,7 @@
-"""The reference study's definition and its result, :class:`Study` (no computation, no I/O).
+"""The reference study's result, :class:`Study` (no computation, no I/O).
 
-The study is the reference report's three tasks done on any car and route
-(see :mod:`suspopt.report`).  The only numbers written here are its
-definition: the Task 2 road, speed and design grid (from
-:mod:`suspopt.optimise.reference_study`) and the speeds the report chose by hand in
-its Tables 4 and 5.
+The study's definition (roads, speeds, grids, labels) is :mod:`.definition`; its names
+are re-exported here.
 """
 
 from __future__ import annotations
@@ -15,49 +12,30 @@ from typing import Any
 import numpy as np
 
 from ..models.vehicle import Vehicle
-from ..optimise.reference_study import (
+from ..trips import Route
+from .definition import (
+    AT_LIMIT,
+    CODESIGN_FREE,
+    CODESIGN_OWN,
+    CODESIGN_TRAVEL,
+    CORNERS,
+    HAND_PLAN_TEXT,
+    HAND_PLANS,
+    OPTIMISED,
+    OPTIMISED_TYRE,
+    OPTIMISED_VDV,
     TASK2_DAMPING,
-    TASK2_SEVERITY,
+    TASK2_ROAD,
     TASK2_SPEED_KMH,
     TASK2_STIFFNESS_FACTORS,
-    TASK2_WAVINESS,
+    TF_OUTPUTS,
+    TYRE_RATIO_LIMIT,
 )
-from ..roads.psd import PowerLawRoad
-from ..trips import Route
 
 __all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
            "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
            "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
-
-#: The report's Task 2 road (Phi = 10e-6, w = 2.5; report Task 2, Eq. 25).
-TASK2_ROAD = PowerLawRoad(severity=TASK2_SEVERITY, waviness=TASK2_WAVINESS)
-#: The speeds [km/h] the report chose by hand (its inputs, not its results).
-HAND_PLANS = {
-    "report Table 4": {"smooth": 110.0, "rough": 101.0, "very_rough": 8.9},
-    "report Table 5": {"smooth": 110.0, "rough": 110.0, "very_rough": 14.5},
-}
-#: How the page names each hand plan.
-HAND_PLAN_TEXT = {
-    "report Table 4": "the report's Table 4 (every segment's a_w below 1.15 m/s², by hand)",
-    "report Table 5": "the report's Table 5 (most trips found by hand)",
-}
-#: Label of the plan with every segment at its speed limit (the report's Table 3).
-AT_LIMIT = "all at the limit"
-#: Labels of the optimised plans and of the co-designs.
-OPTIMISED = "optimised"
-OPTIMISED_VDV = "optimised + VDV"
-CODESIGN_OWN = "own suspension"
-CODESIGN_FREE = "co-design"
-CODESIGN_TRAVEL = "travel-limited co-design"
-#: The road-holding limit of the band table's extra plan: rms dynamic tyre force / static
-#: wheel load on every segment [-] (issue 9: in the band it admits more over the whole axis).
-TYRE_RATIO_LIMIT = 0.3
-#: Label of the plan optimised under the A(8) limit value and :data:`TYRE_RATIO_LIMIT`.
-OPTIMISED_TYRE = f"optimised + tyre ratio {TYRE_RATIO_LIMIT:g}"
-#: Outputs of the transfer-function figures (report Figs. 3-5) and the corners studied.
-TF_OUTPUTS = ("sprung_accel", "travel", "tyre_force")
-CORNERS = ("front", "rear")
 
 
 @dataclasses.dataclass
@@ -99,7 +77,7 @@ class Study:
     band: tuple                       # (f_min, f_max) [Hz] of every rms (the default rule)
     tyre_plan: Any                    # OptimalSpeedPlan under A(8) and TYRE_RATIO_LIMIT, or None
     band_tail: Any                    # DataFrame: limited quantities in the band / whole axis
-    half_car: Any                     # HalfCarStudy (suspopt.report.half_car)
+    half_car: Any                     # HalfCarStudy (suspopt.report.model_section)
     notes: list = dataclasses.field(default_factory=list)
 
     # -- derived views ---------------------------------------------------------------------

@@ -6,8 +6,7 @@ from .. import __version__
 from ..io.atomic import to_jsonable
 from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..trips import OptimalSpeedPlan
-from .half_car import HALF_CAR_TABLES, half_car_summary, half_car_tables
-from .study import (
+from .definition import (
     AT_LIMIT,
     CODESIGN_FREE,
     CODESIGN_TRAVEL,
@@ -16,6 +15,7 @@ from .study import (
     TASK2_SPEED_KMH,
     TYRE_RATIO_LIMIT,
 )
+from .model_section import HALF_CAR_TABLES, half_car_summary, half_car_tables
 
 __all__ = ["TABLE_NAMES", "COLUMN_UNITS", "column_unit", "with_units", "plan_summary",
            "study_tables", "study_summary", "band_summary"]

@@ -5,10 +5,10 @@ lists (arrays, DataFrames, mappings with named keys), returns a
 :class:`matplotlib.figure.Figure` built without ``pyplot`` (nothing shown, no
 global state changed) and raises :class:`~suspopt.errors.SuspoptError` naming
 an argument of the wrong kind or without a column it needs.  The report's
-half-car section (:mod:`suspopt.report.half_car`) is drawn with them::
+half-car section (:mod:`suspopt.report.model_section`) is drawn with them::
 
     from suspopt import half_car_plots
-    from suspopt.report.half_car import study_half_car, transfer_step
+    from suspopt.report.model_section import study_half_car, transfer_step
     hc, _ = study_half_car(so.reference_car())
     tf = transfer_step(hc, 80 / 3.6)
     fig = half_car_plots.transfer_figure(tf["f_hz"], tf["magnitudes"], tf["notches"])
@@ -75,7 +75,7 @@ def transfer_figure(f_hz, magnitudes: Mapping, notches, speed_kmh: float | None 
         [output unit per m of road displacement at the front wheel].
     notches : DataFrame or mapping of columns
         ``output``, ``family`` ("heave" or "pitch"), ``symmetric_hz`` and ``notch_hz``
-        [Hz] (:func:`suspopt.report.half_car.find_notches`): each found notch is
+        [Hz] (:func:`suspopt.report.model_section.find_notches`): each found notch is
         marked at its minimum, each symmetric-car zero by a thin dotted line.
     speed_kmh : float, optional
         The speed [km/h], for the title.
@@ -145,7 +145,7 @@ def seat_plan_figure(plans, exposure_limit: float | None = 1.15,
         One row per plan and segment: ``plan``, ``segment``, ``speed_kmh`` [km/h] and,
         per plan (repeated on its rows), ``plan_seat_A_z8`` and ``plan_seat_1.4A_x8``
         [m/s^2] (A_z(8) and 1.4 A_x(8) at the seat) and ``plan_trips_per_day``
-        (:func:`suspopt.report.half_car.seat_plan_step`'s ``plan_table``).
+        (:func:`suspopt.report.model_section.seat_plan_step`'s ``plan_table``).
     exposure_limit : float, optional
         The A(8) limit to draw [m/s^2].
     title : str, optional

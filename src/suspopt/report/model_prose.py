@@ -1,8 +1,8 @@
 """The report's half-car sections: a title, a paragraph of computed numbers, a figure, a table.
 
-Every number comes from the :class:`~suspopt.report.half_car.HalfCarStudy` of the
+Every number comes from the :class:`~suspopt.report.model_section.HalfCarStudy` of the
 study; the sources of the rules quoted (wheelbase filtering, Olley's flat ride) are
-in :mod:`suspopt.report.half_car`.
+in :mod:`suspopt.report.model_section`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 from ..metrics.iso2631 import EXPOSURE_LIMIT_VALUE
 from ..units import KMH
 from .band import band_text
-from .half_car import (
+from .model_section import (
     BODY_PLAN,
     FLAT_RIDE_SPAN,
     GRID_BEST,
@@ -25,8 +25,7 @@ from .half_car import (
     STUDY_SEAT_HZ,
     STUDY_SEAT_MASS,
 )
-from .prose import proof_text
-from .render import inline
+from .render import inline, proof_text
 
 __all__ = ["HALF_CAR_SECTIONS", "half_car_sections", "olley"]
 
@@ -154,7 +153,7 @@ def _plan_section(study, figure_files) -> dict:
 
 
 def olley(ratio: float) -> str:
-    """'within' or 'outside' Olley's band :data:`~suspopt.report.half_car.OLLEY_RATIO`."""
+    """'within' or 'outside' Olley's band :data:`~suspopt.report.model_section.OLLEY_RATIO`."""
     return "within" if OLLEY_RATIO[0] <= ratio <= OLLEY_RATIO[1] else "outside"
 
 
