@@ -22,14 +22,16 @@ the reference report's three tasks, done on any car and route:
   against the plan at the body with the binding axis, and the flat-ride front/rear
   ride-frequency study against Olley's rule.
 
-The package, one concept a module: :mod:`.study` (the study's definition and
-its result :class:`Study`), :mod:`.compute` (:func:`run_study`, one function
-per step), :mod:`.tables` (CSV tables and ``summary.json``), :mod:`.figures`,
-:mod:`.prose` (the sections' text), :mod:`.findings` (the Inputs section, each
-section's one-sentence finding and its key numbers), :mod:`.render` (Markdown and HTML:
-contents, sections, tables with units in their headers) and
-:mod:`.writer` (:func:`write_report`, :func:`make_report`); the half-car section is
-computed by :mod:`.model_section`, written by :mod:`.model_prose` and drawn by
+The package, one concept a module: :mod:`.definition` (the study's roads, speeds, grids
+and labels), :mod:`.study` (its result :class:`Study`), :mod:`.compute`
+(:func:`run_study`, one function per step; Tasks 1-2 in a second thread beside Task 3
+and the model section), :mod:`.tables` (CSV tables with their units and
+``summary.json``), :mod:`.figures`, :mod:`.prose` (the sections' text), :mod:`.findings`
+(the Inputs section, each section's one-sentence finding and its key numbers),
+:mod:`.render` (Markdown and HTML: contents, sections, tables with units in their
+headers) and :mod:`.writer` (:func:`write_report`, :func:`make_report`).  The section on
+the two-axle model is computed by :mod:`.model_section` (on the public API; its physics
+is :mod:`suspopt.optimise.analyses`), written by :mod:`.model_prose` and drawn by
 :mod:`suspopt.plots.model_figures`.
 
 Example

@@ -143,7 +143,7 @@ def with_units(name: str, df):
 def study_tables(study) -> dict:
     """name -> pandas DataFrame, the names of :data:`TABLE_NAMES` in that order (less the
     co-design and the half car's plans where the route has none:
-    :func:`~.half_car.half_car_tables`)."""
+    :func:`~.model_section.half_car_tables`)."""
     import pandas as pd
 
     grid = study.grid_cloud()
