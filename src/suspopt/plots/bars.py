@@ -13,11 +13,14 @@ __all__ = ["bar_labels", "grouped_hbars", "hbar_panel"]
 
 
 def bar_labels(ax, bars, fmt):
-    """Each horizontal bar's value just right of its end."""
+    """Each horizontal bar's value just right of its end, on a white box above the lines
+    (a limit line through a label's digits made them hard to read, issue 19 section 5)."""
     for b in bars:
         w = b.get_width()
         ax.annotate(fmt.format(w), (w, b.get_y() + b.get_height() / 2),
-                    textcoords="offset points", xytext=(3, 0), ha="left", va="center")
+                    textcoords="offset points", xytext=(3, 0), ha="left", va="center",
+                    zorder=5, bbox={"boxstyle": "square,pad=0.1", "fc": "white",
+                                    "ec": "none", "alpha": 0.85})
 
 
 def grouped_hbars(ax, groups, labels, values, fmt, colors=None):
