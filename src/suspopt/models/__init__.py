@@ -6,3 +6,6 @@
 seat), :mod:`.polynomial_ops` (exact polynomial arithmetic of the half car's
 transfer functions).  No file I/O here.
 """
+
+# Each model module registers itself (Vehicle.half_car / full_car, so.modes of a HalfCar).
+from . import full_car, half_car, half_car_modes  # noqa: F401, E402

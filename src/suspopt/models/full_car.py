@@ -74,6 +74,7 @@ from .vehicle import (
     VEHICLE_RANGES,
     Vehicle,
     check_dynamic_index,
+    register_vehicle_model,
 )
 
 __all__ = ["FullCar", "full_car", "FULL_CAR_OUTPUTS", "FULL_CAR_FIELDS", "TRACK_RANGE",
@@ -478,3 +479,6 @@ def full_car(vehicle: Vehicle, pitch_inertia=None, roll_inertia=None, front_trac
         front_tyre_stiffness=vehicle.tyre_stiffness, rear_tyre_stiffness=vehicle.tyre_stiffness,
         front_tyre_damping=vehicle.tyre_damping, rear_tyre_damping=vehicle.tyre_damping,
         **data, **seat_fields)
+
+
+register_vehicle_model("full_car", full_car)

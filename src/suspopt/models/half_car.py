@@ -65,88 +65,47 @@ from typing import Any
 import numpy as np
 
 from .._jax import is_tracer, jax, jnp, x64
-from ..errors import SuspoptError, check_finite, check_nonnegative, check_positive
+from ..errors import SuspoptError, check_finite, check_positive
+from .half_car_dynamics import (
+    HALF_CAR_DYNAMICS,
+    HALF_CAR_EXPOSURE,
+    HALF_CAR_FIELDS,
+    HALF_CAR_OUTPUTS,
+    HALF_CAR_UNITS,
+    KIND_FIELDS,
+    check_half_car_field,
+)
+from .linear import LinearModel, Wheel
 from .polynomial_ops import PolynomialOps
 from .seat import Seat
 from .vehicle import (
-    HALF_CAR_DATA_RANGES,
-    QUARTER_CAR_RANGES,
-    SEAT_HEIGHT_NOTE,
     SEAT_POSITION_SLACK,
-    VEHICLE_RANGES,
     Vehicle,
     check_dynamic_index,
-    check_range,
     frozen_param,
+    register_vehicle_model,
 )
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
            "polynomial_coefficients", "check_half_car_output", "check_half_car"]
 
-#: Output names and their units (per metre of road displacement in the responses).
-HALF_CAR_OUTPUTS = {
-    "heave_accel": "m/s^2", "pitch_accel": "rad/s^2",
-    "front_body_accel": "m/s^2", "rear_body_accel": "m/s^2",
-    "front_travel": "m", "rear_travel": "m",
-    "front_tyre_force": "N", "rear_tyre_force": "N",
-    "seat_accel_z": "m/s^2", "seat_accel_x": "m/s^2",
-}
-
-#: Unit of each HalfCar field.
-HALF_CAR_UNITS = {
-    "sprung_mass": "kg", "pitch_inertia": "kg m^2", "cog_to_front_axle": "m",
-    "cog_to_rear_axle": "m",
-    "front_unsprung_mass": "kg", "rear_unsprung_mass": "kg",
-    "front_spring_stiffness": "N/m", "rear_spring_stiffness": "N/m",
-    "front_damping": "Ns/m", "rear_damping": "Ns/m",
-    "front_tyre_stiffness": "N/m", "rear_tyre_stiffness": "N/m",
-    "front_tyre_damping": "Ns/m", "rear_tyre_damping": "Ns/m",
-    "seat_mass": "kg", "seat_stiffness": "N/m", "seat_damping": "Ns/m",
-    "seat_position": "m", "seat_height": "m",
-}
 _FIELDS = tuple(HALF_CAR_UNITS)
-_NONNEG = {"front_damping", "rear_damping", "front_tyre_damping", "rear_tyre_damping",
-           "seat_damping"}
-_SIGNED = {"seat_position", "seat_height"}
 _SEAT_FIELDS = ("seat_mass", "seat_stiffness", "seat_damping", "seat_position", "seat_height")
 _SEAT_OUTPUTS = ("seat_accel_z", "seat_accel_x")
-#: Physical range of the whole-body fields (per-wheel fields use QUARTER_CAR_RANGES).
-_BODY_RANGES = {"sprung_mass": VEHICLE_RANGES["total_sprung_mass"],
-                "pitch_inertia": HALF_CAR_DATA_RANGES["pitch_inertia"],
-                "cog_to_front_axle": (1e-3, 30.0), "cog_to_rear_axle": (1e-3, 30.0),
-                "seat_mass": HALF_CAR_DATA_RANGES["seat.mass"],
-                "seat_stiffness": HALF_CAR_DATA_RANGES["seat.stiffness"],
-                "seat_damping": HALF_CAR_DATA_RANGES["seat.damping"],
-                "seat_height": HALF_CAR_DATA_RANGES["seat.height"]}
-
-
 def _as_param(value):
     """JAX arrays, tracers and None as they are; anything else float64 numpy, read-only
     and no longer the caller's array (:func:`suspopt.models.vehicle.frozen_param`)."""
     return frozen_param(value, keep=(None,))
 
 
-def _wheel_range(name: str):
-    """QUARTER_CAR_RANGES of a per-wheel field ("front_damping" -> "damping")."""
-    return QUARTER_CAR_RANGES[name.split("_", 1)[1]]
-
-
-def _check_field(name: str, value) -> None:
-    unit = HALF_CAR_UNITS[name]
-    if name in _SIGNED:
-        check_finite(name, value, f" [{unit}]")
-    else:
-        (check_nonnegative if name in _NONNEG else check_positive)(name, value, f" [{unit}]")
-    if name == "seat_position":  # between the axles: HalfCar._check_seat
-        return
-    lo_hi = _BODY_RANGES.get(name) or _wheel_range(name)
-    check_range(name, value, *lo_hi, unit, SEAT_HEIGHT_NOTE if name == "seat_height" else "")
-
-
 @dataclasses.dataclass(frozen=True)
-class HalfCar:
+class HalfCar(LinearModel):
     """Parameters of a pitch-plane half car [SI]; a pytree, every field may be an array.
+
+    A :class:`~suspopt.models.linear.LinearModel` (its second-order dynamics in
+    :mod:`suspopt.models.half_car_dynamics`) whose exact transfer polynomials are its
+    registered fast path (:mod:`suspopt.spectra.half_car`).
 
     Parameters
     ----------
@@ -219,7 +178,7 @@ class HalfCar:
         concrete = [n for n in _FIELDS if getattr(self, n) is not None
                     and not is_tracer(getattr(self, n))]
         for name in concrete:
-            _check_field(name, getattr(self, name))
+            check_half_car_field(name, getattr(self, name))
         self._check_seat(concrete)
         try:
             self.shape  # noqa: B018 - validates that the fields broadcast
@@ -318,27 +277,54 @@ class HalfCar:
         """Names of all HalfCar fields, in order."""
         return _FIELDS
 
-    # ---- so.natural_frequencies / modes / state_space / transfer_function dispatch a
-    # HalfCar here (suspopt.models.quarter_car.model_method); the work is in half_car_modes.
-    def natural_frequencies(self) -> dict:
-        """Undamped natural frequencies of the modes by name [Hz] (half_car_modes)."""
-        from .half_car_modes import half_car_natural_frequencies as impl
-        return impl(self)
+    # ---- the LinearModel contract (the generic path; the closed forms are registered) -----
+    @property
+    def _dynamics(self):
+        return HALF_CAR_DYNAMICS[self.seat_kind]
 
-    def modes(self) -> dict:
-        """Modes of the damped half car (:func:`~suspopt.models.half_car_modes.half_car_modes`)."""
-        from .half_car_modes import half_car_modes as impl
-        return impl(self)
+    @property
+    def _fields(self) -> dict:
+        return {k: HALF_CAR_FIELDS[k] for k in KIND_FIELDS[self.seat_kind]}
 
-    def state_space(self, output: str):
-        """(A, B, C, D) of one design and one output (half_car_output_state_space)."""
-        from .half_car_modes import half_car_output_state_space as impl
-        return impl(self, output)
+    @property
+    def _values(self) -> dict:
+        return {k: getattr(self, k) for k in KIND_FIELDS[self.seat_kind]}
 
-    def transfer_function(self, s, output: str, speed):
-        """H(s) with the wheelbase delay, s [rad/s], speed [m/s] (half_car_transfer_function)."""
-        from .half_car_modes import half_car_transfer_function as impl
-        return impl(self, s, output, speed)
+    @property
+    def _exposure(self) -> dict:
+        return HALF_CAR_EXPOSURE[self.seat_kind]
+
+    @property
+    def _name(self) -> str:
+        return "HalfCar"
+
+    @property
+    def _wheels(self) -> tuple[Wheel, ...]:
+        """Front wheel at x = a, rear at -b: one geometry (the closed forms take a batch).
+
+        Traced (inside a compiled kernel) only the number of wheels is read: the delays
+        come from the concrete car before tracing (:func:`suspopt.spectra.modal.delays`).
+        """
+        if is_tracer(self.cog_to_front_axle) or is_tracer(self.cog_to_rear_axle):
+            return (Wheel(0.0), Wheel(0.0))
+        a, b = (_one_position(n, getattr(self, n)) for n in ("cog_to_front_axle",
+                                                             "cog_to_rear_axle"))
+        return (Wheel(a), Wheel(-b))
+
+    def check_output(self, name) -> str:
+        """``name`` if this car has that output (:func:`check_half_car_output`)."""
+        return check_half_car_output(self, name)
+
+
+def _one_position(name: str, value) -> float:
+    """a or b as one number (the generic path's wheel positions and delays)."""
+    arr = None if is_tracer(value) else np.asarray(value, dtype=np.float64)
+    if arr is None or arr.size == 0 or not np.all(arr == arr.reshape(-1)[0]):
+        raise SuspoptError(f"{name} = {_describe(value) if arr is not None else 'traced'}: "
+                           "one number [m] is required for the generic (modal) path of a "
+                           "HalfCar; a geometry batch goes through its closed forms")
+    return float(arr.reshape(-1)[0])
+
 
 def _describe(x) -> str:
     arr = np.asarray(x, dtype=float)
@@ -669,3 +655,6 @@ def half_car_polynomials(hc: HalfCar, output: str):
     check_half_car(hc)
     check_half_car_output(hc, output)
     return tuple(np.asarray(c) for c in polynomial_coefficients(hc, output))
+
+
+register_vehicle_model("half_car", half_car)

@@ -27,6 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from .._jax import is_tracer, jax, jnp
 from ..errors import SuspoptError, check_positive
 from .half_car import HalfCar, check_half_car, check_half_car_output, polynomial_coefficients
+from .quarter_car import register_model_functions
 
 __all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES",
            "half_car_natural_frequencies", "half_car_output_state_space",
@@ -288,3 +289,10 @@ def half_car_transfer_function(hc: HalfCar, s, output: str, speed):
         return acc
 
     return (poly(nf) + poly(nr) * xp.exp(-s * hc.wheelbase / speed)) / poly(delta)
+
+
+# so.natural_frequencies / modes / state_space / transfer_function of a HalfCar
+# (suspopt.models.quarter_car.model_method dispatches here).
+register_model_functions(HalfCar, natural_frequencies=half_car_natural_frequencies,
+                         modes=half_car_modes, state_space=half_car_output_state_space,
+                         transfer_function=half_car_transfer_function)

@@ -39,7 +39,7 @@ from .vehicle import QuarterCar
 __all__ = ["OUTPUTS", "state_space", "frequency_response", "transfer_function",
            "gain_squared", "natural_frequencies", "modes", "check_output", "NUMERATOR_TERMS",
            "inverse_delta_squared", "gain_node_factor", "gain_numerator", "moment_columns",
-           "combine_moments", "model_method"]
+           "combine_moments", "model_method", "register_model_functions"]
 
 #: Output names and their units.
 OUTPUTS = {
@@ -51,18 +51,30 @@ OUTPUTS = {
 }
 
 
+#: Model class -> {function name -> implementation} of the model functions that another
+#: model module implements (:func:`register_model_functions`).
+_MODEL_FUNCTIONS: dict[type, dict] = {}
+
+
+def register_model_functions(model_class: type, **functions) -> None:
+    """Let ``so.natural_frequencies``, ``so.transfer_function``, ``so.state_space`` and
+    ``so.modes`` take a ``model_class`` (and subclasses): ``functions`` name -> callable
+    with the model as first argument (a model module registers its own at import)."""
+    _MODEL_FUNCTIONS.setdefault(model_class, {}).update(functions)
+
+
 def model_method(model, function: str):
     """The one dispatch point of the model functions: None for a :class:`QuarterCar`
-    (this module implements them), the model's own bound method ``function`` for a
-    :class:`~suspopt.models.half_car.HalfCar` (which implements ``natural_frequencies``,
-    ``transfer_function``, ``state_space`` and ``modes``), else :class:`SuspoptError`.
+    (this module implements them), the implementation a model module registered for the
+    model's class (:func:`register_model_functions`: the half car's in
+    :mod:`suspopt.models.half_car_modes`) bound to ``model``, else :class:`SuspoptError`.
     """
     if isinstance(model, QuarterCar):
         return None
-    from .half_car import HalfCar  # the half car imports this module's neighbours
-
-    if isinstance(model, HalfCar):
-        return getattr(model, function)
+    for cls in type(model).__mro__:
+        impl = _MODEL_FUNCTIONS.get(cls, {}).get(function)
+        if impl is not None:
+            return functools.partial(impl, model)
     raise SuspoptError(f"{function} takes a QuarterCar (e.g. reference_car().corner('front')) "
                        f"or a HalfCar (reference_car().half_car()), got {type(model).__name__}")
 

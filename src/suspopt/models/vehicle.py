@@ -34,10 +34,19 @@ from .seat import Seat
 
 __all__ = ["QuarterCar", "Vehicle", "Axle", "reference_car", "GRAVITY", "QUARTER_CAR_RANGES",
            "VEHICLE_RANGES", "HALF_CAR_DATA_RANGES", "check_range", "frozen_param",
-           "DYNAMIC_INDEX_RANGE", "SEAT_POSITION_SLACK", "check_dynamic_index"]
+           "DYNAMIC_INDEX_RANGE", "SEAT_POSITION_SLACK", "check_dynamic_index",
+           "register_vehicle_model"]
 
 #: Standard gravity used by the reference report [m/s^2].
 GRAVITY = 9.81
+#: Name -> builder(vehicle, ...) of a Vehicle's models (each model module registers its own).
+_BUILDERS: dict = {}
+
+
+def register_vehicle_model(name: str, builder) -> None:
+    """Let ``Vehicle.<name>(...)`` build a model: ``builder(vehicle, ...)``."""
+    _BUILDERS[name] = builder
+
 
 _QC_FIELDS = ("sprung_mass", "unsprung_mass", "spring_stiffness", "damping",
               "tyre_stiffness", "tyre_damping")
@@ -530,23 +539,14 @@ class Vehicle:
             that is None too, dynamic index 1 (I = M_s a b: the half car splits
             exactly into :meth:`corner` "front" and "rear").
         seat : Seat or None
-            The driver's seat; None: the vehicle's own :attr:`seat` (which may be
-            None: no seat).  For the car without its seat use
-            ``vehicle.replace(seat=None).half_car()``.
-
-        Returns
-        -------
-        suspopt.models.half_car.HalfCar
+            The driver's seat; None: the vehicle's own :attr:`seat` (which may be None: no
+            seat).  Without its seat: ``vehicle.replace(seat=None).half_car()``.
         """
-        from .half_car import half_car  # the half car imports this module
-
-        return half_car(self, pitch_inertia, seat)  # None: the vehicle's own data
+        return _BUILDERS["half_car"](self, pitch_inertia, seat)  # None: the vehicle's own
 
     def full_car(self, *args, **kwargs):
         """The full car: :func:`suspopt.models.full_car.full_car` (its arguments) of self."""
-        from .full_car import full_car  # the full car imports this module
-
-        return full_car(self, *args, **kwargs)
+        return _BUILDERS["full_car"](self, *args, **kwargs)
 
     @property
     def has_half_car_data(self) -> bool:

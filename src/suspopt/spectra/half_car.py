@@ -65,6 +65,7 @@ from ..models.half_car import (
     half_car_response,
     polynomial_coefficients,
 )
+from ..models.half_car_modes import half_car_modes, half_car_output_state_space
 from .grid import (
     MAX_NODES,
     PHASE_PER_PANEL,
@@ -503,5 +504,5 @@ def half_car_output_units(hc: HalfCar) -> dict[str, str]:
 
 register_fast_path(HalfCar, mean_square=mean_square, response_psd=response_psd,
                    frequency_response=frequency_response, seat_exposure=seat_exposure,
-                   modes=HalfCar.modes, state_space=HalfCar.state_space,
+                   modes=half_car_modes, state_space=half_car_output_state_space,
                    output_units=half_car_output_units)
