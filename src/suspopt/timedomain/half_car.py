@@ -57,7 +57,7 @@ from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..models.half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
 from ..models.half_car_modes import half_car_state_space
-from .simulate import check_track, simulation_bytes
+from .records import check_track, register_simulator, simulation_bytes
 
 __all__ = ["simulate_half_car", "discretise_half_car", "delayed_inputs"]
 
@@ -288,3 +288,6 @@ def simulate_half_car(hc: HalfCar, x, z, speed, outputs=None):
                     rear_start=float(x[0]), front_start=float(x[0]) + wheelbase,
                     model="half-car")
     return df
+
+
+register_simulator(HalfCar, simulate_half_car)

@@ -30,7 +30,7 @@ from ..errors import SuspoptError, check_positive
 from ..models.linear import LinearModel
 from ..spectra.engine import check_outputs, max_lag
 from ..spectra.modal import state_space
-from .simulate import check_track, simulation_bytes
+from .records import check_track, register_simulator, simulation_bytes
 
 __all__ = ["simulate_linear", "discretise_linear"]
 
@@ -122,3 +122,6 @@ def discretise_and_rest(one: LinearModel, names, dt: float, z0):
     q0 = np.linalg.solve(k, kr @ z0)
     p0 = -np.linalg.solve(m, cr @ z0)
     return f, g0, g1, np.concatenate([q0, p0]), c, d
+
+
+register_simulator(LinearModel, simulate_linear)

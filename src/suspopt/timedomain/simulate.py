@@ -60,36 +60,18 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
-from ..models.linear import LinearModel
 from ..models.quarter_car import OUTPUTS, check_output, state_space
 from ..models.vehicle import QuarterCar
+from . import half_car, linear  # noqa: F401 - each registers its models' simulation
+from .records import MAX_ROAD_HEIGHT, check_track, simulation_bytes, simulator
 
 __all__ = ["MAX_ROAD_HEIGHT", "road_profile", "simulate", "discretise", "profile_band",
            "check_track", "PROFILE_BYTES_PER_SAMPLE", "simulation_bytes"]
-
-#: Largest road height |z| [m] a sampled track may have (above it the squares of the
-#: responses overflow float64 long before any road is that high: Everest is 8849 m).
-MAX_ROAD_HEIGHT = 1.0e4
 
 #: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
 #: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
 #: is sized with it before anything is allocated.
 PROFILE_BYTES_PER_SAMPLE = 96
-
-
-def simulation_bytes(n_designs: int, n_samples: int, n_states: int, n_outputs: int) -> float:
-    """Estimated peak memory of a simulation [bytes], sized before anything is allocated.
-
-    8 bytes a value, per design and sample: the states three times (the scan's
-    output, its concatenation with the start, the host copy), each output four
-    times (its value, two temporaries of its formula, the frame's copy), and the
-    ``design`` and ``time`` columns with their repeats (4); per sample, the
-    track and its inputs (16).  Checked against tracemalloc (host) plus XLA's
-    buffer assignment of the scan (``compiled.memory_analysis()``) in
-    tests/test_sweep_budget.py.
-    """
-    return 8.0 * (float(n_designs) * n_samples * (3 * n_states + 4 * n_outputs + 4)
-                  + 16.0 * n_samples)
 
 
 def _rng(seed):
@@ -267,61 +249,6 @@ def _scan(F, g0, g1, x0, z, s, unroll=8):
     return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, 4)
 
 
-def check_track(x, z):
-    """Validated float64 copies of a sampled road and its step.
-
-    Parameters
-    ----------
-    x, z : array_like (N,)
-        Distance along the road [m] (uniformly spaced, increasing, N >= 3) and
-        road height [m], finite, |z| <= MAX_ROAD_HEIGHT.
-
-    Returns
-    -------
-    x, z : ndarray (N,)
-    dx : float
-        The mean step (x[-1] - x[0]) / (N - 1) [m].
-
-    Raises
-    ------
-    SuspoptError
-        Naming the first bad sample or step.
-    """
-    try:
-        x = np.asarray(x, dtype=np.float64)
-        z = np.asarray(z, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise SuspoptError("x and z must be arrays of numbers [m]") from None
-    if x.ndim != 1 or z.ndim != 1 or x.shape != z.shape:
-        raise SuspoptError(f"x and z must be 1-D of one length, got shapes {x.shape} and "
-                           f"{z.shape}")
-    if x.size < 3:
-        raise SuspoptError(f"x has {x.size} samples; at least 3 are required")
-    for name, arr in (("x", x), ("z", z)):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise SuspoptError(f"{name}[{i}] = {float(arr[i])!r} is not finite; finite values "
-                               "[m] are required")
-    high = np.abs(z) > MAX_ROAD_HEIGHT
-    if high.any():
-        i = int(np.argmax(high))
-        raise SuspoptError(f"z[{i}] = {float(z[i]):.6g} m is not a road height; |z| <= "
-                           f"{MAX_ROAD_HEIGHT:g} m is allowed (a profile relative to any datum "
-                           "on Earth)")
-    step = np.diff(x)
-    dx = float(x[-1] - x[0]) / (x.size - 1)
-    if not dx > 0:
-        raise SuspoptError("x must increase (distance along the road [m])")
-    off = np.abs(step - dx) > 1e-6 * dx
-    if off.any():
-        i = int(np.argmax(off))
-        raise SuspoptError(f"x is not uniformly spaced: step {i} (x[{i + 1}] - x[{i}] = "
-                           f"{float(step[i])!r} m) differs from the mean step {dx!r} m by more "
-                           "than 1e-6 relative")
-    return x, z, dx
-
-
 @x64
 def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     """Simulate the quarter car driving over a sampled road profile (exact, FOH).
@@ -367,16 +294,9 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
     """
     import pandas as pd
 
-    from ..models.half_car import HalfCar
-
-    if isinstance(qc, HalfCar):
-        from .half_car import simulate_half_car  # it imports this module
-
-        return simulate_half_car(qc, x, z, speed, outputs)
-    if isinstance(qc, LinearModel):
-        from .linear import simulate_linear  # it imports this module
-
-        return simulate_linear(qc, x, z, speed, outputs)
+    own = simulator(qc)  # a model module's registered simulation (records.register_simulator)
+    if own is not None:
+        return own(qc, x, z, speed, outputs)
     if not isinstance(qc, QuarterCar):
         raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel, got "
                            f"{type(qc).__name__}")
