@@ -27,10 +27,11 @@ from suspopt.budget import set_memory_budget
 from suspopt.cli import main
 from suspopt.trips import Route
 from suspopt.trips.codesign import load_scaled, trip_time_and_gradient, trip_time_batch
-from suspopt.trips.half_car_codesign import MAX_SCAN_DESIGNS, codesign_half_car
-from suspopt.trips.half_car_optimise import HalfCarSetup
+from suspopt.trips.decomposition import PlanSetup
+from suspopt.trips.design_search import MAX_SCAN_DESIGNS, codesign_spec
 from suspopt.trips.limits import Limits
 from suspopt.trips.optimise import power_coefficients
+from suspopt.trips.plan import plan_spec
 
 REL = 1e-9  # module docstring
 DEFAULT = {"spring_stiffness": (15400.0, 61600.0), "damping": (1000.0, 9000.0)}
@@ -143,12 +144,12 @@ def test_half_car_codesign_never_loses_to_a_scan_of_its_box(car, short_route):
     hc = car.half_car()
     limits = Limits(exposure_limit=0.8, tyre_force_ratio_limit=0.3)
     box = {"front_damping": (1000.0, 9000.0)}
-    res = codesign_half_car(hc, short_route, limits, box, scan_points=3, min_step=1 / 8)
+    res = codesign_spec(hc, short_route, limits, box, scan_points=3, min_step=1 / 8)
     # the same unproven inner plans on 5 designs, four off the search's lattice (eighths)
     dense = []
     for c in 1000.0 + 8000.0 * np.array([0.1, 0.3, 0.5, 0.7, 0.9]):
-        plan = HalfCarSetup(hc.replace(front_damping=float(c)), short_route, limits,
-                            prove=False).solve()
+        one = hc.replace(front_damping=float(c))
+        plan = PlanSetup(plan_spec(one), short_route, limits, prove=False).solve()
         dense.append(0.0 if plan is None else short_route.driving_hours / plan.trip)
     refined = res.certificate["refined_trips_per_day"]
     assert refined >= max(dense) * (1 - REL)

@@ -248,28 +248,32 @@ def test_several_segments_infeasible_only_with_a_proof(issue_car):
 
 
 def test_unproven_setup_for_design_searches_matches_the_certified_plan(stiff_seat):
-    # HalfCarSetup(prove=False) is what the half-car codesign calls per design
-    from suspopt.trips.half_car_optimise import HalfCarSetup
+    # PlanSetup(prove=False) is what the half-car codesign calls per design
+    from suspopt.trips.decomposition import PlanSetup
     from suspopt.trips.limits import Limits
+    from suspopt.trips.plan import plan_spec
 
     hc, route, plan = stiff_seat
-    res = HalfCarSetup(hc, route, Limits(exposure_limit=1.15), prove=False).solve()
+    res = PlanSetup(plan_spec(hc), route, Limits(exposure_limit=1.15), prove=False).solve()
     assert route.driving_hours / res.trip == pytest.approx(plan.trips_per_day, rel=1e-3)
     assert route.driving_hours / res.trip <= plan.certificate["trips_per_day_upper_bound"]
 
 
 def test_a_spent_search_budget_is_an_honest_uncertified_plan(stiff_seat):
     from suspopt.trips.branch_bound import RoutePlan
-    from suspopt.trips.half_car_optimise import HalfCarSetup, _certificate
+    from suspopt.trips.decomposition import PlanSetup, certificate
     from suspopt.trips.limits import Limits
+    from suspopt.trips.plan import plan_spec
 
     hc, route, best = stiff_seat
-    setup = HalfCarSetup(hc, route, Limits(exposure_limit=1.15))
+    setup = PlanSetup(plan_spec(hc), route, Limits(exposure_limit=1.15))
     plan = RoutePlan(setup.problem(), setup.response, setup.dose, setup.kd, setup.seg_kind,
                      setup.seg_w)
     res, proven = plan.solve(max_nodes=3)
     assert not proven and np.isfinite(res.lower) and res.relative_gap > 1e-6
     assert res.lower <= best.trip_hours <= res.trip * (1 + 1e-12)   # bounds the optimum
     assert setup.meets(res.x)                                        # and is a real plan
-    cert = _certificate(res, route.driving_hours, None, {"vdv": False, "axes": 2})
+    cert = certificate(res, route.driving_hours, None,
+                       {"vdv": False, "axes": ["z", "x"], "who": "the half car",
+                        "method_axes": "the seat's axes"})
     assert not cert["global"] and "nodes was spent" in cert["not_global_because"]

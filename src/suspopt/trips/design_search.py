@@ -2,11 +2,11 @@
 certified speed plan (issue 10's half-car codesign, for every :class:`~.plan.PlanSpec`).
 
 The half car designs its front and rear springs and dampers (4-D) and its seat (6-D)
-(:mod:`.half_car_codesign`); a :class:`~suspopt.models.linear.LinearModel` any of its
-fields within their ranges.  The outer problem maximises, over the design theta in a
-box, the optimal trip count of the inner plan (:mod:`.decomposition`, all its limits).
-It is not convex and each inner plan costs a multiplier search, so the search is
-deliberately coarse:
+(its box :func:`~.half_car_plan.default_half_car_box`); a
+:class:`~suspopt.models.linear.LinearModel` any of its fields within their ranges.  The
+outer problem maximises, over the design theta in a box, the optimal trip count of the
+inner plan (:mod:`.decomposition`, all its limits).  It is not convex and each inner plan
+costs a multiplier search, so the search is deliberately coarse:
 
 1. a scan of the box: a full grid of ``scan_points`` per axis up to four fields, a
    scrambled Sobol sample (scipy.stats.qmc; Owen 1998) of ``samples`` designs beyond,
@@ -44,7 +44,8 @@ from .decomposition import PlanSetup, optimise_spec
 from .limits import Limits
 from .plan import plan_spec
 
-__all__ = ["DesignSearchResult", "codesign_spec", "covers", "MAX_SCAN_DESIGNS"]
+__all__ = ["DesignSearchResult", "codesign_spec", "covers", "MAX_SCAN_DESIGNS",
+           "HalfCarCodesignResult"]
 
 #: Most designs one codesign scan may hold [-]: each is one multiplier search of its
 #: speed plan (about 0.5-4 s on a 2-core machine), so 10,000 take hours.
@@ -86,6 +87,10 @@ class DesignSearchResult:
                 "nominal_trips_per_day": self.nominal_trips_per_day,
                 "success": self.success, "message": self.message,
                 "certificate": self.certificate, "plan": plan}
+
+
+#: The one design-search result under issue 10's name (scripts written for it still run).
+HalfCarCodesignResult = DesignSearchResult
 
 
 def _check_box(spec, bounds):

@@ -85,7 +85,7 @@ def edge_text(res, bounds=None) -> str | None:
 
 def _run_half_car(car, route, args):
     from ...trips import codesign
-    from ...trips.half_car_codesign import default_half_car_box
+    from ...trips.half_car_plan import default_half_car_box
 
     hc = car.half_car()
     bounds = parse_bounds(args.bounds) or default_half_car_box(hc)
