@@ -287,14 +287,16 @@ def test_three_wheels_with_equal_spacings_against_a_per_frequency_solve(route):
     assert plan.segment_tyre_force_ratio is None and plan.binding_axis == "z"
 
 
-def test_two_track_models_are_refused_by_name(route):
+def test_two_track_model_without_a_separation_needs_a_number_coherence(route):
+    """A two-track model that states no track separation: the isotropic coherence is
+    refused naming the separation (a number coherence plans: tests/test_full_car_plan.py)."""
     fields = {"body_mass": Field(8000.0, "kg"), "pitch_inertia": Field(3e4, "kg m^2"),
               "axle_mass": Field(400.0, "kg"), "stiffness": Field(2e5, "N/m"),
               "damping": Field(1.2e4, "N s/m"), "tyre_stiffness": Field(1.5e6, "N/m")}
     model = LinearModel(three_axle, fields,
                         [Wheel(2.0, "left"), Wheel(0.0, "right"), Wheel(-2.0, "left")],
                         exposure={"z": ("cab_accel", "Wk", 1.0)}, name="truck")
-    with pytest.raises(SuspoptError, match="two-track"):
+    with pytest.raises(SuspoptError, match="separation of the tracks"):
         so.evaluate_speeds(model, route, speeds_kmh=[80.0, 45.0, 25.0])
 
 

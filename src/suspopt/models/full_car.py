@@ -403,6 +403,22 @@ class FullCar(LinearModel):
         """
         return 0.5 * (self._values["front_track"] + self._values["rear_track"])
 
+    def mode_directions(self) -> dict:
+        """Name -> direction in q of each mode (so.modes names the modes by their
+        mass-weighted shares, :mod:`suspopt.spectra.mode_names`): "heave", "pitch", "roll"
+        (the body's z, theta, phi), "front_hop" / "rear_hop" (the axle's wheels in phase,
+        bounce), "front_tramp" / "rear_tramp" (in antiphase, axle roll) and with a
+        compliant seat "seat".  M-orthogonal (left = right on an axle) and spanning q
+        without a rigid seat, so the shares of a mode sum to 1."""
+        n = 8 if self.seat_kind == "compliant" else 7
+        eye = np.eye(n)
+        out = {"heave": eye[0], "pitch": eye[1], "roll": eye[2],
+               "front_hop": eye[3] + eye[4], "front_tramp": eye[3] - eye[4],
+               "rear_hop": eye[5] + eye[6], "rear_tramp": eye[5] - eye[6]}
+        if n == 8:
+            out["seat"] = eye[7]
+        return out
+
     def check_output(self, name) -> str:
         """``name`` if this car has that output; a seat output of a car without a seat is
         refused naming the seat (:class:`SuspoptError`)."""

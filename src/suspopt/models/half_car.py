@@ -397,6 +397,11 @@ def half_car(vehicle: Vehicle, pitch_inertia=None, seat: Seat | None = None) -> 
     if seat is not None:
         if not isinstance(seat, Seat):
             raise SuspoptError(f"seat must be a Seat or None, got {type(seat).__name__}")
+        if seat.lateral_position != 0.0:
+            raise SuspoptError(f"seat.lateral_position = {seat.lateral_position!r} m: a half "
+                               "car has no roll, so a seat off the centreline is not allowed "
+                               "(0 only); use the full car (vehicle.full_car) for it, or a "
+                               "seat with lateral_position = 0")
         seat_fields = {"seat_mass": seat.mass, "seat_stiffness": seat.stiffness,
                        "seat_damping": seat.damping, "seat_position": seat.position,
                        "seat_height": seat.height}

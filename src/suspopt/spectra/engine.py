@@ -433,8 +433,14 @@ def modes(model: LinearModel) -> dict:
     frequency; a complex pair lambda gives omega_n = |lambda|, zeta = -Re lambda / |lambda|,
     omega_d = |Im lambda|; two real poles l_1, l_2 a mode of omega_n = sqrt(l_1 l_2),
     zeta >= 1, omega_d = 0 (:func:`~suspopt.spectra.poles.modes_of_poles`).  Floats, or
-    arrays of ``model.shape``.
+    arrays of ``model.shape``.  A model that states ``mode_directions()`` (name -> a
+    direction in its coordinates) gets its modes by name instead, with each mode's energy
+    share (:func:`suspopt.spectra.mode_names.named_modes`).
     """
+    directions = getattr(model, "mode_directions", None)
+    if directions is not None:
+        from .mode_names import named_modes
+        return named_modes(model, directions())
     lam = modal.poles(model)
     omega, zeta = modes_of_poles(lam)
     damped = np.where(zeta < 1.0, omega * np.sqrt(np.maximum(1.0 - zeta ** 2, 0.0)), 0.0)

@@ -28,7 +28,7 @@ from ..models.linear import LinearModel
 from ..models.vehicle import GRAVITY
 from ..spectra.engine import mean_square
 from .plan import PlanSpec, register_plan_spec
-from .rule_response import Channel, model_response, wheel_spacings
+from .rule_response import Channel, model_response
 
 __all__ = ["linear_model_spec", "static_loads", "tyre_outputs", "travel_outputs",
            "LINEAR_MIN_SPEED"]
@@ -86,7 +86,6 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
     if not model.exposure:
         raise SuspoptError(f"{model.name} has no exposure axes; give exposure={{'z': "
                            "(output, 'Wk', 1.0)}} (ISO 2631-1 axis -> output, weighting, k)")
-    wheel_spacings(model)  # one track only, else the error
     dose = {axis: Channel(out, weighting, k ** 2)
             for axis, (out, weighting, k) in model.exposure.items()}
     names = model.output_names

@@ -31,6 +31,32 @@ d/dx [v^e B_k] = v^e (e B_k + sum_p theta_kp R_kp sin(theta_kp + beta_kp)).  The
 of the sum as evaluated (rounding aside), not of an interpolant, and shrink linearly with
 the cell.
 
+**Two tracks** (a model with wheels on the "left" and "right" tracks, e.g. the full car):
+the input cross spectrum of wheels i, j is G_zr c_ij e^(-j omega (tau_i - tau_j)) with
+c = 1 on one track and c = gamma(n, B) across (n = omega / (2 pi v), B the model's
+:meth:`track_separation`; :mod:`suspopt.roads.coherence`), so a pair's term is multiplied
+by c_ij; pairs of equal position across the tracks (front-left / front-right) fold into A
+with their factor.  B_k = sum_ij c_ij H_i conj(H_j) e^(...) stays >= 0 (the cross-spectral
+matrix G [[S, gamma S], [gamma S, S]] is positive semi-definite for gamma in [0, 1]).
+
+* A number gamma (the road's ``coherence``) is a constant factor: the same terms as one
+  track.
+* The isotropic gamma (Kamash & Robson 1978) of a power-law road is
+  gamma(x) = (2^(1-nu) / Gamma(nu)) x^nu K_nu(x), x = 2 pi n B = omega B / v, nu = w / 2;
+  it depends on the speed, so the pairs across the tracks are kept apart
+  (:class:`CrossTerms`, spacing 0 included) and enter as gamma_k(v) R_kq cos(theta_kq +
+  beta_kq).  With d/dx [x^nu K_nu(x)] = -x^nu K_(nu-1)(x) (Abramowitz & Stegun 9.6.28) and
+  K_mu(x) = int_0^inf e^(-x cosh t) cosh(mu t) dt > 0 (A&S 9.6.24, any real mu, x > 0),
+  gamma'(x) = -(2^(1-nu) / Gamma(nu)) x^nu K_(nu-1)(x) < 0: gamma is strictly decreasing
+  in x, so on a speed cell it lies between its values at the cell's ends.  Its derivative
+  in ln v is D(x) = -x gamma'(x) = (2^(1-nu) / Gamma(nu)) x^(nu+1) K_(nu-1)(x) >= 0
+  (:func:`isotropic_gamma_slope`); x^(nu+1) increases and K_(nu-1) decreases in x (the
+  integral's derivative -int cosh t e^(-x cosh t) cosh(mu t) dt < 0), so on x in
+  [x_lo, x_hi] D lies in [c x_lo^(nu+1) K_(nu-1)(x_hi), c x_hi^(nu+1) K_(nu-1)(x_lo)].
+  The node's derivative gains D R cos(...) + gamma theta R sin(...), bounded by interval
+  products as the rest.
+* A callable gamma(n, B) has no such bounds: refused (:func:`plan_coherence`).
+
 **The rule** of a kind: the model's default rule at the kind's lowest speed
 (:func:`suspopt.spectra.engine.default_rule`: the default rule's graded panels cut so
 that each spans a bounded phase of omega tau_max, tau_max the longest wheel delay at that
@@ -48,10 +74,12 @@ import numpy as np
 from .._jax import x64
 from ..errors import SuspoptError
 from ..metrics.iso2631 import weighting_magnitude_squared
+from ..roads.coherence import isotropic_coherence
 from ..spectra.engine import default_rule
 
-__all__ = ["Channel", "RuleResponse", "RuleKind", "cos_range", "interval_product",
-           "model_response", "check_power_law", "wheel_spacings", "road_factor"]
+__all__ = ["Channel", "RuleResponse", "RuleKind", "CrossTerms", "cos_range",
+           "interval_product", "model_response", "check_power_law", "wheel_spacings",
+           "road_factor", "plan_coherence", "isotropic_gamma_slope"]
 
 _TWO_PI = 2.0 * np.pi
 _CHUNK = 1 << 20
@@ -113,6 +141,63 @@ class RuleKind:
     r: np.ndarray
     beta: np.ndarray
     nodes: int
+    cross: CrossTerms | None = None
+
+
+@dataclasses.dataclass
+class CrossTerms:
+    """The wheel pairs across the tracks of a kind whose coherence depends on the speed (an
+    isotropic road; module notes, "Two tracks"): per spacing q (spacing 0 included) and
+    node k the phase constant ``phi`` = omega_k Delta_q (Q, N) [rad m/s], per channel
+    ``r``, ``beta`` (C, Q, N); the coherence gamma(n = omega_k / (2 pi v), B) of the nodes
+    ``omega`` (N,) [rad/s], the tracks' separation ``separation`` B [m] and the road's
+    waviness ``waviness`` w [-] (:func:`isotropic_gamma`)."""
+
+    phi: np.ndarray
+    r: np.ndarray
+    beta: np.ndarray
+    omega: np.ndarray
+    separation: float
+    waviness: float
+
+    def gamma(self, v):
+        """(gamma, d gamma / d ln v) at speeds ``v`` (P, 1) [m/s]: (P, N) each."""
+        n = self.omega[None, :] / (_TWO_PI * v)
+        return (isotropic_coherence(n, self.separation, self.waviness),
+                isotropic_gamma_slope(_TWO_PI * n * self.separation, 0.5 * self.waviness))
+
+    def gamma_bounds(self, va, vb):
+        """Rigorous (g_lo, g_hi, s_lo, s_hi) of gamma and d gamma / d ln v on the cells
+        [va, vb] (P, 1) (module notes): gamma is decreasing in x = omega B / v, so between
+        its end values; the slope c x^(nu+1) K_(nu-1)(x) between the least power times the
+        K at the largest x and the largest power times the K at the least x."""
+        g_a, _ = self.gamma(va)
+        g_b, _ = self.gamma(vb)
+        x_lo = _TWO_PI * (self.omega[None, :] / (_TWO_PI * vb)) * self.separation
+        x_hi = _TWO_PI * (self.omega[None, :] / (_TWO_PI * va)) * self.separation
+        nu = 0.5 * self.waviness
+        return (np.minimum(g_a, g_b), np.maximum(g_a, g_b),
+                isotropic_gamma_slope(x_lo, nu, k_at=x_hi),
+                isotropic_gamma_slope(x_hi, nu, k_at=x_lo))
+
+
+def isotropic_gamma_slope(x, nu, k_at=None):
+    """D(x) = -x d gamma / dx = (2^(1-nu) / Gamma(nu)) x^(nu+1) K_(nu-1)(x) [-] (>= 0).
+
+    The derivative in ln v of the isotropic coherence gamma(x = omega B / v) (module notes,
+    "Two tracks"; A&S 9.6.28: d/dx [x^nu K_nu(x)] = -x^nu K_(nu-1)(x)).  With ``k_at``,
+    the Bessel factor is taken at ``k_at`` instead of ``x`` (the interval bounds).  scipy's
+    exponentially scaled K_nu (kve), in logarithms: no overflow, underflow to 0.
+    """
+    from scipy.special import gammaln, kve
+
+    x = np.asarray(x, dtype=np.float64)
+    k = x if k_at is None else np.asarray(k_at, dtype=np.float64)
+    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+        log_d = ((1.0 - nu) * np.log(2.0) - gammaln(nu) + (nu + 1.0) * np.log(x)
+                 + np.log(kve(nu - 1.0, k)) - k)
+        d = np.exp(log_d)
+    return np.where(x > 0.0, np.nan_to_num(d, nan=0.0, posinf=np.inf), 0.0)
 
 
 def road_factor(road, omega, weights):
@@ -153,12 +238,22 @@ class RuleResponse:
             vv = v[s:s + step, None]
             theta = [phi[None, :] / vv for phi in k.phi]
             ge = k.g[None, :] * vv ** k.e
+            x = k.cross
+            if x is not None:
+                gam, dgam = x.gamma(vv)
+                theta_x = [phi[None, :] / vv for phi in x.phi]
             for c, ch in enumerate(chans):
                 bra, dq = k.a[ch], 0.0
                 for p, th in enumerate(theta):
                     ang = th + k.beta[ch, p]
                     bra = bra + k.r[ch, p] * np.cos(ang)
                     dq = dq + th * k.r[ch, p] * np.sin(ang)
+                if x is not None:
+                    for q, th in enumerate(theta_x):
+                        ang = th + x.beta[ch, q]
+                        term = x.r[ch, q] * np.cos(ang)
+                        bra = bra + gam * term
+                        dq = dq + dgam * term + gam * th * x.r[ch, q] * np.sin(ang)
                 val[c, s:s + step] = np.sum(ge * bra, axis=1)
                 der[c, s:s + step] = np.sum(ge * (k.e * bra + dq), axis=1)
         return val, der
@@ -179,9 +274,13 @@ class RuleResponse:
             t = [(phi[None, :] / b_, phi[None, :] / a_) for phi in k.phi]
             p_a, p_b = k.g[None, :] * a_ ** k.e, k.g[None, :] * b_ ** k.e
             g_lo, g_hi = np.minimum(p_a, p_b), np.maximum(p_a, p_b)
+            cross = None
+            if k.cross is not None:
+                cross = ([(phi[None, :] / b_, phi[None, :] / a_) for phi in k.cross.phi],
+                         k.cross.gamma_bounds(a_, b_))
             for c, ch in enumerate(chans):
                 sl = slice(s, s + step)
-                b_lo, b_hi, q_lo, q_hi = self._bracket(k, ch, t, derivative)
+                b_lo, b_hi, q_lo, q_hi = self._bracket(k, ch, t, derivative, cross)
                 out[0][c, sl] = np.sum(g_lo * b_lo, axis=1)
                 out[1][c, sl] = np.sum(g_hi * b_hi, axis=1)
                 if derivative:
@@ -193,49 +292,113 @@ class RuleResponse:
         return tuple(out)
 
     @staticmethod
-    def _bracket(k: RuleKind, ch: int, t, derivative: bool):
-        """Intervals of B_k (clipped at 0) and of sum_p theta R sin(theta + beta)."""
+    def _bracket(k: RuleKind, ch: int, t, derivative: bool, cross=None):
+        """Intervals of B_k (clipped at 0) and of its derivative in ln v: sum_p theta R
+        sin(theta + beta) plus, across isotropic tracks, the products with gamma and its
+        slope (module notes)."""
         b_lo = b_hi = k.a[ch]
         q_lo = q_hi = 0.0
         for p, (t_lo, t_hi) in enumerate(t):
-            beta, r = k.beta[ch, p], k.r[ch, p]
-            c_lo, c_hi = cos_range(t_lo + beta, t_hi + beta)
-            b_lo, b_hi = b_lo + r * c_lo, b_hi + r * c_hi
+            c_lo, c_hi, s_lo, s_hi = _pair_range(k.beta[ch, p], k.r[ch, p], t_lo, t_hi,
+                                                 derivative)
+            b_lo, b_hi = b_lo + c_lo, b_hi + c_hi
             if derivative:
-                # sin(u) = cos(u - pi/2)
-                s_lo, s_hi = cos_range(t_lo + beta - 0.5 * np.pi, t_hi + beta - 0.5 * np.pi)
-                pl, ph = interval_product(t_lo * r, t_hi * r, s_lo, s_hi)
-                q_lo, q_hi = q_lo + pl, q_hi + ph
+                q_lo, q_hi = q_lo + s_lo, q_hi + s_hi
+        if cross is not None:
+            tx, (g_lo, g_hi, d_lo, d_hi) = cross
+            for q, (t_lo, t_hi) in enumerate(tx):
+                c_lo, c_hi, s_lo, s_hi = _pair_range(k.cross.beta[ch, q], k.cross.r[ch, q],
+                                                     t_lo, t_hi, derivative)
+                lo, hi = interval_product(g_lo, g_hi, c_lo, c_hi)
+                b_lo, b_hi = b_lo + lo, b_hi + hi
+                if derivative:
+                    lo, hi = interval_product(d_lo, d_hi, c_lo, c_hi)
+                    lo2, hi2 = interval_product(g_lo, g_hi, s_lo, s_hi)
+                    q_lo, q_hi = q_lo + lo + lo2, q_hi + hi + hi2
         return np.maximum(b_lo, 0.0), b_hi, q_lo, q_hi
 
 
+def _pair_range(beta, r, t_lo, t_hi, derivative):
+    """Intervals of R cos(theta + beta) and (with ``derivative``) theta R sin(theta + beta)
+    for theta in [t_lo, t_hi]."""
+    c_lo, c_hi = cos_range(t_lo + beta, t_hi + beta)
+    if not derivative:
+        return r * c_lo, r * c_hi, 0.0, 0.0
+    # sin(u) = cos(u - pi/2)
+    s_lo, s_hi = cos_range(t_lo + beta - 0.5 * np.pi, t_hi + beta - 0.5 * np.pi)
+    pl, ph = interval_product(t_lo * r, t_hi * r, s_lo, s_hi)
+    return r * c_lo, r * c_hi, pl, ph
+
+
 def wheel_spacings(model) -> np.ndarray:
-    """d_w = x_front - x_w of each wheel [m] (its delay is d_w / v), single track only."""
-    if any(w.track == "right" for w in model.wheels):
-        raise SuspoptError(f"{model.name}: speed plans of two-track models (wheels on the "
-                           "'right' track) are not supported yet; give a one-track model")
+    """d_w = x_front - x_w of each wheel [m] (its delay is d_w / v), on whichever track."""
     x = np.array([w.position for w in model.wheels])
     return x.max() - x
 
 
-def _pair_terms(h, d):
-    """(A (C, N), C_p (C, P, N) complex, Delta_p (P,)) of gains h (C, W, N) and d (W,)."""
+def plan_coherence(model, road):
+    """The coherence a plan of ``model`` on ``road`` uses between the tracks: None for a
+    one-track model, a float, or "isotropic" (module notes, "Two tracks").
+
+    Raises
+    ------
+    SuspoptError
+        For a callable coherence (no rigorous bounds on a speed cell), or a two-track model
+        that states no track separation with an isotropic road.
+    """
+    from ..roads.coherence import DEFAULT_COHERENCE, check_coherence
+
+    if not any(w.track == "right" for w in model.wheels):
+        return None
+    spec = check_coherence(getattr(road, "coherence", DEFAULT_COHERENCE), "road coherence")
+    if callable(spec) and not isinstance(spec, str):
+        raise SuspoptError(f"road coherence = {spec!r}: a speed plan of the two-track "
+                           f"{model.name} needs a coherence it can bound on a speed cell, "
+                           "'isotropic' or a number in [0, 1]; a callable gamma(n, B) has no "
+                           "rigorous bounds (use so.mean_square at fixed speeds instead)")
+    if spec == "isotropic" and model.track_separation() is None:
+        raise SuspoptError(f"road coherence = 'isotropic' needs the separation of the tracks, "
+                           f"which {model.name} does not state; give the road a number "
+                           "coherence in [0, 1]")
+    return spec
+
+
+def _pair_terms(h, d, tracks=None, gamma=1.0):
+    """(A (C, N), C_p (C, P, N) complex, Delta_p (P,), cross) of gains h (C, W, N) and d (W,).
+
+    Pairs on one track (all pairs of a one-track model: ``tracks`` None) enter with the
+    factor 1, pairs across the tracks with ``gamma``: a number (a factor, folded in) or
+    None (isotropic: ``cross`` = (C_q, Delta_q) of those pairs, spacing 0 included, to be
+    multiplied by gamma(v); else ``cross`` is None).
+    """
     a = np.sum(np.abs(h) ** 2, axis=1)
-    terms = {}
+    terms, across = {}, {}
     for i in range(d.size):
         for j in range(i + 1, d.size):
             hi_, hj = (h[:, i], h[:, j]) if d[i] >= d[j] else (h[:, j], h[:, i])
             gap = abs(float(d[i] - d[j]))
             c = 2.0 * hi_ * np.conj(hj)
+            if tracks is not None and tracks[i] != tracks[j]:
+                if gamma is None:
+                    key = round(gap, 12)
+                    across[key] = across.get(key, 0.0) + c
+                    continue
+                c = gamma * c
             if gap == 0.0:
                 a = a + c.real
                 continue
             key = round(gap, 12)
             terms[key] = terms.get(key, 0.0) + c
+    spans, cp = _stack_terms(terms, a.shape)
+    cross = _stack_terms(across, a.shape)[::-1] if gamma is None else None
+    return a, cp, spans, cross
+
+
+def _stack_terms(terms, shape):
     spans = np.array(sorted(terms))
-    cp = np.stack([terms[s] for s in spans], axis=1) if terms else np.zeros(a.shape[:1]
-                                                                             + (0,) + a.shape[1:])
-    return a, cp, spans
+    cp = (np.stack([terms[s] for s in spans], axis=1) if terms
+          else np.zeros(shape[:1] + (0,) + shape[1:]))
+    return spans, cp
 
 
 @x64
@@ -252,20 +415,34 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
     if model.shape != ():
         raise SuspoptError(f"a speed plan needs one design; got a batch of shape {model.shape}")
     d = wheel_spacings(model)
+    tracks = [w.track for w in model.wheels]
     names = model.output_names
     rows = [names.index(c.output) for c in channels]
     kinds = []
     for road, v in zip(roads, np.asarray(v_lo, float), strict=True):
         check_power_law(road)
+        spec = plan_coherence(model, road)
         grid = default_rule(model, float(v), *band)
         keep = np.asarray(grid.weights) > 0
         omega = np.asarray(grid.omega)[keep]
         g, e = road_factor(road, omega, np.asarray(grid.weights)[keep])
         h = np.asarray(frequency_response(model, omega))[rows]          # (C, W, N)
-        a, cp, spans = _pair_terms(h, d)
+        if spec is None:
+            a, cp, spans, _ = _pair_terms(h, d)
+        else:
+            a, cp, spans, across = _pair_terms(h, d, tracks,
+                                               None if spec == "isotropic" else spec)
         wsq = np.array([c.factor * np.asarray(weighting_magnitude_squared(c.weighting,
                                                                           omega / _TWO_PI))
                         for c in channels])
+        cross = None
+        if spec == "isotropic":
+            cq, gaps = across
+            cross = CrossTerms(omega[None, :] * gaps[:, None], wsq[:, None, :] * np.abs(cq),
+                               -np.angle(cq), omega,
+                               float(np.asarray(model.track_separation())),
+                               float(road.waviness))
         kinds.append(RuleKind(omega[None, :] * spans[:, None], g, e, wsq * a,
-                              wsq[:, None, :] * np.abs(cp), -np.angle(cp), int(omega.size)))
+                              wsq[:, None, :] * np.abs(cp), -np.angle(cp), int(omega.size),
+                              cross))
     return RuleResponse(channels, kinds)
