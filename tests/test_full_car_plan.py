@@ -169,3 +169,47 @@ def test_modes_are_named_by_their_shapes(car):
 def test_half_car_refuses_a_seat_off_the_centreline(car):
     with pytest.raises(SuspoptError, match="seat.lateral_position = 0.35"):
         car.half_car(seat=OFF_CENTRE)
+
+
+def test_simulated_rms_on_two_correlated_tracks_is_the_spectral_rms():
+    """so.simulate of the asymmetric full car (bars, seat off the centreline) on two-track
+    realisations with coherence 0.3: the seeds' mean square agrees with the spectral one (a
+    per-frequency numpy solve with the 4 x 4 input cross-spectral matrix, tests/
+    test_full_car.py, on a fine Gauss-Legendre rule over the profile's band) within 4
+    standard errors of the mean (the seeds' spread / sqrt(seeds): over a whole period with
+    "exact" amplitudes only the cross terms of the two tracks' random phases fluctuate)
+    plus 2e-3 (the profile's bins against the rule), and 5 %."""
+    from test_full_car import ASYM, _asymmetric_car, _oracle_mean_squares
+
+    from suspopt.timedomain.two_track import two_track_profile
+
+    fc = _asymmetric_car()
+    road = so.PowerLawRoad(severity=10e-6, waviness=2.5, coherence=0.3)
+    v, f_lo, f_hi = 20.0, 0.5, 30.0
+    outs = ("roll_accel", "seat_accel_y", "seat_accel_z", "front_left_travel")
+    t, w = np.polynomial.legendre.leggauss(16)
+    edges = np.linspace(np.log(f_lo), np.log(f_hi), 61)
+    half = 0.5 * np.diff(edges)[:, None]
+    lnf = (0.5 * (edges[1:] + edges[:-1])[:, None] + half * t).ravel()
+    omega = 2 * np.pi * np.exp(lnf)
+    weights = (half * w).ravel() * omega                   # d omega = omega d ln f
+    want = _oracle_mean_squares(ASYM, omega, weights, np.asarray(road.psd(omega, v)),
+                                np.full(omega.shape, 0.3), v)
+    band = (2 * np.pi * f_lo / v, 2 * np.pi * f_hi / v)
+    got = []
+    for seed in range(6):
+        x, z = two_track_profile(road, 600.0, 0.1, float(fc.track_separation()), seed=seed,
+                                 band=band)
+        # the profile is periodic: two periods, the response's mean square over the last
+        # (the start's transient long decayed; a whole period: no window fluctuation)
+        df = so.simulate(fc, np.arange(2 * x.size) * 0.1, np.tile(z, 2), v, outs)
+        got.append([float(np.mean(df[o].to_numpy()[-x.size:] ** 2)) for o in outs])
+    got = np.array(got)
+    mean, err = got.mean(axis=0), got.std(axis=0, ddof=1) / np.sqrt(len(got))
+    for i, o in enumerate(outs):
+        assert abs(mean[i] - want[o]) < 4 * err[i] + 2e-3 * want[o], (o, mean[i], want[o], err[i])
+        assert mean[i] == pytest.approx(want[o], rel=0.05)
+    # one row (identical tracks) rolls the car only by its asymmetry: far less roll
+    df = so.simulate(fc, x, z[0], v, ("roll_accel",))
+    assert float(np.mean(df["roll_accel"][df["time"] > 5.0] ** 2)) < 0.2 * want["roll_accel"]
+    assert np.all(err < 0.02 * np.array([want[o] for o in outs]))     # the estimate is tight

@@ -15,7 +15,9 @@ iterated by ``jax.lax.scan``.  A wheel at distance l_w behind the foremost meets
 road l_w / v later: its samples are the profile at x_k - l_w, linearly interpolated
 between the given samples (exact when l_w is a multiple of the step; otherwise the
 hold is on the interpolated samples).  The record starts when every wheel is on the
-profile, at rest in static equilibrium (K q = K_r z_r, q' = 0).
+profile, at rest in static equilibrium (K q = K_r z_r, q' = 0).  A two-track model
+takes a road of two rows, left and right (its wheels on their tracks); one row drives both
+tracks (identical tracks, coherence 1).
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ def simulate_linear(model: LinearModel, x, z, speed, outputs=None):
     if np.ndim(speed) != 0:
         raise SuspoptError("speed must be one number [m/s] (one record)")
     names = model.output_names if outputs is None else check_outputs(model, outputs)[0]
-    x, z, dx = check_track(x, z)
+    x, tracks, dx = _tracks(model, x, z)
     speed = float(speed)
     dt = dx / speed
     lag = np.array([max(w.position for w in model.wheels) - w.position for w in model.wheels])
@@ -82,7 +84,8 @@ def simulate_linear(model: LinearModel, x, z, speed, outputs=None):
         raise SuspoptError(f"the profile ({x[-1] - x[0]:g} m) is shorter than {model.name}'s "
                            f"wheel distance {max_lag(model):g} m plus 2 steps")
     xs = x[start:]
-    zw = np.stack([np.interp(xs - l, x, z) for l in lag], axis=-1)   # (N, W)
+    zw = np.stack([np.interp(xs - l, x, tracks[w.track]) for l, w in
+                   zip(lag, model.wheels, strict=True)], axis=-1)          # (N, W)
     shape = model.shape
     count = int(np.prod(shape))
     n2 = 2 * model.coordinates
@@ -109,6 +112,21 @@ def simulate_linear(model: LinearModel, x, z, speed, outputs=None):
                            **{k: v.reshape(-1) for k, v in cols.items()}})
     df.attrs.update(batch_shape=shape, dt=dt, speed=speed, start=float(xs[0]))
     return df
+
+
+def _tracks(model: LinearModel, x, z):
+    """(x, track -> profile, dx): a 1-D ``z`` is every wheel's track (identical tracks);
+    a two-track model also takes z (2, N), the left (row 0) and right (row 1) tracks
+    (e.g. :func:`suspopt.timedomain.two_track.two_track_profile`)."""
+    if np.ndim(z) == 2 and any(w.track == "right" for w in model.wheels):
+        if np.shape(z)[0] != 2:
+            raise SuspoptError(f"z has shape {np.shape(z)}; a two-track road is (2, N): the "
+                               "left (row 0) and right (row 1) tracks [m]")
+        x_l, left, dx = check_track(x, np.asarray(z)[0])
+        _x, right, _dx = check_track(x, np.asarray(z)[1])
+        return x_l, {None: left, "left": left, "right": right}, dx
+    x, z, dx = check_track(x, z)
+    return x, {None: z, "left": z, "right": z}, dx
 
 
 def discretise_and_rest(one: LinearModel, names, dt: float, z0):
