@@ -47,13 +47,27 @@ from ..io.signals import Interrupted, interrupts_raise, raise_pending, stop_rais
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
            "CliError", "COMMANDS", "MAX_MESSAGE", "MODELS", "HALF_CAR_COMMANDS",
-           "vehicle_model"]
+           "vehicle_model", "FULL_CAR_COMMANDS", "FULL_CAR_KEYS", "vehicle_full_car"]
 
 #: subcommand name -> module under suspopt.cli.commands (every one must import)
 COMMANDS = ("report", "modes", "damping", "sweep", "pareto", "trips", "codesign", "measure")
 
-#: Values of ``--model``: the quarter-car corners (the default) or the pitch-plane half car.
-MODELS = ("quarter-car", "half-car")
+#: Values of ``--model``: the quarter-car corners (the default), the pitch-plane half car or
+#: the full car (roll, four wheels on two tracks, the seat's x, y, z axes).
+MODELS = ("quarter-car", "half-car", "full-car")
+
+#: Commands that compute the full car (``--model full-car`` or a vehicle file with
+#: ``roll_inertia`` / ``front_track`` / ``rear_track``); the others refuse it.
+FULL_CAR_COMMANDS = ("modes", "trips")
+
+#: The full car's data the reference car lacks: key -> (option, unit, typical values and
+#: their source; models/full_car.py's docstring).
+FULL_CAR_KEYS = {
+    "roll_inertia": ("--roll-inertia", "kg m^2", "300-800 for 1000-2000 kg cars (Heydinger "
+                     "et al., SAE 1999-01-1336)"),
+    "front_track": ("--front-track", "m", "1.4-1.7 for passenger cars"),
+    "rear_track": ("--rear-track", "m", "1.4-1.7 for passenger cars"),
+}
 
 #: Commands that compute the half car (``--model half-car`` or a vehicle file with
 #: ``pitch_inertia`` / ``[vehicle.seat]``; the report: its half-car section with the file's
@@ -166,9 +180,15 @@ def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> Non
                             "(length_km [km], speed_limit_kmh [km/h], driving_hours [h]) or "
                             "a table of segments (.csv, .parquet, .geojson; Route.from_table)")
     p.add_argument("--model", choices=MODELS, default=None,
-                   help="quarter-car (the front and rear corners) or half-car (pitch plane, "
-                        "wheelbase delay, seat); default: half-car when the vehicle file "
+                   help="quarter-car (the front and rear corners), half-car (pitch plane, "
+                        "wheelbase delay, seat) or full-car (roll, two road tracks, seat x/y/z; "
+                        f"{', '.join(FULL_CAR_COMMANDS)} only); default: full-car when the "
+                        "vehicle file gives roll_inertia or a track width, half-car when it "
                         "gives pitch_inertia or a [vehicle.seat] table, else quarter-car")
+    for key, (option, unit, typical) in FULL_CAR_KEYS.items():
+        p.add_argument(option, type=float, default=None, metavar=unit.replace(" ", "").upper(),
+                       help=f"the full car's {key.replace('_', ' ')} [{unit}] (replaces the "
+                            f"vehicle file's vehicle.{key}; no default: typical {typical})")
     p.add_argument("--debug", action="store_true", help="show a traceback on error")
 
 
@@ -203,16 +223,47 @@ def load_vehicle(args):
             and vehicle_model(args, car) == "half-car"):
         _refuse_half_car(command, f"--vehicle {path} (pitch_inertia or [vehicle.seat]: a "
                                   "half car)")
+    if (command is not None and command not in FULL_CAR_COMMANDS
+            and vehicle_model(args, car) == "full-car"):
+        _refuse_full_car(command, f"--vehicle {path} (roll_inertia or a track width: a full "
+                                  "car)")
     return car
 
 
+def _refuse_full_car(command: str, why: str) -> None:
+    raise CliError(f"{command} {why}: not yet available for the full car (only "
+                   f"{', '.join(FULL_CAR_COMMANDS)} is); give --model half-car or quarter-car")
+
+
+def _full_car_data(vehicle) -> bool:
+    return any(getattr(vehicle, k, None) is not None for k in FULL_CAR_KEYS)
+
+
 def vehicle_model(args, vehicle) -> str:
-    """"quarter-car" or "half-car": ``--model`` if given, else "half-car" when the
-    vehicle has half-car data (:attr:`suspopt.models.vehicle.Vehicle.has_half_car_data`)."""
+    """"quarter-car", "half-car" or "full-car": ``--model`` if given, else "full-car" when
+    the vehicle (or an option) gives full-car data (roll_inertia, a track width), else
+    "half-car" when it has half-car data
+    (:attr:`suspopt.models.vehicle.Vehicle.has_half_car_data`)."""
     model = getattr(args, "model", None)
     if model is not None:
         return model
+    if _full_car_data(vehicle) or any(getattr(args, k, None) is not None for k in FULL_CAR_KEYS):
+        return "full-car"
     return "half-car" if vehicle.has_half_car_data else "quarter-car"
+
+
+def vehicle_full_car(args, vehicle):
+    """The :class:`~suspopt.models.full_car.FullCar` of ``vehicle`` with the options'
+    roll inertia and track widths replacing its own; a missing one is a CliError naming
+    every missing key and its option (no default: the result must state its inputs)."""
+    given = {k: getattr(args, k, None) for k in FULL_CAR_KEYS}
+    data = {k: getattr(vehicle, k, None) if v is None else v for k, v in given.items()}
+    missing = [k for k, v in data.items() if v is None]
+    if missing:
+        raise CliError("the full car needs " + ", ".join(
+            f"{k} [{FULL_CAR_KEYS[k][1]}] (vehicle.{k} or {FULL_CAR_KEYS[k][0]}; typical "
+            f"{FULL_CAR_KEYS[k][2]})" for k in missing) + "; the vehicle states none of them")
+    return vehicle.full_car(**data)
 
 
 def load_route(args):
@@ -380,6 +431,8 @@ def _run(argv: list[str]) -> int:
         return 0
     if getattr(args, "model", None) == "half-car" and args.command not in HALF_CAR_COMMANDS:
         _refuse_half_car(args.command, "--model half-car")
+    if getattr(args, "model", None) == "full-car" and args.command not in FULL_CAR_COMMANDS:
+        _refuse_full_car(args.command, "--model full-car")
     kind = args._out_kind(args) if callable(args._out_kind) else args._out_kind
     if getattr(args, "out", None) is not None and kind == "file":
         check_output_file(args.out)

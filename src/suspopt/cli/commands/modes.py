@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from ..app import add_common_arguments, load_vehicle, vehicle_model
+from ..app import add_common_arguments, load_vehicle, vehicle_full_car, vehicle_model
 
 HELP = ("natural frequencies of the front and rear corners: the report's Eqs. 23-24 "
         "(Table 1) and the exact modes from the eigenvalues of A [Hz, -]; with --model "
         "half-car (or a vehicle file giving pitch_inertia or a [vehicle.seat] table) the "
-        "half car's heave, pitch, wheel-hop and seat modes")
-EXAMPLE = "suspopt modes\n  suspopt modes --model half-car --json"
+        "half car's heave, pitch, wheel-hop and seat modes; with --model full-car the full "
+        "car's heave, pitch, roll, axle hop and tramp and seat modes")
+EXAMPLE = ("suspopt modes\n  suspopt modes --model half-car --json\n  suspopt modes --model "
+           "full-car --roll-inertia 550 --front-track 1.5 --rear-track 1.5")
 
 
 def add_arguments(p):
@@ -17,6 +19,8 @@ def add_arguments(p):
 
 def run(args):
     car = load_vehicle(args)
+    if vehicle_model(args, car) == "full-car":
+        return full_car_modes_report(vehicle_full_car(args, car), car.pitch_inertia is not None)
     if vehicle_model(args, car) == "half-car":
         return half_car_modes_report(car)
     return quarter_car_modes_report(car)
@@ -52,6 +56,31 @@ def half_car_modes_report(car):
              f"{'mode':<11}{'f_n Hz':>9}{'f_d Hz':>9}{'zeta':>8}{'share':>8}"]
     for name, m in modes.items():
         lines.append(f"{name:<11}{m['natural_hz']:>9.4f}{m['damped_hz']:>9.4f}"
+                     f"{m['damping_ratio']:>8.3f}{m['share']:>8.3f}")
+    return data, "\n".join(lines)
+
+
+def full_car_modes_report(fc, pitch_given: bool):
+    """(data, text) of the full car's named modes (so.modes; each named by its shape)."""
+    from ...spectra.response import modes as model_modes
+
+    modes = model_modes(fc)
+    inputs = {k: float(getattr(fc, k)) for k in ("roll_inertia", "front_track", "rear_track",
+                                                  "pitch_inertia", "front_anti_roll_stiffness",
+                                                  "rear_anti_roll_stiffness")}
+    data = {"model": "full-car", "inputs": inputs, "pitch_inertia_given": pitch_given,
+            "seat": fc.seat_kind, "modes": modes}
+    lines = ["Full-car modes (eigenvalues of A; each named by its shape's energy share)",
+             f"roll inertia {inputs['roll_inertia']:.6g} kg m^2, tracks "
+             f"{inputs['front_track']:g} / {inputs['rear_track']:g} m, pitch inertia "
+             f"{inputs['pitch_inertia']:.6g} kg m^2"
+             f"{'' if pitch_given else ' (dynamic index 1: the vehicle gives none)'}"
+             ", anti-roll bars "
+             f"{inputs['front_anti_roll_stiffness']:g} / "
+             f"{inputs['rear_anti_roll_stiffness']:g} N m/rad, seat {fc.seat_kind}",
+             f"{'mode':<12}{'f_n Hz':>9}{'f_d Hz':>9}{'zeta':>8}{'share':>8}"]
+    for name, m in modes.items():
+        lines.append(f"{name:<12}{m['natural_hz']:>9.4f}{m['damped_hz']:>9.4f}"
                      f"{m['damping_ratio']:>8.3f}{m['share']:>8.3f}")
     return data, "\n".join(lines)
 

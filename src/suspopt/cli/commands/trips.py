@@ -224,7 +224,7 @@ def run_cases(args):
 
 def run(args):
     from ...trips import evaluate_speeds, optimise_speeds
-    from ..app import vehicle_model
+    from ..app import vehicle_full_car, vehicle_model
 
     if args.out is not None:
         from ...io.tables import TABLE_FORMATS
@@ -237,7 +237,9 @@ def run(args):
     if args.scheduler is not None:
         raise CliError("--scheduler is for a batch of cases; give --cases FILE with it")
     car = load_vehicle(args)
-    qc = car.half_car() if vehicle_model(args, car) == "half-car" else car.corner(args.axle)
+    kind = vehicle_model(args, car)
+    qc = {"half-car": car.half_car, "full-car": lambda: vehicle_full_car(args, car)}.get(
+        kind, lambda: car.corner(args.axle))()
     route = load_route(args)
     kw = limit_kwargs(args)
     if args.speeds_kmh is not None:

@@ -1,0 +1,61 @@
+"""The full car on the command line (issue 18): ``--model full-car`` or a vehicle file with
+roll_inertia / track widths for modes and trips; the reference car states neither, so the
+CLI asks for them (one line naming the keys, exit 2); the other commands refuse it."""
+
+import json
+
+import pytest
+
+import suspopt as so
+from suspopt.cli import main
+from suspopt.cli.app import FULL_CAR_COMMANDS
+
+DATA = ("--roll-inertia", "550", "--front-track", "1.5", "--rear-track", "1.5")
+
+
+def cli(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_missing_full_car_data_is_one_line_naming_the_keys(capsys):
+    rc, out, err = cli(capsys, "modes", "--model", "full-car", "--front-track", "1.5")
+    assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1
+    for key in ("roll_inertia", "--roll-inertia", "rear_track", "--rear-track"):
+        assert key in err
+    assert "front_track [m]" not in err
+
+
+def test_modes_of_the_full_car_are_named_and_equal_so_modes(capsys):
+    rc, out, err = cli(capsys, "modes", "--model", "full-car", *DATA, "--json")
+    assert rc == 0 and err == ""
+    doc = json.loads(out)
+    fc = so.reference_car().full_car(roll_inertia=550.0, front_track=1.5, rear_track=1.5)
+    want = so.modes(fc)
+    assert list(doc["modes"]) == list(want) and "roll" in want and "front_tramp" in want
+    for k, m in want.items():
+        assert doc["modes"][k]["natural_hz"] == pytest.approx(m["natural_hz"], rel=1e-12)
+    assert doc["pitch_inertia_given"] is False
+    rc, out, _ = cli(capsys, "modes", "--model", "full-car", *DATA)
+    lines = out.splitlines()
+    assert rc == 0 and lines[0].startswith("Full-car modes") and "dynamic index 1" in lines[1]
+    assert [ln.split()[0] for ln in lines[3:]] == list(want)
+
+
+def test_vehicle_file_with_full_car_keys_is_a_full_car(capsys, tmp_path):
+    data = so.reference_car().to_dict()
+    data["vehicle"].update(roll_inertia=520.0, front_track=1.52, rear_track=1.49)
+    path = tmp_path / "full.toml"
+    path.write_text(so.Vehicle.from_dict(data).to_toml(), encoding="utf-8")
+    rc, out, err = cli(capsys, "modes", "--vehicle", str(path))
+    assert rc == 0 and out.startswith("Full-car modes") and "520 kg m^2" in out
+    rc, out, err = cli(capsys, "damping", "--vehicle", str(path))
+    assert rc == 2 and "full car" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["damping", "pareto", "codesign"])
+def test_other_commands_refuse_the_full_car(capsys, command):
+    assert command not in FULL_CAR_COMMANDS
+    rc, out, err = cli(capsys, command, "--model", "full-car", *DATA)
+    assert rc == 2 and out == "" and "not yet available for the full car" in err
