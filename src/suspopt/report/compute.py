@@ -23,6 +23,7 @@ from ..spectra.grid import FrequencyGrid
 from ..trips import Route, evaluate_speeds, reference_route
 from ..units import KMH
 from .half_car import HALF_CAR_STEPS, run_half_car
+from .roll import ROLL_STEPS, run_roll
 from .study import (
     AT_LIMIT,
     CODESIGN_FREE,
@@ -47,7 +48,7 @@ __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
 STEPS = ("modes and transfer functions", "response PSDs", "damping study",
          "continuous optimal damping", "Pareto front", "weighted rms against speed",
          "speed plans", "optimised speed plan", "co-design",
-         "what the band leaves out") + HALF_CAR_STEPS
+         "what the band leaves out") + HALF_CAR_STEPS + ROLL_STEPS
 
 _RMS_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
 
@@ -352,6 +353,8 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
             bar.update()
         r["half_car"] = run_half_car(vehicle, route, r["optimised_plan"], notes=notes,
                                      step=lambda name: bar.update() if name is None else step())
+        r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
+                             step=lambda name: bar.update() if name is None else step())
     finally:
         if own_bar:
             bar.close()

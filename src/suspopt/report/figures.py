@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
+from .roll_prose import roll_figures
 from .study import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
 __all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
@@ -13,7 +14,8 @@ FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "fig5_transfer_tyre_force", "fig6_response_psd", "fig7_rms_accel_vs_damping",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping", "pareto_front",
                 "weighted_rms_vs_speed", "speed_plans", "codesign", "half_car_transfer",
-                "half_car_speed_plans", "half_car_flat_ride")
+                "half_car_speed_plans", "half_car_flat_ride", "roll_seat_axes",
+                "roll_anti_roll_bar")
 
 
 def exact_mode_marks(modes) -> dict:
@@ -78,6 +80,7 @@ def study_figures(study) -> dict:
                     "damping": (study.damping.min(), study.damping.max())},
             title="Suspension + speed co-design (front corner, the route)")
     figs.update(half_car_figures(study.half_car))
+    figs.update(roll_figures(study.roll))
     # every figure, less the co-design's and the half car's plans where the route has
     # none (half_car_figures)
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)

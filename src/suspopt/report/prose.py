@@ -354,6 +354,7 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
     """
     from .findings import add_findings, inputs_section
     from .half_car_prose import half_car_sections
+    from .roll_prose import roll_sections
 
     del table_files  # the pages link the tables themselves
     return add_findings(study, [
@@ -362,4 +363,5 @@ def sections(study, figure_files: dict, table_files: dict) -> list[dict]:
             _optimal_damping_section(study, figure_files),
             _pareto_section(study, figure_files), _speed_section(study, figure_files),
             _plans_section(study, figure_files), _codesign_section(study, figure_files),
-            _band_section(study), *half_car_sections(study, figure_files)])
+            _band_section(study), *half_car_sections(study, figure_files),
+            *roll_sections(study, figure_files)])

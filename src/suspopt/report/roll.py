@@ -11,10 +11,10 @@ Robson's isotropic coherence between the tracks (:mod:`suspopt.roads.coherence`)
   1.4 A_y(8)) <= 1.15 m/s^2 of the full car (every axis a daily limit; the binding axis
   reported) against the half car's under max(A_z(8), 1.4 A_x(8)) <= 1.15 m/s^2: what the
   y axis (and the roll an off-centre seat adds to z) costs in trips per day.
-* **The anti-roll bar**: a front bar from none to :data:`BAR_MAX` (the rear bar
-  :data:`REAR_SHARE` of it) against the seat's 1.4 a_wy and the largest wheel's rms
-  dynamic tyre force over its static load (a bar resists roll and couples the left and
-  right wheels of its axle: the single-wheel inputs of two tracks load the tyres more).
+* **The anti-roll bar** (at :data:`BAR_SPEED_KMH`): a front bar from none to
+  :data:`BAR_MAX` (the rear bar :data:`REAR_SHARE` of it) against the seat's 1.4 a_wy
+  and the largest wheel's rms dynamic tyre force over its static load (a bar resists roll
+  and couples the left and right wheels of its axle).
 
 The full car's data the vehicle lacks are typical values, stated with their sources in the
 section's inputs (:data:`TYPICAL`): the page is a study, no result hides a default.
@@ -34,7 +34,7 @@ from ..units import KMH
 
 __all__ = ["AXES", "ROAD", "TYPICAL", "SEAT_LATERAL", "SEAT", "SPEEDS_KMH", "BAR_MAX", "BAR_POINTS",
            "REAR_SHARE", "RollStudy", "roll_inputs", "roll_cars", "response_step",
-           "plan_step", "bar_step", "run_roll", "ROLL_STEPS"]
+           "plan_step", "run_roll", "ROLL_STEPS", "BAR_SPEED_KMH"]
 
 #: The full car's data the reference car does not state: key -> (value, unit, source).
 TYPICAL = {
@@ -58,11 +58,12 @@ BAR_MAX = 6.0e4
 BAR_POINTS = 7
 REAR_SHARE = 0.5
 #: The section's steps (one progress tick each).
-ROLL_STEPS = ("roll: response against speed", "roll: speed plans at the seat",
-              "roll: anti-roll bar")
+ROLL_STEPS = ("roll: response against speed and the anti-roll bar",
+              "roll: speed plans at the seat")
 #: The Task 2 road with the isotropic coherence (report Task 2: Phi = 10e-6, w = 2.5).
 ROAD = PowerLawRoad(severity=10e-6, waviness=2.5, coherence="isotropic")
-_SPEED_KMH = 80.0
+#: The speed of the anti-roll bar's trade-off [km/h] (one of :data:`SPEEDS_KMH`).
+BAR_SPEED_KMH = 80.0
 #: The seat's axes (EU 2002/44/EC Annex B; ISO 2631-1 7.2): axis -> (output, weighting, k).
 AXES = {"z": ("seat_accel_z", "Wk", 1.0), "x": ("seat_accel_x", "Wd", 1.4),
         "y": ("seat_accel_y", "Wd", 1.4)}
@@ -118,29 +119,47 @@ def roll_cars(vehicle, inputs: dict):
 
 
 def _rule(full):
-    """One rule for every speed of the section: the half car's at its lowest speed (its
-    panels resolve the wheelbase delay at every faster speed; so.half_car_grid)."""
-    from ..spectra.half_car import half_car_grid
+    """One rule for every speed and bar of the section: the full car's default rule at the
+    lowest speed (suspopt.spectra.engine.default_rule: its panels resolve the wheel delays
+    at every faster speed and the car's resonances; as a plan's rule)."""
+    from ..spectra.engine import default_rule
 
-    return half_car_grid(float(SPEEDS_KMH.min()) * KMH, float(full.wheelbase))
+    return default_rule(full, float(SPEEDS_KMH.min()) * KMH)
 
 
 def response_step(full, half) -> dict:
-    """k a_w on each seat axis and the rms roll acceleration against speed (so.rms, one
-    evaluation per car)."""
-    from ..spectra.response import rms
+    """One evaluation (so.rms) of the full car's seat axes, roll and tyre forces over the
+    speeds (S,) and a batch of anti-roll bars (1 + B,): the car's own bars first, then
+    the front bar over [0, BAR_MAX] (the rear REAR_SHARE of it); one of the half car's
+    seat axes over the speeds.  Returns the curves of the own car and the bars' columns at
+    the section's bar speed."""
+    from ..spectra.response import modes, rms
+    from ..trips.linear_plan import static_loads, tyre_outputs
 
     v = SPEEDS_KMH * KMH
     grid = _rule(full)
-    out = {}
-    for model, key, names in ((full, "full", "zxy"), (half, "half", "zx")):
-        extra = ("roll_accel",) if key == "full" else ()
-        values = rms(model, ROAD, v, tuple(AXES[a][0] for a in names) + extra, grid=grid,
-                     weighting={AXES[a][0]: AXES[a][1] for a in names})
-        out[key] = {a: AXES[a][2] * np.asarray(values[AXES[a][0]], dtype=float)
-                    for a in names}
-        if extra:
-            out[key]["roll"] = np.asarray(values["roll_accel"], dtype=float)
+    bars = np.linspace(0.0, BAR_MAX, BAR_POINTS)
+    front = np.concatenate([[float(full.front_anti_roll_stiffness)], bars])
+    rear = np.concatenate([[float(full.rear_anti_roll_stiffness)], REAR_SHARE * bars])
+    batch = full.replace(front_anti_roll_stiffness=front, rear_anti_roll_stiffness=rear)
+    tyres = tyre_outputs(full.output_names)
+    outs = tuple(AXES[a][0] for a in "zxy") + ("roll_accel", *tyres)
+    values = rms(batch, ROAD, v[:, None], outs, grid=grid,
+                 weighting={AXES[a][0]: AXES[a][1] for a in "zxy"})   # (S, 1 + B) each
+    out = {"full": {a: AXES[a][2] * np.asarray(values[AXES[a][0]], dtype=float)[:, 0]
+                    for a in "zxy"}}
+    out["full"]["roll"] = np.asarray(values["roll_accel"], dtype=float)[:, 0]
+    half_values = rms(half, ROAD, v, tuple(AXES[a][0] for a in "zx"), grid=grid,
+                      weighting={AXES[a][0]: AXES[a][1] for a in "zx"})
+    out["half"] = {a: AXES[a][2] * np.asarray(half_values[AXES[a][0]], dtype=float)
+                   for a in "zx"}
+    row = int(np.argmin(np.abs(SPEEDS_KMH - BAR_SPEED_KMH)))
+    loads = static_loads(full, tyres)
+    ratios = np.stack([np.asarray(values[t], dtype=float)[row, 1:] / f
+                       for t, f in zip(tyres, loads, strict=True)])
+    out.update(bars=bars, bar_y=1.4 * np.asarray(values["seat_accel_y"], dtype=float)[row, 1:],
+               bar_tyre=ratios.max(axis=0),
+               bar_roll_hz=np.asarray(modes(batch)["roll"]["natural_hz"], dtype=float)[1:])
     return out
 
 
@@ -158,26 +177,6 @@ def plan_step(full, half, route, half_plan=None) -> dict:
             "half_plan": half_plan}
 
 
-def bar_step(full) -> dict:
-    """Seat 1.4 a_wy, the largest tyre-force ratio and the roll frequency over the bars."""
-    from ..spectra.response import modes, rms
-    from ..trips.linear_plan import static_loads, tyre_outputs
-
-    bars = np.linspace(0.0, BAR_MAX, BAR_POINTS)
-    batch = full.replace(front_anti_roll_stiffness=bars,
-                         rear_anti_roll_stiffness=REAR_SHARE * bars)
-    v, grid = _SPEED_KMH * KMH, _rule(full)
-    tyres = tyre_outputs(full.output_names)
-    loads = static_loads(full, tyres)
-    values = rms(batch, ROAD, v, ("seat_accel_y", *tyres), grid=grid,
-                 weighting={"seat_accel_y": "Wd"})                      # one evaluation
-    y = 1.4 * np.asarray(values["seat_accel_y"], dtype=float)
-    ratios = np.stack([np.asarray(values[t], dtype=float) / f
-                       for t, f in zip(tyres, loads, strict=True)])
-    return {"bars": bars, "bar_y": y, "bar_tyre": ratios.max(axis=0),
-            "bar_roll_hz": np.asarray(modes(batch)["roll"]["natural_hz"], dtype=float)}
-
-
 def run_roll(vehicle, route, step=None, half_plan=None) -> RollStudy:
     """The roll section on ``vehicle`` and ``route``; ``step`` (optional) is called with
     each name of :data:`ROLL_STEPS` before that step and with None after it;
@@ -190,8 +189,8 @@ def run_roll(vehicle, route, step=None, half_plan=None) -> RollStudy:
     full, half = roll_cars(vehicle, inputs)
     r: dict = {}
     for name, compute in zip(ROLL_STEPS, (lambda: response_step(full, half),
-                                          lambda: plan_step(full, half, route, half_plan),
-                                          lambda: bar_step(full)), strict=True):
+                                          lambda: plan_step(full, half, route, half_plan)),
+                             strict=True):
         step(name)
         r.update(compute())
         step(None)

@@ -101,6 +101,7 @@ class Study:
     band_tail: Any                    # DataFrame: limited quantities in the band / whole axis
     half_car: Any                     # HalfCarStudy (suspopt.report.half_car)
     notes: list = dataclasses.field(default_factory=list)
+    roll: Any = None                  # RollStudy (suspopt.report.roll), the full car's section
 
     # -- derived views ---------------------------------------------------------------------
     @property

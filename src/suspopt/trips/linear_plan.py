@@ -15,7 +15,10 @@ A limit whose outputs the model lacks is refused with a SuspoptError naming it
 :mod:`.rule_response` from the model's residue form (each kind's rule the model's default
 rule at its lowest speed); the certificate's ``default_rule_relative_difference``
 compares them with ``so.mean_square`` on its own default rule at the plan's speeds;
-speeds from 1 m/s (as the half car's) to each segment's speed limit.
+speeds from 1 m/s (as the half car's) to each segment's speed limit.  A two-track model
+(wheels on the "left" and "right" tracks, e.g. the full car) plans with each road's
+coherence between the tracks: a number or "isotropic" (rigorous cell bounds,
+:mod:`.rule_response`), a callable coherence is refused.
 """
 
 from __future__ import annotations
