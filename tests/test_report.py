@@ -66,7 +66,9 @@ def test_every_figure_written_and_not_blank(report):
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping",
                 "weighted_rms_vs_speed", "speed_plans", "pareto_front", "codesign",
                 # issue 10 added the half-car section's three figures (deliberately)
-                "half_car_transfer", "half_car_speed_plans", "half_car_flat_ride"}
+                "half_car_transfer", "half_car_speed_plans", "half_car_flat_ride",
+                # issue 18 added the full car's roll sections' two figures (deliberately)
+                "roll_seat_axes", "roll_anti_roll_bar"}
     assert expected == {Path(f).stem for f in figs}
     for name in figs:
         path = report["out"] / name

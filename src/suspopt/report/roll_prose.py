@@ -80,7 +80,8 @@ def roll_sections(study, figure_files: dict) -> list[dict]:
     sources = "; ".join(f"{k.replace('_', ' ')}: {src}" for k, (_v, _u, src) in
                         rs.inputs.items())
     text = (f"The car as a full car (heave, pitch, roll, four wheels, a seat; suspopt.FullCar) "
-            f"on the Task 2 road (Phi = {float(ROAD.severity):g}, w = {float(ROAD.waviness):g}) "
+            f"on the Task 2 road (Phi = {float(ROAD.severity) / 1e-6:g}e-6, w = "
+            f"{float(ROAD.waviness):g}) "
             "whose left and right tracks have Robson's isotropic coherence at the mean track "
             "width (Kamash & Robson 1978). The data the vehicle does not state are typical "
             f"values, not results: {sources}. "
@@ -94,9 +95,11 @@ def roll_sections(study, figure_files: dict) -> list[dict]:
             f"{REAR_SHARE:g} x front) raises the roll frequency from {rs.bar_roll_hz[0]:.2f} to "
             f"{rs.bar_roll_hz[-1]:.2f} Hz and the seat's 1.4 a_wy from {rs.bar_y[0]:.3f} to "
             f"{rs.bar_y[-1]:.3f} m/s², while the largest wheel's rms dynamic tyre force over "
-            f"its static load goes from {rs.bar_tyre[0]:.4f} to {rs.bar_tyre[-1]:.4f} (the "
-            "bar trades lateral comfort at the seat for tyre load, on roads the two tracks "
-            "share only in part).")
+            f"its static load goes from {rs.bar_tyre[0]:.4f} to {rs.bar_tyre[-1]:.4f}: on "
+            "these partly coherent tracks the bar "
+            + ("costs" if rs.bar_y[-1] > rs.bar_y[0] else "gains") + " lateral comfort at "
+            "the seat and " + ("lowers" if rs.bar_tyre[-1] < rs.bar_tyre[0] else "raises")
+            + " the worst wheel's tyre-load fluctuation.")
     finding = (f"The off-centre seat of the full car sees 1.4 a_wy = {y:.3f} m/s² at "
                f"{_SPEED:g} km/h, which the half car cannot see; "
                + ("an anti-roll bar makes it worse" if rs.bar_y[-1] > rs.bar_y[0]
