@@ -75,8 +75,7 @@ def roll_sections(study, figure_files: dict) -> list[dict]:
     numbers += [(f"1.4 a_wy / a_wz at the seat, {_SPEED:g} km/h", f"{y:.3f} / {z:.3f} m/s²"),
                 (f"half car a_wz at {_SPEED:g} km/h", f"{rs.half['z'][i]:.3f} m/s²"),
                 ("roll mode, no bar / largest bar [Hz]",
-                 f"{rs.bar_roll_hz[0]:.2f} / {rs.bar_roll_hz[-1]:.2f}"),
-                ("section compute time [s]", f"{rs.seconds:.1f}")]
+                 f"{rs.bar_roll_hz[0]:.2f} / {rs.bar_roll_hz[-1]:.2f}")]
     sources = "; ".join(f"{k.replace('_', ' ')}: {src}" for k, (_v, _u, src) in
                         rs.inputs.items())
     text = (f"The car as a full car (heave, pitch, roll, four wheels, a seat; suspopt.FullCar) "
