@@ -59,3 +59,21 @@ def test_other_commands_refuse_the_full_car(capsys, command):
     assert command not in FULL_CAR_COMMANDS
     rc, out, err = cli(capsys, command, "--model", "full-car", *DATA)
     assert rc == 2 and out == "" and "not yet available for the full car" in err
+
+
+def test_sweep_of_the_full_car_equals_so_rms(capsys, tmp_path):
+    import pandas as pd
+
+    out = tmp_path / "sweep.csv"
+    rc, _out, err = cli(capsys, "sweep", "--model", "full-car", *DATA, "--front-damping",
+                        "2000,4000", "--speed-kmh", "60", "--output", "roll_accel", "--out",
+                        str(out))
+    assert rc == 0, err
+    df = pd.read_csv(out, comment="#")
+    route = so.reference_route()
+    road = {s.name: s.road for s in route.segments}
+    fc = so.reference_car().full_car(roll_inertia=550.0, front_track=1.5, rear_track=1.5)
+    for row in df.itertuples():
+        want = so.rms(fc.replace(front_damping=row.front_damping), road[row.road], row.speed,
+                      "roll_accel")
+        assert row.roll_accel_rms == pytest.approx(want, rel=1e-9)

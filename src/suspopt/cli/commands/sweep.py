@@ -12,6 +12,7 @@ from ..app import (
     load_vehicle,
     parse_numbers,
     parse_positive,
+    vehicle_full_car,
     vehicle_model,
 )
 
@@ -186,8 +187,10 @@ def run(args):
         check_output_folder(args.out)
     car = load_vehicle(args)
     route = load_route(args)
-    half = vehicle_model(args, car) == "half-car"
-    model = car.half_car() if half else car.corner(args.axle)
+    kind = vehicle_model(args, car)
+    half = kind in ("half-car", "full-car")   # the full car has the half car's field axes
+    model = (vehicle_full_car(args, car) if kind == "full-car"
+             else car.half_car() if half else car.corner(args.axle))
     axes = _axes(args, half)
     speeds_kmh = parse_positive(args.speed_kmh, "--speed-kmh")
     if max(speeds_kmh) > MAX_SPEED / KMH:
@@ -211,7 +214,7 @@ def run(args):
                     progress=_progress(args), chunk_size=args.chunk_size,
                     speed_kmh=np.array(speeds_kmh), scheduler=args.scheduler, **axes)
     data = summary.to_dict()
-    data.update(model="half-car" if half else "quarter-car",
+    data.update(model=kind if half else "quarter-car",
                 axle=None if half else args.axle, speeds_kmh=speeds_kmh, roads=list(roads),
                 axes={k: {"count": int(v.size), "min": float(v.min()), "max": float(v.max())}
                       for k, v in axes.items()})
