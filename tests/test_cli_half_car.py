@@ -135,8 +135,8 @@ def test_quarter_car_option_keeps_other_commands_working(capsys, half_car_file):
 
 
 def test_bad_model_and_bad_seat_file(capsys, tmp_path):
-    rc, _, err = cli(capsys, "modes", "--model", "full-car")
-    assert rc == 2 and "invalid choice: 'full-car'" in err and err.count("\n") == 1
+    rc, _, err = cli(capsys, "modes", "--model", "truck")   # (full-car is a model: issue 18)
+    assert rc == 2 and "invalid choice: 'truck'" in err and err.count("\n") == 1
     path = tmp_path / "bad.toml"
     path.write_text(so.reference_car().to_toml() + "\n[vehicle.seat]\nmass = 80.0\nheigth = 1\n")
     rc, _, err = cli(capsys, "modes", "--vehicle", str(path))
