@@ -63,7 +63,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import is_tracer, jnp
+from .._jax import is_tracer, jax, jnp
 from ..errors import SuspoptError, describe
 from .linear import Field, LinearModel, Output, SecondOrder, Wheel, register_model
 from .seat import Seat
@@ -224,8 +224,10 @@ def _dynamics_compliant(p):
 
 #: One module-level function per seat kind: the same object for every FullCar of a kind, so
 #: jitted entry points compile once per kind and batch shape, not once per car.
-_DYNAMICS = {"none": _dynamics_none, "rigid": _dynamics_rigid,
-             "compliant": _dynamics_compliant}
+#: Jitted: an eager call dispatches some 200 small jnp operations (about 0.1-0.7 s a call
+#: on a loaded machine; a plan or a report makes dozens), a compiled one is one dispatch.
+_DYNAMICS = {"none": jax.jit(_dynamics_none), "rigid": jax.jit(_dynamics_rigid),
+             "compliant": jax.jit(_dynamics_compliant)}
 _EXPOSURE = {"none": {"z": ("heave_accel", "Wk", 1.0)},
              "rigid": {"z": ("seat_accel_z", "Wk", 1.0), "x": ("seat_accel_x", "Wd", 1.4),
                        "y": ("seat_accel_y", "Wd", 1.4)}}
@@ -403,6 +405,22 @@ class FullCar(LinearModel):
         two track widths (a modelling choice, issue 18; exact when t_f = t_r).
         """
         return 0.5 * (self._values["front_track"] + self._values["rear_track"])
+
+    def mode_directions(self) -> dict:
+        """Name -> direction in q of each mode (so.modes names the modes by their
+        mass-weighted shares, :mod:`suspopt.spectra.mode_names`): "heave", "pitch", "roll"
+        (the body's z, theta, phi), "front_hop" / "rear_hop" (the axle's wheels in phase,
+        bounce), "front_tramp" / "rear_tramp" (in antiphase, axle roll) and with a
+        compliant seat "seat".  M-orthogonal (left = right on an axle) and spanning q
+        without a rigid seat, so the shares of a mode sum to 1."""
+        n = 8 if self.seat_kind == "compliant" else 7
+        eye = np.eye(n)
+        out = {"heave": eye[0], "pitch": eye[1], "roll": eye[2],
+               "front_hop": eye[3] + eye[4], "front_tramp": eye[3] - eye[4],
+               "rear_hop": eye[5] + eye[6], "rear_tramp": eye[5] - eye[6]}
+        if n == 8:
+            out["seat"] = eye[7]
+        return out
 
     def check_output(self, name) -> str:
         """``name`` if this car has that output; a seat output of a car without a seat is

@@ -39,6 +39,7 @@ from .definition import (
     TYRE_RATIO_LIMIT,
 )
 from .model_section import HALF_CAR_STEPS, run_half_car
+from .roll import ROLL_STEPS, run_roll
 from .study import Study
 
 __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
@@ -47,7 +48,7 @@ __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
 STEPS = ("modes and transfer functions", "response PSDs", "damping study",
          "continuous optimal damping", "Pareto front", "weighted rms against speed",
          "speed plans", "optimised speed plan", "co-design",
-         "what the band leaves out") + HALF_CAR_STEPS
+         "what the band leaves out") + HALF_CAR_STEPS + ROLL_STEPS
 
 _RMS_OUTPUTS = ("sprung_accel", "tyre_force", "travel")
 
@@ -361,6 +362,8 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
                 step=lambda name: bar.update() if name is None else step())
+            r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
+                                 step=lambda name: bar.update() if name is None else step())
             done = True
         finally:
             if not done:  # the pool waits for the other thread's current step, no more

@@ -15,7 +15,10 @@ A limit whose outputs the model lacks is refused with a SuspoptError naming it
 :mod:`.rule_response` from the model's residue form (each kind's rule the model's default
 rule at its lowest speed); the certificate's ``default_rule_relative_difference``
 compares them with ``so.mean_square`` on its own default rule at the plan's speeds;
-speeds from 1 m/s (as the half car's) to each segment's speed limit.
+speeds from 1 m/s (as the half car's) to each segment's speed limit.  A two-track model
+(wheels on the "left" and "right" tracks, e.g. the full car) plans with each road's
+coherence between the tracks: a number or "isotropic" (rigorous cell bounds,
+:mod:`.rule_response`), a callable coherence is refused.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from ..models.linear import LinearModel
 from ..models.vehicle import GRAVITY
 from ..spectra.engine import mean_square
 from .plan import PlanSpec, register_plan_spec
-from .rule_response import Channel, model_response, wheel_spacings
+from .rule_response import Channel, model_response
 
 __all__ = ["linear_model_spec", "static_loads", "tyre_outputs", "travel_outputs",
            "LINEAR_MIN_SPEED"]
@@ -86,7 +89,6 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
     if not model.exposure:
         raise SuspoptError(f"{model.name} has no exposure axes; give exposure={{'z': "
                            "(output, 'Wk', 1.0)}} (ISO 2631-1 axis -> output, weighting, k)")
-    wheel_spacings(model)  # one track only, else the error
     dose = {axis: Channel(out, weighting, k ** 2)
             for axis, (out, weighting, k) in model.exposure.items()}
     names = model.output_names
