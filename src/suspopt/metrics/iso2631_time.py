@@ -18,7 +18,7 @@ import numpy as np
 
 from ..budget import check_memory
 from ..errors import SuspoptError, check_nonnegative, check_positive
-from .iso2631 import (
+from .weightings import (
     EXPOSURE_ACTION_VALUE,
     EXPOSURE_LIMIT_VALUE,
     REFERENCE_DURATION_HOURS,
