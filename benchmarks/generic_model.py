@@ -1,12 +1,27 @@
-"""The generic (modal) path of a LinearModel against the quarter car's closed-form fast path.
+"""The generic path of a LinearModel against the quarter car's closed-form fast path.
 
 Issue 17's target: a model without a fast path (the seated quarter car of the contract)
-within 3x of the quarter car's fast path per design and node.  Both compute the mean
-square of one output over the same default rule (256 Gauss-Legendre nodes) for the same
-batch of designs; timings are the best of repeated warm calls in one process, and the
-values of the quarter car through the contract are checked against so.mean_square.
+within 3x of the quarter car's fast path per design and node.  In one run, on one batch
+size, for the same output (tyre force), road and speed:
 
-    python benchmarks/generic_model.py [--designs 2000]
+* the entry points, ``so.mean_square(model, road, v, output, grid=...)``, each with
+  its default rule (the quarter car: FrequencyGrid.default(); the seated quarter car:
+  the engine's default rule from its exact poles) and on one fixed rule (256
+  Gauss-Legendre nodes, 0.1-50 Hz), everything included (validation, the exact-pole
+  checks, the resolution of flagged designs);
+* the kernels on the fixed rule: the quarter car's moment form
+  (:func:`suspopt.spectra.kernel.mean_squares`) against
+  :func:`suspopt.spectra.modal.column_mean_squares` without and with the exact poles
+  (the transfer polynomials for n <= MAX_COORDINATES), and the residue form (one
+  eigen-decomposition per design: the path of models above MAX_COORDINATES) for
+  reference.
+
+Timings are warm (compiled before timing), each the minimum over repeated rounds that
+interleave the paths (the machine is shared: the minimum is the least disturbed run);
+"per design and node" divides by designs x the rule's nodes.  The values are checked:
+the seated quarter car's mean squares on the fixed rule against the residue form.
+
+    python benchmarks/generic_model.py [--designs 1000] [--rounds 7]
 """
 
 from __future__ import annotations
@@ -22,7 +37,7 @@ import numpy as np
 
 import suspopt as so
 from suspopt.models.linear import Field, LinearModel, Output, SecondOrder, Wheel
-from suspopt.spectra import modal
+from suspopt.spectra import engine, kernel, modal
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _results import write_section  # noqa: E402
@@ -55,53 +70,87 @@ FIELDS = {"sprung_mass": Field(400.0, "kg"), "unsprung_mass": Field(45.0, "kg"),
 
 
 @jax.jit
-def _eig(model):
-    """The eigen-decomposition of every design's state matrix (the generic path's floor)."""
-    return jnp.linalg.eig(modal.state_matrix(model.matrices()))
+def _residue_form(model, omega, q, output):
+    """The mean square of one output in residue form (eig per design, 2n poles per node)."""
+    u = modal._modal_sums(modal.modal_form(model.matrices()), omega, (output,))
+    return jnp.sum((u[0][..., 0, 0, :] ** 2 + u[1][..., 0, 0, :] ** 2) * q, axis=-1)
 
 
-def best(fn, repeats=7):
+def _timed(fn):
+    t0 = time.perf_counter()
     jax.block_until_ready(fn())
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+    return time.perf_counter() - t0
+
+
+def measure(cases: dict, rounds: int) -> dict:
+    """Minimum warm time [s] of each case (rounds interleaving the cases)."""
+    for fn in cases.values():
         jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    best = {k: np.inf for k in cases}
+    for _ in range(rounds):
+        for k, fn in cases.items():
+            best[k] = min(best[k], _timed(fn))
+    return best
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--designs", type=int, default=2000)
+    ap.add_argument("--designs", type=int, default=1000)
+    ap.add_argument("--rounds", type=int, default=7)
     args = ap.parse_args(argv)
-    n = args.designs
-    qc = so.reference_car().corner("front").replace(damping=np.linspace(800.0, 8000.0, n))
-    road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
-    grid = so.FrequencyGrid.default()
+    n, out = args.designs, "tyre_force"
+    damping = np.linspace(800.0, 8000.0, n)
+    qc = so.reference_car().corner("front").replace(damping=damping)
     seated = LinearModel(seated_quarter_car, FIELDS, [Wheel(0.0)],
-                         exposure={"z": ("seat_accel_z", "Wk", 1.0)}, name="seated quarter car")
-    seated = seated.replace(damping=np.linspace(800.0, 8000.0, n))
-    om, w = grid.omega, grid.weights
-    t_fast = best(lambda: so.mean_square(qc, road, 22.0, "tyre_force", grid=grid))
-    t_gen = best(lambda: modal.mean_squares(seated, road, 22.0, om, w,
-                                            outputs=("tyre_force",))["tyre_force"])
-    t_entry = best(lambda: so.mean_square(seated, road, 22.0, "tyre_force", grid=grid))
+                         exposure={"z": ("seat_accel_z", "Wk", 1.0)},
+                         name="seated quarter car").replace(damping=damping)
+    road, v = so.PowerLawRoad(severity=10e-6, waviness=2.5), 22.0
+    fixed = so.FrequencyGrid.default()
+    rule_seated = engine.default_rule(seated, v)
+    o = seated.output_names.index(out)
     with jax.enable_x64(True):
-        t_eig = best(lambda: _eig(seated))
-    per = 1e9 / (n * grid.size)
-    rows = [("so.mean_square, QuarterCar (closed-form fast path)", t_fast),
-            ("modal.mean_squares, seated quarter car (generic path, 3 coordinates)", t_gen),
-            ("so.mean_square, seated quarter car (entry point: exact-pole checks)", t_entry),
-            ("of which: the eigenvalues alone (jnp.linalg.eig of A per design)", t_eig)]
-    body = ["| path | warm call | per design and node |", "| --- | ---: | ---: |"]
-    body += [f"| {name} | {t * 1e3:.2f} ms | {t * per:.1f} ns |" for name, t in rows]
+        om, w = jnp.asarray(fixed.omega), jnp.asarray(fixed.weights)
+        q = road.psd(om, v) * w
+        tau = jnp.zeros((1, 1))
+        cases = {
+            "qc default": lambda: so.mean_square(qc, road, v, out),
+            "seated default": lambda: so.mean_square(seated, road, v, out),
+            "qc fixed": lambda: so.mean_square(qc, road, v, out, grid=fixed),
+            "seated fixed": lambda: so.mean_square(seated, road, v, out, grid=fixed),
+            "qc kernel": lambda: kernel.mean_squares(qc, road, v, om, w, (out,), None),
+            "seated kernel": lambda: modal.column_mean_squares(
+                seated, tau, om, q[None, None], 1.0, (out,), False, False)[0],
+            "seated kernel + poles": lambda: modal.column_mean_squares(
+                seated, tau, om, q[None, None], 1.0, (out,), False, True),
+            "residue form": lambda: _residue_form(seated, om, q, o),
+        }
+        t = measure(cases, args.rounds)
+        got = np.asarray(cases["seated kernel"]())[..., 0, 0]
+        ref = np.asarray(cases["residue form"]())
+        agree = float(np.max(np.abs(got / ref - 1.0)))
+    nodes = {"qc default": so.FrequencyGrid.default().size, "seated default": rule_seated.size}
+    per = {k: 1e9 * t[k] / (n * nodes.get(k, fixed.size)) for k in t}
+    rows = [
+        ("entry point, default rule", "qc default", "seated default"),
+        ("entry point, fixed rule (256 nodes)", "qc fixed", "seated fixed"),
+        ("kernel, fixed rule", "qc kernel", "seated kernel"),
+        ("kernel + exact poles, fixed rule", "qc kernel", "seated kernel + poles"),
+        ("residue form (eig per design; n > MAX_COORDINATES), fixed rule", "qc kernel",
+         "residue form"),
+    ]
+    body = ["| comparison | QuarterCar | per design-node | seated quarter car | per design-node "
+            "| ratio |", "| --- | ---: | ---: | ---: | ---: | ---: |"]
+    for label, a, b in rows:
+        body.append(f"| {label} | {t[a] * 1e3:.2f} ms | {per[a]:.2f} ns | {t[b] * 1e3:.2f} ms "
+                    f"| {per[b]:.2f} ns | **{per[b] / per[a]:.2f}x** |")
     body.append("")
-    body.append(f"{n} designs x {grid.size} nodes (default rule), tyre force, 80 km/h; "
-                f"generic / fast = **{t_gen / t_fast:.2f}x** (issue 17's target: <= 3x). "
-                f"entry point / fast = {t_entry / t_fast:.2f}x. "
-                "The generic path costs one eigen-decomposition per design (LAPACK through "
-                "XLA, one call per design: the 'eigenvalues alone' row) plus 2n real "
-                "divisions per design and node.")
+    body.append(f"{n} designs (damping {damping[0]:g}-{damping[-1]:g} N s/m), tyre force, "
+                f"{v * 3.6:g} km/h, w = 2.5; default rules: QuarterCar {nodes['qc default']} "
+                f"nodes, seated quarter car {rule_seated.size} nodes ('{rule_seated.name}'); "
+                f"minimum of {args.rounds} interleaved warm rounds. Ratio = seated / "
+                f"QuarterCar per design and node (issue 17's target: <= 3x). The seated "
+                f"quarter car's kernel (transfer polynomials) agrees with the residue form "
+                f"to {agree:.1e} relative.")
     text = "\n".join(body)
     print(text)
     write_section("generic_model", "Generic LinearModel path vs the quarter car's fast path",

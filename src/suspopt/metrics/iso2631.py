@@ -1,20 +1,5 @@
 """ISO 2631-1:1997 frequency weightings and the EU 2002/44/EC exposure values.
 
-Every weighting of ISO 2631-1 (Annex A, Table A.2; the same parameters are in
-ISO 8041) is the product of four filters in p = j omega, omega_i = 2 pi f_i::
-
-    band-limiting high pass  H_h = 1 / (1 + sqrt2 omega_1 / p + (omega_1 / p)^2)
-    band-limiting low pass   H_l = 1 / (1 + sqrt2 p / omega_2 + (p / omega_2)^2)
-    a-v transition           H_t = (1 + p / omega_3)
-                                   / (1 + p / (Q_4 omega_4) + (p / omega_4)^2)
-    upward step              H_s = (1 + p / (Q_5 omega_5) + (p / omega_5)^2)
-                                   / (1 + p / (Q_6 omega_6) + (p / omega_6)^2)
-                                   * (omega_5 / omega_6)^2
-
-and W = K H_h H_l H_t H_s.  An infinite f means the stage is absent (its
-factor is 1); for Wf the a-v stage has f_3 = inf, i.e. H_t = 1 / (1 + p/(Q_4
-omega_4) + (p/omega_4)^2).
-
 Daily exposure (ISO 2631-1 Annex B / EU Directive 2002/44/EC, Annex B)::
 
     A(8) = sqrt( sum_i a_wi^2 T_i / T_0 ),  T_0 = 8 h.
@@ -160,25 +145,8 @@ from .iso2631_time import (  # noqa: E402  (iso2631_time imports .weightings, no
     weighted_signal,
 )
 
-__all__ += [
-    "weighted_signal",
-    "weighted_rms",
-    "running_rms",
-    "mtvv",
-    "vdv",
-    "crest_factor",
-    "daily_vdv",
-    "assess_record",
-    "RecordAssessment",
-    "exposure_verdict",
-    "CREST_FACTOR_LIMIT",
-    "MTVV_RATIO_LIMIT",
-    "VDV_RATIO_LIMIT",
-    "MTVV_INTEGRATION_TIME",
-    "MIN_INTERNAL_RATE",
-    "RATE_FACTOR",
-    "MAX_ACCELERATION",
-    "RECORD_BYTES_PER_SAMPLE",
-    "minimum_rate",
-    "check_record_rate",
-]
+__all__ += ["weighted_signal", "weighted_rms", "running_rms", "mtvv", "vdv", "crest_factor",
+            "daily_vdv", "assess_record", "RecordAssessment", "exposure_verdict",
+            "CREST_FACTOR_LIMIT", "MTVV_RATIO_LIMIT", "VDV_RATIO_LIMIT",
+            "MTVV_INTEGRATION_TIME", "MIN_INTERNAL_RATE", "RATE_FACTOR", "MAX_ACCELERATION",
+            "RECORD_BYTES_PER_SAMPLE", "minimum_rate", "check_record_rate"]

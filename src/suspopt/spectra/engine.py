@@ -122,12 +122,6 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
     return delay_rule(tau, float(f_min), float(f_max), f"{model.name} default")
 
 
-def _rule(model: LinearModel, speed, grid) -> FrequencyGrid:
-    if grid is None:
-        return default_rule(model, speed)
-    return check_finite_rule(grid)
-
-
 def check_finite_rule(grid) -> FrequencyGrid:
     """``grid`` checked (a FrequencyGrid over a finite band), else SuspoptError."""
     grid = check_grid(grid)
@@ -168,11 +162,12 @@ def _gamma(model, road, v, omega, coherence, paired):
     return g[..., None, :] if g.ndim else g
 
 
-def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=None):
+def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=None,
+              checks=True):
     """(values (shape + (O,)), poles, free) on ``grid``: the designs against the columns of
     (road, speed) (one product for a one-wheel model), or design by design when both
     are batched (:func:`~suspopt.spectra.modal.column_mean_squares`).  ``coherence``
-    None: the road's between the model's tracks."""
+    None: the road's between the model's tracks; ``checks`` False: no poles (None)."""
     omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
@@ -187,8 +182,10 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
         q = column_psd(road_b, v, omega, weights, weightings)             # (B, O, N)
         tau = jnp.asarray(lag[None, :] / v[:, None])
         gamma = _gamma(model, road_b, v, omega, coherence, True)           # (B, 1, N)
-        out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, True)
-        poles, free = (np.asarray(x).reshape(shape + x.shape[-1:]) for x in (poles, free))
+        out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, True,
+                                                     checks)
+        if checks:
+            poles, free = (np.asarray(x).reshape(shape + x.shape[-1:]) for x in (poles, free))
         return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
     v = np.broadcast_to(speed, cols).ravel()
     road_c = road
@@ -199,7 +196,8 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     q = jnp.broadcast_to(q, (v.size,) + q.shape[-2:])                     # (C, O, N)
     tau = jnp.asarray(lag[None, :] / v[:, None])
     gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
-    out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, False)
+    out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, False,
+                                                 checks)
     return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
 
 
@@ -293,9 +291,16 @@ def mean_square(model: LinearModel, road, speed, output, grid=None, weighting=No
     weightings = normalise_weighting(weighting, outputs, model)
     speed = check_speed(speed)
     shape = batch_shape(model, road, speed, "model")
-    g = _rule(model, speed, grid)
+    if grid is None:        # the exact poles once: they size the rule and check it
+        poles, free = modal.exact_poles(model)
+        g = default_rule(model, speed, modes=modes_of_poles(poles))
+    else:
+        g = check_finite_rule(grid)
     _check_kernel_memory(model, shape, g.size, len(outputs))
-    values, poles, free = _evaluate(model, road, speed, outputs, weightings, g, shape)
+    values, p_k, f_k = _evaluate(model, road, speed, outputs, weightings, g, shape,
+                                 checks=grid is not None)
+    if grid is not None:
+        poles, free = p_k, f_k
     values = resolve_designs(model, road, speed, outputs, weightings, g, values, poles, free,
                              shape)
     vals = [values[..., i] for i in range(len(outputs))]

@@ -59,10 +59,12 @@ import numpy as np
 
 from .._jax import jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
+from . import transfer
+from .poles import polynomial_roots
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
            "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
-           "state_space", "state_matrix"]
+           "state_space", "state_matrix", "exact_poles", "uses_transfer"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -288,52 +290,111 @@ def gain_squared(model: LinearModel, road, omega, speed: float, output: str):
     return np.asarray(power)[..., 0, :]
 
 
+def uses_transfer(model: LinearModel) -> bool:
+    """Whether ``model``'s mean squares and poles come from its transfer polynomials
+    (:mod:`suspopt.spectra.transfer`: n <= MAX_COORDINATES) rather than the residue form."""
+    return model.coordinates <= transfer.MAX_COORDINATES
+
+
+def _free_by_eig(m: Matrices):
+    """Undamped natural frequencies [rad/s] from eigvalsh of L^-1 K L^-T, M = L L^T."""
+    chol = jnp.linalg.cholesky(m.mass)
+    k = jax.scipy.linalg.solve_triangular(chol, m.stiffness, lower=True)
+    k = jax.scipy.linalg.solve_triangular(chol, jnp.swapaxes(k, -1, -2), lower=True)
+    return jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
+
+
+def _checks(m: Matrices, tf):
+    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) and of
+    det(x I - M^-1 K) (:func:`~suspopt.spectra.poles.polynomial_roots`) where ``tf`` (the
+    transfer polynomials) is given, else (or where a factorisation is not trusted, for the
+    whole batch: ``lax.cond``) the eigenvalues of A and of L^-1 K L^-T."""
+    if tf is None:
+        return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
+    lam, ok = polynomial_roots(tf.p)
+    lam = jax.lax.cond(jnp.all(ok), lambda: lam,
+                       lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
+    x, ok_x = polynomial_roots(transfer.undamped_polynomial(m))
+    free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
+    free = jax.lax.cond(jnp.all(ok_x), lambda: free,
+                        lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))
+    return lam, free
+
+
+@jax.jit
+def _exact_poles(model):
+    m = model.matrices()
+    tf = transfer.transfer_polynomials(m, ()) if uses_transfer(model) else None
+    return _checks(m, tf)
+
+
+@x64
+def exact_poles(model: LinearModel):
+    """(poles (shape, 2n) complex, undamped natural frequencies (shape, n)) [rad/s] of every
+    design, numpy: the exact poles the rule and its checks are sized by (:func:`_checks`:
+    the roots of the characteristic polynomial, or the eigenvalues of the state matrix)."""
+    lam, free = _exact_poles(model)
+    return np.asarray(lam), np.asarray(free)
+
+
+def _wheel_sums(model, m, omega, outputs):
+    """(u, inv, tf): each output's response to each wheel on the nodes, (re, im) each
+    (..., O, W, N), and the factor (..., 1, N) its power is multiplied by: the transfer
+    numerators Y and 1 / |p|^2 (n <= MAX_COORDINATES), else the modal sums and 1."""
+    names = model.output_names
+    idx = tuple(names.index(k) for k in outputs)
+    if uses_transfer(model):
+        tf = transfer.transfer_polynomials(m, idx)
+        u, inv = transfer.numerator_sums(tf, omega, None)
+        return u, inv, tf
+    return _modal_sums(modal_form(m), omega, idx), 1.0, None
+
+
 @functools.partial(jax.jit, static_argnames=("outputs", "paired", "checks"))
 def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks=True):
     """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
 
     E[b, c, o] = sum_i power_o(omega_i; tau_c)[b] q[c, o, i], with ``q`` the road's PSD
     times the rule's weights and the output's |W|^2 and ``tau`` (C, W) the wheels'
-    delays of each column (:func:`delays`).  ``paired``: the columns are the designs
-    (``tau`` batch + (W,), ``q`` batch + (O, N)) and the result is batch + (O,);
-    otherwise it is batch + (C, O) (a one-wheel model: one product of the power and
-    ``q``, whatever the number of columns).  With ``checks`` also returns the exact
+    delays of each column (:func:`delays`).  The power of H = Y / p is that of the
+    transfer numerators Y times 1 / |p|^2 (:mod:`suspopt.spectra.transfer`, Horner per
+    node) for models of up to :data:`~suspopt.spectra.transfer.MAX_COORDINATES`
+    coordinates, else of the modal sums (module docstring).  ``paired``: the columns are
+    the designs (``tau`` batch + (W,), ``q`` batch + (O, N)) and the result is batch +
+    (O,); otherwise it is batch + (C, O) (a one-wheel model: one product of the power
+    and ``q``, whatever the number of columns).  With ``checks`` also returns the exact
     poles (batch, 2n) [rad/s] and undamped natural frequencies (batch, n) [rad/s] of the
-    designs (the resolution checks: :func:`suspopt.spectra.resolution.pole_flags`), else
-    None for both.  ``coherence`` gamma between the tracks, broadcasting with the power
-    (..., [C,] O, N): a number or e.g. (..., C, 1, N) (:func:`track_coherence` with axes
-    added).  A kernel (jitted; call inside ``@x64``).
+    designs (:func:`exact_poles`; the resolution checks:
+    :func:`suspopt.spectra.resolution.pole_flags`), else None for both.  ``coherence``
+    gamma between the tracks, broadcasting with the power (..., [C,] O, N): a number or
+    e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (jitted;
+    call inside ``@x64``).
     """
-    names = model.output_names
     m = model.matrices()
-    modal = modal_form(m)
-    u = _modal_sums(modal, omega, tuple(names.index(k) for k in outputs))
+    u, inv, tf = _wheel_sums(model, m, omega, outputs)
     groups = track_groups(model)
     one = len(groups[0]) == 1 and not groups[1]
     if paired:
-        power = _power(u, omega, tau, groups, coherence)                   # (..., O, N)
+        power = _power(u, omega, tau, groups, coherence) * inv              # (..., O, N)
         out = jnp.sum(power * q, axis=-1)
     elif one:
-        power = _power(u, omega, tau, groups, coherence)                   # (..., O, N)
+        power = _power(u, omega, tau, groups, coherence) * inv              # (..., O, N)
         out = jnp.einsum("...on,con->...co", power, q)
     else:
         u = tuple(x[..., None, :, :, :] for x in u)                        # (..., 1, O, W, N)
-        power = _power(u, omega, tau, groups, coherence)                   # (..., C, O, N)
+        inv = inv[..., None, :, :] if tf is not None else inv
+        power = _power(u, omega, tau, groups, coherence) * inv              # (..., C, O, N)
         out = jnp.sum(power * q, axis=-1)
     if not checks:
         return out, None, None
-    chol = jnp.linalg.cholesky(m.mass)
-    k = jax.scipy.linalg.solve_triangular(chol, m.stiffness, lower=True)
-    k = jax.scipy.linalg.solve_triangular(chol, jnp.swapaxes(k, -1, -2), lower=True)
-    free = jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
-    return out, modal.poles, free
+    return (out,) + _checks(m, tf)
 
 
 @x64
 def poles(model: LinearModel) -> np.ndarray:
-    """The exact poles lambda of every design [rad/s]: complex (shape, 2n), by eigenvalue."""
-    a, _m_inv = _state_matrix(model.matrices())
-    return np.asarray(jnp.linalg.eigvals(a))
+    """The exact poles lambda of every design [rad/s]: complex (shape, 2n) (:func:`exact_poles`:
+    the roots of the characteristic polynomial, or the eigenvalues of the state matrix)."""
+    return exact_poles(model)[0]
 
 
 @x64

@@ -182,3 +182,102 @@ def modes_of_poles(poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     zeta = np.concatenate([z_c, np.where(np.isnan(w_r), np.nan, z_r)], axis=-1)
     pick = np.argsort(np.where(np.isnan(omega), np.inf, omega), axis=-1)[..., : k // 2]
     return np.take_along_axis(omega, pick, axis=-1), np.take_along_axis(zeta, pick, axis=-1)
+
+
+#: Most Aberth-Ehrlich sweeps of :func:`polynomial_roots` (a batch stops when every root has
+#: converged; measured: 8-14 sweeps for the seated quarter car's sextic over its field box).
+ROOT_SWEEPS = 60
+
+#: Relative step [-] below which a root of :func:`polynomial_roots` has converged (as has one
+#: whose residual is at the rounding of the polynomial's terms).
+ROOT_STEP = 1e-14
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _monic_product(z, xp):
+    """Ascending coefficients (..., N + 1) of prod_k (t - z_k) of the roots z (..., N)."""
+    out = [xp.ones(z.shape[:-1], dtype=z.dtype)]
+    for k in range(z.shape[-1]):
+        zk = z[..., k]
+        nxt = [-zk * out[0]]
+        nxt += [out[i - 1] - zk * out[i] for i in range(1, len(out))]
+        nxt.append(out[-1])
+        out = nxt
+    return xp.stack(out, axis=-1)
+
+
+def polynomial_roots(coeffs):
+    """The roots (..., N) of real polynomials sum_k a_k s^k, ascending ``coeffs`` (..., N + 1)
+    with a_N != 0 and a_0 != 0, and whether each factorisation is trusted (jax, jit-able).
+
+    Aberth-Ehrlich simultaneous iteration (Aberth, *Math. Comp.* 27, 1973, 339-344; Bini,
+    *Numer. Algorithms* 13, 1996, 179-200), z_i <- z_i - w_i with
+    w_i = (p / p')(z_i) / (1 - (p / p')(z_i) sum_(j != i) 1 / (z_i - z_j)), on the balanced
+    polynomial of t = s / sigma, sigma = |a_0 / a_N|^(1/N), from N points on the unit
+    circle (offset from the real axis: a real polynomial's conjugate symmetry would hold
+    the iterates).  Sweeps until every step is below :data:`ROOT_STEP` of its root (at most
+    :data:`ROOT_SWEEPS`).  ``ok`` is the componentwise backward error of prod (t - z_k)
+    against the balanced coefficients within :data:`FACTOR_TOLERANCE` of the terms
+    prod (t + |z_k|) (the test of :func:`quartic_modes`): where False the roots are not
+    to be trusted (the caller computes them otherwise).  Complex (..., N), bool (...,).
+    """
+    import jax
+    import jax.numpy as jnp
+
+    big = coeffs.shape[-1] - 1
+    lead, const = coeffs[..., big], coeffs[..., 0]
+    sigma = (jnp.abs(const) / jnp.abs(lead)) ** (1.0 / big)
+    sigma = jnp.where((sigma > 0) & jnp.isfinite(sigma), sigma, 1.0)
+    b = [(coeffs[..., k] / (lead * sigma ** (big - k)))[..., None] for k in range(big + 1)]
+    babs = [jnp.abs(c) for c in b]
+    angle = 2 * np.pi * np.arange(big) / big + 0.4
+    shape = coeffs.shape[:-1] + (big,)
+    start = (jnp.broadcast_to(jnp.cos(angle), shape), jnp.broadcast_to(jnp.sin(angle), shape))
+    off = 1.0 - np.eye(big)
+
+    def sweep(state):
+        (zr, zi), _live, count = state
+        pr, pi_ = jnp.ones(shape), jnp.zeros(shape)
+        dr, di = jnp.zeros(shape), jnp.zeros(shape)
+        r = jnp.sqrt(zr * zr + zi * zi)
+        size = jnp.ones(shape)
+        for k in range(big - 1, -1, -1):          # Horner for p and p' (real pairs)
+            dr, di = dr * zr - di * zi + pr, dr * zi + di * zr + pi_
+            pr, pi_ = pr * zr - pi_ * zi + b[k], pr * zi + pi_ * zr
+            size = size * r + babs[k]
+        den = dr * dr + di * di
+        den = jnp.where(den > 0, den, 1.0)
+        qr, qi = (pr * dr + pi_ * di) / den, (pi_ * dr - pr * di) / den          # p / p'
+        er = zr[..., :, None] - zr[..., None, :] + np.eye(big)
+        ei = zi[..., :, None] - zi[..., None, :]
+        e2 = er * er + ei * ei
+        sr = jnp.sum(off * er / e2, axis=-1)
+        si = -jnp.sum(off * ei / e2, axis=-1)                              # sum 1 / (z_i - z_j)
+        tr, ti = 1.0 - (qr * sr - qi * si), -(qr * si + qi * sr)
+        t2 = tr * tr + ti * ti
+        t2 = jnp.where(t2 > 0, t2, 1.0)
+        wr, wi = (qr * tr + qi * ti) / t2, (qi * tr - qr * ti) / t2
+        # a root whose residual is at the rounding of p's terms, or whose step is below
+        # ROOT_STEP of it, has converged: it stays
+        done = (jnp.sqrt(pr * pr + pi_ * pi_) <= 8 * _EPS * size) | (
+            jnp.sqrt(wr * wr + wi * wi) <= ROOT_STEP * r)
+        keep = ~done & jnp.isfinite(wr) & jnp.isfinite(wi)
+        return (zr - jnp.where(keep, wr, 0.0), zi - jnp.where(keep, wi, 0.0)), \
+            jnp.any(~done), count + 1
+
+    def going(state):
+        _z, live, count = state
+        return live & (count < ROOT_SWEEPS)
+
+    (zr, zi), _live, _count = jax.lax.while_loop(going, sweep, (start, True, 0))
+    z = zr + 1j * zi
+    got, size = _monic_product(z, jnp), _monic_product(-jnp.abs(z).astype(z.dtype), jnp)
+    want = jnp.concatenate(b, axis=-1)
+    err = jnp.abs(got - want)
+    ok = jnp.all(err <= FACTOR_TOLERANCE * (jnp.abs(size) + jnp.abs(want)), axis=-1)
+    ok = ok & jnp.all(jnp.isfinite(z), axis=-1)
+    return sigma[..., None] * z, ok
+
+
+__all__ += ["polynomial_roots", "ROOT_SWEEPS", "ROOT_STEP"]

@@ -1,0 +1,109 @@
+"""The transfer-polynomial path of the engine against a per-frequency solve and eigenvalues.
+
+The oracle of H is numpy's solve of (M s^2 + C s + K) q = (K_r + s C_r) at each node
+(independent code); of the poles, numpy's eigenvalues of the state matrix.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from test_engine_any_model import FIELDS, seated_quarter_car
+
+import suspopt as so
+from suspopt.models.linear import LinearModel, Wheel
+from suspopt.spectra import engine, modal, poles, transfer
+
+ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
+BOX = {"sprung_mass": (200.0, 800.0), "unsprung_mass": (20.0, 80.0),
+       "spring_stiffness": (1e4, 1e5), "damping": (100.0, 2e4), "tyre_stiffness": (1e5, 5e5),
+       "seat_mass": (40.0, 150.0), "seat_stiffness": (1e4, 2e5), "seat_damping": (50.0, 5000.0)}
+
+
+def _designs(n=24, seed=3):
+    rng = np.random.default_rng(seed)
+    vals = {k: np.exp(rng.uniform(np.log(lo), np.log(hi), n)) for k, (lo, hi) in BOX.items()}
+    return LinearModel(seated_quarter_car, FIELDS, [Wheel(0.0)]).replace(**vals)
+
+
+def _solve_h(model, omega):
+    """H (designs, O, W, N) by a linear solve per node (numpy)."""
+    m = jax.tree_util.tree_map(np.asarray, model.matrices())
+    s = 1j * np.asarray(omega)[None, :, None, None]
+    z = m.mass[:, None] * s ** 2 + m.damping[:, None] * s + m.stiffness[:, None]
+    q = np.linalg.solve(z, m.road_stiffness[:, None] + s * m.road_damping[:, None])
+    s = s[..., 0]
+    y = (np.einsum("dok,dnkw->donw", m.c_d, q) + s[:, None] * np.einsum("dok,dnkw->donw", m.c_v, q)
+         + s[:, None] ** 2 * np.einsum("dok,dnkw->donw", m.c_a, q)
+         + m.d_d[:, :, None] + s[:, None] * m.d_v[:, :, None])
+    return np.moveaxis(y, 2, -1)
+
+
+def test_transfer_polynomials_equal_a_solve_per_node():
+    model = _designs()
+    omega = 2 * np.pi * np.geomspace(0.1, 50.0, 300)
+    with jax.enable_x64(True):
+        tf = transfer.transfer_polynomials(model.matrices())
+    powers = (1j * omega)[:, None] ** np.arange(tf.y.shape[-1])             # (N, K)
+    p = np.asarray(tf.p) @ powers[:, :tf.p.shape[-1]].T                     # (D, N)
+    h = (np.asarray(tf.y) @ powers.T) / p[:, None, None, :]
+    ref = _solve_h(model, omega)
+    peak = np.max(np.abs(ref), axis=-1, keepdims=True)
+    assert np.max(np.abs(h - ref) / peak) < 1e-10
+    assert np.max(np.asarray(tf.residual)) < 1e-10          # Cayley-Hamilton: B_N = 0
+
+
+def test_kernel_mean_squares_equal_the_oracle_for_every_output():
+    model = _designs()
+    grid = so.FrequencyGrid.default()
+    with jax.enable_x64(True):
+        omega, w = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
+        q = np.asarray(ROAD.psd(omega, 20.0) * w)
+        got = np.asarray(modal.column_mean_squares(
+            model, jnp.zeros((1, 1)), omega, jnp.asarray(q)[None, None], 1.0,
+            model.output_names, False, False)[0])[:, 0, :]
+    ref = np.sum(np.abs(_solve_h(model, grid.omega)[:, :, 0, :]) ** 2 * q, axis=-1)
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=0)
+
+
+def test_roots_are_the_eigenvalues_of_the_state_matrix():
+    model = _designs(64, seed=5)
+    lam, free = modal.exact_poles(model)
+    with jax.enable_x64(True):
+        a = np.asarray(modal.state_matrix(model.matrices()))
+        m = jax.tree_util.tree_map(np.asarray, model.matrices())
+    ref = np.linalg.eigvals(a)
+    w, z = poles.modes_of_poles(lam)
+    w_ref, z_ref = poles.modes_of_poles(ref)
+    np.testing.assert_allclose(w, w_ref, rtol=1e-7)
+    np.testing.assert_allclose(z, z_ref, rtol=1e-6, atol=1e-12)
+    from suspopt.spectra.resolution import undamped_frequencies_of
+    np.testing.assert_allclose(free, undamped_frequencies_of(m.mass, m.stiffness), rtol=1e-10)
+
+
+def test_untrusted_roots_are_flagged():
+    with jax.enable_x64(True):
+        good = jnp.asarray([[6.0, 11.0, 6.0, 1.0]])                   # (s+1)(s+2)(s+3)
+        z, ok = poles.polynomial_roots(good)
+        bad = jnp.asarray([[1.0, np.nan, 1.0, 1.0]])
+        _z, ok_bad = poles.polynomial_roots(bad)
+    np.testing.assert_allclose(np.sort(np.asarray(z)[0].real), [-3.0, -2.0, -1.0], rtol=1e-12)
+    assert bool(ok[0]) and not bool(ok_bad[0])
+
+
+def test_entry_point_equals_the_residue_form():
+    """so.mean_square through the transfer path (its default rule, sized by the roots of
+    p) = the residue form on the rule sized by the eigenvalues."""
+    model = _designs(8, seed=11)
+    v = 20.0
+    got = so.mean_square(model, ROAD, v, model.output_names)
+    with jax.enable_x64(True):
+        lam = np.linalg.eigvals(np.asarray(modal.state_matrix(model.matrices())))
+    rule = engine.default_rule(model, v, modes=poles.modes_of_poles(lam))
+    with jax.enable_x64(True):
+        omega, w = jnp.asarray(rule.omega), jnp.asarray(rule.weights)
+        q = np.asarray(ROAD.psd(omega, v) * w)
+        u = modal._modal_sums(modal.modal_form(model.matrices()), omega,
+                              tuple(range(len(model.output_names))))
+    ref = np.sum((np.asarray(u[0]) ** 2 + np.asarray(u[1]) ** 2)[:, :, 0, :] * q, axis=-1)
+    for o, k in enumerate(model.output_names):
+        np.testing.assert_allclose(got[k], ref[:, o], rtol=1e-9, atol=0)
