@@ -157,9 +157,15 @@ OSCILLATOR = {"mass": so.Field(400.0, "kg"), "stiffness": so.Field(20000.0, "N/m
 
 
 def test_repeated_poles_fall_back_to_finite_differences():
-    """Two identical oscillators have every pole twice: JAX's eigenvector derivative is not
-    finite there, and the central differences give the single oscillator's optimum."""
-    twin = so.LinearModel(lambda p: _oscillators(p, 2), OSCILLATOR, [so.Wheel(0.0)])
+    """Four identical oscillators (the residue form: n > transfer.MAX_COORDINATES) have every
+    pole four times: JAX's eigenvector derivative is not finite there, and the central
+    differences give the single oscillator's optimum.  Two (the transfer polynomials)
+    have finite derivatives."""
+    pair = so.LinearModel(lambda p: _oscillators(p, 2), OSCILLATOR, [so.Wheel(0.0)])
+    design = so.optimise.design.ModelDesign(pair, ROAD, V, model_rule(pair, V), {})
+    assert np.all(np.isfinite(design.kernel(np.array([1500.0]), np.eye(1), ("damping",),
+                                            ("accel",))[1]))
+    twin = so.LinearModel(lambda p: _oscillators(p, 4), OSCILLATOR, [so.Wheel(0.0)])
     single = so.LinearModel(lambda p: _oscillators(p, 1), OSCILLATOR, [so.Wheel(0.0)])
     design = so.optimise.design.ModelDesign(twin, ROAD, V, model_rule(twin, V), {})
     _, d = design.kernel(np.array([1500.0]), np.eye(1), ("damping",), ("accel",))
