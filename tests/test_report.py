@@ -157,11 +157,20 @@ def test_page_structure_contents_inputs_findings_units(report, car):
             "quantity", "value", "corner", "plan", "segment", "design", "limit", "unit",
             "car", "output", "family", "objective", "road", "binding axis", "within Olley",
             "at the box's edge", "meets it, whole axis"}, head
-    assert "<div class='tbl'><table>" in html and ".tbl{max-width:100%;overflow-x:auto" in html
+    assert "<div class='tbl bp-" in html and ".tbl{max-width:100%;overflow-x:auto" in html
     assert "img{display:block;max-width:100%" in html and "name='viewport'" in html
     for fig in re.findall(r"!\[[^]]*\]\(([^)]+)\)", md):
         assert (report["out"] / fig).is_file(), fig
     assert "(lines: exact modes)" in md or "exact bounce and wheel-hop modes" in md
+
+
+def test_every_table_cell_is_labelled_for_narrow_screens(report):
+    """Issue 19 s5: every table of index.html labels each cell with its column's header
+    (data-label, the stacked rows of a narrow screen) and has its breakpoint's CSS."""
+    from test_report_page import check_tables
+
+    html = (report["out"] / "index.html").read_text(encoding="utf-8")
+    assert check_tables(html) == html.count("<table>") >= 10
 
 
 def test_figures_are_legible_on_a_phone(report):

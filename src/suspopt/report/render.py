@@ -15,13 +15,16 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..plots.style import SMALLEST, WIDTH
 from .band import band_text
 
 #: Titles the intro names (the sections' own, :mod:`.prose`).
 INPUTS_SECTION = "Inputs"
 BAND_SECTION = "What the band leaves out"
 
-__all__ = ["TABLE_NOTES", "COLUMN_HEADERS", "INPUTS_SECTION", "BAND_SECTION", "column_header",
+__all__ = ["FIGURE_MIN_PT", "FIGURE_MIN_PX", "FIGURE_HINT", "page_css", "table_width_px",
+           "table_breakpoint", "TABLE_NOTES", "COLUMN_HEADERS", "INPUTS_SECTION",
+           "BAND_SECTION", "column_header",
            "format_number", "short_sci", "proof_text", "inline", "markdown_table", "html_table",
            "shown_columns", "numbers_frame", "notes", "markdown_page", "html_page"]
 
@@ -56,13 +59,21 @@ TABLE_NOTES = {
                                "{band})",
 }
 
-#: The page's style: a text column at most 52rem wide; figures scale to it (never wider),
-#: tables wrap their headers and scroll inside their own box where they are still wider.
+#: The page's style: a text column at most 52rem wide; figures scale to it (never wider,
+#: never narrower than :data:`FIGURE_MIN_PX`: below that their box scrolls sideways and a
+#: hint says so); tables wrap their headers; a table wider than the screen (or than the
+#: column) is shown as stacked rows below its breakpoint (:func:`table_breakpoint`), each
+#: cell labelled with its column's header (``data-label``), so that no column is hidden.
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:1.5rem auto;"
-        "padding:0 12px;line-height:1.45;color:#222}"
-        "img{display:block;max-width:100%;width:36rem;height:auto;margin:.5rem auto}"
-        "figure{margin:.8rem 0;border:1px solid #ddd}"
+        "padding:0 12px;line-height:1.45;color:#222;overflow-wrap:break-word}"
+        "img{display:block;max-width:100%;width:36rem;min-width:{fig_min}px;height:auto;"
+        "margin:.5rem auto}"
+        "figure{margin:.8rem 0;border:1px solid #ddd;overflow-x:auto}"
         "figcaption{font-size:.9rem;color:#555;padding:.2rem .5rem}"
+        ".hint{display:none;margin:0;padding:.2rem .5rem;font-size:.85rem;color:#a33;"
+        "position:sticky;left:0}"
+        "@media (max-width:{hint_below}px){.hint{display:block}}"
+        "pre{white-space:pre-wrap;overflow-wrap:anywhere}"
         ".tbl{max-width:100%;overflow-x:auto;margin:.5rem 0}"
         "table{border-collapse:collapse;font-size:.85rem}"
         "td,th{border:1px solid #ccc;padding:.2rem .45rem;text-align:right}"
@@ -71,7 +82,80 @@ _CSS = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:1.5rem aut
         "td:first-child{white-space:normal;min-width:9em}"
         ".finding{background:#eef5ff;border-left:4px solid #3a78c2;padding:.4rem .8rem}"
         ".note{background:#fff7e0;padding:.4rem .8rem}nav ol{padding-left:1.6rem}"
-        "h2{margin-top:2rem}")
+        "h2{margin-top:2rem}"
+        "@media (max-width:30rem){body{padding:0 8px}}"
+        "{breakpoints}")
+
+#: The smallest size figure text may display at [pt] (issue 19 s5: >= 9 pt), and the
+#: displayed width [CSS px] that gives it (:func:`suspopt.plots.style.displayed_points`):
+#: an image is never shown narrower (its box scrolls sideways below it).
+FIGURE_MIN_PT = 9.25
+FIGURE_MIN_PX = math.ceil(FIGURE_MIN_PT * 96.0 * WIDTH / SMALLEST)
+#: The page's side padding at most [CSS px] and the figure box's two borders.
+_PAGE_PAD_PX, _FIG_BORDERS_PX = 12, 2
+#: Viewport widths [rem] at which a table may switch to stacked rows (one class each).
+_BREAKPOINTS_REM = (24, 28, 32, 36, 40, 44, 48, 52, 56, 64, 72, 80, 88, 96)
+#: The text column's width [rem] (body max-width) and the font size of tables [px].
+_COLUMN_REM, _TABLE_FONT_PX = 52, 0.85 * 16
+#: Average advance of a character of the page's sans-serif font [em] (digits 0.55-0.64,
+#: measured in headless Chromium); used only to choose a table's breakpoint, on the safe side.
+_CHAR_EM = 0.62
+
+
+def _stacked_rules(p: str) -> str:
+    """The CSS that shows the tables in ``p`` as stacked rows: one block per row, each cell
+    a line 'header ... value' (the header from its ``data-label``); the header row hidden
+    from view but kept for screen readers."""
+    return (f"{p} table,{p} tbody,{p} tr,{p} td{{display:block;width:auto}}"
+            f"{p} thead{{position:absolute;width:1px;height:1px;overflow:hidden;"
+            "clip:rect(0 0 0 0)}"
+            f"{p} tr{{border:1px solid #ccc;margin:0 0 .5rem}}"
+            f"{p} td{{border:0;border-top:1px solid #eee;display:flex;"
+            "justify-content:space-between;gap:.75rem;white-space:normal;text-align:right;"
+            "min-width:0;overflow-wrap:anywhere}"
+            f"{p} td::before{{content:attr(data-label);text-align:left;color:#555;"
+            "flex:0 1 60%}"
+            f"{p} td:first-child{{background:#f4f4f4;font-weight:600;border-top:0}}")
+
+
+def page_css() -> str:
+    """The page's style sheet (:data:`_CSS` with its figure widths and table breakpoints)."""
+    rules = []
+    for n in _BREAKPOINTS_REM:
+        rules.append(f"@media (max-width:{n - 0.01}rem){{{_stacked_rules(f'.bp-{n}')}}}")
+        if n > _COLUMN_REM:  # wider than the text column: wider than it where the screen is
+            rules.append(f"@media (min-width:{n}rem){{.bp-{n}{{width:max-content;"
+                         f"max-width:min(calc(100vw - {2 * _PAGE_PAD_PX}px),{n}rem);"
+                         "margin-left:50%;transform:translateX(-50%)}}")
+    hint_below = FIGURE_MIN_PX + _FIG_BORDERS_PX + 2 * 8 - 0.02  # narrow padding: 8 px
+    return (_CSS.replace("{fig_min}", str(FIGURE_MIN_PX))
+            .replace("{hint_below}", f"{hint_below:g}").replace("{breakpoints}", "".join(rules)))
+
+
+def table_width_px(headers, rows) -> float:
+    """An upper estimate of the narrowest width [CSS px] at which a table of ``headers``
+    and ``rows`` (cell texts) shows every column uncut (headers wrap at spaces, the first
+    column's cells too, the other cells do not; :data:`_CSS`)."""
+    char = _CHAR_EM * _TABLE_FONT_PX
+    total = 1.0
+    for j, head in enumerate(headers):
+        cells = [str(r[j]) for r in rows]
+        words = [len(w) for w in str(head).split()] or [0]
+        need = max(max(words) * char, 4.5 * _TABLE_FONT_PX)
+        if j == 0:
+            cell_words = [len(w) for c in cells for w in c.split()] or [0]
+            need = max(need, max(cell_words) * char, 9 * _TABLE_FONT_PX)
+        else:
+            need = max([need] + [len(c) * char for c in cells])
+        total += need + 0.9 * _TABLE_FONT_PX + 1
+    return total
+
+
+def table_breakpoint(headers, rows) -> int:
+    """The viewport width [rem] below which the table shows as stacked rows: the smallest
+    of :data:`_BREAKPOINTS_REM` at which its estimated width and the page's padding fit."""
+    need_rem = (table_width_px(headers, rows) + 2 * _PAGE_PAD_PX) / 16.0
+    return next((n for n in _BREAKPOINTS_REM if n >= need_rem), _BREAKPOINTS_REM[-1])
 
 #: column name -> the page's header, units in brackets (the CSV files keep the names).
 COLUMN_HEADERS = {
@@ -186,17 +270,23 @@ def markdown_table(df, digits: int = 5, max_rows: int | None = None) -> str:
 
 
 def html_table(df, digits: int = 5, max_rows: int | None = None) -> str:
-    """An HTML table of ``df`` (the first ``max_rows`` rows and a count of the rest) in a
-    box that scrolls sideways where it is wider than the text column; headers with units."""
+    """An HTML table of ``df`` (the first ``max_rows`` rows and a count of the rest),
+    headers with units; each cell carries its header as ``data-label``, and the box's
+    class names the viewport width below which the table shows as stacked rows
+    (:func:`table_breakpoint`; a table wider than the text column is wider than it where
+    the screen allows)."""
     rows = df if max_rows is None else df.head(max_rows)
-    head = "".join(f"<th>{html.escape(column_header(str(c)))}</th>" for c in df.columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(format_number(v, digits))}</td>"
-                                    for v in row)
-                   + "</tr>" for row in rows.itertuples(index=False))
+    heads = [column_header(str(c)) for c in df.columns]
+    cells = [[format_number(v, digits) for v in row] for row in rows.itertuples(index=False)]
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in heads)
+    labels = [html.escape(h, quote=True) for h in heads]
+    body = "".join("<tr>" + "".join(f"<td data-label='{lab}'>{html.escape(c)}</td>"
+                                    for lab, c in zip(labels, row, strict=True))
+                   + "</tr>" for row in cells)
     more = ("" if max_rows is None or len(df) <= max_rows else
             f"<p><em>({len(df) - max_rows} more rows in the CSV file)</em></p>")
-    return (f"<div class='tbl'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody>"
-            f"</table></div>{more}")
+    return (f"<div class='tbl bp-{table_breakpoint(heads, cells)}'><table><thead><tr>{head}"
+            f"</tr></thead><tbody>{body}</tbody></table></div>{more}")
 
 
 def shown_columns(df):
@@ -288,6 +378,10 @@ def markdown_page(study, sections, files, tables) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: What a figure box says where the screen is narrower than :data:`FIGURE_MIN_PX`.
+FIGURE_HINT = "&#8596; wider than the screen: scroll the figure sideways"
+
+
 def _section_html(k, sec, folder, files, tables) -> list[str]:
     out = [f"<section id='{sec['id']}'><h2>{k}. {html.escape(sec['title'])}</h2>"]
     if sec.get("finding"):
@@ -297,7 +391,8 @@ def _section_html(k, sec, folder, files, tables) -> list[str]:
         out.append(html_table(numbers_frame(sec["numbers"])))
     if sec.get("figure"):
         data = base64.b64encode((Path(folder) / sec["figure"]).read_bytes()).decode("ascii")
-        out.append(f"<figure><img alt='{html.escape(sec['title'])}' "
+        out.append(f"<figure><p class='hint'>{FIGURE_HINT}</p>"
+                   f"<img alt='{html.escape(sec['title'])}' "
                    f"src='data:image/png;base64,{data}'><figcaption>{html.escape(sec['title'])}"
                    f" ({html.escape(sec['figure'])})</figcaption></figure>")
     if sec.get("text"):
@@ -317,7 +412,7 @@ def html_page(study, sections, folder: Path, files, tables) -> str:
     band = band_text(study.band)
     out = ["<!doctype html><html><head><meta charset='utf-8'>",
            "<meta name='viewport' content='width=device-width, initial-scale=1'>",
-           f"<title>suspopt report</title><style>{_CSS}</style></head><body>",
+           f"<title>suspopt report</title><style>{page_css()}</style></head><body>",
            f"<h1>suspopt report</h1><p>{html.escape(_intro(study))}</p>"]
     for s in study.notes:
         out.append(f"<p class='note'>Note: {html.escape(s)}.</p>")
