@@ -229,6 +229,7 @@ def codesign_step(vehicle, route, box, optimised, notes) -> dict:
     the co-design's figure and table out.  A failure of the co-design fails the study.
     """
     from ..trips import codesign
+    from ..trips.codesign import codesign_scan
     from ..trips.optimise import is_convex_route
 
     if not is_convex_route(route):
@@ -239,11 +240,16 @@ def codesign_step(vehicle, route, box, optimised, notes) -> dict:
     # the travel the car's own suspension needs on its worst segment, driven at its
     # optimised speeds: the travel-limited co-design may not need more
     travel_limit = max(optimised.segment_travel_rms.values())
+    # one scan of the box for both (it does not depend on the limits); the free
+    # co-design's starting plan is the report's optimised plan (the same limits)
+    scan = codesign_scan(vehicle, route, axle="front", bounds=box)
     designs = {}
-    for label, limit in ((CODESIGN_FREE, None), (CODESIGN_TRAVEL, travel_limit)):
+    for label, limit, nominal in ((CODESIGN_FREE, None, optimised),
+                                  (CODESIGN_TRAVEL, travel_limit, None)):
         designs[label] = _require_success(
             codesign(vehicle, route, axle="front", bounds=box,
-                     exposure_limit=EXPOSURE_LIMIT_VALUE, travel_rms_limit=limit), label)
+                     exposure_limit=EXPOSURE_LIMIT_VALUE, travel_rms_limit=limit,
+                     scan=scan, nominal_plan=nominal), label)
     return dict(codesign=designs, codesign_travel_limit=travel_limit)
 
 

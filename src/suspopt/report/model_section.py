@@ -146,16 +146,18 @@ def transfer_step(hc: HalfCar, speed: float, twin: HalfCar | None = None, f_hz=N
 
 
 # --------------------------------------------------------------------------- plans
-def _plans_at_seat(hc, route, plans) -> tuple:
+def _plans_at_seat(hc, route, plans, own=()) -> tuple:
     """Each plan evaluated at the seat (:func:`suspopt.trips.evaluate_speeds` of the half
-    car): a table per plan and segment, and per plan A_z(8), 1.4 A_x(8), A(8), the axis."""
+    car; a plan labelled in ``own`` is the half car's own, evaluated there already): a
+    table per plan and segment, and per plan A_z(8), 1.4 A_x(8), A(8), the axis."""
     import pandas as pd
 
     from ..trips import evaluate_speeds
 
     rows, axes = [], {}
     for label, plan in plans.items():
-        e = evaluate_speeds(hc, route, plan.speeds_kmh, trips_per_day=plan.trips_per_day)
+        e = plan if label in own else evaluate_speeds(hc, route, plan.speeds_kmh,
+                                                      trips_per_day=plan.trips_per_day)
         axes[label] = {"z": float(e.exposure_axes["z"]), "x": float(e.exposure_axes["x"]),
                        "a8": float(e.exposure), "binding_axis": e.binding_axis,
                        "trips_per_day": float(e.trips_per_day)}
@@ -205,7 +207,8 @@ def seat_plan_step(hc: HalfCar, route, body_plan, notes: list | None = None) -> 
     plan = optimise_speeds(hc, route, exposure_limit=EXPOSURE_LIMIT_VALUE)
     if not plan.success:
         raise SuspoptError(f"the report's speed plan at the seat failed: {plan.message}")
-    table, axes = _plans_at_seat(hc, route, {SEAT_PLAN: plan, BODY_PLAN: body_plan})
+    table, axes = _plans_at_seat(hc, route, {SEAT_PLAN: plan, BODY_PLAN: body_plan},
+                                 own=(SEAT_PLAN,))
     return {"seat_plan": plan, "plan_table": table, "plan_at_seat": axes}
 
 

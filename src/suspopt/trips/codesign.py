@@ -32,12 +32,12 @@ import numpy as np
 
 from .._jax import jax, jnp, x64
 from .._progress import check_progress, progress_bar
-from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..models.vehicle import QuarterCar, Vehicle
 from ..optimise.reference_study import default_design_box
 from ..spectra.kernel import default_grid, mean_squares
+from .box_scan import CodesignScan, check_scan, check_scan_points, load_scaled, scan_box
 from .design_search import codesign_spec, covers
 from .duals import VDV_K, dual_solve, dual_solve_vdv
 from .evaluation import OUTPUTS3
@@ -46,14 +46,13 @@ from .optimise import (
     OptimalSpeedPlan,
     is_convex_route,
     plan_under,
-    power_coefficients,
     power_speed_bounds,
 )
 from .plan import has_plan_spec, plan_spec
 from .route import Route
 
-__all__ = ["CodesignResult", "codesign", "trip_time_batch", "trip_time_and_gradient",
-           "load_scaled", "covers", "N_STARTS"]
+__all__ = ["CodesignResult", "codesign", "CodesignScan", "codesign_scan", "trip_time_batch",
+           "trip_time_and_gradient", "load_scaled", "covers", "N_STARTS"]
 
 #: Starts of the outer local search: the best scanned designs, and as many of the best
 #: local minima of the scan [-].
@@ -154,14 +153,6 @@ def _coef_function(fields, roads, grid):
         _COEF_FUNCS[key] = (grid, jax.jit(lambda th, qc: (coef(th, qc),
                                                           jax.jacfwd(coef)(th, qc))))
     return _COEF_FUNCS[key][1]
-
-
-def load_scaled(coef, batch, load):
-    """``coef`` with its tyre-force mean squares scaled by (load / F_b)^2, F_b = (m_s + m_u) g
-    the static wheel load [N] of each design of ``batch``: a tyre-force ratio limit
-    r F_b then reads r ``load`` for every design, also where the design changes a mass."""
-    ratio = (load / np.asarray(batch.static_wheel_load, float)) ** 2
-    return {**coef, "tyre_force": np.asarray(coef["tyre_force"]) * ratio}
 
 
 def trip_time_batch(route, coef, limits: Limits, load):
@@ -289,34 +280,17 @@ def check_bounds(bounds) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     return fields, np.array(lo_b), np.array(hi_b)
 
 
-def _scan_points(scan_points, d, grid):
-    if scan_points is None:
-        n = {1: 65, 2: 21}.get(d, 7)
-    elif isinstance(scan_points, bool | np.bool_) or not float(scan_points).is_integer():
-        raise SuspoptError(f"scan_points = {scan_points!r} must be a whole number >= 3")
-    else:
-        n = int(scan_points)
-    if n < 3:
-        raise SuspoptError(f"scan_points = {scan_points!r} must be >= 3")
-    # the scan holds about ten arrays of (designs x quadrature nodes) float64 at once
-    check_memory(float(n) ** d * grid.size * 8.0 * 10.0,
-                 f"a codesign scan of {n}^{d} designs",
-                 "use fewer scan points (the default 21 per axis is usually enough; the "
-                 "gradient refinement does the rest)")
-    return n
-
-
-def _scan(qc, route, fields, lo_b, hi_b, n, limits, grid):
-    """Trip time of every design of an n^d grid over the box, and the multi-start points
-    (:func:`_starts`)."""
-    axes = [np.linspace(a, b, n) for a, b in zip(lo_b, hi_b, strict=True)]
-    mesh = np.meshgrid(*axes, indexing="ij")
-    batch = qc.replace(**{f: m for f, m in zip(fields, mesh, strict=True)})
-    load = float(qc.static_wheel_load)
-    coef = load_scaled(power_coefficients(batch, route, grid), batch, load)
-    tau_b, *_ = trip_time_batch(route, coef, limits, load)
-    trip_b = tau_b.sum(axis=0)
-    return axes, coef, tau_b, trip_b, _starts(trip_b)
+@x64
+def codesign_scan(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
+                  axle: str = "front", grid=None, scan_points: int | None = None
+                  ) -> CodesignScan:
+    """The scan step of :func:`codesign` (arguments as there), to pass as its ``scan``."""
+    qc, _ = _corner(vehicle_or_corner, axle, route)
+    fields, lo_b, hi_b = _box(qc, bounds)
+    grid = default_grid() if grid is None else grid
+    n = check_scan_points(scan_points, len(fields), grid)
+    axes, coef = scan_box(qc, route, fields, lo_b, hi_b, n, grid)
+    return CodesignScan(qc, route, fields, lo_b, hi_b, grid, axes, coef)
 
 
 def _starts(trip_b):
@@ -503,7 +477,9 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
              exposure_limit: float = 1.15, tyre_force_ratio_limit: float | None = None,
              travel_rms_limit: float | None = None, segment_rms_limit: float | None = None,
              axle: str = "front", grid=None, scan_points: int | None = None,
-             vdv_limit: float | None = None, progress="auto") -> CodesignResult:
+             vdv_limit: float | None = None, progress="auto", *,
+             scan: CodesignScan | None = None,
+             nominal_plan: OptimalSpeedPlan | None = None) -> CodesignResult:
     """Suspension parameters and speed plan that together maximise trips per day.
 
     Maximises over the design theta (QuarterCar fields within ``bounds``) the optimal
@@ -536,6 +512,14 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     progress : True, False or "auto"
         A tqdm bar on stderr of the designs evaluated (``"auto"``: after 1 s, when
         stderr is a terminal; :mod:`suspopt._progress`).
+    scan : CodesignScan, optional
+        The box's scan from :func:`codesign_scan` of the same corner, Route object,
+        ``bounds``, ``grid`` and ``scan_points`` (it does not depend on the limits):
+        reused instead of scanning again.  None (default): scanned here.
+    nominal_plan : OptimalSpeedPlan, optional
+        The starting design's plan under the same limits and rule
+        (:func:`optimise_speeds`), for ``nominal_trips_per_day``: reused instead of
+        solving it again (its limits are checked).  None (default): solved here.
 
     Returns
     -------
@@ -558,6 +542,9 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     per axis, ``axle`` and ``grid`` not used.
     """
     if has_plan_spec(vehicle_or_corner):
+        if scan is not None or nominal_plan is not None:
+            raise SuspoptError(f"scan and nominal_plan are for a QuarterCar's codesign, not "
+                               f"{plan_spec(vehicle_or_corner).who}'s (give None)")
         if grid is not None:
             raise SuspoptError(f"grid is not used for {plan_spec(vehicle_or_corner).who}'s "
                                "plans (give grid=None)")
@@ -571,20 +558,35 @@ def codesign(vehicle_or_corner, route: Route, bounds: Mapping | None = None,
     limits = Limits(exposure_limit=exposure_limit, segment_rms_limit=segment_rms_limit,
                     tyre_force_ratio_limit=tyre_force_ratio_limit,
                     travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
+    if scan is not None:
+        grid = check_scan(scan, qc, route, fields, lo_b, hi_b, grid, scan_points).grid
+    if nominal_plan is not None and not (isinstance(nominal_plan, OptimalSpeedPlan)
+                                         and nominal_plan.limits == limits.to_dict()):
+        raise SuspoptError("nominal_plan must be the OptimalSpeedPlan of the starting design "
+                           f"under the same limits {limits.to_dict()}, got "
+                           f"{getattr(nominal_plan, 'limits', type(nominal_plan).__name__)}")
     grid = default_grid() if grid is None else grid
+    if scan is None:
+        n = check_scan_points(scan_points, len(fields), grid)
+        scan = CodesignScan(qc, route, fields, lo_b, hi_b, grid,
+                            *scan_box(qc, route, fields, lo_b, hi_b, n, grid))
     with progress_bar(check_progress(progress), "codesign", unit="design") as bar:
-        found = _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points, bar.update)
-    return _result(qc, axle, route, limits, grid, fields, found)
+        found = _search(qc, route, fields, lo_b, hi_b, limits, grid, scan, bar.update)
+    if nominal_plan is None:
+        nominal_plan = plan_under(qc, route, limits, grid=grid)
+    return _result(qc, axle, route, limits, grid, fields, found, nominal_plan)
 
 
-def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points,
-            tick=lambda: None) -> dict:
-    """Scan, multi-start local searches, the tie rule: the design found (module notes);
-    ``tick()`` after each design the local searches evaluate."""
+def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan, tick=lambda: None) -> dict:
+    """Multi-start local searches from ``scan``'s best designs, the tie rule: the design
+    found (module notes); ``tick()`` after each design the local searches evaluate."""
     load = float(qc.static_wheel_load)
     d = len(fields)
-    n = _scan_points(scan_points, d, grid)
-    axes, coef, tau_b, trip_b, cand = _scan(qc, route, fields, lo_b, hi_b, n, limits, grid)
+    axes, coef = scan.axes, scan.coef
+    n = len(axes[0])
+    tau_b, *_ = trip_time_batch(route, coef, limits, load)
+    trip_b = tau_b.sum(axis=0)
+    cand = _starts(trip_b)
     span = hi_b - lo_b
 
     count, memo = [0], {}
@@ -617,11 +619,11 @@ def _search(qc, route, fields, lo_b, hi_b, limits, grid, scan_points,
             "starts": len(cand), "evaluations": count[0]}
 
 
-def _result(qc, axle, route, limits, grid, fields, found) -> CodesignResult:
-    """The found design's certified plan, the nominal plan, the certificate and message."""
+def _result(qc, axle, route, limits, grid, fields, found, nominal) -> CodesignResult:
+    """The found design's certified plan, the certificate and message (``nominal``: the
+    starting design's plan)."""
     design = {f: float(v) for f, v in zip(fields, found["theta"], strict=True)}
     plan = plan_under(qc.replace(**design), route, limits, grid=grid)
-    nominal = plan_under(qc, route, limits, grid=grid)
     how, starts = found["how"], found["starts"]
     outer_ok = found["local_ok"] or found["tie"] is not None
     cert = {"global": False,
