@@ -6,7 +6,8 @@ from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_L
 from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
-__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
+__all__ = ["FIGURE_NAMES", "TASKS_1_2_FIGURES", "study_figures", "tasks_1_2_figures",
+           "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
@@ -14,6 +15,8 @@ FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping", "pareto_front",
                 "weighted_rms_vs_speed", "speed_plans", "codesign", "half_car_transfer",
                 "half_car_speed_plans", "half_car_flat_ride")
+#: The figures of Tasks 1-2 (:func:`tasks_1_2_figures`: no route, no plan).
+TASKS_1_2_FIGURES = FIGURE_NAMES[:8]
 
 
 def exact_mode_marks(modes) -> dict:
@@ -54,16 +57,30 @@ def _task2_figures(study, plots) -> dict:
     return figs
 
 
-def study_figures(study) -> dict:
-    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
+def tasks_1_2_figures(r) -> dict:
+    """name -> Figure of :data:`TASKS_1_2_FIGURES`, from a Study or from Tasks 1-2's
+    results alone (an object with those attributes of :class:`~.study.Study`: the report
+    draws them beside Task 3's computation, :func:`suspopt.report.run_study`)."""
     from ..plots import figures as plots
+    from .study import grid_cloud
 
-    figs = _task2_figures(study, plots)
+    figs = _task2_figures(r, plots)
     figs["pareto_front"] = plots.pareto_figure(
-        study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
-        cloud=study.grid_cloud(), reference=study.reference_point,
+        r.pareto.to_frame(), knee=r.pareto_knee, points=r.mean_optimal_points,
+        cloud=grid_cloud(r.stiffness, r.damping, r.grid_rms), reference=r.reference_point,
         title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
               f"{TASK2_SPEED_KMH:g} km/h)")
+    assert tuple(figs) == TASKS_1_2_FIGURES
+    return figs
+
+
+def study_figures(study, skip=()) -> dict:
+    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order, less
+    the figures of Tasks 1-2 where ``skip`` names them all (drawn already)."""
+    from ..plots import figures as plots
+
+    drawn = set(TASKS_1_2_FIGURES) <= set(skip)
+    figs = {} if drawn else tasks_1_2_figures(study)
     marks = {AT_LIMIT: study.reference_plan, OPTIMISED: study.optimised_plan}
     figs["weighted_rms_vs_speed"] = plots.weighted_rms_vs_speed_figure(
         study.speed_kmh, study.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
@@ -81,7 +98,7 @@ def study_figures(study) -> dict:
     # every figure, less the co-design's and the half car's plans where the route has
     # none (half_car_figures)
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)
-    return figs
+    return {k: v for k, v in figs.items() if k not in skip}
 
 
 def half_car_figures(hs) -> dict:

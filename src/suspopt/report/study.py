@@ -32,10 +32,22 @@ from .definition import (
     TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
+__all__ = ["Study", "grid_cloud", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS",
+           "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
            "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
            "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
+
+
+def grid_cloud(stiffness, damping, grid_rms):
+    """The Task 2 design grid (:attr:`Study.stiffness` x :attr:`Study.damping`, its
+    ``grid_rms``) as a DataFrame: stiffness, damping, rms acceleration, force."""
+    import pandas as pd
+
+    cs, ds = np.meshgrid(stiffness, damping, indexing="ij")
+    return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
+                         "sprung_accel_rms": grid_rms["sprung_accel"].ravel(),
+                         "tyre_force_rms": grid_rms["tyre_force"].ravel()})
 
 
 @dataclasses.dataclass
@@ -86,11 +98,12 @@ class Study:
         """The plan with every segment at its speed limit."""
         return self.plans[AT_LIMIT]
 
-    def figures(self) -> dict:
-        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots.figures`)."""
+    def figures(self, skip=()) -> dict:
+        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots.figures`),
+        less those named in ``skip`` (:func:`suspopt.report.figures.study_figures`)."""
         from .figures import study_figures
 
-        return study_figures(self)
+        return study_figures(self, skip=skip)
 
     def tables(self) -> dict:
         """name -> pandas DataFrame (written as CSV by :func:`suspopt.report.write_report`)."""
@@ -106,12 +119,7 @@ class Study:
 
     def grid_cloud(self):
         """The Task 2 design grid as a DataFrame: stiffness, damping, rms acceleration, force."""
-        import pandas as pd
-
-        cs, ds = np.meshgrid(self.stiffness, self.damping, indexing="ij")
-        return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
-                             "sprung_accel_rms": self.grid_rms["sprung_accel"].ravel(),
-                             "tyre_force_rms": self.grid_rms["tyre_force"].ravel()})
+        return grid_cloud(self.stiffness, self.damping, self.grid_rms)
 
     def all_plans(self) -> dict:
         """label -> plan: the evaluated plans, then the optimised ones."""
