@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
-__all__ = ["FIGURE_NAMES", "TASKS_1_2_FIGURES", "study_figures", "tasks_1_2_figures",
+__all__ = ["FIGURE_NAMES", "TASKS_1_2_FIGURES", "study_figures", "tasks_1_2_figures", "grid_cloud",
            "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
@@ -17,6 +19,18 @@ FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "half_car_speed_plans", "half_car_flat_ride")
 #: The figures of Tasks 1-2 (:func:`tasks_1_2_figures`: no route, no plan).
 TASKS_1_2_FIGURES = FIGURE_NAMES[:8]
+
+
+def grid_cloud(stiffness, damping, grid_rms):
+    """The Task 2 design grid (:attr:`~.study.Study.stiffness` x
+    :attr:`~.study.Study.damping`, its
+    ``grid_rms``) as a DataFrame: stiffness, damping, rms acceleration, force."""
+    import pandas as pd
+
+    cs, ds = np.meshgrid(stiffness, damping, indexing="ij")
+    return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
+                         "sprung_accel_rms": grid_rms["sprung_accel"].ravel(),
+                         "tyre_force_rms": grid_rms["tyre_force"].ravel()})
 
 
 def exact_mode_marks(modes) -> dict:
@@ -62,7 +76,6 @@ def tasks_1_2_figures(r) -> dict:
     results alone (an object with those attributes of :class:`~.study.Study`: the report
     draws them beside Task 3's computation, :func:`suspopt.report.run_study`)."""
     from ..plots import figures as plots
-    from .study import grid_cloud
 
     figs = _task2_figures(r, plots)
     figs["pareto_front"] = plots.pareto_figure(

@@ -32,22 +32,11 @@ from .definition import (
     TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["Study", "grid_cloud", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS",
+__all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS",
            "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
            "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
            "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
-
-
-def grid_cloud(stiffness, damping, grid_rms):
-    """The Task 2 design grid (:attr:`Study.stiffness` x :attr:`Study.damping`, its
-    ``grid_rms``) as a DataFrame: stiffness, damping, rms acceleration, force."""
-    import pandas as pd
-
-    cs, ds = np.meshgrid(stiffness, damping, indexing="ij")
-    return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
-                         "sprung_accel_rms": grid_rms["sprung_accel"].ravel(),
-                         "tyre_force_rms": grid_rms["tyre_force"].ravel()})
 
 
 @dataclasses.dataclass
@@ -119,6 +108,8 @@ class Study:
 
     def grid_cloud(self):
         """The Task 2 design grid as a DataFrame: stiffness, damping, rms acceleration, force."""
+        from .figures import grid_cloud
+
         return grid_cloud(self.stiffness, self.damping, self.grid_rms)
 
     def all_plans(self) -> dict:
