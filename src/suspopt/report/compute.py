@@ -38,7 +38,7 @@ from .definition import (
     TF_OUTPUTS,
     TYRE_RATIO_LIMIT,
 )
-from .model_section import HALF_CAR_STEPS, half_car_route_free, run_half_car
+from .model_section import HALF_CAR_STEPS, run_half_car
 from .study import Study
 
 __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
@@ -341,32 +341,16 @@ def _in_float64(fn):
     return fn()
 
 
-def _second_thread(done, vehicle, *args) -> tuple[dict, dict | None]:
-    """:func:`_tasks_1_2`, the half car's route-free steps, then ``done(results of Tasks
-    1-2)``, each where not stopped: (Tasks 1-2's results, the half car's or None)."""
-    bar, stop = args[-2], args[-1]
-    r = _tasks_1_2(vehicle, *args)
-    if stop.is_set():
-        return r, None
-    free = half_car_route_free(vehicle, step=lambda name: None if name else bar.update())
-    if done is not None and not stop.is_set():
-        done(dict(r))
-    return r, free
-
-
-def _compute(vehicle, route, bar, step, tasks_1_2_done=None) -> tuple[dict, list]:
+def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     """Every step of the study: (results, notes).
 
-    Tasks 1-2 and the half car's route-free steps (transfer functions, flat ride) run in
-    a second thread beside Task 3 and the half car's plan at the seat (which needs Task
-    3's optimised plan): the two share no result, and most of their time is
+    Tasks 1-2 run in a second thread beside Task 3 and the half-car section (which
+    needs Task 3's optimised plan): the two share no result, and most of their time is
     XLA compiling, which releases the GIL, so on two cores they overlap.  Each step's
     numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
     or is interrupted (a signal is handled here), the other stops before its next step
-    and that failure is the one raised.  ``tasks_1_2_done`` (optional) is called in the second
-    thread with Tasks 1-2's results when they are complete (their figures are drawn there,
-    with the GIL released by Task 3's compiles).
+    and that failure is the one raised.
     """
     import threading
     from concurrent.futures import ThreadPoolExecutor
@@ -376,24 +360,23 @@ def _compute(vehicle, route, bar, step, tasks_1_2_done=None) -> tuple[dict, list
     box = default_design_box(vehicle.front.spring_stiffness)
     notes, stop, done = [], threading.Event(), False
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report") as pool:
-        first = pool.submit(_in_float64, lambda: _second_thread(
-            tasks_1_2_done, vehicle, qc, report_grid, box, bar, stop))
+        first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
+                                                            bar, stop))
         try:
             r = _task3(vehicle, route, qc, box, bar, step, notes)
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
-                step=lambda name: bar.update() if name is None else step(),
-                route_free=lambda: first.result()[1])
+                step=lambda name: bar.update() if name is None else step())
             done = True
         finally:
             if not done:  # the pool waits for the other thread's current step, no more
                 stop.set()
-    return {**first.result()[0], **r}, notes
+    return {**first.result(), **r}, notes
 
 
 @x64
 def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
-              progress: bool = False, bar=None, tasks_1_2_done=None) -> Study:
+              progress: bool = False, bar=None) -> Study:
     """Compute the reference study on ``vehicle`` and ``route``.
 
     Parameters
@@ -406,11 +389,6 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         Show a tqdm bar on stderr (ignored when ``bar`` is given).
     bar : tqdm, optional
         A progress bar to advance by one per step of :data:`STEPS` (the caller's).
-    tasks_1_2_done : callable, optional
-        Called with a dict of Tasks 1-2's results (those fields of :class:`Study`) as soon
-        as they are computed, in the thread that computed them, while Task 3 is computed
-        (:func:`suspopt.report.make_report` draws their figures there); what it raises
-        fails the study.
 
     Returns
     -------
@@ -426,7 +404,7 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
     bar = progress_bar(len(STEPS), progress) if own_bar else bar
     bar.set_postfix_str("computing")
     try:
-        r, notes = _compute(vehicle, route, bar, lambda: None, tasks_1_2_done)
+        r, notes = _compute(vehicle, route, bar, lambda: None)
     finally:
         if own_bar:
             bar.close()

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 
-__all__ = ["FIGURE_NAMES", "TASKS_1_2_FIGURES", "study_figures", "tasks_1_2_figures", "grid_cloud",
-           "half_car_figures", "exact_mode_marks"]
+__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
@@ -17,20 +14,6 @@ FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
                 "fig8_rms_tyre_force_vs_damping", "fig9_optimal_damping", "pareto_front",
                 "weighted_rms_vs_speed", "speed_plans", "codesign", "half_car_transfer",
                 "half_car_speed_plans", "half_car_flat_ride")
-#: The figures of Tasks 1-2 (:func:`tasks_1_2_figures`: no route, no plan).
-TASKS_1_2_FIGURES = FIGURE_NAMES[:8]
-
-
-def grid_cloud(stiffness, damping, grid_rms):
-    """The Task 2 design grid (:attr:`~.study.Study.stiffness` x
-    :attr:`~.study.Study.damping`, its
-    ``grid_rms``) as a DataFrame: stiffness, damping, rms acceleration, force."""
-    import pandas as pd
-
-    cs, ds = np.meshgrid(stiffness, damping, indexing="ij")
-    return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
-                         "sprung_accel_rms": grid_rms["sprung_accel"].ravel(),
-                         "tyre_force_rms": grid_rms["tyre_force"].ravel()})
 
 
 def exact_mode_marks(modes) -> dict:
@@ -71,29 +54,16 @@ def _task2_figures(study, plots) -> dict:
     return figs
 
 
-def tasks_1_2_figures(r) -> dict:
-    """name -> Figure of :data:`TASKS_1_2_FIGURES`, from a Study or from Tasks 1-2's
-    results alone (an object with those attributes of :class:`~.study.Study`: the report
-    draws them beside Task 3's computation, :func:`suspopt.report.run_study`)."""
+def study_figures(study) -> dict:
+    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
     from ..plots import figures as plots
 
-    figs = _task2_figures(r, plots)
+    figs = _task2_figures(study, plots)
     figs["pareto_front"] = plots.pareto_figure(
-        r.pareto.to_frame(), knee=r.pareto_knee, points=r.mean_optimal_points,
-        cloud=grid_cloud(r.stiffness, r.damping, r.grid_rms), reference=r.reference_point,
+        study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
+        cloud=study.grid_cloud(), reference=study.reference_point,
         title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
               f"{TASK2_SPEED_KMH:g} km/h)")
-    assert tuple(figs) == TASKS_1_2_FIGURES
-    return figs
-
-
-def study_figures(study, skip=()) -> dict:
-    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order, less
-    the figures of Tasks 1-2 where ``skip`` names them all (drawn already)."""
-    from ..plots import figures as plots
-
-    drawn = set(TASKS_1_2_FIGURES) <= set(skip)
-    figs = {} if drawn else tasks_1_2_figures(study)
     marks = {AT_LIMIT: study.reference_plan, OPTIMISED: study.optimised_plan}
     figs["weighted_rms_vs_speed"] = plots.weighted_rms_vs_speed_figure(
         study.speed_kmh, study.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
@@ -111,7 +81,7 @@ def study_figures(study, skip=()) -> dict:
     # every figure, less the co-design's and the half car's plans where the route has
     # none (half_car_figures)
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)
-    return {k: v for k, v in figs.items() if k not in skip}
+    return figs
 
 
 def half_car_figures(hs) -> dict:

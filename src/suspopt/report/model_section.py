@@ -60,8 +60,7 @@ __all__ = ["HALF_CAR_STEPS", "TF_OUTPUTS_HALF_CAR", "SEAT_PLAN", "BODY_PLAN",
            "STUDY_SEAT_MASS", "STUDY_SEAT_HZ", "STUDY_SEAT_DAMPING_RATIO", "STUDY_SEAT_HEIGHT",
            "OLLEY_RATIO", "FLAT_RIDE_SPAN", "FLAT_RIDE_POINTS", "FLAT_RIDE_RATIOS",
            "FLAT_RIDE_OBJECTIVES", "OWN_DESIGN", "GRID_BEST", "LINE_BEST", "HALF_CAR_TABLES",
-           "HalfCarStudy", "FlatRide", "ROUTE_FREE_STEPS", "half_car_route_free", "study_seat",
-           "study_half_car", "symmetric_notches",
+           "HalfCarStudy", "FlatRide", "study_seat", "study_half_car", "symmetric_notches",
            "symmetric_twin", "gain", "find_notches", "transfer_step",
            "power_law_route", "seat_plan_step", "ride_frequency", "spring_for_ride_frequency",
            "corner_sprung_masses", "flat_ride_step", "run_half_car", "half_car_tables",
@@ -253,46 +252,28 @@ class HalfCarStudy:
     flat_ride: FlatRide
 
 
-#: The steps of :data:`HALF_CAR_STEPS` that need neither route nor plan.
-ROUTE_FREE_STEPS = (HALF_CAR_STEPS[0], HALF_CAR_STEPS[2])
-
-
-def half_car_route_free(vehicle, step=None) -> dict:
-    """The section's steps of :data:`ROUTE_FREE_STEPS` (transfer functions, flat ride) on
-    ``vehicle``: their fields of :class:`HalfCarStudy`.  ``step`` as in
-    :func:`run_half_car`."""
-    step = step or (lambda _name: None)
-    hc, _ = study_half_car(vehicle)
-    speed = TASK2_SPEED_KMH * KMH
-    r = {}
-    for name, compute in zip(ROUTE_FREE_STEPS, (
-            lambda: transfer_step(hc, speed, symmetric_twin(vehicle)),
-            lambda: {"flat_ride": flat_ride_step(hc, TASK2_ROAD, speed)}), strict=True):
-        step(name)
-        r.update(compute())
-        step(None)
-    return r
-
-
-def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None,
-                 route_free=None) -> HalfCarStudy:
+def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None
+                 ) -> HalfCarStudy:
     """The half-car section of the report on ``vehicle`` and ``route``.
 
     ``body_plan`` is the report's plan optimised at the body; ``step`` (optional) is
     called with each name of :data:`HALF_CAR_STEPS` before that step and with None
     after it (the report's progress bar); ``notes`` (optional) receives what the
-    section leaves out (:func:`seat_plan_step`).  ``route_free`` (optional): a callable
-    returning :func:`half_car_route_free` of ``vehicle`` computed elsewhere (the report
-    computes it in its second thread), called after the seat plan; None: computed here.
-    A failing step raises (the report fails).
+    section leaves out (:func:`seat_plan_step`).  A failing step raises (the report
+    fails).
     """
     step = step or (lambda _name: None)
     hc, source = study_half_car(vehicle)
-    step(HALF_CAR_STEPS[1])
-    r = seat_plan_step(hc, route, body_plan, notes)
-    step(None)
-    r.update(half_car_route_free(vehicle, step) if route_free is None else route_free())
-    return HalfCarStudy(half_car=hc, seat_source=source, speed=TASK2_SPEED_KMH * KMH, **r)
+    speed = TASK2_SPEED_KMH * KMH
+    r = {}
+    for name, compute in zip(HALF_CAR_STEPS, (
+            lambda: transfer_step(hc, speed, symmetric_twin(vehicle)),
+            lambda: seat_plan_step(hc, route, body_plan, notes),
+            lambda: {"flat_ride": flat_ride_step(hc, TASK2_ROAD, speed)}), strict=True):
+        step(name)
+        r.update(compute())
+        step(None)
+    return HalfCarStudy(half_car=hc, seat_source=source, speed=speed, **r)
 
 
 # --------------------------------------------------------------------------- tables

@@ -32,8 +32,7 @@ from .definition import (
     TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS",
-           "TASK2_DAMPING",
+__all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
            "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
            "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
@@ -87,12 +86,11 @@ class Study:
         """The plan with every segment at its speed limit."""
         return self.plans[AT_LIMIT]
 
-    def figures(self, skip=()) -> dict:
-        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots.figures`),
-        less those named in ``skip`` (:func:`suspopt.report.figures.study_figures`)."""
+    def figures(self) -> dict:
+        """name -> matplotlib Figure, in report order (drawn by :mod:`suspopt.plots.figures`)."""
         from .figures import study_figures
 
-        return study_figures(self, skip=skip)
+        return study_figures(self)
 
     def tables(self) -> dict:
         """name -> pandas DataFrame (written as CSV by :func:`suspopt.report.write_report`)."""
@@ -108,9 +106,12 @@ class Study:
 
     def grid_cloud(self):
         """The Task 2 design grid as a DataFrame: stiffness, damping, rms acceleration, force."""
-        from .figures import grid_cloud
+        import pandas as pd
 
-        return grid_cloud(self.stiffness, self.damping, self.grid_rms)
+        cs, ds = np.meshgrid(self.stiffness, self.damping, indexing="ij")
+        return pd.DataFrame({"spring_stiffness": cs.ravel(), "damping": ds.ravel(),
+                             "sprung_accel_rms": self.grid_rms["sprung_accel"].ravel(),
+                             "tyre_force_rms": self.grid_rms["tyre_force"].ravel()})
 
     def all_plans(self) -> dict:
         """label -> plan: the evaluated plans, then the optimised ones."""

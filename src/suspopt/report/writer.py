@@ -75,26 +75,14 @@ def _write_error(out: Path, exc: OSError) -> SuspoptError:
                         "nothing was left behind")
 
 
-def _png(fig, dpi: int) -> bytes:
-    """``fig`` as PNG bytes at ``dpi`` (>= 150)."""
-    import io
-
-    buf = io.BytesIO()
-    # zlib level 1: a third of the default's time for PNGs of flat colours (~10 % larger)
-    fig.savefig(buf, format="png", dpi=max(int(dpi), 150), pil_kwargs={"compress_level": 1})
-    return buf.getvalue()
-
-
-def _write_files(study: Study, folder: Path, dpi: int, bar, pngs=None) -> dict:
-    """Write every file of the report into ``folder``; one bar step per file (pages: one).
-    ``pngs``: name -> PNG bytes of figures drawn already (:func:`make_report`)."""
+def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
+    """Write every file of the report into ``folder``; one bar step per file (pages: one)."""
     bar.set_postfix_str("writing figures, tables and pages")
-    pngs = dict(pngs or {})
     figure_files, table_files = {}, {}
-    figs = study.figures(skip=tuple(pngs))
-    for name in (n for n in FIGURE_NAMES if n in figs or n in pngs):
+    for name, fig in study.figures().items():
         fn = f"{name}.png"
-        (folder / fn).write_bytes(pngs[name] if name in pngs else _png(figs[name], dpi))
+        # zlib level 1: a third of the default's time for PNGs of flat colours (~10 % larger)
+        fig.savefig(folder / fn, dpi=max(int(dpi), 150), pil_kwargs={"compress_level": 1})
         figure_files[name] = fn
         bar.update()
     tables = study.tables()
@@ -149,9 +137,7 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     ``out`` is checked before anything is computed, and the temporary folder
     exists from the start, so an interruption at any point leaves neither
     ``out`` changed nor a temporary folder behind.  The progress bar counts the
-    study's steps and the files written, one total from the start.  The figures of
-    Tasks 1-2 are drawn as soon as those are computed, beside Task 3's computation
-    (``run_study(tasks_1_2_done=...)``): the same files, sooner.
+    study's steps and the files written, one total from the start.
 
     Returns
     -------
@@ -162,18 +148,8 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     bar = progress_bar(len(STEPS) + _WRITE_STEPS, progress)
     try:
         with atomic_directory(out, kind="report") as tmp:
-            pngs = {}
-
-            def draw(r):  # beside Task 3, whose XLA compiles release the GIL
-                from types import SimpleNamespace
-
-                from .figures import tasks_1_2_figures
-
-                figs = tasks_1_2_figures(SimpleNamespace(**r))
-                pngs.update({name: _png(fig, dpi) for name, fig in figs.items()})
-
-            study = run_study(vehicle, route, bar=bar, tasks_1_2_done=draw)
-            files = _write_files(study, tmp, dpi, bar, pngs)
+            study = run_study(vehicle, route, bar=bar)
+            files = _write_files(study, tmp, dpi, bar)
     except OSError as exc:
         raise _write_error(out, exc) from None
     finally:
