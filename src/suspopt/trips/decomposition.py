@@ -112,17 +112,25 @@ class PlanSetup:
         self.seg_w = np.array([s.length / 3600.0 for s in route.segments])
         self.proven_infeasible = {}
         self.kd = None
-        if n == 1:  # the fastest feasible speed (fastest_feasible)
-            return
+        self._several = n > 1   # one segment: the fastest feasible speed (fastest_feasible)
+        # every segment at its speed limit: the least trip time of all (each segment's time
+        # L / v is least at its limit); when that plan meets every limit it is the optimum
+        # and its own proof, and the proof's cells (build_kinds) are not needed
+        self.x_top = self.x_hi[self.seg_kind]
+        if self._several and not self.meets(self.x_top):
+            self._build_kinds()
+
+    def _build_kinds(self):
+        """The proof's cells of every segment kind (:func:`~.branch_bound.build_kinds`)."""
         self.kd, bad = build_kinds(self.response, self.dose, self.x_lo, self.x_hi, self.caps,
-                                   m=384 if prove else 192, prove=prove)
+                                   m=384 if self.prove else 192, prove=self.prove)
         if self.kd is None:
-            seg = route.segments[int(first[bad])]
-            set_ = ", ".join(f"{n} = {getattr(limits, n):g}" for n in LIMIT_GROUPS
-                             if getattr(limits, n) is not None)
+            seg = self.route.segments[int(self.first[bad])]
+            set_ = ", ".join(f"{n} = {getattr(self.limits, n):g}" for n in LIMIT_GROUPS
+                             if getattr(self.limits, n) is not None)
             raise InfeasibleError(f"{set_} cannot be met on segment {seg.name!r} at any speed "
-                                  f"from {v_min / KMH:g} km/h to its speed limit "
-                                  f"(proven by interval bounds of {spec.who}'s responses)")
+                                  f"from {self.spec.min_speed / KMH:g} km/h to its speed limit "
+                                  f"(proven by interval bounds of {self.spec.who}'s responses)")
 
     def mean_squares(self, v):
         """Every plan channel's mean square per segment at speeds v [m/s] (C, n_seg)."""
@@ -154,7 +162,19 @@ class PlanSetup:
         feasible plan was found; then the slowest admissible plan, if it meets the
         limits, is returned instead (not certified)."""
         problem = self.problem(trips)
-        if self.kd is None:
+        if self._several and self.meets(self.x_top, trips):
+            trip = float(np.sum(self.seg_w * np.exp(-self.x_top)))
+            self.proven_infeasible[trips] = False
+            return LagrangianResult(
+                x=self.x_top.copy(), trip=trip, lower=trip, rho=np.zeros(0),
+                mu=np.zeros(len(problem.power)),
+                info={"method": "every segment at its speed limit meets every limit (checked "
+                      f"on {self.spec.who}'s mean squares): no plan is faster, each segment's "
+                      "time being least at its limit, so this plan is the optimum (gap 0) and "
+                      "no exposure or per-segment limit binds"})
+        if self._several and self.kd is None:
+            self._build_kinds()
+        if not self._several:
             res = self._one(problem, trips)
         else:
             plan = RoutePlan(problem, self.response, self.dose, self.kd, self.seg_kind,
@@ -314,6 +334,7 @@ def certificate(res, hours, trips, extra):
     axes = extra["axes"]
     info = dict(res.info)
     detail = info.pop("method_detail", "")
+    method = info.pop("method", None)   # a result that states its own proof
     stopped = info.pop("search_stopped", None)
     cert = {"global": bool(np.isfinite(res.lower) and rel <= GAP_TOLERANCE),
             "method": (f"Lagrangian dual decomposition over {extra['method_axes']} with "
@@ -321,7 +342,7 @@ def certificate(res, hours, trips, extra):
                        f"speed proven by interval bounds of {extra['who']}'s mean squares, "
                        "multipliers of the grid LP and of the plan's KKT conditions, the "
                        "plan from the grid search refined by SLSQP on the model"
-                       if len(res.x) > 1 else "") or detail,
+                       if len(res.x) > 1 and method is None else method or "") or detail,
             "duality_gap_hours": gap, "relative_gap": rel,
             "lower_bound_trip_hours": float(res.lower)}
     for j, mu in enumerate(res.mu):
