@@ -658,7 +658,7 @@ def run_sweep(plan, scheduler, out=None, progress=True):
     from pathlib import Path
 
     from ..io.atomic import atomic_directory, check_target
-    from .grid import SweepSummary
+    from .summary import SweepSummary
 
     check_target(out, folder=True)
     with atomic_directory(Path(out), kind="sweep-dataset") as tmp, \

@@ -57,7 +57,6 @@ Rows are ordered design (axes in the order given, first slowest), then road
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from pathlib import Path
@@ -82,51 +81,10 @@ from .blocks import (
 )
 from .half_car import half_car_sweep_plan
 from .linear import linear_sweep_plan
+from .summary import SweepSummary
 
 __all__ = ["sweep", "sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS",
            "metric_name", "check_axes", "check_roads", "MAX_BLOCK_BYTES"]
-
-
-@dataclasses.dataclass(frozen=True)
-class SweepSummary:
-    """What :func:`sweep` returns when it streams to a file (or a dataset folder).
-
-    It is path-like (``os.fspath(summary) == str(summary.path)``), so it can be
-    handed to ``pandas.read_parquet``, ``pyarrow.dataset.dataset`` or ``open``.
-
-    Attributes
-    ----------
-    path : Path
-        The file written (Parquet or CSV), or with ``scheduler=`` the folder of
-        the partitioned Parquet dataset (one ``part-<block>.parquet`` per block).
-    rows : int
-        Number of rows (combinations).
-    columns : tuple of str
-        Column names, in file order.
-    chunks : int
-        Number of blocks evaluated.
-    minimum : dict
-        Per metric column, the row with the smallest finite value:
-        ``{column: {"value": ..., <axis>: ..., "road": ..., "speed": ...}}`` [SI]
-        (``{"value": None}`` only when the column has no finite value).
-    grid : str
-        Name of the quadrature rule used.
-    """
-
-    path: Path
-    rows: int
-    columns: tuple
-    chunks: int
-    minimum: dict
-    grid: str
-
-    def __fspath__(self) -> str:
-        return str(self.path)
-
-    def to_dict(self) -> dict:
-        """Plain-Python form (for JSON)."""
-        return {"path": str(self.path), "rows": self.rows, "columns": list(self.columns),
-                "chunks": self.chunks, "minimum": self.minimum, "grid": self.grid}
 
 
 # --------------------------------------------------------------------------- public
