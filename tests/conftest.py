@@ -1,4 +1,7 @@
 import os
+import shutil
+import sys
+import tempfile
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -8,6 +11,53 @@ from hypothesis import settings  # noqa: E402
 
 settings.register_profile("suspopt", max_examples=30, deadline=None)
 settings.load_profile("suspopt")
+
+
+#: set in the process that made the run's compilation cache (and removes it at the end)
+_CACHE_OWNER = "SUSPOPT_TESTS_JAX_CACHE_OWNER"
+#: the variables that point JAX at the run's compilation cache
+_CACHE_VARS = ("JAX_COMPILATION_CACHE_DIR", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS",
+               "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES")
+
+
+def pytest_configure(config):
+    """One persistent XLA compilation cache for the whole run: this process, the xdist
+    workers (started after this hook, they inherit the environment) and the subprocesses
+    the tests start (CLI entry point, the report, x64 policy, dask workers) share the
+    compiled kernels instead of compiling the same shapes again in each process.  A fresh
+    folder per run (nothing carried over between runs), removed at the end; a cache the
+    user set (``JAX_COMPILATION_CACHE_DIR``) is used as it is; ``SUSPOPT_TESTS_JAX_CACHE=0``
+    runs without one.  JAX reads these variables when it is imported.  The signal tests'
+    subprocesses run without it (:func:`cold_env`): their work must outlast the signal."""
+    if "JAX_COMPILATION_CACHE_DIR" in os.environ or \
+            os.environ.get("SUSPOPT_TESTS_JAX_CACHE", "1") == "0":
+        return
+    folder = tempfile.mkdtemp(prefix="suspopt-tests-jax-")
+    os.environ.update({"JAX_COMPILATION_CACHE_DIR": folder, _CACHE_OWNER: str(os.getpid()),
+                       "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0.05",
+                       "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1"})
+    if "jax" in sys.modules:  # imported before this hook (by a plugin): set it here too
+        import jax
+
+        jax.config.update("jax_compilation_cache_dir", folder)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.05)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+
+
+def pytest_unconfigure(config):
+    """The run's compilation cache goes with the process that made it (xdist's controller)."""
+    if os.environ.get(_CACHE_OWNER) == str(os.getpid()):
+        shutil.rmtree(os.environ["JAX_COMPILATION_CACHE_DIR"], ignore_errors=True)
+
+
+def cold_env() -> dict:
+    """This process's environment without the run's compilation cache: a subprocess started
+    with it compiles every kernel, as a user's first run does.  The signal tests use it, so
+    that the work they interrupt lasts as long as it does for a user (with warm kernels a
+    run could end before its signal arrived)."""
+    if os.environ.get(_CACHE_OWNER) is None:  # the user's own cache (or none): keep it
+        return dict(os.environ)
+    return {k: v for k, v in os.environ.items() if k not in _CACHE_VARS}
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,7 @@ import sys
 import time
 
 import pytest
-from conftest import run_cli
+from conftest import cold_env, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -242,7 +242,7 @@ def test_sighup_cleans_up_like_sigterm(tmp_path, delay):
     p = subprocess.Popen([*CLI, "sweep", "--damping", "1000:9000:300", "--spring-stiffness",
                           "15000:60000:300", "--out", "new/big.csv", "--json"],
                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True, env=cold_env())
     try:
         deadline = time.monotonic() + 60
         while not _catches(p.pid, signal.SIGHUP):

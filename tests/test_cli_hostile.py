@@ -14,6 +14,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import cold_env
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -67,7 +68,7 @@ def test_an_interrupt_at_any_moment_exits_128_plus_signal_and_leaves_nothing(
     it used to be swallowed) or later: exit 130 / 143, one line, no file, no folder."""
     for delay in delays:
         p = subprocess.Popen([*CLI, *command], cwd=tmp_path, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+                             stderr=subprocess.PIPE, text=True, env=cold_env())
         try:
             deadline = time.monotonic() + 60
             while not _handlers_installed(p.pid):

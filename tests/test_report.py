@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import cold_env
 
 import suspopt as so
 import suspopt.metrics.iso2631
@@ -328,7 +329,8 @@ def test_interrupted_run_leaves_nothing_behind(tmp_path, sig, existing, delay):
         _earlier_report(out)
     before = sorted(p.name for p in tmp_path.iterdir())
     p = subprocess.Popen([*CLI, "report", "--out", str(out), "--quiet"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=cold_env())
     try:
         deadline = time.monotonic() + 120
         while not any(q.name.startswith(".D.") for q in tmp_path.iterdir()):
