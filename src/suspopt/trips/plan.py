@@ -472,10 +472,22 @@ def finish_plan(spec: PlanSpec, plan: SpeedPlan, limits, cert: dict, whole_trips
         cert["default_rule_relative_difference"] = _default_difference(spec, route, plan)
     cert["global"] = bool(cert["global"] and cert["verified"])
     cert["status"] = plan_status(cert["verified"], cert["global"])
-    msg = plan_message(plan, limits, cert, checks) + spec.binding_note(plan.binding_axis)
+    msg = plan_message(plan, limits, cert, checks) + _binding_text(spec, plan, limits)
     return OptimalSpeedPlan(**{k: getattr(plan, k) for k in plan.__dataclass_fields__},
                             success=cert["verified"], message=msg, certificate=cert,
                             limits=limits.to_dict(), whole_trips=bool(whole_trips))
+
+
+def _binding_text(spec: PlanSpec, plan: SpeedPlan, limits) -> str:
+    """The message's note on the binding axis: the axis when the A(8) limit binds (the
+    plan's A(8) within 1e-6 of it), else that it does not (speed limits or per-segment
+    limits hold the plan; the highest axis is ``plan.binding_axis``)."""
+    if not plan.binding_axis:
+        return ""
+    limit = getattr(limits, "exposure_limit", None)
+    if limit is not None and plan.exposure >= limit * (1.0 - 1e-6):
+        return spec.binding_note(plan.binding_axis)
+    return "; the A(8) limit does not bind"
 
 
 def _default_difference(spec: PlanSpec, route, plan) -> float:
