@@ -1,6 +1,7 @@
 """The full car on the command line (issue 18): ``--model full-car`` or a vehicle file with
-roll_inertia / track widths for modes and trips; the reference car states neither, so the
-CLI asks for them (one line naming the keys, exit 2); the other commands refuse it."""
+roll_inertia / track widths for modes, trips, sweep, pareto, codesign and damping
+(tests/test_full_car_optimise.py); the reference car states neither, so the CLI asks for
+them (one line naming the keys, exit 2); the other commands refuse it."""
 
 import json
 
@@ -50,11 +51,11 @@ def test_vehicle_file_with_full_car_keys_is_a_full_car(capsys, tmp_path):
     path.write_text(so.Vehicle.from_dict(data).to_toml(), encoding="utf-8")
     rc, out, err = cli(capsys, "modes", "--vehicle", str(path))
     assert rc == 0 and out.startswith("Full-car modes") and "520 kg m^2" in out
-    rc, out, err = cli(capsys, "damping", "--vehicle", str(path))
+    rc, out, err = cli(capsys, "report", "--vehicle", str(path))
     assert rc == 2 and "full car" in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("command", ["damping", "pareto", "codesign"])
+@pytest.mark.parametrize("command", ["report"])
 def test_other_commands_refuse_the_full_car(capsys, command):
     assert command not in FULL_CAR_COMMANDS
     rc, out, err = cli(capsys, command, "--model", "full-car", *DATA)

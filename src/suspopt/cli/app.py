@@ -58,7 +58,7 @@ MODELS = ("quarter-car", "half-car", "full-car")
 
 #: Commands that compute the full car (``--model full-car`` or a vehicle file with
 #: ``roll_inertia`` / ``front_track`` / ``rear_track``); the others refuse it.
-FULL_CAR_COMMANDS = ("modes", "trips", "sweep")
+FULL_CAR_COMMANDS = ("modes", "trips", "sweep", "pareto", "codesign", "damping")
 
 #: The full car's data the reference car lacks: key -> (option, unit, typical values and
 #: their source; models/full_car.py's docstring).

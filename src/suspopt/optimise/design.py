@@ -55,7 +55,7 @@ from .damping import (
     damping_result,
 )
 
-__all__ = ["FieldDesign", "ModelDesign", "model_ms_jvp", "minimise_field",
+__all__ = ["FieldDesign", "ModelDesign", "model_ms_jvp", "traced_replace", "minimise_field",
            "check_model_field", "check_model_output", "check_model_weighting",
            "check_field_interval", "check_model_box", "model_rule", "model_optimal_damping",
            "FD_STEP", "ACCELERATION_UNITS"]
@@ -177,8 +177,28 @@ def model_rule(model: LinearModel, speed, grid=None, box=None, points: int = 3
     return default_rule(sample, speed)
 
 
+def traced_replace(model: LinearModel, changes: Mapping) -> LinearModel:
+    """``model`` with some field values replaced, without the model's validation.
+
+    Inside a jitted function every field of a model passed in is a tracer, and a model
+    whose constructor needs concrete values (a structure fixed by numbers, e.g. axle
+    positions that set the road delays) cannot be rebuilt by ``replace``.  The model's
+    pytree (its leaves are its field values, in :attr:`LinearModel.fields` order) is
+    rebuilt with the leaves of ``changes`` swapped in; its structure (dynamics, wheels,
+    exposure) is kept as it was checked when the model was built.  A model whose leaves
+    are not one per field is rebuilt by ``replace``.
+    """
+    leaves, treedef = jax.tree_util.tree_flatten(model)
+    names = tuple(model.fields)
+    if len(leaves) != len(names):
+        return model.replace(**changes)
+    return jax.tree_util.tree_unflatten(
+        treedef, [changes.get(n, leaf) for n, leaf in zip(names, leaves, strict=True)])
+
+
 @functools.partial(jax.jit, static_argnames=("fields", "outputs"))
-def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, w2):
+def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, w2,
+                 coherence=1.0):
     """Mean squares at designs x and their derivatives along each tangent (pure jax, jitted).
 
     The designs are ``model`` with ``fields`` replaced by ``x[..., i]`` (broadcasting
@@ -197,6 +217,10 @@ def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, output
     fields, outputs : tuple of str
     w2 : dict output -> array (N,)
         |W(omega_i)|^2 of the weighted outputs.
+    coherence : float or array
+        gamma between the left and right tracks at the nodes [-]
+        (:func:`suspopt.spectra.modal.track_coherence`, computed outside the trace: it is
+        numpy; 1.0 for a one-track model).
 
     Returns
     -------
@@ -206,8 +230,8 @@ def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, output
     """
 
     def at(xx):
-        m = model.replace(**{f: xx[..., i] for i, f in enumerate(fields)})
-        ms = modal.mean_squares(m, road, speed, omega, weights, outputs, w2)
+        m = traced_replace(model, {f: xx[..., i] for i, f in enumerate(fields)})
+        ms = modal.mean_squares(m, road, speed, omega, weights, outputs, w2, coherence)
         return jnp.stack([ms[o] for o in outputs], axis=-1)
 
     def along(t):
@@ -333,12 +357,14 @@ class ModelDesign(FieldDesign):
             f_hz = self.grid.omega / (2.0 * np.pi)
             w2 = {o: jnp.asarray(weighting_magnitude_squared(self.weightings.get(o), f_hz))
                   for o in names}
+            gamma = modal.track_coherence(self.model, self.road, self.speed, self.grid.omega)
             self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
-                          jnp.asarray(self.grid.weights), w2)
-        speed, omega, weights, w2 = self._rule
+                          jnp.asarray(self.grid.weights), w2,
+                          jnp.asarray(gamma, dtype=jnp.float64))
+        speed, omega, weights, w2, gamma = self._rule
         v, d = model_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
                             jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
-                            speed, omega, weights, tuple(fields), names, w2)
+                            speed, omega, weights, tuple(fields), names, w2, gamma)
         pick = [names.index(o) for o in outputs]
         return np.asarray(v)[..., pick], np.asarray(d)[..., pick, :]
 

@@ -12,7 +12,10 @@ HELP = ("spring stiffness [N/m], damping [Ns/m] and speeds [km/h] that together 
 #: The label of the inner plan's certificate line (it does not cover the design).
 INNER = "certificate of this speed plan for this design (not of the design)"
 EXAMPLE = ("suspopt codesign --bounds spring_stiffness=15400:61600 --bounds damping=1000:9000\n"
-           "  suspopt codesign --model half-car --travel-rms-limit 0.02")
+           "  suspopt codesign --model half-car --travel-rms-limit 0.02\n"
+           "  suspopt codesign --model full-car --roll-inertia 550 --front-track 1.5 "
+           "--rear-track 1.5 --bounds front_spring_stiffness=15000:60000 "
+           "--bounds front_anti_roll_stiffness=0:20000")
 
 
 def add_arguments(p):
@@ -24,7 +27,9 @@ def add_arguments(p):
                         "1000-9000 Ns/m; with --model half-car the fields are "
                         "front_spring_stiffness, front_damping, rear_spring_stiffness, "
                         "rear_damping [, seat_stiffness, seat_damping], default 0.5x-2x "
-                        "the nominal springs and 1000-9000 Ns/m per axle)")
+                        "the nominal springs and 1000-9000 Ns/m per axle; --model full-car "
+                        "also front_anti_roll_stiffness, rear_anti_roll_stiffness [N m/rad], "
+                        "the same default)")
     p.add_argument("--scan-points", type=int, default=None, metavar="N",
                    help="points per design axis of the coarse scan (default 21 for two "
                         "fields; with --model half-car default 3, at most 10,000 designs)")
@@ -86,17 +91,19 @@ def edge_text(res, bounds=None) -> str | None:
             + "; the optimum may lie outside: widen --bounds to search further")
 
 
-def _run_half_car(car, route, args):
+def _run_model(model, kind, route, args):
+    """Codesign of a model with exposure axes (the half or the full car): its fields in
+    ``--bounds`` (default both axles' springs and dampers), its certified seat plan."""
     from ...trips import codesign
     from ...trips.half_car_plan import default_half_car_box
 
-    hc = car.half_car()
-    bounds = parse_bounds(args.bounds) or default_half_car_box(hc)
-    res = codesign(hc, route, bounds=bounds, scan_points=args.scan_points,
+    bounds = parse_bounds(args.bounds) or default_half_car_box(model)
+    res = codesign(model, route, bounds=bounds, scan_points=args.scan_points,
                    progress=progress_of(args), **limit_kwargs(args))
     d = res.to_dict()
     text = "\n".join([
-        "Codesign (half car): " + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
+        f"Codesign ({kind.replace('-', ' ')}): "
+        + ", ".join(f"{k} = {v:.6g}" for k, v in res.design.items()),
         f"trips per day {res.trips_per_day:.4f} (nominal design "
         f"{res.nominal_trips_per_day:.4f})",
         design_line(res, bounds), plan_text(d["plan"], "its speed plan", certificate=INNER)])
@@ -105,12 +112,15 @@ def _run_half_car(car, route, args):
 
 def run(args):
     from ...trips import codesign
-    from ..app import vehicle_model
+    from ..app import vehicle_full_car, vehicle_model
 
     car = load_vehicle(args)
     route = load_route(args)
-    if vehicle_model(args, car) == "half-car":
-        return _run_half_car(car, route, args)
+    kind = vehicle_model(args, car)
+    if kind == "half-car":
+        return _run_model(car.half_car(), kind, route, args)
+    if kind == "full-car":
+        return _run_model(vehicle_full_car(args, car), kind, route, args)
     from ...optimise.reference_study import default_design_box
 
     bounds = parse_bounds(args.bounds)

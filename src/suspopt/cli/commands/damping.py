@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ...optimise.reference_study import (
     TASK2_DAMPING_BOUNDS,
     TASK2_SEVERITY,
@@ -9,7 +11,13 @@ from ...optimise.reference_study import (
     TASK2_STIFFNESS_FACTORS,
     TASK2_WAVINESS,
 )
-from ..app import CliError, add_common_arguments, load_vehicle, parse_positive
+from ..app import (
+    CliError,
+    add_common_arguments,
+    load_vehicle,
+    parse_positive,
+    vehicle_full_car,
+)
 
 HELP = ("optimal damping per spring stiffness, the report's Table 2: comfort (rms sprung "
         "acceleration [m/s^2]), grip (rms dynamic tyre force [N]) and mean optimum [Ns/m]; "
@@ -88,8 +96,11 @@ def add_arguments(p):
 def run(args):
     from ...optimise.damping import damping_table
     from ...spectra.kernel import FrequencyGrid, check_weighting
+    from ..app import vehicle_model
 
     car = load_vehicle(args)
+    if vehicle_model(args, car) == "full-car":
+        return run_model(args, vehicle_full_car(args, car))
     qc = car.corner(args.axle)
     road, speed = road_and_speed(args)
     check_weighting(args.weighting)
@@ -136,3 +147,63 @@ def run(args):
                      + cell(r["tyre_force_rms_at_mean"], 1, 9)
                      + cell(r["travel_rms_at_mean"], 5, 10) + flag)
     return data, "\n".join(lines)
+
+
+def run_model(args, model):
+    """The full car's table: per spring stiffness of the ``--axle``, the damping of that
+    axle that minimises the seat's vertical rms (the body's heave without a seat; comfort)
+    and that minimises the axle's left tyre force rms (grip), each by
+    :func:`~suspopt.optimise.damping.optimal_damping` on the model's default rule, and
+    their mean; the report's grid method is the quarter car's (refused here)."""
+    from ...optimise.damping import optimal_damping
+
+    if args.method == "report" or args.quadrature == "report":
+        raise CliError("--method report / --quadrature report: the report's Table 2 method "
+                       "is the quarter car's; the full car has the continuous optimum only")
+    road, speed = road_and_speed(args)
+    lo, hi = parse_range(args.damping_range, "--damping-range")
+    spring, field = f"{args.axle}_spring_stiffness", f"{args.axle}_damping"
+    nominal = float(getattr(model, spring))
+    stiff = (parse_positive(args.spring_stiffness, "--spring-stiffness")
+             if args.spring_stiffness else [f * nominal for f in TASK2_STIFFNESS_FACTORS])
+    comfort = "seat_accel_z" if "seat_accel_z" in model.output_names else "heave_accel"
+    grip = f"{args.axle}_left_tyre_force"
+    batch = model.replace(**{spring: np.asarray(stiff, dtype=np.float64)})
+    found = {o: optimal_damping(batch, road, speed, objective=o, bounds=(lo, hi),
+                                weighting=args.weighting if o == comfort else None,
+                                field=field) for o in (comfort, grip)}
+    rows = [{"spring_stiffness": float(k), "comfort_damping": float(found[comfort].x[i]),
+             "grip_damping": float(found[grip].x[i]),
+             "mean_damping": 0.5 * float(found[comfort].x[i] + found[grip].x[i]),
+             f"{comfort}_rms_at_comfort": float(found[comfort].fun[i]),
+             f"{grip}_rms_at_grip": float(found[grip].fun[i]),
+             "comfort_at_bound": int(found[comfort].at_bound[i]),
+             "grip_at_bound": int(found[grip].at_bound[i])} for i, k in enumerate(stiff)]
+    ok = all(r.success for r in found.values())
+    message = "; ".join(f"{o}: {r.message}" for o, r in found.items())
+    data = {"model": "full-car", "field": field, "spring_field": spring,
+            "objectives": {"comfort": comfort, "grip": grip}, "weighting": args.weighting,
+            "speed_kmh": args.speed_kmh,
+            "road": {"severity": args.severity, "waviness": args.waviness},
+            "damping_bounds": [lo, hi], "success": ok, "message": message,
+            "units": {"spring_stiffness": "N/m", "damping": "Ns/m",
+                      f"{comfort}_rms_at_comfort": "m/s^2", f"{grip}_rms_at_grip": "N"},
+            "rows": rows}
+    lines = [f"Optimal {field} (full car; exact continuous optimum per {spring}; "
+             f"{'converged' if ok else 'NOT CONVERGED: ' + message})",
+             f"road Phi={args.severity:g} w={args.waviness:g}, {args.speed_kmh:g} km/h; "
+             f"comfort: {comfort}" + (f" ({args.weighting})" if args.weighting else "")
+             + f", grip: {grip}",
+             f"{'c_s N/m':>9}{'comfort':>10}{'grip':>10}{'mean':>10}  {'acc@comf':>9}"
+             f"{'F@grip':>9}",
+             f"{'':>9}{'Ns/m':>10}{'Ns/m':>10}{'Ns/m':>10}  {'m/s^2':>9}{'N':>9}"]
+    for r in rows:
+        flag = ("  (optimum on a damping bound)"
+                if r["comfort_at_bound"] or r["grip_at_bound"] else "")
+        lines.append(format_number(r["spring_stiffness"], 0, 9)
+                     + "".join(format_number(r[k], 1, 10) for k in
+                               ("comfort_damping", "grip_damping", "mean_damping"))
+                     + "  " + format_number(r[f"{comfort}_rms_at_comfort"], 4, 9)
+                     + format_number(r[f"{grip}_rms_at_grip"], 1, 9) + flag)
+    return data, "\n".join(lines)
+

@@ -5,7 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...optimise.reference_study import TASK2_STIFFNESS_FACTORS, default_design_box
-from ..app import CliError, add_common_arguments, load_vehicle, vehicle_model
+from ..app import (
+    CliError,
+    add_common_arguments,
+    load_vehicle,
+    vehicle_full_car,
+    vehicle_model,
+)
 from .damping import add_road_arguments, format_number, parse_range, road_and_speed
 from .sweep import parse_weighting
 from .trips import add_quiet_argument, progress_of
@@ -15,7 +21,9 @@ HELP = ("Pareto front of rms sprung acceleration [m/s^2] against rms dynamic tyr
         "report's mean-optimal designs against it; --out FILE.csv|FILE.parquet; with --model "
         "half-car (or a vehicle file with pitch_inertia / [vehicle.seat]) the half car's "
         "fields and outputs (default the --axle's body acceleration against its tyre force "
-        "over its spring and damper)")
+        "over its spring and damper); with --model full-car the full car's (anti-roll bars, "
+        "seat x/y/z, four wheels; default seat_accel_z, or heave_accel without a seat, "
+        "against the --axle's left tyre force)")
 EXAMPLE = ("suspopt pareto --bounds spring_stiffness=15400:61600 --bounds damping=1000:9000 "
            "--out front.csv")
 
@@ -78,17 +86,23 @@ def _parse_constraints(items):
 
 
 def _model(args):
-    """(model, bounds default, objectives default, half) from the vehicle and ``--model``."""
+    """(model, bounds default, objectives default, kind) from the vehicle and ``--model``;
+    kind None for the quarter-car corner, else "half-car" or "full-car"."""
     car = load_vehicle(args)
-    if vehicle_model(args, car) == "half-car":
+    kind = vehicle_model(args, car)
+    if kind in ("half-car", "full-car"):
         from ...optimise.half_car_front import default_half_car_box
 
-        hc = car.half_car()
-        return (hc, default_half_car_box(hc, args.axle),
-                f"{args.axle}_body_accel,{args.axle}_tyre_force", True)
+        if kind == "half-car":
+            return (car.half_car(), default_half_car_box(car.half_car(), args.axle),
+                    f"{args.axle}_body_accel,{args.axle}_tyre_force", kind)
+        fc = vehicle_full_car(args, car)
+        body = "seat_accel_z" if "seat_accel_z" in fc.output_names else "heave_accel"
+        return (fc, default_half_car_box(fc, args.axle),
+                f"{body},{args.axle}_left_tyre_force", kind)
     qc = car.corner(args.axle)
     return (qc, default_design_box(float(qc.spring_stiffness)), "sprung_accel,tyre_force",
-            False)
+            None)
 
 
 def _report_designs(qc, road, speed):
@@ -113,7 +127,8 @@ def run(args):
     if out is not None and out.suffix.lower() not in TABLE_FORMATS:
         raise CliError(f"--out {args.out!r}: the file name must end in "
                        f"{' or '.join(TABLE_FORMATS)}")
-    model, default_box, default_objectives, half = _model(args)
+    model, default_box, default_objectives, kind = _model(args)
+    half = kind is not None
     road, speed = road_and_speed(args)
     bounds = _parse_bounds(args.bounds, default_box)
     objectives = tuple(s.strip() for s in (args.objectives or default_objectives).split(","))
@@ -132,7 +147,7 @@ def run(args):
         write_table(front.to_frame(), out)
     knee = front.knee()
     units = front.points.attrs["units"]
-    data = {"model": "half-car" if half else "quarter-car",
+    data = {"model": kind or "quarter-car",
             "objectives": list(front.objectives),
             "weighting": None if front.weighting is None else (
                 front.weighting if isinstance(front.weighting, str) else dict(front.weighting)),
@@ -153,7 +168,7 @@ def run(args):
                      {"spring_stiffness": "N/m", "damping": "Ns/m",
                       "sprung_accel_rms": "m/s^2", "tyre_force_rms": "N",
                       "travel_rms": "m"}}
-    return data, _text(args, front, knee, cmp, out)
+    return data, _text(args, front, knee, cmp, out, kind)
 
 
 def _width(name: str, least: int) -> int:
@@ -161,13 +176,14 @@ def _width(name: str, least: int) -> int:
     return max(least, len(name) + 1)
 
 
-def _text(args, front, knee, cmp, out) -> str:
-    """The human-readable front: the points, the knee, the report's designs against it."""
+def _text(args, front, knee, cmp, out, kind=None) -> str:
+    """The human-readable front: the points, the knee, the report's designs against it
+    (``kind`` "half-car" or "full-car", None for the corner); the travel columns shown are
+    the model's (every ``*travel_rms`` that is not an objective)."""
     o1, o2 = front.objective_columns
-    half = "travel_rms" not in front.points.columns
-    shown = [c for c in ("front_travel_rms", "rear_travel_rms") if c not in (o1, o2)] \
-        if half else ["travel_rms"]
-    where = "half car" if half else f"{args.axle} corner"
+    shown = [c for c in front.points.columns
+             if c.endswith("travel_rms") and c not in (o1, o2)]
+    where = kind.replace("-", " ") if kind else f"{args.axle} corner"
     lines = [f"Pareto front: {o1} vs {o2}; {front.message}",
              f"{where}, road Phi={args.severity:g} w={args.waviness:g}, "
              f"{args.speed_kmh:g} km/h; bounds "

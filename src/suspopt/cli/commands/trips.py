@@ -145,10 +145,10 @@ def _segments_at(d: dict, limits: dict) -> list[str]:
 
 def binding_text(d: dict) -> str | None:
     """What binds an optimised plan (its ``limits``): the daily exposure limits that are met
-    with no margin (and the half car's binding axis), then the per-segment limits met with
-    no margin and on which segments; with neither, "speed limits bind" (the A(8) and eVDV
-    limits have slack, so the segments' speed limits hold the speeds); None for a plan
-    evaluated at given speeds (nothing was optimised)."""
+    with no margin (and, for a plan with several exposure axes, the binding one), then the
+    per-segment limits met with no margin and on which segments; with neither, "speed
+    limits bind" (the A(8) and eVDV limits have slack, so the segments' speed limits hold
+    the speeds); None for a plan evaluated at given speeds (nothing was optimised)."""
     limits = d.get("limits")
     if not limits:
         return None
@@ -162,7 +162,7 @@ def binding_text(d: dict) -> str | None:
                     "segments at their speed limits); the daily exposure limits have a margin")
         return "binding: speed limits bind (the daily exposure limits have a margin)"
     axis = ""
-    if d.get("model") == "half-car" and "A(8)" in daily:
+    if len(d.get("exposure_axes") or ()) > 1 and "A(8)" in daily:
         axis = f"; binding axis {d['binding_axis']}"
     text = f"binding: the {' and '.join(daily)} limit{'s' if len(daily) > 1 else ''}{axis}"
     return text + "".join(f"; {p}" for p in per_segment)
@@ -172,6 +172,20 @@ def _vdv_text(vdv: float) -> str:
     over = vdv > VDV_LIMIT_VALUE
     return (f"eVDV {vdv:.1f} m/s^1.75 ("
             + ("ABOVE " if over else "") + f"the EU limit value {VDV_LIMIT_VALUE:g})")
+
+
+def exposure_axes_line(d: dict) -> str | None:
+    """The daily exposure per axis of a plan with several exposure axes (its
+    ``exposure_axes``: A_z(8) and the x, y axes with the directive's factor 1.4 included,
+    EU 2002/44/EC Annex B) and the larger one; None for a plan with one axis."""
+    ax = d.get("exposure_axes") or {}
+    if len(ax) < 2:
+        return None
+    who = str(d.get("model", "model")).replace("-", " ")
+    at = f", exposure at the {d['exposure_point']}" if d.get("exposure_point") else ""
+    parts = [f"{'' if a == 'z' else '1.4 '}A_{a}(8) {v:.4f}" for a, v in ax.items()]
+    return (f"{who}{at}: {', '.join(parts)} m/s^2, the larger axis {d['binding_axis']} "
+            "(a_w, F/F_static, travel: the larger axis / axle)")
 
 
 def plan_text(d: dict, title: str, band=DEFAULT_BAND, certificate: str = "certificate") -> str:
@@ -188,11 +202,9 @@ def plan_text(d: dict, title: str, band=DEFAULT_BAND, certificate: str = "certif
     lines.append(f"trips per day {d['trips_per_day']:.4f}   A(8) {d['exposure_a8']:.4f} m/s^2"
                  f"   {_vdv_text(d['vdv_estimate'])}")
     lines.append(band_line(band))
-    if d.get("model") == "half-car":
-        ax = d["exposure_axes"]
-        lines.append(f"half car, exposure at the {d['exposure_point']}: A_z(8) {ax['z']:.4f}, "
-                     f"1.4 A_x(8) {ax['x']:.4f} m/s^2, the larger axis {d['binding_axis']} "
-                     "(a_w, F/F_static, travel: the larger axis / axle)")
+    axes = exposure_axes_line(d)
+    if axes:
+        lines.append(axes)
     binding = binding_text(d)
     if binding:
         lines.append(binding)
