@@ -88,10 +88,11 @@ def test_codesign_over_a_spring_and_an_anti_roll_bar_is_not_beaten_by_its_box_co
     """Front spring and front anti-roll bar, seat off the centreline (the y axis in the
     plan): the design's certified trips per day are at least every box corner's
     so.optimise_speeds plan's, and the nominal design's."""
-    route = so.reference_route()
+    ref = so.reference_route()
+    route = so.Route(segments=ref.segments[:2], driving_hours=ref.driving_hours)
     box = {"front_spring_stiffness": (15000.0, 60000.0),
            "front_anti_roll_stiffness": (0.0, 20000.0)}
-    limit = 0.8  # the reference route at 1.15 m/s^2 is held by its speed limits
+    limit = 0.35  # the daily exposure binds (at 1.15 m/s^2 the speed limits hold)
     res = so.codesign(full, route, bounds=box, exposure_limit=limit, scan_points=2,
                       progress=False)
     assert res.plan.certificate["global"]
@@ -109,9 +110,9 @@ def test_codesign_over_a_spring_and_an_anti_roll_bar_is_not_beaten_by_its_box_co
     assert set(d["exposure_axes"]) == {"z", "x", "y"}
     text = plan_text(d, "plan")
     assert "1.4 A_y(8)" in text
-    binds = d["exposure"] >= limit * (1 - 1e-6)
-    assert (f"binding axis {d['binding_axis']}" in text) == binds
-    assert ("speed limits bind" in text) == (not binds and "per-segment" not in text)
+    assert d["exposure"] == pytest.approx(limit, rel=1e-6)
+    (binding,) = [line for line in text.splitlines() if line.startswith("binding:")]
+    assert binding == f"binding: the A(8) limit; binding axis {d['binding_axis']}"
 
 
 # ------------------------------------------------------------------ the command line
