@@ -48,10 +48,16 @@ def test_binding_wording():
     assert binding_text(_plan(1.15, 30.0, a8)) == "binding: the A(8) limit"
     both = {"exposure_limit": 1.15, "vdv_limit": 21.0}
     assert binding_text(_plan(1.0, 21.0, both)) == "binding: the eVDV limit"
-    assert binding_text(_plan(1.15, 21.0, both, model="half-car", binding_axis="x")) == (
+    axes = {"z": 1.0, "x": 1.15}   # a plan's exposure axes (the binding axis from them)
+    assert binding_text(_plan(1.15, 21.0, both, model="half-car", binding_axis="x",
+                              exposure_axes=axes)) == (
         "binding: the A(8) and eVDV limits; binding axis x")
+    assert binding_text(_plan(1.15, 9.0, a8, model="FullCar", binding_axis="y",
+                              exposure_axes={"z": 0.9, "x": 0.3, "y": 1.15})) == (
+        "binding: the A(8) limit; binding axis y")
     # a half car whose A(8) has a margin: no axis binds
-    assert "axis" not in binding_text(_plan(0.4, 9.0, a8, model="half-car", binding_axis="z"))
+    assert "axis" not in binding_text(_plan(0.4, 9.0, a8, model="half-car", binding_axis="z",
+                                            exposure_axes={"z": 0.4, "x": 0.1}))
     assert binding_text(_plan(1.15, 30.0, None)) is None  # an evaluated plan
     # a per-segment limit that holds some segments is named, not "speed limits bind"
     rms = {"smooth": 0.39, "rough": 1.15, "very_rough": 1.1499999999}
