@@ -429,8 +429,9 @@ def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
     totals = set(re.findall(r"\d+/(\d+) \[", err))
     # 10 study steps + 11 figures + 10 tables + 1 pages; issue 9 defect 5 added one step
     # ("what the band leaves out") and one table (band_tail) to the former 30, deliberately;
-    # issue 10 added the half car's 3 steps, 3 figures and 4 tables: 32 + 10 = 42
-    assert totals == {"42"}, totals
+    # issue 10 added the half car's 3 steps, 3 figures and 4 tables: 32 + 10 = 42; issue 18
+    # the roll section's 2 steps and 2 figures: 42 + 4 = 46
+    assert totals == {"46"}, totals
     md = (tmp_path / "R" / "report.md").read_text(encoding="utf-8")
     for block in re.findall(r"(?:^\|.*\|$\n?)+", md, flags=re.M):
         rows = block.strip().splitlines()
