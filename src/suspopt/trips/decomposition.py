@@ -117,7 +117,8 @@ class PlanSetup:
         # L / v is least at its limit); when that plan meets every limit it is the optimum
         # and its own proof, and the proof's cells (build_kinds) are not needed
         self.x_top = self.x_hi[self.seg_kind]
-        if self._several and not self.meets(self.x_top):
+        self._top_meets = {None: self._several and self.meets(self.x_top)}
+        if self._several and not self._top_meets[None]:
             self._build_kinds()
 
     def _build_kinds(self):
@@ -162,7 +163,9 @@ class PlanSetup:
         feasible plan was found; then the slowest admissible plan, if it meets the
         limits, is returned instead (not certified)."""
         problem = self.problem(trips)
-        if self._several and self.meets(self.x_top, trips):
+        if trips not in self._top_meets:
+            self._top_meets[trips] = self._several and self.meets(self.x_top, trips)
+        if self._top_meets[trips]:
             trip = float(np.sum(self.seg_w * np.exp(-self.x_top)))
             self.proven_infeasible[trips] = False
             return LagrangianResult(
