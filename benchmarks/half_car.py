@@ -4,7 +4,7 @@ The reference vehicle's half car (``so.reference_car().half_car()``: dynamic
 index 1, no seat; the reference vehicle states no seat) and the same car with a
 typical compliant driver's seat (80 kg, 4 Hz, damping ratio 0.25, 0.3 m ahead of
 the centre of gravity, 0.6 m above the pitch axis; the values of
-tests/test_half_car_spectral.py), 6 front spring x 9 front damper x 6 rear
+tests/test_polynomial_spectral.py), 6 front spring x 9 front damper x 6 rear
 spring x 9 rear damper = 2916 designs (springs 0.5-2 x the reference's, the
 report's Task 2.2 factors; dampers 1-9 kNs/m), Task 2 road (severity 10e-6,
 waviness 2.5) at 80 km/h, the rms of every output the car has (the seat's also
@@ -27,7 +27,7 @@ Wk / Wd weighted):
 The converged rule: Gauss-Legendre (16 nodes) on P equal panels in ln f over
 0.1-50 Hz, P the smallest of a list for which that rule and every finer one in
 the list agree with a dense reference (16 nodes on panels of <= 0.01 in ln f and
-<= 0.5 rad of delay phase, the reference of tests/test_half_car_spectral.py) to
+<= 0.5 rad of delay phase, the reference of tests/test_polynomial_spectral.py) to
 1e-9 on a sample of designs (it is converged: 1000x below the 1e-6 asked of
 suspopt).  Checks before timing: numba vs python-control on the converged rule
 and numba vs suspopt on suspopt's rule (1e-9 each).  Target (issue 10): the warm
@@ -92,7 +92,7 @@ def gauss_log_rule(panels, nodes=16, f_min=F_MIN, f_max=F_MAX):
 
 def dense_rule(tau, phase=0.5, du=0.01, nodes=16, f_min=F_MIN, f_max=F_MAX):
     """(omega, weights): Gauss-Legendre on panels of <= ``du`` in ln f and <= ``phase`` rad
-    of omega tau (the converged reference of tests/test_half_car_spectral.py)."""
+    of omega tau (the converged reference of tests/test_polynomial_spectral.py)."""
     lo, hi = math.log(2 * math.pi * f_min), math.log(2 * math.pi * f_max)
     u = np.linspace(lo, hi, math.ceil((hi - lo) / du) + 1)
     cuts = []

@@ -8,7 +8,7 @@ import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
 from suspopt.spectra import engine, registry
-from suspopt.spectra import half_car as closed_form
+from suspopt.spectra import polynomial as closed_form
 
 F_HZ = np.array([0.3, 1.1, 1.7, 4.0, 11.0, 23.0])
 SEATS = {"none": None,

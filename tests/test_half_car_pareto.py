@@ -13,7 +13,7 @@ import suspopt as so
 from suspopt.models.half_car import Seat
 from suspopt.optimise.dominance import nondominated_mask
 from suspopt.optimise.pareto import problem_of
-from suspopt.spectra.half_car import half_car_grid
+from suspopt.spectra.polynomial import half_car_grid
 
 CAR = so.reference_car()
 HC = CAR.half_car()  # dynamic index 1, no seat: the two corners

@@ -22,7 +22,7 @@ from suspopt.models.half_car_modes import half_car_matrices
 from suspopt.models.seat import Seat
 from suspopt.models.vehicle import DYNAMIC_INDEX_RANGE, HALF_CAR_DATA_RANGES
 from suspopt.roads.psd import TABLE_END_SLOPE, TABLE_PSD_RANGE, check_road
-from suspopt.spectra.half_car import half_car_grid
+from suspopt.spectra.polynomial import half_car_grid
 from suspopt.trips import Limits, Route, Segment
 from suspopt.trips.limits import LIMIT_RANGES
 from suspopt.trips.route import MAX_SPEED_LIMIT_KMH

@@ -21,8 +21,9 @@ from suspopt.cli import main
 from suspopt.errors import ResourceLimitError, SuspoptError, SuspoptWarning
 from suspopt.models.vehicle import QUARTER_CAR_RANGES
 from suspopt.spectra.grid import MAX_NODES
-from suspopt.spectra.half_car import half_car_grid, half_car_rule_size
+from suspopt.spectra.grid import delay_rule_size as half_car_rule_size
 from suspopt.spectra.poles import modes_of_poles, quarter_car_delta, quartic_modes
+from suspopt.spectra.polynomial import half_car_grid
 
 FRONT = so.reference_car().corner("front")
 HALF = so.reference_car().half_car()
@@ -221,8 +222,8 @@ def test_half_car_modes_outside_the_band_only_from_springs_not_locked_dampers():
     fine = so.rms(locked, ROAD, 20.0, "front_body_accel",
                   grid=so.FrequencyGrid.gauss_log(0.1, 50.0, 4000, 16))
     assert got == pytest.approx(fine, rel=1e-6)
-    from suspopt.spectra.half_car import coefficients
-    from suspopt.spectra.half_car_resolution import flagged_designs
+    from suspopt.spectra.polynomial import coefficients
+    from suspopt.spectra.polynomial_resolution import flagged_designs
 
     delta = coefficients(HALF, ("front_travel",))[0][0]
     assert not any(np.any(f) for f in flagged_designs(delta, half_car_grid(20.0, 2.675), HALF))
@@ -267,7 +268,7 @@ def test_half_car_undamped_frequencies_are_the_matrices_eigenvalues(seat):
 
     from suspopt.models.half_car import Seat
     from suspopt.models.half_car_modes import half_car_matrices
-    from suspopt.spectra.half_car_resolution import undamped_frequencies
+    from suspopt.spectra.polynomial_resolution import undamped_frequencies
 
     car = so.reference_car()
     if seat == "compliant":

@@ -105,7 +105,8 @@ class HalfCar(LinearModel):
 
     A :class:`~suspopt.models.linear.LinearModel` (its second-order dynamics in
     :mod:`suspopt.models.half_car_dynamics`) whose exact transfer polynomials are its
-    registered fast path (:mod:`suspopt.spectra.half_car`).
+    registered fast path (:mod:`suspopt.models.half_car_modes` registers them for
+    :mod:`suspopt.spectra.polynomial`).
 
     Parameters
     ----------

@@ -26,12 +26,22 @@ from scipy.optimize import linear_sum_assignment
 
 from .._jax import is_tracer, jax, jnp
 from ..errors import SuspoptError, check_positive
-from .half_car import HalfCar, check_half_car, check_half_car_output, polynomial_coefficients
+from .closed_forms import DelayedPolynomials, register_polynomials
+from .half_car import (
+    HALF_CAR_OUTPUTS,
+    HalfCar,
+    check_half_car,
+    check_half_car_output,
+    half_car_gain_squared,
+    half_car_response,
+    polynomial_coefficients,
+)
+from .half_car_dynamics import HALF_CAR_EXPOSURE
 from .quarter_car import register_model_functions
 
 __all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES",
            "half_car_natural_frequencies", "half_car_output_state_space",
-           "half_car_transfer_function"]
+           "half_car_transfer_function", "undamped_matrices", "HALF_CAR_POLYNOMIALS"]
 
 #: Mode name of each coordinate (a mode is named by the coordinate of most kinetic energy).
 MODE_NAMES = ("heave", "pitch", "front_hop", "rear_hop", "seat")
@@ -296,3 +306,67 @@ def half_car_transfer_function(hc: HalfCar, s, output: str, speed):
 register_model_functions(HalfCar, natural_frequencies=half_car_natural_frequencies,
                          modes=half_car_modes, state_space=half_car_output_state_space,
                          transfer_function=half_car_transfer_function)
+
+
+def undamped_matrices(hc: HalfCar) -> tuple[np.ndarray, np.ndarray]:
+    """(M, K) of the half car with every damper at zero, batched (numpy, hc.shape + (n, n)).
+
+    Where the springs and masses put the modes whatever the damping (the undamped natural
+    frequencies solve det(K - omega^2 M) = 0).  M and K as :func:`half_car_matrices`
+    states them (Lagrange; Gillespie 1992, ch. 5): K = sum_i k_i g_i g_i^T over the axle
+    springs (2 k_f, g = [-1, -a, 1, 0]; 2 k_r, g = [-1, b, 0, 1]), the tyres (2 k_t on
+    z_uf, z_ur) and a compliant seat (k_s, g = [-1, -p, 0, 0, 1]); M = diag(M, I, 2 m_uf,
+    2 m_ur[, m_seat]) plus m_seat h h^T, h = [1, p, 0, 0], for a rigid seat
+    (tests/test_resolution_poles.py checks them against half_car_matrices).
+    """
+    f = {n: np.asarray(getattr(hc, n), dtype=np.float64) for n in hc.present_fields()}
+    shape = tuple(np.broadcast_shapes(*(x.shape for x in f.values())))
+    seat = hc.seat_kind
+    n = 5 if seat == "compliant" else 4
+    a, b = f["cog_to_front_axle"], f["cog_to_rear_axle"]
+    p = f.get("seat_position", np.zeros(()))
+    one, zero = np.ones(shape), np.zeros(shape)
+    elements = [(2 * f["front_spring_stiffness"], (-one, -a * one, one, zero)),
+                (2 * f["rear_spring_stiffness"], (-one, b * one, zero, one)),
+                (2 * f["front_tyre_stiffness"], (zero, zero, one, zero)),
+                (2 * f["rear_tyre_stiffness"], (zero, zero, zero, one))]
+    if seat == "compliant":
+        elements = [(k, g + (zero,)) for k, g in elements]
+        elements.append((f["seat_stiffness"], (-one, -p * one, zero, zero, one)))
+    K = np.zeros(shape + (n, n))
+    for k, g in elements:
+        g = np.stack(g, axis=-1)
+        K += (k * one)[..., None, None] * g[..., :, None] * g[..., None, :]
+    masses = [f["sprung_mass"], f["pitch_inertia"], 2 * f["front_unsprung_mass"],
+              2 * f["rear_unsprung_mass"]] + ([f["seat_mass"]] if n == 5 else [])
+    M = np.zeros(shape + (n, n))
+    for i, m in enumerate(masses):
+        M[..., i, i] = m
+    if seat == "rigid":
+        h = np.stack([one, p * one, zero, zero], axis=-1)
+        M += (f["seat_mass"] * one)[..., None, None] * h[..., :, None] * h[..., None, :]
+    return M, K
+
+
+def _lags(hc: HalfCar) -> tuple:
+    """The rear wheels meet the front wheels' road L / v later (:mod:`.half_car`)."""
+    return (0.0, hc.wheelbase)
+
+
+#: The half car's exact polynomials (:func:`~suspopt.models.half_car.polynomial_coefficients`:
+#: H = (N_f + N_r e^{-s L / v}) / Delta), computed by :mod:`suspopt.spectra.polynomial`.
+HALF_CAR_POLYNOMIALS = DelayedPolynomials(
+    coefficients=polynomial_coefficients, lags=_lags, undamped_matrices=undamped_matrices,
+    seat_axes=HALF_CAR_EXPOSURE["rigid"], output_units=lambda hc: dict(HALF_CAR_OUTPUTS),
+    response=half_car_response, gain_squared=half_car_gain_squared,
+    modes=half_car_modes, state_space=half_car_output_state_space,
+    label="the half car", delay="wheelbase delay L / v", lag_name="wheelbase",
+    rule_name="half-car default", designs="half-car designs",
+    summary_fields=(("front_spring_stiffness", "N/m"), ("rear_spring_stiffness", "N/m"),
+                    ("sprung_mass", "kg")),
+    outside_advice="misses its peak, which underestimates the rms (a heave at 0.087 Hz: the "
+                   "front travel 27 % low); widen the band, e.g. grid=half_car_grid(speed, "
+                   "wheelbase, 0.01, {hi:g}), or give stiffer springs",
+    damping_advice="give front_damping / rear_damping (or tyre damping) > 0 [Ns/m]",
+    rule_hint="half_car_grid(speed, wheelbase, 0.1, 50)")
+register_polynomials(HalfCar, HALF_CAR_POLYNOMIALS)

@@ -39,7 +39,7 @@ from .vehicle import QuarterCar
 __all__ = ["OUTPUTS", "state_space", "frequency_response", "transfer_function",
            "gain_squared", "natural_frequencies", "modes", "check_output", "NUMERATOR_TERMS",
            "inverse_delta_squared", "gain_node_factor", "gain_numerator", "moment_columns",
-           "combine_moments", "model_method", "register_model_functions"]
+           "combine_moments", "model_method", "register_model_functions", "check_quarter_car"]
 
 #: Output names and their units.
 OUTPUTS = {
@@ -77,6 +77,15 @@ def model_method(model, function: str):
             return functools.partial(impl, model)
     raise SuspoptError(f"{function} takes a QuarterCar (e.g. reference_car().corner('front')) "
                        f"or a HalfCar (reference_car().half_car()), got {type(model).__name__}")
+
+
+def check_quarter_car(qc, name: str = "qc") -> QuarterCar:
+    """``qc`` if it is a :class:`~suspopt.models.vehicle.QuarterCar`, else SuspoptError (the
+    validator of the quarter car's own kernels: :mod:`suspopt.spectra.kernel`)."""
+    if not isinstance(qc, QuarterCar):
+        raise SuspoptError(f"{name} must be a QuarterCar (e.g. reference_car().corner("
+                           f"'front')), got {type(qc).__name__}")
+    return qc
 
 
 def check_output(output: str) -> str:

@@ -25,12 +25,11 @@ import pandas as pd
 from .._jax import jax, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
-from ..models.quarter_car import OUTPUTS, check_output
+from ..models.quarter_car import OUTPUTS, check_output, check_quarter_car
 from ..models.vehicle import QUARTER_CAR_RANGES, QuarterCar
 from ..spectra.kernel import (
     batch_shape,
     check_grid,
-    check_quarter_car,
     check_road,
     check_speed,
     check_weighting,

@@ -32,12 +32,11 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..errors import InfeasibleError, SuspoptError
 from ..models.linear import LinearModel
-from ..models.quarter_car import OUTPUTS, check_output
+from ..models.quarter_car import OUTPUTS, check_output, check_quarter_car
 from ..models.vehicle import QuarterCar
 from ..spectra.grid import FrequencyGrid
 from ..spectra.kernel import (
     check_grid,
-    check_quarter_car,
     check_road,
     check_speed,
     check_weighting,

@@ -30,8 +30,8 @@ from .._jax import x64
 from ..budget import check_memory
 from ..errors import SuspoptError
 from ..models.half_car import HALF_CAR_UNITS, HalfCar, check_half_car
-from ..spectra.half_car import half_car_batch_shape, half_car_rule
-from ..spectra.kernel import check_road, check_speed
+from ..spectra.kernel import batch_shape, check_road, check_speed
+from ..spectra.polynomial import polynomial_rule as half_car_rule
 from .bounds import check_bounds, check_count, check_tolerance
 from .damping import OPTIMAL_DAMPING, REPORT_DAMPING_BOUNDS, DampingResult
 from .design import FD_STEP, minimise_field
@@ -112,7 +112,7 @@ def half_car_optimal_damping(hc, road, speed, objective=None, bounds=None,
     xtol = check_tolerance("xtol", xtol)
     maxiter = check_count("maxiter", maxiter, minimum=1)
     base = hc.replace(**{field: lo})
-    shape = half_car_batch_shape(base, road, speed)
+    shape = batch_shape(base, road, speed, "hc")
     size = int(np.prod(shape, dtype=int))
     grid = half_car_rule(hc, speed, grid)
     check_memory(8.0 * size * n_scan + _BYTES_PER_NODE * size * grid.size,

@@ -24,7 +24,8 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..errors import SuspoptError
 from ..models.half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car_output
-from ..spectra.half_car import half_car_mean_squares, normalise_weighting
+from ..spectra.polynomial import polynomial_mean_squares as half_car_mean_squares
+from ..spectra.registry import normalise_weighting
 from .design import FieldDesign
 
 __all__ = ["HalfCarDesign", "half_car_ms_jvp", "check_half_car_objective", "weighting_of",

@@ -43,8 +43,9 @@ from ..models.half_car import (
     check_half_car,
     check_half_car_output,
 )
-from ..spectra.half_car import half_car_rule, mean_square
 from ..spectra.kernel import check_road, check_speed
+from ..spectra.polynomial import mean_square
+from ..spectra.polynomial import polynomial_rule as half_car_rule
 from .bounds import check_constraints, check_half_car_box, check_objectives
 from .front import FRONT_MODELS, FrontSpec
 from .half_car_design import (

@@ -19,7 +19,7 @@ with damping ratio below :data:`~suspopt.spectra.kernel.UNDAMPED_RATIO` has an i
 mean square (inf, with a SuspoptWarning), and a design with a resonance sharper than
 :data:`~suspopt.spectra.kernel.MIN_PEAK_GAPS` node gaps is re-integrated on
 :func:`~suspopt.spectra.resolution.refined_rule` of its exact poles and delay.  The
-accuracy claim is the half car's (:data:`~suspopt.spectra.half_car.MEASURED_ERROR` for
+accuracy claim is the half car's (:data:`~suspopt.spectra.polynomial.MEASURED_ERROR` for
 the designs the rule resolves; the refined rule ~1e-15 a panel), checked for the
 seated quarter car against a fine uniform rule in tests/test_engine_any_model.py.
 
@@ -64,7 +64,7 @@ from .resolution import pole_flags, refined_rule, resolving_cuts
 
 __all__ = ["default_rule", "mean_square", "response_psd", "frequency_response",
            "seat_exposure", "Exposure", "modes", "state_space", "check_outputs", "max_lag",
-           "column_psd", "resolve_designs", "check_finite_rule", "PEAK_GAPS",
+           "column_psd", "resolve_designs", "check_finite_rule", "PEAK_GAPS", "axis_exposure",
            "MAX_RESOLVING_NODES", "linear_output_units"]
 
 
@@ -416,11 +416,18 @@ def seat_exposure(model: LinearModel, road, speed, grid=None, hours=None) -> Exp
                            "(output, 'Wk', 1.0)}} to so.LinearModel")
     if hours is not None:
         hours = float(check_exposure_hours(hours, allow_zero=False))
+    a_w = {axis: np.sqrt(mean_square(model, road, speed, output, grid, {output: w}))
+           for axis, (output, w, _k) in axes.items()}
+    return axis_exposure(axes, a_w, hours)
+
+
+def axis_exposure(axes, a_w: dict, hours) -> Exposure:
+    """The :class:`Exposure` of weighted rms values ``a_w`` (axis -> [m/s^2]) on ``axes``
+    (axis -> (output, weighting, k)): value = max_axis k a_w sqrt(hours / 8 h) (EU
+    2002/44/EC Annex B; ISO 2631-1 Annex B), the first axis of the highest binding;
+    ``hours`` checked (or None: rms terms)."""
     factor = 1.0 if hours is None else math.sqrt(hours / REFERENCE_DURATION_HOURS)
-    a_w, scaled = {}, {}
-    for axis, (output, w, k) in axes.items():
-        a_w[axis] = np.sqrt(mean_square(model, road, speed, output, grid, {output: w}))
-        scaled[axis] = k * a_w[axis] * factor
+    scaled = {axis: k * a_w[axis] * factor for axis, (_o, _w, k) in axes.items()}
     names = list(scaled)
     stack = np.stack([np.asarray(scaled[a], dtype=float) for a in names])
     value = stack.max(axis=0)

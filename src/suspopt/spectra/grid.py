@@ -477,7 +477,7 @@ def delay_rule(tau: float, f_min: float = 0.1, f_max: float = 50.0,
     pieces in omega so that none spans more than :data:`PHASE_PER_PANEL` rad of
     omega tau; Gauss-Legendre with 16 nodes a piece, padded with zero-weight nodes to a
     multiple of :data:`NODE_BUCKET`.  With ``tau`` = 0 it has the default rule's panels.
-    The half car's rule (:func:`suspopt.spectra.half_car.half_car_grid`, its accuracy
+    The half car's rule (:func:`suspopt.spectra.polynomial.delay_grid`, its accuracy
     measured there) and any LinearModel's (:func:`suspopt.spectra.modal.default_rule`).
     Cached per (tau, band, label); give ``tau`` through :func:`round_delay_up`.
     """

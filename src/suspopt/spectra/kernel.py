@@ -46,6 +46,7 @@ from ..models.quarter_car import (
     NUMERATOR_TERMS,
     OUTPUTS,
     check_output,
+    check_quarter_car,
     combine_moments,
     gain_node_factor,
     gain_numerator,
@@ -73,7 +74,7 @@ from .registry import register_fast_path, weighting_per_output
 __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
            "batch_shape", "road_batch_shape", "check_weighting", "check_speed", "check_road",
-           "check_quarter_car", "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
+           "MAX_SPEED", "MIN_PEAK_GAPS", "mode_estimates",
            "unresolved_designs", "checked_mean_squares", "resolve_flagged", "refined_grid",
            "check_whole_axis", "UNDAMPED_RATIO", "FLAG_MARGIN", "quarter_car_weighting",
            "quarter_car_frequency_response", "quarter_car_output_units"]
@@ -138,14 +139,6 @@ def check_speed(speed, name: str = "speed", one_d: bool = False) -> np.ndarray:
         raise SuspoptError(f"{name} = {float(arr.max()):g} m/s is not allowed; it must be <= "
                            f"{MAX_SPEED:g} m/s ({MAX_SPEED * 3.6:g} km/h)")
     return arr
-
-
-def check_quarter_car(qc, name: str = "qc") -> QuarterCar:
-    """``qc`` if it is a :class:`~suspopt.models.vehicle.QuarterCar`, else SuspoptError."""
-    if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"{name} must be a QuarterCar (e.g. reference_car().corner("
-                           f"'front')), got {type(qc).__name__}")
-    return qc
 
 
 # --------------------------------------------------------------------------- kernels
@@ -569,7 +562,8 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     """Mean square of ``output`` on ``road`` at ``speed`` (the report's Eq. 26, squared).
 
     Same arguments, batching and checks as :func:`rms`; returns [unit^2].  A
-    :class:`~suspopt.models.half_car.HalfCar` goes to :func:`suspopt.spectra.half_car.mean_square`.
+    :class:`~suspopt.models.half_car.HalfCar` goes to
+    :func:`suspopt.spectra.polynomial.mean_square`.
     """
     weighting = quarter_car_weighting(weighting)
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
@@ -620,7 +614,7 @@ def rms(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, weighting
     -----
     ``qc`` may be a :class:`~suspopt.models.half_car.HalfCar` (its output names,
     weighting one name for every m/s^2 output or a mapping output -> name,
-    the wheelbase delay included): :func:`suspopt.spectra.half_car.rms`.
+    the wheelbase delay included): :func:`suspopt.spectra.polynomial.rms`.
 
     Raises
     ------
@@ -650,7 +644,7 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     Shape: broadcast batch shape + ``np.shape(f_hz)``.  Weighting applies to
     ``sprung_accel`` only.  A tuple of outputs gives a dict output -> PSD
     (like :func:`rms`).  A :class:`~suspopt.models.half_car.HalfCar` goes to
-    :func:`suspopt.spectra.half_car.response_psd` (its outputs, the delay included).
+    :func:`suspopt.spectra.polynomial.response_psd` (its outputs, the delay included).
     """
     weighting = quarter_car_weighting(weighting)
     outputs, single, speed, _ = _prepare(qc, road, speed, output, weighting)

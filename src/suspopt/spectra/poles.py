@@ -23,7 +23,7 @@ them.
   (closed form), which say whether the band holds the modes (a soft spring puts the
   bounce below it whatever the damping).
 * :func:`modes_of_poles` pairs the poles of any degree (numpy; the half car's
-  companion-matrix eigenvalues, :mod:`suspopt.spectra.half_car_resolution`).
+  companion-matrix eigenvalues, :mod:`suspopt.spectra.polynomial_resolution`).
 
 References: Abramowitz & Stegun, Handbook of Mathematical Functions, 1964, 3.8.2-3.8.3
 (the cubic and the quartic's resolvent cubic); Press et al., Numerical Recipes, 3rd ed.,

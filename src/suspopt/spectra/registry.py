@@ -4,10 +4,12 @@ Every spectral entry point (:mod:`suspopt.spectra.response`: ``so.mean_square``,
 ``so.rms``, ``so.response_psd``, ``so.frequency_response``, ``so.seat_exposure``,
 ``so.modes``, ``so.state_space``) takes any model and asks this registry for the
 implementation registered for the model's class (the first class of its method
-resolution order that has one; issue 17, "models as plug-ins").  A model with closed
-forms registers them (the quarter car's transfer polynomials in
-:mod:`suspopt.spectra.kernel`, the half car's in :mod:`suspopt.spectra.half_car`);
-every :class:`~suspopt.models.linear.LinearModel` has the generic modal path
+resolution order that has one; issue 17, "models as plug-ins").  A class whose model
+module registered exact transfer polynomials with input delays
+(:func:`suspopt.models.closed_forms.register_polynomials`: the half car's) gets the
+entry points of :mod:`suspopt.spectra.polynomial` (:func:`register_polynomial_path`); the
+quarter car's closed forms are registered in :mod:`suspopt.spectra.kernel`; every
+:class:`~suspopt.models.linear.LinearModel` has the generic modal path
 (:mod:`suspopt.spectra.modal`).  No entry point switches on a model's type.
 
 The registry also answers which outputs a model has and their units (the key
@@ -21,9 +23,10 @@ from collections.abc import Callable, Mapping
 
 from ..errors import SuspoptError
 from ..metrics.iso2631 import WEIGHTINGS
+from ..models.closed_forms import class_polynomials, polynomial_classes
 
-__all__ = ["register_fast_path", "entry_point", "has_entry_point", "output_units",
-           "weightable_outputs", "weighting_per_output", "normalise_weighting",
+__all__ = ["register_fast_path", "register_polynomial_path", "entry_point", "has_entry_point",
+           "output_units", "weightable_outputs", "weighting_per_output", "normalise_weighting",
            "check_weighting_name", "ENTRY_POINTS"]
 
 #: The names a model class may register (each a callable; see the module docstring).
@@ -31,6 +34,8 @@ ENTRY_POINTS = ("mean_square", "response_psd", "frequency_response", "seat_expos
                 "modes", "state_space", "output_units")
 
 _PATHS: dict[type, dict[str, Callable]] = {}
+#: The entry points of every class with delayed polynomials (:func:`register_polynomial_path`).
+_POLYNOMIAL_PATH: dict[str, Callable] = {}
 
 
 def register_fast_path(model_class: type, **entry_points: Callable) -> None:
@@ -43,9 +48,23 @@ def register_fast_path(model_class: type, **entry_points: Callable) -> None:
     _PATHS.setdefault(model_class, {}).update(entry_points)
 
 
+def register_polynomial_path(**entry_points: Callable) -> None:
+    """Register ``entry_points`` (names of :data:`ENTRY_POINTS`) for every model class with
+    exact transfer polynomials (:func:`suspopt.models.closed_forms.register_polynomials`):
+    :mod:`suspopt.spectra.polynomial` registers its own."""
+    unknown = sorted(set(entry_points) - set(ENTRY_POINTS))
+    if unknown:
+        raise SuspoptError(f"register_polynomial_path: {unknown[0]!r} is not an entry point; "
+                           f"allowed: {', '.join(ENTRY_POINTS)}")
+    _POLYNOMIAL_PATH.update(entry_points)
+
+
 def _lookup(model, name: str) -> Callable | None:
+    """A class's own registration first, then its polynomials' path, along the MRO."""
     for cls in type(model).__mro__:
         fn = _PATHS.get(cls, {}).get(name)
+        if fn is None and class_polynomials(cls) is not None:
+            fn = _POLYNOMIAL_PATH.get(name)
         if fn is not None:
             return fn
     return None
@@ -61,7 +80,9 @@ def entry_point(model, name: str, argument: str = "model") -> Callable:
     the type and the model classes that have ``name``."""
     fn = _lookup(model, name)
     if fn is None:
-        have = sorted(c.__name__ for c, d in _PATHS.items() if name in d)
+        have = sorted({c.__name__ for c, d in _PATHS.items() if name in d}
+                      | ({c.__name__ for c in polynomial_classes()}
+                         if name in _POLYNOMIAL_PATH else set()))
         raise SuspoptError(f"{argument} = {type(model).__name__} has no {name}; a model of "
                            f"{', '.join(have) or 'no class'} (so.LinearModel for your own) "
                            "is required")

@@ -13,7 +13,7 @@ mean square) and whether one is too sharp for the rule; :func:`refined_rule` is 
 rule that resolves one design's sharp resonances and its delays (Gauss-Legendre
 panels graded by :data:`~suspopt.spectra.grid.RESONANCE_GRADING` away from each pole,
 :func:`~suspopt.spectra.grid.graded_cuts`: a Bernstein-ellipse bound of ~1e-15 a
-panel).  The half car (:mod:`suspopt.spectra.half_car_resolution`) and every
+panel).  Models with delayed polynomials (:mod:`suspopt.spectra.polynomial_resolution`) and every
 :class:`~suspopt.models.linear.LinearModel` (:mod:`suspopt.spectra.modal`) use them.
 """
 

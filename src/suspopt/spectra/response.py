@@ -3,7 +3,7 @@
 ``so.mean_square``, ``so.rms``, ``so.response_psd``, ``so.frequency_response``,
 ``so.seat_exposure``, ``so.modes`` and ``so.state_space`` take a QuarterCar (its closed
 forms, :mod:`suspopt.spectra.kernel`), a HalfCar (its transfer polynomials with the
-wheelbase delay, :mod:`suspopt.spectra.half_car`) or any
+wheelbase delay, :mod:`suspopt.spectra.polynomial`) or any
 :class:`~suspopt.models.linear.LinearModel` (the modal path,
 :mod:`suspopt.spectra.engine`), and call what the model's class registered
 (:mod:`suspopt.spectra.registry`; issue 17).  The response PSD and mean square are the
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from .._jax import x64
 from ..errors import SuspoptError
-from . import engine, half_car, kernel  # noqa: F401 - each registers its model's paths
+from . import engine, kernel, polynomial  # noqa: F401 - each registers its paths
 from .kernel import rms_of
 from .registry import entry_point
 
@@ -66,7 +66,7 @@ def rms(model=None, road=None, speed=None, output="sprung_accel", grid=None, wei
         gives a dict sharing one evaluation.
     grid : FrequencyGrid, optional
         Quadrature rule; default the model's own (QuarterCar: :meth:`FrequencyGrid.default`;
-        HalfCar: :func:`~suspopt.spectra.half_car.half_car_grid`; LinearModel:
+        HalfCar: :func:`~suspopt.spectra.polynomial.half_car_grid`; LinearModel:
         :func:`~suspopt.spectra.engine.default_rule`, sized by its delays and checked
         against its exact poles).
     weighting : str or mapping, optional

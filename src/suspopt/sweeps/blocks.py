@@ -41,6 +41,7 @@ from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.quarter_car import (
     NUMERATOR_TERMS,
     OUTPUTS,
+    check_quarter_car,
     combine_moments,
     gain_node_factor,
     gain_numerator,
@@ -51,7 +52,6 @@ from ..models.quarter_car import (
 from ..models.vehicle import QUARTER_CAR_RANGES, QuarterCar, check_range
 from ..spectra.grid import check_grid
 from ..spectra.kernel import (
-    check_quarter_car,
     check_road,
     check_speed,
     check_weighting,

@@ -46,17 +46,16 @@ from ..models.half_car import (
     check_half_car,
 )
 from ..models.polynomial_ops import PolynomialOps
-from ..spectra.half_car import (
-    check_half_car_outputs,
+from ..spectra.engine import check_outputs as check_half_car_outputs
+from ..spectra.kernel import check_speed
+from ..spectra.polynomial import (
     coefficient_kernel,
     delta_gain_squared,
-    half_car_rule,
     mean_square,
-    normalise_weighting,
-    weightable_outputs,
 )
-from ..spectra.half_car_resolution import flagged_designs
-from ..spectra.kernel import check_speed
+from ..spectra.polynomial import polynomial_rule as half_car_rule
+from ..spectra.polynomial_resolution import flagged_designs
+from ..spectra.registry import normalise_weighting, weightable_outputs
 from .blocks import (
     DEFAULT_OUTPUTS,
     BlockLayout,

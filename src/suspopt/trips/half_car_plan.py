@@ -91,7 +91,7 @@ def limit_channels(hc: HalfCar) -> dict:
 
 
 def _reference(hc):
-    from ..spectra.half_car import mean_square
+    from ..spectra.polynomial import mean_square
 
     def reference(road, v, channel):
         return channel.factor * mean_square(hc, road, v, channel.output,

@@ -38,7 +38,7 @@ from .._jax import jax, jnp, x64
 from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.half_car import polynomial_coefficients
 from ..models.vehicle import GRAVITY
-from ..spectra.half_car import gain_parts, half_car_grid
+from ..spectra.polynomial import gain_parts, half_car_grid
 from .rule_response import (
     Channel,
     RuleKind,

@@ -19,7 +19,7 @@ from suspopt.models.half_car import (
     half_car_polynomials,
     half_car_response,
 )
-from suspopt.spectra import half_car as hs
+from suspopt.spectra import polynomial as hs
 from suspopt.spectra.grid import FrequencyGrid
 
 CAR = so.reference_car()
@@ -174,7 +174,7 @@ def test_batches_and_gradient():
     @x64
     def grad_and_fd():
         def f(d):
-            return hs.half_car_mean_squares(HCS.replace(front_damping=d), road, 20.0,
+            return hs.polynomial_mean_squares(HCS.replace(front_damping=d), road, 20.0,
                                             jnp.asarray(grid.omega), jnp.asarray(grid.weights),
                                             ("seat_accel_z",), ("Wk",))[0]
         g = float(jax.grad(f)(jnp.float64(2000.0)))

@@ -1,27 +1,28 @@
-"""Sharp and undamped half-car resonances: detection per design and a rule that resolves them.
+"""Sharp and undamped resonances of a model given by delayed polynomials: detection per
+design and a rule that resolves them.
 
-The half car's default rule (:func:`~suspopt.spectra.half_car.half_car_grid`)
-places Gauss-Legendre panels for the road, the weightings and the wheelbase
-delay, not for the resonances of a particular design.  A resonance of damping
+The default rule of :mod:`suspopt.spectra.polynomial` (:func:`~suspopt.spectra.polynomial.
+delay_grid`) places Gauss-Legendre panels for the road, the weightings and the inputs'
+delays, not for the resonances of a particular design.  A resonance of damping
 ratio zeta has a peak of half-width about zeta in ln omega; the rule integrates it
 only when that spans at least :data:`~suspopt.spectra.kernel.MIN_PEAK_GAPS` local node
 gaps (the quarter car's criterion, :func:`suspopt.spectra.kernel.unresolved_designs`).
 
 The poles are the roots of the characteristic polynomial Delta(s) (the
-eigenvalues of its companion matrix, batched over designs; Delta is exact,
-:func:`~suspopt.models.half_car.polynomial_coefficients`), omega_n = |p| and
+eigenvalues of its companion matrix, batched over designs; Delta is exact, the model's
+:class:`~suspopt.models.closed_forms.DelayedPolynomials`), omega_n = |p| and
 zeta = -Re(p) / |p| for each complex pole of the band.  A flagged design is
 
 * refused (:class:`~suspopt.errors.SuspoptError`) when a mode lies outside the
-  band: an undamped natural frequency (the roots of Delta with every damper at zero,
-  :func:`undamped_frequencies`) or a resonance (a complex pole pair, zeta < 1)
-  outside it; the band misses its peak (a soft spring's heave below 0.1 Hz: the
+  band: an undamped natural frequency (the roots of det(K - omega^2 M) with every damper
+  at zero, :func:`undamped_frequencies`) or a resonance (a complex pole pair, zeta < 1)
+  outside it; the band misses its peak (a half car's soft heave spring below 0.1 Hz: the
   front travel 27 % low).  The quarter car's rule (:func:`suspopt.spectra.kernel.resolve_flagged`);
 * infinite (a RuntimeWarning says why) when a resonance in the band has zeta
   below :data:`~suspopt.spectra.kernel.UNDAMPED_RATIO`: no damper and no tyre damping
   act on it, and the mean square of a white-ish input through an undamped mode
   is infinite;
-* otherwise re-integrated on :func:`refined_half_car_grid`: the rule's delay
+* otherwise re-integrated on :func:`refined_delay_grid`: the rule's delay
   panels plus panels graded by a factor 4 away from each sharp pole (the
   quarter car's :func:`suspopt.spectra.kernel.refined_grid`, a Bernstein-ellipse
   bound of ~1e-15 per panel).
@@ -36,16 +37,13 @@ import jax
 import numpy as np
 
 from ..errors import SuspoptError, SuspoptWarning
+from ..models.closed_forms import polynomials_of
 from .grid import FrequencyGrid
 from .kernel import UNDAMPED_RATIO
 from .resolution import pole_flags, refined_rule, undamped_frequencies_of
 
-__all__ = ["pole_estimates", "flagged_designs", "refined_half_car_grid", "resolve_flagged",
-           "undamped_frequencies", "DAMPING_FIELDS"]
-
-#: The HalfCar fields that damp (zero in :func:`undamped_frequencies`).
-DAMPING_FIELDS = ("front_damping", "rear_damping", "front_tyre_damping", "rear_tyre_damping",
-                  "seat_damping")
+__all__ = ["pole_estimates", "flagged_designs", "refined_delay_grid", "resolve_flagged",
+           "undamped_frequencies"]
 
 
 def _poles(delta: np.ndarray) -> np.ndarray:
@@ -73,55 +71,25 @@ def pole_estimates(delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return omega, np.clip(zeta, None, 1.0)
 
 
-def undamped_frequencies(hc) -> np.ndarray:
-    """The half car's undamped natural frequencies [rad/s], (hc.shape + (modes,)), sorted.
+def undamped_frequencies(model) -> np.ndarray:
+    """The model's undamped natural frequencies [rad/s], (model.shape + (modes,)), sorted.
 
     The roots of det(K - omega^2 M) = 0 (every damper at zero), where the springs and
-    masses put the modes whatever the damping.  M and K as
-    :func:`suspopt.models.half_car_modes.half_car_matrices` states them (Lagrange; Gillespie
-    1992, ch. 5): K = sum_i k_i g_i g_i^T over the axle springs (2 k_f, g = [-1, -a, 1,
-    0]; 2 k_r, g = [-1, b, 0, 1]), the tyres (2 k_t on z_uf, z_ur) and a compliant seat
-    (k_s, g = [-1, -p, 0, 0, 1]); M = diag(M, I, 2 m_uf, 2 m_ur[, m_seat]) plus
-    m_seat h h^T, h = [1, p, 0, 0], for a rigid seat.  Batched (numpy): the eigenvalues
-    of L^-1 K L^-T with M = L L^T (tests/test_resolution_poles.py checks them against
-    half_car_matrices).
+    masses put the modes whatever the damping, with M and K of the model's polynomials'
+    ``undamped_matrices`` (the half car's:
+    :func:`suspopt.models.half_car_modes.undamped_matrices`): the eigenvalues of
+    L^-1 K L^-T with M = L L^T (:func:`~suspopt.spectra.resolution.undamped_frequencies_of`).
     """
-    f = {n: np.asarray(getattr(hc, n), dtype=np.float64) for n in hc.present_fields()}
-    shape = tuple(np.broadcast_shapes(*(x.shape for x in f.values())))
-    seat = hc.seat_kind
-    n = 5 if seat == "compliant" else 4
-    a, b = f["cog_to_front_axle"], f["cog_to_rear_axle"]
-    p = f.get("seat_position", np.zeros(()))
-    one, zero = np.ones(shape), np.zeros(shape)
-    elements = [(2 * f["front_spring_stiffness"], (-one, -a * one, one, zero)),
-                (2 * f["rear_spring_stiffness"], (-one, b * one, zero, one)),
-                (2 * f["front_tyre_stiffness"], (zero, zero, one, zero)),
-                (2 * f["rear_tyre_stiffness"], (zero, zero, zero, one))]
-    if seat == "compliant":
-        elements = [(k, g + (zero,)) for k, g in elements]
-        elements.append((f["seat_stiffness"], (-one, -p * one, zero, zero, one)))
-    K = np.zeros(shape + (n, n))
-    for k, g in elements:
-        g = np.stack(g, axis=-1)
-        K += (k * one)[..., None, None] * g[..., :, None] * g[..., None, :]
-    masses = [f["sprung_mass"], f["pitch_inertia"], 2 * f["front_unsprung_mass"],
-              2 * f["rear_unsprung_mass"]] + ([f["seat_mass"]] if n == 5 else [])
-    M = np.zeros(shape + (n, n))
-    for i, m in enumerate(masses):
-        M[..., i, i] = m
-    if seat == "rigid":
-        h = np.stack([one, p * one, zero, zero], axis=-1)
-        M += (f["seat_mass"] * one)[..., None, None] * h[..., :, None] * h[..., None, :]
-    return undamped_frequencies_of(M, K)
+    return undamped_frequencies_of(*polynomials_of(model).undamped_matrices(model))
 
 
-def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
+def _flags(delta, grid: FrequencyGrid, model=None) -> dict:
     """Per design (batch of ``delta``): "outside", "undamped", "sharp" (module docstring)
     and the modes (omega_n, zeta) of the poles and the undamped frequencies (or None)
     (:func:`~suspopt.spectra.resolution.pole_flags` of the roots of Delta)."""
     free = None
-    if hc is not None:
-        free = undamped_frequencies(hc)
+    if model is not None:
+        free = undamped_frequencies(model)
         lead = delta.shape[:-1]
         try:
             free = np.broadcast_to(free, lead + free.shape[-1:])
@@ -131,21 +99,21 @@ def _flags(delta, grid: FrequencyGrid, hc=None) -> dict:
     return pole_flags(_poles(delta), grid, free)
 
 
-def flagged_designs(delta, grid: FrequencyGrid, hc=None):
+def flagged_designs(delta, grid: FrequencyGrid, model=None):
     """(undamped, unresolved) boolean arrays of the batch (module docstring).
 
-    ``delta`` (..., K) from :func:`~suspopt.models.half_car.polynomial_coefficients`;
-    ``grid`` the rule the designs were integrated on (a finite band); ``hc`` the
+    ``delta`` (..., K) the characteristic polynomials of the model's coefficients;
+    ``grid`` the rule the designs were integrated on (a finite band); ``model`` the
     designs (for their undamped frequencies; without it only the poles are checked).
     A design with a mode outside the band is "unresolved": its mean square
     (:func:`resolve_flagged`) refuses it.
     """
-    f = _flags(delta, grid, hc)
+    f = _flags(delta, grid, model)
     undamped = f["undamped"] & ~f["outside"]
     return undamped, (f["sharp"] | f["outside"]) & ~undamped
 
 
-def _outside_message(f: dict, shape, grid: FrequencyGrid, hc) -> str:
+def _outside_message(f: dict, shape, grid: FrequencyGrid, model) -> str:
     """The refusal of the first design with a mode outside the band (its frequency)."""
     outside = np.broadcast_to(f["outside"], shape).ravel()
     j = int(np.flatnonzero(outside)[0])
@@ -166,17 +134,14 @@ def _outside_message(f: dict, shape, grid: FrequencyGrid, hc) -> str:
     at = tuple(int(i) for i in np.unravel_index(j, shape))
     where = "" if outside.size == 1 else f"design {at} of the batch ({int(outside.sum())} " \
                                          f"of {outside.size}): "
-    springs = ", ".join(f"{n} = {_pick(getattr(hc, n), shape, j):g} {u}" for n, u in (
-        ("front_spring_stiffness", "N/m"), ("rear_spring_stiffness", "N/m"),
-        ("sprung_mass", "kg")))
-    return (f"{where}the half car ({springs}) has {what}, which lies outside the band "
-            f"{lo:g}-{hi:g} Hz "
-            "and misses its peak, which underestimates the rms (a heave at 0.087 Hz: the "
-            "front travel 27 % low); widen the band, e.g. grid=half_car_grid(speed, "
-            f"wheelbase, 0.01, {hi:g}), or give stiffer springs")
+    hooks = polynomials_of(model)
+    named = ", ".join(f"{n} = {_pick(getattr(model, n), shape, j):g} {u}"
+                      for n, u in hooks.summary_fields)
+    return (f"{where}{hooks.label}{f' ({named})' if named else ''} has {what}, which lies "
+            f"outside the band {lo:g}-{hi:g} Hz and {hooks.outside_advice.format(hi=hi)}")
 
 
-def refined_half_car_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyGrid:
+def refined_delay_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyGrid:
     """A rule over ``grid``'s band resolving one design's sharp resonances and the delay.
 
     Gauss-Legendre (16 nodes a panel) on panels in u = ln omega, each at most 0.25
@@ -196,14 +161,14 @@ def _pick(tree, shape, j):
         tree)
 
 
-def resolve_flagged(hc, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
+def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
     """Mean squares ``values`` (one array per output, batch ``shape``) with the flagged
     designs replaced (module docstring): SuspoptError where a mode lies outside the
-    band, inf with a RuntimeWarning where undamped, ``evaluate(hc_j, road_j, v_j,
+    band, inf with a RuntimeWarning where undamped, ``evaluate(model_j, road_j, v_j,
     refined_grid)`` -> mean squares where unresolved."""
-    f = _flags(delta, grid, hc)
+    f = _flags(delta, grid, model)
     if f["outside"].any():
-        raise SuspoptError(_outside_message(f, shape, grid, hc))
+        raise SuspoptError(_outside_message(f, shape, grid, model))
     undamped, sharp = f["undamped"], f["sharp"] & ~f["undamped"]
     if not (undamped.any() or sharp.any()):
         return values
@@ -211,18 +176,20 @@ def resolve_flagged(hc, road, speed, outputs, grid, delta, values, shape, evalua
     sharp = np.broadcast_to(sharp, shape).ravel()
     values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
     if undamped.any():
+        hooks = polynomials_of(model)
         warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
-                      "half-car designs have a resonance in the band with no damping (damping "
-                      f"ratio below {UNDAMPED_RATIO:g}); give front_damping / rear_damping "
-                      "(or tyre damping) > 0 [Ns/m]", SuspoptWarning, stacklevel=4)
+                      f"{hooks.designs} have a resonance in the band with no damping (damping "
+                      f"ratio below {UNDAMPED_RATIO:g}); {hooks.damping_advice}",
+                      SuspoptWarning, stacklevel=4)
     delta_flat = np.broadcast_to(delta, shape + delta.shape[-1:]).reshape(-1, delta.shape[-1])
     for j in np.flatnonzero(undamped | sharp):
         got = [math.inf] * len(outputs)
         if sharp[j]:
-            hc_j, v_j = _pick(hc, shape, j), float(np.broadcast_to(speed, shape).ravel()[j])
-            tau = float(hc_j.wheelbase) / v_j
-            got = evaluate(hc_j, _pick(road, shape, j), v_j,
-                           refined_half_car_grid(delta_flat[j], tau, grid))
+            model_j = _pick(model, shape, j)
+            v_j = float(np.broadcast_to(speed, shape).ravel()[j])
+            tau = max(float(x) for x in polynomials_of(model).lags(model_j)) / v_j
+            got = evaluate(model_j, _pick(road, shape, j), v_j,
+                           refined_delay_grid(delta_flat[j], tau, grid))
         for v, g in zip(values, got, strict=True):
             v.reshape(-1)[j] = g
     return values
