@@ -2,7 +2,7 @@
 
 The family: one to three segments, seats of 3-8 Hz at several positions and heights,
 dynamic index 0.8-1.2, waviness 1.8-3, daily limits 0.3-1.15 m/s^2.  The brute force
-evaluates the same model (:class:`~suspopt.trips.half_car_response.HalfCarResponse`,
+evaluates the same model (:func:`~suspopt.trips.rule_response.model_response`,
 the rule ``evaluate_speeds`` uses) on a coarse log-speed grid per segment and then on a
 fine grid around its best point.  Every plan must meet its limit, must not be beaten by
 the brute force, must certify (relative gap <= 1e-6) with a bound that every brute-force
@@ -25,8 +25,9 @@ from suspopt.models.seat import Seat
 from suspopt.models.vehicle import Vehicle
 from suspopt.roads.psd import PowerLawRoad
 from suspopt.trips import Route, Segment, evaluate_speeds, optimise_speeds
-from suspopt.trips.half_car_plan import plan_channels
-from suspopt.trips.half_car_response import HALF_CAR_MIN_SPEED, HalfCarResponse
+from suspopt.trips.linear_plan import LINEAR_MIN_SPEED
+from suspopt.trips.plan import plan_spec
+from suspopt.trips.rule_response import model_response
 from suspopt.units import KMH
 
 #: The plan may trail the brute force by no more than this (relative; the brute force's
@@ -56,10 +57,10 @@ def family_case(seed, n_seg):
 def brute_force(hc, route, limit, n=24, n_fine=11):
     """(best fractional trips a day, its speeds [m/s], every plan's trips on the grids,
     whether each meets the limit); 0 trips when no grid plan meets it."""
-    channels, index = plan_channels(hc)
+    channels, index = plan_spec(hc).channels()
     axes = [index[a] for a in ("axis_z", "axis_x") if a in index]
     segs = route.segments
-    resp = HalfCarResponse(hc, [s.road for s in segs], [HALF_CAR_MIN_SPEED] * len(segs),
+    resp = model_response(hc, [s.road for s in segs], [LINEAR_MIN_SPEED] * len(segs),
                            channels)
     hours = route.driving_hours
 
@@ -76,13 +77,13 @@ def brute_force(hc, route, limit, n=24, n_fine=11):
         i = np.unravel_index(np.argmax(np.where(ok, trips, 0.0)), trips.shape)
         return float(trips[i]), [vs[k][i[k]] for k in range(len(segs))], trips, ok
 
-    coarse = [np.geomspace(HALF_CAR_MIN_SPEED, s.speed_limit, n) for s in segs]
+    coarse = [np.geomspace(LINEAR_MIN_SPEED, s.speed_limit, n) for s in segs]
     best, v, trips, ok = scan(coarse)
     if v is None:
         return best, v, trips, ok
-    step = np.log(max(s.speed_limit for s in segs) / HALF_CAR_MIN_SPEED) / (n - 1)
+    step = np.log(max(s.speed_limit for s in segs) / LINEAR_MIN_SPEED) / (n - 1)
     fine = [np.unique(np.clip(vi * np.exp(np.linspace(-2 * step, 2 * step, n_fine)),
-                              HALF_CAR_MIN_SPEED, s.speed_limit))
+                              LINEAR_MIN_SPEED, s.speed_limit))
             for vi, s in zip(v, segs, strict=True)]
     best2, v2, trips2, ok2 = scan(fine)
     if best2 >= best:
@@ -100,7 +101,7 @@ def _check(hc, route, limit, plan=None):
             plan = optimise_speeds(hc, route, exposure_limit=limit)
     except InfeasibleError:
         assert best == 0.0, "refused as infeasible although the brute force meets the limit"
-        slow = evaluate_speeds(hc, route, [HALF_CAR_MIN_SPEED / KMH] * len(route.segments))
+        slow = evaluate_speeds(hc, route, [LINEAR_MIN_SPEED / KMH] * len(route.segments))
         assert slow.exposure > limit
         return None
     cert = plan.certificate
@@ -180,9 +181,9 @@ def test_one_segment_is_the_fastest_feasible_speed(issue_car, severity, waviness
     # issue 16 §2: one-segment plans far below the fastest feasible speed with success
     # true and gap inf, or exit 2 although speeds up to 7.5 km/h meet the limit
     route = _one_segment(severity, waviness)
-    v = np.geomspace(HALF_CAR_MIN_SPEED, 110 * KMH, 400)
-    channels, index = plan_channels(issue_car)
-    ms = HalfCarResponse(issue_car, [route.segments[0].road], [HALF_CAR_MIN_SPEED],
+    v = np.geomspace(LINEAR_MIN_SPEED, 110 * KMH, 400)
+    channels, index = plan_spec(issue_car).channels()
+    ms = model_response(issue_car, [route.segments[0].road], [LINEAR_MIN_SPEED],
                          channels).evaluate(0, v)[0]
     # one segment, fractional trips: A(8)^2 = (8 h / 8 h) a^2 per axis
     a8 = np.sqrt(np.maximum(ms[index["axis_z"]], ms[index["axis_x"]]))
@@ -242,7 +243,7 @@ def test_several_segments_infeasible_only_with_a_proof(issue_car):
     with pytest.raises(InfeasibleError, match="proven"):
         optimise_speeds(issue_car, route, exposure_limit=0.6)
     # a limit the slowest plan meets is planned, not refused
-    slow = evaluate_speeds(issue_car, route, [HALF_CAR_MIN_SPEED / KMH] * 2)
+    slow = evaluate_speeds(issue_car, route, [LINEAR_MIN_SPEED / KMH] * 2)
     assert 0.6 < slow.exposure < 1.0
     _check(issue_car, route, 1.0)
 

@@ -6,11 +6,12 @@ import pytest
 import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car import half_car
+from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
 from suspopt.models.seat import Seat
 from suspopt.roads.psd import PowerLawRoad, TabulatedRoad
 from suspopt.trips import Route, Segment, evaluate_speeds, optimise_speeds
-from suspopt.trips.half_car_plan import plan_channels
-from suspopt.trips.half_car_response import Channel, HalfCarResponse, cos_range
+from suspopt.trips.plan import plan_spec
+from suspopt.trips.rule_response import Channel, cos_range, model_response, wheel_gains
 from suspopt.units import KMH
 
 SEAT = Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
@@ -33,9 +34,9 @@ def seat_plan(route):
 
 def _brute(hc, route, limit, n=241):
     """Best fractional trips of a dense grid of speed pairs, by the same model."""
-    channels, index = plan_channels(hc)
+    channels, index = plan_spec(hc).channels()
     v = np.geomspace(1.0, route.segments[0].speed_limit, n)
-    resp = HalfCarResponse(hc, [s.road for s in route.segments], [1.0, 1.0], channels)
+    resp = model_response(hc, [s.road for s in route.segments], [1.0, 1.0], channels)
     ms = [resp.evaluate(k, v)[0] for k in range(2)]
     t = [s.length / v / 3600.0 for s in route.segments]
     trip = t[0][:, None] + t[1][None, :]
@@ -109,7 +110,7 @@ def test_cell_bounds_contain_the_model():
     c = np.cos(lo[:, None] + (hi - lo)[:, None] * np.linspace(0, 1, 101)[None, :])
     assert np.all(c.min(1) >= mn - 1e-12) and np.all(c.max(1) <= mx + 1e-12)
     hc = half_car(so.reference_car(), seat=SEAT)
-    resp = HalfCarResponse(hc, [PowerLawRoad(1e-5, 2.5)], [1.0],
+    resp = model_response(hc, [PowerLawRoad(1e-5, 2.5)], [1.0],
                            [Channel("seat_accel_z", "Wk"), Channel("rear_tyre_force", None)])
     va = np.geomspace(1.0, 30.0, 60)
     vb = va * 1.02
@@ -119,6 +120,41 @@ def test_cell_bounds_contain_the_model():
     assert np.all(val.min(2) >= b_lo * (1 - 1e-12)) and np.all(val.max(2) <= b_hi * (1 + 1e-12))
     assert np.all(der.min(2) >= d_lo - 1e-12 * np.abs(d_lo))
     assert np.all(der.max(2) <= d_hi + 1e-12 * np.abs(d_hi))
+
+
+@pytest.mark.parametrize("seat", [None, SEAT])
+def test_plan_gains_from_the_transfer_polynomials_are_the_equations_of_motion(seat):
+    """The half car's plan response comes from its transfer polynomials (its registered
+    hook); the products H_i conj(H_j) of its wheels equal a per-frequency numpy solve of
+    its second-order equations (independent oracle), and the model's whole rule response
+    the generic residue form's (the same car without the hook)."""
+    hc = half_car(so.reference_car(), seat=seat)
+    outputs = (("seat_accel_z", "seat_accel_x") if seat else ("front_body_accel",)) + (
+        "pitch_accel", "front_tyre_force", "rear_travel")
+    channels = [Channel(o, None) for o in outputs]
+    omega = 2 * np.pi * np.geomspace(0.1, 50.0, 40)
+    g, scale = wheel_gains(hc, omega, channels)
+    m = hc.matrices()
+    M, C, K, Kr, Cr = (np.asarray(x) for x in (m.mass, m.damping, m.stiffness,
+                                                m.road_stiffness, m.road_damping))
+    rows = [hc.output_names.index(o) for o in outputs]
+    for k, om in enumerate(omega):
+        s = 1j * om
+        q = np.linalg.solve(M * s * s + C * s + K, Kr + s * Cr)               # (n, wheels)
+        h = ((np.asarray(m.c_d) + s * np.asarray(m.c_v) + s * s * np.asarray(m.c_a)) @ q
+             + np.asarray(m.d_d) + s * np.asarray(m.d_v))[rows]               # (C, wheels)
+        for i, j in ((0, 0), (1, 1), (0, 1)):
+            want = h[:, i] * np.conj(h[:, j])
+            got = scale[:, k] * g[:, i, k] * np.conj(g[:, j, k])
+            np.testing.assert_allclose(got, want, rtol=1e-9,
+                                       atol=1e-12 * np.max(np.abs(h) ** 2))
+    generic = so.LinearModel(HALF_CAR_DYNAMICS[hc.seat_kind], hc.fields, hc.wheels, name="generic",
+                             values=hc.values)
+    assert generic.transfer_polynomials(outputs) is None
+    roads, v = [PowerLawRoad(1e-5, 2.5)], np.geomspace(1.0, 30.0, 9)
+    fast = model_response(hc, roads, [1.0], channels).evaluate(0, v)[0]
+    slow = model_response(generic, roads, [1.0], channels).evaluate(0, v)[0]
+    np.testing.assert_allclose(fast, slow, rtol=1e-9)
 
 
 def test_half_car_plan_refuses_tables_and_grids(route):

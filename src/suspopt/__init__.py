@@ -65,7 +65,7 @@ _KEPT = {
     "half_car_state_space": "models.half_car_modes",
     "SeatExposure": "spectra.half_car", "half_car_grid": "spectra.half_car",
     "SweepPlan": "sweeps.blocks",
-    "HalfCarSpeedPlan": "trips.half_car_plan", "OptimalHalfCarSpeedPlan": "trips.half_car_plan",
+    "HalfCarSpeedPlan": "trips.plan", "OptimalHalfCarSpeedPlan": "trips.plan",
     "HalfCarCodesignResult": "trips.design_search",
 }
 #: Modules of earlier versions -> where they live now (``so.iso2631.weighting`` still works).

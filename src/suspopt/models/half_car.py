@@ -74,8 +74,10 @@ from .half_car_dynamics import (
     HALF_CAR_UNITS,
     KIND_FIELDS,
     check_half_car_field,
+    default_half_car_box,
+    half_car_plan_facts,
 )
-from .linear import LinearModel, Wheel
+from .linear import LinearModel, PlanFacts, Wheel
 from .polynomial_ops import PolynomialOps
 from .seat import Seat
 from .vehicle import (
@@ -88,7 +90,8 @@ from .vehicle import (
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
-           "polynomial_coefficients", "check_half_car_output", "check_half_car"]
+           "polynomial_coefficients", "check_half_car_output", "check_half_car",
+           "default_half_car_box"]
 
 _FIELDS = tuple(HALF_CAR_UNITS)
 _SEAT_FIELDS = ("seat_mass", "seat_stiffness", "seat_damping", "seat_position", "seat_height")
@@ -314,6 +317,16 @@ class HalfCar(LinearModel):
     def check_output(self, name) -> str:
         """``name`` if this car has that output (:func:`check_half_car_output`)."""
         return check_half_car_output(self, name)
+
+    def plan_facts(self) -> PlanFacts:
+        """Exposure at the seat, or at the front body without one; a codesign designs the
+        axles' springs and dampers (:func:`~.half_car_dynamics.half_car_plan_facts`)."""
+        return PlanFacts(**half_car_plan_facts(self, self.seat_kind))
+
+    def transfer_polynomials(self, outputs) -> tuple:
+        """(Delta, (N_front, N_rear)) of each of ``outputs``: the exact polynomials of
+        :func:`polynomial_coefficients` (the wheels in :attr:`wheels` order)."""
+        return tuple((d, (nf, nr)) for d, nf, nr in polynomial_coefficients(self, tuple(outputs)))
 
 
 def _one_position(name: str, value) -> float:

@@ -42,6 +42,8 @@ from .vehicle import (
 )
 
 __all__ = ["HALF_CAR_FIELDS", "HALF_CAR_DYNAMICS", "HALF_CAR_EXPOSURE", "KIND_FIELDS",
+           "SUSPENSION_FIELDS", "SEAT_DESIGN_FIELDS", "default_half_car_box",
+           "half_car_plan_facts",
            "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "check_half_car_field"]
 
 #: Output names and their units (per metre of road displacement in the responses).
@@ -202,9 +204,46 @@ def _dynamics_compliant(p):
 #: jitted entry points compile once per kind and batch shape, not once per car.
 HALF_CAR_DYNAMICS = {"none": _dynamics_none, "rigid": _dynamics_rigid,
                      "compliant": _dynamics_compliant}
-#: Exposure axes per seat kind (EU 2002/44/EC Annex B; :mod:`suspopt.trips.half_car_plan`):
-#: at the seat z (Wk, 1.0) and x (Wd, 1.4); without a seat the front body's (Wk, 1.0).
+#: Exposure axes per seat kind (EU 2002/44/EC Annex B, ISO 2631-1 Annex B, seated: the
+#: directive measures at the seat surface): at the seat z (Wk, k = 1.0) and x (Wd, k = 1.4);
+#: without a seat, where the quarter car's front corner reads it, the body above the front
+#: axle (Wk, 1.0), and the x axis is reported as 0 (:func:`half_car_plan_facts`).
 HALF_CAR_EXPOSURE = {"none": {"z": ("front_body_accel", "Wk", 1.0)},
                      "rigid": {"z": ("seat_accel_z", "Wk", 1.0),
                                "x": ("seat_accel_x", "Wd", 1.4)}}
 HALF_CAR_EXPOSURE["compliant"] = HALF_CAR_EXPOSURE["rigid"]
+
+#: The 4-D design of a half car's codesign: front and rear spring [N/m] and damper [Ns/m]
+#: per wheel.
+SUSPENSION_FIELDS = ("front_spring_stiffness", "front_damping", "rear_spring_stiffness",
+                     "rear_damping")
+#: The seat's two design fields [N/m], [Ns/m] (6-D with the suspension).
+SEAT_DESIGN_FIELDS = ("seat_stiffness", "seat_damping")
+
+
+def default_half_car_box(hc, seat: bool = False) -> dict:
+    """0.5x-2x the nominal springs, 1000-9000 Ns/m dampers (the report's box per corner);
+    with ``seat`` also 0.25x-2x the seat spring and 100-3000 Ns/m seat damping [SI]."""
+    box = {"front_spring_stiffness": (0.5 * float(hc.front_spring_stiffness),
+                                      2.0 * float(hc.front_spring_stiffness)),
+           "front_damping": (1000.0, 9000.0),
+           "rear_spring_stiffness": (0.5 * float(hc.rear_spring_stiffness),
+                                     2.0 * float(hc.rear_spring_stiffness)),
+           "rear_damping": (1000.0, 9000.0)}
+    if seat:
+        box["seat_stiffness"] = (0.25 * float(hc.seat_stiffness), 2.0 * float(hc.seat_stiffness))
+        box["seat_damping"] = (100.0, 3000.0)
+    return box
+
+
+def half_car_plan_facts(hc, kind: str) -> dict:
+    """The half car's :class:`~suspopt.models.linear.PlanFacts` fields for one design of seat
+    ``kind``: its plans report both seat axes (x = 0 without a seat, where the exposure is
+    the front body's), a codesign designs the suspension (and a compliant seat's spring and
+    damper) in :func:`default_half_car_box`."""
+    return {"label": "half-car", "who": "the half car", "reported_axes": ("z", "x"),
+            "exposure_point": "front body (no seat)" if kind == "none" else "seat",
+            "method_axes": "the seat's axes",
+            "design_fields": SUSPENSION_FIELDS + (SEAT_DESIGN_FIELDS if kind == "compliant"
+                                                  else ()),
+            "design_box": default_half_car_box(hc)}

@@ -39,8 +39,8 @@ import numpy as np
 from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
 
-__all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "EXPOSURE_AXES",
-           "TRACKS", "register_model"]
+__all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "PlanFacts",
+           "EXPOSURE_AXES", "TRACKS", "register_model"]
 
 #: ISO 2631-1 axes a model may declare an exposure on (EU 2002/44/EC Annex B: x, y, z).
 EXPOSURE_AXES = ("x", "y", "z")
@@ -246,6 +246,38 @@ def _f64(x):
     return jnp.asarray(x, dtype=jnp.float64)
 
 
+@dataclasses.dataclass(frozen=True)
+class PlanFacts:
+    """What a model states about its speed plans and codesigns beyond its exposure axes
+    (:mod:`suspopt.trips.linear_plan`); every field has the generic default.
+
+    Attributes
+    ----------
+    label : str or None
+        The model's name in a plan's dict (``"half-car"``); None: its :attr:`~LinearModel.name`.
+    who : str or None
+        The model in messages (``"the half car"``); None: ``"the <name>"``.
+    exposure_point : str or None
+        Where the exposure axes measure (``"seat"``); None: the axes' outputs say it.
+    reported_axes : tuple of str
+        Axes every plan reports, 0 where the model has no such axis (EU 2002/44/EC Annex B).
+    method_axes : str
+        The exposure axes as a certificate's method names them.
+    design_fields : tuple of str or None
+        The fields a codesign may design; None: every field.
+    design_box : mapping or None
+        A codesign's default box {field: (lo, hi)} [SI]; None: bounds are required.
+    """
+
+    label: str | None = None
+    who: str | None = None
+    exposure_point: str | None = None
+    reported_axes: tuple = ()
+    method_axes: str = "the model's exposure axes"
+    design_fields: tuple | None = None
+    design_box: Mapping | None = None
+
+
 class LinearModel:
     """A linear vehicle model: fields, wheels, exposure axes and second-order dynamics.
 
@@ -364,6 +396,19 @@ class LinearModel:
         None for a model on one track, or one that does not state it (its roads' coherence
         must then be a number).  A model module with track widths overrides this.
         """
+        return None
+
+    def plan_facts(self) -> PlanFacts:
+        """What this model states about its speed plans (:class:`PlanFacts`; the generic
+        defaults).  A model module with more to say (the half car's seat) overrides this."""
+        return PlanFacts()
+
+    def transfer_polynomials(self, outputs) -> tuple | None:
+        """Exact transfer polynomials of ``outputs``, where the model has them: one
+        (Delta, (N_w per wheel)) per output, coefficients in ascending powers of s, so that
+        the response to wheel w is H_w(s) = N_w(s) / Delta(s) (one design); None (the
+        default): no closed form, the generic modal path is used
+        (:mod:`suspopt.spectra.modal`)."""
         return None
 
     @property

@@ -48,7 +48,7 @@ from .optimise import (
     plan_under,
     power_speed_bounds,
 )
-from .plan import has_plan_spec, plan_spec
+from .plan import has_corner_plans, has_plan_spec, plan_spec
 from .route import Route
 
 __all__ = ["CodesignResult", "codesign", "CodesignScan", "codesign_scan", "trip_time_batch",
@@ -242,7 +242,7 @@ def _corner(vehicle_or_corner, axle, route):
         if axle not in ("front", "rear"):
             raise SuspoptError(f"axle = {axle!r} is not allowed; use 'front' or 'rear'")
         qc = vehicle_or_corner.corner(axle)
-    elif isinstance(vehicle_or_corner, QuarterCar):
+    elif has_corner_plans(vehicle_or_corner):
         qc, axle = vehicle_or_corner, None
     else:
         raise SuspoptError("vehicle_or_corner must be a Vehicle or a QuarterCar, got "

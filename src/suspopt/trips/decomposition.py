@@ -1,13 +1,12 @@
 """The trip-maximising speed plan of any model from its exposure axes, with a certificate.
 
 :func:`optimise_spec` is what :func:`suspopt.optimise_speeds` runs for every model but the
-quarter car (whose convex program is :mod:`.optimise`): a
-:class:`~suspopt.models.half_car.HalfCar` (:mod:`.half_car_plan`) or any
-:class:`~suspopt.models.linear.LinearModel` (:mod:`.linear_plan`), from the model's
-:class:`~.plan.PlanSpec`.  A model with one wheel input (the spec's ``power_law_exact``)
-on power-law roads with every w >= 2 has the quarter car's v^(w-1) scaling and takes its
-convex program (:mod:`.convex_plan`).  Otherwise the scaling does not hold (a wheelbase
-filter), so:
+quarter car (whose convex program is :mod:`.optimise`): any
+:class:`~suspopt.models.linear.LinearModel` (the half car, the full car, a user's own;
+:mod:`.linear_plan`), from the model's :class:`~.plan.PlanSpec`.  A model with one wheel
+input (the spec's ``power_law_exact``) on power-law roads with every w >= 2 has the
+quarter car's v^(w-1) scaling and takes its convex program (:mod:`.convex_plan`).
+Otherwise the scaling does not hold (a wheelbase filter), so:
 
 * **one segment**: with fractional trips A(8)^2 = (H / 8 h) a^2(v) does not depend on the
   trip time and trips grow with v, so the plan is the fastest speed meeting every limit

@@ -2,7 +2,8 @@
 certified speed plan (issue 10's half-car codesign, for every :class:`~.plan.PlanSpec`).
 
 The half car designs its front and rear springs and dampers (4-D) and its seat (6-D)
-(its box :func:`~.half_car_plan.default_half_car_box`); a
+(its box :func:`~suspopt.models.half_car.default_half_car_box`, the model's
+:meth:`~suspopt.models.linear.LinearModel.plan_facts`); a
 :class:`~suspopt.models.linear.LinearModel` any of its fields within their ranges.  The
 outer problem maximises, over the design theta in a box, the optimal trip count of the
 inner plan (:mod:`.decomposition`, all its limits).  It is not convex and each inner plan

@@ -11,7 +11,8 @@ with a_wi the Wk-weighted rms sprung-mass acceleration on segment i
 (:func:`suspopt.spectra.kernel.rms` with ``weighting="Wk"``).  With an 8 h driving day A(8)
 equals the report's time average sqrt(sum a_wi^2 T_i / sum T_i) (Eq. 27).
 
-That is the quarter car's evaluation (its one axis, z); every other model (a HalfCar, any
+That is the corner engine's evaluation (the quarter car's, registered here with
+:func:`~.plan.register_corner_plans`: its one axis, z); every other model (a HalfCar, any
 LinearModel with exposure axes) is evaluated from its exposure axes by its
 :class:`~.plan.PlanSpec` (:func:`~.plan.evaluate_spec`), found by type in the registry of
 :mod:`.plan`; the plan type is the same (:class:`~.plan.SpeedPlan`).
@@ -27,14 +28,16 @@ from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..models.vehicle import GRAVITY, QuarterCar
 from ..spectra.kernel import mean_square
 from ..units import KMH
-from . import half_car_plan, linear_plan  # noqa: F401 - register their models' plan specs
+from . import linear_plan  # noqa: F401 - registers every LinearModel's plan spec
 from .plan import (
     PLAN_STATUSES,
     SpeedPlan,
     evaluate_spec,
+    has_corner_plans,
     has_plan_spec,
     plan_spec,
     plan_status,
+    register_corner_plans,
     speeds_to_array,
 )
 from .route import Route
@@ -49,6 +52,8 @@ OUTPUTS3 = ("sprung_accel", "tyre_force", "travel")
 #: (shorter routes segment by segment; the two agree to rounding).
 BATCH_MIN_SEGMENTS = 16
 _CHUNK = 512
+
+register_corner_plans(QuarterCar)
 
 
 def _batchable(road) -> bool:
@@ -138,7 +143,7 @@ def evaluate_speeds(qc: QuarterCar, route: Route, speeds_kmh, grid=None,
                                "segment kind, :mod:`suspopt.trips.rule_response`); give "
                                "grid=None")
         return evaluate_spec(spec, route, speeds_kmh, trips_per_day)
-    if not isinstance(qc, QuarterCar):
+    if not has_corner_plans(qc):
         raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel with exposure "
                            f"axes, got {type(qc).__name__}")
     if qc.shape != ():

@@ -29,6 +29,7 @@ from .plan import (
     VERIFY_TOLERANCE,
     OptimalSpeedPlan,
     SpeedPlan,
+    has_corner_plans,
     has_plan_spec,
     plan_checks,
     plan_message,
@@ -172,9 +173,10 @@ def optimise_speeds(qc: QuarterCar, route: Route, exposure_limit: float = 1.15,
     exposure axes: A(8) = max_c k_c A_c(8) (EU 2002/44/EC Annex B; ISO 2631-1 7.2) with
     every axis a daily limit, the per-segment limits on every tyre-force and travel output
     (SuspoptError for a limit whose output the model lacks); the plan has
-    ``exposure_axes`` and ``binding_axis`` (the half car's exposure is at the seat,
-    :mod:`.half_car_plan`).  A model with one wheel input on power-law roads with every
-    w_i >= 2 takes the quarter car's convex program below, each axis a constraint
+    ``exposure_axes`` and ``binding_axis`` (the half car's exposure is at the seat: its
+    :meth:`~suspopt.models.linear.LinearModel.plan_facts`, :mod:`.linear_plan`).  A model
+    with one wheel input on power-law roads with every w_i >= 2 takes the quarter car's
+    convex program below, each axis a constraint
     (:mod:`suspopt.trips.convex_plan`); otherwise the certificate is by Lagrangian dual
     decomposition with proven per-segment minima (:mod:`suspopt.trips.decomposition`).
 
@@ -208,7 +210,7 @@ def _optimise_speeds(qc, route, exposure_limit, segment_rms_limit, tyre_force_ra
                         tyre_force_ratio_limit=tyre_force_ratio_limit,
                         travel_rms_limit=travel_rms_limit, vdv_limit=vdv_limit)
         return optimise_spec(spec, route, limits, bool(whole_trips))
-    if not isinstance(qc, QuarterCar) or qc.shape != ():
+    if not has_corner_plans(qc) or qc.shape != ():
         raise SuspoptError("optimise_speeds needs one QuarterCar, HalfCar or LinearModel "
                            "with exposure axes (scalar fields)")
     if not isinstance(route, Route):

@@ -14,13 +14,16 @@ k_c its factor (z: Wk, k = 1; x, y: Wd, k = 1.4, seated).  A quarter car has one
 average (Eq. 27).  The eVDV of an axis is (sum_i (1.4 k_c a_wc,i)^4 T_i)^(1/4) (BS 6841;
 ISO 2631-1 6.3.2; :func:`~suspopt.metrics.iso2631.estimated_vdv`), the plan's the larger.
 
-A model other than the quarter car (whose convex program has its own evaluation,
-:mod:`.evaluation`) is planned from its :class:`PlanSpec`: the exposure axes as
+Every :class:`~suspopt.models.linear.LinearModel` (the half car, the full car, a user's
+own) is planned from its :class:`PlanSpec`: the exposure axes as
 :class:`~.rule_response.Channel` s (factor k^2), the per-segment limits' channels (tyre
 force as ratio^2 to the static wheel load, travel), a response on fixed rules
 (:mod:`.rule_response`) and the lowest speed considered.  :func:`plan_spec` finds a
-model's spec in a registry by type (a LinearModel's from its exposure axes and output
-names: :mod:`.linear_plan`; the half car's: :mod:`.half_car_plan`).
+model's spec in a registry by type (a LinearModel's from its exposure axes, output names
+and :meth:`~suspopt.models.linear.LinearModel.plan_facts`: :mod:`.linear_plan`).  A model
+type registered with :func:`register_corner_plans` (the quarter car, :mod:`.evaluation`)
+is planned by the corner engine instead: its three outputs on its own quadrature rule,
+the convex program of :mod:`.optimise` (:func:`has_corner_plans`).
 """
 
 from __future__ import annotations
@@ -42,7 +45,8 @@ __all__ = ["SpeedPlan", "OptimalSpeedPlan", "PlanSpec", "PLAN_STATUSES", "plan_s
            "plan_spec", "register_plan_spec", "plan_from_mean_squares", "kinds_of",
            "evaluate_spec", "spec_mean_squares", "LIMIT_GROUPS", "has_plan_spec",
            "speeds_to_array", "check_route", "VERIFY_TOLERANCE", "plan_checks", "plan_message",
-           "spec_caps", "finish_plan"]
+           "spec_caps", "finish_plan", "register_corner_plans", "has_corner_plans",
+           "HalfCarSpeedPlan", "OptimalHalfCarSpeedPlan"]
 
 #: A plan is verified when no limit is exceeded by more than this (relative) [-].
 VERIFY_TOLERANCE = 1e-6
@@ -189,6 +193,11 @@ class OptimalSpeedPlan(SpeedPlan):
     whole_trips: bool = dataclasses.field(default=False, kw_only=True)
 
 
+#: The one plan type under the half car's old names (scripts written for issue 10 still run).
+HalfCarSpeedPlan = SpeedPlan
+OptimalHalfCarSpeedPlan = OptimalSpeedPlan
+
+
 @dataclasses.dataclass(frozen=True)
 class PlanSpec:
     """What a model's plans measure and how (module notes).
@@ -261,6 +270,23 @@ def plan_spec(model) -> PlanSpec:
             return _SPECS[cls](model)
     raise SuspoptError(f"no speed plan is known for a {type(model).__name__}; give a "
                        "so.LinearModel with exposure axes (or a QuarterCar / HalfCar)")
+
+
+_CORNERS: set[type] = set()
+
+
+def register_corner_plans(cls: type) -> None:
+    """Plans of models of type ``cls`` (and subclasses) are the corner engine's
+    (:func:`~.optimise.plan_under`, :func:`~.evaluation.evaluate_speeds`): the Wk-weighted
+    ``sprung_accel``, ``tyre_force`` and ``travel`` of ``suspopt.spectra.kernel.mean_square``
+    on its own quadrature rule, the tyre-force ratio to ``static_wheel_load``; the convex
+    program of :mod:`.duals` on power-law roads with w >= 2."""
+    _CORNERS.add(cls)
+
+
+def has_corner_plans(model) -> bool:
+    """Whether ``model``'s type is registered with :func:`register_corner_plans`."""
+    return any(cls in _CORNERS for cls in type(model).__mro__)
 
 
 def speeds_to_array(route: Route, speeds_kmh) -> np.ndarray:

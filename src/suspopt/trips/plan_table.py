@@ -1,7 +1,7 @@
 """A speed plan as a table: one row per segment, with units (issue 19, section 4).
 
 ``plan.to_frame()`` of every plan type (:class:`~.evaluation.SpeedPlan`,
-:class:`~.half_car_plan.HalfCarSpeedPlan` and their optimal forms) is
+:class:`~.plan.OptimalSpeedPlan` of every model) is
 :func:`plan_frame` of the plan.  Each row is a segment, in route order::
 
     segment           name                                                        [-]
@@ -111,7 +111,7 @@ def plan_frame(plan):
 
     Parameters
     ----------
-    plan : SpeedPlan, OptimalSpeedPlan, HalfCarSpeedPlan or OptimalHalfCarSpeedPlan
+    plan : SpeedPlan or OptimalSpeedPlan
         Any plan of :func:`suspopt.evaluate_speeds` / :func:`suspopt.optimise_speeds`.
 
     Returns

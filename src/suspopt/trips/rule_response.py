@@ -18,7 +18,7 @@ theta_kp = omega_k Delta_p / v; pairs of equal position fold into A_k).  A_k, R_
 do NOT depend on the speed; on a power-law road G_zr = Phi omega^(-w) v^(w-1)
 (:class:`~suspopt.roads.psd.PowerLawRoad`) v enters each node only through v^(w-1) and the
 phases.  The half car is the case of one spacing, the wheelbase L (its constants from its
-transfer polynomials: :mod:`.half_car_response`); a one-wheel model has none and
+exact transfer polynomials: :func:`wheel_gains`); a one-wheel model has none and
 E[y^2] = v^(w-1) E[y^2](1 m/s) exactly.
 
 **Bounds on a speed cell** [v_a, v_b] (:meth:`RuleResponse.bounds`): theta_kp lies in
@@ -62,7 +62,10 @@ matrix G [[S, gamma S], [gamma S, S]] is positive semi-definite for gamma in [0,
 that each spans a bounded phase of omega tau_max, tau_max the longest wheel delay at that
 speed, which resolves the delays' oscillation at every faster speed too, plus graded
 panels at every resonance of its exact poles it does not resolve), zero-weight padding
-nodes dropped; the half car's is :func:`~suspopt.spectra.half_car.half_car_grid`.
+nodes dropped.  For a half car whose poles the delay rule resolves (the reference car, with
+or without its seat) these are the nodes of the half car's own default rule
+(``so.half_car_grid``: the delay rule of its wheelbase); one with a lightly damped mode gets
+the graded panels there too.
 """
 
 from __future__ import annotations
@@ -214,7 +217,7 @@ class RuleResponse:
     channels : sequence of Channel
     kinds : sequence of RuleKind
         One per segment kind, built by :func:`model_response` or a model's fast path
-        (:class:`~.half_car_response.HalfCarResponse`).
+        (with its exact transfer polynomials where it has them: :func:`wheel_gains`).
     """
 
     def __init__(self, channels, kinds):
@@ -401,6 +404,48 @@ def _stack_terms(terms, shape):
     return spans, cp
 
 
+def _horner_jw(coeffs, omega):
+    """(Re, Im) of sum_k c_k (j omega)^k: Horner's rule in y = -omega^2 on the even and odd
+    coefficients (real arithmetic); ``coeffs`` (K,), ``omega`` (N,) -> (N,) each."""
+    y = -omega * omega
+
+    def horner(cs):
+        acc = np.zeros_like(omega)
+        for c in cs[::-1]:
+            acc = acc * y + c
+        return acc
+
+    coeffs = np.asarray(coeffs, dtype=np.float64)
+    return horner(coeffs[0::2]), omega * horner(coeffs[1::2])
+
+
+def wheel_gains(model, omega, channels):
+    """(G (C, W, N) complex, s (C, N)) of the channels at s = j omega: the products of their
+    responses to the wheels i, j are H_i conj(H_j) = s G_i conj(G_j) (the pair terms of the
+    module notes are those of G, times s).
+
+    From the model's exact transfer polynomials where it states them
+    (:meth:`~suspopt.models.linear.LinearModel.transfer_polynomials`, H_w = N_w / Delta):
+    G_w = N_w(j omega) and s = 1 / |Delta(j omega)|^2, by Horner's rule in real arithmetic
+    (the half car's form; the report's Eq. 26 with the wheelbase delay); else H from the
+    model's residue form (:func:`suspopt.spectra.modal.frequency_response`) and s = 1.  No
+    solve per frequency either way.
+    """
+    polys = model.transfer_polynomials(tuple(c.output for c in channels))
+    if polys is None:
+        from ..spectra.modal import frequency_response
+
+        rows = [model.output_names.index(c.output) for c in channels]
+        h = np.asarray(frequency_response(model, omega))[rows]
+        return h, np.ones((len(channels), omega.size))
+    gains, scale = [], []
+    for delta, numerators in polys:
+        dr, di = _horner_jw(delta, omega)
+        scale.append(1.0 / (dr * dr + di * di))
+        gains.append([re + 1j * im for re, im in (_horner_jw(n, omega) for n in numerators)])
+    return np.array(gains), np.array(scale)
+
+
 @x64
 def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleResponse:
     """The :class:`RuleResponse` of one design of any LinearModel (module notes).
@@ -408,16 +453,13 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
     ``roads``: the road of each kind (scalar power laws); ``v_lo`` (n_kinds,): each
     kind's lowest speed [m/s] (its rule: the model's default rule at that speed); H(j
     omega) from the model's residue form
-    (:func:`suspopt.spectra.modal.frequency_response`, no solve per frequency).
+    (:func:`suspopt.spectra.modal.frequency_response`, no solve per frequency), or from
+    its exact transfer polynomials where it has them (:func:`wheel_gains`).
     """
-    from ..spectra.modal import frequency_response
-
     if model.shape != ():
         raise SuspoptError(f"a speed plan needs one design; got a batch of shape {model.shape}")
     d = wheel_spacings(model)
     tracks = [w.track for w in model.wheels]
-    names = model.output_names
-    rows = [names.index(c.output) for c in channels]
     kinds, rules = [], {}
     for road, v in zip(roads, np.asarray(v_lo, float), strict=True):
         check_power_law(road)
@@ -426,9 +468,9 @@ def model_response(model, roads, v_lo, channels, band=(0.1, 50.0)) -> RuleRespon
             grid = default_rule(model, float(v), *band)
             keep = np.asarray(grid.weights) > 0
             omega = np.asarray(grid.omega)[keep]
-            h = np.asarray(frequency_response(model, omega))[rows]      # (C, W, N)
+            h, inv = wheel_gains(model, omega, channels)
             wsq = np.array([c.factor * np.asarray(weighting_magnitude_squared(
-                c.weighting, omega / _TWO_PI)) for c in channels])
+                c.weighting, omega / _TWO_PI)) for c in channels]) * inv
             rules[float(v)] = (omega, np.asarray(grid.weights)[keep], h, wsq)
         omega, weights, h, wsq = rules[float(v)]
         g, e = road_factor(road, omega, weights)

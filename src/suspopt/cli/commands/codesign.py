@@ -94,8 +94,8 @@ def edge_text(res, bounds=None) -> str | None:
 def _run_model(model, kind, route, args):
     """Codesign of a model with exposure axes (the half or the full car): its fields in
     ``--bounds`` (default both axles' springs and dampers), its certified seat plan."""
+    from ...models.half_car import default_half_car_box
     from ...trips import codesign
-    from ...trips.half_car_plan import default_half_car_box
 
     bounds = parse_bounds(args.bounds) or default_half_car_box(model)
     res = codesign(model, route, bounds=bounds, scan_points=args.scan_points,
