@@ -420,15 +420,15 @@ def _horner_jw(coeffs, omega):
 
 
 def wheel_gains(model, omega, channels):
-    """(G (C, W, N) complex, s (C, N)) of the channels at s = j omega: the products of their
-    responses to the wheels i, j are H_i conj(H_j) = s G_i conj(G_j) (the pair terms of the
-    module notes are those of G, times s).
+    """(G (C, W, N) complex, c (C, N) real) of the channels at the nodes ``omega`` [rad/s]:
+    the products of their responses to the wheels i, j are H_i conj(H_j) = c G_i conj(G_j)
+    (the pair terms of the module notes are those of G, times c).
 
     From the model's exact transfer polynomials where it states them
     (:meth:`~suspopt.models.linear.LinearModel.transfer_polynomials`, H_w = N_w / Delta):
-    G_w = N_w(j omega) and s = 1 / |Delta(j omega)|^2, by Horner's rule in real arithmetic
-    (the half car's form; the report's Eq. 26 with the wheelbase delay); else H from the
-    model's residue form (:func:`suspopt.spectra.modal.frequency_response`) and s = 1.  No
+    G_w = N_w(j omega) and c = 1 / |Delta(j omega)|^2, by Horner's rule in real arithmetic
+    (the half car's form; the report's Eq. 26 with the wheelbase delay); else G = H from the
+    model's residue form (:func:`suspopt.spectra.modal.frequency_response`) and c = 1.  No
     solve per frequency either way.
     """
     polys = model.transfer_polynomials(tuple(c.output for c in channels))
