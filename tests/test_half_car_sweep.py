@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car import Seat, half_car
-from suspopt.sweeps import half_car as hsw
+from suspopt.spectra import delay_moments as hsw
+from suspopt.sweeps.grid import any_sweep_plan
 
 CAR = so.reference_car()
 HC = half_car(CAR)
@@ -65,7 +66,7 @@ def test_blocks_compile_once_stream_and_pickle(tmp_path):
     kw = dict(road=ROADS["B"], speed=22.22, output=("front_body_accel", "rear_travel"))
     whole = so.sweep(HC, progress=False, **kw, **axes)
     before = hsw.TRACE_COUNT
-    plan = hsw.half_car_sweep_plan(HC, chunk_size=8, **kw, **axes)
+    plan = any_sweep_plan(HC, chunk_size=8, **kw, **axes)
     assert plan.n_blocks == 5
     parts = pd.concat([pickle.loads(pickle.dumps(plan)).block(i) for i in range(plan.n_blocks)])
     assert hsw.TRACE_COUNT - before <= 1

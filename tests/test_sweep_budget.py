@@ -12,7 +12,7 @@ import suspopt as so
 from suspopt import budget
 from suspopt._jax import jnp, x64
 from suspopt.errors import ResourceLimitError, SuspoptError
-from suspopt.sweeps import half_car as hs
+from suspopt.sweeps.grid import any_sweep_plan
 from suspopt.timedomain import simulate as td
 
 
@@ -86,7 +86,7 @@ def _half_plan(n_roads, n_speeds, wheelbase_axis=False, weighting=None, chunk_si
     axes = dict(front_damping=np.linspace(1000.0, 5000.0, 24))
     axes.update(dict(cog_to_front_axle=np.linspace(1.0, 1.2, 3)) if wheelbase_axis
                 else dict(rear_damping=np.linspace(1000.0, 5000.0, 20)))
-    return hs.half_car_sweep_plan(hc, roads, np.linspace(5.0, 30.0, n_speeds),
+    return any_sweep_plan(hc, roads, np.linspace(5.0, 30.0, n_speeds),
                                   weighting=weighting, chunk_size=chunk_size, **axes)
 
 
@@ -132,7 +132,7 @@ def test_automatic_blocks_fit_a_small_budget(front, small_budget, half):
     speeds = np.linspace(5.0, 30.0, 12)
     free = so.sweep(model, roads, speeds, progress=False, **axes)
     small_budget(limit)
-    plan = (hs.half_car_sweep_plan if half else so.sweep_plan)(model, roads, speeds, **axes)
+    plan = (any_sweep_plan if half else so.sweep_plan)(model, roads, speeds, **axes)
     assert plan.block_bytes <= budget.memory_budget()
     assert plan.n_blocks > 1
     streamed = pd_concat([plan.block(i) for i in range(plan.n_blocks)])
@@ -164,7 +164,7 @@ def test_explicit_chunk_size_is_capped_by_the_budget(front, small_budget, half):
     speeds = np.linspace(5.0, 30.0, 10)
     if half:
         model, axes = so.reference_car().half_car(), dict(front_damping=np.linspace(1e3, 5e3, 400))
-        build = hs.half_car_sweep_plan
+        build = any_sweep_plan
     else:
         model, axes = front, dict(damping=np.linspace(1e3, 9e3, 4000))
         build = so.sweep_plan

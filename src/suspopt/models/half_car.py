@@ -88,11 +88,17 @@ from .vehicle import (
 
 __all__ = ["HalfCar", "half_car", "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "Seat",
            "half_car_polynomials", "half_car_response", "half_car_gain_squared",
-           "polynomial_coefficients", "check_half_car_output", "check_half_car"]
+           "polynomial_coefficients", "check_half_car_output", "check_half_car",
+           "SWEEP_OUTPUTS"]
 
 _FIELDS = tuple(HALF_CAR_UNITS)
 _SEAT_FIELDS = ("seat_mass", "seat_stiffness", "seat_damping", "seat_position", "seat_height")
 _SEAT_OUTPUTS = ("seat_accel_z", "seat_accel_x")
+#: Outputs of a half-car sweep when none are named (the seat's are added for a car with one).
+SWEEP_OUTPUTS = ("front_body_accel", "rear_body_accel", "front_tyre_force", "rear_tyre_force",
+                 "front_travel", "rear_travel")
+
+
 def _as_param(value):
     """JAX arrays, tracers and None as they are; anything else float64 numpy, read-only
     and no longer the caller's array (:func:`suspopt.models.vehicle.frozen_param`)."""
@@ -232,6 +238,18 @@ class HalfCar(LinearModel):
         """Broadcast batch shape of all fields."""
         return tuple(np.broadcast_shapes(*(np.shape(getattr(self, n))
                                            for n in self.present_fields())))
+
+    @property
+    def field_units(self) -> dict[str, str]:
+        """Field name -> unit of every HalfCar field (:data:`HALF_CAR_UNITS`; what a sweep
+        may vary)."""
+        return {n: HALF_CAR_UNITS[n] for n in _FIELDS}
+
+    @property
+    def sweep_outputs(self) -> tuple[str, ...]:
+        """The outputs a sweep reports when none are named: per axle body acceleration,
+        tyre force and travel (:data:`SWEEP_OUTPUTS`), and the seat's with a seat."""
+        return SWEEP_OUTPUTS + (_SEAT_OUTPUTS if self.seat_kind != "none" else ())
 
     @property
     def wheelbase(self):

@@ -306,6 +306,15 @@ class LinearModel:
         return dict(self._values)
 
     @property
+    def field_units(self) -> dict[str, str]:
+        """Field name -> unit of every field a sweep may vary (its axis columns' units)."""
+        return {n: f.unit for n, f in self._fields.items()}
+
+    def present_fields(self) -> tuple[str, ...]:
+        """Names of the pytree's leaves, in order (the fields)."""
+        return tuple(self._fields)
+
+    @property
     def wheels(self) -> tuple[Wheel, ...]:
         return self._wheels
 
@@ -341,6 +350,11 @@ class LinearModel:
     @property
     def output_names(self) -> tuple[str, ...]:
         return self._probe()[0]
+
+    @property
+    def sweep_outputs(self) -> tuple[str, ...]:
+        """The outputs a sweep reports when none are named (every output)."""
+        return self.output_names
 
     @property
     def output_units(self) -> dict[str, str]:

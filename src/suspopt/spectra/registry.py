@@ -10,6 +10,10 @@ forms registers them (the quarter car's transfer polynomials in
 every :class:`~suspopt.models.linear.LinearModel` has the generic modal path
 (:mod:`suspopt.spectra.modal`).  No entry point switches on a model's type.
 
+``sweep_kernel`` builds the block kernel of a sweep (:mod:`suspopt.spectra.sweep_kernel`:
+the contract and every LinearModel's modal kernel; the half car's moment form with the
+delay in :mod:`suspopt.spectra.delay_moments`).
+
 The registry also answers which outputs a model has and their units (the key
 ``output_units``), from which the weighting rules follow: an ISO 2631-1 weighting
 applies to translational accelerations [m/s^2] only (ISO 2631-1:1997, sec. 6.4).
@@ -28,7 +32,7 @@ __all__ = ["register_fast_path", "entry_point", "has_entry_point", "output_units
 
 #: The names a model class may register (each a callable; see the module docstring).
 ENTRY_POINTS = ("mean_square", "response_psd", "frequency_response", "seat_exposure",
-                "modes", "state_space", "output_units")
+                "modes", "state_space", "output_units", "sweep_kernel")
 
 _PATHS: dict[type, dict[str, Callable]] = {}
 

@@ -17,7 +17,13 @@ from __future__ import annotations
 
 from .._jax import x64
 from ..errors import SuspoptError
-from . import engine, half_car, kernel  # noqa: F401 - each registers its model's paths
+from . import (  # noqa: F401 - each registers its model's paths
+    delay_moments,
+    engine,
+    half_car,
+    kernel,
+    sweep_kernel,
+)
 from .kernel import rms_of
 from .registry import entry_point
 

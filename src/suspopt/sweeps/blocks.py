@@ -60,6 +60,7 @@ from ..spectra.kernel import (
     road_batch_shape,
     unresolved_designs,
 )
+from ..spectra.sweep_kernel import road_psd
 from ..units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
 __all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS",
@@ -235,20 +236,6 @@ def _block_kernel(counts, axis_values, base, x, quad, gather, scale, log_omega, 
     return jnp.transpose(ms, (1, 0, 2, 3)), jnp.broadcast_to(flags, (size,))
 
 
-@jax.jit
-def _road_psd_jit(road, omega, speed):
-    return road.psd(omega, speed)
-
-
-def road_psd(road, omega, speed) -> np.ndarray:
-    """road.psd(omega, speed) as numpy, jitted for pytree roads (one compile per table size)."""
-    try:
-        g = _road_psd_jit(road, np.asarray(omega, dtype=np.float64), np.float64(speed))
-    except TypeError:  # a road class that is not a pytree: evaluate eagerly
-        g = road.psd(omega, speed)
-    return np.asarray(g, dtype=np.float64)
-
-
 def _quadrature(base, folded, roads, speeds, metrics, grid):
     """(quad matrices, gather indices, speed scales, x = omega^2): numpy.
 
@@ -360,8 +347,9 @@ def _preferred_designs(n_designs: int, n_nodes: int, rows_per_design: int) -> in
 
 # --------------------------------------------------------------------------- plan and blocks
 class BlockLayout:
-    """The block bookkeeping of a sweep plan (quarter car: :class:`SweepPlan`; half car:
-    :class:`~suspopt.sweeps.half_car.HalfCarSweepPlan`): rows, columns, units, block ranges.
+    """The block bookkeeping of a sweep plan (quarter car: :class:`SweepPlan`; any other
+    model: :class:`~suspopt.sweeps.linear.LinearSweepPlan`): rows, columns, units, block
+    ranges.
 
     A subclass is a frozen dataclass with ``axis_names``, ``road_names``, ``roads``,
     ``speeds``, ``speed_kmh``, ``metrics``, ``block_designs`` and ``n_designs``, and the

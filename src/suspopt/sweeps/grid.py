@@ -66,7 +66,6 @@ import numpy as np
 from .._jax import x64
 from ..budget import check_memory
 from ..errors import SuspoptError
-from ..models.half_car import HalfCar
 from ..models.linear import LinearModel
 from ..models.vehicle import QuarterCar
 from ..spectra.kernel import quarter_car_weighting
@@ -79,11 +78,10 @@ from .blocks import (
     metric_name,
     sweep_plan,
 )
-from .half_car import half_car_sweep_plan
 from .linear import linear_sweep_plan
 from .summary import SweepSummary
 
-__all__ = ["sweep", "sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS",
+__all__ = ["sweep", "sweep_plan", "any_sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS",
            "metric_name", "check_axes", "check_roads", "MAX_BLOCK_BYTES"]
 
 
@@ -96,12 +94,12 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
 
     Parameters
     ----------
-    qc : QuarterCar or HalfCar
+    qc : QuarterCar, HalfCar or any LinearModel
         The base design (one design: scalar fields) [SI]; the fields named in
-        ``axes`` are replaced by each of their values.  A
-        :class:`~suspopt.models.half_car.HalfCar` sweeps its own fields and outputs
-        (:mod:`suspopt.sweeps.half_car`; ``weighting`` one name or a mapping
-        output -> name), with the same row order, columns and units.
+        ``axes`` are replaced by each of their values.  Any other model than the
+        quarter car sweeps its own fields and outputs (:mod:`suspopt.sweeps.linear`,
+        through the kernel the spectra registry gives its class; ``weighting`` one
+        name or a mapping output -> name), with the same row order, columns and units.
     road : road or mapping of str -> road
         One road (no ``road`` column) or several by name (a ``road`` column,
         categorical, in mapping order).  Power-law roads use the exact speed
@@ -247,8 +245,7 @@ def _quarter_car_plan(qc, road, speed, output, weighting, *args, **kw):
 
 
 #: The plan builder of each model class (the first of a model's method resolution order).
-_PLANS = {QuarterCar: _quarter_car_plan, HalfCar: half_car_sweep_plan,
-          LinearModel: linear_sweep_plan}
+_PLANS = {QuarterCar: _quarter_car_plan, LinearModel: linear_sweep_plan}
 
 
 def _plan_of(qc, weighting):
@@ -258,6 +255,14 @@ def _plan_of(qc, weighting):
             return _PLANS[cls]
     raise SuspoptError(f"qc = {type(qc).__name__} cannot be swept; a QuarterCar, HalfCar or "
                        "so.LinearModel is required")
+
+
+def any_sweep_plan(model, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
+                   chunk_size=None, speed_kmh=None, **axes):
+    """The validated plan of ``so.sweep(model, ...)`` with these arguments, for any model
+    (``plan.block(i)`` for ``i`` in ``range(plan.n_blocks)`` gives its rows)."""
+    return _plan_of(model, weighting)(model, road, speed, output, weighting, grid, chunk_size,
+                                      speed_kmh, **axes)
 
 
 def _run_blocks(plan: SweepPlan, bar):

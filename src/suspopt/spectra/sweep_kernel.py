@@ -1,0 +1,211 @@
+"""The block kernel of a sweep: a model's mean squares for a block of designs x columns.
+
+A sweep (:mod:`suspopt.sweeps.linear`, one plan type for every model) cuts the designs
+into fixed-size blocks; this module holds what computes one block, asked of the spectra
+registry (:mod:`suspopt.spectra.registry`, entry point ``sweep_kernel``) so that a model
+with closed forms reaches its own fast path (the half car's transfer polynomials with the
+wheelbase delay, :mod:`suspopt.spectra.delay_moments`) and every other
+:class:`~suspopt.models.linear.LinearModel` the modal path here.
+
+The contract: ``sweep_kernel(model, base, corners, axes, speeds, roads, metrics, grid,
+sizer)`` (``base`` the model at the axes' first values, ``corners`` the axis box's
+corners) returns a picklable kernel with ``grid`` (the rule: ``grid`` checked, or the
+model's default for the axis box), ``block_designs``, ``block_bytes(size)``
+[bytes], ``launch(block, count)`` (asynchronous; ``block`` the model of the block's
+designs, padded, ``count`` the real ones) and ``finish(pending, count)`` -> (rms
+(metrics, count, roads, speeds), indices of the designs the rule does not resolve, which
+the plan recomputes by the model's ``mean_square``) and ``compiled_bytes(block)``.
+``sizer(design_bytes, fixed_bytes, preferred, what)`` gives the designs per block
+(:func:`suspopt.sweeps.blocks.size_block`).
+
+The modal kernel is one call of :func:`suspopt.spectra.modal.column_mean_squares`: one
+eigen-decomposition per design (the residue form), the modal sums per design and node
+once, and for every (road, speed, weighting) column::
+
+    E[y^2](d, r, v) = sum_i |h_d(omega_i; tau_v)|^2 G_zr,r(omega_i; v) |W_i|^2 w_i
+
+(a one-wheel model: one matrix product of the designs' |H|^2 with the columns).  The
+rule (grid=None) is :func:`~suspopt.spectra.engine.default_rule` at the slowest speed,
+graded at the exact-pole resonances of a sample of the axis box (its corners and up to
+:data:`POLE_SAMPLE` designs spread over the product); every block's exact poles flag
+the designs it does not resolve (:func:`~suspopt.spectra.resolution.pole_flags`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .._jax import jax, jnp, x64
+from ..errors import SuspoptError
+from ..models.linear import LinearModel
+from . import engine, modal
+from .poles import modes_of_poles
+from .registry import register_fast_path
+from .resolution import pole_flags
+
+__all__ = ["ModalSweepKernel", "modal_sweep_kernel", "linear_block_bytes", "road_psd",
+           "POLE_SAMPLE"]
+
+#: Designs of the axis box whose exact poles grade the default rule (besides the corners).
+POLE_SAMPLE = 64
+#: Target (design x node) elements per block; blocks are padded to a multiple of 8 designs.
+_BLOCK_ELEMENTS = 1 << 21
+
+
+@jax.jit
+def _road_psd_jit(road, omega, speed):
+    return road.psd(omega, speed)
+
+
+def road_psd(road, omega, speed) -> np.ndarray:
+    """road.psd(omega, speed) as numpy, jitted for pytree roads (one compile per table size)."""
+    try:
+        g = _road_psd_jit(road, np.asarray(omega, dtype=np.float64), np.float64(speed))
+    except TypeError:  # a road class that is not a pytree: evaluate eagerly
+        g = road.psd(omega, speed)
+    return np.asarray(g, dtype=np.float64)
+
+
+def linear_block_bytes(size: int, model: LinearModel, n_nodes: int, n_columns: int,
+                       n_metrics: int) -> int:
+    """Estimated working set of one block of ``size`` designs [bytes], 8 bytes a value: the
+    modal sums' products (designs x metrics x wheels x 2n x nodes, 2 arrays), their sums
+    (x metrics x wheels x nodes, 2), the power per column (x columns x metrics x nodes, 3
+    for several wheels, else 1 without the columns) and the rms and host columns."""
+    n, w = model.coordinates, len(model.wheels)
+    per = n_nodes * n_metrics * (4 * n * w + 2 * w)
+    per += n_nodes * n_metrics * (3 * n_columns if w > 1 else 1)
+    per += 4 * n_columns * (n_metrics + 3) + 8 * n * n
+    return 8 * size * per
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ModalSweepKernel:
+    """The modal block kernel of any LinearModel (module docstring); ``q`` (roads x speeds,
+    metrics, N) is G_zr |W|^2 w of each column and metric, ``gamma`` the tracks' coherence
+    per column and ``tau`` (roads x speeds, wheels) the wheels' delays [s]."""
+
+    model: LinearModel
+    grid: object
+    block_designs: int
+    n_roads: int
+    n_speeds: int
+    metrics: tuple
+    q: np.ndarray
+    gamma: np.ndarray
+    tau: np.ndarray
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_device"}
+
+    def block_bytes(self, size: int) -> int:
+        """Working set of a block of ``size`` designs [bytes] (:func:`linear_block_bytes`,
+        plus Q)."""
+        return self.q.nbytes + linear_block_bytes(size, self.model, self.grid.size,
+                                                  self.n_roads * self.n_speeds,
+                                                  len(self.metrics))
+
+    def _arrays(self) -> dict:
+        dev = self.__dict__.get("_device")
+        if dev is None:
+            dev = dict(tau=jnp.asarray(self.tau), omega=jnp.asarray(self.grid.omega),
+                       q=jnp.asarray(self.q), gamma=jnp.asarray(self.gamma),
+                       outputs=tuple(o for o, _ in self.metrics))
+            object.__setattr__(self, "_device", dev)
+        return dev
+
+    def launch(self, block: LinearModel, count: int):
+        """Start the block's mean squares and exact poles (asynchronous; inside ``@x64``)."""
+        d = self._arrays()
+        return modal.column_mean_squares(block, d["tau"], d["omega"], d["q"], d["gamma"],
+                                         d["outputs"], False)
+
+    def finish(self, pending, count: int):
+        """(rms (metrics, count, roads, speeds), designs the rule does not resolve)."""
+        ms, poles, free = pending
+        ms = np.asarray(ms)[:count]                           # (designs, columns, metrics)
+        out = np.sqrt(np.moveaxis(ms, -1, 0)).reshape(len(self.metrics), count, self.n_roads,
+                                                      self.n_speeds)
+        f = pole_flags(np.asarray(poles)[:count], self.grid, np.asarray(free)[:count],
+                       engine.PEAK_GAPS)
+        return out, np.flatnonzero(f["outside"] | f["undamped"] | f["sharp"])
+
+    @x64
+    def compiled_bytes(self, block: LinearModel) -> int:
+        """What XLA allocates for one block [bytes] (``memory_analysis()``; compiles it)."""
+        d = self._arrays()
+        fn = jax.jit(modal.column_mean_squares, static_argnames=("outputs", "paired"))
+        m = fn.lower(block, d["tau"], d["omega"], d["q"], d["gamma"], outputs=d["outputs"],
+                     paired=False).compile().memory_analysis()
+        return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
+
+
+def _sample_modes(model: LinearModel, axes: dict, corners: LinearModel, n_designs: int):
+    """(omega_n, zeta) of the exact poles of the corners and up to POLE_SAMPLE designs."""
+    picks = np.unique(np.linspace(0, n_designs - 1, min(POLE_SAMPLE, n_designs)).astype(int))
+    params, stride = {}, n_designs
+    for name, vals in axes.items():
+        stride //= vals.size
+        params[name] = vals[(picks // stride) % vals.size]
+    sample = model.replace(**params) if params else model
+    om, ze = (np.concatenate([np.reshape(a, (-1, a.shape[-1])) for a in pair])
+              for pair in zip(modes_of_poles(modal.poles(sample)),
+                              modes_of_poles(modal.poles(corners)), strict=True))
+    return om, ze
+
+
+@x64
+def _track_gamma(base: LinearModel, axes, roads, speeds, omega) -> np.ndarray:
+    """The road's coherence between the model's tracks per column (roads x speeds, 1, N)
+    [-] (:func:`~suspopt.spectra.modal.track_coherence`; 1 for a one-track model).  The
+    track separation must not change along a sweep axis (one coherence per column)."""
+    if not modal.track_groups(base)[1]:
+        return np.ones((1, 1, 1))
+    sep = base.track_separation()
+    for name, values in axes.items():
+        for x in (values[0], values[values.size // 2], values[-1]):
+            other = base.replace(**{name: float(x)}).track_separation()
+            if (other is None) != (sep is None) or (
+                    sep is not None and not np.allclose(other, sep, rtol=1e-12, atol=0.0)):
+                raise SuspoptError(f"{name}: the track separation changes along this sweep "
+                                   f"axis ({sep!r} m to {other!r} m), so the road's coherence "
+                                   "between the tracks differs per design; sweep one value "
+                                   "per call")
+    gamma = [np.broadcast_to(modal.track_coherence(base, r, speeds, omega),
+                             (speeds.size, omega.size)) for r in roads]
+    return np.concatenate(gamma)[:, None, :]
+
+
+def modal_sweep_kernel(model: LinearModel, base: LinearModel, corners: LinearModel, axes: dict,
+                       speeds, roads, metrics: tuple, grid, sizer) -> ModalSweepKernel:
+    """The modal kernel of a sweep of ``model`` (one design; ``axes`` field -> 1-D values,
+    ``base`` the model at their first values, ``corners`` the axis box's corners): the
+    rule, the block size and the columns."""
+    n_designs = math.prod(a.size for a in axes.values())
+    if grid is None:
+        grid = engine.default_rule(model, speeds,
+                                   modes=_sample_modes(model, axes, corners, n_designs))
+    else:
+        grid = engine.check_finite_rule(grid)
+    columns = len(roads) * speeds.size
+    q_bytes = 8 * columns * len(metrics) * grid.size
+    one = linear_block_bytes(1, model, grid.size, columns, len(metrics))
+    preferred = max(8, min(-(-n_designs // 8) * 8, _BLOCK_ELEMENTS // grid.size // 8 * 8))
+    size = sizer(one, q_bytes, preferred,
+                 f"{grid.size} nodes x {len(roads)} road(s) x {speeds.size} speed(s)")
+    omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
+    q = np.concatenate([np.asarray(engine.column_psd(r, speeds, omega, weights,
+                                                     tuple(w for _, w in metrics)))
+                        for r in roads])                     # (roads x speeds, metrics, N)
+    gamma = _track_gamma(base, axes, roads, speeds, np.asarray(grid.omega))
+    lag = np.array([max(w.position for w in base.wheels) - w.position for w in base.wheels])
+    v = np.tile(speeds, len(roads))
+    return ModalSweepKernel(model=base, grid=grid, block_designs=size, n_roads=len(roads),
+                            n_speeds=speeds.size, metrics=metrics, q=q, gamma=gamma,
+                            tau=lag[None, :] / v[:, None])
+
+
+register_fast_path(LinearModel, sweep_kernel=modal_sweep_kernel)
