@@ -154,6 +154,25 @@ def test_sweep_dataset_on_cluster_is_the_local_sweep(client, tmp_path):
     assert summary.minimum["sprung_accel_rms"]["value"] == local["sprung_accel_rms"][best]
 
 
+def test_half_car_sweep_on_cluster_is_the_local_sweep(client, tmp_path):
+    """The half car's plan (its registered kernel, spectra/delay_moments.py) pickles to the
+    workers: the dataset and the lazy frame equal the local sweep, bit for bit."""
+    hc = so.reference_car().half_car()
+    kw = dict(road={"smooth": so.PowerLawRoad(1e-6, 2.5), "rough": so.PowerLawRoad(4e-6, 2.0)},
+              speed=[10.0, 25.0], front_damping=np.linspace(1000, 5000, 12),
+              rear_damping=[1500.0, 3000.0], chunk_size=8, progress=False)
+    local = so.sweep(hc, **kw)
+    local["road"] = local["road"].astype(str)
+    out = tmp_path / "hc"
+    summary = so.sweep(hc, scheduler=client, out=out, **kw)
+    assert summary.rows == len(local) and summary.chunks == 3
+    remote = _read_dataset(out)
+    pd.testing.assert_frame_equal(remote[local.columns], local, check_exact=True)
+    got = so.sweep(hc, scheduler=client, **kw).compute()
+    got["road"] = got["road"].astype(str)
+    pd.testing.assert_frame_equal(got.reset_index(drop=True), local, check_exact=True)
+
+
 def test_lazy_dataframe_on_cluster(client):
     qc = so.reference_car().corner("front")
     ddf = so.sweep(qc, scheduler=client, progress=False, **_sweep_kwargs())

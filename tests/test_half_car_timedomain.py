@@ -16,7 +16,7 @@ import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car import HALF_CAR_OUTPUTS, Seat, half_car_gain_squared
 from suspopt.models.half_car_modes import half_car_state_space
-from suspopt.timedomain.half_car import delayed_inputs
+from suspopt.models.half_car_timedomain import delayed_inputs
 
 CAR = so.reference_car()
 A_COG, B_COG = CAR.cog_to_front_axle, CAR.cog_to_rear_axle

@@ -224,7 +224,8 @@ def test_simulate_over_the_budget_is_refused_before_allocating(front, small_budg
 def test_simulate_estimate_bounds_host_and_xla_memory(front, half):
     """tracemalloc (numpy's host arrays) plus XLA's buffers of the scan stay within the
     estimate the budget is checked with."""
-    from suspopt.timedomain import half_car as htd
+    from suspopt.models import half_car_timedomain as htd
+    from suspopt.models import quarter_car_timedomain as qtd
 
     model = (so.reference_car().half_car().replace(front_damping=np.linspace(1e3, 4e3, 6))
              if half else front.replace(damping=np.linspace(1e3, 4e3, 6)))
@@ -247,7 +248,7 @@ def test_simulate_estimate_bounds_host_and_xla_memory(front, half):
             shapes = ((b, 8, 8), (b, 8, 8), (b, 8), (rows - 1, 8))
             return htd._scan.lower(*(jnp.zeros(s) for s in shapes)).compile().memory_analysis()
         shapes = ((b, 4, 4), (b, 4), (b, 4), (b, 4), (n - 1,), (n - 1,))
-        return td._scan.lower(*(jnp.zeros(s) for s in shapes)).compile().memory_analysis()
+        return qtd._scan.lower(*(jnp.zeros(s) for s in shapes)).compile().memory_analysis()
 
     m = scan_memory()
     xla = m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes

@@ -40,7 +40,7 @@ from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
 
 __all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "EXPOSURE_AXES",
-           "TRACKS", "register_model"]
+           "TRACKS", "register_model", "register_simulation", "simulation_of"]
 
 #: ISO 2631-1 axes a model may declare an exposure on (EU 2002/44/EC Annex B: x, y, z).
 EXPOSURE_AXES = ("x", "y", "z")
@@ -526,6 +526,29 @@ def _unflatten_model(aux, children):
     obj._exposure, obj._name = dict(exposure), name
     obj._values = dict(zip(keys, children, strict=True))
     return obj
+
+
+#: Model class -> its exact simulation (:func:`register_simulation`).
+_SIMULATIONS: dict[type, Callable] = {}
+
+
+def register_simulation(model_class: type, simulate: Callable) -> None:
+    """Give ``model_class`` (and its subclasses) its own exact simulation, a fast path of
+    :func:`suspopt.simulate` (a model module registers it at import): ``simulate(model, x,
+    z, dx, speed, outputs, check_budget)`` with the road record (x, z) [m] and its step dx
+    [m] checked, speed v [m/s] one positive number and ``check_budget(n_designs,
+    n_samples, n_states, n_outputs, what)`` refusing a simulation over the memory budget
+    (:func:`suspopt.timedomain.records.simulation_bytes`); returns the DataFrame.  A
+    model without one takes the generic path (:mod:`suspopt.timedomain.linear`)."""
+    _SIMULATIONS[model_class] = simulate
+
+
+def simulation_of(model) -> Callable | None:
+    """The simulation registered for ``model``'s class (nearest in its MRO), else None."""
+    for cls in type(model).__mro__:
+        if cls in _SIMULATIONS:
+            return _SIMULATIONS[cls]
+    return None
 
 
 def register_model(cls: type) -> type:

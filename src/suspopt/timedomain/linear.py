@@ -3,7 +3,7 @@
 The state space of :func:`suspopt.spectra.modal.state_space` (state
 x = (q, q' - M^-1 C_r z_r), input the road under each wheel), x' = A x + B z_r,
 y = C x + D z_r, is discretised exactly for a road that is piecewise linear in time
-under every wheel (:mod:`suspopt.timedomain.simulate`, the quarter car's method):
+under every wheel (:mod:`suspopt.models.quarter_car_timedomain`, the quarter car's method):
 with the augmented state [x, z_r, s] and generator
 G = [[A, B, 0], [0, 0, I], [0, 0, 0]] (s the wheels' road slopes on the step),
 expm(G dt) (``scipy.linalg.expm``; Van Loan, "Computing integrals involving the
@@ -32,7 +32,7 @@ from ..errors import SuspoptError, check_positive
 from ..models.linear import LinearModel
 from ..spectra.engine import check_outputs, max_lag
 from ..spectra.modal import state_space
-from .records import check_track, register_simulator, simulation_bytes
+from .records import check_track, simulation_bytes
 
 __all__ = ["simulate_linear", "discretise_linear"]
 
@@ -141,5 +141,3 @@ def discretise_and_rest(one: LinearModel, names, dt: float, z0):
     p0 = -np.linalg.solve(m, cr @ z0)
     return f, g0, g1, np.concatenate([q0, p0]), c, d
 
-
-register_simulator(LinearModel, simulate_linear)

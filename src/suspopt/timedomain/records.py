@@ -1,43 +1,23 @@
-"""Sampled road records and the registry of simulations (what every simulation shares).
+"""Sampled road records (what every simulation shares).
 
-:func:`check_track` validates a sampled road, :func:`simulation_bytes` sizes a simulation
-before it is allocated, and :func:`register_simulator` lets a model's module give
-:func:`suspopt.simulate` its own exact simulation (the half car's with its wheelbase delay,
-:mod:`suspopt.timedomain.half_car`; any LinearModel's, :mod:`suspopt.timedomain.linear`),
-looked up along the model's class hierarchy; the quarter car's is
-:func:`suspopt.timedomain.simulate.simulate` itself.
+:func:`check_track` validates a sampled road and :func:`simulation_bytes` sizes a
+simulation before it is allocated.  A model's module gives :func:`suspopt.simulate` its
+own exact simulation with :func:`suspopt.models.linear.register_simulation` (the quarter
+car's and the half car's with its wheelbase delay); any other LinearModel's is
+:mod:`suspopt.timedomain.linear`.
 """
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import numpy as np
 
 from ..errors import SuspoptError
 
-__all__ = ["MAX_ROAD_HEIGHT", "check_track", "simulation_bytes", "register_simulator",
-           "simulator"]
+__all__ = ["MAX_ROAD_HEIGHT", "check_track", "simulation_bytes"]
 
 #: Largest road height |z| [m] a sampled track may have (above it the squares of the
 #: responses overflow float64 long before any road is that high: Everest is 8849 m).
 MAX_ROAD_HEIGHT = 1.0e4
-
-_SIMULATORS: dict[type, Callable] = {}
-
-
-def register_simulator(model_class: type, simulate: Callable) -> None:
-    """``simulate(model, x, z, speed, outputs)`` for ``model_class`` and its subclasses."""
-    _SIMULATORS[model_class] = simulate
-
-
-def simulator(model) -> Callable | None:
-    """The simulation registered for ``model``'s class (nearest in its MRO), else None."""
-    for cls in type(model).__mro__:
-        if cls in _SIMULATORS:
-            return _SIMULATORS[cls]
-    return None
-
 
 def simulation_bytes(n_designs: int, n_samples: int, n_states: int, n_outputs: int) -> float:
     """Estimated peak memory of a simulation [bytes], sized before anything is allocated.

@@ -1,4 +1,4 @@
-"""Time domain: random road realisations and exact simulation of the quarter car.
+"""Time domain: random road realisations and :func:`simulate`, every model's simulation.
 
 Road realisations (:func:`road_profile`)
 ----------------------------------------
@@ -24,49 +24,37 @@ on the grid.  The profile is periodic with period N dx.
 with E|A_k|^2 = 2 Phi dOmega: a realisation of a stationary Gaussian process,
 whose mean square then fluctuates from seed to seed like a measured record's.
 
+
 Simulation (:func:`simulate`)
 -----------------------------
-The linear model of :func:`suspopt.models.quarter_car.state_space` (the report's
-Eq. 12, state x = [z_u, z_s, z_u', z_s']), x' = A x + b_1 z_r + b_2 z_r'
-(b_2 = [0, 0, d_t/m_u, 0] carries the tyre damping), is discretised exactly
-for a first-order hold on the road: between samples the road height is the
-straight line through them, z_r(t_k + tau) = z_k + s_k tau with slope
-s_k = (z_{k+1} - z_k) / dt, so the road velocity z_r' = s_k is constant on
-each step.  With the augmented state [x, z_r, s] the generator is
-M = [[A, b_1, b_2], [0, 0, 1], [0, 0, 0]], and expm(M dt)
-(``scipy.linalg.expm``) gives the exact one-step map::
-
-    x_{k+1} = F x_k + g_0 z_k + g_1 s_k,   F = E[:4, :4], g_0 = E[:4, 4], g_1 = E[:4, 5]
-
-which is then iterated in float64 by ``jax.lax.scan`` (a design batch is one
-scan over a stacked state).  The outputs at the sample times are exact
-functions of the state: sprung_accel = A[3] x (no feed-through),
-travel = z_u - z_s, sprung_disp = z_s, unsprung_disp = z_u, and
-tyre_force = c_t (z_r - z_u) + d_t (z_r' - z_u'), where z_r' at a sample (a
-corner of the piecewise-linear road) is taken as the mean of the slopes of the
-two adjacent steps (the central difference; one-sided at the ends).
-
-The motion starts at rest in static equilibrium on the first road height
-(z_u = z_s = z_r(0), velocities 0).
+A model with its own exact simulation registers it (a fast path,
+:func:`suspopt.models.linear.register_simulation`): the quarter car's
+(:mod:`suspopt.models.quarter_car_timedomain`, first-order hold on the road) and the
+half car's (:mod:`suspopt.models.half_car_timedomain`, the rear wheel delayed by L / v,
+exact for any L / dx); any other :class:`~suspopt.models.linear.LinearModel` takes the
+generic path (:mod:`suspopt.timedomain.linear`).  The road record is checked here
+(:func:`~suspopt.timedomain.records.check_track`) and the memory budget with
+:func:`check_simulation_budget`.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
-from ..models.quarter_car import OUTPUTS, check_output, state_space
-from ..models.vehicle import QuarterCar
-from . import half_car, linear  # noqa: F401 - each registers its models' simulation
-from .records import MAX_ROAD_HEIGHT, check_track, simulation_bytes, simulator
+from ..models import half_car_timedomain, quarter_car_timedomain  # noqa: F401 - registrations
+from ..models.linear import LinearModel, simulation_of
+from ..models.quarter_car_timedomain import discretise
+from .linear import simulate_linear
+from .records import MAX_ROAD_HEIGHT, check_track, simulation_bytes
 
 __all__ = ["MAX_ROAD_HEIGHT", "road_profile", "simulate", "discretise", "profile_band",
-           "check_track", "PROFILE_BYTES_PER_SAMPLE", "simulation_bytes"]
+           "check_track", "PROFILE_BYTES_PER_SAMPLE", "simulation_bytes",
+           "check_simulation_budget"]
 
 #: Peak memory of road_profile per profile sample [bytes] (tracemalloc measures 53 B for
 #: "exact", 61 B for "rayleigh": x, z, the half spectrum and its temporaries); a profile
@@ -204,64 +192,22 @@ def road_profile(road, length: float, dx: float, seed=None, band=None,
 
 
 # --------------------------------------------------------------------------- simulation
-
-def discretise(qc: QuarterCar, dt: float):
-    """Exact one-step map of one design for a first-order hold on the road (module docstring).
-
-    Parameters
-    ----------
-    qc : QuarterCar
-        One design (scalar fields) [SI].
-    dt : float
-        Time step [s], > 0.
-
-    Returns
-    -------
-    F : ndarray (4, 4)
-        State transition expm(A dt).
-    g0, g1 : ndarray (4,)
-        Input vectors of the road height z_k [m] and of the step's road
-        slope s_k = (z_{k+1} - z_k) / dt [m/s]: x_{k+1} = F x_k + g0 z_k + g1 s_k.
-    """
-    from scipy.linalg import expm
-
-    check_positive("dt", dt, " [s]")
-    A, B, _, _ = state_space(qc, "sprung_disp")
-    M = np.zeros((6, 6))
-    M[:4, :4] = A
-    M[:4, 4] = B[:, 0]
-    if B.shape[1] == 2:
-        M[:4, 5] = B[:, 1]
-    M[4, 5] = 1.0
-    E = expm(M * float(dt))
-    return E[:4, :4], E[:4, 4].copy(), E[:4, 5].copy()
-
-
-@functools.partial(jax.jit, static_argnames="unroll")
-def _scan(F, g0, g1, x0, z, s, unroll=8):
-    """x_{k+1} = F x_k + g0 z_k + g1 s_k for a batch: F (B,4,4), g (B,4), x0 (B,4); z, s (N-1,)."""
-    def step(x, inp):
-        zk, sk = inp
-        xn = jnp.einsum("bij,bj->bi", F, x) + g0 * zk + g1 * sk
-        return xn, xn
-
-    _, xs = jax.lax.scan(step, x0, (z, s), unroll=unroll)
-    return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, 4)
-
-
 @x64
-def simulate(qc: QuarterCar, x, z, speed, outputs=None):
-    """Simulate the quarter car driving over a sampled road profile (exact, FOH).
+def simulate(qc, x, z, speed, outputs=None):
+    """Simulate a model driving over a sampled road profile (exact, FOH).
 
     Exact discretisation of the linear model for a piecewise-linear road
-    between the samples (module docstring), tyre damping included.  A
-    :class:`~suspopt.models.half_car.HalfCar` is simulated by
-    :func:`suspopt.timedomain.half_car.simulate_half_car` (the rear wheel on
-    the same road L / v later; its own outputs, time grid and start).
+    between the samples, tyre damping included: the simulation the model's class
+    registered (module docstring; the quarter car's,
+    :mod:`suspopt.models.quarter_car_timedomain`; the half car's with the rear wheel
+    on the same road L / v later, its own outputs, time grid and start,
+    :mod:`suspopt.models.half_car_timedomain`), else any LinearModel's
+    (:func:`suspopt.timedomain.linear.simulate_linear`).  Described below for the
+    quarter car.
 
     Parameters
     ----------
-    qc : QuarterCar or HalfCar
+    qc : QuarterCar, HalfCar or any LinearModel
         Parameters [SI]; any field may be an array: the whole batch is
         simulated at once (one ``jax.lax.scan`` over a stacked state).
     x : array_like (N,)
@@ -292,68 +238,23 @@ def simulate(qc: QuarterCar, x, z, speed, outputs=None):
         If the states and outputs (:func:`simulation_bytes`) would exceed the
         memory budget (:mod:`suspopt.budget`); checked before they are allocated.
     """
-    import pandas as pd
-
-    own = simulator(qc)  # a model module's registered simulation (records.register_simulator)
-    if own is not None:
-        return own(qc, x, z, speed, outputs)
-    if not isinstance(qc, QuarterCar):
-        raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel, got "
-                           f"{type(qc).__name__}")
+    fast = simulation_of(qc)  # a model module's exact simulation (models.linear)
+    if fast is None:
+        if not isinstance(qc, LinearModel):
+            raise SuspoptError(f"qc must be a QuarterCar, a HalfCar or a LinearModel, got "
+                               f"{type(qc).__name__}")
+        return simulate_linear(qc, x, z, speed, outputs)
     check_positive("speed", speed, " [m/s]")
     if np.ndim(speed) != 0:
         raise SuspoptError("speed must be one number [m/s] (one record); simulate several "
                            "speeds one by one")
-    names = tuple(OUTPUTS) if outputs is None else tuple(check_output(o) for o in outputs)
     x, z, dx = check_track(x, z)
-    speed = float(speed)
-    dt = dx / speed
-    shape = qc.shape
-    n_designs = int(np.prod(shape))
-    check_memory(simulation_bytes(n_designs, x.size, 4, len(names)),
-                 f"a simulation of {n_designs} design(s) x {x.size} samples x {len(names)} "
-                 "output(s)", "simulate fewer designs at a time, fewer outputs or a shorter "
-                 "record")
-    b = qc.broadcast()
-    flat = {f: np.asarray(getattr(b, f), dtype=np.float64).reshape(-1)
-            for f in QuarterCar.field_names()}
-    F = np.empty((n_designs, 4, 4))
-    g0 = np.empty((n_designs, 4))
-    g1 = np.empty((n_designs, 4))
-    for i in range(n_designs):
-        one = QuarterCar(**{f: flat[f][i] for f in flat})
-        F[i], g0[i], g1[i] = discretise(one, dt)
-    slope = np.diff(z) / dt  # road velocity on each step [m/s]
-    x0 = np.zeros((n_designs, 4))
-    x0[:, 0] = x0[:, 1] = z[0]
-    states = np.asarray(_scan(jnp.asarray(F), jnp.asarray(g0), jnp.asarray(g1),
-                              jnp.asarray(x0), jnp.asarray(z[:-1]), jnp.asarray(slope)))
-    states = np.moveaxis(states, 1, 0)  # (B, N, 4)
-    zu, zs, vu, vs = (states[..., i] for i in range(4))
-    m_s, c_s, d_s = (flat[f][:, None] for f in ("sprung_mass", "spring_stiffness", "damping"))
-    c_t, d_t = flat["tyre_stiffness"][:, None], flat["tyre_damping"][:, None]
-    cols = {}
-    for name in names:
-        if name == "sprung_accel":
-            cols[name] = (c_s * (zu - zs) + d_s * (vu - vs)) / m_s
-        elif name == "travel":
-            cols[name] = zu - zs
-        elif name == "sprung_disp":
-            cols[name] = zs
-        elif name == "unsprung_disp":
-            cols[name] = zu
-        else:  # tyre_force
-            zr_dot = np.empty_like(z)
-            zr_dot[1:-1] = 0.5 * (slope[1:] + slope[:-1])
-            zr_dot[0], zr_dot[-1] = slope[0], slope[-1]
-            cols[name] = c_t * (z - zu) + d_t * (zr_dot - vu)
-    time = (x - x[0]) / speed
-    n = x.size
-    if shape == ():
-        df = pd.DataFrame({"time": time, **{k: v[0] for k, v in cols.items()}})
-    else:
-        df = pd.DataFrame({"design": np.repeat(np.arange(n_designs), n),
-                           "time": np.tile(time, n_designs),
-                           **{k: v.reshape(-1) for k, v in cols.items()}})
-    df.attrs.update(batch_shape=shape, dt=dt, speed=speed)
-    return df
+    return fast(qc, x, z, dx, float(speed), outputs, check_simulation_budget)
+
+
+def check_simulation_budget(n_designs: int, n_samples: int, n_states: int, n_outputs: int,
+                            what: str) -> None:
+    """ResourceLimitError when a simulation (:func:`simulation_bytes`) would exceed the
+    memory budget (:mod:`suspopt.budget`); ``what`` describes it."""
+    check_memory(simulation_bytes(n_designs, n_samples, n_states, n_outputs), what,
+                 "simulate fewer designs at a time, fewer outputs or a shorter record")

@@ -1,5 +1,8 @@
 """Time domain of the half car: exact simulation with the wheelbase delay.
 
+A fast path of :func:`suspopt.simulate` (registered here:
+:func:`~suspopt.models.linear.register_simulation`).
+
 The road and its delay
 ----------------------
 The road is the piecewise-linear line through the samples (x_j, z_j), as for
@@ -53,11 +56,10 @@ import math
 import numpy as np
 
 from .._jax import jax, jnp, x64
-from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
-from ..models.half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
-from ..models.half_car_modes import half_car_state_space
-from .records import check_track, register_simulator, simulation_bytes
+from .half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
+from .half_car_modes import half_car_state_space
+from .linear import register_simulation
 
 __all__ = ["simulate_half_car", "discretise_half_car", "delayed_inputs"]
 
@@ -206,8 +208,11 @@ def _output_names(hc: HalfCar, outputs) -> tuple[str, ...]:
 
 
 @x64
-def simulate_half_car(hc: HalfCar, x, z, speed, outputs=None):
+def simulate_half_car(hc: HalfCar, x, z, dx: float, speed: float, outputs, check_budget):
     """Simulate the half car over a sampled road, the rear wheel delayed by L / v (exact).
+
+    The contract of :func:`~suspopt.models.linear.register_simulation`: the track checked,
+    ``dx`` its step [m], ``check_budget`` the memory budget's check.
 
     Parameters
     ----------
@@ -248,19 +253,12 @@ def simulate_half_car(hc: HalfCar, x, z, speed, outputs=None):
     import pandas as pd
 
     check_half_car(hc)
-    check_positive("speed", speed, " [m/s]")
-    if np.ndim(speed) != 0:
-        raise SuspoptError("speed must be one number [m/s] (one record); simulate several "
-                           "speeds one by one")
     names = _output_names(hc, outputs)
-    x, z, dx = check_track(x, z)
-    speed = float(speed)
     n_designs = int(np.prod(hc.shape))
     states = 10 if hc.seat_kind == "compliant" else 8
-    check_memory(simulation_bytes(n_designs, x.size, states, len(names)),
+    check_budget(n_designs, x.size, states, len(names),
                  f"a half-car simulation of {n_designs} design(s) x {x.size} samples x "
-                 f"{len(names)} output(s)", "simulate fewer designs at a time, fewer outputs "
-                 "or a shorter record")
+                 f"{len(names)} output(s)")
     ones, wheelbase = _designs(hc)
     inp = delayed_inputs(z, dx, wheelbase, speed)
     systems = [half_car_state_space(one) for one in ones]
@@ -290,4 +288,4 @@ def simulate_half_car(hc: HalfCar, x, z, speed, outputs=None):
     return df
 
 
-register_simulator(HalfCar, simulate_half_car)
+register_simulation(HalfCar, simulate_half_car)
