@@ -103,3 +103,25 @@ def test_fuzz_sweep_rows_equal_rms(d, v):
     for k, dk in enumerate(d):
         ref = so.rms(HC.replace(rear_damping=dk), ROADS["A"], v, "front_body_accel")
         assert df["front_body_accel_rms"].iloc[k] == pytest.approx(ref, rel=1e-12)
+
+
+def test_registered_fast_path_equals_the_generic_modal_kernel():
+    """The half car's sweep reaches its moment-form kernel through the spectra registry
+    (entry point sweep_kernel); on the same rule the generic modal kernel of any
+    LinearModel gives the same rows to 1e-10 (the oracle: an independent path).  (The
+    seatless reference car, dynamic index 1, has nearly repeated poles; there the modal
+    residue form agrees to ~4e-8 only.)"""
+    import dataclasses
+
+    from suspopt.spectra.delay_moments import DelayMomentKernel
+    from suspopt.spectra.sweep_kernel import ModalSweepKernel, modal_sweep_kernel
+
+    axes = dict(front_damping=np.array([1500.0, 4000.0]), rear_damping=np.array([2e3, 3e3]))
+    plan = any_sweep_plan(HCS, ROADS, np.array([10.0, 25.0]), output=OUTS, weighting=W, **axes)
+    assert isinstance(plan.kernel, DelayMomentKernel)
+    modal = modal_sweep_kernel(HCS, plan.model, plan.model, axes, plan.speeds, plan.roads,
+                               plan.metrics, plan.grid, lambda *a: plan.block_designs)
+    assert isinstance(modal, ModalSweepKernel)
+    generic = dataclasses.replace(plan, kernel=modal)
+    fast, slow = plan.block_values(0), generic.block_values(0)
+    np.testing.assert_allclose(fast, slow, rtol=1e-10, atol=0)
