@@ -70,10 +70,12 @@ from .half_car_dynamics import (
     HALF_CAR_DYNAMICS,
     HALF_CAR_EXPOSURE,
     HALF_CAR_FIELDS,
+    HALF_CAR_OPTIMISE,
     HALF_CAR_OUTPUTS,
     HALF_CAR_UNITS,
     KIND_FIELDS,
     check_half_car_field,
+    check_half_car_field_name,
 )
 from .linear import LinearModel, Wheel
 from .polynomial_ops import PolynomialOps
@@ -314,6 +316,21 @@ class HalfCar(LinearModel):
     def check_output(self, name) -> str:
         """``name`` if this car has that output (:func:`check_half_car_output`)."""
         return check_half_car_output(self, name)
+
+    def check_field(self, name) -> str:
+        """``name`` if this car has that field (a seat's need that seat)."""
+        return check_half_car_field_name(name, self.seat_kind)
+
+    def known_fields(self) -> tuple[str, ...]:
+        return _FIELDS
+
+    def known_outputs(self) -> dict[str, str]:
+        return dict(HALF_CAR_OUTPUTS)
+
+    def optimise_defaults(self) -> dict:
+        """:data:`~suspopt.models.half_car_dynamics.HALF_CAR_OPTIMISE` (the seat's outputs
+        shown for a car with a seat)."""
+        return {**HALF_CAR_OPTIMISE, "shown": HALF_CAR_OPTIMISE["shown"][self.seat_kind]}
 
 
 def _one_position(name: str, value) -> float:

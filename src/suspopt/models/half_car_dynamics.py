@@ -31,7 +31,7 @@ height theta'' (ISO 2631-1 clause 5 axes, as the closed forms).
 from __future__ import annotations
 
 from .._jax import jnp
-from ..errors import check_finite, check_nonnegative, check_positive
+from ..errors import SuspoptError, check_finite, check_nonnegative, check_positive
 from .linear import Field, Output, SecondOrder
 from .vehicle import (
     HALF_CAR_DATA_RANGES,
@@ -42,7 +42,8 @@ from .vehicle import (
 )
 
 __all__ = ["HALF_CAR_FIELDS", "HALF_CAR_DYNAMICS", "HALF_CAR_EXPOSURE", "KIND_FIELDS",
-           "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "check_half_car_field"]
+           "HALF_CAR_OUTPUTS", "HALF_CAR_UNITS", "check_half_car_field", "HALF_CAR_OPTIMISE",
+           "check_half_car_field_name"]
 
 #: Output names and their units (per metre of road displacement in the responses).
 HALF_CAR_OUTPUTS = {
@@ -112,12 +113,12 @@ HALF_CAR_FIELDS = {
     "cog_to_rear_axle": Field(1.605, "m", (1e-3, 30.0)),
     **_wheel("unsprung_mass", 46.25, 46.25, "kg", "unsprung_mass"),
     **_wheel("spring_stiffness", 30800.0, 29900.0, "N/m", "spring_stiffness"),
-    **_wheel("damping", 4500.0, 3500.0, "N s/m", "damping"),
+    **_wheel("damping", 4500.0, 3500.0, "Ns/m", "damping"),
     **_wheel("tyre_stiffness", 230000.0, 230000.0, "N/m", "tyre_stiffness"),
-    **_wheel("tyre_damping", 0.0, 0.0, "N s/m", "tyre_damping"),
+    **_wheel("tyre_damping", 0.0, 0.0, "Ns/m", "tyre_damping"),
     "seat_mass": Field(80.0, "kg", HALF_CAR_DATA_RANGES["seat.mass"]),
     "seat_stiffness": Field(50000.0, "N/m", HALF_CAR_DATA_RANGES["seat.stiffness"]),
-    "seat_damping": Field(1000.0, "N s/m", HALF_CAR_DATA_RANGES["seat.damping"]),
+    "seat_damping": Field(1000.0, "Ns/m", HALF_CAR_DATA_RANGES["seat.damping"]),
     "seat_position": Field(0.0, "m", (-30.0, 30.0)),
     "seat_height": Field(0.6, "m", HALF_CAR_DATA_RANGES["seat.height"]),
 }
@@ -208,3 +209,34 @@ HALF_CAR_EXPOSURE = {"none": {"z": ("front_body_accel", "Wk", 1.0)},
                      "rigid": {"z": ("seat_accel_z", "Wk", 1.0),
                                "x": ("seat_accel_x", "Wd", 1.4)}}
 HALF_CAR_EXPOSURE["compliant"] = HALF_CAR_EXPOSURE["rigid"]
+
+
+#: What the optimisers take for an argument not given
+#: (:meth:`~suspopt.models.linear.LinearModel.optimise_defaults`): the front damper, the
+#: body over a damper's axle (the seat for its own), the front axle's spring and damper
+#: and its body against its tyre, every output but heave and pitch shown with a front.
+HALF_CAR_OPTIMISE = {
+    "field": "front_damping",
+    "objective": {"front_damping": "front_body_accel", "rear_damping": "rear_body_accel",
+                  "seat_damping": "seat_accel_z"},
+    "study_fields": ("front_damping", "rear_damping", "seat_damping"),
+    "box": ("front_spring_stiffness", "front_damping"),
+    "objectives": ("front_body_accel", "front_tyre_force"),
+    "shown": {"none": tuple(o for o in HALF_CAR_OUTPUTS if o.startswith(("front", "rear")))},
+}
+HALF_CAR_OPTIMISE["shown"]["rigid"] = HALF_CAR_OPTIMISE["shown"]["compliant"] = tuple(
+    o for o in HALF_CAR_OUTPUTS if o.startswith(("front", "rear", "seat")))
+
+
+def check_half_car_field_name(name, kind: str) -> str:
+    """``name`` if a half car with a seat of ``kind`` has that field, else SuspoptError
+    saying why (unknown, or a seat's field the seat lacks)."""
+    if not isinstance(name, str) or name not in HALF_CAR_FIELDS:
+        raise SuspoptError(f"field = {name!r} is not a field of HalfCar; its fields are "
+                           f"{', '.join(KIND_FIELDS[kind])}")
+    if name not in KIND_FIELDS[kind]:
+        need = "a compliant seat (seat_stiffness given)" if name in (
+            "seat_stiffness", "seat_damping") else "a seat (seat_mass given)"
+        raise SuspoptError(f"field = {name!r} needs {need}; this HalfCar does not have it "
+                           f"(seat: {kind}); its fields are {', '.join(KIND_FIELDS[kind])}")
+    return name

@@ -358,6 +358,38 @@ class LinearModel:
                                f"its outputs are {', '.join(names)}")
         return name
 
+    def check_field(self, name) -> str:
+        """``name`` if the model has that field, else :class:`SuspoptError` naming it.
+
+        A model module may override this to say why a field is missing (a seat's field
+        of a car without that seat)."""
+        if not isinstance(name, str) or name not in self._fields:
+            raise SuspoptError(f"field = {describe(name)} is not a field of {self._name}; its "
+                               f"fields are {', '.join(self._fields)}")
+        return name
+
+    def known_fields(self) -> tuple[str, ...]:
+        """Every field name a model of this kind may have, present or not (a model module
+        whose structure drops fields overrides it); names outside it are unknown."""
+        return tuple(self._fields)
+
+    def known_outputs(self) -> dict[str, str]:
+        """Every output a model of this kind may have -> unit, present or not (a model module
+        whose structure drops outputs, a seat's, overrides it)."""
+        return self.output_units
+
+    def optimise_defaults(self) -> dict:
+        """What the optimisers take for an argument not given (none by default).
+
+        Keys a model module may give: ``"field"`` (the field ``so.optimal_damping``
+        varies), ``"objective"`` (field -> the output it minimises; else the output of
+        the exposure axis z), ``"study_fields"`` (fields whose interval, when none is
+        given, is the reference study's: :mod:`suspopt.optimise.reference_study`),
+        ``"box"`` (the fields of a front's box), ``"objectives"`` (a front's two) and
+        ``"shown"`` (the outputs shown with a front; else every output).
+        """
+        return {}
+
     def track_separation(self):
         """Lateral separation B [m] of the left and right wheel tracks, per design.
 

@@ -9,4 +9,4 @@ The modules that register an implementation are imported here, so the registries
 complete whenever any optimiser is imported.
 """
 
-from . import damping, design, front, half_car_damping, half_car_front  # noqa: F401 - registries
+from . import damping, design, front  # noqa: F401 - registries

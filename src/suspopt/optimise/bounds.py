@@ -1,11 +1,11 @@
 """Design bounds and optimiser settings: one validator each.
 
 The optimisers (:mod:`suspopt.optimise.damping`, :mod:`suspopt.optimise.pareto`, the
-co-design in :mod:`suspopt.trips`) search boxes of QuarterCar (or HalfCar)
-fields, minimise named outputs under limits on others and take counts (scan
-nodes, front points, iterations) and tolerances.  Each of these inputs is
-validated here, once, with messages that name the field, the value given and
-what is allowed (no numpy reprs).
+co-design in :mod:`suspopt.trips`) search boxes of QuarterCar fields (any other model's:
+:func:`suspopt.optimise.design.check_model_box`, from its declared fields), minimise
+named outputs under limits on others and take counts (scan nodes, front points,
+iterations) and tolerances.  Each of these inputs is validated here, once, with
+messages that name the field, the value given and what is allowed (no numpy reprs).
 """
 
 from __future__ import annotations
@@ -14,17 +14,12 @@ import math
 import numbers
 from collections.abc import Mapping, Sequence
 
-import numpy as np
-
 from ..errors import SuspoptError, check_positive
 from ..models.vehicle import QUARTER_CAR_RANGES, check_range
 from ..units import QUARTER_CAR_UNITS
 
 __all__ = ["check_pair", "check_bounds", "check_design_box", "check_count", "check_tolerance",
-           "check_objectives", "check_constraints", "check_half_car_box", "SIGNED_FIELDS"]
-
-#: HalfCar fields of either sign (their bounds need only lo < hi; the HalfCar checks the rest).
-SIGNED_FIELDS = ("seat_position", "seat_height")
+           "check_objectives", "check_constraints"]
 
 
 def _show(value) -> str:
@@ -242,48 +237,3 @@ def check_pair(name: str, bounds, unit: str) -> tuple[float, float]:
     if not lo < hi:
         raise SuspoptError(f"bounds for {name} = ({lo!r}, {hi!r}): lo must be < hi [{unit}]")
     return lo, hi
-
-
-def check_half_car_box(hc, bounds) -> dict[str, tuple[float, float]]:
-    """Validate a design box of a HalfCar: a non-empty mapping field -> (lo, hi) [SI].
-
-    Names must be fields ``hc`` has (a seat's need a seat, ``seat_stiffness`` a
-    compliant one); each interval is checked by :func:`check_bounds` in the
-    field's unit (:data:`suspopt.models.half_car.HALF_CAR_UNITS`), or for
-    :data:`SIGNED_FIELDS` as finite lo < hi; then the box's corners are built
-    as a HalfCar, which checks signs, physical ranges and the seat between the
-    axles (each linear in a field, so the corners bound the box).
-
-    Returns
-    -------
-    dict
-        field -> (lo, hi), in the HalfCar's field order.
-    """
-    from ..models.half_car import HALF_CAR_UNITS, HalfCar
-
-    present = hc.present_fields()
-    if hc.seat_kind == "none":  # the seat's placeholders (damping 0, position 0) are no fields
-        present = tuple(f for f in present if not f.startswith("seat_"))
-    if not isinstance(bounds, Mapping) or not bounds:
-        raise SuspoptError(f"bounds = {_show(bounds)} must be a non-empty dict field -> "
-                           f"(lo, hi); fields: {', '.join(present)}")
-    unknown = [f for f in bounds if f not in HALF_CAR_UNITS]
-    if unknown:
-        raise SuspoptError(f"unknown field(s) in bounds: {', '.join(map(repr, unknown))}; "
-                           f"allowed: {', '.join(present)}")
-    absent = [f for f in bounds if f not in present]
-    if absent:
-        raise SuspoptError(f"bounds name {absent[0]!r}, which this HalfCar does not have "
-                           f"(seat: {hc.seat_kind}); allowed: {', '.join(present)}")
-    box = {}
-    for f in HalfCar.field_names():
-        if f in bounds:
-            check = check_pair if f in SIGNED_FIELDS else check_bounds
-            box[f] = check(f, bounds[f], HALF_CAR_UNITS[f])
-    corners = np.meshgrid(*[np.array(v) for v in box.values()], indexing="ij")
-    try:
-        hc.replace(**{f: c.reshape(-1) for f, c in zip(box, corners, strict=True)})
-    except SuspoptError as exc:
-        raise SuspoptError(f"bounds {', '.join(f'{f} {lo:g}..{hi:g}' for f, (lo, hi) in box.items())}"  # noqa: E501
-                           f": {exc}") from None
-    return box

@@ -270,12 +270,13 @@ def optimal_damping(model, road, speed, objective: str | None = None, bounds=Non
       (closed-form transfer functions, :mod:`suspopt.spectra.kernel`; the batch
       shape is :func:`~suspopt.spectra.kernel.batch_shape`'s, so a tabulated road
       is one road and ``speed`` may be an array);
-    * a :class:`~suspopt.models.half_car.HalfCar`: ``field`` "front_damping" (the
-      default), "rear_damping" or "seat_damping", the wheelbase delay included
-      (:func:`suspopt.optimise.half_car_damping.half_car_optimal_damping`);
-    * any other :class:`~suspopt.models.linear.LinearModel`: any one of its
-      fields (``field`` required), the mean squares of the modal form
-      (:func:`suspopt.optimise.design.model_optimal_damping`), one speed.
+    * any other :class:`~suspopt.models.linear.LinearModel` (a
+      :class:`~suspopt.models.half_car.HalfCar` too): any one of its fields, one
+      speed (:func:`suspopt.optimise.design.model_optimal_damping`); the mean squares
+      of the closed form registered for its class (the half car's, with the
+      wheelbase delay), else of the modal form; what is not given from the model's
+      ``optimise_defaults`` (a HalfCar: ``field`` "front_damping", the body over the
+      damper's axle or the seat, the report's 1000-9000 Ns/m).
 
     An optimum on a bound (f' >= 0 at the lower bound or f' <= 0 at the upper
     one, e.g. travel, which falls monotonically with damping) is returned as
@@ -307,9 +308,9 @@ def optimal_damping(model, road, speed, objective: str | None = None, bounds=Non
         HalfCar and LinearModel, one name (applied to an m/s^2 objective) or a
         mapping output -> name (e.g. ``{"seat_accel_z": "Wk"}``).
     grid : FrequencyGrid, optional
-        Quadrature rule; default the model's accurate rule (a HalfCar's:
-        :func:`~suspopt.spectra.half_car.half_car_grid`; a LinearModel's:
-        :func:`~suspopt.optimise.design.model_rule`).
+        Quadrature rule; default the model's accurate rule (a LinearModel's:
+        :func:`~suspopt.optimise.design.model_rule`, the default rule registered for
+        its class, e.g. the half car's delay rule).
         ``FrequencyGrid.uniform()`` is the report's 4991-point Riemann sum.
     n_scan : int
         Nodes of the bracketing scan (a whole number >= 3).

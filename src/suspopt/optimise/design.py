@@ -43,10 +43,10 @@ from ..errors import SuspoptError, describe
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from ..models.linear import LinearModel
 from ..spectra import modal
-from ..spectra.engine import default_rule
-from ..spectra.engine import mean_square as engine_mean_square
 from ..spectra.grid import FrequencyGrid, check_grid
 from ..spectra.kernel import check_road, check_speed
+from ..spectra.registry import entry_point, has_entry_point
+from ..spectra.response import mean_square as entry_mean_square
 from .bounds import check_count, check_pair, check_tolerance
 from .damping import (
     OPTIMAL_DAMPING,
@@ -54,11 +54,12 @@ from .damping import (
     bracketed_minimum,
     damping_result,
 )
+from .reference_study import study_interval
 
-__all__ = ["FieldDesign", "ModelDesign", "model_ms_jvp", "traced_replace", "minimise_field",
-           "check_model_field", "check_model_output", "check_model_weighting",
+__all__ = ["FieldDesign", "ModelDesign", "model_ms_jvp", "fast_ms_jvp", "traced_replace",
+           "minimise_field", "check_model_field", "check_model_output", "check_model_weighting",
            "check_field_interval", "check_model_box", "model_rule", "model_optimal_damping",
-           "FD_STEP", "ACCELERATION_UNITS"]
+           "check_model_speed", "FD_STEP", "ACCELERATION_UNITS"]
 
 #: Bytes per design, quadrature node and coordinate of one kernel call (three values of
 #: the field, value and derivative of the modal sums) -- a bound for the memory check.
@@ -71,19 +72,34 @@ ACCELERATION_UNITS = ("m/s^2", "m/s2", "m s^-2")
 
 
 def check_model_field(model: LinearModel, field, what: str = "field") -> str:
-    """``field`` if ``model`` has it, else a SuspoptError naming it and the model's fields."""
-    if not isinstance(field, str) or field not in model.fields:
-        raise SuspoptError(f"{what} = {describe(field)} is not a field of {model.name}; its "
-                           f"fields are {', '.join(model.fields)}")
-    return field
+    """``field`` if ``model`` has it, else a SuspoptError naming it and the model's fields
+    (the model's own reason, :meth:`~suspopt.models.linear.LinearModel.check_field`)."""
+    try:
+        return model.check_field(field)
+    except SuspoptError as exc:
+        if what == "field":
+            raise
+        raise SuspoptError(f"{what}: {exc}") from None
 
 
 def check_model_output(model: LinearModel, name, what: str = "objective") -> str:
-    """``name`` if ``model`` has that output, else a SuspoptError naming it and the outputs."""
-    if not isinstance(name, str) or name not in model.output_names:
-        raise SuspoptError(f"{what} = {describe(name)} is not an output of {model.name}; its "
-                           f"outputs are {', '.join(model.output_names)}")
-    return name
+    """``name`` if ``model`` has that output, else a SuspoptError naming it and the outputs
+    (the model's own reason, :meth:`~suspopt.models.linear.LinearModel.check_output`)."""
+    try:
+        return model.check_output(name)
+    except SuspoptError as exc:
+        raise SuspoptError(f"{what}: {exc}") from None
+
+
+def check_model_speed(model: LinearModel, speed) -> float:
+    """One speed [m/s] (> 0, finite) for an optimisation of ``model``."""
+    if speed is None:
+        raise SuspoptError(f"speed is None; the response of {model.name} depends on the speed "
+                           "(the wheels' delays, the road's spectrum): give speed [m/s]")
+    if np.ndim(speed) != 0:
+        raise SuspoptError(f"speed = {describe(speed)}: {model.name} is optimised at one "
+                           "speed [m/s]; call once per speed (a front needs one value)")
+    return float(check_speed(speed))
 
 
 def check_model_weighting(model: LinearModel, weighting, outputs) -> dict[str, str]:
@@ -97,14 +113,18 @@ def check_model_weighting(model: LinearModel, weighting, outputs) -> dict[str, s
     units = model.output_units
     if isinstance(weighting, str):
         if weighting not in WEIGHTINGS:
-            raise SuspoptError(f"weighting = {weighting!r} is not an ISO 2631-1 weighting; "
-                               f"allowed: None, {', '.join(WEIGHTINGS)}")
+            raise SuspoptError(f"weighting = {weighting!r} is not known; allowed: None, "
+                               f"{', '.join(WEIGHTINGS)} (the ISO 2631-1 weightings)")
         return {o: weighting for o in outputs if units[o] in ACCELERATION_UNITS}
     if not isinstance(weighting, Mapping):
         raise SuspoptError(f"weighting = {describe(weighting)}: give None, one ISO 2631-1 name "
                            "or a dict output -> name")
     for o, w in weighting.items():
         check_model_output(model, o, "weighting names output")
+        if units[o] not in ACCELERATION_UNITS:
+            accel = [n for n, u in units.items() if u in ACCELERATION_UNITS]
+            raise SuspoptError(f"weighting names output {o!r} [{units[o]}]; a weighting "
+                               f"applies to accelerations only: {', '.join(accel)}")
         if w is not None and w not in WEIGHTINGS:
             raise SuspoptError(f"weighting[{o!r}] = {describe(w)} is not an ISO 2631-1 "
                                f"weighting; allowed: None, {', '.join(WEIGHTINGS)}")
@@ -120,6 +140,8 @@ def check_field_interval(model: LinearModel, field: str, bounds=None) -> tuple[f
     for dampings).
     """
     spec = model.fields[field]
+    if bounds is None and field in model.optimise_defaults().get("study_fields", ()):
+        bounds = study_interval(model, field)
     if bounds is None:
         if spec.bounds is None or not all(math.isfinite(b) for b in spec.bounds) \
                 or not spec.bounds[0] < spec.bounds[1]:
@@ -138,23 +160,42 @@ def check_field_interval(model: LinearModel, field: str, bounds=None) -> tuple[f
 
 
 def check_model_box(model: LinearModel, bounds) -> dict[str, tuple[float, float]]:
-    """A design box of ``model``: a non-empty mapping field -> (lo, hi), in field order."""
+    """A design box of ``model``: a non-empty mapping field -> (lo, hi), in field order.
+
+    Names the model does not know are refused together; a known one it lacks with its
+    reason (:meth:`~suspopt.models.linear.LinearModel.check_field`); each interval inside
+    its field's range (:func:`check_field_interval`); and the box's corners must make a
+    model (its checks between fields, e.g. a seat between the axles: each linear in a
+    field, so the corners bound the box).
+    """
     if not isinstance(bounds, Mapping) or not bounds:
         raise SuspoptError(f"bounds = {describe(bounds)} must be a non-empty dict field -> "
                            f"(lo, hi); fields: {', '.join(model.fields)}")
+    unknown = [f for f in bounds if f not in model.known_fields()]
+    if unknown:
+        raise SuspoptError(f"unknown field(s) in bounds: {', '.join(map(repr, unknown))}; "
+                           f"allowed: {', '.join(model.fields)}")
     for f in bounds:
         check_model_field(model, f, "bounds name")
-    return {f: check_field_interval(model, f, bounds[f]) for f in model.fields if f in bounds}
+    box = {f: check_field_interval(model, f, bounds[f]) for f in model.fields if f in bounds}
+    corners = np.meshgrid(*[np.array(v) for v in box.values()], indexing="ij")
+    try:
+        model.replace(**{f: c.reshape(-1) for f, c in zip(box, corners, strict=True)})
+    except SuspoptError as exc:
+        raise SuspoptError(f"bounds {', '.join(f'{f} {lo:g}..{hi:g}' for f, (lo, hi) in box.items())}"  # noqa: E501
+                           f": {exc}") from None
+    return box
 
 
 def model_rule(model: LinearModel, speed, grid=None, box=None, points: int = 3
                ) -> FrequencyGrid:
     """The quadrature rule of an optimisation of ``model`` at ``speed`` [m/s].
 
-    ``grid`` given: checked (a finite band).  None: the engine's default rule
-    (:func:`suspopt.spectra.engine.default_rule`: the delay rule plus graded panels at
-    every resonance it does not resolve, from the exact poles) of the designs the
-    optimiser will visit, sampled as ``model`` with each field of ``box`` (field ->
+    ``grid`` given: checked (a finite band).  None: the model's default rule (the
+    ``default_rule`` registered for its class, :mod:`suspopt.spectra.registry`; a
+    LinearModel's, :func:`suspopt.spectra.engine.default_rule`: the delay rule plus graded
+    panels at every resonance it does not resolve, from the exact poles) of the designs
+    the optimiser will visit, sampled as ``model`` with each field of ``box`` (field ->
     (lo, hi)) on ``points`` evenly spaced values (a lattice for several fields; every
     design of a batch at each).  Between samples resonances move little; the rms the
     optimisers report at their optima are the entry point's (:func:`suspopt.mean_square`,
@@ -174,7 +215,7 @@ def model_rule(model: LinearModel, speed, grid=None, box=None, points: int = 3
         lattice = {f: a.reshape((-1,) + (1,) * len(model.shape)) for f, a in
                    zip(box, axes, strict=True)}
         sample = model.replace(**lattice)
-    return default_rule(sample, speed)
+    return entry_point(sample, "default_rule")(sample, speed)
 
 
 def traced_replace(model: LinearModel, changes: Mapping) -> LinearModel:
@@ -240,6 +281,28 @@ def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, output
     return jax.vmap(along, out_axes=(None, -1))(tangents)
 
 
+@functools.partial(jax.jit, static_argnames=("fields", "outputs", "weightings", "kernel"))
+def fast_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, weightings,
+                kernel):
+    """:func:`model_ms_jvp` through a model's registered closed form (pure jax, jitted).
+
+    ``kernel`` is the ``mean_squares_kernel`` registered for the model's class
+    (:mod:`suspopt.spectra.registry`; the half car's exact transfer polynomials with the
+    wheelbase delay, :func:`suspopt.spectra.half_car.half_car_mean_squares`), called with
+    ``weightings`` one ISO 2631-1 name or None per output; arguments and result otherwise
+    as :func:`model_ms_jvp` (forward-mode JAX: exact derivatives of the quadrature).
+    """
+
+    def at(xx):
+        m = traced_replace(model, {f: xx[..., i] for i, f in enumerate(fields)})
+        return jnp.stack(kernel(m, road, speed, omega, weights, outputs, weightings), axis=-1)
+
+    def along(t):
+        return jax.jvp(at, (x,), (jnp.broadcast_to(t, x.shape),))
+
+    return jax.vmap(along, out_axes=(None, -1))(tangents)
+
+
 class FieldDesign:
     """Mean squares as a function of design fields: what the optimisers do with a kernel.
 
@@ -247,8 +310,7 @@ class FieldDesign:
     along tangents) and :attr:`batch_shape` (the shape of the batch of independent
     designs of :meth:`derivatives`); the Jacobian, the values, the 1-D derivatives with
     their finite-difference fallback and the bracketing scan are written here once.
-    :class:`ModelDesign` is any LinearModel's;
-    :class:`~suspopt.optimise.half_car_design.HalfCarDesign` the half car's closed form.
+    :class:`ModelDesign` is any LinearModel's (its registered closed form where it has one).
     """
 
     #: Shape of the batch of independent designs (:meth:`derivatives`, :meth:`scan`).
@@ -319,9 +381,11 @@ class FieldDesign:
 class ModelDesign(FieldDesign):
     """Mean squares of a LinearModel's outputs as a function of some of its fields.
 
-    Every evaluation goes through one jitted kernel (:func:`model_ms_jvp`), so a front
-    (one design at a time) or a 1-D optimum (three values per design of the batch at a
-    time) compiles it once.
+    Every evaluation goes through one jitted kernel, so a front (one design at a time) or
+    a 1-D optimum (three values per design of the batch at a time) compiles it once: the
+    ``mean_squares_kernel`` registered for the model's class where it has one
+    (:func:`fast_ms_jvp`: a closed form, evaluated for the outputs asked for only), else
+    the modal form (:func:`model_ms_jvp`).
 
     Parameters
     ----------
@@ -343,15 +407,30 @@ class ModelDesign(FieldDesign):
         self.weightings = dict(weightings)
         self.batch_shape = model.shape
         self._rule = None
+        self._fast = (entry_point(model, "mean_squares_kernel")
+                      if has_entry_point(model, "mean_squares_kernel") else None)
 
     @x64
     def kernel(self, x, tangents, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`model_ms_jvp` at designs x [SI] along ``tangents`` (numpy in and out).
+        """The mean squares at designs x [SI] and their derivatives along ``tangents``
+        (numpy in and out).
 
-        Every output of the model is evaluated (each weighted or with |W|^2 = 1) and
-        ``outputs`` selected, so one compiled kernel serves every objective, constraint
-        and shown output of a problem (the outputs' sums are cheap beside the modal form).
+        Modal form (:func:`model_ms_jvp`): every output of the model is evaluated (each
+        weighted or with |W|^2 = 1) and ``outputs`` selected, so one compiled kernel
+        serves every objective, constraint and shown output of a problem (the outputs'
+        sums are cheap beside the modal form).  A registered closed form
+        (:func:`fast_ms_jvp`) costs per output: ``outputs`` only.
         """
+        if self._fast is not None:
+            if self._rule is None:
+                self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
+                              jnp.asarray(self.grid.weights))
+            outputs = tuple(outputs)
+            v, d = fast_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
+                               jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
+                               *self._rule, tuple(fields), outputs,
+                               tuple(self.weightings.get(o) for o in outputs), self._fast)
+            return np.asarray(v), np.array(d)
         names = self.model.output_names
         if self._rule is None:
             f_hz = self.grid.omega / (2.0 * np.pi)
@@ -374,18 +453,25 @@ class ModelDesign(FieldDesign):
 def model_optimal_damping(model: LinearModel, road, speed, objective=None, bounds=None,
                           weighting=None, grid=None, *, n_scan: int = 17, xtol: float = 1e-9,
                           maxiter: int = 100, field=None) -> DampingResult:
-    """:func:`optimal_damping` of any one field of a LinearModel (the generic path).
+    """:func:`optimal_damping` of any one field of a LinearModel (the one path of every model).
 
-    Arguments as there; the mean squares and their derivatives are the modal form's
-    (:meth:`~suspopt.optimise.design.ModelDesign.derivatives`: f' and f'' by JAX, central
-    differences where they are not finite), on the rule of
-    :func:`~suspopt.optimise.design.model_rule`; the batch is the model's
-    (``model.shape`` with ``field`` left out), at one speed and on one road.
+    Arguments as there; the mean squares and their derivatives are those of
+    :class:`~suspopt.optimise.design.ModelDesign` (the model's registered closed form, else
+    the modal form; f' and f'' by JAX, central differences where they are not finite), on
+    the rule of :func:`~suspopt.optimise.design.model_rule`; the batch is the model's
+    (``model.shape`` with ``field`` left out), at one speed and on one road.  What is not
+    given comes from the model's :meth:`~suspopt.models.linear.LinearModel.optimise_defaults`
+    (``field``; the ``objective`` of that field, else the output of the exposure axis z;
+    the study's interval of a ``study_fields`` field, else the field's own range).
     """
+    defaults = model.optimise_defaults()
+    field = defaults.get("field") if field is None else field
     if field is None:
         raise SuspoptError(f"field is None: name the field of {model.name} to optimise; its "
                            f"fields are {', '.join(model.fields)}")
     field = check_model_field(model, field)
+    if objective is None:
+        objective = defaults.get("objective", {}).get(field)
     if objective is None:
         if "z" not in model.exposure:
             raise SuspoptError(f"objective is None and {model.name} has no exposure axis z; "
@@ -394,31 +480,31 @@ def model_optimal_damping(model: LinearModel, road, speed, objective=None, bound
     objective = check_model_output(model, objective)
     weightings = check_model_weighting(model, weighting, (objective,))
     lo, hi = check_field_interval(model, field, bounds)
-    speed = check_speed(speed)
-    if speed.ndim != 0:
-        raise SuspoptError(f"speed = {describe(speed)}: a LinearModel is optimised at one "
-                           "speed [m/s]; call once per speed")
+    speed = check_model_speed(model, speed)
     check_road(road)
     n_scan = check_count("n_scan", n_scan, minimum=3)
     xtol = check_tolerance("xtol", xtol)
     maxiter = check_count("maxiter", maxiter, minimum=1)
     grid = model_rule(model, speed, grid, {field: (lo, hi)}, n_scan)
-    shape = model.replace(**{field: lo}).shape
+    shape = np.broadcast_shapes(*(np.shape(v) for k, v in model.values.items() if k != field))
     size = int(np.prod(shape, dtype=int))
-    check_memory(8.0 * size * n_scan + _BYTES_PER_NODE * size * grid.size
-                 * max(model.coordinates, 1), f"optimal_damping of {size} design(s) with "
-                 f"n_scan = {n_scan}", "use fewer scan nodes (the default 17 brackets the "
-                 "optimum) or fewer designs per call")
+    # the modal form's arrays grow with the coordinates; a registered closed form's do not
+    per_node = _BYTES_PER_NODE * (1 if has_entry_point(model, "mean_squares_kernel")
+                                  else max(model.coordinates, 1))
+    check_memory(8.0 * size * n_scan + per_node * size * grid.size,
+                 f"optimal_damping of {size} design(s) with n_scan = {n_scan}",
+                 "use fewer scan nodes (the default 17 brackets the optimum) or fewer designs "
+                 "per call")
     flat = model.replace(**{k: np.broadcast_to(lo if k == field else v, shape).reshape(size)
                             for k, v in model.values.items()})
-    design = ModelDesign(flat, road, float(speed), grid, weightings)
+    design = ModelDesign(flat, road, speed, grid, weightings)
     found = minimise_field(design, field, objective, (lo, hi), shape, speed, n_scan=n_scan,
                            xtol=xtol, maxiter=maxiter, weighting=weighting,
                            unit=model.fields[field].unit)
     # the reported rms is the entry point's on the same rule (a design the rule does not
     # resolve re-integrated on a refined one), so it is the value so.rms gives there
     at = model.replace(**{field: found.x})
-    ms = engine_mean_square(at, road, float(speed), objective, grid, weightings or None)
+    ms = entry_mean_square(at, road, speed, objective, grid, weightings or None)
     return dataclasses.replace(found, rms=np.sqrt(ms))
 
 

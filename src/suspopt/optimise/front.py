@@ -3,9 +3,9 @@
 :class:`FrontProblem` evaluates the rms outputs of designs in a box and their
 Jacobian (forward-mode JAX through the model's mean squares and the quadrature),
 for any model: the model's part is looked up in :data:`FRONT_MODELS` by its class
-(the QuarterCar's closed-form kernel, :class:`QuarterCarFront`; the HalfCar's in
-:mod:`suspopt.optimise.half_car_front`; any other LinearModel's modal form,
-:class:`ModelFront`).  On it:
+(the QuarterCar's closed-form kernel, :class:`QuarterCarFront`; every other
+LinearModel's, :class:`ModelFront`: its registered closed form -- the half car's -- or
+its modal form).  On it:
 
 * :func:`minimise_output` -- one rms minimised over the box (and constraints);
 * :func:`anchor` -- a lexicographic single-objective optimum (an end of the front);
@@ -44,16 +44,18 @@ from ..spectra.kernel import (
     mean_squares,
     rms,
 )
+from ..spectra.response import mean_square as entry_mean_square
 from ..units import QUARTER_CAR_UNITS
 from .bounds import check_constraints, check_design_box, check_objectives
 from .design import (
     ModelDesign,
     check_model_box,
     check_model_output,
+    check_model_speed,
     check_model_weighting,
     model_rule,
 )
-from .reference_study import default_design_box
+from .reference_study import default_design_box, study_box
 from .registry import ModelRegistry
 
 __all__ = ["FrontSpec", "FrontProblem", "FRONT_MODELS", "QuarterCarFront", "ModelFront",
@@ -202,47 +204,55 @@ class QuarterCarFront:
 
 @FRONT_MODELS.register(LinearModel)
 class ModelFront:
-    """Any LinearModel's part of a front: the modal form with JAX derivatives
-    (:class:`~suspopt.optimise.design.ModelDesign`); shows every output of the model."""
+    """Any LinearModel's part of a front (:class:`~suspopt.optimise.design.ModelDesign`:
+    its registered closed form, else the modal form, with JAX derivatives).
+
+    Shown with every front: the model's ``shown`` outputs
+    (:meth:`~suspopt.models.linear.LinearModel.optimise_defaults`; else every output),
+    their values the entry point's (:func:`suspopt.mean_square`) at the front's designs.
+    """
 
     ALWAYS: tuple[str, ...] = ()
 
     @staticmethod
     def units(model) -> tuple[Mapping[str, str], Mapping[str, str]]:
-        return {f: spec.unit for f, spec in model.fields.items()}, model.output_units
+        return {f: spec.unit for f, spec in model.fields.items()}, model.known_outputs()
 
     @staticmethod
     def spec(model, road, speed, bounds, objectives, constraints, weighting, grid
              ) -> FrontSpec:
         """The validated spec: ``bounds`` (a box of the model's fields inside their ranges)
-        and ``objectives`` (two of its outputs) are required."""
+        and ``objectives`` (two of its outputs); where not given, the model's defaults
+        (``box``: the study's box of those fields, ``objectives``)."""
         if model.shape != ():
             raise SuspoptError(f"pareto_front needs one base design; {model.name} has batch "
                                f"shape {model.shape} (give the ranges as bounds instead)")
-        if np.ndim(speed) != 0:
-            raise SuspoptError(f"speed = {speed!r} must be one value [m/s] for a front")
-        check_speed(speed)
+        speed = check_model_speed(model, speed)
+        defaults = model.optimise_defaults()
+        if bounds is None and "box" in defaults:
+            bounds = study_box(model, defaults["box"])
         if bounds is None:
             raise SuspoptError(f"bounds is None: give a box of {model.name}'s fields, a dict "
                                f"field -> (lo, hi); its fields are {', '.join(model.fields)}")
         box = check_model_box(model, bounds)
         check = functools.partial(check_model_output, model)
+        objectives = defaults.get("objectives") if objectives is None else objectives
         if objectives is None:
             raise SuspoptError(f"objectives is None: name two outputs of {model.name}: "
                                f"{', '.join(model.output_names)}")
-        objectives = check_objectives(objectives, check, model.output_units)
-        cons = check_constraints(constraints, objectives, check, model.output_units)
+        known = model.known_outputs()
+        objectives = check_objectives(objectives, check, known)
+        cons = check_constraints(constraints, objectives, check, known)
         check_model_weighting(model, weighting, tuple(objectives) + tuple(cons))
         check_road(road)
-        return FrontSpec(model, road, float(speed), box, objectives, cons, weighting,
+        return FrontSpec(model, road, speed, box, objectives, cons, weighting,
                          model_rule(model, speed, grid, box))
 
     def __init__(self, spec: FrontSpec):
         self.spec = spec
         model = spec.qc
-        self.design = ModelDesign(model, spec.road, spec.speed, spec.grid,
-                                  check_model_weighting(model, spec.weighting,
-                                                        model.output_names))
+        self.weightings = check_model_weighting(model, spec.weighting, model.output_names)
+        self.design = ModelDesign(model, spec.road, spec.speed, spec.grid, self.weightings)
 
     def rms_values(self, X, fields, outputs) -> np.ndarray:
         return np.sqrt(self.design.values(X, fields, outputs))
@@ -257,17 +267,27 @@ class ModelFront:
         return tuple(self.spec.qc.fields)
 
     def extra_values(self, X, fields, outputs) -> dict[str, np.ndarray]:
-        extra = tuple(o for o in self.spec.qc.output_names if o not in outputs)
+        model = self.spec.qc
+        shown = model.optimise_defaults().get("shown", model.output_names)
+        extra = tuple(o for o in shown if o not in outputs)
         if not extra or len(X) == 0:
             return {}
-        v = self.rms_values(X, fields, extra)
+        v = self._entry_rms({f: X[:, i] for i, f in enumerate(fields)}, extra)
         return {o: v[:, k] for k, o in enumerate(extra)}
 
     def design_values(self, designs, outputs) -> np.ndarray:
-        fields = self.model_fields()
-        X = np.stack([np.atleast_1d(np.asarray(designs[f], dtype=np.float64))
-                      for f in fields], axis=-1)
-        return self.rms_values(X, fields, outputs)
+        return self._entry_rms({f: designs[f] for f in self.model_fields()}, outputs)
+
+    @x64
+    def _entry_rms(self, columns, outputs) -> np.ndarray:
+        """rms (n, n_outputs) of ``outputs`` at the designs given by columns field -> values
+        [SI], by the entry point (:func:`suspopt.mean_square`) on the front's rule."""
+        s = self.spec
+        batch = s.qc.replace(**{f: np.asarray(v, dtype=np.float64).reshape(-1)
+                                for f, v in columns.items()})
+        named = {o: w for o, w in self.weightings.items() if o in outputs}
+        ms = entry_mean_square(batch, s.road, s.speed, tuple(outputs), s.grid, named or None)
+        return np.sqrt(np.stack([np.atleast_1d(np.asarray(ms[o])) for o in outputs], axis=-1))
 
 
 class FrontProblem:
@@ -279,8 +299,7 @@ class FrontProblem:
     ``nfev``/``njev`` count designs evaluated (values) and with gradients.
     Build a fresh one per solve.  One class for every model: the model's part
     (kernel, fields, units) is :data:`FRONT_MODELS` of the spec's model
-    (:class:`QuarterCarFront`, :class:`ModelFront`, the HalfCar's in
-    :mod:`suspopt.optimise.half_car_front`).
+    (:class:`QuarterCarFront`, :class:`ModelFront`).
 
     Attributes
     ----------

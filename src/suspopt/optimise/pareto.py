@@ -223,18 +223,19 @@ def pareto_front(model, road, speed, bounds=None, objectives=None, constraints=N
 
     Every model is traced by the same method; its part (kernel, fields,
     outputs, defaults) is looked up by its class
-    (:data:`~suspopt.optimise.front.FRONT_MODELS`).  A
-    :class:`~suspopt.models.half_car.HalfCar` (:mod:`suspopt.optimise.half_car_front`):
-    its fields in ``bounds`` (``front_spring_stiffness``, ``rear_damping``,
-    ``pitch_inertia``, seat fields ...), its outputs as objectives and constraints
-    (:data:`~suspopt.models.half_car.HALF_CAR_OUTPUTS`, e.g. ``("seat_accel_z",
-    "front_tyre_force")``), the wheelbase delay at ``speed``.  Any other
-    :class:`~suspopt.models.linear.LinearModel`
-    (:class:`~suspopt.optimise.front.ModelFront`): any of its fields in ``bounds``
-    (required; inside each field's range), two of its outputs as objectives
-    (required), its other outputs as constraints, the modal form's mean squares
-    with exact JAX gradients (:class:`~suspopt.optimise.design.ModelDesign`); its
-    front shows every output of the model.
+    (:data:`~suspopt.optimise.front.FRONT_MODELS`).  Any
+    :class:`~suspopt.models.linear.LinearModel` other than the QuarterCar (a
+    :class:`~suspopt.models.half_car.HalfCar` too;
+    :class:`~suspopt.optimise.front.ModelFront`): any of its fields in ``bounds``
+    (inside each field's range; the box's corners must make a model), two of its
+    outputs as objectives, its other outputs as constraints, the mean squares of the
+    closed form registered for its class (the half car's, with the wheelbase delay at
+    ``speed``) or else of its modal form, with exact JAX gradients
+    (:class:`~suspopt.optimise.design.ModelDesign`); bounds, objectives and the outputs
+    shown with the front default to the model's ``optimise_defaults`` (a HalfCar: the
+    front axle's spring 0.5-2 x and damper 1000-9000 Ns/m, ``("front_body_accel",
+    "front_tyre_force")``, every output but heave and pitch) and are required for a
+    model without them (its front then shows every output).
 
     Parameters
     ----------
@@ -249,10 +250,9 @@ def pareto_front(model, road, speed, bounds=None, objectives=None, constraints=N
         (:data:`suspopt.models.vehicle.QUARTER_CAR_RANGES`).  Default the study's box
         (:func:`suspopt.optimise.reference_study.default_design_box`): spring stiffness
         0.5-2 x qc's and damping 1000-9000 Ns/m (the report's Task 2 ranges).
-        A HalfCar: its fields [SI] (:data:`~suspopt.models.half_car.HALF_CAR_UNITS`),
-        default the same box on the front axle
-        (:func:`~suspopt.optimise.half_car_front.default_half_car_box`).
-        A LinearModel: its fields [their units] (``model.fields``), no default.
+        A LinearModel: its fields [their units] (``model.fields``), default the study's
+        box of its ``optimise_defaults()["box"]``
+        (:func:`~suspopt.optimise.reference_study.study_box`; a HalfCar's front axle).
     objectives : (str, str), optional
         Two output names to minimise (rms); default ``("sprung_accel",
         "tyre_force")``, for a HalfCar ``("front_body_accel", "front_tyre_force")``;
@@ -267,9 +267,10 @@ def pareto_front(model, road, speed, bounds=None, objectives=None, constraints=N
         for a HalfCar or LinearModel one name for every m/s^2 output or a mapping
         output -> name (e.g. ``{"seat_accel_z": "Wk"}``).
     grid : FrequencyGrid, optional
-        Quadrature rule; default the package's accurate rule (a HalfCar's:
-        :func:`~suspopt.spectra.half_car.half_car_grid` of the speed and the
-        box's longest wheelbase).
+        Quadrature rule; default the package's accurate rule (a LinearModel's: the
+        default rule registered for its class over the box,
+        :func:`~suspopt.optimise.design.model_rule`; a HalfCar's: its delay rule of the
+        speed and the box's longest wheelbase).
     respace : int
         Arc-length re-spacing passes at most (stops once the largest gap is
         within 5 % of the smallest), at most :data:`MAX_RESPACE`.

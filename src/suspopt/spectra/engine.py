@@ -473,4 +473,5 @@ def linear_output_units(model: LinearModel) -> dict[str, str]:
 
 register_fast_path(LinearModel, mean_square=mean_square, response_psd=response_psd,
                    frequency_response=frequency_response, seat_exposure=seat_exposure,
-                   modes=modes, state_space=state_space, output_units=linear_output_units)
+                   modes=modes, state_space=state_space, output_units=linear_output_units,
+                   default_rule=default_rule)

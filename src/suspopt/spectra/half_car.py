@@ -96,7 +96,8 @@ __all__ = ["half_car_grid", "half_car_mean_squares", "mean_square", "rms", "resp
            "quarter_car_weighting", "weightable_outputs", "PHASE_PER_PANEL", "MEASURED_ERROR",
            "HEALTH_FACTORS", "check_half_car_outputs", "half_car_batch_shape", "half_car_rule",
            "gain_parts", "stacked_gain_parts", "delta_gain_squared", "coefficients",
-           "coefficient_kernel", "half_car_rule_size", "half_car_output_units"]
+           "coefficient_kernel", "half_car_rule_size", "half_car_output_units",
+           "half_car_default_rule"]
 
 #: Worst relative error of :func:`half_car_grid`'s mean squares against the converged
 #: reference, over the family stated in the module docstring (benchmarks/accuracy.py).
@@ -502,7 +503,13 @@ def half_car_output_units(hc: HalfCar) -> dict[str, str]:
     return dict(HALF_CAR_OUTPUTS)
 
 
+def half_car_default_rule(hc: HalfCar, speed) -> FrequencyGrid:
+    """:func:`half_car_grid` of the slowest speed and longest wheelbase of ``hc``."""
+    return half_car_rule(hc, speed, None)
+
+
 register_fast_path(HalfCar, mean_square=mean_square, response_psd=response_psd,
                    frequency_response=frequency_response, seat_exposure=seat_exposure,
                    modes=half_car_modes, state_space=half_car_output_state_space,
-                   output_units=half_car_output_units)
+                   output_units=half_car_output_units, default_rule=half_car_default_rule,
+                   mean_squares_kernel=half_car_mean_squares)

@@ -27,8 +27,14 @@ __all__ = ["register_fast_path", "entry_point", "has_entry_point", "output_units
            "check_weighting_name", "ENTRY_POINTS"]
 
 #: The names a model class may register (each a callable; see the module docstring).
+#: Besides the entry points: ``default_rule(model, speed)``, the quadrature rule
+#: ``mean_square`` takes when none is given (for the designs of ``model``, the slowest of
+#: ``speed``); and ``mean_squares_kernel(model, road, speed, omega, weights, outputs,
+#: weightings)``, a pure-jax, differentiable tuple of E[y^2] per output (``weightings``
+#: one ISO 2631-1 name or None per output, static), which the optimisers differentiate
+#: (a model without it is differentiated through the generic modal form).
 ENTRY_POINTS = ("mean_square", "response_psd", "frequency_response", "seat_exposure",
-                "modes", "state_space", "output_units")
+                "modes", "state_space", "output_units", "default_rule", "mean_squares_kernel")
 
 _PATHS: dict[type, dict[str, Callable]] = {}
 

@@ -91,14 +91,15 @@ def _model(args):
     car = load_vehicle(args)
     kind = vehicle_model(args, car)
     if kind in ("half-car", "full-car"):
-        from ...optimise.half_car_front import default_half_car_box
+        from ...optimise.reference_study import study_box
 
+        axle = (f"{args.axle}_spring_stiffness", f"{args.axle}_damping")
         if kind == "half-car":
-            return (car.half_car(), default_half_car_box(car.half_car(), args.axle),
+            return (car.half_car(), study_box(car.half_car(), axle),
                     f"{args.axle}_body_accel,{args.axle}_tyre_force", kind)
         fc = vehicle_full_car(args, car)
         body = "seat_accel_z" if "seat_accel_z" in fc.output_names else "heave_accel"
-        return (fc, default_half_car_box(fc, args.axle),
+        return (fc, study_box(fc, axle),
                 f"{body},{args.axle}_left_tyre_force", kind)
     qc = car.corner(args.axle)
     return (qc, default_design_box(float(qc.spring_stiffness)), "sprung_accel,tyre_force",

@@ -1,10 +1,16 @@
-"""so.pareto_front and so.optimal_damping of a HalfCar (issue 10): objectives and
-constraints by output name, any HalfCar field in the box, the wheelbase delay.
+"""so.pareto_front and so.optimal_damping of a model with a registered closed form: the half
+car (issue 10, its objectives and constraints by output name, any field in the box, the
+wheelbase delay) through the one generic path of every LinearModel (issue 17:
+optimise/design.py's ModelDesign on the ``mean_squares_kernel`` and ``default_rule``
+registered for HalfCar in the spectra registry; defaults and validation from the model's
+declared fields, outputs and ``optimise_defaults``).
 
 At dynamic index 1 without a seat the half car splits into the quarter-car corners,
 so its front-axle front and damping optimum are the front corner's (same rule); a car
 with a seat and a dynamic index of 0.9 gives a constrained front checked against a
-brute-force lattice, and its JAX Jacobian against finite differences."""
+brute-force lattice, and its JAX Jacobian against finite differences; the same car
+written as a plain LinearModel (its second-order matrices, no closed form: the modal
+path) gives the same optimum."""
 
 import numpy as np
 import pytest
@@ -193,11 +199,11 @@ def test_seat_bounds_must_keep_the_seat_between_the_axles():
 
 
 @pytest.mark.parametrize("model, kwargs, match", [
-    (HC, {"field": "damping"}, "not a damper of the half car"),
+    (HC, {"field": "damping"}, "'damping' is not a field of HalfCar"),
     (HC, {"field": "seat_damping"}, "needs a compliant seat"),
     (HC, {"objective": "seat_accel_z"}, "needs a seat"),
     (HC, {"objective": "tyre_force"}, "not known"),
-    (HC, {"bounds": (0.0, 2000.0)}, "lower bound must be > 0"),
+    (HC, {"bounds": (-1.0, 2000.0)}, "front_damping: lo = -1.0 is outside"),
     (HC, {"speed": None}, "speed is None"),
     (HC, {"n_scan": 2}, "n_scan"),
     (CAR.corner("front"), {"field": "front_damping"}, "QuarterCar"),
@@ -207,3 +213,44 @@ def test_optimal_damping_refuses_bad_input(model, kwargs, match):
     speed = args.pop("speed")
     with pytest.raises(so.SuspoptError, match=match):
         so.optimal_damping(model, ROAD, speed, **args)
+
+
+# --------------------------------------------------------------------------- one path
+def test_the_half_car_takes_the_generic_path_on_its_registered_closed_form():
+    from suspopt.optimise.front import FRONT_MODELS, ModelFront
+    from suspopt.spectra.half_car import half_car_mean_squares
+    from suspopt.spectra.registry import entry_point
+
+    assert FRONT_MODELS(HC) is ModelFront
+    assert entry_point(HC, "mean_squares_kernel") is half_car_mean_squares
+    prob = problem_of(so.pareto_front(HC, ROAD, V, n_points=2).spec)
+    assert prob.part.design._fast is half_car_mean_squares
+
+
+def test_the_modal_path_of_the_same_car_gives_the_same_optimum():
+    """Oracle: the seated car as a plain LinearModel (its matrices, no registered closed
+    form): the modal form's mean squares and derivatives, on the same rule."""
+    from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS, HALF_CAR_FIELDS, KIND_FIELDS
+
+    fields = {k: HALF_CAR_FIELDS[k] for k in KIND_FIELDS["compliant"]}
+    plain = so.LinearModel(HALF_CAR_DYNAMICS["compliant"], fields,
+                           [so.Wheel(position=A), so.Wheel(position=-B)],
+                           exposure=SEATED.exposure, name="plain half car",
+                           values={k: SEATED.values[k] for k in fields})
+    grid = half_car_grid(V, CAR.wheelbase)
+    kwargs = dict(field="seat_damping", bounds=(50.0, 3000.0), weighting="Wk", grid=grid)
+    fast, modal = (so.optimal_damping(m, ROAD, V, **kwargs) for m in (SEATED, plain))
+    assert fast.success and modal.success
+    np.testing.assert_allclose(fast.x, modal.x, rtol=1e-6)
+    np.testing.assert_allclose(fast.rms, modal.rms, rtol=1e-8)
+
+
+def test_defaults_come_from_the_model():
+    """A HalfCar's optimise_defaults: the front damper, the body over a damper's axle, the
+    report's 1000-9000 Ns/m; a front's box is the study's on the front axle."""
+    res = so.optimal_damping(HC, ROAD, V, field="rear_damping")
+    assert res.objective == "rear_body_accel" and res.bounds == (1000.0, 9000.0)
+    assert res.field == "rear_damping" and res.unit == "Ns/m"
+    with pytest.raises(so.SuspoptError, match="needs a compliant seat"):
+        so.pareto_front(HC, ROAD, V, bounds={"seat_damping": (100.0, 2000.0)},
+                        objectives=("front_body_accel", "front_tyre_force"))
