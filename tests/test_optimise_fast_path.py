@@ -19,13 +19,13 @@ import suspopt as so
 from suspopt.models.half_car import Seat
 from suspopt.optimise.dominance import nondominated_mask
 from suspopt.optimise.pareto import problem_of
-from suspopt.spectra.half_car import half_car_grid
+from suspopt.spectra.registry import entry_point
 
 CAR = so.reference_car()
 HC = CAR.half_car()  # dynamic index 1, no seat: the two corners
 ROAD = so.PowerLawRoad(10e-6, 2.5)
 V = 80 / 3.6
-GRID = half_car_grid(V, CAR.wheelbase)  # the half car's default rule, given to the quarter car
+GRID = entry_point(HC, "default_rule")(HC, V)  # the half car's default rule, for the corner
 SEAT = Seat.from_frequency(80.0, 4.0, 0.25, position=0.3, height=0.6)
 M, A, B = CAR.total_sprung_mass, CAR.cog_to_front_axle, CAR.cog_to_rear_axle
 SEATED = CAR.half_car(pitch_inertia=0.9 * M * A * B, seat=SEAT)
@@ -216,30 +216,36 @@ def test_optimal_damping_refuses_bad_input(model, kwargs, match):
 
 
 # --------------------------------------------------------------------------- one path
+def _plain(hc):
+    """``hc`` as a plain LinearModel: its second-order matrices, no closed form."""
+    from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS, HALF_CAR_FIELDS, KIND_FIELDS
+
+    fields = {k: HALF_CAR_FIELDS[k] for k in KIND_FIELDS[hc.seat_kind]}
+    return so.LinearModel(HALF_CAR_DYNAMICS[hc.seat_kind], fields,
+                          [so.Wheel(position=A), so.Wheel(position=-B)],
+                          exposure=hc.exposure, name="plain half car",
+                          values={k: hc.values[k] for k in fields})
+
+
+MODAL = _plain(SEATED)
+
+
 def test_the_half_car_takes_the_generic_path_on_its_registered_closed_form():
     from suspopt.optimise.front import FRONT_MODELS, ModelFront
-    from suspopt.spectra.half_car import half_car_mean_squares
-    from suspopt.spectra.registry import entry_point
+    from suspopt.spectra.registry import has_entry_point
 
-    assert FRONT_MODELS(HC) is ModelFront
-    assert entry_point(HC, "mean_squares_kernel") is half_car_mean_squares
+    assert FRONT_MODELS(HC) is ModelFront and FRONT_MODELS(MODAL) is ModelFront
+    assert not has_entry_point(MODAL, "mean_squares_kernel")
     prob = problem_of(so.pareto_front(HC, ROAD, V, n_points=2).spec)
-    assert prob.part.design._fast is half_car_mean_squares
+    assert prob.part.design.closed_form is entry_point(HC, "mean_squares_kernel")
 
 
 def test_the_modal_path_of_the_same_car_gives_the_same_optimum():
     """Oracle: the seated car as a plain LinearModel (its matrices, no registered closed
     form): the modal form's mean squares and derivatives, on the same rule."""
-    from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS, HALF_CAR_FIELDS, KIND_FIELDS
-
-    fields = {k: HALF_CAR_FIELDS[k] for k in KIND_FIELDS["compliant"]}
-    plain = so.LinearModel(HALF_CAR_DYNAMICS["compliant"], fields,
-                           [so.Wheel(position=A), so.Wheel(position=-B)],
-                           exposure=SEATED.exposure, name="plain half car",
-                           values={k: SEATED.values[k] for k in fields})
-    grid = half_car_grid(V, CAR.wheelbase)
+    grid = entry_point(SEATED, "default_rule")(SEATED, V)
     kwargs = dict(field="seat_damping", bounds=(50.0, 3000.0), weighting="Wk", grid=grid)
-    fast, modal = (so.optimal_damping(m, ROAD, V, **kwargs) for m in (SEATED, plain))
+    fast, modal = (so.optimal_damping(m, ROAD, V, **kwargs) for m in (SEATED, MODAL))
     assert fast.success and modal.success
     np.testing.assert_allclose(fast.x, modal.x, rtol=1e-6)
     np.testing.assert_allclose(fast.rms, modal.rms, rtol=1e-8)

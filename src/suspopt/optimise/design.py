@@ -173,8 +173,9 @@ def check_model_box(model: LinearModel, bounds) -> dict[str, tuple[float, float]
                            f"(lo, hi); fields: {', '.join(model.fields)}")
     unknown = [f for f in bounds if f not in model.known_fields()]
     if unknown:
-        raise SuspoptError(f"unknown field(s) in bounds: {', '.join(map(repr, unknown))}; "
-                           f"allowed: {', '.join(model.fields)}")
+        verb = "is not a field" if len(unknown) == 1 else "are not fields"
+        raise SuspoptError(f"unknown field(s) in bounds: {', '.join(map(repr, unknown))} "
+                           f"{verb} of {model.name}; allowed: {', '.join(model.fields)}")
     for f in bounds:
         check_model_field(model, f, "bounds name")
     box = {f: check_field_interval(model, f, bounds[f]) for f in model.fields if f in bounds}
@@ -407,8 +408,9 @@ class ModelDesign(FieldDesign):
         self.weightings = dict(weightings)
         self.batch_shape = model.shape
         self._rule = None
-        self._fast = (entry_point(model, "mean_squares_kernel")
-                      if has_entry_point(model, "mean_squares_kernel") else None)
+        #: The ``mean_squares_kernel`` registered for the model's class, or None (modal).
+        self.closed_form = (entry_point(model, "mean_squares_kernel")
+                            if has_entry_point(model, "mean_squares_kernel") else None)
 
     @x64
     def kernel(self, x, tangents, fields, outputs) -> tuple[np.ndarray, np.ndarray]:
@@ -421,7 +423,7 @@ class ModelDesign(FieldDesign):
         sums are cheap beside the modal form).  A registered closed form
         (:func:`fast_ms_jvp`) costs per output: ``outputs`` only.
         """
-        if self._fast is not None:
+        if self.closed_form is not None:
             if self._rule is None:
                 self._rule = (jnp.float64(self.speed), jnp.asarray(self.grid.omega),
                               jnp.asarray(self.grid.weights))
@@ -429,7 +431,7 @@ class ModelDesign(FieldDesign):
             v, d = fast_ms_jvp(jnp.asarray(x, dtype=jnp.float64),
                                jnp.asarray(tangents, dtype=jnp.float64), self.model, self.road,
                                *self._rule, tuple(fields), outputs,
-                               tuple(self.weightings.get(o) for o in outputs), self._fast)
+                               tuple(self.weightings.get(o) for o in outputs), self.closed_form)
             return np.asarray(v), np.array(d)
         names = self.model.output_names
         if self._rule is None:
