@@ -76,7 +76,8 @@ __all__ = ["delay_grid", "half_car_grid", "polynomial_mean_squares", "mean_squar
            "response_psd", "frequency_response", "seat_exposure", "SeatExposure",
            "MEASURED_ERROR", "polynomial_rule", "gain_parts", "stacked_gain_parts",
            "stacked_gain_terms", "delta_gain_squared", "coefficients", "coefficient_kernel",
-           "padded_rule", "lags", "longest_lag", "output_units", "modes", "state_space"]
+           "padded_rule", "lags", "longest_lag", "output_units", "modes", "state_space",
+           "polynomial_default_rule"]
 
 #: Worst relative error of :func:`delay_grid`'s mean squares of the half car against the
 #: converged reference, over the family stated in the module docstring
@@ -494,6 +495,14 @@ def state_space(model, output=None):
     return polynomials_of(model).state_space(model, output)
 
 
+def polynomial_default_rule(model, speed) -> FrequencyGrid:
+    """:func:`polynomial_rule` of the slowest speed and longest wheel lag of ``model``: the
+    rule ``mean_square`` takes when none is given (the optimisers' default rule)."""
+    return polynomial_rule(model, speed, None)
+
+
 register_polynomial_path(mean_square=mean_square, response_psd=response_psd,
                          frequency_response=frequency_response, seat_exposure=seat_exposure,
-                         modes=modes, state_space=state_space, output_units=output_units)
+                         modes=modes, state_space=state_space, output_units=output_units,
+                         default_rule=polynomial_default_rule,
+                         mean_squares_kernel=polynomial_mean_squares)
