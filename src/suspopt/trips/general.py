@@ -19,7 +19,7 @@ from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..spectra.kernel import default_grid, mean_square, mean_squares
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .lagrangian import Problem, solve_problem
+from .lagrangian import KindGrid, LagrangianResult, Problem, lowest_ratio, solve_problem
 from .limits import Limits
 from .segment_response import QuarterCarResponse, road_key
 
@@ -253,24 +253,81 @@ def _multistart_slsqp(parts, v_lo, v_hi, n_random, seed, starts=None):
 
 
 def _infeasible(qc, route, grid, v_lo, v_hi, limits: Limits, trips, groups):
-    """Raise InfeasibleError for the non-convex path: the A(8) message when A(8) alone
-    cannot be met, else (with a VDV limit) the lowest eVDV found (local search)."""
+    """Raise InfeasibleError where not even one whole trip fits under the limits (the
+    dual search found no plan): the lowest A(8) (or eVDV) the local search reaches.
+    Where that value meets the limit the message says so (a plan the search missed)."""
     hours, limit, vdv = route.driving_hours, limits.exposure_limit, limits.vdv_limit
     args = (qc, route, grid, v_lo, v_hi, limits)
     _, best, _ = solve_general(*args, "min_exposure", trips=trips, groups=groups)
     best = float(np.sqrt(best))
-    within = f" with even one whole trip in {hours:g} h" if trips is not None else ""
-    if best > limit or vdv is None:
-        found = "found over all plans" if trips is None else "found"
+    within = f" with even one whole trip in {hours:g} h"
+    if best > limit:
         raise InfeasibleError(f"exposure_limit = {limit:g} m/s^2 cannot be met{within}: the "
-                              f"lowest A(8) {found} is {best:.4g} m/s^2 (local search, not "
+                              f"lowest A(8) found is {best:.4g} m/s^2 (local search, not "
                               "proven)", best=best)
+    if vdv is None:
+        raise InfeasibleError(f"no plan of one whole trip in {hours:g} h was found under "
+                              f"exposure_limit = {limit:g} m/s^2, although the local search "
+                              f"reaches A(8) = {best:.4g} m/s^2 (not proven infeasible)",
+                              best=best)
     _, b4, _ = solve_general(*args, "min_vdv", trips=trips, groups=groups)
     best = float((b4 * limits.vdv_cap) ** 0.25)
     together = "" if best > vdv else f" together with exposure_limit = {limit:g} m/s^2"
     raise InfeasibleError(f"vdv_limit = {vdv:g} m/s^1.75 cannot be met{together}{within}: "
                           f"the lowest eVDV found is {best:.4g} m/s^1.75 (local search, not "
                           "proven)", best=best)
+
+
+_DAILY = (("exposure_limit", "A(8)", "m/s^2"), ("vdv_limit", "eVDV", "m/s^1.75"))
+
+
+def _fractional_fallback(setup, limits: Limits, hours):
+    """Fractional trips where the dual search found no plan: proven infeasibility, or a
+    feasible plan from the least daily values (:func:`~.lagrangian.lowest_ratio`).
+
+    Fractional A(8) (eVDV) depends on the plan only through the time-weighted mean R of
+    a^2 (a^4): the limit can be met iff min R <= 1 / p (:func:`lagrangian_problem`).
+    Raises InfeasibleError when a proven lower bound of R exceeds that; returns a
+    :class:`~.lagrangian.LagrangianResult` (lower bound: the trip at the top speeds)
+    otherwise, the best candidate plan even where none meets every limit (the caller's
+    verification then fails; no infeasibility is claimed).
+    """
+    response, rows, x_lo, x_hi, seg_kind, seg_w = setup
+    problem = lagrangian_problem(limits, hours, None)
+    kg = KindGrid.build(response, rows, x_lo, x_hi, 256)
+    w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
+    cands, facts = [kg.x[:, 0]], []
+    for j, pw in enumerate(problem.power):
+        x, r, r_lo = lowest_ratio(response, kg, pw, w_kind)
+        name, what, unit = _DAILY[j]
+        lim = getattr(limits, name)
+        reached = lim * (problem.p[j] * r) ** (0.5 / pw)
+        if problem.p[j] * r_lo > 1.0:
+            proven = lim * (problem.p[j] * r_lo) ** (0.5 / pw)
+            raise InfeasibleError(
+                f"{name} = {lim:g} {unit} cannot be met: the lowest {what} over all "
+                f"admissible speeds is {reached:.4g} {unit} (proven >= {proven:.4g} {unit}: "
+                "Dinkelbach's iteration with a proven per-segment lower bound)", best=reached)
+        facts.append(f"lowest {what} {reached:.4g} {unit}")
+        cands.append(x)
+    scored = []
+    for x in cands:
+        a2 = np.asarray(response.evaluate(rows, x[:, None])[0], float)[:, 0]
+        trip, g = problem.residuals(w_kind, x, a2)
+        scored.append((float(np.max(g)) / trip > 1e-12, float(np.max(g)) / trip, trip, x))
+    feasible = [t for t in scored if not t[0]]
+    _bad, _g, _t, x = min(feasible, key=lambda t: t[2]) if feasible else \
+        min(scored, key=lambda t: t[1])
+    xs = x[seg_kind]
+    info = {"method_fallback": "least daily values (Dinkelbach) after the dual search "
+                               "found no feasible multiplier: " + ", ".join(facts)}
+    if not feasible:
+        info["not_global_because"] = ("no plan meeting every daily limit was found (each "
+                                      "limit alone can be met; not proven infeasible)")
+    return LagrangianResult(x=xs, trip=float(np.sum(seg_w * np.exp(-xs))),
+                            lower=float(np.sum(seg_w * np.exp(-x_hi[seg_kind]))),
+                            rho=np.zeros(len(problem.power)),
+                            mu=np.zeros(len(problem.power)), info={**info, "seg_w": seg_w})
 
 
 def _decomposition(qc, route, grid, v_lo, v_hi):
@@ -315,7 +372,13 @@ def _polish(qc, route, grid, v_lo, v_hi, limits, trips, res, groups):
     lengths_h = np.array([s.length / 3600.0 for s in route.segments])
     ev = _evaluator(groups, qc, grid, lengths_h)
     parts = _parts(ev, mode, route.driving_hours, limits.exposure_cap, trips, limits.vdv_cap)
-    x, val, _ = _multistart_slsqp(parts, v_lo, v_hi, 0, 0, starts=[res.x])
+    starts = [res.x]
+    if "multipliers" in res.info or "method_fallback" in res.info:
+        # the dual's plan sits at the slow bounds (w < 2 roads): SLSQP from there may end
+        # infeasible, so the usual starts near the top speeds are added
+        xl, xh = np.log(v_lo), np.log(v_hi)
+        starts += [xh, np.maximum(xh - 0.7, xl), np.maximum(xh - 2.3, xl), 0.5 * (xl + xh)]
+    x, val, _ = _multistart_slsqp(parts, v_lo, v_hi, 0, 0, starts=starts)
     if x is not None and val < res.trip * (1 - 1e-12):
         return x, True
     return res.x, False
@@ -369,7 +432,7 @@ def general_plan(qc, route, grid, v_lo, v_hi, limits: Limits, whole_trips):
     if not whole_trips:
         res = _solve(setup, limits, hours, None)
         if res is None:
-            _infeasible(*args, None, groups)
+            res = _fractional_fallback(setup, limits, hours)
         x, polished = _polish(*args, None, res, groups)
         return lengths / np.exp(x) / 3600.0, None, _certificate(res, hours, None, polished, x)
     n_top = top_trip_count(float(np.sum(lengths / v_hi)) / 3600.0, hours)

@@ -47,7 +47,7 @@ from .._progress import tick as progress_tick
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
            "MultiplierSearch", "exchange_segments",
            "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
-           "hermite", "GOLDEN"]
+           "hermite", "GOLDEN", "lowest_ratio"]
 
 _GOLD = 0.5 * (np.sqrt(5.0) - 1.0)
 #: The golden-section ratio (sqrt(5) - 1) / 2.
@@ -183,10 +183,13 @@ def _tangent_lb(xa, xb, ha, hb, ga, gb, drop):
 
 
 def _cell_drop(response, c, rows, xa, xb, a2a, a2b, emax):
-    """D: the most h' can fall on each cell (module notes)."""
+    """D: the most h' can fall on each cell (module notes).  With c0 < 0 (multipliers
+    mu.q > 1, the search of :func:`solve_problem` on w < 2 roads) the term c0 e^(-x) is
+    concave: its slope -c0 e^(-x) falls by |c0| (e^(-x_a) - e^(-x_b)) over the cell."""
     jump = np.asarray(response.drops(rows, xa, xb), float)
     a2max = np.maximum(a2a, a2b) * np.exp(emax * (xb - xa))
-    return np.exp(-xa) * jump * (c[1] + 2.0 * c[2] * a2max)
+    concave = max(-c[0], 0.0) * (np.exp(-xa) - np.exp(-xb))
+    return np.exp(-xa) * jump * (c[1] + 2.0 * c[2] * a2max) + concave
 
 
 def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
@@ -205,8 +208,10 @@ def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
     upper = np.minimum(upper, h.min(axis=1))
     xa, xb = kg.x[:, :-1], kg.x[:, 1:]
     m = np.minimum(kg.a2[:, :-1], kg.a2[:, 1:]) * np.exp(-emax[:, None] * (xb - xa))
-    crude = np.exp(-xb) * (c[0] + c[1] * m + c[2] * m * m)
-    keep = crude < upper[:, None] * (1.0 - rtol)
+    # e^(-x) c0 is least at x_b for c0 >= 0, at x_a for c0 < 0; c1, c2 >= 0
+    crude = (c[0] * np.exp(-(xa if c[0] < 0 else xb))
+             + np.exp(-xb) * (c[1] * m + c[2] * m * m))
+    keep = crude < (upper - rtol * np.abs(upper))[:, None]
     lower = np.where(keep, np.inf, crude).min(axis=1)
     k, j = np.nonzero(keep)
     cells = [k, xa[k, j], xb[k, j], kg.a2[k, j], kg.a2[k, j + 1], kg.da2[k, j],
@@ -220,7 +225,7 @@ def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
         drop = _cell_drop(response, c, kg.rows[k], ca, cb, fa, fb, emax[k])
         lb = _tangent_lb(ca, cb, _h(c, ca, fa), _h(c, cb, fb), _dh(c, ca, fa, da),
                          _dh(c, cb, fb, db), drop)
-        open_ = lb < upper[k] * (1.0 - rtol)
+        open_ = lb < upper[k] - rtol * np.abs(upper[k])
         np.minimum.at(lower, k[~open_], lb[~open_])
         if not open_.any():
             cells = [np.array([], int)] + [np.array([])] * 6
@@ -524,6 +529,17 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
     w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
     search = _Search(problem, kg, w_kind)
     found = search.run()
+    unbounded = found is None and problem.fractional
+    if unbounded:
+        # mu = rho / (1 + rho) keeps mu.q < 1 (c0 > 0); where the per-trip dose falls with
+        # speed (power-law roads with w < 2: tau a^2 ~ tau^(2 - w)) every such Lagrangian
+        # is least at the top speeds, so no plan is ever feasible.  The dual bound holds
+        # for every mu >= 0 (Boyd & Vandenberghe 5.1.3): search mu = rho unbounded.
+        problem = dataclasses.replace(problem, fractional=False)
+        calls = search.calls
+        search = _Search(problem, kg, w_kind)
+        search.calls = calls
+        found = search.run()
     if found is None:
         return None
     rho_lo, rho_hi, active = found
@@ -547,4 +563,46 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
                             info={"active_constraints": list(active),
                                   "lagrangian_minimisations": search.calls,
                                   "grid_nodes_per_kind": m, "kinds": len(rows),
-                                  "cells_bisected": split, "segments_exchanged": moved})
+                                  "cells_bisected": split, "segments_exchanged": moved,
+                                  **({"multipliers": "unbounded (mu.q >= 1)"} if unbounded
+                                     else {})})
+
+
+def lowest_ratio(response, kg: KindGrid, power, w_kind, iters=40):
+    """The least time-weighted mean R = sum_i tau_i a_i^(2 power) / sum_i tau_i over
+    every plan in the kinds' speed boxes, with a proven lower bound.
+
+    Dinkelbach's iteration (Dinkelbach, Management Science 13, 1967): from the plan at
+    the slowest speeds, R_(n+1) = R(x_n), x_n the minimiser of the separable
+    sum_i w_i e^(-x_i) (a_i^(2 power) - R_n) (:func:`lagrangian_min`, the model's own
+    a^2 at x_n).  Proof: with F <= min_x sum_i w_i e^(-x_i) (a_i^(2 power) - R) proven
+    by :func:`lower_bounds` (F <= 0, R reached), every plan has
+    R(x) >= R + F / T(x) >= R + F / T_max, T_max = sum_i w_i e^(-x_lo,i) [h].
+
+    Returns (x per kind, R reached, proven lower bound of R; -inf where the response
+    gives no slope range).  The fractional-trip limit p R <= 1 (A(8): p = H / 8 L^2,
+    power 1; eVDV: p = VDV_K H / V^4, power 2) can be met iff min R <= 1 / p.
+    """
+    rows = kg.rows
+
+    def ratio(x, a2):
+        tau = w_kind * np.exp(-x)
+        return float(np.sum(tau * a2 ** power) / np.sum(tau))
+
+    xs, a2 = kg.x[:, 0], kg.a2[:, 0]
+    r = ratio(xs, a2)
+    for _ in range(iters):
+        c = np.zeros(3)
+        c[0], c[power] = -r, 1.0
+        xm, _a2, _ = lagrangian_min(kg, c)
+        a2m = np.asarray(response.evaluate(rows, xm[:, None])[0], float)[:, 0]
+        rm = ratio(xm, a2m)
+        if not rm < r * (1.0 - 1e-14):
+            break
+        xs, a2, r = xm, a2m, rm
+    c = np.zeros(3)
+    c[0], c[power] = -r, 1.0
+    lower, _upper, _ = lower_bounds(response, kg, c, _h(c, xs, a2))
+    f = min(float(np.sum(w_kind * lower)), 0.0)
+    t_max = float(np.sum(w_kind * np.exp(-kg.x[:, 0])))
+    return xs, r, (r + f / t_max) if np.isfinite(f) else -np.inf
