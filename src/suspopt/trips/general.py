@@ -298,7 +298,7 @@ def _fractional_fallback(setup, limits: Limits, hours):
     w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
     cands, facts = [kg.x[:, 0]], []
     for j, pw in enumerate(problem.power):
-        x, r, r_lo = lowest_ratio(response, kg, pw, w_kind)
+        x, r, r_lo, converged = lowest_ratio(response, kg, pw, w_kind)
         name, what, unit = _DAILY[j]
         lim = getattr(limits, name)
         reached = lim * (problem.p[j] * r) ** (0.5 / pw)
@@ -308,7 +308,9 @@ def _fractional_fallback(setup, limits: Limits, hours):
                 f"{name} = {lim:g} {unit} cannot be met: the lowest {what} over all "
                 f"admissible speeds is {reached:.4g} {unit} (proven >= {proven:.4g} {unit}: "
                 "Dinkelbach's iteration with a proven per-segment lower bound)", best=reached)
-        facts.append(f"lowest {what} {reached:.4g} {unit}")
+        proven = lim * (problem.p[j] * max(r_lo, 0.0)) ** (0.5 / pw)
+        facts.append(f"lowest {what} {reached:.4g} {unit} (proven >= {proven:.4g} {unit}"
+                     + ("" if converged else "; the iteration stopped at its cap") + ")")
         cands.append(x)
     scored = []
     for x in cands:

@@ -47,7 +47,7 @@ from .._progress import tick as progress_tick
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
            "MultiplierSearch", "exchange_segments",
            "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
-           "hermite", "GOLDEN", "lowest_ratio"]
+           "hermite", "GOLDEN", "lowest_ratio", "MAX_OPEN_CELLS"]
 
 _GOLD = 0.5 * (np.sqrt(5.0) - 1.0)
 #: The golden-section ratio (sqrt(5) - 1) / 2.
@@ -192,9 +192,33 @@ def _cell_drop(response, c, rows, xa, xb, a2a, a2b, emax):
     return np.exp(-xa) * jump * (c[1] + 2.0 * c[2] * a2max) + concave
 
 
-def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
+#: Most open cells :func:`lower_bounds` bisects in one round; beyond it the cells' tangent
+#: bounds stand (valid, looser): with ``rounds`` it caps the model calls of one proof.
+MAX_OPEN_CELLS = 1 << 14
+
+
+def _crude_lb(c, xa, xb, fa, fb, emax):
+    """First-order bound of h = e^(-x) q(a^2) on cells [xa, xb]: q = c0 + c1 a^2 + c2 a^4
+    rises with a^2 (c1, c2 >= 0), a^2 >= min(a^2_a, a^2_b) e^(-emax (xb - xa)) =: m on the
+    cell (|d ln a^2 / dx| <= emax), so h >= e^(-x) q(m) >= q(m) e^(-x_b) where q(m) >= 0,
+    q(m) e^(-x_a) where q(m) < 0 (possible only for c0 < 0)."""
+    m = np.minimum(fa, fb) * np.exp(-emax * (xb - xa))
+    q = c[0] + c[1] * m + c[2] * m * m
+    return q * np.exp(-np.where(q < 0, xa, xb))
+
+
+def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40, atol=0.0,
+                 max_cells=MAX_OPEN_CELLS):
     """Proven lower bound of min_x h per kind (module notes); -inf where the response
     gives no slope range.  ``upper``: a value of h reached per kind (refined minimiser).
+
+    A cell is closed once its bound is within ``rtol`` |upper| of the best value found,
+    or within ``atol`` of the size of its terms, e^(-x_a) (|c0| + c1 a^2 + c2 a^4) at
+    its largest a^2 (where the terms cancel, h ~ 0: a speed-independent a^2 with c0 =
+    -a^2, Dinkelbach's fixed point, leaves every cell open to rounding otherwise).  The
+    bound is valid whichever cells are closed (each cell's own bound is kept); the work
+    is at most ``rounds`` rounds of ``max_cells`` model calls: past that, the open cells'
+    tangent bounds stand.
 
     Returns (lower (n,), upper (n,) updated with every node evaluated, cells bisected).
     """
@@ -207,10 +231,7 @@ def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
     h = _h(c, kg.x, kg.a2)
     upper = np.minimum(upper, h.min(axis=1))
     xa, xb = kg.x[:, :-1], kg.x[:, 1:]
-    m = np.minimum(kg.a2[:, :-1], kg.a2[:, 1:]) * np.exp(-emax[:, None] * (xb - xa))
-    # e^(-x) c0 is least at x_b for c0 >= 0, at x_a for c0 < 0; c1, c2 >= 0
-    crude = (c[0] * np.exp(-(xa if c[0] < 0 else xb))
-             + np.exp(-xb) * (c[1] * m + c[2] * m * m))
+    crude = _crude_lb(c, xa, xb, kg.a2[:, :-1], kg.a2[:, 1:], emax[:, None])
     keep = crude < (upper - rtol * np.abs(upper))[:, None]
     lower = np.where(keep, np.inf, crude).min(axis=1)
     k, j = np.nonzero(keep)
@@ -225,10 +246,17 @@ def lower_bounds(response, kg: KindGrid, c, upper, rtol=1e-10, rounds=40):
         drop = _cell_drop(response, c, kg.rows[k], ca, cb, fa, fb, emax[k])
         lb = _tangent_lb(ca, cb, _h(c, ca, fa), _h(c, cb, fb), _dh(c, ca, fa, da),
                          _dh(c, cb, fb, db), drop)
-        open_ = lb < upper[k] - rtol * np.abs(upper[k])
+        if c[0] < 0:  # the first-order bound is exact where the terms cancel (h ~ 0)
+            lb = np.maximum(lb, _crude_lb(c, ca, cb, fa, fb, emax[k]))
+        a2max = np.maximum(fa, fb) * np.exp(emax[k] * (cb - ca))
+        scale = np.exp(-ca) * (abs(c[0]) + c[1] * a2max + c[2] * a2max * a2max)
+        open_ = lb < upper[k] - rtol * np.abs(upper[k]) - atol * scale
         np.minimum.at(lower, k[~open_], lb[~open_])
         if not open_.any():
             cells = [np.array([], int)] + [np.array([])] * 6
+            break
+        if np.count_nonzero(open_) > max_cells:  # the cap: these cells' bounds stand
+            cells = [v[open_] for v in cells]
             break
         k, ca, cb, fa, fb, da, db = (v[open_] for v in cells)
         mid = 0.5 * (ca + cb)
@@ -568,20 +596,25 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
                                      else {})})
 
 
-def lowest_ratio(response, kg: KindGrid, power, w_kind, iters=40):
+def lowest_ratio(response, kg: KindGrid, power, w_kind, iters=40, rtol=1e-10):
     """The least time-weighted mean R = sum_i tau_i a_i^(2 power) / sum_i tau_i over
     every plan in the kinds' speed boxes, with a proven lower bound.
 
     Dinkelbach's iteration (Dinkelbach, Management Science 13, 1967): from the plan at
     the slowest speeds, R_(n+1) = R(x_n), x_n the minimiser of the separable
     sum_i w_i e^(-x_i) (a_i^(2 power) - R_n) (:func:`lagrangian_min`, the model's own
-    a^2 at x_n).  Proof: with F <= min_x sum_i w_i e^(-x_i) (a_i^(2 power) - R) proven
-    by :func:`lower_bounds` (F <= 0, R reached), every plan has
-    R(x) >= R + F / T(x) >= R + F / T_max, T_max = sum_i w_i e^(-x_lo,i) [h].
+    a^2 at x_n).  Each step lowers R by a relative 1e-14 at least or stops; at most
+    ``iters`` steps.  Proof (whether it converged or stopped at the cap): with
+    F <= min_x sum_i w_i e^(-x_i) (a_i^(2 power) - R) proven by :func:`lower_bounds`
+    (closing cells within ``rtol`` of their terms; a bounded number of model calls) and
+    F <= 0 (R is reached), every plan has T(x) (R(x) - R) >= F, so
+    R(x) >= R + F / T(x) >= R + F / T_min, T_min = sum_i w_i e^(-x_hi,i) [h] the
+    shortest trip (F <= 0: the smallest T gives the lowest bound).
 
-    Returns (x per kind, R reached, proven lower bound of R; -inf where the response
-    gives no slope range).  The fractional-trip limit p R <= 1 (A(8): p = H / 8 L^2,
-    power 1; eVDV: p = VDV_K H / V^4, power 2) can be met iff min R <= 1 / p.
+    Returns (x per kind, R reached, proven lower bound of R (-inf where the response
+    gives no slope range), whether the iteration converged before ``iters``).  The
+    fractional-trip limit p R <= 1 (A(8): p = H / 8 L^2, power 1; eVDV:
+    p = VDV_K H / V^4, power 2) can be met iff min R <= 1 / p.
     """
     rows = kg.rows
 
@@ -590,7 +623,7 @@ def lowest_ratio(response, kg: KindGrid, power, w_kind, iters=40):
         return float(np.sum(tau * a2 ** power) / np.sum(tau))
 
     xs, a2 = kg.x[:, 0], kg.a2[:, 0]
-    r = ratio(xs, a2)
+    r, converged = ratio(xs, a2), False
     for _ in range(iters):
         c = np.zeros(3)
         c[0], c[power] = -r, 1.0
@@ -598,11 +631,12 @@ def lowest_ratio(response, kg: KindGrid, power, w_kind, iters=40):
         a2m = np.asarray(response.evaluate(rows, xm[:, None])[0], float)[:, 0]
         rm = ratio(xm, a2m)
         if not rm < r * (1.0 - 1e-14):
+            converged = True
             break
         xs, a2, r = xm, a2m, rm
     c = np.zeros(3)
     c[0], c[power] = -r, 1.0
-    lower, _upper, _ = lower_bounds(response, kg, c, _h(c, xs, a2))
+    lower, _upper, _ = lower_bounds(response, kg, c, _h(c, xs, a2), atol=rtol)
     f = min(float(np.sum(w_kind * lower)), 0.0)
-    t_max = float(np.sum(w_kind * np.exp(-kg.x[:, 0])))
-    return xs, r, (r + f / t_max) if np.isfinite(f) else -np.inf
+    t_min = float(np.sum(w_kind * np.exp(-kg.x[:, -1])))
+    return xs, r, (r + f / t_min) if np.isfinite(f) else -np.inf, converged
