@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
+from .peaks import resolvable_half_widths
 
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
            "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING",
@@ -140,6 +141,14 @@ class FrequencyGrid:
     def log_omega(self) -> np.ndarray:
         """ln(omega) of the nodes, sorted [ln(rad/s)] (for the local node spacing)."""
         return np.log(np.sort(self.omega))
+
+    @functools.cached_property
+    def peak_half_widths(self) -> np.ndarray:
+        """Per interval of :attr:`log_omega`, the least half-width asin(zeta) [ln(rad/s)]
+        of a resonance peak over it that the rule integrates to
+        :data:`~suspopt.spectra.peaks.PEAK_TOLERANCE`
+        (:func:`~suspopt.spectra.peaks.resolvable_half_widths`)."""
+        return resolvable_half_widths(self.log_omega)
 
     @property
     def size(self) -> int:

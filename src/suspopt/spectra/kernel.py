@@ -67,6 +67,7 @@ from .grid import (
     graded_cuts,
     rule_on_cuts,
 )
+from .peaks import peak_gap_counts, resolvable_half_widths
 from .poles import quarter_car_delta, quarter_car_undamped, quartic_modes
 from .registry import register_fast_path, weighting_per_output
 
@@ -82,13 +83,13 @@ __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "nor
 #: model's numbers mean nothing and v^(w-1) overflows).
 MAX_SPEED = 200.0
 
-#: A resonance peak must span at least this many node gaps: its half-width in ln omega
-#: (about its damping ratio) over the rule's local node spacing; a narrower peak is
-#: re-integrated on a refined rule.  (A pole zeta off the axis: Gauss-Legendre errs like
-#: rho^(-2n), rho the Bernstein ellipse of zeta over the half-panel, a Riemann sum like
-#: exp(-2 pi zeta / h).)  Measured on the default rule: ratios 2.1 and 1.7 err 1.6e-5 and
-#: 4.4e-6, 2.8 errs 5.7e-7; the design family (d_s >= 1 kNs/m) has ratios >= 4.1.
-MIN_PEAK_GAPS = 3.0
+#: Node gaps of a Gauss-Legendre panel's centre a resonance's half-width asin(zeta) must
+#: span (:func:`~suspopt.spectra.peaks.peak_gap_counts`: 5.08 for 16 nodes a panel and the
+#: package's 1e-12); the flags use the rule's per-interval half-widths
+#: (:attr:`~suspopt.spectra.grid.FrequencyGrid.peak_half_widths`), which also count the
+#: gaps at panel ends and of the panels beside a peak.  (Before: 3 local gaps, typed in:
+#: a peak at a panel end erred up to 1e-5 of its share, issue of 2026-12-20.)
+MIN_PEAK_GAPS = peak_gap_counts()[0]
 
 
 # --------------------------------------------------------------------------- validators
@@ -309,20 +310,21 @@ def mode_estimates(qc, xp=np):
 FLAG_MARGIN = 1e-6
 
 
-def _peak_flags(omega_n, zeta, log_omega, band_omega, xp, margin=0.0):
+def _peak_flags(omega_n, zeta, log_omega, band_omega, xp, margin, widths):
     """(outside, sharp) of one mode per design: omega_n [rad/s] outside the band
-    (lo, hi) [rad/s], or its peak half-width min(zeta, 1) spanning fewer than
-    :data:`MIN_PEAK_GAPS` local gaps of the sorted ``log_omega``; ``margin`` widens both."""
+    (lo, hi) [rad/s], or its peak half-width asin(min(zeta, 1)) below the least the rule
+    resolves over its interval of the sorted ``log_omega`` (``widths``, one per interval:
+    :func:`~suspopt.spectra.peaks.resolvable_half_widths`); ``margin`` widens both."""
     lo, hi = band_omega
     n = log_omega.shape[0]
     i = xp.clip(xp.searchsorted(log_omega, xp.log(omega_n)), 1, max(n - 1, 1))
-    gap = log_omega[i] - log_omega[i - 1] if n > 1 else xp.inf
+    need = widths[i - 1] if n > 1 else xp.inf
     outside = (omega_n < lo * (1 + margin)) | (omega_n > hi * (1 - margin))
-    sharp = xp.minimum(zeta, 1.0) < MIN_PEAK_GAPS * gap * (1 + margin) + margin
+    sharp = xp.arcsin(xp.minimum(zeta, 1.0)) < need * (1 + margin) + margin
     return outside, sharp
 
 
-def unresolved_designs(qc, log_omega, band_omega, xp=np):
+def unresolved_designs(qc, log_omega, band_omega, xp=np, widths=None):
     """True for each design whose resonances the rule may not integrate (see resolve_flagged).
 
     ``log_omega`` are the rule's sorted ln(omega) [ln(rad/s)], ``band_omega`` its
@@ -331,19 +333,24 @@ def unresolved_designs(qc, log_omega, band_omega, xp=np):
     when an undamped natural frequency (:func:`~suspopt.spectra.poles.quarter_car_undamped`)
     or a resonance (a complex pole pair of Delta, :func:`~suspopt.spectra.poles.quartic_modes`,
     closed form) lies outside the band, when a resonance's peak half-width
-    min(zeta, 1) spans fewer than :data:`MIN_PEAK_GAPS` local node gaps (each within
+    asin(min(zeta, 1)) is below what the rule resolves there (``widths``, default
+    :func:`~suspopt.spectra.peaks.resolvable_half_widths` of ``log_omega``; each within
     :data:`FLAG_MARGIN`), or when the factorisation did not converge.  A flag is a
     request to look: :func:`resolve_flagged` classifies each flagged design from the
     eigenvalues.  Array-library agnostic: the sweep evaluates it on the device, per
     block, and :func:`checked_mean_squares` in the same call as the mean squares.
     """
+    if widths is None:
+        widths = resolvable_half_widths(log_omega)
     bounce, hop, converged = quartic_modes(quarter_car_delta(qc), xp)
     bad = ~converged
     for omega_n, zeta in (bounce, hop):
-        outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN)
+        outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN,
+                                     widths)
         bad = bad | (outside & (zeta < 1.0)) | sharp
     for omega_n in quarter_car_undamped(qc, xp):
-        bad = bad | _peak_flags(omega_n, 1.0, log_omega, band_omega, xp, FLAG_MARGIN)[0]
+        bad = bad | _peak_flags(omega_n, 1.0, log_omega, band_omega, xp, FLAG_MARGIN,
+                                widths)[0]
     return bad
 
 
@@ -378,7 +385,8 @@ def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
             f"a resonance in the band {lo:g}-{hi:g} Hz is undamped (damping ratio below "
             f"{UNDAMPED_RATIO:g}) and the mean square is infinite; give damping > 0 [Ns/m]")
     band = (2 * np.pi * lo, 2 * np.pi * hi)
-    if not any(_peak_flags(w, z, grid.log_omega, band, np)[1] for w, z in exact):
+    if not any(_peak_flags(w, z, grid.log_omega, band, np, 0.0, grid.peak_half_widths)[1]
+               for w, z in exact):
         return "resolved", ""
     omega_n, zeta = min(exact, key=lambda m: m[1])
     return "unresolved", (
@@ -432,15 +440,18 @@ def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float] | N
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
-def checked_mean_squares(qc, road, speed, omega, weights, log_omega, band, outputs, weighting):
+def checked_mean_squares(qc, road, speed, omega, weights, log_omega, band, outputs, weighting,
+                         widths):
     """(:func:`mean_squares`, :func:`unresolved_designs`) in one compiled call (a kernel).
 
     The entry points' fast path: the mean squares and the flags of the designs the
     rule cannot integrate come back from one dispatch (no host-side mode estimates).
-    ``log_omega`` and ``band`` [rad/s] as in :func:`unresolved_designs`.
+    ``log_omega``, ``band`` [rad/s] and ``widths`` (the rule's
+    :attr:`~suspopt.spectra.grid.FrequencyGrid.peak_half_widths`) as in
+    :func:`unresolved_designs`.
     """
     values = mean_squares(qc, road, speed, omega, weights, outputs, weighting)
-    return values, unresolved_designs(qc, log_omega, band, xp=jnp)
+    return values, unresolved_designs(qc, log_omega, band, xp=jnp, widths=widths)
 
 
 def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
@@ -467,7 +478,7 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     """
     if bad is None:
         band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
-        bad = unresolved_designs(qc, grid.log_omega, band)
+        bad = unresolved_designs(qc, grid.log_omega, band, widths=grid.peak_half_widths)
     bad = np.broadcast_to(np.asarray(bad), shape).ravel()
     if not bad.any():
         return values
@@ -580,7 +591,8 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
                           outputs, weighting)
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
     with np.errstate(all="ignore"):
-        bad = unresolved_designs(_host(qc), grid.log_omega, band)
+        bad = unresolved_designs(_host(qc), grid.log_omega, band,
+                                 widths=grid.peak_half_widths)
     values = resolve_flagged(qc, road, speed, outputs, weighting, grid,
                              [np.asarray(v) for v in values], shape, bad=np.asarray(bad))
     check_whole_axis(qc, road, speed, outputs, weighting, grid, values)

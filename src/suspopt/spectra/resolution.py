@@ -1,9 +1,10 @@
 """Whether a rule resolves a design's resonances, from its exact poles; a rule that does.
 
 A resonance of damping ratio zeta has a peak of half-width about zeta in ln omega; a
-rule integrates it only when that spans at least
-:data:`~suspopt.spectra.kernel.MIN_PEAK_GAPS` local node gaps (the quarter car's
-criterion, :func:`suspopt.spectra.kernel.unresolved_designs`).  From the exact poles of
+rule integrates it to the package's tolerance only when that is at least what the rule
+resolves there (:func:`~suspopt.spectra.peaks.resolvable_half_widths`: a Gauss-Legendre
+panel's error bound on a Lorentzian; the quarter car's criterion,
+:func:`suspopt.spectra.kernel.unresolved_designs`).  From the exact poles of
 each design (the eigenvalues of its state matrix, or the roots of its characteristic
 polynomial: never uncoupled estimates; issue 16, sec. 3.1), :func:`pole_flags` says
 per design whether a mode lies outside the band (an undamped natural frequency, or a
@@ -24,7 +25,8 @@ import math
 import numpy as np
 
 from .grid import FrequencyGrid, graded_cuts, rule_on_cuts
-from .kernel import MIN_PEAK_GAPS, UNDAMPED_RATIO
+from .kernel import UNDAMPED_RATIO
+from .peaks import resolvable_half_widths
 from .poles import modes_of_poles
 
 __all__ = ["pole_flags", "refined_rule", "undamped_frequencies_of", "REFINED_PHASE",
@@ -34,15 +36,18 @@ __all__ = ["pole_flags", "refined_rule", "undamped_frequencies_of", "REFINED_PHA
 REFINED_PHASE = 4.0
 
 
-def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float = MIN_PEAK_GAPS) -> dict:
+def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None) -> dict:
     """Per design: "outside", "undamped", "sharp" and the modes (omega_n, zeta).
 
     ``poles`` (..., K) the exact poles of each design [rad/s] (complex, K even);
     ``free`` (..., m) its undamped natural frequencies [rad/s] or None.  A mode
     (:func:`~suspopt.spectra.poles.modes_of_poles`) is outside when it is a resonance
     (zeta < 1) off the band, or an undamped frequency is; undamped when a resonance in
-    the band has zeta < UNDAMPED_RATIO; sharp when its zeta is below ``gaps`` (default
-    MIN_PEAK_GAPS) local node gaps of ``grid`` (module docstring).
+    the band has zeta < UNDAMPED_RATIO; sharp when its peak half-width asin(zeta) is
+    below what ``grid`` resolves over its interval to
+    :data:`~suspopt.spectra.peaks.PEAK_TOLERANCE`
+    (:func:`~suspopt.spectra.peaks.resolvable_half_widths`, the quarter car's criterion),
+    or, where ``gaps`` is given, when zeta is below ``gaps`` local node gaps.
     """
     omega, zeta = modes_of_poles(poles)
     lo, hi = 2 * np.pi * np.asarray(grid.band, dtype=float)
@@ -56,10 +61,18 @@ def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float = MIN_PEAK_GAP
     with np.errstate(divide="ignore", invalid="ignore"):
         i = np.clip(np.searchsorted(log_omega, np.log(np.maximum(omega, 1e-300))), 1,
                     max(n - 1, 1))
-    gap = log_omega[i] - log_omega[i - 1] if n > 1 else np.full(omega.shape, np.inf)
     live = resonant & in_band
+    if n < 2:
+        sharp = np.zeros(omega.shape, bool)
+    elif gaps is None:
+        widths = (grid.peak_half_widths if np.all(grid.weights > 0)
+                  else resolvable_half_widths(log_omega))
+        need = widths[i - 1]
+        sharp = np.arcsin(np.clip(zeta, 0.0, 1.0)) < need
+    else:
+        sharp = zeta < gaps * (log_omega[i] - log_omega[i - 1])
     return {"outside": outside, "undamped": np.any(live & (zeta < UNDAMPED_RATIO), axis=-1),
-            "sharp": np.any(live & (zeta < gaps * gap), axis=-1),
+            "sharp": np.any(live & sharp, axis=-1),
             "modes": (omega, zeta), "free": free}
 
 
@@ -101,7 +114,7 @@ def undamped_frequencies_of(mass, stiffness) -> np.ndarray:
 #: a 16-node Gauss-Legendre panel of half-width h in ln omega when zeta >= PANEL_RATIO h:
 #: the Bernstein ellipse through the pole has rho >= 1 + sqrt(2) and the error falls like
 #: rho^(-32) ~ 6e-13 (Trefethen, *Approximation Theory and Approximation Practice*, 2013,
-#: Thm. 19.3; the quarter car's MIN_PEAK_GAPS = 3 gaps is rho ~ 1.4, ~1e-6).
+#: Thm. 19.3; :mod:`suspopt.spectra.peaks` derives the same bound for a rule's nodes).
 PANEL_RATIO = 1.0
 
 

@@ -179,8 +179,8 @@ _NODE_FIELDS = ("tyre_stiffness", "tyre_damping")
 
 
 @functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
-def _block_kernel(counts, axis_values, base, x, quad, gather, scale, log_omega, band, size,
-                  metrics, axis_names, folded):
+def _block_kernel(counts, axis_values, base, x, quad, gather, scale, log_omega, widths, band,
+                  size, metrics, axis_names, folded):
     """rms of ``size`` designs from ``counts[0]``: shape (metrics, size, roads, speeds),
     and per design whether the rule cannot integrate it (spectral.unresolved_designs).
 
@@ -231,7 +231,8 @@ def _block_kernel(counts, axis_values, base, x, quad, gather, scale, log_omega, 
         cols = jnp.concatenate([jnp.broadcast_to(h2[o], (size,) + x.shape) @ q
                                 for (o, _w), q in zip(metrics, quad, strict=True)], axis=1)
     ms = jnp.sqrt(cols[:, gather] * scale)  # (size, metrics, roads, speeds)
-    flags = unresolved_designs(qc, log_omega, (band[0], band[1]), xp=jnp).reshape(-1)
+    flags = unresolved_designs(qc, log_omega, (band[0], band[1]), xp=jnp,
+                               widths=widths).reshape(-1)
     return jnp.transpose(ms, (1, 0, 2, 3)), jnp.broadcast_to(flags, (size,))
 
 
@@ -528,7 +529,7 @@ class SweepPlan(BlockLayout):
         dev = self.__dict__.get("_device")  # this plan's own arrays, made on first use
         if dev is None:  # numpy in: jit transfers its arguments in one go
             arrays = dict(x=self.x, quad=tuple(self.quad), gather=self.gather, scale=self.scale,
-                          log_omega=self.grid.log_omega,
+                          log_omega=self.grid.log_omega, widths=self.grid.peak_half_widths,
                           band=2 * np.pi * np.array(self.grid.band, dtype=np.float64))
             if self.n_blocks > 1:  # several blocks: on the device once, in one transfer
                 arrays = jax.device_put(arrays)
