@@ -110,15 +110,30 @@ def test_light_damping_is_converged(front, damping):
             assert got / ref - 1 == pytest.approx(0.0, abs=1e-7), (output, grid)
 
 
-def test_family_designs_keep_the_plain_rule(front):
-    """The refinement never touches the design family (reference numbers unchanged)."""
+def test_family_designs_keep_the_plain_rule_where_the_bound_allows(front):
+    """The refinement touches the design family only where the Gauss-Legendre bound cannot
+    certify the plain rule to 1e-12 (spectra/peaks.py): 11 of 432 designs, all at the
+    family's least damping d_s = 1 kNs/m (bounce damping ratio down to 0.05).  Before, the
+    test asserted no family design is ever refined, with a typed-in 3-gap criterion that
+    let peaks at panel ends err 4e-7 (tests/test_peak_criterion.py); the accurate answer
+    wins: refined, those 11 agree with a 2560-node rule to 1e-11 (they move by < 1e-10; the
+    plain rule erred up to 7e-12 there against quad); the reference car's corners are not
+    refined (tests/test_peak_criterion.py)."""
     grid = so.FrequencyGrid.default()
     cs = np.linspace(15e3, 62e3, 12)[:, None]
     ds = np.linspace(1e3, 9e3, 12)[None, :]
     qc = so.QuarterCar(np.array([335.0, 502.5, 700.0])[:, None, None], 46.25, cs, ds, 230e3)
     flagged = suspopt.spectra.kernel.unresolved_designs(qc, grid.log_omega,
                                              (2 * np.pi * 0.1, 2 * np.pi * 50.0))
-    assert not np.any(flagged)
+    assert not np.any(flagged[:, :, 1:])
+    assert 0 < np.count_nonzero(flagged) <= 12
+    k = np.argwhere(flagged)
+    some = so.QuarterCar(np.array([335.0, 502.5, 700.0])[k[:, 0]], 46.25, cs[k[:, 1], 0],
+                         1e3, 230e3)
+    refined = so.mean_square(some, ROAD, 20.0, "sprung_accel")
+    plain = so.mean_square(some, ROAD, 20.0, "sprung_accel",
+                           grid=so.FrequencyGrid.gauss_log(0.1, 50.0, 160, 16))
+    np.testing.assert_allclose(refined, plain, rtol=1e-11)
 
 
 # ------------------------------------------------------------------ item 16: soft springs

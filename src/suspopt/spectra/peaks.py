@@ -38,12 +38,9 @@ that the panel does not resolve (a Lorentzian at a panel end of the default rule
 spans 6 local gaps errs 2e-5).  The gap of interval k is therefore taken as the widest
 within half a panel, n/2 intervals, either side (:func:`gap_envelope`: a panel's centre
 gap, or the local gap of a locally uniform rule), and per interval j the least half-width
-a peak over it needs (:func:`resolvable_half_widths`) is
-
-    D_j = max(G_over E_j, max_k sqrt((G_beyond E_k)^2 - dist(j, k)^2)),
-
-the second term for the panels beside it (a peak near the default rule's wide panels at
-0.5 and 2.5 Hz).  A resonance over interval j is resolved to ``tol`` of its peak when
+a peak over it needs (:func:`resolvable_half_widths`) is D_j = G_over E_j, or more where
+the pole lies inside the ellipse of a panel beside it (the default rule's wide panels at
+0.5, 2.5 and 16 Hz).  A resonance over interval j is resolved to ``tol`` of its peak when
 asin(min(zeta, 1)) >= D_j.  :data:`PEAK_TOLERANCE` is the package's promise (DESIGN.md,
 Conventions: results agree with a float64 reference to ~1e-12 relative; README,
 Accuracy: the default rule within 1.3e-12 over the design family).
@@ -94,22 +91,31 @@ def resolvable_half_widths(log_omega, tol: float = PEAK_TOLERANCE,
                            n: int = NODES_PER_PANEL) -> np.ndarray:
     """D_j [ln(rad/s)]: the least half-width asin(zeta) of a peak over interval j of the
     sorted ``log_omega`` that the rule integrates to ``tol`` (module docstring; numpy,
-    once per rule: the intervals within reach of each other, O(N) per shift)."""
+    once per rule: the intervals within reach of each other, O(N) per shift).
+
+    Interval k's panel has the half-width h_k = (n + 1/2) E_k / pi (E: :func:`gap_envelope`).
+    Over it a peak needs d >= b h_k; beyond it, at the distance s between the intervals,
+    the pole (s, d) from the end must lie outside the ellipse of rho* centred h_k further
+    on: (1 + s / h_k)^2 / a^2 + (d / h_k)^2 / b^2 >= 1, i.e.
+    d >= b h_k sqrt(1 - (1 + s / h_k)^2 / a^2) (nothing once s >= (a - 1) h_k).
+    """
     u = np.asarray(log_omega, dtype=np.float64)
     if u.size < 2:
         return np.full(max(u.size - 1, 0), np.inf)
-    g_over, g_beyond = peak_gap_counts(tol, n)
-    env = gap_envelope(u, n // 2)
-    need = g_over * env
-    reach = g_beyond * env
+    rho = (2.0 / tol) ** (1.0 / (2 * n + 1))
+    a, b = 0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho)
+    h = (n + 0.5) / math.pi * gap_envelope(u, n // 2)
     lo, hi = u[:-1], u[1:]
-    far = np.zeros_like(need)
-    top = float(reach.max())
+    need = b * h  # over the interval's own panel (the centre: the worst place)
+    top = float((a - 1.0) * h.max())
+
+    def beyond(dist, h_k):
+        return b * h_k * np.sqrt(np.maximum(1.0 - (1.0 + dist / h_k) ** 2 / (a * a), 0.0))
+
     for s in range(1, u.size - 1):
-        dist = lo[s:] - hi[:-s]  # interval j + s above interval j (>= 0)
+        dist = lo[s:] - hi[:-s]  # between interval j and interval j + s (>= 0)
         if not np.any(dist < top):
             break
-        # interval j + s seen from j, and j seen from j + s
-        far[:-s] = np.maximum(far[:-s], reach[s:] ** 2 - dist ** 2)
-        far[s:] = np.maximum(far[s:], reach[:-s] ** 2 - dist ** 2)
-    return np.maximum(need, np.sqrt(far))
+        need[:-s] = np.maximum(need[:-s], beyond(dist, h[s:]))   # j + s seen from j
+        need[s:] = np.maximum(need[s:], beyond(dist, h[:-s]))    # j seen from j + s
+    return need
