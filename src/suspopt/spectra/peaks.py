@@ -70,10 +70,15 @@ def peak_gap_counts(tol: float = PEAK_TOLERANCE, n: int = NODES_PER_PANEL
     Lorentzian's half-width (pole over the panel) or its complex distance to the panel's
     end (pole beyond it) must span for a relative error <= ``tol`` (module docstring:
     the Bernstein ellipse rho* = (2 / tol)^(1 / (2n + 1)))."""
-    rho = (2.0 / tol) ** (1.0 / (2 * n + 1))
-    a, b = 0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho)
+    a, b = _ellipse(tol, n)
     scale = (n + 0.5) / math.pi
     return scale * b, scale * b * math.sqrt(1.0 - 1.0 / (a * a))
+
+
+def _ellipse(tol: float, n: int) -> tuple[float, float]:
+    """Semi-axes (a, b) [-] of the Bernstein ellipse rho* = (2 / tol)^(1 / (2n + 1))."""
+    rho = (2.0 / tol) ** (1.0 / (2 * n + 1))
+    return 0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho)
 
 
 def gap_envelope(log_omega, half: int = NODES_PER_PANEL // 2) -> np.ndarray:
@@ -102,8 +107,7 @@ def resolvable_half_widths(log_omega, tol: float = PEAK_TOLERANCE,
     u = np.asarray(log_omega, dtype=np.float64)
     if u.size < 2:
         return np.full(max(u.size - 1, 0), np.inf)
-    rho = (2.0 / tol) ** (1.0 / (2 * n + 1))
-    a, b = 0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho)
+    a, b = _ellipse(tol, n)
     h = (n + 0.5) / math.pi * gap_envelope(u, n // 2)
     lo, hi = u[:-1], u[1:]
     need = b * h  # over the interval's own panel (the centre: the worst place)
