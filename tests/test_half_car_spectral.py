@@ -135,13 +135,19 @@ def test_weighting_mapping_per_output():
 
 
 def test_response_psd_integrates_to_the_mean_square():
+    """On a rule that resolves every peak (no refinement) the PSD's sum is the mean square.
+    The half car's own rule (384 nodes) is refined at the seat (4.1 Hz, damping ratio
+    0.26, below what its panels resolve to 1e-12: spectra/peaks.py): its plain sum erred
+    9.7e-11, the refined mean square agrees with a 64 000-node rule to 1e-15."""
     road, v = so.PowerLawRoad(10e-6, 2.5), 13.0
-    grid = so.half_car_grid(v, HCS.wheelbase)
-    psd = so.response_psd(HCS, road, v, ("seat_accel_z", "front_travel"), grid.freq_hz,
-                          weighting=SEAT_W)
-    ms = so.mean_square(HCS, road, v, ("seat_accel_z", "front_travel"), grid, SEAT_W)
+    outs = ("seat_accel_z", "front_travel")
+    grid = so.FrequencyGrid.gauss_log(0.1, 50.0, 400, 16)
+    psd = so.response_psd(HCS, road, v, outs, grid.freq_hz, weighting=SEAT_W)
+    ms = so.mean_square(HCS, road, v, outs, grid, SEAT_W)
+    own = so.mean_square(HCS, road, v, outs, so.half_car_grid(v, HCS.wheelbase), SEAT_W)
     for o in psd:
         assert np.sum(psd[o] * grid.weights) == pytest.approx(ms[o], rel=1e-12)
+        assert own[o] == pytest.approx(ms[o], rel=1e-12)
 
 
 def test_frequency_response_dispatch():
