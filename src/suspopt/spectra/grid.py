@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ..errors import SuspoptError, check_positive
-from .peaks import resolvable_half_widths
+from .peaks import PEAK_TOLERANCE, WHOLE_AXIS_TOLERANCE, resolvable_half_widths
 
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
            "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING",
@@ -142,13 +142,19 @@ class FrequencyGrid:
         """ln(omega) of the nodes, sorted [ln(rad/s)] (for the local node spacing)."""
         return np.log(np.sort(self.omega))
 
+    @property
+    def peak_tolerance(self) -> float:
+        """Relative error [-] a resonance peak may add on this rule: the package's 1e-12
+        (:data:`~suspopt.spectra.peaks.PEAK_TOLERANCE`) on a finite band, 1e-6 on the
+        whole axis (:data:`~suspopt.spectra.peaks.WHOLE_AXIS_TOLERANCE`)."""
+        return WHOLE_AXIS_TOLERANCE if any(self.whole_axis) else PEAK_TOLERANCE
+
     @functools.cached_property
     def peak_half_widths(self) -> np.ndarray:
         """Per interval of :attr:`log_omega`, the least half-width asin(zeta) [ln(rad/s)]
-        of a resonance peak over it that the rule integrates to
-        :data:`~suspopt.spectra.peaks.PEAK_TOLERANCE`
+        of a resonance peak over it that the rule integrates to :attr:`peak_tolerance`
         (:func:`~suspopt.spectra.peaks.resolvable_half_widths`)."""
-        return resolvable_half_widths(self.log_omega)
+        return resolvable_half_widths(self.log_omega, self.peak_tolerance)
 
     @property
     def size(self) -> int:

@@ -52,12 +52,18 @@ import math
 
 import numpy as np
 
-__all__ = ["PEAK_TOLERANCE", "NODES_PER_PANEL", "peak_gap_counts", "gap_envelope",
-           "resolvable_half_widths"]
+__all__ = ["PEAK_TOLERANCE", "WHOLE_AXIS_TOLERANCE", "NODES_PER_PANEL", "peak_gap_counts",
+           "gap_envelope", "resolvable_half_widths"]
 
 #: Relative error [-] a resonance peak may add to a mean square (the package's promise of
 #: ~1e-12 relative against a float64 reference: DESIGN.md, README "Accuracy and speed").
 PEAK_TOLERANCE = 1e-12
+
+#: Relative error [-] a peak may add on a whole-axis rule (``FrequencyGrid.default(0,
+#: math.inf)``), the accuracy that rule promises (README "The frequency band", the default
+#: rule's docstring: within 1e-6 of adaptive quadrature over the whole axis).  It has no
+#: refinement: a peak it cannot integrate to this is refused.
+WHOLE_AXIS_TOLERANCE = 1e-6
 
 #: Gauss-Legendre nodes per panel the criterion assumes (the default rule's and the
 #: refined rules' 16; fewer nodes a panel need more gaps, see :func:`peak_gap_counts`).

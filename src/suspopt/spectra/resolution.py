@@ -44,8 +44,8 @@ def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None)
     (:func:`~suspopt.spectra.poles.modes_of_poles`) is outside when it is a resonance
     (zeta < 1) off the band, or an undamped frequency is; undamped when a resonance in
     the band has zeta < UNDAMPED_RATIO; sharp when its peak half-width asin(zeta) is
-    below what ``grid`` resolves over its interval to
-    :data:`~suspopt.spectra.peaks.PEAK_TOLERANCE`
+    below what ``grid`` resolves over its interval to its
+    :attr:`~suspopt.spectra.grid.FrequencyGrid.peak_tolerance`
     (:func:`~suspopt.spectra.peaks.resolvable_half_widths`, the quarter car's criterion),
     or, where ``gaps`` is given, when zeta is below ``gaps`` local node gaps.
     """
@@ -66,7 +66,7 @@ def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None)
         sharp = np.zeros(omega.shape, bool)
     elif gaps is None:
         widths = (grid.peak_half_widths if np.all(grid.weights > 0)
-                  else resolvable_half_widths(log_omega))
+                  else resolvable_half_widths(log_omega, grid.peak_tolerance))
         need = widths[i - 1]
         sharp = np.arcsin(np.clip(zeta, 0.0, 1.0)) < need
     else:
