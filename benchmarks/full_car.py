@@ -7,8 +7,9 @@ the wheelbase delay, so.half_car_grid; a finer rule's change is printed as the r
 error).  The reference is a compiled numba loop of per-frequency linear solves of the same
 M, C, K (the model's matrices; their assembly is checked against an independent one in
 tests/test_full_car.py) with the 4 x 4 wheel cross-spectral matrix; values must agree to
-1e-6 and the warm modal sweep should be no slower.  python-control's per-design frequency
-response gives the scale of a per-design tool.
+1e-6 and the warm so.sweep should be no slower (its rows are also checked against the
+numba solve on a converged rule for 24 designs spread over the grid).  python-control's
+per-design frequency response gives the scale of a per-design tool.
 
     python benchmarks/full_car.py [--quick] [--accuracy]
 
@@ -145,6 +146,32 @@ def accuracy():
     write_section("full_car_accuracy", "Full car: accuracy of its rule", text)
 
 
+def sweep_call(base, road, grid):
+    """so.sweep of the 1296 designs (six axes, all 14 outputs) on ``grid``: a DataFrame."""
+    return so.sweep(base, road=road, speed=SPEED, output=tuple(FULL_CAR_OUTPUTS), grid=grid,
+                    progress=False, **AXES)
+
+
+def sweep_rule(base, road):
+    """The rule so.sweep takes by default for the six axes (grid=None)."""
+    from suspopt.sweeps.linear import linear_sweep_plan
+
+    return linear_sweep_plan(base, road, SPEED, tuple(FULL_CAR_OUTPUTS), **AXES).grid
+
+
+def converged_check(fc, df, road, names, picks):
+    """Largest relative difference of the sweep's rows ``picks`` from the numba solve on a
+    converged rule (Gauss-Legendre on 600 x 12 log-panel nodes over the same band)."""
+    ref_grid = so.FrequencyGrid.gauss_log(0.1, 50.0, panels=600)
+    om, w = np.asarray(ref_grid.omega), np.asarray(ref_grid.weights)
+    sample = fc.replace(**{k: np.reshape(np.broadcast_to(v, fc.shape), -1)[picks]
+                           for k, v in fc.values.items()})
+    gamma = np.broadcast_to(modal.track_coherence(sample, road, SPEED, om), om.shape).copy()
+    ref, _t = numba_reference(sample, om, w, np.asarray(road.psd(om, SPEED)), gamma)
+    got = np.stack([df[f"{k}_rms"].to_numpy()[picks] ** 2 for k in names], axis=1)
+    return float(np.max(np.abs(got - ref) / np.abs(ref))), ref_grid.size
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
@@ -154,22 +181,27 @@ def main(argv=None):
         return accuracy()
     load = os.getloadavg()[0]
     fc = designs()
+    base = fc.replace(**{k: v[0] for k, v in AXES.items()})
     road = so.PowerLawRoad(severity=10e-6, waviness=2.5)
-    grid = rule_for(fc, SPEED)
+    grid = sweep_rule(base, road)
     om, w = np.asarray(grid.omega), np.asarray(grid.weights)
     gamma = modal.track_coherence(fc, road, SPEED, om)
     names = tuple(FULL_CAR_OUTPUTS)
     t_cold = time.perf_counter()
-    got = modal.mean_squares(fc, road, SPEED, om, w, coherence=gamma)
+    df = sweep_call(base, road, None)
     t_cold = time.perf_counter() - t_cold
+    t_sweep = best(lambda: sweep_call(base, road, None))
     t_modal = best(lambda: modal.mean_squares(fc, road, SPEED, om, w, coherence=gamma))
     psd = np.asarray(road.psd(om, SPEED))
     ref, t_numba = numba_reference(fc, om, w, psd, np.broadcast_to(gamma, om.shape).copy())
-    ms = np.stack([np.asarray(got[k]).reshape(-1) for k in names], axis=1)
+    ms = np.stack([df[f"{k}_rms"].to_numpy() ** 2 for k in names], axis=1)
     err = float(np.max(np.abs(ms - ref) / np.abs(ref)))
-    rows = [("modal.mean_squares (residue form), warm", t_modal),
-            ("modal.mean_squares, first call (compile included)", t_cold),
-            ("numba loop of per-frequency 8x8 solves", t_numba)]
+    picks = np.unique(np.linspace(0, ms.shape[0] - 1, 24).astype(int))
+    err_conv, conv_nodes = converged_check(fc, df, road, names, picks)
+    rows = [("so.sweep (6 axes, 14 outputs, its default rule), warm", t_sweep),
+            ("so.sweep, first call (compile included)", t_cold),
+            ("modal.mean_squares (residue form, the batch at once), warm", t_modal),
+            ("numba loop of per-frequency 8x8 solves, same rule", t_numba)]
     if not args.quick:
         import control
 
@@ -185,10 +217,14 @@ def main(argv=None):
     per = 1e9 / (1296 * om.size)
     body += [f"| {n} | {t * 1e3:.1f} ms | {t * per:.0f} ns |" for n, t in rows]
     body.append("")
-    body.append(f"1296 designs x {om.size} nodes, all {len(names)} outputs, 80 km/h, isotropic "
-                f"coherence (B = 1.54 m); max relative difference modal vs numba "
-                f"**{err:.2e}**; modal / numba = **{t_modal / t_numba:.2f}x** (one thread "
-                f"of numba, XLA's own threads; load average {load:.1f} at the start).")
+    body.append(f"1296 designs x {om.size} nodes ({grid.name}), all {len(names)} outputs, "
+                f"80 km/h, w = 2.5, isotropic coherence (B = 1.54 m), seat 0.35 m left of "
+                f"the centreline; max relative difference of the mean squares, sweep vs "
+                f"numba on the same rule **{err:.2e}**, sweep vs numba on a converged rule "
+                f"({conv_nodes} nodes, {picks.size} designs spread over the grid) "
+                f"**{err_conv:.2e}** (issue 18: <= 1e-6); sweep / numba = "
+                f"**{t_sweep / t_numba:.2f}x** (target <= 1; one thread of numba, XLA's own "
+                f"threads; load average {load:.1f} at the start).")
     text = "\n".join(body)
     print(text)
     if not args.quick:

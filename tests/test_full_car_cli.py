@@ -78,3 +78,35 @@ def test_sweep_of_the_full_car_equals_so_rms(capsys, tmp_path):
         want = so.rms(fc.replace(front_damping=row.front_damping), road[row.road], row.speed,
                       "roll_accel")
         assert row.roll_accel_rms == pytest.approx(want, rel=1e-9)
+
+
+def test_sweep_over_the_anti_roll_bars_equals_so_sweep(capsys, tmp_path):
+    """--front-anti-roll-stiffness / --rear-anti-roll-stiffness are sweep axes of the full
+    car: the file's rows are so.sweep's over the same axes (the CLI's default road, rough,
+    isotropic, and the engine's default rule); a quarter car refuses them in one line."""
+    import numpy as np
+    import pandas as pd
+
+    out = tmp_path / "arb.csv"
+    rc, _out, err = cli(capsys, "sweep", "--model", "full-car", *DATA,
+                        "--front-anti-roll-stiffness", "0,20000",
+                        "--rear-anti-roll-stiffness", "0:10000:3", "--speed-kmh", "80",
+                        "--output", "roll_accel,front_left_tyre_force", "--json",
+                        "--out", str(out))
+    assert rc == 0, err
+    got = pd.read_csv(out, comment="#")
+    fc = so.reference_car().full_car(roll_inertia=550.0, front_track=1.5, rear_track=1.5)
+    road = {s.name: s.road for s in so.reference_route().segments}["rough"]
+    want = so.sweep(fc, road={"rough": road}, speed=np.array([80.0]) / 3.6,
+                    output=("roll_accel", "front_left_tyre_force"),
+                    front_anti_roll_stiffness=np.array([0.0, 2e4]),
+                    rear_anti_roll_stiffness=np.array([0.0, 5e3, 1e4]), progress=False)
+    assert len(got) == 6 and len(want) == 6
+    for col in ("front_anti_roll_stiffness", "rear_anti_roll_stiffness", "roll_accel_rms",
+                "front_left_tyre_force_rms"):
+        np.testing.assert_allclose(got[col].to_numpy(), want[col].to_numpy(), rtol=1e-12)
+    assert got["roll_accel_rms"].nunique() == 6          # the bars change the roll
+    rc, out2, err = cli(capsys, "sweep", "--front-anti-roll-stiffness", "0,20000", "--out",
+                        str(tmp_path / "q.csv"))
+    assert rc == 2 and out2 == "" and len(err.strip().splitlines()) == 1
+    assert "--front-anti-roll-stiffness is a full-car axis" in err

@@ -78,7 +78,7 @@ from .vehicle import (
 )
 
 __all__ = ["FullCar", "full_car", "FULL_CAR_OUTPUTS", "FULL_CAR_FIELDS", "TRACK_RANGE",
-           "WHEELS", "ANTI_ROLL_RANGE"]
+           "WHEELS", "ANTI_ROLL_RANGE", "GEOMETRY_FIELDS"]
 
 #: Admissible full track width [m]: a small city car has about 1.2 m, a heavy truck 2.1 m
 #: (axle width up to the 2.55 m of EU Directive 96/53/EC); 0.5 and 3 m bound anything that
@@ -86,6 +86,9 @@ __all__ = ["FullCar", "full_car", "FULL_CAR_OUTPUTS", "FULL_CAR_FIELDS", "TRACK_
 TRACK_RANGE = (0.5, 3.0)
 #: Admissible anti-roll bar stiffness per axle [N m/rad] (passenger cars 10-60 kN m/rad).
 ANTI_ROLL_RANGE = (0.0, 1e8)
+#: The fields that set the car's geometry (wheel delays, the tracks' separation): refused as
+#: sweep axes and optimiser fields (:meth:`FullCar.check_traced_field`).
+GEOMETRY_FIELDS = ("cog_to_front_axle", "cog_to_rear_axle", "front_track", "rear_track")
 #: The wheels in the column order of the road inputs: (name, axle, track).
 WHEELS = (("front_left", "front", "left"), ("front_right", "front", "right"),
           ("rear_left", "rear", "left"), ("rear_right", "rear", "right"))
@@ -421,6 +424,25 @@ class FullCar(LinearModel):
         if n == 8:
             out["seat"] = eye[7]
         return out
+
+    def check_traced_field(self, name: str) -> str:
+        """``name`` unless it is part of the car's geometry (:data:`GEOMETRY_FIELDS`).
+
+        The axle positions set the wheels' delays tau_i = (x_max - x_i) / v and the track
+        widths the tracks' separation B at which the road's coherence is taken; the engine
+        holds both as structure, so a batch built from traced or swept field values (an
+        optimiser's designs, a sweep's blocks) would keep the base design's.  Refused with
+        a :class:`SuspoptError` naming the field; a FullCar built per geometry
+        (``fc.replace(front_track=1.6)``, a batch of track widths in ``so.rms``, or
+        ``so.codesign``, which builds each design) follows it exactly.
+        """
+        if name in GEOMETRY_FIELDS:
+            raise SuspoptError(
+                f"{name} is the FullCar's geometry: it sets the wheels' road delays and the "
+                "tracks' coherence, which do not follow it across a sweep axis or an "
+                "optimiser's designs; allowed: the other fields (build one FullCar per "
+                f"geometry, e.g. fc.replace({name}=...), or use so.codesign)")
+        return name
 
     def check_output(self, name) -> str:
         """``name`` if this car has that output; a seat output of a car without a seat is

@@ -358,6 +358,16 @@ class LinearModel:
                                f"its outputs are {', '.join(names)}")
         return name
 
+    def check_traced_field(self, name: str) -> str:
+        """``name`` if the engine may vary this field across a batch it builds without the
+        constructor (an optimiser's traced designs, a sweep's blocks: the pytree rebuilt
+        with new leaves, the wheels and the tracks' coherence kept from the base design).
+
+        A model module overrides this to refuse a field that sets that structure (a wheel's
+        position, the tracks' separation) with a :class:`SuspoptError` naming the field.
+        """
+        return name
+
     def track_separation(self):
         """Lateral separation B [m] of the left and right wheel tracks, per design.
 

@@ -75,12 +75,14 @@ def check_model_field(model: LinearModel, field, what: str = "field") -> str:
     if not isinstance(field, str) or field not in model.fields:
         raise SuspoptError(f"{what} = {describe(field)} is not a field of {model.name}; its "
                            f"fields are {', '.join(model.fields)}")
-    return field
+    return model.check_traced_field(field)   # the optimisers trace it (traced_replace)
 
 
 def check_model_output(model: LinearModel, name, what: str = "objective") -> str:
     """``name`` if ``model`` has that output, else a SuspoptError naming it and the outputs."""
     if not isinstance(name, str) or name not in model.output_names:
+        if isinstance(name, str):
+            model.check_output(name)      # the model's own reason (a seat output, no seat)
         raise SuspoptError(f"{what} = {describe(name)} is not an output of {model.name}; its "
                            f"outputs are {', '.join(model.output_names)}")
     return name
@@ -188,6 +190,8 @@ def traced_replace(model: LinearModel, changes: Mapping) -> LinearModel:
     exposure) is kept as it was checked when the model was built.  A model whose leaves
     are not one per field is rebuilt by ``replace``.
     """
+    for name in changes:
+        model.check_traced_field(name)
     leaves, treedef = jax.tree_util.tree_flatten(model)
     names = tuple(model.fields)
     if len(leaves) != len(names):

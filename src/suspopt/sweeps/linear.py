@@ -84,6 +84,9 @@ def check_linear_axes(model: LinearModel, axes) -> tuple[dict, LinearModel]:
     of the model with finite values inside the field's bounds (checked at the corners)."""
     units = {n: f.unit for n, f in model.fields.items()}
     out = {name: axis_array(name, values, model.name, units) for name, values in axes.items()}
+    for name, values in out.items():
+        if np.unique(values).size > 1:      # a block is the pytree with new leaves
+            model.check_traced_field(name)
     if not out:
         return out, model
     corners = np.meshgrid(*[np.array([v.min(), v.max()]) for v in out.values()], indexing="ij")

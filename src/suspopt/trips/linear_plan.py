@@ -74,10 +74,32 @@ def static_loads(model: LinearModel, outputs) -> np.ndarray:
     return np.abs(rows @ q_s)
 
 
+#: (road, speed) pairs whose exposure-axis mean squares a plan's reference remembers.
+_REFERENCE_MEMO = 64
+
+
 def _reference(model: LinearModel):
+    """``reference(road, v, channel)``: the channel's mean square on the model's default
+    rule.  The exposure axes' channels of one (road, speed) come from one evaluation (the
+    rule, the poles and the modal sums are the outputs' common part; each output's value
+    is its own), remembered (the last :data:`_REFERENCE_MEMO`) for the other axes."""
+    axes = {(out, w) for out, w, _k in model.exposure.values()}
+    outputs = tuple(dict.fromkeys(out for out, _w in sorted(axes)))
+    together = len(outputs) == len(axes) > 1        # one weighting per output
+    memo = {}
+
     def reference(road, v, channel):
-        return channel.factor * float(mean_square(model, road, v, channel.output,
-                                                  weighting=channel.weighting))
+        key = (channel.output, channel.weighting)
+        if not together or key not in axes:
+            return channel.factor * float(mean_square(model, road, v, channel.output,
+                                                      weighting=channel.weighting))
+        at = (id(road), float(v))
+        if at not in memo:
+            if len(memo) >= _REFERENCE_MEMO:
+                memo.pop(next(iter(memo)))              # the oldest (road, speed)
+            memo[at] = (road, mean_square(model, road, float(v), outputs, weighting={
+                out: w for out, w in axes if w is not None}))
+        return channel.factor * float(memo[at][1][channel.output])
     return reference
 
 

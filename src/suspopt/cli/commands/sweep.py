@@ -48,6 +48,14 @@ _HALF_AXES = {
     "seat_position": ("--seat-position", "m"),
     "seat_height": ("--seat-height", "m"),
 }
+#: FullCar field -> (option, unit) of the full car's own axes (with the half car's above;
+#: the track widths and the axle positions are the car's geometry, refused as axes by the
+#: FullCar: they set the wheels' delays and the tracks' coherence).
+_FULL_AXES = {
+    "front_anti_roll_stiffness": ("--front-anti-roll-stiffness", "N m/rad"),
+    "rear_anti_roll_stiffness": ("--rear-anti-roll-stiffness", "N m/rad"),
+    "seat_lateral_position": ("--seat-lateral-position", "m"),
+}
 _TASK2 = (10e-6, 2.5)
 _QUARTER_OUTPUTS = "sprung_accel,tyre_force,travel"
 
@@ -65,6 +73,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     for field, (opt, unit) in _HALF_AXES.items():
         p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
                        help=f"half car only: {field.replace('_', ' ')} values [{unit}], a,b,c "
+                            "or A:B:N")
+    for field, (opt, unit) in _FULL_AXES.items():
+        p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
+                       help=f"full car only: {field.replace('_', ' ')} values [{unit}], a,b,c "
                             "or A:B:N")
     p.add_argument("--speed-kmh", metavar="VALUES", default="80",
                    help="vehicle speeds [km/h]: a,b,c or A:B:N (default 80)")
@@ -154,12 +166,12 @@ def parse_weighting(text):
     return mapping
 
 
-def _axes(args, half: bool) -> dict:
+def _axes(args, half: bool, full: bool = False) -> dict:
     """The axes given: each option's values, refusing another model's options."""
     import numpy as np
 
     axes = {}
-    for field, (opt, _unit) in {**_AXES, **_HALF_AXES}.items():
+    for field, (opt, _unit) in {**_AXES, **_HALF_AXES, **_FULL_AXES}.items():
         text = getattr(args, f"axis_{field}")
         if text is None:
             continue
@@ -170,6 +182,9 @@ def _axes(args, half: bool) -> dict:
         if not half and field in _HALF_AXES:
             raise CliError(f"{opt} is a half-car axis: give --model half-car (or a vehicle "
                            "file with pitch_inertia or a [vehicle.seat] table)")
+        if not full and field in _FULL_AXES:
+            raise CliError(f"{opt} is a full-car axis: give --model full-car (or a vehicle "
+                           "file with roll_inertia and track widths)")
         axes[field] = np.array(parse_numbers(text, opt))
     return axes
 
@@ -191,7 +206,7 @@ def run(args):
     half = kind in ("half-car", "full-car")   # the full car has the half car's field axes
     model = (vehicle_full_car(args, car) if kind == "full-car"
              else car.half_car() if half else car.corner(args.axle))
-    axes = _axes(args, half)
+    axes = _axes(args, half, kind == "full-car")
     speeds_kmh = parse_positive(args.speed_kmh, "--speed-kmh")
     if max(speeds_kmh) > MAX_SPEED / KMH:
         raise CliError(f"--speed-kmh = {max(speeds_kmh):g} is not allowed; it must be <= "
