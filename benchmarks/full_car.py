@@ -177,6 +177,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
     ap.add_argument("--accuracy", action="store_true", help="the rule's accuracy only")
     args = ap.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)   # a script: the internals it calls in float64
     if args.accuracy:
         return accuracy()
     load = os.getloadavg()[0]

@@ -213,3 +213,43 @@ def test_simulated_rms_on_two_correlated_tracks_is_the_spectral_rms():
     df = so.simulate(fc, x, z[0], v, ("roll_accel",))
     assert float(np.mean(df["roll_accel"][df["time"] > 5.0] ** 2)) < 0.2 * want["roll_accel"]
     assert np.all(err < 0.02 * np.array([want[o] for o in outs]))     # the estimate is tight
+
+
+def test_memoised_coherence_arrays_are_the_computed_ones():
+    """CrossTerms.gamma / gamma_bounds are memoised across designs (same nodes, B, w and
+    speeds): a second call, and a new CrossTerms of the same rule, return exactly the
+    values computed afresh from isotropic_coherence and isotropic_gamma_slope, read-only;
+    other speeds or another separation are not confused with them."""
+    from suspopt.trips import rule_response as rr
+
+    omega = np.geomspace(0.6, 300.0, 400)
+    v = np.linspace(5.0, 30.0, 100)[:, None]
+
+    def terms(sep):
+        return rr.CrossTerms(np.zeros((1, omega.size)), np.zeros((1, 1, omega.size)),
+                             np.zeros((1, 1, omega.size)), omega, sep, 2.5)
+
+    n = omega[None, :] / (2 * np.pi * v)
+    want = (isotropic_coherence(n, 1.5, 2.5), isotropic_gamma_slope(2 * np.pi * n * 1.5, 1.25))
+    first = terms(1.5).gamma(v)
+    again = terms(1.5).gamma(v.copy())
+    for got in (first, again):
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+            assert not g.flags.writeable
+    assert again[0] is first[0]                                  # the memo's
+    other = terms(1.2).gamma(v)[0]
+    np.testing.assert_array_equal(other, isotropic_coherence(n, 1.2, 2.5))
+    np.testing.assert_array_equal(terms(1.5).gamma(v + 1.0)[0],
+                                  isotropic_coherence(omega[None, :] / (2 * np.pi * (v + 1.0)),
+                                                      1.5, 2.5))
+    rr.GAMMA_MEMO.clear()
+    fresh = terms(1.5).gamma_bounds(v, v + 0.5)                 # computed
+    fresh = tuple(np.array(a) for a in fresh)
+    memo = terms(1.5).gamma_bounds(v, v + 0.5)                  # recalled
+    assert memo[0] is rr.GAMMA_MEMO[next(reversed(rr.GAMMA_MEMO))][0]
+    for a, b in zip(memo, fresh, strict=True):
+        np.testing.assert_array_equal(a, b)
+    for k in range(10):                                          # fill the memo
+        terms(1.0 + 0.01 * k).gamma(v)
+    assert len(rr.GAMMA_MEMO) <= 6

@@ -160,8 +160,28 @@ class CrossTerms:
     separation: float
     waviness: float
 
+    def _memo(self, what, *speeds):
+        """The key of a memoised coherence array (:data:`GAMMA_MEMO`), or None for a small
+        one (the solver's few speeds: cheap, and kept from pushing the large ones out)."""
+        if sum(np.size(v) for v in speeds) * self.omega.size < _GAMMA_MEMO_MIN:
+            return None
+        return (what, self.omega.tobytes(), self.separation, self.waviness,
+                *((np.shape(v), np.asarray(v, np.float64).tobytes()) for v in speeds))
+
     def gamma(self, v):
-        """(gamma, d gamma / d ln v) at speeds ``v`` (P, 1) [m/s]: (P, N) each."""
+        """(gamma, d gamma / d ln v) at speeds ``v`` (P, 1) [m/s]: (P, N) each.
+
+        Memoised (:data:`GAMMA_MEMO`): gamma depends on the nodes, B, w and the speeds
+        only, so the designs of a codesign, whose kinds share the rule and the speed grid,
+        share it (two Bessel functions per node and speed were half of a plan's time)."""
+        key = self._memo("gamma", v)
+        got = _recall(key)
+        if got is None:
+            got = self._gamma(v)
+            _remember(key, got)
+        return got
+
+    def _gamma(self, v):
         n = self.omega[None, :] / (_TWO_PI * v)
         return (isotropic_coherence(n, self.separation, self.waviness),
                 isotropic_gamma_slope(_TWO_PI * n * self.separation, 0.5 * self.waviness))
@@ -170,15 +190,52 @@ class CrossTerms:
         """Rigorous (g_lo, g_hi, s_lo, s_hi) of gamma and d gamma / d ln v on the cells
         [va, vb] (P, 1) (module notes): gamma is decreasing in x = omega B / v, so between
         its end values; the slope c x^(nu+1) K_(nu-1)(x) between the least power times the
-        K at the largest x and the largest power times the K at the least x."""
-        g_a, _ = self.gamma(va)
-        g_b, _ = self.gamma(vb)
+        K at the largest x and the largest power times the K at the least x.  Memoised as
+        :meth:`gamma`."""
+        key = self._memo("bounds", va, vb)
+        got = _recall(key)
+        if got is None:
+            got = self._gamma_bounds(va, vb)
+            _remember(key, got)
+        return got
+
+    def _gamma_bounds(self, va, vb):
+        g_a, _ = self._gamma(va)
+        g_b, _ = self._gamma(vb)
         x_lo = _TWO_PI * (self.omega[None, :] / (_TWO_PI * vb)) * self.separation
         x_hi = _TWO_PI * (self.omega[None, :] / (_TWO_PI * va)) * self.separation
         nu = 0.5 * self.waviness
         return (np.minimum(g_a, g_b), np.maximum(g_a, g_b),
                 isotropic_gamma_slope(x_lo, nu, k_at=x_hi),
                 isotropic_gamma_slope(x_hi, nu, k_at=x_lo))
+
+
+#: Memo of the isotropic coherence arrays of :class:`CrossTerms` (key -> arrays, read-only),
+#: least recently used first; at most :data:`_GAMMA_MEMO_SIZE` entries (each up to
+#: _CHUNK speeds x nodes x 2 or 4 arrays: 16-32 MiB).
+GAMMA_MEMO: dict = {}
+_GAMMA_MEMO_SIZE = 6
+#: Speeds x nodes below which a coherence array is not memoised.
+_GAMMA_MEMO_MIN = 1 << 15
+
+
+def _recall(key):
+    """The arrays under ``key`` (now the most recently used), or None."""
+    got = None if key is None else GAMMA_MEMO.pop(key, None)
+    if got is not None:
+        GAMMA_MEMO[key] = got
+    return got
+
+
+def _remember(key, arrays) -> None:
+    """Keep ``arrays`` (read-only) under ``key`` in :data:`GAMMA_MEMO` (None: not kept)."""
+    if key is None:
+        return
+    for a in arrays:
+        a.setflags(write=False)
+    GAMMA_MEMO[key] = arrays
+    while len(GAMMA_MEMO) > _GAMMA_MEMO_SIZE:
+        GAMMA_MEMO.pop(next(iter(GAMMA_MEMO)))
 
 
 def isotropic_gamma_slope(x, nu, k_at=None):
@@ -234,6 +291,7 @@ class RuleResponse:
         val = np.zeros((len(chans), v.size))
         der = np.zeros_like(val)
         step = max(1, _CHUNK // k.nodes)
+        zero_x = [] if k.cross is None else [not np.any(phi) for phi in k.cross.phi]
         for s in range(0, v.size, step):
             vv = v[s:s + step, None]
             theta = [phi[None, :] / vv for phi in k.phi]
@@ -250,6 +308,11 @@ class RuleResponse:
                     dq = dq + th * k.r[ch, p] * np.sin(ang)
                 if x is not None:
                     for q, th in enumerate(theta_x):
+                        if zero_x[q]:   # spacing 0 (one axle's wheels): theta = 0 exactly
+                            term = x.r[ch, q] * np.cos(x.beta[ch, q])
+                            bra = bra + gam * term
+                            dq = dq + dgam * term
+                            continue
                         ang = th + x.beta[ch, q]
                         term = x.r[ch, q] * np.cos(ang)
                         bra = bra + gam * term
@@ -276,7 +339,9 @@ class RuleResponse:
             g_lo, g_hi = np.minimum(p_a, p_b), np.maximum(p_a, p_b)
             cross = None
             if k.cross is not None:
-                cross = ([(phi[None, :] / b_, phi[None, :] / a_) for phi in k.cross.phi],
+                # spacing 0 (one axle's wheels): theta = 0 at every speed, one row
+                cross = ([(phi[None, :], phi[None, :]) if not np.any(phi) else
+                          (phi[None, :] / b_, phi[None, :] / a_) for phi in k.cross.phi],
                          k.cross.gamma_bounds(a_, b_))
             for c, ch in enumerate(chans):
                 sl = slice(s, s + step)
