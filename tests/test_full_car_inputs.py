@@ -182,3 +182,13 @@ def test_a_batch_of_tracks_in_so_rms_follows_the_separation(car, full):
                            seat=SEAT)
         assert g == pytest.approx(float(so.rms(one, ROAD, SPEED, "seat_accel_y")), rel=1e-9)
     assert got[0] != pytest.approx(got[2], rel=1e-3)       # the width matters
+
+
+def test_cli_refuses_geometry_axes_and_boxes_in_one_line(capsys, tmp_path):
+    out = tmp_path / "s.csv"
+    one_line_error(capsys, ["sweep", *DATA, "--cog-to-front-axle", "1.0,1.2", "--out",
+                            str(out)], "cog_to_front_axle is the FullCar's geometry",
+                   out_file=out)
+    one_line_error(capsys, ["pareto", *DATA, "--bounds", "front_damping=1000:6000",
+                            "--bounds", "front_track=1.4:1.6", "--n-points", "3"],
+                   "front_track is the FullCar's geometry")
