@@ -19,7 +19,9 @@ from ..app import (
 HELP = ("rms sprung-mass acceleration [m/s^2], tyre force [N] and suspension travel [m] over "
         "every combination of design values, roads and speeds, written to a Parquet or CSV "
         "file; with --model half-car (or a vehicle file with pitch_inertia / [vehicle.seat]) "
-        "the half car's fields as axes and its outputs (body, tyre, travel per axle, seat)")
+        "the half car's fields as axes and its outputs (body, tyre, travel per axle, seat); "
+        "with --model full-car also the anti-roll bars and the seat's lateral position as "
+        "axes and the full car's outputs (roll, four wheels, seat x/y/z)")
 EXAMPLE = "suspopt sweep --damping 1000:9000:81 --speed-kmh 60,80,100 --out grid.parquet"
 
 #: QuarterCar field -> (option, unit)
@@ -72,8 +74,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                else " (quarter car only)"))
     for field, (opt, unit) in _HALF_AXES.items():
         p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
-                       help=f"half car only: {field.replace('_', ' ')} values [{unit}], a,b,c "
-                            "or A:B:N")
+                       help=("half car only (the full car's geometry is no axis): "
+                             if field.startswith("cog_to") else "half and full car: ")
+                            + f"{field.replace('_', ' ')} values [{unit}], a,b,c or A:B:N")
     for field, (opt, unit) in _FULL_AXES.items():
         p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
                        help=f"full car only: {field.replace('_', ' ')} values [{unit}], a,b,c "
