@@ -81,7 +81,7 @@ def check_model_field(model: LinearModel, field, what: str = "field") -> str:
 def check_model_output(model: LinearModel, name, what: str = "objective") -> str:
     """``name`` if ``model`` has that output, else a SuspoptError naming it and the outputs."""
     if not isinstance(name, str) or name not in model.output_names:
-        if isinstance(name, str):
+        if isinstance(name, str) and type(model).check_output is not LinearModel.check_output:
             model.check_output(name)      # the model's own reason (a seat output, no seat)
         raise SuspoptError(f"{what} = {describe(name)} is not an output of {model.name}; its "
                            f"outputs are {', '.join(model.output_names)}")
