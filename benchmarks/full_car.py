@@ -166,7 +166,8 @@ def converged_check(fc, df, road, names, picks):
     om, w = np.asarray(ref_grid.omega), np.asarray(ref_grid.weights)
     sample = fc.replace(**{k: np.reshape(np.broadcast_to(v, fc.shape), -1)[picks]
                            for k, v in fc.values.items()})
-    gamma = np.broadcast_to(modal.track_coherence(sample, road, SPEED, om), om.shape).copy()
+    gamma = np.reshape(modal.track_coherence(sample, road, SPEED, om), (-1, om.size))[0].copy()
+    # (one separation: the axes leave the tracks as they are)
     ref, _t = numba_reference(sample, om, w, np.asarray(road.psd(om, SPEED)), gamma)
     got = np.stack([df[f"{k}_rms"].to_numpy()[picks] ** 2 for k in names], axis=1)
     return float(np.max(np.abs(got - ref) / np.abs(ref))), ref_grid.size
