@@ -75,11 +75,12 @@ def check_model_field(model: LinearModel, field, what: str = "field") -> str:
     """``field`` if ``model`` has it, else a SuspoptError naming it and the model's fields
     (the model's own reason, :meth:`~suspopt.models.linear.LinearModel.check_field`)."""
     try:
-        return model.check_field(field)
+        field = model.check_field(field)
     except SuspoptError as exc:
         if what == "field":
             raise
         raise SuspoptError(f"{what}: {exc}") from None
+    return model.check_traced_field(field)   # the optimisers trace it (traced_replace)
 
 
 def check_model_output(model: LinearModel, name, what: str = "objective") -> str:
@@ -230,6 +231,8 @@ def traced_replace(model: LinearModel, changes: Mapping) -> LinearModel:
     exposure) is kept as it was checked when the model was built.  A model whose leaves
     are not one per field is rebuilt by ``replace``.
     """
+    for name in changes:
+        model.check_traced_field(name)
     leaves, treedef = jax.tree_util.tree_flatten(model)
     names = tuple(model.fields)
     if len(leaves) != len(names):
