@@ -25,7 +25,7 @@ from .study import Study
 from .tables import TABLE_NAMES
 
 __all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
-           "make_report"]
+           "make_report", "save_png"]
 
 #: The marker file of a folder the package wrote (:data:`suspopt.io.atomic.MARKER`): a run
 #: replaces only such a folder (or an empty one), never one that merely holds a
@@ -75,14 +75,28 @@ def _write_error(out: Path, exc: OSError) -> SuspoptError:
                         "nothing was left behind")
 
 
+def save_png(fig, path, dpi: int) -> None:
+    """``fig`` as a PNG at ``dpi``, its constrained layout run once.
+
+    ``savefig`` of a figure with a layout engine draws it twice (a pass without rendering,
+    then the rendering pass), running the constrained layout in both; here the layout runs
+    in one pass without rendering at the saving dpi, and the figure is then saved with its
+    layout fixed (the figure keeps it: it is drawn for this file only).  zlib level 1: a
+    third of the default's time for PNGs of flat colours (~10 % larger)."""
+    fig.set_dpi(dpi)
+    if fig.get_layout_engine() is not None:
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
+
+
 def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
     """Write every file of the report into ``folder``; one bar step per file (pages: one)."""
     bar.set_postfix_str("writing figures, tables and pages")
     figure_files, table_files = {}, {}
     for name, fig in study.figures().items():
         fn = f"{name}.png"
-        # zlib level 1: a third of the default's time for PNGs of flat colours (~10 % larger)
-        fig.savefig(folder / fn, dpi=max(int(dpi), 150), pil_kwargs={"compress_level": 1})
+        save_png(fig, folder / fn, max(int(dpi), 150))
         figure_files[name] = fn
         bar.update()
     tables = study.tables()

@@ -30,6 +30,7 @@ These functions are reached through :func:`suspopt.rms` and the other entry poin
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 
@@ -144,7 +145,22 @@ def _trailing(x, n=1):
 
 def column_psd(road, speed, omega, weights, weightings):
     """q (..., O, N): G_zr(omega; v) w |W_o|^2 for each output's weighting (None: none),
-    the batch of road and speed in front (pure jax)."""
+    the batch of road and speed in front (pure jax; one compiled call where the road is a
+    pytree of numbers, as the package's roads are)."""
+    leaves = jax.tree_util.tree_leaves(road)
+    if leaves and all(isinstance(x, (jax.Array, np.ndarray, float, int, np.floating))
+                      for x in leaves):
+        return _column_psd(road, jnp.asarray(speed, dtype=jnp.float64), omega, weights,
+                           tuple(weightings))
+    return _column_psd_eager(road, speed, omega, weights, weightings)
+
+
+@functools.partial(jax.jit, static_argnames=("weightings",))
+def _column_psd(road, speed, omega, weights, weightings):
+    return _column_psd_eager(road, speed, omega, weights, weightings)
+
+
+def _column_psd_eager(road, speed, omega, weights, weightings):
     road_e = jax.tree_util.tree_map(_trailing, road)
     q0 = road_e.psd(omega, _trailing(speed)) * weights
     f_hz = omega / (2 * jnp.pi)

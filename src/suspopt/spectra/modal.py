@@ -176,14 +176,20 @@ def frequency_response(model: LinearModel, omega, speed=None):
     With ``speed`` [m/s] the wheels' delays are included and the result is the response
     to the (single) track: complex (shape, O, N).
     """
-    modal = modal_form(model.matrices())
     omega = jnp.asarray(omega, dtype=jnp.float64)
-    u = _modal_sums(modal, omega, tuple(range(len(model.output_names))))
-    if speed is None:
-        return u[0] + 1j * u[1]
-    tau = delays(model, speed)
-    hr, hi = _track_sums(u, omega, tau, tuple(range(len(model.wheels))))
+    tau = None if speed is None else delays(model, speed)
+    hr, hi = _response_parts(model.matrices(), omega, tau, len(model.output_names),
+                             len(model.wheels))
     return hr + 1j * hi
+
+
+@functools.partial(jax.jit, static_argnames=("n_outputs", "n_wheels"))
+def _response_parts(m: Matrices, omega, tau, n_outputs: int, n_wheels: int):
+    """(re, im) of :func:`frequency_response`: one compiled call (``tau`` None: per wheel)."""
+    u = _modal_sums(modal_form(m), omega, tuple(range(n_outputs)))
+    if tau is None:
+        return u
+    return _track_sums(u, omega, tau, tuple(range(n_wheels)))
 
 
 def track_coherence(model: LinearModel, road, speed, omega, paired: bool = False):

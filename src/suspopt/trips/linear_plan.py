@@ -74,10 +74,25 @@ def static_loads(model: LinearModel, outputs) -> np.ndarray:
     return np.abs(rows @ q_s)
 
 
-def _reference(model: LinearModel):
+def _reference(model: LinearModel, channels):
+    """``reference(road, v, channel)``: the channel's mean square on the model's default
+    rule at ``v``; the ``channels`` of one (road, speed) in one evaluation (one rule,
+    one compiled kernel for all of them), kept for the other channels' calls."""
+    outputs = tuple(dict.fromkeys(c.output for c in channels))
+    weightings = {c.output: c.weighting for c in channels}
+    together = len(outputs) == len(channels)    # one weighting per output
+    cache = {}
+
     def reference(road, v, channel):
-        return channel.factor * float(mean_square(model, road, v, channel.output,
-                                                  weighting=channel.weighting))
+        if not together or channel not in channels:
+            return channel.factor * float(mean_square(model, road, v, channel.output,
+                                                      weighting=channel.weighting))
+        key = (id(road), float(v))
+        if key not in cache:   # the road is kept with its values: its id stays its own
+            values = mean_square(model, road, v, outputs,
+                                 weighting={o: w for o, w in weightings.items() if w})
+            cache[key] = (road, values)
+        return channel.factor * float(cache[key][1][channel.output])
     return reference
 
 
@@ -108,7 +123,7 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
         breakdown={"tyre": {t: f"{t}_ratio" for t in tyres}, "travel": {t: t for t in travels}},
         response=lambda roads, v_lo, channels: model_response(model, roads, v_lo, channels),
         min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name,
-        reference=_reference(model),
+        reference=_reference(model, tuple(dose.values())),
         design_fields=tuple(model.fields),
         check_design=lambda field, label, value: model.fields[field].check(label, value),
         power_law_exact=len({(w.position, w.track) for w in model.wheels}) == 1)

@@ -42,7 +42,7 @@ __all__ = ["SpeedPlan", "OptimalSpeedPlan", "PlanSpec", "PLAN_STATUSES", "plan_s
            "plan_spec", "register_plan_spec", "plan_from_mean_squares", "kinds_of",
            "evaluate_spec", "spec_mean_squares", "LIMIT_GROUPS", "has_plan_spec",
            "speeds_to_array", "check_route", "VERIFY_TOLERANCE", "plan_checks", "plan_message",
-           "spec_caps", "finish_plan"]
+           "spec_caps", "finish_plan", "BINDS_WITHIN"]
 
 #: A plan is verified when no limit is exceeded by more than this (relative) [-].
 VERIFY_TOLERANCE = 1e-6
@@ -478,16 +478,29 @@ def finish_plan(spec: PlanSpec, plan: SpeedPlan, limits, cert: dict, whole_trips
                             limits=limits.to_dict(), whole_trips=bool(whole_trips))
 
 
+#: Relative margin under which a limit binds a plan (its value within 1e-6 of the limit).
+BINDS_WITHIN = 1e-6
+
+
 def _binding_text(spec: PlanSpec, plan: SpeedPlan, limits) -> str:
-    """The message's note on the binding axis: the axis when the A(8) limit binds (the
-    plan's A(8) within 1e-6 of it), else that it does not (speed limits or per-segment
-    limits hold the plan; the highest axis is ``plan.binding_axis``)."""
+    """The message's note on what holds a plan with exposure axes: the binding axis when
+    the A(8) limit binds (the plan's A(8) within :data:`BINDS_WITHIN` of it); otherwise
+    the other limits that bind (eVDV, per-segment), else "speed limits bind" (the highest
+    axis is still ``plan.binding_axis``, not a binding one)."""
     if not plan.binding_axis:
         return ""
-    limit = getattr(limits, "exposure_limit", None)
-    if limit is not None and plan.exposure >= limit * (1.0 - 1e-6):
+    checks = plan_checks(plan, limits)
+    binds = [name for name, (value, lim) in checks.items()
+             if lim is not None and value >= lim * (1.0 - BINDS_WITHIN)]
+    if "exposure_a8" in binds:
         return spec.binding_note(plan.binding_axis)
-    return "; the A(8) limit does not bind"
+    names = {"vdv_estimate": "the eVDV limit", "segment_rms_limit": "the per-segment rms limit",
+             "tyre_force_ratio_limit": "the tyre-force ratio limit",
+             "travel_rms_limit": "the travel limit"}
+    if binds:
+        held = " and ".join(names[b] for b in binds)
+        return f"; {held} bind{'s' if len(binds) == 1 else ''} (the A(8) limit has a margin)"
+    return "; speed limits bind (the A(8) limit has a margin)"
 
 
 def _default_difference(spec: PlanSpec, route, plan) -> float:
