@@ -30,6 +30,7 @@ naming what is wrong.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -241,6 +242,26 @@ def _stack(so2: SecondOrder, names: tuple, n: int, wheels: int) -> Matrices:
                     _f64(so2.road_stiffness), _f64(so2.road_damping), c_d, c_v, c_a, d_d, d_v)
 
 
+def _batched_matrices(dynamics, names, n, wheels, shape, values) -> Matrices:
+    """:class:`Matrices` of every design: the dynamics mapped over the flattened batch."""
+    flat = {k: jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64), shape),
+                           (-1,)) for k, v in values.items()}
+
+    def one(p):
+        return _stack(dynamics(p), names, n, wheels)
+
+    mats = jax.vmap(one)(flat)
+    return jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), mats)
+
+
+@functools.lru_cache(maxsize=64)
+def _matrices_builder(dynamics, names, n, wheels, shape):
+    """:func:`_batched_matrices` of one model and batch shape as one compiled call (the
+    stacking and reshaping around the dynamics are data movement: the same values as
+    built op by op, without a compile per op)."""
+    return jax.jit(functools.partial(_batched_matrices, dynamics, names, n, wheels, shape))
+
+
 def _f64(x):
     """``x`` as a float64 jax array."""
     return jnp.asarray(x, dtype=jnp.float64)
@@ -382,16 +403,12 @@ class LinearModel:
     def matrices(self) -> Matrices:
         """The dynamics of every design of the batch, shaped ``shape + (n, n)`` etc."""
         names, _units, n = self._probe()
-        wheels = len(self._wheels)
-        shape = self.shape
-        flat = {k: jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64), shape),
-                               (-1,)) for k, v in self._values.items()}
-
-        def one(p):
-            return _stack(self._dynamics(p), names, n, wheels)
-
-        mats = jax.vmap(one)(flat)
-        return jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), mats)
+        key = (self._dynamics, names, n, len(self._wheels), self.shape)
+        try:
+            build = _matrices_builder(*key)
+        except TypeError:   # a dynamics callable that is not hashable: built eagerly
+            return _batched_matrices(*key, self._values)
+        return build(dict(self._values))
 
     # ---- validation ----------------------------------------------------------------
     def _probe(self):

@@ -76,18 +76,24 @@ def _write_error(out: Path, exc: OSError) -> SuspoptError:
 
 
 def save_png(fig, path, dpi: int) -> None:
-    """``fig`` as a PNG at ``dpi``, its constrained layout run once.
+    """``fig`` as a PNG file at ``dpi``, drawn once.
 
-    ``savefig`` of a figure with a layout engine draws it twice (a pass without rendering,
-    then the rendering pass), running the constrained layout in both; here the layout runs
-    in one pass without rendering at the saving dpi, and the figure is then saved with its
-    layout fixed (the figure keeps it: it is drawn for this file only).  zlib level 1: a
+    What ``savefig`` writes (matplotlib's Agg canvas, its PNG metadata), less its extra
+    pass: with a layout engine ``savefig`` draws the figure twice (a pass without
+    rendering, then the rendering pass, the constrained layout run in each); here one
+    draw runs the layout and renders.  The figure keeps the Agg canvas.  zlib level 1: a
     third of the default's time for PNGs of flat colours (~10 % larger)."""
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.image import imsave
+
+    canvas = FigureCanvasAgg(fig)
     fig.set_dpi(dpi)
-    if fig.get_layout_engine() is not None:
-        fig.draw_without_rendering()
-        fig.set_layout_engine("none")
-    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
+    canvas.draw()
+    imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
+           metadata={"Software": f"Matplotlib version{matplotlib.__version__}, "
+                                 "https://matplotlib.org/"},
+           pil_kwargs={"compress_level": 1})
 
 
 def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
