@@ -256,9 +256,9 @@ def _batched_matrices(dynamics, names, n, wheels, shape, values) -> Matrices:
 
 @functools.lru_cache(maxsize=64)
 def _matrices_builder(dynamics, names, n, wheels, shape):
-    """:func:`_batched_matrices` of one model and batch shape as one compiled call (the
-    stacking and reshaping around the dynamics are data movement: the same values as
-    built op by op, without a compile per op)."""
+    """:func:`_batched_matrices` of one jitted ``dynamics`` (the package's models') and batch
+    shape as one compiled call (the stacking and reshaping around the dynamics are data
+    movement: the same values as built op by op, without a compile per op)."""
     return jax.jit(functools.partial(_batched_matrices, dynamics, names, n, wheels, shape))
 
 
@@ -404,11 +404,11 @@ class LinearModel:
         """The dynamics of every design of the batch, shaped ``shape + (n, n)`` etc."""
         names, _units, n = self._probe()
         key = (self._dynamics, names, n, len(self._wheels), self.shape)
-        try:
-            build = _matrices_builder(*key)
-        except TypeError:   # a dynamics callable that is not hashable: built eagerly
+        if not hasattr(self._dynamics, "lower"):
+            # a user's dynamics (often a new closure per model): op by op, each op's
+            # compile shared by every model, not a compile per closure
             return _batched_matrices(*key, self._values)
-        return build(dict(self._values))
+        return _matrices_builder(*key)(dict(self._values))
 
     # ---- validation ----------------------------------------------------------------
     def _probe(self):
