@@ -6,6 +6,7 @@ paths (the quarter car and the half car written through the contract), and a fin
 Gauss-Legendre rule for the default rule's accuracy.
 """
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from test_linear_model import contract_half_car, contract_quarter_car
 import suspopt as so
 from suspopt.errors import SuspoptError, SuspoptWarning
 from suspopt.metrics.iso2631 import weighting_magnitude_squared
-from suspopt.spectra import engine
+from suspopt.spectra import engine, modal
 
 
 def seated_quarter_car(p):
@@ -148,6 +149,41 @@ def test_default_rule_accuracy_against_a_fine_rule(model):
         got = so.mean_square(batch, ROAD, V, name, weighting=w)
         ref = so.mean_square(batch, ROAD, V, name, grid=fine, weighting=w)
         np.testing.assert_allclose(got, ref, rtol=1e-9)
+
+
+def _check_padded_kernel(model):
+    g = so.FrequencyGrid.gauss_log(0.1, 50.0, 20, 16)
+    omega, w = jnp.asarray(g.omega), jnp.asarray(g.weights)
+    v = np.array([V, 2 * V])
+    q = engine.column_psd(ROAD, v, omega, w, (None, "Wk"))
+    tau = jnp.zeros((2, 1))
+
+    def batch(n):
+        return model.replace(seat_damping=np.linspace(300.0, 3000.0, n),
+                             damping=np.linspace(3000.0, 500.0, n))
+
+    outs = ("travel", "seat_accel_z")
+    got = engine.padded_kernel(batch(9), tau, omega, q, 1.0, outs, False, True)
+    ref = modal.column_mean_squares(batch(9), tau, omega, q, 1.0, outs, False, True)
+    assert np.shape(got[0]) == (9, 2, 2)
+    for a, b in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    size = modal.column_kernel._cache_size()
+    engine.padded_kernel(batch(10), tau, omega, q, 1.0, outs, False, True)
+    engine.padded_kernel(batch(10), tau, omega, q, 1.0, ("tyre_force", "body_accel"), False,
+                         True)
+    assert modal.column_kernel._cache_size() == size
+
+
+def test_padded_batches_equal_the_unpadded_kernel_and_share_its_compile(model):
+    """A batch padded to a fixed size (engine.padded_kernel: copies of the last design) gives
+    every design's mean squares and exact poles of the unpadded kernel bit for bit (fails
+    if a padded design leaked into the results or a design moved), and batches of 9 and 10
+    designs and two output sets of one size share one compiled kernel (fails if the batch
+    size or the output names reached the compile again)."""
+    with jax.enable_x64(True):
+        _check_padded_kernel(model)
+    assert [engine.padded_size(n) for n in (1, 4, 5, 9, 10, 11, 81)] == [1, 4, 5, 10, 10, 12, 96]
 
 
 def test_default_rule_is_sized_by_the_delays(car):

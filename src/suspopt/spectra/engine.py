@@ -65,7 +65,8 @@ from .resolution import pole_flags, refined_rule, resolving_cuts
 __all__ = ["default_rule", "mean_square", "response_psd", "frequency_response",
            "seat_exposure", "Exposure", "modes", "state_space", "check_outputs", "max_lag",
            "column_psd", "resolve_designs", "check_finite_rule", "PEAK_GAPS",
-           "MAX_RESOLVING_NODES", "linear_output_units"]
+           "MAX_RESOLVING_NODES", "linear_output_units", "padded_kernel", "padded_size",
+           "exact_poles", "MAX_PADDED_DESIGNS"]
 
 
 def max_lag(model: LinearModel) -> float:
@@ -162,6 +163,84 @@ def _gamma(model, road, v, omega, coherence, paired):
     return g[..., None, :] if g.ndim else g
 
 
+#: Most designs a call of the kernel pads to a fixed size (:func:`padded_size`); larger
+#: batches are computed at their own size (their compile is small beside their work).
+MAX_PADDED_DESIGNS = 4096
+
+
+def padded_size(n: int) -> int:
+    """The fixed size a batch of ``n`` designs is padded to: n up to 4, else the smallest
+    of 1.25 2^k, 1.5 2^k, 1.75 2^k, 2^(k + 1) that is >= n (2^k < n), so that calls of
+    many sizes share a few compiled kernels (at most 25 % more work)."""
+    n = int(n)
+    if n <= 4:
+        return n
+    k = (n - 1).bit_length() - 1                       # 2^k < n <= 2^(k + 1)
+    return next(m << (k - 2) for m in (5, 6, 7, 8) if m << (k - 2) >= n)
+
+
+def _pad_first(x, size):
+    """``x`` padded along its first axis to ``size`` with copies of its last entry."""
+    x = jnp.asarray(x, dtype=jnp.float64)
+    if x.ndim == 0 or x.shape[0] >= size:
+        return x
+    return jnp.concatenate([x, jnp.broadcast_to(x[-1:], (size - x.shape[0],) + x.shape[1:])])
+
+
+def _padded_model(model: LinearModel, size: int) -> LinearModel:
+    """The designs of ``model`` as a flat batch padded to ``size`` with copies of the last
+    one (its pytree rebuilt: the structure was checked when the model was built)."""
+    shape = model.shape
+    flat = {k: _pad_first(jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64),
+                                                       shape), (-1,)), size)
+            for k, v in model.values.items()}
+    leaves, treedef = jax.tree_util.tree_flatten(model)
+    if len(leaves) != len(flat):
+        return model.replace(**flat)
+    return jax.tree_util.tree_unflatten(treedef, [flat[k] for k in model.fields])
+
+
+def exact_poles(model: LinearModel):
+    """:func:`~suspopt.spectra.modal.exact_poles` on a flat batch padded to
+    :func:`padded_size` (a few compiled kernels for many batch sizes; the same numbers)."""
+    shape = model.shape
+    designs = math.prod(shape)
+    if designs > MAX_PADDED_DESIGNS or designs == 0:
+        return modal.exact_poles(model)
+    lam, free = modal.exact_poles(_padded_model(model, padded_size(designs)))
+    return tuple(x[:designs].reshape(shape + x.shape[1:]) for x in (lam, free))
+
+
+def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
+    """:func:`~suspopt.spectra.modal.column_mean_squares` on a fixed batch size: a flat
+    batch of at most :data:`MAX_PADDED_DESIGNS` designs padded with copies of its last
+    design (their results dropped), so that calls of many batch sizes reuse a few
+    compiled kernels; each design's numbers are the unpadded call's, bit for bit (checked
+    in tests/test_engine_any_model.py).  The nodes are not padded: XLA's order of
+    summation along them depends on their number (zero-weight nodes change the last bit)."""
+    shape = model.shape
+    designs = math.prod(shape)
+    if designs > MAX_PADDED_DESIGNS or designs == 0:
+        return modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired, checks)
+    size = padded_size(designs)
+    model = _padded_model(model, size)
+    if paired:
+        tau, q = _pad_first(tau, size), _pad_first(q, size)
+        gamma = _pad_first(gamma, size)
+        rest = ()
+    else:
+        if jnp.ndim(gamma) > 3:                     # per design: (design..., C, 1, N)
+            g = jnp.broadcast_to(gamma, shape + gamma.shape[-3:])
+            gamma = _pad_first(g.reshape((designs,) + g.shape[-3:]), size)
+        rest = (tau.shape[0],)
+    out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired,
+                                                 checks)
+    out = out[:designs].reshape(shape + rest + (len(outputs),))
+    if checks:
+        poles, free = (x[:designs].reshape(shape + x.shape[1:]) for x in (poles, free))
+    return out, poles, free
+
+
 def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=None,
               checks=True):
     """(values (shape + (O,)), poles, free) on ``grid``: the designs against the columns of
@@ -182,8 +261,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
         q = column_psd(road_b, v, omega, weights, weightings)             # (B, O, N)
         tau = jnp.asarray(lag[None, :] / v[:, None])
         gamma = _gamma(model, road_b, v, omega, coherence, True)           # (B, 1, N)
-        out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, True,
-                                                     checks)
+        out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, True, checks)
         if checks:
             poles, free = (np.asarray(x).reshape(shape + x.shape[-1:]) for x in (poles, free))
         return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
@@ -196,8 +274,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     q = jnp.broadcast_to(q, (v.size,) + q.shape[-2:])                     # (C, O, N)
     tau = jnp.asarray(lag[None, :] / v[:, None])
     gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
-    out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, False,
-                                                 checks)
+    out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, False, checks)
     return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
 
 
@@ -292,7 +369,7 @@ def mean_square(model: LinearModel, road, speed, output, grid=None, weighting=No
     speed = check_speed(speed)
     shape = batch_shape(model, road, speed, "model")
     if grid is None:        # the exact poles once: they size the rule and check it
-        poles, free = modal.exact_poles(model)
+        poles, free = exact_poles(model)
         g = default_rule(model, speed, modes=modes_of_poles(poles))
     else:
         g = check_finite_rule(grid)

@@ -81,6 +81,21 @@ def _reference(model: LinearModel):
     return reference
 
 
+def _references(model: LinearModel):
+    """(road, v, channels) -> each channel's factor times its mean square on the model's
+    default rule, the channels' outputs in one call (each output once; one weighting)."""
+    one = _reference(model)
+
+    def references(road, v, channels):
+        outputs = tuple(dict.fromkeys(ch.output for ch in channels))
+        weighting = {ch.output: ch.weighting for ch in channels if ch.weighting is not None}
+        if len(outputs) != len(channels) or len(outputs) == 1:
+            return [one(road, v, ch) for ch in channels]
+        ms = mean_square(model, road, v, outputs, weighting=weighting)
+        return [ch.factor * float(ms[ch.output]) for ch in channels]
+    return references
+
+
 def linear_model_spec(model: LinearModel) -> PlanSpec:
     """The :class:`~.plan.PlanSpec` of one design of a LinearModel (module notes)."""
     if model.shape != ():
@@ -108,7 +123,7 @@ def linear_model_spec(model: LinearModel) -> PlanSpec:
         breakdown={"tyre": {t: f"{t}_ratio" for t in tyres}, "travel": {t: t for t in travels}},
         response=lambda roads, v_lo, channels: model_response(model, roads, v_lo, channels),
         min_speed=LINEAR_MIN_SPEED, who=f"the {model.name}", model=model.name,
-        reference=_reference(model),
+        reference=_reference(model), references=_references(model),
         design_fields=tuple(model.fields),
         check_design=lambda field, label, value: model.fields[field].check(label, value),
         power_law_exact=len({(w.position, w.track) for w in model.wheels}) == 1)

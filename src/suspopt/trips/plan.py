@@ -202,8 +202,10 @@ class PlanSpec:
     absent); ``exposure_point``, ``model``: as in :class:`SpeedPlan`; ``method_axes``: the
     axes in the certificate's method; ``reference``: optional (road, v, channel) -> the
     model's mean square on its own default rule (the certificate's
-    ``default_rule_relative_difference``); ``design_fields``: the fields a codesign may
-    design, ``default_box()``: its default box (None: bounds are required),
+    ``default_rule_relative_difference``); ``references``: optional (road, v, channels) ->
+    the same for several channels at once (one call of the model); ``design_fields``:
+    the fields a codesign may design, ``default_box()``: its default box (None: bounds
+    are required),
     ``check_design(field, label, value)``: SuspoptError unless value is admissible;
     ``power_law_exact``: every mean square is E[y^2](v) = v^(w-1) E[y^2](1 m/s) exactly on a
     power-law road (one wheel input: no delays; :mod:`.rule_response`), so its plans on
@@ -222,6 +224,7 @@ class PlanSpec:
     exposure_point: str | None = None
     method_axes: str = "the model's exposure axes"
     reference: Callable | None = None
+    references: Callable | None = None
     design_fields: tuple = ()
     default_box: Callable | None = None
     check_design: Callable | None = None
@@ -492,12 +495,17 @@ def _binding_text(spec: PlanSpec, plan: SpeedPlan, limits) -> str:
 
 def _default_difference(spec: PlanSpec, route, plan) -> float:
     """Largest relative difference of the plan's exposure-axis mean squares from the
-    model's own default rule at the plan's speeds [-]."""
+    model's own default rule at the plan's speeds [-] (every axis of a segment in one call
+    where the spec has ``references``)."""
     worst = 0.0
+    axes = list(spec.dose)
     try:
-        for axis, ch in spec.dose.items():
-            for s in route.segments:
-                ref = spec.reference(s.road, plan.speeds_kmh[s.name] * KMH, ch)
+        for s in route.segments:
+            v = plan.speeds_kmh[s.name] * KMH
+            chans = [spec.dose[a] for a in axes]
+            refs = spec.references(s.road, v, chans) if spec.references is not None else \
+                [spec.reference(s.road, v, ch) for ch in chans]
+            for axis, ref in zip(axes, refs, strict=True):
                 mine = plan.segment_axis_rms[axis][s.name] ** 2
                 if ref > 0:
                     worst = max(worst, abs(mine - ref) / ref)
