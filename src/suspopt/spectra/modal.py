@@ -64,7 +64,7 @@ from .poles import polynomial_roots
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
            "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
-           "state_space", "state_matrix", "exact_poles", "uses_transfer", "column_kernel"]
+           "state_space", "state_matrix", "exact_poles", "uses_transfer"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -337,11 +337,12 @@ def exact_poles(model: LinearModel):
     return np.asarray(lam), np.asarray(free)
 
 
-def _wheel_sums(model, m, omega, idx):
+def _wheel_sums(model, m, omega, outputs):
     """(u, inv, tf): each output's response to each wheel on the nodes, (re, im) each
     (..., O, W, N), and the factor (..., 1, N) its power is multiplied by: the transfer
-    numerators Y and 1 / |p|^2 (n <= MAX_COORDINATES), else the modal sums and 1.
-    ``idx`` (O,) the outputs' indices (an array: traced in the kernel)."""
+    numerators Y and 1 / |p|^2 (n <= MAX_COORDINATES), else the modal sums and 1."""
+    names = model.output_names
+    idx = tuple(names.index(k) for k in outputs)
     if uses_transfer(model):
         tf = transfer.transfer_polynomials(m, idx)
         u, inv = transfer.numerator_sums(tf, omega, None)
@@ -349,6 +350,7 @@ def _wheel_sums(model, m, omega, idx):
     return _modal_sums(modal_form(m), omega, idx), 1.0, None
 
 
+@functools.partial(jax.jit, static_argnames=("outputs", "paired", "checks"))
 def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks=True):
     """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
 
@@ -366,19 +368,10 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     :func:`suspopt.spectra.resolution.pole_flags`), else None for both.  ``coherence``
     gamma between the tracks, broadcasting with the power (..., [C,] O, N): a number or
     e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (jitted;
-    call inside ``@x64``): the outputs are passed to it as indices, so one compiled kernel
-    serves every choice of the same number of outputs.
+    call inside ``@x64``).
     """
-    names = model.output_names
-    idx = np.array([names.index(k) for k in outputs], dtype=np.int64)
-    return column_kernel(model, tau, omega, q, coherence, idx, paired, checks)
-
-
-@functools.partial(jax.jit, static_argnames=("paired", "checks"))
-def column_kernel(model, tau, omega, q, coherence, idx, paired, checks):
-    """:func:`column_mean_squares` with the outputs' indices ``idx`` (O,) traced."""
     m = model.matrices()
-    u, inv, tf = _wheel_sums(model, m, omega, idx)
+    u, inv, tf = _wheel_sums(model, m, omega, outputs)
     groups = track_groups(model)
     one = len(groups[0]) == 1 and not groups[1]
     if paired:

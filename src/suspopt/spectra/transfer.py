@@ -164,7 +164,7 @@ def transfer_polynomials(m: Matrices, outputs=None) -> Transfer:
         q.append(term)
     rows = (m.c_d, m.c_v, m.c_a, m.d_d, m.d_v)
     if outputs is not None:
-        idx = outputs if hasattr(outputs, "dtype") else np.asarray(outputs, dtype=int)
+        idx = np.asarray(outputs, dtype=int)
         rows = tuple(r[..., idx, :] for r in rows)
     cd, cv, ca, dd, dv = rows
     y = []
