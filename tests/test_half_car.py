@@ -18,6 +18,8 @@ from suspopt.models.half_car import (
     HalfCar,
     Seat,
     half_car,
+)
+from suspopt.models.half_car_frequency import (
     half_car_gain_squared,
     half_car_polynomials,
     half_car_response,

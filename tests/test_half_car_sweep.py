@@ -113,15 +113,17 @@ def test_registered_fast_path_equals_the_generic_modal_kernel():
     residue form agrees to ~4e-8 only.)"""
     import dataclasses
 
+    from suspopt._jax import float64
     from suspopt.spectra.delay_moments import DelayMomentKernel
     from suspopt.spectra.sweep_kernel import ModalSweepKernel, modal_sweep_kernel
 
     axes = dict(front_damping=np.array([1500.0, 4000.0]), rear_damping=np.array([2e3, 3e3]))
     plan = any_sweep_plan(HCS, ROADS, np.array([10.0, 25.0]), output=OUTS, weighting=W, **axes)
     assert isinstance(plan.kernel, DelayMomentKernel)
-    modal = modal_sweep_kernel(HCS, plan.model, plan.model, axes, plan.speeds, plan.roads,
-                               plan.metrics, plan.grid, lambda *a: plan.block_designs)
-    assert isinstance(modal, ModalSweepKernel)
-    generic = dataclasses.replace(plan, kernel=modal)
-    fast, slow = plan.block_values(0), generic.block_values(0)
+    with float64():   # the package's entry points run in float64; this internal is called bare
+        modal = modal_sweep_kernel(HCS, plan.model, plan.model, axes, plan.speeds, plan.roads,
+                                   plan.metrics, plan.grid, lambda *a: plan.block_designs)
+        assert isinstance(modal, ModalSweepKernel)
+        generic = dataclasses.replace(plan, kernel=modal)
+        fast, slow = plan.block_values(0), generic.block_values(0)
     np.testing.assert_allclose(fast, slow, rtol=1e-10, atol=0)

@@ -14,7 +14,8 @@ from scipy.integrate import trapezoid
 
 import suspopt as so
 from suspopt.errors import SuspoptError
-from suspopt.models.half_car import HALF_CAR_OUTPUTS, Seat, half_car_gain_squared
+from suspopt.models.half_car import HALF_CAR_OUTPUTS, Seat
+from suspopt.models.half_car_frequency import half_car_gain_squared
 from suspopt.models.half_car_modes import half_car_state_space
 from suspopt.models.half_car_timedomain import delayed_inputs
 

@@ -16,9 +16,8 @@ from suspopt.models.half_car import (
     HALF_CAR_OUTPUTS,
     Seat,
     half_car,
-    half_car_polynomials,
-    half_car_response,
 )
+from suspopt.models.half_car_frequency import half_car_polynomials, half_car_response
 from suspopt.spectra import polynomial as hs
 from suspopt.spectra.grid import FrequencyGrid
 

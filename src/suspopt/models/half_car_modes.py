@@ -32,11 +32,10 @@ from .half_car import (
     HalfCar,
     check_half_car,
     check_half_car_output,
-    half_car_gain_squared,
-    half_car_response,
     polynomial_coefficients,
 )
 from .half_car_dynamics import HALF_CAR_EXPOSURE
+from .half_car_frequency import half_car_gain_squared, half_car_response
 from .quarter_car import register_model_functions
 
 __all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES",

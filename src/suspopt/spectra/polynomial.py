@@ -389,7 +389,7 @@ def rms(model, road, speed, output, grid=None, weighting=None):
 
     rms = sqrt( sum_i |W|^2 |H(j omega_i)|^2 G_zr(omega_i; v) w_i ), H of the model's
     polynomials (module docstring; the half car:
-    :func:`suspopt.models.half_car.half_car_response`, tau = L / v).
+    :func:`suspopt.models.half_car_frequency.half_car_response`, tau = L / v).
 
     Parameters
     ----------
@@ -424,7 +424,7 @@ def response_psd(model, road, speed, output, f_hz, weighting=None):
     Shape: broadcast batch shape + ``np.shape(f_hz)``; a tuple of outputs
     gives a dict (like :func:`rms`); ``weighting`` as in :func:`rms`.  |H|^2 is the
     model's closed form (its polynomials' ``gain_squared``: the half car's
-    :func:`suspopt.models.half_car.half_car_gain_squared`).
+    :func:`suspopt.models.half_car_frequency.half_car_gain_squared`).
     """
     outputs, single, weightings, speed, shape = _prepare(model, road, speed, output, weighting)
     f = np.asarray(f_hz, dtype=np.float64) if not isinstance(f_hz, str) else None
@@ -446,7 +446,7 @@ def response_psd(model, road, speed, output, f_hz, weighting=None):
 def frequency_response(model, f_hz, output: str, speed=None):
     """H(j omega) of the model with its inputs' delays tau_i = x_i / v (``speed`` [m/s]
     needed): the model's own response (the half car's
-    :func:`~suspopt.models.half_car.half_car_response`).  Shape: the batch shape +
+    :func:`~suspopt.models.half_car_frequency.half_car_response`).  Shape: the batch shape +
     ``np.shape(f_hz)``; complex."""
     hooks = polynomials_of(model)
     if speed is None:
