@@ -5,6 +5,7 @@ import pytest
 
 import suspopt as so
 from suspopt.errors import SuspoptError
+from suspopt.models.closed_forms import find_polynomials
 from suspopt.models.half_car import half_car
 from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
 from suspopt.models.seat import Seat
@@ -150,7 +151,7 @@ def test_plan_gains_from_the_transfer_polynomials_are_the_equations_of_motion(se
                                        atol=1e-12 * np.max(np.abs(h) ** 2))
     generic = so.LinearModel(HALF_CAR_DYNAMICS[hc.seat_kind], hc.fields, hc.wheels, name="generic",
                              values=hc.values)
-    assert generic.transfer_polynomials(outputs) is None
+    assert find_polynomials(generic) is None and find_polynomials(hc) is not None
     roads, v = [PowerLawRoad(1e-5, 2.5)], np.geomspace(1.0, 30.0, 9)
     fast = model_response(hc, roads, [1.0], channels).evaluate(0, v)[0]
     slow = model_response(generic, roads, [1.0], channels).evaluate(0, v)[0]

@@ -26,8 +26,8 @@ from collections.abc import Callable, Mapping
 
 from ..errors import SuspoptError
 
-__all__ = ["DelayedPolynomials", "register_polynomials", "polynomials_of", "class_polynomials",
-           "polynomial_classes"]
+__all__ = ["DelayedPolynomials", "register_polynomials", "polynomials_of", "find_polynomials",
+           "class_polynomials", "polynomial_classes"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,13 +119,22 @@ def polynomial_classes() -> tuple[type, ...]:
     return tuple(_HOOKS)
 
 
-def polynomials_of(model, argument: str = "model") -> DelayedPolynomials:
+def find_polynomials(model) -> DelayedPolynomials | None:
     """The hooks of ``model``'s class (the first class of its method resolution order that
-    registered some), else SuspoptError naming the type."""
+    registered some); None when it has none (the generic modal path is used)."""
     for cls in type(model).__mro__:
         hooks = _HOOKS.get(cls)
         if hooks is not None:
             return hooks
+    return None
+
+
+def polynomials_of(model, argument: str = "model") -> DelayedPolynomials:
+    """The hooks of ``model``'s class (the first class of its method resolution order that
+    registered some), else SuspoptError naming the type."""
+    hooks = find_polynomials(model)
+    if hooks is not None:
+        return hooks
     have = ", ".join(sorted(c.__name__ for c in _HOOKS)) or "no class"
     raise SuspoptError(f"{argument} = {type(model).__name__} has no exact transfer polynomials "
                        f"with delays; a model of {have} is required")

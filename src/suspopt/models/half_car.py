@@ -342,11 +342,6 @@ class HalfCar(LinearModel):
         axles' springs and dampers (:func:`~.half_car_dynamics.half_car_plan_facts`)."""
         return PlanFacts(**half_car_plan_facts(self, self.seat_kind))
 
-    def transfer_polynomials(self, outputs) -> tuple:
-        """(Delta, (N_front, N_rear)) of each of ``outputs``: the exact polynomials of
-        :func:`polynomial_coefficients` (the wheels in :attr:`wheels` order)."""
-        return tuple((d, (nf, nr)) for d, nf, nr in polynomial_coefficients(self, tuple(outputs)))
-
     def check_field(self, name) -> str:
         """``name`` if this car has that field (a seat's need that seat)."""
         return check_half_car_field_name(name, self.seat_kind)

@@ -480,14 +480,6 @@ class LinearModel:
         defaults).  A model module with more to say (the half car's seat) overrides this."""
         return PlanFacts()
 
-    def transfer_polynomials(self, outputs) -> tuple | None:
-        """Exact transfer polynomials of ``outputs``, where the model has them: one
-        (Delta, (N_w per wheel)) per output, coefficients in ascending powers of s, so that
-        the response to wheel w is H_w(s) = N_w(s) / Delta(s) (one design); None (the
-        default): no closed form, the generic modal path is used
-        (:mod:`suspopt.spectra.modal`)."""
-        return None
-
     @property
     def coordinates(self) -> int:
         """Number n of generalised coordinates."""

@@ -77,6 +77,7 @@ import numpy as np
 from .._jax import x64
 from ..errors import SuspoptError
 from ..metrics.iso2631 import weighting_magnitude_squared
+from ..models.closed_forms import find_polynomials
 from ..roads.coherence import isotropic_coherence
 from ..spectra.engine import default_rule
 
@@ -489,22 +490,22 @@ def wheel_gains(model, omega, channels):
     the products of their responses to the wheels i, j are H_i conj(H_j) = c G_i conj(G_j)
     (the pair terms of the module notes are those of G, times c).
 
-    From the model's exact transfer polynomials where it states them
-    (:meth:`~suspopt.models.linear.LinearModel.transfer_polynomials`, H_w = N_w / Delta):
+    From the model's exact transfer polynomials where its class registered them
+    (:func:`suspopt.models.closed_forms.find_polynomials`, H_w = N_w / Delta):
     G_w = N_w(j omega) and c = 1 / |Delta(j omega)|^2, by Horner's rule in real arithmetic
     (the half car's form; the report's Eq. 26 with the wheelbase delay); else G = H from the
     model's residue form (:func:`suspopt.spectra.modal.frequency_response`) and c = 1.  No
     solve per frequency either way.
     """
-    polys = model.transfer_polynomials(tuple(c.output for c in channels))
-    if polys is None:
+    hooks = find_polynomials(model)
+    if hooks is None:
         from ..spectra.modal import frequency_response
 
         rows = [model.output_names.index(c.output) for c in channels]
         h = np.asarray(frequency_response(model, omega))[rows]
         return h, np.ones((len(channels), omega.size))
     gains, scale = [], []
-    for delta, numerators in polys:
+    for delta, *numerators in hooks.coefficients(model, tuple(c.output for c in channels)):
         dr, di = _horner_jw(delta, omega)
         scale.append(1.0 / (dr * dr + di * di))
         gains.append([re + 1j * im for re, im in (_horner_jw(n, omega) for n in numerators)])
