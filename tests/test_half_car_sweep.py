@@ -127,3 +127,17 @@ def test_registered_fast_path_equals_the_generic_modal_kernel():
         generic = dataclasses.replace(plan, kernel=modal)
         fast, slow = plan.block_values(0), generic.block_values(0)
     np.testing.assert_allclose(fast, slow, rtol=1e-10, atol=0)
+
+
+def test_public_sweep_plan_takes_any_model():
+    """``so.sweep_plan`` is the plan of ``so.sweep`` for every model (it was the quarter
+    car's only): a half car's plan gives, block by block, the rows of ``so.sweep``."""
+    axes = dict(front_damping=np.array([1500.0, 4000.0]), rear_damping=np.array([2e3, 3e3]))
+    speeds = np.array([10.0, 25.0])
+    plan = so.sweep_plan(HCS, ROADS, speeds, output=OUTS, weighting=W, chunk_size=8, **axes)
+    rows = pd.concat([plan.block(i) for i in range(plan.n_blocks)], ignore_index=True)
+    want = so.sweep(HCS, ROADS, speeds, output=OUTS, weighting=W, **axes)
+    pd.testing.assert_frame_equal(rows.reset_index(drop=True), want.reset_index(drop=True),
+                                  check_exact=False, rtol=1e-13)
+    with pytest.raises(SuspoptError, match="cannot be swept"):
+        so.sweep_plan(object(), ROADS, speeds)

@@ -55,7 +55,7 @@ _PUBLIC = {
 #: should import it from.
 _KEPT = {
     "memory_budget": "budget", "ProfileRoad": "roads.measured", "spectral_iri": "roads.iri",
-    "road_from_iri": "roads.iri", "sweep_plan": "sweeps.blocks", "to_dataset": "sweeps.labelled",
+    "road_from_iri": "roads.iri", "sweep_plan": "sweeps.grid", "to_dataset": "sweeps.labelled",
     "ParetoFront": "optimise.pareto", "write_table": "io.tables", "open_sweep": "io.tables",
     "plan_geojson": "io.geojson",
     "Axle": "models.vehicle", "GRAVITY": "models.vehicle",

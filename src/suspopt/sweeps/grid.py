@@ -69,6 +69,7 @@ from ..errors import SuspoptError
 from ..models.linear import LinearModel
 from ..models.vehicle import QuarterCar
 from ..spectra.kernel import quarter_car_weighting
+from . import blocks
 from .blocks import (
     DEFAULT_OUTPUTS,
     MAX_BLOCK_BYTES,
@@ -76,7 +77,6 @@ from .blocks import (
     check_axes,
     check_roads,
     metric_name,
-    sweep_plan,
 )
 from .linear import linear_sweep_plan
 from .summary import SweepSummary
@@ -240,8 +240,9 @@ def _check_layout(layout, out, scheduler) -> None:
 
 
 def _quarter_car_plan(qc, road, speed, output, weighting, *args, **kw):
-    """:func:`sweep_plan` with a weighting mapping read as the quarter car's one weighting."""
-    return sweep_plan(qc, road, speed, output, quarter_car_weighting(weighting), *args, **kw)
+    """:func:`suspopt.sweeps.blocks.sweep_plan` with a weighting mapping read as the quarter
+    car's one weighting."""
+    return blocks.sweep_plan(qc, road, speed, output, quarter_car_weighting(weighting), *args, **kw)
 
 
 #: The plan builder of each model class (the first of a model's method resolution order).
@@ -257,12 +258,17 @@ def _plan_of(qc, weighting):
                        "so.LinearModel is required")
 
 
-def any_sweep_plan(model, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
-                   chunk_size=None, speed_kmh=None, **axes):
+def sweep_plan(model, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
+               chunk_size=None, speed_kmh=None, **axes):
     """The validated plan of ``so.sweep(model, ...)`` with these arguments, for any model
-    (``plan.block(i)`` for ``i`` in ``range(plan.n_blocks)`` gives its rows)."""
+    (``plan.block(i)`` for ``i`` in ``range(plan.n_blocks)`` gives its rows): ``so.sweep_plan``.
+    """
     return _plan_of(model, weighting)(model, road, speed, output, weighting, grid, chunk_size,
                                       speed_kmh, **axes)
+
+
+#: The name of earlier versions of :func:`sweep_plan`.
+any_sweep_plan = sweep_plan
 
 
 def _run_blocks(plan: SweepPlan, bar):
