@@ -392,3 +392,21 @@ def test_sweep_of_the_full_car_uses_the_road_coherence(car):
     with pytest.raises(SuspoptError, match="front_track"):
         so.sweep(fc, road=ROAD, speed=15.0, grid=grid, front_track=np.array([1.4, 1.6]),
                  progress=False)
+
+
+def test_a_full_car_pickles_by_its_fields(car):
+    """A FullCar's dynamics are a jitted function, which plain pickle refuses; the car
+    pickles by its fields and comes back the same car (multiprocessing, joblib, a file):
+    the same fields, seat kind and rms, also for a batch and for a car without a seat."""
+    import pickle
+
+    seated = _full(car, seat=SEAT).replace(front_damping=np.array([1500.0, 3000.0]))
+    for fc in (seated, _full(car)):
+        back = pickle.loads(pickle.dumps(fc))
+        assert isinstance(back, FullCar) and back.seat_kind == fc.seat_kind
+        assert back.shape == fc.shape
+        for k, v in fc.as_dict().items():
+            assert (v is None and back.as_dict()[k] is None) or np.array_equal(
+                back.as_dict()[k], v), k
+        np.testing.assert_array_equal(so.rms(back, ROAD, SPEED, "heave_accel"),
+                                      so.rms(fc, ROAD, SPEED, "heave_accel"))

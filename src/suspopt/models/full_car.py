@@ -237,6 +237,11 @@ _EXPOSURE = {"none": {"z": ("heave_accel", "Wk", 1.0)},
 _EXPOSURE["compliant"] = _EXPOSURE["rigid"]
 
 
+def _full_car_of(values: dict):
+    """``FullCar(**values)`` (the unpickler of :meth:`FullCar.__reduce__`)."""
+    return FullCar(**values)
+
+
 def _seat_kind(values: dict) -> str:
     """"none", "rigid" or "compliant", the seat's fields checked against the kind."""
     if values["seat_mass"] is None:
@@ -365,6 +370,12 @@ class FullCar(LinearModel):
     def as_dict(self) -> dict[str, Any]:
         """Every field's value (None for an absent seat's fields)."""
         return {k: self._values.get(k) for k in FULL_CAR_FIELDS}
+
+    def __reduce__(self):
+        """Pickled by its fields, rebuilt (and validated) by the constructor: its dynamics
+        are a jitted function, which does not pickle (a sweep's plan goes to dask workers
+        with its model)."""
+        return (_full_car_of, ({k: v for k, v in self.as_dict().items() if v is not None},))
 
     def replace(self, **changes) -> FullCar:
         """A copy with some fields replaced (arrays make a batch; validated again)."""
