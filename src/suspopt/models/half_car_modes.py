@@ -22,7 +22,6 @@ and the export for other tools (python-control, MATLAB).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .._jax import is_tracer, jax, jnp
 from ..errors import SuspoptError, check_positive
@@ -36,6 +35,7 @@ from .half_car import (
 )
 from .half_car_dynamics import HALF_CAR_EXPOSURE
 from .half_car_frequency import half_car_gain_squared, half_car_response
+from .mode_assignment import assign_modes
 from .quarter_car import register_model_functions
 
 __all__ = ["half_car_matrices", "half_car_state_space", "half_car_modes", "MODE_NAMES",
@@ -171,24 +171,7 @@ def _one_design_modes(A, M, n):
     """(natural, damped [rad/s], damping ratio, share) per coordinate of one design."""
     lam, vec = np.linalg.eig(A)
     shares = _energy_shares(vec[:n], M)
-    tol = 1e-9 * np.abs(lam)
-    upper = np.flatnonzero(lam.imag > tol)
-    real = np.flatnonzero(np.abs(lam.imag) <= tol)
-    out = np.full((n, 4), np.nan)
-    rows, cols = linear_sum_assignment(-shares[upper])
-    for r, c in zip(rows, cols, strict=True):
-        ev = lam[upper[r]]
-        out[c] = (abs(ev), ev.imag, -ev.real / abs(ev), shares[upper[r], c])
-    left = [c for c in range(n) if c not in set(cols)]
-    if left and len(real) >= 2 * len(left):
-        slots = np.repeat(left, 2)
-        rr, cc = linear_sum_assignment(-shares[real][:, slots])
-        for c in left:
-            ev = lam[real[rr[slots[cc] == c]]].real
-            wn = np.sqrt(ev[0] * ev[1])
-            share = shares[real[rr[slots[cc] == c]], c].mean()
-            out[c] = (wn, 0.0, -(ev[0] + ev[1]) / (2 * wn), share)
-    return out
+    return assign_modes(lam, shares, n)
 
 
 def half_car_modes(hc: HalfCar) -> dict:

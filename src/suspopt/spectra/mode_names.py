@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..models.mode_assignment import assign_modes
+
 __all__ = ["named_modes"]
 
 
@@ -37,30 +39,11 @@ def _shares(phi, mass, dirs):
 def _one(mass, damping, stiffness, dirs):
     """(D, 4): natural, damped [rad/s], damping ratio, share per direction."""
     n = mass.shape[0]
-    from scipy.optimize import linear_sum_assignment
-
     a = np.block([[np.zeros((n, n)), np.eye(n)],
                   [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]])
     lam, vec = np.linalg.eig(a)
     shares = _shares(vec[:n], mass, dirs)
-    tol = 1e-9 * np.abs(lam)
-    upper = np.flatnonzero(lam.imag > tol)
-    real = np.flatnonzero(np.abs(lam.imag) <= tol)
-    out = np.full((dirs.shape[1], 4), np.nan)
-    rows, cols = linear_sum_assignment(-shares[upper])
-    for r, c in zip(rows, cols, strict=True):
-        ev = lam[upper[r]]
-        out[c] = (abs(ev), ev.imag, -ev.real / abs(ev), shares[upper[r], c])
-    left = [c for c in range(dirs.shape[1]) if c not in set(cols)]
-    if left and len(real) >= 2 * len(left):
-        slots = np.repeat(left, 2)
-        rr, cc = linear_sum_assignment(-shares[real][:, slots])
-        for c in left:
-            ev = lam[real[rr[slots[cc] == c]]].real
-            wn = np.sqrt(ev[0] * ev[1])
-            out[c] = (wn, 0.0, -(ev[0] + ev[1]) / (2 * wn),
-                      shares[real[rr[slots[cc] == c]], c].mean())
-    return out
+    return assign_modes(lam, shares, dirs.shape[1])
 
 
 def named_modes(model, directions: dict) -> dict:
