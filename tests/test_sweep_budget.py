@@ -253,3 +253,22 @@ def test_simulate_estimate_bounds_host_and_xla_memory(front, half):
     m = scan_memory()
     xla = m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes
     assert host + xla <= td.simulation_bytes(b, n, n_states, n_out) <= 3 * (host + xla)
+
+
+def test_modal_block_estimate_bounds_the_compiled_kernel():
+    """The modal kernel's estimate (any LinearModel without a fast path: here the half car
+    with a seat written through the user contract, 10 coordinates of state) bounds XLA's
+    own buffer assignment of one block and is not so loose that blocks come out tiny."""
+    from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
+
+    hc = so.reference_car().half_car(seat=so.Seat(mass=80.0, stiffness=5e4, damping=900.0,
+                                                  position=0.3, height=0.5))
+    user = so.LinearModel(HALF_CAR_DYNAMICS["compliant"], hc.fields, hc.wheels, hc.exposure,
+                          name="my half car", values=hc.values)
+    roads = {"a": so.PowerLawRoad(1e-6, 2.5), "b": so.PowerLawRoad(4e-6, 2.0)}
+    plan = any_sweep_plan(user, roads, np.linspace(5.0, 30.0, 6), weighting="Wk",
+                          front_damping=np.linspace(1e3, 5e3, 24),
+                          rear_damping=np.linspace(1e3, 5e3, 20))
+    assert type(plan.kernel).__name__ == "ModalSweepKernel"
+    real = plan.compiled_block_bytes()
+    assert real <= plan.block_bytes <= 4 * real

@@ -136,21 +136,30 @@ def track_groups(model: LinearModel) -> tuple[tuple[int, ...], tuple[int, ...]]:
 def _modal_sums(modal: Modal, omega, outputs):
     """u_w = sum_k alpha_ok beta_kw / (j omega - lambda_k) + d0_ow + j omega d1_ow per wheel.
 
-    Real arithmetic (re, im), each (..., O, W, N): 2n real divisions per design and node,
-    the residue products alpha_ok beta_kw once per design (XLA's complex arithmetic on
-    the CPU is several times slower than the same sums written in real pairs).
+    Real arithmetic (re, im), each (..., O, W, N): 2n real divisions per design and node
+    for the pole factors g_k = 1 / (j omega - lambda_k), the residue products
+    rho_owk = alpha_ok beta_kw once per design, and the sum over the modes as one real
+    matrix product per design, [Re rho, Im rho] (OW, 4n) @ [[Re g, Im g], [-Im g, Re g]]
+    (4n, 2N) (XLA's complex arithmetic on the CPU is several times slower than the same
+    sums written in real pairs, and a matrix product than the same sum over a broadcast
+    (..., O, W, 2n, N) array).
     """
     o = jnp.asarray(outputs)
     rho = modal.alpha[..., o, None, :] * jnp.swapaxes(modal.beta, -1, -2)[..., None, :, :]
-    # rho: (..., O, W, 2n)
-    lr = modal.poles.real[..., None, None, :, None]
-    li = modal.poles.imag[..., None, None, :, None]
-    dr, di = -lr, omega - li                                         # j omega - lambda
+    batch, (n_out, n_wheel, n_modes) = rho.shape[:-3], rho.shape[-3:]
+    rho = rho.reshape(batch + (n_out * n_wheel, n_modes))                # (..., OW, 2n)
+    lr = modal.poles.real[..., :, None]
+    li = modal.poles.imag[..., :, None]
+    dr, di = -lr, omega - li                                             # j omega - lambda
     den = dr * dr + di * di
-    gr, gi = dr / den, -di / den
-    pr, pi_ = rho.real[..., None], rho.imag[..., None]
-    ur = jnp.sum(pr * gr - pi_ * gi, axis=-2) + modal.d0[..., o, :, None]
-    ui = jnp.sum(pr * gi + pi_ * gr, axis=-2) + omega * modal.d1[..., o, :, None]
+    gr, gi = dr / den, -di / den                                         # (..., 2n, N)
+    g = jnp.concatenate([jnp.concatenate([gr, gi], axis=-1),
+                         jnp.concatenate([-gi, gr], axis=-1)], axis=-2)  # (..., 4n, 2N)
+    p = jnp.concatenate([rho.real, rho.imag], axis=-1)                   # (..., OW, 4n)
+    u = jnp.matmul(p, g, precision=jax.lax.Precision.HIGHEST)            # (..., OW, 2N)
+    u = u.reshape(batch + (n_out, n_wheel, 2, omega.shape[-1]))
+    ur = u[..., 0, :] + modal.d0[..., o, :, None]
+    ui = u[..., 1, :] + omega * modal.d1[..., o, :, None]
     return ur, ui
 
 
@@ -377,19 +386,25 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     call inside ``@x64``).
     """
     m = model.matrices()
-    u, inv, tf = _wheel_sums(model, m, omega, outputs)
+    unique = tuple(dict.fromkeys(outputs))         # an output weighted twice: one response
+    u, inv, tf = _wheel_sums(model, m, omega, unique)
     groups = track_groups(model)
     one = len(groups[0]) == 1 and not groups[1]
+    pick = None if unique == tuple(outputs) else jnp.asarray([unique.index(k) for k in outputs])
+
+    def per_output(power):                          # (..., O_unique, N) -> (..., O, N)
+        return power if pick is None else jnp.take(power, pick, axis=-2)
+
     if paired:
-        power = _power(u, omega, tau, groups, coherence) * inv              # (..., O, N)
+        power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., O, N)
         out = jnp.sum(power * q, axis=-1)
     elif one:
-        power = _power(u, omega, tau, groups, coherence) * inv              # (..., O, N)
+        power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., O, N)
         out = jnp.einsum("...on,con->...co", power, q)
     else:
         u = tuple(x[..., None, :, :, :] for x in u)                        # (..., 1, O, W, N)
         inv = inv[..., None, :, :] if tf is not None else inv
-        power = _power(u, omega, tau, groups, coherence) * inv              # (..., C, O, N)
+        power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., C, O, N)
         out = jnp.sum(power * q, axis=-1)
     if not checks:
         return out, None, None

@@ -72,13 +72,15 @@ def road_psd(road, omega, speed) -> np.ndarray:
 def linear_block_bytes(size: int, model: LinearModel, n_nodes: int, n_columns: int,
                        n_metrics: int) -> int:
     """Estimated working set of one block of ``size`` designs [bytes], 8 bytes a value: the
-    modal sums' products (designs x metrics x wheels x 2n x nodes, 2 arrays), their sums
-    (x metrics x wheels x nodes, 2), the power per column (x columns x metrics x nodes, 3
-    for several wheels, else 1 without the columns) and the rms and host columns."""
+    pole factors (2n poles x 2 x 2 nodes, :func:`~suspopt.spectra.modal._modal_sums`'
+    real matrix), the modal sums (metrics x wheels x 2 nodes, 3 copies: the product, its
+    halves and the delayed track sums), the power per column (x columns x metrics x
+    nodes, 3 for several wheels, else 1 without the columns), the residue products and
+    the rms and host columns."""
     n, w = model.coordinates, len(model.wheels)
-    per = n_nodes * n_metrics * (4 * n * w + 2 * w)
+    per = n_nodes * (3 * 8 * n + 6 * n_metrics * w)
     per += n_nodes * n_metrics * (3 * n_columns if w > 1 else 1)
-    per += 4 * n_columns * (n_metrics + 3) + 8 * n * n
+    per += 4 * n_columns * (n_metrics + 3) + 8 * n * n + 16 * n * n_metrics * w
     return 8 * size * per
 
 
