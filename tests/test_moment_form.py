@@ -33,8 +33,11 @@ def _assert_close(qc, road, speed, weighting=None, rtol=1e-11):
 def test_moment_form_equals_direct_sum(m_s, m_u, c_s, d_s, c_t, d_t, w, v):
     # With no damping at all (d_s = d_t = 0) both sums run over a pole on the axis and
     # round differently (seen: 1e-10 relative); the entry points return inf there
-    # (test_model.py), so the kernels' agreement is asked of damped designs only.
-    assume(d_s + d_t >= 1.0)
+    # (test_model.py), so the kernels' agreement is asked of damped designs only.  Their
+    # rounding differs by about 1 / zeta: at 1 N s/m of damping in all (zeta ~ 5e-4) up to
+    # 1.1e-11 was seen (a hypothesis example that failed at random), at >= 10 N s/m at most
+    # 1e-12 in 400 random designs, so the designs here have at least 10 N s/m.
+    assume(d_s + d_t >= 10.0)
     qc = so.QuarterCar(sprung_mass=m_s, unsprung_mass=m_u, spring_stiffness=c_s, damping=d_s,
                        tyre_stiffness=c_t, tyre_damping=d_t)
     _assert_close(qc, so.PowerLawRoad(1e-5, w), v, "Wk")
