@@ -13,8 +13,11 @@ quarter car's closed forms are registered in :mod:`suspopt.spectra.kernel`; ever
 (:mod:`suspopt.spectra.modal`).  No entry point switches on a model's type.
 
 ``sweep_kernel`` builds the block kernel of a sweep (:mod:`suspopt.spectra.sweep_kernel`:
-the contract and every LinearModel's modal kernel; the half car's moment form with the
-delay in :mod:`suspopt.spectra.delay_moments`).
+the contract and every LinearModel's modal kernel; the moment form with the delays of
+every class with delayed polynomials in :mod:`suspopt.spectra.delay_moments`), and
+``sweep_plan`` the validated plan of ``so.sweep`` (registered by :mod:`suspopt.sweeps`:
+the quarter car's folded plan in :mod:`suspopt.sweeps.blocks`, every LinearModel's in
+:mod:`suspopt.sweeps.linear`; :mod:`suspopt.sweeps.grid` asks for it).
 
 The registry also answers which outputs a model has and their units (the key
 ``output_units``), from which the weighting rules follow: an ISO 2631-1 weighting
@@ -39,10 +42,13 @@ __all__ = ["register_fast_path", "register_polynomial_path", "entry_point", "has
 #: ``speed``); and ``mean_squares_kernel(model, road, speed, omega, weights, outputs,
 #: weightings)``, a pure-jax, differentiable tuple of E[y^2] per output (``weightings``
 #: one ISO 2631-1 name or None per output, static), which the optimisers differentiate
-#: (a model without it is differentiated through the generic modal form).
+#: (a model without it is differentiated through the generic modal form); and
+#: ``sweep_plan(model, road, speed, output, weighting, grid, chunk_size, speed_kmh,
+#: **axes)``, the plan of ``so.sweep`` (the interface of
+#: :class:`~suspopt.sweeps.blocks.SweepPlan`).
 ENTRY_POINTS = ("mean_square", "response_psd", "frequency_response", "seat_exposure",
                 "modes", "state_space", "output_units", "sweep_kernel", "default_rule",
-                "mean_squares_kernel")
+                "mean_squares_kernel", "sweep_plan")
 
 _PATHS: dict[type, dict[str, Callable]] = {}
 #: The entry points of every class with delayed polynomials (:func:`register_polynomial_path`).

@@ -57,14 +57,16 @@ from ..spectra.kernel import (
     check_weighting,
     mean_square,
     normalise_outputs,
+    quarter_car_weighting,
     road_batch_shape,
     unresolved_designs,
 )
+from ..spectra.registry import register_fast_path
 from ..spectra.sweep_kernel import road_psd
 from ..units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
-__all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "DEFAULT_OUTPUTS",
-           "metric_name", "check_axes", "check_speed_kmh",
+__all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "quarter_car_sweep_plan",
+           "DEFAULT_OUTPUTS", "metric_name", "check_axes", "check_speed_kmh",
            "check_roads", "road_psd", "block_bytes", "size_block", "MAX_BLOCK_BYTES", "TRACE_COUNT"]
 
 #: Outputs of a sweep when none are named.
@@ -616,6 +618,16 @@ def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=No
                      folded=folded, quad=quad, gather=gather, scale=scale, x=x)
 
 
+
+def quarter_car_sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None,
+                           *args, **kw) -> SweepPlan:
+    """:func:`sweep_plan` with a weighting mapping read as the quarter car's one weighting
+    (``{"sprung_accel": "Wk"}``, :func:`~suspopt.spectra.kernel.quarter_car_weighting`):
+    the quarter car's ``sweep_plan`` in the spectra registry, which ``so.sweep`` asks."""
+    return sweep_plan(qc, road, speed, output, quarter_car_weighting(weighting), *args, **kw)
+
+
+register_fast_path(QuarterCar, sweep_plan=quarter_car_sweep_plan)
 
 
 def _check_open_band(qc, axes, roads, speeds, metrics, grid) -> None:

@@ -66,10 +66,8 @@ import numpy as np
 from .._jax import x64
 from ..budget import check_memory
 from ..errors import SuspoptError
-from ..models.linear import LinearModel
-from ..models.vehicle import QuarterCar
-from ..spectra.kernel import quarter_car_weighting
-from . import blocks
+from ..spectra.registry import entry_point, has_entry_point
+from . import linear  # noqa: F401 - registers every LinearModel's sweep plan
 from .blocks import (
     DEFAULT_OUTPUTS,
     MAX_BLOCK_BYTES,
@@ -78,7 +76,6 @@ from .blocks import (
     check_roads,
     metric_name,
 )
-from .linear import linear_sweep_plan
 from .summary import SweepSummary
 
 __all__ = ["sweep", "sweep_plan", "any_sweep_plan", "SweepPlan", "SweepSummary", "DEFAULT_OUTPUTS",
@@ -87,7 +84,7 @@ __all__ = ["sweep", "sweep_plan", "any_sweep_plan", "SweepPlan", "SweepSummary",
 
 # --------------------------------------------------------------------------- public
 @x64
-def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
+def sweep(qc, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
           out=None, progress=True, chunk_size=None, speed_kmh=None, scheduler=None,
           layout="frame", **axes):
     """rms responses over the full Cartesian product of design axes, roads and speeds.
@@ -194,7 +191,7 @@ def sweep(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, g
             check_target(out, folder=True)
         except SuspoptError as exc:
             raise SuspoptError(f"out {exc}") from None
-    plan = _plan_of(qc, weighting)(qc, road, speed, output, weighting, grid, chunk_size,
+    plan = _plan_of(qc)(qc, road, speed, output, weighting, grid, chunk_size,
                                    speed_kmh, **axes)
     if scheduler is not None:
         from .distributed import run_sweep
@@ -239,23 +236,14 @@ def _check_layout(layout, out, scheduler) -> None:
     require_xarray()
 
 
-def _quarter_car_plan(qc, road, speed, output, weighting, *args, **kw):
-    """:func:`suspopt.sweeps.blocks.sweep_plan` with a weighting mapping read as the quarter
-    car's one weighting."""
-    return blocks.sweep_plan(qc, road, speed, output, quarter_car_weighting(weighting), *args, **kw)
-
-
-#: The plan builder of each model class (the first of a model's method resolution order).
-_PLANS = {QuarterCar: _quarter_car_plan, LinearModel: linear_sweep_plan}
-
-
-def _plan_of(qc, weighting):
-    """The plan builder registered for the model's class (:data:`_PLANS`), else SuspoptError."""
-    for cls in type(qc).__mro__:
-        if cls in _PLANS:
-            return _PLANS[cls]
-    raise SuspoptError(f"qc = {type(qc).__name__} cannot be swept; a QuarterCar, HalfCar or "
-                       "so.LinearModel is required")
+def _plan_of(qc):
+    """The plan builder the spectra registry gives the model's class (entry point
+    ``sweep_plan``: the quarter car's in :mod:`suspopt.sweeps.blocks`, every LinearModel's
+    in :mod:`suspopt.sweeps.linear`), else SuspoptError."""
+    if not has_entry_point(qc, "sweep_plan"):
+        raise SuspoptError(f"qc = {type(qc).__name__} cannot be swept; a QuarterCar, HalfCar "
+                           "or so.LinearModel is required")
+    return entry_point(qc, "sweep_plan", "qc")
 
 
 def sweep_plan(model, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
@@ -263,7 +251,7 @@ def sweep_plan(model, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=
     """The validated plan of ``so.sweep(model, ...)`` with these arguments, for any model
     (``plan.block(i)`` for ``i`` in ``range(plan.n_blocks)`` gives its rows): ``so.sweep_plan``.
     """
-    return _plan_of(model, weighting)(model, road, speed, output, weighting, grid, chunk_size,
+    return _plan_of(model)(model, road, speed, output, weighting, grid, chunk_size,
                                       speed_kmh, **axes)
 
 

@@ -33,7 +33,7 @@ import numpy as np
 from .._jax import jax, jnp, x64
 from ..errors import SuspoptError
 from ..models.linear import LinearModel
-from ..spectra import engine, response  # noqa: F401 - response: every model's registered paths
+from ..spectra import engine, registry, response  # noqa: F401 - response: every model's registered paths
 from ..spectra.kernel import check_speed
 from ..spectra.registry import entry_point, normalise_weighting, output_units, weightable_outputs
 from .blocks import (
@@ -234,3 +234,6 @@ def linear_sweep_plan(model: LinearModel, road, speed, output=DEFAULT_OUTPUTS, w
                            model=base, axis_names=tuple(axes), axis_values=tuple(axes.values()),
                            road_names=road_names, roads=roads, speeds=speeds, speed_kmh=kmh,
                            metrics=metrics, n_designs=n_designs, kernel=kernel)
+
+
+registry.register_fast_path(LinearModel, sweep_plan=linear_sweep_plan)
