@@ -207,8 +207,8 @@ def _road_columns(roads, speeds, omega, weights, metrics) -> np.ndarray:
 def lag_differences(model, pairs: tuple, size: int | None = None):
     """x_k - x_i [m] of each pair (i, k) of ``model``'s wheel inputs (its polynomials'
     ``lags``; the first input's lag, 0, is not subtracted): jax (P, ``size``) broadcast
-    over a block of ``size`` designs, or numpy (P, designs) of the batch when ``size``
-    is None."""
+    over a block of ``size`` designs, or, when ``size`` is None, a list of P flat numpy
+    arrays (each the lag difference's own shape, raveled)."""
     lag = polynomials_of(model).lags(model)
     dx = [lag[k] if i == 0 else lag[k] - lag[i] for i, k in pairs]
     if size is None:
@@ -245,8 +245,8 @@ class DelayMomentKernel:
     metrics: tuple
     fixed: bool
     q0: np.ndarray
-    pairs: tuple = ((0, 1),)
-    terms: int = _MOMENT_TERMS
+    pairs: tuple
+    terms: int
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k != "_device"}
