@@ -38,8 +38,8 @@ from .definition import (
     TF_OUTPUTS,
     TYRE_RATIO_LIMIT,
 )
-from .model_section import HALF_CAR_STEPS, run_half_car
-from .roll import ROLL_STEPS, run_roll
+from .model_section import HALF_CAR_STEPS, flat_ride_step, run_half_car, study_half_car
+from .roll import ROLL_STEPS, response_step, roll_cars, roll_inputs, run_roll
 from .study import Study
 
 __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
@@ -342,13 +342,19 @@ def _in_float64(fn):
     return fn()
 
 
+def _unless_stopped(stop, fn):
+    """``fn()`` under float64, or None when ``stop`` is set (the caller has failed)."""
+    return None if stop.is_set() else _in_float64(fn)
+
+
 def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     """Every step of the study: (results, notes).
 
-    Tasks 1-2 run in a second thread beside Task 3 and the half-car section (which
-    needs Task 3's optimised plan): the two share no result, and most of their time is
-    XLA compiling, which releases the GIL, so on two cores they overlap.  Each step's
-    numbers are those of a sequential run (each kernel is deterministic); the notes
+    Tasks 1-2, then the flat-ride study and the roll section's responses, run in a second
+    thread beside Task 3, the half car's transfer functions and seat plan (which need
+    Task 3's optimised plan) and the roll plans: the two share no result, and most of
+    their time is XLA compiling, which releases the GIL, so on two cores they overlap.
+    Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
     or is interrupted (a signal is handled here), the other stops before its next step
     and that failure is the one raised.
@@ -363,13 +369,21 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report") as pool:
         first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
                                                             bar, stop))
+        # the steps of the half-car and roll sections that need no other result, queued
+        # behind Tasks 1-2 (each its own future: the main thread waits for one at a time)
+        flat = pool.submit(_unless_stopped, stop,
+                           lambda: flat_ride_step(study_half_car(vehicle)[0]))
+        roll = pool.submit(_unless_stopped, stop,
+                           lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle))))
         try:
             r = _task3(vehicle, route, qc, box, bar, step, notes)
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
-                step=lambda name: bar.update() if name is None else step())
+                step=lambda name: bar.update() if name is None else step(),
+                flat_ride=flat.result)
             r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
-                                 step=lambda name: bar.update() if name is None else step())
+                                 step=lambda name: bar.update() if name is None else step(),
+                                 response=roll.result)
             done = True
         finally:
             if not done:  # the pool waits for the other thread's current step, no more

@@ -252,15 +252,17 @@ class HalfCarStudy:
     flat_ride: FlatRide
 
 
-def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None
-                 ) -> HalfCarStudy:
+def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None,
+                 flat_ride=None) -> HalfCarStudy:
     """The half-car section of the report on ``vehicle`` and ``route``.
 
     ``body_plan`` is the report's plan optimised at the body; ``step`` (optional) is
     called with each name of :data:`HALF_CAR_STEPS` before that step and with None
     after it (the report's progress bar); ``notes`` (optional) receives what the
     section leaves out (:func:`seat_plan_step`).  A failing step raises (the report
-    fails).
+    fails).  ``flat_ride`` (optional): a function returning :func:`flat_ride_step`'s
+    :class:`FlatRide` of the section's car, computed elsewhere (e.g. a future's
+    ``result``, the report's second thread), called in that step's place.
     """
     step = step or (lambda _name: None)
     hc, source = study_half_car(vehicle)
@@ -269,7 +271,8 @@ def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None
     for name, compute in zip(HALF_CAR_STEPS, (
             lambda: transfer_step(hc, speed, symmetric_twin(vehicle)),
             lambda: seat_plan_step(hc, route, body_plan, notes),
-            lambda: {"flat_ride": flat_ride_step(hc, TASK2_ROAD, speed)}), strict=True):
+            lambda: {"flat_ride": flat_ride() if flat_ride is not None
+                     else flat_ride_step(hc, TASK2_ROAD, speed)}), strict=True):
         step(name)
         r.update(compute())
         step(None)

@@ -177,10 +177,14 @@ def plan_step(full, half, route, half_plan=None) -> dict:
             "half_plan": half_plan}
 
 
-def run_roll(vehicle, route, step=None, half_plan=None) -> RollStudy:
+def run_roll(vehicle, route, step=None, half_plan=None, response=None) -> RollStudy:
     """The roll section on ``vehicle`` and ``route``; ``step`` (optional) is called with
     each name of :data:`ROLL_STEPS` before that step and with None after it;
-    ``half_plan`` the half car's plan at the seat if the report has it (:func:`plan_step`)."""
+    ``half_plan`` the half car's plan at the seat if the report has it (:func:`plan_step`);
+    ``response`` (optional) a function returning :func:`response_step`'s result computed
+    elsewhere (e.g. a future's ``result``, the report's second thread): then the plans are
+    computed first and ``response()`` is called last (the same numbers: the steps share
+    nothing)."""
     import time
 
     start = time.perf_counter()
@@ -188,9 +192,10 @@ def run_roll(vehicle, route, step=None, half_plan=None) -> RollStudy:
     inputs = roll_inputs(vehicle)
     full, half = roll_cars(vehicle, inputs)
     r: dict = {}
-    for name, compute in zip(ROLL_STEPS, (lambda: response_step(full, half),
-                                          lambda: plan_step(full, half, route, half_plan)),
-                             strict=True):
+    steps = list(zip(ROLL_STEPS, (response or (lambda: response_step(full, half)),
+                                  lambda: plan_step(full, half, route, half_plan)),
+                     strict=True))
+    for name, compute in (steps[::-1] if response is not None else steps):
         step(name)
         r.update(compute())
         step(None)
