@@ -196,20 +196,25 @@ def padded_size(n: int) -> int:
 
 
 def _pad_first(x, size):
-    """``x`` padded along its first axis to ``size`` with copies of its last entry."""
-    x = jnp.asarray(x, dtype=jnp.float64)
+    """``x`` padded along its first axis to ``size`` with copies of its last entry (numpy
+    where ``x`` is concrete: one transfer, not a dispatch per operation)."""
+    xp = jnp if is_tracer(x) else np
+    x = xp.asarray(x, dtype=np.float64)
     if x.ndim == 0 or x.shape[0] >= size:
         return x
-    return jnp.concatenate([x, jnp.broadcast_to(x[-1:], (size - x.shape[0],) + x.shape[1:])])
+    return xp.concatenate([x, xp.broadcast_to(x[-1:], (size - x.shape[0],) + x.shape[1:])])
 
 
 def _padded_model(model: LinearModel, size: int) -> LinearModel:
     """The designs of ``model`` as a flat batch padded to ``size`` with copies of the last
     one (its pytree rebuilt: the structure was checked when the model was built)."""
     shape = model.shape
-    flat = {k: _pad_first(jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64),
-                                                       shape), (-1,)), size)
-            for k, v in model.values.items()}
+    def flat_one(v):
+        xp = jnp if is_tracer(v) else np
+        return _pad_first(xp.reshape(xp.broadcast_to(xp.asarray(v, dtype=np.float64), shape),
+                                     (-1,)), size)
+
+    flat = {k: flat_one(v) for k, v in model.values.items()}
     leaves, treedef = jax.tree_util.tree_flatten(model)
     if len(leaves) != len(flat):
         return model.replace(**flat)
@@ -251,6 +256,8 @@ def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
         rest = (tau.shape[0],)
     out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired,
                                                  checks)
+    if not is_tracer(out):                          # slices in numpy, not dispatched
+        out, poles, free = (None if x is None else np.asarray(x) for x in (out, poles, free))
     out = out[:designs].reshape(shape + rest + (len(outputs),))
     if checks:
         poles, free = (x[:designs].reshape(shape + x.shape[1:]) for x in (poles, free))

@@ -194,6 +194,10 @@ ROOT_STEP = 1e-14
 
 _EPS = float(np.finfo(np.float64).eps)
 
+#: The designs of :func:`polynomial_roots` are padded to a multiple of this (all in XLA's
+#: vector loops, whatever the batch size).
+_LANES = 64
+
 
 def _monic_product(z, xp):
     """Ascending coefficients (..., N + 1) of prod_k (t - z_k) of the roots z (..., N)."""
@@ -226,15 +230,25 @@ def polynomial_roots(coeffs):
     import jax.numpy as jnp
 
     big = coeffs.shape[-1] - 1
-    lead, const = coeffs[..., big], coeffs[..., 0]
+    batch = coeffs.shape[:-1]
+    # the designs on the last axis (B): every array below is (roots..., B), each operation
+    # one loop over the designs (with them in front, loops over N or N x N entries)
+    c = jnp.moveaxis(jnp.reshape(coeffs, (-1, big + 1)), 0, -1)           # (N + 1, B)
+    designs = c.shape[-1]
+    if designs % _LANES:    # padded (copies of the last design): every design in XLA's
+        # vector loop, so that its roots do not depend on the batch size (a remainder
+        # loop rounds differently)
+        c = jnp.pad(c, ((0, 0), (0, _LANES - designs % _LANES)), mode="edge")
+    lead, const = c[big], c[0]
     sigma = (jnp.abs(const) / jnp.abs(lead)) ** (1.0 / big)
     sigma = jnp.where((sigma > 0) & jnp.isfinite(sigma), sigma, 1.0)
-    b = [(coeffs[..., k] / (lead * sigma ** (big - k)))[..., None] for k in range(big + 1)]
-    babs = [jnp.abs(c) for c in b]
+    b = [(c[k] / (lead * sigma ** (big - k)))[None] for k in range(big + 1)]
+    babs = [jnp.abs(x) for x in b]
     angle = 2 * np.pi * np.arange(big) / big + 0.4
-    shape = coeffs.shape[:-1] + (big,)
-    start = (jnp.broadcast_to(jnp.cos(angle), shape), jnp.broadcast_to(jnp.sin(angle), shape))
-    off = 1.0 - np.eye(big)
+    shape = (big, c.shape[-1])
+    start = (jnp.broadcast_to(jnp.cos(angle)[:, None], shape),
+             jnp.broadcast_to(jnp.sin(angle)[:, None], shape))
+    off = (1.0 - np.eye(big))[..., None]
 
     def sweep(state):
         (zr, zi), _live, count = state
@@ -249,11 +263,11 @@ def polynomial_roots(coeffs):
         den = dr * dr + di * di
         den = jnp.where(den > 0, den, 1.0)
         qr, qi = (pr * dr + pi_ * di) / den, (pi_ * dr - pr * di) / den          # p / p'
-        er = zr[..., :, None] - zr[..., None, :] + np.eye(big)
-        ei = zi[..., :, None] - zi[..., None, :]
+        er = zr[:, None] - zr[None, :] + np.eye(big)[..., None]
+        ei = zi[:, None] - zi[None, :]
         e2 = er * er + ei * ei
-        sr = jnp.sum(off * er / e2, axis=-1)
-        si = -jnp.sum(off * ei / e2, axis=-1)                              # sum 1 / (z_i - z_j)
+        sr = jnp.sum(off * er / e2, axis=1)
+        si = -jnp.sum(off * ei / e2, axis=1)                               # sum 1 / (z_i - z_j)
         tr, ti = 1.0 - (qr * sr - qi * si), -(qr * si + qi * sr)
         t2 = tr * tr + ti * ti
         t2 = jnp.where(t2 > 0, t2, 1.0)
@@ -271,13 +285,15 @@ def polynomial_roots(coeffs):
         return live & (count < ROOT_SWEEPS)
 
     (zr, zi), _live, _count = jax.lax.while_loop(going, sweep, (start, True, 0))
-    z = zr + 1j * zi
+    z = (zr + 1j * zi).T[:designs]                                         # (B, N)
+    b, sigma = [x[:, :designs] for x in b], sigma[:designs]
     got, size = _monic_product(z, jnp), _monic_product(-jnp.abs(z).astype(z.dtype), jnp)
-    want = jnp.concatenate(b, axis=-1)
+    want = jnp.concatenate(b, axis=0).T
     err = jnp.abs(got - want)
     ok = jnp.all(err <= FACTOR_TOLERANCE * (jnp.abs(size) + jnp.abs(want)), axis=-1)
     ok = ok & jnp.all(jnp.isfinite(z), axis=-1)
-    return sigma[..., None] * z, ok
+    z = sigma[:, None] * z
+    return z.reshape(batch + (big,)), ok.reshape(batch)
 
 
 __all__ += ["polynomial_roots", "ROOT_SWEEPS", "ROOT_STEP"]

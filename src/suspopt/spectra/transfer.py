@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import jnp, register_pytree
+from .._jax import jax, jnp, register_pytree
 from ..models.linear import Matrices
 
 __all__ = ["Transfer", "transfer_polynomials", "numerator_sums", "MAX_COORDINATES",
@@ -216,10 +216,13 @@ def numerator_sums(tf: Transfer, omega, outputs):
     column_mean_squares`: the power of H = Y / p is the power of Y times 1 / |p|^2.
     """
     x = omega * omega
-    ep, op = _even_odd(tf.p)
+    y = tf.y if outputs is None else tf.y[..., np.asarray(outputs, dtype=int), :, :]
+    # the coefficients are per design: computed once, not inside the loop over the nodes
+    # (XLA would otherwise fuse their arithmetic into it and repeat it per node)
+    p, y = jax.lax.optimization_barrier((tf.p, y))
+    ep, op = _even_odd(p)
     e, o = _horner(ep, x), _horner(op, x)
     inv = 1.0 / (e * e + x * (o * o))
-    y = tf.y if outputs is None else tf.y[..., np.asarray(outputs, dtype=int), :, :]
     ey, oy = _even_odd(y)
     return (_horner(ey, x), omega * _horner(oy, x)), inv[..., None, :]
 
