@@ -86,8 +86,9 @@ __all__ = ["FullCar", "full_car", "FULL_CAR_OUTPUTS", "FULL_CAR_FIELDS", "TRACK_
 TRACK_RANGE = (0.5, 3.0)
 #: Admissible anti-roll bar stiffness per axle [N m/rad] (passenger cars 10-60 kN m/rad).
 ANTI_ROLL_RANGE = (0.0, 1e8)
-#: The fields that set the car's geometry (wheel delays, the tracks' separation): refused as
-#: sweep axes and optimiser fields (:meth:`FullCar.check_traced_field`).
+#: The fields that set the car's geometry (wheel delays, the tracks' separation): sweep axes
+#: (each design's delays and coherence, :meth:`FullCar.wheel_positions`), refused as
+#: optimiser fields (:meth:`FullCar.check_traced_field`).
 GEOMETRY_FIELDS = ("cog_to_front_axle", "cog_to_rear_axle", "front_track", "rear_track")
 #: The wheels in the column order of the road inputs: (name, axle, track).
 WHEELS = (("front_left", "front", "left"), ("front_right", "front", "right"),
@@ -288,7 +289,8 @@ class FullCar(LinearModel):
         I_yy and I_xx about the centre of gravity [kg m^2] (I_yy with a dynamic index
         I_yy / (M a b) in [0.25, 4], as the half car's).
     cog_to_front_axle, cog_to_rear_axle : float
-        a and b [m]; one number each (the wheels' positions and delays are structure).
+        a and b [m]; one number each (the wheels' positions and delays are structure;
+        ``so.sweep`` takes them as axes, :meth:`geometry_batch`).
     front_track, rear_track : float or array
         Full track widths [m], in :data:`TRACK_RANGE` (0.5-3 m).
     front_unsprung_mass, ..., rear_tyre_damping : float or array
@@ -436,22 +438,64 @@ class FullCar(LinearModel):
             out["seat"] = eye[7]
         return out
 
+    def geometry_fields(self) -> tuple[str, ...]:
+        """The axle positions and track widths (:data:`GEOMETRY_FIELDS`): they move the
+        wheels and the tracks' separation."""
+        return GEOMETRY_FIELDS
+
+    def wheel_positions(self) -> np.ndarray:
+        """x [m] of the wheels FL, FR, RL, RR per design: (a, a, -b, -b), numpy
+        ``shape + (4,)`` (concrete designs; a sweep's block reads its own)."""
+        a = np.asarray(self._values["cog_to_front_axle"], dtype=np.float64)
+        b = np.asarray(self._values["cog_to_rear_axle"], dtype=np.float64)
+        a, b = np.broadcast_to(a, self.shape), np.broadcast_to(b, self.shape)
+        return np.stack([a, a, -b, -b], axis=-1)
+
+    def geometry_batch(self, **values) -> FullCar:
+        """A batch of these field values whose axle positions may vary (the constructor
+        takes one a and b): every (a, b) pair's designs built and validated by the
+        constructor, then one batch of all designs (its :attr:`wheels` the first pair's;
+        :meth:`wheel_positions` and :meth:`track_separation` per design)."""
+        axle = ("cog_to_front_axle", "cog_to_rear_axle")
+        if not any(k in values and np.unique(np.asarray(values[k])).size > 1 for k in axle):
+            return self.replace(**values)
+        given = {k: np.asarray(v, dtype=np.float64) for k, v in values.items()}
+        shape = np.broadcast_shapes(*(v.shape for v in given.values()))
+        full = {k: np.broadcast_to(v, shape).reshape(-1) for k, v in given.items()}
+        pairs = np.stack([full.get(k, np.full(full[next(iter(full))].size,
+                                              float(np.ravel(self._values[k])[0])))
+                          for k in axle], axis=-1)
+        first = None
+        for pair in np.unique(pairs, axis=0):
+            pick = np.all(pairs == pair, axis=-1)
+            one = self.replace(**{**{k: v[pick] for k, v in full.items()},
+                                  **{k: float(x) for k, x in zip(axle, pair, strict=True)}})
+            first = one if first is None else first
+        leaves = []
+        for k in first.present_fields():
+            v = full[k].reshape(shape) if k in full else np.broadcast_to(first._values[k], shape)
+            leaves.append(np.array(v, dtype=np.float64))
+        for v in leaves:
+            v.setflags(write=False)
+        return jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(first), leaves)
+
     def check_traced_field(self, name: str) -> str:
         """``name`` unless it is part of the car's geometry (:data:`GEOMETRY_FIELDS`).
 
         The axle positions set the wheels' delays tau_i = (x_max - x_i) / v and the track
-        widths the tracks' separation B at which the road's coherence is taken; the engine
-        holds both as structure, so a batch built from traced or swept field values (an
-        optimiser's designs, a sweep's blocks) would keep the base design's.  Refused with
-        a :class:`SuspoptError` naming the field; a FullCar built per geometry
-        (``fc.replace(front_track=1.6)``, a batch of track widths in ``so.rms``, or
-        ``so.codesign``, which builds each design) follows it exactly.
+        widths the tracks' separation B at which the road's coherence is taken: an
+        optimiser's traced designs would keep the base design's (its kernels take the
+        delays and the coherence as structure).  Refused with a :class:`SuspoptError`
+        naming the field.  A sweep takes them (its kernel computes each design's delays and
+        coherence, :meth:`wheel_positions`), as does a FullCar built per geometry
+        (``fc.replace(front_track=1.6)``, a batch of track widths in ``so.rms``) and
+        ``so.codesign``, which builds each design.
         """
         if name in GEOMETRY_FIELDS:
             raise SuspoptError(
                 f"{name} is the FullCar's geometry: it sets the wheels' road delays and the "
-                "tracks' coherence, which do not follow it across a sweep axis or an "
-                "optimiser's designs; allowed: the other fields (build one FullCar per "
+                "tracks' coherence, which do not follow it across an optimiser's designs; "
+                "allowed: the other fields (sweep it with so.sweep, build one FullCar per "
                 f"geometry, e.g. fc.replace({name}=...), or use so.codesign)")
         return name
 

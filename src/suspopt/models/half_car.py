@@ -352,6 +352,16 @@ class HalfCar(LinearModel):
     def known_outputs(self) -> dict[str, str]:
         return dict(HALF_CAR_OUTPUTS)
 
+    def geometry_fields(self) -> tuple[str, ...]:
+        """The axle positions a, b: they move the wheels (the wheelbase delay)."""
+        return ("cog_to_front_axle", "cog_to_rear_axle")
+
+    def wheel_positions(self) -> np.ndarray:
+        """x [m] of the front and rear wheel per design: (a, -b), numpy ``shape + (2,)``."""
+        a = np.broadcast_to(np.asarray(self.cog_to_front_axle, dtype=np.float64), self.shape)
+        b = np.broadcast_to(np.asarray(self.cog_to_rear_axle, dtype=np.float64), self.shape)
+        return np.stack([a, -b], axis=-1)
+
     def optimise_defaults(self) -> dict:
         """:data:`~suspopt.models.half_car_dynamics.HALF_CAR_OPTIMISE` (the seat's outputs
         shown for a car with a seat)."""

@@ -475,6 +475,29 @@ class LinearModel:
         """
         return None
 
+    def geometry_fields(self) -> tuple[str, ...]:
+        """The fields that move the wheels or the tracks' separation (none by default: a
+        model's :attr:`wheels` are fixed).  A sweep may vary them (its kernel takes each
+        design's :meth:`wheel_positions` and :meth:`track_separation`); an optimiser's
+        traced designs may not (:meth:`check_traced_field`)."""
+        return ()
+
+    def wheel_positions(self) -> np.ndarray:
+        """Longitudinal position x [m] of each wheel per design, numpy ``shape + (W,)``
+        (concrete designs; default: :attr:`wheels`' positions for every design).  A model
+        whose :meth:`geometry_fields` move the wheels overrides this to read them."""
+        x = np.array([w.position for w in self.wheels], dtype=np.float64)
+        return np.broadcast_to(x, self.shape + x.shape)
+
+    def geometry_batch(self, **values) -> LinearModel:
+        """A batch of designs with these field values (arrays broadcast), every design
+        validated as the constructor validates it, for a kernel that reads each design's
+        geometry (:meth:`wheel_positions`, :meth:`track_separation`): a sweep's corners and
+        pole sample.  Default: :meth:`replace`.  A model whose constructor takes a geometry
+        field as one number (the full car's axle positions) overrides this; its batch's
+        :attr:`wheels` are then the first design's."""
+        return self.replace(**values)
+
     def plan_facts(self) -> PlanFacts:
         """What this model states about its speed plans (:class:`PlanFacts`; the generic
         defaults).  A model module with more to say (the half car's seat) overrides this."""

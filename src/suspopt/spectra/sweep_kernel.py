@@ -70,17 +70,21 @@ def road_psd(road, omega, speed) -> np.ndarray:
 
 
 def linear_block_bytes(size: int, model: LinearModel, n_nodes: int, n_columns: int,
-                       n_metrics: int) -> int:
+                       n_metrics: int, per_design: bool = False) -> int:
     """Estimated working set of one block of ``size`` designs [bytes], 8 bytes a value: the
     pole factors (2n poles x 2 x 2 nodes, :func:`~suspopt.spectra.modal._modal_sums`'
     real matrix), the modal sums (metrics x wheels x 2 nodes, 3 copies: the product, its
     halves and the delayed track sums), the power per column (x columns x metrics x
     nodes, 3 for several wheels, else 1 without the columns), the residue products and
-    the rms and host columns."""
+    the rms and host columns; ``per_design`` (a geometry axis): each design's delays and
+    coherence (columns x (wheels + nodes)) and the phases cos, sin of every wheel
+    (columns x nodes x 2 wheels)."""
     n, w = model.coordinates, len(model.wheels)
     per = n_nodes * (3 * 8 * n + 6 * n_metrics * w)
     per += n_nodes * n_metrics * (3 * n_columns if w > 1 else 1)
     per += 4 * n_columns * (n_metrics + 3) + 8 * n * n + 16 * n * n_metrics * w
+    if per_design:
+        per += n_columns * (w + n_nodes * (1 + 2 * w))
     return 8 * size * per
 
 
@@ -88,7 +92,11 @@ def linear_block_bytes(size: int, model: LinearModel, n_nodes: int, n_columns: i
 class ModalSweepKernel:
     """The modal block kernel of any LinearModel (module docstring); ``q`` (roads x speeds,
     metrics, N) is G_zr |W|^2 w of each column and metric, ``gamma`` the tracks' coherence
-    per column and ``tau`` (roads x speeds, wheels) the wheels' delays [s]."""
+    per column and ``tau`` (roads x speeds, wheels) the wheels' delays [s].  With
+    ``per_design`` (a geometry axis: the model's
+    :meth:`~suspopt.models.linear.LinearModel.geometry_fields`) ``gamma`` and ``tau`` are
+    None and every block's are computed on the host from its designs
+    (:meth:`block_geometry`) from ``roads`` and ``speeds`` [m/s]."""
 
     model: LinearModel
     grid: object
@@ -97,8 +105,11 @@ class ModalSweepKernel:
     n_speeds: int
     metrics: tuple
     q: np.ndarray
-    gamma: np.ndarray
-    tau: np.ndarray
+    gamma: np.ndarray | None
+    tau: np.ndarray | None
+    per_design: bool = False
+    roads: tuple = ()
+    speeds: np.ndarray | None = None
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k != "_device"}
@@ -108,21 +119,51 @@ class ModalSweepKernel:
         plus Q)."""
         return self.q.nbytes + linear_block_bytes(size, self.model, self.grid.size,
                                                   self.n_roads * self.n_speeds,
-                                                  len(self.metrics))
+                                                  len(self.metrics), self.per_design)
 
     def _arrays(self) -> dict:
         dev = self.__dict__.get("_device")
         if dev is None:
-            dev = dict(tau=jnp.asarray(self.tau), omega=jnp.asarray(self.grid.omega),
-                       q=jnp.asarray(self.q), gamma=jnp.asarray(self.gamma),
-                       outputs=tuple(o for o, _ in self.metrics))
+            fixed = {} if self.per_design else dict(tau=jnp.asarray(self.tau),
+                                                     gamma=jnp.asarray(self.gamma))
+            dev = dict(omega=jnp.asarray(self.grid.omega), q=jnp.asarray(self.q),
+                       outputs=tuple(o for o, _ in self.metrics), **fixed)
             object.__setattr__(self, "_device", dev)
         return dev
+
+    def block_geometry(self, block: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+        """(tau (B, C, W) [s], gamma (B, C, 1, N) [-]) of the block's designs on the host:
+        tau_w = (max_i x_i - x_w) / v of each design's
+        :meth:`~suspopt.models.linear.LinearModel.wheel_positions` (modal module docstring)
+        and the road's coherence at each design's track separation
+        (:func:`~suspopt.spectra.modal.track_coherence`: scipy's K_nu for the isotropic
+        form); columns road-major as ``q``."""
+        x = np.asarray(block.wheel_positions(), dtype=np.float64)
+        x = x.reshape(-1, x.shape[-1])                                    # (B, W)
+        lag = x.max(axis=-1, keepdims=True) - x
+        v = np.tile(self.speeds, self.n_roads)
+        tau = lag[:, None, :] / v[None, :, None]
+        if not modal.track_groups(block)[1]:
+            return tau, np.ones((1, 1, 1, 1))
+        omega = np.asarray(self.grid.omega)
+        shape = (x.shape[0], self.n_speeds, omega.size)
+        gamma = np.concatenate([np.broadcast_to(modal.track_coherence(block, r, self.speeds,
+                                                                      omega), shape)
+                                for r in self.roads], axis=1)
+        return tau, gamma[:, :, None, :]
+
+    def _columns(self, block: LinearModel):
+        """(tau, gamma) of the block: the plan's per column, or per design."""
+        d = self._arrays()
+        if not self.per_design:
+            return d["tau"], d["gamma"]
+        return tuple(jnp.asarray(a) for a in self.block_geometry(block))
 
     def launch(self, block: LinearModel, count: int):
         """Start the block's mean squares and exact poles (asynchronous; inside ``@x64``)."""
         d = self._arrays()
-        return modal.column_mean_squares(block, d["tau"], d["omega"], d["q"], d["gamma"],
+        tau, gamma = self._columns(block)
+        return modal.column_mean_squares(block, tau, d["omega"], d["q"], gamma,
                                          d["outputs"], False)
 
     def finish(self, pending, count: int):
@@ -139,24 +180,46 @@ class ModalSweepKernel:
     def compiled_bytes(self, block: LinearModel) -> int:
         """What XLA allocates for one block [bytes] (``memory_analysis()``; compiles it)."""
         d = self._arrays()
+        tau, gamma = self._columns(block)
         fn = jax.jit(modal.column_mean_squares, static_argnames=("outputs", "paired"))
-        m = fn.lower(block, d["tau"], d["omega"], d["q"], d["gamma"], outputs=d["outputs"],
+        m = fn.lower(block, tau, d["omega"], d["q"], gamma, outputs=d["outputs"],
                      paired=False).compile().memory_analysis()
         return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
 
 
-def _sample_modes(model: LinearModel, axes: dict, corners: LinearModel, n_designs: int):
-    """(omega_n, zeta) of the exact poles of the corners and up to POLE_SAMPLE designs."""
+def _sample(model: LinearModel, axes: dict, n_designs: int) -> LinearModel:
+    """Up to POLE_SAMPLE designs spread over the axis product (a batch,
+    :meth:`~suspopt.models.linear.LinearModel.geometry_batch`)."""
     picks = np.unique(np.linspace(0, n_designs - 1, min(POLE_SAMPLE, n_designs)).astype(int))
     params, stride = {}, n_designs
     for name, vals in axes.items():
         stride //= vals.size
         params[name] = vals[(picks // stride) % vals.size]
-    sample = model.replace(**params) if params else model
+    return model.geometry_batch(**params) if params else model
+
+
+def _sample_modes(sample: LinearModel, corners: LinearModel):
+    """(omega_n, zeta) of the exact poles of the corners and the sample's designs."""
     om, ze = (np.concatenate([np.reshape(a, (-1, a.shape[-1])) for a in pair])
               for pair in zip(modes_of_poles(modal.poles(sample)),
                               modes_of_poles(modal.poles(corners)), strict=True))
     return om, ze
+
+
+def _longest(model: LinearModel, axes: dict, batches) -> LinearModel:
+    """The design of ``batches`` (the corners and the sample) whose wheels lie farthest
+    apart, built by the constructor: the default rule's delay is the box's longest."""
+    best, lag = model, -1.0
+    for batch in batches:
+        x = np.asarray(batch.wheel_positions())
+        x = x.reshape(-1, x.shape[-1])
+        spans = x.max(axis=-1) - x.min(axis=-1)
+        i = int(np.argmax(spans))
+        if spans[i] > lag:
+            lag = float(spans[i])
+            best = model.replace(**{n: float(np.ravel(np.broadcast_to(
+                getattr(batch, n), batch.shape))[i]) for n in axes})
+    return best
 
 
 @x64
@@ -185,16 +248,22 @@ def modal_sweep_kernel(model: LinearModel, base: LinearModel, corners: LinearMod
                        speeds, roads, metrics: tuple, grid, sizer) -> ModalSweepKernel:
     """The modal kernel of a sweep of ``model`` (one design; ``axes`` field -> 1-D values,
     ``base`` the model at their first values, ``corners`` the axis box's corners): the
-    rule, the block size and the columns."""
+    rule, the block size and the columns.  An axis over the model's geometry
+    (:meth:`~suspopt.models.linear.LinearModel.geometry_fields`, more than one value): the
+    delays and the coherence per design and block (:meth:`ModalSweepKernel.block_geometry`)
+    and the default rule sized by the box's longest delay (corners and sample)."""
     n_designs = math.prod(a.size for a in axes.values())
+    geometry = set(model.geometry_fields())
+    per_design = any(n in geometry and np.unique(v).size > 1 for n, v in axes.items())
     if grid is None:
-        grid = engine.default_rule(model, speeds,
-                                   modes=_sample_modes(model, axes, corners, n_designs))
+        sample = _sample(model, axes, n_designs)
+        rule_model = _longest(model, axes, (corners, sample)) if per_design else model
+        grid = engine.default_rule(rule_model, speeds, modes=_sample_modes(sample, corners))
     else:
         grid = engine.check_finite_rule(grid)
     columns = len(roads) * speeds.size
     q_bytes = 8 * columns * len(metrics) * grid.size
-    one = linear_block_bytes(1, model, grid.size, columns, len(metrics))
+    one = linear_block_bytes(1, model, grid.size, columns, len(metrics), per_design)
     preferred = max(8, min(-(-n_designs // 8) * 8, _BLOCK_ELEMENTS // grid.size // 8 * 8))
     size = sizer(one, q_bytes, preferred,
                  f"{grid.size} nodes x {len(roads)} road(s) x {speeds.size} speed(s)")
@@ -202,12 +271,15 @@ def modal_sweep_kernel(model: LinearModel, base: LinearModel, corners: LinearMod
     q = np.concatenate([np.asarray(engine.column_psd(r, speeds, omega, weights,
                                                      tuple(w for _, w in metrics)))
                         for r in roads])                     # (roads x speeds, metrics, N)
+    common = dict(model=base, grid=grid, block_designs=size, n_roads=len(roads),
+                  n_speeds=speeds.size, metrics=metrics, q=q)
+    if per_design:
+        return ModalSweepKernel(**common, gamma=None, tau=None, per_design=True,
+                                roads=tuple(roads), speeds=np.asarray(speeds, dtype=np.float64))
     gamma = _track_gamma(base, axes, roads, speeds, np.asarray(grid.omega))
     lag = np.array([max(w.position for w in base.wheels) - w.position for w in base.wheels])
     v = np.tile(speeds, len(roads))
-    return ModalSweepKernel(model=base, grid=grid, block_designs=size, n_roads=len(roads),
-                            n_speeds=speeds.size, metrics=metrics, q=q, gamma=gamma,
-                            tau=lag[None, :] / v[:, None])
+    return ModalSweepKernel(**common, gamma=gamma, tau=lag[None, :] / v[:, None])
 
 
 register_fast_path(LinearModel, sweep_kernel=modal_sweep_kernel)

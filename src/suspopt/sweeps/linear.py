@@ -71,17 +71,23 @@ def _metrics(model: LinearModel, output, weighting) -> tuple:
 def check_linear_axes(model: LinearModel, axes) -> tuple[dict, LinearModel]:
     """(axes as 1-D float arrays, the model of the axis box's corners): every axis a field
     of the model (``model.field_units``) with finite values inside the field's bounds
-    (checked at the corners: the model checks them)."""
+    (checked at the corners: the model checks them).  A block is the pytree with new
+    leaves: an axis over a field the model keeps as structure is refused
+    (:meth:`~suspopt.models.linear.LinearModel.check_traced_field`), except the model's
+    geometry (:meth:`~suspopt.models.linear.LinearModel.geometry_fields`), whose delays and
+    coherence the kernel takes per design."""
     units = model.field_units
     out = {name: axis_array(name, values, model.name, units) for name, values in axes.items()}
+    geometry = model.geometry_fields()
     for name, values in out.items():
-        if np.unique(values).size > 1:      # a block is the pytree with new leaves
+        if np.unique(values).size > 1 and name not in geometry:
             model.check_traced_field(name)
     if not out:
         return out, model
     corners = np.meshgrid(*[np.array([v.min(), v.max()]) for v in out.values()], indexing="ij")
     try:
-        batch = model.replace(**{n: c.reshape(-1) for n, c in zip(out, corners, strict=True)})
+        batch = model.geometry_batch(**{n: c.reshape(-1)
+                                        for n, c in zip(out, corners, strict=True)})
     except SuspoptError as e:
         raise SuspoptError(f"sweep axes: {e}") from None
     return out, batch
