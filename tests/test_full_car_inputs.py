@@ -6,10 +6,10 @@ asked of a car without a seat) is one SuspoptError naming the field in the API a
 line on stderr with exit code 2 on the command line, nothing on stdout and no file.
 
 The car's geometry (axle positions, track widths) sets the wheels' road delays and the
-tracks' coherence, which the engine holds as structure: a sweep axis or an optimiser's
-field over it is refused naming the field, everywhere alike; a car built per geometry (or
-so.codesign, which builds each design) follows it -- checked against so.rms of FullCars
-built from scratch.
+tracks' coherence: a sweep takes it as an axis (its kernel computes both per design;
+tests/test_geometry_sweep.py), an optimiser's field over it is refused naming the field,
+in the API and on the command line alike; a car built per geometry (or so.codesign, which
+builds each design) follows it -- checked against so.rms of FullCars built from scratch.
 """
 
 from __future__ import annotations
@@ -148,11 +148,8 @@ GEOMETRY = {"cog_to_front_axle": (1.0, 1.2), "cog_to_rear_axle": (1.5, 1.7),
 
 
 @pytest.mark.parametrize("field", list(GEOMETRY))
-def test_geometry_is_refused_as_a_sweep_axis_and_an_optimiser_field(full, field):
+def test_geometry_is_refused_as_an_optimiser_field(full, field):
     lo, hi = GEOMETRY[field]
-    with pytest.raises(SuspoptError, match=f"^{field} is the FullCar's geometry"):
-        so.sweep(full, road=ROAD, speed=SPEED, output=("roll_accel",),
-                 **{field: np.array([lo, hi])}, progress=False)
     with pytest.raises(SuspoptError, match=f"^{field} is the FullCar's geometry"):
         so.optimal_damping(full, ROAD, SPEED, field=field, bounds=(lo, hi),
                            objective="seat_accel_y", weighting="Wd")
@@ -184,11 +181,19 @@ def test_a_batch_of_tracks_in_so_rms_follows_the_separation(car, full):
     assert got[0] != pytest.approx(got[2], rel=1e-3)       # the width matters
 
 
-def test_cli_refuses_geometry_axes_and_boxes_in_one_line(capsys, tmp_path):
-    out = tmp_path / "s.csv"
-    one_line_error(capsys, ["sweep", *DATA, "--cog-to-front-axle", "1.0,1.2", "--out",
-                            str(out)], "cog_to_front_axle is the FullCar's geometry",
-                   out_file=out)
+def test_a_sweep_over_the_geometry_is_the_cars_built_at_it(full):
+    """A geometry axis (formerly refused) gives each row the car built at its value."""
+    grid = so.FrequencyGrid.default(0.1, 50.0)
+    df = so.sweep(full, road=ROAD, speed=SPEED, output=("seat_accel_y",), grid=grid,
+                  rear_track=[1.4, 1.6], progress=False)
+    for row in df.itertuples():
+        want = so.rms(full.replace(rear_track=row.rear_track), ROAD, SPEED, "seat_accel_y",
+                      grid=grid)
+        assert row.seat_accel_y_rms == pytest.approx(float(want), rel=1e-12)
+    assert df.seat_accel_y_rms[0] != pytest.approx(df.seat_accel_y_rms[1], rel=1e-3)
+
+
+def test_cli_refuses_geometry_boxes_in_one_line(capsys, tmp_path):
     one_line_error(capsys, ["pareto", *DATA, "--bounds", "front_damping=1000:6000",
                             "--bounds", "front_track=1.4:1.6", "--n-points", "3"],
                    "front_track is the FullCar's geometry")

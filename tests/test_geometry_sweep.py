@@ -143,21 +143,24 @@ def test_the_block_estimate_bounds_the_compiled_geometry_block(full):
     assert real <= plan.block_bytes <= 4 * real
 
 
-def test_cli_sweeps_the_full_cars_axle_positions(capsys, tmp_path, full):
-    out = tmp_path / "s.csv"
-    rc = main(["sweep", "--model", "full-car", "--roll-inertia", "550", "--front-track",
-               "1.55", "--rear-track", "1.45", "--cog-to-front-axle", "0.95,1.25",
-               "--cog-to-rear-axle", "1.6", "--output", "roll_accel,heave_accel",
-               "--speed-kmh", "60", "--road", "task2", "--grid", "report", "--out",
-               str(out), "--json"])
-    assert rc == 0, capsys.readouterr().err
+def test_cli_sweeps_the_full_cars_geometry(capsys, tmp_path):
+    """--cog-to-front-axle and several --front-track values are axes (one value stays the
+    car's data, no column); each row is so.rms of the car built at it."""
     import pandas as pd
 
+    out = tmp_path / "s.csv"
+    rc = main(["sweep", "--model", "full-car", "--roll-inertia", "550", "--front-track",
+               "1.45,1.7", "--rear-track", "1.45", "--cog-to-front-axle", "0.95,1.25",
+               "--output", "roll_accel,heave_accel", "--speed-kmh", "60", "--road", "task2",
+               "--grid", "report", "--out", str(out), "--json"])
+    assert rc == 0, capsys.readouterr().err
     df = pd.read_csv(out, comment="#")
-    assert list(df["cog_to_front_axle"]) == [0.95, 1.25]
+    assert list(df["cog_to_front_axle"]) == [0.95, 0.95, 1.25, 1.25]
+    assert list(df["front_track"]) == [1.45, 1.7, 1.45, 1.7] and "rear_track" not in df
     bare = so.reference_car().full_car(roll_inertia=550.0, front_track=1.55, rear_track=1.45)
     for row in df.itertuples():
-        one = built(bare, cog_to_front_axle=row.cog_to_front_axle, cog_to_rear_axle=1.6)
+        one = built(bare, cog_to_front_axle=row.cog_to_front_axle, front_track=row.front_track)
         want = so.rms(one, so.PowerLawRoad(10e-6, 2.5), 60.0 / 3.6, ("roll_accel",),
                       grid=so.FrequencyGrid.uniform())
         assert row.roll_accel_rms == pytest.approx(float(want["roll_accel"]), rel=1e-12)
+    assert df.roll_accel_rms[0] != pytest.approx(df.roll_accel_rms[1], rel=1e-3)

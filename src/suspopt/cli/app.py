@@ -168,8 +168,10 @@ def parse_positive(text: str, name: str) -> list[float]:
     return vals
 
 
-def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> None:
-    """Add ``--json``, ``--vehicle``, ``--debug`` (and ``--route``) to a subcommand."""
+def add_common_arguments(p: argparse.ArgumentParser, route: bool = False,
+                         track_values: bool = False) -> None:
+    """Add ``--json``, ``--vehicle``, ``--debug`` (and ``--route``) to a subcommand;
+    ``track_values``: the track widths take a,b,c or A:B:N (text; the sweep's axes)."""
     p.add_argument("--json", action="store_true",
                    help="print one JSON document on stdout and nothing else")
     p.add_argument("--vehicle", metavar="FILE.toml",
@@ -187,9 +189,13 @@ def add_common_arguments(p: argparse.ArgumentParser, route: bool = False) -> Non
                         "vehicle file gives roll_inertia or a track width, half-car when it "
                         "gives pitch_inertia or a [vehicle.seat] table, else quarter-car")
     for key, (option, unit, typical) in FULL_CAR_KEYS.items():
-        p.add_argument(option, type=float, default=None, metavar=unit.replace(" ", "").upper(),
+        values = track_values and key.endswith("_track")
+        p.add_argument(option, type=None if values else float, default=None,
+                       metavar="VALUES" if values else unit.replace(" ", "").upper(),
                        help=f"the full car's {key.replace('_', ' ')} [{unit}] (replaces the "
-                            f"vehicle file's vehicle.{key}; no default: typical {typical})")
+                            f"vehicle file's vehicle.{key}; no default: typical {typical})"
+                            + ("; a,b,c or A:B:N: several values are a sweep axis"
+                               if values else ""))
     p.add_argument("--debug", action="store_true", help="show a traceback on error")
 
 

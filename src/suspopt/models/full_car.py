@@ -452,29 +452,27 @@ class FullCar(LinearModel):
         return np.stack([a, a, -b, -b], axis=-1)
 
     def geometry_batch(self, **values) -> FullCar:
-        """A batch of these field values whose axle positions may vary (the constructor
-        takes one a and b): every (a, b) pair's designs built and validated by the
-        constructor, then one batch of all designs (its :attr:`wheels` the first pair's;
-        :meth:`wheel_positions` and :meth:`track_separation` per design)."""
+        """A batch of these field values (this car one design) whose axle positions may
+        vary (the constructor takes one a and b): every (a, b) pair's designs built and
+        validated by the constructor, then one batch of all designs (its :attr:`wheels`
+        the first pair's; :meth:`wheel_positions` and :meth:`track_separation` per
+        design)."""
         axle = ("cog_to_front_axle", "cog_to_rear_axle")
         if not any(k in values and np.unique(np.asarray(values[k])).size > 1 for k in axle):
             return self.replace(**values)
-        given = {k: np.asarray(v, dtype=np.float64) for k, v in values.items()}
-        shape = np.broadcast_shapes(*(v.shape for v in given.values()))
-        full = {k: np.broadcast_to(v, shape).reshape(-1) for k, v in given.items()}
-        pairs = np.stack([full.get(k, np.full(full[next(iter(full))].size,
-                                              float(np.ravel(self._values[k])[0])))
-                          for k in axle], axis=-1)
+        shape = np.broadcast_shapes(*(np.shape(v) for v in values.values()))
+        full = {k: np.broadcast_to(np.asarray(v, dtype=np.float64), shape).reshape(-1)
+                for k, v in {**{k: self._values[k] for k in axle}, **values}.items()}
+        pairs = np.stack([full[k] for k in axle], axis=-1)
         first = None
-        for pair in np.unique(pairs, axis=0):
+        for pair in np.unique(pairs, axis=0):          # the constructor validates each
             pick = np.all(pairs == pair, axis=-1)
             one = self.replace(**{**{k: v[pick] for k, v in full.items()},
                                   **{k: float(x) for k, x in zip(axle, pair, strict=True)}})
             first = one if first is None else first
-        leaves = []
-        for k in first.present_fields():
-            v = full[k].reshape(shape) if k in full else np.broadcast_to(first._values[k], shape)
-            leaves.append(np.array(v, dtype=np.float64))
+        leaves = [np.array(np.broadcast_to(full[k].reshape(shape) if k in full
+                                           else first._values[k], shape), dtype=np.float64)
+                  for k in first.present_fields()]
         for v in leaves:
             v.setflags(write=False)
         return jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(first), leaves)

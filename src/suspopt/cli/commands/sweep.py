@@ -20,8 +20,9 @@ HELP = ("rms sprung-mass acceleration [m/s^2], tyre force [N] and suspension tra
         "every combination of design values, roads and speeds, written to a Parquet or CSV "
         "file; with --model half-car (or a vehicle file with pitch_inertia / [vehicle.seat]) "
         "the half car's fields as axes and its outputs (body, tyre, travel per axle, seat); "
-        "with --model full-car also the anti-roll bars and the seat's lateral position as "
-        "axes and the full car's outputs (roll, four wheels, seat x/y/z)")
+        "with --model full-car also the anti-roll bars, the seat's lateral position, the "
+        "axle positions and the track widths (--front-track 1.4,1.6) as axes and the full "
+        "car's outputs (roll, four wheels, seat x/y/z)")
 EXAMPLE = "suspopt sweep --damping 1000:9000:81 --speed-kmh 60,80,100 --out grid.parquet"
 
 #: QuarterCar field -> (option, unit)
@@ -50,9 +51,9 @@ _HALF_AXES = {
     "seat_position": ("--seat-position", "m"),
     "seat_height": ("--seat-height", "m"),
 }
-#: FullCar field -> (option, unit) of the full car's own axes (with the half car's above;
-#: the track widths and the axle positions are the car's geometry, refused as axes by the
-#: FullCar: they set the wheels' delays and the tracks' coherence).
+#: FullCar field -> (option, unit) of the full car's own axes (with the half car's above,
+#: the axle positions included; the track widths are the common ``--front-track`` /
+#: ``--rear-track``, which take several values here: :func:`_track_axes`).
 _FULL_AXES = {
     "front_anti_roll_stiffness": ("--front-anti-roll-stiffness", "N m/rad"),
     "rear_anti_roll_stiffness": ("--rear-anti-roll-stiffness", "N m/rad"),
@@ -63,7 +64,7 @@ _QUARTER_OUTPUTS = "sprung_accel,tyre_force,travel"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    add_common_arguments(p, route=True)
+    add_common_arguments(p, route=True, track_values=True)
     p.add_argument("--axle", choices=("front", "rear"), default="front",
                    help="corner of the vehicle whose other parameters are used (default front)")
     for field, (opt, unit) in _AXES.items():
@@ -74,9 +75,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                else " (quarter car only)"))
     for field, (opt, unit) in _HALF_AXES.items():
         p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
-                       help=("half car only (the full car's geometry is no axis): "
-                             if field.startswith("cog_to") else "half and full car: ")
-                            + f"{field.replace('_', ' ')} values [{unit}], a,b,c or A:B:N")
+                       help=f"half and full car: {field.replace('_', ' ')} values [{unit}], "
+                            "a,b,c or A:B:N")
     for field, (opt, unit) in _FULL_AXES.items():
         p.add_argument(opt, metavar="VALUES", dest=f"axis_{field}",
                        help=f"full car only: {field.replace('_', ' ')} values [{unit}], a,b,c "
@@ -192,6 +192,25 @@ def _axes(args, half: bool, full: bool = False) -> dict:
     return axes
 
 
+def _track_axes(args) -> dict:
+    """``--front-track`` / ``--rear-track`` as given: the car's value is the first, several
+    values are a sweep axis (one value stays the car's data, no column)."""
+    import numpy as np
+
+    from ..app import FULL_CAR_KEYS
+
+    axes = {}
+    for key in ("front_track", "rear_track"):
+        text = getattr(args, key, None)
+        if text is None:
+            continue
+        values = parse_numbers(text, FULL_CAR_KEYS[key][0])
+        setattr(args, key, values[0])
+        if len(values) > 1:
+            axes[key] = np.array(values)
+    return axes
+
+
 def run(args):
     import numpy as np
 
@@ -203,13 +222,14 @@ def run(args):
 
     if args.scheduler is not None:  # a dataset folder: refused before anything is read
         check_output_folder(args.out)
+    tracks = _track_axes(args)
     car = load_vehicle(args)
     route = load_route(args)
     kind = vehicle_model(args, car)
     half = kind in ("half-car", "full-car")   # the full car has the half car's field axes
     model = (vehicle_full_car(args, car) if kind == "full-car"
              else car.half_car() if half else car.corner(args.axle))
-    axes = _axes(args, half, kind == "full-car")
+    axes = {**_axes(args, half, kind == "full-car"), **tracks}
     speeds_kmh = parse_positive(args.speed_kmh, "--speed-kmh")
     if max(speeds_kmh) > MAX_SPEED / KMH:
         raise CliError(f"--speed-kmh = {max(speeds_kmh):g} is not allowed; it must be <= "
