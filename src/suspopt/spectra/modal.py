@@ -371,7 +371,8 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
 
     E[b, c, o] = sum_i power_o(omega_i; tau_c)[b] q[c, o, i], with ``q`` the road's PSD
     times the rule's weights and the output's |W|^2 and ``tau`` (C, W) the wheels'
-    delays of each column (:func:`delays`).  The power of H = Y / p is that of the
+    delays of each column (:func:`delays`; or (batch, C, W) per design).  The power of
+    H = Y / p is that of the
     transfer numerators Y times 1 / |p|^2 (:mod:`suspopt.spectra.transfer`, Horner per
     node) for models of up to :data:`~suspopt.spectra.transfer.MAX_COORDINATES`
     coordinates, else of the modal sums (module docstring).  ``paired``: the columns are

@@ -29,6 +29,14 @@ rule (grid=None) is :func:`~suspopt.spectra.engine.default_rule` at the slowest 
 graded at the exact-pole resonances of a sample of the axis box (its corners and up to
 :data:`POLE_SAMPLE` designs spread over the product); every block's exact poles flag
 the designs it does not resolve (:func:`~suspopt.spectra.resolution.pole_flags`).
+
+An axis over the model's geometry (:meth:`~suspopt.models.linear.LinearModel.geometry_fields`:
+the full car's axle positions and track widths) moves the wheels and the tracks'
+separation: then every block's delays tau_d,c,w = (max_i x_d,i - x_d,w) / v_c (B, C, W) and
+coherence gamma_d,c(omega) (B, C, 1, N) are computed on the host from its designs
+(:meth:`ModalSweepKernel.block_geometry`; scipy's K_nu for the isotropic coherence) and the
+default rule is cut for the longest delay of the axis box (its corners and sample).
+Without one the columns' delays and coherence are computed once, as before.
 """
 
 from __future__ import annotations
