@@ -375,7 +375,7 @@ def test_sweep_of_the_full_car_uses_the_road_coherence(car):
     """so.sweep of a two-track model: every row equals so.rms of its design on the same
     rule, with the road's coherence between the tracks (a sweep that took gamma = 1 gave
     the identical-tracks answer: no roll and no lateral seat motion); a swept track width
-    (the separation, hence gamma, per design) is refused naming the field."""
+    takes the separation, hence gamma, per design (tests/test_geometry_sweep.py)."""
     seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6,
                    lateral_position=0.35)
     fc = _full(car, seat=seat, front_track=1.55, rear_track=1.53)
@@ -389,9 +389,12 @@ def test_sweep_of_the_full_car_uses_the_road_coherence(car):
         for out in ("seat_accel_y", "roll_accel"):
             ref = so.rms(one, ROAD, row["speed"], out, grid=grid)
             assert row[f"{out}_rms"] == pytest.approx(ref, rel=1e-9) and ref > 0
-    with pytest.raises(SuspoptError, match="front_track"):
-        so.sweep(fc, road=ROAD, speed=15.0, grid=grid, front_track=np.array([1.4, 1.6]),
-                 progress=False)
+    tracks = so.sweep(fc, road=ROAD, speed=15.0, output=("seat_accel_y",), grid=grid,
+                      front_track=np.array([1.4, 1.6]), progress=False)
+    for _, row in tracks.iterrows():   # the separation, hence gamma, per design
+        ref = so.rms(fc.replace(front_track=row["front_track"]), ROAD, 15.0, "seat_accel_y",
+                     grid=grid)
+        assert row["seat_accel_y_rms"] == pytest.approx(ref, rel=1e-12)
 
 
 def test_a_full_car_pickles_by_its_fields(car):
