@@ -145,10 +145,11 @@ def test_default_rule_accuracy_against_a_fine_rule(model):
     fine = so.FrequencyGrid.gauss_log(0.1, 50.0, 1000, 16)
     batch = model.replace(seat_damping=np.array([20.0, 300.0, 3000.0]),
                           damping=np.array([200.0, 1500.0, 9000.0]))
-    for name, w in (("seat_accel_z", "Wk"), ("tyre_force", None), ("travel", None)):
-        got = so.mean_square(batch, ROAD, V, name, weighting=w)
-        ref = so.mean_square(batch, ROAD, V, name, grid=fine, weighting=w)
-        np.testing.assert_allclose(got, ref, rtol=1e-9)
+    names, w = ("seat_accel_z", "tyre_force", "travel"), {"seat_accel_z": "Wk"}
+    got = so.mean_square(batch, ROAD, V, names, weighting=w)     # all three in one kernel
+    ref = so.mean_square(batch, ROAD, V, names, grid=fine, weighting=w)
+    for name in names:
+        np.testing.assert_allclose(got[name], ref[name], rtol=1e-9)
 
 
 def _check_padded_kernel(model):
@@ -171,13 +172,22 @@ def _check_padded_kernel(model):
     size = modal.column_mean_squares._cache_size()
     engine.padded_kernel(batch(10), tau, omega, q, 1.0, outs, False, True)
     assert modal.column_mean_squares._cache_size() == size
+    # other outputs of the same count share the compile (the names are traced indices) and
+    # are the outputs asked for: reversed outputs and columns give the values reversed
+    engine.padded_kernel(batch(10), tau, omega, q, 1.0, ("tyre_force", "body_accel"), False,
+                         True)
+    back = modal.column_mean_squares(batch(9), tau, omega, q[:, ::-1], 1.0, outs[::-1], False,
+                                     True)
+    assert modal.column_mean_squares._cache_size() == size
+    np.testing.assert_allclose(np.asarray(back[0])[..., ::-1], np.asarray(ref[0]), rtol=1e-13)
 
 
 def test_padded_batches_equal_the_unpadded_kernel_and_share_its_compile(model):
     """A batch padded to a fixed size (engine.padded_kernel: copies of the last design) gives
     every design's mean squares and exact poles of the unpadded kernel bit for bit (fails
     if a padded design leaked into the results or a design moved), and batches of 9 and 10
-    designs share one compiled kernel (fails if the batch size reached the compile)."""
+    designs, and any two outputs, share one compiled kernel (fails if the batch size or the
+    output names reached the compile)."""
     with jax.enable_x64(True):
         _check_padded_kernel(model)
     assert [engine.padded_size(n) for n in (1, 4, 5, 9, 10, 11, 81)] == [1, 4, 5, 10, 10, 12, 96]

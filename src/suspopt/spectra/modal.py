@@ -352,20 +352,20 @@ def exact_poles(model: LinearModel):
     return np.asarray(lam), np.asarray(free)
 
 
-def _wheel_sums(model, m, omega, outputs):
-    """(u, inv, tf): each output's response to each wheel on the nodes, (re, im) each
+def _wheel_sums(model, m, omega, idx):
+    """(u, inv, tf): the response of the outputs at indices ``idx`` (an int array, traced:
+    one compile for any outputs of one count) to each wheel on the nodes, (re, im) each
     (..., O, W, N), and the factor (..., 1, N) its power is multiplied by: the transfer
     numerators Y and 1 / |p|^2 (n <= MAX_COORDINATES), else the modal sums and 1."""
-    names = model.output_names
-    idx = tuple(names.index(k) for k in outputs)
     if uses_transfer(model):
-        tf = transfer.transfer_polynomials(m, idx)
+        rows = {k: jnp.take(getattr(m, k), idx, axis=-2) for k in ("c_d", "c_v", "c_a",
+                                                                   "d_d", "d_v")}
+        tf = transfer.transfer_polynomials(dataclasses.replace(m, **rows), None)
         u, inv = transfer.numerator_sums(tf, omega, None)
         return u, inv, tf
     return _modal_sums(modal_form(m), omega, idx), 1.0, None
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "paired", "checks"))
 def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks=True):
     """Mean squares of ``outputs`` for the designs against columns (road, speed, weighting).
 
@@ -382,15 +382,28 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     designs (:func:`exact_poles`; the resolution checks:
     :func:`suspopt.spectra.resolution.pole_flags`), else None for both.  ``coherence``
     gamma between the tracks, broadcasting with the power (..., [C,] O, N): a number or
-    e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (jitted;
-    call inside ``@x64``).
+    e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (call inside
+    ``@x64``): the output names become index arrays of the one jitted
+    :func:`_column_kernel`, compiled per model structure, shapes and number of outputs
+    (not per choice of outputs).
     """
-    m = model.matrices()
+    names = model.output_names
     unique = tuple(dict.fromkeys(outputs))         # an output weighted twice: one response
-    u, inv, tf = _wheel_sums(model, m, omega, unique)
+    idx = np.asarray([names.index(k) for k in unique], dtype=np.int32)
+    pick = None if unique == tuple(outputs) else \
+        np.asarray([unique.index(k) for k in outputs], dtype=np.int32)
+    return _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, checks)
+
+
+@functools.partial(jax.jit, static_argnames=("paired", "checks"))
+def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, checks):
+    """:func:`column_mean_squares` with the outputs as indices ``idx`` (unique, into the
+    model's outputs) and ``pick`` (into ``idx``, one per requested output; None: ``idx``
+    itself), both traced."""
+    m = model.matrices()
+    u, inv, tf = _wheel_sums(model, m, omega, idx)
     groups = track_groups(model)
     one = len(groups[0]) == 1 and not groups[1]
-    pick = None if unique == tuple(outputs) else jnp.asarray([unique.index(k) for k in outputs])
 
     def per_output(power):                          # (..., O_unique, N) -> (..., O, N)
         return power if pick is None else jnp.take(power, pick, axis=-2)
@@ -409,6 +422,10 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     if not checks:
         return out, None, None
     return (out,) + _checks(m, tf)
+
+
+#: compiled variants of the kernel (tests: a padded batch reuses the compile)
+column_mean_squares._cache_size = _column_kernel._cache_size
 
 
 @x64
