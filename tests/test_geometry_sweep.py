@@ -17,6 +17,7 @@ import pytest
 import suspopt as so
 from suspopt._jax import x64
 from suspopt.cli import main
+from suspopt.errors import SuspoptError
 from suspopt.spectra import modal
 from suspopt.spectra.grid import round_delay_up
 from suspopt.sweeps.linear import check_linear_axes, linear_sweep_plan
@@ -164,3 +165,15 @@ def test_cli_sweeps_the_full_cars_geometry(capsys, tmp_path):
                       grid=so.FrequencyGrid.uniform())
         assert row.roll_accel_rms == pytest.approx(float(want["roll_accel"]), rel=1e-12)
     assert df.roll_accel_rms[0] != pytest.approx(df.roll_accel_rms[1], rel=1e-3)
+
+
+def test_a_batch_of_geometries_is_refused_outside_a_sweep():
+    """A batch whose wheels stand at different positions per design (the sweep's own
+    corners, ``geometry_batch``) has one delay per wheel nowhere: the entry points refuse
+    it with one line instead of using the first design's delays for all."""
+    fc = so.reference_car().full_car(roll_inertia=550.0, front_track=1.55, rear_track=1.53)
+    batch = fc.geometry_batch(cog_to_front_axle=np.array([1.0, 1.2]))
+    with pytest.raises(SuspoptError, match="wheels at different positions"):
+        so.rms(batch, so.PowerLawRoad(1e-5, 2.5), 20.0, "heave_accel")
+    same = fc.geometry_batch(front_damping=np.array([2e3, 4e3]))
+    assert np.all(np.isfinite(so.rms(same, so.PowerLawRoad(1e-5, 2.5), 20.0, "heave_accel")))

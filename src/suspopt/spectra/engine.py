@@ -273,6 +273,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
+    modal.check_one_geometry(model, np.array([w.position for w in model.wheels]))
     lag = np.array([max(w.position for w in model.wheels) - w.position for w in model.wheels])
     if paired:
         flat = {k: np.broadcast_to(np.asarray(v), shape).ravel() for k, v in model.values.items()}

@@ -64,7 +64,7 @@ from .poles import polynomial_roots
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
            "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
-           "state_space", "state_matrix", "exact_poles", "uses_transfer"]
+           "state_space", "state_matrix", "exact_poles", "uses_transfer", "check_one_geometry"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,10 +120,33 @@ def modal_form(m: Matrices) -> Modal:
 
 
 def delays(model: LinearModel, speed):
-    """Delay tau_w = (x_front - x_w) / v of each wheel [s], shaped speed.shape + (W,)."""
+    """Delay tau_w = (x_front - x_w) / v of each wheel [s], shaped speed.shape + (W,).
+
+    One delay per wheel for the whole batch: a batch whose wheels stand at different
+    positions per design (:meth:`~suspopt.models.linear.LinearModel.geometry_batch`) is
+    refused (:func:`check_one_geometry`); a sweep gives each design its own delays.
+    """
     x = np.array([w.position for w in model.wheels])
+    check_one_geometry(model, x)
     lag = (x.max() - x)
     return jnp.asarray(lag) / jnp.asarray(speed, dtype=jnp.float64)[..., None]
+
+
+def check_one_geometry(model: LinearModel, x) -> None:
+    """SuspoptError if the designs of a concrete batch have their wheels at other positions
+    than ``x`` [m] (the model's :attr:`wheels`); traced designs are the caller's own."""
+    from ..errors import SuspoptError
+
+    if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(model)):
+        return
+    pos = np.asarray(model.wheel_positions(), dtype=np.float64)
+    if pos.size and not np.array_equal(pos, np.broadcast_to(x, pos.shape)):
+        far = np.unique(pos.reshape(-1, pos.shape[-1]), axis=0)
+        raise SuspoptError(
+            f"the designs of this batch have their wheels at different positions "
+            f"({far[0].tolist()} m to {far[-1].tolist()} m), so the road reaches them with "
+            "different delays; give the geometry as a sweep axis (so.sweep) or build one "
+            "model per geometry")
 
 
 def track_groups(model: LinearModel) -> tuple[tuple[int, ...], tuple[int, ...]]:
