@@ -273,17 +273,15 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
-    modal.check_one_geometry(model, np.array([w.position for w in model.wheels]))
-    lag = np.array([max(w.position for w in model.wheels) - w.position for w in model.wheels])
     if paired:
+        v = np.broadcast_to(speed, shape).ravel()
+        tau = modal.delays(model, v)                # (B, W); refuses a batch of geometries
         flat = {k: np.broadcast_to(np.asarray(v), shape).ravel() for k, v in model.values.items()}
         model = model.replace(**flat)
-        v = np.broadcast_to(speed, shape).ravel()
         road_b = jax.tree_util.tree_map(
             lambda leaf: np.broadcast_to(np.asarray(leaf), shape).ravel(), road) \
             if road_batch_shape(road) != () else road
         q = column_psd(road_b, v, omega, weights, weightings)             # (B, O, N)
-        tau = jnp.asarray(lag[None, :] / v[:, None])
         gamma = _gamma(model, road_b, v, omega, coherence, True)           # (B, 1, N)
         out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, True, checks)
         if checks:
@@ -296,7 +294,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
             lambda leaf: np.broadcast_to(np.asarray(leaf), cols).ravel(), road)
     q = column_psd(road_c, v, omega, weights, weightings)
     q = jnp.broadcast_to(q, (v.size,) + q.shape[-2:])                     # (C, O, N)
-    tau = jnp.asarray(lag[None, :] / v[:, None])
+    tau = modal.delays(model, v)                                        # (C, W)
     gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
     out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, False, checks)
     return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
