@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import jax, jnp, register_pytree, x64
+from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 from . import transfer
 from .poles import polynomial_roots
@@ -137,7 +137,7 @@ def check_one_geometry(model: LinearModel, x) -> None:
     than ``x`` [m] (the model's :attr:`wheels`); traced designs are the caller's own."""
     from ..errors import SuspoptError
 
-    if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(model)):
+    if any(is_tracer(leaf) for leaf in jax.tree_util.tree_leaves(model)):
         return
     pos = np.asarray(model.wheel_positions(), dtype=np.float64)
     if pos.size and not np.array_equal(pos, np.broadcast_to(x, pos.shape)):
