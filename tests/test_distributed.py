@@ -236,11 +236,15 @@ def _cli(args, capsys):
     return code, out, err
 
 
-def test_cli_sweep_on_local_workers_writes_the_dataset(tmp_path, capsys):
+def test_cli_sweep_on_local_workers_writes_the_dataset(client, tmp_path, capsys):
+    """--scheduler given the running cluster's address (its two worker processes write the
+    blocks; the CLI starting its own local:N workers is tests/test_cli_holds.py's, with
+    local:1: a second cluster of two here cost two more JAX processes)."""
     out = tmp_path / "grid"
     code, text, err = _cli(["sweep", "--spring-stiffness", "15400:61600:6", "--damping",
                             "1000:9000:9", "--speed-kmh", "60,80", "--chunk-size", "16",
-                            "--scheduler", "local:2", "--out", str(out), "--json"], capsys)
+                            "--scheduler", client.scheduler.address, "--out", str(out),
+                            "--json"], capsys)
     assert code == 0, err
     import json
 
@@ -255,8 +259,7 @@ def test_cli_sweep_on_local_workers_writes_the_dataset(tmp_path, capsys):
 
 
 def test_cli_trips_cases_on_a_running_cluster(client, tmp_path, capsys):
-    """--scheduler given a running scheduler's address (the sweep test above starts its own
-    local:2 workers)."""
+    """--scheduler given a running scheduler's address."""
     cases = tmp_path / "cases.csv"
     cases.write_text("case,exposure_limit,vdv_limit\nbase,1.15,\nvdv,1.15,21\nbad,-3,\n")
     out = tmp_path / "plans.parquet"

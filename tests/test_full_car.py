@@ -384,17 +384,19 @@ def test_sweep_of_the_full_car_uses_the_road_coherence(car):
     df = so.sweep(fc, road=ROAD, speed=[15.0, 25.0], output=("seat_accel_y", "roll_accel"),
                   grid=grid, front_damping=dampers, progress=False)
     assert len(df) == 4
-    for _, row in df.iterrows():
-        one = fc.replace(front_damping=row["front_damping"])
+    for d in dampers:   # each design at both speeds in one so.rms call
+        rows = df[df["front_damping"] == d]
         for out in ("seat_accel_y", "roll_accel"):
-            ref = so.rms(one, ROAD, row["speed"], out, grid=grid)
-            assert row[f"{out}_rms"] == pytest.approx(ref, rel=1e-9) and ref > 0
+            ref = so.rms(fc.replace(front_damping=d), ROAD, rows["speed"].to_numpy(), out,
+                         grid=grid)
+            assert rows[f"{out}_rms"].to_numpy() == pytest.approx(ref, rel=1e-9)
+            assert np.all(ref > 0)
     tracks = so.sweep(fc, road=ROAD, speed=15.0, output=("seat_accel_y",), grid=grid,
                       front_track=np.array([1.4, 1.6]), progress=False)
     for _, row in tracks.iterrows():   # the separation, hence gamma, per design
-        ref = so.rms(fc.replace(front_track=row["front_track"]), ROAD, 15.0, "seat_accel_y",
-                     grid=grid)
-        assert row["seat_accel_y_rms"] == pytest.approx(ref, rel=1e-12)
+        ref = so.rms(fc.replace(front_track=row["front_track"]), ROAD, np.array([15.0]),
+                     "seat_accel_y", grid=grid)   # the speed as the sweep's array
+        assert row["seat_accel_y_rms"] == pytest.approx(float(ref[0]), rel=1e-12)
 
 
 def test_a_full_car_pickles_by_its_fields(car):

@@ -187,9 +187,9 @@ def test_a_sweep_over_the_geometry_is_the_cars_built_at_it(full):
     df = so.sweep(full, road=ROAD, speed=SPEED, output=("seat_accel_y",), grid=grid,
                   rear_track=[1.4, 1.6], progress=False)
     for row in df.itertuples():
-        want = so.rms(full.replace(rear_track=row.rear_track), ROAD, SPEED, "seat_accel_y",
-                      grid=grid)
-        assert row.seat_accel_y_rms == pytest.approx(float(want), rel=1e-12)
+        want = so.rms(full.replace(rear_track=row.rear_track), ROAD, np.array([SPEED]),
+                      ("seat_accel_y",), grid=grid)["seat_accel_y"]   # the sweep's shapes
+        assert row.seat_accel_y_rms == pytest.approx(float(want[0]), rel=1e-12)
     assert df.seat_accel_y_rms[0] != pytest.approx(df.seat_accel_y_rms[1], rel=1e-3)
 
 

@@ -46,13 +46,14 @@ def built(full, **changes):
 
 def worst_error(full, df, fields, grid) -> float:
     """Largest relative difference of the sweep's rows from so.rms of each design built by
-    the constructor (both speeds in one call) on ``grid``."""
+    the constructor (both speeds in one call, an output a call: the shapes of the sweep's
+    own calls for the designs it refines, whose compiled kernels these reuse) on ``grid``."""
     worst = 0.0
     for values, rows in df.groupby(list(fields), sort=False):
         one = built(full, **dict(zip(fields, map(float, values), strict=True)))
-        want = so.rms(one, ROAD, rows["speed"].to_numpy(), OUTPUTS, grid=grid)
         for o in OUTPUTS:
-            worst = max(worst, float(np.max(np.abs(rows[f"{o}_rms"] / want[o] - 1.0))))
+            want = so.rms(one, ROAD, rows["speed"].to_numpy(), o, grid=grid)
+            worst = max(worst, float(np.max(np.abs(rows[f"{o}_rms"] / want - 1.0))))
     return worst
 
 

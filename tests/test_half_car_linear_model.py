@@ -8,6 +8,7 @@ import suspopt as so
 from suspopt.errors import SuspoptError
 from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
 from suspopt.spectra import engine, registry
+from suspopt.spectra import modal as modal_path
 from suspopt.spectra import polynomial as closed_form
 
 F_HZ = np.array([0.3, 1.1, 1.7, 4.0, 11.0, 23.0])
@@ -40,9 +41,13 @@ def test_modal_path_equals_the_closed_forms(kind):
     hc = _car(kind)
     road = so.iso8608_road("C")
     outputs = hc.output_names
-    for o in outputs:
+    # every output of the modal path from one call (modal.frequency_response: the matrices
+    # once), the public entry point engine.frequency_response for the first and the last
+    every = np.asarray(modal_path.frequency_response(hc, 2 * np.pi * F_HZ, 20.0))
+    for i, o in enumerate(outputs):
         exact = so.frequency_response(hc, F_HZ, o, speed=20.0)
-        modal = engine.frequency_response(hc, F_HZ, o, speed=20.0)
+        modal = engine.frequency_response(hc, F_HZ, o, speed=20.0) \
+            if i in (0, len(outputs) - 1) else every[i]
         np.testing.assert_allclose(modal, exact, rtol=0, atol=1e-12 * np.max(np.abs(exact)))
     exact = so.mean_square(hc, road, 20.0, outputs)
     modal = engine.mean_square(hc, road, 20.0, outputs)

@@ -38,14 +38,21 @@ def test_rows_equal_rms_per_design_and_conventions():
     assert list(df["front_spring_stiffness"][:24]) == [20e3] * 24
     assert list(df["speed"][:4]) == [10.0, 25.0, 10.0, 25.0]
     assert list(df["road"][:4]) == ["A", "A", "B", "B"]
+    # the oracle: so.rms of each row's design on the sweep's rule (the slowest speed's; the
+    # rows against so.rms on each speed's own default rule: test_wheelbase_axis_delay_per_
+    # design, test_fuzz_sweep_rows_equal_rms), both speeds in one call, one output a call
+    plan = any_sweep_plan(HCS, ROADS, [10.0, 25.0], output=OUTS, weighting=W, **axes)
+    grid, speeds = plan.grid, plan.speeds
     for i in (0, 7, 29, 46):
         row = df.iloc[i]
         hc = HCS.replace(**{n: row[n] for n in axes})
-        ref = so.rms(hc, ROADS[row["road"]], row["speed"], OUTS, weighting=None)
+        k, road = int(np.flatnonzero(speeds == row["speed"])[0]), ROADS[row["road"]]
         for o in OUTS:
-            assert row[f"{o}_rms"] == pytest.approx(ref[o], rel=1e-9)
-        wz = so.rms(hc, ROADS[row["road"]], row["speed"], "seat_accel_z", weighting="Wk")
-        assert row["seat_accel_z_wk_rms"] == pytest.approx(wz, rel=1e-9)
+            ref = so.rms(hc, road, speeds, o, grid=grid)
+            assert row[f"{o}_rms"] == pytest.approx(ref[k], rel=1e-9)
+        for o, w in W.items():
+            ref = so.rms(hc, road, speeds, o, grid=grid, weighting={o: w})
+            assert row[f"{o}_{w.lower()}_rms"] == pytest.approx(ref[k], rel=1e-9)
 
 
 def test_wheelbase_axis_delay_per_design():
@@ -134,7 +141,7 @@ def test_public_sweep_plan_takes_any_model():
     car's only): a half car's plan gives, block by block, the rows of ``so.sweep``."""
     axes = dict(front_damping=np.array([1500.0, 4000.0]), rear_damping=np.array([2e3, 3e3]))
     speeds = np.array([10.0, 25.0])
-    plan = so.sweep_plan(HCS, ROADS, speeds, output=OUTS, weighting=W, chunk_size=8, **axes)
+    plan = so.sweep_plan(HCS, ROADS, speeds, output=OUTS, weighting=W, **axes)
     rows = pd.concat([plan.block(i) for i in range(plan.n_blocks)], ignore_index=True)
     want = so.sweep(HCS, ROADS, speeds, output=OUTS, weighting=W, **axes)
     pd.testing.assert_frame_equal(rows.reset_index(drop=True), want.reset_index(drop=True),
