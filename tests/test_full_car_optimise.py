@@ -45,9 +45,10 @@ def test_optimal_front_damping_at_the_seat_matches_a_dense_scan(full, objective,
     d, r = _scan(full, "front_damping", objective, weighting, *BOUNDS, 81)
     assert f <= r.min() * (1.0 + 1e-12)
     # around the scan's best node: the optimiser's rms at its x, its x at the fine minimum
+    # (81 nodes like the dense scan: the same padded batch, one compile of the oracle)
     i = int(np.argmin(r))
     fine, rf = _scan(full, "front_damping", objective, weighting, d[max(i - 1, 0)],
-                     d[min(i + 1, len(d) - 1)], 41)
+                     d[min(i + 1, len(d) - 1)], 81)
     assert float(np.squeeze(so.rms(full.replace(front_damping=x), ROAD, SPEED, objective,
                                    weighting=weighting))) == pytest.approx(f, rel=1e-10)
     assert abs(fine[np.argmin(rf)] - x) <= 2.0 * (fine[1] - fine[0])
@@ -67,15 +68,16 @@ def test_pareto_front_of_seat_z_and_a_tyre_force_is_not_dominated_by_a_scan(full
     cols = front.objective_columns
     a, b = (pts[c].to_numpy() for c in cols)
     assert np.all(np.diff(a) * np.diff(b) <= 1e-9 * max(a.max(), b.max()))  # a trade-off
-    at = full.replace(**{k: pts[k].to_numpy() for k in bounds})
-    np.testing.assert_allclose(a, so.rms(at, ROAD, SPEED, objectives[0], weighting="Wk"),
-                               rtol=1e-9)
-    np.testing.assert_allclose(b, so.rms(at, ROAD, SPEED, objectives[1]), rtol=1e-9)
     ks, ds = np.meshgrid(np.linspace(*bounds["front_spring_stiffness"], 7),
                          np.linspace(*bounds["front_damping"], 7), indexing="ij")
-    grid = full.replace(front_spring_stiffness=ks.ravel(), front_damping=ds.ravel())
-    sa = np.asarray(so.rms(grid, ROAD, SPEED, objectives[0], weighting="Wk"))
-    sb = np.asarray(so.rms(grid, ROAD, SPEED, objectives[1]))
+    # the front's designs and the 7 x 7 scan in one so.rms batch (one compile of the oracle)
+    n = len(a)
+    at = full.replace(**{k: np.concatenate([pts[k].to_numpy(), g.ravel()])
+                         for k, g in zip(bounds, (ks, ds), strict=True)})
+    rms = so.rms(at, ROAD, SPEED, objectives, weighting={"seat_accel_z": "Wk"})
+    np.testing.assert_allclose(a, rms[objectives[0]][:n], rtol=1e-9)
+    np.testing.assert_allclose(b, rms[objectives[1]][:n], rtol=1e-9)
+    sa, sb = (np.asarray(rms[o])[n:] for o in objectives)
     tol = 1e-6
     for pa, pb in zip(a, b, strict=True):
         dominated = (sa < pa * (1 - tol)) & (sb < pb * (1 - tol))
@@ -134,11 +136,13 @@ def test_cli_damping_of_the_full_car_equals_optimal_damping(capsys, car):
     assert d["success"] and d["objectives"] == {"comfort": "heave_accel",
                                                  "grip": "front_left_tyre_force"}
     fc = car.full_car(roll_inertia=550.0, front_track=1.55, rear_track=1.45)
-    for row in d["rows"]:
-        at = fc.replace(front_spring_stiffness=row["spring_stiffness"])
-        d_s = np.linspace(1000.0, 9000.0, 161)
-        r = np.asarray(so.rms(at.replace(front_damping=d_s), ROAD, SPEED, "heave_accel",
-                              weighting="Wk"))
+    # every row's 161-node scan in one so.rms batch (one compile of the oracle)
+    d_s = np.linspace(1000.0, 9000.0, 161)
+    k_s = np.array([row["spring_stiffness"] for row in d["rows"]])
+    scans = np.asarray(so.rms(fc.replace(front_spring_stiffness=np.repeat(k_s, d_s.size),
+                                         front_damping=np.tile(d_s, k_s.size)),
+                              ROAD, SPEED, "heave_accel", weighting="Wk")).reshape(k_s.size, -1)
+    for row, r in zip(d["rows"], scans, strict=True):
         assert row["heave_accel_rms_at_comfort"] <= r.min() * (1 + 1e-12)
         assert abs(row["comfort_damping"] - d_s[np.argmin(r)]) <= d_s[1] - d_s[0]
     rc, out, err = cli(capsys, "damping", *FULL, "--method", "report")
