@@ -12,8 +12,13 @@ import functools
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-__all__ = ["jax", "jnp", "is_tracer", "register_pytree", "x64", "float64"]
+__all__ = ["jax", "jnp", "is_tracer", "register_pytree", "x64", "float64", "scan_in_chunks",
+           "SCAN_CHUNK"]
+
+#: Steps per call of :func:`scan_in_chunks`: one compiled scan serves every record length.
+SCAN_CHUNK = 1024
 
 
 def float64():
@@ -61,3 +66,25 @@ def register_pytree(cls, fields):
 
     jax.tree_util.register_pytree_node(cls, flatten, unflatten)
     return cls
+
+
+def scan_in_chunks(run, x0, inputs, chunk: int = SCAN_CHUNK):
+    """Every state x_0 .. x_N of a recurrence, ``chunk`` steps per call of ``run``.
+
+    ``run(x, *steps) -> (x_after, states)`` is a jitted scan over the leading axis of
+    ``steps`` (each ``(chunk, ...)``) returning the carry after the last step and the
+    states after each step.  The N steps of ``inputs`` (arrays ``(N, ...)``) are padded
+    with zeros to a whole number of chunks, so one compilation serves records of every
+    length; the padded steps come after the last real one and are dropped (the states
+    of the record are the same numbers as one scan over all N steps).  Returns a numpy
+    array ``(N + 1, *x0.shape)``, x_0 first.
+    """
+    n = int(np.shape(inputs[0])[0])
+    pad = (-n) % chunk
+    padded = [np.concatenate([np.asarray(a), np.zeros((pad, *np.shape(a)[1:]))]) for a in inputs]
+    out = [np.asarray(x0)[None]]
+    x = jnp.asarray(x0)
+    for i in range(0, n + pad, chunk):
+        x, xs = run(x, *(jnp.asarray(a[i:i + chunk]) for a in padded))
+        out.append(np.asarray(xs))
+    return np.concatenate(out)[:n + 1]

@@ -312,13 +312,25 @@ def check_output_folder(path) -> None:
         raise CliError(f"--out {exc}") from None
 
 
-def _commands():
-    for name in COMMANDS:
+def _commands(names=COMMANDS):
+    for name in names:
         yield name, importlib.import_module(f"suspopt.cli.commands.{name}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser: every command of :data:`COMMANDS` (each must import)."""
+def _command_named(argv) -> str | None:
+    """The command a command line runs when it names one right away (after ``--debug``
+    only), else ``None`` (``--help``, ``--version``, no command or an unknown one)."""
+    i = 0
+    while i < len(argv) and argv[i] == "--debug":
+        i += 1
+    return argv[i] if i < len(argv) and argv[i] in COMMANDS else None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The full argument parser: every command of :data:`COMMANDS` (each must import);
+    with ``command``, that command's only: the parser a run of it needs, without
+    importing the other commands' modules (``damping`` and ``pareto`` import the
+    optimisers, ~3 s of a ``suspopt measure``'s start)."""
     parser = _Parser(prog="suspopt",
                      description="Quarter-car ride comfort, road grip and ISO 2631-1 trip "
                                  "planning on the reference car and route (or your own).",
@@ -328,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", dest="debug_global",
                         help="show a traceback on error (also after the command)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name, module in _commands():
+    for name, module in _commands(COMMANDS if command is None else (command,)):
         p = sub.add_parser(name, help=module.HELP, description=textwrap.fill(module.HELP, 79),
                            epilog=f"example:\n  {module.EXAMPLE}")
         module.add_arguments(p)
@@ -431,8 +443,17 @@ def _write_stdout(data, text, as_json: bool) -> None:
 
 
 def _run(argv: list[str]) -> int:
-    parser = build_parser()
-    args = parser.parse_args(_join_negative_values(argv, parser))
+    command = _command_named(argv)
+    parser = build_parser(command)
+    try:
+        args = parser.parse_args(_join_negative_values(argv, parser))
+    except CliError:
+        if command is None:
+            raise
+        # refused with one command known: parse again with all of them, so that the
+        # message is the one the full parser gives (e.g. another command's option)
+        parser = build_parser()
+        args = parser.parse_args(_join_negative_values(argv, parser))
     if args.command is None:
         parser.print_help()
         return 0

@@ -55,7 +55,7 @@ import math
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jnp, scan_in_chunks, x64
 from ..errors import SuspoptError, check_positive
 from .half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
 from .half_car_modes import half_car_state_space
@@ -174,13 +174,13 @@ def delayed_inputs(z, dx: float, wheelbase: float, speed: float):
 
 @functools.partial(jax.jit, static_argnames="unroll")
 def _scan(F, G, x0, w, unroll=8):
-    """x_{k+1} = F x_k + G w_k for a batch: F (B, S, S), G (B, S, 8), x0 (B, S); w (K-1, 8)."""
+    """x_{k+1} = F x_k + G w_k for a batch: F (B, S, S), G (B, S, 8), x0 (B, S); w (J, 8):
+    (x_J, the states x_1 .. x_J)."""
     def step(x, wk):
         xn = jnp.einsum("bij,bj->bi", F, x) + jnp.einsum("bij,j->bi", G, wk)
         return xn, xn
 
-    _, xs = jax.lax.scan(step, x0, w, unroll=unroll)
-    return jnp.concatenate([x0[None], xs], axis=0)  # (K, B, S)
+    return jax.lax.scan(step, x0, w, unroll=unroll)
 
 
 def _designs(hc: HalfCar):
@@ -264,9 +264,8 @@ def simulate_half_car(hc: HalfCar, x, z, dx: float, speed: float, outputs, check
     systems = [half_car_state_space(one) for one in ones]
     maps = [discretise_half_car(one, inp["dt"], inp["phase"]) for one in ones]
     x0 = np.stack([-np.linalg.solve(A, B[:, :2] @ inp["u"][0]) for A, B, _, _ in systems])
-    traj = np.asarray(_scan(jnp.asarray(np.stack([f for f, _ in maps])),
-                            jnp.asarray(np.stack([g for _, g in maps])),
-                            jnp.asarray(x0), jnp.asarray(inp["w"])))
+    F, G = jnp.asarray(np.stack([f for f, _ in maps])), jnp.asarray(np.stack([g for _, g in maps]))
+    traj = scan_in_chunks(lambda x, wk: _scan(F, G, x, wk), x0, (inp["w"],))  # (K, B, S)
     traj = np.moveaxis(traj, 1, 0)  # (B, K, S)
     feed = np.hstack([inp["u"], inp["du"]])  # (K, 4): [u_f, u_r, u_f', u_r']
     cols = {}

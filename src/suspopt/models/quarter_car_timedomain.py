@@ -35,7 +35,7 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jnp, scan_in_chunks, x64
 from ..errors import check_positive
 from .linear import register_simulation
 from .quarter_car import OUTPUTS, check_output, state_space
@@ -78,14 +78,14 @@ def discretise(qc: QuarterCar, dt: float):
 
 @functools.partial(jax.jit, static_argnames="unroll")
 def _scan(F, g0, g1, x0, z, s, unroll=8):
-    """x_{k+1} = F x_k + g0 z_k + g1 s_k for a batch: F (B,4,4), g (B,4), x0 (B,4); z, s (N-1,)."""
+    """x_{k+1} = F x_k + g0 z_k + g1 s_k for a batch: F (B,4,4), g (B,4), x0 (B,4); z, s (K,):
+    (x_K, the states x_1 .. x_K)."""
     def step(x, inp):
         zk, sk = inp
         xn = jnp.einsum("bij,bj->bi", F, x) + g0 * zk + g1 * sk
         return xn, xn
 
-    _, xs = jax.lax.scan(step, x0, (z, s), unroll=unroll)
-    return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, 4)
+    return jax.lax.scan(step, x0, (z, s), unroll=unroll)
 
 
 @x64
@@ -115,8 +115,9 @@ def simulate_quarter_car(qc: QuarterCar, x, z, dx: float, speed: float, outputs,
     slope = np.diff(z) / dt  # road velocity on each step [m/s]
     x0 = np.zeros((n_designs, 4))
     x0[:, 0] = x0[:, 1] = z[0]
-    states = np.asarray(_scan(jnp.asarray(F), jnp.asarray(g0), jnp.asarray(g1),
-                              jnp.asarray(x0), jnp.asarray(z[:-1]), jnp.asarray(slope)))
+    F, g0, g1 = jnp.asarray(F), jnp.asarray(g0), jnp.asarray(g1)
+    states = scan_in_chunks(lambda x, zk, sk: _scan(F, g0, g1, x, zk, sk), x0,
+                            (z[:-1], slope))  # (N, B, 4)
     states = np.moveaxis(states, 1, 0)  # (B, N, 4)
     zu, zs, vu, vs = (states[..., i] for i in range(4))
     m_s, c_s, d_s = (flat[f][:, None] for f in ("sprung_mass", "spring_stiffness", "damping"))

@@ -26,7 +26,7 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jnp, scan_in_chunks, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..models.linear import LinearModel
@@ -51,14 +51,14 @@ def discretise_linear(a, b, dt: float):
 
 @functools.partial(jax.jit, static_argnames="unroll")
 def _scan(f, g0, g1, x0, z, s, unroll=8):
-    """x_{k+1} = F x_k + G_0 z_k + G_1 s_k for a batch: F (B, n, n), G (B, n, W), z, s (N-1, W)."""
+    """x_{k+1} = F x_k + G_0 z_k + G_1 s_k for a batch: F (B, n, n), G (B, n, W), z, s (K, W):
+    (x_K, the states x_1 .. x_K)."""
     def step(x, inp):
         zk, sk = inp
         xn = jnp.einsum("bij,bj->bi", f, x) + g0 @ zk + g1 @ sk
         return xn, xn
 
-    _, xs = jax.lax.scan(step, x0, (z, s), unroll=unroll)
-    return jnp.concatenate([x0[None], xs], axis=0)  # (N, B, n)
+    return jax.lax.scan(step, x0, (z, s), unroll=unroll)
 
 
 @x64
@@ -98,8 +98,9 @@ def simulate_linear(model: LinearModel, x, z, speed, outputs=None):
                                 dt, zw[0]) for i in range(count)]
     f, g0, g1, x0, c, d = (np.stack(m) for m in zip(*mats, strict=True))
     slope = np.diff(zw, axis=0) / dt
-    states = np.asarray(_scan(jnp.asarray(f), jnp.asarray(g0), jnp.asarray(g1), jnp.asarray(x0),
-                              jnp.asarray(zw[:-1]), jnp.asarray(slope)))       # (N, B, n)
+    f, g0, g1 = jnp.asarray(f), jnp.asarray(g0), jnp.asarray(g1)
+    states = scan_in_chunks(lambda x, zk, sk: _scan(f, g0, g1, x, zk, sk), x0,
+                            (zw[:-1], slope))                                  # (N, B, n)
     y = np.einsum("boi,nbi->bon", c, states) + np.einsum("bow,nw->bon", d, zw)
     time = (xs - xs[0]) / speed
     cols = {k: y[:, i, :] for i, k in enumerate(names)}
