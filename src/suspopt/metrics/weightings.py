@@ -24,11 +24,11 @@ reachable as ``suspopt.metrics.iso2631.<name>``.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
-from .._jax import is_tracer, jnp, x64
 from ..errors import SuspoptError, check_nonnegative, check_positive
 
 __all__ = ["WEIGHTINGS", "weighting", "weighting_magnitude_squared",
@@ -132,7 +132,23 @@ def _params(name: str) -> dict:
 
 def _user(x):
     """A result a user reads: a numpy array, unless traced (inside jit/grad/vmap)."""
+    from .._jax import is_tracer
+
     return x if is_tracer(x) else np.asarray(x)
+
+
+def _x64(fn):
+    """:func:`suspopt._jax.x64` with JAX imported at the first call, not with this module:
+    the time-signal metrics (``suspopt measure``) use the tables here and never need JAX."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from .._jax import float64
+
+        with float64():
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def _w(f):
@@ -166,7 +182,7 @@ def weighting_polynomials(name: str) -> tuple[np.ndarray, np.ndarray]:
     return num, den
 
 
-@x64
+@_x64
 def weighting(name: str, f_hz):
     """Complex frequency weighting W(j 2 pi f) of ISO 2631-1 Annex A.
 
@@ -182,6 +198,8 @@ def weighting(name: str, f_hz):
     complex ndarray, shape of ``f_hz``
         W [-] (gain applied to acceleration); a jax array inside a trace.
     """
+    from .._jax import jnp
+
     q = _params(name)
     p = 1j * 2.0 * math.pi * jnp.asarray(f_hz, dtype=jnp.float64)
     w1, w2 = _w(q["f1"]), _w(q["f2"])
@@ -198,12 +216,14 @@ def weighting(name: str, f_hz):
     return _user(q["K"] * h)
 
 
-@x64
+@_x64
 def weighting_magnitude_squared(name: str | None, f_hz):
     """|W(j 2 pi f)|^2 [-]; all ones when ``name`` is None (no weighting).
 
     A numpy array (a jax array inside a trace) of the shape of ``f_hz`` [Hz].
     """
+    from .._jax import jnp
+
     if name is None:
         return _user(jnp.ones_like(jnp.asarray(f_hz, dtype=jnp.float64)))
     return _user(jnp.abs(jnp.asarray(weighting(name, f_hz))) ** 2)
