@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import cold_env
+from conftest import cold_env, run_cli
 
 import suspopt as so
 import suspopt.metrics.iso2631
@@ -329,9 +329,10 @@ def test_refuses_to_replace_a_folder_that_is_not_a_report(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("suspopt: error:"), r.stderr
     assert (keep / "precious.txt").read_text() == "keep me"
-    r = run("report", "--out", str(keep / "precious.txt"), "--quiet")
+    # the same refusal path in-process (the process's one line and exit code: above)
+    r = run_cli("report", "--out", str(keep / "precious.txt"), "--quiet")
     assert r.returncode == 2 and "is a file" in r.stderr
-    r = run("report", "--out", str(keep / "precious.txt" / "R"), "--quiet")  # unwritable
+    r = run_cli("report", "--out", str(keep / "precious.txt" / "R"), "--quiet")  # unwritable
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "cannot write" in lines[0], r.stderr
     assert sorted(p.name for p in keep.iterdir()) == ["precious.txt"]

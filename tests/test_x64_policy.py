@@ -60,8 +60,11 @@ def _result(proc: subprocess.Popen) -> dict:
 
 
 def test_global_flag_untouched_and_results_float64_to_the_last_digit():
-    procs = _start(False), _start(True)  # side by side: the suite runs on 2 cores
-    off, on = (_result(p) for p in procs)
+    # one after the other: the second process finds the first one's kernels in the run's
+    # compilation cache (conftest; a kernel traced differently under the global flag has
+    # another cache key and is compiled anew), ~half the CPU of two cold processes
+    off = _result(_start(False))
+    on = _result(_start(True))
     assert off["flag_before"] is False and off["flag_after"] is False
     assert off["user_dtype_after"] == "float32"  # the user's own JAX is still float32
     assert on["flag_before"] is True and on["flag_after"] is True
