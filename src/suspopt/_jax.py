@@ -80,11 +80,14 @@ def scan_in_chunks(run, x0, inputs, chunk: int = SCAN_CHUNK):
     array ``(N + 1, *x0.shape)``, x_0 first.
     """
     n = int(np.shape(inputs[0])[0])
-    pad = (-n) % chunk
-    padded = [np.concatenate([np.asarray(a), np.zeros((pad, *np.shape(a)[1:]))]) for a in inputs]
-    out = [np.asarray(x0)[None]]
+    out = np.empty((n + 1, *np.shape(x0)))  # the states, filled a chunk at a time
+    out[0] = x0
     x = jnp.asarray(x0)
-    for i in range(0, n + pad, chunk):
-        x, xs = run(x, *(jnp.asarray(a[i:i + chunk]) for a in padded))
-        out.append(np.asarray(xs))
-    return np.concatenate(out)[:n + 1]
+    for i in range(0, n, chunk):
+        steps = [np.asarray(a[i:i + chunk]) for a in inputs]
+        short = chunk - steps[0].shape[0]  # the last chunk: padded with zero steps
+        if short:
+            steps = [np.concatenate([a, np.zeros((short, *a.shape[1:]))]) for a in steps]
+        x, xs = run(x, *(jnp.asarray(a) for a in steps))
+        out[i + 1:i + 1 + chunk - short] = np.asarray(xs)[:chunk - short]
+    return out
