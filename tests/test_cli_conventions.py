@@ -105,9 +105,11 @@ def test_top_level_help_and_version():
     assert r.returncode == 0 and r.stderr == ""
     for c in COMMANDS:
         assert c in r.stdout, c
-    r = run("--version")
+    # --version and no command in-process: the same main, its output on fd 1 (the process
+    # entry point: --help above)
+    r = run_cli("--version")
     assert r.returncode == 0 and r.stdout.strip() == f"suspopt {so.__version__}"
-    r = run()
+    r = run_cli()
     assert r.returncode == 0 and "usage" in r.stdout
 
 
