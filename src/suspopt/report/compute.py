@@ -97,8 +97,7 @@ def _task2_psds(qc, report_grid) -> dict:
     v2 = TASK2_SPEED_KMH * KMH
     psd_f = report_grid.freq_hz
     return dict(psd_f_hz=psd_f,
-                psds={o: response_psd(qc, TASK2_ROAD, v2, o, psd_f)
-                      for o in ("sprung_accel", "tyre_force")},
+                psds=response_psd(qc, TASK2_ROAD, v2, ("sprung_accel", "tyre_force"), psd_f),
                 task2_rms=rms(qc, TASK2_ROAD, v2, _RMS_OUTPUTS),
                 task2_rms_report_grid=rms(qc, TASK2_ROAD, v2, _RMS_OUTPUTS, grid=report_grid))
 
