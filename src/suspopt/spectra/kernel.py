@@ -336,15 +336,13 @@ def unresolved_designs(qc, log_omega, band_omega, xp=np, widths=None):
     if widths is None:
         widths = resolvable_half_widths(log_omega)
     bounce, hop, converged = quartic_modes(quarter_car_delta(qc), xp)
-    bad = ~converged
-    for omega_n, zeta in (bounce, hop):
-        outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN,
-                                     widths)
-        bad = bad | (outside & (zeta < 1.0)) | sharp
-    for omega_n in quarter_car_undamped(qc, xp):
-        bad = bad | _peak_flags(omega_n, 1.0, log_omega, band_omega, xp, FLAG_MARGIN,
-                                widths)[0]
-    return bad
+    # the two resonances and the two undamped frequencies in one stack (one pass of
+    # _peak_flags, not four); an undamped frequency counts for the band only
+    omega_n = xp.stack(xp.broadcast_arrays(bounce[0], hop[0], *quarter_car_undamped(qc, xp)))
+    zeta = xp.stack(xp.broadcast_arrays(bounce[1], hop[1], 1.0, 1.0))
+    outside, sharp = _peak_flags(omega_n, zeta, log_omega, band_omega, xp, FLAG_MARGIN, widths)
+    resonance = (outside[:2] & (zeta[:2] < 1.0)) | sharp[:2]
+    return ~converged | resonance[0] | resonance[1] | outside[2] | outside[3]
 
 
 #: Below this damping ratio [-] a resonance is undamped to float64 precision (its peak is
@@ -580,9 +578,11 @@ def mean_square(qc: QuarterCar, road, speed, output="sprung_accel", grid=None, w
     outputs, single, speed, shape = _prepare(qc, road, speed, output, weighting)
     grid = check_grid(grid)
     # the flags on the host (numpy, a few hundred flops a design): compiling the closed-form
-    # factorisation into every shape's kernel cost ~80 % of each compile (issue 19, section 5)
-    values = mean_squares(qc, road, speed, jnp.asarray(grid.omega), jnp.asarray(grid.weights),
-                          outputs, weighting)
+    # factorisation into every shape's kernel cost ~80 % of each compile (issue 19, section 5);
+    # computed after the kernel's dispatch (overlapping it where XLA runs it asynchronously).
+    # The rule's nodes go in as numpy: jit transfers them with the call (jnp.asarray first
+    # was two more dispatches, ~0.1 ms)
+    values = mean_squares(qc, road, speed, grid.omega, grid.weights, outputs, weighting)
     band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
     with np.errstate(all="ignore"):
         bad = unresolved_designs(_host(qc), grid.log_omega, band,

@@ -81,8 +81,11 @@ def _resolvent_root(A, B, C, xp):
     two Newton steps."""
     e2, e1, e0 = -B, A * C - 4.0, -(A * A - 4.0 * B + C * C)
     p = e1 - e2 * e2 / 3.0
-    q = 2.0 * e2 ** 3 / 27.0 - e2 * e1 / 3.0 + e0
-    disc = (0.5 * q) ** 2 + (p / 3.0) ** 3
+    # cubes as products (jax's integer_pow does the same): numpy's x ** 3 of a negative x
+    # takes libm's scalar pow, ~20x its vector loop's time
+    q = 2.0 * (e2 * e2 * e2) / 27.0 - e2 * e1 / 3.0 + e0
+    p3 = p / 3.0
+    disc = (0.5 * q) ** 2 + p3 * p3 * p3
     sq = xp.sqrt(xp.maximum(disc, 0.0))
     u = xp.cbrt(-0.5 * q - xp.where(q >= 0, sq, -sq))
     one = xp.where(u != 0, u - p / (3.0 * xp.where(u != 0, u, 1.0)), 0.0)
@@ -139,9 +142,13 @@ def quartic_modes(coeffs, xp=np):
                                                                                1.0), 0.0))
     beta = xp.where(by_alpha, xp.where(root_a > 0, prod / xp.where(root_a > 0, root_a, 1.0),
                                        0.0), root_b)
+    # both factors polished at once, stacked on a new first axis (one array operation
+    # each, not two: the same numbers, half the operations to dispatch or compile)
     desc = (1.0, A, B, C, 1.0)
-    u1, v1 = _bairstow(desc, 0.5 * A - alpha, 0.5 * y - beta, xp)
-    u2, v2 = _bairstow(desc, 0.5 * A + alpha, 0.5 * y + beta, xp)
+    half_a, half_y = 0.5 * A, 0.5 * y
+    u, v = _bairstow(desc, xp.stack(xp.broadcast_arrays(half_a - alpha, half_a + alpha)),
+                     xp.stack(xp.broadcast_arrays(half_y - beta, half_y + beta)), xp)
+    (u1, u2), (v1, v2) = u, v
     terms = ((u1 + u2, xp.abs(u1) + xp.abs(u2), A),
              (v1 + v2 + u1 * u2, xp.abs(v1) + xp.abs(v2) + xp.abs(u1 * u2), B),
              (u1 * v2 + u2 * v1, xp.abs(u1 * v2) + xp.abs(u2 * v1), C),
@@ -149,13 +156,11 @@ def quartic_modes(coeffs, xp=np):
     ok = (v1 > 0) & (v2 > 0)
     for got, size, want in terms:
         ok = ok & (xp.abs(got - want) <= FACTOR_TOLERANCE * (size + xp.abs(want)))
-    modes = []
-    for u, v in ((u1, v1), (u2, v2)):
-        root = xp.sqrt(xp.where(v > 0, v, 1.0))
-        modes.append((sigma * root, 0.5 * u / root))
-    low = modes[0][0] <= modes[1][0]
-    first = tuple(xp.where(low, m1, m2) for m1, m2 in zip(modes[0], modes[1], strict=True))
-    second = tuple(xp.where(low, m2, m1) for m1, m2 in zip(modes[0], modes[1], strict=True))
+    root = xp.sqrt(xp.where(v > 0, v, 1.0))
+    omega, zeta = sigma * root, 0.5 * u / root                  # (2, ...): factor 1, 2
+    low = omega[0] <= omega[1]
+    first = (xp.where(low, omega[0], omega[1]), xp.where(low, zeta[0], zeta[1]))
+    second = (xp.where(low, omega[1], omega[0]), xp.where(low, zeta[1], zeta[0]))
     return first, second, ok
 
 
