@@ -19,7 +19,7 @@ from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
 from ..spectra.kernel import default_grid, mean_square, mean_squares
 from .convex import GAP_TOLERANCE
 from .duals import VDV_K
-from .lagrangian import KindGrid, LagrangianResult, Problem, lowest_ratio, solve_problem
+from .lagrangian import GRID_NODES, KindGrid, LagrangianResult, Problem, lowest_ratio, solve_problem
 from .limits import Limits
 from .segment_response import QuarterCarResponse, road_key
 
@@ -281,7 +281,7 @@ def _infeasible(qc, route, grid, v_lo, v_hi, limits: Limits, trips, groups):
 _DAILY = (("exposure_limit", "A(8)", "m/s^2"), ("vdv_limit", "eVDV", "m/s^1.75"))
 
 
-def _fractional_fallback(setup, limits: Limits, hours):
+def _fractional_fallback(setup, limits: Limits, hours, kg: KindGrid):
     """Fractional trips where the dual search found no plan: proven infeasibility, or a
     feasible plan from the least daily values (:func:`~.lagrangian.lowest_ratio`).
 
@@ -290,11 +290,11 @@ def _fractional_fallback(setup, limits: Limits, hours):
     Raises InfeasibleError when a proven lower bound of R exceeds that; returns a
     :class:`~.lagrangian.LagrangianResult` (lower bound: the trip at the top speeds)
     otherwise, the best candidate plan even where none meets every limit (the caller's
-    verification then fails; no infeasibility is claimed).
+    verification then fails; no infeasibility is claimed).  ``kg``: the kinds' grid
+    (:func:`_kind_grid`).
     """
     response, rows, x_lo, x_hi, seg_kind, seg_w = setup
     problem = lagrangian_problem(limits, hours, None)
-    kg = KindGrid.build(response, rows, x_lo, x_hi, 256)
     w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
     cands, facts = [kg.x[:, 0]], []
     for j, pw in enumerate(problem.power):
@@ -406,10 +406,18 @@ def _certificate(res, hours, trips, polished, x):
     return cert
 
 
-def _solve(setup, limits, hours, trips):
+def _kind_grid(setup) -> KindGrid:
+    """The kinds' log-speed grid (GRID_NODES per kind) of a :func:`_decomposition`: one
+    model call, shared by every :func:`_solve` of a plan (a whole-trips plan solves once
+    per trip count) and the fractional fallback."""
+    response, rows, x_lo, x_hi, _seg_kind, _seg_w = setup
+    return KindGrid.build(response, rows, x_lo, x_hi, GRID_NODES)
+
+
+def _solve(setup, limits, hours, trips, kg: KindGrid):
     response, rows, x_lo, x_hi, seg_kind, seg_w = setup
     res = solve_problem(lagrangian_problem(limits, hours, trips), response, rows, x_lo, x_hi,
-                        seg_kind, seg_w)
+                        seg_kind, seg_w, kg=kg)
     if res is not None:
         res.info["seg_w"] = seg_w
     return res
@@ -429,19 +437,20 @@ def general_plan(qc, route, grid, v_lo, v_hi, limits: Limits, whole_trips):
     lengths = np.array([s.length for s in route.segments])
     hours = route.driving_hours
     setup = _decomposition(qc, route, grid, v_lo, v_hi)
+    kg = _kind_grid(setup)
     groups = _Groups(route)
     args = (qc, route, grid, v_lo, v_hi, limits)
     if not whole_trips:
-        res = _solve(setup, limits, hours, None)
+        res = _solve(setup, limits, hours, None, kg)
         if res is None:
-            res = _fractional_fallback(setup, limits, hours)
+            res = _fractional_fallback(setup, limits, hours, kg)
         x, polished = _polish(*args, None, res, groups)
         return lengths / np.exp(x) / 3600.0, None, _certificate(res, hours, None, polished, x)
     n_top = top_trip_count(float(np.sum(lengths / v_hi)) / 3600.0, hours)
     found = {}
 
     def feasible(n):
-        found[n] = _solve(setup, limits, hours, n)
+        found[n] = _solve(setup, limits, hours, n, kg)
         return found[n] is not None and n * found[n].trip <= hours * (1 + 1e-12)
 
     n, checked = largest_feasible(n_top, feasible)

@@ -45,9 +45,9 @@ import numpy as np
 from .._progress import tick as progress_tick
 
 __all__ = ["SegmentResponse", "Problem", "KindGrid", "lagrangian_min", "lower_bounds",
-           "MultiplierSearch", "exchange_segments",
-           "solve_problem", "LagrangianResult", "bracket_root", "tangent_lower_bound",
-           "hermite", "GOLDEN", "lowest_ratio", "MAX_OPEN_CELLS"]
+           "MultiplierSearch", "exchange_segments", "solve_problem", "GRID_NODES",
+           "LagrangianResult", "bracket_root", "tangent_lower_bound", "hermite", "GOLDEN",
+           "lowest_ratio", "MAX_OPEN_CELLS"]
 
 _GOLD = 0.5 * (np.sqrt(5.0) - 1.0)
 #: The golden-section ratio (sqrt(5) - 1) / 2.
@@ -69,6 +69,10 @@ class SegmentResponse(Protocol):
     def slope_range(self, rows): ...
 
     def drops(self, rows, xa, xb): ...
+
+
+#: Log-speed grid nodes per segment kind of :func:`solve_problem` (and its callers).
+GRID_NODES = 256
 
 
 @dataclasses.dataclass
@@ -532,7 +536,8 @@ def _dual_bound(response, kg, problem, w_kind, rho, xs, a2):
     return float(np.sum(w_kind * lower)) + const, split
 
 
-def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w, m=256):
+def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
+                  m=GRID_NODES, kg: KindGrid | None = None):
     """Plan and certificate of ``problem`` by Lagrangian dual decomposition.
 
     Parameters
@@ -546,6 +551,9 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
         Each segment's kind; ``seg_w`` its length / 3600 [h m/s].
     m : int
         Grid nodes per kind.
+    kg : KindGrid, optional
+        The kinds' grid, ``KindGrid.build(response, rows, x_lo, x_hi, m)``, where the
+        caller already has it (a whole-trips plan solves once per trip count on one grid).
 
     Returns
     -------
@@ -553,7 +561,9 @@ def solve_problem(problem: Problem, response, rows, x_lo, x_hi, seg_kind, seg_w,
         None when no multiplier gives a feasible plan.
     """
     rows = np.asarray(rows)
-    kg = KindGrid.build(response, rows, np.asarray(x_lo, float), np.asarray(x_hi, float), m)
+    if kg is None:
+        kg = KindGrid.build(response, rows, np.asarray(x_lo, float), np.asarray(x_hi, float),
+                            m)
     w_kind = np.bincount(seg_kind, weights=seg_w, minlength=len(rows))
     search = _Search(problem, kg, w_kind)
     found = search.run()

@@ -87,6 +87,10 @@ __all__ = ["Channel", "RuleResponse", "RuleKind", "CrossTerms", "cos_range",
 
 _TWO_PI = 2.0 * np.pi
 _CHUNK = 1 << 20
+#: Speeds x nodes per block of :meth:`RuleResponse.bounds`: its two dozen temporaries per
+#: block stay in the cache (a block of _CHUNK / 4 elements took twice the time); a kind with
+#: isotropic cross terms keeps blocks of _CHUNK / 4, whose coherence arrays are memoised.
+_BOUNDS_CHUNK = 1 << 14
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,15 +109,16 @@ class Channel:
 def cos_range(lo, hi):
     """Exact (min, max) of cos on [lo, hi] (arrays, lo <= hi)."""
     c_lo, c_hi = np.cos(lo), np.cos(hi)
-    mn, mx = np.minimum(c_lo, c_hi), np.maximum(c_lo, c_hi)
     # k pi, the last multiple of pi <= hi, and (k - 1) pi: the extrema of cos that may
-    # lie inside (cos(k pi) = 1 for even k, -1 for odd k)
+    # lie inside (cos(k pi) = 1 for even k, -1 for odd k); (k - 1) pi >= lo implies
+    # k pi >= lo (rounding is monotone), so cos reaches -1 where k pi >= lo and k is odd
+    # or (k - 1) pi >= lo too, and +1 where k pi >= lo and k is even or (k - 1) pi >= lo
     k = np.floor(hi * (1.0 / np.pi))
     top = k * np.pi >= lo
     both = (k - 1.0) * np.pi >= lo
     even = np.floor(0.5 * k) * 2.0 == k
-    return (np.where((top & ~even) | (both & even), -1.0, mn),
-            np.where((top & even) | (both & ~even), 1.0, mx))
+    return (np.where(top & (both | ~even), -1.0, np.minimum(c_lo, c_hi)),
+            np.where(top & (both | even), 1.0, np.maximum(c_lo, c_hi)))
 
 
 def interval_product(a_lo, a_hi, b_lo, b_hi):
@@ -335,7 +340,8 @@ class RuleResponse:
         va, vb = np.asarray(va, float).ravel(), np.asarray(vb, float).ravel()
         chans = range(len(self.channels)) if channels is None else list(channels)
         out = [np.zeros((len(chans), va.size)) for _ in range(4 if derivative else 2)]
-        step = max(1, _CHUNK // (4 * k.nodes))
+        # isotropic cross terms: blocks as large as the coherence memo keeps (GAMMA_MEMO)
+        step = max(1, (_CHUNK // 4 if k.cross is not None else _BOUNDS_CHUNK) // k.nodes)
         for s in range(0, va.size, step):
             a_, b_ = va[s:s + step, None], vb[s:s + step, None]
             t = [(phi[None, :] / b_, phi[None, :] / a_) for phi in k.phi]
@@ -390,11 +396,12 @@ class RuleResponse:
 def _pair_range(beta, r, t_lo, t_hi, derivative):
     """Intervals of R cos(theta + beta) and (with ``derivative``) theta R sin(theta + beta)
     for theta in [t_lo, t_hi]."""
-    c_lo, c_hi = cos_range(t_lo + beta, t_hi + beta)
+    u_lo, u_hi = t_lo + beta, t_hi + beta
+    c_lo, c_hi = cos_range(u_lo, u_hi)
     if not derivative:
         return r * c_lo, r * c_hi, 0.0, 0.0
     # sin(u) = cos(u - pi/2)
-    s_lo, s_hi = cos_range(t_lo + beta - 0.5 * np.pi, t_hi + beta - 0.5 * np.pi)
+    s_lo, s_hi = cos_range(u_lo - 0.5 * np.pi, u_hi - 0.5 * np.pi)
     pl, ph = interval_product(t_lo * r, t_hi * r, s_lo, s_hi)
     return r * c_lo, r * c_hi, pl, ph
 
