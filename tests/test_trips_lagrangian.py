@@ -118,7 +118,10 @@ def test_lower_bound_is_below_a_dense_scan(front):
     c = np.array([1.0, 0.7, 0.05])
     lower, upper, _ = lower_bounds(resp, kg, c, np.full(3, np.inf))
     xs = np.linspace(x_lo[0], x_hi[0], 4096)
-    a2 = resp.evaluate(rows, np.tile(xs, (3, 1)))[0]
+    # the scan as 16 rows of 256 speeds per kind: the shapes the plans' 256-node kind grids
+    # compile (test_whole_trips_nonconvex's roads), not a compile of their own
+    a2 = resp.evaluate(np.repeat(rows, 16), np.tile(xs.reshape(16, 256), (3, 1)))[0]
+    a2 = a2.reshape(3, 4096)
     h = np.exp(-xs) * (c[0] + c[1] * a2 + c[2] * a2 ** 2)
     assert np.all(lower <= h.min(axis=1))
     assert np.all(lower >= h.min(axis=1) * (1 - 1e-6))
