@@ -105,11 +105,6 @@ def png_bytes(fig, dpi: int) -> bytes:
     return buf.getvalue()
 
 
-def _png_dpi(dpi) -> int:
-    """The figures' resolution: ``dpi``, at least 150."""
-    return max(int(dpi), 150)
-
-
 @x64
 def _draw_group(group: str, results, dpi: int) -> dict:
     """{name: PNG bytes} of the figure group ``group`` (FIGURE_GROUPS) of ``results()``: a
@@ -136,7 +131,7 @@ def _write_files(study: Study, folder: Path, dpi: int, bar, drawn=None) -> dict:
     ``drawn``: the figure groups drawn already (:func:`_pngs`)."""
     bar.set_postfix_str("writing figures, tables and pages")
     figure_files, table_files = {}, {}
-    for name, png in _pngs(study, _png_dpi(dpi), drawn).items():
+    for name, png in _pngs(study, max(int(dpi), 150), drawn).items():
         fn = f"{name}.png"
         (folder / fn).write_bytes(png)
         figure_files[name] = fn
@@ -211,9 +206,10 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     # each group as soon as the study has its results, beside the rest of the study
     drawer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report-figures")
     drawn, done = {}, False
+    dpi_png = max(int(dpi), 150)
 
     def ready(group, results):
-        drawn[group] = drawer.submit(_draw_group, group, results, _png_dpi(dpi))
+        drawn[group] = drawer.submit(_draw_group, group, results, dpi_png)
 
     try:
         with atomic_directory(out, kind="report") as tmp:
