@@ -188,10 +188,7 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     ``out`` is checked before anything is computed, and the temporary folder
     exists from the start, so an interruption at any point leaves neither
     ``out`` changed nor a temporary folder behind.  The progress bar counts the
-    study's steps and the files written, one total from the start.  The figures are
-    drawn in a thread of their own beside the study, each group of
-    :data:`~suspopt.report.figures.FIGURE_GROUPS` once its results are computed (the
-    same PNG bytes as drawing them after the study).
+    study's steps and the files written, one total from the start.
 
     Returns
     -------
@@ -219,8 +216,6 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     except OSError as exc:
         raise _write_error(out, exc) from None
     finally:
-        # on a failure nothing queued is drawn; the drawing in progress is waited for
-        # (matplotlib is not thread-safe: no drawing goes on once this returns)
         drawer.shutdown(wait=True, cancel_futures=not done)
         bar.close()
     return study, files
