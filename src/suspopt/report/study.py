@@ -143,9 +143,8 @@ class Study:
 
 class FigureInputs(SimpleNamespace):
     """The results a group of :data:`suspopt.report.figures.FIGURE_GROUPS` draws
-    (attributes named as the :class:`Study`'s, the study's derived views as its methods):
-    a part of the study, drawn before the rest is computed
-    (:func:`suspopt.report.make_report`)."""
+    (attributes named as the :class:`Study`'s, the study's derived views as its methods): a part of the study,
+    drawn before the rest is computed (:func:`suspopt.report.make_report`)."""
 
     reference_plan = Study.reference_plan
     grid_cloud = Study.grid_cloud
