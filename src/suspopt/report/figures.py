@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 from .roll_prose import roll_figures
+from .study import Study
 
-__all__ = ["FIGURE_NAMES", "FIGURE_GROUPS", "study_figures", "tasks12_figures",
+__all__ = ["FIGURE_NAMES", "FIGURE_GROUPS", "FigureInputs", "study_figures", "tasks12_figures",
            "task3_figures", "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
@@ -59,9 +62,8 @@ def _task2_figures(study, plots) -> dict:
 
 def task3_figures(study) -> dict:
     """The route's figures: rms against speed, the speed plans and the co-design (this one
-    only where the route has one).  ``study``: a Study, or a
-    :class:`~suspopt.report.study.FigureInputs` holding Task 3's results and the Task 2
-    design axes."""
+    only where the route has one).  ``study``: a :class:`Study`, or a
+    :class:`FigureInputs` holding Task 3's results and the Task 2 design axes."""
     from ..plots import figures as plots
 
     figs = {}
@@ -83,8 +85,7 @@ def task3_figures(study) -> dict:
 
 def tasks12_figures(study) -> dict:
     """Report Figs. 3-9 and the Pareto front (Tasks 1 and 2; no route).  ``study``: a
-    Study, or a :class:`~suspopt.report.study.FigureInputs` holding the results of
-    Tasks 1-2."""
+    :class:`Study`, or a :class:`FigureInputs` holding the results of Tasks 1-2."""
     from ..plots import figures as plots
 
     figs = _task2_figures(study, plots)
@@ -97,11 +98,22 @@ def tasks12_figures(study) -> dict:
 
 
 #: The figures in groups, each drawn from the results of one part of the study, in report
-#: order: group -> function of a Study (or of a FigureInputs, suspopt.report.study, with
-#: that part's results) returning {name: Figure}.
+#: order: group -> function of a Study (or of a :class:`FigureInputs` with that part's
+#: results) returning {name: Figure}.
 FIGURE_GROUPS = {"tasks 1-2": tasks12_figures, "task 3": task3_figures,
                  "half car": lambda s: half_car_figures(s.half_car),
                  "roll": lambda s: roll_figures(s.roll)}
+
+
+class FigureInputs(SimpleNamespace):
+    """The results a group of :data:`FIGURE_GROUPS` draws (attributes named as the
+    :class:`Study`'s, the study's derived views as its methods): a part of the study,
+    drawn before the rest is computed (:func:`suspopt.report.make_report`)."""
+
+    reference_plan = Study.reference_plan
+    grid_cloud = Study.grid_cloud
+    all_plans = Study.all_plans
+    codesign_designs = Study.codesign_designs
 
 
 def study_figures(study) -> dict:

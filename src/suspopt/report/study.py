@@ -7,7 +7,6 @@ are re-exported here.
 from __future__ import annotations
 
 import dataclasses
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -33,8 +32,7 @@ from .definition import (
     TYRE_RATIO_LIMIT,
 )
 
-__all__ = ["Study", "FigureInputs", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS",
-           "TASK2_DAMPING",
+__all__ = ["Study", "TASK2_ROAD", "TASK2_SPEED_KMH", "TASK2_STIFFNESS_FACTORS", "TASK2_DAMPING",
            "HAND_PLANS", "HAND_PLAN_TEXT", "AT_LIMIT", "OPTIMISED", "OPTIMISED_VDV",
            "CODESIGN_OWN", "CODESIGN_FREE", "CODESIGN_TRAVEL", "TF_OUTPUTS", "CORNERS",
            "OPTIMISED_TYRE", "TYRE_RATIO_LIMIT"]
@@ -139,14 +137,3 @@ class Study:
                           "exposure_a8": d["exposure_a8"],
                           "speeds_kmh": to_jsonable(cd.speeds_kmh)}
         return out
-
-
-class FigureInputs(SimpleNamespace):
-    """The results a group of :data:`suspopt.report.figures.FIGURE_GROUPS` draws
-    (attributes named as the :class:`Study`'s, the study's derived views as its methods): a part of the study,
-    drawn before the rest is computed (:func:`suspopt.report.make_report`)."""
-
-    reference_plan = Study.reference_plan
-    grid_cloud = Study.grid_cloud
-    all_plans = Study.all_plans
-    codesign_designs = Study.codesign_designs

@@ -18,10 +18,10 @@ from ..io.tables import write_table
 from ..models.vehicle import Vehicle
 from ..trips import Route
 from .compute import STEPS, progress_bar, run_study
-from .figures import FIGURE_GROUPS, FIGURE_NAMES
+from .figures import FIGURE_GROUPS, FIGURE_NAMES, FigureInputs
 from .prose import sections
 from .render import html_page, markdown_page
-from .study import FigureInputs, Study
+from .study import Study
 from .tables import TABLE_NAMES
 
 __all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
