@@ -346,7 +346,7 @@ def _unless_stopped(stop, fn):
     return None if stop.is_set() else _in_float64(fn)
 
 
-def _compute(vehicle, route, bar, step, ready) -> tuple[dict, list]:
+def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     """Every step of the study: (results, notes).
 
     Tasks 1-2, then the flat-ride study and the roll section's responses, run in a second
@@ -356,9 +356,7 @@ def _compute(vehicle, route, bar, step, ready) -> tuple[dict, list]:
     Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
     or is interrupted (a signal is handled here), the other stops before its next step
-    and that failure is the one raised.  ``ready(group, results)`` is called for each group
-    of :data:`suspopt.report.figures.FIGURE_GROUPS` once its results are computed or
-    queued (``results()`` returns them, waiting for the second thread where needed).
+    and that failure is the one raised.
     """
     import threading
     from concurrent.futures import ThreadPoolExecutor
@@ -376,20 +374,15 @@ def _compute(vehicle, route, bar, step, ready) -> tuple[dict, list]:
                            lambda: flat_ride_step(study_half_car(vehicle)[0]))
         roll = pool.submit(_unless_stopped, stop,
                            lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle))))
-        ready("tasks 1-2", first.result)
         try:
             r = _task3(vehicle, route, qc, box, bar, step, notes)
-            task3 = dict(r, vehicle=vehicle)
-            ready("task 3", lambda: {**first.result(), **task3})
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
                 step=lambda name: bar.update() if name is None else step(),
                 flat_ride=flat.result)
-            ready("half car", lambda: {"half_car": r["half_car"]})
             r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
                                  step=lambda name: bar.update() if name is None else step(),
                                  response=roll.result)
-            ready("roll", lambda: {"roll": r["roll"]})
             done = True
         finally:
             if not done:  # the pool waits for the other thread's current step, no more
@@ -399,7 +392,7 @@ def _compute(vehicle, route, bar, step, ready) -> tuple[dict, list]:
 
 @x64
 def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
-              progress: bool = False, bar=None, ready=None) -> Study:
+              progress: bool = False, bar=None) -> Study:
     """Compute the reference study on ``vehicle`` and ``route``.
 
     Parameters
@@ -412,11 +405,6 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
         Show a tqdm bar on stderr (ignored when ``bar`` is given).
     bar : tqdm, optional
         A progress bar to advance by one per step of :data:`STEPS` (the caller's).
-    ready : callable, optional
-        ``ready(group, results)`` as each group of the report's figures
-        (:data:`suspopt.report.figures.FIGURE_GROUPS`) has its inputs: ``results()``
-        returns them as a mapping of :class:`Study` attribute names (it may wait for them
-        while the rest of the study is computed); the report draws them meanwhile.
 
     Returns
     -------
@@ -432,8 +420,7 @@ def run_study(vehicle: Vehicle | None = None, route: Route | None = None,
     bar = progress_bar(len(STEPS), progress) if own_bar else bar
     bar.set_postfix_str("computing")
     try:
-        r, notes = _compute(vehicle, route, bar, lambda: None,
-                            ready or (lambda _group, _results: None))
+        r, notes = _compute(vehicle, route, bar, lambda: None)
     finally:
         if own_bar:
             bar.close()

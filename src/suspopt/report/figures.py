@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 from ..metrics.iso2631 import EXPOSURE_ACTION_VALUE, EXPOSURE_LIMIT_VALUE, VDV_LIMIT_VALUE
 from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 from .roll_prose import roll_figures
-from .study import Study
 
-__all__ = ["FIGURE_NAMES", "FIGURE_GROUPS", "FigureInputs", "study_figures", "tasks12_figures",
-           "task3_figures", "half_car_figures", "exact_mode_marks"]
+__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
@@ -60,13 +56,16 @@ def _task2_figures(study, plots) -> dict:
     return figs
 
 
-def task3_figures(study) -> dict:
-    """The route's figures: rms against speed, the speed plans and the co-design (this one
-    only where the route has one).  ``study``: a :class:`Study`, or a
-    :class:`FigureInputs` holding Task 3's results and the Task 2 design axes."""
+def study_figures(study) -> dict:
+    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
     from ..plots import figures as plots
 
-    figs = {}
+    figs = _task2_figures(study, plots)
+    figs["pareto_front"] = plots.pareto_figure(
+        study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
+        cloud=study.grid_cloud(), reference=study.reference_point,
+        title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
+              f"{TASK2_SPEED_KMH:g} km/h)")
     marks = {AT_LIMIT: study.reference_plan, OPTIMISED: study.optimised_plan}
     figs["weighted_rms_vs_speed"] = plots.weighted_rms_vs_speed_figure(
         study.speed_kmh, study.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
@@ -80,47 +79,8 @@ def task3_figures(study) -> dict:
             bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
                     "damping": (study.damping.min(), study.damping.max())},
             title="Suspension + speed co-design (front corner, the route)")
-    return figs
-
-
-def tasks12_figures(study) -> dict:
-    """Report Figs. 3-9 and the Pareto front (Tasks 1 and 2; no route).  ``study``: a
-    :class:`Study`, or a :class:`FigureInputs` holding the results of Tasks 1-2."""
-    from ..plots import figures as plots
-
-    figs = _task2_figures(study, plots)
-    figs["pareto_front"] = plots.pareto_figure(
-        study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
-        cloud=study.grid_cloud(), reference=study.reference_point,
-        title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
-              f"{TASK2_SPEED_KMH:g} km/h)")
-    return figs
-
-
-#: The figures in groups, each drawn from the results of one part of the study, in report
-#: order: group -> function of a Study (or of a :class:`FigureInputs` with that part's
-#: results) returning {name: Figure}.
-FIGURE_GROUPS = {"tasks 1-2": tasks12_figures, "task 3": task3_figures,
-                 "half car": lambda s: half_car_figures(s.half_car),
-                 "roll": lambda s: roll_figures(s.roll)}
-
-
-class FigureInputs(SimpleNamespace):
-    """The results a group of :data:`FIGURE_GROUPS` draws (attributes named as the
-    :class:`Study`'s, the study's derived views as its methods): a part of the study,
-    drawn before the rest is computed (:func:`suspopt.report.make_report`)."""
-
-    reference_plan = Study.reference_plan
-    grid_cloud = Study.grid_cloud
-    all_plans = Study.all_plans
-    codesign_designs = Study.codesign_designs
-
-
-def study_figures(study) -> dict:
-    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
-    figs = {}
-    for draw in FIGURE_GROUPS.values():
-        figs.update(draw(study))
+    figs.update(half_car_figures(study.half_car))
+    figs.update(roll_figures(study.roll))
     # every figure, less the co-design's and the half car's plans where the route has
     # none (half_car_figures)
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)

@@ -18,14 +18,14 @@ from ..io.tables import write_table
 from ..models.vehicle import Vehicle
 from ..trips import Route
 from .compute import STEPS, progress_bar, run_study
-from .figures import FIGURE_GROUPS, FIGURE_NAMES, FigureInputs
+from .figures import FIGURE_NAMES
 from .prose import sections
 from .render import html_page, markdown_page
 from .study import Study
 from .tables import TABLE_NAMES
 
 __all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
-           "make_report", "save_png", "png_bytes"]
+           "make_report", "save_png"]
 
 #: The marker file of a folder the package wrote (:data:`suspopt.io.atomic.MARKER`): a run
 #: replaces only such a folder (or an empty one), never one that merely holds a
@@ -76,20 +76,13 @@ def _write_error(out: Path, exc: OSError) -> SuspoptError:
 
 
 def save_png(fig, path, dpi: int) -> None:
-    """``fig`` as a PNG file at ``dpi``, drawn once (the bytes of :func:`png_bytes`)."""
-    Path(path).write_bytes(png_bytes(fig, dpi))
-
-
-def png_bytes(fig, dpi: int) -> bytes:
-    """``fig`` as PNG bytes at ``dpi``, drawn once.
+    """``fig`` as a PNG file at ``dpi``, drawn once.
 
     What ``savefig`` writes (matplotlib's Agg canvas, its PNG metadata), less its extra
     pass: with a layout engine ``savefig`` draws the figure twice (a pass without
     rendering, then the rendering pass, the constrained layout run in each); here one
     draw runs the layout and renders.  The figure keeps the Agg canvas.  zlib level 1: a
     third of the default's time for PNGs of flat colours (~10 % larger)."""
-    import io
-
     import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.image import imsave
@@ -97,43 +90,19 @@ def png_bytes(fig, dpi: int) -> bytes:
     canvas = FigureCanvasAgg(fig)
     fig.set_dpi(dpi)
     canvas.draw()
-    buf = io.BytesIO()
-    imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
+    imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
            metadata={"Software": f"Matplotlib version{matplotlib.__version__}, "
                                  "https://matplotlib.org/"},
            pil_kwargs={"compress_level": 1})
-    return buf.getvalue()
 
 
-@x64
-def _draw_group(group: str, results, dpi: int) -> dict:
-    """{name: PNG bytes} of the figure group ``group`` (FIGURE_GROUPS) of ``results()``: a
-    mapping of the study's results so far (it may wait for them)."""
-    figs = FIGURE_GROUPS[group](FigureInputs(**results()))
-    return {name: png_bytes(fig, dpi) for name, fig in figs.items()}
-
-
-def _pngs(study: Study, dpi: int, drawn) -> dict:
-    """name -> PNG bytes of every figure, in report order: the groups drawn already
-    (``drawn``: group -> future of {name: bytes}, where the figures were drawn while
-    the study was computed), else drawn now."""
-    if drawn is None:
-        return {name: png_bytes(fig, dpi) for name, fig in study.figures().items()}
-    pngs = {}
-    for group in FIGURE_GROUPS:
-        pngs.update(drawn[group].result())
-    assert tuple(pngs) == tuple(n for n in FIGURE_NAMES if n in pngs)
-    return pngs
-
-
-def _write_files(study: Study, folder: Path, dpi: int, bar, drawn=None) -> dict:
-    """Write every file of the report into ``folder``; one bar step per file (pages: one).
-    ``drawn``: the figure groups drawn already (:func:`_pngs`)."""
+def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
+    """Write every file of the report into ``folder``; one bar step per file (pages: one)."""
     bar.set_postfix_str("writing figures, tables and pages")
     figure_files, table_files = {}, {}
-    for name, png in _pngs(study, max(int(dpi), 150), drawn).items():
+    for name, fig in study.figures().items():
         fn = f"{name}.png"
-        (folder / fn).write_bytes(png)
+        save_png(fig, folder / fn, max(int(dpi), 150))
         figure_files[name] = fn
         bar.update()
     tables = study.tables()
@@ -195,27 +164,14 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     (Study, dict)
         The study and {"figures", "tables", "pages", "summary"}: file names in ``out``.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     out = check_report_folder(out)
     bar = progress_bar(len(STEPS) + _WRITE_STEPS, progress)
-    # the figures are drawn in a thread of their own (the only one that uses matplotlib),
-    # each group as soon as the study has its results, beside the rest of the study
-    drawer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report-figures")
-    drawn, done = {}, False
-    dpi_png = max(int(dpi), 150)
-
-    def ready(group, results):
-        drawn[group] = drawer.submit(_draw_group, group, results, dpi_png)
-
     try:
         with atomic_directory(out, kind="report") as tmp:
-            study = run_study(vehicle, route, bar=bar, ready=ready)
-            files = _write_files(study, tmp, dpi, bar, drawn)
-            done = True
+            study = run_study(vehicle, route, bar=bar)
+            files = _write_files(study, tmp, dpi, bar)
     except OSError as exc:
         raise _write_error(out, exc) from None
     finally:
-        drawer.shutdown(wait=True, cancel_futures=not done)
         bar.close()
     return study, files
