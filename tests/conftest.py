@@ -27,10 +27,14 @@ def pytest_configure(config):
     compiled kernels instead of compiling the same shapes again in each process.  A fresh
     folder per run (nothing carried over between runs), removed at the end; a cache the
     user set (``JAX_COMPILATION_CACHE_DIR``) is used as it is; ``SUSPOPT_TESTS_JAX_CACHE=0``
-    runs without one.  JAX reads these variables when it is imported.  The signal tests'
-    subprocesses run without it (:func:`cold_env`): their work must outlast the signal."""
-    if "JAX_COMPILATION_CACHE_DIR" in os.environ or \
-            os.environ.get("SUSPOPT_TESTS_JAX_CACHE", "1") == "0":
+    runs without one (and without the command line's own,
+    :mod:`suspopt.cli.compile_cache`).  JAX reads these variables when it is imported.
+    The signal tests' subprocesses run without either (:func:`cold_env`): their work must
+    outlast the signal."""
+    if "JAX_COMPILATION_CACHE_DIR" in os.environ:
+        return
+    if os.environ.get("SUSPOPT_TESTS_JAX_CACHE", "1") == "0":
+        os.environ.setdefault("SUSPOPT_COMPILE_CACHE", "0")  # nor the command line's own
         return
     folder = tempfile.mkdtemp(prefix="suspopt-tests-jax-")
     os.environ.update({"JAX_COMPILATION_CACHE_DIR": folder, _CACHE_OWNER: str(os.getpid()),
@@ -56,8 +60,10 @@ def cold_env() -> dict:
     that the work they interrupt lasts as long as it does for a user (with warm kernels a
     run could end before its signal arrived)."""
     if os.environ.get(_CACHE_OWNER) is None:  # the user's own cache (or none): keep it
-        return dict(os.environ)
-    return {k: v for k, v in os.environ.items() if k not in _CACHE_VARS}
+        return {**os.environ, "SUSPOPT_COMPILE_CACHE": "0"}
+    env = {k: v for k, v in os.environ.items() if k not in _CACHE_VARS}
+    env["SUSPOPT_COMPILE_CACHE"] = "0"          # nor the command line's own cache
+    return env
 
 
 @pytest.fixture(scope="session")

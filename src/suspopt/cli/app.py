@@ -43,6 +43,7 @@ import warnings
 from .. import __version__
 from ..errors import InfeasibleError, SuspoptError, SuspoptWarning, shorten
 from ..io.signals import Interrupted, interrupts_raise, raise_pending, stop_raising
+from .compile_cache import enable_compile_cache
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
@@ -543,10 +544,14 @@ def main(argv=None) -> int:
     """Entry point of the ``suspopt`` command; returns the exit code.
 
     ``argv`` defaults to the process's own command line; then an interrupted run
-    ends the process at once with its exit code (130 / 143) after cleaning up.
+    ends the process at once with its exit code (130 / 143) after cleaning up, and the
+    process keeps the kernels it compiles for the next run
+    (:mod:`suspopt.cli.compile_cache`).
     """
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    if own_process:  # before JAX is imported: the kernels compiled by earlier runs
+        enable_compile_cache()
     debug, as_json = _debug_requested(argv), _flag_given(argv, "--json")
     # the handlers go in last, right before the try: an interrupt that arrives while the
     # streams and warnings are set up is then ignored, never a traceback

@@ -1,0 +1,80 @@
+"""The command line's persistent XLA compilation cache.
+
+Most of a cold ``suspopt`` run's CPU time is XLA compiling the package's kernels (about 60 %
+of a cold ``suspopt report``).  A ``suspopt`` process therefore keeps what it compiles in
+JAX's persistent compilation cache (JAX's own ``jax_compilation_cache_dir``: entries keyed
+by the computation, its shapes, the JAX/XLA version and the machine's backend), so that the
+next run on the same machine loads the compiled kernels instead of compiling them again.
+The numbers are the same either way: a cached entry is the executable XLA compiled.
+
+Where (first match):
+
+* ``JAX_COMPILATION_CACHE_DIR`` set: that folder, as the user configured JAX (nothing
+  else is changed);
+* ``SUSPOPT_COMPILE_CACHE=0`` (or ``off``, ``no``, ``false``, empty): no cache;
+  ``SUSPOPT_COMPILE_CACHE=FOLDER``: that folder;
+* otherwise ``$XDG_CACHE_HOME/suspopt/xla`` (default ``~/.cache/suspopt/xla``).
+
+The folder is created when missing; where it cannot be created or written, the run goes on
+without a cache (it is an optimisation, never a reason to fail).  It holds only JAX's cache
+entries and can be deleted at any time.  Only the ``suspopt`` process itself turns the cache
+on (:func:`suspopt.cli.main` without ``argv``); the library never changes JAX's
+configuration of a user's program.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+__all__ = ["CACHE_ENV", "cache_folder", "enable_compile_cache"]
+
+#: the environment variable that moves or disables the command line's cache
+CACHE_ENV = "SUSPOPT_COMPILE_CACHE"
+#: values of :data:`CACHE_ENV` that disable the cache
+OFF = ("", "0", "off", "no", "false")
+#: what JAX caches: every compile (a cold report's ~130 entries are ~1.3 MB in all; the
+#: small ones together are ~5 s of its compile time)
+MIN_COMPILE_SECONDS = "0"
+
+
+def cache_folder(environ=None) -> Path | None:
+    """The folder the command line caches compiled kernels in, or None (module docstring);
+    ``environ`` defaults to ``os.environ``."""
+    environ = os.environ if environ is None else environ
+    if environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return Path(environ["JAX_COMPILATION_CACHE_DIR"])
+    value = environ.get(CACHE_ENV)
+    if value is not None:
+        return None if value.strip().lower() in OFF else Path(value).expanduser()
+    base = environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "suspopt" / "xla"
+
+
+def enable_compile_cache(environ=None) -> Path | None:
+    """Point JAX at :func:`cache_folder` (through the environment JAX reads when it is
+    imported, and its config if it already is and ``environ`` is the process's); returns
+    the folder, or None when there is no cache.  A folder the user gave through
+    ``JAX_COMPILATION_CACHE_DIR`` is left to JAX as configured."""
+    environ = os.environ if environ is None else environ
+    if environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return Path(environ["JAX_COMPILATION_CACHE_DIR"])
+    folder = cache_folder(environ)
+    if folder is None:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    if not (folder.is_dir() and os.access(folder, os.W_OK | os.X_OK)):
+        return None
+    environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
+    environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", MIN_COMPILE_SECONDS)
+    if environ is os.environ and "jax" in sys.modules:  # imported already: set it there too
+        import jax
+
+        jax.config.update("jax_compilation_cache_dir", str(folder))
+        jax.config.update("jax_persistent_cache_min_compile_time_secs",
+                          float(environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"]))
+    return folder

@@ -1,0 +1,93 @@
+"""The command line keeps what XLA compiles for the next run (suspopt.cli.compile_cache):
+a second ``suspopt`` process loads the kernels the first compiled, with the same output;
+the user's JAX cache and the opt-out are respected; a folder that cannot be made is no
+reason to fail."""
+
+import json
+import os
+import subprocess
+import sys
+
+from suspopt.cli.compile_cache import CACHE_ENV, cache_folder, enable_compile_cache
+
+ARGS = ["trips", "--json", "--speeds-kmh", "100,80,20"]
+#: a second process that counts JAX's persistent-cache hits and misses, then runs the CLI
+COUNTING = """
+import sys, jax.monitoring
+events = {"hits": 0, "misses": 0}
+def count(event, **kwargs):
+    if event == "/jax/compilation_cache/cache_hits": events["hits"] += 1
+    if event == "/jax/compilation_cache/cache_misses": events["misses"] += 1
+jax.monitoring.register_event_listener(count)
+from suspopt.cli.app import main
+sys.argv = ["suspopt"] + sys.argv[1:]
+code = main()
+print("EVENTS", events["hits"], events["misses"], file=sys.stderr)
+sys.exit(code)
+"""
+
+
+def _env(tmp_path, **extra):
+    """The tests' environment without any JAX cache, XDG_CACHE_HOME in ``tmp_path``."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("JAX_COMPILATION_CACHE", "JAX_PERSISTENT_CACHE"))
+           and k != CACHE_ENV}
+    return {**env, "XDG_CACHE_HOME": str(tmp_path / "xdg"), **extra}
+
+
+def test_a_second_run_loads_what_the_first_compiled(tmp_path):
+    env = _env(tmp_path)
+    first = subprocess.run([sys.executable, "-m", "suspopt.cli", *ARGS], env=env,
+                           capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    folder = tmp_path / "xdg" / "suspopt" / "xla"
+    entries = sorted(p.name for p in folder.iterdir())
+    assert entries, "the first run cached nothing"
+    second = subprocess.run([sys.executable, "-c", COUNTING, *ARGS], env=env,
+                            capture_output=True, text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    hits, misses = (int(x) for x in second.stderr.split("EVENTS")[1].split())
+    assert hits >= len(entries) > 0 and misses == 0, (hits, misses, len(entries))
+    assert json.loads(second.stdout) == json.loads(first.stdout)
+    assert sorted(p.name for p in folder.iterdir()) == entries  # nothing compiled anew
+
+
+def test_the_users_jax_cache_wins_and_nothing_is_added(tmp_path):
+    env = {"JAX_COMPILATION_CACHE_DIR": str(tmp_path / "mine"),
+           "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert enable_compile_cache(env) == tmp_path / "mine"
+    assert env == {"JAX_COMPILATION_CACHE_DIR": str(tmp_path / "mine"),
+                   "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert not (tmp_path / "xdg").exists() and not (tmp_path / "mine").exists()
+
+
+def test_opt_out_and_a_chosen_folder(tmp_path):
+    for off in ("0", "off", "", "No"):
+        env = {CACHE_ENV: off, "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+        assert cache_folder(env) is None and enable_compile_cache(env) is None
+        assert "JAX_COMPILATION_CACHE_DIR" not in env
+    assert not (tmp_path / "xdg").exists()
+    env = {CACHE_ENV: str(tmp_path / "here" / "xla")}
+    assert enable_compile_cache(env) == tmp_path / "here" / "xla"
+    assert env["JAX_COMPILATION_CACHE_DIR"] == str(tmp_path / "here" / "xla")
+    assert env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] == "0"
+    assert (tmp_path / "here" / "xla").is_dir()
+
+
+def test_default_folder_under_xdg_or_home(tmp_path):
+    assert cache_folder({"XDG_CACHE_HOME": str(tmp_path)}) == tmp_path / "suspopt" / "xla"
+    home = cache_folder({})
+    assert home == type(home)(os.path.expanduser("~")) / ".cache" / "suspopt" / "xla"
+
+
+def test_a_folder_that_cannot_be_made_means_no_cache(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder", encoding="utf-8")
+    env = {"XDG_CACHE_HOME": str(blocker)}
+    assert enable_compile_cache(env) is None
+    assert "JAX_COMPILATION_CACHE_DIR" not in env
+    assert blocker.read_text(encoding="utf-8") == "not a folder"
+    r = subprocess.run([sys.executable, "-m", "suspopt.cli", "modes", "--json"],
+                       env=_env(tmp_path, XDG_CACHE_HOME=str(blocker)), capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
