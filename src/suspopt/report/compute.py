@@ -38,8 +38,14 @@ from .definition import (
     TF_OUTPUTS,
     TYRE_RATIO_LIMIT,
 )
-from .model_section import HALF_CAR_STEPS, flat_ride_step, run_half_car, study_half_car
-from .roll import ROLL_STEPS, response_step, roll_cars, roll_inputs, run_roll
+from .model_section import (
+    HALF_CAR_STEPS,
+    flat_ride_step,
+    half_car_transfer_step,
+    run_half_car,
+    study_half_car,
+)
+from .roll import ROLL_STEPS, full_plan_step, response_step, roll_cars, roll_inputs, run_roll
 from .study import Study
 
 __all__ = ["STEPS", "run_study", "progress_bar", "codesign_step"]
@@ -349,10 +355,12 @@ def _unless_stopped(stop, fn):
 def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     """Every step of the study: (results, notes).
 
-    Tasks 1-2, then the flat-ride study and the roll section's responses, run in a second
-    thread beside Task 3, the half car's transfer functions and seat plan (which need
-    Task 3's optimised plan) and the roll plans: the two share no result, and most of
-    their time is XLA compiling, which releases the GIL, so on two cores they overlap.
+    Tasks 1-2, then the half car's transfer functions, the flat-ride study, the full car's
+    plan at the seat and the roll section's responses (the steps that need no other
+    result, in the order this thread needs them) run in a second thread beside Task 3,
+    the half car's seat plan (which needs Task 3's optimised plan) and the half car's
+    plan of the roll section: the two share no result, and most of their time is XLA
+    compiling, which releases the GIL, so on two cores they overlap.
     Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
     or is interrupted (a signal is handled here), the other stops before its next step
@@ -370,8 +378,11 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
                                                             bar, stop))
         # the steps of the half-car and roll sections that need no other result, queued
         # behind Tasks 1-2 (each its own future: the main thread waits for one at a time)
+        transfer = pool.submit(_unless_stopped, stop, lambda: half_car_transfer_step(vehicle))
         flat = pool.submit(_unless_stopped, stop,
                            lambda: flat_ride_step(study_half_car(vehicle)[0]))
+        full_plan = pool.submit(_unless_stopped, stop, lambda: full_plan_step(
+            roll_cars(vehicle, roll_inputs(vehicle))[0], route))
         roll = pool.submit(_unless_stopped, stop,
                            lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle))))
         try:
@@ -379,10 +390,10 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
             r["half_car"] = run_half_car(
                 vehicle, route, r["optimised_plan"], notes=notes,
                 step=lambda name: bar.update() if name is None else step(),
-                flat_ride=flat.result)
+                flat_ride=flat.result, transfer=transfer.result)
             r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
                                  step=lambda name: bar.update() if name is None else step(),
-                                 response=roll.result)
+                                 response=roll.result, full_plan=full_plan.result)
             done = True
         finally:
             if not done:  # the pool waits for the other thread's current step, no more

@@ -61,6 +61,7 @@ __all__ = ["HALF_CAR_STEPS", "TF_OUTPUTS_HALF_CAR", "SEAT_PLAN", "BODY_PLAN",
            "OLLEY_RATIO", "FLAT_RIDE_SPAN", "FLAT_RIDE_POINTS", "FLAT_RIDE_RATIOS",
            "FLAT_RIDE_OBJECTIVES", "OWN_DESIGN", "GRID_BEST", "LINE_BEST", "HALF_CAR_TABLES",
            "HalfCarStudy", "FlatRide", "study_seat", "study_half_car", "symmetric_notches",
+           "half_car_transfer_step",
            "symmetric_twin", "gain", "find_notches", "transfer_step",
            "power_law_route", "seat_plan_step", "ride_frequency", "spring_for_ride_frequency",
            "corner_sprung_masses", "flat_ride_step", "run_half_car", "half_car_tables",
@@ -213,6 +214,13 @@ def seat_plan_step(hc: HalfCar, route, body_plan, notes: list | None = None) -> 
 
 
 # --------------------------------------------------------------------------- flat ride
+def half_car_transfer_step(vehicle) -> dict:
+    """:func:`transfer_step` of the section's car (:func:`study_half_car`) at the Task 2
+    speed, with its symmetric twin (:func:`symmetric_twin`)."""
+    return transfer_step(study_half_car(vehicle)[0], TASK2_SPEED_KMH * KMH,
+                         symmetric_twin(vehicle))
+
+
 def flat_ride_step(hc: HalfCar, road=TASK2_ROAD, speed: float = TASK2_SPEED_KMH * KMH
                    ) -> FlatRide:
     """The flat-ride study of ``hc`` on the Task 2 road and speed
@@ -253,23 +261,24 @@ class HalfCarStudy:
 
 
 def run_half_car(vehicle, route, body_plan, step=None, notes: list | None = None,
-                 flat_ride=None) -> HalfCarStudy:
+                 flat_ride=None, transfer=None) -> HalfCarStudy:
     """The half-car section of the report on ``vehicle`` and ``route``.
 
     ``body_plan`` is the report's plan optimised at the body; ``step`` (optional) is
     called with each name of :data:`HALF_CAR_STEPS` before that step and with None
     after it (the report's progress bar); ``notes`` (optional) receives what the
     section leaves out (:func:`seat_plan_step`).  A failing step raises (the report
-    fails).  ``flat_ride`` (optional): a function returning :func:`flat_ride_step`'s
-    :class:`FlatRide` of the section's car, computed elsewhere (e.g. a future's
-    ``result``, the report's second thread), called in that step's place.
+    fails).  ``flat_ride`` and ``transfer`` (optional): functions returning
+    :func:`flat_ride_step`'s :class:`FlatRide` and :func:`half_car_transfer_step`'s result
+    for the section's car, computed elsewhere (e.g. futures' ``result``, the report's
+    second thread), each called in its step's place.
     """
     step = step or (lambda _name: None)
     hc, source = study_half_car(vehicle)
     speed = TASK2_SPEED_KMH * KMH
     r = {}
     for name, compute in zip(HALF_CAR_STEPS, (
-            lambda: transfer_step(hc, speed, symmetric_twin(vehicle)),
+            transfer or (lambda: half_car_transfer_step(vehicle)),
             lambda: seat_plan_step(hc, route, body_plan, notes),
             lambda: {"flat_ride": flat_ride() if flat_ride is not None
                      else flat_ride_step(hc, TASK2_ROAD, speed)}), strict=True):

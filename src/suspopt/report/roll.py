@@ -34,7 +34,7 @@ from ..units import KMH
 
 __all__ = ["AXES", "ROAD", "TYPICAL", "SEAT_LATERAL", "SEAT", "SPEEDS_KMH", "BAR_MAX", "BAR_POINTS",
            "REAR_SHARE", "RollStudy", "roll_inputs", "roll_cars", "response_step",
-           "plan_step", "run_roll", "ROLL_STEPS", "BAR_SPEED_KMH"]
+           "full_plan_step", "plan_step", "run_roll", "ROLL_STEPS", "BAR_SPEED_KMH"]
 
 #: The full car's data the reference car does not state: key -> (value, unit, source).
 TYPICAL = {
@@ -163,28 +163,41 @@ def response_step(full, half) -> dict:
     return out
 
 
-def plan_step(full, half, route, half_plan=None) -> dict:
+def full_plan_step(full, route):
+    """The full car's plan optimised at the seat (so.optimise_speeds; A(8) <= 1.15), or None
+    on a route whose roads are not all power laws (as :func:`plan_step`)."""
+    from ..trips import optimise_speeds
+
+    if not all(getattr(s.road, "is_power_law", False) for s in route.segments):
+        return None
+    return optimise_speeds(full, route, exposure_limit=EXPOSURE_LIMIT_VALUE)
+
+
+def plan_step(full, half, route, half_plan=None, full_plan=None) -> dict:
     """The plans optimised at the seat of both cars (so.optimise_speeds; A(8) <= 1.15);
     ``half_plan``: the half car's if already computed (the half-car section's plan at the
-    same seat), else computed here."""
+    same seat), else computed here; ``full_plan`` (optional): a function returning
+    :func:`full_plan_step`'s plan computed elsewhere (e.g. a future's ``result``, the
+    report's second thread)."""
     from ..trips import optimise_speeds
 
     if not all(getattr(s.road, "is_power_law", False) for s in route.segments):
         return {"full_plan": None, "half_plan": None}
     if half_plan is None:
         half_plan = optimise_speeds(half, route, exposure_limit=EXPOSURE_LIMIT_VALUE)
-    return {"full_plan": optimise_speeds(full, route, exposure_limit=EXPOSURE_LIMIT_VALUE),
+    return {"full_plan": full_plan() if full_plan is not None else full_plan_step(full, route),
             "half_plan": half_plan}
 
 
-def run_roll(vehicle, route, step=None, half_plan=None, response=None) -> RollStudy:
+def run_roll(vehicle, route, step=None, half_plan=None, response=None,
+             full_plan=None) -> RollStudy:
     """The roll section on ``vehicle`` and ``route``; ``step`` (optional) is called with
     each name of :data:`ROLL_STEPS` before that step and with None after it;
     ``half_plan`` the half car's plan at the seat if the report has it (:func:`plan_step`);
-    ``response`` (optional) a function returning :func:`response_step`'s result computed
-    elsewhere (e.g. a future's ``result``, the report's second thread): then the plans are
-    computed first and ``response()`` is called last (the same numbers: the steps share
-    nothing)."""
+    ``response`` and ``full_plan`` (optional) functions returning :func:`response_step`'s
+    result and :func:`full_plan_step`'s plan computed elsewhere (e.g. futures' ``result``,
+    the report's second thread): with ``response`` the plans are computed first and
+    ``response()`` is called last (the same numbers: the steps share nothing)."""
     import time
 
     start = time.perf_counter()
@@ -193,7 +206,7 @@ def run_roll(vehicle, route, step=None, half_plan=None, response=None) -> RollSt
     full, half = roll_cars(vehicle, inputs)
     r: dict = {}
     steps = list(zip(ROLL_STEPS, (response or (lambda: response_step(full, half)),
-                                  lambda: plan_step(full, half, route, half_plan)),
+                                  lambda: plan_step(full, half, route, half_plan, full_plan)),
                      strict=True))
     for name, compute in (steps[::-1] if response is not None else steps):
         step(name)
