@@ -43,3 +43,55 @@ def test_half_car_takes_the_flat_ride_from_elsewhere(monkeypatch):
     hs = model_section.run_half_car(so.reference_car(), _measured_route(), None,
                                     notes=[], flat_ride=lambda: sentinel)
     assert hs.flat_ride is sentinel and hs.seat_plan is None
+
+
+def test_half_car_takes_the_transfer_functions_from_elsewhere(monkeypatch):
+    monkeypatch.setattr(model_section, "transfer_step",
+                        lambda *a, **k: (_ for _ in ()).throw(AssertionError("computed here")))
+    given = {"f_hz": np.ones(2), "magnitudes": {}, "notches": None}
+    flat = object()
+    hs = model_section.run_half_car(so.reference_car(), _measured_route(), None, notes=[],
+                                    flat_ride=lambda: flat, transfer=lambda: given)
+    assert hs.f_hz is given["f_hz"] and hs.flat_ride is flat
+
+
+def test_roll_takes_the_full_cars_plan_from_elsewhere(monkeypatch):
+    sentinel = object()
+    monkeypatch.setattr(roll, "full_plan_step",
+                        lambda *a: (_ for _ in ()).throw(AssertionError("computed here")))
+    monkeypatch.setattr(roll, "optimise_speeds", lambda *a, **k: "half plan", raising=False)
+    full, half = roll.roll_cars(so.reference_car(), roll.roll_inputs(so.reference_car()))
+    r = roll.plan_step(full, half, so.reference_route(), half_plan="half plan",
+                       full_plan=lambda: sentinel)
+    assert r == {"full_plan": sentinel, "half_plan": "half plan"}
+
+
+def test_a_failure_does_not_wait_for_the_other_threads_step(monkeypatch):
+    """Task 3 fails while the second thread is inside a step: the failure is raised at
+    once (an interrupt ends the run now, not after that step), and the queued steps never
+    run."""
+    import threading
+
+    from suspopt.report import compute
+
+    inside, release, ran = threading.Event(), threading.Event(), []
+
+    def blocking_tasks(*_a):
+        inside.set()
+        release.wait(60)
+        ran.append("tasks 1-2")
+        return {}
+
+    def task3(*_a):
+        assert inside.wait(60)
+        raise so.SuspoptError("task 3 failed")
+
+    monkeypatch.setattr(compute, "_tasks_1_2", blocking_tasks)
+    monkeypatch.setattr(compute, "_task3", task3)
+    monkeypatch.setattr(compute, "half_car_transfer_step", lambda *_a: ran.append("transfer"))
+    try:
+        with np.testing.assert_raises_regex(so.SuspoptError, "task 3 failed"):
+            compute._compute(so.reference_car(), so.reference_route(), None, lambda: None)
+        assert not release.is_set() and ran == []   # returned while the step was running
+    finally:
+        release.set()

@@ -363,8 +363,9 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     compiling, which releases the GIL, so on two cores they overlap.
     Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
-    or is interrupted (a signal is handled here), the other stops before its next step
-    and that failure is the one raised.
+    or is interrupted (a signal is handled here), that failure is raised at once: the
+    other thread is not waited for (its current step ends on its own, computing nothing
+    that is written) and stops before its next step.
     """
     import threading
     from concurrent.futures import ThreadPoolExecutor
@@ -373,7 +374,8 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     report_grid = FrequencyGrid.uniform(0.1, 50.0, 0.01)
     box = default_design_box(vehicle.front.spring_stiffness)
     notes, stop, done = [], threading.Event(), False
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report") as pool:
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspopt-report")
+    try:
         first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
                                                             bar, stop))
         # the steps of the half-car and roll sections that need no other result, queued
@@ -385,19 +387,19 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
             roll_cars(vehicle, roll_inputs(vehicle))[0], route))
         roll = pool.submit(_unless_stopped, stop,
                            lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle))))
-        try:
-            r = _task3(vehicle, route, qc, box, bar, step, notes)
-            r["half_car"] = run_half_car(
-                vehicle, route, r["optimised_plan"], notes=notes,
-                step=lambda name: bar.update() if name is None else step(),
-                flat_ride=flat.result, transfer=transfer.result)
-            r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
-                                 step=lambda name: bar.update() if name is None else step(),
-                                 response=roll.result, full_plan=full_plan.result)
-            done = True
-        finally:
-            if not done:  # the pool waits for the other thread's current step, no more
-                stop.set()
+        r = _task3(vehicle, route, qc, box, bar, step, notes)
+        r["half_car"] = run_half_car(
+            vehicle, route, r["optimised_plan"], notes=notes,
+            step=lambda name: bar.update() if name is None else step(),
+            flat_ride=flat.result, transfer=transfer.result)
+        r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
+                             step=lambda name: bar.update() if name is None else step(),
+                             response=roll.result, full_plan=full_plan.result)
+        done = True
+    finally:
+        if not done:  # failed or interrupted: the other thread stops before its next step,
+            stop.set()  # and this one does not wait for its current step (a Ctrl-C ends now)
+        pool.shutdown(wait=done, cancel_futures=not done)
     return {**first.result(), **r}, notes
 
 
