@@ -95,3 +95,24 @@ def test_a_failure_does_not_wait_for_the_other_threads_step(monkeypatch):
         assert not release.is_set() and ran == []   # returned while the step was running
     finally:
         release.set()
+
+
+def test_a_step_the_other_thread_has_not_started_is_taken_back():
+    """:func:`suspopt.report.compute._taken`: a queued step not yet started is computed by
+    the caller (and never by the other thread); a started or finished one is waited for."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from suspopt.report.compute import _taken
+
+    release, ran = threading.Event(), []
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        busy = pool.submit(release.wait, 60)
+        queued = pool.submit(lambda: ran.append("other thread") or "there")
+        assert _taken(queued, lambda: ran.append("here") or "here") == "here"
+        release.set()
+        assert busy.result() is True
+        done = pool.submit(lambda: "finished there")
+        done.result()
+        assert _taken(done, lambda: ran.append("here again")) == "finished there"
+    assert ran == ["here"]

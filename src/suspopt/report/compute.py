@@ -8,6 +8,7 @@ that raises, or returns ``success=False``, raises :class:`SuspoptError` here
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Mapping
 
@@ -352,15 +353,25 @@ def _unless_stopped(stop, fn):
     return None if stop.is_set() else _in_float64(fn)
 
 
+def _taken(future, compute):
+    """The result of a step queued in the other thread: ``compute()`` here when that thread
+    has not started it (the future is cancelled, the other thread skips it), else the
+    future's result (waited for).  The same numbers either way: each step is
+    deterministic and shares nothing."""
+    return compute() if future.cancel() else future.result()
+
+
 def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     """Every step of the study: (results, notes).
 
-    Tasks 1-2, then the half car's transfer functions, the flat-ride study, the full car's
-    plan at the seat and the roll section's responses (the steps that need no other
-    result, in the order this thread needs them) run in a second thread beside Task 3,
-    the half car's seat plan (which needs Task 3's optimised plan) and the half car's
-    plan of the roll section: the two share no result, and most of their time is XLA
-    compiling, which releases the GIL, so on two cores they overlap.
+    Tasks 1-2 run in a second thread beside Task 3, the half car's seat plan (which needs
+    Task 3's optimised plan) and the half car's plan of the roll section.  The steps of the
+    half-car and roll sections that need no other result (the half car's transfer
+    functions, the flat-ride study, the full car's plan at the seat, the roll responses)
+    are queued behind Tasks 1-2, and this thread takes back each one the other has not
+    started when it needs it (:func:`_taken`): whichever thread is free does it, on any
+    machine and load.  Most of the time is XLA compiling, which releases the GIL, so on
+    two cores the threads overlap.
     Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
     or is interrupted (a signal is handled here), that failure is raised at once: the
@@ -379,22 +390,23 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
         first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
                                                             bar, stop))
         # the steps of the half-car and roll sections that need no other result, queued
-        # behind Tasks 1-2 (each its own future: the main thread waits for one at a time)
-        transfer = pool.submit(_unless_stopped, stop, lambda: half_car_transfer_step(vehicle))
-        flat = pool.submit(_unless_stopped, stop,
-                           lambda: flat_ride_step(study_half_car(vehicle)[0]))
-        full_plan = pool.submit(_unless_stopped, stop, lambda: full_plan_step(
-            roll_cars(vehicle, roll_inputs(vehicle))[0], route))
-        roll = pool.submit(_unless_stopped, stop,
-                           lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle))))
+        # behind Tasks 1-2 in the order this thread needs them; each is taken back and
+        # computed here when this thread needs it before the other has started it
+        shared = {"transfer": lambda: half_car_transfer_step(vehicle),
+                  "flat": lambda: flat_ride_step(study_half_car(vehicle)[0]),
+                  "full_plan": lambda: full_plan_step(
+                      roll_cars(vehicle, roll_inputs(vehicle))[0], route),
+                  "response": lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle)))}
+        queued = {k: pool.submit(_unless_stopped, stop, fn) for k, fn in shared.items()}
+        take = {k: functools.partial(_taken, queued[k], fn) for k, fn in shared.items()}
         r = _task3(vehicle, route, qc, box, bar, step, notes)
         r["half_car"] = run_half_car(
             vehicle, route, r["optimised_plan"], notes=notes,
             step=lambda name: bar.update() if name is None else step(),
-            flat_ride=flat.result, transfer=transfer.result)
+            flat_ride=take["flat"], transfer=take["transfer"])
         r["roll"] = run_roll(vehicle, route, half_plan=r["half_car"].seat_plan,
                              step=lambda name: bar.update() if name is None else step(),
-                             response=roll.result, full_plan=full_plan.result)
+                             response=take["response"], full_plan=take["full_plan"])
         done = True
     finally:
         if not done:  # failed or interrupted: the other thread stops before its next step,
