@@ -97,22 +97,37 @@ def test_a_failure_does_not_wait_for_the_other_threads_step(monkeypatch):
         release.set()
 
 
-def test_a_step_the_other_thread_has_not_started_is_taken_back():
-    """:func:`suspopt.report.compute._taken`: a queued step not yet started is computed by
-    the caller (and never by the other thread); a started or finished one is waited for."""
+def test_steps_the_other_thread_has_not_started_are_taken_back():
+    """:class:`suspopt.report.compute._Shared`: a queued step not yet started is computed
+    by the caller (never by the other thread); while the other thread is inside the step
+    asked for, the caller computes the steps not started (the last first), then waits."""
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    from suspopt.report.compute import _taken
+    from suspopt.report.compute import _Shared
 
-    release, ran = threading.Event(), []
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        busy = pool.submit(release.wait, 60)
-        queued = pool.submit(lambda: ran.append("other thread") or "there")
-        assert _taken(queued, lambda: ran.append("here") or "here") == "here"
-        release.set()
+    inside, release, ran = threading.Event(), threading.Event(), []
+
+    def step(name):
+        def run():
+            ran.append((name, threading.current_thread().name[:5]))
+            if name == "a":                 # the other thread stays inside "a" ...
+                inside.set()
+                assert release.wait(60)
+            if name == "b":                 # ... until the caller has computed "b"
+                release.set()
+            return name.upper()
+        return run
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="other") as pool:
+        busy = pool.submit(inside.wait, 60)
+        first = _Shared(pool, threading.Event(), {"x": step("x")})
+        assert first.get("x") == "X" and ran == [("x", "MainT")]  # not started: taken here
+        inside.set()
         assert busy.result() is True
-        done = pool.submit(lambda: "finished there")
-        done.result()
-        assert _taken(done, lambda: ran.append("here again")) == "finished there"
-    assert ran == ["here"]
+        inside.clear()
+        shared = _Shared(pool, threading.Event(), {k: step(k) for k in "abc"})
+        assert inside.wait(60)
+        assert shared.get("a") == "A"
+        assert [shared.get(k) for k in "bc"] == ["B", "C"]
+    assert ran == [("x", "MainT"), ("a", "other"), ("c", "MainT"), ("b", "MainT")]

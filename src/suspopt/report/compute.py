@@ -353,12 +353,38 @@ def _unless_stopped(stop, fn):
     return None if stop.is_set() else _in_float64(fn)
 
 
-def _taken(future, compute):
-    """The result of a step queued in the other thread: ``compute()`` here when that thread
-    has not started it (the future is cancelled, the other thread skips it), else the
-    future's result (waited for).  The same numbers either way: each step is
-    deterministic and shares nothing."""
-    return compute() if future.cancel() else future.result()
+class _Shared:
+    """Steps queued in the other thread (``pool``) that this thread may take back.
+
+    ``steps``: name -> function, in the order this thread needs them (the other thread
+    runs them in that order).  :meth:`get` returns a step's result: computed here when the
+    other thread has not started it (its future is cancelled, the other thread skips it);
+    while the other thread is inside it, this thread computes the last step the other
+    has not started, then asks again.  The same numbers whoever computes a step: each is
+    deterministic and they share nothing."""
+
+    def __init__(self, pool, stop, steps: dict):
+        self.steps = dict(steps)
+        self.futures = {k: pool.submit(_unless_stopped, stop, fn) for k, fn in steps.items()}
+        self.results = {}
+
+    def get(self, name: str):
+        while name not in self.results:
+            future = self.futures[name]
+            if future.cancel():
+                self.results[name] = self.steps[name]()
+            elif future.done() or not self._help(name):
+                return future.result()
+        return self.results[name]
+
+    def _help(self, name: str) -> bool:
+        """Compute here the last step (not ``name``) the other thread has not started;
+        False when there is none."""
+        for k in reversed(self.futures):
+            if k != name and k not in self.results and self.futures[k].cancel():
+                self.results[k] = self.steps[k]()
+                return True
+        return False
 
 
 def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
@@ -368,9 +394,9 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
     Task 3's optimised plan) and the half car's plan of the roll section.  The steps of the
     half-car and roll sections that need no other result (the half car's transfer
     functions, the flat-ride study, the full car's plan at the seat, the roll responses)
-    are queued behind Tasks 1-2, and this thread takes back each one the other has not
-    started when it needs it (:func:`_taken`): whichever thread is free does it, on any
-    machine and load.  Most of the time is XLA compiling, which releases the GIL, so on
+    are queued behind Tasks 1-2, and this thread takes back those the other has not
+    started (:class:`_Shared`): whichever thread is free does a step, on any machine and
+    load.  Most of the time is XLA compiling, which releases the GIL, so on
     two cores the threads overlap.
     Each step's numbers are those of a sequential run (each kernel is deterministic); the notes
     keep the sequential order (Task 3's, then the half car's).  Where this thread fails
@@ -390,15 +416,14 @@ def _compute(vehicle, route, bar, step) -> tuple[dict, list]:
         first = pool.submit(_in_float64, lambda: _tasks_1_2(vehicle, qc, report_grid, box,
                                                             bar, stop))
         # the steps of the half-car and roll sections that need no other result, queued
-        # behind Tasks 1-2 in the order this thread needs them; each is taken back and
-        # computed here when this thread needs it before the other has started it
-        shared = {"transfer": lambda: half_car_transfer_step(vehicle),
-                  "flat": lambda: flat_ride_step(study_half_car(vehicle)[0]),
-                  "full_plan": lambda: full_plan_step(
-                      roll_cars(vehicle, roll_inputs(vehicle))[0], route),
-                  "response": lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle)))}
-        queued = {k: pool.submit(_unless_stopped, stop, fn) for k, fn in shared.items()}
-        take = {k: functools.partial(_taken, queued[k], fn) for k, fn in shared.items()}
+        # behind Tasks 1-2 in the order this thread needs them (_Shared)
+        shared = _Shared(pool, stop, {
+            "transfer": lambda: half_car_transfer_step(vehicle),
+            "flat": lambda: flat_ride_step(study_half_car(vehicle)[0]),
+            "full_plan": lambda: full_plan_step(roll_cars(vehicle, roll_inputs(vehicle))[0],
+                                                route),
+            "response": lambda: response_step(*roll_cars(vehicle, roll_inputs(vehicle)))})
+        take = {k: functools.partial(shared.get, k) for k in shared.steps}
         r = _task3(vehicle, route, qc, box, bar, step, notes)
         r["half_car"] = run_half_car(
             vehicle, route, r["optimised_plan"], notes=notes,
