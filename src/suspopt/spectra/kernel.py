@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 import math
+import types
 import warnings
 
 import numpy as np
@@ -69,8 +70,9 @@ from .grid import (
     rule_on_cuts,
 )
 from .peaks import peak_gap_counts, resolvable_half_widths
-from .poles import quarter_car_delta, quarter_car_undamped, quartic_modes
+from .poles import mode_estimates, quarter_car_delta, quarter_car_undamped, quartic_modes
 from .registry import register_fast_path, weighting_per_output
+from .rule_batches import design_loop, evaluate_on_rules, road_rows
 
 __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
@@ -270,33 +272,6 @@ def batch_shape(qc: QuarterCar, road, speed, name: str = "qc") -> tuple:
 
 
 # --------------------------------------------------------------------------- convergence checks
-def mode_estimates(qc, xp=np):
-    """Uncoupled bounce and wheel-hop modes: ((omega_b, zeta_b), (omega_h, zeta_h)) [rad/s, -].
-
-    The report's Eqs. 23-24 for the frequencies, with the damping of each
-    uncoupled oscillator: bounce is m_s on the suspension (c_s, d_s) in series
-    with the tyre (c_t, d_t), whose effective damping for light damping is
-    d_b = d_s (c_t / (c_s + c_t))^2 + d_t (c_s / (c_s + c_t))^2; hop is m_u on
-    both in parallel::
-
-        omega_b = sqrt(k_b / m_s), k_b = c_s c_t / (c_s + c_t),  zeta_b = d_b / (2 sqrt(k_b m_s))
-        omega_h = sqrt((c_s + c_t) / m_u),  zeta_h = (d_s + d_t) / (2 sqrt((c_s + c_t) m_u))
-
-    Array-library agnostic (``xp`` is numpy or jax.numpy); broadcasts the fields.
-    Estimates only: the resolution checks use the exact modes (:mod:`suspopt.spectra.poles`),
-    since coupling moves them far (a 1e6 Ns/m damper: bounce zeta 0.0047 exactly,
-    estimate 105).
-    """
-    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
-    c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
-    c = c_s + c_t
-    k_b = c_s * c_t / c
-    d_b = d_s * (c_t / c) ** 2 + d_t * (c_s / c) ** 2
-    bounce = (xp.sqrt(k_b / m_s), d_b / (2 * xp.sqrt(k_b * m_s)))
-    hop = (xp.sqrt(c / m_u), (d_s + d_t) / (2 * xp.sqrt(c * m_u)))
-    return bounce, hop
-
-
 #: Relative margin [-] of the in-kernel flags (:func:`unresolved_designs`): a mode within it
 #: of a band edge or of the peak criterion is flagged, and then classified on the host from
 #: the eigenvalues (:func:`resolve_flagged`), so rounding in either never loses a peak.
@@ -350,15 +325,13 @@ def unresolved_designs(qc, log_omega, band_omega, xp=np, widths=None):
 UNDAMPED_RATIO = 1e-9
 
 
-def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
-    """(kind, why) for one flagged design (field -> value) from its exact modes
+def _classify(p: dict, grid: FrequencyGrid, m: dict) -> tuple[str, str]:
+    """(kind, why) for one flagged design (field -> value) from its exact modes ``m``
     (:func:`~suspopt.models.quarter_car.modes`, the eigenvalues): kind "outside", "undamped",
     "unresolved" or "resolved" (the in-kernel flag's margin; the rule's value stands)
     (see :func:`resolve_flagged`)."""
-    qc = QuarterCar(**p)
     lo, hi = grid.band
-    m = modes(qc)
-    undamped = [w / (2 * np.pi) for w in quarter_car_undamped(qc)]
+    undamped = [w / (2 * np.pi) for w in quarter_car_undamped(types.SimpleNamespace(**p))]
     for mode, f_0 in zip(("bounce", "hop"), undamped, strict=True):
         f, zeta = m[mode]["natural_hz"], m[mode]["damping_ratio"]
         if not lo <= f_0 <= hi or (zeta < 1.0 and not lo <= f <= hi):
@@ -369,7 +342,7 @@ def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
                 "misses its peak and underestimates the rms (travel about 2x for a bounce "
                 "below 0.1 Hz); widen the band, e.g. grid=FrequencyGrid.default(0, math.inf), "
                 "or give a stiffer spring")
-    exact = _exact_modes(qc, grid)
+    exact = _exact_modes(m, grid)
     if any(z < UNDAMPED_RATIO for _, z in exact):
         return "undamped", (
             f"damping = {p['damping']:g} Ns/m and tyre_damping = {p['tyre_damping']:g} Ns/m: "
@@ -387,9 +360,9 @@ def _classify(p: dict, grid: FrequencyGrid) -> tuple[str, str]:
         "refined there) or more damping on that mode")
 
 
-def _exact_modes(qc: QuarterCar, grid: FrequencyGrid) -> list[tuple[float, float]]:
-    """(omega_n [rad/s], zeta [-]) of the exact modes of one design inside the band."""
-    m = modes(qc)
+def _exact_modes(m: dict, grid: FrequencyGrid) -> list[tuple[float, float]]:
+    """(omega_n [rad/s], zeta [-]) of one design's exact modes ``m`` (:func:`~suspopt.models.
+    quarter_car.modes`) inside the band."""
     lo, hi = grid.band
     return [(2 * np.pi * m[k]["natural_hz"], max(m[k]["damping_ratio"], 0.0))
             for k in ("bounce", "hop") if lo <= m[k]["natural_hz"] <= hi]
@@ -406,28 +379,35 @@ def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
     O(log(1/zeta)) panels; padded with zero-weight nodes to a power of two
     (few compiled shapes).
     """
+    return _refined_rule(modes(qc), grid)
+
+
+def _refined_rule(m: dict, grid: FrequencyGrid) -> FrequencyGrid:
+    """:func:`refined_grid` of a design of modes ``m``."""
     lo, hi = np.log(2 * np.pi * np.array(grid.band))
     cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
     cuts += [graded_cuts(np.log(omega_n), zeta, hi - lo, UNDAMPED_RATIO)
-             for omega_n, zeta in _exact_modes(qc, grid)]
+             for omega_n, zeta in _exact_modes(m, grid)]
     return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
 
 
-def _flagged_values(p, grid, road, speed, outputs, weighting) -> list[float] | None:
-    """Mean squares of one flagged design: refined, inf (undamped), SuspoptError, or None
-    where the exact modes show the rule resolves it (its value stands)."""
-    kind, why = _classify(p, grid)
+def _flagged_rule(p, m, grid, n_outputs):
+    """One flagged design (fields ``p``, modes ``m``): its refined rule, its mean squares
+    (inf where undamped), SuspoptError, or None where the exact modes show the rule
+    resolves it (its value stands)."""
+    kind, why = _classify(p, grid, m)
     if kind == "resolved":
         return None
     if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
         raise SuspoptError(why)
     if kind == "undamped":
         warnings.warn(f"infinite mean square: {why}", SuspoptWarning, stacklevel=4)
-        return [math.inf] * len(outputs)
-    qc = QuarterCar(**p)
-    g = refined_grid(qc, grid)
-    return [float(v) for v in mean_squares(qc, road, speed, jnp.asarray(g.omega),
-                                           jnp.asarray(g.weights), outputs, weighting)]
+        return [math.inf] * n_outputs
+    return _refined_rule(m, grid)
+
+
+#: :func:`mean_squares` of designs each on its own rule (:mod:`~suspopt.spectra.rule_batches`).
+_refined_mean_squares = design_loop(mean_squares, ("outputs", "weighting"))
 
 
 @functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
@@ -476,24 +456,54 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
     fields = {n: np.broadcast_to(np.asarray(getattr(qc, n), dtype=np.float64), shape).ravel()
               for n in QuarterCar.field_names()}
-    speeds = np.broadcast_to(speed, shape).ravel()
-    leaves = jax.tree_util.tree_leaves(road) if road_batch_shape(road) != () else None
-    for k in np.flatnonzero(bad):
+    flagged = np.flatnonzero(bad)
+    found = modes(QuarterCar(**{n: v[flagged] for n, v in fields.items()}))  # one eigvals call
+    refine, rules = [], []
+    for i, k in enumerate(flagged):
         p = {n: float(v[k]) for n, v in fields.items()}
-        road_k = road if leaves is None else jax.tree_util.tree_map(
-            lambda leaf, k=k: np.broadcast_to(np.asarray(leaf), shape).ravel()[k], road)
+        m = {mode: {key: float(x[i]) for key, x in d.items()} for mode, d in found.items()}
         try:
-            got = _flagged_values(p, grid, road_k, float(speeds[k]), outputs, weighting)
+            got = _flagged_rule(p, m, grid, len(outputs))
         except SuspoptError as e:
             at = tuple(int(i) for i in np.unravel_index(k, shape))
             where = "" if shape == () else (f"design {at} of the batch "
                                             f"({int(bad.sum())} of {bad.size} flagged): ")
             raise SuspoptError(where + str(e)) from None
-        if got is None:
-            continue
+        if isinstance(got, FrequencyGrid):
+            refine.append(k)
+            rules.append(got)
+        elif got is not None:
+            for v, g in zip(values, got, strict=True):
+                v.reshape(-1)[k] = g
+    refined = _refined_values(fields, road, speed, outputs, weighting, shape, refine, rules)
+    for k, got in zip(refine, refined, strict=True):
         for v, g in zip(values, got, strict=True):
             v.reshape(-1)[k] = g
     return values
+
+
+def _refined_values(fields, road, speed, outputs, weighting, shape, refine, rules) -> list:
+    """Mean squares of the designs ``refine`` (flat indices of ``shape``; ``fields`` flat)
+    each on its rule of ``rules`` (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`:
+    bit for bit those of one design a call)."""
+    speeds = np.broadcast_to(speed, shape).ravel()
+    batched = road_batch_shape(road) != ()
+
+    def one(i, omega, weights):
+        k = refine[i]
+        road_k = road if not batched else jax.tree_util.tree_map(
+            lambda leaf: np.broadcast_to(np.asarray(leaf), shape).ravel()[k], road)
+        return mean_squares(QuarterCar(**{n: float(v[k]) for n, v in fields.items()}), road_k,
+                            float(speeds[k]), jnp.asarray(omega), jnp.asarray(weights),
+                            outputs, weighting)
+
+    def chunk(rows, omega, weights, count):
+        ks = np.asarray(refine)[rows]
+        return _refined_mean_squares(QuarterCar(**{n: v[ks] for n, v in fields.items()}),
+                                     speeds[ks].astype(float), *road_rows(road, batched, shape, ks),
+                                     omega, weights, count, outputs=outputs, weighting=weighting)
+
+    return evaluate_on_rules([(g.omega, g.weights) for g in rules], one, chunk)
 
 
 #: Probe frequencies [rad/s] for the asymptotic slopes of an integrand at f -> 0 and f -> inf.

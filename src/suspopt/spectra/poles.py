@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["quarter_car_delta", "quartic_modes", "modes_of_poles", "quarter_car_undamped",
+           "mode_estimates",
            "FACTOR_TOLERANCE"]
 
 #: Largest componentwise backward error [-] of a factorisation that :func:`quartic_modes`
@@ -57,6 +58,33 @@ def quarter_car_delta(qc) -> tuple:
     big = m_s + m_u
     return (c_s * c_t, c_t * d_s + d_t * c_s, big * c_s + m_s * c_t + d_s * d_t,
             big * d_s + m_s * d_t, m_s * m_u)
+
+
+def mode_estimates(qc, xp=np):
+    """Uncoupled bounce and wheel-hop modes: ((omega_b, zeta_b), (omega_h, zeta_h)) [rad/s, -].
+
+    The report's Eqs. 23-24 for the frequencies, with the damping of each
+    uncoupled oscillator: bounce is m_s on the suspension (c_s, d_s) in series
+    with the tyre (c_t, d_t), whose effective damping for light damping is
+    d_b = d_s (c_t / (c_s + c_t))^2 + d_t (c_s / (c_s + c_t))^2; hop is m_u on
+    both in parallel::
+
+        omega_b = sqrt(k_b / m_s), k_b = c_s c_t / (c_s + c_t),  zeta_b = d_b / (2 sqrt(k_b m_s))
+        omega_h = sqrt((c_s + c_t) / m_u),  zeta_h = (d_s + d_t) / (2 sqrt((c_s + c_t) m_u))
+
+    Array-library agnostic (``xp`` is numpy or jax.numpy); broadcasts the fields.
+    Estimates only: the resolution checks use the exact modes (:mod:`suspopt.spectra.poles`),
+    since coupling moves them far (a 1e6 Ns/m damper: bounce zeta 0.0047 exactly,
+    estimate 105).
+    """
+    m_s, m_u = qc.sprung_mass, qc.unsprung_mass
+    c_s, d_s, c_t, d_t = qc.spring_stiffness, qc.damping, qc.tyre_stiffness, qc.tyre_damping
+    c = c_s + c_t
+    k_b = c_s * c_t / c
+    d_b = d_s * (c_t / c) ** 2 + d_t * (c_s / c) ** 2
+    bounce = (xp.sqrt(k_b / m_s), d_b / (2 * xp.sqrt(k_b * m_s)))
+    hop = (xp.sqrt(c / m_u), (d_s + d_t) / (2 * xp.sqrt(c * m_u)))
+    return bounce, hop
 
 
 def quarter_car_undamped(qc, xp=np) -> tuple:

@@ -68,9 +68,10 @@ from .grid import (
     max_delay,
     round_delay_up,
 )
-from .kernel import batch_shape, check_speed, rms_of
+from .kernel import batch_shape, check_speed, rms_of, road_batch_shape
 from .polynomial_resolution import resolve_flagged
 from .registry import normalise_weighting, register_polynomial_path
+from .rule_batches import design_loop, evaluate_on_rules, pick_design, road_rows
 
 __all__ = ["delay_grid", "half_car_grid", "polynomial_mean_squares", "mean_square", "rms",
            "response_psd", "frequency_response", "seat_exposure", "SeatExposure",
@@ -361,6 +362,40 @@ def _evaluate(model, road, speed, weightings, grid, coeffs):
     return _sums_jit(coeffs, lag, road, speed, omega, weights, weightings)
 
 
+def _loop_sums(model, road, speed, omega, weights, weightings):
+    coefficients, lag = model
+    return _sums(coefficients, lag, road, speed, omega, weights, weightings)
+
+
+#: :func:`_sums` of designs each on its own rule (:mod:`~suspopt.spectra.rule_batches`).
+_refined_sums = design_loop(_loop_sums, "weightings")
+
+
+def _refined(model, road, shape, weightings, outputs, rows, models, speeds, rules) -> list:
+    """Mean squares of the designs ``rows`` (flat indices of ``shape``; ``models`` their
+    fields (F, 1), ``speeds`` (F,)) each on its rule of ``rules``
+    (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`): bit for bit those of one
+    design a call, coefficients included (numpy's products of a (F, 1, K) stack are one
+    vector-matrix product a design, as for one design alone; tests/test_rule_batches.py)."""
+    coeffs = jax.tree_util.tree_map(lambda c: c[:, 0], coefficients(models, outputs))
+    lag = tuple(np.broadcast_to(np.asarray(x, dtype=np.float64), (len(rows), 1))[:, 0]
+                for x in lags(models))
+    batched = road_batch_shape(road) != ()
+
+    def one(i, omega, weights):
+        picks = jax.tree_util.tree_map(lambda c: c[i], coeffs)
+        return _sums_jit(picks, tuple(np.asarray(x[i]) for x in lag),
+                         pick_design(road, shape, rows[i]), float(speeds[i]), omega, weights,
+                         weightings)
+
+    def chunk(sub, omega, weights, count):
+        picks = jax.tree_util.tree_map(lambda c: c[sub], (coeffs, lag))
+        return _refined_sums(picks, speeds[sub], *road_rows(road, batched, shape, rows[sub]),
+                             omega, weights, count, weightings=weightings)
+
+    return evaluate_on_rules([padded_rule(r) for r in rules], one, chunk)
+
+
 # --------------------------------------------------------------------------- entry points
 @x64
 def mean_square(model, road, speed, output, grid=None, weighting=None):
@@ -374,9 +409,8 @@ def mean_square(model, road, speed, output, grid=None, weighting=None):
     coeffs = coefficients(model, outputs)
     values = _evaluate(model, road, speed, weightings, g, coeffs)
 
-    def refined(model_j, road_j, v_j, grid_j):
-        return [float(x) for x in _evaluate(model_j, road_j, v_j, weightings, grid_j,
-                                            coefficients(model_j, outputs))]
+    def refined(rows, models, speeds, rules):
+        return _refined(model, road, shape, weightings, outputs, rows, models, speeds, rules)
 
     values = resolve_flagged(model, road, speed, outputs, g, coeffs[0][0],
                              [np.asarray(v) for v in values], shape, refined)

@@ -41,6 +41,7 @@ from ..models.closed_forms import polynomials_of
 from .grid import FrequencyGrid
 from .kernel import UNDAMPED_RATIO
 from .resolution import pole_flags, refined_rule, undamped_frequencies_of
+from .rule_batches import pick_design, pick_rows
 
 __all__ = ["pole_estimates", "flagged_designs", "refined_delay_grid", "resolve_flagged",
            "undamped_frequencies"]
@@ -135,7 +136,7 @@ def _outside_message(f: dict, shape, grid: FrequencyGrid, model) -> str:
     where = "" if outside.size == 1 else f"design {at} of the batch ({int(outside.sum())} " \
                                          f"of {outside.size}): "
     hooks = polynomials_of(model)
-    named = ", ".join(f"{n} = {_pick(getattr(model, n), shape, j):g} {u}"
+    named = ", ".join(f"{n} = {pick_design(getattr(model, n), shape, j):g} {u}"
                       for n, u in hooks.summary_fields)
     return (f"{where}{hooks.label}{f' ({named})' if named else ''} has {what}, which lies "
             f"outside the band {lo:g}-{hi:g} Hz and {hooks.outside_advice.format(hi=hi)}")
@@ -154,18 +155,14 @@ def refined_delay_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyG
     return refined_rule(pole_estimates(delta_one), tau, grid)
 
 
-def _pick(tree, shape, j):
-    """Element ``j`` (flat index of the batch ``shape``) of every leaf of ``tree``."""
-    return jax.tree_util.tree_map(
-        lambda leaf: float(np.broadcast_to(np.asarray(leaf, dtype=float), shape).ravel()[j]),
-        tree)
-
-
 def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
     """Mean squares ``values`` (one array per output, batch ``shape``) with the flagged
     designs replaced (module docstring): SuspoptError where a mode lies outside the
-    band, inf with a RuntimeWarning where undamped, ``evaluate(model_j, road_j, v_j,
-    refined_grid)`` -> mean squares where unresolved."""
+    band, inf with a RuntimeWarning where undamped, ``evaluate(rows, models, speeds,
+    rules)`` -> mean squares (one list a design) where unresolved: ``rows`` the designs'
+    flat indices, ``models`` the model with fields (F, 1) (one row a design), ``speeds``
+    (F,) [m/s] and ``rules`` one rule a design (:func:`refined_delay_grid`: the poles
+    of each design's Delta, one eigvals call for all)."""
     f = _flags(delta, grid, model)
     if f["outside"].any():
         raise SuspoptError(_outside_message(f, shape, grid, model))
@@ -175,21 +172,25 @@ def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, eva
     undamped = np.broadcast_to(undamped, shape).ravel()
     sharp = np.broadcast_to(sharp, shape).ravel()
     values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
+    hooks = polynomials_of(model)
     if undamped.any():
-        hooks = polynomials_of(model)
         warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
                       f"{hooks.designs} have a resonance in the band with no damping (damping "
                       f"ratio below {UNDAMPED_RATIO:g}); {hooks.damping_advice}",
                       SuspoptWarning, stacklevel=4)
-    delta_flat = np.broadcast_to(delta, shape + delta.shape[-1:]).reshape(-1, delta.shape[-1])
-    for j in np.flatnonzero(undamped | sharp):
-        got = [math.inf] * len(outputs)
-        if sharp[j]:
-            model_j = _pick(model, shape, j)
-            v_j = float(np.broadcast_to(speed, shape).ravel()[j])
-            tau = max(float(x) for x in polynomials_of(model).lags(model_j)) / v_j
-            got = evaluate(model_j, _pick(road, shape, j), v_j,
-                           refined_delay_grid(delta_flat[j], tau, grid))
-        for v, g in zip(values, got, strict=True):
-            v.reshape(-1)[j] = g
+    for v in values:
+        v.reshape(-1)[undamped] = math.inf
+    rows = np.flatnonzero(sharp)
+    if rows.size:
+        models = jax.tree_util.tree_map(lambda leaf: leaf[:, None], pick_rows(model, shape, rows))
+        speeds = pick_rows(speed, shape, rows)
+        lag = [np.broadcast_to(np.asarray(x, dtype=np.float64), (rows.size, 1))[:, 0]
+               for x in hooks.lags(models)]
+        delta_flat = np.broadcast_to(delta, shape + delta.shape[-1:]).reshape(-1, delta.shape[-1])
+        omega_n, zeta = pole_estimates(delta_flat[rows])  # one eigvals call, a design a row
+        rules = [refined_rule((omega_n[i], zeta[i]), max(float(x[i]) for x in lag) / speeds[i],
+                              grid) for i in range(rows.size)]
+        for j, got in zip(rows, evaluate(rows, models, speeds, rules), strict=True):
+            for v, g in zip(values, got, strict=True):
+                v.reshape(-1)[j] = g
     return values
