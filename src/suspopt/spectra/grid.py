@@ -386,13 +386,23 @@ def graded_cuts(u_n: float, zeta: float, width: float, floor: float) -> np.ndarr
     return u_n + np.concatenate([-steps, steps])
 
 
+@functools.cache
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """numpy's Gauss-Legendre nodes and weights of ``n`` points (read-only, computed once:
+    each call solves an eigenvalue problem, ~0.1 ms, once per refined rule before)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
 def rule_on_cuts(cuts, band, name: str) -> FrequencyGrid:
     """Gauss-Legendre (16 nodes a panel) on the panels between the sorted unique ``cuts``
     in u = ln omega [ln(rad/s)] (clipped to ``band`` [Hz]), padded with zero-weight
     nodes to a power of two (>= 256; few compiled shapes); ``name`` + the node count."""
     lo, hi = np.log(2 * np.pi * np.asarray(band, dtype=float))
     u = np.unique(np.clip(np.concatenate([np.ravel(c) for c in cuts]), lo, hi))
-    x, wx = np.polynomial.legendre.leggauss(16)
+    x, wx = _gauss_legendre(16)
     half, mid = 0.5 * np.diff(u)[:, None], 0.5 * (u[1:] + u[:-1])[:, None]
     omega = np.exp((mid + half * x[None, :]).ravel())
     weights = (half * wx[None, :]).ravel() * omega
