@@ -371,15 +371,14 @@ def _loop_sums(model, road, speed, omega, weights, weightings):
 _refined_sums = design_loop(_loop_sums, "weightings")
 
 
-def _refined(model, road, shape, weightings, outputs, rows, models, speeds, rules) -> list:
+def _refined(road, shape, weightings, outputs, rows, models, speeds, lag, rules) -> list:
     """Mean squares of the designs ``rows`` (flat indices of ``shape``; ``models`` their
-    fields (F, 1), ``speeds`` (F,)) each on its rule of ``rules``
+    fields (F, 1), ``speeds`` (F,), ``lag`` their lags (F,)) each on its rule of ``rules``
     (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`): bit for bit those of one
     design a call, coefficients included (numpy's products of a (F, 1, K) stack are one
     vector-matrix product a design, as for one design alone; tests/test_rule_batches.py)."""
     coeffs = jax.tree_util.tree_map(lambda c: c[:, 0], coefficients(models, outputs))
-    lag = tuple(np.broadcast_to(np.asarray(x, dtype=np.float64), (len(rows), 1))[:, 0]
-                for x in lags(models))
+    lag = tuple(lag)
     batched = road_batch_shape(road) != ()
 
     def one(i, omega, weights):
@@ -409,8 +408,8 @@ def mean_square(model, road, speed, output, grid=None, weighting=None):
     coeffs = coefficients(model, outputs)
     values = _evaluate(model, road, speed, weightings, g, coeffs)
 
-    def refined(rows, models, speeds, rules):
-        return _refined(model, road, shape, weightings, outputs, rows, models, speeds, rules)
+    def refined(rows, models, speeds, lag, rules):
+        return _refined(road, shape, weightings, outputs, rows, models, speeds, lag, rules)
 
     values = resolve_flagged(model, road, speed, outputs, g, coeffs[0][0],
                              [np.asarray(v) for v in values], shape, refined)

@@ -158,11 +158,12 @@ def refined_delay_grid(delta_one, tau: float, grid: FrequencyGrid) -> FrequencyG
 def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, evaluate) -> list:
     """Mean squares ``values`` (one array per output, batch ``shape``) with the flagged
     designs replaced (module docstring): SuspoptError where a mode lies outside the
-    band, inf with a RuntimeWarning where undamped, ``evaluate(rows, models, speeds,
+    band, inf with a RuntimeWarning where undamped, ``evaluate(rows, models, speeds, lag,
     rules)`` -> mean squares (one list a design) where unresolved: ``rows`` the designs'
     flat indices, ``models`` the model with fields (F, 1) (one row a design), ``speeds``
-    (F,) [m/s] and ``rules`` one rule a design (:func:`refined_delay_grid`: the poles
-    of each design's Delta, one eigvals call for all)."""
+    (F,) [m/s], ``lag`` the inputs' lags [m] (arrays (F,)) and ``rules`` one rule a
+    design (:func:`refined_delay_grid`: the poles of each design's Delta, one eigvals
+    call for all)."""
     f = _flags(delta, grid, model)
     if f["outside"].any():
         raise SuspoptError(_outside_message(f, shape, grid, model))
@@ -190,7 +191,7 @@ def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, eva
         omega_n, zeta = pole_estimates(delta_flat[rows])  # one eigvals call, a design a row
         rules = [refined_rule((omega_n[i], zeta[i]), max(float(x[i]) for x in lag) / speeds[i],
                               grid) for i in range(rows.size)]
-        for j, got in zip(rows, evaluate(rows, models, speeds, rules), strict=True):
+        for j, got in zip(rows, evaluate(rows, models, speeds, lag, rules), strict=True):
             for v, g in zip(values, got, strict=True):
                 v.reshape(-1)[j] = g
     return values
