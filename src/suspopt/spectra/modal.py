@@ -343,20 +343,19 @@ def _free_by_eig(m: Matrices):
 
 
 def _checks(m: Matrices, tf):
-    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) and of
-    det(x I - M^-1 K) (:func:`~suspopt.spectra.poles.polynomial_roots`) where ``tf`` (the
-    transfer polynomials) is given, else (or where a factorisation is not trusted, for the
-    whole batch: ``lax.cond``) the eigenvalues of A and of L^-1 K L^-T."""
+    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s)
+    (:func:`~suspopt.spectra.poles.polynomial_roots`) where ``tf`` (the transfer
+    polynomials) is given, else (or where a factorisation is not trusted, for the whole
+    batch: ``lax.cond``) the eigenvalues of A; the undamped natural frequencies from the
+    eigenvalues of L^-1 K L^-T (:func:`_free_by_eig`: they only say whether the band holds
+    the modes, :func:`suspopt.spectra.resolution.pole_flags`, so they need no second
+    root-finding loop of det(x I - M^-1 K), whose compile cost more than this one)."""
     if tf is None:
         return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
     lam, ok = polynomial_roots(tf.p)
     lam = jax.lax.cond(jnp.all(ok), lambda: lam,
                        lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
-    x, ok_x = polynomial_roots(transfer.undamped_polynomial(m))
-    free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
-    free = jax.lax.cond(jnp.all(ok_x), lambda: free,
-                        lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))
-    return lam, free
+    return lam, _free_by_eig(m)
 
 
 @jax.jit
@@ -409,18 +408,24 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     e.g. (..., C, 1, N) (:func:`track_coherence` with axes added).  A kernel (call inside
     ``@x64``): the output names become index arrays of the one jitted
     :func:`_column_kernel`, compiled per model structure, shapes and number of outputs
-    (not per choice of outputs).
+    (not per choice of outputs); the checks are the separately jitted
+    :func:`exact_poles` kernel, compiled per model structure and batch shape only (one
+    compile for every rule, column set and outputs, and for :func:`exact_poles`' own
+    calls; the same numbers as inside one kernel: p(s) does not depend on the outputs).
     """
     names = model.output_names
     unique = tuple(dict.fromkeys(outputs))         # an output weighted twice: one response
     idx = np.asarray([names.index(k) for k in unique], dtype=np.int32)
     pick = None if unique == tuple(outputs) else \
         np.asarray([unique.index(k) for k in outputs], dtype=np.int32)
-    return _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, checks)
+    out = _column_kernel(model, tau, omega, q, coherence, idx, pick, paired)
+    if not checks:
+        return out, None, None
+    return (out,) + _exact_poles(model)
 
 
-@functools.partial(jax.jit, static_argnames=("paired", "checks"))
-def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, checks):
+@functools.partial(jax.jit, static_argnames=("paired",))
+def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired):
     """:func:`column_mean_squares` with the outputs as indices ``idx`` (unique, into the
     model's outputs) and ``pick`` (into ``idx``, one per requested output; None: ``idx``
     itself), both traced."""
@@ -443,9 +448,7 @@ def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, checks):
         inv = inv[..., None, :, :] if tf is not None else inv
         power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., C, O, N)
         out = jnp.sum(power * q, axis=-1)
-    if not checks:
-        return out, None, None
-    return (out,) + _checks(m, tf)
+    return out
 
 
 #: compiled variants of the kernel (tests: a padded batch reuses the compile)

@@ -204,16 +204,25 @@ _EPS = float(np.finfo(np.float64).eps)
 _LANES = 64
 
 
-def _monic_product(z, xp):
-    """Ascending coefficients (..., N + 1) of prod_k (t - z_k) of the roots z (..., N)."""
-    out = [xp.ones(z.shape[:-1], dtype=z.dtype)]
-    for k in range(z.shape[-1]):
-        zk = z[..., k]
-        nxt = [-zk * out[0]]
-        nxt += [out[i - 1] - zk * out[i] for i in range(1, len(out))]
-        nxt.append(out[-1])
-        out = nxt
-    return xp.stack(out, axis=-1)
+def _monic_product(z):
+    """Ascending coefficients (..., N + 1) of prod_k (t - z_k) of the roots z (..., N) (jax).
+
+    One multiplication by (t - z_k) a step of a ``fori_loop``, c <- shift(c) - z_k c on
+    the fixed-length coefficient array (its trailing zeros keep the degree), so one
+    loop body is compiled whatever N (unrolled, N^2 / 2 complex products: measured,
+    :func:`polynomial_roots` of degree 10 compiled in 1.6 s CPU that way, 0.8 s this
+    way; degree 6 about the same).  Only ``ok`` reads it: the roots are unchanged."""
+    import jax
+    import jax.numpy as jnp
+
+    big = z.shape[-1]
+    start = jnp.zeros(z.shape[:-1] + (big + 1,), z.dtype).at[..., 0].set(1.0)
+
+    def times(k, c):
+        zk = jax.lax.dynamic_index_in_dim(z, k, axis=-1)                    # (..., 1)
+        return jnp.concatenate([jnp.zeros_like(c[..., :1]), c[..., :-1]], axis=-1) - zk * c
+
+    return jax.lax.fori_loop(0, big, times, start)
 
 
 def polynomial_roots(coeffs):
@@ -292,7 +301,7 @@ def polynomial_roots(coeffs):
     (zr, zi), _live, _count = jax.lax.while_loop(going, sweep, (start, True, 0))
     z = (zr + 1j * zi).T[:designs]                                         # (B, N)
     b, sigma = [x[:, :designs] for x in b], sigma[:designs]
-    got, size = _monic_product(z, jnp), _monic_product(-jnp.abs(z).astype(z.dtype), jnp)
+    got, size = _monic_product(jnp.stack([z, -jnp.abs(z).astype(z.dtype)]))
     want = jnp.concatenate(b, axis=0).T
     err = jnp.abs(got - want)
     ok = jnp.all(err <= FACTOR_TOLERANCE * (jnp.abs(size) + jnp.abs(want)), axis=-1)
