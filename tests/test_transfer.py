@@ -107,3 +107,25 @@ def test_entry_point_equals_the_residue_form():
     ref = np.sum((np.asarray(u[0]) ** 2 + np.asarray(u[1]) ** 2)[:, :, 0, :] * q, axis=-1)
     for o, k in enumerate(model.output_names):
         np.testing.assert_allclose(got[k], ref[:, o], rtol=1e-9, atol=0)
+
+
+def test_checks_are_the_exact_poles_and_share_their_compile():
+    """column_mean_squares' checks are exact_poles' poles and undamped frequencies bit for
+    bit, and two rules and two output sets add no compile of the exact poles (fails if the
+    checks were compiled into the column kernel again, or came from other arithmetic)."""
+    model = _designs(16, seed=7)
+    lam, free = modal.exact_poles(model)
+    size = modal.exact_poles._cache_size()
+    with jax.enable_x64(True):
+        for nodes, outs in ((64, ("travel",)), (96, ("tyre_force", "seat_accel_z"))):
+            omega = jnp.linspace(1.0, 300.0, nodes)
+            q = jnp.ones((1, len(outs), nodes))
+            _ms, p, f = modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0, outs,
+                                                  False, True)
+            np.testing.assert_array_equal(np.asarray(p), lam)
+            np.testing.assert_array_equal(np.asarray(f), free)
+            kernels = modal.column_mean_squares._cache_size()
+            modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0, outs, False,
+                                      False)
+            assert modal.column_mean_squares._cache_size() == kernels   # one kernel for both
+    assert modal.exact_poles._cache_size() == size

@@ -374,6 +374,10 @@ def exact_poles(model: LinearModel):
     return np.asarray(lam), np.asarray(free)
 
 
+#: compiled variants of the exact poles (tests: the column kernel's checks reuse them)
+exact_poles._cache_size = _exact_poles._cache_size
+
+
 def _wheel_sums(model, m, omega, idx):
     """(u, inv, tf): the response of the outputs at indices ``idx`` (an int array, traced:
     one compile for any outputs of one count) to each wheel on the nodes, (re, im) each
