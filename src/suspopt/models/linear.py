@@ -262,6 +262,64 @@ def _matrices_builder(dynamics, names, n, wheels, shape):
     return jax.jit(functools.partial(_batched_matrices, dynamics, names, n, wheels, shape))
 
 
+#: Least and most designs of a padded batch (:func:`_padded_size`).
+_MIN_PADDED, _MAX_PADDED = 8, 4096
+
+
+def _padded_size(n: int) -> int:
+    """The batch size ``n`` designs are computed at by a compiled model's host path: the
+    least power of two >= max(n, 8) up to 4096 designs, else n (few compiled shapes: a
+    single design and a batch of 8 share one)."""
+    return n if n > _MAX_PADDED else max(_MIN_PADDED, 1 << (n - 1).bit_length())
+
+
+@functools.lru_cache(maxsize=64)
+def _vmapped_dynamics(dynamics):
+    """A jitted ``dynamics`` (the package's compiled models) mapped over a flat batch: one
+    compile per batch size (:func:`_padded_size`), shared by :meth:`LinearModel.second_order`
+    and :meth:`LinearModel.matrices` (elementwise arithmetic: each design's numbers do not
+    depend on the batch it is computed in; tests/test_linear_padding.py)."""
+    return jax.jit(jax.vmap(dynamics))
+
+
+def _padded_second_order(dynamics, values: Mapping, shape: tuple) -> SecondOrder:
+    """The :class:`SecondOrder` of every design of the batch ``shape`` (numpy leaves, a flat
+    first axis), computed on a batch padded with copies of the last design."""
+    n = math.prod(shape)
+    size = _padded_size(n)
+
+    def flat(v):
+        v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape).reshape(-1)
+        return np.concatenate([v, np.broadcast_to(v[-1:], (size - n,))]) if size > n else v
+
+    so2 = _vmapped_dynamics(dynamics)({k: flat(v) for k, v in values.items()})
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[:n], so2)
+
+
+def _host_matrices(so2: SecondOrder, names: tuple, n: int, wheels: int, shape) -> Matrices:
+    """:func:`_batched_matrices` of a flat batch's numpy :class:`SecondOrder`: the same
+    stacking (data movement, on the host: no compile per operation)."""
+    b = np.shape(so2.mass)[0]
+    rows = []
+    for k in names:
+        o = so2.outputs[k]
+        one = []
+        for r in _ROWS:
+            size = wheels if r.startswith("road") else n
+            row = getattr(o, r)
+            row = np.zeros((b, size)) if row is None else np.asarray(row, dtype=np.float64)
+            if row.shape != (b, size):
+                raise SuspoptError(f"Output {r} has shape {row.shape[1:]}; a row of length "
+                                   f"{size} is required")
+            one.append(row)
+        rows.append(one)
+    parts = [so2.mass, so2.damping, so2.stiffness, so2.road_stiffness, so2.road_damping]
+    parts += [np.stack([r[i] for r in rows], axis=1) for i in range(5)]
+    # device_put, not jnp.asarray (which compiles a copy per shape)
+    return Matrices(*(jax.device_put(np.asarray(a, dtype=np.float64).reshape(shape + a.shape[1:]))
+                      for a in parts))
+
+
 def _f64(x):
     """``x`` as a float64 jax array."""
     return jnp.asarray(x, dtype=jnp.float64)
@@ -508,10 +566,21 @@ class LinearModel:
         """Number n of generalised coordinates."""
         return self._probe()[2]
 
+    def _host_path(self) -> bool:
+        """Whether the dynamics are compiled (the package's models) and the fields concrete:
+        then the batch is computed at a padded size on the host (:func:`_padded_second_order`)."""
+        return (hasattr(self._dynamics, "lower") and 0 < math.prod(self.shape)
+                and not any(is_tracer(v) for v in self._values.values()))
+
     @x64
     def second_order(self, p: Mapping | None = None) -> SecondOrder:
         """The dynamics of one design (``p``: field values; default the first design)."""
         if p is None:
+            if self._host_path():
+                first = {k: np.reshape(np.asarray(v, dtype=np.float64), (-1,))[:1]
+                         for k, v in self._values.items()}
+                so2 = _padded_second_order(self._dynamics, first, (1,))
+                return jax.tree_util.tree_map(lambda a: jax.device_put(a[0]), so2)
             p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in self._values.items()}
         return self._dynamics(dict(p))
 
@@ -524,6 +593,9 @@ class LinearModel:
             # a user's dynamics (often a new closure per model): op by op, each op's
             # compile shared by every model, not a compile per closure
             return _batched_matrices(*key, self._values)
+        if self._host_path():
+            so2 = _padded_second_order(self._dynamics, self._values, self.shape)
+            return _host_matrices(so2, names, n, len(self._wheels), self.shape)
         return _matrices_builder(*key)(dict(self._values))
 
     # ---- validation ----------------------------------------------------------------
@@ -531,12 +603,16 @@ class LinearModel:
         """(output names, units, n) of the dynamics (at the defaults; cached)."""
         cached = self.__dict__.get("_probed")
         if cached is None:
+            defaults = {k: np.float64(f.default) for k, f in self._fields.items()}
             with jax.enable_x64(True):
-                so2 = self._dynamics({k: jnp.float64(f.default) for k, f in self._fields.items()})
+                try:   # shapes only: traced, nothing compiled or run
+                    so2 = jax.eval_shape(self._dynamics, defaults)
+                except Exception:  # noqa: BLE001 - not traceable: called, its error its own
+                    so2 = self._dynamics({k: jnp.float64(v) for k, v in defaults.items()})
             if not isinstance(so2, SecondOrder):
                 raise SuspoptError(f"{self._name}: dynamics returned {describe(so2)}; "
                                    "so.SecondOrder is required")
-            n = int(np.shape(so2.mass)[0]) if np.ndim(so2.mass) == 2 else -1
+            n = int(np.shape(so2.mass)[0]) if len(np.shape(so2.mass)) == 2 else -1
             units = tuple(o.unit for o in so2.outputs.values())
             cached = (tuple(so2.outputs), units, n)
             self.__dict__["_probed"] = cached

@@ -514,7 +514,9 @@ def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
     open_lo, open_hi = grid.whole_axis
     ends = [e for e, is_open in zip(_PROBES, (open_lo, open_hi), strict=True) if is_open]
     for end in ends:
-        probes = jnp.asarray(_PROBES[end])
+        # numpy: the slopes and tails on the host (jax arrays here dispatched a dozen
+        # eager operations, each compiled once per process: issue 19)
+        probes = np.asarray(_PROBES[end], dtype=np.float64)
         cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
         for name, g, ms in zip(outputs, _psd_kernel_jit(qc, road, speed, probes, outputs,
                                                         weighting), values, strict=True):
