@@ -144,16 +144,55 @@ def _trailing(x, n=1):
     return x.reshape(x.shape + (1,) * n)
 
 
+#: Least speeds and nodes a concrete :func:`column_psd` is computed at, and most nodes
+#: it pads (:func:`_padded_column_psd`).
+PSD_PAD_SPEEDS, PSD_PAD_NODES, _MAX_PSD_NODES = 128, 1024, 1 << 16
+
+
 def column_psd(road, speed, omega, weights, weightings):
     """q (..., O, N): G_zr(omega; v) w |W_o|^2 for each output's weighting (None: none),
     the batch of road and speed in front (pure jax; one compiled call where the road is a
-    pytree of numbers, as the package's roads are)."""
+    pytree of numbers, as the package's roads are; concrete calls on a padded size)."""
     leaves = jax.tree_util.tree_leaves(road)
     if leaves and all(isinstance(x, (jax.Array, np.ndarray, float, int, np.floating))
                       for x in leaves):
+        padded = _padded_column_psd(road, speed, omega, weights, tuple(weightings))
+        if padded is not None:
+            return padded
         return _column_psd(road, jnp.asarray(speed, dtype=jnp.float64), omega, weights,
                            tuple(weightings))
     return _column_psd_eager(road, speed, omega, weights, weightings)
+
+
+def _bucket(n: int, least: int) -> int:
+    """The least power of two >= max(n, least)."""
+    return max(least, 1 << (max(n, 1) - 1).bit_length())
+
+
+def _padded_column_psd(road, speed, omega, weights, weightings):
+    """:func:`_column_psd` of concrete numbers on a padded size (numpy), else None: speeds
+    flattened and padded to :func:`_bucket` (>= :data:`PSD_PAD_SPEEDS`), nodes (and their
+    weights) to >= :data:`PSD_PAD_NODES`, with copies of the last one, and a column for
+    each distinct weighting (and None) in a fixed order, so that calls of many sizes and
+    weightings share one compile (issue 19).  Elementwise in both axes, so each value is
+    the unpadded call's bit for bit (tests/test_linear_padding.py); a road with a batch of
+    its own, or traced numbers, take the unpadded call."""
+    concrete = [speed, omega, weights, *jax.tree_util.tree_leaves(road)]
+    if any(is_tracer(x) for x in concrete) or road_batch_shape(road) != ():
+        return None
+    v, om, w = (np.asarray(x, dtype=np.float64) for x in (speed, omega, weights))
+    if om.ndim != 1 or w.ndim > 1 or (w.ndim == 1 and w.shape != om.shape) or v.size == 0:
+        return None
+    size, nodes = _bucket(v.size, PSD_PAD_SPEEDS), _bucket(om.size, PSD_PAD_NODES)
+    if size > MAX_PADDED_DESIGNS or nodes > _MAX_PSD_NODES:
+        return None
+    # one column per distinct weighting, in one order whatever the outputs ask for (the
+    # static argument of the compile), then gathered
+    distinct = (None, *sorted({x for x in weightings if x is not None}))
+    q = _column_psd(road, _pad_first(v.reshape(-1), size), _pad_first(om, nodes),
+                    _pad_first(w, nodes) if w.ndim else w, distinct)
+    q = np.asarray(q)[:v.size][:, [distinct.index(x) for x in weightings], :om.size]
+    return q.reshape(v.shape + q.shape[1:])
 
 
 @functools.partial(jax.jit, static_argnames=("weightings",))

@@ -666,8 +666,8 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
         check_positive("f_hz", f_hz, " [Hz]")
     omega = 2 * np.pi * f
-    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, jnp.asarray(omega),
-                                                    outputs, weighting)]
+    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, omega, outputs,
+                                                    weighting)]   # numpy: no copy compiled
     return psds[0] if single else dict(zip(outputs, psds, strict=True))
 
 
