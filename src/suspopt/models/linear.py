@@ -607,7 +607,9 @@ class LinearModel:
             with jax.enable_x64(True):
                 try:   # shapes only: traced, nothing compiled or run
                     so2 = jax.eval_shape(self._dynamics, defaults)
-                except Exception:  # noqa: BLE001 - not traceable: called, its error its own
+                except Exception:  # noqa: BLE001 - not traceable: called below instead
+                    so2 = None
+                if not isinstance(so2, SecondOrder):   # its own error, or its own value
                     so2 = self._dynamics({k: jnp.float64(v) for k, v in defaults.items()})
             if not isinstance(so2, SecondOrder):
                 raise SuspoptError(f"{self._name}: dynamics returned {describe(so2)}; "
