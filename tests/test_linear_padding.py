@@ -1,4 +1,4 @@
-"""A compiled model's dynamics on a padded batch (models/linear.py, issue 19: one compile
+"""A compiled model's dynamics on a padded batch (models/batched_dynamics.py, issue 19: one compile
 for a single design and a batch of up to 8): each design's matrices and its
 second-order form are bit for bit those of the unpadded compiled call."""
 
@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import suspopt as so
+from suspopt.models import batched_dynamics as bd
 from suspopt.models import linear
 
 SEAT = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6,
@@ -24,7 +25,7 @@ def _unpadded(model):
     names, _units, n = model._probe()
     key = (model._dynamics, names, n, len(model.wheels), model.shape)
     with jax.enable_x64(True):
-        return linear._matrices_builder(*key)(dict(model.values))
+        return linear.Matrices(*bd.arrays_builder(*key)(dict(model.values)))
 
 
 def _leaves_equal(a, b):
@@ -44,7 +45,7 @@ def test_padded_matrices_equal_unpadded_bit_for_bit(car, shape):
     vals = {k: np.asarray(car.values[k]) * rng.uniform(0.7, 1.3, shape)
             for k in car.fields if k.endswith(("stiffness", "damping", "mass"))}
     model = car.replace(**vals)
-    assert linear._padded_size(max(int(np.prod(shape)), 1)) in (8, 16)
+    assert bd.padded_size(max(int(np.prod(shape)), 1)) in (8, 16)
     _leaves_equal(model.matrices(), _unpadded(model))
     # the first design's second-order form: the dynamics called on it (as before)
     with jax.enable_x64(True):
@@ -55,5 +56,5 @@ def test_padded_matrices_equal_unpadded_bit_for_bit(car, shape):
 
 
 def test_padded_sizes():
-    assert [linear._padded_size(n) for n in (1, 5, 8, 9, 100, 4096, 5000)] == \
+    assert [bd.padded_size(n) for n in (1, 5, 8, 9, 100, 4096, 5000)] == \
         [8, 8, 8, 16, 128, 4096, 5000]

@@ -30,7 +30,6 @@ naming what is wrong.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -39,6 +38,7 @@ import numpy as np
 
 from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
+from .batched_dynamics import arrays_builder, batched_arrays, host_arrays, padded_second_order
 
 __all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "PlanFacts",
            "EXPOSURE_AXES", "TRACKS", "register_model", "register_simulation", "simulation_of"]
@@ -232,97 +232,6 @@ class Matrices:
 
 
 register_pytree(Matrices, tuple(f.name for f in dataclasses.fields(Matrices)))
-
-
-def _stack(so2: SecondOrder, names: tuple, n: int, wheels: int) -> Matrices:
-    """One design's :class:`SecondOrder` as :class:`Matrices` (outputs in ``names`` order)."""
-    rows = [so2.outputs[k].rows(n, wheels) for k in names]
-    c_d, c_v, c_a, d_d, d_v = (jnp.stack([r[i] for r in rows]) for i in range(5))
-    return Matrices(_f64(so2.mass), _f64(so2.damping), _f64(so2.stiffness),
-                    _f64(so2.road_stiffness), _f64(so2.road_damping), c_d, c_v, c_a, d_d, d_v)
-
-
-def _batched_matrices(dynamics, names, n, wheels, shape, values) -> Matrices:
-    """:class:`Matrices` of every design: the dynamics mapped over the flattened batch."""
-    flat = {k: jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64), shape),
-                           (-1,)) for k, v in values.items()}
-
-    def one(p):
-        return _stack(dynamics(p), names, n, wheels)
-
-    mats = jax.vmap(one)(flat)
-    return jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), mats)
-
-
-@functools.lru_cache(maxsize=64)
-def _matrices_builder(dynamics, names, n, wheels, shape):
-    """:func:`_batched_matrices` of one jitted ``dynamics`` (the package's models') and batch
-    shape as one compiled call (the stacking and reshaping around the dynamics are data
-    movement: the same values as built op by op, without a compile per op)."""
-    return jax.jit(functools.partial(_batched_matrices, dynamics, names, n, wheels, shape))
-
-
-#: Least and most designs of a padded batch (:func:`_padded_size`).
-_MIN_PADDED, _MAX_PADDED = 8, 4096
-
-
-def _padded_size(n: int) -> int:
-    """The batch size ``n`` designs are computed at by a compiled model's host path: the
-    least power of two >= max(n, 8) up to 4096 designs, else n (few compiled shapes: a
-    single design and a batch of 8 share one)."""
-    return n if n > _MAX_PADDED else max(_MIN_PADDED, 1 << (n - 1).bit_length())
-
-
-@functools.lru_cache(maxsize=64)
-def _vmapped_dynamics(dynamics):
-    """A jitted ``dynamics`` (the package's compiled models) mapped over a flat batch: one
-    compile per batch size (:func:`_padded_size`), shared by :meth:`LinearModel.second_order`
-    and :meth:`LinearModel.matrices` (elementwise arithmetic: each design's numbers do not
-    depend on the batch it is computed in; tests/test_linear_padding.py)."""
-    return jax.jit(jax.vmap(dynamics))
-
-
-def _padded_second_order(dynamics, values: Mapping, shape: tuple) -> SecondOrder:
-    """The :class:`SecondOrder` of every design of the batch ``shape`` (numpy leaves, a flat
-    first axis), computed on a batch padded with copies of the last design."""
-    n = math.prod(shape)
-    size = _padded_size(n)
-
-    def flat(v):
-        v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape).reshape(-1)
-        return np.concatenate([v, np.broadcast_to(v[-1:], (size - n,))]) if size > n else v
-
-    so2 = _vmapped_dynamics(dynamics)({k: flat(v) for k, v in values.items()})
-    return jax.tree_util.tree_map(lambda a: np.asarray(a)[:n], so2)
-
-
-def _host_matrices(so2: SecondOrder, names: tuple, n: int, wheels: int, shape) -> Matrices:
-    """:func:`_batched_matrices` of a flat batch's numpy :class:`SecondOrder`: the same
-    stacking (data movement, on the host: no compile per operation)."""
-    b = np.shape(so2.mass)[0]
-    rows = []
-    for k in names:
-        o = so2.outputs[k]
-        one = []
-        for r in _ROWS:
-            size = wheels if r.startswith("road") else n
-            row = getattr(o, r)
-            row = np.zeros((b, size)) if row is None else np.asarray(row, dtype=np.float64)
-            if row.shape != (b, size):
-                raise SuspoptError(f"Output {r} has shape {row.shape[1:]}; a row of length "
-                                   f"{size} is required")
-            one.append(row)
-        rows.append(one)
-    parts = [so2.mass, so2.damping, so2.stiffness, so2.road_stiffness, so2.road_damping]
-    parts += [np.stack([r[i] for r in rows], axis=1) for i in range(5)]
-    # device_put, not jnp.asarray (which compiles a copy per shape)
-    return Matrices(*(jax.device_put(np.asarray(a, dtype=np.float64).reshape(shape + a.shape[1:]))
-                      for a in parts))
-
-
-def _f64(x):
-    """``x`` as a float64 jax array."""
-    return jnp.asarray(x, dtype=jnp.float64)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -568,7 +477,8 @@ class LinearModel:
 
     def _host_path(self) -> bool:
         """Whether the dynamics are compiled (the package's models) and the fields concrete:
-        then the batch is computed at a padded size on the host (:func:`_padded_second_order`)."""
+        then the batch is computed at a padded size on the host
+        (:func:`~suspopt.models.batched_dynamics.padded_second_order`)."""
         return (hasattr(self._dynamics, "lower") and 0 < math.prod(self.shape)
                 and not any(is_tracer(v) for v in self._values.values()))
 
@@ -579,7 +489,7 @@ class LinearModel:
             if self._host_path():
                 first = {k: np.reshape(np.asarray(v, dtype=np.float64), (-1,))[:1]
                          for k, v in self._values.items()}
-                so2 = _padded_second_order(self._dynamics, first, (1,))
+                so2 = padded_second_order(self._dynamics, first, (1,))
                 return jax.tree_util.tree_map(lambda a: jax.device_put(a[0]), so2)
             p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in self._values.items()}
         return self._dynamics(dict(p))
@@ -592,11 +502,11 @@ class LinearModel:
         if not hasattr(self._dynamics, "lower"):
             # a user's dynamics (often a new closure per model): op by op, each op's
             # compile shared by every model, not a compile per closure
-            return _batched_matrices(*key, self._values)
+            return Matrices(*batched_arrays(*key, self._values))
         if self._host_path():
-            so2 = _padded_second_order(self._dynamics, self._values, self.shape)
-            return _host_matrices(so2, names, n, len(self._wheels), self.shape)
-        return _matrices_builder(*key)(dict(self._values))
+            so2 = padded_second_order(self._dynamics, self._values, self.shape)
+            return Matrices(*host_arrays(so2, names, n, len(self._wheels), self.shape, _ROWS))
+        return Matrices(*arrays_builder(*key)(dict(self._values)))
 
     # ---- validation ----------------------------------------------------------------
     def _probe(self):
