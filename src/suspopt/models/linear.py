@@ -30,7 +30,6 @@ naming what is wrong.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -39,6 +38,7 @@ import numpy as np
 
 from .._jax import is_tracer, jax, jnp, register_pytree, x64
 from ..errors import SuspoptError, describe
+from .batched_dynamics import arrays_builder, batched_arrays, host_arrays, padded_second_order
 
 __all__ = ["Field", "Wheel", "Output", "SecondOrder", "LinearModel", "PlanFacts",
            "EXPOSURE_AXES", "TRACKS", "register_model", "register_simulation", "simulation_of"]
@@ -232,39 +232,6 @@ class Matrices:
 
 
 register_pytree(Matrices, tuple(f.name for f in dataclasses.fields(Matrices)))
-
-
-def _stack(so2: SecondOrder, names: tuple, n: int, wheels: int) -> Matrices:
-    """One design's :class:`SecondOrder` as :class:`Matrices` (outputs in ``names`` order)."""
-    rows = [so2.outputs[k].rows(n, wheels) for k in names]
-    c_d, c_v, c_a, d_d, d_v = (jnp.stack([r[i] for r in rows]) for i in range(5))
-    return Matrices(_f64(so2.mass), _f64(so2.damping), _f64(so2.stiffness),
-                    _f64(so2.road_stiffness), _f64(so2.road_damping), c_d, c_v, c_a, d_d, d_v)
-
-
-def _batched_matrices(dynamics, names, n, wheels, shape, values) -> Matrices:
-    """:class:`Matrices` of every design: the dynamics mapped over the flattened batch."""
-    flat = {k: jnp.reshape(jnp.broadcast_to(jnp.asarray(v, dtype=jnp.float64), shape),
-                           (-1,)) for k, v in values.items()}
-
-    def one(p):
-        return _stack(dynamics(p), names, n, wheels)
-
-    mats = jax.vmap(one)(flat)
-    return jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), mats)
-
-
-@functools.lru_cache(maxsize=64)
-def _matrices_builder(dynamics, names, n, wheels, shape):
-    """:func:`_batched_matrices` of one jitted ``dynamics`` (the package's models') and batch
-    shape as one compiled call (the stacking and reshaping around the dynamics are data
-    movement: the same values as built op by op, without a compile per op)."""
-    return jax.jit(functools.partial(_batched_matrices, dynamics, names, n, wheels, shape))
-
-
-def _f64(x):
-    """``x`` as a float64 jax array."""
-    return jnp.asarray(x, dtype=jnp.float64)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -508,10 +475,22 @@ class LinearModel:
         """Number n of generalised coordinates."""
         return self._probe()[2]
 
+    def _host_path(self) -> bool:
+        """Whether the dynamics are compiled (the package's models) and the fields concrete:
+        then the batch is computed at a padded size on the host
+        (:func:`~suspopt.models.batched_dynamics.padded_second_order`)."""
+        return (hasattr(self._dynamics, "lower") and 0 < math.prod(self.shape)
+                and not any(is_tracer(v) for v in self._values.values()))
+
     @x64
     def second_order(self, p: Mapping | None = None) -> SecondOrder:
         """The dynamics of one design (``p``: field values; default the first design)."""
         if p is None:
+            if self._host_path():
+                first = {k: np.reshape(np.asarray(v, dtype=np.float64), (-1,))[:1]
+                         for k, v in self._values.items()}
+                so2 = padded_second_order(self._dynamics, first, (1,))
+                return jax.tree_util.tree_map(lambda a: jax.device_put(a[0]), so2)
             p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in self._values.items()}
         return self._dynamics(dict(p))
 
@@ -523,20 +502,29 @@ class LinearModel:
         if not hasattr(self._dynamics, "lower"):
             # a user's dynamics (often a new closure per model): op by op, each op's
             # compile shared by every model, not a compile per closure
-            return _batched_matrices(*key, self._values)
-        return _matrices_builder(*key)(dict(self._values))
+            return Matrices(*batched_arrays(*key, self._values))
+        if self._host_path():
+            so2 = padded_second_order(self._dynamics, self._values, self.shape)
+            return Matrices(*host_arrays(so2, names, n, len(self._wheels), self.shape, _ROWS))
+        return Matrices(*arrays_builder(*key)(dict(self._values)))
 
     # ---- validation ----------------------------------------------------------------
     def _probe(self):
         """(output names, units, n) of the dynamics (at the defaults; cached)."""
         cached = self.__dict__.get("_probed")
         if cached is None:
+            defaults = {k: np.float64(f.default) for k, f in self._fields.items()}
             with jax.enable_x64(True):
-                so2 = self._dynamics({k: jnp.float64(f.default) for k, f in self._fields.items()})
+                try:   # shapes only: traced, nothing compiled or run
+                    so2 = jax.eval_shape(self._dynamics, defaults)
+                except Exception:  # noqa: BLE001 - not traceable: called below instead
+                    so2 = None
+                if not isinstance(so2, SecondOrder):   # its own error, or its own value
+                    so2 = self._dynamics({k: jnp.float64(v) for k, v in defaults.items()})
             if not isinstance(so2, SecondOrder):
                 raise SuspoptError(f"{self._name}: dynamics returned {describe(so2)}; "
                                    "so.SecondOrder is required")
-            n = int(np.shape(so2.mass)[0]) if np.ndim(so2.mass) == 2 else -1
+            n = int(np.shape(so2.mass)[0]) if len(np.shape(so2.mass)) == 2 else -1
             units = tuple(o.unit for o in so2.outputs.values())
             cached = (tuple(so2.outputs), units, n)
             self.__dict__["_probed"] = cached

@@ -524,7 +524,9 @@ def check_whole_axis(qc, road, speed, outputs, weighting, grid, values) -> None:
     open_lo, open_hi = grid.whole_axis
     ends = [e for e, is_open in zip(_PROBES, (open_lo, open_hi), strict=True) if is_open]
     for end in ends:
-        probes = jnp.asarray(_PROBES[end])
+        # numpy: the slopes and tails on the host (jax arrays here dispatched a dozen
+        # eager operations, each compiled once per process: issue 19)
+        probes = np.asarray(_PROBES[end], dtype=np.float64)
         cap = TAIL_LIMITS[0] if end == "f -> 0" else TAIL_LIMITS[1]
         for name, g, ms in zip(outputs, _psd_kernel_jit(qc, road, speed, probes, outputs,
                                                         weighting), values, strict=True):
@@ -674,8 +676,8 @@ def response_psd(qc: QuarterCar, road, speed, output, f_hz, weighting=None):
     if f is None or not np.all(np.isfinite(f)) or np.any(f <= 0):
         check_positive("f_hz", f_hz, " [Hz]")
     omega = 2 * np.pi * f
-    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, jnp.asarray(omega),
-                                                    outputs, weighting)]
+    psds = [np.asarray(g) for g in _psd_kernel_jit(qc, road, speed, omega, outputs,
+                                                    weighting)]   # numpy: no copy compiled
     return psds[0] if single else dict(zip(outputs, psds, strict=True))
 
 
