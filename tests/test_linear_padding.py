@@ -45,7 +45,7 @@ def test_padded_matrices_equal_unpadded_bit_for_bit(car, shape):
     vals = {k: np.asarray(car.values[k]) * rng.uniform(0.7, 1.3, shape)
             for k in car.fields if k.endswith(("stiffness", "damping", "mass"))}
     model = car.replace(**vals)
-    assert bd.padded_size(max(int(np.prod(shape)), 1)) in (8, 16)
+    assert bd.dynamics_batch_size(max(int(np.prod(shape)), 1)) in (8, 16)
     _leaves_equal(model.matrices(), _unpadded(model))
     # the first design's second-order form: the dynamics called on it (as before)
     with jax.enable_x64(True):
@@ -56,5 +56,7 @@ def test_padded_matrices_equal_unpadded_bit_for_bit(car, shape):
 
 
 def test_padded_sizes():
-    assert [bd.padded_size(n) for n in (1, 5, 8, 9, 100, 4096, 5000)] == \
+    assert [bd.dynamics_batch_size(n) for n in (1, 5, 8, 9, 100, 4096, 5000)] == \
         [8, 8, 8, 16, 128, 4096, 5000]
+    assert [bd.power_of_two_at_least(n, 1024) for n in (1, 1024, 1025, 4991)] == \
+        [1024, 1024, 2048, 8192]

@@ -9,7 +9,7 @@ over the flattened batch and stacked (data movement, no arithmetic of their own)
 * :func:`batched_arrays` in jax (op by op for a user's dynamics, or traced), and
   :func:`arrays_builder` compiled once per jitted dynamics and batch shape;
 * :func:`padded_second_order` and :func:`host_arrays` for a compiled dynamics with
-  concrete fields: the batch padded to :func:`padded_size` (a single design and up to
+  concrete fields: the batch padded to :func:`dynamics_batch_size` (a single design and up to
   8 share one compile: the full car's dynamics compiled once in the report, not three
   times; issue 19), stacked in numpy.  The dynamics are elementwise, so each design's
   numbers do not depend on the batch it is computed in (tests/test_linear_padding.py).
@@ -26,10 +26,11 @@ import numpy as np
 from .._jax import jax, jnp
 from ..errors import SuspoptError
 
-__all__ = ["MIN_PADDED", "MAX_PADDED", "padded_size", "stack_arrays", "batched_arrays",
-           "arrays_builder", "padded_second_order", "host_arrays"]
+__all__ = ["MIN_PADDED", "MAX_PADDED", "power_of_two_at_least", "dynamics_batch_size",
+           "stack_arrays", "batched_arrays", "arrays_builder", "padded_second_order",
+           "host_arrays"]
 
-#: Least and most designs of a padded batch (:func:`padded_size`).
+#: Least and most designs of a padded batch (:func:`dynamics_batch_size`).
 MIN_PADDED, MAX_PADDED = 8, 4096
 
 
@@ -66,11 +67,16 @@ def arrays_builder(dynamics, names, n, wheels, shape):
     return jax.jit(functools.partial(batched_arrays, dynamics, names, n, wheels, shape))
 
 
-def padded_size(n: int) -> int:
-    """The batch size ``n`` designs are computed at by a compiled model's host path: the
-    least power of two >= max(n, :data:`MIN_PADDED`) up to :data:`MAX_PADDED` designs,
+def power_of_two_at_least(n: int, least: int = 1) -> int:
+    """The least power of two >= max(n, least) (padded sizes: few compiled shapes)."""
+    return max(least, 1 << (max(int(n), 1) - 1).bit_length())
+
+
+def dynamics_batch_size(n: int) -> int:
+    """The batch size ``n`` designs are computed at by a compiled model's host path:
+    :func:`power_of_two_at_least` (n, :data:`MIN_PADDED`) up to :data:`MAX_PADDED` designs,
     else n (few compiled shapes: a single design and a batch of 8 share one)."""
-    return n if n > MAX_PADDED else max(MIN_PADDED, 1 << (n - 1).bit_length())
+    return n if n > MAX_PADDED else power_of_two_at_least(n, MIN_PADDED)
 
 
 @functools.lru_cache(maxsize=64)
@@ -81,10 +87,10 @@ def _vmapped_dynamics(dynamics):
 
 def padded_second_order(dynamics, values: Mapping, shape: tuple):
     """The SecondOrder of every design of the batch ``shape`` (numpy leaves, a flat first
-    axis), computed on a batch padded to :func:`padded_size` with copies of the last
+    axis), computed on a batch padded to :func:`dynamics_batch_size` with copies of the last
     design (their results dropped)."""
     n = math.prod(shape)
-    size = padded_size(n)
+    size = dynamics_batch_size(n)
 
     def flat(v):
         v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape).reshape(-1)

@@ -44,6 +44,7 @@ from ..metrics.iso2631 import (
     check_exposure_hours,
     weighting_magnitude_squared,
 )
+from ..models.batched_dynamics import power_of_two_at_least
 from ..models.linear import LinearModel
 from ..roads.psd import check_road
 from . import modal
@@ -164,14 +165,9 @@ def column_psd(road, speed, omega, weights, weightings):
     return _column_psd_eager(road, speed, omega, weights, weightings)
 
 
-def _bucket(n: int, least: int) -> int:
-    """The least power of two >= max(n, least)."""
-    return max(least, 1 << (max(n, 1) - 1).bit_length())
-
-
 def _padded_column_psd(road, speed, omega, weights, weightings):
     """:func:`_column_psd` of concrete numbers on a padded size (numpy), else None: speeds
-    flattened and padded to :func:`_bucket` (>= :data:`PSD_PAD_SPEEDS`), nodes (and their
+    flattened and padded to a power of two (>= :data:`PSD_PAD_SPEEDS`), nodes (and their
     weights) to >= :data:`PSD_PAD_NODES`, with copies of the last one, and a column for
     each distinct weighting (and None) in a fixed order, so that calls of many sizes and
     weightings share one compile (issue 19).  Elementwise in both axes, so each value is
@@ -183,7 +179,8 @@ def _padded_column_psd(road, speed, omega, weights, weightings):
     v, om, w = (np.asarray(x, dtype=np.float64) for x in (speed, omega, weights))
     if om.ndim != 1 or w.ndim > 1 or (w.ndim == 1 and w.shape != om.shape) or v.size == 0:
         return None
-    size, nodes = _bucket(v.size, PSD_PAD_SPEEDS), _bucket(om.size, PSD_PAD_NODES)
+    size = power_of_two_at_least(v.size, PSD_PAD_SPEEDS)
+    nodes = power_of_two_at_least(om.size, PSD_PAD_NODES)
     if size > MAX_PADDED_DESIGNS or nodes > _MAX_PSD_NODES:
         return None
     # one column per distinct weighting, in one order whatever the outputs ask for (the
