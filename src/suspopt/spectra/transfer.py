@@ -47,7 +47,7 @@ from .._jax import jax, jnp, register_pytree
 from ..models.linear import Matrices
 
 __all__ = ["Transfer", "transfer_polynomials", "numerator_sums", "MAX_COORDINATES",
-           "cayley_hamilton_residual",
+           "cayley_hamilton_residual", "undamped_polynomial",
            "faddeev_leverrier", "spd_solve"]
 
 #: Largest number n of coordinates computed from the transfer polynomials (2n poles); the
@@ -180,6 +180,17 @@ def transfer_polynomials(m: Matrices, outputs=None) -> Transfer:
             term = term + _mm(ca, q[j - 2])
         y.append(term)
     return Transfer(jnp.stack(p, axis=-1), jnp.stack(y, axis=-1), residual)
+
+
+def undamped_polynomial(m: Matrices):
+    """Ascending coefficients (..., n + 1) of det(x I - M^-1 K) in x = omega^2 [(rad/s)^2k]:
+    its roots are the squared undamped natural frequencies (Faddeev-LeVerrier on
+    M^-1 K / sigma^2, scaled back)."""
+    n = m.mass.shape[-1]
+    mk, _mc, _kr, _cr, sigma = _second_order(m)
+    s2 = sigma * sigma
+    coeffs, _blocks, _res = faddeev_leverrier(mk / s2[..., None, None])
+    return jnp.stack([coeffs[n - j] * s2 ** (n - j) for j in range(n + 1)], axis=-1)
 
 
 def _even_odd(coeffs):
