@@ -11,7 +11,6 @@ roots of s^2 + 2 zeta omega_n s + omega_n^2).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 __all__ = ["assign_modes"]
 
@@ -23,6 +22,8 @@ def assign_modes(lam, shares, count: int) -> np.ndarray:
     ``lam`` (2n,) eigenvalues of the state matrix [rad/s]; ``shares`` (2n, count) each
     eigenvector's share of each direction.
     """
+    from scipy.optimize import linear_sum_assignment  # ~0.4 s of import: on first use
+
     tol = 1e-9 * np.abs(lam)
     upper = np.flatnonzero(lam.imag > tol)
     real = np.flatnonzero(np.abs(lam.imag) <= tol)

@@ -5,8 +5,22 @@ report's reference design study (:mod:`.reference_study`).
 Each optimiser is written once; the model's part is looked up by the model's class
 (:mod:`.registry`): any :class:`~suspopt.models.linear.LinearModel` through
 :mod:`.design`, the quarter car's and half car's fast paths where they are registered.
-The modules that register an implementation are imported here, so the registries are
-complete whenever any optimiser is imported.
+A registry imports the modules that register into it on its first look-up, so this
+package imports nothing itself: ``suspopt.optimise.reference_study`` (the command line's
+defaults) costs no JAX; a module is loaded on first use (``so.optimise.pareto``).
 """
 
-from . import damping, design, front  # noqa: F401 - registries
+import importlib
+
+_MODULES = ("analyses", "bounds", "damping", "design", "dominance", "front", "pareto",
+            "reference_study", "registry")
+
+
+def __getattr__(name: str):
+    if name in _MODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(_MODULES)

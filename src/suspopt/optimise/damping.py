@@ -241,7 +241,7 @@ def _check_damping_inputs(qc, road, objective, weighting, bounds, grid, speed, n
 
 
 #: Implementations of :func:`optimal_damping` by model class (:mod:`.registry`).
-OPTIMAL_DAMPING = ModelRegistry("optimal_damping")
+OPTIMAL_DAMPING = ModelRegistry("optimal_damping", providers=("suspopt.optimise.design",))
 #: The damping interval searched when none is given for a QuarterCar or a HalfCar (the
 #: report's Task 2 range) [Ns/m].
 REPORT_DAMPING_BOUNDS = (1000.0, 9000.0)

@@ -5,12 +5,15 @@ kernel, its validation, its default box) is looked up here by the model's class,
 most specific class first along the method resolution order, so a model with a
 registered fast path (the quarter car's and half car's closed forms) takes it and
 every other :class:`~suspopt.models.linear.LinearModel` takes the generic path.
-Implementations register themselves where they are defined (the optimise package
-imports every such module, so the registry is complete once it is imported).
+Implementations register themselves where they are defined; a registry names the
+modules that register into it beyond its own (``providers``) and imports them on its
+first look-up, so it is complete whenever it is used (and importing one optimiser does
+not import the others).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 
 from ..errors import SuspoptError, describe
@@ -25,11 +28,15 @@ class ModelRegistry:
     ----------
     what : str
         What is looked up, for messages (e.g. ``"optimal_damping"``).
+    providers : tuple of str
+        Modules (absolute names) that register into this registry besides the one that
+        defines it; imported on the first look-up.
     """
 
-    def __init__(self, what: str):
+    def __init__(self, what: str, providers: tuple[str, ...] = ()):
         self.what = what
         self._impl: dict[type, Callable] = {}
+        self._providers = tuple(providers)
 
     def register(self, cls: type, impl: Callable | None = None):
         """Register ``impl`` for ``cls`` (usable as a decorator: ``@reg.register(Cls)``)."""
@@ -40,6 +47,9 @@ class ModelRegistry:
 
     def __call__(self, model) -> Callable:
         """The implementation for ``model``'s class; SuspoptError if there is none."""
+        while self._providers:  # every implementation registered before the first look-up
+            importlib.import_module(self._providers[0])
+            self._providers = self._providers[1:]
         for cls in type(model).__mro__:
             if cls in self._impl:
                 return self._impl[cls]
