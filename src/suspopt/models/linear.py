@@ -149,13 +149,16 @@ class Output:
     road_displacement: Any = None
     road_velocity: Any = None
 
-    def rows(self, n: int, wheels: int) -> tuple:
-        """The five rows as float64 arrays (zeros where omitted), checked for their lengths."""
+    def rows(self, n: int, wheels: int, host: bool = False) -> tuple:
+        """The five rows as float64 arrays (zeros where omitted), checked for their lengths;
+        ``host``: numpy arrays of concrete rows (a check or a host computation: no compiled
+        JAX operation per row)."""
         out = []
+        xp = np if host else jnp
         for name in _ROWS:
             size = wheels if name.startswith("road") else n
             row = getattr(self, name)
-            row = jnp.zeros(size) if row is None else jnp.asarray(row, dtype=jnp.float64)
+            row = xp.zeros(size) if row is None else xp.asarray(row, dtype=xp.float64)
             if row.shape != (size,):
                 raise SuspoptError(
                     f"Output {name} has shape {row.shape}; a row of length {size} is required "
@@ -614,7 +617,7 @@ def _check_dynamics(so2: SecondOrder, wheels: int, name: str) -> None:
                                f"({n}, {wheels}) is required")
     for out_name, o in so2.outputs.items():
         try:
-            o.rows(n, wheels)
+            o.rows(n, wheels, host=True)  # concrete (numpy above): no compile per row
         except SuspoptError as e:
             raise SuspoptError(f"{name}: output {out_name!r}: {e}") from None
 

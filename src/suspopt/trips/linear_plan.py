@@ -79,7 +79,7 @@ def static_loads(model: LinearModel, outputs) -> np.ndarray:
     except np.linalg.LinAlgError:
         raise SuspoptError(f"{model.name}: the stiffness matrix is singular (a free body): "
                            "no static wheel loads for a tyre-force ratio") from None
-    rows = np.array([np.asarray(so2.outputs[o].rows(k.shape[0], len(model.wheels))[0])
+    rows = np.array([np.asarray(so2.outputs[o].rows(k.shape[0], len(model.wheels), host=True)[0])
                      for o in outputs]).reshape(len(outputs), k.shape[0])
     return np.abs(rows @ q_s)
 

@@ -94,7 +94,6 @@ def add_arguments(p):
 
 
 def run(args):
-    from ...optimise.damping import damping_table
     from ...spectra.kernel import FrequencyGrid, check_weighting
     from ..app import vehicle_model
 
@@ -113,6 +112,8 @@ def run(args):
     quad = args.quadrature or ("report" if args.method == "report" else "default")
     grid = FrequencyGrid.uniform(0.1, 50.0, 0.01) if quad == "report" else FrequencyGrid.default()
     step = args.step if args.method == "report" else None
+    from ...optimise.damping import damping_table  # after the options' checks (pandas)
+
     table = damping_table(qc, road, speed, stiff, bounds=(lo, hi), step=step, grid=grid,
                           weighting=args.weighting)
     rows = table.to_dict(orient="records")
