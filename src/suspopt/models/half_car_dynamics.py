@@ -30,6 +30,8 @@ height theta'' (ISO 2631-1 clause 5 axes, as the closed forms).
 
 from __future__ import annotations
 
+import numpy as np
+
 from .._jax import jnp
 from ..errors import SuspoptError, check_finite, check_nonnegative, check_positive
 from .linear import Field, Output, SecondOrder
@@ -133,10 +135,12 @@ KIND_FIELDS = {
 }
 
 
-def _dynamics(p, kind: str) -> SecondOrder:
-    """M, C, K, K_r, C_r and the outputs of one design (module docstring)."""
+def _dynamics(p, kind: str, xp=jnp) -> SecondOrder:
+    """M, C, K, K_r, C_r and the outputs of one design (module docstring); ``xp`` numpy
+    for concrete fields: the same operations in the same order on the host (each one
+    IEEE-rounded as JAX's eager operation is, none compiled)."""
     n = 5 if kind == "compliant" else 4
-    eye = jnp.eye(n)
+    eye = xp.eye(n)
     xs = (p["cog_to_front_axle"], -p["cog_to_rear_axle"])
 
     def body(x):
@@ -146,31 +150,31 @@ def _dynamics(p, kind: str) -> SecondOrder:
     g = [{k: p[f"{axle}_{k}"] for k in ("spring_stiffness", "damping", "tyre_stiffness",
                                         "tyre_damping", "unsprung_mass")}
          for axle in ("front", "rear")]
-    stiff = sum(2.0 * g[i]["spring_stiffness"] * jnp.outer(e[i], e[i])
-                + 2.0 * g[i]["tyre_stiffness"] * jnp.outer(eye[2 + i], eye[2 + i])
+    stiff = sum(2.0 * g[i]["spring_stiffness"] * xp.outer(e[i], e[i])
+                + 2.0 * g[i]["tyre_stiffness"] * xp.outer(eye[2 + i], eye[2 + i])
                 for i in range(2))
-    damp = sum(2.0 * g[i]["damping"] * jnp.outer(e[i], e[i])
-               + 2.0 * g[i]["tyre_damping"] * jnp.outer(eye[2 + i], eye[2 + i])
+    damp = sum(2.0 * g[i]["damping"] * xp.outer(e[i], e[i])
+               + 2.0 * g[i]["tyre_damping"] * xp.outer(eye[2 + i], eye[2 + i])
                for i in range(2))
     diag = [p["sprung_mass"], p["pitch_inertia"], 2.0 * g[0]["unsprung_mass"],
             2.0 * g[1]["unsprung_mass"]] + ([p["seat_mass"]] if kind == "compliant" else [])
-    mass = jnp.diag(jnp.stack([jnp.asarray(v, dtype=jnp.float64) for v in diag]))
+    mass = xp.diag(xp.stack([xp.asarray(v, dtype=xp.float64) for v in diag]))
     seat_point = None if kind == "none" else body(p["seat_position"])
     if kind == "rigid":
-        mass = mass + p["seat_mass"] * jnp.outer(seat_point, seat_point)
+        mass = mass + p["seat_mass"] * xp.outer(seat_point, seat_point)
     if kind == "compliant":
         es = seat_point - eye[4]
-        stiff = stiff + p["seat_stiffness"] * jnp.outer(es, es)
-        damp = damp + p["seat_damping"] * jnp.outer(es, es)
-    kt = jnp.stack([g[i]["tyre_stiffness"] for i in range(2)])
-    ct = jnp.stack([g[i]["tyre_damping"] for i in range(2)])
+        stiff = stiff + p["seat_stiffness"] * xp.outer(es, es)
+        damp = damp + p["seat_damping"] * xp.outer(es, es)
+    kt = xp.stack([g[i]["tyre_stiffness"] for i in range(2)])
+    ct = xp.stack([g[i]["tyre_damping"] for i in range(2)])
     hops = eye[2:4].T                                   # (n, 2): u_i as columns
-    outputs = _outputs(kind, eye, e, xs, kt, ct, p, seat_point)
+    outputs = _outputs(kind, eye, e, xs, kt, ct, p, seat_point, xp)
     return SecondOrder(mass, damp, stiff, 2.0 * hops * kt, 2.0 * hops * ct, outputs)
 
 
-def _outputs(kind, eye, e, xs, kt, ct, p, seat_point) -> dict:
-    wheel_eye = jnp.eye(2)
+def _outputs(kind, eye, e, xs, kt, ct, p, seat_point, xp) -> dict:
+    wheel_eye = xp.eye(2)
     out = {"heave_accel": Output("m/s^2", acceleration=eye[0]),
            "pitch_accel": Output("rad/s^2", acceleration=eye[1])}
     for i, axle in enumerate(("front", "rear")):
@@ -199,6 +203,12 @@ def _dynamics_rigid(p):
 
 def _dynamics_compliant(p):
     return _dynamics(p, "compliant")
+
+
+# one design's dynamics of concrete fields, on the host (LinearModel.second_order)
+_dynamics_none.host = lambda p: _dynamics(p, "none", np)
+_dynamics_rigid.host = lambda p: _dynamics(p, "rigid", np)
+_dynamics_compliant.host = lambda p: _dynamics(p, "compliant", np)
 
 
 #: One module-level function per seat kind: the same object for every HalfCar of a kind, so

@@ -494,6 +494,12 @@ class LinearModel:
                          for k, v in self._values.items()}
                 so2 = padded_second_order(self._dynamics, first, (1,))
                 return jax.tree_util.tree_map(lambda a: jax.device_put(a[0]), so2)
+            host = getattr(self._dynamics, "host", None)
+            if host is not None and not any(is_tracer(v) for v in self._values.values()):
+                # the dynamics' numpy twin (the half car's): the same numbers, no compile per
+                # operation (~0.5-1.3 s of eager JAX operations at a process's first call)
+                first = {k: np.reshape(np.asarray(v), (-1,))[0] for k, v in self._values.items()}
+                return jax.tree_util.tree_map(jax.device_put, host(first))
             p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in self._values.items()}
         return self._dynamics(dict(p))
 
