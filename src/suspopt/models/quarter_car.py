@@ -337,7 +337,7 @@ def frequency_response(qc: QuarterCar, f_hz, output: str):
         H(j omega) [output unit per m of road displacement] (complex128).
     """
     check_output(output)
-    omega = 2.0 * np.pi * jnp.asarray(f_hz, dtype=jnp.float64)
+    omega = jnp.asarray(2.0 * np.pi * np.asarray(f_hz, dtype=np.float64))  # host: no compile
     return np.asarray(_frequency_response(qc, omega, output))
 
 
