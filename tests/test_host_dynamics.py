@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from suspopt.models.half_car_dynamics import HALF_CAR_DYNAMICS
 from suspopt.models.seat import Seat
 
 SEATS = {"none": None,
@@ -43,8 +44,8 @@ def test_half_car_second_order_is_the_eager_jax_numbers_without_a_compile(car, k
         with jax.log_compiles(True):
             host = hc.second_order()
         with jax.enable_x64(True):   # the path before: the dynamics as eager JAX operations
-            p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in hc._values.items()}
-            eager = hc._dynamics(p)
+            p = {k: jnp.reshape(jnp.asarray(v), (-1,))[0] for k, v in hc.values.items()}
+            eager = HALF_CAR_DYNAMICS[kind](p)
         got, tree = jax.tree_util.tree_flatten(host)
         want, want_tree = jax.tree_util.tree_flatten(eager)
         assert tree == want_tree

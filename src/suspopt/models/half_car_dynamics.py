@@ -137,8 +137,10 @@ KIND_FIELDS = {
 
 def _dynamics(p, kind: str, xp=jnp) -> SecondOrder:
     """M, C, K, K_r, C_r and the outputs of one design (module docstring); ``xp`` numpy
-    for concrete fields: the same operations in the same order on the host (each one
-    IEEE-rounded as JAX's eager operation is, none compiled)."""
+    for concrete fields: the same operations in the same order on the host, none compiled.
+    Products and sums only, each rounded as JAX's eager operation is: bitwise the numbers
+    of ``xp=jnp`` (tests/test_host_dynamics.py); a division would not be (XLA's eager
+    divide and numpy's differ by an ulp)."""
     n = 5 if kind == "compliant" else 4
     eye = xp.eye(n)
     xs = (p["cog_to_front_axle"], -p["cog_to_rear_axle"])

@@ -12,15 +12,12 @@ defaults) costs no JAX; a module is loaded on first use (``so.optimise.pareto``)
 
 import importlib
 
-_MODULES = ("analyses", "bounds", "damping", "design", "dominance", "front", "pareto",
-            "reference_study", "registry")
-
 
 def __getattr__(name: str):
-    if name in _MODULES:
+    """A submodule on first use (``so.optimise.pareto``)."""
+    try:
         return importlib.import_module(f".{name}", __name__)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(_MODULES)
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise  # a module of ours that is there but cannot import: its own error
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
