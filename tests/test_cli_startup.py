@@ -35,8 +35,8 @@ except SystemExit as exc:
 
 
 def _modules(*argv, code=PROBE):
-    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
-    env["SUSPOPT_COMPILE_CACHE"] = "0"   # nothing JAX reads: the probe is about imports
+    env = dict(os.environ)               # the run's compilation cache (conftest), if any,
+    env.setdefault("SUSPOPT_COMPILE_CACHE", "0")   # never the user's own
     r = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
                        env=env, timeout=300)
     line = r.stderr.rsplit("MODULES", 1)
