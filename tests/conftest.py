@@ -13,31 +13,85 @@ settings.register_profile("suspopt", max_examples=30, deadline=None)
 settings.load_profile("suspopt")
 
 
-#: set in the process that made the run's compilation cache (and removes it at the end)
+#: set by the run that chose the suite's compilation cache; "fresh" where that process made a
+#: folder for this run only (and removes it at the end)
 _CACHE_OWNER = "SUSPOPT_TESTS_JAX_CACHE_OWNER"
-#: the variables that point JAX at the run's compilation cache
+#: the variables that point JAX at the suite's compilation cache
 _CACHE_VARS = ("JAX_COMPILATION_CACHE_DIR", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS",
                "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES")
+#: the kept cache is trimmed to half this size (oldest entries first) when a run starts
+#: above it [bytes]; a whole run writes ~25 MB of entries
+_KEPT_CACHE_LIMIT = 2 * 2**30
+
+
+def _kept_cache_folder() -> str:
+    """``$XDG_CACHE_HOME/suspopt/tests-xla`` (default ``~/.cache/suspopt/tests-xla``): the
+    suite's own folder, beside the command line's (:mod:`suspopt.cli.compile_cache`)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "suspopt", "tests-xla")
+
+
+def _trim(folder: str, limit: int = _KEPT_CACHE_LIMIT) -> None:
+    """Delete the oldest of JAX's entries (``*-cache``, ``*-atime``) in the suite's own
+    ``folder`` until they take at most half of ``limit``, when they take more than it
+    (JAX bounds its cache only with the ``filelock`` package, not a dependency)."""
+    entries = []
+    for entry in os.scandir(folder):
+        if entry.is_file() and entry.name.endswith(("-cache", "-atime")):
+            st = entry.stat()
+            entries.append((st.st_mtime, st.st_size, entry.path))
+    total = sum(size for _, size, _ in entries)
+    if total <= limit:
+        return
+    for _, size, path in sorted(entries):
+        os.remove(path)
+        total -= size
+        if total <= limit // 2:
+            break
+
+
+def _suite_cache() -> tuple[str, str] | None:
+    """(folder, kind) of the suite's compilation cache from ``SUSPOPT_TESTS_JAX_CACHE``:
+    unset or ``1``: the kept folder (:func:`_kept_cache_folder`, kind "kept"); ``fresh``: a
+    new folder for this run only (kind "fresh"); ``0``: none; anything else: that folder
+    (kind "given")."""
+    value = os.environ.get("SUSPOPT_TESTS_JAX_CACHE", "1").strip()
+    if value == "0":
+        return None
+    if value == "fresh":
+        return tempfile.mkdtemp(prefix="suspopt-tests-jax-"), "fresh"
+    if value == "1":
+        folder = _kept_cache_folder()
+        os.makedirs(folder, exist_ok=True)
+        _trim(folder)
+        return folder, "kept"
+    os.makedirs(value, exist_ok=True)
+    return value, "given"
 
 
 def pytest_configure(config):
     """One persistent XLA compilation cache for the whole run: this process, the xdist
     workers (started after this hook, they inherit the environment) and the subprocesses
     the tests start (CLI entry point, the report, x64 policy, dask workers) share the
-    compiled kernels instead of compiling the same shapes again in each process.  A fresh
-    folder per run (nothing carried over between runs), removed at the end; a cache the
-    user set (``JAX_COMPILATION_CACHE_DIR``) is used as it is; ``SUSPOPT_TESTS_JAX_CACHE=0``
-    runs without one (and without the command line's own,
-    :mod:`suspopt.cli.compile_cache`).  JAX reads these variables when it is imported.
-    The signal tests' subprocesses run without either (:func:`cold_env`): their work must
-    outlast the signal."""
+    compiled kernels instead of compiling the same shapes again in each process.  By
+    default the folder is kept between runs (:func:`_kept_cache_folder`), so a later run
+    loads what an earlier one compiled: the entries are keyed by the computation, its
+    shapes, the JAX/XLA version and the machine, so a changed kernel is compiled again and
+    the numbers are those of a fresh compile.  ``SUSPOPT_TESTS_JAX_CACHE=fresh`` runs cold
+    (a new folder, removed at the end: the first run on a machine), ``=0`` without a cache
+    (and without the command line's own, :mod:`suspopt.cli.compile_cache`), ``=FOLDER``
+    with that folder; a cache the user set (``JAX_COMPILATION_CACHE_DIR``) is used as it
+    is.  JAX reads these variables when it is imported.  The signal tests' subprocesses run
+    without any (:func:`cold_env`): their work must outlast the signal."""
     if "JAX_COMPILATION_CACHE_DIR" in os.environ:
         return
-    if os.environ.get("SUSPOPT_TESTS_JAX_CACHE", "1") == "0":
+    chosen = _suite_cache()
+    if chosen is None:
         os.environ.setdefault("SUSPOPT_COMPILE_CACHE", "0")  # nor the command line's own
         return
-    folder = tempfile.mkdtemp(prefix="suspopt-tests-jax-")
-    os.environ.update({"JAX_COMPILATION_CACHE_DIR": folder, _CACHE_OWNER: str(os.getpid()),
+    folder, kind = chosen
+    os.environ.update({"JAX_COMPILATION_CACHE_DIR": folder,
+                       _CACHE_OWNER: f"{kind}:{os.getpid()}",
                        "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0.05",
                        "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "-1"})
     if "jax" in sys.modules:  # imported before this hook (by a plugin): set it here too
@@ -49,13 +103,14 @@ def pytest_configure(config):
 
 
 def pytest_unconfigure(config):
-    """The run's compilation cache goes with the process that made it (xdist's controller)."""
-    if os.environ.get(_CACHE_OWNER) == str(os.getpid()):
+    """A run's fresh compilation cache goes with the process that made it (xdist's
+    controller); the kept one stays."""
+    if os.environ.get(_CACHE_OWNER) == f"fresh:{os.getpid()}":
         shutil.rmtree(os.environ["JAX_COMPILATION_CACHE_DIR"], ignore_errors=True)
 
 
 def cold_env() -> dict:
-    """This process's environment without the run's compilation cache: a subprocess started
+    """This process's environment without the suite's compilation cache: a subprocess started
     with it compiles every kernel, as a user's first run does.  The signal tests use it, so
     that the work they interrupt lasts as long as it does for a user (with warm kernels a
     run could end before its signal arrived)."""
