@@ -77,7 +77,8 @@ def _numpy_unless_traced(value, *trees):
 
 
 def _prepare(hc, f_hz, output, speed):
-    """Validated (hc, omega [rad/s] as jax, speed as jax) for the response entry points."""
+    """Validated (hc, omega [rad/s], speed) for the response entry points (numpy where
+    concrete, jax under a trace)."""
     check_half_car(hc)
     check_half_car_output(hc, output)
     if not is_tracer(speed):
@@ -86,15 +87,18 @@ def _prepare(hc, f_hz, output, speed):
         check_finite("f_hz", f_hz, " [Hz]")
         if np.any(np.asarray(f_hz) < 0):
             raise SuspoptError("f_hz must be >= 0 [Hz]")
-    omega = 2.0 * np.pi * jnp.asarray(f_hz, dtype=jnp.float64)
-    return hc, omega, jnp.asarray(speed, dtype=jnp.float64)
+    # numpy for concrete values: the same numbers as jax's, without an eager dispatch
+    xf, xv = (jnp if is_tracer(f_hz) else np), (jnp if is_tracer(speed) else np)
+    omega = 2.0 * np.pi * xf.asarray(f_hz, dtype=xf.float64)
+    return hc, omega, xv.asarray(speed, dtype=xv.float64)
 
 
 def _call(kernel, hc, f_hz, output, speed):
     hc, omega, v = _prepare(hc, f_hz, output, speed)
     concrete = not any(is_tracer(x) for x in jax.tree_util.tree_leaves(hc))
     coeffs = (polynomial_coefficients if concrete else _coefficients_jit)(hc, output)
-    out = kernel(coeffs, jnp.asarray(hc.wheelbase, dtype=jnp.float64), omega.reshape(-1), v)
+    xp = np if concrete else jnp
+    out = kernel(coeffs, xp.asarray(hc.wheelbase, dtype=xp.float64), omega.reshape(-1), v)
     out = out.reshape(out.shape[:-1] + omega.shape)
     return _numpy_unless_traced(out, hc, f_hz, speed)
 

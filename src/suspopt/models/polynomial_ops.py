@@ -52,6 +52,13 @@ class PolynomialOps:
         return out
 
     def _pad(self, p, before, after):
+        if self.xp is np:  # zeros around a copy: np.pad's values, without its overhead
+            if before == after == 0:
+                return p
+            k = p.shape[-1]
+            out = np.zeros(p.shape[:-1] + (before + k + after,), dtype=p.dtype)
+            out[..., before:before + k] = p
+            return out
         widths = [(0, 0)] * (p.ndim - 1) + [(before, after)]
         return self.xp.pad(p, widths)
 

@@ -82,17 +82,21 @@ def dual_solve(alpha, p, lo, kcap, iters=200):
     alpha = np.asarray(alpha, float)
     lo = np.asarray(lo, float)
     p = np.asarray(p, float).reshape((-1,) + (1,) * (alpha.ndim - 1))
+    # what the bisection's steps share, computed once (the same numbers in every step);
+    # the steps below run under one errstate(over, invalid ignored): overflow to inf is
+    # the bracket's far end
+    with np.errstate(over="ignore", invalid="ignore"):
+        negative, minus_p, power = p < 0, -p, 1.0 / (1.0 - p)
 
     def taus(r):
-        with np.errstate(over="ignore", invalid="ignore"):
-            free = np.where(p < 0, (r * alpha * -p / kcap) ** (1.0 / (1.0 - p)), 0.0)
+        free = np.where(negative, (r * alpha * minus_p / kcap) ** power, 0.0)
         return np.maximum(lo, free)
 
     def g(tau):
-        with np.errstate(over="ignore", invalid="ignore"):
-            return np.sum(alpha * tau ** p, axis=0) - kcap * np.sum(tau, axis=0)
+        return (alpha * tau ** p).sum(axis=0) - kcap * tau.sum(axis=0)
 
-    inactive = g(lo) <= 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        inactive = g(lo) <= 0
     if bool(np.all(p == 0)):  # every road w = 2: sum tau = max(sum lo, sum alpha / kcap)
         total = np.maximum(lo.sum(0), alpha.sum(0) / kcap)
         tau = lo * (total / lo.sum(0))
@@ -103,21 +107,22 @@ def dual_solve(alpha, p, lo, kcap, iters=200):
         return lo, np.zeros(np.shape(inactive)), np.zeros(np.shape(inactive))
 
     def feasible(a):
-        with np.errstate(over="ignore"):
-            return g(taus(np.exp(a))) <= 0
+        return g(taus(np.exp(a))) <= 0
 
-    a_lo, a_hi = _bracket(feasible, np.full(np.shape(inactive), -80.0),
-                          np.full(np.shape(inactive), 80.0), inactive)
-    for _ in range(iters):
-        mid = 0.5 * (a_lo + a_hi)
-        feas = feasible(mid)
-        a_hi = np.where(feas, mid, a_hi)
-        a_lo = np.where(feas, a_lo, mid)
-        if np.all(a_hi - a_lo < 1e-15 * np.maximum(1.0, np.abs(a_hi))):
-            break
+    with np.errstate(over="ignore", invalid="ignore"):
+        a_lo, a_hi = _bracket(feasible, np.full(np.shape(inactive), -80.0),
+                              np.full(np.shape(inactive), 80.0), inactive)
+        for _ in range(iters):
+            mid = 0.5 * (a_lo + a_hi)
+            feas = feasible(mid)
+            a_hi = np.where(feas, mid, a_hi)
+            a_lo = np.where(feas, a_lo, mid)
+            if (a_hi - a_lo < 1e-15 * np.maximum(1.0, np.abs(a_hi))).all():
+                break
     with np.errstate(over="ignore"):
         r = np.where(inactive, 0.0, np.exp(a_hi))
-    tau = np.where(inactive, lo, taus(r))
+    with np.errstate(over="ignore", invalid="ignore"):
+        tau = np.where(inactive, lo, taus(r))
     lam = r / (kcap * (1.0 + r))
     gap = np.sum(tau, 0) - fractional_dual(lam, alpha, p, lo, kcap)
     return tau, lam, gap
