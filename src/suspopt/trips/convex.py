@@ -9,6 +9,7 @@ certificate says so.  Whole-trip plans are in :mod:`.whole`.
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -34,12 +35,15 @@ GAP_TOLERANCE = 1e-6
 _OK = ("optimal", "optimal_inaccurate")
 
 
+@functools.cache
 def cvxpy_solver() -> str:
-    """The first installed cvxpy conic solver of CLARABEL, ECOS, SCS."""
+    """The first installed cvxpy conic solver of CLARABEL, ECOS, SCS (looked up once per
+    process: cvxpy's ``installed_solvers`` tries to import every solver it knows, ~20 ms)."""
     import cvxpy as cp
 
+    installed = cp.installed_solvers()
     for name in ("CLARABEL", "ECOS", "SCS"):
-        if name in cp.installed_solvers():
+        if name in installed:
             return name
     raise SuspoptError("no cvxpy conic solver (CLARABEL, ECOS or SCS) is installed")
 
