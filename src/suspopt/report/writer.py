@@ -8,6 +8,7 @@ included) is refused before anything is computed."""
 
 from __future__ import annotations
 
+import gc
 import json
 from pathlib import Path
 
@@ -166,6 +167,13 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     """
     out = check_report_folder(out)
     bar = progress_bar(len(STEPS) + _WRITE_STEPS, progress)
+    # what the process holds so far (the imported modules: JAX, matplotlib, pandas, cvxpy)
+    # out of the collector's full passes while the study and its figures make and drop
+    # their many objects: a full pass walked all of it each time (8 passes, 1.0-1.8 of a
+    # warm report's ~14 CPU-s, measured 2026-12-21); given back to the collector at the end
+    gc.freeze()
+    thresholds = gc.get_threshold()
+    gc.set_threshold(thresholds[0], thresholds[1], 1000)
     try:
         with atomic_directory(out, kind="report") as tmp:
             study = run_study(vehicle, route, bar=bar)
@@ -173,5 +181,7 @@ def make_report(out="suspopt-report", vehicle: Vehicle | None = None,
     except OSError as exc:
         raise _write_error(out, exc) from None
     finally:
+        gc.set_threshold(*thresholds)
+        gc.unfreeze()
         bar.close()
     return study, files
