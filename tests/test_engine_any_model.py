@@ -10,38 +10,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from models_for_tests import SEATED_FIELDS, seated_model, seated_quarter_car
 from test_linear_model import contract_half_car, contract_quarter_car
 
 import suspopt as so
 from suspopt.errors import SuspoptError, SuspoptWarning
 from suspopt.metrics.iso2631 import weighting_magnitude_squared
 from suspopt.spectra import engine, modal
+from suspopt.spectra.poles import modes_of_poles
 
+#: Issue 17's user model, q = (z_u, z_s, z_c) (shared: tests/models_for_tests.py)
+FIELDS = SEATED_FIELDS
 
-def seated_quarter_car(p):
-    """Issue 17's user model, q = (z_u, z_s, z_c)."""
-    ms, mu, mc = p["sprung_mass"], p["unsprung_mass"], p["seat_mass"]
-    k, c, kt = p["spring_stiffness"], p["damping"], p["tyre_stiffness"]
-    kc, cc = p["seat_stiffness"], p["seat_damping"]
-    z = 0.0 * ms
-    return so.SecondOrder(
-        mass=jnp.diag(jnp.stack([mu, ms, mc])),
-        damping=jnp.array([[c, -c, z], [-c, c + cc, -cc], [z, -cc, cc]]),
-        stiffness=jnp.array([[k + kt, -k, z], [-k, k + kc, -kc], [z, -kc, kc]]),
-        road_stiffness=jnp.array([[kt], [z], [z]]), road_damping=jnp.zeros((3, 1)),
-        outputs={"seat_accel_z": so.Output("m/s^2", acceleration=[0.0, 0.0, 1.0]),
-                 "body_accel": so.Output("m/s^2", acceleration=[0.0, 1.0, 0.0]),
-                 "travel": so.Output("m", displacement=[1.0, -1.0, 0.0]),
-                 "tyre_force": so.Output("N", displacement=jnp.array([-kt, z, z]),
-                                         road_displacement=jnp.array([kt]))})
-
-
-FIELDS = {"sprung_mass": so.Field(400.0, "kg"), "unsprung_mass": so.Field(45.0, "kg"),
-          "spring_stiffness": so.Field(20000.0, "N/m"),
-          "damping": so.Field(1500.0, "N s/m", bounds=(0.0, 1e5)),
-          "tyre_stiffness": so.Field(230000.0, "N/m"), "seat_mass": so.Field(80.0, "kg"),
-          "seat_stiffness": so.Field(60000.0, "N/m"),
-          "seat_damping": so.Field(1200.0, "N s/m", bounds=(0.0, 1e5))}
 
 ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
 V = 80 / 3.6
@@ -50,8 +30,7 @@ SEAT_DAMPING = np.linspace(300.0, 3000.0, 10)
 
 @pytest.fixture(scope="module")
 def model():
-    return so.LinearModel(seated_quarter_car, FIELDS, [so.Wheel(position=0.0)],
-                          exposure={"z": ("seat_accel_z", "Wk", 1.0)}, name="seated quarter car")
+    return seated_model()
 
 
 def _solve_h(model, omega, output):
@@ -87,7 +66,9 @@ def _oracle_ms(model, output, grid, weighting=None):
 
 def test_user_model_rms_equals_solve_oracle(model):
     batch = model.replace(seat_damping=SEAT_DAMPING)
-    grid = engine.default_rule(batch, V)
+    # the rule so.rms takes: sized by the engine's exact poles of the batch (its padded
+    # kernel: the compile so.rms makes anyway, and its numbers)
+    grid = engine.default_rule(batch, V, modes=modes_of_poles(engine.exact_poles(batch)[0]))
     got = so.rms(batch, ROAD, V, "seat_accel_z", weighting="Wk")
     ref = np.sqrt(_oracle_ms(batch, "seat_accel_z", grid, "Wk"))
     np.testing.assert_allclose(got, ref, rtol=1e-10)
