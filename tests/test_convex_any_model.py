@@ -10,8 +10,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from models_for_tests import seated_with_x
 from test_linear_model import contract_half_car, contract_quarter_car
-from test_plans_any_model import FIELDS, SEATED_LIMIT, oracle_axes, seated, seated_quarter_car
+from test_plans_any_model import FIELDS, SEATED_LIMIT, oracle_axes, seated
 
 import suspopt as so
 from suspopt.models.linear import LinearModel, Wheel
@@ -109,7 +110,7 @@ def test_two_axes_active_at_once(route):
         assert want[axis] == pytest.approx(SEATED_LIMIT, rel=1e-9)
     assert cert["relative_gap"] <= 1e-12
     # each axis alone allows more trips (its plan exceeds the other axis): both bind
-    x_only = LinearModel(lambda p: seated_quarter_car(p, [0.0, 0.8125, 0.0]), FIELDS,
+    x_only = LinearModel(seated_with_x(0.8125), FIELDS,
                          [Wheel(0.0)], exposure={"x": ("seat_accel_x", "Wd", 1.4)})
     for alone in (seated(), x_only):
         one = so.optimise_speeds(alone, route, exposure_limit=SEATED_LIMIT)

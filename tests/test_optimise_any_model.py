@@ -9,6 +9,7 @@ optimum.  Shapes are fixed per test group so the jitted kernels compile once.
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from models_for_tests import seated_model
 from test_linear_model import contract_quarter_car
 
 import suspopt as so
@@ -19,34 +20,8 @@ ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
 WK = {"seat_accel_z": "Wk"}
 
 
-def seated_quarter_car(p):
-    """Issue 17's contract example: q = (z_u, z_s, z_c)."""
-    ms, mu, mc = p["sprung_mass"], p["unsprung_mass"], p["seat_mass"]
-    k, c, kt = p["spring_stiffness"], p["damping"], p["tyre_stiffness"]
-    kc, cc = p["seat_stiffness"], p["seat_damping"]
-    return so.SecondOrder(
-        mass=jnp.diag(jnp.stack([mu, ms, mc])),
-        damping=jnp.array([[c, -c, 0.0], [-c, c + cc, -cc], [0.0, -cc, cc]]),
-        stiffness=jnp.array([[k + kt, -k, 0.0], [-k, k + kc, -kc], [0.0, -kc, kc]]),
-        road_stiffness=jnp.array([[kt], [0.0], [0.0]]),
-        road_damping=jnp.zeros((3, 1)),
-        outputs={"seat_accel_z": so.Output("m/s^2", acceleration=[0.0, 0.0, 1.0]),
-                 "body_accel": so.Output("m/s^2", acceleration=[0.0, 1.0, 0.0]),
-                 "travel": so.Output("m", displacement=[1.0, -1.0, 0.0]),
-                 "tyre_force": so.Output("N", displacement=[-kt, 0.0, 0.0],
-                                         road_displacement=[kt])})
-
-
-MODEL = so.LinearModel(
-    seated_quarter_car,
-    fields={"sprung_mass": so.Field(400.0, "kg"), "unsprung_mass": so.Field(45.0, "kg"),
-            "spring_stiffness": so.Field(20000.0, "N/m"),
-            "damping": so.Field(1500.0, "N s/m", bounds=(0.0, 1e5)),
-            "tyre_stiffness": so.Field(230000.0, "N/m"), "seat_mass": so.Field(80.0, "kg"),
-            "seat_stiffness": so.Field(60000.0, "N/m"),
-            "seat_damping": so.Field(1200.0, "N s/m", bounds=(0.0, 1e5))},
-    wheels=[so.Wheel(position=0.0)],
-    exposure={"z": ("seat_accel_z", "Wk", 1.0)}, name="seated quarter car")
+#: Issue 17's contract example (shared: tests/models_for_tests.py)
+MODEL = seated_model()
 
 
 #: Designs per oracle evaluation (every batch padded to it: one compile for all of them).
@@ -224,8 +199,8 @@ def test_constrained_front_meets_its_limit(front):
     travel = front["travel_rms"].to_numpy()
     limit = 0.5 * (travel.min() + travel.max())
     cons = so.pareto_front(MODEL, ROAD, V, objectives=("seat_accel_z", "tyre_force"),
-                           bounds=BOX, weighting=WK, n_points=5,
-                           constraints={"travel_rms": limit})
+                           bounds=BOX, weighting=WK, n_points=7,     # the front's 7: its
+                           constraints={"travel_rms": limit})        # compiles at 7 designs
     assert cons.success, cons.message
     assert np.all(cons["travel_rms"].to_numpy() <= limit * (1 + 1e-8))
     # the limit binds somewhere: the constrained front is not the unconstrained one

@@ -5,11 +5,13 @@ Oracles: the mean squares by a per-frequency numpy solve of the second-order equ
 the quarter car's own convex program; the half car's own plan path.
 """
 
+import functools
 import itertools
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from models_for_tests import SEATED_FIELDS, seated_quarter_car, seated_with_x
 from test_linear_model import contract_half_car, contract_quarter_car
 
 import suspopt as so
@@ -25,42 +27,19 @@ LIMIT = 1.15
 SEATED_LIMIT = 0.5
 
 
-def seated_quarter_car(p, x_row=None):
-    """Issue 17's contract model, q = (z_u, z_s, z_c); ``x_row``: a fore-aft output's row."""
-    ms, mu, mc = p["sprung_mass"], p["unsprung_mass"], p["seat_mass"]
-    k, c, kt, kc, cc = (p["spring_stiffness"], p["damping"], p["tyre_stiffness"],
-                        p["seat_stiffness"], p["seat_damping"])
-    outputs = {"seat_accel_z": Output("m/s^2", acceleration=[0.0, 0.0, 1.0]),
-               "body_accel": Output("m/s^2", acceleration=[0.0, 1.0, 0.0]),
-               "travel": Output("m", displacement=[1.0, -1.0, 0.0]),
-               "tyre_force": Output("N", displacement=jnp.stack([-kt, 0.0 * kt, 0.0 * kt]),
-                                    road_displacement=jnp.stack([kt]))}
-    if x_row is not None:
-        outputs["seat_accel_x"] = Output("m/s^2", acceleration=x_row)
-    return SecondOrder(
-        mass=jnp.diag(jnp.stack([mu, ms, mc])),
-        damping=jnp.array([[c, -c, 0.0], [-c, c + cc, -cc], [0.0, -cc, cc]]),
-        stiffness=jnp.array([[k + kt, -k, 0.0], [-k, k + kc, -kc], [0.0, -kc, kc]]),
-        road_stiffness=jnp.array([[kt], [0.0], [0.0]]),
-        road_damping=jnp.zeros((3, 1)),
-        outputs=outputs)
+#: Issue 17's contract model, q = (z_u, z_s, z_c), and its fields (tests/models_for_tests.py:
+#: one definition shared with the engine's and the optimisers' tests, so one compile each)
+FIELDS = SEATED_FIELDS
 
 
-FIELDS = {"sprung_mass": Field(400.0, "kg"), "unsprung_mass": Field(45.0, "kg"),
-          "spring_stiffness": Field(20000.0, "N/m"),
-          "damping": Field(1500.0, "N s/m", bounds=(0.0, 1e5)),
-          "tyre_stiffness": Field(230000.0, "N/m"), "seat_mass": Field(80.0, "kg"),
-          "seat_stiffness": Field(60000.0, "N/m"),
-          "seat_damping": Field(1200.0, "N s/m", bounds=(0.0, 1e5))}
-
-
+@functools.cache
 def seated(x_gain=None):
-    """The seated quarter car; with ``x_gain`` an x axis (Wd, k = 1.4) on x_gain * z_s''."""
+    """The seated quarter car; with ``x_gain`` an x axis (Wd, k = 1.4) on x_gain * z_s''
+    (one model per gain: immutable, and one jit cache key for its kernels)."""
     if x_gain is None:
         return LinearModel(seated_quarter_car, FIELDS, [Wheel(position=0.0)],
                            exposure={"z": ("seat_accel_z", "Wk", 1.0)})
-    return LinearModel(lambda p: seated_quarter_car(p, [0.0, x_gain, 0.0]), FIELDS,
-                       [Wheel(position=0.0)],
+    return LinearModel(seated_with_x(x_gain), FIELDS, [Wheel(position=0.0)],
                        exposure={"z": ("seat_accel_z", "Wk", 1.0),
                                  "x": ("seat_accel_x", "Wd", 1.4)}, name="two-axis car")
 
