@@ -53,9 +53,8 @@ def seated_with_x(x_gain: float):
 
 
 @functools.cache
-def seated_model(name: str = "seated quarter car", exposure: bool = True):
-    """The seated quarter car as a LinearModel (immutable: one object per name); with
-    ``exposure`` the z axis on ``seat_accel_z`` (Wk, k = 1)."""
+def seated_model():
+    """The seated quarter car as a LinearModel, its z axis on ``seat_accel_z`` (Wk, k = 1):
+    one immutable object for every file (one jit cache key)."""
     return so.LinearModel(seated_quarter_car, SEATED_FIELDS, [so.Wheel(position=0.0)],
-                          exposure={"z": ("seat_accel_z", "Wk", 1.0)} if exposure else None,
-                          name=name)
+                          exposure={"z": ("seat_accel_z", "Wk", 1.0)}, name="seated quarter car")
