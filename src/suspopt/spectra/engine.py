@@ -259,7 +259,10 @@ def _padded_model(model: LinearModel, size: int) -> LinearModel:
 
 def exact_poles(model: LinearModel):
     """:func:`~suspopt.spectra.modal.exact_poles` on a flat batch padded to
-    :func:`padded_size` (a few compiled kernels for many batch sizes; the same numbers)."""
+    :func:`padded_size` (a few compiled kernels for many batch sizes).  The same poles to
+    rounding, not bit for bit: for the quarter car written through the contract, 11 of 12
+    batches of 7 or 13 designs (padded to 8 or 16) gave poles 6e-15 to 2.7e-13 relative
+    from the unpadded call's (measured 2026-12-21); single designs matched."""
     shape = model.shape
     designs = math.prod(shape)
     if designs > MAX_PADDED_DESIGNS or designs == 0:
