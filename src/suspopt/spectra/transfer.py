@@ -72,16 +72,12 @@ register_pytree(Transfer, ("p", "y", "residual"))
 
 
 def _mm(a, b):
-    """Products of (..., i, k) and (..., k, j) design by design, as one elementwise product
-    reduced over k (XLA fuses it; its batched dot of tiny matrices is several times slower
-    on the CPU).  One reduce per product instead of an unrolled chain of k multiply-adds:
-    half the compile time of the kernels built on it (the seated quarter car's column
-    kernel 2.9 -> 1.4 s, measured 2026-12-21).  The sums round in XLA's reduction order: the
-    seated quarter car's mean squares move by up to 3e-12 relative, and their largest
-    error against a per-frequency solve (30 random designs, the default rule) is 2.4e-12
-    (travel; 4.4e-12 with the chain of multiply-adds), 4.7e-13 (tyre force; 5.1e-13) and
-    8.6e-14 (seat, 2.3e-14): the same accuracy (:data:`MAX_COORDINATES`)."""
-    return jnp.sum(a[..., :, :, None] * b[..., None, :, :], axis=-2)
+    """Products of (..., i, k) and (..., k, j) design by design, as elementwise multiply-adds
+    (XLA fuses them; its batched dot of tiny matrices is several times slower on the CPU)."""
+    acc = a[..., :, 0, None] * b[..., None, 0, :]
+    for k in range(1, a.shape[-1]):
+        acc = acc + a[..., :, k, None] * b[..., None, k, :]
+    return acc
 
 
 def _trace(a):
