@@ -27,8 +27,9 @@ _KEPT_CACHE_LIMIT = 2 * 2**30
 def _kept_cache_folder() -> str:
     """``$XDG_CACHE_HOME/suspopt/tests-xla`` (default ``~/.cache/suspopt/tests-xla``): the
     suite's own folder, beside the command line's (:mod:`suspopt.cli.compile_cache`)."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "suspopt", "tests-xla")
+    from suspopt.cli.compile_cache import cache_base  # no JAX: os and pathlib only
+
+    return str(cache_base() / "tests-xla")
 
 
 def _trim(folder: str, limit: int = _KEPT_CACHE_LIMIT) -> None:

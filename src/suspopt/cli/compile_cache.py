@@ -28,7 +28,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["CACHE_ENV", "cache_folder", "enable_compile_cache"]
+__all__ = ["CACHE_ENV", "cache_base", "cache_folder", "enable_compile_cache"]
 
 #: the environment variable that moves or disables the command line's cache
 CACHE_ENV = "SUSPOPT_COMPILE_CACHE"
@@ -48,8 +48,15 @@ def cache_folder(environ=None) -> Path | None:
     value = environ.get(CACHE_ENV)
     if value is not None:
         return None if value.strip().lower() in OFF else Path(value).expanduser()
+    return cache_base(environ) / "xla"
+
+
+def cache_base(environ=None) -> Path:
+    """The package's folder of caches, ``$XDG_CACHE_HOME/suspopt`` (default
+    ``~/.cache/suspopt``); ``environ`` defaults to ``os.environ``."""
+    environ = os.environ if environ is None else environ
     base = environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "suspopt" / "xla"
+    return Path(base) / "suspopt"
 
 
 def enable_compile_cache(environ=None) -> Path | None:
