@@ -9,16 +9,117 @@ float64 whatever the global flag says.
 """
 
 import functools
+import sys
+import threading
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 __all__ = ["jax", "jnp", "is_tracer", "register_pytree", "x64", "float64", "scan_in_chunks",
-           "SCAN_CHUNK"]
+           "SCAN_CHUNK", "jit", "compiler_options", "supported", "FAST_COMPILE"]
 
 #: Steps per call of :func:`scan_in_chunks`: one compiled scan serves every record length.
 SCAN_CHUNK = 1024
+
+
+#: XLA options the package's kernels are compiled with: on the CPU, XLA's classic
+#: (LLVM IR) emitters instead of its fusion emitters.  Measured (2 cores, jax 0.10.2):
+#: a cold ``suspopt report`` 30.6 -> 16.0 s wall, 41 -> 21 CPU-s, kernels as fast to
+#: run (benchmarks/generic_model.py within noise); the numbers agree to rounding
+#: (~1e-16 relative; an optimiser's stopping point moves within its tolerance).
+FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
+
+_LOCK = threading.RLock()
+_OPTIONS: list = []
+
+
+def _probe(x):
+    return x + 1
+
+
+#: Whether no JAX trace is active (JAX accepts ``compiler_options`` only on a jit called
+#: outside any other; JAX keeps this test private: without it, every call is taken as
+#: nested and compiled with XLA's defaults).
+_top_level = getattr(getattr(getattr(jax, "_src", None), "core", None), "trace_state_clean",
+                     lambda: False)
+
+
+def supported(options: dict) -> bool:
+    """Whether this JAX and XLA compile a jitted function with ``options`` (a one-line
+    compile; an unknown option is an error from XLA, raised here as False)."""
+    try:
+        jax.jit(_probe, compiler_options=options).lower(np.float32(0.0)).compile()
+    except (RuntimeError, TypeError, ValueError):
+        return False
+    return True
+
+
+def compiler_options() -> dict:
+    """:data:`FAST_COMPILE` where this XLA knows its options, else {} (XLA's defaults).
+
+    Checked once per process (:func:`supported`), at the first kernel's first use, so
+    that a JAX without the option compiles the kernels as it would by default instead
+    of failing; importing the package starts no JAX backend.
+    """
+    with _LOCK:
+        if not _OPTIONS:
+            _OPTIONS.append(dict(FAST_COMPILE) if supported(FAST_COMPILE) else {})
+        return dict(_OPTIONS[0])
+
+
+class _Kernel:
+    """``jax.jit(fn, **kwargs)`` with :func:`compiler_options`, made at its first use.
+
+    Calls, ``lower``, ``_cache_size`` and every other attribute of the jitted function
+    go to it.  A call inside another trace (a jit, vmap or grad) goes to a plain
+    ``jax.jit`` of ``fn``: JAX takes compiler options on a top-level jit only, and
+    inside another jit the kernel is compiled as part of that one.  Pickled by name (a
+    module's kernel) or by the wrapped function (a worker makes its own).
+    """
+
+    def __init__(self, fn, kwargs):
+        functools.update_wrapper(self, fn, updated=())   # its name and docstring
+        self._jitted = self._nested = None
+        self._fn, self._kwargs = fn, kwargs
+
+    def _compiled(self):
+        if self._jitted is None:
+            with _LOCK:
+                if self._jitted is None:
+                    self._jitted = jax.jit(self._fn, compiler_options=compiler_options() or None,
+                                           **self._kwargs)
+        return self._jitted
+
+    def __call__(self, *args, **kwargs):
+        if _top_level():
+            return (self._jitted or self._compiled())(*args, **kwargs)
+        if self._nested is None:         # inside another jit: compiled with that one's options
+            self._nested = jax.jit(self._fn, **self._kwargs)
+        return self._nested(*args, **kwargs)
+
+    def _cache_size(self):
+        return self._compiled()._cache_size()
+
+    def __getattr__(self, name):
+        if name.startswith("__") or name in ("_fn", "_kwargs", "_jitted", "_nested"):
+            raise AttributeError(name)
+        return getattr(self._compiled(), name)
+
+    def __reduce__(self):
+        owner = sys.modules.get(self.__module__)
+        if owner is not None and getattr(owner, self.__qualname__, None) is self:
+            return self.__qualname__                 # a module's kernel: by its name
+        return (_Kernel, (self._fn, self._kwargs))
+
+
+def jit(fn=None, **kwargs):
+    """``jax.jit`` for the package's kernels: the same arguments, compiled with
+    :func:`compiler_options` (the user's own ``jax.jit`` and JAX settings untouched).
+    ``@jit``, ``@functools.partial(jit, static_argnames=...)`` or ``jit(fn, ...)``."""
+    if fn is None:
+        return functools.partial(jit, **kwargs)
+    return _Kernel(fn, kwargs)
 
 
 def float64():

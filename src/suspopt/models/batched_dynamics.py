@@ -23,7 +23,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._jax import jax, jnp
+from .._jax import jax, jit, jnp
 from ..errors import SuspoptError
 
 __all__ = ["MIN_PADDED", "MAX_PADDED", "power_of_two_at_least", "dynamics_batch_size",
@@ -64,7 +64,7 @@ def arrays_builder(dynamics, names, n, wheels, shape):
     """:func:`batched_arrays` of one jitted ``dynamics`` (the package's models) and batch
     shape as one compiled call (the stacking and reshaping around the dynamics are data
     movement: the same values as built op by op, without a compile per op)."""
-    return jax.jit(functools.partial(batched_arrays, dynamics, names, n, wheels, shape))
+    return jit(functools.partial(batched_arrays, dynamics, names, n, wheels, shape))
 
 
 def power_of_two_at_least(n: int, least: int = 1) -> int:
@@ -82,7 +82,7 @@ def dynamics_batch_size(n: int) -> int:
 @functools.lru_cache(maxsize=64)
 def _vmapped_dynamics(dynamics):
     """A jitted ``dynamics`` mapped over a flat batch: one compile per batch size."""
-    return jax.jit(jax.vmap(dynamics))
+    return jit(jax.vmap(dynamics))
 
 
 def padded_second_order(dynamics, values: Mapping, shape: tuple):

@@ -63,7 +63,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp
+from .._jax import is_tracer, jax, jit, jnp
 from ..errors import SuspoptError, describe
 from .linear import Field, LinearModel, Output, SecondOrder, Wheel, register_model
 from .seat import Seat
@@ -230,8 +230,8 @@ def _dynamics_compliant(p):
 #: jitted entry points compile once per kind and batch shape, not once per car.
 #: Jitted: an eager call dispatches some 200 small jnp operations (about 0.1-0.7 s a call
 #: on a loaded machine; a plan or a report makes dozens), a compiled one is one dispatch.
-_DYNAMICS = {"none": jax.jit(_dynamics_none), "rigid": jax.jit(_dynamics_rigid),
-             "compliant": jax.jit(_dynamics_compliant)}
+_DYNAMICS = {"none": jit(_dynamics_none), "rigid": jit(_dynamics_rigid),
+             "compliant": jit(_dynamics_compliant)}
 _EXPOSURE = {"none": {"z": ("heave_accel", "Wk", 1.0)},
              "rigid": {"z": ("seat_accel_z", "Wk", 1.0), "x": ("seat_accel_x", "Wd", 1.4),
                        "y": ("seat_accel_y", "Wd", 1.4)}}

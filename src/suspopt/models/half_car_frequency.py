@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, x64
+from .._jax import is_tracer, jax, jit, jnp, x64
 from ..errors import SuspoptError, check_finite, check_positive
 from .half_car import HalfCar, check_half_car, check_half_car_output, polynomial_coefficients
 
@@ -52,13 +52,13 @@ def _parts(coeffs, wheelbase, omega_flat, speed):
     return (fr, fi), (rr * c + ri * s, ri * c - rr * s), (dr, di)
 
 
-@jax.jit
+@jit
 def _response_kernel(coeffs, wheelbase, omega_flat, speed):
     (fr, fi), (rr, ri), (dr, di) = _parts(coeffs, wheelbase, omega_flat, speed)
     return (fr + rr + 1j * (fi + ri)) / (dr + 1j * di)
 
 
-@jax.jit
+@jit
 def _gain_kernel(coeffs, wheelbase, omega_flat, speed):
     (fr, fi), (rr, ri), (dr, di) = _parts(coeffs, wheelbase, omega_flat, speed)
     re, im = fr + rr, fi + ri
@@ -66,7 +66,7 @@ def _gain_kernel(coeffs, wheelbase, omega_flat, speed):
 
 
 #: The traced (grad/vmap) path: one compiled graph rather than many eager operations.
-_coefficients_jit = jax.jit(polynomial_coefficients, static_argnames="output")
+_coefficients_jit = jit(polynomial_coefficients, static_argnames="output")
 
 
 def _numpy_unless_traced(value, *trees):

@@ -55,7 +55,7 @@ import math
 
 import numpy as np
 
-from .._jax import jax, jnp, scan_in_chunks, x64
+from .._jax import jax, jit, jnp, scan_in_chunks, x64
 from ..errors import SuspoptError, check_positive
 from .half_car import HALF_CAR_OUTPUTS, HalfCar, check_half_car, check_half_car_output
 from .half_car_modes import half_car_state_space
@@ -172,7 +172,7 @@ def delayed_inputs(z, dx: float, wheelbase: float, speed: float):
             "phase": phase, "lead": m, "dt": dt}
 
 
-@functools.partial(jax.jit, static_argnames="unroll")
+@functools.partial(jit, static_argnames="unroll")
 def _scan(F, G, x0, w, unroll=8):
     """x_{k+1} = F x_k + G w_k for a batch: F (B, S, S), G (B, S, 8), x0 (B, S); w (J, 8):
     (x_J, the states x_1 .. x_J)."""

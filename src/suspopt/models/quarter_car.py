@@ -32,7 +32,7 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..errors import SuspoptError
 from .vehicle import QuarterCar
 
@@ -309,7 +309,7 @@ def _expand(qc: QuarterCar, extra_dims: int) -> QuarterCar:
     return jax.tree_util.tree_map(ex, qc)
 
 
-@functools.partial(jax.jit, static_argnames="output")
+@functools.partial(jit, static_argnames="output")
 def _frequency_response(qc, omega, output):
     qc = _expand(qc, omega.ndim)
     return transfer_function(qc, 1j * omega, output)

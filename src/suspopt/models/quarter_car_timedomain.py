@@ -35,7 +35,7 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp, scan_in_chunks, x64
+from .._jax import jax, jit, jnp, scan_in_chunks, x64
 from ..errors import check_positive
 from .linear import register_simulation
 from .quarter_car import OUTPUTS, check_output, state_space
@@ -76,7 +76,7 @@ def discretise(qc: QuarterCar, dt: float):
     return E[:4, :4], E[:4, 4].copy(), E[:4, 5].copy()
 
 
-@functools.partial(jax.jit, static_argnames="unroll")
+@functools.partial(jit, static_argnames="unroll")
 def _scan(F, g0, g1, x0, z, s, unroll=8):
     """x_{k+1} = F x_k + g0 z_k + g1 s_k for a batch: F (B,4,4), g (B,4), x0 (B,4); z, s (K,):
     (x_K, the states x_1 .. x_K)."""

@@ -22,7 +22,7 @@ import functools
 import numpy as np
 import pandas as pd
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..models.quarter_car import OUTPUTS, check_output, check_quarter_car
@@ -63,7 +63,7 @@ _BYTES_PER_NODE_VALUE = 3 * 8
 _BYTES_PER_NODE_DERIVATIVES = 8 * 8
 
 
-@functools.partial(jax.jit, static_argnames=("output", "weighting"))
+@functools.partial(jit, static_argnames=("output", "weighting"))
 def _damping_derivatives(d, qc, road, speed, omega, weights, output, weighting):
     """Mean square f(d), f'(d), f''(d) per design (the batch is separable)."""
 

@@ -37,7 +37,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, describe
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
@@ -241,7 +241,7 @@ def traced_replace(model: LinearModel, changes: Mapping) -> LinearModel:
         treedef, [changes.get(n, leaf) for n, leaf in zip(names, leaves, strict=True)])
 
 
-@functools.partial(jax.jit, static_argnames=("fields", "outputs"))
+@functools.partial(jit, static_argnames=("fields", "outputs"))
 def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, w2,
                  coherence=1.0):
     """Mean squares at designs x and their derivatives along each tangent (pure jax, jitted).
@@ -285,7 +285,7 @@ def model_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, output
     return jax.vmap(along, out_axes=(None, -1))(tangents)
 
 
-@functools.partial(jax.jit, static_argnames=("fields", "outputs", "weightings", "kernel"))
+@functools.partial(jit, static_argnames=("fields", "outputs", "weightings", "kernel"))
 def fast_ms_jvp(x, tangents, model, road, speed, omega, weights, fields, outputs, weightings,
                 kernel):
     """:func:`model_ms_jvp` through a model's registered closed form (pure jax, jitted).

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..errors import InfeasibleError, SuspoptError
 from ..models.linear import LinearModel
 from ..models.quarter_car import OUTPUTS, check_output, check_quarter_car
@@ -62,7 +62,7 @@ __all__ = ["FrontSpec", "FrontProblem", "FRONT_MODELS", "QuarterCarFront", "Mode
            "check_feasible", "snap"]
 
 
-@functools.partial(jax.jit, static_argnames=("fields", "outputs", "weighting"))
+@functools.partial(jit, static_argnames=("fields", "outputs", "weighting"))
 def _rms_batch(x, qc, road, speed, omega, weights, fields, outputs, weighting):
     """rms of ``outputs`` (last axis) at designs x (..., n_fields) [SI]."""
     qc2 = dataclasses.replace(qc, **{f: x[..., i] for i, f in enumerate(fields)})
@@ -70,7 +70,7 @@ def _rms_batch(x, qc, road, speed, omega, weights, fields, outputs, weighting):
     return jnp.stack([jnp.sqrt(m) for m in ms], axis=-1)
 
 
-@functools.partial(jax.jit, static_argnames=("fields", "outputs", "weighting"))
+@functools.partial(jit, static_argnames=("fields", "outputs", "weighting"))
 def _rms_and_jacobian(x, qc, road, speed, omega, weights, fields, outputs, weighting):
     def one(xx):
         return _rms_batch(xx, qc, road, speed, omega, weights, fields, outputs, weighting)

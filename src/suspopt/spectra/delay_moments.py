@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jit, jnp, x64
 from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.closed_forms import polynomials_of
 from ..models.polynomial_ops import PolynomialOps
@@ -152,7 +152,7 @@ def _pair_trig(omega, dx, speeds, fixed):
     return out
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "metrics", "fixed"))
+@functools.partial(jit, static_argnames=("outputs", "metrics", "fixed"))
 def _block_kernel(coeffs, dx, omega, q0, speeds, outputs, metrics, fixed):
     """rms (metrics, designs, roads, speeds) from each output's coefficients, in moment form.
 

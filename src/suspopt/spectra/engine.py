@@ -36,7 +36,7 @@ import warnings
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, x64
+from .._jax import is_tracer, jax, jit, jnp, x64
 from ..budget import check_memory
 from ..errors import ResourceLimitError, SuspoptError, SuspoptWarning, check_positive
 from ..metrics.iso2631 import (
@@ -192,7 +192,7 @@ def _padded_column_psd(road, speed, omega, weights, weightings):
     return q.reshape(v.shape + q.shape[1:])
 
 
-@functools.partial(jax.jit, static_argnames=("weightings",))
+@functools.partial(jit, static_argnames=("weightings",))
 def _column_psd(road, speed, omega, weights, weightings):
     return _column_psd_eager(road, speed, omega, weights, weightings)
 

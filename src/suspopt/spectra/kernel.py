@@ -40,7 +40,7 @@ import warnings
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..errors import SuspoptError, SuspoptWarning, check_positive
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from ..models.quarter_car import (
@@ -172,10 +172,10 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
 
 #: :func:`psd_kernel` compiled once per shape (the entry points' probes and PSDs: eagerly,
 #: each of its array operations compiled on its own, some 20 compiles a call shape).
-_psd_kernel_jit = jax.jit(psd_kernel, static_argnames=("outputs", "weighting"))
+_psd_kernel_jit = jit(psd_kernel, static_argnames=("outputs", "weighting"))
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+@functools.partial(jit, static_argnames=("outputs", "weighting"))
 def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
     """The package's one mean-square kernel: E[y^2] of each of ``outputs`` (pure jax, jitted).
 
@@ -410,7 +410,7 @@ def _flagged_rule(p, m, grid, n_outputs):
 _refined_mean_squares = design_loop(mean_squares, ("outputs", "weighting"))
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "weighting"))
+@functools.partial(jit, static_argnames=("outputs", "weighting"))
 def checked_mean_squares(qc, road, speed, omega, weights, log_omega, band, outputs, weighting,
                          widths):
     """(:func:`mean_squares`, :func:`unresolved_designs`) in one compiled call (a kernel).

@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, register_pytree, x64
+from .._jax import is_tracer, jax, jit, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 from . import transfer
 from .poles import polynomial_roots
@@ -215,7 +215,7 @@ def frequency_response(model: LinearModel, omega, speed=None):
     return hr + 1j * hi
 
 
-@functools.partial(jax.jit, static_argnames=("n_outputs", "n_wheels"))
+@functools.partial(jit, static_argnames=("n_outputs", "n_wheels"))
 def _response_parts(m: Matrices, omega, tau, n_outputs: int, n_wheels: int):
     """(re, im) of :func:`frequency_response`: one compiled call (``tau`` None: per wheel)."""
     u = _modal_sums(modal_form(m), omega, tuple(range(n_outputs)))
@@ -361,7 +361,7 @@ def _checks(m: Matrices, tf):
     return lam, free
 
 
-@jax.jit
+@jit
 def _exact_poles(model):
     m = model.matrices()
     tf = transfer.transfer_polynomials(m, ()) if uses_transfer(model) else None
@@ -431,7 +431,7 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     return (out,) + _exact_poles(model)
 
 
-@functools.partial(jax.jit, static_argnames=("paired",))
+@functools.partial(jit, static_argnames=("paired",))
 def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired):
     """:func:`column_mean_squares` with the outputs as indices ``idx`` (unique, into the
     model's outputs) and ``pick`` (into ``idx``, one per requested output; None: ``idx``

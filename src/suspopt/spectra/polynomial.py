@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from .._jax import is_tracer, jax, jnp, x64
+from .._jax import is_tracer, jax, jit, jnp, x64
 from ..budget import check_memory
 from ..errors import ResourceLimitError, SuspoptError, check_positive
 from ..metrics.iso2631 import check_exposure_hours, weighting_magnitude_squared
@@ -286,7 +286,7 @@ def _sums(coefficients, lag, road, speed, omega, weights, weightings):
     return tuple(out[..., i] for i in range(len(weightings)))
 
 
-@functools.partial(jax.jit, static_argnames=("outputs", "weightings"))
+@functools.partial(jit, static_argnames=("outputs", "weightings"))
 def polynomial_mean_squares(model, road, speed, omega, weights, outputs, weightings):
     """E[y^2] of each of ``outputs`` of a model with delayed polynomials (pure jax, jitted,
     differentiable).
@@ -313,10 +313,10 @@ def polynomial_mean_squares(model, road, speed, omega, weights, outputs, weighti
     return _sums(coeffs, hooks.lags(model), road, speed, omega, weights, weightings)
 
 
-_sums_jit = jax.jit(_sums, static_argnames="weightings")
+_sums_jit = jit(_sums, static_argnames="weightings")
 
 
-@functools.partial(jax.jit, static_argnames="outputs")
+@functools.partial(jit, static_argnames="outputs")
 def coefficient_kernel(model, outputs):
     """:func:`coefficients` of the tuple ``outputs``, jitted (one compile per outputs tuple
     and batch shape, for designs made on the device); a kernel, called inside ``@x64``."""

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import jax, jnp
+from .._jax import jax, jit, jnp
 
 __all__ = ["LOOP_CAPACITY", "MIN_BATCH", "design_loop", "evaluate_on_rules", "pick_rows",
            "road_rows", "pick_design"]
@@ -61,7 +61,7 @@ def design_loop(kernel, static_argnames=()):
 
         return jax.lax.fori_loop(0, count, body, init)
 
-    return jax.jit(run, static_argnames=static_argnames)
+    return jit(run, static_argnames=static_argnames)
 
 
 def pick_design(tree, shape, j):

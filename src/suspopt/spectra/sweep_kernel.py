@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jit, jnp, x64
 from ..errors import SuspoptError
 from ..models.linear import LinearModel
 from . import engine, modal
@@ -63,7 +63,7 @@ POLE_SAMPLE = 64
 _BLOCK_ELEMENTS = 1 << 21
 
 
-@jax.jit
+@jit
 def _road_psd_jit(road, omega, speed):
     return road.psd(omega, speed)
 
@@ -189,7 +189,7 @@ class ModalSweepKernel:
         """What XLA allocates for one block [bytes] (``memory_analysis()``; compiles it)."""
         d = self._arrays()
         tau, gamma = self._columns(block)
-        fn = jax.jit(modal.column_mean_squares, static_argnames=("outputs", "paired"))
+        fn = jit(modal.column_mean_squares, static_argnames=("outputs", "paired"))
         m = fn.lower(block, tau, d["omega"], d["q"], gamma, outputs=d["outputs"],
                      paired=False).compile().memory_analysis()
         return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..budget import MAX_BLOCK_BYTES, block_budget, format_bytes
 from ..errors import (
     ResourceLimitError,
@@ -181,7 +181,7 @@ def check_speed_kmh(speed_kmh, speeds) -> np.ndarray | None:
 _NODE_FIELDS = ("tyre_stiffness", "tyre_damping")
 
 
-@functools.partial(jax.jit, static_argnames=("size", "metrics", "axis_names", "folded"))
+@functools.partial(jit, static_argnames=("size", "metrics", "axis_names", "folded"))
 def _block_kernel(counts, axis_values, base, x, quad, gather, scale, log_omega, widths, band,
                   size, metrics, axis_names, folded):
     """rms of ``size`` designs from ``counts[0]``: shape (metrics, size, roads, speeds),

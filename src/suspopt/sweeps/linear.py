@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..errors import SuspoptError
 from ..models.linear import LinearModel
 from ..spectra import engine, registry, response  # noqa: F401 - response: every model's registered paths
@@ -93,7 +93,7 @@ def check_linear_axes(model: LinearModel, axes) -> tuple[dict, LinearModel]:
     return out, batch
 
 
-@functools.partial(jax.jit, static_argnames=("size", "axis_names"))
+@functools.partial(jit, static_argnames=("size", "axis_names"))
 def _block_values(counts, axis_values, base_values, size, axis_names):
     """Field values of ``size`` designs from ``counts[0]`` (product order; padded)."""
     idx = jnp.minimum(counts[0] + jnp.arange(size), counts[1] - 1)

@@ -26,7 +26,7 @@ import functools
 
 import numpy as np
 
-from .._jax import jax, jnp, scan_in_chunks, x64
+from .._jax import jax, jit, jnp, scan_in_chunks, x64
 from ..budget import check_memory
 from ..errors import SuspoptError, check_positive
 from ..models.linear import LinearModel
@@ -49,7 +49,7 @@ def discretise_linear(a, b, dt: float):
     return e[:n, :n], e[:n, n:n + w], e[:n, n + w:]
 
 
-@functools.partial(jax.jit, static_argnames="unroll")
+@functools.partial(jit, static_argnames="unroll")
 def _scan(f, g0, g1, x0, z, s, unroll=8):
     """x_{k+1} = F x_k + G_0 z_k + G_1 s_k for a batch: F (B, n, n), G (B, n, W), z, s (K, W):
     (x_K, the states x_1 .. x_K)."""

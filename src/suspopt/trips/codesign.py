@@ -30,7 +30,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from .._progress import check_progress, progress_bar
 from ..errors import SuspoptError, check_positive
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
@@ -150,7 +150,7 @@ def _coef_function(fields, roads, grid):
             ratio = (qc.static_wheel_load / q.static_wheel_load) ** 2
             return ms * (1.0 + scale * (ratio - 1.0))
 
-        _COEF_FUNCS[key] = (grid, jax.jit(lambda th, qc: (coef(th, qc),
+        _COEF_FUNCS[key] = (grid, jit(lambda th, qc: (coef(th, qc),
                                                           jax.jacfwd(coef)(th, qc))))
     return _COEF_FUNCS[key][1]
 

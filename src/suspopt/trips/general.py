@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from .._progress import tick as progress_tick
 from ..errors import InfeasibleError
 from ..metrics.iso2631 import REFERENCE_DURATION_HOURS
@@ -30,7 +30,7 @@ __all__ = ["general_speed_bounds", "general_plan", "solve_general", "segment_slo
 _POLISH_MAX_SEGMENTS = 20
 
 
-@jax.jit
+@jit
 def _slopes(xs, qc, roads, omega, weights):
     out = []
     for x, road in zip(xs, roads, strict=True):

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jax import jax, jnp, x64
+from .._jax import jax, jit, jnp, x64
 from ..roads.psd import PowerLawRoad, TabulatedRoad
 from ..spectra.kernel import mean_squares, psd_kernel
 
@@ -40,13 +40,13 @@ def _pick(roads, i):
     return jax.tree_util.tree_map(lambda leaf: leaf[i], roads)
 
 
-@jax.jit
+@jit
 def _ms_slope(qc, roads, idx, x, omega, weights):
     """a^2 and d a^2 / d ln v, rows (road idx, x (P,)), roads stacked on axis 0."""
     return jax.vmap(lambda i, xi: _jvp_one(qc, _pick(roads, i), xi, omega, weights))(idx, x)
 
 
-@jax.jit
+@jit
 def _node_terms(qc, roads, idx, v, omega, weights):
     """Each quadrature node's term of a^2 at points (road idx, v) -> (P, N)."""
     return jax.vmap(lambda i, vi: psd_kernel(qc, _pick(roads, i), vi, omega,
