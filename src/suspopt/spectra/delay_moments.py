@@ -35,14 +35,22 @@ from .._jax import jit, jnp, x64
 from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.closed_forms import polynomials_of
 from ..models.polynomial_ops import PolynomialOps
-from .polynomial import coefficient_kernel, coefficients, delta_gain_squared, polynomial_rule
-from .polynomial_resolution import flagged_designs
+from .engine import graded_delay_rule
+from .grid import round_delay_up
+from .polynomial import (
+    coefficient_kernel,
+    coefficients,
+    delta_gain_squared,
+    longest_lag,
+    polynomial_rule,
+)
+from .polynomial_resolution import flagged_designs, pole_estimates
 from .registry import register_polynomial_path
-from .sweep_kernel import road_psd
+from .sweep_kernel import design_sample, road_psd
 
 __all__ = ["DelayMomentKernel", "delay_moment_kernel", "moment_polynomials",
            "delay_moment_block_bytes", "input_pairs", "lag_differences", "lags_fixed",
-           "TRACE_COUNT"]
+           "TRACE_COUNT", "sweep_rule"]
 
 #: Target (design x node) elements per block; blocks are padded to a multiple of 8 designs.
 _BLOCK_ELEMENTS = 1 << 21
@@ -306,12 +314,11 @@ def _moment_terms(coeffs) -> int:
 def delay_moment_kernel(model, base, corners, axes: dict, speeds, roads, metrics: tuple, grid,
                         sizer) -> DelayMomentKernel:
     """The moment-form kernel of a sweep of a model with delayed polynomials (the contract of
-    :mod:`suspopt.spectra.sweep_kernel`): ``grid`` None gives
-    :func:`~suspopt.spectra.polynomial.polynomial_rule` of the slowest speed and the
-    longest lag of the axis box (``corners``)."""
-    grid = polynomial_rule(corners, speeds, grid)
+    :mod:`suspopt.spectra.sweep_kernel`): ``grid`` None gives :func:`sweep_rule`."""
     n_designs = math.prod(a.size for a in axes.values())
     outputs = tuple(dict.fromkeys(o for o, _ in metrics))
+    grid = (sweep_rule(model, corners, axes, speeds, n_designs, outputs[0]) if grid is None
+            else polynomial_rule(corners, speeds, grid))
     coeffs = coefficients(base, outputs)  # numpy, of one design: the inputs and degrees
     pairs = input_pairs(len(coeffs[0]) - 1)
     fixed = lags_fixed(base, axes, corners, pairs)
@@ -327,6 +334,27 @@ def delay_moment_kernel(model, base, corners, axes: dict, speeds, roads, metrics
     q0 = _road_columns(roads, speeds, grid.omega, grid.weights, metrics)  # sized: make it
     return DelayMomentKernel(grid=grid, block_designs=size, speeds=speeds, n_roads=len(roads),
                              metrics=metrics, fixed=fixed, q0=q0, pairs=pairs, terms=terms)
+
+
+def sweep_rule(model, corners, axes: dict, speeds, n_designs: int, output: str):
+    """The default rule of a sweep: :func:`~suspopt.spectra.polynomial.polynomial_rule` of
+    the slowest speed and the longest lag of the axis box (``corners``), plus graded panels
+    at the resonances of the corners and of a sample of the designs
+    (:func:`~suspopt.spectra.sweep_kernel.design_sample`) that it does not resolve: the
+    roots of their Delta (:func:`~suspopt.spectra.polynomial_resolution.pole_estimates`,
+    exact poles), graded as the modal sweep's rule
+    (:func:`~suspopt.spectra.engine.graded_delay_rule`).  A design the rule still does not
+    resolve is flagged by its own poles in every block and re-integrated on its own rule.
+    ``output``: any output of the model (Delta is every output's denominator).
+    """
+    plain = polynomial_rule(corners, speeds, None)
+    tau = round_delay_up(longest_lag(corners) / float(np.min(speeds)))
+    modes = [pole_estimates(coefficients(b, (output,))[0][0])
+             for b in (corners, design_sample(model, axes, n_designs))]
+    modes = [np.concatenate([m[k].reshape(-1, m[k].shape[-1]) for m in modes])
+             for k in (0, 1)]
+    graded = graded_delay_rule(tau, *plain.band, modes, polynomials_of(corners).rule_name)
+    return plain if graded is None else graded
 
 
 register_polynomial_path(sweep_kernel=delay_moment_kernel)

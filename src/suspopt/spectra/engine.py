@@ -67,8 +67,8 @@ from .resolution import pole_flags, refined_rule, resolving_cuts
 __all__ = ["default_rule", "mean_square", "response_psd", "frequency_response",
            "seat_exposure", "Exposure", "modes", "state_space", "check_outputs", "max_lag",
            "column_psd", "resolve_designs", "check_finite_rule", "PEAK_GAPS", "axis_exposure",
-           "MAX_RESOLVING_NODES", "linear_output_units", "padded_kernel", "padded_size",
-           "exact_poles", "MAX_PADDED_DESIGNS"]
+           "MAX_RESOLVING_NODES", "graded_delay_rule", "linear_output_units", "padded_kernel",
+           "padded_size", "exact_poles", "MAX_PADDED_DESIGNS"]
 
 
 def max_lag(model: LinearModel) -> float:
@@ -111,18 +111,32 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
             f"{lag:g} m / v = {tau:.3g} s needs {nodes:,} nodes over {f_min:g}-{f_max:g} Hz, "
             f"more than the {MAX_NODES:,} allowed; give a speed >= {lag / tau_max:.3g} m/s "
             "or a narrower band")
-    base = delay_cuts(tau, f_min, f_max)
     if modes is None:
         modes = modes_of_poles(modal.poles(model))
-    extra = resolving_cuts(base, *modes, (f_min, f_max))
-    panels = base.size - 1 + sum(c.size for c in extra)
-    if extra and panels * 16 <= MAX_RESOLVING_NODES + base.size * 16:
-        return rule_on_cuts([base] + extra, (f_min, f_max),
-                            f"{model.name} default, tau = {tau:.4g} s, graded at "
-                            f"{len(extra)} resonance(s)")
+    graded = graded_delay_rule(tau, f_min, f_max, modes, f"{model.name} default")
+    if graded is not None:
+        return graded
     if tau == 0.0:
         return FrequencyGrid.default(f_min, f_max)
     return delay_rule(tau, float(f_min), float(f_max), f"{model.name} default")
+
+
+def graded_delay_rule(tau: float, f_min: float, f_max: float, modes,
+                      name: str) -> FrequencyGrid | None:
+    """The panels of :func:`~suspopt.spectra.grid.delay_rule` for the delay ``tau`` [s]
+    over [f_min, f_max] [Hz] plus graded panels at every resonance ``modes`` = (omega_n
+    [rad/s], zeta [-], arrays of one shape) that they do not resolve
+    (:func:`~suspopt.spectra.resolution.resolving_cuts`: zeta >= the half-width of its
+    panel, ~6e-13 a panel); None when they resolve every one, or when the graded panels
+    would add more than :data:`MAX_RESOLVING_NODES` nodes (the designs are then flagged
+    and re-integrated on their own rules)."""
+    base = delay_cuts(tau, f_min, f_max)
+    extra = resolving_cuts(base, *modes, (f_min, f_max))
+    panels = base.size - 1 + sum(c.size for c in extra)
+    if not extra or panels * 16 > MAX_RESOLVING_NODES + base.size * 16:
+        return None
+    return rule_on_cuts([base] + extra, (f_min, f_max),
+                        f"{name}, tau = {tau:.4g} s, graded at {len(extra)} resonance(s)")
 
 
 def check_finite_rule(grid) -> FrequencyGrid:

@@ -55,7 +55,7 @@ from .registry import register_fast_path
 from .resolution import pole_flags
 
 __all__ = ["ModalSweepKernel", "modal_sweep_kernel", "linear_block_bytes", "road_psd",
-           "POLE_SAMPLE"]
+           "POLE_SAMPLE", "design_sample"]
 
 #: Designs of the axis box whose exact poles grade the default rule (besides the corners).
 POLE_SAMPLE = 64
@@ -195,7 +195,7 @@ class ModalSweepKernel:
         return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
 
 
-def _sample(model: LinearModel, axes: dict, n_designs: int) -> LinearModel:
+def design_sample(model: LinearModel, axes: dict, n_designs: int) -> LinearModel:
     """Up to POLE_SAMPLE designs spread over the axis product (a batch,
     :meth:`~suspopt.models.linear.LinearModel.geometry_batch`)."""
     picks = np.unique(np.linspace(0, n_designs - 1, min(POLE_SAMPLE, n_designs)).astype(int))
@@ -264,7 +264,7 @@ def modal_sweep_kernel(model: LinearModel, base: LinearModel, corners: LinearMod
     geometry = set(model.geometry_fields())
     per_design = any(n in geometry and np.unique(v).size > 1 for n, v in axes.items())
     if grid is None:
-        sample = _sample(model, axes, n_designs)
+        sample = design_sample(model, axes, n_designs)
         rule_model = _longest(model, axes, (corners, sample)) if per_design else model
         grid = engine.default_rule(rule_model, speeds, modes=_sample_modes(sample, corners))
     else:

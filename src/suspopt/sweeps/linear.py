@@ -193,15 +193,34 @@ class LinearSweepPlan(BlockLayout):
         does not resolve are recomputed by the model's registered ``mean_square``."""
         first, count = self.block_range(i)
         out, flagged = self.kernel.finish(pending, count)
-        for d in flagged:
-            one = self.design(first + int(d))
-            mean_square = entry_point(one, "mean_square")
+        for batch, rows in self.flagged_batches(first + flagged, flagged):
+            mean_square = entry_point(batch, "mean_square")
             for m, (o, w) in enumerate(self.metrics):
                 for r, road in enumerate(self.roads):
-                    value = mean_square(one, road, self.speeds, o, self.grid,
-                                        None if w is None else {o: w})
-                    out[m, d, r] = np.sqrt(value)
+                    value = mean_square(batch, road, self.speeds, o, self.grid,
+                                        None if w is None else {o: w})   # (F, speeds)
+                    out[m, rows, r] = np.sqrt(value)
         return out
+
+    def flagged_batches(self, designs, rows):
+        """(batch, rows): the designs numbered ``designs`` (product order) as batches of
+        shape (F, 1) (against the speeds), with the block ``rows`` they fill; one batch per
+        distinct value of the swept geometry fields (a batch's wheels are one design's,
+        :meth:`~suspopt.models.linear.LinearModel.geometry_batch`).  An (F, 1) batch gives
+        each design's mean square bit for bit as a call on that design alone
+        (tests/test_rule_batches.py), in one call per metric and road."""
+        designs, rows = np.asarray(designs, dtype=np.int64), np.asarray(rows, dtype=np.int64)
+        values, stride = {}, self.n_designs
+        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
+            stride //= vals.size
+            values[name] = np.asarray(vals, dtype=np.float64)[(designs // stride) % vals.size]
+        geometry = [n for n in self.axis_names if n in set(self.model.geometry_fields())]
+        keys = [tuple(float(values[n][j]) for n in geometry) for j in range(designs.size)]
+        for key in dict.fromkeys(keys):
+            pick = np.asarray([j for j, k in enumerate(keys) if k == key], dtype=np.int64)
+            params = {n: values[n][pick][:, None] for n in self.axis_names if n not in geometry}
+            params.update(zip(geometry, key, strict=True))
+            yield self.model.replace(**params), rows[pick]
 
     def design(self, d: int) -> LinearModel:
         """The model of design number ``d`` (product order)."""

@@ -1,0 +1,71 @@
+"""A sweep's default rule resolves its box, and the designs it still does not resolve are
+re-integrated in batches, each bit for bit as the entry point on that design alone.
+
+The default rule of a model with delayed polynomials (the half car) is graded at the
+resonances of the box's corners and a sample of its designs
+(:func:`suspopt.spectra.delay_moments.sweep_rule`): on the benchmark's seated half car
+(benchmarks/half_car.py) every design was flagged by the plain delay rule and refined one
+at a time (139 s for 2916 designs against 114 ms when the criterion was looser).  The
+designs still flagged go to the entry point as (F, 1) batches, one per value of the swept
+geometry (:meth:`suspopt.sweeps.linear.LinearSweepPlan.flagged_batches`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import suspopt as so
+from suspopt._jax import float64
+from suspopt.sweeps.linear import linear_sweep_plan
+
+ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
+SPEEDS = np.array([15.0, 25.0])
+OUTPUTS = ("seat_accel_z", "front_tyre_force", "rear_travel")
+SEAT = so.Seat.from_frequency(70.0, 4.0, 0.3, height=0.5)
+
+
+def _flagged(plan) -> int:
+    with float64():
+        return sum(len(plan.kernel.finish(plan.launch(i), plan.block_range(i)[1])[1])
+                   for i in range(-(-plan.n_designs // plan.block_designs)))
+
+
+def _bits(x) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64).view(np.int64)
+
+
+def test_the_default_rule_resolves_a_seated_half_cars_box():
+    hc = so.reference_car().half_car(seat=SEAT)
+    axes = {"front_damping": np.linspace(1000.0, 9000.0, 5),
+            "rear_damping": np.linspace(1000.0, 9000.0, 5),
+            "front_spring_stiffness": np.array([0.5, 1.0, 2.0]) * hc.front_spring_stiffness}
+    plan = linear_sweep_plan(hc, ROAD, SPEEDS, output=OUTPUTS, **axes)
+    plain = linear_sweep_plan(hc, ROAD, SPEEDS, output=OUTPUTS, grid=so.half_car_grid(
+        SPEEDS, float(hc.wheelbase)), **axes)
+    assert "graded at" in plan.grid.name
+    assert _flagged(plain) > 0 and _flagged(plan) == 0
+
+
+def test_flagged_designs_equal_the_entry_point_bit_for_bit():
+    hc = so.reference_car().half_car(seat=SEAT)
+    axes = {"front_damping": np.array([25.0, 70.0, 2000.0]),
+            "rear_damping": np.array([35.0, 2500.0]),
+            "cog_to_front_axle": np.array([1.1, 1.3])}          # a geometry axis
+    grid = so.half_car_grid(SPEEDS, 2.9)        # the plain rule: light dampers flagged
+    plan = linear_sweep_plan(hc, ROAD, SPEEDS, output=OUTPUTS, grid=grid, **axes)
+    assert _flagged(plan) >= 4
+    df = so.sweep(hc, road=ROAD, speed=SPEEDS, output=OUTPUTS, grid=grid, progress=False,
+                  **axes)
+    with float64():
+        flags = np.concatenate([plan.kernel.finish(plan.launch(i), plan.block_range(i)[1])[1]
+                                + plan.block_range(i)[0]
+                                for i in range(-(-plan.n_designs // plan.block_designs))])
+    names = list(axes)
+    for d in flags:
+        design = plan.design(int(d))
+        rows = df.iloc[int(d) * SPEEDS.size:(int(d) + 1) * SPEEDS.size]
+        assert [float(rows[n].iloc[0]) for n in names] == [float(getattr(design, n))
+                                                           for n in names]
+        for o in OUTPUTS:
+            want = so.rms(design, ROAD, SPEEDS, o, grid=plan.grid)
+            assert np.array_equal(_bits(rows[f"{o}_rms"]), _bits(want)), (d, o)
