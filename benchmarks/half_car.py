@@ -21,7 +21,8 @@ Wk / Wd weighted):
     per node with the delayed rear forcing in f, on the converged rule and,
     for the kernel-against-kernel figure, on suspopt's own rule; serial and
     ``parallel=True``, timed after compilation;
-(c) ``so.sweep`` on its default rule (:func:`suspopt.half_car_grid`), warm
+(c) ``so.sweep`` on its default rule (the sweep plan's: :func:`suspopt.half_car_grid`
+    graded at the box's resonances, :func:`suspopt.spectra.delay_moments.sweep_rule`), warm
     (best of several calls after the first) and the first call's compile time.
 
 The converged rule: Gauss-Legendre (16 nodes) on P equal panels in ln f over
@@ -348,7 +349,8 @@ def run_variant(so, hc, label, axes, weighting, n_control, min_total):
     s_vals = np.stack([df[c].to_numpy() for c in cols], axis=1)
     params = design_params(hc, axes)
     order_ok = all(np.array_equal(df[f].to_numpy(), params[:, FIELDS.index(f)]) for f in axes)
-    g = so.half_car_grid(SPEED, float(hc.wheelbase))
+    from suspopt.sweeps.linear import linear_sweep_plan
+    g = linear_sweep_plan(hc, road, SPEED, output=outputs, weighting=weighting, **axes).grid
     om_s, wt_s = np.asarray(g.omega), np.asarray(g.weights)
     print(f"  so.sweep first call {first:.2f} s, warm {B.fmt_s(best)} (best of {k}); rule "
           f"{g.size} nodes", flush=True)
@@ -416,7 +418,8 @@ def _table(r):
              f"nodes (mean-square error against the dense {r['conv']['dense_nodes']}-node "
              "reference, sample of 64 designs: "
              + ", ".join(f"{p}x16 {e:.0e}" for p, e in r["conv"]["errs"].items())
-             + f"); suspopt's rule `half_car_grid` {r['nodes']} nodes.", "",
+             + f"); suspopt's rule (the sweep's default: `half_car_grid` graded at the "
+             f"box's resonances) {r['nodes']} nodes.", "",
              "| method | rule (nodes) | time for all designs | per design | designs timed | "
              "vs compiled loop (converged) | max rel. diff. | notes |",
              "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |"]

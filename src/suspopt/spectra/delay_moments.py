@@ -36,7 +36,7 @@ from ..metrics.iso2631 import weighting_magnitude_squared
 from ..models.closed_forms import polynomials_of
 from ..models.polynomial_ops import PolynomialOps
 from .engine import graded_delay_rule
-from .grid import round_delay_up
+from .grid import NODE_BUCKET, round_delay_up
 from .polynomial import (
     coefficient_kernel,
     coefficients,
@@ -343,7 +343,9 @@ def sweep_rule(model, corners, axes: dict, speeds, n_designs: int, output: str):
     (:func:`~suspopt.spectra.sweep_kernel.design_sample`) that it does not resolve: the
     roots of their Delta (:func:`~suspopt.spectra.polynomial_resolution.pole_estimates`,
     exact poles), graded as the modal sweep's rule
-    (:func:`~suspopt.spectra.engine.graded_delay_rule`).  A design the rule still does not
+    (:func:`~suspopt.spectra.engine.graded_delay_rule`), padded to a multiple of
+    :data:`~suspopt.spectra.grid.NODE_BUCKET` nodes (one compiled shape per sweep, not a
+    power of two: every node of a block costs the same).  A design the rule still does not
     resolve is flagged by its own poles in every block and re-integrated on its own rule.
     ``output``: any output of the model (Delta is every output's denominator).
     """
@@ -353,7 +355,8 @@ def sweep_rule(model, corners, axes: dict, speeds, n_designs: int, output: str):
              for b in (corners, design_sample(model, axes, n_designs))]
     modes = [np.concatenate([m[k].reshape(-1, m[k].shape[-1]) for m in modes])
              for k in (0, 1)]
-    graded = graded_delay_rule(tau, *plain.band, modes, polynomials_of(corners).rule_name)
+    graded = graded_delay_rule(tau, *plain.band, modes, polynomials_of(corners).rule_name,
+                               NODE_BUCKET)
     return plain if graded is None else graded
 
 

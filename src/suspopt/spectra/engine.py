@@ -121,22 +121,24 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
     return delay_rule(tau, float(f_min), float(f_max), f"{model.name} default")
 
 
-def graded_delay_rule(tau: float, f_min: float, f_max: float, modes,
-                      name: str) -> FrequencyGrid | None:
+def graded_delay_rule(tau: float, f_min: float, f_max: float, modes, name: str,
+                      bucket: int | None = None) -> FrequencyGrid | None:
     """The panels of :func:`~suspopt.spectra.grid.delay_rule` for the delay ``tau`` [s]
     over [f_min, f_max] [Hz] plus graded panels at every resonance ``modes`` = (omega_n
     [rad/s], zeta [-], arrays of one shape) that they do not resolve
     (:func:`~suspopt.spectra.resolution.resolving_cuts`: zeta >= the half-width of its
     panel, ~6e-13 a panel); None when they resolve every one, or when the graded panels
     would add more than :data:`MAX_RESOLVING_NODES` nodes (the designs are then flagged
-    and re-integrated on their own rules)."""
+    and re-integrated on their own rules).  Padded as
+    :func:`~suspopt.spectra.grid.rule_on_cuts` pads (``bucket``)."""
     base = delay_cuts(tau, f_min, f_max)
     extra = resolving_cuts(base, *modes, (f_min, f_max))
     panels = base.size - 1 + sum(c.size for c in extra)
     if not extra or panels * 16 > MAX_RESOLVING_NODES + base.size * 16:
         return None
     return rule_on_cuts([base] + extra, (f_min, f_max),
-                        f"{name}, tau = {tau:.4g} s, graded at {len(extra)} resonance(s)")
+                        f"{name}, tau = {tau:.4g} s, graded at {len(extra)} resonance(s)",
+                        bucket)
 
 
 def check_finite_rule(grid) -> FrequencyGrid:

@@ -396,17 +396,19 @@ def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return x, w
 
 
-def rule_on_cuts(cuts, band, name: str) -> FrequencyGrid:
+def rule_on_cuts(cuts, band, name: str, bucket: int | None = None) -> FrequencyGrid:
     """Gauss-Legendre (16 nodes a panel) on the panels between the sorted unique ``cuts``
     in u = ln omega [ln(rad/s)] (clipped to ``band`` [Hz]), padded with zero-weight
-    nodes to a power of two (>= 256; few compiled shapes); ``name`` + the node count."""
+    nodes to a power of two (>= 256; few compiled shapes), or with ``bucket`` to a
+    multiple of it (a rule compiled once, as a sweep's); ``name`` + the node count."""
     lo, hi = np.log(2 * np.pi * np.asarray(band, dtype=float))
     u = np.unique(np.clip(np.concatenate([np.ravel(c) for c in cuts]), lo, hi))
     x, wx = _gauss_legendre(16)
     half, mid = 0.5 * np.diff(u)[:, None], 0.5 * (u[1:] + u[:-1])[:, None]
     omega = np.exp((mid + half * x[None, :]).ravel())
     weights = (half * wx[None, :]).ravel() * omega
-    pad = (1 << max(8, (omega.size - 1).bit_length())) - omega.size
+    pad = ((1 << max(8, (omega.size - 1).bit_length())) - omega.size if bucket is None
+           else -omega.size % bucket)
     omega = np.concatenate([omega, np.full(pad, omega[0])])
     weights = np.concatenate([weights, np.zeros(pad)])
     return FrequencyGrid(omega / (2 * np.pi), weights, band=tuple(band),
