@@ -277,5 +277,10 @@ def test_lightly_damped_resonances_are_refined_to_the_quarter_car():
         so.rms(rear.replace(damping=1.0), road, 20.0, "travel"), rel=1e-9)
     df = so.sweep(hc, road=road, speed=20.0, output=("front_body_accel",), progress=False,
                   front_damping=[1.0, 1000.0])
+    # the sweep's rule is graded at the box's resonances (delay_moments.sweep_rule), so
+    # it integrates this design on other nodes than so.rms's refined rule: both within
+    # their bounds (measured 4e-12 apart)
     assert df["front_body_accel_rms"].iloc[0] == pytest.approx(got["front_body_accel"],
-                                                               rel=1e-12)
+                                                               rel=1e-10)
+    assert df["front_body_accel_rms"].iloc[0] == pytest.approx(
+        so.rms(front.replace(damping=1.0), road, 20.0, "sprung_accel"), rel=1e-9)
