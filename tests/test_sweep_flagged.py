@@ -69,3 +69,23 @@ def test_flagged_designs_equal_the_entry_point_bit_for_bit():
         for o in OUTPUTS:
             want = so.rms(design, ROAD, SPEEDS, o, grid=plan.grid)
             assert np.array_equal(_bits(rows[f"{o}_rms"]), _bits(want)), (d, o)
+
+
+def test_quarter_car_flagged_designs_equal_the_entry_point_bit_for_bit():
+    """The quarter car's sweep (sweeps/blocks.py) re-integrates its flagged designs as one
+    (F, 1) batch per road and weighting (benchmarks/grid.py: 26 s -> 3.5 s warm for its
+    2.4 M rows, 118 flagged designs): each row bit for bit so.rms of that design alone."""
+    front = so.reference_car().corner("front")
+    roads = {"a": ROAD, "b": so.PowerLawRoad(severity=40e-6, waviness=2.1)}
+    damping, stiffness = np.array([5.0, 40.0, 1500.0]), np.array([15000.0, 30000.0])
+    df = so.sweep(front, road=roads, speed=SPEEDS, output=("sprung_accel", "tyre_force"),
+                  weighting="Wk", progress=False, spring_stiffness=stiffness,
+                  damping=damping)
+    for (k, c, name), rows in df.groupby(["spring_stiffness", "damping", "road"], sort=False):
+        if c > 100.0:
+            continue                                   # light dampers: flagged, refined
+        one = front.replace(spring_stiffness=float(k), damping=float(c))
+        for o, w in (("sprung_accel", None), ("tyre_force", None), ("sprung_accel", "Wk")):
+            want = so.rms(one, roads[name], SPEEDS, o, weighting=w)
+            col = f"{o}_rms" if w is None else f"{o}_wk_rms"
+            assert np.array_equal(_bits(rows[col]), _bits(want)), (k, c, name, col)

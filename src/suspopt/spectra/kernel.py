@@ -457,13 +457,20 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     fields = {n: np.broadcast_to(np.asarray(getattr(qc, n), dtype=np.float64), shape).ravel()
               for n in QuarterCar.field_names()}
     flagged = np.flatnonzero(bad)
-    found = modes(QuarterCar(**{n: v[flagged] for n, v in fields.items()}))  # one eigvals call
-    refine, rules = [], []
+    # a design at several speeds or roads is one design: its modes and rule once
+    table = np.stack([v[flagged] for v in fields.values()], axis=-1)
+    designs, which = np.unique(table, axis=0, return_inverse=True)
+    found = modes(QuarterCar(**dict(zip(fields, designs.T, strict=True))))  # one eigvals call
+    refine, rules, seen = [], [], {}
     for i, k in enumerate(flagged):
-        p = {n: float(v[k]) for n, v in fields.items()}
-        m = {mode: {key: float(x[i]) for key, x in d.items()} for mode, d in found.items()}
+        u = int(np.ravel(which)[i])
         try:
-            got = _flagged_rule(p, m, grid, len(outputs))
+            if u not in seen:
+                p = dict(zip(fields, designs[u].tolist(), strict=True))
+                m = {mode: {key: float(x[u]) for key, x in d.items()}
+                     for mode, d in found.items()}
+                seen[u] = _flagged_rule(p, m, grid, len(outputs))
+            got = seen[u]
         except SuspoptError as e:
             at = tuple(int(i) for i in np.unravel_index(k, shape))
             where = "" if shape == () else (f"design {at} of the batch "

@@ -553,30 +553,35 @@ class SweepPlan(BlockLayout):
         flagged = np.flatnonzero(np.asarray(flags)[:count])
         if flagged.size:
             rms = rms.copy()
-            for j in flagged:
-                rms[:, j] = self._design_rms(first + int(j))
+            rms[:, flagged] = self._designs_rms(first + flagged)
         return rms
 
-    def design(self, d: int) -> QuarterCar:
-        """The QuarterCar of design number ``d`` (product order)."""
+    def design(self, d):
+        """The QuarterCar of design number ``d`` (product order); ``d`` an array of F
+        numbers: a batch of shape (F, 1) (one row per design, against the speeds)."""
+        d = np.asarray(d, dtype=np.int64)
         params = dict(zip(QuarterCar.field_names(), self.base.tolist(), strict=True))
         stride = self.n_designs
         for name, vals in zip(self.axis_names, self.axis_values, strict=True):
             stride //= vals.size
-            params[name] = float(vals[(d // stride) % vals.size])
+            picked = np.asarray(vals, dtype=np.float64)[(d // stride) % vals.size]
+            params[name] = float(picked) if d.ndim == 0 else picked[:, None]
         return QuarterCar(**params)
 
-    def _design_rms(self, d: int) -> np.ndarray:
-        """rms (metrics, roads, speeds) of one design by spectral.mean_square (which refines
-        a sharp resonance, gives inf for an undamped one, refuses one outside the band)."""
-        qc = self.design(d)
-        out = np.empty((len(self.metrics), len(self.roads), self.speeds.size))
+    def _designs_rms(self, ds) -> np.ndarray:
+        """rms (metrics, F, roads, speeds) of the designs numbered ``ds`` by
+        spectral.mean_square on an (F, 1) batch (which refines a sharp resonance, gives inf
+        for an undamped one, refuses one outside the band): each design's values bit for
+        bit those of a call on it alone (tests/test_rule_batches.py), a call per road and
+        weighting instead of per design."""
+        qc = self.design(ds)
+        out = np.empty((len(self.metrics), len(ds), len(self.roads), self.speeds.size))
         plain = tuple(o for o, w in self.metrics if w is None)
         for r, road in enumerate(self.roads):
             ms = mean_square(qc, road, self.speeds, plain, self.grid) if plain else {}
             for m, (o, w) in enumerate(self.metrics):
-                out[m, r] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
-                                                                self.grid, w)
+                out[m, :, r] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
+                                                                   self.grid, w)
         return np.sqrt(out)
 
 @x64
