@@ -13,9 +13,11 @@ geometry (:meth:`suspopt.sweeps.linear.LinearSweepPlan.flagged_batches`).
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import suspopt as so
 from suspopt._jax import float64
+from suspopt.errors import SuspoptError
 from suspopt.sweeps.linear import linear_sweep_plan
 
 ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
@@ -89,3 +91,21 @@ def test_quarter_car_flagged_designs_equal_the_entry_point_bit_for_bit():
             want = so.rms(one, roads[name], SPEEDS, o, weighting=w)
             col = f"{o}_rms" if w is None else f"{o}_wk_rms"
             assert np.array_equal(_bits(rows[col]), _bits(want)), (k, c, name, col)
+
+
+def test_a_refused_design_is_named_by_itself_not_by_the_batch():
+    """A flagged design the band misses is refused with its own message (the batched
+    re-integration falls back to one design a call), as a single call at the sweep's
+    speeds refuses it (not "design (k, 0) of the batch" of the flagged designs)."""
+    hc = so.reference_car().half_car()
+    axes = {"front_spring_stiffness": np.array([100.0, 2e4]),
+            "rear_spring_stiffness": np.array([100.0, 2e4]),
+            "front_damping": np.array([5.0, 1000.0])}
+    with pytest.raises(SuspoptError) as got:
+        so.sweep(hc, road=ROAD, speed=SPEEDS, progress=False, **axes)
+    with pytest.raises(SuspoptError) as alone:
+        so.rms(hc.replace(front_spring_stiffness=100.0, rear_spring_stiffness=100.0,
+                          front_damping=5.0), ROAD, SPEEDS, "front_travel",
+               grid=linear_sweep_plan(hc, ROAD, SPEEDS, **axes).grid)
+    assert "front_spring_stiffness = 100 N/m" in str(got.value)
+    assert str(got.value) == str(alone.value)

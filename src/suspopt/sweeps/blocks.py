@@ -553,7 +553,11 @@ class SweepPlan(BlockLayout):
         flagged = np.flatnonzero(np.asarray(flags)[:count])
         if flagged.size:
             rms = rms.copy()
-            rms[:, flagged] = self._designs_rms(first + flagged)
+            try:
+                rms[:, flagged] = self._designs_rms(first + flagged)
+            except SuspoptError:       # refused: the first such design's own message
+                for j in flagged:
+                    rms[:, j] = self._designs_rms(first + int(j))
         return rms
 
     def design(self, d):
@@ -573,16 +577,17 @@ class SweepPlan(BlockLayout):
         spectral.mean_square on an (F, 1) batch (which refines a sharp resonance, gives inf
         for an undamped one, refuses one outside the band): each design's values bit for
         bit those of a call on it alone (tests/test_rule_batches.py), a call per road and
-        weighting instead of per design."""
+        weighting instead of per design.  ``ds`` one number: (metrics, roads, speeds) of that
+        design alone (its refusal names no batch)."""
         qc = self.design(ds)
-        out = np.empty((len(self.metrics), len(ds), len(self.roads), self.speeds.size))
+        out = np.empty((len(self.metrics), np.size(ds), len(self.roads), self.speeds.size))
         plain = tuple(o for o, w in self.metrics if w is None)
         for r, road in enumerate(self.roads):
             ms = mean_square(qc, road, self.speeds, plain, self.grid) if plain else {}
             for m, (o, w) in enumerate(self.metrics):
                 out[m, :, r] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
                                                                    self.grid, w)
-        return np.sqrt(out)
+        return np.sqrt(out) if np.ndim(ds) else np.sqrt(out[:, 0])
 
 @x64
 def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,

@@ -193,14 +193,25 @@ class LinearSweepPlan(BlockLayout):
         does not resolve are recomputed by the model's registered ``mean_square``."""
         first, count = self.block_range(i)
         out, flagged = self.kernel.finish(pending, count)
-        for batch, rows in self.flagged_batches(first + flagged, flagged):
+        try:
+            self._resolve(out, first + flagged, flagged)
+        except SuspoptError:           # refused: the first such design's own message
+            for d in flagged:
+                self._resolve(out, [first + int(d)], [int(d)], one=True)
+        return out
+
+    def _resolve(self, out, designs, rows, one=False) -> None:
+        """Fill ``out``'s ``rows`` with the entry point's rms of the designs numbered
+        ``designs`` (:meth:`flagged_batches`; ``one``: a single design, built alone)."""
+        batches = ([(self.design(int(designs[0])), np.asarray(rows))] if one
+                   else self.flagged_batches(designs, rows))
+        for batch, picked in batches:
             mean_square = entry_point(batch, "mean_square")
             for m, (o, w) in enumerate(self.metrics):
                 for r, road in enumerate(self.roads):
                     value = mean_square(batch, road, self.speeds, o, self.grid,
                                         None if w is None else {o: w})   # (F, speeds)
-                    out[m, rows, r] = np.sqrt(value)
-        return out
+                    out[m, picked, r] = np.sqrt(value)
 
     def flagged_batches(self, designs, rows):
         """(batch, rows): the designs numbered ``designs`` (product order) as batches of
