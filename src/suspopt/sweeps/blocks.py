@@ -575,10 +575,11 @@ class SweepPlan(BlockLayout):
     def _designs_rms(self, ds) -> np.ndarray:
         """rms (metrics, F, roads, speeds) of the designs numbered ``ds`` by
         spectral.mean_square on an (F, 1) batch (which refines a sharp resonance, gives inf
-        for an undamped one, refuses one outside the band): each design's values bit for
-        bit those of a call on it alone (tests/test_rule_batches.py), a call per road and
-        weighting instead of per design.  ``ds`` one number: (metrics, roads, speeds) of that
-        design alone (its refusal names no batch)."""
+        for an undamped one, refuses one outside the band): a re-integrated design's values
+        bit for bit those of a call on it alone (tests/test_rule_batches.py; one its exact
+        modes show resolved keeps the batch kernel's value, the same to rounding), a call
+        per road and weighting instead of per design.  ``ds`` one number: (metrics, roads,
+        speeds) of that design alone (its refusal names no batch)."""
         qc = self.design(ds)
         out = np.empty((len(self.metrics), np.size(ds), len(self.roads), self.speeds.size))
         plain = tuple(o for o, w in self.metrics if w is None)

@@ -218,8 +218,9 @@ class LinearSweepPlan(BlockLayout):
         shape (F, 1) (against the speeds), with the block ``rows`` they fill; one batch per
         distinct value of the swept geometry fields (a batch's wheels are one design's,
         :meth:`~suspopt.models.linear.LinearModel.geometry_batch`).  An (F, 1) batch gives
-        each design's mean square bit for bit as a call on that design alone
-        (tests/test_rule_batches.py), in one call per metric and road."""
+        each re-integrated design's mean square bit for bit as a call on that design alone
+        (tests/test_rule_batches.py, tests/test_sweep_flagged.py), in one call per metric
+        and road."""
         designs, rows = np.asarray(designs, dtype=np.int64), np.asarray(rows, dtype=np.int64)
         values, stride = {}, self.n_designs
         for name, vals in zip(self.axis_names, self.axis_values, strict=True):
