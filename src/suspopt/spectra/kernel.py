@@ -27,8 +27,7 @@ spacing (damping of a few Ns/m, or a stiff damper of 1e6 Ns/m that locks the
 suspension so the corner bounces on an undamped tyre) is re-integrated on a rule
 refined at the resonance (:func:`refined_grid`).  On the whole axis
 (``FrequencyGrid.default(0, math.inf)``) an output whose integral diverges at an
-open end is refused
-(:func:`check_whole_axis`).
+open end is refused (:func:`check_whole_axis`).
 """
 
 from __future__ import annotations
@@ -371,13 +370,12 @@ def _exact_modes(m: dict, grid: FrequencyGrid) -> list[tuple[float, float]]:
 def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
     """A rule over ``grid``'s finite band that resolves one design's sharp resonances.
 
-    Gauss-Legendre (16 nodes a panel) on panels in u = ln omega: at most 0.5
-    wide, and around each exact mode (:func:`~suspopt.models.quarter_car.modes`) of
-    damping ratio zeta a central panel [u_n - zeta, u_n + zeta] and panels
-    growing by a factor 4 away from it (a panel at distance d from a pole
-    zeta off the axis integrates to ~1e-15, the Bernstein-ellipse bound).
-    O(log(1/zeta)) panels; padded with zero-weight nodes to a power of two
-    (few compiled shapes).
+    Gauss-Legendre (16 nodes a panel) on panels in u = ln omega: at most 0.5 wide, and
+    around each exact mode (:func:`~suspopt.models.quarter_car.modes`) of damping ratio
+    zeta a central panel [u_n - zeta, u_n + zeta] and panels growing by a factor 4 away
+    from it (a panel at distance d from a pole zeta off the axis integrates to ~1e-15,
+    the Bernstein-ellipse bound).  O(log(1/zeta)) panels; padded with zero-weight nodes
+    to a power of two (few compiled shapes).
     """
     return _refined_rule(modes(qc), grid)
 
@@ -457,19 +455,16 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     fields = {n: np.broadcast_to(np.asarray(getattr(qc, n), dtype=np.float64), shape).ravel()
               for n in QuarterCar.field_names()}
     flagged = np.flatnonzero(bad)
-    # a design at several speeds or roads is one design: its modes and rule once
-    table = np.stack([v[flagged] for v in fields.values()], axis=-1)
-    designs, which = np.unique(table, axis=0, return_inverse=True)
+    table = np.stack([v[flagged] for v in fields.values()], axis=-1)  # a design at several
+    designs, which = np.unique(table, axis=0, return_inverse=True)     # speeds: one rule
     found = modes(QuarterCar(**dict(zip(fields, designs.T, strict=True))))  # one eigvals call
     refine, rules, seen = [], [], {}
-    for i, k in enumerate(flagged):
-        u = int(np.ravel(which)[i])
+    for k, u in zip(flagged, np.ravel(which).tolist(), strict=True):
         try:
             if u not in seen:
-                p = dict(zip(fields, designs[u].tolist(), strict=True))
-                m = {mode: {key: float(x[u]) for key, x in d.items()}
-                     for mode, d in found.items()}
-                seen[u] = _flagged_rule(p, m, grid, len(outputs))
+                seen[u] = _flagged_rule(dict(zip(fields, designs[u].tolist(), strict=True)),
+                                        {mode: {key: float(x[u]) for key, x in d.items()}
+                                         for mode, d in found.items()}, grid, len(outputs))
             got = seen[u]
         except SuspoptError as e:
             at = tuple(int(i) for i in np.unravel_index(k, shape))
