@@ -55,7 +55,7 @@ from .registry import register_fast_path
 from .resolution import pole_flags
 
 __all__ = ["ModalSweepKernel", "modal_sweep_kernel", "linear_block_bytes", "road_psd",
-           "POLE_SAMPLE", "design_sample"]
+           "POLE_SAMPLE", "design_sample", "product_values"]
 
 #: Designs of the axis box whose exact poles grade the default rule (besides the corners).
 POLE_SAMPLE = 64
@@ -195,14 +195,22 @@ class ModalSweepKernel:
         return int(m.temp_size_in_bytes + m.argument_size_in_bytes + m.output_size_in_bytes)
 
 
+def product_values(axes: dict, n_designs: int, designs) -> dict:
+    """Field -> the values (numpy, float64, shaped like ``designs``) of each axis of
+    ``axes`` (field -> 1-D values) at the designs numbered ``designs`` in the sweep's
+    product order (the first axis slowest) of ``n_designs`` designs."""
+    designs, out, stride = np.asarray(designs, dtype=np.int64), {}, n_designs
+    for name, vals in axes.items():
+        stride //= vals.size
+        out[name] = np.asarray(vals, dtype=np.float64)[(designs // stride) % vals.size]
+    return out
+
+
 def design_sample(model: LinearModel, axes: dict, n_designs: int) -> LinearModel:
     """Up to POLE_SAMPLE designs spread over the axis product (a batch,
     :meth:`~suspopt.models.linear.LinearModel.geometry_batch`)."""
     picks = np.unique(np.linspace(0, n_designs - 1, min(POLE_SAMPLE, n_designs)).astype(int))
-    params, stride = {}, n_designs
-    for name, vals in axes.items():
-        stride //= vals.size
-        params[name] = vals[(picks // stride) % vals.size]
+    params = product_values(axes, n_designs, picks)
     return model.geometry_batch(**params) if params else model
 
 

@@ -62,7 +62,7 @@ from ..spectra.kernel import (
     unresolved_designs,
 )
 from ..spectra.registry import register_fast_path
-from ..spectra.sweep_kernel import road_psd
+from ..spectra.sweep_kernel import product_values, road_psd
 from ..units import KMH, NONNEGATIVE_FIELDS, QUARTER_CAR_UNITS
 
 __all__ = ["BlockLayout", "axis_array", "SweepPlan", "sweep_plan", "quarter_car_sweep_plan",
@@ -372,6 +372,12 @@ class BlockLayout:
         """Number of blocks."""
         return -(-self.n_designs // self.block_designs)
 
+    def axis_values_at(self, designs) -> dict:
+        """Axis field -> its values at the designs numbered ``designs`` (product order;
+        :func:`~suspopt.spectra.sweep_kernel.product_values`)."""
+        return product_values(dict(zip(self.axis_names, self.axis_values, strict=True)),
+                              self.n_designs, designs)
+
     @property
     def rows_per_design(self) -> int:
         """Rows per design: roads x speeds."""
@@ -420,11 +426,8 @@ class BlockLayout:
         rms (metrics, designs, roads, speeds); ``road`` as integer codes into ``road_names``."""
         idx = np.arange(first, first + count)
         per_design = self.rows_per_design
-        cols = {}
-        stride = self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            cols[name] = np.repeat(vals[(idx // stride) % vals.size], per_design)
+        cols = {name: np.repeat(vals, per_design)
+                for name, vals in self.axis_values_at(idx).items()}
         if self.road_names is not None:
             cols["road"] = np.tile(np.repeat(np.arange(len(self.road_names), dtype=np.int32),
                                              self.speeds.size), count)
@@ -563,13 +566,9 @@ class SweepPlan(BlockLayout):
     def design(self, d):
         """The QuarterCar of design number ``d`` (product order); ``d`` an array of F
         numbers: a batch of shape (F, 1) (one row per design, against the speeds)."""
-        d = np.asarray(d, dtype=np.int64)
         params = dict(zip(QuarterCar.field_names(), self.base.tolist(), strict=True))
-        stride = self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            picked = np.asarray(vals, dtype=np.float64)[(d // stride) % vals.size]
-            params[name] = float(picked) if d.ndim == 0 else picked[:, None]
+        params.update((name, float(v) if np.ndim(d) == 0 else v[:, None])
+                      for name, v in self.axis_values_at(d).items())
         return QuarterCar(**params)
 
     def _designs_rms(self, ds) -> np.ndarray:

@@ -222,10 +222,7 @@ class LinearSweepPlan(BlockLayout):
         (tests/test_rule_batches.py, tests/test_sweep_flagged.py), in one call per metric
         and road."""
         designs, rows = np.asarray(designs, dtype=np.int64), np.asarray(rows, dtype=np.int64)
-        values, stride = {}, self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            values[name] = np.asarray(vals, dtype=np.float64)[(designs // stride) % vals.size]
+        values = self.axis_values_at(designs)
         geometry = [n for n in self.axis_names if n in set(self.model.geometry_fields())]
         keys = [tuple(float(values[n][j]) for n in geometry) for j in range(designs.size)]
         for key in dict.fromkeys(keys):
@@ -236,12 +233,8 @@ class LinearSweepPlan(BlockLayout):
 
     def design(self, d: int) -> LinearModel:
         """The model of design number ``d`` (product order)."""
-        params = {}
-        stride = self.n_designs
-        for name, vals in zip(self.axis_names, self.axis_values, strict=True):
-            stride //= vals.size
-            params[name] = float(vals[(d // stride) % vals.size])
-        return self.model.replace(**params)
+        return self.model.replace(**{name: float(v)
+                                     for name, v in self.axis_values_at(d).items()})
 
 
 @x64
