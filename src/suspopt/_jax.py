@@ -24,10 +24,11 @@ SCAN_CHUNK = 1024
 
 
 #: XLA options the package's kernels are compiled with: on the CPU, XLA's classic
-#: (LLVM IR) emitters instead of its fusion emitters.  Measured (2 cores, jax 0.10.2):
-#: a cold ``suspopt report`` 30.6 -> 16.0 s wall, 41 -> 21 CPU-s, kernels as fast to
-#: run (benchmarks/generic_model.py within noise); the numbers agree to rounding
-#: (~1e-16 relative; an optimiser's stopping point moves within its tolerance).
+#: (LLVM IR) emitters instead of its fusion emitters.  Measured (2 cores, jax 0.10.2, both
+#: ways in the same minutes): a cold report in one process, XLA compile 17.0 -> 8.0 s and
+#: CPU 28.8 -> 17.0 s; kernels run 0.88x-1.18x as long (the same kernel jitted both ways
+#: in one process); the numbers agree to rounding (~1e-16 relative; an optimiser's
+#: stopping point moves within its tolerance).
 FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
 
 _LOCK = threading.RLock()
