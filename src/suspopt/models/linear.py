@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import weakref
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -519,8 +520,16 @@ class LinearModel:
 
     # ---- validation ----------------------------------------------------------------
     def _probe(self):
-        """(output names, units, n) of the dynamics (at the defaults; cached)."""
+        """(output names, units, n) of the dynamics (at the defaults; cached on the model and
+        per dynamics function and fields, :data:`_PROBES`: a padded or replaced copy of a
+        model, rebuilt on every call of an entry point, traced it again: ~1.2 ms a call)."""
         cached = self.__dict__.get("_probed")
+        key = tuple(self._fields.items())
+        if cached is None:
+            try:
+                cached = _PROBES.get(self._dynamics, {}).get(key)
+            except TypeError:       # not weakly referable: cached on each model only
+                pass
         if cached is None:
             defaults = {k: np.float64(f.default) for k, f in self._fields.items()}
             with jax.enable_x64(True):
@@ -536,7 +545,11 @@ class LinearModel:
             n = int(np.shape(so2.mass)[0]) if len(np.shape(so2.mass)) == 2 else -1
             units = tuple(o.unit for o in so2.outputs.values())
             cached = (tuple(so2.outputs), units, n)
-            self.__dict__["_probed"] = cached
+            try:
+                _PROBES.setdefault(self._dynamics, {})[key] = cached
+            except TypeError:       # not weakly referable: cached on this model only
+                pass
+        self.__dict__["_probed"] = cached
         return cached
 
     @x64
@@ -626,6 +639,11 @@ def _check_dynamics(so2: SecondOrder, wheels: int, name: str) -> None:
             o.rows(n, wheels, host=True)  # concrete (numpy above): no compile per row
         except SuspoptError as e:
             raise SuspoptError(f"{name}: output {out_name!r}: {e}") from None
+
+
+#: dynamics function -> {fields: (output names, units, n)} (:meth:`LinearModel._probe`;
+#: weak keys: a user's closure and its entries go when it does).
+_PROBES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _flatten_model(m: LinearModel):

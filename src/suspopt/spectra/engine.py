@@ -227,7 +227,7 @@ def _gamma(model, road, v, omega, coherence, paired):
     (:func:`~suspopt.spectra.modal.track_coherence`) unless ``coherence`` is given."""
     if coherence is None:
         coherence = modal.track_coherence(model, road, v, np.asarray(omega), paired)
-    g = jnp.asarray(coherence, dtype=jnp.float64)
+    g = (jnp if is_tracer(coherence) else np).asarray(coherence, dtype=np.float64)
     return g[..., None, :] if g.ndim else g
 
 
@@ -348,7 +348,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
         road_c = jax.tree_util.tree_map(
             lambda leaf: np.broadcast_to(np.asarray(leaf), cols).ravel(), road)
     q = column_psd(road_c, v, omega, weights, weightings)
-    q = jnp.broadcast_to(q, (v.size,) + q.shape[-2:])                     # (C, O, N)
+    q = (jnp if is_tracer(q) else np).broadcast_to(q, (v.size,) + q.shape[-2:])  # (C, O, N)
     tau = modal.delays(model, v)                                        # (C, W)
     gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
     out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, False, checks)

@@ -60,7 +60,7 @@ import numpy as np
 from .._jax import is_tracer, jax, jit, jnp, register_pytree, x64
 from ..models.linear import LinearModel, Matrices
 from . import transfer
-from .poles import polynomial_roots
+from .poles import pole_starts, polynomial_roots
 
 __all__ = ["Modal", "modal_form", "delays", "track_groups", "frequency_response",
            "mean_squares", "track_coherence", "gain_squared", "column_mean_squares", "poles",
@@ -129,7 +129,9 @@ def delays(model: LinearModel, speed):
     x = np.array([w.position for w in model.wheels])
     check_one_geometry(model, x)
     lag = (x.max() - x)
-    return jnp.asarray(lag) / jnp.asarray(speed, dtype=jnp.float64)[..., None]
+    if is_tracer(speed):
+        return jnp.asarray(lag) / jnp.asarray(speed, dtype=jnp.float64)[..., None]
+    return lag / np.asarray(speed, dtype=np.float64)[..., None]   # numpy: no eager dispatch
 
 
 def check_one_geometry(model: LinearModel, x) -> None:
@@ -351,13 +353,13 @@ def _checks(m: Matrices, tf):
     :func:`exact_poles` ~35 % slower for 1000 designs: measured 2026-12-21.)"""
     if tf is None:
         return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
-    lam, ok = polynomial_roots(tf.p)
-    lam = jax.lax.cond(jnp.all(ok), lambda: lam,
-                       lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
     x, ok_x = polynomial_roots(transfer.undamped_polynomial(m))
     free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
     free = jax.lax.cond(jnp.all(ok_x), lambda: free,
                         lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))
+    lam, ok = polynomial_roots(tf.p, pole_starts(free))
+    lam = jax.lax.cond(jnp.all(ok), lambda: lam,
+                       lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
     return lam, free
 
 
