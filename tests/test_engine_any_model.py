@@ -174,6 +174,35 @@ def test_padded_batches_equal_the_unpadded_kernel_and_share_its_compile(model):
     assert [engine.padded_size(n) for n in (1, 4, 5, 9, 10, 11, 81)] == [1, 4, 5, 10, 10, 12, 96]
 
 
+def test_a_models_dynamics_are_probed_once_per_dynamics_and_fields(monkeypatch):
+    """Output names, units and size come from one trace of the dynamics per function and
+    fields: a later mean square of the model or of a replaced copy (once it is validated),
+    with the padded batch the engine builds, neither calls the dynamics nor traces them
+    again (``jax.eval_shape``, spied on: fails if a copy traced them again, ~1.2 ms a call
+    of an entry point, even where JAX's own trace cache spared the Python call)."""
+    calls, traces = [], []
+    real = jax.eval_shape
+
+    def counted(p):
+        calls.append(1)
+        return seated_quarter_car(p)
+
+    def spy(fn, *args, **kwargs):
+        traces.append(fn)
+        return real(fn, *args, **kwargs)
+
+    model = so.LinearModel(counted, FIELDS, [so.Wheel()], name="counted").replace(
+        damping=np.linspace(800.0, 8000.0, 7))
+    first = so.mean_square(model, ROAD, V, "tyre_force")
+    copy = model.replace(damping=np.linspace(800.0, 8000.0, 7))   # validated: its own call
+    before = len(calls)
+    monkeypatch.setattr(jax, "eval_shape", spy)
+    assert np.array_equal(so.mean_square(model, ROAD, V, "tyre_force"), first)
+    assert np.array_equal(so.mean_square(copy, ROAD, V, "tyre_force"), first)
+    assert copy.output_names == model.output_names
+    assert len(calls) == before and counted not in traces
+
+
 def test_default_rule_is_sized_by_the_delays(car):
     seat = so.Seat(mass=80.0, stiffness=50000.0, damping=1000.0, position=0.3, height=0.6)
     contract = contract_half_car(car.half_car(pitch_inertia=2500.0, seat=seat))
