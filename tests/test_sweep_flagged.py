@@ -18,6 +18,7 @@ import pytest
 import suspopt as so
 from suspopt._jax import float64
 from suspopt.errors import SuspoptError
+from suspopt.spectra.rule_batches import SPEED_BLOCK
 from suspopt.sweeps.linear import linear_sweep_plan
 
 ROAD = so.PowerLawRoad(severity=10e-6, waviness=2.5)
@@ -75,8 +76,9 @@ def test_flagged_designs_equal_the_entry_point_bit_for_bit():
 
 def test_quarter_car_flagged_designs_equal_the_entry_point_bit_for_bit():
     """The quarter car's sweep (sweeps/blocks.py) re-integrates its flagged designs as one
-    (F, 1) batch per road and weighting (benchmarks/grid.py: 26 s -> 3.5 s warm for its
-    2.4 M rows, 118 flagged designs): each row bit for bit so.rms of that design alone."""
+    (F, 1) batch per road and weighting, a design's speeds in one block of
+    rule_batches.SPEED_BLOCK (benchmarks/grid.py, 2.4 M rows, 236 flagged designs: 26 s
+    -> 2.9 s -> 1.1 s warm): each row bit for bit so.rms of that design alone."""
     front = so.reference_car().corner("front")
     roads = {"a": ROAD, "b": so.PowerLawRoad(severity=40e-6, waviness=2.1)}
     damping, stiffness = np.array([5.0, 40.0, 1500.0]), np.array([15000.0, 30000.0])
@@ -109,3 +111,20 @@ def test_a_refused_design_is_named_by_itself_not_by_the_batch():
                grid=linear_sweep_plan(hc, ROAD, SPEEDS, **axes).grid)
     assert "front_spring_stiffness = 100 N/m" in str(got.value)
     assert str(got.value) == str(alone.value)
+
+
+def test_a_refined_quarter_car_at_one_speed_equals_it_among_many_bit_for_bit():
+    """A flagged design's speeds on one road are re-integrated together, a block of
+    rule_batches.SPEED_BLOCK a kernel row (padded with copies of the last speed): each
+    speed's value is the same float64 whether the design comes alone at that speed, at
+    a few speeds, or at more speeds than one block holds (fails if a padded speed or the
+    block's other rows reached a value)."""
+    one = so.reference_car().corner("front").replace(damping=20.0)    # flagged: refined
+    speeds = np.linspace(4.0, 40.0, SPEED_BLOCK + 5)
+    for o, w in (("travel", None), ("sprung_accel", "Wk")):
+        many = so.rms(one, ROAD, speeds, o, weighting=w)
+        few = so.rms(one, ROAD, speeds[3:6], o, weighting=w)
+        assert np.array_equal(_bits(few), _bits(many[3:6]))
+        for j in (0, 4, SPEED_BLOCK, SPEED_BLOCK + 4):
+            alone = so.rms(one, ROAD, float(speeds[j]), o, weighting=w)
+            assert np.array_equal(_bits(alone), _bits(many[j])), (o, j)

@@ -12,22 +12,17 @@ and its mean square is the integral over the frequency band (Eq. 26)::
 over the nodes and weights of a :class:`~suspopt.spectra.grid.FrequencyGrid`
 (default: 256 Gauss-Legendre nodes over the report's 0.1-50 Hz).
 
-:func:`mean_squares` is the package's one mean-square kernel (jitted, moment
-form); :func:`mean_square`, :func:`rms` and :func:`response_psd` are the entry
-points.  Before integrating, the entry points check that the rule can give a
-converged answer for every design, from the design's exact modes (the poles of
-Delta, :mod:`suspopt.spectra.poles`; flagged in the kernel, :func:`unresolved_designs`,
-classified from the eigenvalues, :func:`resolve_flagged`): an undamped
-corner (damping = tyre_damping = 0) with a resonance in the band has an
-infinite mean square (returned as inf, with a RuntimeWarning saying why); a
-mode outside a finite band is missed (a spring so soft that bounce is
-below 0.1 Hz underestimates travel about 2x: a
-:class:`~suspopt.errors.SuspoptError`); a peak narrower than the rule's node
-spacing (damping of a few Ns/m, or a stiff damper of 1e6 Ns/m that locks the
-suspension so the corner bounces on an undamped tyre) is re-integrated on a rule
-refined at the resonance (:func:`refined_grid`).  On the whole axis
-(``FrequencyGrid.default(0, math.inf)``) an output whose integral diverges at an
-open end is refused (:func:`check_whole_axis`).
+:func:`mean_squares` is the package's one mean-square kernel (jitted, moment form);
+:func:`mean_square`, :func:`rms` and :func:`response_psd` are the entry points.  They
+first check that the rule converges for every design, from its exact modes (the poles of
+Delta, :mod:`suspopt.spectra.poles`; flagged by :func:`unresolved_designs`, classified by
+:func:`resolve_flagged`): an undamped resonance in the band gives inf (with a
+RuntimeWarning saying why); a mode outside a finite band is refused
+(:class:`~suspopt.errors.SuspoptError`: a bounce below 0.1 Hz underestimates travel ~2x);
+a peak narrower than the rule's node spacing (a few Ns/m, or a 1e6 Ns/m damper locking the
+suspension on an undamped tyre) is re-integrated on a rule refined at the resonance
+(:func:`refined_grid`).  On the whole axis (``FrequencyGrid.default(0, math.inf)``) an
+output whose integral diverges at an open end is refused (:func:`check_whole_axis`).
 """
 
 from __future__ import annotations
@@ -71,7 +66,7 @@ from .grid import (
 from .peaks import peak_gap_counts, resolvable_half_widths
 from .poles import mode_estimates, quarter_car_delta, quarter_car_undamped, quartic_modes
 from .registry import register_fast_path, weighting_per_output
-from .rule_batches import design_loop, evaluate_on_rules, road_rows
+from .rule_batches import design_loop, evaluate_on_rules, padded_block, road_rows, speed_blocks
 
 __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "normalise_outputs",
            "default_grid", "check_grid", "psd_kernel", "DEFAULT_ZONES", "mean_squares",
@@ -86,11 +81,9 @@ __all__ = ["rms_of", "FrequencyGrid", "response_psd", "mean_square", "rms", "nor
 MAX_SPEED = 200.0
 
 #: Node gaps of a Gauss-Legendre panel's centre a resonance's half-width asin(zeta) must
-#: span (:func:`~suspopt.spectra.peaks.peak_gap_counts`: 5.08 for 16 nodes a panel and the
-#: package's 1e-12); the flags use the rule's per-interval half-widths
-#: (:attr:`~suspopt.spectra.grid.FrequencyGrid.peak_half_widths`), which also count the
-#: gaps at panel ends and of the panels beside a peak.  (Before: 3 local gaps, typed in:
-#: a peak at a panel end erred up to 1e-5 of its share, issue of 2026-12-20.)
+#: span (:func:`~suspopt.spectra.peaks.peak_gap_counts`: 5.08 for 16 nodes a panel and
+#: 1e-12); the flags use the rule's per-interval half-widths (which count the gaps at panel
+#: ends and beside a peak: :attr:`~suspopt.spectra.grid.FrequencyGrid.peak_half_widths`).
 MIN_PEAK_GAPS = peak_gap_counts()[0]
 
 
@@ -152,12 +145,9 @@ def _trailing(x, n=1):
 def psd_kernel(qc, road, speed, omega, outputs, weighting):
     """Response PSDs on ``omega`` (last axis), one array per output (pure jax).
 
-    G_y = |W|^2 |H(j omega)|^2 G_zr(omega; v) (Eq. 25), with |H|^2 from
-    :func:`~suspopt.models.quarter_car.gain_squared` (real arithmetic).  Weighting (if
-    any) applies to ``sprung_accel`` only.
-    """
-    qc_e = jax.tree_util.tree_map(_trailing, qc)
-    road_e = jax.tree_util.tree_map(_trailing, road)
+    G_y = |W|^2 |H(j omega)|^2 G_zr(omega; v) (Eq. 25), |H|^2 from
+    :func:`~suspopt.models.quarter_car.gain_squared`; W of ``sprung_accel`` only."""
+    qc_e, road_e = (jax.tree_util.tree_map(_trailing, x) for x in (qc, road))
     omega = jnp.asarray(omega, dtype=jnp.float64)
     g_road = road_e.psd(omega, _trailing(speed))
     out = []
@@ -169,8 +159,7 @@ def psd_kernel(qc, road, speed, omega, outputs, weighting):
     return out
 
 
-#: :func:`psd_kernel` compiled once per shape (the entry points' probes and PSDs: eagerly,
-#: each of its array operations compiled on its own, some 20 compiles a call shape).
+#: :func:`psd_kernel` compiled once per shape (eagerly: ~20 compiles a call shape).
 _psd_kernel_jit = jit(psd_kernel, static_argnames=("outputs", "weighting"))
 
 
@@ -189,9 +178,8 @@ def mean_squares(qc, road, speed, omega, weights, outputs, weighting):
     otherwise a broadcast reduction.  Agrees with summing :func:`psd_kernel`
     to rounding (tests/test_moment_form.py).
 
-    A kernel, not an entry point: call it from inside an ``@x64`` function (it
-    is traced in whatever precision the caller runs; jit, grad and vmap go
-    through it).  One compile per argument shape, ``outputs`` and ``weighting``.
+    A kernel (call it inside ``@x64``; jit, grad and vmap go through it): one compile per
+    argument shape, ``outputs`` and ``weighting``.
 
     Parameters
     ----------
@@ -432,18 +420,15 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     :func:`checked_mean_squares`), each design is classified from its exact modes
     (:func:`~suspopt.models.quarter_car.modes`, the eigenvalues of Eq. 12) and then
 
-    * kept (the rule's value) when no mode is outside the band or too sharp for the
-      rule (a flag within :data:`FLAG_MARGIN` of the criteria);
+    * kept (the rule's value) when no mode is outside the band or too sharp for the rule
+      (a flag within :data:`FLAG_MARGIN` of the criteria);
     * refused (:class:`SuspoptError`) when an undamped natural frequency
       (:func:`~suspopt.spectra.poles.quarter_car_undamped`) or a resonance (zeta < 1) lies
-      outside a finite band: the band misses its peak (a bounce below 0.1 Hz halves
-      the travel);
-    * inf (with a RuntimeWarning saying why) when a resonance in the band is
-      undamped (damping ratio below :data:`UNDAMPED_RATIO`, e.g. damping =
-      tyre_damping = 0): the mean square is infinite;
-    * otherwise re-integrated on :func:`refined_grid` (lightly damped peaks,
-      e.g. 1-10 Ns/m, that the rule's node spacing cannot resolve); on a
-      whole-axis rule this is refused instead.
+      outside a finite band (a bounce below 0.1 Hz halves the travel);
+    * inf (with a RuntimeWarning) when a resonance in the band is undamped (damping ratio
+      below :data:`UNDAMPED_RATIO`, e.g. damping = tyre_damping = 0);
+    * otherwise re-integrated on :func:`refined_grid` (lightly damped peaks, e.g. 1-10
+      Ns/m); on a whole-axis rule refused instead.
     """
     if bad is None:
         band = (2 * np.pi * grid.band[0], 2 * np.pi * grid.band[1])
@@ -486,26 +471,41 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
 
 def _refined_values(fields, road, speed, outputs, weighting, shape, refine, rules) -> list:
     """Mean squares of the designs ``refine`` (flat indices of ``shape``; ``fields`` flat)
-    each on its rule of ``rules`` (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`:
-    bit for bit those of one design a call)."""
-    speeds = np.broadcast_to(speed, shape).ravel()
-    batched = road_batch_shape(road) != ()
+    each on its rule of ``rules``: a design's speeds on one road in blocks (one kernel row,
+    :func:`~suspopt.spectra.rule_batches.speed_blocks`: bit for bit the design alone
+    whatever its other speeds), the blocks of a node count in few calls
+    (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`)."""
+    speeds, batched = np.broadcast_to(speed, shape).ravel(), road_batch_shape(road) != ()
+    at = np.asarray(refine, dtype=np.int64)
+    legs = [np.broadcast_to(np.asarray(x, dtype=np.float64), shape).reshape(-1)[at]
+            for x in jax.tree_util.tree_leaves(road)] if batched else []
+    blocks = speed_blocks([(id(g),) + tuple(x[i] for x in legs) for i, g in enumerate(rules)])
+    first = [int(at[b[0]]) for b in blocks]
 
-    def one(i, omega, weights):
-        k = refine[i]
+    def block_speeds(b):
+        return padded_block(speeds[at[blocks[b]]])
+
+    def one(b, omega, weights):
         road_k = road if not batched else jax.tree_util.tree_map(
-            lambda leaf: np.broadcast_to(np.asarray(leaf), shape).ravel()[k], road)
-        return mean_squares(QuarterCar(**{n: float(v[k]) for n, v in fields.items()}), road_k,
-                            float(speeds[k]), jnp.asarray(omega), jnp.asarray(weights),
+            lambda leaf: np.broadcast_to(np.asarray(leaf), shape).ravel()[first[b]], road)
+        return mean_squares(QuarterCar(**{n: float(v[first[b]]) for n, v in fields.items()}),
+                            road_k, block_speeds(b), jnp.asarray(omega), jnp.asarray(weights),
                             outputs, weighting)
 
     def chunk(rows, omega, weights, count):
-        ks = np.asarray(refine)[rows]
+        ks = np.asarray([first[b] for b in rows])
         return _refined_mean_squares(QuarterCar(**{n: v[ks] for n, v in fields.items()}),
-                                     speeds[ks].astype(float), *road_rows(road, batched, shape, ks),
-                                     omega, weights, count, outputs=outputs, weighting=weighting)
+                                     np.stack([block_speeds(b) for b in rows]),
+                                     *road_rows(road, batched, shape, ks), omega, weights,
+                                     count, outputs=outputs, weighting=weighting)
 
-    return evaluate_on_rules([(g.omega, g.weights) for g in rules], one, chunk)
+    got = evaluate_on_rules([(rules[b[0]].omega, rules[b[0]].weights) for b in blocks], one,
+                            chunk)
+    out = [None] * len(refine)
+    for members, values in zip(blocks, got, strict=True):
+        for j, i in enumerate(members):
+            out[i] = [float(v[j]) for v in values]
+    return out
 
 
 #: Probe frequencies [rad/s] for the asymptotic slopes of an integrand at f -> 0 and f -> inf.

@@ -22,8 +22,8 @@ import numpy as np
 
 from .._jax import jax, jit, jnp
 
-__all__ = ["LOOP_CAPACITY", "MIN_BATCH", "design_loop", "evaluate_on_rules", "pick_rows",
-           "road_rows", "pick_design"]
+__all__ = ["LOOP_CAPACITY", "MIN_BATCH", "SPEED_BLOCK", "design_loop", "evaluate_on_rules",
+           "pick_rows", "road_rows", "pick_design", "speed_blocks", "padded_block"]
 
 #: Designs per call of a :func:`design_loop` kernel (one compile per node count and
 #: kernel arguments; a part chunk loops over its own designs only).
@@ -33,6 +33,31 @@ LOOP_CAPACITY = 64
 #: goes one design a call (the one-design kernel's compile, shared with unflagged calls,
 #: costs less than a loop kernel's for a few designs).
 MIN_BATCH = 32
+
+
+#: Speeds of one evaluation of a re-integrated quarter car (:func:`speed_blocks`): the
+#: speeds of one design on one road, padded with copies of the last, one (SPEED_BLOCK, N)
+#: row of the kernel.  A design alone at one speed takes the same block (its value is that
+#: of the design in any batch, bit for bit); a design at 20 speeds, one evaluation instead
+#: of 20 (measured 2026-12-21: the 2.4 M-row grid's 236 flagged designs, 28,320 loop
+#: iterations before, each ~95 us of XLA thunks on 512 nodes).
+SPEED_BLOCK = 32
+
+
+def speed_blocks(keys, size: int = SPEED_BLOCK) -> list[list[int]]:
+    """The entries 0 .. len(keys) - 1 grouped by their key (one design on one rule and road:
+    hashable), in order of first appearance, each group cut into blocks of at most
+    ``size`` entries (lists of entry numbers)."""
+    groups: dict = {}
+    for i, key in enumerate(keys):
+        groups.setdefault(key, []).append(i)
+    return [g[s:s + size] for g in groups.values() for s in range(0, len(g), size)]
+
+
+def padded_block(values, size: int = SPEED_BLOCK) -> np.ndarray:
+    """``values`` (float64, at most ``size``) padded to ``size`` with copies of the last."""
+    v = np.asarray(values, dtype=np.float64).reshape(-1)
+    return np.concatenate([v, np.full(size - v.size, v[-1])])
 
 
 def design_loop(kernel, static_argnames=()):
@@ -86,14 +111,16 @@ def road_rows(road, batched: bool, shape, rows) -> tuple:
 
 
 def evaluate_on_rules(rules, one, chunk) -> list:
-    """Values of designs each on its own rule: a list (one per design) of lists of floats.
+    """Values of designs each on its own rule: a list (one per design) of lists of numpy
+    values (float64 scalars, or arrays where a design's kernel gives arrays).
 
     ``rules`` one (omega [rad/s], weights) a design (arrays (N,), N of few values);
-    ``one(i, omega, weights)`` the values of design i alone (a sequence of scalars);
-    ``chunk(rows, omega, weights, count)`` those of the designs ``rows`` (an index array
-    of :data:`LOOP_CAPACITY`, its first ``count`` real, the rest repeats) on their rules
-    ``omega``, ``weights`` (C, N): a sequence of arrays (C,) (a :func:`design_loop`
-    kernel's call).  Designs are grouped by node count (module docstring).
+    ``one(i, omega, weights)`` the values of design i alone (a sequence of scalars or
+    arrays); ``chunk(rows, omega, weights, count)`` those of the designs ``rows`` (an index
+    array of :data:`LOOP_CAPACITY`, its first ``count`` real, the rest repeats) on their
+    rules ``omega``, ``weights`` (C, N): a sequence of arrays (C, ...) (a
+    :func:`design_loop` kernel's call).  Designs are grouped by node count (module
+    docstring).
     """
     out = [None] * len(rules)
     groups: dict[int, list[int]] = {}
@@ -102,7 +129,7 @@ def evaluate_on_rules(rules, one, chunk) -> list:
     for members in groups.values():
         if len(members) < MIN_BATCH:
             for i in members:
-                out[i] = [float(x) for x in one(i, *rules[i])]
+                out[i] = [np.asarray(x, dtype=np.float64) for x in one(i, *rules[i])]
             continue
         for start in range(0, len(members), LOOP_CAPACITY):
             part = members[start:start + LOOP_CAPACITY]
@@ -111,5 +138,5 @@ def evaluate_on_rules(rules, one, chunk) -> list:
             weights = np.stack([rules[i][1] for i in rows])
             got = [np.asarray(v) for v in chunk(rows, omega, weights, len(part))]
             for q, i in enumerate(part):
-                out[i] = [float(v[q]) for v in got]
+                out[i] = [v[q] for v in got]
     return out
