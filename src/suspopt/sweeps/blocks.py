@@ -582,12 +582,32 @@ class SweepPlan(BlockLayout):
         qc = self.design(ds)
         out = np.empty((len(self.metrics), np.size(ds), len(self.roads), self.speeds.size))
         plain = tuple(o for o, w in self.metrics if w is None)
-        for r, road in enumerate(self.roads):
+        stacked = _stacked_roads(self.roads) if np.ndim(ds) else None
+        if stacked is not None:    # every road in one call: (F, 1, 1) x (R, 1) x (S,)
+            qc = jax.tree_util.tree_map(lambda x: np.asarray(x)[..., None] if np.ndim(x)
+                                        else x, qc)
+        for r, road in enumerate(self.roads if stacked is None else [stacked]):
+            at = slice(None) if stacked is not None else r
             ms = mean_square(qc, road, self.speeds, plain, self.grid) if plain else {}
             for m, (o, w) in enumerate(self.metrics):
-                out[m, :, r] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
-                                                                   self.grid, w)
+                out[m, :, at] = ms[o] if w is None else mean_square(qc, road, self.speeds, o,
+                                                                    self.grid, w)
         return np.sqrt(out) if np.ndim(ds) else np.sqrt(out[:, 0])
+
+def _stacked_roads(roads):
+    """Several power-law roads of one kind and coherence as one road batch, leaves (R, 1)
+    (the flagged designs' mean squares in one call for every road: their exact modes
+    classified and refined rules built once, not once per road), else None."""
+    first = roads[0]
+    if len(roads) < 2 or not all(getattr(r, "is_power_law", False) and type(r) is type(first)
+                                 and r.coherence == first.coherence for r in roads):
+        return None
+    leaves = {k: np.stack([np.asarray(getattr(r, k), dtype=np.float64) for r in roads])[:, None]
+              for k in ("severity", "waviness")}
+    if any(v.shape != (len(roads), 1) for v in leaves.values()):
+        return None                                   # roads with batches of their own
+    return dataclasses.replace(first, **leaves)
+
 
 @x64
 def sweep_plan(qc: QuarterCar, road, speed, output=DEFAULT_OUTPUTS, weighting=None, grid=None,
