@@ -358,7 +358,7 @@ def pole_starts(free):
     split into two real poles), each radius times 1 + 0.01 k (distinct where frequencies
     coincide); a zero frequency (a free body) takes 1e-3 of the largest.  Measured on
     the seated quarter car (1024 designs, damping 800-8000 N s/m): every root converged
-    in 7 sweeps instead of 17-20 from the unit circle."""
+    in 14 sweeps instead of 17 from the unit circle (:data:`ROOT_SWEEPS`)."""
     import jax.numpy as jnp
 
     n = free.shape[-1]
