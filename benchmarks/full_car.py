@@ -177,6 +177,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no python-control row, no write")
     ap.add_argument("--accuracy", action="store_true", help="the rule's accuracy only")
+    ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md")
     args = ap.parse_args(argv)
     jax.config.update("jax_enable_x64", True)   # a script: the internals it calls in float64
     if args.accuracy:
@@ -229,7 +230,7 @@ def main(argv=None):
                 f"threads; load average {load:.1f} at the start).")
     text = "\n".join(body)
     print(text)
-    if not args.quick:
+    if not (args.quick or args.no_write):
         write_section("full_car", "Full car: 1296-design sweep vs a numba solve loop", text)
 
 

@@ -21,7 +21,7 @@ interleave the paths (the machine is shared: the minimum is the least disturbed 
 "per design and node" divides by designs x the rule's nodes.  The values are checked:
 the seated quarter car's mean squares on the fixed rule against the residue form.
 
-    python benchmarks/generic_model.py [--designs 1000] [--rounds 7]
+    python benchmarks/generic_model.py [--designs 1000] [--rounds 7] [--quick] [--no-write]
 """
 
 from __future__ import annotations
@@ -97,7 +97,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=1000)
     ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--quick", action="store_true", help="64 designs, 2 rounds, no write")
+    ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.designs, args.rounds = 64, 2
     n, out = args.designs, "tyre_force"
     damping = np.linspace(800.0, 8000.0, n)
     qc = so.reference_car().corner("front").replace(damping=damping)
@@ -153,8 +157,9 @@ def main(argv=None):
                 f"to {agree:.1e} relative.")
     text = "\n".join(body)
     print(text)
-    write_section("generic_model", "Generic LinearModel path vs the quarter car's fast path",
-                  text)
+    if not (args.quick or args.no_write):
+        write_section("generic_model", "Generic LinearModel path vs the quarter car's fast path",
+                      text)
 
 
 if __name__ == "__main__":
