@@ -5,6 +5,7 @@ the tests read what it wrote.
 """
 
 import json
+import pickle
 import signal
 import subprocess
 import sys
@@ -300,6 +301,9 @@ def test_plots_draw_results_without_touching_pyplot(report, front):
     pf = so.read_table(out / "pareto_front.csv")
     figs.append(plots.pareto_figure(pf, knee=pf.iloc[len(pf) // 2], cloud=grid))
     assert all(isinstance(fig, Figure) for fig in figs)
+    # picklable (sent to another process, a dask worker): tick formatters at module level
+    back = pickle.loads(pickle.dumps(figs[0]))
+    assert back.axes[0].xaxis.get_major_formatter()(0.5, 0) == "0.5"
     assert all(fig.axes and fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel()
                for fig in figs)
     # a unit on the quantity's axis (y; x for the plans' horizontal bars)

@@ -35,7 +35,7 @@ from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
 from .bars import grouped_hbars, hbar_panel
-from .style import WIDTH, styled
+from .style import WIDTH, kilo_tick, plain_tick, styled
 
 __all__ = ["OUTPUT_LABELS", "transfer_function_figure", "response_psd_figure",
            "rms_vs_damping_figure", "optimal_damping_figure", "pareto_figure",
@@ -68,7 +68,7 @@ def _plain_log_ticks(axis) -> None:
     """Label a log axis 0.1, 1, 10 rather than 10^-1, 10^0, 10^1."""
     from matplotlib.ticker import FuncFormatter
 
-    axis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
+    axis.set_major_formatter(FuncFormatter(plain_tick))
 
 
 def _label(output: str):
@@ -651,7 +651,7 @@ def codesign_figure(designs: Mapping, exposure_limit: float | None = 1.15,
                  color=f"C{j}", mec="k", ms=10, label=label, clip_on=False, zorder=3)
     from matplotlib.ticker import FuncFormatter
 
-    ax1.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x / 1000:g}"))
+    ax1.xaxis.set_major_formatter(FuncFormatter(kilo_tick))
     ax1.set_xlabel("spring stiffness c_s [kN/m]")
     ax1.set_ylabel("damping d_s [Ns/m]")
     ax1.grid(True, alpha=0.3)

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
 from .bars import grouped_hbars, hbar_panel
-from .style import WIDTH, styled
+from .style import WIDTH, plain_tick, styled
 
 __all__ = ["HALF_CAR_LABELS", "transfer_figure", "seat_plan_figure", "flat_ride_figure"]
 
@@ -58,7 +58,7 @@ def _frame(data, arg: str, columns):
 def _log_ticks(axis) -> None:
     from matplotlib.ticker import FuncFormatter
 
-    axis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
+    axis.set_major_formatter(FuncFormatter(plain_tick))
 
 
 @styled

@@ -15,7 +15,8 @@ from __future__ import annotations
 import functools
 import textwrap
 
-__all__ = ["WIDTH", "SMALLEST", "STYLE", "styled", "finish", "displayed_points"]
+__all__ = ["WIDTH", "SMALLEST", "STYLE", "styled", "finish", "displayed_points", "plain_tick",
+           "kilo_tick"]
 
 #: Figure width [in].
 WIDTH = 4.8
@@ -30,6 +31,17 @@ STYLE = {"font.size": SMALLEST, "axes.titlesize": 13.0, "axes.labelsize": 12.5,
 #: with long tick labels on its y axis is narrower than the figure).
 _TITLE_CHARS = 38
 _PANEL_CHARS = 30
+
+
+def plain_tick(x, _pos) -> str:
+    """A tick label 0.1, 1, 10 (``%g``) rather than 10^-1, 10^0, 10^1: a FuncFormatter's
+    function at module level, so that the figures pickle."""
+    return f"{x:g}"
+
+
+def kilo_tick(x, _pos) -> str:
+    """A tick label in thousands of the axis unit (N/m on a kN/m axis; ``%g``)."""
+    return f"{x / 1000:g}"
 
 
 def displayed_points(font_pt: float, figure_in: float, shown_px: float) -> float:
