@@ -489,8 +489,7 @@ def _refined_values(fields, road, speed, outputs, weighting, shape, refine, rule
         road_k = road if not batched else jax.tree_util.tree_map(
             lambda leaf: np.broadcast_to(np.asarray(leaf), shape).ravel()[first[b]], road)
         return mean_squares(QuarterCar(**{n: float(v[first[b]]) for n, v in fields.items()}),
-                            road_k, block_speeds(b), jnp.asarray(omega), jnp.asarray(weights),
-                            outputs, weighting)
+                            road_k, block_speeds(b), omega, weights, outputs, weighting)
 
     def chunk(rows, omega, weights, count):
         ks = np.asarray([first[b] for b in rows])
