@@ -577,8 +577,10 @@ class SweepPlan(BlockLayout):
         for an undamped one, refuses one outside the band): a re-integrated design's values
         bit for bit those of a call on it alone (tests/test_rule_batches.py; one its exact
         modes show resolved keeps the batch kernel's value, the same to rounding), a call
-        per road and weighting instead of per design.  ``ds`` one number: (metrics, roads,
-        speeds) of that design alone (its refusal names no batch)."""
+        per weighting (every road at once where they are power laws of one kind,
+        :func:`_stacked_roads`; else a call per road and weighting) instead of per design.
+        ``ds`` one number: (metrics, roads, speeds) of that design alone (its refusal names
+        no batch)."""
         qc = self.design(ds)
         out = np.empty((len(self.metrics), np.size(ds), len(self.roads), self.speeds.size))
         plain = tuple(o for o, w in self.metrics if w is None)
