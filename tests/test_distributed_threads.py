@@ -52,14 +52,17 @@ def _set_pool_then_start_jax(threads):
 
 
 def _page_faults_of_block_sized_arrays():
-    """Minor page faults of 30 allocations of a 4 MiB array, each freed (as a sweep's
-    block arrays are), after one to warm up."""
+    """Minor page faults of 30 allocations of a 1 MiB array, each freed (as a sweep's
+    block arrays are), after one to warm up: 256 faults each where freed memory goes back
+    to the system.  (Not 4 MiB: numpy asks for transparent huge pages from 4 MiB on, and
+    where the kernel had them free an array faulted in 2 pages, not 1024: this test failed
+    that way, 90 faults for 30 arrays in one worker.)"""
     import resource
 
-    np.ones(1 << 19).sum()
+    np.ones(1 << 17).sum()
     before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     for _ in range(30):
-        np.ones(1 << 19).sum()
+        np.ones(1 << 17).sum()
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
 
 
@@ -72,7 +75,7 @@ def test_user_made_cluster_sizes_xla_threads_in_its_workers(tmp_path):
         before = client.run(worker_threads)
         assert all(not r["jax_started"] and r["PJRT_NPROC"] is None for r in before.values())
         faults_before = client.run(_page_faults_of_block_sized_arrays)
-        assert min(faults_before.values()) > 30 * 500  # every array faulted in afresh
+        assert min(faults_before.values()) > 30 * 200  # every array faulted in afresh
         with warnings.catch_warnings():
             warnings.simplefilter("error", so.SuspoptWarning)  # nothing to warn about
             summary = so.sweep(qc, scheduler=client, out=tmp_path / "grid", **_kwargs())
