@@ -443,43 +443,44 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     table = np.stack([v[flagged] for v in fields.values()], axis=-1)  # a design at several
     designs, which = np.unique(table, axis=0, return_inverse=True)     # speeds: one rule
     found = modes(QuarterCar(**dict(zip(fields, designs.T, strict=True))))  # one eigvals call
-    refine, rules, seen = [], [], {}
-    for k, u in zip(flagged, np.ravel(which).tolist(), strict=True):
+    which, refine, rules = np.ravel(which), [], []
+    # the designs in order of their first flagged entry (the first refusal is that entry's)
+    for u in which[np.sort(np.unique(which, return_index=True)[1])].tolist():
+        mine = flagged[which == u]
         try:
-            if u not in seen:
-                seen[u] = _flagged_rule(dict(zip(fields, designs[u].tolist(), strict=True)),
-                                        {mode: {key: float(x[u]) for key, x in d.items()}
-                                         for mode, d in found.items()}, grid, len(outputs))
-            got = seen[u]
+            got = _flagged_rule(dict(zip(fields, designs[u].tolist(), strict=True)),
+                                {mode: {key: float(x[u]) for key, x in d.items()}
+                                 for mode, d in found.items()}, grid, len(outputs))
         except SuspoptError as e:
-            at = tuple(int(i) for i in np.unravel_index(k, shape))
+            at = tuple(int(i) for i in np.unravel_index(int(mine[0]), shape))
             where = "" if shape == () else (f"design {at} of the batch "
                                             f"({int(bad.sum())} of {bad.size} flagged): ")
             raise SuspoptError(where + str(e)) from None
         if isinstance(got, FrequencyGrid):
-            refine.append(k)
+            refine.append(mine)
             rules.append(got)
         elif got is not None:
             for v, g in zip(values, got, strict=True):
-                v.reshape(-1)[k] = g
-    refined = _refined_values(fields, road, speed, outputs, weighting, shape, refine, rules)
-    for k, got in zip(refine, refined, strict=True):
-        for v, g in zip(values, got, strict=True):
-            v.reshape(-1)[k] = g
+                v.reshape(-1)[mine] = g
+    if refine:
+        for v, got in zip(values, _refined_values(fields, road, speed, outputs, weighting,
+                                                  shape, refine, rules), strict=True):
+            v.reshape(-1)[np.concatenate(refine)] = got
     return values
 
 
 def _refined_values(fields, road, speed, outputs, weighting, shape, refine, rules) -> list:
-    """Mean squares of the designs ``refine`` (flat indices of ``shape``; ``fields`` flat)
-    each on its rule of ``rules``: a design's speeds on one road in blocks (one kernel row,
-    :func:`~suspopt.spectra.rule_batches.speed_blocks`: bit for bit the design alone
-    whatever its other speeds), the blocks of a node count in few calls
-    (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`)."""
+    """Mean squares (an array per output, in the order of ``refine``) of the entries
+    ``refine`` (flat indices of ``shape``, an array per design, each on its rule of
+    ``rules``): a design's speeds on one road in blocks (a kernel row each, bit for bit the
+    design alone: :func:`~suspopt.spectra.rule_batches.speed_blocks`), the blocks of a node
+    count in few calls (:func:`~suspopt.spectra.rule_batches.evaluate_on_rules`)."""
     speeds, batched = np.broadcast_to(speed, shape).ravel(), road_batch_shape(road) != ()
-    at = np.asarray(refine, dtype=np.int64)
+    at = np.concatenate(refine)
+    rule_of = np.repeat(np.arange(len(rules)), [r.size for r in refine])
     legs = [np.broadcast_to(np.asarray(x, dtype=np.float64), shape).reshape(-1)[at]
             for x in jax.tree_util.tree_leaves(road)] if batched else []
-    blocks = speed_blocks([(id(g),) + tuple(x[i] for x in legs) for i, g in enumerate(rules)])
+    blocks = speed_blocks(np.stack([rule_of, *legs], axis=-1))
     first = [int(at[b[0]]) for b in blocks]
 
     def block_speeds(b):
@@ -498,12 +499,12 @@ def _refined_values(fields, road, speed, outputs, weighting, shape, refine, rule
                                      *road_rows(road, batched, shape, ks), omega, weights,
                                      count, outputs=outputs, weighting=weighting)
 
-    got = evaluate_on_rules([(rules[b[0]].omega, rules[b[0]].weights) for b in blocks], one,
-                            chunk)
-    out = [None] * len(refine)
+    got = evaluate_on_rules([(rules[rule_of[b[0]]].omega, rules[rule_of[b[0]]].weights)
+                             for b in blocks], one, chunk)
+    out = [np.empty(at.size) for _ in outputs]
     for members, values in zip(blocks, got, strict=True):
-        for j, i in enumerate(members):
-            out[i] = [float(v[j]) for v in values]
+        for o, v in zip(out, values, strict=True):
+            o[members] = np.asarray(v)[:len(members)]
     return out
 
 

@@ -44,14 +44,17 @@ MIN_BATCH = 32
 SPEED_BLOCK = 32
 
 
-def speed_blocks(keys, size: int = SPEED_BLOCK) -> list[list[int]]:
-    """The entries 0 .. len(keys) - 1 grouped by their key (one design on one rule and road:
-    hashable), in order of first appearance, each group cut into blocks of at most
-    ``size`` entries (lists of entry numbers)."""
-    groups: dict = {}
-    for i, key in enumerate(keys):
-        groups.setdefault(key, []).append(i)
-    return [g[s:s + size] for g in groups.values() for s in range(0, len(g), size)]
+def speed_blocks(keys, size: int = SPEED_BLOCK) -> list[np.ndarray]:
+    """The entries 0 .. len(keys) - 1 grouped by their key (a row of ``keys`` (E, K): one
+    design on one rule and road), groups in order of first appearance and entries in
+    order within each, each group cut into blocks of at most ``size`` entries (index
+    arrays)."""
+    _, first, group = np.unique(np.asarray(keys), axis=0, return_index=True,
+                                return_inverse=True)
+    rank = np.argsort(np.argsort(first))[np.ravel(group)]   # groups by first appearance
+    order = np.argsort(rank, kind="stable")
+    cuts = np.flatnonzero(np.diff(rank[order])) + 1
+    return [b[s:s + size] for b in np.split(order, cuts) for s in range(0, b.size, size)]
 
 
 def padded_block(values, size: int = SPEED_BLOCK) -> np.ndarray:
