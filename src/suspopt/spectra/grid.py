@@ -33,7 +33,8 @@ from .peaks import PEAK_TOLERANCE, WHOLE_AXIS_TOLERANCE, resolvable_half_widths
 __all__ = ["FrequencyGrid", "default_grid", "check_grid", "DEFAULT_ZONES", "DEFAULT_BAND",
            "TAIL_PANELS", "TAIL_LIMITS", "graded_cuts", "rule_on_cuts", "RESONANCE_GRADING",
            "default_panels", "PHASE_PER_PANEL", "NODE_BUCKET", "default_log_cuts", "phase_pieces",
-           "delay_rule_size", "max_delay", "round_delay_up", "delay_rule", "delay_cuts"]
+           "delay_rule_size", "max_delay", "round_delay_up", "delay_rule", "delay_cuts",
+           "resonance_rule"]
 
 #: The report's band [Hz] (Eq. 26, Listing 2): the default of every rule.
 DEFAULT_BAND = (0.1, 50.0)
@@ -413,6 +414,19 @@ def rule_on_cuts(cuts, band, name: str, bucket: int | None = None) -> FrequencyG
     weights = np.concatenate([weights, np.zeros(pad)])
     return FrequencyGrid(omega / (2 * np.pi), weights, band=tuple(band),
                          name=f"{name} ({omega.size} nodes)")
+
+
+@functools.lru_cache(maxsize=1024)
+def resonance_rule(band: tuple, name: str, modes: tuple, floor: float) -> FrequencyGrid:
+    """Gauss-Legendre (16 nodes a panel, :func:`rule_on_cuts`) over ``band`` [Hz] on panels
+    at most 0.5 wide in u = ln omega, graded at each resonance of ``modes`` ((omega_n
+    [rad/s], zeta [-]), ...; :func:`graded_cuts` with ``floor``); named ``name``, "refined
+    at the resonances".  Cached (immutable rules): a sweep re-integrates a flagged design
+    once per weighting on the same rule."""
+    lo, hi = np.log(2 * np.pi * np.array(band))
+    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
+    cuts += [graded_cuts(np.log(omega_n), zeta, hi - lo, floor) for omega_n, zeta in modes]
+    return rule_on_cuts(cuts, band, f"{name}, refined at the resonances")
 
 
 def default_panels(f_min: float, f_max: float) -> tuple[np.ndarray, np.ndarray]:

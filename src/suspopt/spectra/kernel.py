@@ -60,8 +60,7 @@ from .grid import (
     FrequencyGrid,
     check_grid,
     default_grid,
-    graded_cuts,
-    rule_on_cuts,
+    resonance_rule,
 )
 from .peaks import peak_gap_counts, resolvable_half_widths
 from .poles import mode_estimates, quarter_car_delta, quarter_car_undamped, quartic_modes
@@ -369,12 +368,10 @@ def refined_grid(qc: QuarterCar, grid: FrequencyGrid) -> FrequencyGrid:
 
 
 def _refined_rule(m: dict, grid: FrequencyGrid) -> FrequencyGrid:
-    """:func:`refined_grid` of a design of modes ``m``."""
-    lo, hi = np.log(2 * np.pi * np.array(grid.band))
-    cuts = [np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 0.5) + 1))]
-    cuts += [graded_cuts(np.log(omega_n), zeta, hi - lo, UNDAMPED_RATIO)
-             for omega_n, zeta in _exact_modes(m, grid)]
-    return rule_on_cuts(cuts, grid.band, f"{grid.name}, refined at the resonances")
+    """:func:`refined_grid` of a design of modes ``m`` (:func:`~suspopt.spectra.grid.
+    resonance_rule`, cached)."""
+    return resonance_rule(tuple(grid.band), grid.name, tuple(_exact_modes(m, grid)),
+                          UNDAMPED_RATIO)
 
 
 def _flagged_rule(p, m, grid, n_outputs):
