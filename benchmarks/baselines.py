@@ -531,8 +531,13 @@ def build():
 t0 = time.perf_counter(); df = build(); cold = time.perf_counter() - t0
 rows, cols, nbytes = len(df), list(df.columns), int(df.memory_usage(deep=True).sum())
 warm = []
+# warm: the kernels compiled, but no refined rule kept from an earlier call (the rule
+# cache, where this version has one, is emptied: a new sweep's designs would miss it)
+rules = getattr(__import__("suspopt.spectra.grid", fromlist=["grid"]), "resonance_rule", None)
 for _ in range({repeats}):
     del df; gc.collect()
+    if rules is not None:
+        rules.cache_clear()
     t0 = time.perf_counter(); df = build(); warm.append(time.perf_counter() - t0)
 idx = np.linspace(0, len(df) - 1, 25).round().astype(int)
 sample = df.iloc[idx].astype({{"road": str}}).to_dict("records")

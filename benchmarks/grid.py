@@ -162,7 +162,7 @@ def main(argv=None):
         + ("" if method == "sweep" else "(stand-in until `so.sweep` exists: `so.rms` on a "
            "broadcast batch, every speed evaluated) ")
         + f"on its default grid ({nodes} nodes), in a fresh subprocess; warm = best of 2 "
-          "calls after the first.",
+          "calls after the first (its refined-rule cache emptied before each).",
         f"* brute force: numba loop ({label}, fastmath, chosen as the faster on "
         f"{probe.size} designs: serial {B.fmt_s(per[False])}, parallel {B.fmt_s(per[True])} "
         f"per design) on the report's 4991-point rule for every (design, road, speed), "
