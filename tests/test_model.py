@@ -1,5 +1,7 @@
 """Closed-form transfer functions against state space, python-control and limits."""
 
+import warnings
+
 import control
 import numpy as np
 import pytest
@@ -7,6 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import suspopt as so
+from suspopt.errors import SuspoptWarning
 
 OUT = ("sprung_accel", "travel", "tyre_force", "sprung_disp", "unsprung_disp")
 
@@ -83,10 +86,17 @@ def test_batch_broadcasting_shape(front):
 
 @given(designs(), st.floats(3.0, 40.0), st.floats(1.5, 3.5))
 def test_rms_speed_scaling_on_power_law_roads(qc, v, w):
+    """rms(v) = rms(1 m/s) v^((w - 1) / 2); a drawn design with an undamped resonance in the
+    band gives inf with a SuspoptWarning, and only such a design warns."""
     road = so.PowerLawRoad(severity=1e-5, waviness=w)
     grid = so.FrequencyGrid.default()
-    r1 = so.rms(qc, road, 1.0, ("sprung_accel", "tyre_force", "travel"), grid=grid)
-    rv = so.rms(qc, road, v, ("sprung_accel", "tyre_force", "travel"), grid=grid)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SuspoptWarning)
+        r1 = so.rms(qc, road, 1.0, ("sprung_accel", "tyre_force", "travel"), grid=grid)
+        rv = so.rms(qc, road, v, ("sprung_accel", "tyre_force", "travel"), grid=grid)
+    warned = [c for c in caught if issubclass(c.category, SuspoptWarning)]
+    assert bool(warned) == any(np.isinf(x) for x in (*r1.values(), *rv.values()))
+    assert all("infinite mean square" in str(c.message) for c in warned)
     for k in r1:
         assert rv[k] == pytest.approx(r1[k] * v ** ((w - 1) / 2), rel=1e-12)
 
