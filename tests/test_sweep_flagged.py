@@ -78,7 +78,7 @@ def test_quarter_car_flagged_designs_equal_the_entry_point_bit_for_bit():
     """The quarter car's sweep (sweeps/blocks.py) re-integrates its flagged designs as one
     (F, 1) batch per road and weighting, a design's speeds in one block of
     rule_batches.SPEED_BLOCK (benchmarks/grid.py, 2.4 M rows, 236 flagged designs: 26 s
-    -> 2.9 s -> 1.1 s warm): each row bit for bit so.rms of that design alone."""
+    -> 2.9 s -> 0.48 s warm): each row bit for bit so.rms of that design alone."""
     front = so.reference_car().corner("front")
     roads = {"a": ROAD, "b": so.PowerLawRoad(severity=40e-6, waviness=2.1)}
     damping, stiffness = np.array([5.0, 40.0, 1500.0]), np.array([15000.0, 30000.0])
