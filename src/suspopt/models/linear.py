@@ -524,12 +524,14 @@ class LinearModel:
         per dynamics function and fields, :data:`_PROBES`: a padded or replaced copy of a
         model, rebuilt on every call of an entry point, traced it again: ~1.2 ms a call)."""
         cached = self.__dict__.get("_probed")
+        if cached is not None:
+            return cached
+        try:
+            memo = _PROBES.setdefault(self._dynamics, {})
+        except TypeError:           # not weakly referable: cached on this model only
+            memo = {}
         key = tuple(self._fields.items())
-        if cached is None:
-            try:
-                cached = _PROBES.get(self._dynamics, {}).get(key)
-            except TypeError:       # not weakly referable: cached on each model only
-                pass
+        cached = memo.get(key)
         if cached is None:
             defaults = {k: np.float64(f.default) for k, f in self._fields.items()}
             with jax.enable_x64(True):
@@ -544,11 +546,7 @@ class LinearModel:
                                    "so.SecondOrder is required")
             n = int(np.shape(so2.mass)[0]) if len(np.shape(so2.mass)) == 2 else -1
             units = tuple(o.unit for o in so2.outputs.values())
-            cached = (tuple(so2.outputs), units, n)
-            try:
-                _PROBES.setdefault(self._dynamics, {})[key] = cached
-            except TypeError:       # not weakly referable: cached on this model only
-                pass
+            cached = memo[key] = (tuple(so2.outputs), units, n)
         self.__dict__["_probed"] = cached
         return cached
 
