@@ -441,9 +441,11 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
     designs, which = np.unique(table, axis=0, return_inverse=True)     # speeds: one rule
     found = modes(QuarterCar(**dict(zip(fields, designs.T, strict=True))))  # one eigvals call
     which, refine, rules = np.ravel(which), [], []
+    order = np.argsort(which, kind="stable")                 # each design's entries, in order
+    entries = np.split(flagged[order], np.flatnonzero(np.diff(which[order])) + 1)
     # the designs in order of their first flagged entry (the first refusal is that entry's)
     for u in which[np.sort(np.unique(which, return_index=True)[1])].tolist():
-        mine = flagged[which == u]
+        mine = entries[u]
         try:
             got = _flagged_rule(dict(zip(fields, designs[u].tolist(), strict=True)),
                                 {mode: {key: float(x[u]) for key, x in d.items()}
