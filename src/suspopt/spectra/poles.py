@@ -281,10 +281,13 @@ def polynomial_roots(coeffs, start=None):
     # one loop over the designs (with them in front, loops over N or N x N entries)
     c = jnp.moveaxis(jnp.reshape(coeffs, (-1, big + 1)), 0, -1)           # (N + 1, B)
     designs = c.shape[-1]
-    if designs % _LANES:    # padded (copies of the last design): every design in XLA's
+
+    def lanes(a):           # padded (copies of the last design): every design in XLA's
         # vector loop, so that its roots do not depend on the batch size (a remainder
         # loop rounds differently)
-        c = jnp.pad(c, ((0, 0), (0, _LANES - designs % _LANES)), mode="edge")
+        return jnp.pad(a, ((0, 0), (0, -designs % _LANES)), mode="edge")
+
+    c = lanes(c)
     lead, const = c[big], c[0]
     sigma = (jnp.abs(const) / jnp.abs(lead)) ** (1.0 / big)
     sigma = jnp.where((sigma > 0) & jnp.isfinite(sigma), sigma, 1.0)
@@ -296,10 +299,7 @@ def polynomial_roots(coeffs, start=None):
         start = (jnp.broadcast_to(jnp.cos(angle)[:, None], shape),
                  jnp.broadcast_to(jnp.sin(angle)[:, None], shape))
     else:
-        z0 = jnp.moveaxis(jnp.reshape(start, (-1, big)), 0, -1)              # (N, B)
-        if designs % _LANES:
-            z0 = jnp.pad(z0, ((0, 0), (0, _LANES - designs % _LANES)), mode="edge")
-        z0 = z0 / sigma
+        z0 = lanes(jnp.moveaxis(jnp.reshape(start, (-1, big)), 0, -1)) / sigma   # (N, B)
         start = (z0.real, z0.imag)
     off = (1.0 - np.eye(big))[..., None]
 
