@@ -10,7 +10,11 @@ message states the best value that can be reached.  What the package warns of
 
 from __future__ import annotations
 
-__all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "SuspoptWarning",
+import os
+import sys
+import warnings
+
+__all__ = ["SuspoptError", "InfeasibleError", "ResourceLimitError", "SuspoptWarning", "warn",
            "check_finite",
            "check_positive", "check_nonnegative", "describe", "shorten", "MAX_ECHO"]
 
@@ -47,6 +51,21 @@ class SuspoptWarning(RuntimeWarning):
     still catches it; the CLI shows each as one line on stderr while it silences
     numpy's floating-point RuntimeWarnings.
     """
+
+
+#: The package's folder: frames in files under it are the package's own.
+_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def warn(message, category=SuspoptWarning) -> None:
+    """Warn ``message`` (a :class:`SuspoptWarning`), attributed to the first caller outside
+    the package: the user's line (``so.rms(...)`` in their script), whatever the depth of
+    the call inside the package (a fixed ``stacklevel`` pointed at a wrapper of ours where
+    the same check is reached by different paths, e.g. ``_jax.py``)."""
+    frame, level = sys._getframe(1), 2
+    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)
 
 
 def shorten(text, limit: int = MAX_ECHO) -> str:

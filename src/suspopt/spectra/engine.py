@@ -32,13 +32,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import warnings
 
 import numpy as np
 
 from .._jax import is_tracer, jax, jit, jnp, x64
 from ..budget import check_memory
-from ..errors import ResourceLimitError, SuspoptError, SuspoptWarning, check_positive
+from ..errors import ResourceLimitError, SuspoptError, check_positive, warn
 from ..metrics.iso2631 import (
     REFERENCE_DURATION_HOURS,
     check_exposure_hours,
@@ -405,10 +404,9 @@ def resolve_designs(model, road, speed, outputs, weightings, grid, values, poles
         return values
     values = np.array(values, dtype=np.float64).reshape(-1, len(outputs))
     if undamped.any():
-        warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
-                      f"designs of {model.name} have a resonance in the band with no damping "
-                      f"(damping ratio below 1e-9); give its dampers > 0", SuspoptWarning,
-                      stacklevel=4)
+        warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} designs of "
+             f"{model.name} have a resonance in the band with no damping (damping ratio "
+             "below 1e-9); give its dampers > 0")
         values[undamped] = math.inf
     omega_n, zeta = (np.broadcast_to(x, shape + x.shape[-1:]).reshape(-1, x.shape[-1])
                      for x in f["modes"])

@@ -30,12 +30,11 @@ from __future__ import annotations
 import functools
 import math
 import types
-import warnings
 
 import numpy as np
 
 from .._jax import jax, jit, jnp, x64
-from ..errors import SuspoptError, SuspoptWarning, check_positive
+from ..errors import SuspoptError, check_positive, warn
 from ..metrics.iso2631 import WEIGHTINGS, weighting_magnitude_squared
 from ..models.quarter_car import (
     NUMERATOR_TERMS,
@@ -384,7 +383,7 @@ def _flagged_rule(p, m, grid, n_outputs):
     if kind == "outside" or (kind == "unresolved" and any(grid.whole_axis)):
         raise SuspoptError(why)
     if kind == "undamped":
-        warnings.warn(f"infinite mean square: {why}", SuspoptWarning, stacklevel=4)
+        warn(f"infinite mean square: {why}")
         return [math.inf] * n_outputs
     return _refined_rule(m, grid)
 

@@ -31,12 +31,11 @@ zeta = -Re(p) / |p| for each complex pole of the band.  A flagged design is
 from __future__ import annotations
 
 import math
-import warnings
 
 import jax
 import numpy as np
 
-from ..errors import SuspoptError, SuspoptWarning
+from ..errors import SuspoptError, warn
 from ..models.closed_forms import polynomials_of
 from .grid import FrequencyGrid
 from .kernel import UNDAMPED_RATIO
@@ -175,10 +174,9 @@ def resolve_flagged(model, road, speed, outputs, grid, delta, values, shape, eva
     values = [np.array(np.broadcast_to(v, shape), dtype=np.float64) for v in values]
     hooks = polynomials_of(model)
     if undamped.any():
-        warnings.warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
-                      f"{hooks.designs} have a resonance in the band with no damping (damping "
-                      f"ratio below {UNDAMPED_RATIO:g}); {hooks.damping_advice}",
-                      SuspoptWarning, stacklevel=4)
+        warn(f"infinite mean square: {int(undamped.sum())} of {undamped.size} "
+             f"{hooks.designs} have a resonance in the band with no damping (damping "
+             f"ratio below {UNDAMPED_RATIO:g}); {hooks.damping_advice}")
     for v in values:
         v.reshape(-1)[undamped] = math.inf
     rows = np.flatnonzero(sharp)

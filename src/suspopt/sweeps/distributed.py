@@ -54,9 +54,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-import warnings
 
-from ..errors import SuspoptError, SuspoptWarning
+from ..errors import SuspoptError, SuspoptWarning, warn
 
 try:  # the optional extra: this module is imported only when a scheduler is given
     from distributed.diagnostics.plugin import WorkerPlugin
@@ -474,12 +473,12 @@ def _warn_oversubscribed(found: dict) -> None:
     names = ", ".join(new[:3]) + (f" and {len(new) - 3} more" if len(new) > 3 else "")
     threads = first["dask_threads"]
     hint = f"PJRT_NPROC={threads}" + (f" XLA_FLAGS='{_ONE_THREAD_FLAGS}'" if threads == 1 else "")
-    warnings.warn(SuspoptWarning(
+    warn(SuspoptWarning(
         f"{len(new)} dask worker(s) ({names}) had started JAX before suspopt's worker setup: "
         f"XLA's CPU pool there has {first['xla_pool']} threads for {threads} dask thread(s), "
         "so the workers oversubscribe their cores and run slower; restart them "
         "(client.restart()) so that the setup sizes the pool before JAX starts, or start "
-        f"them with {hint}"), stacklevel=3)
+        f"them with {hint}"))
 
 
 def map_ordered(fn, items, scheduler, progress=True, desc="tasks", unit="task"):
@@ -567,17 +566,14 @@ def write_block(i: int, plan, folder: str) -> dict:
 
 def _warn_once(results) -> None:
     """Re-issue on the client each distinct SuspoptWarning the workers' blocks recorded
-    (a worker's own warnings reach no one: the CLI shows these as one line each)."""
-    import warnings
-
-    from ..errors import SuspoptWarning
-
+    (a worker's own warnings reach no one: the CLI shows these as one line each), at the
+    caller's line (:func:`suspopt.errors.warn`)."""
     seen = []
     for r in results:
         for text in r.get("warnings", ()):
             if text not in seen:
                 seen.append(text)
-                warnings.warn(text, SuspoptWarning, stacklevel=3)
+                warn(text)
 
 
 def _block_minimum(plan, cols) -> dict:
