@@ -32,25 +32,6 @@ def _kept_cache_folder() -> str:
     return str(cache_base() / "tests-xla")
 
 
-def _trim(folder: str, limit: int = _KEPT_CACHE_LIMIT) -> None:
-    """Delete the oldest of JAX's entries (``*-cache``, ``*-atime``) in the suite's own
-    ``folder`` until they take at most half of ``limit``, when they take more than it
-    (JAX bounds its cache only with the ``filelock`` package, not a dependency)."""
-    entries = []
-    for entry in os.scandir(folder):
-        if entry.is_file() and entry.name.endswith(("-cache", "-atime")):
-            st = entry.stat()
-            entries.append((st.st_mtime, st.st_size, entry.path))
-    total = sum(size for _, size, _ in entries)
-    if total <= limit:
-        return
-    for _, size, path in sorted(entries):
-        os.remove(path)
-        total -= size
-        if total <= limit // 2:
-            break
-
-
 def _suite_cache() -> tuple[str, str] | None:
     """(folder, kind) of the suite's compilation cache from ``SUSPOPT_TESTS_JAX_CACHE``:
     unset or ``1``: the kept folder (:func:`_kept_cache_folder`, kind "kept"); ``fresh``: a
@@ -64,7 +45,9 @@ def _suite_cache() -> tuple[str, str] | None:
     if value == "1":
         folder = _kept_cache_folder()
         os.makedirs(folder, exist_ok=True)
-        _trim(folder)
+        from suspopt.cli.compile_cache import trim_cache  # no JAX: os and pathlib only
+
+        trim_cache(folder, _KEPT_CACHE_LIMIT)
         return folder, "kept"
     os.makedirs(value, exist_ok=True)
     return value, "given"

@@ -91,3 +91,28 @@ def test_a_folder_that_cannot_be_made_means_no_cache(tmp_path):
                        env=_env(tmp_path, XDG_CACHE_HOME=str(blocker)), capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+def _entries(folder, sizes):
+    """JAX-like entries of ``sizes`` bytes, oldest first (modification times 1 s apart)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for k, size in enumerate(sizes):
+        path = folder / f"jit_kernel{k}-{k:064x}-cache"
+        path.write_bytes(b"x" * size)
+        os.utime(path, (1_000_000 + k, 1_000_000 + k))
+    return [f"jit_kernel{k}-{k:064x}-cache" for k in range(len(sizes))]
+
+
+def test_the_default_folder_is_trimmed_and_a_named_one_is_not(tmp_path, monkeypatch):
+    import suspopt.cli.compile_cache as cc
+
+    monkeypatch.setattr(cc, "CACHE_LIMIT", 2000)
+    env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    own = tmp_path / "xdg" / "suspopt" / "xla"
+    names = _entries(own, [500] * 6)
+    assert enable_compile_cache(env) == own
+    assert sorted(p.name for p in own.iterdir()) == sorted(names[-2:])
+    mine = tmp_path / "mine"
+    names = _entries(mine, [500] * 6)
+    assert enable_compile_cache({CACHE_ENV: str(mine)}) == mine
+    assert sorted(p.name for p in mine.iterdir()) == sorted(names)

@@ -17,9 +17,13 @@ Where (first match):
 
 The folder is created when missing; where it cannot be created or written, the run goes on
 without a cache (it is an optimisation, never a reason to fail).  It holds only JAX's cache
-entries and can be deleted at any time.  Only the ``suspopt`` process itself turns the cache
-on (:func:`suspopt.cli.main` without ``argv``); the library never changes JAX's
-configuration of a user's program.
+entries and can be deleted at any time.  The default folder (the package's own) is kept
+under :data:`CACHE_LIMIT`: a run that finds more trims JAX's entries there, oldest first, to
+half of it (:func:`trim_cache`; JAX bounds its cache itself only with the ``filelock``
+package, not a dependency).  A folder the user names is left as it is.
+
+Only the ``suspopt`` process itself turns the cache on (:func:`suspopt.cli.main` without
+``argv``); the library never changes JAX's configuration of a user's program.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["CACHE_ENV", "cache_base", "cache_folder", "enable_compile_cache"]
+__all__ = ["CACHE_ENV", "CACHE_LIMIT", "cache_base", "cache_folder", "enable_compile_cache",
+           "trim_cache"]
 
 #: the environment variable that moves or disables the command line's cache
 CACHE_ENV = "SUSPOPT_COMPILE_CACHE"
@@ -37,6 +42,9 @@ OFF = ("", "0", "off", "no", "false")
 #: what JAX caches: every compile (a cold report's ~130 entries are ~1.3 MB in all; the
 #: small ones together are ~5 s of its compile time)
 MIN_COMPILE_SECONDS = "0"
+#: the default folder's bound [bytes]: above it a run trims the oldest entries to half of it
+#: (a cold report writes ~1.3 MB; entries pile up with new versions and new shapes)
+CACHE_LIMIT = 512 * 2**20
 
 
 def cache_folder(environ=None) -> Path | None:
@@ -59,6 +67,34 @@ def cache_base(environ=None) -> Path:
     return Path(base) / "suspopt"
 
 
+def trim_cache(folder, limit: int) -> None:
+    """Delete the oldest of JAX's entries (files ``*-cache``, ``*-atime``, by modification
+    time) in ``folder`` until they take at most half of ``limit`` [bytes], when they take
+    more than ``limit``; nothing else in the folder is touched, and a file that cannot be
+    read or removed is left (trimming is an optimisation, never a reason to fail)."""
+    entries = []
+    try:
+        with os.scandir(folder) as found:
+            for entry in found:
+                if entry.is_file(follow_symlinks=False) and entry.name.endswith(("-cache",
+                                                                                 "-atime")):
+                    st = entry.stat(follow_symlinks=False)
+                    entries.append((st.st_mtime, st.st_size, entry.path))
+    except OSError:
+        return
+    total = sum(size for _, size, _ in entries)
+    if total <= limit:
+        return
+    for _, size, path in sorted(entries):
+        try:
+            os.remove(path)
+        except OSError:
+            continue
+        total -= size
+        if total <= limit // 2:
+            break
+
+
 def enable_compile_cache(environ=None) -> Path | None:
     """Point JAX at :func:`cache_folder` (through the environment JAX reads when it is
     imported, and its config if it already is and ``environ`` is the process's); returns
@@ -76,6 +112,8 @@ def enable_compile_cache(environ=None) -> Path | None:
         return None
     if not (folder.is_dir() and os.access(folder, os.W_OK | os.X_OK)):
         return None
+    if environ.get(CACHE_ENV) is None:    # the package's own folder, not one the user named
+        trim_cache(folder, CACHE_LIMIT)
     environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
     environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", MIN_COMPILE_SECONDS)
     if environ is os.environ and "jax" in sys.modules:  # imported already: set it there too
