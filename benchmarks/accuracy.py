@@ -169,6 +169,34 @@ def rules(so, quick):
     return out
 
 
+PLAIN = ("sprung_accel", "travel", "tyre_force", "sprung_disp", "unsprung_disp")
+
+
+def _rule_alone(so, batch, road, v, grid) -> dict:
+    """metric -> mean squares of the designs on ``grid``'s nodes alone (the quarter car's
+    kernel, :func:`suspopt.spectra.kernel.mean_squares`: no resolution checks)."""
+    import jax.numpy as jnp
+
+    from suspopt._jax import float64
+    from suspopt.spectra import kernel
+
+    with float64():
+        om, w = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
+        out = dict(zip(PLAIN, kernel.mean_squares(batch, road, v, om, w, PLAIN, None),
+                       strict=True))
+        out["sprung_accel_wk"] = kernel.mean_squares(batch, road, v, om, w, ("sprung_accel",),
+                                                     "Wk")[0]
+    return {k: np.asarray(x) for k, x in out.items()}
+
+
+def _entry_point(so, batch, road, v, grid) -> dict:
+    """metric -> mean squares by ``so.mean_square`` on ``grid`` (flagged designs refined)."""
+    out = so.mean_square(batch, road, v, PLAIN, grid=grid)
+    out["sprung_accel_wk"] = so.mean_square(batch, road, v, "sprung_accel", grid=grid,
+                                            weighting="Wk")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes, a few seconds (a check)")
@@ -222,22 +250,24 @@ def quarter_car_accuracy(so, args):
     print(f"  references in {t_ref:.1f} s: quad's own error estimate <= {quad_err:.1e}, "
           f"quad vs 32 000-node Gauss-Legendre <= {cross:.1e}", flush=True)
 
-    # ---- rules (through suspopt's mean_square, all designs at once)
+    # ---- rules: each alone (the kernel on its nodes), all designs at once; and the default
+    # rule through so.mean_square (which re-integrates, on a refined rule, a design whose
+    # resonances a rule cannot resolve to 1e-12: through it a coarse rule reads that rule's
+    # error, not its own)
     batch = front.replace(sprung_mass=np.array([p[0] for p in params]),
                           spring_stiffness=np.array([p[2] for p in params]),
                           damping=np.array([p[3] for p in params]))
     table = []
-    for family, label, grid in rules(so, args.quick):
+    studied = rules(so, args.quick)
+    studied.append(("entry point", "so.mean_square, default()", studied[-1][2]))
+    for family, label, grid in studied:
+        evaluate = _entry_point if family == "entry point" else _rule_alone
         worst, where = 0.0, None
         per_metric = dict.fromkeys(METRICS, 0.0)
         for rname, (sev, wav) in roads.items():
             road = so.PowerLawRoad(severity=sev, waviness=wav)
             for v in speeds:
-                plain = so.mean_square(batch, road, v, ("sprung_accel", "travel", "tyre_force",
-                                                        "sprung_disp", "unsprung_disp"),
-                                       grid=grid)
-                plain["sprung_accel_wk"] = so.mean_square(batch, road, v, "sprung_accel",
-                                                          grid=grid, weighting="Wk")
+                plain = evaluate(so, batch, road, v, grid)
                 for m in METRICS:
                     for k in range(len(params)):
                         e = abs(float(plain[m][k]) - ref[rname, v, k, m]) / ref[rname, v, k, m]
@@ -250,6 +280,7 @@ def quarter_car_accuracy(so, args):
               f"{where[1]}, c_s {where[3][2]:g}, d_s {where[3][3]:g})", flush=True)
 
     default = next(r for r in table if r["family"] == "default")
+    entry = next(r for r in table if r["family"] == "entry point")
     report = next((r for r in table if r["label"] == "uniform(df=0.01)"), None)
     ok_nodes, ok_err = default["nodes"] <= 256, default["worst"] <= 1e-8
 
@@ -269,8 +300,11 @@ def quarter_car_accuracy(so, args):
         f"band {F_MIN:g}-{F_MAX:g} Hz. Reference: scipy.integrate.quad in ln omega (epsrel "
         f"1e-13, breakpoints at the resonances and Wk corners); its own error estimate "
         f"<= {quad_err:.1e}, and it agrees with a 32 000-node Gauss-Legendre rule to "
-        f"{cross:.1e} — errors below that are not resolved. Rules evaluated through "
-        "`so.mean_square`.",
+        f"{cross:.1e} — errors below that are not resolved. Each rule is evaluated alone "
+        "(the quarter car's kernel on its nodes, `spectra.kernel.mean_squares`); the last row "
+        "is `so.mean_square` on the default rule, which re-integrates on a refined rule the "
+        "designs whose resonances the rule cannot resolve to 1e-12 (so through it a coarser "
+        "rule would read the refined rule's error, not its own).",
         "",
         "| rule | nodes | worst rel. error | where (metric, road) | "
         + " | ".join(METRICS) + " |",
@@ -284,7 +318,9 @@ def quarter_car_accuracy(so, args):
     lines += ["", "| target | measured | verdict |", "| --- | ---: | --- |",
               f"| default rule has <= 256 nodes | {default['nodes']} | {B.verdict(ok_nodes)} |",
               f"| default rule worst error <= 1e-8 | {default['worst']:.1e} | "
-              f"{B.verdict(ok_err)} |"]
+              f"{B.verdict(ok_err)} |",
+              f"| `so.mean_square` on the default rule worst error <= 1e-8 | "
+              f"{entry['worst']:.1e} | {B.verdict(entry['worst'] <= 1e-8)} |"]
     if report is not None:
         lines.append(f"| (info) the report's rule (4991 nodes) | {report['worst']:.1e} | — |")
     lines += ["", "![accuracy against node count](accuracy.png)"]
@@ -456,7 +492,8 @@ def _plot(table, floor):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
-    families = [f for f in dict.fromkeys(r["family"] for r in table) if f != "default"]
+    families = [f for f in dict.fromkeys(r["family"] for r in table)
+                if f not in ("default", "entry point")]
     markers = dict(zip(families, "osD^v<>", strict=False))
     for fam in families:
         rs = sorted((r for r in table if r["family"] == fam), key=lambda r: r["nodes"])
