@@ -1,8 +1,8 @@
 """The package's kernels are compiled with its XLA options (suspopt._jax.jit).
 
 ``jit`` is ``jax.jit`` with :data:`suspopt._jax.FAST_COMPILE` (XLA's classic CPU
-emitters: about half the compile time, the same numbers to rounding) where this XLA
-knows the option; a nested call compiles inside its caller; the user's own ``jax.jit``
+emitters and LLVM level 1: about half the compile time, the same numbers to rounding) where
+this XLA knows the options; a nested call compiles inside its caller; the user's own ``jax.jit``
 and JAX settings are untouched.
 """
 

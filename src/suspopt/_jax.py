@@ -24,12 +24,16 @@ SCAN_CHUNK = 1024
 
 
 #: XLA options the package's kernels are compiled with: on the CPU, XLA's classic
-#: (LLVM IR) emitters instead of its fusion emitters.  Measured (2 cores, jax 0.10.2, both
-#: ways in the same minutes): a cold report in one process, XLA compile 17.0 -> 8.0 s and
-#: CPU 28.8 -> 17.0 s; kernels run 0.88x-1.18x as long (the same kernel jitted both ways
-#: in one process); the numbers agree to rounding (~1e-16 relative; an optimiser's
-#: stopping point moves within its tolerance).
-FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
+#: (LLVM IR) emitters instead of its fusion emitters, and LLVM's "less" optimisation level
+#: (1; XLA's default is 2).  Measured (2 cores, jax 0.10.2, both ways in the same minutes):
+#: the classic emitters, a cold report in one process, XLA compile 17.0 -> 8.0 s and CPU
+#: 28.8 -> 17.0 s, kernels 0.88x-1.18x as long, the numbers equal to rounding (~1e-16
+#: relative); level 1 on top (2026-12-21), the cold study's XLA compile 10.7 -> 9.5 s
+#: (mean of five interleaved pairs), the report's files byte for byte the same and the
+#: kernels bit for bit the same at the same speed (quarter-car, seated, full-car and
+#: half-car kernels and sweeps); level 0 halves the compile but makes kernels 2.6-5x slower
+#: and moves their last bits.
+FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 1}
 
 _LOCK = threading.RLock()
 _OPTIONS: list = []
