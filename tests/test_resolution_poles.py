@@ -207,7 +207,7 @@ def test_half_car_resonance_outside_the_band_is_refused_as_the_quarter_cars():
     # in a batch, and in a sweep (API and CLI), the same refusal
     batch = HALF.replace(front_spring_stiffness=np.array([30800.0, 150.0]),
                          rear_spring_stiffness=150.0)
-    with pytest.raises(SuspoptError, match=r"design \(1,\) of the batch.*outside the band"):
+    with pytest.raises(SuspoptError, match=r"entry \(1,\) of the batch \(2,\).*outside the band"):
         so.rms(batch, ROAD, 20.0, "front_travel")
     with pytest.raises(SuspoptError, match="outside the band"):
         so.sweep(SOFT, road=ROAD, speed=20.0, front_damping=[300.0, 500.0], progress=False)

@@ -98,7 +98,7 @@ def test_quarter_car_flagged_designs_equal_the_entry_point_bit_for_bit():
 def test_a_refused_design_is_named_by_itself_not_by_the_batch():
     """A flagged design the band misses is refused with its own message (the batched
     re-integration falls back to one design a call), as a single call at the sweep's
-    speeds refuses it (not "design (k, 0) of the batch" of the flagged designs)."""
+    speeds refuses it (not "entry (k, 0) of the batch" of the flagged designs)."""
     hc = so.reference_car().half_car()
     axes = {"front_spring_stiffness": np.array([100.0, 2e4]),
             "rear_spring_stiffness": np.array([100.0, 2e4]),

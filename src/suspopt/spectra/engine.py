@@ -380,7 +380,7 @@ def _outside_message(model, f, shape, grid, j) -> str:
         what = f"a resonance at {omega[k] / (2 * np.pi):.3g} Hz (damping ratio {zeta[k]:.3g})"
     n = int(np.broadcast_to(f["outside"], shape).sum())
     at = tuple(int(i) for i in np.unravel_index(j, shape))
-    where = "" if math.prod(shape) == 1 else f"design {at} of the batch ({n} of " \
+    where = "" if math.prod(shape) == 1 else f"entry {at} of the batch {tuple(shape)} ({n} of " \
                                              f"{math.prod(shape)}): "
     values = ", ".join(f"{k} = {v:g}" for k, v in _pick(model.values, shape, j).items())
     return (f"{where}{model.name} ({values}) has {what}, which lies outside the band "

@@ -451,7 +451,7 @@ def resolve_flagged(qc, road, speed, outputs, weighting, grid, values, shape,
                                  for mode, d in found.items()}, grid, len(outputs))
         except SuspoptError as e:
             at = tuple(int(i) for i in np.unravel_index(int(mine[0]), shape))
-            where = "" if shape == () else (f"design {at} of the batch "
+            where = "" if shape == () else (f"entry {at} of the batch {tuple(shape)} "
                                             f"({int(bad.sum())} of {bad.size} flagged): ")
             raise SuspoptError(where + str(e)) from None
         if isinstance(got, FrequencyGrid):

@@ -132,8 +132,8 @@ def _outside_message(f: dict, shape, grid: FrequencyGrid, model) -> str:
         what = (f"a resonance at {omega[k] / (2 * np.pi):.3g} Hz (damping ratio "
                 f"{zeta[k]:.3g})")
     at = tuple(int(i) for i in np.unravel_index(j, shape))
-    where = "" if outside.size == 1 else f"design {at} of the batch ({int(outside.sum())} " \
-                                         f"of {outside.size}): "
+    where = "" if outside.size == 1 else f"entry {at} of the batch {tuple(shape)} " \
+                                         f"({int(outside.sum())} of {outside.size}): "
     hooks = polynomials_of(model)
     named = ", ".join(f"{n} = {pick_design(getattr(model, n), shape, j):g} {u}"
                       for n, u in hooks.summary_fields)
