@@ -209,14 +209,19 @@ class CrossTerms:
         return got
 
     def _gamma_bounds(self, va, vb):
-        g_a, _ = self._gamma(va)
-        g_b, _ = self._gamma(vb)
-        x_lo = _TWO_PI * (self.omega[None, :] / (_TWO_PI * vb)) * self.separation
-        x_hi = _TWO_PI * (self.omega[None, :] / (_TWO_PI * va)) * self.separation
+        # the Bessel functions once per distinct speed: neighbouring cells share their ends
+        # (about half the speeds of a branch-and-bound step); the same values bit for bit
+        ends, at = np.unique(np.concatenate([np.ravel(va), np.ravel(vb)]), return_inverse=True)
+        a, b = np.split(np.ravel(at), 2)
+        n = self.omega[None, :] / (_TWO_PI * ends[:, None])
+        x = _TWO_PI * n * self.separation
         nu = 0.5 * self.waviness
-        return (np.minimum(g_a, g_b), np.maximum(g_a, g_b),
-                isotropic_gamma_slope(x_lo, nu, k_at=x_hi),
-                isotropic_gamma_slope(x_hi, nu, k_at=x_lo))
+        g = isotropic_coherence(n, self.separation, self.waviness)
+        with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+            k = _kve(nu - 1.0, x)
+        return (np.minimum(g[a], g[b]), np.maximum(g[a], g[b]),
+                isotropic_gamma_slope(x[b], nu, k_at=x[a], bessel=k[a]),
+                isotropic_gamma_slope(x[a], nu, k_at=x[b], bessel=k[b]))
 
 
 #: Memo of the isotropic coherence arrays of :class:`CrossTerms` (key -> arrays, read-only),
@@ -247,21 +252,30 @@ def _remember(key, arrays) -> None:
         GAMMA_MEMO.pop(next(iter(GAMMA_MEMO)))
 
 
-def isotropic_gamma_slope(x, nu, k_at=None):
+def _kve(nu, x):
+    """scipy.special.kve: the exponentially scaled K_nu(x) = K_nu(x) e^x."""
+    from scipy.special import kve
+
+    return kve(nu, x)
+
+
+def isotropic_gamma_slope(x, nu, k_at=None, bessel=None):
     """D(x) = -x d gamma / dx = (2^(1-nu) / Gamma(nu)) x^(nu+1) K_(nu-1)(x) [-] (>= 0).
 
     The derivative in ln v of the isotropic coherence gamma(x = omega B / v) (module notes,
     "Two tracks"; A&S 9.6.28: d/dx [x^nu K_nu(x)] = -x^nu K_(nu-1)(x)).  With ``k_at``,
-    the Bessel factor is taken at ``k_at`` instead of ``x`` (the interval bounds).  scipy's
-    exponentially scaled K_nu (kve), in logarithms: no overflow, underflow to 0.
+    the Bessel factor is taken at ``k_at`` instead of ``x`` (the interval bounds), and
+    ``bessel`` is kve(nu - 1, k_at) where the caller has it.  scipy's exponentially scaled
+    K_nu (kve), in logarithms: no overflow, underflow to 0.
     """
-    from scipy.special import gammaln, kve
+    from scipy.special import gammaln
 
     x = np.asarray(x, dtype=np.float64)
     k = x if k_at is None else np.asarray(k_at, dtype=np.float64)
     with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
+        kv = _kve(nu - 1.0, k) if bessel is None else bessel
         log_d = ((1.0 - nu) * np.log(2.0) - gammaln(nu) + (nu + 1.0) * np.log(x)
-                 + np.log(kve(nu - 1.0, k)) - k)
+                 + np.log(kv) - k)
         d = np.exp(log_d)
     return np.where(x > 0.0, np.nan_to_num(d, nan=0.0, posinf=np.inf), 0.0)
 
