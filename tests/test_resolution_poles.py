@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import quad
+from scipy.integrate import IntegrationWarning, quad
 
 import suspopt as so
 from suspopt._jax import jnp, x64
@@ -57,8 +57,15 @@ def _quad_ms(qc, road, v, output, f_min=0.1, f_max=50.0):
         pts += [wn * math.exp(sg * z * 2.0 ** j) for j in range(60) for sg in (-1, 1)
                 if z * 2.0 ** j < 10]
     pts = sorted({p for p in pts if lo < p < hi} | {lo, hi})
-    return sum(quad(g, a, b, epsabs=0.0, epsrel=1e-12, limit=200)[0]
-               for a, b in zip(pts[:-1], pts[1:], strict=True))
+    total = err = 0.0
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        with warnings.catch_warnings():   # roundoff short of 1e-12 is judged below instead
+            warnings.simplefilter("ignore", IntegrationWarning)
+            y, e = quad(g, a, b, epsabs=0.0, epsrel=1e-12, limit=200)[:2]
+        total, err = total + y, err + e
+    # the reference's own error estimate, well inside the tests' tolerances (>= 1e-9)
+    assert err <= 1e-10 * total, (err, total)
+    return total
 
 
 def test_the_numpy_reference_is_the_packages_psd():
