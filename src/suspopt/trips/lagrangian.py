@@ -106,25 +106,31 @@ def _dh(c, x, a2, da2):
 def _hermite(xa, xb, fa, fb, ga, gb, x):
     """Cubic Hermite interpolant of values f and slopes g at xa, xb, evaluated at x."""
     d = np.where(xb > xa, xb - xa, 1.0)
-    t = np.clip((x - xa) / d, 0.0, 1.0)
+    t = np.minimum(np.maximum((x - xa) / d, 0.0), 1.0)   # np.clip's values, less overhead
     t2, t3 = t * t, t * t * t
     return ((2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * d * ga
             + (-2 * t3 + 3 * t2) * fb + (t3 - t2) * d * gb)
 
 
+def _kinds(kg, j):
+    """The kind index of each entry of ``j`` ((n,) or (n, C): C nodes per kind)."""
+    return np.arange(len(kg.rows)).reshape((-1,) + (1,) * (np.ndim(j) - 1))
+
+
 def _interp_a2(kg, j, x):
-    """a^2 at x (n,) in kind n's cells j - 1 and j (x in [x_{j-1}, x_{j+1}])."""
-    n = np.arange(len(kg.rows))
+    """a^2 at x (n,) or (n, C) in kind n's cells j - 1 and j (x in [x_{j-1}, x_{j+1}])."""
+    n = _kinds(kg, j)
     m = kg.x.shape[1]
     right = x >= kg.x[n, j]
-    jl = np.clip(np.where(right, j, j - 1), 0, m - 2)
+    jl = np.minimum(np.maximum(np.where(right, j, j - 1), 0), m - 2)
     return _hermite(kg.x[n, jl], kg.x[n, jl + 1], kg.a2[n, jl], kg.a2[n, jl + 1],
                     kg.da2[n, jl], kg.da2[n, jl + 1], x)
 
 
 def _golden(kg, c, j, iters):
-    """Golden section on the interpolant over the cells either side of node j per kind."""
-    n = np.arange(len(kg.rows))
+    """Golden section on the interpolant over the cells either side of node j per kind
+    (``j`` (n,), or (n, C): C nodes of each kind at once, each its own search)."""
+    n = _kinds(kg, j)
     m = kg.x.shape[1]
     a, b = kg.x[n, np.maximum(j - 1, 0)], kg.x[n, np.minimum(j + 1, m - 1)]
 
@@ -160,10 +166,13 @@ def lagrangian_min(kg: KindGrid, c, iters=48, candidates=3):
     order = np.argsort(np.where(local, h, np.inf), axis=1)[:, :candidates]
     best_x, best_f = kg.x[n, order[:, 0]], h[n, order[:, 0]]
     best_j = order[:, 0]
-    for col in range(min(candidates, h.shape[1])):
+    cols = min(candidates, h.shape[1])
+    # every candidate's golden section at once (elementwise: the same numbers as one by one)
+    refined = _golden(kg, c, order[:, :cols], iters)
+    for col in range(cols):
         j = order[:, col]
         usable = local[n, j]
-        xs, fs = _golden(kg, c, j, iters)
+        xs, fs = refined[0][:, col], refined[1][:, col]
         node = h[n, j]
         xs, fs = np.where(node <= fs, kg.x[n, j], xs), np.minimum(node, fs)
         take = usable & (fs < best_f)
