@@ -35,7 +35,7 @@ from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
 from .bars import grouped_hbars, hbar_panel
-from .style import WIDTH, kilo_tick, plain_tick, styled
+from .style import WIDTH, kilo_tick, plain_log_ticks, styled
 
 __all__ = ["OUTPUT_LABELS", "transfer_function_figure", "response_psd_figure",
            "rms_vs_damping_figure", "optimal_damping_figure", "pareto_figure",
@@ -62,13 +62,6 @@ def _legend_below(fig, ax, ncols: int = 1, **kwargs) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncols=ncols, **kwargs)
-
-
-def _plain_log_ticks(axis) -> None:
-    """Label a log axis 0.1, 1, 10 rather than 10^-1, 10^0, 10^1."""
-    from matplotlib.ticker import FuncFormatter
-
-    axis.set_major_formatter(FuncFormatter(plain_tick))
 
 
 def _label(output: str):
@@ -193,7 +186,7 @@ def transfer_function_figure(f_hz, responses: Mapping, output: str,
                     ax.axvline(fr, color=color, ls=ls, lw=1.1,
                                label=f"{label} {name} {fr:.3f} Hz")
     ax.set_xlabel("frequency [Hz]")
-    _plain_log_ticks(ax.xaxis)
+    plain_log_ticks(ax.xaxis)
     ax.set_ylabel(f"|H| [dB re 1 {tf_unit}]")
     ax.set_xlim(f.min(), f.max())
     ax.grid(True, which="both", alpha=0.3)
@@ -241,7 +234,7 @@ def response_psd_figure(f_hz, psds: Mapping, rms: Mapping | None = None,
             label = f"{what}, rms = {float(rms[output]):#.4g} {unit}"
         ax.loglog(f, scale * np.asarray(g, dtype=float), color=f"C{k}", lw=1.6)
         ax.set_xlabel("frequency [Hz]")
-        _plain_log_ticks(ax.xaxis)
+        plain_log_ticks(ax.xaxis)
         sq = f"({unit})²" if "/" in unit else f"{unit}²"
         ax.set_ylabel(f"PSD [{sq}/Hz]" if per == "Hz" else f"PSD [{sq}/(rad/s)]")
         ax.set_xlim(f.min(), f.max())

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from ..errors import SuspoptError
 from .bars import grouped_hbars, hbar_panel
-from .style import WIDTH, plain_tick, styled
+from .style import WIDTH, plain_log_ticks, styled
 
 __all__ = ["HALF_CAR_LABELS", "transfer_figure", "seat_plan_figure", "flat_ride_figure"]
 
@@ -53,12 +53,6 @@ def _frame(data, arg: str, columns):
     if missing:
         raise SuspoptError(f"{arg} has no column {missing[0]!r}; it needs {', '.join(columns)}")
     return data
-
-
-def _log_ticks(axis) -> None:
-    from matplotlib.ticker import FuncFormatter
-
-    axis.set_major_formatter(FuncFormatter(plain_tick))
 
 
 @styled
@@ -121,7 +115,7 @@ def transfer_figure(f_hz, magnitudes: Mapping, notches, speed_kmh: float | None 
         ax.set_title(f"{output}: {what}")
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(f"|H| [dB re 1 {unit}]")
-        _log_ticks(ax.xaxis)
+        plain_log_ticks(ax.xaxis)
         ax.set_xlim(f.min(), f.max())
         ax.grid(True, which="both", alpha=0.3)
     handles = {}

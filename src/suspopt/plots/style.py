@@ -16,7 +16,7 @@ import functools
 import textwrap
 
 __all__ = ["WIDTH", "SMALLEST", "STYLE", "styled", "finish", "displayed_points", "plain_tick",
-           "kilo_tick"]
+           "kilo_tick", "plain_log_ticks"]
 
 #: Figure width [in].
 WIDTH = 4.8
@@ -37,6 +37,13 @@ def plain_tick(x, _pos) -> str:
     """A tick label 0.1, 1, 10 (``%g``) rather than 10^-1, 10^0, 10^1: a FuncFormatter's
     function at module level, so that the figures pickle."""
     return f"{x:g}"
+
+
+def plain_log_ticks(axis) -> None:
+    """Label a log ``axis`` 0.1, 1, 10 rather than 10^-1, 10^0, 10^1 (:func:`plain_tick`)."""
+    from matplotlib.ticker import FuncFormatter
+
+    axis.set_major_formatter(FuncFormatter(plain_tick))
 
 
 def kilo_tick(x, _pos) -> str:

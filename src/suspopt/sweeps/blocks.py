@@ -596,6 +596,7 @@ class SweepPlan(BlockLayout):
                                                                     self.grid, w)
         return np.sqrt(out) if np.ndim(ds) else np.sqrt(out[:, 0])
 
+
 def _stacked_roads(roads):
     """Several power-law roads of one kind and coherence as one road batch, leaves (R, 1)
     (the flagged designs' mean squares in one call for every road: their exact modes

@@ -539,7 +539,6 @@ def write_block(i: int, plan, folder: str) -> dict:
     import warnings
     from pathlib import Path
 
-    from ..errors import SuspoptWarning
     from ..files.tables import write_table
 
     first, count = plan.block_range(i)
