@@ -116,3 +116,39 @@ def test_the_default_folder_is_trimmed_and_a_named_one_is_not(tmp_path, monkeypa
     names = _entries(mine, [500] * 6)
     assert enable_compile_cache({CACHE_ENV: str(mine)}) == mine
     assert sorted(p.name for p in mine.iterdir()) == sorted(names)
+
+
+def test_an_entry_cut_short_is_a_silent_miss_healed_in_the_own_folder(tmp_path):
+    """JAX writes each cache entry in place and never replaces one it finds: a run stopped
+    while JAX wrote one (an interrupt ends the process at once; a kill) left it truncated,
+    and every later run printed JAX's warning (three lines) and compiled that kernel anew.
+    Now a later run says nothing and prints the same output; in the package's own folder
+    the kernel's entries are written afresh, and a folder the user names is left as it is
+    (here the same folder, named: JAX's keys depend on the folder's path)."""
+    args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
+    first = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
+                           timeout=300)
+    assert first.returncode == 0, first.stderr
+    own = tmp_path / "xdg" / "suspopt" / "xla"
+    entries = sorted(p.name for p in own.glob("*-cache"))
+    cut = max(entries, key=lambda n: (own / n).stat().st_size)  # one kernel's largest entry
+    short = (own / cut).read_bytes()[:100]
+    (own / cut).write_bytes(short)
+    for env in (_env(tmp_path, **{CACHE_ENV: str(own)}), _env(tmp_path)):
+        again = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
+        assert again.returncode == 0 and again.stderr == "", again.stderr
+        assert json.loads(again.stdout) == json.loads(first.stdout)
+        if CACHE_ENV in env:                            # a named folder: as it was
+            assert sorted(p.name for p in own.glob("*-cache")) == entries
+            assert (own / cut).read_bytes() == short
+    # the own folder healed: the entry written anew (the kernel's entries for other shapes
+    # that the run had loaded before are gone: compiled again when next needed)
+    assert (own / cut).is_file() and (own / cut).read_bytes() != short
+    assert set(p.name for p in own.glob("*-cache")) <= set(entries)
+    # the warning JAX gives for such an entry, as the command line reads it
+    from suspopt.cli.compile_cache import unreadable_kernel
+
+    kernel = cut.rsplit("-", 2)[0]
+    assert unreadable_kernel(f"Error reading persistent compilation cache entry for "
+                             f"'{kernel}': error: Error -5 while decompressing data") == kernel
+    assert unreadable_kernel("Error reading something else") is None

@@ -43,7 +43,7 @@ import warnings
 from .. import __version__
 from ..errors import InfeasibleError, SuspoptError, SuspoptWarning, shorten
 from ..io.signals import Interrupted, interrupts_raise, raise_pending, stop_raising
-from .compile_cache import enable_compile_cache
+from .compile_cache import enable_compile_cache, forget_kernel, is_own_folder, unreadable_kernel
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
@@ -482,10 +482,13 @@ def _debug_requested(argv) -> bool:
 
 class _Warnings:
     """The run's SuspoptWarnings, each message once, shown as one line each (after a
-    successful run); numpy's floating-point RuntimeWarnings silenced unless ``debug``."""
+    successful run); numpy's floating-point RuntimeWarnings silenced unless ``debug``;
+    JAX's warning that an entry of the compile cache cannot be read swallowed (a miss: the
+    kernel is compiled anew), the kernel's entries deleted where ``cache`` is the package's
+    own folder (:mod:`suspopt.cli.compile_cache`)."""
 
-    def __init__(self, debug: bool):
-        self.debug, self.lines = debug, []
+    def __init__(self, debug: bool, cache=None):
+        self.debug, self.lines, self.cache = debug, [], cache
         self._context = warnings.catch_warnings()
 
     def __enter__(self):
@@ -496,6 +499,11 @@ class _Warnings:
         shown = warnings.showwarning
 
         def show(message, category, filename, lineno, file=None, line=None):
+            kernel = unreadable_kernel(message)
+            if kernel is not None:
+                if self.cache is not None:
+                    forget_kernel(self.cache, kernel)
+                return None
             if not issubclass(category, SuspoptWarning):
                 return shown(message, category, filename, lineno, file, line)
             text = one_line(message)
@@ -550,12 +558,15 @@ def main(argv=None) -> int:
     """
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    cache = None
     if own_process:  # before JAX is imported: the kernels compiled by earlier runs
-        enable_compile_cache()
+        own = is_own_folder()              # the folder it trims and heals (asked first)
+        folder = enable_compile_cache()
+        cache = folder if own else None
     debug, as_json = _debug_requested(argv), _flag_given(argv, "--json")
     # the handlers go in last, right before the try: an interrupt that arrives while the
     # streams and warnings are set up is then ignored, never a traceback
-    with _safe_text_streams(), _Warnings(debug) as shown, interrupts_raise():
+    with _safe_text_streams(), _Warnings(debug, cache) as shown, interrupts_raise():
         try:
             code = _run(argv)
             shown.print()

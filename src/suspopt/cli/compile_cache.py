@@ -22,6 +22,14 @@ under :data:`CACHE_LIMIT`: a run that finds more trims JAX's entries there, olde
 half of it (:func:`trim_cache`; JAX bounds its cache itself only with the ``filelock``
 package, not a dependency).  A folder the user names is left as it is.
 
+An entry JAX cannot read is a miss, never a message: JAX writes each entry in place and never
+replaces one it finds, so a run stopped while JAX wrote one (an interrupt ends the process at
+once, a second thread may be writing; a kill; a full disk) leaves it truncated, and every
+later run would print JAX's three-line warning and compile that kernel anew.  The command line
+swallows that warning (the kernel is compiled anew: the same numbers) and, in its own
+folder, deletes the kernel's entries (:func:`forget_kernel`) so that the run writes a fresh
+one.  In a folder the user names, the entry stays (delete the folder's files to heal it).
+
 Only the ``suspopt`` process itself turns the cache on (:func:`suspopt.cli.main` without
 ``argv``); the library never changes JAX's configuration of a user's program.
 """
@@ -29,11 +37,12 @@ Only the ``suspopt`` process itself turns the cache on (:func:`suspopt.cli.main`
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
 __all__ = ["CACHE_ENV", "CACHE_LIMIT", "cache_base", "cache_folder", "enable_compile_cache",
-           "trim_cache"]
+           "trim_cache", "is_own_folder", "unreadable_kernel", "forget_kernel"]
 
 #: the environment variable that moves or disables the command line's cache
 CACHE_ENV = "SUSPOPT_COMPILE_CACHE"
@@ -45,6 +54,9 @@ MIN_COMPILE_SECONDS = "0"
 #: the default folder's bound [bytes]: above it a run trims the oldest entries to half of it
 #: (a cold report writes ~1.3 MB; entries pile up with new versions and new shapes)
 CACHE_LIMIT = 512 * 2**20
+#: JAX's warning when an entry of its persistent cache cannot be read (jax._src.compiler,
+#: ``_cache_read``), naming the kernel (its module, e.g. ``jit_mean_squares``)
+_READ_FAILURE = re.compile(r"Error reading persistent compilation cache entry for '([\w.]+)'")
 
 
 def cache_folder(environ=None) -> Path | None:
@@ -93,6 +105,40 @@ def trim_cache(folder, limit: int) -> None:
         total -= size
         if total <= limit // 2:
             break
+
+
+def is_own_folder(environ=None) -> bool:
+    """Whether the command line would cache in the package's own folder (neither
+    ``JAX_COMPILATION_CACHE_DIR`` nor :data:`CACHE_ENV` set): the one it trims and heals.
+    Ask before :func:`enable_compile_cache`, which sets ``JAX_COMPILATION_CACHE_DIR``."""
+    environ = os.environ if environ is None else environ
+    return not environ.get("JAX_COMPILATION_CACHE_DIR") and environ.get(CACHE_ENV) is None
+
+
+def unreadable_kernel(message) -> str | None:
+    """The kernel whose cache entry JAX could not read (its module name), from the text of
+    JAX's warning ``message``; None for any other warning (module docstring)."""
+    found = _READ_FAILURE.match(str(message))
+    return None if found is None else found.group(1)
+
+
+def forget_kernel(folder, kernel: str) -> None:
+    """Delete JAX's entries of ``kernel`` (files ``KERNEL-<hash>-cache`` and ``-atime``) in
+    ``folder``, so that the run, which compiles it anew, writes a fresh entry (JAX does not
+    replace an entry it finds); the kernel's entries for other shapes go too and are
+    compiled when next needed.  A file that cannot be removed is left."""
+    name = re.compile(re.escape(kernel) + r"-[0-9a-f]+-(cache|atime)")
+    try:
+        with os.scandir(folder) as found:
+            paths = [e.path for e in found if name.fullmatch(e.name)
+                     and e.is_file(follow_symlinks=False)]
+    except OSError:
+        return
+    for path in paths:
+        try:
+            os.remove(path)
+        except OSError:
+            continue
 
 
 def enable_compile_cache(environ=None) -> Path | None:
