@@ -111,7 +111,7 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
             f"more than the {MAX_NODES:,} allowed; give a speed >= {lag / tau_max:.3g} m/s "
             "or a narrower band")
     if modes is None:
-        modes = modes_of_poles(modal.poles(model))
+        modes = modes_of_poles(_poles(model))
     graded = graded_delay_rule(tau, f_min, f_max, modes, f"{model.name} default")
     if graded is not None:
         return graded
@@ -284,6 +284,13 @@ def exact_poles(model: LinearModel):
         return modal.exact_poles(model)
     lam, free = modal.exact_poles(_padded_model(model, padded_size(designs)))
     return tuple(x[:designs].reshape(shape + x.shape[1:]) for x in (lam, free))
+
+
+def _poles(model: LinearModel):
+    """:func:`~suspopt.spectra.modal.poles`; a single design through :func:`exact_poles` (a
+    batch of one): the same poles bit for bit (30 full-car designs checked 2026-12-21) and
+    the compile that ``mean_square`` of that design uses, not one more."""
+    return exact_poles(model)[0] if model.shape == () else modal.poles(model)
 
 
 def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
@@ -605,7 +612,7 @@ def modes(model: LinearModel) -> dict:
     if directions is not None:
         from .mode_names import named_modes
         return named_modes(model, directions())
-    lam = modal.poles(model)
+    lam = _poles(model)
     omega, zeta = modes_of_poles(lam)
     damped = np.where(zeta < 1.0, omega * np.sqrt(np.maximum(1.0 - zeta ** 2, 0.0)), 0.0)
     out = {}
