@@ -5,6 +5,7 @@ Each test fails on the code before the fix; the fuzz tests keep the families fix
 
 import math
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -310,7 +311,11 @@ def test_fuzz_optimal_damping(corner, task2_road, lo, hi, n_scan, xtol, speed, o
     assert np.isfinite(res.rms) and res.rms > 0
     # no damping of a fine scan beats the optimum by more than the tolerance
     d = np.linspace(lo_, hi_, 201)
-    f = so.rms(corner.replace(damping=d), task2_road, float(speed), objective)
+    with warnings.catch_warnings(record=True) as caught:   # a scan from ~0 damping: inf
+        warnings.simplefilter("always", so.SuspoptWarning)
+        f = so.rms(corner.replace(damping=d), task2_road, float(speed), objective)
+    warned = any(issubclass(c.category, so.SuspoptWarning) for c in caught)
+    assert warned == bool(np.isinf(f).any())                # warned exactly when undamped
     assert res.rms <= f.min() * (1 + 1e-6) or not res.success
 
 
