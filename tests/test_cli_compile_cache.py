@@ -121,10 +121,10 @@ def test_the_default_folder_is_trimmed_and_a_named_one_is_not(tmp_path, monkeypa
 def test_an_entry_cut_short_is_a_silent_miss_healed_in_the_own_folder(tmp_path):
     """JAX writes each cache entry in place and never replaces one it finds: a run stopped
     while JAX wrote one (an interrupt ends the process at once; a kill) left it truncated,
-    and every later run printed JAX's warning (three lines) and compiled that kernel anew.
-    Now a later run says nothing and prints the same output; in the package's own folder
-    the kernel's entries are written afresh, and a folder the user names is left as it is
-    (here the same folder, named: JAX's keys depend on the folder's path)."""
+    and every later run printed JAX's warning (two lines a kernel) and compiled that kernel
+    anew.  Now a later run says nothing and prints the same output; in the package's own
+    folder the kernel's entries are written afresh, and a folder the user names is left as
+    it is (here the same folder, named: JAX's keys depend on the folder's path)."""
     args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
     first = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
                            timeout=300)
@@ -145,10 +145,43 @@ def test_an_entry_cut_short_is_a_silent_miss_healed_in_the_own_folder(tmp_path):
     # that the run had loaded before are gone: compiled again when next needed)
     assert (own / cut).is_file() and (own / cut).read_bytes() != short
     assert set(p.name for p in own.glob("*-cache")) <= set(entries)
-    # the warning JAX gives for such an entry, as the command line reads it
-    from suspopt.cli.compile_cache import unreadable_kernel
 
-    kernel = cut.rsplit("-", 2)[0]
-    assert unreadable_kernel(f"Error reading persistent compilation cache entry for "
-                             f"'{kernel}': error: Error -5 while decompressing data") == kernel
-    assert unreadable_kernel("Error reading something else") is None
+
+def test_an_entry_that_cannot_be_written_is_one_line_and_leaves_no_part(tmp_path):
+    """A full disk (here a file size limit, RLIMIT_FSIZE: EFBIG on the larger entries) made
+    JAX print its two-line warning for each kernel it could not write and leave the part it
+    wrote, an entry cut short for every later run.  Now: one line naming the folder and the
+    error, the same output, no part left in the own folder; the next run is silent."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4000, 4000))
+
+    args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
+    own = tmp_path / "xdg" / "suspopt" / "xla"
+    full = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
+                          timeout=300, preexec_fn=limit)
+    assert full.returncode == 0, full.stderr
+    lines = full.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("suspopt: warning: could not write to "
+                                                   f"the compile cache {own} ("), lines
+    assert "File too large" in lines[0]
+    sizes = [p.stat().st_size for p in own.glob("*-cache")]
+    assert sizes and max(sizes) < 4000                 # only the entries written whole
+    again = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
+                           timeout=300)
+    assert again.returncode == 0 and again.stderr == "", again.stderr
+    assert json.loads(again.stdout) == json.loads(full.stdout)
+    assert max(p.stat().st_size for p in own.glob("*-cache")) > 4000
+
+
+def test_jax_cache_failures_as_the_command_line_reads_them():
+    from suspopt.cli.compile_cache import cache_failure
+
+    assert cache_failure("Error reading persistent compilation cache entry for "
+                         "'jit_mean_squares': error: Error -5 while decompressing data") == (
+        "read", "jit_mean_squares", "error: Error -5 while decompressing data")
+    assert cache_failure("Error writing persistent compilation cache entry for "
+                         "'jit__probe': OSError: [Errno 28] No space left on device") == (
+        "write", "jit__probe", "OSError: [Errno 28] No space left on device")
+    assert cache_failure("Error reading something else") is None

@@ -43,7 +43,7 @@ import warnings
 from .. import __version__
 from ..errors import InfeasibleError, SuspoptError, SuspoptWarning, shorten
 from ..io.signals import Interrupted, interrupts_raise, raise_pending, stop_raising
-from .compile_cache import enable_compile_cache, forget_kernel, is_own_folder, unreadable_kernel
+from .compile_cache import cache_failure, enable_compile_cache, forget_kernel, is_own_folder
 
 __all__ = ["main", "parse_numbers", "parse_positive", "load_vehicle", "load_route",
            "add_common_arguments", "build_parser", "check_output_file", "check_output_folder",
@@ -482,28 +482,40 @@ def _debug_requested(argv) -> bool:
 
 class _Warnings:
     """The run's SuspoptWarnings, each message once, shown as one line each (after a
-    successful run); numpy's floating-point RuntimeWarnings silenced unless ``debug``;
-    JAX's warning that an entry of the compile cache cannot be read swallowed (a miss: the
-    kernel is compiled anew), the kernel's entries deleted where ``cache`` is the package's
-    own folder (:mod:`suspopt.cli.compile_cache`)."""
+    successful run); numpy's floating-point RuntimeWarnings silenced unless ``debug``.
+    JAX's warnings that an entry of the compile cache in ``cache`` (the folder, or None)
+    cannot be read (a miss: the kernel is compiled anew) or written (one line, once) are
+    the run's own; in the package's ``own`` folder the kernel's entries are deleted
+    (:mod:`suspopt.cli.compile_cache`)."""
 
-    def __init__(self, debug: bool, cache=None):
-        self.debug, self.lines, self.cache = debug, [], cache
+    def __init__(self, debug: bool, cache=None, own: bool = False):
+        self.debug, self.lines, self.cache, self.own = debug, [], cache, own
         self._context = warnings.catch_warnings()
+
+    def _cache_failure(self, failure) -> None:
+        what, kernel, error = failure
+        if self.own and self.cache is not None:     # an entry cut short: written anew
+            forget_kernel(self.cache, kernel)
+        where = f" {self.cache}" if self.cache is not None else ""
+        text = (f"could not write to the compile cache{where} ({error or 'an error'}); the "
+                "results are the same, the kernels are compiled again next run")
+        if what == "write" and text not in self.lines:
+            self.lines.append(text)
 
     def __enter__(self):
         self._context.__enter__()
         if not self.debug:  # floating-point noise of a successful run is not for the user
             warnings.simplefilter("ignore", RuntimeWarning)
         warnings.filterwarnings("always", category=SuspoptWarning)
+        # every one of JAX's compile-cache failures (not only the first of a kernel's text)
+        warnings.filterwarnings("always", message="Error (reading|writing) persistent "
+                                "compilation cache entry")
         shown = warnings.showwarning
 
         def show(message, category, filename, lineno, file=None, line=None):
-            kernel = unreadable_kernel(message)
-            if kernel is not None:
-                if self.cache is not None:
-                    forget_kernel(self.cache, kernel)
-                return None
+            failure = cache_failure(message)
+            if failure is not None:
+                return self._cache_failure(failure)
             if not issubclass(category, SuspoptWarning):
                 return shown(message, category, filename, lineno, file, line)
             text = one_line(message)
@@ -558,15 +570,14 @@ def main(argv=None) -> int:
     """
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
-    cache = None
+    cache, own = None, False
     if own_process:  # before JAX is imported: the kernels compiled by earlier runs
         own = is_own_folder()              # the folder it trims and heals (asked first)
-        folder = enable_compile_cache()
-        cache = folder if own else None
+        cache = enable_compile_cache()
     debug, as_json = _debug_requested(argv), _flag_given(argv, "--json")
     # the handlers go in last, right before the try: an interrupt that arrives while the
     # streams and warnings are set up is then ignored, never a traceback
-    with _safe_text_streams(), _Warnings(debug, cache) as shown, interrupts_raise():
+    with _safe_text_streams(), _Warnings(debug, cache, own) as shown, interrupts_raise():
         try:
             code = _run(argv)
             shown.print()

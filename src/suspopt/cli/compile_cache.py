@@ -24,11 +24,13 @@ package, not a dependency).  A folder the user names is left as it is.
 
 An entry JAX cannot read is a miss, never a message: JAX writes each entry in place and never
 replaces one it finds, so a run stopped while JAX wrote one (an interrupt ends the process at
-once, a second thread may be writing; a kill; a full disk) leaves it truncated, and every
-later run would print JAX's three-line warning and compile that kernel anew.  The command line
-swallows that warning (the kernel is compiled anew: the same numbers) and, in its own
-folder, deletes the kernel's entries (:func:`forget_kernel`) so that the run writes a fresh
-one.  In a folder the user names, the entry stays (delete the folder's files to heal it).
+once, a second thread may be writing; a kill) leaves it truncated, and every later run would
+print JAX's two-line warning and compile that kernel anew.  The command line swallows that
+warning (the kernel is compiled anew: the same numbers) and, in its own folder, deletes the
+kernel's entries (:func:`forget_kernel`) so that the run writes a fresh one.  An entry JAX
+cannot write (a full disk, a file size limit) is one line, once a run, naming the folder and
+the error; the part JAX wrote is deleted in the own folder (it would be an entry cut short).
+In a folder the user names, what JAX left stays (delete the folder's files to heal it).
 
 Only the ``suspopt`` process itself turns the cache on (:func:`suspopt.cli.main` without
 ``argv``); the library never changes JAX's configuration of a user's program.
@@ -42,7 +44,7 @@ import sys
 from pathlib import Path
 
 __all__ = ["CACHE_ENV", "CACHE_LIMIT", "cache_base", "cache_folder", "enable_compile_cache",
-           "trim_cache", "is_own_folder", "unreadable_kernel", "forget_kernel"]
+           "trim_cache", "is_own_folder", "cache_failure", "forget_kernel"]
 
 #: the environment variable that moves or disables the command line's cache
 CACHE_ENV = "SUSPOPT_COMPILE_CACHE"
@@ -54,9 +56,11 @@ MIN_COMPILE_SECONDS = "0"
 #: the default folder's bound [bytes]: above it a run trims the oldest entries to half of it
 #: (a cold report writes ~1.3 MB; entries pile up with new versions and new shapes)
 CACHE_LIMIT = 512 * 2**20
-#: JAX's warning when an entry of its persistent cache cannot be read (jax._src.compiler,
-#: ``_cache_read``), naming the kernel (its module, e.g. ``jit_mean_squares``)
-_READ_FAILURE = re.compile(r"Error reading persistent compilation cache entry for '([\w.]+)'")
+#: JAX's warning when an entry of its persistent cache cannot be read or written
+#: (jax._src.compiler, ``_cache_read``, ``_cache_write``), naming the kernel (its module,
+#: e.g. ``jit_mean_squares``) and, after a colon, the error
+_FAILURE = re.compile(r"Error (reading|writing) persistent compilation cache entry for "
+                      r"'([\w.]+)'(?:: (.*))?", re.S)
 
 
 def cache_folder(environ=None) -> Path | None:
@@ -115,11 +119,15 @@ def is_own_folder(environ=None) -> bool:
     return not environ.get("JAX_COMPILATION_CACHE_DIR") and environ.get(CACHE_ENV) is None
 
 
-def unreadable_kernel(message) -> str | None:
-    """The kernel whose cache entry JAX could not read (its module name), from the text of
-    JAX's warning ``message``; None for any other warning (module docstring)."""
-    found = _READ_FAILURE.match(str(message))
-    return None if found is None else found.group(1)
+def cache_failure(message) -> tuple[str, str, str] | None:
+    """("read" or "write", the kernel (its module name), the error) of JAX's warning
+    ``message`` that an entry of its persistent cache could not be read or written; None
+    for any other warning (module docstring)."""
+    found = _FAILURE.match(str(message))
+    if found is None:
+        return None
+    return ("read" if found.group(1) == "reading" else "write", found.group(2),
+            (found.group(3) or "").strip())
 
 
 def forget_kernel(folder, kernel: str) -> None:
