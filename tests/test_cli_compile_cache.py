@@ -152,15 +152,15 @@ def test_an_entry_that_cannot_be_written_is_one_line_and_leaves_no_part(tmp_path
     JAX print its two-line warning for each kernel it could not write and leave the part it
     wrote, an entry cut short for every later run.  Now: one line naming the folder and the
     error, the same output, no part left in the own folder; the next run is silent."""
-    import resource
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (4000, 4000))
-
     args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
+    # the limit set by a small Python that then becomes the command (exec), not by a
+    # preexec_fn: forking this process, where JAX runs threads, could deadlock the child
+    limited = [sys.executable, "-c", "import os, resource, sys; resource.setrlimit("
+               "resource.RLIMIT_FSIZE, (4000, 4000)); os.execv(sys.executable, sys.argv[1:])",
+               *args]
     own = tmp_path / "xdg" / "suspopt" / "xla"
-    full = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
-                          timeout=300, preexec_fn=limit)
+    full = subprocess.run(limited, env=_env(tmp_path), capture_output=True, text=True,
+                          timeout=300)
     assert full.returncode == 0, full.stderr
     lines = full.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("suspopt: warning: could not write to "
