@@ -497,8 +497,8 @@ class _Warnings:
         if self.own and self.cache is not None:     # an entry cut short: written anew
             forget_kernel(self.cache, kernel)
         where = f" {self.cache}" if self.cache is not None else ""
-        text = (f"could not write to the compile cache{where} ({error or 'an error'}); the "
-                "results are the same, the kernels are compiled again next run")
+        text = one_line(f"could not write to the compile cache{where} ({error or 'an error'}); "
+                        "the results are the same, the kernels are compiled again next run")
         if what == "write" and text not in self.lines:
             self.lines.append(text)
 
