@@ -496,10 +496,12 @@ class _Warnings:
         what, kernel, error = failure
         if self.own and self.cache is not None:     # an entry cut short: written anew
             forget_kernel(self.cache, kernel)
+        if what == "read":                          # a miss: compiled anew, nothing to say
+            return
         where = f" {self.cache}" if self.cache is not None else ""
         text = one_line(f"could not write to the compile cache{where} ({error or 'an error'}); "
                         "the results are the same, the kernels are compiled again next run")
-        if what == "write" and text not in self.lines:
+        if text not in self.lines:
             self.lines.append(text)
 
     def __enter__(self):

@@ -102,13 +102,19 @@ def trim_cache(folder, limit: int) -> None:
     if total <= limit:
         return
     for _, size, path in sorted(entries):
-        try:
-            os.remove(path)
-        except OSError:
-            continue
-        total -= size
-        if total <= limit // 2:
-            break
+        if _remove(path):
+            total -= size
+            if total <= limit // 2:
+                break
+
+
+def _remove(path) -> bool:
+    """Delete the file ``path``; False where it cannot be removed (it is left)."""
+    try:
+        os.remove(path)
+    except OSError:
+        return False
+    return True
 
 
 def is_own_folder(environ=None) -> bool:
@@ -143,10 +149,7 @@ def forget_kernel(folder, kernel: str) -> None:
     except OSError:
         return
     for path in paths:
-        try:
-            os.remove(path)
-        except OSError:
-            continue
+        _remove(path)
 
 
 def enable_compile_cache(environ=None) -> Path | None:
@@ -166,7 +169,7 @@ def enable_compile_cache(environ=None) -> Path | None:
         return None
     if not (folder.is_dir() and os.access(folder, os.W_OK | os.X_OK)):
         return None
-    if environ.get(CACHE_ENV) is None:    # the package's own folder, not one the user named
+    if is_own_folder(environ):            # the package's own folder, not one the user named
         trim_cache(folder, CACHE_LIMIT)
     environ["JAX_COMPILATION_CACHE_DIR"] = str(folder)
     environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", MIN_COMPILE_SECONDS)
