@@ -7,6 +7,7 @@ The oracle of H is numpy's solve of (M s^2 + C s + K) q = (K_r + s C_r) at each 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 from test_engine_any_model import FIELDS, seated_quarter_car
 
 import suspopt as so
@@ -78,6 +79,34 @@ def test_roots_are_the_eigenvalues_of_the_state_matrix():
     np.testing.assert_allclose(z, z_ref, rtol=1e-6, atol=1e-12)
     from suspopt.spectra.resolution import undamped_frequencies_of
     np.testing.assert_allclose(free, undamped_frequencies_of(m.mass, m.stiffness), rtol=1e-10)
+
+
+def test_roots_of_every_degree_from_their_known_roots():
+    """polynomial_roots (with and without starts) returns the roots a polynomial was built
+    from, for degrees 1-8 (odd and even: the pair sums' shifts), complex pairs, real roots
+    and roots of widely different magnitude, on a batch that is padded to its lanes."""
+    rng = np.random.default_rng(7)
+    for degree in range(1, 9):
+        pairs, real = degree // 2, degree % 2
+        roots = []
+        for _ in range(70):
+            w = np.exp(rng.uniform(np.log(0.5), np.log(500.0), pairs))
+            zeta = np.exp(rng.uniform(np.log(0.01), np.log(0.9), pairs))
+            z = [-zeta * w + 1j * w * np.sqrt(1 - zeta ** 2)]
+            r = [np.conj(z[0]), -np.exp(rng.uniform(np.log(0.5), np.log(500.0), real))]
+            roots.append(np.concatenate(z + r))
+        roots = np.array(roots)                                           # (70, degree)
+        coeffs = np.real(np.array([np.poly(r)[::-1] for r in roots]))     # ascending
+        with jax.enable_x64(True):
+            plain, ok = poles.polynomial_roots(jnp.asarray(coeffs))
+            started, ok_s = poles.polynomial_roots(
+                jnp.asarray(coeffs), jnp.asarray(roots * (1.05 + 0.02j)))
+        for got in (plain, started):
+            for g, want in zip(np.asarray(got), roots, strict=True):
+                err = np.abs(g[:, None] - want[None, :]) / np.abs(want)[None, :]
+                i, j = linear_sum_assignment(err)                     # root to root
+                assert err[i, j].max() < 1e-8, (degree, g, want)
+        assert bool(np.all(ok)) and bool(np.all(ok_s))
 
 
 def test_untrusted_roots_are_flagged():

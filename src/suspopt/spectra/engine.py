@@ -396,11 +396,12 @@ def _outside_message(model, f, shape, grid, j) -> str:
 
 
 def resolve_designs(model, road, speed, outputs, weightings, grid, values, poles, free,
-                    shape, coherence=None):
+                    shape, coherence=None, modes=None):
     """``values`` (shape + (O,)) with the designs the rule cannot integrate replaced (module
     docstring): SuspoptError where a mode lies outside the band, inf with a
-    SuspoptWarning where undamped, the refined rule of the exact poles where sharp."""
-    f = pole_flags(np.asarray(poles), grid, np.asarray(free), PEAK_GAPS)
+    SuspoptWarning where undamped, the refined rule of the exact poles where sharp.
+    ``modes``: (omega_n, zeta) of ``poles`` where the caller has them."""
+    f = pole_flags(np.asarray(poles), grid, np.asarray(free), PEAK_GAPS, modes)
     outside = np.broadcast_to(f["outside"], shape).ravel()
     if outside.any():
         raise SuspoptError(_outside_message(model, f, shape, grid,
@@ -450,9 +451,11 @@ def mean_square(model: LinearModel, road, speed, output, grid=None, weighting=No
     weightings = normalise_weighting(weighting, outputs, model)
     speed = check_speed(speed)
     shape = batch_shape(model, road, speed, "model")
+    modes = None
     if grid is None:        # the exact poles once: they size the rule and check it
         poles, free = exact_poles(model)
-        g = default_rule(model, speed, modes=modes_of_poles(poles))
+        modes = modes_of_poles(poles)
+        g = default_rule(model, speed, modes=modes)
     else:
         g = check_finite_rule(grid)
     _check_kernel_memory(model, shape, g.size, len(outputs))
@@ -461,7 +464,7 @@ def mean_square(model: LinearModel, road, speed, output, grid=None, weighting=No
     if grid is not None:
         poles, free = p_k, f_k
     values = resolve_designs(model, road, speed, outputs, weightings, g, values, poles, free,
-                             shape)
+                             shape, modes=modes)
     vals = [values[..., i] for i in range(len(outputs))]
     vals = [float(v) if v.ndim == 0 else np.array(v) for v in vals]
     return vals[0] if single else dict(zip(outputs, vals, strict=True))

@@ -454,13 +454,19 @@ PHASE_PER_PANEL = 8.0
 NODE_BUCKET = 64
 
 
+@functools.lru_cache(maxsize=256)
 def default_log_cuts(f_min: float, f_max: float) -> np.ndarray:
     """Edges in ln omega of the default rule's graded panels over [f_min, f_max] [Hz]
-    (:func:`default_panels`, as :meth:`FrequencyGrid.default`)."""
+    (:func:`default_panels`, as :meth:`FrequencyGrid.default`); cached, read-only."""
     edges, panels = default_panels(f_min, f_max)
     lo = np.log(2 * np.pi * edges)
-    return np.concatenate([np.linspace(lo[i], lo[i + 1], panels[i] + 1)[:-1]
-                           for i in range(panels.size)] + [lo[-1:]])
+    return _read_only(np.concatenate([np.linspace(lo[i], lo[i + 1], panels[i] + 1)[:-1]
+                                      for i in range(panels.size)] + [lo[-1:]]))
+
+
+def _read_only(x: np.ndarray) -> np.ndarray:
+    x.setflags(write=False)
+    return x
 
 
 def phase_pieces(tau: float, u: np.ndarray) -> list[int]:
@@ -470,6 +476,7 @@ def phase_pieces(tau: float, u: np.ndarray) -> list[int]:
             for u0, u1 in zip(u[:-1], u[1:], strict=True)]
 
 
+@functools.lru_cache(maxsize=256)
 def delay_rule_size(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> int:
     """Nodes of :func:`delay_rule` for the longest delay ``tau`` [s] over [f_min, f_max]
     [Hz], before padding: 16 a piece, about 2 tau (omega_max - omega_min) for long
@@ -498,15 +505,17 @@ def round_delay_up(tau: float) -> float:
     return up / scale if up / scale >= tau else (up + 1) / scale
 
 
+@functools.lru_cache(maxsize=256)
 def delay_cuts(tau: float, f_min: float = 0.1, f_max: float = 50.0) -> np.ndarray:
     """Panel edges in ln omega of :func:`delay_rule`: the default rule's graded panels, each
-    cut into :func:`phase_pieces` equal pieces in omega."""
+    cut into :func:`phase_pieces` equal pieces in omega (cached, read-only: every call of
+    the default rule reads them)."""
     cuts = []
     u = default_log_cuts(f_min, f_max)
     for u0, u1, n in zip(u[:-1], u[1:], phase_pieces(tau, u), strict=True):
         w0, w1 = math.exp(u0), math.exp(u1)
         cuts.append(np.log(np.linspace(w0, w1, n + 1))[:-1])
-    return np.concatenate(cuts + [u[-1:]])
+    return _read_only(np.concatenate(cuts + [u[-1:]]))
 
 
 @functools.lru_cache(maxsize=64)

@@ -346,14 +346,16 @@ def _free_by_eig(m: Matrices):
 
 def _checks(m: Matrices, tf):
     """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) and of
-    det(x I - M^-1 K) (:func:`~suspopt.spectra.poles.polynomial_roots`) where ``tf`` (the
+    det(x I - M^-1 K) (:func:`~suspopt.spectra.poles.polynomial_roots`, from
+    :func:`~suspopt.spectra.poles.pole_starts` and
+    :func:`~suspopt.spectra.transfer.undamped_starts`) where ``tf`` (the
     transfer polynomials) is given, else (or where a factorisation is not trusted, for the
     whole batch: ``lax.cond``) the eigenvalues of A and of L^-1 K L^-T.  (The eigenvalues
     for ``free`` in every case compile faster, one root-finding loop fewer, but made
     :func:`exact_poles` ~35 % slower for 1000 designs: measured 2026-12-21.)"""
     if tf is None:
         return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
-    x, ok_x = polynomial_roots(transfer.undamped_polynomial(m))
+    x, ok_x = polynomial_roots(transfer.undamped_polynomial(m), transfer.undamped_starts(m))
     free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
     free = jax.lax.cond(jnp.all(ok_x), lambda: free,
                         lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))

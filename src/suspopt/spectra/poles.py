@@ -301,7 +301,6 @@ def polynomial_roots(coeffs, start=None):
     else:
         z0 = lanes(jnp.moveaxis(jnp.reshape(start, (-1, big)), 0, -1)) / sigma   # (N, B)
         start = (z0.real, z0.imag)
-    off = (1.0 - np.eye(big))[..., None]
 
     def sweep(state):
         (zr, zi), _live, count = state
@@ -316,11 +315,7 @@ def polynomial_roots(coeffs, start=None):
         den = dr * dr + di * di
         den = jnp.where(den > 0, den, 1.0)
         qr, qi = (pr * dr + pi_ * di) / den, (pi_ * dr - pr * di) / den          # p / p'
-        er = zr[:, None] - zr[None, :] + np.eye(big)[..., None]
-        ei = zi[:, None] - zi[None, :]
-        e2 = er * er + ei * ei
-        sr = jnp.sum(off * er / e2, axis=1)
-        si = -jnp.sum(off * ei / e2, axis=1)                               # sum 1 / (z_i - z_j)
+        sr, si = _pair_sums(zr, zi)                                        # sum 1 / (z_i - z_j)
         tr, ti = 1.0 - (qr * sr - qi * si), -(qr * si + qi * sr)
         t2 = tr * tr + ti * ti
         t2 = jnp.where(t2 > 0, t2, 1.0)
@@ -347,6 +342,26 @@ def polynomial_roots(coeffs, start=None):
     ok = ok & jnp.all(jnp.isfinite(z), axis=-1)
     z = sigma[:, None] * z
     return z.reshape(batch + (big,)), ok.reshape(batch)
+
+
+def _pair_sums(zr, zi):
+    """(Re, Im) (N, B) of sum_(j != i) 1 / (z_i - z_j) for each root z_i = zr_i + j zi_i of
+    each design (lane): over the shifts d = 1 .. N - 1 of the roots along their axis,
+    z_i - z_(i - d), each a (N, B) array (N - 1 elementwise terms, no (N, N, B)
+    intermediates; the shifts N - d are the shifts d negated and rolled, exactly)."""
+    import jax.numpy as jnp
+
+    big = zr.shape[0]
+    terms = {}
+    for d in range(1, big // 2 + 1):
+        er, ei = zr - jnp.roll(zr, d, axis=0), zi - jnp.roll(zi, d, axis=0)
+        e2 = er * er + ei * ei
+        terms[d] = (er / e2, ei / e2)
+        if big - d != d:                        # 1 / (z_i - z_(i + d)) = -that of row i + d
+            terms[big - d] = tuple(-jnp.roll(t, -d, axis=0) for t in terms[d])
+    sr = sum(terms[d][0] for d in range(1, big))
+    si = -sum(terms[d][1] for d in range(1, big))
+    return sr, si
 
 
 def pole_starts(free):

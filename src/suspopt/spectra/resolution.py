@@ -36,7 +36,8 @@ __all__ = ["pole_flags", "refined_rule", "undamped_frequencies_of", "REFINED_PHA
 REFINED_PHASE = 4.0
 
 
-def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None) -> dict:
+def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None,
+               modes=None) -> dict:
     """Per design: "outside", "undamped", "sharp" and the modes (omega_n, zeta).
 
     ``poles`` (..., K) the exact poles of each design [rad/s] (complex, K even);
@@ -47,9 +48,10 @@ def pole_flags(poles, grid: FrequencyGrid, free=None, gaps: float | None = None)
     below what ``grid`` resolves over its interval to its
     :attr:`~suspopt.spectra.grid.FrequencyGrid.peak_tolerance`
     (:func:`~suspopt.spectra.peaks.resolvable_half_widths`, the quarter car's criterion),
-    or, where ``gaps`` is given, when zeta is below ``gaps`` local node gaps.
+    or, where ``gaps`` is given, when zeta is below ``gaps`` local node gaps.  ``modes``:
+    (omega_n, zeta) of ``poles`` where the caller has them (else computed).
     """
-    omega, zeta = modes_of_poles(poles)
+    omega, zeta = modes_of_poles(poles) if modes is None else modes
     lo, hi = 2 * np.pi * np.asarray(grid.band, dtype=float)
     resonant = zeta < 1.0
     in_band = (omega >= lo) & (omega <= hi)
