@@ -451,6 +451,9 @@ def _column_kernel(model, tau, omega, q, coherence, idx, pick, paired):
     if paired:
         power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., O, N)
         out = jnp.sum(power * q, axis=-1)
+    elif one and q.shape[0] == 1:                   # one column: a fused multiply-sum
+        power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., O, N)
+        out = jnp.sum(power * q[0], axis=-1)[..., None, :]
     elif one:
         power = per_output(_power(u, omega, tau, groups, coherence) * inv)  # (..., O, N)
         out = jnp.einsum("...on,con->...co", power, q)
