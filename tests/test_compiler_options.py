@@ -26,10 +26,13 @@ def _options_of(lowered) -> dict:
 def test_this_xla_has_the_option_and_the_kernels_use_it():
     assert sj.compiler_options() == sj.FAST_COMPILE
     model = seated_model()
-    lowered = modal._exact_poles.lower(model)
+    lowered = modal._eigen_poles.lower(model)
     assert _options_of(lowered) == sj.FAST_COMPILE
     # a plain jax.jit (the user's) compiles with XLA's defaults
-    assert _options_of(jax.jit(modal._exact_poles.__wrapped__).lower(model)) == {}
+    assert _options_of(jax.jit(modal._eigen_poles.__wrapped__).lower(model)) == {}
+    # and so does a kernel marked fast_compile=False (the transfer path's root finding)
+    assert _options_of(modal._transfer_poles.lower(model)) == {}
+    assert _options_of(sj.jit(_cosine, fast_compile=False).lower(0.0)) == {}
 
 
 def test_an_unknown_option_falls_back_to_the_defaults():
@@ -62,20 +65,22 @@ def _cosine(x):
 
 @sj.x64
 def test_kernels_pickle_by_name():
-    assert pickle.loads(pickle.dumps(modal._exact_poles)) is modal._exact_poles
+    assert pickle.loads(pickle.dumps(modal._eigen_poles)) is modal._eigen_poles
     copy = pickle.loads(pickle.dumps(sj.jit(_cosine)))      # by the function it wraps
     assert copy is not _cosine and float(copy(0.0)) == 1.0
+    slow = pickle.loads(pickle.dumps(sj.jit(_cosine, fast_compile=False)))
+    assert _options_of(slow.lower(0.0)) == {} and float(slow(0.0)) == 1.0
 
 
 @sj.x64
 def _both(model):
-    fast = modal._exact_poles(model)
-    default = jax.jit(modal._exact_poles.__wrapped__)(model)
+    fast = modal._eigen_poles(model)
+    default = jax.jit(modal._eigen_poles.__wrapped__)(model)
     return [np.asarray(a) for a in fast], [np.asarray(a) for a in default]
 
 
 def test_the_same_numbers_as_the_default_compile():
-    """The exact poles of 9 seated quarter cars: the package's compile and XLA's default
+    """The eigenvalue poles of 9 seated quarter cars: the package's compile and XLA's default
     agree to rounding (the emitters differ in the order of some operations)."""
     model = seated_model().replace(damping=np.linspace(300.0, 6000.0, 9))
     fast, default = _both(model)

@@ -77,7 +77,9 @@ class _Kernel:
     """``jax.jit(fn, **kwargs)`` with :func:`compiler_options`, made at its first use.
 
     Calls, ``lower``, ``_cache_size`` and every other attribute of the jitted function
-    go to it.  A call inside another trace (a jit, vmap or grad) goes to a plain
+    go to it.  ``fast_compile=False`` among ``kwargs``: compiled with XLA's default
+    options instead (a kernel whose run time outweighs its compile).  A call inside
+    another trace (a jit, vmap or grad) goes to a plain
     ``jax.jit`` of ``fn``: JAX takes compiler options on a top-level jit only, and
     inside another jit the kernel is compiled as part of that one.  Pickled by name (a
     module's kernel) or by the wrapped function (a worker makes its own).
@@ -88,19 +90,24 @@ class _Kernel:
         self._jitted = self._nested = None
         self._fn, self._kwargs = fn, kwargs
 
+    def _jit_kwargs(self) -> dict:
+        return {k: v for k, v in self._kwargs.items() if k != "fast_compile"}
+
     def _compiled(self):
         if self._jitted is None:
             with _LOCK:
                 if self._jitted is None:
-                    self._jitted = jax.jit(self._fn, compiler_options=compiler_options() or None,
-                                           **self._kwargs)
+                    fast = self._kwargs.get("fast_compile", True)
+                    self._jitted = jax.jit(
+                        self._fn, compiler_options=(compiler_options() or None) if fast else None,
+                        **self._jit_kwargs())
         return self._jitted
 
     def __call__(self, *args, **kwargs):
         if _top_level():
             return (self._jitted or self._compiled())(*args, **kwargs)
         if self._nested is None:         # inside another jit: compiled with that one's options
-            self._nested = jax.jit(self._fn, **self._kwargs)
+            self._nested = jax.jit(self._fn, **self._jit_kwargs())
         return self._nested(*args, **kwargs)
 
     def _cache_size(self):
@@ -120,8 +127,9 @@ class _Kernel:
 
 def jit(fn=None, **kwargs):
     """``jax.jit`` for the package's kernels: the same arguments, compiled with
-    :func:`compiler_options` (the user's own ``jax.jit`` and JAX settings untouched).
-    ``@jit``, ``@functools.partial(jit, static_argnames=...)`` or ``jit(fn, ...)``."""
+    :func:`compiler_options` (the user's own ``jax.jit`` and JAX settings untouched), or
+    with XLA's defaults where ``fast_compile=False``.  ``@jit``,
+    ``@functools.partial(jit, static_argnames=...)`` or ``jit(fn, ...)``."""
     if fn is None:
         return functools.partial(jit, **kwargs)
     return _Kernel(fn, kwargs)

@@ -331,7 +331,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     (road, speed) (one product for a one-wheel model), or design by design when both
     are batched (:func:`~suspopt.spectra.modal.column_mean_squares`).  ``coherence``
     None: the road's between the model's tracks; ``checks`` False: no poles (None)."""
-    omega, weights = jnp.asarray(grid.omega), jnp.asarray(grid.weights)
+    omega, weights = np.asarray(grid.omega), np.asarray(grid.weights)     # numpy: no dispatch
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
     if paired:

@@ -366,10 +366,24 @@ def _checks(m: Matrices, tf):
 
 
 @jit
-def _exact_poles(model):
+def _eigen_poles(model):
+    return _checks(model.matrices(), None)
+
+
+#: XLA's default options, not the package's fast compile: measured 2026-12-22, 1024 seated
+#: quarter cars, 4.6-4.7 ms with the classic emitters against 3.0 ms (their root-finding
+#: loop), 1 s more CPU to compile; the kernels of the mean squares run as fast either way.
+@functools.partial(jit, fast_compile=False)
+def _transfer_poles(model):
     m = model.matrices()
-    tf = transfer.transfer_polynomials(m, ()) if uses_transfer(model) else None
-    return _checks(m, tf)
+    return _checks(m, transfer.transfer_polynomials(m, ()))
+
+
+def _exact_poles(model):
+    return (_transfer_poles if uses_transfer(model) else _eigen_poles)(model)
+
+
+_exact_poles._cache_size = lambda: _transfer_poles._cache_size() + _eigen_poles._cache_size()
 
 
 @x64
