@@ -61,7 +61,7 @@ from .grid import (
 from .kernel import batch_shape, check_speed, normalise_outputs, road_batch_shape
 from .poles import modes_of_poles
 from .registry import normalise_weighting, register_fast_path
-from .resolution import pole_flags, refined_rule, resolving_cuts
+from .resolution import cuts_of_keys, pole_flags, refined_rule, resolving_keys
 
 __all__ = ["default_rule", "mean_square", "response_psd", "frequency_response",
            "seat_exposure", "Exposure", "modes", "state_space", "check_outputs", "max_lag",
@@ -94,7 +94,7 @@ def default_rule(model: LinearModel, speed, f_min: float = 0.1, f_max: float = 5
     The panels of :func:`~suspopt.spectra.grid.delay_rule` for tau_max = (longest wheel
     distance) / (slowest speed) (rounded up to 3 digits; the default rule's panels when
     the model has no delay), plus graded panels at every resonance of the batch that
-    they do not resolve (:func:`~suspopt.spectra.resolution.resolving_cuts` of the exact
+    they do not resolve (:func:`~suspopt.spectra.resolution.resolving_keys` of the exact
     poles, ``modes`` = (omega_n, zeta) or computed; zeta >= half-width of its panel:
     ~6e-13 a panel), Gauss-Legendre with 16 nodes a panel.  ResourceLimitError when the
     delay rule would exceed :data:`~suspopt.spectra.grid.MAX_NODES` (checked first).
@@ -125,15 +125,23 @@ def graded_delay_rule(tau: float, f_min: float, f_max: float, modes, name: str,
     """The panels of :func:`~suspopt.spectra.grid.delay_rule` for the delay ``tau`` [s]
     over [f_min, f_max] [Hz] plus graded panels at every resonance ``modes`` = (omega_n
     [rad/s], zeta [-], arrays of one shape) that they do not resolve
-    (:func:`~suspopt.spectra.resolution.resolving_cuts`: zeta >= the half-width of its
+    (:func:`~suspopt.spectra.resolution.resolving_keys`: zeta >= the half-width of its
     panel, ~6e-13 a panel); None when they resolve every one, or when the graded panels
     would add more than :data:`MAX_RESOLVING_NODES` nodes (the designs are then flagged
     and re-integrated on their own rules).  Padded as
     :func:`~suspopt.spectra.grid.rule_on_cuts` pads (``bucket``)."""
+    keys = resolving_keys(delay_cuts(tau, f_min, f_max), *modes, (f_min, f_max))
+    return _graded_rule(tau, f_min, f_max, keys, name, bucket) if keys else None
+
+
+@functools.lru_cache(maxsize=256)
+def _graded_rule(tau, f_min, f_max, keys, name, bucket):
+    """:func:`graded_delay_rule` of the resonances ``keys`` (cached: a rule is immutable,
+    and calls on one batch of designs, or on designs near it, build the same one)."""
     base = delay_cuts(tau, f_min, f_max)
-    extra = resolving_cuts(base, *modes, (f_min, f_max))
+    extra = cuts_of_keys(keys, (f_min, f_max))
     panels = base.size - 1 + sum(c.size for c in extra)
-    if not extra or panels * 16 > MAX_RESOLVING_NODES + base.size * 16:
+    if panels * 16 > MAX_RESOLVING_NODES + base.size * 16:
         return None
     return rule_on_cuts([base] + extra, (f_min, f_max),
                         f"{name}, tau = {tau:.4g} s, graded at {len(extra)} resonance(s)",
@@ -260,7 +268,10 @@ def _padded_model(model: LinearModel, size: int) -> LinearModel:
     """The designs of ``model`` as a flat batch padded to ``size`` with copies of the last
     one (its pytree rebuilt: the structure was checked when the model was built)."""
     shape = model.shape
+
     def flat_one(v):
+        if not is_tracer(v) and np.ndim(v) == 0:           # a number: its copies at once
+            return np.full(size, v, dtype=np.float64)
         xp = jnp if is_tracer(v) else np
         return _pad_first(xp.reshape(xp.broadcast_to(xp.asarray(v, dtype=np.float64), shape),
                                      (-1,)), size)

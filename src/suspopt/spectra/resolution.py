@@ -30,7 +30,8 @@ from .peaks import resolvable_half_widths
 from .poles import modes_of_poles
 
 __all__ = ["pole_flags", "refined_rule", "undamped_frequencies_of", "REFINED_PHASE",
-           "PANEL_RATIO", "unresolved_modes", "resolving_cuts"]
+           "PANEL_RATIO", "unresolved_modes", "resolving_cuts", "resolving_keys",
+           "cuts_of_keys"]
 
 #: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
 REFINED_PHASE = 4.0
@@ -133,18 +134,29 @@ def unresolved_modes(cuts, omega_n, zeta, band) -> np.ndarray:
     return live & (zeta < PANEL_RATIO * half)
 
 
-def resolving_cuts(cuts, omega_n, zeta, band) -> list:
-    """Graded panel edges (:func:`~suspopt.spectra.grid.graded_cuts`) at each resonance that
-    the panels ``cuts`` do not resolve (:func:`unresolved_modes`), one set per distinct
-    resonance: zeta rounded down to a power of 2 and ln omega_n to half of that (a pole
-    within half a central panel of its set, whose half-width is at most its zeta, is
-    resolved by it).  Empty when every resonance is resolved."""
+def resolving_keys(cuts, omega_n, zeta, band) -> tuple:
+    """The distinct resonances (ln omega_n, zeta) that the panels ``cuts`` do not resolve
+    (:func:`unresolved_modes`), sorted: zeta rounded down to a power of 2 and ln omega_n to
+    half of that (a pole within half a central panel of its set, whose half-width is at
+    most its zeta, is resolved by it).  Empty when every resonance is resolved."""
     bad = unresolved_modes(cuts, omega_n, zeta, band)
     if not bad.any():
-        return []
+        return ()
     z = np.maximum(np.asarray(zeta, dtype=float)[bad], UNDAMPED_RATIO)
     zq = 2.0 ** np.floor(np.log2(z))
     uq = np.round(np.log(np.asarray(omega_n, dtype=float)[bad]) / (0.5 * zq)) * (0.5 * zq)
+    return tuple(sorted(set(zip(uq.tolist(), zq.tolist(), strict=True))))
+
+
+def cuts_of_keys(keys, band) -> list:
+    """Graded panel edges (:func:`~suspopt.spectra.grid.graded_cuts`) at each resonance of
+    ``keys`` (:func:`resolving_keys`) over ``band`` [Hz]."""
     lo, hi = np.log(2 * np.pi * np.asarray(band, dtype=float))
-    return [graded_cuts(float(u), float(q), hi - lo, UNDAMPED_RATIO)
-            for u, q in sorted(set(zip(uq.tolist(), zq.tolist(), strict=True)))]
+    return [graded_cuts(u, q, hi - lo, UNDAMPED_RATIO) for u, q in keys]
+
+
+def resolving_cuts(cuts, omega_n, zeta, band) -> list:
+    """Graded panel edges (:func:`~suspopt.spectra.grid.graded_cuts`) at each resonance that
+    the panels ``cuts`` do not resolve, one set per distinct resonance
+    (:func:`resolving_keys`).  Empty when every resonance is resolved."""
+    return cuts_of_keys(resolving_keys(cuts, omega_n, zeta, band), band)
