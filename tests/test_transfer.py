@@ -141,20 +141,27 @@ def test_entry_point_equals_the_residue_form():
 def test_checks_are_the_exact_poles_and_share_their_compile():
     """column_mean_squares' checks are exact_poles' poles and undamped frequencies bit for
     bit, and two rules and two output sets add no compile of the exact poles (fails if the
-    checks were compiled into the column kernel again, or came from other arithmetic)."""
+    checks were compiled into the column kernel again, or came from other arithmetic); the
+    kernel given exact_poles' transfer polynomials without checks (so.mean_square's
+    default rule) is the same compile and gives the same mean squares."""
     model = _designs(16, seed=7)
-    lam, free = modal.exact_poles(model)
+    lam, free, tf = modal.exact_poles(model, transfer_polynomials=True)
     size = modal.exact_poles._cache_size()
     with jax.enable_x64(True):
         for nodes, outs in ((64, ("travel",)), (96, ("tyre_force", "seat_accel_z"))):
             omega = jnp.linspace(1.0, 300.0, nodes)
             q = jnp.ones((1, len(outs), nodes))
-            _ms, p, f = modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0, outs,
-                                                  False, True)
+            ms, p, f = modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0, outs,
+                                                 False, True)
             np.testing.assert_array_equal(np.asarray(p), lam)
             np.testing.assert_array_equal(np.asarray(f), free)
             kernels = modal.column_mean_squares._cache_size()
-            modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0, outs, False,
-                                      False)
+            again, p, _f = modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0,
+                                                     outs, False, False, tf)
+            assert p is None
+            np.testing.assert_array_equal(np.asarray(again), np.asarray(ms))
             assert modal.column_mean_squares._cache_size() == kernels   # one kernel for both
+            alone, _p, _f = modal.column_mean_squares(model, jnp.zeros((1, 1)), omega, q, 1.0,
+                                                      outs, False, False)   # its own polynomials
+            np.testing.assert_allclose(np.asarray(alone), np.asarray(ms), rtol=1e-13)
     assert modal.exact_poles._cache_size() == size

@@ -283,18 +283,21 @@ def _padded_model(model: LinearModel, size: int) -> LinearModel:
     return jax.tree_util.tree_unflatten(treedef, [flat[k] for k in model.fields])
 
 
-def exact_poles(model: LinearModel):
+def exact_poles(model: LinearModel, transfer_polynomials: bool = False):
     """:func:`~suspopt.spectra.modal.exact_poles` on a flat batch padded to
     :func:`padded_size` (a few compiled kernels for many batch sizes).  The same poles to
     rounding, not bit for bit: for the quarter car written through the contract, 11 of 12
     batches of 7 or 13 designs (padded to 8 or 16) gave poles 6e-15 to 2.7e-13 relative
-    from the unpadded call's (measured 2026-12-21); single designs matched."""
+    from the unpadded call's (measured 2026-12-21); single designs matched.  With
+    ``transfer_polynomials`` also the padded batch's transfer polynomials (or None), for
+    :func:`padded_kernel`'s ``tf``."""
     shape = model.shape
     designs = math.prod(shape)
     if designs > MAX_PADDED_DESIGNS or designs == 0:
-        return modal.exact_poles(model)
-    lam, free = modal.exact_poles(_padded_model(model, padded_size(designs)))
-    return tuple(x[:designs].reshape(shape + x.shape[1:]) for x in (lam, free))
+        return modal.exact_poles(model, transfer_polynomials)
+    got = modal.exact_poles(_padded_model(model, padded_size(designs)), transfer_polynomials)
+    poles = tuple(x[:designs].reshape(shape + x.shape[1:]) for x in got[:2])
+    return poles + got[2:]
 
 
 def _poles(model: LinearModel):
@@ -304,17 +307,20 @@ def _poles(model: LinearModel):
     return exact_poles(model)[0] if model.shape == () else modal.poles(model)
 
 
-def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
+def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks, tf=None):
     """:func:`~suspopt.spectra.modal.column_mean_squares` on a fixed batch size: a flat
     batch of at most :data:`MAX_PADDED_DESIGNS` designs padded with copies of its last
     design (their results dropped), so that calls of many batch sizes reuse a few
     compiled kernels; each design's numbers are the unpadded call's, bit for bit (checked
     in tests/test_engine_any_model.py).  The nodes are not padded: XLA's order of
-    summation along them depends on their number (zero-weight nodes change the last bit)."""
+    summation along them depends on their number (zero-weight nodes change the last bit).
+    ``tf``: the transfer polynomials of :func:`exact_poles` of the same model (padded as
+    here), or None."""
     shape = model.shape
     designs = math.prod(shape)
     if designs > MAX_PADDED_DESIGNS or designs == 0:
-        return modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired, checks)
+        return modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired, checks,
+                                         tf)
     size = padded_size(designs)
     model = _padded_model(model, size)
     if paired:
@@ -327,7 +333,7 @@ def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
             gamma = _pad_first(g.reshape((designs,) + g.shape[-3:]), size)
         rest = (tau.shape[0],)
     out, poles, free = modal.column_mean_squares(model, tau, omega, q, gamma, outputs, paired,
-                                                 checks)
+                                                 checks, tf)
     if not is_tracer(out):                          # slices in numpy, not dispatched
         out, poles, free = (None if x is None else np.asarray(x) for x in (out, poles, free))
     out = out[:designs].reshape(shape + rest + (len(outputs),))
@@ -337,11 +343,12 @@ def padded_kernel(model, tau, omega, q, gamma, outputs, paired, checks):
 
 
 def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=None,
-              checks=True):
+              checks=True, tf=None):
     """(values (shape + (O,)), poles, free) on ``grid``: the designs against the columns of
     (road, speed) (one product for a one-wheel model), or design by design when both
     are batched (:func:`~suspopt.spectra.modal.column_mean_squares`).  ``coherence``
-    None: the road's between the model's tracks; ``checks`` False: no poles (None)."""
+    None: the road's between the model's tracks; ``checks`` False: no poles (None);
+    ``tf`` the model's transfer polynomials (:func:`exact_poles`) or None."""
     omega, weights = np.asarray(grid.omega), np.asarray(grid.weights)     # numpy: no dispatch
     cols = tuple(np.broadcast_shapes(np.shape(speed), road_batch_shape(road)))
     paired = model.shape != () and cols != ()
@@ -368,7 +375,7 @@ def _evaluate(model, road, speed, outputs, weightings, grid, shape, coherence=No
     q = (jnp if is_tracer(q) else np).broadcast_to(q, (v.size,) + q.shape[-2:])  # (C, O, N)
     tau = modal.delays(model, v)                                        # (C, W)
     gamma = _gamma(model, road_c, v, omega, coherence, False)             # (..., C, 1, N)
-    out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, False, checks)
+    out, poles, free = padded_kernel(model, tau, omega, q, gamma, outputs, False, checks, tf)
     return np.asarray(out).reshape(shape + (len(outputs),)), poles, free
 
 
@@ -462,16 +469,16 @@ def mean_square(model: LinearModel, road, speed, output, grid=None, weighting=No
     weightings = normalise_weighting(weighting, outputs, model)
     speed = check_speed(speed)
     shape = batch_shape(model, road, speed, "model")
-    modes = None
+    modes = tf = None
     if grid is None:        # the exact poles once: they size the rule and check it
-        poles, free = exact_poles(model)
+        poles, free, tf = exact_poles(model, transfer_polynomials=True)
         modes = modes_of_poles(poles)
         g = default_rule(model, speed, modes=modes)
     else:
         g = check_finite_rule(grid)
     _check_kernel_memory(model, shape, g.size, len(outputs))
     values, p_k, f_k = _evaluate(model, road, speed, outputs, weightings, g, shape,
-                                 checks=grid is not None)
+                                 checks=grid is not None, tf=tf)
     if grid is not None:
         poles, free = p_k, f_k
     values = resolve_designs(model, road, speed, outputs, weightings, g, values, poles, free,
