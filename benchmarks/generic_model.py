@@ -21,7 +21,7 @@ interleave the paths (the machine is shared: the minimum is the least disturbed 
 "per design and node" divides by designs x the rule's nodes.  The values are checked:
 the seated quarter car's mean squares on the fixed rule against the residue form.
 
-    python benchmarks/generic_model.py [--designs 1000] [--rounds 7] [--quick] [--no-write]
+    python benchmarks/generic_model.py [--designs 1000] [--rounds 15] [--quick] [--no-write]
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def measure(cases: dict, rounds: int) -> dict:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=1000)
-    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="64 designs, 2 rounds, no write")
     ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md")
     args = ap.parse_args(argv)
