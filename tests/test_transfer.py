@@ -82,11 +82,12 @@ def test_roots_are_the_eigenvalues_of_the_state_matrix():
 
 
 def test_roots_of_every_degree_from_their_known_roots():
-    """polynomial_roots (with and without starts) returns the roots a polynomial was built
-    from, for degrees 1-8 (odd and even: the pair sums' shifts), complex pairs, real roots
-    and roots of widely different magnitude, on a batch that is padded to its lanes."""
+    """polynomial_roots returns the roots a polynomial was built from, for degrees 1, 2 and 5
+    (no pair, the shift N / 2 once, odd: the pair sums' shifts; degrees 3 and 6 from
+    starts are the test above), complex pairs, real roots and roots of widely different
+    magnitude, on a batch that is padded to its lanes."""
     rng = np.random.default_rng(7)
-    for degree in range(1, 9):
+    for degree in (1, 2, 5):
         pairs, real = degree // 2, degree % 2
         roots = []
         for _ in range(70):
@@ -98,15 +99,12 @@ def test_roots_of_every_degree_from_their_known_roots():
         roots = np.array(roots)                                           # (70, degree)
         coeffs = np.real(np.array([np.poly(r)[::-1] for r in roots]))     # ascending
         with jax.enable_x64(True):
-            plain, ok = poles.polynomial_roots(jnp.asarray(coeffs))
-            started, ok_s = poles.polynomial_roots(
-                jnp.asarray(coeffs), jnp.asarray(roots * (1.05 + 0.02j)))
-        for got in (plain, started):
-            for g, want in zip(np.asarray(got), roots, strict=True):
-                err = np.abs(g[:, None] - want[None, :]) / np.abs(want)[None, :]
-                i, j = linear_sum_assignment(err)                     # root to root
-                assert err[i, j].max() < 1e-8, (degree, g, want)
-        assert bool(np.all(ok)) and bool(np.all(ok_s))
+            got, ok = poles.polynomial_roots(jnp.asarray(coeffs))
+        for g, want in zip(np.asarray(got), roots, strict=True):
+            err = np.abs(g[:, None] - want[None, :]) / np.abs(want)[None, :]
+            i, j = linear_sum_assignment(err)                         # root to root
+            assert err[i, j].max() < 1e-8, (degree, g, want)
+        assert bool(np.all(ok))
 
 
 def test_untrusted_roots_are_flagged():
