@@ -12,7 +12,8 @@ size, for the same output (tyre force), road and speed:
 * the kernels on the fixed rule: the quarter car's moment form
   (:func:`suspopt.spectra.kernel.mean_squares`) against
   :func:`suspopt.spectra.modal.column_mean_squares` without and with the exact poles
-  (the transfer polynomials for n <= MAX_COORDINATES), and the residue form (one
+  (the transfer polynomials for n <= MAX_COORDINATES: computed by the kernel, or taken
+  from the exact poles' call as so.mean_square does), and the residue form (one
   eigen-decomposition per design: the path of models above MAX_COORDINATES) for
   reference.
 
@@ -116,6 +117,7 @@ def main(argv=None):
         om, w = jnp.asarray(fixed.omega), jnp.asarray(fixed.weights)
         q = road.psd(om, v) * w
         tau = jnp.zeros((1, 1))
+        tf = modal.exact_poles(seated, transfer_polynomials=True)[2]
         cases = {
             "qc default": lambda: so.mean_square(qc, road, v, out),
             "seated default": lambda: so.mean_square(seated, road, v, out),
@@ -124,6 +126,8 @@ def main(argv=None):
             "qc kernel": lambda: kernel.mean_squares(qc, road, v, om, w, (out,), None),
             "seated kernel": lambda: modal.column_mean_squares(
                 seated, tau, om, q[None, None], 1.0, (out,), False, False)[0],
+            "seated kernel on tf": lambda: modal.column_mean_squares(
+                seated, tau, om, q[None, None], 1.0, (out,), False, False, tf)[0],
             "seated kernel + poles": lambda: modal.column_mean_squares(
                 seated, tau, om, q[None, None], 1.0, (out,), False, True),
             "residue form": lambda: _residue_form(seated, om, q, o),
@@ -138,6 +142,8 @@ def main(argv=None):
         ("entry point, default rule", "qc default", "seated default"),
         ("entry point, fixed rule (256 nodes)", "qc fixed", "seated fixed"),
         ("kernel, fixed rule", "qc kernel", "seated kernel"),
+        ("kernel on the exact poles' transfer polynomials, fixed rule", "qc kernel",
+         "seated kernel on tf"),
         ("kernel + exact poles, fixed rule", "qc kernel", "seated kernel + poles"),
         ("residue form (eig per design; n > MAX_COORDINATES), fixed rule", "qc kernel",
          "residue form"),
