@@ -31,7 +31,9 @@ def test_this_xla_has_the_option_and_the_kernels_use_it():
     # a plain jax.jit (the user's) compiles with XLA's defaults
     assert _options_of(jax.jit(modal._eigen_poles.__wrapped__).lower(model)) == {}
     # and so does a kernel marked fast_compile=False (the transfer path's root finding)
-    assert _options_of(modal._transfer_poles.lower(model)) == {}
+    assert _options_of(modal._transfer_parts.lower(model)) == sj.FAST_COMPILE
+    m, tf, undamped, starts = modal._transfer_parts(model)
+    assert _options_of(modal._transfer_roots.lower(m, tf.p, undamped, starts)) == {}
     assert _options_of(sj.jit(_cosine, fast_compile=False).lower(0.0)) == {}
 
 

@@ -344,22 +344,20 @@ def _free_by_eig(m: Matrices):
     return jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
 
 
-def _checks(m: Matrices, tf):
-    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) and of
-    det(x I - M^-1 K) (:func:`~suspopt.spectra.poles.polynomial_roots`, from
-    :func:`~suspopt.spectra.poles.pole_starts` and
-    :func:`~suspopt.spectra.transfer.undamped_starts`) where ``tf`` (the
-    transfer polynomials) is given, else (or where a factorisation is not trusted, for the
-    whole batch: ``lax.cond``) the eigenvalues of A and of L^-1 K L^-T.  (The eigenvalues
-    for ``free`` in every case compile faster, one root-finding loop fewer, but made
-    :func:`exact_poles` ~35 % slower for 1000 designs: measured 2026-12-21.)"""
-    if tf is None:
-        return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
-    x, ok_x = polynomial_roots(transfer.undamped_polynomial(m), transfer.undamped_starts(m))
+def _root_checks(m: Matrices, p, undamped, starts):
+    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) (ascending
+    ``p``) and of det(x I - M^-1 K) (``undamped``, from ``starts``)
+    (:func:`~suspopt.spectra.poles.polynomial_roots`; the poles from
+    :func:`~suspopt.spectra.poles.pole_starts` of the undamped natural frequencies), or,
+    where a factorisation is not trusted (for the whole batch: ``lax.cond``), the
+    eigenvalues of A and of L^-1 K L^-T.  (The eigenvalues for ``free`` in every case
+    compile faster, one root-finding loop fewer, but made :func:`exact_poles` ~35 % slower
+    for 1000 designs: measured 2026-12-21.)"""
+    x, ok_x = polynomial_roots(undamped, starts)
     free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
     free = jax.lax.cond(jnp.all(ok_x), lambda: free,
                         lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))
-    lam, ok = polynomial_roots(tf.p, pole_starts(free))
+    lam, ok = polynomial_roots(p, pole_starts(free))
     lam = jax.lax.cond(jnp.all(ok), lambda: lam,
                        lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
     return lam, free
@@ -367,29 +365,41 @@ def _checks(m: Matrices, tf):
 
 @jit
 def _eigen_poles(model):
-    return _checks(model.matrices(), None)
-
-
-#: XLA's default options, not the package's fast compile: measured 2026-12-22, 1024 seated
-#: quarter cars, 4.6-4.7 ms with the classic emitters against 3.0 ms (their root-finding
-#: loop), 1 s more CPU to compile; the kernels of the mean squares run as fast either way.
-@functools.partial(jit, fast_compile=False)
-def _transfer_poles(model):
-    """(poles, free, the transfer polynomials of every output): the column kernel takes the
-    polynomials instead of computing them again (:func:`column_mean_squares`)."""
+    """(poles, free) [rad/s]: the eigenvalues of A and of L^-1 K L^-T (the residue path)."""
     m = model.matrices()
-    tf = transfer.transfer_polynomials(m)
-    return _checks(m, tf) + (tf,)
+    return jnp.linalg.eigvals(state_matrix(m)), _free_by_eig(m)
+
+
+@jit
+def _transfer_parts(model):
+    """(matrices, the transfer polynomials of every output, det(x I - M^-1 K)'s coefficients
+    and its roots' starting points) of the designs: the first of the transfer path's two
+    calls (the column kernel takes the polynomials instead of computing them again)."""
+    m = model.matrices()
+    return (m, transfer.transfer_polynomials(m), transfer.undamped_polynomial(m),
+            transfer.undamped_starts(m))
+
+
+#: XLA's default options for the root finding, the package's fast compile for the rest
+#: (:func:`_transfer_parts`): measured 2026-12-22 on 1024 seated quarter cars, the sextic's
+#: Aberth loop ran in 2.8 ms with XLA's defaults against 4.7 ms with the classic emitters
+#: for 0.7 s more CPU to compile; the transfer polynomials gain less and compile 1 s
+#: longer (all of it with XLA's defaults doubled the first so.mean_square of a batch, 3.9
+#: -> 7.9 s of CPU).
+@functools.partial(jit, fast_compile=False)
+def _transfer_roots(m, p, undamped, starts):
+    return _root_checks(m, p, undamped, starts)
 
 
 def _exact_poles(model):
     """(poles, free, transfer polynomials or None) of the designs (jax arrays)."""
-    if uses_transfer(model):
-        return _transfer_poles(model)
-    return _eigen_poles(model) + (None,)
+    if not uses_transfer(model):
+        return _eigen_poles(model) + (None,)
+    m, tf, undamped, starts = _transfer_parts(model)
+    return _transfer_roots(m, tf.p, undamped, starts) + (tf,)
 
 
-_exact_poles._cache_size = lambda: _transfer_poles._cache_size() + _eigen_poles._cache_size()
+_exact_poles._cache_size = lambda: _transfer_roots._cache_size() + _eigen_poles._cache_size()
 
 
 @x64
@@ -464,7 +474,7 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
         np.asarray([unique.index(k) for k in outputs], dtype=np.int32)
     poles = free = None
     if checks and uses_transfer(model):
-        poles, free, tf = _transfer_poles(model)
+        poles, free, tf = _exact_poles(model)
     out = _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, tf)
     if checks and poles is None:
         poles, free = _eigen_poles(model)
