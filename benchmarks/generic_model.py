@@ -17,12 +17,14 @@ size, for the same output (tyre force), road and speed:
   eigen-decomposition per design: the path of models above MAX_COORDINATES) for
   reference.
 
-Timings are warm (compiled before timing), each the minimum over repeated rounds that
-interleave the paths (the machine is shared: the minimum is the least disturbed run);
+Timings are warm (compiled before timing), each the median of five minima over repeated
+rounds that interleave the paths (the machine is shared: the minimum is the least disturbed
+run, and the median of several keeps one lucky or unlucky run out of the ratio);
 "per design and node" divides by designs x the rule's nodes.  The values are checked:
 the seated quarter car's mean squares on the fixed rule against the residue form.
 
-    python benchmarks/generic_model.py [--designs 1000] [--rounds 15] [--quick] [--no-write]
+    python benchmarks/generic_model.py [--designs 1000] [--rounds 15] [--repeats 5] [--quick]
+        [--no-write]
 """
 
 from __future__ import annotations
@@ -83,26 +85,32 @@ def _timed(fn):
     return time.perf_counter() - t0
 
 
-def measure(cases: dict, rounds: int) -> dict:
-    """Minimum warm time [s] of each case (rounds interleaving the cases)."""
+def measure(cases: dict, rounds: int, repeats: int = 1) -> dict:
+    """Warm time [s] of each case: the median over ``repeats`` of the minimum over
+    ``rounds`` rounds interleaving the cases (the machine is shared: a minimum alone moved
+    the ratio by 30 % from run to run)."""
     for fn in cases.values():
         jax.block_until_ready(fn())
-    best = {k: np.inf for k in cases}
-    for _ in range(rounds):
-        for k, fn in cases.items():
-            best[k] = min(best[k], _timed(fn))
-    return best
+    runs = []
+    for _ in range(repeats):
+        best = {k: np.inf for k in cases}
+        for _ in range(rounds):
+            for k, fn in cases.items():
+                best[k] = min(best[k], _timed(fn))
+        runs.append(best)
+    return {k: float(np.median([r[k] for r in runs])) for k in cases}
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=1000)
     ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--repeats", type=int, default=5, help="the median of this many minima")
     ap.add_argument("--quick", action="store_true", help="64 designs, 2 rounds, no write")
     ap.add_argument("--no-write", action="store_true", help="do not write RESULTS.md")
     args = ap.parse_args(argv)
     if args.quick:
-        args.designs, args.rounds = 64, 2
+        args.designs, args.rounds, args.repeats = 64, 2, 1
     n, out = args.designs, "tyre_force"
     damping = np.linspace(800.0, 8000.0, n)
     qc = so.reference_car().corner("front").replace(damping=damping)
@@ -132,7 +140,7 @@ def main(argv=None):
                 seated, tau, om, q[None, None], 1.0, (out,), False, True),
             "residue form": lambda: _residue_form(seated, om, q, o),
         }
-        t = measure(cases, args.rounds)
+        t = measure(cases, args.rounds, args.repeats)
         got = np.asarray(cases["seated kernel"]())[..., 0, 0]
         ref = np.asarray(cases["residue form"]())
         agree = float(np.max(np.abs(got / ref - 1.0)))
@@ -157,8 +165,9 @@ def main(argv=None):
     body.append(f"{n} designs (damping {damping[0]:g}-{damping[-1]:g} N s/m), tyre force, "
                 f"{v * 3.6:g} km/h, w = 2.5; default rules: QuarterCar {nodes['qc default']} "
                 f"nodes, seated quarter car {rule_seated.size} nodes ('{rule_seated.name}'); "
-                f"minimum of {args.rounds} interleaved warm rounds. Ratio = seated / "
-                f"QuarterCar per design and node (issue 17's target: <= 3x). The seated "
+                f"median of {args.repeats} minima of {args.rounds} interleaved warm rounds. "
+                f"Ratio = seated / QuarterCar per design and node (issue 17's target: <= 3x). "
+                f"The seated "
                 f"quarter car's kernel (transfer polynomials) agrees with the residue form "
                 f"to {agree:.1e} relative.")
     text = "\n".join(body)
