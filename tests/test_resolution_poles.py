@@ -42,8 +42,9 @@ def _gain2(qc, omega, output):
     return abs(num / delta) ** 2
 
 
-def _quad_ms(qc, road, v, output, f_min=0.1, f_max=50.0):
-    """Mean square by quad over [f_min, f_max] [Hz], breakpoints graded at the exact modes."""
+def _quad_ms(qc, road, v, output, f_min=0.1, f_max=50.0, own=1e-10):
+    """Mean square by quad over [f_min, f_max] [Hz], breakpoints graded at the exact modes;
+    its own error estimate asserted below ``own`` of it."""
     w, phi = float(road.waviness), float(road.severity)
 
     def g(omega):
@@ -63,8 +64,8 @@ def _quad_ms(qc, road, v, output, f_min=0.1, f_max=50.0):
             warnings.simplefilter("ignore", IntegrationWarning)
             y, e = quad(g, a, b, epsabs=0.0, epsrel=1e-12, limit=200)[:2]
         total, err = total + y, err + e
-    # the reference's own error estimate, well inside the tests' tolerances (>= 1e-9)
-    assert err <= 1e-10 * total, (err, total)
+    # the reference's own error estimate, well inside the tolerance it is compared at
+    assert err <= own * total, (err, total)
     return total
 
 
@@ -190,7 +191,9 @@ def test_default_rule_matches_quad_over_legal_designs(p, output, waviness):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         got = so.mean_square(qc, road, 20.0, output)
-    ref = _quad_ms(qc, road, 20.0, output)
+    # quad's own error below 1e-8 (a bounce of damping ratio 1.0000032e-9, just above the
+    # undamped threshold, drew 4.6e-9 on 2026-12-22, the package within 5e-8 of it)
+    ref = _quad_ms(qc, road, 20.0, output, own=1e-8)
     assert got == pytest.approx(ref, rel=1e-7), (p, got, ref)
 
 

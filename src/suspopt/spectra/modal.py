@@ -399,14 +399,16 @@ def _exact_poles(model):
     return _transfer_roots(m, tf.p, undamped, starts) + (tf,)
 
 
-_exact_poles._cache_size = lambda: _transfer_roots._cache_size() + _eigen_poles._cache_size()
+_exact_poles._cache_size = lambda: (_transfer_parts._cache_size()
+                                    + _transfer_roots._cache_size() + _eigen_poles._cache_size())
 
 
 @x64
 def exact_poles(model: LinearModel, transfer_polynomials: bool = False):
     """(poles (shape, 2n) complex, undamped natural frequencies (shape, n)) [rad/s] of every
-    design, numpy: the exact poles the rule and its checks are sized by (:func:`_checks`:
-    the roots of the characteristic polynomial, or the eigenvalues of the state matrix).
+    design, numpy: the exact poles the rule and its checks are sized by (the roots of the
+    characteristic polynomial, :func:`_root_checks`, or the eigenvalues of the state
+    matrix, :func:`_eigen_poles`).
     With ``transfer_polynomials`` also the designs' :class:`~suspopt.spectra.transfer.
     Transfer` (jax arrays, for :func:`column_mean_squares`' ``tf``), or None where the
     model takes the residue form."""
