@@ -30,8 +30,7 @@ from .peaks import resolvable_half_widths
 from .poles import modes_of_poles
 
 __all__ = ["pole_flags", "refined_rule", "undamped_frequencies_of", "REFINED_PHASE",
-           "PANEL_RATIO", "unresolved_modes", "resolving_cuts", "resolving_keys",
-           "cuts_of_keys"]
+           "PANEL_RATIO", "unresolved_modes", "resolving_keys", "cuts_of_keys"]
 
 #: Most radians of omega tau a refined panel spans (the default rule's PHASE_PER_PANEL / 2).
 REFINED_PHASE = 4.0
@@ -153,10 +152,3 @@ def cuts_of_keys(keys, band) -> list:
     ``keys`` (:func:`resolving_keys`) over ``band`` [Hz]."""
     lo, hi = np.log(2 * np.pi * np.asarray(band, dtype=float))
     return [graded_cuts(u, q, hi - lo, UNDAMPED_RATIO) for u, q in keys]
-
-
-def resolving_cuts(cuts, omega_n, zeta, band) -> list:
-    """Graded panel edges (:func:`~suspopt.spectra.grid.graded_cuts`) at each resonance that
-    the panels ``cuts`` do not resolve, one set per distinct resonance
-    (:func:`resolving_keys`).  Empty when every resonance is resolved."""
-    return cuts_of_keys(resolving_keys(cuts, omega_n, zeta, band), band)
