@@ -167,8 +167,8 @@ def main(argv=None):
                 f"nodes, seated quarter car {rule_seated.size} nodes ('{rule_seated.name}'); "
                 f"median of {args.repeats} minima of {args.rounds} interleaved warm rounds. "
                 f"Ratio = seated / QuarterCar per design and node (issue 17's target: <= 3x). "
-                f"The seated "
-                f"quarter car's kernel (transfer polynomials) agrees with the residue form "
+                f"The seated quarter car's kernel (transfer polynomials) agrees with the "
+                f"residue form "
                 f"to {agree:.1e} relative.")
     text = "\n".join(body)
     print(text)

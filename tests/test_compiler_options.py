@@ -30,7 +30,8 @@ def test_this_xla_has_the_option_and_the_kernels_use_it():
     assert _options_of(lowered) == sj.FAST_COMPILE
     # a plain jax.jit (the user's) compiles with XLA's defaults
     assert _options_of(jax.jit(modal._eigen_poles.__wrapped__).lower(model)) == {}
-    # and so does a kernel marked fast_compile=False (the transfer path's root finding)
+    # the transfer path: its polynomials with the package's options, its root finding
+    # (marked fast_compile=False) with XLA's defaults
     assert _options_of(modal._transfer_parts.lower(model)) == sj.FAST_COMPILE
     m, tf, undamped, starts = modal._transfer_parts(model)
     assert _options_of(modal._transfer_roots.lower(m, tf.p, undamped, starts)) == {}
