@@ -33,8 +33,8 @@ def test_this_xla_has_the_option_and_the_kernels_use_it():
     # the transfer path: its polynomials with the package's options, its root finding
     # (marked fast_compile=False) with XLA's defaults
     assert _options_of(modal._transfer_parts.lower(model)) == sj.FAST_COMPILE
-    m, tf, undamped, starts = modal._transfer_parts(model)
-    assert _options_of(modal._transfer_roots.lower(m, tf.p, undamped, starts)) == {}
+    tf, undamped, starts = modal._transfer_parts(model)
+    assert _options_of(modal._transfer_roots.lower(tf.p, undamped, starts)) == {}
     assert _options_of(sj.jit(_cosine, fast_compile=False).lower(0.0)) == {}
 
 

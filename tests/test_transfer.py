@@ -107,6 +107,28 @@ def test_roots_of_every_degree_from_their_known_roots():
         assert bool(np.all(ok))
 
 
+def test_untrusted_factorisations_take_the_eigenvalues():
+    """Where polynomial_roots does not trust a factorisation (ok False), the exact poles of
+    that design are the state matrix's eigenvalues and its undamped frequencies those of
+    L^-1 K L^-T (modal._trusted, the host's fallback); the trusted designs keep their
+    roots bit for bit."""
+    model = _designs(6, seed=2)
+    with jax.enable_x64(True):
+        tf, undamped, starts = modal._transfer_parts(model)
+        lam, free, ok, ok_x = modal._transfer_roots(tf.p, undamped, starts)
+        assert bool(np.all(ok)) and bool(np.all(ok_x))
+        bad = np.array([True, False, False, True, False, False])
+        got_lam, got_free = modal._trusted(model, lam, free, ~bad, np.asarray(ok_x))
+        eig_lam, eig_free = modal._eigen_poles(model)
+        _l, got_free2 = modal._trusted(model, lam, free, np.asarray(ok), ~bad)
+    got_lam, got_free, got_free2 = (np.asarray(x) for x in (got_lam, got_free, got_free2))
+    np.testing.assert_array_equal(got_lam[bad], np.asarray(eig_lam)[bad])
+    np.testing.assert_array_equal(got_lam[~bad], np.asarray(lam)[~bad])
+    np.testing.assert_array_equal(got_free, np.asarray(free))
+    np.testing.assert_array_equal(got_free2[bad], np.asarray(eig_free)[bad])
+    np.testing.assert_array_equal(got_free2[~bad], np.asarray(free)[~bad])
+
+
 def test_untrusted_roots_are_flagged():
     with jax.enable_x64(True):
         good = jnp.asarray([[6.0, 11.0, 6.0, 1.0]])                   # (s+1)(s+2)(s+3)

@@ -344,23 +344,16 @@ def _free_by_eig(m: Matrices):
     return jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
 
 
-def _root_checks(m: Matrices, p, undamped, starts):
-    """(poles (..., 2n), free (..., n)) [rad/s] of each design: the roots of p(s) (ascending
-    ``p``) and of det(x I - M^-1 K) (``undamped``, from ``starts``)
+def _root_checks(p, undamped, starts):
+    """(poles (..., 2n), free (..., n)) [rad/s] of each design and whether each factorisation
+    is trusted (ok of the poles, ok of free; bool (...,) each): the roots of p(s)
+    (ascending ``p``) and of det(x I - M^-1 K) (``undamped``, from ``starts``)
     (:func:`~suspopt.spectra.poles.polynomial_roots`; the poles from
-    :func:`~suspopt.spectra.poles.pole_starts` of the undamped natural frequencies), or,
-    where a factorisation is not trusted (for the whole batch: ``lax.cond``), the
-    eigenvalues of A and of L^-1 K L^-T.  (The eigenvalues for ``free`` in every case
-    compile faster, one root-finding loop fewer, but made :func:`exact_poles` ~35 % slower
-    for 1000 designs: measured 2026-12-21.)"""
+    :func:`~suspopt.spectra.poles.pole_starts` of the undamped natural frequencies)."""
     x, ok_x = polynomial_roots(undamped, starts)
     free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
-    free = jax.lax.cond(jnp.all(ok_x), lambda: free,
-                        lambda: jnp.where(ok_x[..., None], free, _free_by_eig(m)))
     lam, ok = polynomial_roots(p, pole_starts(free))
-    lam = jax.lax.cond(jnp.all(ok), lambda: lam,
-                       lambda: jnp.where(ok[..., None], lam, jnp.linalg.eigvals(state_matrix(m))))
-    return lam, free
+    return lam, free, ok, ok_x
 
 
 @jit
@@ -372,11 +365,11 @@ def _eigen_poles(model):
 
 @jit
 def _transfer_parts(model):
-    """(matrices, the transfer polynomials of every output, det(x I - M^-1 K)'s coefficients
-    and its roots' starting points) of the designs: the first of the transfer path's two
-    calls (the column kernel takes the polynomials instead of computing them again)."""
+    """(the transfer polynomials of every output, det(x I - M^-1 K)'s coefficients and its
+    roots' starting points) of the designs: the first of the transfer path's calls (the
+    column kernel takes the polynomials instead of computing them again)."""
     m = model.matrices()
-    return (m, transfer.transfer_polynomials(m), transfer.undamped_polynomial(m),
+    return (transfer.transfer_polynomials(m), transfer.undamped_polynomial(m),
             transfer.undamped_starts(m))
 
 
@@ -387,16 +380,32 @@ def _transfer_parts(model):
 #: longer (all of it with XLA's defaults doubled the first so.mean_square of a batch, 3.9
 #: -> 7.9 s of CPU).
 @functools.partial(jit, fast_compile=False)
-def _transfer_roots(m, p, undamped, starts):
-    return _root_checks(m, p, undamped, starts)
+def _transfer_roots(p, undamped, starts):
+    return _root_checks(p, undamped, starts)
 
 
 def _exact_poles(model):
-    """(poles, free, transfer polynomials or None) of the designs (jax arrays)."""
+    """(poles, free, transfer polynomials or None) of the designs (jax arrays): the roots of
+    the transfer path, or the eigenvalues of A and of L^-1 K L^-T (:func:`_eigen_poles`)
+    for the residue path and, in the transfer path, for the designs whose factorisation
+    is not trusted.  That test reads ``ok`` on the host (it waits for the roots) and the
+    eigenvalues are computed only then: inside the kernel (``lax.cond``), their branch
+    was compiled every time and took 1.8 s of the root finding's 4.5 s of CPU to compile
+    (measured 2026-12-22)."""
     if not uses_transfer(model):
         return _eigen_poles(model) + (None,)
-    m, tf, undamped, starts = _transfer_parts(model)
-    return _transfer_roots(m, tf.p, undamped, starts) + (tf,)
+    tf, undamped, starts = _transfer_parts(model)
+    return _trusted(model, *_transfer_roots(tf.p, undamped, starts)) + (tf,)
+
+
+def _trusted(model, lam, free, ok, ok_x):
+    """(poles, free) of :func:`_root_checks`' roots, with the eigenvalues
+    (:func:`_eigen_poles`) where a factorisation is not trusted (read on the host)."""
+    ok, ok_x = np.asarray(ok), np.asarray(ok_x)
+    if ok.all() and ok_x.all():
+        return lam, free
+    lam_e, free_e = _eigen_poles(model)
+    return jnp.where(ok[..., None], lam, lam_e), jnp.where(ok_x[..., None], free, free_e)
 
 
 _exact_poles._cache_size = lambda: (_transfer_parts._cache_size()
@@ -474,13 +483,16 @@ def column_mean_squares(model, tau, omega, q, coherence, outputs, paired, checks
     idx = np.asarray([names.index(k) for k in unique], dtype=np.int32)
     pick = None if unique == tuple(outputs) else \
         np.asarray([unique.index(k) for k in outputs], dtype=np.int32)
-    poles = free = None
-    if checks and uses_transfer(model):
-        poles, free, tf = _exact_poles(model)
-    out = _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, tf)
-    if checks and poles is None:
-        poles, free = _eigen_poles(model)
-    return out, poles, free
+    if not checks:
+        return _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, tf), \
+            None, None
+    if not uses_transfer(model):
+        out = _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, None)
+        return (out,) + _eigen_poles(model)
+    tf, undamped, starts = _transfer_parts(model)
+    roots = _transfer_roots(tf.p, undamped, starts)
+    out = _column_kernel(model, tau, omega, q, coherence, idx, pick, paired, tf)  # queued
+    return (out,) + _trusted(model, *roots)
 
 
 @functools.partial(jit, static_argnames=("paired",))
