@@ -344,18 +344,6 @@ def _free_by_eig(m: Matrices):
     return jnp.sqrt(jnp.maximum(jnp.linalg.eigvalsh(k), 0.0))
 
 
-def _root_checks(p, undamped, starts):
-    """(poles (..., 2n), free (..., n)) [rad/s] of each design and whether each factorisation
-    is trusted (ok of the poles, ok of free; bool (...,) each): the roots of p(s)
-    (ascending ``p``) and of det(x I - M^-1 K) (``undamped``, from ``starts``)
-    (:func:`~suspopt.spectra.poles.polynomial_roots`; the poles from
-    :func:`~suspopt.spectra.poles.pole_starts` of the undamped natural frequencies)."""
-    x, ok_x = polynomial_roots(undamped, starts)
-    free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
-    lam, ok = polynomial_roots(p, pole_starts(free))
-    return lam, free, ok, ok_x
-
-
 @jit
 def _eigen_poles(model):
     """(poles, free) [rad/s]: the eigenvalues of A and of L^-1 K L^-T (the residue path)."""
@@ -381,7 +369,15 @@ def _transfer_parts(model):
 #: -> 7.9 s of CPU).
 @functools.partial(jit, fast_compile=False)
 def _transfer_roots(p, undamped, starts):
-    return _root_checks(p, undamped, starts)
+    """(poles (..., 2n), free (..., n)) [rad/s] of each design and whether each factorisation
+    is trusted (ok of the poles, ok of free; bool (...,) each): the roots of p(s)
+    (ascending ``p``) and of det(x I - M^-1 K) (``undamped``, from ``starts``)
+    (:func:`~suspopt.spectra.poles.polynomial_roots`; the poles from
+    :func:`~suspopt.spectra.poles.pole_starts` of the undamped natural frequencies)."""
+    x, ok_x = polynomial_roots(undamped, starts)
+    free = jnp.sort(jnp.sqrt(jnp.maximum(x.real, 0.0)), axis=-1)
+    lam, ok = polynomial_roots(p, pole_starts(free))
+    return lam, free, ok, ok_x
 
 
 def _exact_poles(model):
@@ -399,7 +395,7 @@ def _exact_poles(model):
 
 
 def _trusted(model, lam, free, ok, ok_x):
-    """(poles, free) of :func:`_root_checks`' roots, with the eigenvalues
+    """(poles, free) of :func:`_transfer_roots`' roots, with the eigenvalues
     (:func:`_eigen_poles`) where a factorisation is not trusted (read on the host)."""
     ok, ok_x = np.asarray(ok), np.asarray(ok_x)
     if ok.all() and ok_x.all():
@@ -416,7 +412,7 @@ _exact_poles._cache_size = lambda: (_transfer_parts._cache_size()
 def exact_poles(model: LinearModel, transfer_polynomials: bool = False):
     """(poles (shape, 2n) complex, undamped natural frequencies (shape, n)) [rad/s] of every
     design, numpy: the exact poles the rule and its checks are sized by (the roots of the
-    characteristic polynomial, :func:`_root_checks`, or the eigenvalues of the state
+    characteristic polynomial, :func:`_transfer_roots`, or the eigenvalues of the state
     matrix, :func:`_eigen_poles`).
     With ``transfer_polynomials`` also the designs' :class:`~suspopt.spectra.transfer.
     Transfer` (jax arrays, for :func:`column_mean_squares`' ``tf``), or None where the
