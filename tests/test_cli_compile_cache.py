@@ -125,7 +125,7 @@ def test_an_entry_cut_short_is_a_silent_miss_healed_in_the_own_folder(tmp_path):
     anew.  Now a later run says nothing and prints the same output; in the package's own
     folder the kernel's entries are written afresh, and a folder the user names is left as
     it is (here the same folder, named: JAX's keys depend on the folder's path)."""
-    args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
+    args = [sys.executable, "-m", "suspopt.cli", *ARGS]     # two kernels, 2.7 and 13 kB
     first = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True,
                            timeout=300)
     assert first.returncode == 0, first.stderr
@@ -152,7 +152,7 @@ def test_an_entry_that_cannot_be_written_is_one_line_and_leaves_no_part(tmp_path
     JAX print its two-line warning for each kernel it could not write and leave the part it
     wrote, an entry cut short for every later run.  Now: one line naming the folder and the
     error, the same output, no part left in the own folder; the next run is silent."""
-    args = [sys.executable, "-m", "suspopt.cli", "damping", "--json"]
+    args = [sys.executable, "-m", "suspopt.cli", *ARGS]     # two kernels, 2.7 and 13 kB
     # the limit set by a small Python that then becomes the command (exec), not by a
     # preexec_fn: forking this process, where JAX runs threads, could deadlock the child
     limited = [sys.executable, "-c", "import os, resource, sys; resource.setrlimit("
