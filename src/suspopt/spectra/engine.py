@@ -7,21 +7,23 @@ The mean square is the report's Eq. 26 with that gain::
 
     E[y^2] = sum_i |W(omega_i)|^2 G_y,zr(omega_i; v) w_i          [unit^2]
 
-The default rule (:func:`default_rule`) is the half car's (the default rule's graded
-log panels cut to at most :data:`~suspopt.spectra.grid.PHASE_PER_PANEL` rad of omega
-tau_max each, tau_max the longest wheel delay at the slowest speed:
+The default rule (:func:`default_rule`) is the half car's (the default rule's graded log
+panels cut to at most :data:`~suspopt.spectra.grid.PHASE_PER_PANEL` rad of omega tau_max
+each, tau_max the longest wheel delay at the slowest speed:
 :func:`~suspopt.spectra.grid.delay_rule`; with no delay, :meth:`FrequencyGrid.default`),
-and each design is checked against it from its **exact poles** (the eigenvalues of its
-state matrix, returned by the same compiled call as the mean squares) and its undamped
-natural frequencies (:func:`~suspopt.spectra.resolution.pole_flags`, the half car's
-criteria): a mode outside the band is refused (SuspoptError), a resonance in the band
-with damping ratio below :data:`~suspopt.spectra.kernel.UNDAMPED_RATIO` has an infinite
-mean square (inf, with a SuspoptWarning), and a design with a resonance sharper than
+and each design is checked against it from its **exact poles** (the roots of its
+characteristic polynomial, or the eigenvalues of its state matrix:
+:func:`~suspopt.spectra.modal.exact_poles`, whose call also hands the kernel the
+transfer polynomials) and its undamped natural frequencies
+(:func:`~suspopt.spectra.resolution.pole_flags`, the half car's criteria): a mode
+outside the band is refused (SuspoptError), a resonance in the band with damping ratio
+below :data:`~suspopt.spectra.kernel.UNDAMPED_RATIO` has an infinite mean square (inf,
+with a SuspoptWarning), and a design with a resonance sharper than
 :data:`~suspopt.spectra.kernel.MIN_PEAK_GAPS` node gaps is re-integrated on
-:func:`~suspopt.spectra.resolution.refined_rule` of its exact poles and delay.  The
+:func:`~suspopt.spectra.resolution.refined_rule` of its exact poles and delay. The
 accuracy claim is the half car's (:data:`~suspopt.spectra.polynomial.MEASURED_ERROR` for
-the designs the rule resolves; the refined rule ~1e-15 a panel), checked for the
-seated quarter car against a fine uniform rule in tests/test_engine_any_model.py.
+the designs the rule resolves; the refined rule ~1e-15 a panel), checked for the seated
+quarter car against a fine uniform rule in tests/test_engine_any_model.py.
 
 These functions are reached through :func:`suspopt.rms` and the other entry points of
 :mod:`suspopt.spectra.response`; they are registered for :class:`LinearModel` here.
