@@ -353,12 +353,8 @@ class LinearModel:
 
     @property
     def shape(self) -> tuple[int, ...]:
-        """Broadcast batch shape of the fields (computed once: a model is immutable)."""
-        got = self.__dict__.get("_shape")
-        if got is None:
-            got = tuple(np.broadcast_shapes(*(np.shape(v) for v in self._values.values())))
-            self.__dict__["_shape"] = got
-        return got
+        """Broadcast batch shape of the fields."""
+        return tuple(np.broadcast_shapes(*(np.shape(v) for v in self._values.values())))
 
     def __getattr__(self, name):
         values = self.__dict__.get("_values")
