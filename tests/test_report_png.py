@@ -1,11 +1,11 @@
-"""The report's PNGs are drawn once (report.writer.save_png): the same image as
+"""The report's PNGs are drawn once (suspopt.plots.png.save_png): the same image as
 matplotlib's own savefig (the oracle), which draws a constrained-layout figure twice."""
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
-from suspopt.report.writer import save_png
+from suspopt.plots.png import save_png
 
 
 def _figure():

@@ -7,7 +7,8 @@ from ..units import KMH
 from .definition import AT_LIMIT, OPTIMISED, TASK2_ROAD, TASK2_SPEED_KMH, TF_OUTPUTS
 from .roll_prose import roll_figures
 
-__all__ = ["FIGURE_NAMES", "study_figures", "half_car_figures", "exact_mode_marks"]
+__all__ = ["FIGURE_NAMES", "study_figures", "iter_study_figures", "half_car_figures",
+           "exact_mode_marks"]
 
 #: The figures of the report, in order (one PNG file each).
 FIGURE_NAMES = ("fig3_transfer_sprung_accel", "fig4_transfer_travel",
@@ -26,63 +27,71 @@ def exact_mode_marks(modes) -> dict:
             for c, m in modes.items()}
 
 
-def _task2_figures(study, plots) -> dict:
-    """Report Figs. 3-9 (Tasks 1 and 2)."""
-    figs = {}
+def _task2_figures(study, plots):
+    """Report Figs. 3-9 (Tasks 1 and 2): (name, Figure), each as it is built."""
     for k, output in enumerate(TF_OUTPUTS):
-        figs[f"fig{3 + k}_transfer_{output}"] = plots.transfer_function_figure(
+        yield f"fig{3 + k}_transfer_{output}", plots.transfer_function_figure(
             study.tf_f_hz, study.transfer_functions[output], output,
             natural_frequencies=exact_mode_marks(study.modes),
             title=f"Report Fig. {3 + k}: road displacement → "
                   f"{plots.OUTPUT_LABELS[output][0]} (lines: exact modes)")
-    figs["fig6_response_psd"] = plots.response_psd_figure(
+    yield "fig6_response_psd", plots.response_psd_figure(
         study.psd_f_hz, study.psds, study.task2_rms,
         title=f"Report Fig. 6: response PSDs per Hz, front corner, road Φ = "
               f"{float(TASK2_ROAD.severity):g}, w = {float(TASK2_ROAD.waviness):g} at "
               f"{TASK2_SPEED_KMH:g} km/h")
     opt = study.optimal_damping
-    figs["fig7_rms_accel_vs_damping"] = plots.rms_vs_damping_figure(
+    yield "fig7_rms_accel_vs_damping", plots.rms_vs_damping_figure(
         study.damping, study.stiffness, study.grid_rms["sprung_accel"], "sprung_accel",
         optimal_damping=opt["comfort_damping_grid"],
         title="Report Fig. 7: rms sprung-mass acceleration against damping")
-    figs["fig8_rms_tyre_force_vs_damping"] = plots.rms_vs_damping_figure(
+    yield "fig8_rms_tyre_force_vs_damping", plots.rms_vs_damping_figure(
         study.damping, study.stiffness, study.grid_rms["tyre_force"], "tyre_force",
         optimal_damping=opt["grip_damping_grid"],
         title="Report Fig. 8: rms dynamic tyre force against damping")
-    figs["fig9_optimal_damping"] = plots.optimal_damping_figure(
+    yield "fig9_optimal_damping", plots.optimal_damping_figure(
         study.stiffness, opt["comfort_damping_grid"], opt["grip_damping_grid"],
         mean_damping=opt["mean_damping_grid"], continuous=study.continuous_optima,
         title="Report Fig. 9: optimal damping against spring stiffness")
-    return figs
 
 
-def study_figures(study) -> dict:
-    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
-    from ..plots import figures as plots
-
-    figs = _task2_figures(study, plots)
-    figs["pareto_front"] = plots.pareto_figure(
+def _task3_figures(study, plots):
+    """The Pareto front and Task 3's figures: (name, Figure), each as it is built."""
+    yield "pareto_front", plots.pareto_figure(
         study.pareto.to_frame(), knee=study.pareto_knee, points=study.mean_optimal_points,
         cloud=study.grid_cloud(), reference=study.reference_point,
         title=f"Comfort / grip Pareto front (front corner, Task 2 road at "
               f"{TASK2_SPEED_KMH:g} km/h)")
     marks = {AT_LIMIT: study.reference_plan, OPTIMISED: study.optimised_plan}
-    figs["weighted_rms_vs_speed"] = plots.weighted_rms_vs_speed_figure(
+    yield "weighted_rms_vs_speed", plots.weighted_rms_vs_speed_figure(
         study.speed_kmh, study.speed_curves, limit=EXPOSURE_LIMIT_VALUE,
         action=EXPOSURE_ACTION_VALUE, plans=marks)
-    figs["speed_plans"] = plots.speed_plans_figure(
+    yield "speed_plans", plots.speed_plans_figure(
         study.all_plans(), exposure_limit=EXPOSURE_LIMIT_VALUE, vdv_limit=VDV_LIMIT_VALUE,
         title="Speed plans on the route: speeds, daily exposure A(8) and VDV, trips per day")
     if study.codesign:  # none on a route the co-design cannot plan (a note says so)
-        figs["codesign"] = plots.codesign_figure(
+        yield "codesign", plots.codesign_figure(
             study.codesign_designs(), exposure_limit=EXPOSURE_LIMIT_VALUE,
             bounds={"spring_stiffness": (study.stiffness.min(), study.stiffness.max()),
                     "damping": (study.damping.min(), study.damping.max())},
             title="Suspension + speed co-design (front corner, the route)")
-    figs.update(half_car_figures(study.half_car))
-    figs.update(roll_figures(study.roll))
-    # every figure, less the co-design's and the half car's plans where the route has
-    # none (half_car_figures)
+
+
+def iter_study_figures(study):
+    """(name, matplotlib Figure) of :data:`FIGURE_NAMES` in that order, each as it is built
+    (less the co-design's and the half car's plans where the route has none), so that a
+    writer can start on the first while the rest are built."""
+    from ..plots import figures as plots
+
+    yield from _task2_figures(study, plots)
+    yield from _task3_figures(study, plots)
+    yield from half_car_figures(study.half_car).items()
+    yield from roll_figures(study.roll).items()
+
+
+def study_figures(study) -> dict:
+    """name -> matplotlib Figure, the names of :data:`FIGURE_NAMES` in that order."""
+    figs = dict(iter_study_figures(study))
     assert tuple(figs) == tuple(n for n in FIGURE_NAMES if n in figs)
     return figs
 

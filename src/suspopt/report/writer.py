@@ -17,16 +17,17 @@ from ..errors import SuspoptError
 from ..io.atomic import MARKER, atomic_directory, check_target, folder_refusal, to_jsonable
 from ..io.tables import write_table
 from ..models.vehicle import Vehicle
+from ..plots.png import PngWriter
 from ..trips import Route
 from .compute import STEPS, progress_bar, run_study
-from .figures import FIGURE_NAMES
+from .figures import FIGURE_NAMES, iter_study_figures
 from .prose import sections
 from .render import html_page, markdown_page
 from .study import Study
 from .tables import TABLE_NAMES
 
 __all__ = ["REPORT_MARKER", "SUMMARY_FILE", "check_report_folder", "write_report",
-           "make_report", "save_png"]
+           "make_report"]
 
 #: The marker file of a folder the package wrote (:data:`suspopt.io.atomic.MARKER`): a run
 #: replaces only such a folder (or an empty one), never one that merely holds a
@@ -76,42 +77,22 @@ def _write_error(out: Path, exc: OSError) -> SuspoptError:
                         "nothing was left behind")
 
 
-def save_png(fig, path, dpi: int) -> None:
-    """``fig`` as a PNG file at ``dpi``, drawn once.
-
-    What ``savefig`` writes (matplotlib's Agg canvas, its PNG metadata), less its extra
-    pass: with a layout engine ``savefig`` draws the figure twice (a pass without
-    rendering, then the rendering pass, the constrained layout run in each); here one
-    draw runs the layout and renders.  The figure keeps the Agg canvas.  zlib level 1: a
-    third of the default's time for PNGs of flat colours (~10 % larger)."""
-    import matplotlib
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.image import imsave
-
-    canvas = FigureCanvasAgg(fig)
-    fig.set_dpi(dpi)
-    canvas.draw()
-    imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=dpi,
-           metadata={"Software": f"Matplotlib version{matplotlib.__version__}, "
-                                 "https://matplotlib.org/"},
-           pil_kwargs={"compress_level": 1})
-
-
 def _write_files(study: Study, folder: Path, dpi: int, bar) -> dict:
     """Write every file of the report into ``folder``; one bar step per file (pages: one)."""
     bar.set_postfix_str("writing figures, tables and pages")
     figure_files, table_files = {}, {}
-    for name, fig in study.figures().items():
-        fn = f"{name}.png"
-        save_png(fig, folder / fn, max(int(dpi), 150))
-        figure_files[name] = fn
-        bar.update()
-    tables = study.tables()
-    for name, df in tables.items():
-        fn = f"{name}.csv"
-        write_table(df, folder / fn)  # with its unit row (df.attrs["units"])
-        table_files[name] = fn
-        bar.update()
+    # the figures are drawn by a helper process as they are built, and by this one once
+    # the tables are written (PngWriter); the pages embed the PNGs, so they come last
+    with PngWriter(max(int(dpi), 150), done=lambda path: bar.update()) as pngs:
+        for name, fig in iter_study_figures(study):
+            figure_files[name] = f"{name}.png"
+            pngs.submit(fig, folder / figure_files[name])
+        tables = study.tables()
+        for name, df in tables.items():
+            fn = f"{name}.csv"
+            write_table(df, folder / fn)  # with its unit row (df.attrs["units"])
+            table_files[name] = fn
+            bar.update()
     secs = sections(study, figure_files, table_files)
     summary = study.summary()
     summary["files"] = {"figures": list(figure_files.values()),
