@@ -21,6 +21,7 @@ written after it returns.
 from __future__ import annotations
 
 import collections
+import os
 import pickle
 import subprocess
 import sys
@@ -60,10 +61,13 @@ def _rc_params() -> dict:
 
 def _start_helper():
     """The helper process (pipes to its stdin and stdout), or None when it cannot start."""
+    # the helper imports what this process imports (a source checkout put on sys.path at
+    # run time included): its module, and those the pickled figures name
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     try:
         proc = subprocess.Popen([sys.executable, "-m", "suspopt.plots.png"],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL)
+                                stderr=subprocess.DEVNULL, env=env)
     except OSError:
         return None
     try:
