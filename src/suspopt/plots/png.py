@@ -9,7 +9,7 @@ package's figures are built without pyplot and their formatters are module-level
 functions), draws each with :func:`save_png` and answers on its stdout.  The helper takes
 figures from the front of the queue and this process from the back, so neither waits for
 the other.  The helper draws under this process's rcParams (sent when it starts); its
-files are byte for byte those this process would write (tests/test_report_png.py).
+files are byte for byte those this process would write (tests/test_png_writer.py).
 
 Nothing is lost to the helper: a figure it could not save (any exception, a helper that
 died or could not start) is saved here, where the error, if it is the figure's or the
