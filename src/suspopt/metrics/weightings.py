@@ -137,6 +137,13 @@ def _user(x):
     return x if is_tracer(x) else np.asarray(x)
 
 
+def _array_module(x):
+    """jax.numpy for a traced ``x`` (inside jit/grad/vmap), else numpy."""
+    from .._jax import is_tracer, jnp
+
+    return jnp if is_tracer(x) else np
+
+
 def _x64(fn):
     """:func:`suspopt._jax.x64` with JAX imported at the first call, not with this module:
     the time-signal metrics (``suspopt measure``) use the tables here and never need JAX."""
@@ -197,11 +204,15 @@ def weighting(name: str, f_hz):
     -------
     complex ndarray, shape of ``f_hz``
         W [-] (gain applied to acceleration); a jax array inside a trace.
-    """
-    from .._jax import jnp
 
+    Numpy outside a trace: the same formula in float64, with none of the dozen eager JAX
+    operations a call made before (each compiled once per process and shape, ~0.7 s of a
+    cold report's CPU, measured 2026-12-22); its values differ from those by rounding
+    (~1e-15 relative).
+    """
+    xp = _array_module(f_hz)
     q = _params(name)
-    p = 1j * 2.0 * math.pi * jnp.asarray(f_hz, dtype=jnp.float64)
+    p = 1j * 2.0 * math.pi * xp.asarray(f_hz, dtype=xp.float64)
     w1, w2 = _w(q["f1"]), _w(q["f2"])
     h = 1.0 / (1.0 + math.sqrt(2) * w1 / p + (w1 / p) ** 2)
     h = h / (1.0 + math.sqrt(2) * p / w2 + (p / w2) ** 2)
@@ -222,9 +233,8 @@ def weighting_magnitude_squared(name: str | None, f_hz):
 
     A numpy array (a jax array inside a trace) of the shape of ``f_hz`` [Hz].
     """
-    from .._jax import jnp
-
+    xp = _array_module(f_hz)
     if name is None:
-        return _user(jnp.ones_like(jnp.asarray(f_hz, dtype=jnp.float64)))
-    return _user(jnp.abs(jnp.asarray(weighting(name, f_hz))) ** 2)
+        return _user(xp.ones_like(xp.asarray(f_hz, dtype=xp.float64)))
+    return _user(xp.abs(xp.asarray(weighting(name, f_hz))) ** 2)
 

@@ -210,11 +210,13 @@ def frequency_response(model: LinearModel, omega, speed=None):
     With ``speed`` [m/s] the wheels' delays are included and the result is the response
     to the (single) track: complex (shape, O, N).
     """
-    omega = jnp.asarray(omega, dtype=jnp.float64)
+    omega = omega if is_tracer(omega) else np.asarray(omega, dtype=np.float64)
     tau = None if speed is None else delays(model, speed)
     hr, hi = _response_parts(model.matrices(), omega, tau, len(model.output_names),
                              len(model.wheels))
-    return hr + 1j * hi
+    if is_tracer(hr):
+        return hr + 1j * hi
+    return np.asarray(hr) + 1j * np.asarray(hi)   # on the host: no eager JAX compiles
 
 
 @functools.partial(jit, static_argnames=("n_outputs", "n_wheels"))
