@@ -184,6 +184,21 @@ def test_front_columns_and_dataframe_access(front):
     assert front.spacing < 1.1
 
 
+def test_a_front_pickles_whole(front):
+    """A front goes through pickle (multiprocessing, dask, a saved study): its spec's
+    read-only mappings come back read-only, the table and the knee the same."""
+    import pickle
+    from types import MappingProxyType
+
+    back = pickle.loads(pickle.dumps(front))
+    pd.testing.assert_frame_equal(back.to_frame(), front.to_frame())
+    pd.testing.assert_series_equal(back.knee(), front.knee())
+    assert back.success is front.success
+    assert dict(back.spec.bounds) == dict(front.spec.bounds)
+    assert isinstance(back.spec.bounds, MappingProxyType)
+    assert back.spec.objectives == front.spec.objectives
+
+
 def test_front_values_are_model_values(front, front_corner, task2_road):
     qc = front_corner.replace(spring_stiffness=front["spring_stiffness"].to_numpy(),
                               damping=front["damping"].to_numpy())

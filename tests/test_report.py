@@ -445,6 +445,11 @@ def test_api_report_on_awkward_names_one_progress_total(tmp_path, capfd):
     assert "a\\|b" in md and "c d" in md
     assert study.notes  # the hand plans do not fit these segment names: said so
     assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]
+    # a study pickles whole (its Pareto front's spec included): saved, or sent to a worker
+    import pickle
+
+    back = pickle.loads(pickle.dumps(study))
+    assert back.summary() == study.summary()
 
 
 def test_report_states_the_band_and_what_its_tail_takes(report):

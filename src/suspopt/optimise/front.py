@@ -122,6 +122,16 @@ class FrontSpec:
         if isinstance(self.weighting, Mapping):
             object.__setattr__(self, "weighting", MappingProxyType(dict(self.weighting)))
 
+    def __reduce__(self):
+        """Pickled as its constructor's arguments (a read-only mapping does not pickle; the
+        copy wraps its mappings again), so that a front, and a study holding one, pickle."""
+        def plain(m):
+            return dict(m) if isinstance(m, Mapping) else m
+
+        return (type(self), (self.qc, self.road, self.speed, plain(self.bounds),
+                             self.objectives, plain(self.constraints), plain(self.weighting),
+                             self.grid))
+
 
 #: The model's part of a front, by model class (:mod:`.registry`): a class with
 #: ``spec(model, road, speed, bounds, objectives, constraints, weighting, grid)`` (the
