@@ -73,7 +73,7 @@ def _start_helper():
     try:
         pickle.dump(_rc_params(), proc.stdin)
         proc.stdin.flush()
-    except (OSError, pickle.PicklingError):
+    except Exception:  # noqa: BLE001 - a helper that cannot start: this process saves all
         _stop(proc)
         return None
     return proc
